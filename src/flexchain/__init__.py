@@ -1,0 +1,69 @@
+"""flexchain: flexible robot links as chains of rigid segments with torsional springs.
+
+A beam clamped to a hub is discretized into N rigid pieces joined by revolute joints with
+springs k = E·I/l. flexchain writes the chain as a URDF (the springs stored in the file), loads
+it into Pinocchio and adds the springs and dampers to its dynamics, and solves static
+equilibria from small deflections to the elastica. SI units throughout.
+
+>>> import flexchain as fc
+>>> beam = fc.Beam.rectangular(length=0.5, width=0.08, thickness=0.001,
+...                            youngs_modulus=200e9, density=7850.0)
+>>> arm = fc.build(fc.FlexibleLink(beam, segments=50))
+>>> eq = arm.static_equilibrium(tip_force=(0, 0, -2.0), gravity=False)
+"""
+
+from . import analytic
+from ._version import __version__
+from .beam import DEFAULT_POISSON_RATIO, Beam
+from .chain import Body, Chain, Joint, Visual, discretize, first_bending_frequency, planar_matrices
+from .errors import (
+    FlexchainError,
+    InputShapeError,
+    ModelTooLargeError,
+    SpecError,
+    StaticSolveError,
+    URDFError,
+)
+from .link import LAYOUTS, FlexibleLink
+from .memory import check_fits, data_bytes
+from .model import STANDARD_GRAVITY, FlexModel, build, load
+from .section import Circular, Rectangular, Tube
+from .statics import StaticResult
+from .urdf_read import UrdfInfo, read_urdf
+from .urdf_write import urdf_string, write_urdf
+
+__all__ = [
+    "__version__",
+    "analytic",
+    "Beam",
+    "DEFAULT_POISSON_RATIO",
+    "Rectangular",
+    "Circular",
+    "Tube",
+    "FlexibleLink",
+    "LAYOUTS",
+    "Body",
+    "Joint",
+    "Visual",
+    "Chain",
+    "discretize",
+    "planar_matrices",
+    "first_bending_frequency",
+    "urdf_string",
+    "write_urdf",
+    "read_urdf",
+    "UrdfInfo",
+    "load",
+    "build",
+    "FlexModel",
+    "StaticResult",
+    "STANDARD_GRAVITY",
+    "data_bytes",
+    "check_fits",
+    "FlexchainError",
+    "SpecError",
+    "URDFError",
+    "ModelTooLargeError",
+    "InputShapeError",
+    "StaticSolveError",
+]

@@ -1,0 +1,71 @@
+"""Small validators shared by the spec classes and the model API (internal)."""
+
+from __future__ import annotations
+
+import math
+import numbers
+from typing import Any
+
+import numpy as np
+
+from .errors import InputShapeError, SpecError
+
+
+def positive(field: str, value: Any) -> float:
+    """Return ``value`` as a float, or raise :class:`SpecError` unless it is finite and > 0."""
+    x = _real(field, value, "a finite number > 0")
+    if not (math.isfinite(x) and x > 0.0):
+        raise SpecError(field, value, "a finite number > 0")
+    return x
+
+
+def non_negative(field: str, value: Any) -> float:
+    """Return ``value`` as a float, or raise :class:`SpecError` unless it is finite and >= 0."""
+    x = _real(field, value, "a finite number >= 0")
+    if not (math.isfinite(x) and x >= 0.0):
+        raise SpecError(field, value, "a finite number >= 0")
+    return x
+
+
+def in_open_interval(field: str, value: Any, lo: float, hi: float) -> float:
+    """Return ``value`` as a float, or raise unless ``lo < value < hi``."""
+    valid = f"a number in ({lo}, {hi})"
+    x = _real(field, value, valid)
+    if not (lo < x < hi):
+        raise SpecError(field, value, valid)
+    return x
+
+
+def positive_int(field: str, value: Any, maximum: int | None = None) -> int:
+    """Return ``value`` as an int, or raise unless it is an integer >= 1 (and <= maximum)."""
+    valid = "an integer >= 1" if maximum is None else f"an integer in [1, {maximum}]"
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+        if isinstance(value, float) and value.is_integer():
+            value = int(value)
+        else:
+            raise SpecError(field, value, valid)
+    n = int(value)
+    if n < 1 or (maximum is not None and n > maximum):
+        raise SpecError(field, value, valid)
+    return n
+
+
+def _real(field: str, value: Any, valid: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise SpecError(field, value, valid)
+    return float(value)
+
+
+def vector(name: str, value: Any, size: int, unit: str) -> np.ndarray:
+    """Return ``value`` as a float vector of length ``size`` or raise :class:`InputShapeError`."""
+    try:
+        a = np.asarray(value, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise InputShapeError(f"{name} must be a vector of {size} numbers ({unit}): {exc}") from None
+    if a.shape != (size,):
+        raise InputShapeError(
+            f"{name} has shape {a.shape}, expected ({size},) ({unit})"
+        )
+    if not np.isfinite(a).all():
+        raise InputShapeError(f"{name} contains non-finite values ({unit}): {a}")
+    return a

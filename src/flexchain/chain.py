@@ -1,0 +1,266 @@
+"""The discretized chain: rigid bodies and joints, as plain immutable data (SI units).
+
+This is the stage between the spec (:class:`~flexchain.link.FlexibleLink`) and the URDF text.
+It is pure NumPy: no Pinocchio, no XML. The URDF template renders a :class:`Chain` one element
+per body and joint, so later chain kinds (driven hubs, multi-link arms, 3-D bending and torsion)
+only need to produce more bodies and joints.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any, Literal
+
+import numpy as np
+import scipy.linalg
+
+from ._checks import non_negative
+from .errors import SpecError
+from .link import FlexibleLink
+
+__all__ = ["Visual", "Body", "Joint", "Chain", "discretize", "BASE_LINK"]
+
+#: Name of the root link (the world-fixed base that carries the clamp).
+BASE_LINK = "base"
+
+Vec3 = tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class Visual:
+    """A primitive shape drawn (and used for collision) on a body.
+
+    ``size`` is (sx, sy, sz) for a box, (radius, length) for a cylinder, (radius,) for a sphere,
+    all in m; ``origin`` (m) and ``rpy`` (rad) place it in the body frame.
+    """
+
+    shape: Literal["box", "cylinder", "sphere"]
+    size: tuple[float, ...]
+    origin: Vec3 = (0.0, 0.0, 0.0)
+    rpy: Vec3 = (0.0, 0.0, 0.0)
+    material: str = "flexchain_beam"
+    collision: bool = True
+
+
+@dataclass(frozen=True)
+class Body:
+    """A rigid body: mass (kg), centre of mass in its frame (m), inertia about the COM (kg·m²).
+
+    ``inertia`` is (Ixx, Iyy, Izz, Ixy, Ixz, Iyz). A body with ``mass == 0`` has no inertial.
+    ``length`` is the beam length the body stands for, m (0 for non-beam bodies).
+    """
+
+    name: str
+    mass: float = 0.0
+    com: Vec3 = (0.0, 0.0, 0.0)
+    inertia: tuple[float, float, float, float, float, float] = (0.0,) * 6
+    visuals: tuple[Visual, ...] = ()
+    length: float = 0.0
+
+    def __post_init__(self) -> None:
+        non_negative(f"mass of body {self.name!r}", self.mass)
+        non_negative(f"length of body {self.name!r}", self.length)
+        if not all(math.isfinite(c) for c in (*self.com, *self.inertia)):
+            raise SpecError(f"inertial of body {self.name!r}", (self.com, self.inertia),
+                            "finite numbers")
+
+
+@dataclass(frozen=True)
+class Joint:
+    """A joint between two bodies; ``origin`` (m) places the child frame in the parent frame.
+
+    ``role`` is ``"elastic"`` (a spring of ``stiffness`` N·m/rad about ``reference`` rad),
+    ``"actuated"`` (driven, no spring) or ``"fixed"``. ``damping`` is viscous, N·m·s/rad.
+    """
+
+    name: str
+    parent: str
+    child: str
+    origin: Vec3
+    role: Literal["elastic", "actuated", "fixed"]
+    axis: Vec3 = (0.0, 1.0, 0.0)
+    stiffness: float = 0.0
+    damping: float = 0.0
+    reference: float = 0.0
+
+    def __post_init__(self) -> None:
+        non_negative(f"stiffness of joint {self.name!r}", self.stiffness)
+        non_negative(f"damping of joint {self.name!r}", self.damping)
+        if not all(math.isfinite(c) for c in (*self.origin, *self.axis, self.reference)):
+            raise SpecError(f"origin/axis/reference of joint {self.name!r}",
+                            (self.origin, self.axis, self.reference), "finite numbers")
+
+    @property
+    def urdf_type(self) -> str:
+        """The URDF joint type."""
+        return "fixed" if self.role == "fixed" else "revolute"
+
+
+@dataclass(frozen=True)
+class Chain:
+    """A kinematic tree of bodies and joints, ready to be written as URDF.
+
+    ``links`` holds the spec of every flexible link it came from (for the metadata element).
+    """
+
+    name: str
+    bodies: tuple[Body, ...]
+    joints: tuple[Joint, ...]
+    tip_frame: str
+    links: tuple[FlexibleLink, ...] = field(default=())
+
+    @property
+    def total_mass(self) -> float:
+        """Sum of all body masses, kg."""
+        return math.fsum(b.mass for b in self.bodies)
+
+    @property
+    def elastic_joints(self) -> tuple[Joint, ...]:
+        """The joints with springs, in tree order."""
+        return tuple(j for j in self.joints if j.role == "elastic")
+
+    def metadata(self) -> dict[str, Any]:
+        """What the URDF's flexchain element records."""
+        return {"tip_frame": self.tip_frame, "links": [lk.metadata() for lk in self.links]}
+
+
+def discretize(link: FlexibleLink, name: str = "flexchain") -> Chain:
+    """Turn a flexible link into a chain of rigid bodies and elastic joints.
+
+    Parameters
+    ----------
+    link : FlexibleLink
+        The spec.
+    name : str
+        Robot name written into the URDF.
+
+    Returns
+    -------
+    Chain
+        Bodies ``base`` (world-fixed clamp block), ``{prefix}clamp`` (the beam piece rigidly held
+        by the clamp; zero length in the uniform layout), ``{prefix}seg1..N`` and
+        ``{prefix}tip`` (the payload, at the free end), joints ``{prefix}j1..N`` about y with
+        k = E·I_y/l, and fixed joints to the clamp and the tip.
+    """
+    n, p = link.segments, link.name_prefix
+    length = link.beam.length
+    x = link.joint_positions()
+    starts = np.concatenate(([0.0], x))          # clamp piece, then one piece per joint
+    ends = np.concatenate((x, [length]))
+    piece_len = ends - starts
+    stiffness = link.joint_stiffness
+    damping = _joint_damping(link, piece_len)
+
+    bodies: list[Body] = [Body(BASE_LINK, visuals=(_clamp_visual(link),))]
+    joints: list[Joint] = []
+    names = [f"{p}clamp"] + [f"{p}seg{i}" for i in range(1, n + 1)]
+    for k, (body_name, ell) in enumerate(zip(names, piece_len)):
+        bodies.append(_piece(link, body_name, float(ell)))
+        if k == 0:
+            joints.append(Joint(f"{p}clamp_fixed", BASE_LINK, body_name, (0.0, 0.0, 0.0), "fixed"))
+        else:
+            offset = float(x[k - 1] - starts[k - 1])  # joint k sits at the end of piece k-1
+            joints.append(Joint(f"{p}j{k}", names[k - 1], body_name, (offset, 0.0, 0.0),
+                                "elastic", axis=(0.0, 1.0, 0.0), stiffness=stiffness,
+                                damping=float(damping[k - 1])))
+    tip = f"{p}tip"
+    bodies.append(_payload(link, tip))
+    joints.append(Joint(f"{p}tip_fixed", names[-1], tip, (float(piece_len[-1]), 0.0, 0.0),
+                        "fixed"))
+    return Chain(name=name, bodies=tuple(bodies), joints=tuple(joints), tip_frame=tip,
+                 links=(link,))
+
+
+def _piece(link: FlexibleLink, name: str, length: float) -> Body:
+    beam = link.beam
+    mass = beam.mass_per_length * length
+    if length <= 0.0:
+        return Body(name)
+    ixx, iyy, izz = beam.section.piece_inertia(mass, length)
+    sec = beam.section
+    if sec.kind == "rectangular":
+        visual = Visual("box", (length, sec.extent_y, sec.extent_z), (length / 2, 0.0, 0.0))
+    else:
+        visual = Visual("cylinder", (sec.extent_y / 2, length), (length / 2, 0.0, 0.0),
+                        (0.0, math.pi / 2, 0.0))
+    return Body(name, mass, (length / 2, 0.0, 0.0), (ixx, iyy, izz, 0.0, 0.0, 0.0), (visual,),
+                length)
+
+
+def _payload(link: FlexibleLink, name: str) -> Body:
+    if link.tip_mass == 0.0 and link.tip_inertia is None:
+        return Body(name)
+    inertia = link.tip_inertia if link.tip_inertia is not None else (0.0,) * 6
+    # A sphere of the beam's density with the payload's mass, for the eye only.
+    radius = (3.0 * link.tip_mass / (4.0 * math.pi * link.beam.density)) ** (1.0 / 3.0)
+    radius = max(radius, 0.75 * min(link.beam.section.extent_y, link.beam.section.extent_z))
+    visual = Visual("sphere", (radius,), material="flexchain_payload", collision=False)
+    return Body(name, link.tip_mass, (0.0, 0.0, 0.0), inertia, (visual,))
+
+
+def _clamp_visual(link: FlexibleLink) -> Visual:
+    sec, length = link.beam.section, link.beam.length
+    depth = max(0.04 * length, 2.0 * sec.extent_z, 0.01)
+    size = (depth, 1.5 * sec.extent_y, max(6.0 * sec.extent_z, 0.5 * sec.extent_y, 0.02))
+    return Visual("box", size, (-depth / 2, 0.0, 0.0), material="flexchain_clamp",
+                  collision=False)
+
+
+def _joint_damping(link: FlexibleLink, piece_len: np.ndarray) -> np.ndarray:
+    n = link.segments
+    if link.joint_damping is not None:
+        return np.broadcast_to(np.asarray(link.joint_damping, dtype=float), (n,)).copy()
+    if link.damping_ratio:
+        omega1 = first_bending_frequency(link, piece_len)
+        return np.full(n, 2.0 * link.damping_ratio / omega1 * link.joint_stiffness)
+    return np.zeros(n)
+
+
+def planar_matrices(link: FlexibleLink) -> tuple[np.ndarray, np.ndarray]:
+    """Mass and stiffness matrices of the chain linearized about the straight configuration.
+
+    Parameters
+    ----------
+    link : FlexibleLink
+        The spec.
+
+    Returns
+    -------
+    (M, K) : tuple of numpy.ndarray
+        ``M`` (kg·m²) and diagonal ``K`` (N·m/rad), both N×N, for vertical bending. Exact for the
+        chain at q = 0 (axial motion is of second order), computed without Pinocchio:
+        M_ij = Σ_b [m_b (c_b − x_i)(c_b − x_j) + I_b] over the bodies b beyond both joints.
+    """
+    x = link.joint_positions()
+    starts = np.concatenate(([0.0], x))
+    ends = np.concatenate((x, [link.beam.length]))
+    return _planar_matrices(link, ends - starts)
+
+
+def _planar_matrices(link: FlexibleLink, piece_len: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    beam, n = link.beam, link.segments
+    x = link.joint_positions()
+    # Bodies beyond joint i: pieces 1..N (piece k starts at x[k-1]) and the payload at L.
+    masses = beam.mass_per_length * piece_len[1:]
+    com = x + piece_len[1:] / 2
+    iyy = np.array([beam.section.piece_inertia(m, ell)[1] for m, ell in zip(masses, piece_len[1:])])
+    masses = np.append(masses, link.tip_mass)
+    com = np.append(com, beam.length)
+    iyy = np.append(iyy, link.tip_inertia[1] if link.tip_inertia else 0.0)
+    owner = np.append(np.arange(n), n - 1)        # piece k is carried by joint k (and all before)
+    mass_matrix = np.zeros((n, n))
+    for m, c, inertia, k in zip(masses, com, iyy, owner):
+        arm = c - x[: k + 1]
+        mass_matrix[: k + 1, : k + 1] += m * np.outer(arm, arm) + inertia
+    return mass_matrix, np.diag(np.full(n, link.joint_stiffness))
+
+
+def first_bending_frequency(link: FlexibleLink, piece_len: np.ndarray | None = None) -> float:
+    """First bending angular frequency ω₁ of the chain about the straight configuration, rad/s."""
+    if piece_len is None:
+        mass_matrix, stiffness = planar_matrices(link)
+    else:
+        mass_matrix, stiffness = _planar_matrices(link, piece_len)
+    w2 = scipy.linalg.eigh(stiffness, mass_matrix, eigvals_only=True, subset_by_index=[0, 0])
+    return float(math.sqrt(w2[0]))

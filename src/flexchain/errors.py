@@ -1,0 +1,102 @@
+"""The flexchain exception hierarchy.
+
+Every error flexchain raises on purpose derives from :class:`FlexchainError`, and also from the
+built-in class a caller would expect (``ValueError`` for bad input, ``RuntimeError`` for a
+computation that failed), so ``except ValueError`` keeps working for code that does not know
+flexchain.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+__all__ = [
+    "FlexchainError",
+    "SpecError",
+    "URDFError",
+    "ModelTooLargeError",
+    "InputShapeError",
+    "StaticSolveError",
+]
+
+
+class FlexchainError(Exception):
+    """Base class of every error raised by flexchain."""
+
+
+class SpecError(FlexchainError, ValueError):
+    """A beam, section, link or payload parameter is invalid.
+
+    The message names the field, the value given and the valid range.
+    """
+
+    def __init__(self, field: str, value: Any, valid: str) -> None:
+        self.field = field
+        self.value = value
+        self.valid = valid
+        super().__init__(f"{field} = {value!r} is invalid: expected {valid}")
+
+
+class URDFError(FlexchainError, ValueError):
+    """A URDF could not be read as a flexchain model (malformed, hostile or without springs)."""
+
+
+class ModelTooLargeError(FlexchainError, ValueError):
+    """Building the Pinocchio model would need more memory than the machine has available."""
+
+    def __init__(self, nv: int, required_bytes: int, available_bytes: int) -> None:
+        self.nv = nv
+        self.required_bytes = required_bytes
+        self.available_bytes = available_bytes
+        super().__init__(
+            f"a model with nv = {nv} degrees of freedom needs about "
+            f"{required_bytes / 2**30:.2f} GiB for Pinocchio's Data (it grows as nv^3, "
+            f"upstream issue stack-of-tasks/pinocchio#2949), but only "
+            f"{available_bytes / 2**30:.2f} GiB is available: use fewer segments "
+            f"(nv <= {_max_nv(available_bytes)}) or pass max_memory= to override"
+        )
+
+
+def _max_nv(available_bytes: int) -> int:
+    from .memory import max_dofs  # local import: memory imports this module
+
+    return max_dofs(available_bytes)
+
+
+class InputShapeError(FlexchainError, ValueError):
+    """An array argument (q, v, a, tau, wrench) has the wrong shape or is not finite."""
+
+
+class StaticSolveError(FlexchainError, RuntimeError):
+    """The static equilibrium solver did not converge.
+
+    Attributes
+    ----------
+    q : numpy.ndarray
+        The last iterate, rad.
+    residual_norm : float
+        Max-norm of the equilibrium residual at ``q``, N·m.
+    iterations : int
+        Newton iterations spent, load steps included.
+    load_fraction : float
+        Fraction of the requested load at which the last converged equilibrium was found.
+    """
+
+    def __init__(
+        self,
+        message: str,
+        q: np.ndarray,
+        residual_norm: float,
+        iterations: int,
+        load_fraction: float,
+    ) -> None:
+        self.q = np.array(q, dtype=float)
+        self.residual_norm = float(residual_norm)
+        self.iterations = int(iterations)
+        self.load_fraction = float(load_fraction)
+        super().__init__(
+            f"{message} (after {iterations} Newton iterations, residual {residual_norm:.3e} N·m, "
+            f"last converged load fraction {load_fraction:.4g}); the last iterate is in .q"
+        )

@@ -1,0 +1,158 @@
+"""A flexible link: a beam discretized into rigid segments, with payload and damping (SI units)."""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+from typing import Any, Literal
+
+import numpy as np
+
+from ._checks import non_negative, positive_int
+from .beam import Beam
+from .errors import SpecError
+
+__all__ = ["FlexibleLink", "LAYOUTS", "Layout"]
+
+Layout = Literal["hencky", "uniform"]
+#: The supported joint layouts (see DESIGN.md §3).
+LAYOUTS: tuple[str, ...] = ("hencky", "uniform")
+
+_NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_.-]*$")
+
+
+@dataclass(frozen=True)
+class FlexibleLink:
+    """A beam clamped at its root, discretized into rigid segments joined by elastic joints.
+
+    Parameters
+    ----------
+    beam : Beam
+        The beam (length m, section, E Pa, ρ kg/m³).
+    segments : int
+        Number N of elastic joints (and of full-length rigid segments), >= 1.
+    layout : {"hencky", "uniform"}
+        ``"hencky"`` (default): joints at x_i = (i − ½)·L/N, half-length pieces at the clamp and
+        the tip; tip-load error −1/(4N²). ``"uniform"`` (the seed paper's): a joint at the start
+        of each of N equal segments, the first at the clamp; tip-load ratio (N+1)(2N+1)/(2N²).
+    tip_mass : float
+        Point payload at the free end, kg.
+    tip_inertia : sequence of float, optional
+        Payload inertia about its centre, kg·m²: three principal values (Ixx, Iyy, Izz), or six
+        (Ixx, Iyy, Izz, Ixy, Ixz, Iyz), or a 3×3 matrix. Must be symmetric positive semi-definite.
+    damping_ratio : float, optional
+        Modal damping ratio ζ of the first bending mode, dimensionless, in [0, 10). Turned into
+        stiffness-proportional joint damping d_i = β·k_i with β = 2ζ/ω₁.
+    joint_damping : float or sequence of float, optional
+        Viscous damping of every elastic joint (one value) or of each joint (N values), N·m·s/rad.
+        Exclusive with ``damping_ratio``.
+    name_prefix : str
+        Prefix of every link and joint name in the URDF (``"forearm_"`` gives ``forearm_j3``).
+    """
+
+    beam: Beam
+    segments: int = 10
+    layout: Layout = "hencky"
+    tip_mass: float = 0.0
+    tip_inertia: tuple[float, float, float, float, float, float] | None = None
+    damping_ratio: float | None = None
+    joint_damping: float | tuple[float, ...] | None = None
+    name_prefix: str = ""
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.beam, Beam):
+            raise SpecError("beam", self.beam, "a flexchain.Beam")
+        object.__setattr__(self, "segments", positive_int("segments", self.segments))
+        if self.layout not in LAYOUTS:
+            raise SpecError("layout", self.layout, "one of " + ", ".join(map(repr, LAYOUTS)))
+        object.__setattr__(self, "tip_mass", non_negative("tip_mass", self.tip_mass))
+        if self.tip_inertia is not None:
+            object.__setattr__(self, "tip_inertia", _inertia6("tip_inertia", self.tip_inertia))
+        if self.damping_ratio is not None and self.joint_damping is not None:
+            raise SpecError("joint_damping", self.joint_damping,
+                            "None when damping_ratio is given (give one of the two)")
+        if self.damping_ratio is not None:
+            zeta = non_negative("damping_ratio", self.damping_ratio)
+            if zeta >= 10.0:
+                raise SpecError("damping_ratio", self.damping_ratio, "a number in [0, 10)")
+            object.__setattr__(self, "damping_ratio", zeta)
+        if self.joint_damping is not None:
+            object.__setattr__(self, "joint_damping", self._check_joint_damping())
+        if not isinstance(self.name_prefix, str) or (
+                self.name_prefix and not _NAME.match(self.name_prefix)):
+            raise SpecError("name_prefix", self.name_prefix,
+                            "'' or a name of letters, digits, '_', '-', '.' not starting with a digit")
+
+    def _check_joint_damping(self) -> float | tuple[float, ...]:
+        value = self.joint_damping
+        if isinstance(value, (int, float)) and not isinstance(value, bool):
+            return non_negative("joint_damping", value)
+        try:
+            values = tuple(value)  # type: ignore[arg-type]
+        except TypeError:
+            raise SpecError("joint_damping", value,
+                            "a number >= 0 or a sequence of `segments` numbers >= 0") from None
+        if len(values) != self.segments:
+            raise SpecError("joint_damping", value,
+                            f"a sequence of segments = {self.segments} numbers >= 0 "
+                            f"(got {len(values)})")
+        return tuple(non_negative(f"joint_damping[{i}]", d) for i, d in enumerate(values))
+
+    # -- derived ---------------------------------------------------------------------------------
+    @property
+    def spacing(self) -> float:
+        """Distance l = L/N between neighbouring joints, m."""
+        return self.beam.length / self.segments
+
+    @property
+    def joint_stiffness(self) -> float:
+        """Bending stiffness k = E·I_y/l of every elastic joint, N·m/rad."""
+        return self.beam.EI / self.spacing
+
+    @property
+    def total_mass(self) -> float:
+        """Beam mass plus payload, kg."""
+        return self.beam.mass + self.tip_mass
+
+    def joint_positions(self) -> np.ndarray:
+        """Positions x_i of the elastic joints along the undeformed beam, m (shape (N,))."""
+        n, l = self.segments, self.spacing
+        i = np.arange(n, dtype=float)
+        return (i + 0.5) * l if self.layout == "hencky" else i * l
+
+    def metadata(self) -> dict[str, Any]:
+        """The defining parameters as stored in the URDF's flexchain element (SI units)."""
+        return {
+            "name_prefix": self.name_prefix,
+            "segments": self.segments,
+            "layout": self.layout,
+            "tip_mass": self.tip_mass,
+            "tip_inertia": self.tip_inertia,
+            "damping_ratio": self.damping_ratio,
+            "joint_damping": self.joint_damping,
+            "beam": self.beam.parameters(),
+        }
+
+
+def _inertia6(field: str, value: Any) -> tuple[float, float, float, float, float, float]:
+    valid = ("3 principal values, 6 values (Ixx, Iyy, Izz, Ixy, Ixz, Iyz) or a 3x3 matrix, "
+             "symmetric positive semi-definite, kg·m²")
+    try:
+        a = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise SpecError(field, value, valid) from None
+    if a.shape == (3,):
+        m = np.diag(a)
+    elif a.shape == (6,):
+        m = np.array([[a[0], a[3], a[4]], [a[3], a[1], a[5]], [a[4], a[5], a[2]]])
+    elif a.shape == (3, 3):
+        m = a
+    else:
+        raise SpecError(field, value, valid)
+    if not np.isfinite(m).all() or not np.allclose(m, m.T, rtol=0, atol=1e-15 + 1e-12 * abs(m).max()):
+        raise SpecError(field, value, valid)
+    scale = max(abs(m).max(), 1e-300)
+    if np.linalg.eigvalsh(m).min() < -1e-12 * scale:
+        raise SpecError(field, value, valid)
+    out = (m[0, 0], m[1, 1], m[2, 2], m[0, 1], m[0, 2], m[1, 2])
+    return tuple(float(x) for x in out)  # type: ignore[return-value]

@@ -1,0 +1,379 @@
+"""FlexModel: a Pinocchio model of a flexchain URDF plus the springs and dampers Pinocchio lacks.
+
+Pinocchio's ``Model`` has no joint stiffness and its ``aba`` ignores ``model.damping``, so the
+spring and damper torques ``K (q − q_ref) + D v`` are added here, in one place
+(:meth:`FlexModel.passive_torque`), and every dynamics call goes through it.
+"""
+
+from __future__ import annotations
+
+import os
+from typing import TYPE_CHECKING, Any, Sequence
+
+import numpy as np
+import pinocchio as pin
+
+from . import dynamics, kinematics, statics
+from ._checks import vector
+from .errors import InputShapeError, URDFError
+from .link import FlexibleLink
+from .memory import check_fits
+from .urdf_read import UrdfInfo, read_urdf
+
+if TYPE_CHECKING:  # pragma: no cover
+    from .statics import StaticResult
+
+__all__ = ["FlexModel", "load", "build", "STANDARD_GRAVITY"]
+
+#: Standard gravity, m/s², along −z of the world frame.
+STANDARD_GRAVITY = 9.80665
+
+
+def load(source: str | os.PathLike[str], *, tip_frame: str | None = None,
+         max_memory: int | None = None) -> "FlexModel":
+    """Load a flexchain URDF (a path, or the XML text itself) as a :class:`FlexModel`.
+
+    Parameters
+    ----------
+    source : str or os.PathLike
+        Path to a URDF file, or a string holding the XML.
+    tip_frame : str, optional
+        Frame that tip loads act on; default: the one recorded in the flexchain metadata, else
+        the only leaf link.
+    max_memory : int, optional
+        Memory budget for Pinocchio's ``Data`` in bytes (default: 90 % of what is available).
+
+    Returns
+    -------
+    FlexModel
+
+    Raises
+    ------
+    URDFError
+        Malformed or hostile XML, no springs, unsupported joints, unknown tip frame.
+    ModelTooLargeError
+        ``Data`` would not fit in memory (it grows as nv³); raised before anything is allocated.
+    """
+    return FlexModel(read_urdf(source), tip_frame=tip_frame, max_memory=max_memory)
+
+
+def build(link: FlexibleLink, *, max_memory: int | None = None) -> "FlexModel":
+    """Generate the URDF of ``link`` in memory and load it (same as ``load(urdf_string(link))``).
+
+    Parameters
+    ----------
+    link : FlexibleLink
+        The spec (SI units).
+    max_memory : int, optional
+        Memory budget for Pinocchio's ``Data``, bytes.
+    """
+    from .urdf_write import urdf_string
+
+    check_fits(link.segments, max_memory)  # before rendering a URDF that could not be loaded
+    return load(urdf_string(link), max_memory=max_memory)
+
+
+class FlexModel:
+    """A flexible chain: Pinocchio model and data, spring stiffness, damping and metadata.
+
+    Build one with :func:`load` or :func:`build`. All quantities are SI: positions m, angles rad,
+    forces N, moments N·m, stiffness N·m/rad, damping N·m·s/rad. The world frame has x along the
+    undeformed beam, z up and gravity (0, 0, −9.80665) m/s².
+
+    Attributes
+    ----------
+    model, data : pinocchio.Model, pinocchio.Data
+        The rigid-body model (it knows nothing of the springs) and its workspace.
+    info : UrdfInfo
+        What was read from the URDF besides Pinocchio's model.
+    """
+
+    def __init__(self, info: UrdfInfo, *, tip_frame: str | None = None,
+                 max_memory: int | None = None) -> None:
+        self.info = info
+        self.memory_estimate = check_fits(len(info.movable_joints), max_memory)
+        try:
+            model = pin.buildModelFromXML(info.text)
+        except (RuntimeError, ValueError) as exc:
+            raise URDFError(f"Pinocchio could not build a model from the URDF: {exc}") from None
+        if model.nq != model.nv:  # pragma: no cover - urdf_read refuses such joints first
+            raise URDFError("flexchain models need nq == nv (no continuous or floating joints)")
+        self.model: pin.Model = model
+        self._shape = (model.nv,)
+        self.data: pin.Data = model.createData()
+
+        nv = model.nv
+        stiffness, damping, q_ref = np.zeros(nv), np.zeros(nv), np.zeros(nv)
+        elastic = np.zeros(nv, dtype=bool)
+        for jid in range(1, model.njoints):
+            name = model.names[jid]
+            idx = model.idx_vs[jid]
+            damping[idx] = info.damping.get(name, 0.0)
+            if name in info.stiffness:
+                stiffness[idx] = info.stiffness[name]
+                q_ref[idx] = info.reference[name]
+                elastic[idx] = True
+        self._stiffness = _frozen(stiffness)
+        self._damping = _frozen(damping)
+        self._q_ref = _frozen(q_ref)
+        self._elastic = _frozen(elastic)
+        self._has_reference = bool(np.any(q_ref != 0.0))
+        self._has_damping = bool(np.any(damping != 0.0))
+        self._neg_stiffness = _frozen(-stiffness)
+
+        tip = tip_frame or info.tip_frame
+        if tip is None:
+            if len(info.leaf_links) != 1:
+                raise URDFError(f"cannot tell the tip frame: the URDF has no flexchain metadata "
+                                f"and leaf links {list(info.leaf_links)}; pass tip_frame=")
+            tip = info.leaf_links[0]
+        if not model.existFrame(tip):
+            raise URDFError(f"tip_frame = {tip!r} is not a frame of the model")
+        self.tip_frame: str = tip
+        self.tip_frame_id: int = model.getFrameId(tip)
+        self._tip_joint: int = model.frames[self.tip_frame_id].parentJoint
+        self._tip_in_joint: pin.SE3 = model.frames[self.tip_frame_id].placement
+        self._tip_skew = pin.skew(self._tip_in_joint.translation)
+        self._body_frames = tuple(
+            f.name for f in model.frames
+            if f.type == pin.FrameType.BODY and f.name != info_root(model)
+        )
+        self._fext = pin.StdVec_Force()
+        self._fext.extend([pin.Force.Zero() for _ in range(model.njoints)])
+        self._ancestor_mask = statics._ancestors(self)
+        model.gravity.linear = np.array([0.0, 0.0, -STANDARD_GRAVITY])
+        self._gravity = model.gravity.linear.copy()
+        self._gravity_on = True
+
+    # -- description ----------------------------------------------------------------------------
+    @property
+    def nq(self) -> int:
+        """Configuration size (one angle per joint), rad."""
+        return int(self.model.nq)
+
+    @property
+    def nv(self) -> int:
+        """Velocity size."""
+        return int(self.model.nv)
+
+    @property
+    def stiffness(self) -> np.ndarray:
+        """Joint spring stiffness K (diagonal), N·m/rad; 0 on actuated joints. Read-only."""
+        return self._stiffness
+
+    @property
+    def damping(self) -> np.ndarray:
+        """Joint viscous damping D (diagonal), N·m·s/rad. Read-only."""
+        return self._damping
+
+    @property
+    def q_ref(self) -> np.ndarray:
+        """Spring reference configuration (the unloaded shape), rad. Read-only."""
+        return self._q_ref
+
+    @property
+    def elastic(self) -> np.ndarray:
+        """Boolean mask of the joints that carry a spring (passive); the others are actuated."""
+        return self._elastic
+
+    @property
+    def joint_names(self) -> tuple[str, ...]:
+        """Names of the movable joints, in the order of q."""
+        return tuple(self.model.names[j] for j in range(1, self.model.njoints))
+
+    @property
+    def frame_names(self) -> tuple[str, ...]:
+        """Names of the body frames (clamp, segments, tip) that :meth:`forward_kinematics` gives."""
+        return self._body_frames
+
+    @property
+    def links(self) -> tuple[FlexibleLink, ...]:
+        """The flexible-link specs recorded in the URDF (empty for a hand-written URDF)."""
+        return self.info.links
+
+    @property
+    def link(self) -> FlexibleLink:
+        """The single flexible-link spec of this model."""
+        if len(self.info.links) != 1:
+            raise URDFError(f"the model records {len(self.info.links)} flexible links, not one")
+        return self.info.links[0]
+
+    @property
+    def total_mass(self) -> float:
+        """Mass of every body, the clamped root piece included, kg."""
+        return float(sum(self.info.masses.values()))
+
+    @property
+    def gravity(self) -> np.ndarray:
+        """Gravity acceleration used when ``gravity=True``, m/s² (world frame)."""
+        return self._gravity.copy()
+
+    def neutral(self) -> np.ndarray:
+        """The spring reference configuration (straight beam for a generated URDF), rad."""
+        return self._q_ref.copy()
+
+    def __repr__(self) -> str:
+        return (f"FlexModel(nv={self.nv}, elastic={int(self._elastic.sum())}, "
+                f"tip_frame={self.tip_frame!r}, mass={self.total_mass:.6g} kg)")
+
+    # -- helpers shared by the algorithm modules -------------------------------------------------
+    def _q(self, q: Any, name: str = "q") -> np.ndarray:
+        a = np.asarray(q, dtype=np.float64)
+        if a.shape != self._shape:
+            raise InputShapeError(f"{name} has shape {a.shape}, expected {self._shape} (rad)")
+        return a
+
+    def _v(self, v: Any, name: str = "v", unit: str = "rad/s") -> np.ndarray:
+        a = np.asarray(v, dtype=np.float64)
+        if a.shape != self._shape:
+            raise InputShapeError(f"{name} has shape {a.shape}, expected {self._shape} ({unit})")
+        return a
+
+    def _use_gravity(self, on: bool) -> None:
+        if on is not self._gravity_on:
+            self.model.gravity.linear = self._gravity if on else np.zeros(3)
+            self._gravity_on = bool(on)
+
+    def _wrench(self, tip_wrench: Any) -> np.ndarray:
+        return vector("tip_wrench", tip_wrench, 6, "N, N·m: fx fy fz mx my mz")
+
+    def _tip_fext(self, q: np.ndarray, wrench: np.ndarray, follower: bool,
+                  kinematics_done: bool = False) -> pin.StdVec_Force:
+        """External forces for Pinocchio: the tip wrench in the local frame of the tip's joint.
+
+        A dead load (``follower=False``) is fixed in the world: (force, moment) in world axes,
+        acting at the tip point. A follower load is fixed in the tip frame: its components are in
+        the tip frame's axes (which are the world's in the straight configuration).
+        """
+        fext = self._fext
+        if follower:
+            fext[self._tip_joint] = self._tip_in_joint.act(pin.Force(wrench[:3], wrench[3:]))
+        else:
+            if not kinematics_done:
+                pin.forwardKinematics(self.model, self.data, q)
+            rot_t = self.data.oMi[self._tip_joint].rotation.T
+            force = rot_t @ wrench[:3]                     # world force in joint axes
+            # moment about the joint origin: Rᵀ m + t × (Rᵀ f), t = tip point in the joint frame
+            fext[self._tip_joint] = pin.Force(force, rot_t @ wrench[3:] + self._tip_skew @ force)
+        return fext
+
+    # -- springs and dampers -------------------------------------------------------------------
+    def passive_torque(self, q: Any, v: Any | None = None) -> np.ndarray:
+        """Spring and damper torques K (q − q_ref) + D v, N·m (what Pinocchio does not know).
+
+        Parameters
+        ----------
+        q : array_like, shape (nq,)
+            Joint angles, rad.
+        v : array_like, shape (nv,), optional
+            Joint velocities, rad/s (omitted: springs only).
+        """
+        q = self._q(q)
+        return dynamics.passive_torque(self, q, np.zeros(self.nv) if v is None else self._v(v))
+
+    def elastic_energy(self, q: Any) -> float:
+        """Energy stored in the springs ½ (q − q_ref)ᵀ K (q − q_ref), J."""
+        dq = self._q(q) - self._q_ref
+        return 0.5 * float(dq @ (self._stiffness * dq))
+
+    # -- kinematics ------------------------------------------------------------------------------
+    def forward_kinematics(self, q: Any) -> dict[str, np.ndarray]:
+        """World placement of every body frame (clamp, segments, tip) as 4×4 matrices (m).
+
+        Parameters
+        ----------
+        q : array_like, shape (nq,)
+            Joint angles, rad.
+
+        Returns
+        -------
+        dict
+            ``{frame name: 4×4 homogeneous transform}``, in :attr:`frame_names` order.
+        """
+        return kinematics.forward_kinematics(self, q)
+
+    def tip_pose(self, q: Any) -> pin.SE3:
+        """World placement of the tip frame (rotation, translation in m)."""
+        return kinematics.tip_pose(self, q)
+
+    def tip_position(self, q: Any) -> np.ndarray:
+        """World position of the tip, m."""
+        return self.tip_pose(q).translation.copy()
+
+    def centerline(self, q: Any) -> np.ndarray:
+        """The deformed centreline: clamp origin, every joint, then the tip; shape (n, 3), m."""
+        return kinematics.centerline(self, q)
+
+    # -- dynamics -------------------------------------------------------------------------------
+    def inverse_dynamics(self, q: Any, v: Any, a: Any, tip_wrench: Any | None = None,
+                         gravity: bool = True, follower: bool = False) -> np.ndarray:
+        """Joint torques for a motion: RNEA plus spring and damper torques, N·m.
+
+        τ = M(q) a + C(q, v) v + g(q) + K (q − q_ref) + D v − Jᵀ(q) w. On a passive joint this is
+        the torque that would have to be applied to produce ``a`` (zero when the motion is free).
+
+        Parameters
+        ----------
+        q, v, a : array_like, shape (nv,)
+            Angles (rad), velocities (rad/s) and accelerations (rad/s²).
+        tip_wrench : array_like, shape (6,), optional
+            (fx, fy, fz, mx, my, mz) at the tip point, N and N·m; world axes (dead load) unless
+            ``follower``.
+        gravity : bool
+            Include gravity (0, 0, −9.80665) m/s².
+        follower : bool
+            The wrench is fixed in the tip frame and turns with it.
+        """
+        return dynamics.inverse_dynamics(self, q, v, a, tip_wrench, gravity, follower)
+
+    def forward_dynamics(self, q: Any, v: Any, tau: Any | None = None,
+                         tip_wrench: Any | None = None, gravity: bool = True,
+                         follower: bool = False) -> np.ndarray:
+        """Joint accelerations (rad/s²) from ABA with the springs and dampers included.
+
+        Solves M(q) a = τ − C(q, v) v − g(q) − K (q − q_ref) − D v + Jᵀ(q) w.
+
+        Parameters
+        ----------
+        q, v : array_like, shape (nv,)
+            Angles (rad) and velocities (rad/s).
+        tau : array_like, shape (nv,), optional
+            Applied joint torques, N·m (default zero).
+        tip_wrench, gravity, follower
+            As for :meth:`inverse_dynamics`.
+        """
+        return dynamics.forward_dynamics(self, q, v, tau, tip_wrench, gravity, follower)
+
+    # -- statics --------------------------------------------------------------------------------
+    def static_equilibrium(self, tip_force: Sequence[float] = (0.0, 0.0, 0.0),
+                           tip_moment: Sequence[float] = (0.0, 0.0, 0.0), gravity: bool = True,
+                           follower: bool = False, **options: Any) -> "StaticResult":
+        """Static equilibrium under a tip load and/or gravity (see :func:`flexchain.statics.solve`).
+
+        Parameters
+        ----------
+        tip_force : sequence of 3 float
+            Force at the tip point, N (world axes; tip axes if ``follower``).
+        tip_moment : sequence of 3 float
+            Moment at the tip, N·m (world axes; tip axes if ``follower``).
+        gravity : bool
+            Include self-weight and payload weight.
+        follower : bool
+            The load turns with the tip (default: a dead load, fixed in the world).
+        **options
+            ``q0``, ``rtol``, ``atol``, ``max_iterations``, ``tau`` (applied joint torques, N·m).
+        """
+        return statics.solve(self, tip_force, tip_moment, gravity=gravity, follower=follower, **options)
+
+
+def info_root(model: pin.Model) -> str:
+    """Name of the URDF root link in a Pinocchio model (the first body frame)."""
+    for f in model.frames:
+        if f.type == pin.FrameType.BODY:
+            return str(f.name)
+    return ""  # pragma: no cover
+
+
+def _frozen(a: np.ndarray) -> np.ndarray:
+    a.setflags(write=False)
+    return a

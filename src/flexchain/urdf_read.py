@@ -1,0 +1,224 @@
+"""Reading a flexchain URDF back: springs, damping, masses and metadata, with a hardened parser.
+
+The parser refuses DTDs and entity declarations outright (so neither "billion laughs" entity
+expansion nor external entities pointing at local files can do anything), never touches the
+network and never loads external files.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from lxml import etree
+
+from .beam import Beam
+from .errors import SpecError, URDFError
+from .link import FlexibleLink
+
+__all__ = ["UrdfInfo", "read_urdf", "urdf_text"]
+
+_MOVABLE = {"revolute", "prismatic"}
+_UNSUPPORTED = {"continuous", "floating", "planar"}
+_DTD = re.compile(rb"<!\s*(DOCTYPE|ENTITY)", re.IGNORECASE)
+
+
+class URDFNotFoundError(URDFError, FileNotFoundError):
+    """The URDF file given to :func:`flexchain.load` does not exist."""
+
+
+@dataclass(frozen=True)
+class UrdfInfo:
+    """What flexchain reads from a URDF besides what Pinocchio parses (SI units).
+
+    Attributes
+    ----------
+    text : str
+        The URDF text.
+    movable_joints : tuple of str
+        Names of revolute/prismatic joints, in document order.
+    stiffness, reference : dict
+        Spring stiffness (N·m/rad) and reference angle (rad) of every elastic joint.
+    damping : dict
+        ``<dynamics damping>`` of every movable joint, N·m·s/rad (0 when absent).
+    masses : dict
+        Mass of every link that has an ``<inertial>``, kg.
+    tip_frame : str or None
+        The tip frame recorded in the metadata.
+    links : tuple of FlexibleLink
+        The specs recorded in the metadata (empty for a hand-written URDF).
+    version : str or None
+        flexchain version that wrote the file.
+    """
+
+    text: str
+    movable_joints: tuple[str, ...]
+    stiffness: dict[str, float]
+    reference: dict[str, float]
+    damping: dict[str, float]
+    masses: dict[str, float]
+    tip_frame: str | None
+    links: tuple[FlexibleLink, ...] = field(default=())
+    version: str | None = None
+    leaf_links: tuple[str, ...] = field(default=())
+
+
+def urdf_text(source: str | os.PathLike[str]) -> str:
+    """Return URDF text from a path or from a string that already holds XML."""
+    if isinstance(source, str) and source.lstrip().startswith("<"):
+        return source
+    path = Path(source)
+    if not path.is_file():
+        raise URDFNotFoundError(f"URDF file not found: {str(path)!r}")
+    data = path.read_bytes()
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise URDFError(f"{str(path)!r} is not UTF-8 text: {exc}") from None
+
+
+def _parse(text: str) -> etree._Element:
+    raw = text.encode("utf-8")
+    if _DTD.search(raw):
+        raise URDFError("the URDF contains a DTD or an entity declaration (<!DOCTYPE / <!ENTITY); "
+                        "flexchain refuses them, as they can expand without bound or read local "
+                        "files")
+    parser = etree.XMLParser(resolve_entities=False, no_network=True, load_dtd=False,
+                             dtd_validation=False, huge_tree=False, remove_comments=True)
+    try:
+        root = etree.fromstring(raw, parser)
+    except etree.XMLSyntaxError as exc:
+        raise URDFError(f"malformed URDF XML: {exc}") from None
+    if root.tag != "robot":
+        raise URDFError(f"not a URDF: the root element is <{root.tag}>, expected <robot>")
+    return root
+
+
+def _float(value: str | None, what: str, default: float | None = None) -> float:
+    if value is None:
+        if default is None:
+            raise URDFError(f"{what} is missing")
+        return default
+    try:
+        x = float(value)
+    except ValueError:
+        raise URDFError(f"{what} = {value!r} is not a number") from None
+    if not math.isfinite(x):
+        raise URDFError(f"{what} = {value!r} is not finite")
+    return x
+
+
+def read_urdf(source: str | os.PathLike[str]) -> UrdfInfo:
+    """Read springs, damping, masses and flexchain metadata from a URDF.
+
+    Parameters
+    ----------
+    source : str or os.PathLike
+        A path, or a string holding the XML.
+
+    Returns
+    -------
+    UrdfInfo
+
+    Raises
+    ------
+    URDFError
+        Malformed or hostile XML, unsupported joint types, a spring on a joint that does not
+        exist or is not movable, a negative stiffness, or no springs at all.
+    """
+    text = urdf_text(source)
+    root = _parse(text)
+
+    movable: list[str] = []
+    damping: dict[str, float] = {}
+    children: set[str] = set()
+    parents: set[str] = set()
+    for joint in root.findall("joint"):
+        name, jtype = joint.get("name"), joint.get("type")
+        child, parent = joint.find("child"), joint.find("parent")
+        if child is not None:
+            children.add(child.get("link", ""))
+        if parent is not None:
+            parents.add(parent.get("link", ""))
+        if jtype in _UNSUPPORTED:
+            raise URDFError(f"joint {name!r} has type {jtype!r}; flexchain models support "
+                            "revolute, prismatic and fixed joints")
+        if jtype in _MOVABLE:
+            movable.append(str(name))
+            dyn = joint.find("dynamics")
+            damping[str(name)] = _float(None if dyn is None else dyn.get("damping"),
+                                        f"joint {name!r} damping", 0.0)
+            if damping[str(name)] < 0:
+                raise URDFError(f"joint {name!r} damping = {damping[str(name)]} is negative")
+
+    stiffness: dict[str, float] = {}
+    reference: dict[str, float] = {}
+    for gz in root.findall("gazebo"):
+        ref = gz.get("reference")
+        k_el = gz.find("springStiffness")
+        if ref is None or k_el is None:
+            continue
+        if ref not in damping:
+            raise URDFError(f"<gazebo reference={ref!r}> gives a spring to a joint that is not a "
+                            "revolute or prismatic joint of this URDF")
+        k = _float(k_el.text, f"springStiffness of joint {ref!r}")
+        if k < 0:
+            raise URDFError(f"springStiffness of joint {ref!r} = {k} is negative; expected >= 0")
+        ref_el = gz.find("springReference")
+        stiffness[ref] = k
+        reference[ref] = _float(None if ref_el is None else ref_el.text,
+                                f"springReference of joint {ref!r}", 0.0)
+    if not stiffness:
+        raise URDFError("the URDF has no flexchain springs: no joint has a "
+                        "<gazebo reference=\"JOINT\"><springStiffness> element (is this a "
+                        "flexchain URDF?)")
+
+    masses: dict[str, float] = {}
+    links = root.findall("link")
+    for link in links:
+        mass_el = link.find("inertial/mass")
+        if mass_el is not None:
+            masses[str(link.get("name"))] = _float(mass_el.get("value"),
+                                                   f"mass of link {link.get('name')!r}")
+    leaves = tuple(str(lk.get("name")) for lk in links
+                   if lk.get("name") in children and lk.get("name") not in parents)
+
+    meta = root.find("flexchain")
+    tip_frame = None if meta is None else meta.get("tip_frame")
+    specs = () if meta is None else tuple(_link_spec(el) for el in meta.findall("flexible_link"))
+    return UrdfInfo(text=text, movable_joints=tuple(movable), stiffness=stiffness,
+                    reference=reference, damping=damping, masses=masses, tip_frame=tip_frame,
+                    links=specs, version=None if meta is None else meta.get("version"),
+                    leaf_links=leaves)
+
+
+def _link_spec(el: etree._Element) -> FlexibleLink:
+    beam_el = el.find("beam")
+    if beam_el is None:
+        raise URDFError("<flexible_link> metadata without a <beam> element")
+    params: dict[str, Any] = dict(beam_el.attrib)
+    try:
+        beam = Beam.from_parameters(params)
+        opt = el.attrib
+        joint_damping: Any = None
+        if "joint_damping" in opt:
+            joint_damping = float(opt["joint_damping"])
+        elif "joint_damping_per_joint" in opt:
+            joint_damping = tuple(float(v) for v in opt["joint_damping_per_joint"].split())
+        return FlexibleLink(
+            beam,
+            segments=int(opt.get("segments", "0")),
+            layout=opt.get("layout", ""),  # type: ignore[arg-type]
+            tip_mass=float(opt.get("tip_mass", "0")),
+            tip_inertia=(tuple(float(v) for v in opt["tip_inertia"].split())  # type: ignore[arg-type]
+                         if "tip_inertia" in opt else None),
+            damping_ratio=float(opt["damping_ratio"]) if "damping_ratio" in opt else None,
+            joint_damping=joint_damping,
+            name_prefix=opt.get("name_prefix", ""),
+        )
+    except (SpecError, ValueError) as exc:
+        raise URDFError(f"invalid flexchain metadata: {exc}") from None

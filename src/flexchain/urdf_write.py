@@ -1,0 +1,110 @@
+"""URDF text from a chain, through the Jinja2 templates in ``urdf_templates/``.
+
+This is the only place flexchain writes URDF XML. Numbers are written with Python's ``repr``,
+the shortest decimal that reads back to the same float, so a load gives back exactly the
+stiffness, damping and masses that were written.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+import os
+from importlib import resources
+from pathlib import Path
+from typing import Any, Iterable
+
+import jinja2
+
+from ._atomic import write_text_atomic
+from ._version import __version__
+from .chain import Chain, discretize
+from .link import FlexibleLink
+
+__all__ = ["urdf_string", "write_urdf", "template_dir"]
+
+_TEMPLATE = "chain.urdf.j2"
+
+
+def template_dir() -> Path:
+    """Folder holding the URDF templates.
+
+    Installed wheels carry them as ``flexchain/urdf_templates``; a source checkout (an editable
+    install, or tests run from the tree) uses the top-level ``urdf_templates/``.
+    """
+    packaged = resources.files("flexchain") / "urdf_templates"
+    if packaged.is_dir():
+        return Path(str(packaged))
+    source_tree = Path(__file__).resolve().parents[2] / "urdf_templates"
+    if source_tree.is_dir():
+        return source_tree
+    raise FileNotFoundError(f"flexchain's URDF templates are missing (looked in {packaged} and "
+                            f"{source_tree}); reinstall flexchain")
+
+
+def _num(x: Any) -> str:
+    value = float(x)
+    if not math.isfinite(value):
+        raise ValueError(f"refusing to write a non-finite number ({value}) into a URDF")
+    return repr(value + 0.0)  # + 0.0 turns -0.0 into 0.0
+
+
+def _nums(values: Iterable[Any]) -> str:
+    if isinstance(values, (int, float)):
+        return _num(values)
+    return " ".join(_num(v) for v in values)
+
+
+@functools.lru_cache(maxsize=4)
+def _environment(folder: str) -> jinja2.Environment:
+    env = jinja2.Environment(
+        loader=jinja2.FileSystemLoader(folder),
+        autoescape=True,
+        undefined=jinja2.StrictUndefined,
+        trim_blocks=True,
+        lstrip_blocks=True,
+        keep_trailing_newline=True,
+    )
+    env.filters["num"] = _num
+    env.filters["nums"] = _nums
+    env.globals["pi"] = math.pi
+    return env
+
+
+def urdf_string(item: FlexibleLink | Chain, robot_name: str = "flexchain") -> str:
+    """URDF text of a flexible link (or of an already discretized chain).
+
+    Parameters
+    ----------
+    item : FlexibleLink or Chain
+        What to write. A link is discretized first (:func:`flexchain.chain.discretize`).
+    robot_name : str
+        The ``<robot name>`` of a link (a chain carries its own).
+
+    Returns
+    -------
+    str
+        A complete URDF: rigid pieces with mass (kg) and inertia (kg·m²), revolute joints with
+        spring stiffness (N·m/rad) in Gazebo extensions and damping (N·m·s/rad), and a
+        ``<flexchain>`` metadata element with the beam parameters (SI units).
+    """
+    chain = discretize(item, robot_name) if isinstance(item, FlexibleLink) else item
+    template = _environment(str(template_dir())).get_template(_TEMPLATE)
+    return template.render(chain=chain, version=__version__)
+
+
+def write_urdf(item: FlexibleLink | Chain, path: str | os.PathLike[str],
+               robot_name: str = "flexchain") -> Path:
+    """Write the URDF of ``item`` to ``path`` atomically and return the path.
+
+    Parameters
+    ----------
+    item : FlexibleLink or Chain
+        What to write (SI units throughout, see :func:`urdf_string`).
+    path : str or os.PathLike
+        Destination file; its folder must exist. Either the whole file is written or, on any
+        error, nothing (a previous file at ``path`` is left as it was).
+    robot_name : str
+        The ``<robot name>``.
+    """
+    return write_text_atomic(path, urdf_string(item, robot_name))
