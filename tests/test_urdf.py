@@ -57,11 +57,13 @@ def test_round_trip_is_exact(link: fc.FlexibleLink) -> None:
     chain = fc.discretize(link)
     model = fc.load(fc.urdf_string(link))
     assert model.link == link                      # every spec field, float for float
-    by_name = {j.name: j for j in chain.elastic_joints}
-    assert model.joint_names == tuple(by_name)     # one joint per elastic node, in order
+    by_name = {j.name: j for j in chain.joints if j.role != "fixed"}
+    assert model.joint_names == tuple(by_name)     # the hub, then one joint per elastic node
+    assert int(model.elastic.sum()) == link.segments
     for i, name in enumerate(model.joint_names):
         assert model.stiffness[i] == by_name[name].stiffness
         assert model.damping[i] == by_name[name].damping
+        assert model.elastic[i] == (by_name[name].role == "elastic")
         assert model.q_ref[i] == 0.0
     assert model.info.masses == {b.name: b.mass for b in chain.bodies if b.mass > 0 or any(b.inertia)}
     # Pinocchio read the same numbers (no rounding in either direction).

@@ -16,19 +16,26 @@ from . import analytic
 from ._version import __version__
 from .beam import DEFAULT_POISSON_RATIO, Beam
 from .chain import Body, Chain, Joint, Visual, discretize, first_bending_frequency, planar_matrices
+from .dynamics import EquationsOfMotion
 from .errors import (
+    FileFormatError,
     FlexchainError,
+    SimulationError,
     InputShapeError,
     ModelTooLargeError,
     SpecError,
     StaticSolveError,
     URDFError,
 )
-from .link import LAYOUTS, FlexibleLink
+from .link import LAYOUTS, PLANES, FlexibleLink, Hub
 from .memory import check_fits, data_bytes
 from .model import STANDARD_GRAVITY, FlexModel, build, load
 from .section import Circular, Rectangular, Tube
+from .linearize import LinearModel
+from .modes import Modes, UnstableConfigurationError
+from .simulate import INTEGRATORS
 from .statics import StaticResult
+from .trajectory import Trajectory
 from .urdf_read import UrdfInfo, read_urdf
 from .urdf_write import urdf_string, write_urdf
 
@@ -41,7 +48,9 @@ __all__ = [
     "Circular",
     "Tube",
     "FlexibleLink",
+    "Hub",
     "LAYOUTS",
+    "PLANES",
     "Body",
     "Joint",
     "Visual",
@@ -57,6 +66,11 @@ __all__ = [
     "build",
     "FlexModel",
     "StaticResult",
+    "EquationsOfMotion",
+    "Modes",
+    "Trajectory",
+    "INTEGRATORS",
+    "LinearModel",
     "STANDARD_GRAVITY",
     "data_bytes",
     "check_fits",
@@ -66,4 +80,7 @@ __all__ = [
     "ModelTooLargeError",
     "InputShapeError",
     "StaticSolveError",
+    "SimulationError",
+    "FileFormatError",
+    "UnstableConfigurationError",
 ]

@@ -211,3 +211,122 @@ def elastica(length: float, EI: float, tip_force: tuple[float, float] = (0.0, 0.
     return ElasticaSolution(s=s * length, x=u[2] * length, z=u[3] * length, angle=u[0],
                             tip=np.array([tip[2] * length, 0.0, tip[3] * length]),
                             tip_angle=float(tip[0]))
+
+
+# -- Euler-Bernoulli vibration -----------------------------------------------------------------------
+#: βₙL of the uniform clamped-free beam (first four roots of 1 + cos λ cosh λ = 0).
+CANTILEVER_BETA_L = (1.87510407, 4.69409113, 7.85475744, 10.99554073)
+
+
+def tip_mass_frequency_equation(lam: float, mass_ratio: float) -> float:
+    """The clamped-free beam with a tip point mass: zero at λ = βL of each mode.
+
+    1 + cos λ cosh λ + μ λ (cos λ sinh λ − sin λ cosh λ), with μ = m_tip/(ρ·A·L).
+    """
+    c, s, ch, sh = math.cos(lam), math.sin(lam), math.cosh(lam), math.sinh(lam)
+    return 1.0 + c * ch + mass_ratio * lam * (c * sh - s * ch)
+
+
+def _frequency_matrix(lam: float, hub: float | None, mu: float, jt: float) -> np.ndarray:
+    """Boundary-condition matrix on (A, B, C, D) of w = A cosh λξ + B sinh λξ + C cos λξ + D sin λξ.
+
+    Root: w = 0 and either w' = 0 (clamped, ``hub=None``) or w'' + j_h λ³ w' = 0 (a rigid hub
+    of inertia ratio j_h = J_h/(ρAL³), free to turn). Tip: w'' − j_t λ³ w' = 0 and
+    w''' + μ λ w = 0 (derivatives in ξ = x/L divided by the matching power of λ).
+    """
+    c, s, ch, sh = math.cos(lam), math.sin(lam), math.cosh(lam), math.sinh(lam)
+    l3 = lam**3
+    if hub is None:
+        root = [0.0, 1.0, 0.0, 1.0]
+    else:
+        g = hub * l3
+        root = [1.0 / (1.0 + g), g / (1.0 + g), -1.0 / (1.0 + g), g / (1.0 + g)]
+    rows = np.array([
+        [1.0, 0.0, 1.0, 0.0],
+        root,
+        [ch - jt * l3 * sh, sh - jt * l3 * ch, -c + jt * l3 * s, -s - jt * l3 * c],
+        [sh + mu * lam * ch, ch + mu * lam * sh, s + mu * lam * c, -c + mu * lam * s],
+    ])
+    return rows
+
+
+def beam_beta_l(count: int, hub_inertia_ratio: float | None = None, mass_ratio: float = 0.0,
+                tip_inertia_ratio: float = 0.0) -> np.ndarray:
+    """First ``count`` roots βₙL of a uniform Euler-Bernoulli beam's frequency equation.
+
+    Parameters
+    ----------
+    count : int
+        Number of roots.
+    hub_inertia_ratio : float, optional
+        J_h/(ρ·A·L³) of a rigid hub the beam is clamped to, free to rotate about its root;
+        ``None`` (default) clamps the root. 0 gives a pinned root, ∞ the clamped one. The
+        rigid-body mode of a free hub (λ = 0) is not counted.
+    mass_ratio : float
+        Tip mass ratio μ = m_tip/(ρ·A·L).
+    tip_inertia_ratio : float
+        Tip rotary inertia J_tip/(ρ·A·L³).
+
+    Returns
+    -------
+    numpy.ndarray
+        λₙ = βₙL, increasing; ωₙ = λₙ² √(EI/(ρ·A·L⁴)).
+    """
+    import scipy.optimize
+
+    count = positive_int("count", count)
+
+    def det(lam: float) -> float:
+        # Divided by cosh λ (> 0) to keep the hyperbolic growth out; the roots are unchanged.
+        return float(np.linalg.det(_frequency_matrix(lam, hub_inertia_ratio, mass_ratio,
+                                                     tip_inertia_ratio))) / math.cosh(lam)
+
+    roots: list[float] = []
+    step = 0.02
+    lo, f_lo = 1e-3, det(1e-3)
+    while len(roots) < count:
+        hi = lo + step
+        f_hi = det(hi)
+        if f_lo == 0.0:
+            roots.append(lo)
+        elif f_lo * f_hi < 0.0:
+            roots.append(scipy.optimize.brentq(det, lo, hi, xtol=1e-14, rtol=1e-15))
+        lo, f_lo = hi, f_hi
+        if lo > 50.0 * (count + 1):
+            raise RuntimeError("beam_beta_l: roots not found")  # pragma: no cover
+    return np.array(roots[:count])
+
+
+def beam_frequencies(length: float, EI: float, mass_per_length: float, count: int = 3,
+                     hub_inertia: float | None = None, tip_mass: float = 0.0,
+                     tip_inertia: float = 0.0) -> np.ndarray:
+    """Natural angular frequencies of a uniform cantilever (optionally on a free hub), rad/s.
+
+    Parameters
+    ----------
+    length : float
+        L, m.
+    EI : float
+        Flexural rigidity, N·m².
+    mass_per_length : float
+        ρ·A, kg/m.
+    count : int
+        Number of bending modes.
+    hub_inertia : float, optional
+        Inertia of a hub the root is clamped to, free to rotate, kg·m² (``None``: clamped root).
+    tip_mass : float
+        Point payload at the tip, kg.
+    tip_inertia : float
+        Rotary inertia of the payload about the bending axis, kg·m².
+
+    Returns
+    -------
+    numpy.ndarray
+        ωₙ = (βₙL)² √(EI/(ρ·A·L⁴)), rad/s.
+    """
+    length, EI = positive("length", length), positive("EI", EI)
+    rho_a = positive("mass_per_length", mass_per_length)
+    beam_mass = rho_a * length
+    lam = beam_beta_l(count, None if hub_inertia is None else hub_inertia / (beam_mass * length**2),
+                      tip_mass / beam_mass, tip_inertia / (beam_mass * length**2))
+    return lam**2 * math.sqrt(EI / (rho_a * length**4))

@@ -17,7 +17,7 @@ import scipy.linalg
 
 from ._checks import non_negative
 from .errors import SpecError
-from .link import FlexibleLink
+from .link import AXES, FlexibleLink
 
 __all__ = ["Visual", "Body", "Joint", "Chain", "discretize", "BASE_LINK"]
 
@@ -138,10 +138,11 @@ def discretize(link: FlexibleLink, name: str = "flexchain") -> Chain:
     Returns
     -------
     Chain
-        Bodies ``base`` (world-fixed clamp block), ``{prefix}clamp`` (the beam piece rigidly held
-        by the clamp; zero length in the uniform layout), ``{prefix}seg1..N`` and
-        ``{prefix}tip`` (the payload, at the free end), joints ``{prefix}j1..N`` about y with
-        k = E·I_y/l, and fixed joints to the clamp and the tip.
+        Bodies ``base`` (world-fixed), optionally ``{prefix}hub`` (on the actuated joint
+        ``{prefix}hub``), ``{prefix}clamp`` (the beam piece held rigidly by the clamp; zero
+        length in the uniform layout), ``{prefix}seg1..N`` and ``{prefix}tip`` (the payload, at
+        the free end); joints ``{prefix}j1..N`` about the bending axis with k = E·I/l, and
+        fixed joints to the clamp and the tip.
     """
     n, p = link.segments, link.name_prefix
     length = link.beam.length
@@ -154,15 +155,25 @@ def discretize(link: FlexibleLink, name: str = "flexchain") -> Chain:
 
     bodies: list[Body] = [Body(BASE_LINK, visuals=(_clamp_visual(link),))]
     joints: list[Joint] = []
+    root = BASE_LINK
+    if link.hub is not None:
+        hub = link.hub
+        root = f"{p}hub"
+        j = hub.inertia
+        inertia = {"z": (j / 2, j / 2, j), "y": (j / 2, j, j / 2)}[hub.axis]
+        bodies.append(Body(root, 0.0, (0.0, 0.0, 0.0), inertia + (0.0, 0.0, 0.0),
+                           (_hub_visual(link),)))
+        joints.append(Joint(root, BASE_LINK, root, (0.0, 0.0, 0.0), "actuated",
+                            axis=AXES[hub.axis], damping=hub.damping))
     names = [f"{p}clamp"] + [f"{p}seg{i}" for i in range(1, n + 1)]
     for k, (body_name, ell) in enumerate(zip(names, piece_len)):
         bodies.append(_piece(link, body_name, float(ell)))
         if k == 0:
-            joints.append(Joint(f"{p}clamp_fixed", BASE_LINK, body_name, (0.0, 0.0, 0.0), "fixed"))
+            joints.append(Joint(f"{p}clamp_fixed", root, body_name, (0.0, 0.0, 0.0), "fixed"))
         else:
             offset = float(x[k - 1] - starts[k - 1])  # joint k sits at the end of piece k-1
             joints.append(Joint(f"{p}j{k}", names[k - 1], body_name, (offset, 0.0, 0.0),
-                                "elastic", axis=(0.0, 1.0, 0.0), stiffness=stiffness,
+                                "elastic", axis=link.bending_axis, stiffness=stiffness,
                                 damping=float(damping[k - 1])))
     tip = f"{p}tip"
     bodies.append(_payload(link, tip))
@@ -199,6 +210,16 @@ def _payload(link: FlexibleLink, name: str) -> Body:
     return Body(name, link.tip_mass, (0.0, 0.0, 0.0), inertia, (visual,))
 
 
+def _hub_visual(link: FlexibleLink) -> Visual:
+    assert link.hub is not None
+    sec, length = link.beam.section, link.beam.length
+    radius = max(0.03 * length, 1.5 * max(sec.extent_y, sec.extent_z), 0.01)
+    height = max(2.0 * radius, 4.0 * min(sec.extent_y, sec.extent_z))
+    rpy = (0.0, 0.0, 0.0) if link.hub.axis == "z" else (math.pi / 2, 0.0, 0.0)
+    return Visual("cylinder", (radius, height), (0.0, 0.0, 0.0), rpy, material="flexchain_clamp",
+                  collision=False)
+
+
 def _clamp_visual(link: FlexibleLink) -> Visual:
     sec, length = link.beam.section, link.beam.length
     depth = max(0.04 * length, 2.0 * sec.extent_z, 0.01)
@@ -217,47 +238,67 @@ def _joint_damping(link: FlexibleLink, piece_len: np.ndarray) -> np.ndarray:
     return np.zeros(n)
 
 
-def planar_matrices(link: FlexibleLink) -> tuple[np.ndarray, np.ndarray]:
+def planar_matrices(link: FlexibleLink, hub: bool = False) -> tuple[np.ndarray, np.ndarray]:
     """Mass and stiffness matrices of the chain linearized about the straight configuration.
 
     Parameters
     ----------
     link : FlexibleLink
         The spec.
+    hub : bool
+        Include the hub rotation as the first coordinate (only when the link has a hub whose
+        axis is the bending axis); otherwise the hub is held still.
 
     Returns
     -------
     (M, K) : tuple of numpy.ndarray
-        ``M`` (kg·m²) and diagonal ``K`` (N·m/rad), both N×N, for vertical bending. Exact for the
-        chain at q = 0 (axial motion is of second order), computed without Pinocchio:
+        ``M`` (kg·m²) and diagonal ``K`` (N·m/rad) in the bending plane. Exact for the chain at
+        q = 0 (axial motion is of second order), computed without Pinocchio:
         M_ij = Σ_b [m_b (c_b − x_i)(c_b − x_j) + I_b] over the bodies b beyond both joints.
     """
     x = link.joint_positions()
     starts = np.concatenate(([0.0], x))
     ends = np.concatenate((x, [link.beam.length]))
-    return _planar_matrices(link, ends - starts)
+    return _planar_matrices(link, ends - starts, hub)
 
 
-def _planar_matrices(link: FlexibleLink, piece_len: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _planar_matrices(link: FlexibleLink, piece_len: np.ndarray,
+                     hub: bool = False) -> tuple[np.ndarray, np.ndarray]:
     beam, n = link.beam, link.segments
+    axis = 1 if link.plane == "vertical" else 2
+    with_hub = hub and link.hub is not None and AXES[link.hub.axis] == link.bending_axis
     x = link.joint_positions()
-    # Bodies beyond joint i: pieces 1..N (piece k starts at x[k-1]) and the payload at L.
-    masses = beam.mass_per_length * piece_len[1:]
-    com = x + piece_len[1:] / 2
-    iyy = np.array([beam.section.piece_inertia(m, ell)[1] for m, ell in zip(masses, piece_len[1:])])
+    # Bodies: piece k (k = 0 the clamp piece) starts at x[k-1] (0 for the clamp), then the payload.
+    masses = beam.mass_per_length * piece_len
+    com = np.concatenate(([0.0], x)) + piece_len / 2
+    inertia = np.array([beam.section.piece_inertia(m, ell)[axis] if ell > 0 else 0.0
+                        for m, ell in zip(masses, piece_len)])
     masses = np.append(masses, link.tip_mass)
     com = np.append(com, beam.length)
-    iyy = np.append(iyy, link.tip_inertia[1] if link.tip_inertia else 0.0)
-    owner = np.append(np.arange(n), n - 1)        # piece k is carried by joint k (and all before)
-    mass_matrix = np.zeros((n, n))
-    for m, c, inertia, k in zip(masses, com, iyy, owner):
-        arm = c - x[: k + 1]
-        mass_matrix[: k + 1, : k + 1] += m * np.outer(arm, arm) + inertia
-    return mass_matrix, np.diag(np.full(n, link.joint_stiffness))
+    inertia = np.append(inertia, link.tip_inertia[axis] if link.tip_inertia else 0.0)
+    owner = np.append(np.arange(n + 1), n)      # body k moves with joints 1..k (0: none)
+    if with_hub:
+        x = np.concatenate(([0.0], x))            # the hub joint is coordinate 0, at the clamp
+        owner = owner + 1
+        stiffness = np.concatenate(([0.0], np.full(n, link.joint_stiffness)))
+        hub_inertia = link.hub.inertia  # type: ignore[union-attr]
+    else:
+        stiffness = np.full(n, link.joint_stiffness)
+        hub_inertia = 0.0
+    size = x.size
+    mass_matrix = np.zeros((size, size))
+    for m, c, i_b, k in zip(masses, com, inertia, owner):
+        if k == 0:
+            continue
+        arm = c - x[:k]
+        mass_matrix[:k, :k] += m * np.outer(arm, arm) + i_b
+    if with_hub:
+        mass_matrix[0, 0] += hub_inertia
+    return mass_matrix, np.diag(stiffness)
 
 
 def first_bending_frequency(link: FlexibleLink, piece_len: np.ndarray | None = None) -> float:
-    """First bending angular frequency ω₁ of the chain about the straight configuration, rad/s."""
+    """First bending angular frequency ω₁ of the chain, clamped (hub held), straight, rad/s."""
     if piece_len is None:
         mass_matrix, stiffness = planar_matrices(link)
     else:

@@ -8,6 +8,7 @@ few NumPy operations on top of the Pinocchio call (``benchmarks/bench_core.py`` 
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -16,7 +17,8 @@ import pinocchio as pin
 if TYPE_CHECKING:  # pragma: no cover
     from .model import FlexModel
 
-__all__ = ["inverse_dynamics", "forward_dynamics", "passive_torque"]
+__all__ = ["inverse_dynamics", "forward_dynamics", "passive_torque", "EquationsOfMotion",
+           "equations_of_motion"]
 
 
 def passive_torque(fm: "FlexModel", q: np.ndarray, v: np.ndarray) -> np.ndarray:
@@ -68,3 +70,67 @@ def forward_dynamics(fm: "FlexModel", q: Any, v: Any, tau: Any = None, tip_wrenc
         return pin.aba(fm.model, fm.data, q, v, drive)
     fext = fm._tip_fext(q, fm._wrench(tip_wrench), follower)
     return pin.aba(fm.model, fm.data, q, v, drive, fext)
+
+
+@dataclass(frozen=True)
+class EquationsOfMotion:
+    """The Lagrange-Euler form M q̈ + C q̇ + g + K (q − q_ref) + D q̇ = Sᵀ τ + Jᵀ w (SI units).
+
+    Attributes
+    ----------
+    M : numpy.ndarray
+        Joint-space inertia matrix (CRBA), kg·m².
+    C : numpy.ndarray
+        Coriolis and centrifugal matrix, with Ṁ − 2C skew-symmetric, N·m·s/rad.
+    g : numpy.ndarray
+        Generalized gravity, N·m.
+    K, D : numpy.ndarray
+        Diagonal spring stiffness (N·m/rad) and damping (N·m·s/rad) matrices.
+    q_ref : numpy.ndarray
+        Spring reference angles, rad.
+    S : numpy.ndarray
+        Selection of the actuated joints (n_actuated × nv): τ acts as Sᵀ τ.
+    J_tip : numpy.ndarray
+        Tip Jacobian (6 × nv) in world axes at the tip point: w acts as J_tipᵀ w.
+    """
+
+    M: np.ndarray
+    C: np.ndarray
+    g: np.ndarray
+    K: np.ndarray
+    D: np.ndarray
+    q_ref: np.ndarray
+    S: np.ndarray
+    J_tip: np.ndarray
+
+    def residual(self, q: np.ndarray, v: np.ndarray, a: np.ndarray,
+                 tau: np.ndarray | None = None, w: np.ndarray | None = None) -> np.ndarray:
+        """M a + C v + g + K (q − q_ref) + D v − Sᵀ τ − Jᵀ w, N·m (zero on a true motion)."""
+        r = self.M @ a + self.C @ v + self.g + self.K @ (q - self.q_ref) + self.D @ v
+        if tau is not None:
+            r -= self.S.T @ tau
+        if w is not None:
+            r -= self.J_tip.T @ w
+        return r
+
+
+def equations_of_motion(fm: "FlexModel", q: Any, v: Any, gravity: bool = True) -> EquationsOfMotion:
+    """Evaluate every term of the equations of motion at ``q`` (rad), ``v`` (rad/s).
+
+    See :class:`EquationsOfMotion`. ``gravity=False`` gives g = 0.
+    """
+    q = fm._q(q)
+    v = fm._v(v)
+    model, data = fm.model, fm.data
+    fm._use_gravity(gravity)
+    m = pin.crba(model, data, q)
+    m = np.triu(m) + np.triu(m, 1).T
+    c = pin.computeCoriolisMatrix(model, data, q, v).copy()
+    g = pin.computeGeneralizedGravity(model, data, q).copy()
+    jac = pin.computeFrameJacobian(model, data, q, fm.tip_frame_id,
+                                   pin.ReferenceFrame.LOCAL_WORLD_ALIGNED).copy()
+    actuated = np.flatnonzero(~fm.elastic)
+    s = np.zeros((actuated.size, fm.nv))
+    s[np.arange(actuated.size), actuated] = 1.0
+    return EquationsOfMotion(M=m, C=c, g=g, K=np.diag(fm.stiffness), D=np.diag(fm.damping),
+                             q_ref=fm.q_ref.copy(), S=s, J_tip=jac)

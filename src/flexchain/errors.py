@@ -19,6 +19,8 @@ __all__ = [
     "ModelTooLargeError",
     "InputShapeError",
     "StaticSolveError",
+    "SimulationError",
+    "FileFormatError",
 ]
 
 
@@ -100,3 +102,24 @@ class StaticSolveError(FlexchainError, RuntimeError):
             f"{message} (after {iterations} Newton iterations, residual {residual_norm:.3e} N·m, "
             f"last converged load fraction {load_fraction:.4g}); the last iterate is in .q"
         )
+
+
+class FileFormatError(FlexchainError, ValueError):
+    """A file is not what flexchain expected (e.g. not a saved trajectory)."""
+
+
+class SimulationError(FlexchainError, RuntimeError):
+    """A simulation blew up (non-finite state or a joint bent past its range).
+
+    Attributes
+    ----------
+    time : float
+        Simulated time at which the failure was detected, s.
+    trajectory : Trajectory
+        Everything computed up to the last good sample.
+    """
+
+    def __init__(self, message: str, time: float, trajectory: Any) -> None:
+        self.time = float(time)
+        self.trajectory = trajectory
+        super().__init__(message)

@@ -12,11 +12,48 @@ from ._checks import non_negative, positive_int
 from .beam import Beam
 from .errors import SpecError
 
-__all__ = ["FlexibleLink", "LAYOUTS", "Layout"]
+__all__ = ["FlexibleLink", "Hub", "LAYOUTS", "PLANES", "Layout", "Plane"]
 
 Layout = Literal["hencky", "uniform"]
+Plane = Literal["vertical", "lateral"]
 #: The supported joint layouts (see DESIGN.md §3).
 LAYOUTS: tuple[str, ...] = ("hencky", "uniform")
+#: Bending planes: "vertical" (x-z plane, joints about y, E·I_y), "lateral" (x-y, about z, E·I_z).
+PLANES: tuple[str, ...] = ("vertical", "lateral")
+#: Joint axis of each bending plane, and of each hub axis name.
+AXES: dict[str, tuple[float, float, float]] = {"vertical": (0.0, 1.0, 0.0),
+                                               "lateral": (0.0, 0.0, 1.0),
+                                               "y": (0.0, 1.0, 0.0), "z": (0.0, 0.0, 1.0)}
+
+
+@dataclass(frozen=True)
+class Hub:
+    """A driven hub: an actuated revolute joint at the root of the link, the beam clamped to it.
+
+    Parameters
+    ----------
+    inertia : float
+        Rotational inertia of the hub (motor rotor, gearing, clamp) about its axis, kg·m².
+    axis : {"z", "y"}
+        ``"z"`` (vertical axis): a horizontal slewing arm, which bends in the lateral plane;
+        ``"y"``: a vertical arm, which bends in the vertical plane.
+    damping : float
+        Viscous friction of the hub bearing, N·m·s/rad.
+    """
+
+    inertia: float
+    axis: Literal["z", "y"] = "z"
+    damping: float = 0.0
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "inertia", non_negative("hub.inertia", self.inertia))
+        if self.axis not in ("z", "y"):
+            raise SpecError("hub.axis", self.axis, "'z' (slewing arm) or 'y' (vertical arm)")
+        object.__setattr__(self, "damping", non_negative("hub.damping", self.damping))
+
+    def parameters(self) -> dict[str, Any]:
+        """The defining parameters (SI units)."""
+        return {"inertia": self.inertia, "axis": self.axis, "damping": self.damping}
 
 _NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_.-]*$")
 
@@ -48,6 +85,11 @@ class FlexibleLink:
         Exclusive with ``damping_ratio``.
     name_prefix : str
         Prefix of every link and joint name in the URDF (``"forearm_"`` gives ``forearm_j3``).
+    plane : {"vertical", "lateral"}
+        Bending plane: ``"vertical"`` (default; x-z, joints about y, stiffness E·I_y/l) or
+        ``"lateral"`` (x-y, joints about z, E·I_z/l).
+    hub : Hub, optional
+        A driven hub at the root (an actuated joint); ``None`` clamps the beam to the world.
     """
 
     beam: Beam
@@ -58,6 +100,8 @@ class FlexibleLink:
     damping_ratio: float | None = None
     joint_damping: float | tuple[float, ...] | None = None
     name_prefix: str = ""
+    plane: Plane = "vertical"
+    hub: Hub | None = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.beam, Beam):
@@ -82,6 +126,14 @@ class FlexibleLink:
                 self.name_prefix and not _NAME.match(self.name_prefix)):
             raise SpecError("name_prefix", self.name_prefix,
                             "'' or a name of letters, digits, '_', '-', '.' not starting with a digit")
+        if self.plane not in PLANES:
+            raise SpecError("plane", self.plane, "one of " + ", ".join(map(repr, PLANES)))
+        if self.hub is not None and not isinstance(self.hub, Hub):
+            raise SpecError("hub", self.hub, "None or a flexchain.Hub")
+        if (self.hub is not None and self.hub.inertia == 0.0 and self.layout == "uniform"
+                and AXES[self.hub.axis] == self.bending_axis):
+            raise SpecError("hub.inertia", 0.0, "> 0 with the uniform layout, whose first joint "
+                            "sits on the hub axis (or use the hencky layout)")
 
     def _check_joint_damping(self) -> float | tuple[float, ...]:
         value = self.joint_damping
@@ -105,9 +157,19 @@ class FlexibleLink:
         return self.beam.length / self.segments
 
     @property
+    def bending_axis(self) -> tuple[float, float, float]:
+        """Axis of the elastic joints: y for vertical bending, z for lateral bending."""
+        return AXES[self.plane]
+
+    @property
+    def flexural_rigidity(self) -> float:
+        """E·I about the bending axis (E·I_y vertical, E·I_z lateral), N·m²."""
+        return self.beam.EI if self.plane == "vertical" else self.beam.EI_z
+
+    @property
     def joint_stiffness(self) -> float:
-        """Bending stiffness k = E·I_y/l of every elastic joint, N·m/rad."""
-        return self.beam.EI / self.spacing
+        """Bending stiffness k = E·I/l of every elastic joint, N·m/rad."""
+        return self.flexural_rigidity / self.spacing
 
     @property
     def total_mass(self) -> float:
@@ -130,6 +192,8 @@ class FlexibleLink:
             "tip_inertia": self.tip_inertia,
             "damping_ratio": self.damping_ratio,
             "joint_damping": self.joint_damping,
+            "plane": self.plane,
+            "hub": None if self.hub is None else self.hub.parameters(),
             "beam": self.beam.parameters(),
         }
 

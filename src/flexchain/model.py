@@ -14,6 +14,9 @@ import numpy as np
 import pinocchio as pin
 
 from . import dynamics, kinematics, statics
+from . import linearize as linearize_mod
+from . import modes as modes_mod
+from . import simulate as simulate_mod
 from ._checks import vector
 from .errors import InputShapeError, URDFError
 from .link import FlexibleLink
@@ -21,7 +24,11 @@ from .memory import check_fits
 from .urdf_read import UrdfInfo, read_urdf
 
 if TYPE_CHECKING:  # pragma: no cover
+    from .dynamics import EquationsOfMotion
+    from .linearize import LinearModel
+    from .modes import Modes
     from .statics import StaticResult
+    from .trajectory import Trajectory
 
 __all__ = ["FlexModel", "load", "build", "STANDARD_GRAVITY"]
 
@@ -343,6 +350,91 @@ class FlexModel:
             As for :meth:`inverse_dynamics`.
         """
         return dynamics.forward_dynamics(self, q, v, tau, tip_wrench, gravity, follower)
+
+    def equations_of_motion(self, q: Any, v: Any, gravity: bool = True) -> "EquationsOfMotion":
+        """M (CRBA), C (Coriolis), g, K, D, S and the tip Jacobian at ``q`` (rad), ``v`` (rad/s).
+
+        The Lagrange-Euler form M q̈ + C q̇ + g + K (q − q_ref) + D q̇ = Sᵀ τ + Jᵀ w (SI units);
+        see :class:`flexchain.dynamics.EquationsOfMotion`.
+        """
+        return dynamics.equations_of_motion(self, q, v, gravity)
+
+    def energy(self, q: Any, v: Any, gravity: bool = True) -> tuple[float, float, float]:
+        """(kinetic, gravitational, elastic) energy at ``q`` (rad), ``v`` (rad/s), J.
+
+        The gravitational energy is zero with the whole chain at z = 0.
+        """
+        q, v = self._q(q), self._v(v)
+        kinetic = float(pin.computeKineticEnergy(self.model, self.data, q, v))
+        potential = 0.0
+        if gravity:
+            self._use_gravity(True)
+            potential = float(pin.computePotentialEnergy(self.model, self.data, q))
+        return kinetic, potential, self.elastic_energy(q)
+
+    # -- vibration --------------------------------------------------------------------------------
+    def modes(self, count: int | None = None, about: Any = None, actuated: str = "locked",
+              gravity: bool | None = None) -> "Modes":
+        """Natural modes: frequencies (Hz), shapes, centreline displacements, modal masses (kg).
+
+        Parameters
+        ----------
+        count : int, optional
+            Number of modes (all when omitted).
+        about : None, StaticResult or array_like
+            Linearize about the unloaded reference (``None``, springs only), a static
+            equilibrium (with its gravity and load stiffness) or a configuration (rad, with
+            gravity unless ``gravity=False``).
+        actuated : {"locked", "free"}
+            Hold the actuated joints (a driven hub) still, or leave them free.
+        gravity : bool, optional
+            Override whether the gravity stiffness is included.
+        """
+        return modes_mod.modes(self, count, about, actuated, gravity)  # type: ignore[arg-type]
+
+    def natural_frequencies(self, count: int | None = None, about: Any = None,
+                            actuated: str = "locked", gravity: bool | None = None) -> np.ndarray:
+        """Natural frequencies in Hz, increasing (see :meth:`modes`)."""
+        return modes_mod.natural_frequencies(self, count, about, actuated,  # type: ignore[arg-type]
+                                             gravity)
+
+    def critical_time_step(self, about: Any = None, gravity: bool | None = None) -> float:
+        """Largest stable step of an explicit integrator, 2/ω_max, s."""
+        return modes_mod.critical_time_step(self, about, gravity)
+
+    def simulate(self, duration: float, dt: float | None = None, q0: Any = None, v0: Any = None,
+                 torque: Any = None, tip_wrench: Any = None, integrator: str = "implicit",
+                 **options: Any) -> "Trajectory":
+        """Simulate the motion for ``duration`` s (see :func:`flexchain.simulate.simulate`).
+
+        Parameters
+        ----------
+        duration : float
+            Simulated time, s.
+        dt : float, optional
+            Step, s (default from the model: see :func:`flexchain.simulate.simulate`).
+        q0, v0 : array_like, optional
+            Initial angles (rad) and velocities (rad/s).
+        torque : array_like, float or callable, optional
+            Joint or hub torques, N·m, or ``torque(t, q, v)``.
+        tip_wrench : array_like or callable, optional
+            Tip (force N, moment N·m), or ``tip_wrench(t, q, v)``.
+        integrator : {"implicit", "newmark", "explicit", "radau", "bdf"}
+            Integration scheme.
+        **options
+            ``gravity``, ``follower``, ``progress``, ``record_every``, ``rtol``, ``atol``, ...
+        """
+        return simulate_mod.simulate(self, duration, dt, q0, v0, torque, tip_wrench, integrator,
+                                     **options)
+
+    def linearize(self, about: Any = None, inputs: Sequence[str] | None = None,
+                  outputs: Sequence[str] | None = None, **options: Any) -> "LinearModel":
+        """Continuous linear state-space model (A, B, C, D) about an operating point.
+
+        See :func:`flexchain.linearize.linearize`: inputs hub torque (N·m) and/or tip forces
+        (N) and moments (N·m); outputs tip displacements (m), small rotations (rad), hub angle.
+        """
+        return linearize_mod.linearize(self, about, inputs, outputs, **options)
 
     # -- statics --------------------------------------------------------------------------------
     def static_equilibrium(self, tip_force: Sequence[float] = (0.0, 0.0, 0.0),

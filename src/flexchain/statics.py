@@ -62,6 +62,10 @@ class StaticResult:
         elastic joints).
     tip_position_unloaded : numpy.ndarray
         Tip position at the reference configuration, m.
+    tip_force, tip_moment : numpy.ndarray
+        The load that was solved for, N and N·m.
+    gravity, follower : bool
+        Whether gravity acted, and whether the tip load was a follower load.
     """
 
     q: np.ndarray
@@ -73,6 +77,10 @@ class StaticResult:
     load_steps: int
     actuator_torque: np.ndarray
     tip_position_unloaded: np.ndarray
+    tip_force: np.ndarray
+    tip_moment: np.ndarray
+    gravity: bool
+    follower: bool
 
     @property
     def tip_displacement(self) -> np.ndarray:
@@ -296,7 +304,8 @@ def solve(fm: "FlexModel", tip_force: Sequence[float] = (0.0, 0.0, 0.0),
                             tip_rotation=pose.rotation.copy(), converged=True, iterations=total,
                             residual_norm=float(np.abs(r[free]).max(initial=0.0)),
                             load_steps=steps, actuator_torque=actuator,
-                            tip_position_unloaded=tip0)
+                            tip_position_unloaded=tip0, tip_force=force, tip_moment=moment,
+                            gravity=bool(gravity), follower=bool(follower))
     finally:
         _restore_gravity(fm)
 

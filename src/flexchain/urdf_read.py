@@ -18,7 +18,7 @@ from lxml import etree
 
 from .beam import Beam
 from .errors import SpecError, URDFError
-from .link import FlexibleLink
+from .link import FlexibleLink, Hub
 
 __all__ = ["UrdfInfo", "read_urdf", "urdf_text"]
 
@@ -196,6 +196,14 @@ def read_urdf(source: str | os.PathLike[str]) -> UrdfInfo:
                     leaf_links=leaves)
 
 
+def _hub_spec(el: etree._Element | None) -> Hub | None:
+    if el is None:
+        return None
+    return Hub(inertia=float(el.get("inertia", "nan")),
+               axis=el.get("axis", ""),  # type: ignore[arg-type]
+               damping=float(el.get("damping", "0")))
+
+
 def _link_spec(el: etree._Element) -> FlexibleLink:
     beam_el = el.find("beam")
     if beam_el is None:
@@ -219,6 +227,8 @@ def _link_spec(el: etree._Element) -> FlexibleLink:
             damping_ratio=float(opt["damping_ratio"]) if "damping_ratio" in opt else None,
             joint_damping=joint_damping,
             name_prefix=opt.get("name_prefix", ""),
+            plane=opt.get("plane", "vertical"),  # type: ignore[arg-type]
+            hub=_hub_spec(el.find("hub")),
         )
     except (SpecError, ValueError) as exc:
         raise URDFError(f"invalid flexchain metadata: {exc}") from None
