@@ -56,3 +56,10 @@ def test_paper_example_runs(tmp_path: Path) -> None:
                           str(tmp_path / "p.urdf")], capture_output=True, text=True, timeout=300)
     assert out.returncode == 0, out.stderr
     assert "62.500 mm" in out.stdout and (tmp_path / "p.urdf").is_file()
+
+
+def test_dynamics_examples_run() -> None:
+    for name in ("free_vibration.py", "hub_slew.py"):
+        out = subprocess.run([sys.executable, str(REPO / "examples" / name), "--segments", "20"],
+                             capture_output=True, text=True, timeout=300)
+        assert out.returncode == 0, out.stderr

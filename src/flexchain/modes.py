@@ -113,8 +113,8 @@ class Modes:
     modal_masses : numpy.ndarray
         φᵀ M φ for those shapes, kg (ωₙ² × modal mass is the modal stiffness, N/m).
     critical_time_step : float
-        2/ω_max of the whole chain about the same configuration: the largest stable step of an
-        explicit integrator, s.
+        Largest stable step of the explicit integrator about the same configuration, s
+        (2/ω_max without damping; see :func:`critical_time_step`).
     q : numpy.ndarray
         The configuration the modes are about, rad.
     """
@@ -138,7 +138,20 @@ class Modes:
             return 2.0 * math.pi / self.omegas
 
 
-def _solve(op: OperatingPoint, count: int | None) -> tuple[np.ndarray, np.ndarray, float]:
+def _critical_step(w2: np.ndarray, vecs: np.ndarray, damping: np.ndarray) -> float:
+    """Largest stable step of the explicit integrator, s: min over modes of
+    2(√(1 + ζₙ²) − ζₙ)/ωₙ, which is 2/ω_max without damping (ζₙ = φₙᵀDφₙ/(2ωₙ), φ mass-normalized).
+    """
+    live = w2 > 0
+    if not live.any():
+        return math.inf
+    omega = np.sqrt(w2[live])
+    zeta = np.einsum("km,k,km->m", vecs[:, live], damping, vecs[:, live]) / (2.0 * omega)
+    return float(np.min(2.0 * (np.sqrt(1.0 + zeta**2) - zeta) / omega))
+
+
+def _solve(op: OperatingPoint, count: int | None,
+           damping: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, float]:
     idx = op.coords
     k, m = op.K[np.ix_(idx, idx)], op.M[np.ix_(idx, idx)]
     w2, vecs = scipy.linalg.eigh(k, m)
@@ -156,7 +169,7 @@ def _solve(op: OperatingPoint, count: int | None) -> tuple[np.ndarray, np.ndarra
             "configuration is not a stable equilibrium (actuated joints free under gravity? "
             "try actuated='locked')")
     w2 = np.maximum(w2, 0.0)
-    critical = 2.0 / math.sqrt(w2.max()) if w2.max() > 0 else math.inf
+    critical = _critical_step(w2, vecs, np.zeros(len(idx)) if damping is None else damping[idx])
     n = len(w2) if count is None else min(count, len(w2))
     return w2[:n], vecs[:, :n], critical
 
@@ -170,7 +183,7 @@ def modes(fm: "FlexModel", count: int | None = None, about: Any = None,
     if count is not None and (isinstance(count, bool) or not isinstance(count, int) or count < 1):
         raise SpecError("count", count, "None or an integer >= 1")
     op = operating_point(fm, about, gravity, actuated)
-    w2, vecs, critical = _solve(op, count)
+    w2, vecs, critical = _solve(op, count, fm.damping)
     shapes = np.zeros((fm.nv, w2.size))
     shapes[op.coords] = vecs
     jac = _centerline_jacobian(fm, op.q)                 # (points, 3, nv)
@@ -195,11 +208,14 @@ def natural_frequencies(fm: "FlexModel", count: int | None = None, about: Any = 
 
 
 def critical_time_step(fm: "FlexModel", about: Any = None, gravity: bool | None = None) -> float:
-    """Largest stable step 2/ω_max of an explicit integrator about ``about``, s."""
-    op = operating_point(fm, about, gravity, "free" if (~fm.elastic).any() else "locked")
-    idx = op.coords
-    w2 = scipy.linalg.eigh(op.K[np.ix_(idx, idx)], op.M[np.ix_(idx, idx)], eigvals_only=True)
-    return 2.0 / math.sqrt(w2.max())
+    """Largest stable step of the explicit integrator about ``about``, s.
+
+    2/ω_max for an undamped chain; with damping, min over the modes of 2(√(1 + ζₙ²) − ζₙ)/ωₙ
+    (stiffness-proportional damping makes the fast modes overdamped, which lowers the limit).
+    Actuated joints are left free, as they are in a simulation.
+    """
+    op = operating_point(fm, about, gravity, "free")
+    return _solve(op, None, fm.damping)[2]
 
 
 def _centerline_jacobian(fm: "FlexModel", q: np.ndarray) -> np.ndarray:

@@ -104,6 +104,27 @@ class _Recorder:
         self.elastic = fm.elastic
         self.q_ref = fm.q_ref
         self.bar = _progress_bar(progress, steps, duration)
+        self.energy_limit = math.inf
+        self.work = 0.0
+
+    def set_energy_scale(self, inputs: "_Inputs", q: np.ndarray, v: np.ndarray) -> None:
+        """Runaway threshold: 100 × the largest of the initial kinetic + elastic energy and the
+        energy of every joint bent by 0.1 rad, plus what the tip load and torques can supply."""
+        fm = self.fm
+        kinetic, _, elastic = fm.energy(q, v, gravity=False)
+        bent = 0.5 * float(np.sum(fm.stiffness)) * 0.1**2
+        w = inputs.wrench(0.0, q, v)
+        if w is not None:
+            reach = 2.0 * max(float(np.abs(fm.centerline(fm.neutral())).max()), 1e-3)
+            bent += float(np.linalg.norm(w[:3])) * reach + float(np.linalg.norm(w[3:])) * math.tau
+        self.energy_limit = 100.0 * max(kinetic + elastic, bent)
+
+    def add_work(self, power: float, dt: float) -> None:
+        self.work += abs(power) * dt
+
+    def _runaway(self, q: np.ndarray, v: np.ndarray) -> bool:
+        kinetic, _, elastic = self.fm.energy(q, v, gravity=False)
+        return kinetic + elastic > self.energy_limit + 100.0 * self.work
 
     def add(self, t: float, q: np.ndarray, v: np.ndarray) -> None:
         self.times.append(t)
@@ -111,20 +132,31 @@ class _Recorder:
         self.vs.append(v.copy())
 
     def check(self, t: float, q: np.ndarray, v: np.ndarray) -> None:
-        bad = not (np.isfinite(q).all() and np.isfinite(v).all())
-        if not bad and self.elastic.any():
-            bad = float(np.abs(q[self.elastic] - self.q_ref[self.elastic]).max()) > math.pi
-        if bad:
+        if not self._valid(q, v) or self._runaway(q, v):
             critical = self.fm.critical_time_step()
             hint = ("use a smaller dt (the explicit limit here is 2/ω_max = "
                     f"{critical:.3g} s) or integrator='implicit'" if self.integrator == "explicit"
                     else "use a smaller dt or integrator='radau'")
             self.close()
+            self._drop_bad_samples()
             raise SimulationError(
                 f"the simulation blew up at t = {t:.6g} s with integrator={self.integrator!r} and "
-                f"dt = {self.dt:.3g} s (the state became non-finite or a joint bent past π); "
+                f"dt = {self.dt:.3g} s (the state became non-finite, a joint bent past π or the "
+                f"energy ran away); "
                 f"{hint}. The trajectory up to the last good sample is in .trajectory",
                 t, self.trajectory())
+
+    def _valid(self, q: np.ndarray, v: np.ndarray) -> bool:
+        if not (np.isfinite(q).all() and np.isfinite(v).all()):
+            return False
+        return not self.elastic.any() or float(
+            np.abs(q[self.elastic] - self.q_ref[self.elastic]).max()) <= math.pi
+
+    def _drop_bad_samples(self) -> None:
+        for i, (q, v) in enumerate(zip(self.qs, self.vs)):
+            if not self._valid(q, v) or self._runaway(q, v):
+                del self.times[i:], self.qs[i:], self.vs[i:]
+                return
 
     def tick(self, n: int = 1) -> None:
         if self.bar is not None:
@@ -169,7 +201,7 @@ def simulate(fm: "FlexModel", duration: float, dt: float | None = None, q0: Any 
     duration : float
         Simulated time, s.
     dt : float, optional
-        Step, s. Default: half the critical step 2/ω_max for ``"explicit"``; the first period
+        Step, s, shortened if needed so that a whole number of steps ends at ``duration``. Default: half the critical step 2/ω_max for ``"explicit"``; the first period
         over 60 for ``"implicit"``/``"newmark"``; for ``"radau"``/``"bdf"`` the output interval
         (the solvers choose their own steps).
     q0, v0 : array_like, optional
@@ -215,11 +247,14 @@ def simulate(fm: "FlexModel", duration: float, dt: float | None = None, q0: Any 
         dt = _default_step(fm, integrator, q)
     dt = positive("dt", dt)
     steps = max(1, int(math.ceil(duration / dt - 1e-9)))
+    if integrator not in ("radau", "bdf"):
+        dt = duration / steps          # a whole number of steps ends exactly at `duration`
     if record_every is None:
         record_every = max(1, int(math.ceil(steps / MAX_SAMPLES)))
     elif isinstance(record_every, bool) or not isinstance(record_every, int) or record_every < 1:
         raise SpecError("record_every", record_every, "an integer >= 1")
     rec = _Recorder(fm, steps, record_every, integrator, dt, progress, duration)
+    rec.set_energy_scale(inputs, q, v)
     fm._use_gravity(gravity)
     try:
         if integrator in ("radau", "bdf"):
@@ -255,7 +290,11 @@ def _explicit(fm: "FlexModel", rec: _Recorder, inputs: _Inputs, q: np.ndarray, v
     rec.add(0.0, q, v)
     check_every = 32
     for n in range(1, steps + 1):
-        a = _accel(fm, inputs, (n - 1) * h, q, v, gravity, follower)
+        t = (n - 1) * h
+        tau = inputs.torque(t, q, v)
+        a = fm.forward_dynamics(q, v, tau, inputs.wrench(t, q, v), gravity, follower)
+        if tau is not None:
+            rec.add_work(float(tau @ v), h)
         v += h * a
         q += h * v
         if n % check_every == 0 or n == steps:
@@ -284,12 +323,17 @@ def _implicit(fm: "FlexModel", rec: _Recorder, inputs: _Inputs, q: np.ndarray, v
         tau = inputs.torque(t, qt, vt)
         if tau is not None:
             rhs += tau
+            rec.add_work(float(tau @ vt), h)
         w = inputs.wrench(t, qt, vt)
-        model.armature = armature                     # (M + βh²K + γhD) a = rhs − C v − g + Jᵀw
+        # (M + βh²K + γhD) a = rhs − C(q̃, v*) v* − g(q̃) + Jᵀw. The velocity of the (small,
+        # non-stiff) Coriolis terms is extrapolated with aₙ, v* = ṽ + γh·aₙ, which is O(h²)
+        # from vₙ₊₁ where ṽ alone is O(h): that keeps the scheme second order.
+        vs = vt + c3[1] * a
+        model.armature = armature
         if w is None:
-            a = pin.aba(model, data, qt, vt, rhs)
+            a = pin.aba(model, data, qt, vs, rhs)
         else:
-            a = pin.aba(model, data, qt, vt, rhs, fm._tip_fext(qt, w, follower))
+            a = pin.aba(model, data, qt, vs, rhs, fm._tip_fext(qt, w, follower))
         model.armature = zero
         q = qt + c3[0] * a
         v = vt + c3[1] * a
@@ -339,6 +383,7 @@ def _newmark(fm: "FlexModel", rec: _Recorder, inputs: _Inputs, q: np.ndarray, v:
         tau, w = inputs.torque(t, qt, vt), inputs.wrench(t, qt, vt)
         if tau is not None:
             rhs += tau
+            rec.add_work(float(tau @ vt), h)
         model.armature = armature
         a = (pin.aba(model, data, qt, vt, rhs) if w is None else
              pin.aba(model, data, qt, vt, rhs, fm._tip_fext(qt, w, follower)))

@@ -1,0 +1,147 @@
+"""Natural frequencies against Euler-Bernoulli theory (tolerances are ceilings)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import flexchain as fc
+from flexchain import analytic
+
+
+def _slewing_beam() -> fc.Beam:
+    # The paper's strip standing on edge: thin horizontally, so it bends in the lateral plane.
+    return fc.Beam.rectangular(length=0.5, width=0.001, thickness=0.08, youngs_modulus=200e9,
+                               density=7850.0)
+
+
+def test_analytic_frequency_equations() -> None:
+    np.testing.assert_allclose(analytic.beam_beta_l(4), analytic.CANTILEVER_BETA_L, atol=1e-8)
+    # hub inertia → ∞ is the clamped beam, → 0 the pinned-free one (βL = 3.9266).
+    np.testing.assert_allclose(analytic.beam_beta_l(3, hub_inertia_ratio=1e12),
+                               analytic.CANTILEVER_BETA_L[:3], atol=1e-6)
+    assert analytic.beam_beta_l(1, hub_inertia_ratio=0.0)[0] == pytest.approx(3.9266, abs=1e-4)
+    for mu in (0.2, 1.0, 5.0):
+        for lam in analytic.beam_beta_l(3, mass_ratio=mu):
+            assert abs(analytic.tip_mass_frequency_equation(lam, mu)) < 1e-9 * math.cosh(lam)
+    # Tabulated: μ = 1 gives β₁L = 1.2479 (e.g. Blevins, Formulas for natural frequency).
+    assert analytic.beam_beta_l(1, mass_ratio=1.0)[0] == pytest.approx(1.2479, abs=1e-4)
+
+
+def test_cantilever_frequencies_and_order(paper_beam: fc.Beam) -> None:
+    ref = analytic.beam_frequencies(paper_beam.length, paper_beam.EI,
+                                    paper_beam.mass_per_length, 3) / (2 * math.pi)
+    errors = {}
+    for n in (25, 50, 100):
+        f = fc.build(fc.FlexibleLink(paper_beam, segments=n)).natural_frequencies(3)
+        errors[n] = f / ref - 1
+    assert np.all(np.abs(errors[100]) < 5e-3)                 # within 0.5 % at N = 100
+    for n in (25, 50):
+        ratio = errors[n] / errors[2 * n]
+        assert np.all((3.5 <= ratio) & (ratio <= 4.5)), ratio  # second order
+
+
+@pytest.mark.parametrize("mu", [0.2, 1.0, 5.0])
+def test_tip_mass_frequencies(paper_beam: fc.Beam, mu: float) -> None:
+    m = mu * paper_beam.mass
+    ref = analytic.beam_frequencies(paper_beam.length, paper_beam.EI, paper_beam.mass_per_length,
+                                    2, tip_mass=m) / (2 * math.pi)
+    f = fc.build(fc.FlexibleLink(paper_beam, segments=100, tip_mass=m)).natural_frequencies(2)
+    np.testing.assert_allclose(f, ref, rtol=5e-3)
+
+
+def test_locked_hub_gives_clamped_frequencies() -> None:
+    beam = _slewing_beam()
+    clamped = fc.build(fc.FlexibleLink(beam, segments=40, plane="lateral", tip_mass=0.1))
+    hub = fc.build(fc.FlexibleLink(beam, segments=40, plane="lateral", tip_mass=0.1,
+                                   hub=fc.Hub(inertia=2e-3, axis="z")))
+    np.testing.assert_allclose(hub.natural_frequencies(5, actuated="locked"),
+                               clamped.natural_frequencies(5), rtol=1e-10)
+
+
+@pytest.mark.parametrize("hub_inertia", [1e-4, 1e-3, 1e-2])
+def test_free_hub_frequencies(hub_inertia: float) -> None:
+    beam = _slewing_beam()
+    model = fc.build(fc.FlexibleLink(beam, segments=100, plane="lateral",
+                                     hub=fc.Hub(inertia=hub_inertia, axis="z")))
+    f = model.natural_frequencies(3, actuated="free")
+    assert f[0] == 0.0                                        # the rigid slewing mode
+    ref = analytic.beam_frequencies(beam.length, beam.EI_z, beam.mass_per_length, 2,
+                                    hub_inertia=hub_inertia) / (2 * math.pi)
+    np.testing.assert_allclose(f[1:], ref, rtol=5e-3)
+
+
+def test_hub_mass_matrix_matches_planar_formula() -> None:
+    link = fc.FlexibleLink(_slewing_beam(), segments=7, plane="lateral", tip_mass=0.3,
+                           tip_inertia=(1e-5, 2e-5, 3e-5), hub=fc.Hub(inertia=1e-3, axis="z"))
+    model = fc.build(link)
+    m = pin.crba(model.model, model.data, model.neutral())
+    m = np.triu(m) + np.triu(m, 1).T
+    m_np, k_np = fc.planar_matrices(link, hub=True)
+    np.testing.assert_allclose(m, m_np, rtol=1e-12, atol=1e-16)
+    np.testing.assert_array_equal(np.diag(k_np), model.stiffness)
+
+
+def test_modes_about_gravity_equilibrium(paper_beam: fc.Beam) -> None:
+    model = fc.build(fc.FlexibleLink(paper_beam, segments=30, tip_mass=0.2))
+    eq = model.static_equilibrium()
+    straight = model.modes(2)
+    loaded = model.modes(2, about=eq)
+    # The sagging tip tilts the weight along the beam, which then hangs partly in tension: the
+    # gravity stiffness raises the first frequency a little (checked against a nonlinear
+    # simulation in test_simulate.py).
+    assert 1.0 < loaded.frequencies[0] / straight.frequencies[0] < 1.05
+    # The result's load is used: about=eq equals about=q with gravity (no tip load here).
+    np.testing.assert_allclose(model.natural_frequencies(2, about=eq.q), loaded.frequencies,
+                               rtol=1e-12)
+
+
+def test_mode_shapes_and_modal_mass(paper_beam: fc.Beam) -> None:
+    link = fc.FlexibleLink(paper_beam, segments=60, tip_mass=0.0)
+    model = fc.build(link)
+    md = model.modes(2)
+    # First mode: tip moves most, normalized to 1 m; its modal mass is that of the continuous
+    # cantilever normalized at the tip: ρAL/4.
+    np.testing.assert_allclose(md.displacements[0][-1], [0, 0, 1], atol=1e-12)
+    assert md.modal_masses[0] == pytest.approx(paper_beam.mass / 4, rel=1e-3)
+    # Euler-Bernoulli mode shape of the first mode.
+    lam = analytic.CANTILEVER_BETA_L[0]
+    x = model.centerline(model.neutral())[:, 0] / paper_beam.length
+    sigma = (math.cosh(lam) + math.cos(lam)) / (math.sinh(lam) + math.sin(lam))
+    shape = (np.cosh(lam * x) - np.cos(lam * x) - sigma * (np.sinh(lam * x) - np.sin(lam * x)))
+    shape /= shape[-1]
+    np.testing.assert_allclose(md.displacements[0][:, 2], shape, atol=2e-4)
+    # Mass orthogonality
+    m = pin.crba(model.model, model.data, model.neutral())
+    m = np.triu(m) + np.triu(m, 1).T
+    assert abs(md.shapes[:, 0] @ m @ md.shapes[:, 1]) < 1e-10 * md.modal_masses[0]
+
+
+def test_critical_step_grows_like_n_squared(paper_beam: fc.Beam) -> None:
+    steps = {n: fc.build(fc.FlexibleLink(paper_beam, segments=n, tip_mass=0.2))
+             .critical_time_step() for n in (25, 50, 100)}
+    assert 3.6 < steps[25] / steps[50] < 4.4 and 3.6 < steps[50] / steps[100] < 4.4
+    # measured here (issue 3): about 19 µs at N = 50
+    assert 1.5e-5 < steps[50] < 2.5e-5
+
+
+def test_bad_mode_arguments(paper_beam: fc.Beam) -> None:
+    model = fc.build(fc.FlexibleLink(paper_beam, segments=5))
+    with pytest.raises(fc.SpecError, match="count"):
+        model.modes(0)
+    with pytest.raises(fc.SpecError, match="actuated"):
+        model.modes(2, actuated="loose")
+
+
+def test_unstable_configuration_is_reported(paper_beam: fc.Beam) -> None:
+    # A vertical arm on a free hub under gravity falls over: no stable modes.
+    link = fc.FlexibleLink(paper_beam, segments=5, tip_mass=0.2, hub=fc.Hub(1e-3, axis="y"))
+    model = fc.build(link)
+    upright = model.neutral()
+    upright[0] = -math.pi / 2                                   # hub turned: the beam points up
+    with pytest.raises(fc.UnstableConfigurationError, match="not a stable"):
+        model.modes(2, about=upright, actuated="free")
+    model.modes(2, about=upright, actuated="locked")            # held by the motor: fine
