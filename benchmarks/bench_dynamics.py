@@ -72,13 +72,18 @@ def mujoco_limit(model, data, guess: float) -> float:
     A step above the limit excites the fastest mode, which grows by a constant factor per step,
     so 5000 steps tell stable from unstable to within the bisection's 1 %: a stable run keeps
     its joint angles near the initial 1 mrad (energy is conserved), an unstable one does not.
+    MuJoCo resets the state when its accelerations blow up, so its warning counter is checked
+    as well.
     """
+    bad_qacc = int(mujoco.mjtWarning.mjWARN_BADQACC)
+
     def stable(dt: float) -> bool:
         model.opt.timestep = dt
         mujoco.mj_resetData(model, data)
         data.qpos[:] = 1e-3
         mujoco.mj_step(model, data, nstep=5000)
-        return bool(np.isfinite(data.qpos).all() and np.abs(data.qpos).max() < 0.05)
+        return bool(data.warning[bad_qacc].number == 0 and np.isfinite(data.qpos).all()
+                    and np.abs(data.qpos).max() < 0.05)
 
     lo, hi = guess / 4, guess * 4
     for _ in range(12):

@@ -5,7 +5,7 @@ the tip-mass frequency equation), then releases the arm from a deflected shape a
 its period from the simulated tip motion with the implicit integrator at dt = 10 ms, far above
 the explicit stability limit.
 
-    python examples/free_vibration.py [--segments 50]
+    python examples/free_vibration.py [--segments 50] [--view]
 """
 
 from __future__ import annotations
@@ -23,6 +23,7 @@ from flexchain import analytic
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--segments", type=int, default=50, help="number of segments N")
+    parser.add_argument("--view", action="store_true", help="play the motion in meshcat")
     args = parser.parse_args()
 
     beam = fc.Beam.rectangular(length=0.5, width=0.08, thickness=0.001,
@@ -51,6 +52,12 @@ def main() -> None:
           f"({elapsed * 1e3:.1f} ms wall):")
     print(f"  period from the modes {period * 1e3:.3f} ms, from the simulation "
           f"{measured * 1e3:.3f} ms ({100 * (measured / period - 1):+.3f} %)")
+
+    if args.view:  # pragma: no cover - interactive
+        viewer = arm.view(open=True)
+        viewer.animate(traj)
+        input("scrub the animation in the browser; press Enter to quit ")
+        viewer.close()
 
 
 if __name__ == "__main__":

@@ -6,7 +6,7 @@ vibration after the manoeuvre is what a controller would have to damp. Prints th
 frequencies (free and locked hub) against the analytic hub-beam frequency equation, and a linear
 model's poles.
 
-    python examples/hub_slew.py [--segments 40]
+    python examples/hub_slew.py [--segments 40] [--view]
 """
 
 from __future__ import annotations
@@ -23,6 +23,7 @@ from flexchain import analytic
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--segments", type=int, default=40, help="number of segments N")
+    parser.add_argument("--view", action="store_true", help="play the motion in meshcat")
     args = parser.parse_args()
 
     beam = fc.Beam.rectangular(length=0.5, width=0.001, thickness=0.08,
@@ -51,6 +52,12 @@ def main() -> None:
     poles = lin.poles()
     print(f"linear model: {lin.A.shape[0]} states, first poles "
           f"{np.round(poles[np.argsort(np.abs(poles))][:5], 3)}")
+
+    if args.view:  # pragma: no cover - interactive
+        viewer = arm.view(open=True)
+        viewer.animate(traj)
+        input("scrub the animation in the browser; press Enter to quit ")
+        viewer.close()
 
 
 if __name__ == "__main__":

@@ -5,7 +5,7 @@ into N = 50 rigid segments, under 2 N at the tip (no gravity), then under its ow
 0.2 kg payload. Prints the chain's tip deflection next to Euler-Bernoulli theory (PL³/3EI) and
 the exact large-deflection elastica, and writes the URDF (SI units throughout).
 
-    python examples/paper_arm.py [--segments 50] [--output paper_arm.urdf]
+    python examples/paper_arm.py [--segments 50] [--output paper_arm.urdf] [--view]
 """
 
 from __future__ import annotations
@@ -21,6 +21,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--segments", type=int, default=50, help="number of segments N")
     parser.add_argument("--output", default="paper_arm.urdf", help="URDF file to write")
+    parser.add_argument("--view", action="store_true", help="show the deflected arm in meshcat")
     args = parser.parse_args()
 
     beam = fc.Beam.rectangular(length=0.5, width=0.08, thickness=0.001,
@@ -53,6 +54,11 @@ def main() -> None:
     print(f"\nself-weight + 0.2 kg payload under gravity: tip down "
           f"{-eq_g.tip_displacement[2] * 1e3:.3f} mm, back {-eq_g.tip_displacement[0] * 1e3:.3f} mm "
           f"({eq_g.iterations} iterations)")
+    if args.view:  # pragma: no cover - interactive
+        viewer = arm.view(eq.q, ghost=True, reference="both", tip_force=(0.0, 0.0, -P),
+                          gravity=False, color_by="moment", open=True)
+        input("press Enter to quit ")
+        viewer.close()
 
 
 if __name__ == "__main__":

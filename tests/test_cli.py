@@ -2,9 +2,13 @@
 
 from __future__ import annotations
 
+import json
 import subprocess
 import sys
 from pathlib import Path
+
+import numpy as np
+import pytest
 
 import flexchain as fc
 
@@ -13,7 +17,7 @@ REPO = Path(__file__).resolve().parents[1]
 
 def run(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, "-m", "flexchain", *args], capture_output=True,
-                          text=True, timeout=120, cwd=cwd)
+                          text=True, timeout=300, cwd=cwd)
 
 
 def test_version() -> None:
@@ -58,8 +62,97 @@ def test_paper_example_runs(tmp_path: Path) -> None:
     assert "62.500 mm" in out.stdout and (tmp_path / "p.urdf").is_file()
 
 
-def test_dynamics_examples_run() -> None:
-    for name in ("free_vibration.py", "hub_slew.py"):
-        out = subprocess.run([sys.executable, str(REPO / "examples" / name), "--segments", "20"],
-                             capture_output=True, text=True, timeout=300)
-        assert out.returncode == 0, out.stderr
+def _one_line_error(out: subprocess.CompletedProcess) -> str:
+    assert out.returncode != 0
+    assert "Traceback" not in out.stderr
+    lines = out.stderr.strip().splitlines()
+    assert len(lines) == 1, out.stderr
+    return lines[0]
+
+
+def test_generate_from_toml_spec(tmp_path: Path) -> None:
+    target = tmp_path / "arm.urdf"
+    out = run("generate", str(REPO / "examples" / "paper_arm.toml"), "-o", str(target))
+    assert out.returncode == 0, out.stderr
+    link = fc.load(target).link
+    assert link.segments == 50 and link.tip_mass == 0.2 and link.beam.EI == pytest.approx(4 / 3)
+
+
+def test_static_json_against_theory(tmp_path: Path) -> None:
+    out = run("static", str(REPO / "examples" / "paper_arm.toml"), "--tip-force", "0", "0",
+              "-2", "--no-gravity", "--json")
+    assert out.returncode == 0, out.stderr
+    data = json.loads(out.stdout)
+    assert data["euler_bernoulli_tip_deflection"] == pytest.approx(0.0625, rel=1e-12)
+    assert -data["tip_displacement"][2] == pytest.approx(data["elastica_tip_deflection"], rel=2e-4)
+    assert data["iterations"] <= 30
+    text = run("static", str(REPO / "examples" / "paper_arm.toml"), "--tip-force", "0", "0",
+               "-2", "--no-gravity").stdout
+    assert "62.5000 mm" in text and "elastica" in text
+
+
+def test_modes_json(tmp_path: Path) -> None:
+    out = run("modes", str(REPO / "examples" / "paper_arm.toml"), "--count", "3", "--json")
+    assert out.returncode == 0, out.stderr
+    data = json.loads(out.stdout)
+    np.testing.assert_allclose(data["frequencies_hz"], data["euler_bernoulli_hz"], rtol=5e-3)
+    assert 1e-5 < data["critical_time_step_s"] < 3e-5
+
+
+def test_simulate_writes_a_trajectory(tmp_path: Path) -> None:
+    urdf = tmp_path / "arm.urdf"
+    run("generate", "--segments", "10", "--tip-mass", "0.2", "-o", str(urdf))
+    target = tmp_path / "run.npz"
+    out = run("simulate", str(urdf), "--duration", "0.2", "--dt", "0.01", "--release", "0", "0",
+              "-0.5", "-o", str(target))
+    assert out.returncode == 0, out.stderr
+    traj = fc.Trajectory.load(target)
+    assert len(traj) == 21 and traj.times[-1] == pytest.approx(0.2)
+
+
+def test_view_exports_html(tmp_path: Path) -> None:
+    target = tmp_path / "arm.html"
+    out = run("view", str(REPO / "examples" / "paper_arm.toml"), "--equilibrium", "--ghost",
+              "--html", str(target))
+    assert out.returncode == 0, out.stderr
+    assert target.read_text().count("fetch(") > 10
+
+
+@pytest.mark.parametrize("args, needle", [
+    (("static", "missing.urdf"), "not found"),
+    (("static", "bad.toml"), "not valid TOML"),
+    (("static", "nospring.urdf"), "no flexchain springs"),
+    (("modes", "negative.toml"), "length = -0.5"),
+    (("simulate", "negative.toml", "--duration", "1", "-o", "out.npz"), "length = -0.5"),
+    (("generate", "negative.toml", "-o", "out.urdf"), "length = -0.5"),
+    (("static", "extra.toml"), "[beam].colour"),
+])
+def test_bad_input(tmp_path: Path, args: tuple, needle: str) -> None:
+    (tmp_path / "bad.toml").write_text("[beam\nlength = ")
+    (tmp_path / "negative.toml").write_text(
+        (REPO / "examples" / "paper_arm.toml").read_text().replace("length = 0.5", "length = -0.5"))
+    (tmp_path / "extra.toml").write_text(
+        (REPO / "examples" / "paper_arm.toml").read_text().replace("[link]", 'colour = "red"\n[link]'))
+    text = fc.urdf_string(fc.FlexibleLink(fc.Beam.rectangular(0.5, 0.08, 0.001, 200e9, 7850.0),
+                                          segments=3))
+    (tmp_path / "nospring.urdf").write_text(text[:text.index("  <gazebo")] + "</robot>\n")
+    before = set(tmp_path.iterdir())
+    out = run(*args, cwd=tmp_path)
+    assert needle in _one_line_error(out)
+    assert set(tmp_path.iterdir()) == before           # nothing written, nothing left behind
+
+
+def test_every_subcommand_has_help() -> None:
+    for sub in ("generate", "static", "modes", "simulate", "view", "paper"):
+        out = run(sub, "--help")
+        assert out.returncode == 0 and "SI" in out.stdout.replace("\n", " ") or "N" in out.stdout
+
+
+def test_examples_run(tmp_path: Path) -> None:
+    for script in sorted((REPO / "examples").glob("*.py")):
+        args = [sys.executable, str(script)]
+        if script.name == "paper_arm.py":
+            args += ["--output", str(tmp_path / "p.urdf")]
+        out = subprocess.run(args, capture_output=True, text=True, timeout=600, cwd=tmp_path)
+        assert out.returncode == 0, (script.name, out.stderr)
+        assert out.stdout.strip(), script.name

@@ -12,7 +12,7 @@ equilibria from small deflections to the elastica. SI units throughout.
 >>> eq = arm.static_equilibrium(tip_force=(0, 0, -2.0), gravity=False)
 """
 
-from . import analytic
+from . import analytic, paper, plots, view
 from ._version import __version__
 from .beam import DEFAULT_POISSON_RATIO, Beam
 from .chain import Body, Chain, Joint, Visual, discretize, first_bending_frequency, planar_matrices
@@ -38,10 +38,15 @@ from .statics import StaticResult
 from .trajectory import Trajectory
 from .urdf_read import UrdfInfo, read_urdf
 from .urdf_write import urdf_string, write_urdf
+from .view import Viewer
 
 __all__ = [
     "__version__",
     "analytic",
+    "paper",
+    "plots",
+    "view",
+    "Viewer",
     "Beam",
     "DEFAULT_POISSON_RATIO",
     "Rectangular",

@@ -1,29 +1,43 @@
-"""The ``flexchain`` command line (SI units in every option)."""
+"""The ``flexchain`` command line (SI units in every option).
+
+Subcommands: ``generate``, ``static``, ``modes``, ``simulate``, ``view``, ``paper``. Errors print
+one line on stderr and exit with status 1 (``--verbose`` shows the traceback); no command leaves
+a half-written file behind.
+"""
 
 from __future__ import annotations
 
 import argparse
+import json
+import math
 import sys
 import traceback
 from pathlib import Path
-from typing import Sequence
+from typing import Any, Sequence
+
+import numpy as np
 
 from ._version import __version__
 from .beam import Beam
 from .errors import FlexchainError
-from .link import LAYOUTS, FlexibleLink
+from .link import LAYOUTS, PLANES, FlexibleLink, Hub
 
 __all__ = ["main", "build_parser"]
 
 
+class CLIError(FlexchainError, ValueError):
+    """A command-line usage error."""
+
+
+# -- the link: from flags, a TOML spec or a URDF ----------------------------------------------------
 def _add_beam_options(p: argparse.ArgumentParser) -> None:
-    g = p.add_argument_group("beam (SI units)")
+    g = p.add_argument_group("beam (SI units; ignored when a spec file is given)")
     g.add_argument("--length", type=float, default=0.5, help="beam length, m (default 0.5)")
     g.add_argument("--section", choices=("rectangular", "circular", "tube"),
                    default="rectangular", help="cross-section (default rectangular)")
-    g.add_argument("--width", type=float, default=0.08, help="rectangle width, m (default 0.08)")
+    g.add_argument("--width", type=float, default=0.08, help="rectangle width (along y), m (default 0.08)")
     g.add_argument("--thickness", type=float, default=0.001,
-                   help="rectangle thickness, m (default 0.001)")
+                   help="rectangle thickness (along z), m (default 0.001)")
     g.add_argument("--diameter", type=float, help="rod diameter, m (circular section)")
     g.add_argument("--outer-diameter", type=float, help="tube outer diameter, m")
     g.add_argument("--inner-diameter", type=float, help="tube inner diameter, m")
@@ -37,9 +51,13 @@ def _add_beam_options(p: argparse.ArgumentParser) -> None:
     g.add_argument("--segments", type=int, default=50, help="number of elastic joints N (default 50)")
     g.add_argument("--layout", choices=LAYOUTS, default="hencky",
                    help="joint layout (default hencky; uniform is the seed paper's)")
+    g.add_argument("--plane", choices=PLANES, default="vertical",
+                   help="bending plane (default vertical: joints about y)")
     g.add_argument("--tip-mass", type=float, default=0.0, help="tip payload, kg (default 0)")
     g.add_argument("--damping-ratio", type=float, help="modal damping ratio of mode 1 (dimensionless)")
     g.add_argument("--joint-damping", type=float, help="viscous damping per joint, N*m*s/rad")
+    g.add_argument("--hub-inertia", type=float, help="add a driven hub of this inertia, kg*m^2")
+    g.add_argument("--hub-axis", choices=("z", "y"), default="z", help="hub axis (default z)")
     g.add_argument("--name-prefix", default="", help="prefix of link and joint names")
 
 
@@ -53,32 +71,220 @@ def _link_from_args(a: argparse.Namespace) -> FlexibleLink:
     else:
         beam = Beam.tube(a.length, _required(a.outer_diameter, "--outer-diameter"),
                          _required(a.inner_diameter, "--inner-diameter"), **common)
+    hub = None if a.hub_inertia is None else Hub(a.hub_inertia, a.hub_axis)
     return FlexibleLink(beam, segments=a.segments, layout=a.layout, tip_mass=a.tip_mass,
                         damping_ratio=a.damping_ratio, joint_damping=a.joint_damping,
-                        name_prefix=a.name_prefix)
+                        name_prefix=a.name_prefix, plane=a.plane, hub=hub)
 
 
 def _required(value: float | None, flag: str) -> float:
     if value is None:
-        raise _UsageError(f"{flag} is required for this section")
+        raise CLIError(f"{flag} is required for this section")
     return value
 
 
-class _UsageError(FlexchainError, ValueError):
-    pass
+def _model(source: str):  # -> FlexModel
+    """A model from a URDF file or a TOML spec file."""
+    from .model import build, load
+    from .spec_file import load_spec
+
+    if source.endswith(".toml"):
+        return build(load_spec(source))
+    return load(Path(source))
 
 
+def _add_load_options(p: argparse.ArgumentParser) -> None:
+    g = p.add_argument_group("load (SI units, world axes: x along the beam, z up)")
+    g.add_argument("--tip-force", type=float, nargs=3, metavar=("FX", "FY", "FZ"),
+                   default=(0.0, 0.0, 0.0), help="tip force, N (default 0 0 0)")
+    g.add_argument("--tip-moment", type=float, nargs=3, metavar=("MX", "MY", "MZ"),
+                   default=(0.0, 0.0, 0.0), help="tip moment, N*m (default 0 0 0)")
+    g.add_argument("--no-gravity", action="store_true", help="leave out gravity (9.80665 m/s^2)")
+    g.add_argument("--follower", action="store_true", help="the tip load turns with the tip")
+
+
+# -- commands -----------------------------------------------------------------------------------------
 def _cmd_generate(a: argparse.Namespace) -> int:
+    from .spec_file import load_spec
     from .urdf_write import write_urdf
 
-    link = _link_from_args(a)
+    link = load_spec(a.spec) if a.spec else _link_from_args(a)
     path = write_urdf(link, a.output)
     print(f"wrote {path} ({link.segments} segments, {link.layout} layout, "
-          f"k = {link.joint_stiffness:.6g} N*m/rad per joint, "
-          f"mass {link.total_mass:.6g} kg)")
+          f"k = {link.joint_stiffness:.6g} N*m/rad per joint, mass {link.total_mass:.6g} kg)")
     return 0
 
 
+def _beam_theory(model, force: np.ndarray, gravity: bool) -> dict[str, Any]:
+    """Euler-Bernoulli and elastica references for a single clamped link under a vertical load."""
+    from . import analytic
+    from .model import STANDARD_GRAVITY
+
+    out: dict[str, Any] = {}
+    if len(model.links) != 1 or model.link.plane != "vertical":
+        return out
+    link = model.link
+    beam, ei, length = link.beam, link.flexural_rigidity, link.beam.length
+    p = -force[2] + (link.tip_mass * STANDARD_GRAVITY if gravity else 0.0)
+    q = beam.mass_per_length * STANDARD_GRAVITY if gravity else 0.0
+    out["euler_bernoulli_tip_deflection"] = (analytic.tip_load_deflection(p, length, ei)
+                                             + analytic.uniform_load_deflection(q, length, ei))
+    if q == 0.0 and force[0] == 0.0:
+        el = analytic.elastica(length, ei, tip_force=(0.0, -p))
+        out["elastica_tip_deflection"] = el.vertical_deflection()
+        out["elastica_shortening"] = el.horizontal_shortening(length)
+    return out
+
+
+def _cmd_static(a: argparse.Namespace) -> int:
+    import pinocchio as pin
+
+    model = _model(a.source)
+    force = np.array(a.tip_force, dtype=float)
+    eq = model.static_equilibrium(tip_force=force, tip_moment=a.tip_moment,
+                                  gravity=not a.no_gravity, follower=a.follower)
+    result: dict[str, Any] = {
+        "tip_position": eq.tip_position.tolist(),
+        "tip_displacement": eq.tip_displacement.tolist(),
+        "tip_rotation": eq.tip_rotation.tolist(),
+        "tip_rotation_vector": pin.log3(eq.tip_rotation).tolist(),
+        "iterations": eq.iterations, "load_steps": eq.load_steps,
+        "residual_norm": eq.residual_norm,
+    }
+    result.update(_beam_theory(model, force, not a.no_gravity) if not a.follower else {})
+    if a.json:
+        print(json.dumps(result, indent=2))
+        return 0
+    d = eq.tip_displacement
+    print(f"tip position      {_vec(eq.tip_position)} m")
+    print(f"tip displacement  {_vec(d)} m  (down {-d[2] * 1e3:.4f} mm)")
+    print(f"tip rotation      {_vec(pin.log3(eq.tip_rotation))} rad (rotation vector)")
+    if "euler_bernoulli_tip_deflection" in result:
+        print(f"Euler-Bernoulli   {result['euler_bernoulli_tip_deflection'] * 1e3:.4f} mm (linear theory)")
+    if "elastica_tip_deflection" in result:
+        print(f"elastica          {result['elastica_tip_deflection'] * 1e3:.4f} mm (exact)")
+    print(f"Newton            {eq.iterations} iterations, {eq.load_steps} load step(s), "
+          f"residual {eq.residual_norm:.2e} N*m")
+    return 0
+
+
+def _vec(v: Any) -> str:
+    return "(" + ", ".join(f"{x:+.6g}" for x in np.asarray(v, dtype=float)) + ")"
+
+
+def _cmd_modes(a: argparse.Namespace) -> int:
+    from . import analytic
+
+    model = _model(a.source)
+    about = model.static_equilibrium() if a.about_gravity else None
+    md = model.modes(a.count, about=about, actuated=a.actuated)
+    result: dict[str, Any] = {"frequencies_hz": md.frequencies.tolist(),
+                              "modal_masses_kg": md.modal_masses.tolist(),
+                              "critical_time_step_s": model.critical_time_step(about=about)}
+    if len(model.links) == 1 and about is None:
+        link = model.link
+        hub = None
+        if link.hub is not None and a.actuated == "free":
+            hub = link.hub.inertia
+        try:
+            count = int(np.sum(md.omegas > 0))
+            ref = analytic.beam_frequencies(link.beam.length, link.flexural_rigidity,
+                                            link.beam.mass_per_length, max(count, 1),
+                                            hub_inertia=hub, tip_mass=link.tip_mass)
+            result["euler_bernoulli_hz"] = (ref / (2 * math.pi)).tolist()
+        except (FlexchainError, RuntimeError):  # pragma: no cover - exotic specs
+            pass
+    if a.json:
+        print(json.dumps(result, indent=2))
+        return 0
+    ref = result.get("euler_bernoulli_hz", [])
+    print("mode  frequency (Hz)  Euler-Bernoulli (Hz)  modal mass (kg)")
+    k_ref = 0
+    for k, (f, m) in enumerate(zip(result["frequencies_hz"], result["modal_masses_kg"]), start=1):
+        extra = ""
+        if f > 0 and k_ref < len(ref):
+            extra = f"{ref[k_ref]:>20.6g}"
+            k_ref += 1
+        print(f"{k:>4}  {f:>14.6g}  {extra:>20}  {m:>15.6g}")
+    print(f"explicit integrator stability limit: {result['critical_time_step_s']:.4g} s")
+    return 0
+
+
+def _cmd_simulate(a: argparse.Namespace) -> int:
+    model = _model(a.source)
+    gravity = not a.no_gravity
+    q0 = None
+    if a.release:
+        q0 = model.static_equilibrium(tip_force=a.release, gravity=gravity).q
+    wrench = None
+    if any(a.tip_force) or any(a.tip_moment):
+        wrench = np.concatenate((a.tip_force, a.tip_moment))
+    torque = a.hub_torque if a.hub_torque is not None else None
+    traj = model.simulate(a.duration, dt=a.dt, q0=q0, torque=torque, tip_wrench=wrench,
+                          integrator=a.integrator, gravity=gravity, follower=a.follower,
+                          progress=not a.no_progress)
+    path = traj.save(a.output)
+    print(f"wrote {path}: {len(traj)} samples over {traj.duration:g} s "
+          f"({a.integrator}, dt = {traj.dt:.4g} s); final tip position {_vec(traj.tip_positions[-1])} m")
+    return 0
+
+
+def _cmd_view(a: argparse.Namespace) -> int:
+    from .view import Viewer
+
+    model = _model(a.source)
+    q = None
+    loads: dict[str, Any] = {}
+    if any(a.tip_force) or any(a.tip_moment) or a.equilibrium:
+        eq = model.static_equilibrium(tip_force=a.tip_force, tip_moment=a.tip_moment,
+                                      gravity=not a.no_gravity, follower=a.follower)
+        q = eq.q
+        loads = {"tip_force": a.tip_force}
+    viewer = Viewer(model, zmq_url=a.zmq_url, start_server=a.html is None)
+    try:
+        viewer.display(q, ghost=a.ghost, reference=a.reference, **loads)
+        if a.html:
+            path = viewer.save_html(a.html)
+            print(f"wrote {path}")
+        else:
+            print(f"meshcat: {viewer.url}  (Ctrl-C to quit)")
+            if a.open:
+                viewer.open()
+            _wait()
+    finally:
+        viewer.close()
+    return 0
+
+
+def _wait() -> None:  # pragma: no cover - interactive
+    import time
+
+    try:
+        while True:
+            time.sleep(1.0)
+    except KeyboardInterrupt:
+        pass
+
+
+def _cmd_paper(a: argparse.Namespace) -> int:
+    from .paper import format_report, reproduce
+
+    report = reproduce(a.segments)
+    if a.json:
+        print(json.dumps({
+            "paper_tip_mm": report.paper_tip_mm,
+            "table": [{"n": r.n, "y_mm": r.y, "Y_mm": r.Y, "theta_deg": r.theta,
+                       "printed": list(r.printed)} for r in report.table],
+            "consistent": report.consistent, "elastica": report.elastica,
+            "chain": report.chain,
+            "errata": [e.__dict__ for e in report.errata],
+        }, indent=2, ensure_ascii=False))
+    else:
+        print(format_report(report))
+    return 0
+
+
+# -- parser -------------------------------------------------------------------------------------------
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``flexchain`` command."""
     parser = argparse.ArgumentParser(
@@ -88,12 +294,75 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"flexchain {__version__}")
     parser.add_argument("--verbose", action="store_true", help="show tracebacks on errors")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+
     gen = sub.add_parser("generate", help="write the URDF of a flexible link",
-                         description="Write the URDF of a flexible link; the spring stiffness "
-                                     "is stored in the file (SI units).")
+                         description="Write the URDF of a flexible link, from flags or a TOML "
+                                     "spec; the spring stiffness is stored in the file (SI units).")
+    gen.add_argument("spec", nargs="?", help="TOML spec file (see README); else the flags below")
     _add_beam_options(gen)
     gen.add_argument("-o", "--output", type=Path, required=True, help="URDF file to write")
     gen.set_defaults(func=_cmd_generate)
+
+    src_help = "a flexchain URDF, or a TOML spec file (.toml)"
+    st = sub.add_parser("static", help="solve the static equilibrium",
+                        description="Static equilibrium under a tip load and gravity; prints the "
+                                    "tip position and rotation next to beam theory (SI units).")
+    st.add_argument("source", help=src_help)
+    _add_load_options(st)
+    st.add_argument("--json", action="store_true", help="machine-readable output")
+    st.set_defaults(func=_cmd_static)
+
+    mo = sub.add_parser("modes", help="natural frequencies and the explicit stability limit",
+                        description="Natural frequencies (Hz), modal masses (kg) and the largest "
+                                    "stable explicit time step (s).")
+    mo.add_argument("source", help=src_help)
+    mo.add_argument("--count", type=int, default=5, help="number of modes (default 5)")
+    mo.add_argument("--about-gravity", action="store_true",
+                    help="linearize about the gravity equilibrium (default: straight, springs only)")
+    mo.add_argument("--actuated", choices=("locked", "free"), default="locked",
+                    help="hold a driven hub still (default) or leave it free")
+    mo.add_argument("--json", action="store_true", help="machine-readable output")
+    mo.set_defaults(func=_cmd_modes)
+
+    si = sub.add_parser("simulate", help="simulate a free or forced response to an .npz file",
+                        description="Time simulation (SI units); writes times, q, v and tip "
+                                    "positions to an .npz trajectory.")
+    si.add_argument("source", help=src_help)
+    si.add_argument("--duration", type=float, required=True, help="simulated time, s")
+    si.add_argument("--dt", type=float, help="time step, s (default from the model)")
+    si.add_argument("--integrator", default="implicit",
+                    choices=("implicit", "newmark", "explicit", "radau", "bdf"),
+                    help="integration scheme (default implicit)")
+    si.add_argument("--release", type=float, nargs=3, metavar=("FX", "FY", "FZ"),
+                    help="start from the equilibrium under this tip force, N, then release it")
+    si.add_argument("--hub-torque", type=float, help="constant hub torque, N*m")
+    _add_load_options(si)
+    si.add_argument("--no-progress", action="store_true", help="no progress bar")
+    si.add_argument("-o", "--output", type=Path, required=True, help=".npz file to write")
+    si.set_defaults(func=_cmd_simulate)
+
+    vi = sub.add_parser("view", help="show the arm in meshcat, or export a static HTML",
+                        description="Show the arm (optionally at a static equilibrium) in the "
+                                    "meshcat browser view, or write a self-contained HTML file.")
+    vi.add_argument("source", help=src_help)
+    _add_load_options(vi)
+    vi.add_argument("--equilibrium", action="store_true",
+                    help="show the static equilibrium under gravity (implied by a tip load)")
+    vi.add_argument("--ghost", action="store_true", help="overlay the undeformed arm")
+    vi.add_argument("--reference", choices=("none", "euler-bernoulli", "elastica", "both"),
+                    default="none", help="overlay a beam-theory centreline for the same load")
+    vi.add_argument("--html", type=Path, help="write a self-contained HTML file instead of serving")
+    vi.add_argument("--zmq-url", help="use a running meshcat server (tcp://...)")
+    vi.add_argument("--open", action="store_true", help="open the browser")
+    vi.set_defaults(func=_cmd_view)
+
+    pa = sub.add_parser("paper", help="reproduce the seed paper's worked example",
+                        description="The seed paper's 500 x 80 x 1 mm strip: its table "
+                                    "recomputed, its errata, beam theory, the chain and the "
+                                    "elastica (SI units; the paper's table in mm and degrees).")
+    pa.add_argument("--segments", type=int, default=50, help="chain segments (default 50)")
+    pa.add_argument("--json", action="store_true", help="machine-readable output")
+    pa.set_defaults(func=_cmd_paper)
     return parser
 
 
@@ -106,10 +375,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     try:
         return int(args.func(args))
-    except (FlexchainError, OSError) as exc:
+    except (FlexchainError, OSError, RuntimeError) as exc:
         if args.verbose:
             traceback.print_exc()
-        print(f"flexchain: error: {exc}", file=sys.stderr)
+        message = " ".join(str(exc).split())
+        print(f"flexchain: error: {message}", file=sys.stderr)
         return 1
 
 

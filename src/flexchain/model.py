@@ -29,6 +29,7 @@ if TYPE_CHECKING:  # pragma: no cover
     from .modes import Modes
     from .statics import StaticResult
     from .trajectory import Trajectory
+    from .view import Viewer
 
 __all__ = ["FlexModel", "load", "build", "STANDARD_GRAVITY"]
 
@@ -426,6 +427,19 @@ class FlexModel:
         """
         return simulate_mod.simulate(self, duration, dt, q0, v0, torque, tip_wrench, integrator,
                                      **options)
+
+    def view(self, q: Any = None, open: bool = False, **options: Any) -> "Viewer":
+        """Show the arm at ``q`` (rad) in a meshcat browser view; returns the :class:`Viewer`.
+
+        ``options`` go to :meth:`flexchain.view.Viewer.display` (``ghost``, ``reference``,
+        ``tip_force``, ``color_by``); ``zmq_url`` reuses a running meshcat server. The viewer
+        prints its URL; close it (or let it go) to stop a server it started.
+        """
+        from .view import Viewer
+
+        viewer = Viewer(self, zmq_url=options.pop("zmq_url", None), open=open)
+        viewer.display(q, **options)
+        return viewer
 
     def linearize(self, about: Any = None, inputs: Sequence[str] | None = None,
                   outputs: Sequence[str] | None = None, **options: Any) -> "LinearModel":

@@ -1,0 +1,146 @@
+"""The meshcat view: a real browser renders the static HTML; the server's scene is read back."""
+
+from __future__ import annotations
+
+import base64
+import re
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import flexchain as fc
+from conftest import require_tool
+
+
+@pytest.fixture
+def paper_arm(paper_beam: fc.Beam) -> fc.FlexModel:
+    return fc.build(fc.FlexibleLink(paper_beam, segments=20, tip_mass=0.2))
+
+
+def _commands(html: str) -> list[dict]:
+    """Decode the msgpack drawing commands embedded in meshcat's static HTML."""
+    import umsgpack
+
+    blobs = re.findall(r"data:application/octet-binary;base64,([A-Za-z0-9+/=]+)", html)
+    return [umsgpack.unpackb(base64.b64decode(b)) for b in blobs]
+
+
+def _screenshot(html: Path, png: Path, tmp_path: Path) -> np.ndarray:
+    from PIL import Image
+
+    exe = require_tool("chromium", "apt-get install chromium")
+    cmd = [exe, "--headless", "--no-sandbox", "--disable-gpu", "--use-angle=swiftshader",
+           "--enable-unsafe-swiftshader", "--disable-background-networking",
+           "--disable-component-update", "--disable-sync", "--no-first-run",
+           f"--user-data-dir={tmp_path / 'chromium-profile'}", "--window-size=1000,700",
+           "--virtual-time-budget=10000", f"--screenshot={png}", html.resolve().as_uri()]
+    subprocess.run(cmd, capture_output=True, timeout=120, check=False)
+    assert png.is_file(), "chromium wrote no screenshot"
+    return np.asarray(Image.open(png).convert("RGB")).astype(int)
+
+
+def test_static_html_renders_the_deformed_arm(paper_arm: fc.FlexModel, tmp_path: Path) -> None:
+    eq = paper_arm.static_equilibrium(tip_force=(0, 0, -3.0))
+    with fc.view.Viewer(paper_arm) as viewer:
+        viewer.display(eq.q)
+        html = viewer.save_html(tmp_path / "arm.html")
+    img = _screenshot(html, tmp_path / "arm.png", tmp_path)
+    h, w, _ = img.shape
+    # meshcat's background is a vertical gradient: constant along each row. Whatever differs
+    # from its row's median is drawn geometry.
+    background = np.median(img, axis=1, keepdims=True)
+    drawn = np.abs(img - background).sum(axis=2) > 40
+    drawn[:40] = False                                   # meshcat's "Open Controls" bar
+    fraction = drawn.mean()
+    assert 0.003 < fraction < 0.3, fraction
+    # The clamp is dark grey, the payload orange (the URDF's materials).
+    r, g, b = img[..., 0], img[..., 1], img[..., 2]
+    grey = drawn & (np.abs(r - g) < 16) & (np.abs(g - b) < 16) & (r < 110)
+    orange = drawn & (r > 150) & (b < 110) & (r - b > 90)
+    assert grey.sum() > 50 and orange.sum() > 30, (grey.sum(), orange.sum())
+    clamp = np.argwhere(grey).mean(axis=0)               # (row, column)
+    payload = np.argwhere(orange).mean(axis=0)
+    assert payload[1] > clamp[1] + 0.2 * w               # the tip is to the right of the clamp
+    assert payload[0] > clamp[0] + 0.04 * h              # and lower: the arm bends down
+    cols = np.flatnonzero(drawn.any(axis=0))
+    assert cols.min() <= clamp[1] and cols.max() >= payload[1]   # one arm from clamp to tip
+
+
+def test_moment_colors_and_colorbar(paper_arm: fc.FlexModel, tmp_path: Path) -> None:
+    eq = paper_arm.static_equilibrium(tip_force=(0, 0, -3.0), gravity=False)
+    with fc.view.Viewer(paper_arm) as viewer:
+        viewer.display(eq.q, color_by="moment", ghost=True, reference="both",
+                       tip_force=(0, 0, -3.0))
+        html = viewer.static_html()
+    moments = np.abs(paper_arm.passive_torque(eq.q))
+    assert 'id="flexchain-colorbar"' in html and f"{moments.max():.3g}" in html
+    cmds = _commands(html)
+    lines = {c["path"] for c in cmds if c["type"] == "set_object" and "overlays" in c["path"]}
+    assert any("euler_bernoulli" in p for p in lines) and any("elastica" in p for p in lines)
+    assert any("force" in p for p in lines)
+    # The piece at the clamp carries the largest moment: it gets the colour map's top colour.
+    colors = [c for c in cmds if c["type"] == "set_object" and "/arm/" in c["path"]
+              and "seg1_0" in c["path"]]
+    top = fc.view.moment_colors(np.array([moments.max()]), moments.max())[0]
+    assert colors and colors[-1]["object"]["materials"][0]["color"] == fc.view._hex(top)
+
+
+def test_server_scene_matches_forward_kinematics(paper_arm: fc.FlexModel) -> None:
+    q = paper_arm.static_equilibrium(tip_force=(0, 0, -2.0)).q
+    viewer = fc.view.Viewer(paper_arm)
+    try:
+        proc = viewer._proc
+        assert proc is not None and proc.poll() is None
+        viewer.display(q)
+        cmds = _commands(viewer.meshcat.static_html())    # the scene as the server holds it
+    finally:
+        viewer.close()
+    assert proc.poll() is not None                         # the server it started is gone
+    transforms = {c["path"]: np.array(c["matrix"], dtype=float).reshape(4, 4).T
+                  for c in cmds if c["type"] == "set_transform"}
+    scene = transforms["/meshcat/flexchain"]
+    tip = [p for p in transforms if p.startswith("/meshcat/flexchain/arm/") and "tip" in p]
+    assert tip, sorted(transforms)[:10]
+    world = scene @ transforms[tip[0]]
+    expected = scene @ np.eye(4)
+    expected[:3, 3] = scene[:3, :3] @ paper_arm.tip_position(q) + scene[:3, 3]
+    np.testing.assert_allclose(world[:3, 3], expected[:3, 3], atol=1e-6)
+
+
+def test_reusing_a_running_server(paper_arm: fc.FlexModel) -> None:
+    owner = fc.view.Viewer(paper_arm)
+    try:
+        guest = fc.view.Viewer(paper_arm, zmq_url=owner.meshcat.window.zmq_url)
+        assert guest._proc is None
+        guest.display(paper_arm.neutral())
+        guest.close()
+        assert owner._proc.poll() is None                  # the guest did not stop it
+    finally:
+        owner.close()
+    assert owner._proc.poll() is not None
+
+
+def test_animation_is_kept_in_the_html(paper_arm: fc.FlexModel, tmp_path: Path) -> None:
+    q0 = paper_arm.static_equilibrium(tip_force=(0, 0, -1.0)).q
+    traj = paper_arm.simulate(0.5, dt=0.01, q0=q0, progress=False)
+    with fc.view.Viewer(paper_arm) as viewer:
+        frames = viewer.animate(traj, fps=20)
+        html = viewer.static_html()
+    assert frames == 11
+    anims = [c for c in _commands(html) if c["type"] == "set_animation"]
+    assert anims and len(anims[0]["animations"]) > 10
+
+
+def test_model_view_shortcut_and_bad_options(paper_arm: fc.FlexModel) -> None:
+    viewer = paper_arm.view()
+    try:
+        assert viewer.url.startswith("http://127.0.0.1")
+        with pytest.raises(fc.FlexchainError, match="color_by"):
+            viewer.display(color_by="stress")
+        with pytest.raises(fc.FlexchainError, match="speed"):
+            viewer.play(paper_arm.simulate(0.02, dt=0.01, progress=False), speed=0)
+    finally:
+        viewer.close()
