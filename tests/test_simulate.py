@@ -215,3 +215,24 @@ def test_simulation_leaves_the_model_as_it_was(paper_beam: fc.Beam) -> None:
     model.simulate(0.02, dt=1e-3, gravity=False, progress=False)
     np.testing.assert_array_equal(model.forward_dynamics(q, q), before)
     assert not model.model.armature.any()
+
+
+def test_integrator_jacobian_matches_finite_differences(paper_beam: fc.Beam) -> None:
+    # ∂a/∂q and ∂a/∂v used by "newmark" and by Radau/BDF, springs and dampers included.
+    from flexchain.simulate import _derivatives
+
+    model = _arm(paper_beam, 5, damping_ratio=0.05)
+    rng = np.random.default_rng(7)
+    q, v = rng.normal(scale=0.2, size=5), rng.normal(size=5)
+    w = np.array([0.0, 0.1, -1.0, 0.0, 0.02, 0.0])
+    da_dq, da_dv = _derivatives(model, q, v, None, w, True)      # follower: fixed in the tip
+    h = 1e-6
+    for k in range(5):
+        e = np.zeros(5)
+        e[k] = h
+        fq = (model.forward_dynamics(q + e, v, tip_wrench=w, follower=True)
+              - model.forward_dynamics(q - e, v, tip_wrench=w, follower=True)) / (2 * h)
+        fv = (model.forward_dynamics(q, v + e, tip_wrench=w, follower=True)
+              - model.forward_dynamics(q, v - e, tip_wrench=w, follower=True)) / (2 * h)
+        assert np.abs(da_dq[:, k] - fq).max() < 1e-6 * np.abs(da_dq).max()
+        assert np.abs(da_dv[:, k] - fv).max() < 1e-6 * np.abs(da_dv).max()

@@ -164,40 +164,36 @@ def linearize(fm: "FlexModel", about: Any = None, inputs: Sequence[str] | None =
     data = fm.model.createData()
     jac = pin.computeFrameJacobian(fm.model, data, op.q, fm.tip_frame_id,
                                    pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
-    hubs = np.flatnonzero(~fm.elastic)
-    b_cols: list[np.ndarray] = []
-    in_names: list[str] = []
-    for name in inputs:
-        if name == "hub_torque":
-            for j in hubs:
-                col = np.zeros(fm.nv)
-                col[j] = 1.0
-                b_cols.append(col)
-                in_names.append("hub_torque" if hubs.size == 1 else f"hub_torque_{j}")
-        else:
-            row = _AXES[name[-1]] + (3 if "moment" in name else 0)
-            b_cols.append(jac[row].copy())
-            in_names.append(name)
-    c_rows: list[np.ndarray] = []
-    out_names: list[str] = []
-    for name in outputs:
-        if name == "hub_angle":
-            for j in hubs:
-                row_v = np.zeros(fm.nv)
-                row_v[j] = 1.0
-                c_rows.append(row_v)
-                out_names.append("hub_angle" if hubs.size == 1 else f"hub_angle_{j}")
-        else:
-            row = _AXES[name[-1]] + (3 if name.startswith("tip_r") else 0)
-            c_rows.append(jac[row].copy())
-            out_names.append(name)
-    bq = np.array(b_cols).T[idx]
-    cq = np.array(c_rows)[:, idx]
+    b_rows, in_names = _maps(fm, jac, inputs, "hub_torque", lambda n: "moment" in n)
+    c_rows, out_names = _maps(fm, jac, outputs, "hub_angle", lambda n: n.startswith("tip_r"))
+    bq = b_rows.T[idx]
+    cq = c_rows[:, idx]
     m = op.M[np.ix_(idx, idx)]
     k = op.K[np.ix_(idx, idx)]
     d = np.diag(fm.damping[idx])
     coords = tuple(fm.joint_names[i] for i in idx)
     return _state_space(m, k, d, bq, cq, tuple(in_names), tuple(out_names), coords, op.q)
+
+
+def _maps(fm: "FlexModel", jac: np.ndarray, names: tuple[str, ...], hub_name: str,
+          rotational: Any) -> tuple[np.ndarray, list[str]]:
+    """Rows mapping joint space to each named tip quantity or hub coordinate (one row per hub).
+
+    A tip force (moment) acts through a row of the tip Jacobian as Jᵀ, and a tip displacement
+    (small rotation) is read through the same row: inputs and outputs share this construction.
+    """
+    hubs = np.flatnonzero(~fm.elastic)
+    rows: list[np.ndarray] = []
+    labels: list[str] = []
+    for name in names:
+        if name == hub_name:
+            for j in hubs:
+                rows.append(np.eye(fm.nv)[j])
+                labels.append(hub_name if hubs.size == 1 else f"{hub_name}_{j}")
+        else:
+            rows.append(jac[_AXES[name[-1]] + (3 if rotational(name) else 0)].copy())
+            labels.append(name)
+    return np.array(rows), labels
 
 
 def _across_axis(fm: "FlexModel") -> str:

@@ -275,6 +275,14 @@ def format_report(report: PaperReport) -> str:
               f"  elastica (exact)             {el['tip_deflection'] * 1e3:9.4f} mm, "
               f"tip angle {math.degrees(el['tip_angle']):.4f}°, shortening "
               f"{el['shortening'] * 1e3:.4f} mm; linear theory is {100 * el['linear_error']:+.2f} % off"]
+    lines += ["", "The deflection curve: the paper's y_n = W(n·l)³/3EI against the beam's "
+              "y(x) = Px²(3L − x)/6EI and slope Px(2L − x)/2EI (P = 2 N, EI = 1.3333 N·m²):",
+              f"  {'x (mm)':>7} {'paper (mm)':>11} {'beam (mm)':>10} {'slope (deg)':>12}"]
+    length, ei, force = 0.5, c["EI"], c["P"]
+    for x in np.linspace(0.1, 0.5, 5):
+        lines.append(f"  {x * 1e3:>7.0f} {force * x**3 / (3 * ei) * 1e3:>11.4f} "
+                     f"{analytic.tip_load_curve(x, force, length, ei) * 1e3:>10.4f} "
+                     f"{math.degrees(force * x * (2 * length - x) / (2 * ei)):>12.4f}")
     for layout, res in report.chain.items():
         lines.append(f"  chain, {layout:<8} N = {len(report.table)}    {res['tip_deflection'] * 1e3:9.4f} mm, "
                      f"tip angle {math.degrees(res['tip_angle']):.4f}° "

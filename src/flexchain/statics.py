@@ -315,29 +315,29 @@ def _newton(load: _Load, q: np.ndarray, free: np.ndarray, rtol: float, atol: flo
     """Newton iterations at a fixed load; returns (converged, q, iterations, residual norm)."""
     fm = load.fm
     q = q.copy()
-    norm = math.inf
-    for it in range(budget + 1):
+    steps = 0
+    while True:
         r, t = load.residual(q, with_tangent=True)
         assert t is not None
         rf = r[free]
         norm = float(np.abs(rf).max(initial=0.0))
-        elastic = fm._stiffness * (q - fm._q_ref)
-        scale = max(float(np.abs(elastic[free]).max(initial=0.0)),
-                    float(np.abs(rf - elastic[free]).max(initial=0.0)))
+        elastic = fm._stiffness[free] * (q[free] - fm._q_ref[free])
+        scale = max(float(np.abs(elastic).max(initial=0.0)),
+                    float(np.abs(rf - elastic).max(initial=0.0)))
         if norm <= atol + rtol * scale:
-            return True, q, it, norm
-        if it == budget or not np.all(np.isfinite(rf)):
-            break
+            return True, q, steps, norm
+        if steps >= budget or not np.all(np.isfinite(rf)):
+            return False, q, steps, norm
         try:
             d = scipy.linalg.solve(t[np.ix_(free, free)], -rf, assume_a="gen",
                                    check_finite=True)
         except (scipy.linalg.LinAlgError, ValueError):
-            break
-        step = _line_search(load, q, free, d, rf)
-        if step is None:
-            return False, q, it + 1, norm
-        q = step
-    return False, q, min(budget, it + 1) if budget else 0, norm
+            return False, q, steps, norm
+        trial = _line_search(load, q, free, d, rf)
+        steps += 1
+        if trial is None:
+            return False, q, steps, norm
+        q = trial
 
 
 def _line_search(load: _Load, q: np.ndarray, free: np.ndarray, d: np.ndarray,
