@@ -240,7 +240,7 @@ def _cmd_view(a: argparse.Namespace) -> int:
                                       gravity=not a.no_gravity, follower=a.follower)
         q = eq.q
         loads = {"tip_force": a.tip_force}
-    viewer = Viewer(model, zmq_url=a.zmq_url, start_server=a.html is None)
+    viewer = Viewer(model, zmq_url=a.zmq_url)
     try:
         viewer.display(q, ghost=a.ghost, reference=a.reference, **loads)
         if a.html:

@@ -144,7 +144,7 @@ class FlexModel:
         self._tip_skew = pin.skew(self._tip_in_joint.translation)
         self._body_frames = tuple(
             f.name for f in model.frames
-            if f.type == pin.FrameType.BODY and f.name != info_root(model)
+            if f.type == pin.FrameType.BODY and f.name != _root_link(model)
         )
         self._fext = pin.StdVec_Force()
         self._fext.extend([pin.Force.Zero() for _ in range(model.njoints)])
@@ -472,7 +472,7 @@ class FlexModel:
         return statics.solve(self, tip_force, tip_moment, gravity=gravity, follower=follower, **options)
 
 
-def info_root(model: pin.Model) -> str:
+def _root_link(model: pin.Model) -> str:
     """Name of the URDF root link in a Pinocchio model (the first body frame)."""
     for f in model.frames:
         if f.type == pin.FrameType.BODY:

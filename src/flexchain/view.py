@@ -86,12 +86,11 @@ class Viewer:
         then owns and stops when it is closed.
     open : bool
         Open the browser at the viewer's URL.
-    start_server : bool
-        Kept for the command line: a viewer always needs a server, even to export HTML.
+
+    A viewer always needs a server, even to export static HTML (the server holds the scene).
     """
 
-    def __init__(self, model: "FlexModel", zmq_url: str | None = None, open: bool = False,
-                 start_server: bool = True) -> None:
+    def __init__(self, model: "FlexModel", zmq_url: str | None = None, open: bool = False) -> None:
         import meshcat
         from pinocchio.visualize import MeshcatVisualizer
 
