@@ -363,9 +363,11 @@ def _line_search(load: _Load, q: np.ndarray, free: np.ndarray, d: np.ndarray,
         if math.isfinite(m):
             if m <= m0 + 1e-4 * s * dm0 + 1e-13 * abs(m0):
                 return trial
-            # Near convergence the energy drowns in round-off: a smaller residual also counts.
-            rt = load.residual(trial, with_tangent=False)[0][free]
-            if use_energy and float(np.abs(rt).max()) < 0.5 * r0 and s == 1.0:
-                return trial
+            # Near convergence the energy drowns in round-off: a full step that halves the
+            # residual also counts.
+            if use_energy and s == 1.0:
+                rt = load.residual(trial, with_tangent=False)[0][free]
+                if float(np.abs(rt).max()) < 0.5 * r0:
+                    return trial
         s *= 0.5
     return None
