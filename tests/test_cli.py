@@ -142,10 +142,21 @@ def test_bad_input(tmp_path: Path, args: tuple, needle: str) -> None:
     assert set(tmp_path.iterdir()) == before           # nothing written, nothing left behind
 
 
-def test_every_subcommand_has_help() -> None:
-    for sub in ("generate", "static", "modes", "simulate", "view", "paper"):
-        out = run(sub, "--help")
-        assert out.returncode == 0 and "SI" in out.stdout.replace("\n", " ") or "N" in out.stdout
+def test_every_subcommand_has_help_with_units() -> None:
+    import argparse
+    import re
+
+    from flexchain.cli import build_parser
+
+    unit = re.compile(r"(\bm\b|Pa|kg|\bN\b|N\*m|\bs\b|rad|Hz|dimensionless|ratio)")
+    parser = build_parser()
+    subparsers = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    assert set(subparsers.choices) == {"generate", "static", "modes", "simulate", "view", "paper"}
+    for name, sub in subparsers.choices.items():
+        assert run(name, "--help").returncode == 0
+        for action in sub._actions:
+            if action.type is float:
+                assert unit.search(action.help or ""), (name, action.dest, action.help)
 
 
 def test_examples_run(tmp_path: Path) -> None:
