@@ -142,9 +142,9 @@ class FlexModel:
         self._tip_joint: int = model.frames[self.tip_frame_id].parentJoint
         self._tip_in_joint: pin.SE3 = model.frames[self.tip_frame_id].placement
         self._tip_skew = pin.skew(self._tip_in_joint.translation)
+        root = _root_link(model)
         self._body_frames = tuple(
-            f.name for f in model.frames
-            if f.type == pin.FrameType.BODY and f.name != _root_link(model)
+            f.name for f in model.frames if f.type == pin.FrameType.BODY and f.name != root
         )
         self._fext = pin.StdVec_Force()
         self._fext.extend([pin.Force.Zero() for _ in range(model.njoints)])

@@ -62,7 +62,6 @@ class _Inputs:
         self._wrench_fn = tip_wrench if callable(tip_wrench) else None
         self._wrench_const = (None if callable(tip_wrench) or tip_wrench is None
                               else fm._wrench(tip_wrench))
-        self.has_wrench = tip_wrench is not None
 
     def _torque(self, value: Any) -> np.ndarray:
         a = np.asarray(value, dtype=float)
@@ -305,38 +304,50 @@ def _explicit(fm: "FlexModel", rec: _Recorder, inputs: _Inputs, q: np.ndarray, v
     return {"steps": steps}
 
 
+def _linear_implicit_step(fm: "FlexModel", rec: _Recorder, inputs: _Inputs, q: np.ndarray,
+                          v: np.ndarray, a: np.ndarray, h: float, t: float, armature: np.ndarray,
+                          follower: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """One Newmark step with the springs and dampers implicit: returns the predictors q̃, ṽ and
+    the new acceleration, from which qₙ₊₁ = q̃ + βh²a and vₙ₊₁ = ṽ + γh·a.
+
+    (M + βh²K + γhD) a = τ − K(q̃ − q_ref) − D ṽ − C(q̃, v*) v* − g(q̃) + Jᵀw, solved by one ABA
+    call with ``armature`` = βh²K + γhD. The velocity of the (small, non-stiff) Coriolis terms is
+    extrapolated with aₙ, v* = ṽ + γh·aₙ, which is O(h²) from vₙ₊₁ where ṽ alone is O(h): that
+    keeps the scheme second order.
+    """
+    model, data = fm.model, fm.data
+    qt = q + h * v + h * h * (0.5 - BETA) * a                 # Newmark predictors
+    vt = v + h * (1.0 - GAMMA) * a
+    rhs = -(fm._stiffness * (qt - fm._q_ref)) - fm._damping * vt
+    tau = inputs.torque(t, qt, vt)
+    if tau is not None:
+        rhs += tau
+        rec.add_work(float(tau @ vt), h)
+    w = inputs.wrench(t, qt, vt)
+    vs = vt + GAMMA * h * a
+    model.armature = armature
+    try:
+        if w is None:
+            a = pin.aba(model, data, qt, vs, rhs)
+        else:
+            a = pin.aba(model, data, qt, vs, rhs, fm._tip_fext(qt, w, follower))
+    finally:
+        model.armature = np.zeros(fm.nv)
+    return qt, vt, a
+
+
 def _implicit(fm: "FlexModel", rec: _Recorder, inputs: _Inputs, q: np.ndarray, v: np.ndarray,
               h: float, steps: int, gravity: bool, follower: bool, *_: Any) -> dict[str, Any]:
-    model, data = fm.model, fm.data
-    k, d, q_ref = fm._stiffness, fm._damping, fm._q_ref
-    armature = BETA * h * h * k + GAMMA * h * d
-    zero = np.zeros(fm.nv)
-    c1, c2, c3 = h * h * (0.5 - BETA), h * (1.0 - GAMMA), (BETA * h * h, GAMMA * h)
+    armature = BETA * h * h * fm._stiffness + GAMMA * h * fm._damping
+    bh2, gh = BETA * h * h, GAMMA * h
     a = _accel(fm, inputs, 0.0, q, v, gravity, follower)
     rec.add(0.0, q, v)
     check_every = 16
     for n in range(1, steps + 1):
         t = n * h
-        qt = q + h * v + c1 * a                       # Newmark predictors
-        vt = v + c2 * a
-        rhs = -(k * (qt - q_ref)) - d * vt
-        tau = inputs.torque(t, qt, vt)
-        if tau is not None:
-            rhs += tau
-            rec.add_work(float(tau @ vt), h)
-        w = inputs.wrench(t, qt, vt)
-        # (M + βh²K + γhD) a = rhs − C(q̃, v*) v* − g(q̃) + Jᵀw. The velocity of the (small,
-        # non-stiff) Coriolis terms is extrapolated with aₙ, v* = ṽ + γh·aₙ, which is O(h²)
-        # from vₙ₊₁ where ṽ alone is O(h): that keeps the scheme second order.
-        vs = vt + c3[1] * a
-        model.armature = armature
-        if w is None:
-            a = pin.aba(model, data, qt, vs, rhs)
-        else:
-            a = pin.aba(model, data, qt, vs, rhs, fm._tip_fext(qt, w, follower))
-        model.armature = zero
-        q = qt + c3[0] * a
-        v = vt + c3[1] * a
+        qt, vt, a = _linear_implicit_step(fm, rec, inputs, q, v, a, h, t, armature, follower)
+        q = qt + bh2 * a
+        v = vt + gh * a
         if n % check_every == 0 or n == steps:
             rec.check(t, q, v)
             rec.tick(check_every if n % check_every == 0 else n % check_every)
@@ -365,10 +376,7 @@ def _derivatives(fm: "FlexModel", q: np.ndarray, v: np.ndarray, tau: np.ndarray 
 def _newmark(fm: "FlexModel", rec: _Recorder, inputs: _Inputs, q: np.ndarray, v: np.ndarray,
              h: float, steps: int, gravity: bool, follower: bool, newton_tol: float,
              max_newton: int) -> dict[str, Any]:
-    model, data = fm.model, fm.data
-    k, d, q_ref = fm._stiffness, fm._damping, fm._q_ref
-    armature = BETA * h * h * k + GAMMA * h * d
-    zero = np.zeros(fm.nv)
+    armature = BETA * h * h * fm._stiffness + GAMMA * h * fm._damping
     eye = np.eye(fm.nv)
     bh2, gh = BETA * h * h, GAMMA * h
     a = _accel(fm, inputs, 0.0, q, v, gravity, follower)
@@ -376,18 +384,8 @@ def _newmark(fm: "FlexModel", rec: _Recorder, inputs: _Inputs, q: np.ndarray, v:
     iterations = 0
     for n in range(1, steps + 1):
         t = n * h
-        qt = q + h * v + h * h * (0.5 - BETA) * a
-        vt = v + h * (1.0 - GAMMA) * a
-        # Initial guess: the linearly implicit step (springs implicit, the rest at the predictor).
-        rhs = -(k * (qt - q_ref)) - d * vt
-        tau, w = inputs.torque(t, qt, vt), inputs.wrench(t, qt, vt)
-        if tau is not None:
-            rhs += tau
-            rec.add_work(float(tau @ vt), h)
-        model.armature = armature
-        a = (pin.aba(model, data, qt, vt, rhs) if w is None else
-             pin.aba(model, data, qt, vt, rhs, fm._tip_fext(qt, w, follower)))
-        model.armature = zero
+        # Initial guess: the linearly implicit step; Newton then solves the full step.
+        qt, vt, a = _linear_implicit_step(fm, rec, inputs, q, v, a, h, t, armature, follower)
         for _ in range(max_newton):
             q1, v1 = qt + bh2 * a, vt + gh * a
             tau, w = inputs.torque(t, q1, v1), inputs.wrench(t, q1, v1)

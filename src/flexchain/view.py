@@ -231,6 +231,8 @@ class Viewer:
     def _color(self, on: bool) -> None:
         import meshcat.geometry as mg
 
+        if not on and self._colorbar is None:
+            return                                  # the URDF colours are already shown
         fm = self.model
         moments = fm.passive_torque(self._q)                 # k (q − q_ref), N·m
         vmax = float(np.abs(moments).max())
