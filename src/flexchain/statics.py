@@ -1,40 +1,71 @@
-"""Static equilibrium of a FlexModel under tip loads and gravity, by Newton with load stepping.
+"""Static equilibrium of a FlexModel under tip loads and gravity, by load continuation.
 
 The equilibrium of the elastic joints is
 
-    r(q) = K (q − q_ref) + g(q) − Jᵀ(q) w = 0,
+    r(q, λ) = K (q − q_ref) + λ τ₁(q) = 0,      τ₁(q) = g(q) − Jᵀ(q) w,
 
-(actuated joints are held where they are, and the torque they must give is reported). Newton's
-tangent is K + ∂g/∂q − ∂(Jᵀw)/∂q. Pinocchio's ``computeStaticTorqueDerivatives`` treats the
-external forces as fixed in the joint frames, which is the right tangent for a *follower* load;
-a *dead* load (fixed in the world, like a hanging weight) needs the derivative of the joint axes
-and of the moment arm as well, computed here from the world Jacobian:
+(actuated joints are held where they are, and the torque they must give is reported), with the
+load fraction λ going from 0 (the unloaded shape) to 1. Newton's tangent is K + λ ∂τ₁/∂q.
+Pinocchio's ``computeStaticTorqueDerivatives`` treats the external forces as fixed in the joint
+frames, which is the right tangent for a *follower* load; a *dead* load (fixed in the world, like a
+hanging weight) needs the derivative of the joint axes and of the moment arm as well, computed
+here from the world Jacobian:
 
     ∂τ_i/∂q_k = [k ≼ i] (S_k ×ₘ S_i)·f_O + ω_i·((∂p/∂q_k) × f),
 
 with S_k = (v_k, ω_k) the k-th column of the world Jacobian, f_O = (f, m + p × f) the wrench
-about the world origin and ∂p/∂q_k = v_k + ω_k × p. Steps are damped by a backtracking line
-search on the potential energy (on ½‖r‖² for non-conservative loads), and the load is applied in
-automatically sized steps when a full step fails, which is what large deflections need.
+about the world origin and ∂p/∂q_k = v_k + ω_k × p.
+
+A large load has several equilibria, and Newton at the full load from the straight shape can land
+on an unstable or disconnected one (a beam curled through 270°). The answer wanted is the one a
+slowly growing load reaches, so the load is applied by continuation from the unloaded shape:
+
+* a tangent predictor q' = −T⁻¹ τ₁ sizes each increment so that no joint turns by more than
+  ``max_joint_step`` (adaptive: the increment grows after easy steps, is cut after failed ones);
+* a Newton corrector with a backtracking line search on the potential energy;
+* for a conservative load (dead force and gravity) every step is checked on the energy: along a
+  connected path Π(λ) = U(q) + λ W(q) has Π' = W and Π'' = τ₁·q', so the end-corrected trapezoid
+  ΔΠ ≈ h (W₀ + W₁)/2 + h² (W₀' − W₁')/12 must hold; a jump to another branch breaks it and the step
+  is cut. Every accepted point must be an energy minimum (Cholesky of the tangent);
+* if the path itself becomes unstable (a bifurcation, e.g. a column past its Euler load) the
+  solver follows the buckling mode to the nearest energy minimum, and at a limit point it lets
+  the structure snap (energy minimisation at the next load) — both are reported in
+  ``StaticResult.fallbacks``.
+
+Stability: for a conservative load the tangent is symmetric and the equilibrium is stable when it
+is positive definite (``min_eigenvalue`` is its smallest eigenvalue). A follower load or a tip
+moment has no potential and a non-symmetric tangent: stability is then checked on the undamped
+linearisation M δq̈ + T δq = 0, stable when every eigenvalue of M⁻¹T is real and positive (no
+divergence, no flutter); ``min_eigenvalue`` is then the smallest eigenvalue of the tangent's
+symmetric part.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, Callable, Sequence
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any, Callable, Iterator, Sequence
+from contextlib import contextmanager
 
 import numpy as np
 import pinocchio as pin
 import scipy.linalg
+import scipy.optimize
 
 from ._checks import non_negative, positive, positive_int, vector
-from .errors import StaticSolveError
+from .errors import SpecError, StaticSolveError
 
 if TYPE_CHECKING:  # pragma: no cover
     from .model import FlexModel
 
-__all__ = ["StaticResult", "solve", "residual", "tangent"]
+__all__ = ["StaticResult", "solve", "residual", "tangent", "METHODS"]
+
+#: Solution paths of :func:`solve`.
+METHODS = ("continuation", "direct")
+
+CONSERVATIVE_CHECK = "energy minimum: the symmetric tangent is positive definite"
+NONCONSERVATIVE_CHECK = ("undamped linearisation: every eigenvalue of M^-1 T is real and positive "
+                         "(no divergence, no flutter)")
 
 
 @dataclass(frozen=True)
@@ -49,14 +80,40 @@ class StaticResult:
         Tip position in the world frame, m.
     tip_rotation : numpy.ndarray
         Tip orientation in the world frame (3×3 rotation matrix).
+    tip_rotation_vector : numpy.ndarray
+        Rotation vector of the tip relative to the world axes, rad, followed continuously along
+        the chain from the clamp (not wrapped into [0, π]: a tip moment with ML/EI = 2π gives
+        2π about y).
     converged : bool
         Always True (a solve that does not converge raises :class:`StaticSolveError`).
+    stable : bool
+        Whether the equilibrium is stable (see ``stability_check``). An unstable one is only
+        returned with ``allow_unstable=True``.
+    min_eigenvalue : float
+        Smallest eigenvalue of the (symmetric part of the) tangent stiffness on the elastic
+        joints, N·m/rad. For a conservative load, stable ⇔ > 0.
+    stability_check : str
+        What ``stable`` means for this load (energy minimum, or no divergence/flutter of the
+        undamped linearisation for follower loads and tip moments).
+    energy : float or None
+        Total potential energy (springs + gravity − f·p_tip), J, relative to the unloaded shape at
+        z = 0; ``None`` for loads without a potential (follower load, tip moment).
     iterations : int
-        Newton iterations in total, every load step included.
+        Newton iterations in total, every load step (and fallback) included.
     residual_norm : float
         Max-norm of the residual on the elastic joints, N·m.
+    tolerance : float
+        Residual tolerance used, N·m: ``atol + rtol·max(‖K(q − q_ref)‖∞, ‖τ_load‖∞, G)`` with
+        G the size of the load's moments (see :func:`solve`).
     load_steps : int
-        Load increments used (1 when the full load converged at once).
+        Accepted load increments (1 when the full load was reached at once).
+    rejected_steps : int
+        Load increments tried and cut (Newton failure, energy check, instability).
+    method : str
+        ``"continuation"`` or ``"direct"`` (Newton at the full load from ``q0``).
+    fallbacks : tuple of str
+        What went beyond plain continuation, in words (branch switch at a bifurcation,
+        snap-through at a limit point, a direct solve replaced by continuation).
     actuator_torque : numpy.ndarray
         Torque the actuated (locked) joints must give to hold the equilibrium, N·m (zero on
         elastic joints).
@@ -81,6 +138,15 @@ class StaticResult:
     tip_moment: np.ndarray
     gravity: bool
     follower: bool
+    stable: bool = True
+    min_eigenvalue: float = math.nan
+    stability_check: str = CONSERVATIVE_CHECK
+    energy: float | None = None
+    tolerance: float = 0.0
+    rejected_steps: int = 0
+    method: str = "continuation"
+    fallbacks: tuple[str, ...] = ()
+    tip_rotation_vector: np.ndarray = field(default_factory=lambda: np.zeros(3))
 
     @property
     def tip_displacement(self) -> np.ndarray:
@@ -89,12 +155,15 @@ class StaticResult:
 
     @property
     def tip_rotation_angle(self) -> float:
-        """Angle of the tip rotation relative to the world axes, rad."""
-        return float(np.linalg.norm(pin.log3(self.tip_rotation)))
+        """Angle of the tip rotation relative to the world axes, rad (unwrapped, ≥ 0)."""
+        return float(np.linalg.norm(self.tip_rotation_vector))
 
 
 class _Load:
-    """The load at a fraction λ of its full value, and the residual/tangent/energy it gives."""
+    """The full load (λ = 1): its generalized torque τ₁(q), derivative and potential W(q).
+
+    The model's gravity must be set to the full value (or zero) while this is used.
+    """
 
     def __init__(self, fm: "FlexModel", force: np.ndarray, moment: np.ndarray, gravity: bool,
                  follower: bool) -> None:
@@ -103,58 +172,64 @@ class _Load:
         self.gravity, self.follower = gravity, follower
         self.conservative = (not follower) and not np.any(moment)
         self.has_wrench = bool(np.any(force) or np.any(moment))
-        self.lam = 1.0
-
-    def set_fraction(self, lam: float) -> None:
-        self.lam = lam
-        self.fm.model.gravity.linear = (lam * self.fm._gravity) if self.gravity else np.zeros(3)
 
     def _follower_fext(self) -> pin.StdVec_Force:
         fm = self.fm
         fext = fm._fext
-        fext[fm._tip_joint] = fm._tip_in_joint.act(
-            pin.Force(self.lam * self.force, self.lam * self.moment))
+        fext[fm._tip_joint] = fm._tip_in_joint.act(pin.Force(self.force, self.moment))
         return fext
 
     def _tip_point(self) -> np.ndarray:
         fm = self.fm
         return (fm.data.oMi[fm._tip_joint] * fm._tip_in_joint).translation
 
-    def residual(self, q: np.ndarray, with_tangent: bool) -> tuple[np.ndarray, np.ndarray | None]:
+    def torque(self, q: np.ndarray, with_tangent: bool) -> tuple[np.ndarray, np.ndarray | None]:
+        """τ₁(q) = g(q) − Jᵀ w (N·m) and, optionally, ∂τ₁/∂q (N·m/rad), at the full load."""
         fm = self.fm
         model, data = fm.model, fm.data
-        elastic = fm._stiffness * (q - fm._q_ref)
         if self.follower:
             fext = self._follower_fext()
-            r = elastic + pin.computeStaticTorque(model, data, q, fext)
+            tau = pin.computeStaticTorque(model, data, q, fext).copy()
             if not with_tangent:
-                return r, None
-            t = pin.computeStaticTorqueDerivatives(model, data, q, fext).copy()
-            t[np.diag_indices_from(t)] += fm._stiffness
-            return r, t
-        r = elastic + pin.computeGeneralizedGravity(model, data, q)
+                return tau, None
+            return tau, pin.computeStaticTorqueDerivatives(model, data, q, fext).copy()
+        tau = pin.computeGeneralizedGravity(model, data, q).copy()
         if self.has_wrench:
             pin.computeJointJacobians(model, data, q)
             jac = pin.getJointJacobian(model, data, fm._tip_joint, pin.ReferenceFrame.WORLD)
-            p = self._tip_point()
-            f = self.lam * self.force
-            n_o = self.lam * self.moment + np.cross(p, f)
-            r -= jac[:3].T @ f + jac[3:].T @ n_o
+            p = self._tip_point().copy()
+            n_o = self.moment + np.cross(p, self.force)
+            tau -= jac[:3].T @ self.force + jac[3:].T @ n_o
         if not with_tangent:
-            return r, None
+            return tau, None
         t = pin.computeGeneralizedGravityDerivatives(model, data, q).copy()
         if self.has_wrench:
-            t -= _dead_load_derivative(jac, p, f, n_o, fm._ancestor_mask)
+            t -= _dead_load_derivative(jac, p, self.force, n_o, fm._ancestor_mask)
+        return tau, t
+
+    def residual(self, q: np.ndarray, lam: float,
+                 with_tangent: bool) -> tuple[np.ndarray, np.ndarray | None]:
+        """r(q, λ) (N·m) and, optionally, the tangent ∂r/∂q (N·m/rad)."""
+        fm = self.fm
+        tau, dtau = self.torque(q, with_tangent)
+        r = fm._stiffness * (q - fm._q_ref) + lam * tau
+        if dtau is None:
+            return r, None
+        t = lam * dtau
         t[np.diag_indices_from(t)] += fm._stiffness
         return r, t
 
-    def energy(self, q: np.ndarray) -> float:
-        """Potential energy (J) of a conservative load: springs + gravity − f·p_tip."""
+    def potential(self, q: np.ndarray) -> float:
+        """W(q): gravity potential − f·p_tip at the full load, J (conservative loads only)."""
         fm = self.fm
-        e = fm.elastic_energy(q) + pin.computePotentialEnergy(fm.model, fm.data, q)
+        w = float(pin.computePotentialEnergy(fm.model, fm.data, q))  # runs forward kinematics
         if self.has_wrench:
-            e -= float(self.lam * self.force @ self._tip_point())
-        return e
+            w -= float(self.force @ self._tip_point())
+        return w
+
+    def energy(self, q: np.ndarray, lam: float) -> float:
+        """Π(q, λ) = U(q) + λ W(q), J."""
+        return self.fm.elastic_energy(q) + lam * self.potential(q)
 
 
 def _dead_load_derivative(jac: np.ndarray, p: np.ndarray, f: np.ndarray, n_o: np.ndarray,
@@ -188,45 +263,385 @@ def _ancestors(fm: "FlexModel") -> np.ndarray:
     return mask
 
 
+@contextmanager
+def _gravity(fm: "FlexModel", on: bool) -> Iterator[None]:
+    """Set the model's gravity to its full value (or zero) and put back what was there."""
+    saved = fm.model.gravity.linear.copy()
+    saved_flag = getattr(fm, "_gravity_on", None)
+    fm.model.gravity.linear = fm._gravity.copy() if on else np.zeros(3)
+    try:
+        yield
+    finally:
+        fm.model.gravity.linear = saved
+        if saved_flag is not None:
+            fm._gravity_on = saved_flag
+
+
+def _make_load(fm: "FlexModel", tip_force: Any, tip_moment: Any, gravity: bool,
+               follower: bool) -> _Load:
+    return _Load(fm, vector("tip_force", tip_force, 3, "N"),
+                 vector("tip_moment", tip_moment, 3, "N·m"), bool(gravity), bool(follower))
+
+
 def residual(fm: "FlexModel", q: Any, tip_force: Sequence[float] = (0.0, 0.0, 0.0),
              tip_moment: Sequence[float] = (0.0, 0.0, 0.0), gravity: bool = True,
              follower: bool = False) -> np.ndarray:
     """Equilibrium residual K (q − q_ref) + g(q) − Jᵀ(q) w at ``q`` (rad), N·m."""
-    load = _Load(fm, vector("tip_force", tip_force, 3, "N"),
-                 vector("tip_moment", tip_moment, 3, "N·m"), gravity, follower)
-    try:
-        load.set_fraction(1.0)
-        return load.residual(fm._q(q), with_tangent=False)[0].copy()
-    finally:
-        _restore_gravity(fm)
+    load = _make_load(fm, tip_force, tip_moment, gravity, follower)
+    with _gravity(fm, load.gravity):
+        return load.residual(fm._q(q), 1.0, with_tangent=False)[0].copy()
 
 
 def tangent(fm: "FlexModel", q: Any, tip_force: Sequence[float] = (0.0, 0.0, 0.0),
             tip_moment: Sequence[float] = (0.0, 0.0, 0.0), gravity: bool = True,
             follower: bool = False) -> np.ndarray:
     """Tangent stiffness ∂r/∂q (N·m/rad) of :func:`residual` at ``q`` (rad)."""
-    load = _Load(fm, vector("tip_force", tip_force, 3, "N"),
-                 vector("tip_moment", tip_moment, 3, "N·m"), gravity, follower)
-    try:
-        load.set_fraction(1.0)
-        t = load.residual(fm._q(q), with_tangent=True)[1]
+    load = _make_load(fm, tip_force, tip_moment, gravity, follower)
+    with _gravity(fm, load.gravity):
+        t = load.residual(fm._q(q), 1.0, with_tangent=True)[1]
         assert t is not None
         return t
-    finally:
-        _restore_gravity(fm)
 
 
-def _restore_gravity(fm: "FlexModel") -> None:
-    fm.model.gravity.linear = fm._gravity
-    fm._gravity_on = True
+def potential_energy(fm: "FlexModel", q: Any, tip_force: Sequence[float] = (0.0, 0.0, 0.0),
+                     gravity: bool = True) -> float:
+    """Total potential energy of a dead tip force and gravity at ``q`` (rad), J.
+
+    Springs ½ (q − q_ref)ᵀ K (q − q_ref) + gravity potential (zero with the chain at z = 0)
+    − f·p_tip.
+    """
+    load = _make_load(fm, tip_force, (0.0, 0.0, 0.0), gravity, False)
+    with _gravity(fm, load.gravity):
+        return load.energy(fm._q(q), 1.0)
+
+
+# -- the solver ---------------------------------------------------------------------------------
+@dataclass
+class _Point:
+    """A converged equilibrium on the path: q (rad), λ, tangent, predictor q' = dq/dλ, energies."""
+
+    q: np.ndarray
+    lam: float
+    t: np.ndarray
+    qp: np.ndarray            # dq/dλ on the free joints, rad
+    w: float = 0.0            # W(q), J
+    wp: float = 0.0           # dW/dλ along the path, J
+    pi: float = 0.0           # Π(q, λ), J
+
+
+class _Solver:
+    """Load continuation with a Newton corrector; holds the counters of one :func:`solve` call."""
+
+    def __init__(self, load: _Load, free: np.ndarray, rtol: float, atol: float,
+                 max_iterations: int, max_step_iterations: int, max_joint_step: float,
+                 min_load_step: float, energy_tol: float) -> None:
+        self.load, self.free = load, free
+        self.rtol, self.atol = rtol, atol
+        self.max_iterations, self.max_step_iterations = max_iterations, max_step_iterations
+        self.max_joint_step, self.min_load_step = max_joint_step, min_load_step
+        self.energy_tol = energy_tol
+        self.load_scale = _load_scale(load)
+        self.total = 0
+        self.steps = 0
+        self.rejected = 0
+        self.fallbacks: list[str] = []
+        self.lam = 0.0
+        self.last_iterations = 0
+        self.last_q: np.ndarray | None = None
+        self.last_norm = math.nan
+
+    # -- pieces ---------------------------------------------------------------------------------
+    def _fail(self, why: str, q: np.ndarray, norm: float) -> StaticSolveError:
+        """The error to raise; without a residual at hand, the last Newton iterate and its own."""
+        if not math.isfinite(norm) and self.last_q is not None:
+            q, norm = self.last_q, self.last_norm
+        return StaticSolveError(f"static equilibrium did not converge: {why}", q, norm,
+                                self.total, self.lam)
+
+    def _budget(self, limit: int | None = None) -> int:
+        left = self.max_iterations - self.total
+        return max(0, min(self.max_step_iterations if limit is None else limit, left))
+
+    def tolerance(self, q: np.ndarray, rf: np.ndarray, lam: float) -> float:
+        """atol + rtol·max(‖K(q − q_ref)‖∞, ‖λτ₁‖∞, λ·G), N·m (G: :func:`_load_scale`)."""
+        fm, free = self.load.fm, self.free
+        elastic = fm._stiffness[free] * (q[free] - fm._q_ref[free])
+        scale = max(float(np.abs(elastic).max(initial=0.0)),
+                    float(np.abs(rf - elastic).max(initial=0.0)), lam * self.load_scale)
+        return self.atol + self.rtol * scale
+
+    def newton(self, q: np.ndarray, lam: float, budget: int
+               ) -> tuple[bool, np.ndarray, float, np.ndarray]:
+        """Newton at a fixed load fraction; (converged, q, residual norm, tangent at q)."""
+        load, free = self.load, self.free
+        q = q.copy()
+        its = 0
+        norm = math.nan
+        try:
+            while True:
+                r, t = load.residual(q, lam, with_tangent=True)
+                assert t is not None
+                rf = r[free]
+                norm = float(np.abs(rf).max(initial=0.0))
+                if not math.isfinite(norm):
+                    return False, q, norm, t
+                if norm <= self.tolerance(q, rf, lam):
+                    return True, q, norm, t
+                if its >= budget:
+                    return False, q, norm, t
+                try:
+                    d = scipy.linalg.solve(t[np.ix_(free, free)], -rf, check_finite=True)
+                except (scipy.linalg.LinAlgError, ValueError):
+                    return False, q, norm, t
+                its += 1
+                trial = self._line_search(q, lam, d, rf)
+                if trial is None:
+                    return False, q, norm, t
+                q = trial
+        finally:
+            self.total += its
+            self.last_iterations = its
+            self.last_q, self.last_norm = q, norm
+
+    def _line_search(self, q: np.ndarray, lam: float, d: np.ndarray,
+                     rf: np.ndarray) -> np.ndarray | None:
+        """Backtracking on the energy (conservative loads) or on ½‖r‖², Armijo condition."""
+        load, free = self.load, self.free
+        slope = float(rf @ d)
+        use_energy = load.conservative and slope < 0.0
+        merit: Callable[[np.ndarray], float]
+        if use_energy:
+            def merit(x: np.ndarray) -> float:
+                return load.energy(x, lam)
+            m0, dm0 = merit(q), slope
+        else:
+            def merit(x: np.ndarray) -> float:
+                return 0.5 * float(np.sum(load.residual(x, lam, with_tangent=False)[0][free] ** 2))
+            m0 = 0.5 * float(rf @ rf)
+            dm0 = -2.0 * m0
+        r0 = float(np.abs(rf).max())
+        s = 1.0
+        for _ in range(30):
+            trial = q.copy()
+            trial[free] += s * d
+            m = merit(trial)
+            if math.isfinite(m):
+                if m <= m0 + 1e-4 * s * dm0 + 1e-13 * abs(m0):
+                    return trial
+                # Near convergence the energy drowns in round-off: a full step that halves the
+                # residual also counts.
+                if use_energy and s == 1.0:
+                    rt = load.residual(trial, lam, with_tangent=False)[0][free]
+                    if float(np.abs(rt).max()) < 0.5 * r0:
+                        return trial
+            s *= 0.5
+        return None
+
+    def point(self, q: np.ndarray, lam: float, t: np.ndarray) -> _Point:
+        """The path's tangent q' = −T⁻¹ τ₁ and, for a conservative load, W, W' and Π."""
+        load, free = self.load, self.free
+        tau, _ = load.torque(q, with_tangent=False)
+        tf = t[np.ix_(free, free)]
+        try:
+            qp = scipy.linalg.solve(tf, -tau[free], check_finite=True)
+        except (scipy.linalg.LinAlgError, ValueError):
+            raise self._fail(f"the tangent stiffness is singular at load fraction {lam:.4g}",
+                             q, math.nan) from None
+        p = _Point(q=q, lam=lam, t=t, qp=qp)
+        if load.conservative:
+            p.w = load.potential(q)
+            p.wp = float(tau[free] @ qp)
+            p.pi = self.load.fm.elastic_energy(q) + lam * p.w
+        return p
+
+    def positive_definite(self, t: np.ndarray) -> bool:
+        tf = t[np.ix_(self.free, self.free)]
+        try:
+            scipy.linalg.cholesky(0.5 * (tf + tf.T), check_finite=True)
+        except (scipy.linalg.LinAlgError, ValueError):
+            return False
+        return True
+
+    def energy_consistent(self, a: _Point, b: _Point) -> bool:
+        """Π(b) − Π(a) against the end-corrected trapezoid rule on Π' = W, Π'' = W'."""
+        h = b.lam - a.lam
+        est = 0.5 * h * (a.w + b.w) + h * h / 12.0 * (a.wp - b.wp)
+        scale = (0.5 * h * (abs(a.w) + abs(b.w)) + h * h / 12.0 * (abs(a.wp) + abs(b.wp))
+                 + 1e-12 * (abs(a.pi) + abs(b.pi)))
+        return abs((b.pi - a.pi) - est) <= self.energy_tol * scale
+
+    def minimize(self, q: np.ndarray, lam: float) -> tuple[bool, np.ndarray, np.ndarray]:
+        """A local minimum of Π(·, λ) from ``q`` (trust-region Newton, then a Newton polish)."""
+        load, free = self.load, self.free
+        base = q.copy()
+
+        def full(x: np.ndarray) -> np.ndarray:
+            y = base.copy()
+            y[free] = x
+            return y
+
+        def fun(x: np.ndarray) -> float:
+            return load.energy(full(x), lam)
+
+        def jac(x: np.ndarray) -> np.ndarray:
+            return load.residual(full(x), lam, with_tangent=False)[0][free]
+
+        def hess(x: np.ndarray) -> np.ndarray:
+            t = load.residual(full(x), lam, with_tangent=True)[1]
+            assert t is not None
+            tf = t[np.ix_(free, free)]
+            return 0.5 * (tf + tf.T)
+
+        r0 = jac(q[free])
+        gtol = max(1e-3 * self.tolerance(q, r0, lam), 1e-300) * math.sqrt(free.size)
+        budget = self._budget(10 * self.max_step_iterations)
+        if budget <= 0:
+            return False, q, np.zeros((0, 0))
+        try:
+            res = scipy.optimize.minimize(fun, q[free], jac=jac, hess=hess, method="trust-exact",
+                                          options={"gtol": gtol, "maxiter": budget})
+        except (ValueError, np.linalg.LinAlgError, scipy.linalg.LinAlgError):
+            return False, q, np.zeros((0, 0))
+        self.total += int(res.nit)
+        ok, qn, _, t = self.newton(full(res.x), lam, self._budget())
+        return ok and self.positive_definite(t), qn, t
+
+    # -- paths ----------------------------------------------------------------------------------
+    def continuation(self, q_start: np.ndarray) -> np.ndarray:
+        """Follow the equilibrium from the unloaded shape (λ = 0) to the full load (λ = 1)."""
+        load, free = self.load, self.free
+        fm = load.fm
+        self.lam = 0.0
+        _, t0 = load.residual(q_start, 0.0, with_tangent=True)
+        assert t0 is not None
+        cur = self.point(q_start, 0.0, t0)
+        step_cap = self.max_joint_step
+        qp_max = float(np.abs(cur.qp).max(initial=0.0))
+        dl = 1.0 if qp_max * 1.0 <= step_cap else step_cap / qp_max
+        floor = self.min_load_step * min(1.0, dl)
+        guard = 0
+        while self.lam < 1.0:
+            guard += 1
+            if guard > 100_000:  # pragma: no cover - the iteration budget stops it first
+                raise self._fail("too many load increments", cur.q, math.nan)
+            h = min(dl, 1.0 - self.lam)
+            target = 1.0 if 1.0 - (self.lam + h) <= 1e-12 else self.lam + h
+            h = target - self.lam
+            budget = self._budget()
+            if budget <= 0:
+                raise self._fail("the iteration budget was used up", cur.q, math.nan)
+            pred = cur.q.copy()
+            pred[free] += h * cur.qp
+            ok, qn, norm, tn = self.newton(pred, target, budget)
+            its = self.last_iterations
+            why = "" if ok else "newton"
+            if ok and float(np.abs(qn[free] - cur.q[free]).max(initial=0.0)) > 2.0 * step_cap:
+                why = "jump"
+            new: _Point | None = None
+            if not why:
+                new = self.point(qn, target, tn)
+                if load.conservative:
+                    if not self.energy_consistent(cur, new):
+                        why = "energy"
+                    elif not self.positive_definite(tn):
+                        why = "unstable"
+            if not why:
+                assert new is not None
+                cur, self.lam = new, target
+                self.steps += 1
+                # Grow after easy steps, within the joint-step cap along the new tangent.
+                growth = 4.0 if its <= 3 else 2.0 if its <= 6 else 1.0
+                qp_max = float(np.abs(cur.qp).max(initial=0.0))
+                cap = math.inf if qp_max == 0.0 else step_cap / qp_max
+                dl = min(growth * h, cap)
+                continue
+            if why == "unstable":
+                assert new is not None
+                cur = self._branch_switch(new)
+                self.steps += 1
+                qp_max = float(np.abs(cur.qp).max(initial=0.0))
+                dl = min(h, math.inf if qp_max == 0.0 else step_cap / qp_max)
+                continue
+            self.rejected += 1
+            dl = h / 4.0
+            if dl < floor:
+                if not load.conservative:
+                    raise self._fail(
+                        f"the load increment fell below min_load_step at load fraction "
+                        f"{self.lam:.4g} (a limit point of a load without potential?)", qn, norm)
+                cur = self._snap(cur, target)
+                dl = max(h, floor)
+        return cur.q
+
+    def _branch_switch(self, at: _Point) -> _Point:
+        """The connected path became unstable (bifurcation): follow the critical mode downhill."""
+        free = self.free
+        tf = at.t[np.ix_(free, free)]
+        w, v = scipy.linalg.eigh(0.5 * (tf + tf.T))
+        phi = v[:, 0] / np.abs(v[:, 0]).max()
+        phi *= np.sign(phi[np.argmax(np.abs(phi))])
+        found: list[tuple[float, np.ndarray, np.ndarray]] = []
+        for sign in (1.0, -1.0):
+            start = at.q.copy()
+            start[free] += sign * 1e-3 * phi
+            ok, qn, tn = self.minimize(start, at.lam)
+            if ok:
+                found.append((self.load.energy(qn, at.lam), qn, tn))
+        if not found:
+            raise StaticSolveError(
+                f"the equilibrium path became unstable at load fraction {at.lam:.4g} (tangent "
+                f"eigenvalue {w[0]:.4g} N·m/rad) and no stable branch was found from it",
+                at.q, math.nan, self.total, self.lam)
+        found.sort(key=lambda e: e[0])
+        energy, qn, tn = found[0]
+        mirror = len(found) == 2 and abs(found[1][0] - energy) <= 1e-9 * max(abs(energy), 1e-300)
+        self.fallbacks.append(
+            f"bifurcation at load fraction {at.lam:.4g}: the path lost stability (tangent "
+            f"eigenvalue {w[0]:.4g} N·m/rad); followed the critical mode to the stable branch"
+            + (" (its mirror image is an equally valid answer)" if mirror else ""))
+        self.lam = at.lam
+        return self.point(qn, at.lam, tn)
+
+    def _snap(self, cur: _Point, target: float) -> _Point:
+        """No nearby equilibrium beyond λ (a limit point): snap to the next energy minimum."""
+        ok, qn, tn = self.minimize(cur.q, target)
+        if not ok:
+            raise self._fail(f"no equilibrium near load fraction {target:.4g} and no energy "
+                             f"minimum found from the last one", cur.q, math.nan)
+        self.fallbacks.append(
+            f"limit point near load fraction {cur.lam:.4g}: the structure snaps; the energy "
+            f"minimum reached from the last equilibrium is used (a dynamic jump, which damping "
+            f"could send elsewhere)")
+        self.lam = target
+        self.steps += 1
+        return self.point(qn, target, tn)
+
+
+def _load_scale(load: _Load) -> float:
+    """G = (‖f‖ + m_total·‖g‖)·ℓ + ‖m‖, N·m: the size of the load's moments (ℓ: chain length).
+
+    The generalized load torque is a sum of such moments, and its round-off is relative to them,
+    also where they cancel (a chain hanging straight down).
+    """
+    fm = load.fm
+    points = fm.centerline(fm.neutral())
+    reach = float(np.linalg.norm(np.diff(points, axis=0), axis=1).sum())
+    weight = fm.total_mass * float(np.linalg.norm(fm._gravity)) if load.gravity else 0.0
+    return (float(np.linalg.norm(load.force)) + weight) * reach + float(np.linalg.norm(load.moment))
 
 
 def solve(fm: "FlexModel", tip_force: Sequence[float] = (0.0, 0.0, 0.0),
           tip_moment: Sequence[float] = (0.0, 0.0, 0.0), *, gravity: bool = True,
-          follower: bool = False, q0: Any = None, rtol: float = 1e-10, atol: float = 1e-13,
-          max_iterations: int = 200, max_step_iterations: int = 30,
-          min_load_step: float = 1e-4) -> StaticResult:
+          follower: bool = False, q0: Any = None, method: str = "continuation",
+          rtol: float = 1e-10, atol: float = 0.0, max_iterations: int = 2000,
+          max_step_iterations: int = 12, max_joint_step: float = 0.25,
+          min_load_step: float = 1e-6, energy_tol: float = 1e-2,
+          allow_unstable: bool = False) -> StaticResult:
     """Solve the static equilibrium of ``fm`` under a tip load and/or gravity.
+
+    The load is applied by continuation from the unloaded shape with adaptive increments, so the
+    answer is the equilibrium a slowly growing load reaches (see the module docstring), and it is
+    checked to be stable.
 
     Parameters
     ----------
@@ -237,21 +652,36 @@ def solve(fm: "FlexModel", tip_force: Sequence[float] = (0.0, 0.0, 0.0),
     tip_moment : sequence of 3 float
         Moment at the tip, N·m; same axes as the force.
     gravity : bool
-        Include gravity (self-weight and payload).
+        Include gravity (self-weight and payload); it grows with the tip load.
     follower : bool
         The load turns with the tip frame.
     q0 : array_like, optional
-        Initial guess, rad (default: the reference configuration). Actuated joints are held at
-        their ``q0`` angle.
+        Joint angles, rad: the actuated joints are held at their ``q0`` angle (default: the
+        reference). With ``method="direct"`` it is also Newton's starting point.
+    method : {"continuation", "direct"}
+        ``"continuation"`` (default): from the unloaded shape. ``"direct"``: Newton at the full
+        load from ``q0``, which finds an equilibrium near ``q0`` (not necessarily the one a
+        growing load reaches); when it fails or ends unstable, continuation takes over (said in
+        ``fallbacks``).
     rtol, atol : float
-        Converged when ‖r‖∞ ≤ atol + rtol·max(‖K(q − q_ref)‖∞, ‖g − Jᵀw‖∞) on the elastic joints
-        (N·m).
+        Converged when ‖r‖∞ ≤ atol + rtol·max(‖K(q − q_ref)‖∞, ‖g − Jᵀw‖∞, G) on the elastic joints
+        (N·m), with G = (‖f‖ + total weight)·(chain length) + ‖m‖ the size of the load's moments:
+        relative to the spring and load torques, so it holds from micro-beams to cranes.
     max_iterations : int
-        Newton iterations allowed in total, load steps included.
+        Newton iterations allowed in total, every load step included.
     max_step_iterations : int
-        Newton iterations allowed for one load step before the step is cut.
+        Newton iterations allowed for one load increment before it is cut.
+    max_joint_step : float
+        Largest change of a joint angle the tangent predictor may take in one increment, rad.
     min_load_step : float
-        Smallest load increment (fraction of the full load) before giving up.
+        Smallest load increment before giving up (or letting a conservative structure snap), as a
+        fraction of the first increment (itself at most the full load).
+    energy_tol : float
+        Relative tolerance of the energy check of each increment (conservative loads).
+    allow_unstable : bool
+        Return an unstable equilibrium (with ``stable=False``) instead of raising. Only possible
+        for loads without potential (follower loads, tip moments), whose continuation path can
+        itself lose stability by flutter or divergence.
 
     Returns
     -------
@@ -260,114 +690,138 @@ def solve(fm: "FlexModel", tip_force: Sequence[float] = (0.0, 0.0, 0.0),
     Raises
     ------
     StaticSolveError
-        No convergence; carries the last iterate, its residual and the iteration count.
+        No convergence, or the equilibrium reached is unstable; carries the last iterate, its
+        residual and the iteration count, and the message says what was found.
     """
     force = vector("tip_force", tip_force, 3, "N")
     moment = vector("tip_moment", tip_moment, 3, "N·m")
+    if method not in METHODS:
+        raise SpecError("method", method, "one of " + ", ".join(map(repr, METHODS)))
+    if not isinstance(allow_unstable, bool):
+        raise SpecError("allow_unstable", allow_unstable, "True or False")
     rtol = non_negative("rtol", rtol)
     atol = non_negative("atol", atol)
     max_iterations = positive_int("max_iterations", max_iterations)
     max_step_iterations = positive_int("max_step_iterations", max_step_iterations)
+    max_joint_step = positive("max_joint_step", max_joint_step)
     min_load_step = positive("min_load_step", min_load_step)
-    q = fm.neutral() if q0 is None else vector("q0", q0, fm.nq, "rad").copy()
+    energy_tol = positive("energy_tol", energy_tol)
+    guess = fm.neutral() if q0 is None else vector("q0", q0, fm.nq, "rad").copy()
     free = np.flatnonzero(fm.elastic)
-    load = _Load(fm, force, moment, gravity, follower)
+    start = guess.copy()
+    start[free] = fm._q_ref[free]
+    load = _Load(fm, force, moment, bool(gravity), bool(follower))
+    solver = _Solver(load, free, rtol, atol, max_iterations, max_step_iterations,
+                     max_joint_step, min_load_step, energy_tol)
 
-    total = 0
-    steps = 0
-    lam, dlam = 0.0, 1.0
-    last_norm = math.inf
-    try:
-        while lam < 1.0:
-            target = min(1.0, lam + dlam)
-            load.set_fraction(target)
-            ok, q_new, its, last_norm = _newton(load, q, free, rtol, atol,
-                                                min(max_step_iterations, max_iterations - total))
-            total += its
-            if ok:
-                lam, q = target, q_new
-                steps += 1
-                dlam = min(2.0 * dlam, 1.0 - lam) if lam < 1.0 else dlam
+    with _gravity(fm, load.gravity):
+        q: np.ndarray | None = None
+        if method == "direct":
+            ok, qn, _, tn = solver.newton(guess, 1.0, max_iterations)
+            if ok and (not load.conservative or solver.positive_definite(tn)):
+                q = qn
+                solver.steps, solver.lam = 1, 1.0
             else:
-                dlam /= 4.0
-                if dlam < min_load_step or total >= max_iterations:
-                    why = ("the iteration budget was used up" if total >= max_iterations
-                           else "the load step fell below min_load_step")
-                    raise StaticSolveError(f"static equilibrium did not converge: {why}",
-                                           q_new, last_norm, total, lam)
-        load.set_fraction(1.0)
-        r, _ = load.residual(q, with_tangent=False)
-        pose = fm.tip_pose(q)
-        tip0 = fm.tip_pose(fm.neutral()).translation.copy()
-        actuator = np.where(fm.elastic, 0.0, r)
-        return StaticResult(q=q, tip_position=pose.translation.copy(),
-                            tip_rotation=pose.rotation.copy(), converged=True, iterations=total,
-                            residual_norm=float(np.abs(r[free]).max(initial=0.0)),
-                            load_steps=steps, actuator_torque=actuator,
-                            tip_position_unloaded=tip0, tip_force=force, tip_moment=moment,
-                            gravity=bool(gravity), follower=bool(follower))
-    finally:
-        _restore_gravity(fm)
+                solver.fallbacks.append(
+                    "Newton at the full load from q0 "
+                    + ("reached an unstable equilibrium" if ok else "did not converge")
+                    + "; continuation from the unloaded shape used instead")
+        if q is None:
+            q = solver.continuation(start)
+            method_used = "continuation"
+        else:
+            method_used = "direct"
+        return _result(fm, load, solver, q, method_used, allow_unstable)
 
 
-def _newton(load: _Load, q: np.ndarray, free: np.ndarray, rtol: float, atol: float,
-            budget: int) -> tuple[bool, np.ndarray, int, float]:
-    """Newton iterations at a fixed load; returns (converged, q, iterations, residual norm)."""
-    fm = load.fm
-    q = q.copy()
-    steps = 0
-    while True:
-        r, t = load.residual(q, with_tangent=True)
-        assert t is not None
-        rf = r[free]
-        norm = float(np.abs(rf).max(initial=0.0))
-        elastic = fm._stiffness[free] * (q[free] - fm._q_ref[free])
-        scale = max(float(np.abs(elastic).max(initial=0.0)),
-                    float(np.abs(rf - elastic).max(initial=0.0)))
-        if norm <= atol + rtol * scale:
-            return True, q, steps, norm
-        if steps >= budget or not np.all(np.isfinite(rf)):
-            return False, q, steps, norm
-        try:
-            d = scipy.linalg.solve(t[np.ix_(free, free)], -rf, assume_a="gen",
-                                   check_finite=True)
-        except (scipy.linalg.LinAlgError, ValueError):
-            return False, q, steps, norm
-        trial = _line_search(load, q, free, d, rf)
-        steps += 1
-        if trial is None:
-            return False, q, steps, norm
-        q = trial
-
-
-def _line_search(load: _Load, q: np.ndarray, free: np.ndarray, d: np.ndarray,
-                 rf: np.ndarray) -> np.ndarray | None:
-    """Backtracking on the energy (conservative loads) or on ½‖r‖², Armijo condition."""
-    slope = float(rf @ d)
-    use_energy = load.conservative and slope < 0.0
-    merit: Callable[[np.ndarray], float]
-    if use_energy:
-        merit = load.energy
-        m0, dm0 = merit(q), slope
+def _result(fm: "FlexModel", load: _Load, solver: _Solver, q: np.ndarray, method: str,
+            allow_unstable: bool) -> StaticResult:
+    free = solver.free
+    r, t = load.residual(q, 1.0, with_tangent=True)
+    assert t is not None
+    rf = r[free]
+    norm = float(np.abs(rf).max(initial=0.0))
+    tol = solver.tolerance(q, rf, 1.0)
+    tf = t[np.ix_(free, free)]
+    sym = 0.5 * (tf + tf.T)
+    min_eig = float(scipy.linalg.eigvalsh(sym)[0]) if free.size else math.inf
+    if load.conservative:
+        check = CONSERVATIVE_CHECK
+        stable = min_eig > 0.0
+        what = f"smallest tangent eigenvalue {min_eig:.4g} N·m/rad"
     else:
-        def merit(x: np.ndarray) -> float:
-            return 0.5 * float(np.sum(load.residual(x, with_tangent=False)[0][free] ** 2))
-        m0 = 0.5 * float(rf @ rf)
-        dm0 = -2.0 * m0
-    r0 = float(np.abs(rf).max())
-    s = 1.0
-    for _ in range(30):
-        trial = q.copy()
-        trial[free] += s * d
-        m = merit(trial)
-        if math.isfinite(m):
-            if m <= m0 + 1e-4 * s * dm0 + 1e-13 * abs(m0):
-                return trial
-            # Near convergence the energy drowns in round-off: a full step that halves the
-            # residual also counts.
-            if use_energy and s == 1.0:
-                rt = load.residual(trial, with_tangent=False)[0][free]
-                if float(np.abs(rt).max()) < 0.5 * r0:
-                    return trial
-        s *= 0.5
-    return None
+        check = NONCONSERVATIVE_CHECK
+        stable, what = _dynamically_stable(fm, q, tf, free)
+    pose = fm.tip_pose(q)
+    if not stable and not allow_unstable:
+        raise StaticSolveError(
+            f"the equilibrium reached is unstable ({what}; tip at "
+            f"{np.array2string(pose.translation, precision=4)} m)", q, norm, solver.total, 1.0)
+    energy = load.energy(q, 1.0) if load.conservative else None
+    rotvec = _rotation_vector(fm, q)
+    tip0 = fm.tip_pose(fm.neutral()).translation.copy()
+    actuator = np.where(fm.elastic, 0.0, r)
+    return StaticResult(q=q, tip_position=pose.translation.copy(),
+                        tip_rotation=pose.rotation.copy(), converged=True,
+                        iterations=solver.total, residual_norm=norm, load_steps=solver.steps,
+                        actuator_torque=actuator, tip_position_unloaded=tip0,
+                        tip_force=load.force, tip_moment=load.moment, gravity=load.gravity,
+                        follower=load.follower, stable=bool(stable), min_eigenvalue=min_eig,
+                        stability_check=check, energy=energy, tolerance=tol,
+                        rejected_steps=solver.rejected, method=method,
+                        fallbacks=tuple(solver.fallbacks), tip_rotation_vector=rotvec)
+
+
+def _dynamically_stable(fm: "FlexModel", q: np.ndarray, tf: np.ndarray,
+                        free: np.ndarray) -> tuple[bool, str]:
+    """Eigenvalues ω² of T x = ω² M x on the elastic joints: stable when all real and > 0."""
+    if free.size == 0:
+        return True, "no elastic joint"
+    m = pin.crba(fm.model, fm.data, q)
+    m = np.triu(m) + np.triu(m, 1).T
+    mu = scipy.linalg.eigvals(tf, m[np.ix_(free, free)])
+    size = float(np.abs(mu).max())
+    complex_ = np.abs(mu.imag) > 1e-8 * size
+    negative = mu.real <= 0.0
+    if np.any(complex_):
+        return False, (f"flutter: M^-1 T has complex eigenvalues, e.g. "
+                       f"{mu[np.argmax(np.abs(mu.imag))]:.4g} 1/s^2")
+    if np.any(negative):
+        return False, f"divergence: M^-1 T has the eigenvalue {mu.real.min():.4g} 1/s^2"
+    return True, f"smallest omega^2 = {mu.real.min():.4g} 1/s^2"
+
+
+def _lift(r: np.ndarray, prev: np.ndarray) -> np.ndarray:
+    """The rotation vector of ``r`` closest to ``prev`` (a continuous lift, rad)."""
+    w = np.asarray(pin.log3(r), dtype=float)
+    th = float(np.linalg.norm(w))
+    if th < 1e-12:
+        n = float(np.linalg.norm(prev))
+        if n < 1e-12:
+            return w
+        axis, th = prev / n, 0.0
+    else:
+        axis = w / th
+    k = round((float(axis @ prev) - th) / (2.0 * math.pi))
+    return axis * (th + 2.0 * math.pi * k)
+
+
+def _rotation_vector(fm: "FlexModel", q: np.ndarray) -> np.ndarray:
+    """Tip rotation vector followed continuously from the clamp along the chain, rad."""
+    model, data = fm.model, fm.data
+    pin.forwardKinematics(model, data, q)
+    w = np.zeros(3)
+    for j in model.supports[fm._tip_joint]:
+        if j == 0:
+            continue
+        before = data.oMi[model.parents[j]] * model.jointPlacements[j]
+        w = _lift(before.rotation, w)
+        s = np.asarray(data.joints[j].S, dtype=float).reshape(6, -1)
+        if s.shape[1] != 1:
+            w = _lift(data.oMi[j].rotation, w)
+            continue
+        angle = float(q[model.idx_qs[j]])
+        pieces = max(1, math.ceil(abs(angle) / (math.pi / 4)))
+        for i in range(1, pieces + 1):
+            w = _lift(before.rotation @ pin.exp3(s[3:, 0] * angle * i / pieces), w)
+    return _lift((data.oMi[fm._tip_joint] * fm._tip_in_joint).rotation, w)
