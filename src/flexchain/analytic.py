@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any, NamedTuple
 
 import numpy as np
 import scipy.integrate
@@ -31,6 +32,8 @@ __all__ = [
     "chain_tip_load_ratio",
     "ElasticaSolution",
     "elastica",
+    "EllipticTipLoad",
+    "elastica_tip_load",
 ]
 
 
@@ -123,6 +126,13 @@ class ElasticaSolution:
         Tip position (x, 0, z), m.
     tip_angle : float
         Tip rotation about +y, rad.
+    strain_energy : float
+        ∫ ½ EI ψ'² ds, J.
+    energy : float
+        Total potential energy, J: strain energy − F·p_tip − M ψ_tip − ∫ w·p ds (zero for the
+        straight unloaded beam at z = 0).
+    load_steps : int
+        Continuation steps ``solve_bvp`` took.
     """
 
     s: np.ndarray
@@ -131,6 +141,9 @@ class ElasticaSolution:
     angle: np.ndarray
     tip: np.ndarray
     tip_angle: float
+    strain_energy: float = math.nan
+    energy: float = math.nan
+    load_steps: int = 0
 
     def horizontal_shortening(self, length: float) -> float:
         """u = L − x_tip, m."""
@@ -142,13 +155,17 @@ class ElasticaSolution:
 
 
 def elastica(length: float, EI: float, tip_force: tuple[float, float] = (0.0, 0.0),
-             tip_moment: float = 0.0, tol: float = 1e-10, steps: int | None = None,
-             points: int = 201) -> ElasticaSolution:
-    """Solve the inextensible elastica of a cantilever under a dead tip load in the x-z plane.
+             tip_moment: float = 0.0, tol: float = 1e-8, steps: int | None = None,
+             points: int = 201, distributed_load: tuple[float, float] = (0.0, 0.0),
+             max_nodes: int = 20_000) -> ElasticaSolution:
+    """Solve the inextensible elastica of a cantilever under dead loads in the x-z plane.
 
-    The section angle ψ(s) (rotation about +y) obeys EI ψ'' = F_x sin ψ + F_z cos ψ with
-    ψ(0) = 0 and EI ψ'(L) = M_y, and x' = cos ψ, z' = −sin ψ. Solved in dimensionless form with
-    :func:`scipy.integrate.solve_bvp`, continuing in the load from the unloaded beam.
+    The section angle ψ(s) (rotation about +y) obeys EI ψ'' = n_x(s) sin ψ + n_z(s) cos ψ, with
+    n(s) = F + w·(L − s) the force the outer part transmits, ψ(0) = 0 and EI ψ'(L) = M_y, and
+    x' = cos ψ, z' = −sin ψ. Solved in dimensionless form with
+    :func:`scipy.integrate.solve_bvp`, continuing in the load from the unloaded beam with
+    geometrically growing, adaptive steps (a failed step is retried smaller), each warm-started
+    from the last shape, so that huge loads (α = PL²/EI of 10⁴ and more) take a few seconds.
 
     Parameters
     ----------
@@ -161,11 +178,16 @@ def elastica(length: float, EI: float, tip_force: tuple[float, float] = (0.0, 0.
     tip_moment : float
         Dead tip moment about +y, N·m.
     tol : float
-        Tolerance of ``solve_bvp``.
+        Tolerance of ``solve_bvp`` (relative collocation residual; the tip position comes out
+        far more accurate, about 1e-12 of L against the closed form).
     steps : int, optional
-        Continuation steps (default: from the load size).
+        Smallest number of continuation steps (default: as few as converge).
     points : int
         Output samples along the beam.
+    distributed_load : (float, float)
+        Dead load per unit length (w_x, w_z), N/m (self-weight: ``(0, -ρ·A·g)``).
+    max_nodes : int
+        Largest mesh ``solve_bvp`` may use.
 
     Returns
     -------
@@ -174,43 +196,180 @@ def elastica(length: float, EI: float, tip_force: tuple[float, float] = (0.0, 0.
     Raises
     ------
     RuntimeError
-        ``solve_bvp`` did not converge.
+        ``solve_bvp`` did not converge even with small load steps.
     """
     length = positive("length", length)
     EI = positive("EI", EI)
     ax, az = (float(c) * length**2 / EI for c in tip_force)
+    wx, wz = (float(c) * length**3 / EI for c in distributed_load)
     mu = float(tip_moment) * length / EI
-    size = math.hypot(ax, az) + abs(mu)
-    n_steps = steps if steps is not None else max(1, int(math.ceil(size / 0.5)))
+    size = math.hypot(ax, az) + math.hypot(wx, wz) + abs(mu)
+    min_steps = 1 if steps is None else positive_int("steps", steps)
+    points = positive_int("points", points)
+
+    def solve_at(lam: float, mesh: np.ndarray, y: np.ndarray, tol_now: float) -> Any:
+        cx, cz, dx, dz, cm = lam * ax, lam * az, lam * wx, lam * wz, lam * mu
+
+        def rhs(s: np.ndarray, u: np.ndarray) -> np.ndarray:
+            psi, dpsi = u[0], u[1]
+            nx, nz = cx + dx * (1.0 - s), cz + dz * (1.0 - s)
+            sn, cs = np.sin(psi), np.cos(psi)
+            # states: ψ, ψ', x, z, strain energy ∫½ψ'², work of the distributed load ∫w·p
+            return np.vstack((dpsi, nx * sn + nz * cs, cs, -sn, 0.5 * dpsi**2,
+                              dx * u[2] + dz * u[3]))
+
+        def jac(s: np.ndarray, u: np.ndarray) -> np.ndarray:
+            psi, dpsi = u[0], u[1]
+            nx, nz = cx + dx * (1.0 - s), cz + dz * (1.0 - s)
+            sn, cs = np.sin(psi), np.cos(psi)
+            j = np.zeros((6, 6, s.size))
+            j[0, 1] = 1.0
+            j[1, 0] = nx * cs - nz * sn
+            j[2, 0] = -sn
+            j[3, 0] = -cs
+            j[4, 1] = dpsi
+            j[5, 2], j[5, 3] = dx, dz
+            return j
+
+        def bc(ua: np.ndarray, ub: np.ndarray) -> np.ndarray:
+            return np.array([ua[0], ub[1] - cm, ua[2], ua[3], ua[4], ua[5]])
+
+        def bc_jac(ua: np.ndarray, ub: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+            ja, jb = np.zeros((6, 6)), np.zeros((6, 6))
+            ja[0, 0] = ja[2, 2] = ja[3, 3] = ja[4, 4] = ja[5, 5] = 1.0
+            jb[1, 1] = 1.0
+            return ja, jb
+
+        return scipy.integrate.solve_bvp(rhs, bc, mesh, y, fun_jac=jac, bc_jac=bc_jac,
+                                         tol=tol_now, max_nodes=max_nodes)
 
     mesh = np.linspace(0.0, 1.0, 101)
-    y = np.zeros((4, mesh.size))
+    y = np.zeros((6, mesh.size))
     y[2] = mesh                                    # unloaded: psi = 0, x = s, z = 0
-
-    for k in range(1, n_steps + 1):
-        lam = k / n_steps
-        cx, cz, cm = lam * ax, lam * az, lam * mu
-
-        def rhs(s: np.ndarray, u: np.ndarray, cx: float = cx, cz: float = cz) -> np.ndarray:
-            psi, dpsi = u[0], u[1]
-            return np.vstack((dpsi, cx * np.sin(psi) + cz * np.cos(psi), np.cos(psi),
-                              -np.sin(psi)))
-
-        def bc(ua: np.ndarray, ub: np.ndarray, cm: float = cm) -> np.ndarray:
-            return np.array([ua[0], ub[1] - cm, ua[2], ua[3]])
-
-        sol = scipy.integrate.solve_bvp(rhs, bc, mesh, y, tol=tol, max_nodes=200_000)
+    # First step: a load whose linear response is small, then grow geometrically; the steps on
+    # the way use a looser tolerance and a thinned mesh (solve_bvp only ever refines), and the
+    # full load is solved once more at ``tol``.
+    loose = max(tol, 1e-5)
+    lam = 1.0 if size <= 1.0 else 1.0 / size
+    lam = min(lam, 1.0 / min_steps)
+    growth = 4.0
+    done = 0.0
+    n_steps = 0
+    failures = 0
+    sol = None
+    while done < 1.0:
+        trial = solve_at(lam, mesh, y, loose)
+        if trial.success:
+            sol, done, n_steps, failures = trial, lam, n_steps + 1, 0
+            keep = np.unique(np.r_[np.arange(0, trial.x.size, max(1, trial.x.size // 300)),
+                                   trial.x.size - 1])
+            mesh, y = trial.x[keep], trial.y[:, keep]
+            growth = min(growth * 1.5, 8.0)
+            lam = min(1.0, done * growth, done + 1.0 / min_steps)
+        else:
+            failures += 1
+            if failures > 6:
+                raise RuntimeError(f"elastica: solve_bvp did not converge beyond load fraction "
+                                   f"{done:.6g}: {trial.message}")
+            growth = math.sqrt(growth)
+            lam = min(1.0, done * growth) if done > 0.0 else lam / 4.0
+    assert sol is not None
+    if tol < loose:
+        sol = solve_at(1.0, sol.x, sol.y, tol)
         if not sol.success:
-            raise RuntimeError(f"elastica: solve_bvp did not converge at load fraction {lam:.3g}: "
-                               f"{sol.message}")
-        mesh, y = sol.x, sol.y
+            raise RuntimeError(f"elastica: solve_bvp did not reach tol = {tol:g} at the full load "
+                               f"({sol.message}); pass a larger tol or max_nodes")
+        n_steps += 1
+    assert sol is not None
 
     s = np.linspace(0.0, 1.0, points)
     u = sol.sol(s)
     tip = sol.sol(1.0)
+    strain = float(tip[4]) * EI / length
+    work = (ax * tip[2] + az * tip[3] + mu * tip[0] + tip[5]) * EI / length
     return ElasticaSolution(s=s * length, x=u[2] * length, z=u[3] * length, angle=u[0],
                             tip=np.array([tip[2] * length, 0.0, tip[3] * length]),
-                            tip_angle=float(tip[0]))
+                            tip_angle=float(tip[0]), strain_energy=strain,
+                            energy=strain - float(work), load_steps=n_steps)
+
+
+class EllipticTipLoad(NamedTuple):
+    """The elastica of a cantilever under a tip force across it, in closed form (SI units).
+
+    Attributes
+    ----------
+    axial : float
+        Tip coordinate along the undeformed beam, m.
+    deflection : float
+        Tip deflection in the direction of the force, m.
+    tip_angle : float
+        Tip rotation, rad (towards the force).
+    strain_energy : float
+        ∫ ½ EI ψ'² ds, J.
+    energy : float
+        Total potential energy: strain energy − P·deflection, J.
+    """
+
+    axial: float
+    deflection: float
+    tip_angle: float
+    strain_energy: float
+    energy: float
+
+
+def elastica_tip_load(force: float, length: float, EI: float) -> EllipticTipLoad:
+    """Elastica of a cantilever under a dead tip force P across the beam, by elliptic integrals.
+
+    With α = PL²/EI, k² = (1 + sin θ_L)/2 and sin²φ₁ = 1/(2k²) (Bisshopp & Drucker, 1945):
+    √α = K(k) − F(φ₁, k), x_L/L = √(2 sin θ_L/α), v/L = 1 − 2 (E(k) − E(φ₁, k))/√α, and the
+    strain energy is (EI/L)·2√α (E(k) − E(φ₁, k) − k'² √α) with k'² = 1 − k². The modulus is
+    found through p = 1 − k² (with ``scipy.special.ellipkm1``), so α up to 10⁵ and beyond is
+    exact to round-off. Independent of :func:`elastica` and of the chain.
+
+    Parameters
+    ----------
+    force : float
+        P ≥ 0, N.
+    length, EI : float
+        L (m) and the flexural rigidity (N·m²).
+    """
+    import scipy.optimize
+    import scipy.special as sp
+
+    length, EI = positive("length", length), positive("EI", EI)
+    if not (math.isfinite(force) and force >= 0.0):
+        raise SpecError("force", force, "a finite number >= 0")
+    alpha = force * length**2 / EI
+    if alpha == 0.0:
+        return EllipticTipLoad(length, 0.0, 0.0, 0.0, 0.0)
+    root = math.sqrt(alpha)
+    phi1 = math.pi / 4.0  # placeholder, set per p below
+
+    def parts(p: float) -> tuple[float, float, float, float]:
+        m = 1.0 - p                                  # k²
+        ph = math.asin(min(1.0, math.sqrt(0.5 / m)))
+        big_k = float(sp.ellipkm1(p))
+        return big_k, float(sp.ellipkinc(ph, m)), float(sp.ellipe(m)), float(sp.ellipeinc(ph, m))
+
+    def f(logp: float) -> float:
+        big_k, small_f, _, _ = parts(math.exp(logp))
+        return big_k - small_f - root
+
+    hi = math.log(0.5)                                # k² = 1/2: no load
+    lo = math.log(1e-300)
+    if f(lo) < 0.0:                                   # pragma: no cover - α beyond ~5e5
+        raise SpecError("force", force, f"PL²/EI below about 5e5 (got {alpha:.3g})")
+    logp = scipy.optimize.brentq(f, lo, hi, xtol=1e-14, rtol=1e-15, maxiter=500)
+    p = math.exp(logp)
+    _, _, big_e, small_e = parts(p)
+    del phi1
+    theta = math.pi / 2.0 - 2.0 * math.asin(math.sqrt(p))   # sin θ = 1 − 2p
+    sin_t = 1.0 - 2.0 * p
+    axial = math.sqrt(2.0 * sin_t / alpha) * length
+    de = big_e - small_e
+    deflection = (1.0 - 2.0 * de / root) * length
+    strain = EI / length * 2.0 * root * (de - p * root)
+    return EllipticTipLoad(axial, deflection, theta, strain, strain - force * deflection)
 
 
 # -- Euler-Bernoulli vibration -----------------------------------------------------------------------

@@ -130,15 +130,15 @@ def _beam_theory(model, force: np.ndarray, gravity: bool) -> dict[str, Any]:
     out["euler_bernoulli_tip_deflection"] = (analytic.tip_load_deflection(p, length, ei)
                                              + analytic.uniform_load_deflection(q, length, ei))
     if q == 0.0 and force[0] == 0.0:
-        el = analytic.elastica(length, ei, tip_force=(0.0, -p))
-        out["elastica_tip_deflection"] = el.vertical_deflection()
-        out["elastica_shortening"] = el.horizontal_shortening(length)
+        # A vertical tip load alone: the elastica in closed form (elliptic integrals), instant
+        # for any load.
+        el = analytic.elastica_tip_load(abs(p), length, ei)
+        out["elastica_tip_deflection"] = math.copysign(el.deflection, p)
+        out["elastica_shortening"] = length - el.axial
     return out
 
 
 def _cmd_static(a: argparse.Namespace) -> int:
-    import pinocchio as pin
-
     model = _model(a.source)
     force = np.array(a.tip_force, dtype=float)
     eq = model.static_equilibrium(tip_force=force, tip_moment=a.tip_moment,
@@ -147,9 +147,12 @@ def _cmd_static(a: argparse.Namespace) -> int:
         "tip_position": eq.tip_position.tolist(),
         "tip_displacement": eq.tip_displacement.tolist(),
         "tip_rotation": eq.tip_rotation.tolist(),
-        "tip_rotation_vector": pin.log3(eq.tip_rotation).tolist(),
+        "tip_rotation_vector": eq.tip_rotation_vector.tolist(),
         "iterations": eq.iterations, "load_steps": eq.load_steps,
-        "residual_norm": eq.residual_norm,
+        "rejected_steps": eq.rejected_steps, "method": eq.method,
+        "fallbacks": list(eq.fallbacks), "residual_norm": eq.residual_norm,
+        "tolerance": eq.tolerance, "stable": eq.stable, "min_eigenvalue": eq.min_eigenvalue,
+        "energy": eq.energy,
     }
     result.update(_beam_theory(model, force, not a.no_gravity) if not a.follower else {})
     if a.json:
@@ -158,13 +161,19 @@ def _cmd_static(a: argparse.Namespace) -> int:
     d = eq.tip_displacement
     print(f"tip position      {_vec(eq.tip_position)} m")
     print(f"tip displacement  {_vec(d)} m  (down {-d[2] * 1e3:.4f} mm)")
-    print(f"tip rotation      {_vec(pin.log3(eq.tip_rotation))} rad (rotation vector)")
+    print(f"tip rotation      {_vec(eq.tip_rotation_vector)} rad (rotation vector, unwrapped)")
     if "euler_bernoulli_tip_deflection" in result:
         print(f"Euler-Bernoulli   {result['euler_bernoulli_tip_deflection'] * 1e3:.4f} mm (linear theory)")
     if "elastica_tip_deflection" in result:
         print(f"elastica          {result['elastica_tip_deflection'] * 1e3:.4f} mm (exact)")
-    print(f"Newton            {eq.iterations} iterations, {eq.load_steps} load step(s), "
-          f"residual {eq.residual_norm:.2e} N*m")
+    print(f"Newton            {eq.iterations} iterations, {eq.load_steps} load step(s) "
+          f"({eq.rejected_steps} cut), residual {eq.residual_norm:.2e} N*m "
+          f"(tolerance {eq.tolerance:.2e})")
+    print(f"stability         {'stable' if eq.stable else 'UNSTABLE'}, smallest tangent "
+          f"eigenvalue {eq.min_eigenvalue:.6g} N*m/rad"
+          + (f", energy {eq.energy:.6g} J" if eq.energy is not None else ""))
+    for note in eq.fallbacks:
+        print(f"note              {note}")
     return 0
 
 
