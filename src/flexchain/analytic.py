@@ -321,10 +321,11 @@ def elastica_tip_load(force: float, length: float, EI: float) -> EllipticTipLoad
     """Elastica of a cantilever under a dead tip force P across the beam, by elliptic integrals.
 
     With α = PL²/EI, k² = (1 + sin θ_L)/2 and sin²φ₁ = 1/(2k²) (Bisshopp & Drucker, 1945):
-    √α = K(k) − F(φ₁, k), x_L/L = √(2 sin θ_L/α), v/L = 1 − 2 (E(k) − E(φ₁, k))/√α, and the
-    strain energy is (EI/L)·2√α (E(k) − E(φ₁, k) − k'² √α) with k'² = 1 − k². The modulus is
-    found through p = 1 − k² (with ``scipy.special.ellipkm1``), so α up to 10⁵ and beyond is
-    exact to round-off. Independent of :func:`elastica` and of the chain.
+    √α = K(k) − F(φ₁, k), x_L/L = √(2 sin θ_L/α), v/L = 1 − 2 (E(k) − E(φ₁, k))/√α (for α < 1
+    the same integral in a form without cancellation, by quadrature), and from the first
+    integral the strain energy is P (L sin θ_L − v). The modulus is found through p = 1 − k²
+    (with ``scipy.special.ellipkm1``), so α up to 10⁵ and beyond is exact to round-off.
+    Independent of :func:`elastica` and of the chain.
 
     Parameters
     ----------
@@ -343,11 +344,10 @@ def elastica_tip_load(force: float, length: float, EI: float) -> EllipticTipLoad
     if alpha == 0.0:
         return EllipticTipLoad(length, 0.0, 0.0, 0.0, 0.0)
     root = math.sqrt(alpha)
-    phi1 = math.pi / 4.0  # placeholder, set per p below
 
     def parts(p: float) -> tuple[float, float, float, float]:
         m = 1.0 - p                                  # k²
-        ph = math.asin(min(1.0, math.sqrt(0.5 / m)))
+        ph = math.atan2(1.0, math.sqrt(max(0.0, 1.0 - 2.0 * p)))   # sin²φ₁ = 1/(2k²)
         big_k = float(sp.ellipkm1(p))
         return big_k, float(sp.ellipkinc(ph, m)), float(sp.ellipe(m)), float(sp.ellipeinc(ph, m))
 
@@ -362,13 +362,24 @@ def elastica_tip_load(force: float, length: float, EI: float) -> EllipticTipLoad
     logp = scipy.optimize.brentq(f, lo, hi, xtol=1e-14, rtol=1e-15, maxiter=500)
     p = math.exp(logp)
     _, _, big_e, small_e = parts(p)
-    del phi1
     theta = math.pi / 2.0 - 2.0 * math.asin(math.sqrt(p))   # sin θ = 1 − 2p
     sin_t = 1.0 - 2.0 * p
     axial = math.sqrt(2.0 * sin_t / alpha) * length
-    de = big_e - small_e
-    deflection = (1.0 - 2.0 * de / root) * length
-    strain = EI / length * 2.0 * root * (de - p * root)
+    if alpha >= 1.0:
+        deflection = (1.0 - 2.0 * (big_e - small_e) / root) * length
+    else:
+        # v/L = (2k²/√α) ∫ sin(φ − φ₁) sin(φ + φ₁)/Δ dφ over [φ₁, π/2]: the same integral
+        # without the cancellation in 1 − 2ΔE/√α, which loses digits as α → 0.
+        import scipy.integrate
+
+        m = 1.0 - p
+        ph = math.atan2(1.0, math.sqrt(sin_t))
+        val, _ = scipy.integrate.quad(
+            lambda f: math.sin(f - ph) * math.sin(f + ph) / math.sqrt(1.0 - m * math.sin(f)**2),
+            ph, math.pi / 2, epsabs=0.0, epsrel=1e-13, limit=200)
+        deflection = 2.0 * m * val / root * length
+    # First integral ψ'² = 2α (sin θ_L − sin ψ): U = P (L sin θ_L − v).
+    strain = force * (length * sin_t - deflection)
     return EllipticTipLoad(axial, deflection, theta, strain, strain - force * deflection)
 
 

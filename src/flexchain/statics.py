@@ -58,7 +58,7 @@ from .errors import SpecError, StaticSolveError
 if TYPE_CHECKING:  # pragma: no cover
     from .model import FlexModel
 
-__all__ = ["StaticResult", "solve", "residual", "tangent", "METHODS"]
+__all__ = ["StaticResult", "solve", "residual", "tangent", "potential_energy", "METHODS"]
 
 #: Solution paths of :func:`solve`.
 METHODS = ("continuation", "direct")
