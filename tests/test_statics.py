@@ -209,3 +209,46 @@ def test_bad_load_input(paper_beam: fc.Beam) -> None:
         model.static_equilibrium(tip_force=(0, 0, math.nan))
     with pytest.raises(fc.SpecError, match="max_iterations"):
         model.static_equilibrium(max_iterations=0)
+
+
+def test_actuated_hub_is_held_at_q0_and_its_torque_reported(paper_beam: fc.Beam) -> None:
+    # Continuation starts from the unloaded shape: q0 sets the actuated hub angle only (its
+    # elastic entries are ignored); the hub torque is what inverse dynamics needs at rest.
+    model = fc.build(fc.FlexibleLink(paper_beam, segments=10, tip_mass=0.2,
+                                     hub=fc.Hub(inertia=0.01, axis="y")))
+    q0 = np.zeros(model.nq)
+    q0[0], q0[3] = 0.4, 0.7
+    eq = model.static_equilibrium(q0=q0)
+    assert eq.q[0] == 0.4 and eq.stable
+    tau = model.inverse_dynamics(eq.q, np.zeros(model.nv), np.zeros(model.nv))
+    assert abs(tau[0] - eq.actuator_torque[0]) < 1e-12 * abs(tau[0])
+    assert np.abs(tau[1:]).max() < 1e-9 * abs(tau[0])
+    direct = model.static_equilibrium(q0=q0, method="direct")   # Newton from q0 itself
+    assert direct.method == "direct"
+    np.testing.assert_allclose(direct.q, eq.q, atol=1e-9)
+
+
+def test_result_says_how_it_was_obtained(paper_beam: fc.Beam) -> None:
+    model = fc.build(fc.FlexibleLink(paper_beam, segments=20, tip_mass=0.2))
+    eq = model.static_equilibrium(tip_force=(0.0, 0.0, -2.0))
+    assert eq.method == "continuation" and eq.fallbacks == () and eq.rejected_steps == 0
+    assert eq.load_steps == 1                                  # a moderate load: one increment
+    assert eq.stable and eq.stability_check == statics.CONSERVATIVE_CHECK
+    assert eq.residual_norm <= eq.tolerance
+    assert eq.energy == pytest.approx(
+        statics.potential_energy(model, eq.q, tip_force=(0.0, 0.0, -2.0)), rel=1e-12)
+    # The tolerance is relative to the load: 1e-10 of (|f| + weight)·L at the defaults.
+    scale = (2.0 + model.total_mass * fc.STANDARD_GRAVITY) * paper_beam.length
+    assert eq.tolerance == pytest.approx(1e-10 * scale, rel=1e-12)
+    moment = model.static_equilibrium(tip_moment=(0.0, 0.5, 0.0), gravity=False)
+    assert moment.energy is None and moment.stability_check == statics.NONCONSERVATIVE_CHECK
+
+
+def test_failed_solve_leaves_gravity_as_it_was(paper_beam: fc.Beam) -> None:
+    model = fc.build(fc.FlexibleLink(paper_beam, segments=20))
+    before = model.model.gravity.linear.copy()
+    with pytest.raises(fc.StaticSolveError):
+        model.static_equilibrium(tip_force=(0, 0, -1e4), gravity=False, max_iterations=3)
+    np.testing.assert_array_equal(model.model.gravity.linear, before)
+    statics.residual(model, model.neutral(), gravity=False)
+    np.testing.assert_array_equal(model.model.gravity.linear, before)
