@@ -163,7 +163,7 @@ def linearize(fm: "FlexModel", about: Any = None, inputs: Sequence[str] | None =
     idx = op.coords
     data = fm.model.createData()
     jac = pin.computeFrameJacobian(fm.model, data, op.q, fm.tip_frame_id,
-                                   pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+                                   pin.ReferenceFrame.LOCAL_WORLD_ALIGNED).reshape(6, fm.nv)
     b_rows, in_names = _maps(fm, jac, inputs, "hub_torque", lambda n: "moment" in n)
     c_rows, out_names = _maps(fm, jac, outputs, "hub_angle", lambda n: n.startswith("tip_r"))
     bq = b_rows.T[idx]

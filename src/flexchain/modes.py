@@ -224,7 +224,9 @@ def _centerline_jacobian(fm: "FlexModel", q: np.ndarray) -> np.ndarray:
     pin.computeJointJacobians(model, data, q)
     pin.updateFramePlacements(model, data)
     lwa = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+    # Pinocchio returns a 6 × 1 Jacobian as a flat array: reshape so that N = 1 works too.
     rows = [np.zeros((3, fm.nv))]
-    rows += [pin.getJointJacobian(model, data, j, lwa)[:3] for j in range(1, model.njoints)]
-    rows.append(pin.getFrameJacobian(model, data, fm.tip_frame_id, lwa)[:3])
+    rows += [pin.getJointJacobian(model, data, j, lwa).reshape(6, fm.nv)[:3]
+             for j in range(1, model.njoints)]
+    rows.append(pin.getFrameJacobian(model, data, fm.tip_frame_id, lwa).reshape(6, fm.nv)[:3])
     return np.array(rows)

@@ -1,24 +1,30 @@
-"""Time simulation of a FlexModel: explicit, implicit (Newmark) and scipy's stiff integrators.
+"""Time simulation of a FlexModel: converged implicit generalized-α, explicit, scipy's stiff solvers.
 
 The springs make the equations stiff: the short end pieces vibrate fast and ω_max grows like N²,
 so an explicit step must stay below 2/ω_max (:meth:`FlexModel.critical_time_step`). Integrators:
 
+``"implicit"`` (default)
+    Generalized-α (Chung–Hulbert, spectral radius ``rho_inf``, default :data:`DEFAULT_RHO_INF`),
+    every step solved to convergence on the full nonlinear equations with an O(N) iteration
+    preconditioned by the effective-mass ABA (springs and dampers through ``model.armature``),
+    falling back to Newton with the full tangent and to step cutting when it stalls
+    (:mod:`flexchain.integrators`). Second order; ``rho_inf = 1`` is the trapezoidal rule (no
+    numerical damping), ``rho_inf < 1`` damps the modes a step does not resolve (ωh ≫ 1) towards
+    ``rho_inf`` per step. Fixed steps (``dt``) or error-controlled steps (``rtol``).
+``"newmark"``
+    The same step with Newton's method (``pin.computeABADerivatives``: O(N²) per iteration and an
+    O(N³) solve) at every iteration, ``rho_inf = 1`` by default: the expensive reference.
 ``"explicit"``
     Semi-implicit (symplectic) Euler: v += h·a(q, v); q += h·v. First order, cheap, stable only
-    for h < 2/ω_max. The reference for small steps.
-``"implicit"`` (default)
-    Newmark average acceleration (trapezoidal rule, β = ¼, γ = ½) with the springs and dampers,
-    the stiff forces, taken implicitly. They are linear and diagonal in q and v, so the step
-    needs only the effective mass M + βh²K + γhD, which Pinocchio's ABA takes in O(N) through
-    ``model.armature``; inertia, gravity and loads are evaluated at the Newmark predictor.
-    Second order, unconditionally stable for the spring-mass part, no numerical damping.
-``"newmark"``
-    The same scheme solved exactly: Newton iterations on the full nonlinear step with
-    ``pin.computeABADerivatives`` (O(N²) per iteration and an O(N³) solve), for fast, strongly
-    nonlinear motions.
+    for h < 2/ω_max.
 ``"radau"``, ``"bdf"``
     scipy's error-controlled stiff solvers (``solve_ivp``) with the analytic Jacobian from
-    ``pin.computeABADerivatives``, for reference-accuracy runs.
+    ``pin.computeABADerivatives``. Their dense Jacobian and error control that follows every
+    undamped fast mode make them slow (seconds per simulated 0.1 s at N = 50): they are
+    independent references for short runs of small or damped models, not production solvers.
+
+Inputs (torques, tip wrenches) are sampled by the implicit integrators once per step, at its
+midpoint, and held over it (see :class:`_Held`): a step input keeps its impulse.
 """
 
 from __future__ import annotations
@@ -27,22 +33,21 @@ import math
 from typing import TYPE_CHECKING, Any, Callable
 
 import numpy as np
-import pinocchio as pin
 import scipy.integrate
-import scipy.linalg
 
 from ._checks import positive, vector
 from .errors import InputShapeError, SimulationError, SpecError
+from .integrators import GeneralizedAlpha, StepSolver, StepState, derivatives
 from .trajectory import Trajectory
 
 if TYPE_CHECKING:  # pragma: no cover
     from .model import FlexModel
 
-__all__ = ["simulate", "INTEGRATORS"]
+__all__ = ["simulate", "INTEGRATORS", "DEFAULT_RHO_INF"]
 
 INTEGRATORS = ("implicit", "newmark", "explicit", "radau", "bdf")
-#: Newmark's average-acceleration parameters.
-BETA, GAMMA = 0.25, 0.5
+#: Default spectral radius of "implicit" (see the README's Integrators paragraph for why).
+DEFAULT_RHO_INF = 0.9
 #: Default number of steps per first-mode period for the fixed-step implicit integrators.
 STEPS_PER_PERIOD = 60
 #: Most samples kept by default (longer runs record every k-th step).
@@ -104,17 +109,27 @@ class _Recorder:
         self.q_ref = fm.q_ref
         self.bar = _progress_bar(progress, steps, duration)
         self.energy_limit = math.inf
+        self.energy0 = 0.0
+        self.gravity = True
         self.work = 0.0
 
-    def set_energy_scale(self, inputs: "_Inputs", q: np.ndarray, v: np.ndarray) -> None:
-        """Runaway threshold: 100 × the largest of the initial kinetic + elastic energy and the
-        energy of every joint bent by 0.1 rad, plus what the tip load and torques can supply."""
+    def set_energy_scale(self, inputs: "_Inputs", q: np.ndarray, v: np.ndarray,
+                         gravity: bool) -> None:
+        """Runaway threshold on the total energy (kinetic + elastic + gravity, so the work of
+        gravity is counted): it may not rise above its start by more than 100 × the largest of
+        the initial kinetic + elastic energy, the energy of every joint bent by 0.1 rad, the
+        gravity energy of the whole mass falling by the arm's reach, and what the tip load can
+        supply, plus 100 × the work the applied torques have done."""
         fm = self.fm
-        kinetic, _, elastic = fm.energy(q, v, gravity=False)
+        self.gravity = gravity
+        kinetic, potential, elastic = fm.energy(q, v, gravity=gravity)
+        self.energy0 = kinetic + potential + elastic
         bent = 0.5 * float(np.sum(fm.stiffness)) * 0.1**2
+        reach = 2.0 * max(float(np.abs(fm.centerline(fm.neutral())).max()), 1e-3)
+        if gravity:
+            bent = max(bent, fm.total_mass * float(np.linalg.norm(fm.gravity)) * reach)
         w = inputs.wrench(0.0, q, v)
         if w is not None:
-            reach = 2.0 * max(float(np.abs(fm.centerline(fm.neutral())).max()), 1e-3)
             bent += float(np.linalg.norm(w[:3])) * reach + float(np.linalg.norm(w[3:])) * math.tau
         self.energy_limit = 100.0 * max(kinetic + elastic, bent)
 
@@ -122,8 +137,9 @@ class _Recorder:
         self.work += abs(power) * dt
 
     def _runaway(self, q: np.ndarray, v: np.ndarray) -> bool:
-        kinetic, _, elastic = self.fm.energy(q, v, gravity=False)
-        return kinetic + elastic > self.energy_limit + 100.0 * self.work
+        energy = sum(self.fm.energy(q, v, gravity=self.gravity))
+        self.fm._use_gravity(self.gravity)
+        return energy - self.energy0 > self.energy_limit + 100.0 * self.work
 
     def add(self, t: float, q: np.ndarray, v: np.ndarray) -> None:
         self.times.append(t)
@@ -132,18 +148,27 @@ class _Recorder:
 
     def check(self, t: float, q: np.ndarray, v: np.ndarray) -> None:
         if not self._valid(q, v) or self._runaway(q, v):
+            self.fail(t, "the state became non-finite, a joint bent past π or the energy ran "
+                         "away")
+
+    def fail(self, t: float, what: str) -> None:
+        """Raise SimulationError at time t (s) with the trajectory up to the last good sample."""
+        if self.integrator == "explicit":
             critical = self.fm.critical_time_step()
             hint = ("use a smaller dt (the explicit limit here is 2/ω_max = "
-                    f"{critical:.3g} s) or integrator='implicit'" if self.integrator == "explicit"
-                    else "use a smaller dt or integrator='radau'")
-            self.close()
-            self._drop_bad_samples()
-            raise SimulationError(
-                f"the simulation blew up at t = {t:.6g} s with integrator={self.integrator!r} and "
-                f"dt = {self.dt:.3g} s (the state became non-finite, a joint bent past π or the "
-                f"energy ran away); "
-                f"{hint}. The trajectory up to the last good sample is in .trajectory",
-                t, self.trajectory())
+                    f"{critical:.3g} s) or integrator='implicit'")
+        elif self.integrator in ("implicit", "newmark"):
+            hint = ("use a smaller dt, error-controlled steps (rtol=1e-4, no dt), or "
+                    "numerical damping of the unresolved modes (integrator='implicit' with "
+                    "rho_inf=0.8)")
+        else:
+            hint = "use a smaller rtol or integrator='implicit'"
+        self.close()
+        self._drop_bad_samples()
+        raise SimulationError(
+            f"the simulation blew up at t = {t:.6g} s with integrator={self.integrator!r} and "
+            f"dt = {self.dt:.3g} s ({what}); {hint}. The trajectory up to the last good sample "
+            "is in .trajectory", t, self.trajectory())
 
     def _valid(self, q: np.ndarray, v: np.ndarray) -> bool:
         if not (np.isfinite(q).all() and np.isfinite(v).all()):
@@ -189,8 +214,9 @@ def simulate(fm: "FlexModel", duration: float, dt: float | None = None, q0: Any 
              v0: Any = None, torque: Any = None, tip_wrench: Any = None,
              integrator: str = "implicit", gravity: bool = True, follower: bool = False,
              progress: bool | None = None, record_every: int | None = None,
-             rtol: float = 1e-8, atol: float | None = None,
-             newton_tol: float = 1e-10, max_newton: int = 20) -> Trajectory:
+             rtol: float | None = None, atol: float | None = None,
+             rho_inf: float | None = None, newton_tol: float = 1e-10,
+             max_newton: int = 20) -> Trajectory:
     """Simulate the motion of ``fm`` for ``duration`` seconds.
 
     Parameters
@@ -200,14 +226,18 @@ def simulate(fm: "FlexModel", duration: float, dt: float | None = None, q0: Any 
     duration : float
         Simulated time, s.
     dt : float, optional
-        Step, s, shortened if needed so that a whole number of steps ends at ``duration``. Default: half the critical step 2/ω_max for ``"explicit"``; the first period
-        over 60 for ``"implicit"``/``"newmark"``; for ``"radau"``/``"bdf"`` the output interval
-        (the solvers choose their own steps).
+        Step, s, shortened if needed so that a whole number of steps ends at ``duration``.
+        Default: half the critical step 2/ω_max for ``"explicit"``; the first period over 60 for
+        ``"implicit"``/``"newmark"``. With ``rtol`` (error-controlled steps) and for
+        ``"radau"``/``"bdf"`` it is the output interval instead (the steps are chosen by the
+        error control; default for ``"implicit"``/``"newmark"``: the first period over 60).
     q0, v0 : array_like, optional
-        Initial angles (rad, default the reference shape) and velocities (rad/s, default 0).
+        Initial angles (rad, default the reference shape; every elastic joint within π of its
+        spring reference) and velocities (rad/s, default 0).
     torque : array_like, float or callable, optional
         Applied torques, N·m: a vector of nv joint torques, or the actuated joints' torque(s)
         (a float for a single driven hub), or a function ``torque(t, q, v)`` returning either.
+        The implicit integrators sample it once per step at the step's midpoint and hold it.
     tip_wrench : array_like or callable, optional
         (fx, fy, fz, mx, my, mz) at the tip, N and N·m (world axes, or tip axes with
         ``follower``), or a function ``tip_wrench(t, q, v)``.
@@ -220,49 +250,83 @@ def simulate(fm: "FlexModel", duration: float, dt: float | None = None, q0: Any 
     progress : bool, optional
         Show a progress bar (tqdm); default: only for runs longer than a second.
     record_every : int, optional
-        Keep every k-th step (default: all, or fewer to keep at most 20 000 samples).
-    rtol, atol : float
-        Tolerances of ``"radau"``/``"bdf"`` (atol default: rtol × 1e-3 rad, rad/s).
+        Keep every k-th step or output sample (default: all, or fewer to keep at most 20 000).
+    rtol, atol : float, optional
+        Error control. ``"implicit"``/``"newmark"``: given ``rtol``, the steps are chosen so that
+        the local error estimate of q stays below rtol × (the largest |q − q_ref|∞ and
+        |q − q0|∞ met so far) + atol (rad); without it the step is fixed. ``"radau"``/``"bdf"``:
+        solve_ivp's tolerances (default rtol 1e-8). atol default: rtol × 1e-3 rad.
+    rho_inf : float, optional
+        Spectral radius at infinite frequency of the generalized-α step, in [0, 1]
+        (``"implicit"``: default :data:`DEFAULT_RHO_INF`; ``"newmark"``: default 1).
     newton_tol, max_newton : float, int
-        Convergence of ``"newmark"``'s Newton iterations (relative to the acceleration).
+        Convergence of the implicit step: the estimated error of qₙ₊₁ below ``newton_tol``
+        rad, in at most ``max_newton`` iterations of each kind (else the step is cut).
 
     Returns
     -------
     Trajectory
+        ``info`` holds the steps taken (and rejected, with ``rtol``), the iterations (ABA calls),
+        Newton iterations, fallbacks to Newton and step cuts of the implicit integrators.
 
     Raises
     ------
+    SpecError
+        A bad option, or an initial elastic joint angle more than π from its reference (the
+        model cannot represent it).
     SimulationError
-        The state became non-finite or a joint bent past π (an explicit step too large,
-        usually); the partial trajectory is attached.
+        The state became non-finite, a joint bent past π, the energy ran away or an implicit
+        step did not converge even cut small; the partial trajectory is attached.
     """
     if integrator not in INTEGRATORS:
         raise SpecError("integrator", integrator, "one of " + ", ".join(map(repr, INTEGRATORS)))
     duration = positive("duration", duration)
     q = fm.neutral() if q0 is None else vector("q0", q0, fm.nq, "rad").copy()
     v = np.zeros(fm.nv) if v0 is None else vector("v0", v0, fm.nv, "rad/s").copy()
+    _check_representable(fm, q)
+    implicit = integrator in ("implicit", "newmark")
+    scheme = _scheme(integrator, rho_inf)
+    if rtol is not None:
+        rtol = positive("rtol", rtol)
+        if rtol >= 1.0:
+            raise SpecError("rtol", rtol, "a positive number below 1")
+    if atol is not None:
+        atol = positive("atol", atol)
+    newton_tol = positive("newton_tol", newton_tol)
+    if isinstance(max_newton, bool) or not isinstance(max_newton, int) or max_newton < 1:
+        raise SpecError("max_newton", max_newton, "an integer >= 1")
+    adaptive = implicit and rtol is not None
     inputs = _Inputs(fm, torque, tip_wrench)
     if dt is None:
         dt = _default_step(fm, integrator, q)
     dt = positive("dt", dt)
     steps = max(1, int(math.ceil(duration / dt - 1e-9)))
-    if integrator not in ("radau", "bdf"):
+    if integrator not in ("radau", "bdf") and not adaptive:
         dt = duration / steps          # a whole number of steps ends exactly at `duration`
     if record_every is None:
         record_every = max(1, int(math.ceil(steps / MAX_SAMPLES)))
     elif isinstance(record_every, bool) or not isinstance(record_every, int) or record_every < 1:
         raise SpecError("record_every", record_every, "an integer >= 1")
     rec = _Recorder(fm, steps, record_every, integrator, dt, progress, duration)
-    rec.set_energy_scale(inputs, q, v)
+    rec.set_energy_scale(inputs, q, v, gravity)
     fm._use_gravity(gravity)
     try:
         if integrator in ("radau", "bdf"):
             info = _scipy(fm, rec, inputs, q, v, duration, dt, integrator, gravity, follower,
-                          rtol, atol)
+                          1e-8 if rtol is None else rtol, atol)
+        elif integrator == "explicit":
+            info = _explicit(fm, rec, inputs, q, v, dt, steps, gravity, follower)
         else:
-            step = {"explicit": _explicit, "implicit": _implicit, "newmark": _newmark}[integrator]
-            info = step(fm, rec, inputs, q, v, dt, steps, gravity, follower, newton_tol,
-                        max_newton)
+            driver = _Implicit(fm, rec, inputs, scheme, follower, newton_tol,
+                               integrator == "newmark", max_newton)
+            if adaptive:
+                assert rtol is not None
+                period = _first_period(fm)
+                info = driver.adaptive(q, v, duration, dt, min(dt, period / STEPS_PER_PERIOD),
+                                       min(duration, period / 8.0), rtol,
+                                       rtol * 1e-3 if atol is None else atol)
+            else:
+                info = driver.fixed(q, v, dt, steps)
     finally:
         rec.close()
         fm.model.armature = np.zeros(fm.nv)
@@ -270,12 +334,44 @@ def simulate(fm: "FlexModel", duration: float, dt: float | None = None, q0: Any 
     return rec.trajectory(info)
 
 
+def _scheme(integrator: str, rho_inf: float | None) -> GeneralizedAlpha:
+    if rho_inf is not None:
+        if integrator not in ("implicit", "newmark"):
+            raise SpecError("rho_inf", rho_inf, "None: only the implicit integrators "
+                            "('implicit', 'newmark') have a spectral radius")
+        try:
+            r = float(rho_inf)
+        except (TypeError, ValueError):
+            raise SpecError("rho_inf", rho_inf, "a number in [0, 1]") from None
+        if isinstance(rho_inf, bool) or not 0.0 <= r <= 1.0:
+            raise SpecError("rho_inf", rho_inf, "a number in [0, 1]")
+        return GeneralizedAlpha.from_rho(r)
+    return GeneralizedAlpha.from_rho(DEFAULT_RHO_INF if integrator == "implicit" else 1.0)
+
+
+def _check_representable(fm: "FlexModel", q: np.ndarray) -> None:
+    """Refuse an initial state the model cannot represent: an elastic joint bent past π."""
+    elastic = fm.elastic
+    if not elastic.any():
+        return
+    bend = np.abs(q[elastic] - fm.q_ref[elastic])
+    worst = int(np.argmax(bend))
+    if not (np.isfinite(q).all() and bend[worst] <= math.pi):
+        name = np.asarray(fm.joint_names)[elastic][worst]
+        raise SpecError("q0", f"{float(q[elastic][worst]):.6g} rad at joint {name!r}",
+                        "finite angles within π rad of each elastic joint's spring reference "
+                        "(a joint bent past π is beyond what the chain represents)")
+
+
+def _first_period(fm: "FlexModel") -> float:
+    w = fm.modes(1, actuated="locked").omegas if fm.elastic.any() else np.array([0.0])
+    return 2.0 * math.pi / w[0] if w.size and w[0] > 0 else 1.0
+
+
 def _default_step(fm: "FlexModel", integrator: str, q: np.ndarray) -> float:
     if integrator == "explicit":
         return 0.5 * fm.critical_time_step()
-    w = fm.modes(1, actuated="locked").omegas if fm.elastic.any() else np.array([0.0])
-    period = 2.0 * math.pi / w[0] if w.size and w[0] > 0 else 1.0
-    return period / STEPS_PER_PERIOD
+    return _first_period(fm) / STEPS_PER_PERIOD
 
 
 def _accel(fm: "FlexModel", inputs: _Inputs, t: float, q: np.ndarray, v: np.ndarray,
@@ -285,7 +381,7 @@ def _accel(fm: "FlexModel", inputs: _Inputs, t: float, q: np.ndarray, v: np.ndar
 
 
 def _explicit(fm: "FlexModel", rec: _Recorder, inputs: _Inputs, q: np.ndarray, v: np.ndarray,
-              h: float, steps: int, gravity: bool, follower: bool, *_: Any) -> dict[str, Any]:
+              h: float, steps: int, gravity: bool, follower: bool) -> dict[str, Any]:
     rec.add(0.0, q, v)
     check_every = 32
     for n in range(1, steps + 1):
@@ -304,105 +400,180 @@ def _explicit(fm: "FlexModel", rec: _Recorder, inputs: _Inputs, q: np.ndarray, v
     return {"steps": steps}
 
 
-def _linear_implicit_step(fm: "FlexModel", rec: _Recorder, inputs: _Inputs, q: np.ndarray,
-                          v: np.ndarray, a: np.ndarray, h: float, t: float, armature: np.ndarray,
-                          follower: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """One Newmark step with the springs and dampers implicit: returns the predictors q̃, ṽ and
-    the new acceleration, from which qₙ₊₁ = q̃ + βh²a and vₙ₊₁ = ṽ + γh·a.
+_derivatives = derivatives          # ∂a/∂q, ∂a/∂v (also the Radau/BDF Jacobian)
 
-    (M + βh²K + γhD) a = τ − K(q̃ − q_ref) − D ṽ − C(q̃, v*) v* − g(q̃) + Jᵀw, solved by one ABA
-    call with ``armature`` = βh²K + γhD. The velocity of the (small, non-stiff) Coriolis terms is
-    extrapolated with aₙ, v* = ṽ + γh·aₙ, which is O(h²) from vₙ₊₁ where ṽ alone is O(h): that
-    keeps the scheme second order.
+
+class _Held:
+    """The inputs of one step, sampled once at its midpoint and held over it (zero-order hold).
+
+    τ̄ = τ(tₙ + h/2, qₙ + h/2·vₙ, vₙ) and likewise w̄, so the impulse of an input over a step is
+    h·τ(tₙ + h/2): a step input that switches on a step boundary keeps its whole impulse, and a
+    smooth one is integrated to second order (midpoint rule).
     """
-    model, data = fm.model, fm.data
-    qt = q + h * v + h * h * (0.5 - BETA) * a                 # Newmark predictors
-    vt = v + h * (1.0 - GAMMA) * a
-    rhs = -(fm._stiffness * (qt - fm._q_ref)) - fm._damping * vt
-    tau = inputs.torque(t, qt, vt)
-    if tau is not None:
-        rhs += tau
-        rec.add_work(float(tau @ vt), h)
-    w = inputs.wrench(t, qt, vt)
-    vs = vt + GAMMA * h * a
-    model.armature = armature
-    try:
-        if w is None:
-            a = pin.aba(model, data, qt, vs, rhs)
-        else:
-            a = pin.aba(model, data, qt, vs, rhs, fm._tip_fext(qt, w, follower))
-    finally:
-        model.armature = np.zeros(fm.nv)
-    return qt, vt, a
+
+    def __init__(self, inputs: _Inputs) -> None:
+        self.inputs = inputs
+        self.tau: np.ndarray | None = None
+        self.w: np.ndarray | None = None
+        self.constant = inputs._torque_fn is None and inputs._wrench_fn is None
+
+    def sample(self, t: float, h: float, q: np.ndarray, v: np.ndarray) -> bool:
+        """Sample for the step [t, t + h]; True if the held values changed."""
+        if self.constant and t > 0.0:
+            return False
+        tm, qm = t + 0.5 * h, q + 0.5 * h * v
+        tau, w = self.inputs.torque(tm, qm, v), self.inputs.wrench(tm, qm, v)
+        changed = not (_same(tau, self.tau) and _same(w, self.w)) or t == 0.0
+        self.tau, self.w = tau, w
+        return changed
 
 
-def _implicit(fm: "FlexModel", rec: _Recorder, inputs: _Inputs, q: np.ndarray, v: np.ndarray,
-              h: float, steps: int, gravity: bool, follower: bool, *_: Any) -> dict[str, Any]:
-    armature = BETA * h * h * fm._stiffness + GAMMA * h * fm._damping
-    bh2, gh = BETA * h * h, GAMMA * h
-    a = _accel(fm, inputs, 0.0, q, v, gravity, follower)
-    rec.add(0.0, q, v)
-    check_every = 16
-    for n in range(1, steps + 1):
-        t = n * h
-        qt, vt, a = _linear_implicit_step(fm, rec, inputs, q, v, a, h, t, armature, follower)
-        q = qt + bh2 * a
-        v = vt + gh * a
-        if n % check_every == 0 or n == steps:
-            rec.check(t, q, v)
-            rec.tick(check_every if n % check_every == 0 else n % check_every)
-        if n % rec.every == 0 or n == steps:
-            rec.add(t, q, v)
-    return {"steps": steps}
+def _same(a: np.ndarray | None, b: np.ndarray | None) -> bool:
+    if a is None or b is None:
+        return a is b
+    return bool(np.array_equal(a, b))
 
 
-def _derivatives(fm: "FlexModel", q: np.ndarray, v: np.ndarray, tau: np.ndarray | None,
-                 w: np.ndarray | None, follower: bool) -> tuple[np.ndarray, np.ndarray]:
-    """∂a/∂q and ∂a/∂v of the forward dynamics with springs and dampers (fixed τ and w)."""
-    model, data = fm.model, fm.data
-    drive = -(fm._stiffness * (q - fm._q_ref)) - fm._damping * v
-    if tau is not None:
-        drive = drive + tau
-    if w is None:
-        pin.computeABADerivatives(model, data, q, v, drive)
-    else:
-        pin.computeABADerivatives(model, data, q, v, drive, fm._tip_fext(q, w, follower))
-    minv = np.triu(data.Minv) + np.triu(data.Minv, 1).T
-    da_dq = data.ddq_dq - minv * fm._stiffness       # M⁻¹ (−K): column scaling
-    da_dv = data.ddq_dv - minv * fm._damping
-    return da_dq, da_dv
+def _hermite(s0: StepState, s1: StepState, h: float, t: float) -> tuple[np.ndarray, np.ndarray]:
+    """q and v at tₙ + t (0 ≤ t ≤ h) from the cubic through qₙ, vₙ, qₙ₊₁, vₙ₊₁: it meets the
+    scheme's own values at both ends, and it is exact for the cubic motions a second-order
+    step reproduces."""
+    x = t / h
+    h00, h10, h01, h11 = (2 * x**3 - 3 * x**2 + 1, x**3 - 2 * x**2 + x, -2 * x**3 + 3 * x**2,
+                          x**3 - x**2)
+    q = h00 * s0.q + h10 * h * s0.v + h01 * s1.q + h11 * h * s1.v
+    d00, d10, d11 = 6 * x**2 - 6 * x, 3 * x**2 - 4 * x + 1, 3 * x**2 - 2 * x
+    v = (d00 * (s0.q - s1.q) / h + d10 * s0.v + d11 * s1.v) if h > 0 else s1.v
+    return q, v
 
 
-def _newmark(fm: "FlexModel", rec: _Recorder, inputs: _Inputs, q: np.ndarray, v: np.ndarray,
-             h: float, steps: int, gravity: bool, follower: bool, newton_tol: float,
-             max_newton: int) -> dict[str, Any]:
-    armature = BETA * h * h * fm._stiffness + GAMMA * h * fm._damping
-    eye = np.eye(fm.nv)
-    bh2, gh = BETA * h * h, GAMMA * h
-    a = _accel(fm, inputs, 0.0, q, v, gravity, follower)
-    rec.add(0.0, q, v)
-    iterations = 0
-    for n in range(1, steps + 1):
-        t = n * h
-        # Initial guess: the linearly implicit step; Newton then solves the full step.
-        qt, vt, a = _linear_implicit_step(fm, rec, inputs, q, v, a, h, t, armature, follower)
-        for _ in range(max_newton):
-            q1, v1 = qt + bh2 * a, vt + gh * a
-            tau, w = inputs.torque(t, q1, v1), inputs.wrench(t, q1, v1)
-            g = a - fm.forward_dynamics(q1, v1, tau, w, gravity, follower)
-            iterations += 1
-            if np.abs(g).max() <= newton_tol * (1.0 + np.abs(a).max()):
-                break
-            da_dq, da_dv = _derivatives(fm, q1, v1, tau, w, follower)
-            a = a - scipy.linalg.solve(eye - bh2 * da_dq - gh * da_dv, g, check_finite=False)
-        q = qt + bh2 * a
-        v = vt + gh * a
-        rec.check(t, q, v)
-        rec.tick()
-        if n % rec.every == 0 or n == steps:
-            rec.add(t, q, v)
-    return {"steps": steps, "newton_iterations": iterations}
+class _Implicit:
+    """Drives the converged generalized-α step: fixed steps with automatic cutting, or
+    error-controlled steps (``rtol``)."""
 
+    #: Deepest step cutting: a step is split into at most 2**MAX_CUT_DEPTH pieces.
+    MAX_CUT_DEPTH = 8
+
+    def __init__(self, fm: "FlexModel", rec: _Recorder, inputs: _Inputs, scheme: GeneralizedAlpha,
+                 follower: bool, tol: float, newton: bool, max_iterations: int) -> None:
+        self.fm, self.rec, self.inputs = fm, rec, inputs
+        self.solver = StepSolver(fm, scheme, follower, tol, newton, max_iterations)
+        self.held = _Held(inputs)
+
+    def start(self, q: np.ndarray, v: np.ndarray, h: float) -> StepState:
+        self.held.sample(0.0, h, q, v)
+        return self.solver.initial_state(q, v, h, self.held.tau, self.held.w)
+
+    def _prepare(self, s: StepState, t: float, h: float) -> StepState:
+        """Resample the inputs for [t, t + h]; the start acceleration follows them."""
+        if self.held.sample(t, h, s.q, s.v) and t > 0.0:
+            qdd = self.solver.accel(s.q, s.v, self.held.tau, self.held.w)
+            # Shift the pseudo-acceleration with it, so ρ∞ = 1 stays the trapezoidal rule.
+            s = StepState(s.q, s.v, qdd, s.a + (qdd - s.qdd))
+        return s
+
+    def _work(self, s0: StepState, s1: StepState, h: float) -> None:
+        tau = self.held.tau
+        if tau is not None:
+            self.rec.add_work(float(tau @ (0.5 * (s0.v + s1.v))), h)
+
+    def advance(self, s: StepState, t: float, h: float, depth: int = 0) -> StepState:
+        """One step of size h (s), cut in halves (recursively) where the iteration fails."""
+        s = self._prepare(s, t, h)
+        new = self.solver.step(s, h, self.held.tau, self.held.w)
+        if new is not None:
+            self._work(s, new, h)
+            return new
+        if depth >= self.MAX_CUT_DEPTH:
+            self.rec.fail(t, "the implicit step did not converge even cut "
+                          f"{2**depth} times (to {h:.3g} s)")
+        self.solver.counters.cuts += 1
+        mid = self.advance(s, t, 0.5 * h, depth + 1)
+        return self.advance(mid, t + 0.5 * h, 0.5 * h, depth + 1)
+
+    def fixed(self, q: np.ndarray, v: np.ndarray, h: float, steps: int) -> dict[str, Any]:
+        rec = self.rec
+        s = self.start(q, v, h)
+        rec.add(0.0, s.q, s.v)
+        check_every = 16
+        for n in range(1, steps + 1):
+            s = self.advance(s, (n - 1) * h, h)
+            t = n * h
+            if n % check_every == 0 or n == steps:
+                rec.check(t, s.q, s.v)
+                rec.tick(check_every if n % check_every == 0 else n % check_every)
+            if n % rec.every == 0 or n == steps:
+                rec.add(t, s.q, s.v)
+        return self.info()
+
+    def adaptive(self, q: np.ndarray, v: np.ndarray, duration: float, out_dt: float,
+                 h0: float, h_max: float, rtol: float, atol: float) -> dict[str, Any]:
+        """Error-controlled steps: the local error of qₙ₊₁ is estimated (Zienkiewicz & Xie) as
+        qₙ₊₁ − [qₙ + h vₙ + h² (2 q̈ₙ + q̈ₙ₊₁)/6], the difference from the third-order
+        linear-acceleration update: (β − 1/6) h² (q̈ₙ₊₁ − q̈ₙ) for Newmark. A step is accepted
+        when |e|∞ ≤ rtol·S + atol (S: the largest |q − q_ref|∞ and |q − q₀|∞ met so far, rad)."""
+        rec = self.rec
+        s = self.start(q, v, h0)
+        q_start, q_ref = s.q.copy(), self.fm._q_ref
+        grid = np.arange(0, int(math.floor(duration / out_dt + 1e-9)) + 1) * out_dt
+        if grid[-1] < duration * (1.0 - 1e-12):
+            grid = np.append(grid, duration)
+        grid = grid[:: rec.every] if rec.every > 1 else grid
+        if grid[-1] != duration:
+            grid = np.append(grid, duration)
+        rec.add(0.0, s.q, s.v)
+        k = 1
+        t, h = 0.0, min(h0, h_max)
+        scale = max(float(np.abs(s.q - q_ref).max()), 0.0)
+        accepted = rejected = 0
+        ticks = 0
+        while t < duration * (1.0 - 1e-12):
+            h = min(h, duration - t)
+            if duration - t - h < 1e-3 * h:      # do not leave a sliver at the end
+                h = duration - t
+            s_in = self._prepare(s, t, h)
+            new = self.solver.step(s_in, h, self.held.tau, self.held.w)
+            if new is None:
+                self.solver.counters.cuts += 1
+                rejected += 1
+                if h < 1e-9 * duration:
+                    rec.fail(t, f"the implicit step did not converge down to h = {h:.3g} s")
+                h *= 0.25
+                continue
+            e = new.q - (s_in.q + h * s_in.v + h * h * (2.0 * s_in.qdd + new.qdd) / 6.0)
+            size = max(scale, float(np.abs(new.q - q_ref).max()),
+                       float(np.abs(new.q - q_start).max()))
+            err = float(np.abs(e).max()) / (rtol * size + atol)
+            if err > 1.0 and h > 1e-9 * duration:
+                rejected += 1
+                h *= max(0.2, 0.9 * err ** (-1.0 / 3.0))
+                continue
+            self._work(s_in, new, h)
+            accepted += 1
+            t_new = t + h
+            while k < grid.size and grid[k] <= t_new * (1.0 + 1e-12):
+                qg, vg = _hermite(s_in, new, h, min(grid[k] - t, h))
+                rec.add(float(grid[k]), qg, vg)
+                k += 1
+            t, s, scale = t_new, new, size
+            if accepted % 16 == 0:
+                rec.check(t, s.q, s.v)
+            step_ticks = int(t / out_dt) - ticks
+            if step_ticks > 0:
+                rec.tick(step_ticks)
+                ticks += step_ticks
+            h = min(h_max, h * min(2.0, max(0.2, 0.9 * max(err, 1e-12) ** (-1.0 / 3.0))))
+        rec.check(t, s.q, s.v)
+        info = self.info()
+        info.update(steps=accepted, rejected=rejected)
+        return info
+
+    def info(self) -> dict[str, Any]:
+        c = self.solver.counters
+        return {"steps": c.steps, "iterations": c.iterations,
+                "newton_iterations": c.newton_iterations, "fallbacks": c.fallbacks,
+                "cuts": c.cuts, "rho_inf": self.solver.p.rho_inf,
+                "iterations_per_step": c.iterations / max(c.steps, 1)}
 
 def _scipy(fm: "FlexModel", rec: _Recorder, inputs: _Inputs, q0: np.ndarray, v0: np.ndarray,
            duration: float, dt: float, integrator: str, gravity: bool, follower: bool,
