@@ -44,13 +44,15 @@ def _energy_drift(model: fc.FlexModel, traj: fc.Trajectory, eq: fc.StaticResult)
     return float((e.max() - e.min()) / (e[0] - e_rest))
 
 
-@pytest.mark.parametrize("integrator, dt", [("implicit", 5e-3), ("newmark", 5e-3)])
+@pytest.mark.parametrize("integrator, dt, rho", [("implicit", 5e-3, 1.0), ("newmark", 5e-3, None),
+                                                 ("implicit", 5e-3, None)])
 def test_free_vibration_frequency_and_energy(paper_beam: fc.Beam, integrator: str,
-                                             dt: float) -> None:
+                                             dt: float, rho: float | None) -> None:
     model = _arm(paper_beam, 50)
     eq, md, q0 = _first_mode_start(model)
     period = md.periods[0]
-    traj = model.simulate(10 * period, dt=dt, q0=q0, integrator=integrator, progress=False)
+    traj = model.simulate(10 * period, dt=dt, q0=q0, integrator=integrator, rho_inf=rho,
+                          progress=False)
     z = traj.tip_positions[:, 2] - eq.tip_position[2]
     measured = np.diff(_crossings(traj.times, z)).mean()
     assert measured == pytest.approx(period, rel=5e-3)                 # frequency within 0.5 %
@@ -68,14 +70,15 @@ def test_explicit_energy_at_its_stable_step(paper_beam: fc.Beam) -> None:
     assert np.diff(_crossings(traj.times, z)).mean() == pytest.approx(md.periods[0], rel=5e-3)
 
 
-@pytest.mark.parametrize("n", [50, 200])
-def test_implicit_far_above_the_explicit_limit(paper_beam: fc.Beam, n: int) -> None:
+@pytest.mark.parametrize("n, rho", [(50, None), (200, None), (50, 1.0), (50, 0.8)])
+def test_implicit_far_above_the_explicit_limit(paper_beam: fc.Beam, n: int,
+                                               rho: float | None) -> None:
     model = _arm(paper_beam, n)
     eq, md, q0 = _first_mode_start(model)
     dt = 0.01
     assert dt > 400 * model.critical_time_step()
     period = md.periods[0]
-    traj = model.simulate(10 * period, dt=dt, q0=q0, progress=False)
+    traj = model.simulate(10 * period, dt=dt, q0=q0, rho_inf=rho, progress=False)
     z = traj.tip_positions[:, 2] - eq.tip_position[2]
     assert np.diff(_crossings(traj.times, z)).mean() == pytest.approx(period, rel=1e-2)
     peaks = _peaks(z)
@@ -83,11 +86,13 @@ def test_implicit_far_above_the_explicit_limit(paper_beam: fc.Beam, n: int) -> N
     assert peaks[-1] == pytest.approx(peaks[0], rel=1e-2)               # no amplitude loss
 
 
-def test_damped_logarithmic_decrement(paper_beam: fc.Beam) -> None:
+@pytest.mark.parametrize("rho", [None, 1.0, 0.8])
+def test_damped_logarithmic_decrement(paper_beam: fc.Beam, rho: float | None) -> None:
     zeta = 0.02
     model = _arm(paper_beam, 30, damping_ratio=zeta)
     eq, md, q0 = _first_mode_start(model)
-    traj = model.simulate(8 * md.periods[0], dt=md.periods[0] / 200, q0=q0, progress=False)
+    traj = model.simulate(8 * md.periods[0], dt=md.periods[0] / 200, q0=q0, rho_inf=rho,
+                          progress=False)
     z = traj.tip_positions[:, 2] - eq.tip_position[2]
     peaks = _peaks(z)
     delta = np.log(peaks[:-1] / peaks[1:]).mean()
@@ -105,20 +110,26 @@ def test_integrators_converge_to_radau_at_their_orders(paper_beam: fc.Beam) -> N
                          progress=False)
     assert ref.times[-1] == pytest.approx(duration)
 
-    def error(integrator: str, dt: float) -> float:
-        traj = model.simulate(duration, dt=dt, q0=q0, integrator=integrator, progress=False)
+    def error(integrator: str, dt: float, rho: float | None = None) -> float:
+        traj = model.simulate(duration, dt=dt, q0=q0, integrator=integrator, rho_inf=rho,
+                              progress=False)
         assert traj.times[-1] == pytest.approx(duration, rel=1e-12)
         return float(np.abs(traj.q[-1] - ref.q[-1]).max())
 
     h = duration / 200
     implicit = [error("implicit", h / 2**k) for k in range(3)]
+    trapezoidal = [error("implicit", h / 2**k, 1.0) for k in range(3)]
+    alpha = [error("implicit", h / 2**k, 0.8) for k in range(3)]
     newmark = [error("newmark", h / 2**k) for k in range(3)]
     h_e = 0.5 * model.critical_time_step()
     explicit = [error("explicit", h_e / 2**k) for k in range(3)]
-    for errs, order in ((implicit, 2), (newmark, 2), (explicit, 1)):
+    for errs, order in ((implicit, 2), (trapezoidal, 2), (alpha, 2), (newmark, 2),
+                        (explicit, 1)):
         ratios = np.array(errs[:-1]) / np.array(errs[1:])
         assert np.all(np.abs(np.log2(ratios) - order) < 0.2), (errs, ratios)
     assert implicit[-1] < 1e-6 * np.abs(q0 - eq.q).max() * 1e3         # well below the motion
+    # The converged step solves the same equations as Newton: the same answer to its tolerance.
+    assert abs(trapezoidal[-1] - newmark[-1]) < 1e-3 * newmark[-1]
     bdf = model.simulate(duration, dt=duration / 8, q0=q0, integrator="bdf", rtol=1e-9,
                          atol=1e-12, progress=False)
     assert np.abs(bdf.q[-1] - ref.q[-1]).max() < 1e-5 * np.abs(q0 - eq.q).max()

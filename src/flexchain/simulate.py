@@ -47,9 +47,12 @@ __all__ = ["simulate", "INTEGRATORS", "DEFAULT_RHO_INF"]
 
 INTEGRATORS = ("implicit", "newmark", "explicit", "radau", "bdf")
 #: Default spectral radius of "implicit" (see the README's Integrators paragraph for why).
-DEFAULT_RHO_INF = 0.9
+DEFAULT_RHO_INF = 0.6
 #: Default number of steps per first-mode period for the fixed-step implicit integrators.
 STEPS_PER_PERIOD = 60
+#: The local error tolerance is this fraction of rtol, so that the global error of a typical run
+#: (a few periods of the first mode) stays near rtol (measured: benchmarks/bench_dynamics.py).
+LOCAL_SAFETY = 0.1
 #: Most samples kept by default (longer runs record every k-th step).
 MAX_SAMPLES = 20_000
 
@@ -527,6 +530,8 @@ class _Implicit:
         scale = max(float(np.abs(s.q - q_ref).max()), 0.0)
         accepted = rejected = 0
         ticks = 0
+        beta = self.solver.p.beta
+        self.h_history: list[float] = []
         while t < duration * (1.0 - 1e-12):
             h = min(h, duration - t)
             if duration - t - h < 1e-3 * h:      # do not leave a sliver at the end
@@ -540,15 +545,16 @@ class _Implicit:
                     rec.fail(t, f"the implicit step did not converge down to h = {h:.3g} s")
                 h *= 0.25
                 continue
-            e = new.q - (s_in.q + h * s_in.v + h * h * (2.0 * s_in.qdd + new.qdd) / 6.0)
+            e = (beta - 1.0 / 6.0) * h * h * (new.a - s_in.a)
             size = max(scale, float(np.abs(new.q - q_ref).max()),
                        float(np.abs(new.q - q_start).max()))
-            err = float(np.abs(e).max()) / (rtol * size + atol)
+            err = float(np.abs(e).max()) / (LOCAL_SAFETY * rtol * size + atol)
             if err > 1.0 and h > 1e-9 * duration:
                 rejected += 1
                 h *= max(0.2, 0.9 * err ** (-1.0 / 3.0))
                 continue
             self._work(s_in, new, h)
+            self.h_history.append(h)
             accepted += 1
             t_new = t + h
             while k < grid.size and grid[k] <= t_new * (1.0 + 1e-12):

@@ -1,0 +1,265 @@
+"""The converged implicit step and generalized-α on the starts that broke the one-shot step.
+
+References: energy conservation (kinetic + elastic + gravity, no damping), a fine-step solution,
+the explicit (symplectic Euler) integrator at its stable step (code independent of the implicit
+step), and the analytic spectral radius of Chung & Hulbert's scheme, computed here from their
+single-degree-of-freedom recurrence (not from flexchain's code).
+
+Cases (the issue's): (b) the paper arm released straight under gravity; (d) a 1e-4 rad random
+start; a step hub torque on the README's lateral link.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import flexchain as fc
+
+
+def _arm(beam: fc.Beam, n: int, **kw) -> fc.FlexModel:
+    return fc.build(fc.FlexibleLink(beam, segments=n, tip_mass=0.2, **kw))
+
+
+def _energy(model: fc.FlexModel, traj: fc.Trajectory) -> np.ndarray:
+    return np.array([sum(model.energy(q, v)) for q, v in zip(traj.q, traj.v)])
+
+
+def _tip_rms(traj: fc.Trajectory, ref: fc.Trajectory) -> float:
+    """Tip z RMS difference over the reference's peak tip excursion, on traj's samples."""
+    z_ref = np.interp(traj.times, ref.times, ref.tip_positions[:, 2])
+    peak = np.abs(ref.tip_positions[:, 2] - ref.tip_positions[0, 2]).max()
+    return float(np.sqrt(np.mean((traj.tip_positions[:, 2] - z_ref) ** 2)) / peak)
+
+
+# -- (b) released straight under gravity -------------------------------------------------------
+@pytest.mark.slow
+@pytest.mark.parametrize("n, ref_dt", [(50, 0.000625), (200, 0.00125)])
+def test_release_under_gravity_accuracy_energy_and_cost(paper_beam: fc.Beam, n: int,
+                                                        ref_dt: float) -> None:
+    model = _arm(paper_beam, n)
+    q0 = np.zeros(n)
+    # Reference: the trapezoidal converged step 8-16x finer (second order: its error is
+    # 64-256x below the 10 ms run's), checked below against energy conservation.
+    ref = model.simulate(6.0, dt=ref_dt, q0=q0, rho_inf=1.0, progress=False)
+    for rho, dt, limit in ((1.0, 0.01, 0.02), (None, 0.01, 0.02), (1.0, 0.005, 0.005),
+                           (None, 0.005, 0.005)):
+        traj = model.simulate(6.0, dt=dt, q0=q0, rho_inf=rho, progress=False)
+        err = _tip_rms(traj, ref)
+        assert err <= limit, (rho, dt, err)
+        if rho == 1.0 and dt == 0.005:
+            e = _energy(model, traj)
+            kinetic = np.array([model.energy(q, v)[0] for q, v in zip(traj.q, traj.v)])
+            # Measured drift 1e-5 of the energy that moves; the bound is the issue's 1 %.
+            assert np.abs(e - e[0]).max() <= 0.01 * kinetic.max()
+        if dt == 0.01:
+            info = traj.info
+            assert info["iterations_per_step"] <= 6.0              # measured 3.2-3.4
+            assert info["cuts"] == 0
+    e_ref = _energy(model, ref)
+    assert np.abs(e_ref - e_ref[0]).max() <= 1e-3 * np.abs(e_ref).max()
+
+
+def test_release_under_gravity_against_the_explicit_integrator(paper_beam: fc.Beam) -> None:
+    # Independent code: symplectic Euler at a quarter of its stability limit, N = 8, 1 s.
+    model = _arm(paper_beam, 8)
+    q0 = np.zeros(8)
+    ref = model.simulate(1.0, dt=model.critical_time_step() / 8, q0=q0,
+                         integrator="explicit", progress=False)
+    for rho in (1.0, None):
+        traj = model.simulate(1.0, dt=0.005, q0=q0, rho_inf=rho, progress=False)
+        assert _tip_rms(traj, ref) <= 0.005
+
+
+# -- (d) a rough random start ------------------------------------------------------------------
+@pytest.mark.slow
+@pytest.mark.parametrize("n", [50, 200])
+def test_random_start_does_not_gain_energy(paper_beam: fc.Beam, n: int) -> None:
+    model = _arm(paper_beam, n)
+    q0 = 1e-4 * np.random.default_rng(0).standard_normal(n)
+    traj = model.simulate(3.0, dt=0.01, q0=q0, progress=False)            # default settings
+    e = _energy(model, traj)
+    sag = model.static_equilibrium()
+    usable = e[0] - sum(model.energy(sag.q, np.zeros(n)))
+    assert usable > 0
+    # Measured: no rise at all (rho_inf = 0.6); the issue's bound is 1 % of the usable energy.
+    assert e.max() - e[0] <= 0.01 * usable
+    assert np.isfinite(traj.q).all() and traj.times[-1] == pytest.approx(3.0)
+
+
+# -- generalized-α: accuracy on the resolved mode, damping at the Nyquist frequency -------------
+def _chung_hulbert_radius(rho_inf: float, omega_h: float) -> float:
+    """Spectral radius of Chung & Hulbert's (1993) scheme on x'' + ω² x = 0, from their
+    recurrence for (x, h·v, h²·a) written out here."""
+    am = (2 * rho_inf - 1) / (rho_inf + 1)
+    af = rho_inf / (rho_inf + 1)
+    g = 0.5 - am + af
+    b = 0.25 * (1 - am + af) ** 2
+    w2 = omega_h**2
+    # (1 - am) a1 + am a0 + w2 [(1 - af) x1 + af x0] = 0, x1 = x0 + d0 + (1/2 - b) a0 + b a1,
+    # d1 = d0 + (1 - g) a0 + g a1  (d = h v, a = h² a): solve for a1, then x1, d1.
+    lhs = np.array([[1 - am + w2 * (1 - af) * b]])
+    # a1 = -(am a0 + w2[(1-af)(x0 + d0 + (1/2-b) a0) + af x0]) / lhs
+    rows = []
+    for x0, d0, a0 in np.eye(3):
+        a1 = -(am * a0 + w2 * ((1 - af) * (x0 + d0 + (0.5 - b) * a0) + af * x0)) / lhs[0, 0]
+        x1 = x0 + d0 + (0.5 - b) * a0 + b * a1
+        d1 = d0 + (1 - g) * a0 + g * a1
+        rows.append((x1, d1, a1))
+    amp = np.array(rows).T
+    return float(np.abs(np.linalg.eigvals(amp)).max())
+
+
+def test_chung_hulbert_reference_limits() -> None:
+    # The recurrence above has the published limits: ρ(∞) = ρ∞, trapezoidal rule undamped.
+    for r in (0.0, 0.5, 0.8, 1.0):
+        assert _chung_hulbert_radius(r, 1e9) == pytest.approx(r, abs=1e-3)
+    assert _chung_hulbert_radius(1.0, math.pi) == pytest.approx(1.0, abs=1e-12)
+
+
+def test_rho_08_keeps_the_first_mode(paper_beam: fc.Beam) -> None:
+    model = _arm(paper_beam, 50)
+    eq = model.static_equilibrium()
+    md = model.modes(1, about=eq)
+    period = md.periods[0]
+    traj = model.simulate(10 * period, dt=0.01, q0=eq.q + 0.005 * md.shapes[:, 0],
+                          rho_inf=0.8, progress=False)
+    z = traj.tip_positions[:, 2] - eq.tip_position[2]
+    s = np.sign(z)
+    i = np.flatnonzero((s[:-1] < 0) & (s[1:] >= 0))
+    crossings = traj.times[i] - z[i] * (traj.times[i + 1] - traj.times[i]) / (z[i + 1] - z[i])
+    assert np.diff(crossings).mean() == pytest.approx(period, rel=0.01)
+    k = np.flatnonzero((z[1:-1] > z[:-2]) & (z[1:-1] >= z[2:])) + 1
+    assert len(k) >= 9
+    assert z[k[-1]] == pytest.approx(z[k[0]], rel=0.01)
+
+
+@pytest.mark.parametrize("rho", [0.5, 0.8])
+def test_nyquist_mode_loses_what_the_spectral_radius_predicts(paper_beam: fc.Beam,
+                                                              rho: float) -> None:
+    # Small motion along the third mode about the straight shape (no gravity: linear), with
+    # the step chosen so that this mode sits at the Nyquist frequency 1/(2 dt), ω h = π.
+    model = _arm(paper_beam, 30)
+    md = model.modes(3, gravity=False)
+    omega = md.omegas[2]
+    dt = math.pi / omega
+    shape = md.shapes[:, 2]
+    steps = 20
+    traj = model.simulate(steps * dt, dt=dt, q0=1e-6 * shape / np.abs(shape).max(),
+                          rho_inf=rho, gravity=False, progress=False)
+    eom = model.equations_of_motion(model.neutral(), np.zeros(model.nv), gravity=False)
+    eta = traj.q @ (eom.M @ shape)                                      # modal coordinate
+    # Fit the recurrence η[n+1] = c1 η[n] + c2 η[n-1] + c3 η[n-2] of a 3-stage scheme, and take
+    # the largest modulus of its characteristic roots.
+    rows = np.column_stack([eta[2:-1], eta[1:-2], eta[:-3]])
+    c = np.linalg.lstsq(rows, eta[3:], rcond=None)[0]
+    measured = float(np.abs(np.roots([1.0, -c[0], -c[1], -c[2]])).max())
+    predicted = _chung_hulbert_radius(rho, math.pi)
+    assert predicted < 1.0
+    assert 1.0 - measured == pytest.approx(1.0 - predicted, rel=0.10)
+
+
+# -- inputs sampled consistently: a step hub torque --------------------------------------------
+def test_step_hub_torque_keeps_its_impulse() -> None:
+    slew = fc.FlexibleLink(fc.Beam.rectangular(0.5, 0.001, 0.08, 200e9, 7850.0), segments=20,
+                           plane="lateral", hub=fc.Hub(inertia=5e-3, axis="z"))
+    model = fc.build(slew)
+
+    def torque(t, q, v):
+        return 0.05 * (t < 0.2)
+
+    # Independent reference: the explicit integrator at a quarter of its stability limit
+    # (it samples τ at the start of each of its ~1e5 steps: a negligible impulse error).
+    ref = model.simulate(1.0, dt=model.critical_time_step() / 4, torque=torque, gravity=False,
+                         integrator="explicit", progress=False)
+    # Measured at dt = 10 ms: -0.33 % (rho_inf = 1), -0.39 % (0.8); the default 0.6 damps the
+    # second mode (20 Hz, 5 steps per period) and is -0.61 % off (-0.03 % at dt = 5 ms).
+    for rho, dt in ((1.0, 0.01), (0.8, 0.01), (None, 0.005)):
+        traj = model.simulate(1.0, dt=dt, torque=torque, gravity=False, rho_inf=rho,
+                              progress=False)
+        assert traj.q[-1, 0] == pytest.approx(ref.q[-1, 0], rel=0.005)
+    # The whole impulse, 0.05 N·m × 0.2 s, is in the angular momentum about the hub axis.
+    inertia = fc.planar_matrices(model.link, hub=True)[0]
+    assert float(inertia[0] @ traj.v[-1]) == pytest.approx(0.05 * 0.2, rel=1e-3)
+
+
+# -- error-controlled steps -------------------------------------------------------------------
+@pytest.mark.slow
+def test_rtol_release_under_gravity(paper_beam: fc.Beam) -> None:
+    model = _arm(paper_beam, 50)
+    q0 = np.zeros(50)
+    ref = model.simulate(6.0, dt=0.000625, q0=q0, rho_inf=1.0, progress=False)
+    rtol = 1e-3
+    traj = model.simulate(6.0, dt=0.02, q0=q0, rtol=rtol, progress=False)
+    np.testing.assert_allclose(np.diff(traj.times), 0.02, rtol=1e-9)    # the output grid
+    assert traj.times[-1] == pytest.approx(6.0)
+    assert _tip_rms(traj, ref) <= 3 * rtol                              # measured 1.0 × rtol
+    assert traj.info["steps"] > 0 and traj.info["rejected"] >= 0
+    tighter = model.simulate(6.0, dt=0.02, q0=q0, rtol=rtol / 10, progress=False)
+    assert _tip_rms(tighter, ref) < _tip_rms(traj, ref) / 3
+    assert tighter.info["steps"] > traj.info["steps"]
+
+
+def test_rtol_output_is_interpolated_consistently(paper_beam: fc.Beam) -> None:
+    # Between its own steps the output follows the Hermite cubic of the step's end values: on
+    # the first-mode vibration it matches a fixed fine-step run to the error-control level.
+    model = _arm(paper_beam, 10)
+    eq = model.static_equilibrium()
+    md = model.modes(1, about=eq)
+    q0 = eq.q + 0.01 * md.shapes[:, 0]
+    out_dt = md.periods[0] / 37                                          # off any step grid
+    traj = model.simulate(md.periods[0], dt=out_dt, q0=q0, rtol=1e-5, progress=False)
+    fine = model.simulate(md.periods[0], dt=md.periods[0] / 3700, q0=q0, rho_inf=1.0,
+                          progress=False)
+    amp = np.abs(fine.q - eq.q).max()
+    assert np.abs(traj.q - fine.q[::100]).max() <= 1e-3 * amp
+
+
+# -- initial states, messages, tiny models -----------------------------------------------------
+def test_initial_state_past_pi_is_refused(paper_beam: fc.Beam) -> None:
+    model = _arm(paper_beam, 5)
+    q0 = np.zeros(5)
+    q0[2] = 3.5
+    with pytest.raises(fc.SpecError, match=r"q0.*π"):
+        model.simulate(0.1, q0=q0, progress=False)
+    q0[2] = math.nan
+    with pytest.raises(fc.FlexchainError, match="q0"):
+        model.simulate(0.1, q0=q0, progress=False)
+
+
+def test_bad_rho_and_rtol(paper_beam: fc.Beam) -> None:
+    model = _arm(paper_beam, 5)
+    for bad in (-0.1, 1.5, "x"):
+        with pytest.raises(fc.SpecError, match="rho_inf"):
+            model.simulate(0.1, rho_inf=bad, progress=False)
+    with pytest.raises(fc.SpecError, match="rho_inf"):
+        model.simulate(0.1, integrator="explicit", rho_inf=0.5, progress=False)
+    for bad in (0.0, -1e-3, 2.0):
+        with pytest.raises(fc.SpecError, match="rtol"):
+            model.simulate(0.1, rtol=bad, progress=False)
+
+
+def test_blow_up_message_points_to_what_works(paper_beam: fc.Beam) -> None:
+    # One Newton-free iteration and no step cutting cannot converge a 0.3 s step of a released
+    # arm: the error must say so and suggest what works.
+    model = _arm(paper_beam, 10)
+    with pytest.raises(fc.SimulationError) as info:
+        model.simulate(1.0, dt=0.3, q0=np.zeros(10), max_newton=1, newton_tol=1e-14,
+                       progress=False)
+    text = str(info.value)
+    assert "smaller dt" in text and "rtol=" in text and "rho_inf" in text
+
+
+def test_single_segment(paper_beam: fc.Beam) -> None:
+    model = _arm(paper_beam, 1)
+    md = model.modes()
+    # One spring k = EI/(L/2)... checked against the model's own 1-DOF frequency √(k_eff/J).
+    eom = model.equations_of_motion(model.neutral(), np.zeros(1), gravity=False)
+    assert md.omegas[0] == pytest.approx(math.sqrt(eom.K[0, 0] / eom.M[0, 0]), rel=1e-9)
+    lin = model.linearize()
+    assert lin.A.shape == (2, 2)
+    traj = model.simulate(0.5, dt=0.01, progress=False, gravity=False, q0=np.array([0.01]))
+    z = traj.q[:, 0]
+    assert np.isfinite(z).all() and np.abs(z).max() <= 0.01 * (1 + 1e-6)
