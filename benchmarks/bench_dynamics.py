@@ -1,18 +1,26 @@
-"""Dynamics benchmark: simulate 1 s of the paper arm with each integrator, and MuJoCo.
+"""Dynamics benchmark: each integrator on four motions of the paper arm, against a fine reference.
 
-The seed paper's arm (500 × 80 × 1 mm steel, 0.2 kg payload, gravity) at N ∈ {10, 50, 200},
-released from its static equilibrium under an extra 0.5 N at the tip (free vibration about the
-gravity equilibrium). For each integrator: its step, the wall time per simulated second, and for
-the fixed-step implicit schemes the first-mode period error and the amplitude kept over 10
-periods. Explicit runs (flexchain's symplectic Euler, MuJoCo's Euler on an equivalent hinge chain
-with the same joint stiffness, inertias and masses) are timed at a 4× safety margin below their
-stability limit and at the limit itself; long ones are timed over a shorter span and scaled to
-1 s (the cost per step is constant). Ratios are against the implicit integrator at dt = 10 ms,
-measured in the same run.
+Cases (N = 50 and 200 segments; 500 × 80 × 1 mm steel, 0.2 kg payload):
+
+(a) free vibration about the gravity equilibrium (released from the static shape under an extra
+    0.5 N at the tip), 2 s;
+(b) the arm released straight under gravity, 6 s;
+(c) a 90° rest-to-rest slew of the lateral link on a driven hub (5e-3 kg·m²) with a bang-bang
+    torque ±4Jθ/T² over T = 1 s, then 1 s of residual vibration, no gravity;
+(d) a 1e-4 rad random start (seed 0) under gravity, 3 s.
+
+For each integrator: wall time per simulated second, its ratio to the default implicit step at
+dt = 10 ms, implicit steps taken (and rejected), ABA calls per step, and the tip RMS error over
+the peak tip excursion against the reference: the converged trapezoidal step (``rho_inf=1``) at
+dt = 0.25 ms (second order: 1600× below its error at 10 ms). The explicit integrator and MuJoCo
+(Euler and implicitfast, at their largest stable step found by bisection) are timed on (a) and
+(b) over a short span (their cost per step is constant), MuJoCo's error over the same span.
+``pin.aba`` on the same model is timed in the same run, so the cost per step is also given in
+raw-ABA units. For (d), the largest rise of the total energy over the energy the motion can use.
 
     python benchmarks/bench_dynamics.py [--quick]
 
-MuJoCo (``pip install mujoco``) is optional; without it its columns are skipped.
+MuJoCo (``pip install mujoco``) is optional; without it its rows are skipped.
 """
 
 from __future__ import annotations
@@ -37,130 +45,176 @@ try:
 except ImportError:  # pragma: no cover - optional
     mujoco = None
 
+BEAM = fc.Beam.rectangular(length=0.5, width=0.08, thickness=0.001, youngs_modulus=200e9,
+                           density=7850.0)
+LATERAL = fc.Beam.rectangular(length=0.5, width=0.001, thickness=0.08, youngs_modulus=200e9,
+                              density=7850.0)
 
-def wall(fn, repeat: int = 3) -> float:
+
+def timed(fn):
+    t = time.perf_counter()
+    out = fn()
+    return out, time.perf_counter() - t
+
+
+def aba_time(arm: fc.FlexModel) -> float:
+    q, v, tau = arm.neutral(), np.zeros(arm.nv), np.zeros(arm.nv)
     best = math.inf
-    for _ in range(repeat):
+    for _ in range(5):
         t = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - t)
+        for _ in range(200):
+            pin.aba(arm.model, arm.data, q, v, tau)
+        best = min(best, (time.perf_counter() - t) / 200)
     return best
 
 
-def crossings(t: np.ndarray, z: np.ndarray) -> np.ndarray:
-    s = np.sign(z)
-    i = np.flatnonzero((s[:-1] < 0) & (s[1:] >= 0))
-    return t[i] - z[i] * (t[i + 1] - t[i]) / (z[i + 1] - z[i])
+def case(name: str, n: int):
+    """(model, duration, simulate keyword arguments, tip coordinate index)."""
+    if name == "c":
+        link = fc.FlexibleLink(LATERAL, segments=n, plane="lateral",
+                               hub=fc.Hub(inertia=5e-3, axis="z"))
+        arm = fc.build(link)
+        inertia = float(fc.planar_matrices(link, hub=True)[0][0, 0])
+        tau0 = 4.0 * inertia * (math.pi / 2) / 1.0**2
+
+        def torque(t, q, v):
+            return tau0 if t < 0.5 else (-tau0 if t < 1.0 else 0.0)
+
+        return arm, 2.0, dict(torque=torque, gravity=False), 1, link
+    link = fc.FlexibleLink(BEAM, segments=n, tip_mass=0.2)
+    arm = fc.build(link)
+    if name == "a":
+        q0 = arm.static_equilibrium(tip_force=(0.0, 0.0, -0.5)).q
+        return arm, 2.0, dict(q0=q0), 2, link
+    if name == "b":
+        return arm, 6.0, dict(q0=np.zeros(n)), 2, link
+    q0 = 1e-4 * np.random.default_rng(0).standard_normal(n)
+    return arm, 3.0, dict(q0=q0), 2, link
 
 
-def period_and_amplitude(arm: fc.FlexModel, eq: fc.StaticResult, period: float, dt: float,
-                         integrator: str) -> tuple[float, float]:
-    """Released from the equilibrium displaced along mode 1 (5 mm at the tip): the measured
-    period over the modal one, minus 1, and the last tip peak over the first."""
-    shape = arm.modes(1, about=eq).shapes[:, 0]
-    traj = arm.simulate(10 * period, dt=dt, q0=eq.q + 0.005 * shape, integrator=integrator,
-                        progress=False)
-    z = traj.tip_positions[:, 2] - eq.tip_position[2]
-    measured = np.diff(crossings(traj.times, z)).mean()
-    i = np.flatnonzero((z[1:-1] > z[:-2]) & (z[1:-1] >= z[2:])) + 1
-    return measured / period - 1, z[i[-1]] / z[i[0]]
+def rms(traj: fc.Trajectory, ref: fc.Trajectory, axis: int) -> float:
+    z_ref = np.interp(traj.times, ref.times, ref.tip_positions[:, axis])
+    full = ref.tip_positions[:, axis]
+    peak = np.abs(full - full[0]).max()
+    return float(np.sqrt(np.mean((traj.tip_positions[:, axis] - z_ref) ** 2)) / peak)
 
 
-def mujoco_limit(model, data, guess: float) -> float:
-    """Largest stable MuJoCo time step (bisection on 5000-step free vibrations), s.
-
-    A step above the limit excites the fastest mode, which grows by a constant factor per step,
-    so 5000 steps tell stable from unstable to within the bisection's 1 %: a stable run keeps
-    its joint angles near the initial 1 mrad (energy is conserved), an unstable one does not.
-    MuJoCo resets the state when its accelerations blow up, so its warning counter is checked
-    as well.
-    """
-    bad_qacc = int(mujoco.mjtWarning.mjWARN_BADQACC)
+def mujoco_run(link, arm, kw, span, integrator: str, ref, axis, guess):
+    if hasattr(mujoco, "set_mju_user_warning"):
+        mujoco.set_mju_user_warning(lambda message: None)   # the bisection's unstable trials
+    mj = mujoco.MjModel.from_xml_string(mjcf_string(fc.discretize(link), guess))
+    mj.opt.integrator = getattr(mujoco.mjtIntegrator, f"mjINT_{integrator.upper()}")
+    md = mujoco.MjData(mj)
+    bad = int(mujoco.mjtWarning.mjWARN_BADQACC)
 
     def stable(dt: float) -> bool:
-        model.opt.timestep = dt
-        mujoco.mj_resetData(model, data)
-        data.qpos[:] = 1e-3
-        mujoco.mj_step(model, data, nstep=5000)
-        return bool(data.warning[bad_qacc].number == 0 and np.isfinite(data.qpos).all()
-                    and np.abs(data.qpos).max() < 0.05)
+        mj.opt.timestep = dt
+        mujoco.mj_resetData(mj, md)
+        md.qpos[:] = kw["q0"]
+        mujoco.mj_step(mj, md, nstep=3000)
+        return bool(md.warning[bad].number == 0 and np.isfinite(md.qpos).all()
+                    and np.abs(md.qpos).max() < 1.0)
 
     lo, hi = guess / 4, guess * 4
-    for _ in range(12):
+    for _ in range(10):
         mid = math.sqrt(lo * hi)
         lo, hi = (mid, hi) if stable(mid) else (lo, mid)
-    return lo
+    dt = 0.98 * lo
+    mj.opt.timestep = dt
+    mujoco.mj_resetData(mj, md)
+    md.qpos[:] = kw["q0"]
+    mujoco.mj_forward(mj, md)                       # positions of the start, not stale ones
+    steps = int(span / dt)
+    every = max(1, steps // 200)
+    times, tips = [0.0], [md.xpos[-1].copy()]
+    t0 = time.perf_counter()
+    for k in range(0, steps - every + 1, every):
+        mujoco.mj_step(mj, md, nstep=every)
+        times.append(md.time)
+        tips.append(md.xpos[-1].copy())
+    wall = time.perf_counter() - t0
+    # MuJoCo's last body is the last rigid piece (the payload is welded to it), whose origin is
+    # not the tip point: compare the tip's displacement from its start instead.
+    tips = np.array(tips) - tips[0] + ref.tip_positions[0]
+    traj = fc.Trajectory(times=np.array(times), q=np.zeros((len(times), 1)),
+                         v=np.zeros((len(times), 1)), tip_positions=tips)
+    return dt, wall / (steps * dt), rms(traj, ref, axis)
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--quick", action="store_true", help="shorter spans (smoke test)")
+    parser.add_argument("--quick", action="store_true", help="N = 50 only (smoke test)")
     args = parser.parse_args()
-    budget_steps = 20_000 if args.quick else 200_000   # explicit steps timed per run at most
-
-    beam = fc.Beam.rectangular(length=0.5, width=0.08, thickness=0.001,
-                               youngs_modulus=200e9, density=7850.0)
     print(f"flexchain {fc.__version__}, pin {pin.__version__}, "
           f"mujoco {getattr(mujoco, '__version__', 'not installed')}, "
           f"Python {platform.python_version()}, {platform.machine()}")
-    rows = []
-    for n in (10, 50, 200):
-        link = fc.FlexibleLink(beam, segments=n, tip_mass=0.2)
-        arm = fc.build(link)
-        eq = arm.static_equilibrium()
-        q0 = arm.static_equilibrium(tip_force=(0.0, 0.0, -0.5)).q
-        period = 1.0 / arm.natural_frequencies(1, about=eq)[0]
-        crit = arm.critical_time_step(about=eq)
-        row = {"N": n, "crit": crit, "period": period}
-
-        for name, integrator, dt in (("implicit 10ms", "implicit", 1e-2),
-                                     ("implicit 5ms", "implicit", 5e-3),
-                                     ("newmark 10ms", "newmark", 1e-2)):
-            row[name] = wall(lambda: arm.simulate(1.0, dt=dt, q0=q0, integrator=integrator,
-                                                  progress=False))
-        row["period err"], row["amplitude"] = period_and_amplitude(arm, eq, period, 1e-2,
-                                                                   "implicit")
-        for name, dt in (("explicit 4x", crit / 4), ("explicit edge", 0.98 * crit)):
-            span = min(1.0, budget_steps * dt)
-            row[name] = wall(lambda: arm.simulate(span, dt=dt, q0=q0, integrator="explicit",
-                                                  progress=False), repeat=1) / span
-        damped = fc.build(fc.FlexibleLink(beam, segments=n, tip_mass=0.2, damping_ratio=0.02))
-        span = 1.0 if n <= 50 else 0.1
-        row["radau"] = wall(lambda: damped.simulate(span, dt=0.01, q0=q0, integrator="radau",
-                                                    rtol=1e-6, progress=False), repeat=1) / span
-        if mujoco is not None:
-            mj = mujoco.MjModel.from_xml_string(mjcf_string(fc.discretize(link), crit))
-            md = mujoco.MjData(mj)
-            limit = mujoco_limit(mj, md, crit)
-            row["mj limit"] = limit
-            for name, dt in (("mujoco 4x", limit / 4), ("mujoco edge", 0.98 * limit)):
-                steps = int(min(1.0, budget_steps * dt) / dt)
-                mj.opt.timestep = dt
-                mujoco.mj_resetData(mj, md)
-                md.qpos[:] = q0
-                row[name] = wall(lambda: mujoco.mj_step(mj, md, nstep=steps), repeat=1) / (
-                    steps * dt)
-        rows.append(row)
-
-    print("\nwall time per simulated second, s (explicit runs at 4x below, and at, their limit)")
-    cols = ["implicit 10ms", "implicit 5ms", "newmark 10ms", "explicit 4x", "explicit edge",
-            "radau", "mujoco 4x", "mujoco edge"]
-    print(f"{'N':>4} {'2/w_max us':>10} {'mj lim us':>9} " + " ".join(f"{c:>13}" for c in cols))
-    for r in rows:
-        print(f"{r['N']:>4} {r['crit'] * 1e6:>10.2f} {r.get('mj limit', math.nan) * 1e6:>9.2f} "
-              + " ".join(f"{r.get(c, math.nan):>13.4g}" for c in cols))
-    print("\nimplicit at dt = 10 ms, released along mode 1: first-mode period error and the "
-          "undamped amplitude kept over 10 periods (last tip peak / first)")
-    for r in rows:
-        print(f"{r['N']:>4}  T1 = {r['period'] * 1e3:.2f} ms  period error "
-              f"{100 * r['period err']:+.3f} %  amplitude ratio {r['amplitude']:.4f}")
-    print("\nspeed-up of implicit (dt = 10 ms) over:")
-    for r in rows:
-        base = r["implicit 10ms"]
-        parts = [f"{c} {r[c] / base:,.0f}x" for c in cols[3:] if c in r and c != "radau"]
-        print(f"{r['N']:>4}  " + ", ".join(parts) + f", radau (zeta=0.02) {r['radau'] / base:,.0f}x")
-    per_step = {r["N"]: r["implicit 10ms"] for r in rows}
-    print(f"\nimplicit cost per step, N = 200 over N = 50: {per_step[200] / per_step[50]:.2f}x")
+    print("columns: wall s per simulated s | ratio to implicit 10 ms | steps (rejected) | "
+          "ABA calls/step | tip RMS error / peak tip excursion")
+    per_step: dict[int, float] = {}
+    for n in ((50,) if args.quick else (50, 200)):
+        for name in "abcd":
+            arm, duration, kw, axis, link = case(name, n)
+            t_aba = aba_time(arm)
+            ref, t_ref = timed(lambda: arm.simulate(duration, dt=2.5e-4, rho_inf=1.0,
+                                                    progress=False, **kw))
+            print(f"\n({name}) N = {n}, {duration:g} s; reference {t_ref:.1f} s wall; "
+                  f"raw pin.aba {t_aba * 1e6:.1f} us")
+            runs = [("implicit rho=0.6 10ms", dict(dt=0.01)),
+                    ("implicit rho=0.6 5ms", dict(dt=0.005)),
+                    ("implicit rho=1 10ms", dict(dt=0.01, rho_inf=1.0)),
+                    ("implicit rho=1 5ms", dict(dt=0.005, rho_inf=1.0)),
+                    ("implicit rho=0.8 10ms", dict(dt=0.01, rho_inf=0.8)),
+                    ("implicit rtol=1e-3", dict(dt=0.01, rtol=1e-3)),
+                    ("implicit rtol=1e-4", dict(dt=0.01, rtol=1e-4)),
+                    ("newmark 10ms", dict(dt=0.01, integrator="newmark"))]
+            base = None
+            for label, opts in runs:
+                if label.startswith("newmark") and n > 50 and name != "a":
+                    continue
+                try:
+                    traj, wall = timed(lambda: arm.simulate(duration, progress=False, **kw,
+                                                            **opts))
+                except fc.SimulationError as exc:
+                    print(f"  {label:<24} FAILED at t = {exc.time:.3g} s")
+                    continue
+                per_sec = wall / duration
+                base = base or per_sec
+                info = traj.info
+                steps = info.get("steps", 0)
+                rej = f" ({info['rejected']})" if "rejected" in info else ""
+                calls = (info.get("iterations", 0) + info.get("newton_iterations", 0)) / max(
+                    steps, 1)
+                extra = ""
+                if name == "d":
+                    e = np.array([sum(arm.energy(q, v)) for q, v in zip(traj.q, traj.v)])
+                    sag = arm.static_equilibrium()
+                    usable = e[0] - sum(arm.energy(sag.q, np.zeros(n)))
+                    extra = f"  energy rise {100 * (e.max() - e[0]) / usable:+.2f} % of usable"
+                if label == "implicit rho=0.6 10ms" and name == "b":
+                    per_step[n] = wall / steps
+                    extra = (f"  cost/step = {wall / steps / t_aba:.1f} raw ABA calls, "
+                             f"fallbacks {info['fallbacks']}, cuts {info['cuts']}")
+                print(f"  {label:<24} {per_sec:10.4g} {per_sec / base:8.2f}x "
+                      f"{steps:>6}{rej:<8} {calls:5.2f} {100 * rms(traj, ref, axis):9.4f} %"
+                      + extra)
+            if name in "ab":
+                crit = arm.critical_time_step()
+                span = min(duration, 2000 * crit)
+                ref_span = ref
+                short, wall = timed(lambda: arm.simulate(span, dt=0.98 * crit, progress=False,
+                                                         integrator="explicit", **kw))
+                print(f"  {'explicit 0.98 crit':<24} {wall / span:10.4g} {wall / span / base:8.2f}x"
+                      f"   dt = {0.98 * crit:.3g} s (timed over {span:.3g} s)")
+                if mujoco is not None:
+                    for integ in ("euler", "implicitfast"):
+                        dt, per_sec, err = mujoco_run(link, arm, kw, min(duration, 4000 * crit),
+                                                      integ, ref_span, axis, crit)
+                        print(f"  {'mujoco ' + integ:<24} {per_sec:10.4g} {per_sec / base:8.2f}x"
+                              f"   dt = {dt:.3g} s, tip RMS error over the span "
+                              f"{100 * err:.4f} % (of the whole run's peak)")
+    if len(per_step) == 2:
+        print(f"\nimplicit cost per step on (b), N = 200 over N = 50: "
+              f"{per_step[200] / per_step[50]:.2f}x")
 
 
 if __name__ == "__main__":

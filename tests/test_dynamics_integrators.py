@@ -59,7 +59,8 @@ def test_release_under_gravity_accuracy_energy_and_cost(paper_beam: fc.Beam, n: 
             assert info["iterations_per_step"] <= 6.0              # measured 3.2-3.4
             assert info["cuts"] == 0
     e_ref = _energy(model, ref)
-    assert np.abs(e_ref - e_ref[0]).max() <= 1e-3 * np.abs(e_ref).max()
+    k_ref = max(model.energy(q, v)[0] for q, v in zip(ref.q[::50], ref.v[::50]))
+    assert np.abs(e_ref - e_ref[0]).max() <= 1e-3 * k_ref
 
 
 def test_release_under_gravity_against_the_explicit_integrator(paper_beam: fc.Beam) -> None:

@@ -222,7 +222,7 @@ def _cmd_simulate(a: argparse.Namespace) -> int:
     torque = a.hub_torque if a.hub_torque is not None else None
     traj = model.simulate(a.duration, dt=a.dt, q0=q0, torque=torque, tip_wrench=wrench,
                           integrator=a.integrator, gravity=gravity, follower=a.follower,
-                          progress=not a.no_progress)
+                          progress=not a.no_progress, rtol=a.rtol, rho_inf=a.rho_inf)
     path = traj.save(a.output)
     print(f"wrote {path}: {len(traj)} samples over {traj.duration:g} s "
           f"({a.integrator}, dt = {traj.dt:.4g} s); final tip position {_vec(traj.tip_positions[-1])} m")
@@ -333,6 +333,12 @@ def build_parser() -> argparse.ArgumentParser:
     si.add_argument("--integrator", default="implicit",
                     choices=("implicit", "newmark", "explicit", "radau", "bdf"),
                     help="integration scheme (default implicit)")
+    si.add_argument("--rtol", type=float,
+                    help="error-controlled steps: relative tolerance, dimensionless (with it, "
+                         "--dt is the output interval, s)")
+    si.add_argument("--rho-inf", type=float, dest="rho_inf",
+                    help="spectral radius of the implicit step at infinite frequency, "
+                         "dimensionless in [0, 1] (default 0.6; 1 = trapezoidal, no damping)")
     si.add_argument("--release", type=float, nargs=3, metavar=("FX", "FY", "FZ"),
                     help="start from the equilibrium under this tip force, N, then release it")
     si.add_argument("--hub-torque", type=float, help="constant hub torque, N*m")

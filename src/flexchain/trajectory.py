@@ -31,7 +31,7 @@ class Trajectory:
     integrator : str
         Integrator that produced it.
     dt : float
-        Integration step, s (the largest step for adaptive integrators).
+        Integration step, s (for error-controlled runs and Radau/BDF: the output interval).
     info : dict
         Further facts (steps taken, function evaluations, ...).
     """
