@@ -338,7 +338,7 @@ def test_follower_force_curling_the_beam_is_the_connected_equilibrium() -> None:
                                atol=1e-8)
 
 
-# -- the tip rotation does not wrap -----------------------------------------------------------------
+# -- the tip rotation does not wrap ----------------------------------------------------------------
 @pytest.mark.parametrize("turns", [-1.0, 1.0, 1.5, 2.0])
 def test_tip_rotation_does_not_wrap(turns: float) -> None:
     beam = _strip()
@@ -379,7 +379,7 @@ def test_budget_exhaustion_raises_with_the_load_fraction_reached() -> None:
     assert info.value.iterations <= 8
 
 
-# -- the references themselves ----------------------------------------------------------------------
+# -- the references themselves ---------------------------------------------------------------------
 @pytest.mark.parametrize("alpha", [1.0, 50.0, 2000.0, 3e4])
 def test_elastica_solvers_agree_and_are_fast_for_huge_loads(alpha: float) -> None:
     # solve_bvp (continuation in α) against the elliptic closed form: measured ≤ 1e-12 L in the

@@ -510,7 +510,6 @@ class _Solver:
     def continuation(self, q_start: np.ndarray) -> np.ndarray:
         """Follow the equilibrium from the unloaded shape (λ = 0) to the full load (λ = 1)."""
         load, free = self.load, self.free
-        fm = load.fm
         self.lam = 0.0
         _, t0 = load.residual(q_start, 0.0, with_tangent=True)
         assert t0 is not None
