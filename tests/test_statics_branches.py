@@ -363,8 +363,8 @@ def test_options_are_checked() -> None:
     model = fc.build(fc.FlexibleLink(_strip(), segments=3))
     with pytest.raises(fc.SpecError, match="method"):
         model.static_equilibrium(method="newton")
-    with pytest.raises(fc.SpecError, match="max_joint_step"):
-        model.static_equilibrium(max_joint_step=0.0)
+    with pytest.raises(fc.SpecError, match="max_rotation_step"):
+        model.static_equilibrium(max_rotation_step=0.0)
     with pytest.raises(fc.SpecError, match="allow_unstable"):
         model.static_equilibrium(allow_unstable="yes")
 

@@ -20,8 +20,9 @@ A large load has several equilibria, and Newton at the full load from the straig
 on an unstable or disconnected one (a beam curled through 270°). The answer wanted is the one a
 slowly growing load reaches, so the load is applied by continuation from the unloaded shape:
 
-* a tangent predictor q' = −T⁻¹ τ₁ sizes each increment so that no joint turns by more than
-  ``max_joint_step`` (adaptive: the increment grows after easy steps, is cut after failed ones);
+* a tangent predictor q' = −T⁻¹ τ₁ sizes each increment so that no body turns by more than
+  ``max_rotation_step`` (adaptive: the increment grows after easy steps, is cut after failed
+  ones), and a corrector that moves a body by more than twice that is refused;
 * a Newton corrector with a backtracking line search on the potential energy;
 * for a conservative load (dead force and gravity) every step is checked on the energy: along a
   connected path Π(λ) = U(q) + λ W(q) has Π' = W and Π'' = τ₁·q', so the end-corrected trapezoid
@@ -333,14 +334,15 @@ class _Solver:
     """Load continuation with a Newton corrector; holds the counters of one :func:`solve` call."""
 
     def __init__(self, load: _Load, free: np.ndarray, rtol: float, atol: float,
-                 max_iterations: int, max_step_iterations: int, max_joint_step: float,
+                 max_iterations: int, max_step_iterations: int, max_rotation_step: float,
                  min_load_step: float, energy_tol: float) -> None:
         self.load, self.free = load, free
         self.rtol, self.atol = rtol, atol
         self.max_iterations, self.max_step_iterations = max_iterations, max_step_iterations
-        self.max_joint_step, self.min_load_step = max_joint_step, min_load_step
+        self.max_rotation_step, self.min_load_step = max_rotation_step, min_load_step
         self.energy_tol = energy_tol
         self.load_scale = _load_scale(load)
+        self.chain = load.fm._ancestor_mask[np.ix_(free, free)].astype(float)
         self.total = 0
         self.steps = 0
         self.rejected = 0
@@ -390,7 +392,8 @@ class _Solver:
                 if its >= budget:
                     return False, q, norm, t
                 try:
-                    d = scipy.linalg.solve(t[np.ix_(free, free)], -rf, check_finite=True)
+                    d = scipy.linalg.solve(t[np.ix_(free, free)], -rf, assume_a="gen",
+                                          check_finite=True)
                 except (scipy.linalg.LinAlgError, ValueError):
                     return False, q, norm, t
                 its += 1
@@ -443,7 +446,7 @@ class _Solver:
         tau, _ = load.torque(q, with_tangent=False)
         tf = t[np.ix_(free, free)]
         try:
-            qp = scipy.linalg.solve(tf, -tau[free], check_finite=True)
+            qp = scipy.linalg.solve(tf, -tau[free], assume_a="gen", check_finite=True)
         except (scipy.linalg.LinAlgError, ValueError):
             raise self._fail(f"the tangent stiffness is singular at load fraction {lam:.4g}",
                              q, math.nan) from None
@@ -453,6 +456,16 @@ class _Solver:
             p.wp = float(tau[free] @ qp)
             p.pi = self.load.fm.elastic_energy(q) + lam * p.w
         return p
+
+    def rotation(self, dq: np.ndarray) -> float:
+        """Largest change of a body's rotation for joint changes ``dq`` (free joints), rad.
+
+        Each body turns by the sum of the joint angles between it and the clamp, so this bound
+        does not depend on how finely the beam is cut.
+        """
+        if dq.size == 0:
+            return 0.0
+        return float(np.abs(self.chain @ dq).max())
 
     def positive_definite(self, t: np.ndarray) -> bool:
         tf = t[np.ix_(self.free, self.free)]
@@ -514,8 +527,8 @@ class _Solver:
         _, t0 = load.residual(q_start, 0.0, with_tangent=True)
         assert t0 is not None
         cur = self.point(q_start, 0.0, t0)
-        step_cap = self.max_joint_step
-        qp_max = float(np.abs(cur.qp).max(initial=0.0))
+        step_cap = self.max_rotation_step
+        qp_max = self.rotation(cur.qp)
         dl = 1.0 if qp_max * 1.0 <= step_cap else step_cap / qp_max
         floor = self.min_load_step * min(1.0, dl)
         guard = 0
@@ -534,7 +547,7 @@ class _Solver:
             ok, qn, norm, tn = self.newton(pred, target, budget)
             its = self.last_iterations
             why = "" if ok else "newton"
-            if ok and float(np.abs(qn[free] - cur.q[free]).max(initial=0.0)) > 2.0 * step_cap:
+            if ok and self.rotation(qn[free] - cur.q[free]) > 2.0 * step_cap:
                 why = "jump"
             new: _Point | None = None
             if not why:
@@ -550,7 +563,7 @@ class _Solver:
                 self.steps += 1
                 # Grow after easy steps, within the joint-step cap along the new tangent.
                 growth = 4.0 if its <= 3 else 2.0 if its <= 6 else 1.0
-                qp_max = float(np.abs(cur.qp).max(initial=0.0))
+                qp_max = self.rotation(cur.qp)
                 cap = math.inf if qp_max == 0.0 else step_cap / qp_max
                 dl = min(growth * h, cap)
                 continue
@@ -558,7 +571,7 @@ class _Solver:
                 assert new is not None
                 cur = self._branch_switch(new)
                 self.steps += 1
-                qp_max = float(np.abs(cur.qp).max(initial=0.0))
+                qp_max = self.rotation(cur.qp)
                 dl = min(h, math.inf if qp_max == 0.0 else step_cap / qp_max)
                 continue
             self.rejected += 1
@@ -633,7 +646,7 @@ def solve(fm: "FlexModel", tip_force: Sequence[float] = (0.0, 0.0, 0.0),
           tip_moment: Sequence[float] = (0.0, 0.0, 0.0), *, gravity: bool = True,
           follower: bool = False, q0: Any = None, method: str = "continuation",
           rtol: float = 1e-10, atol: float = 0.0, max_iterations: int = 2000,
-          max_step_iterations: int = 12, max_joint_step: float = 0.25,
+          max_step_iterations: int = 12, max_rotation_step: float = 0.5,
           min_load_step: float = 1e-6, energy_tol: float = 1e-2,
           allow_unstable: bool = False) -> StaticResult:
     """Solve the static equilibrium of ``fm`` under a tip load and/or gravity.
@@ -670,8 +683,9 @@ def solve(fm: "FlexModel", tip_force: Sequence[float] = (0.0, 0.0, 0.0),
         Newton iterations allowed in total, every load step included.
     max_step_iterations : int
         Newton iterations allowed for one load increment before it is cut.
-    max_joint_step : float
-        Largest change of a joint angle the tangent predictor may take in one increment, rad.
+    max_rotation_step : float
+        Largest change of a body's rotation (the sum of the joint angles from the clamp to it)
+        the tangent predictor may take in one increment, rad.
     min_load_step : float
         Smallest load increment before giving up (or letting a conservative structure snap), as a
         fraction of the first increment (itself at most the full load).
@@ -702,7 +716,7 @@ def solve(fm: "FlexModel", tip_force: Sequence[float] = (0.0, 0.0, 0.0),
     atol = non_negative("atol", atol)
     max_iterations = positive_int("max_iterations", max_iterations)
     max_step_iterations = positive_int("max_step_iterations", max_step_iterations)
-    max_joint_step = positive("max_joint_step", max_joint_step)
+    max_rotation_step = positive("max_rotation_step", max_rotation_step)
     min_load_step = positive("min_load_step", min_load_step)
     energy_tol = positive("energy_tol", energy_tol)
     guess = fm.neutral() if q0 is None else vector("q0", q0, fm.nq, "rad").copy()
@@ -711,7 +725,7 @@ def solve(fm: "FlexModel", tip_force: Sequence[float] = (0.0, 0.0, 0.0),
     start[free] = fm._q_ref[free]
     load = _Load(fm, force, moment, bool(gravity), bool(follower))
     solver = _Solver(load, free, rtol, atol, max_iterations, max_step_iterations,
-                     max_joint_step, min_load_step, energy_tol)
+                     max_rotation_step, min_load_step, energy_tol)
 
     with _gravity(fm, load.gravity):
         q: np.ndarray | None = None
