@@ -369,6 +369,21 @@ def test_options_are_checked() -> None:
         model.static_equilibrium(allow_unstable="yes")
 
 
+def test_path_that_newton_cannot_follow_falls_back_to_energy_minimisation() -> None:
+    # Too few Newton iterations per increment and a coarse step floor: the solver minimises the
+    # energy from the last equilibrium at the next load instead (the snap-through fallback),
+    # says so, and still ends at the connected equilibrium.
+    beam = _strip()
+    model = fc.build(fc.FlexibleLink(beam, segments=20))
+    P = 5.0 * beam.EI / L**2
+    ref = model.static_equilibrium(tip_force=(0.0, 0.0, -P), gravity=False)
+    eq = model.static_equilibrium(tip_force=(0.0, 0.0, -P), gravity=False,
+                                  max_step_iterations=2, min_load_step=0.3)
+    assert eq.fallbacks and all("could not be followed" in note for note in eq.fallbacks)
+    assert eq.stable
+    np.testing.assert_allclose(eq.q, ref.q, atol=1e-9)
+
+
 def test_budget_exhaustion_raises_with_the_load_fraction_reached() -> None:
     beam = _strip()
     model = fc.build(fc.FlexibleLink(beam, segments=30))

@@ -621,9 +621,10 @@ class _Solver:
             raise self._fail(f"no equilibrium near load fraction {target:.4g} and no energy "
                              f"minimum found from the last one", cur.q, math.nan)
         self.fallbacks.append(
-            f"limit point near load fraction {cur.lam:.4g}: the structure snaps; the energy "
-            f"minimum reached from the last equilibrium is used (a dynamic jump, which damping "
-            f"could send elsewhere)")
+            f"the path could not be followed beyond load fraction {cur.lam:.4g} (a limit point, "
+            f"or too few Newton iterations per increment): the energy was minimised from the last "
+            f"equilibrium at load fraction {target:.4g} (at a limit point this is a snap-through, "
+            f"a dynamic jump that damping could send elsewhere)")
         self.lam = target
         self.steps += 1
         return self.point(qn, target, tn)
