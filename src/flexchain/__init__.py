@@ -27,7 +27,8 @@ from .errors import (
     StaticSolveError,
     URDFError,
 )
-from .link import LAYOUTS, PLANES, FlexibleLink, Hub
+from .link import BENDINGS, LAYOUTS, PLANES, FlexibleLink, Hub
+from .nonuniform import SteppedBeam, TaperedBeam
 from .memory import check_fits, data_bytes
 from .model import STANDARD_GRAVITY, FlexModel, build, load
 from .section import Circular, Rectangular, Tube
@@ -53,6 +54,9 @@ __all__ = [
     "Circular",
     "Tube",
     "FlexibleLink",
+    "SteppedBeam",
+    "TaperedBeam",
+    "BENDINGS",
     "Hub",
     "LAYOUTS",
     "PLANES",

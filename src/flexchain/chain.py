@@ -9,7 +9,7 @@ only need to produce more bodies and joints.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, Literal
 
 import numpy as np
@@ -17,9 +17,12 @@ import scipy.linalg
 
 from ._checks import non_negative
 from .errors import SpecError
+from .beam import Beam
 from .link import AXES, FlexibleLink
+from .nonuniform import mass_properties, section_at
 
-__all__ = ["Visual", "Body", "Joint", "Chain", "discretize", "BASE_LINK"]
+__all__ = ["Visual", "Body", "Joint", "Chain", "discretize", "append_link", "node_joints",
+           "SPATIAL_ORDER", "BASE_LINK"]
 
 #: Name of the root link (the world-fixed base that carries the clamp).
 BASE_LINK = "base"
@@ -72,6 +75,10 @@ class Joint:
 
     ``role`` is ``"elastic"`` (a spring of ``stiffness`` N·m/rad about ``reference`` rad),
     ``"actuated"`` (driven, no spring) or ``"fixed"``. ``damping`` is viscous, N·m·s/rad.
+    ``kind`` is ``"revolute"`` or ``"prismatic"`` (an axial-stretch spring, N/m and m); the
+    limits ``lower``/``upper`` (rad or m), ``effort`` (N·m or N) and ``velocity`` (rad/s or m/s)
+    are written to the URDF ``<limit>``. ``armature`` (kg·m²) is the reflected rotor inertia of
+    a driven joint (recorded in the flexchain metadata, since URDF has no tag for it).
     """
 
     name: str
@@ -83,9 +90,16 @@ class Joint:
     stiffness: float = 0.0
     damping: float = 0.0
     reference: float = 0.0
+    kind: Literal["revolute", "prismatic"] = "revolute"
+    lower: float = -math.pi
+    upper: float = math.pi
+    effort: float = 1e9
+    velocity: float = 1e9
+    armature: float = 0.0
 
     def __post_init__(self) -> None:
         non_negative(f"stiffness of joint {self.name!r}", self.stiffness)
+        non_negative(f"armature of joint {self.name!r}", self.armature)
         non_negative(f"damping of joint {self.name!r}", self.damping)
         if not all(math.isfinite(c) for c in (*self.origin, *self.axis, self.reference)):
             raise SpecError(f"origin/axis/reference of joint {self.name!r}",
@@ -94,7 +108,7 @@ class Joint:
     @property
     def urdf_type(self) -> str:
         """The URDF joint type."""
-        return "fixed" if self.role == "fixed" else "revolute"
+        return "fixed" if self.role == "fixed" else self.kind
 
 
 @dataclass(frozen=True)
@@ -142,17 +156,11 @@ def discretize(link: FlexibleLink, name: str = "flexchain") -> Chain:
         ``{prefix}hub``), ``{prefix}clamp`` (the beam piece held rigidly by the clamp; zero
         length in the uniform layout), ``{prefix}seg1..N`` and ``{prefix}tip`` (the payload, at
         the free end); joints ``{prefix}j1..N`` about the bending axis with k = E·I/l, and
-        fixed joints to the clamp and the tip.
+        fixed joints to the clamp and the tip. A spatial link has at each node the joints
+        ``{prefix}j{k}_y``, ``_z``, ``_x`` (bending about y and z, torsion) joined by massless
+        bodies ``{prefix}j{k}_a``, ``_b``; ``axial=True`` adds the prismatic ``{prefix}j{k}_s``.
     """
-    n, p = link.segments, link.name_prefix
-    length = link.beam.length
-    x = link.joint_positions()
-    starts = np.concatenate(([0.0], x))          # clamp piece, then one piece per joint
-    ends = np.concatenate((x, [length]))
-    piece_len = ends - starts
-    stiffness = link.joint_stiffness
-    damping = _joint_damping(link, piece_len)
-
+    p = link.name_prefix
     bodies: list[Body] = [Body(BASE_LINK, visuals=(_clamp_visual(link),))]
     joints: list[Joint] = []
     root = BASE_LINK
@@ -165,37 +173,124 @@ def discretize(link: FlexibleLink, name: str = "flexchain") -> Chain:
                            (_hub_visual(link),)))
         joints.append(Joint(root, BASE_LINK, root, (0.0, 0.0, 0.0), "actuated",
                             axis=AXES[hub.axis], damping=hub.damping))
-    names = [f"{p}clamp"] + [f"{p}seg{i}" for i in range(1, n + 1)]
-    for k, (body_name, ell) in enumerate(zip(names, piece_len)):
-        bodies.append(_piece(link, body_name, float(ell)))
-        if k == 0:
-            joints.append(Joint(f"{p}clamp_fixed", root, body_name, (0.0, 0.0, 0.0), "fixed"))
-        else:
-            offset = float(x[k - 1] - starts[k - 1])  # joint k sits at the end of piece k-1
-            joints.append(Joint(f"{p}j{k}", names[k - 1], body_name, (offset, 0.0, 0.0),
-                                "elastic", axis=link.bending_axis, stiffness=stiffness,
-                                damping=float(damping[k - 1])))
-    tip = f"{p}tip"
-    bodies.append(_payload(link, tip))
-    joints.append(Joint(f"{p}tip_fixed", names[-1], tip, (float(piece_len[-1]), 0.0, 0.0),
-                        "fixed"))
+    tip = append_link(link, bodies, joints, root)
     return Chain(name=name, bodies=tuple(bodies), joints=tuple(joints), tip_frame=tip,
                  links=(link,))
 
 
-def _piece(link: FlexibleLink, name: str, length: float) -> Body:
-    beam = link.beam
-    mass = beam.mass_per_length * length
+#: Order of the three revolute joints at the odd nodes of a spatial link: bending about y,
+#: torsion about x, bending about z; the even nodes use the reverse order (see
+#: :func:`node_joints` for the measurement behind this choice).
+SPATIAL_ORDER: tuple[str, ...] = ("y", "x", "z")
+_UNIT = {"x": (1.0, 0.0, 0.0), "y": (0.0, 1.0, 0.0), "z": (0.0, 0.0, 1.0)}
+_KIND = {"x": "torsion", "y": "bend_y", "z": "bend_z"}
+
+
+def node_joints(link: FlexibleLink, order: tuple[str, ...] | None = None) -> list[tuple[str, str]]:
+    """The (suffix, stiffness kind) of the joints at one node, in chain order.
+
+    A planar link has one bending joint (suffix ``""``); a spatial link three revolute joints
+    with coincident origins, in :data:`SPATIAL_ORDER` (y, x, z) at odd nodes and reversed at
+    even ones. Three Euler-angle joints put each spring's axis in the incoming or the outgoing
+    segment's frame instead of the mid-frame of the node's rotation, an O(θ) error per node that
+    a fixed order accumulates into O(1/N) over the link; reversing the order at every other node
+    cancels it in pairs. Measured on the Kirchhoff helix (rod, tip moment, 2 rad turn; max
+    centreline error / L at N = 25, 50, 100): fixed (y, z, x) 1.4e-2, 6.9e-3, 3.5e-3;
+    alternating (y, z, x) 9.7e-4, 2.5e-4, 6.2e-5; alternating (x, y, z) 8.4e-4, 2.1e-4, 5.2e-5;
+    alternating (y, x, z) 5.1e-4, 1.3e-4, 3.1e-5 (the best, hence the default).
+    ``axial`` adds a prismatic joint last, so the stretch is along the outgoing segment.
+    """
+    if link.bending == "planar":
+        out = [("", "bend")]
+    else:
+        out = [(f"_{a}", _KIND[a]) for a in (order or SPATIAL_ORDER)[:3]]
+    if link.axial:
+        out.append(("_s", "axial"))
+    return out
+
+
+def _even_order(order: tuple[str, ...] | None) -> tuple[str, ...] | None:
+    if order is None:
+        order = SPATIAL_ORDER
+    if len(order) == 4:  # (odd order, ..., "fixed") marker: the same order at every node
+        return order[:3]
+    return tuple(reversed(order)) if ALTERNATE else order
+
+
+#: Reverse the joint order at every other node (measured: turns the O(1/N) error of any fixed
+#: order into O(1/N²); see node_joints).
+ALTERNATE = True
+
+
+def append_link(link: FlexibleLink, bodies: list[Body], joints: list[Joint], root: str,
+                origin: Vec3 = (0.0, 0.0, 0.0), order: tuple[str, ...] | None = None) -> str:
+    """Append the bodies and joints of ``link`` clamped to body ``root`` at ``origin`` (m).
+
+    Returns the name of the link's end body (``{prefix}tip``), whose frame is the deformed end
+    of the link (the seed paper's E_i relative to the clamp).
+    """
+    n, p = link.segments, link.name_prefix
+    length = link.beam.length
+    x = link.joint_positions()
+    starts = np.concatenate(([0.0], x))          # clamp piece, then one piece per joint
+    ends = np.concatenate((x, [length]))
+    piece_len = ends - starts
+    per_node_odd = node_joints(link, order)
+    per_node_even = node_joints(link, _even_order(order))
+    stiffness = {kind: link.joint_stiffnesses(kind) for _, kind in per_node_odd}
+    beta = _damping_factor(link, piece_len)
+    names = [f"{p}clamp"] + [f"{p}seg{i}" for i in range(1, n + 1)]
+    for k, body_name in enumerate(names):
+        bodies.append(_piece(link, body_name, float(starts[k]), float(ends[k])))
+        if k == 0:
+            joints.append(Joint(f"{p}clamp_fixed", root, body_name, origin, "fixed"))
+            continue
+        offset = float(x[k - 1] - starts[k - 1])  # node k sits at the end of piece k-1
+        parent = names[k - 1]
+        per_node = per_node_odd if k % 2 == 1 else per_node_even
+        for m, (suffix, kind) in enumerate(per_node):
+            last = m == len(per_node) - 1
+            child = body_name if last else f"{p}j{k}_{'abc'[m]}"
+            if not last:
+                bodies.append(Body(child))
+            k_i = float(stiffness[kind][k - 1])
+            d_i = _damping_value(link, kind, k - 1, k_i, beta)
+            axis = link.bending_axis if suffix == "" else _UNIT.get(suffix[1:], (1.0, 0.0, 0.0))
+            extra: dict[str, Any] = {}
+            if kind == "axial":
+                extra = {"kind": "prismatic", "lower": -length, "upper": length}
+            joints.append(Joint(f"{p}j{k}{suffix}", parent, child,
+                                (offset, 0.0, 0.0) if m == 0 else (0.0, 0.0, 0.0), "elastic",
+                                axis=axis, stiffness=k_i, damping=d_i, **extra))
+            parent = child
+    tip = f"{p}tip"
+    bodies.append(_payload(link, tip))
+    joints.append(Joint(f"{p}tip_fixed", names[-1], tip, (float(piece_len[-1]), 0.0, 0.0),
+                        "fixed"))
+    return tip
+
+
+def _piece_properties(link: FlexibleLink, start: float, end: float) -> tuple[float, float, np.ndarray]:
+    """(mass kg, COM m from the piece start, principal inertia kg·m²) of the beam on [start, end]."""
+    beam, length = link.beam, end - start
+    if isinstance(beam, Beam):
+        mass = beam.mass_per_length * length
+        return mass, length / 2, beam.section.piece_inertia(mass, length)
+    return mass_properties(beam, start, end)
+
+
+def _piece(link: FlexibleLink, name: str, start: float, end: float) -> Body:
+    length = end - start
     if length <= 0.0:
         return Body(name)
-    ixx, iyy, izz = beam.section.piece_inertia(mass, length)
-    sec = beam.section
+    mass, com, (ixx, iyy, izz) = _piece_properties(link, start, end)
+    sec = section_at(link.beam, 0.5 * (start + end))
     if sec.kind == "rectangular":
         visual = Visual("box", (length, sec.extent_y, sec.extent_z), (length / 2, 0.0, 0.0))
     else:
         visual = Visual("cylinder", (sec.extent_y / 2, length), (length / 2, 0.0, 0.0),
                         (0.0, math.pi / 2, 0.0))
-    return Body(name, mass, (length / 2, 0.0, 0.0), (ixx, iyy, izz, 0.0, 0.0, 0.0), (visual,),
+    return Body(name, mass, (com, 0.0, 0.0), (ixx, iyy, izz, 0.0, 0.0, 0.0), (visual,),
                 length)
 
 
@@ -204,8 +299,9 @@ def _payload(link: FlexibleLink, name: str) -> Body:
         return Body(name)
     inertia = link.tip_inertia if link.tip_inertia is not None else (0.0,) * 6
     # A sphere of the beam's density with the payload's mass, for the eye only.
+    tip_sec = section_at(link.beam, link.beam.length)
     radius = (3.0 * link.tip_mass / (4.0 * math.pi * link.beam.density)) ** (1.0 / 3.0)
-    radius = max(radius, 0.75 * min(link.beam.section.extent_y, link.beam.section.extent_z))
+    radius = max(radius, 0.75 * min(tip_sec.extent_y, tip_sec.extent_z))
     visual = Visual("sphere", (radius,), material="flexchain_payload", collision=False)
     return Body(name, link.tip_mass, (0.0, 0.0, 0.0), inertia, (visual,))
 
@@ -228,14 +324,29 @@ def _clamp_visual(link: FlexibleLink) -> Visual:
                   collision=False)
 
 
-def _joint_damping(link: FlexibleLink, piece_len: np.ndarray) -> np.ndarray:
-    n = link.segments
-    if link.joint_damping is not None:
-        return np.broadcast_to(np.asarray(link.joint_damping, dtype=float), (n,)).copy()
-    if link.damping_ratio:
+def _damping_factor(link: FlexibleLink, piece_len: np.ndarray) -> float:
+    """β = 2ζ/ω₁ of stiffness-proportional damping (0 without a damping ratio), s.
+
+    A spatial link uses the lower of its two first bending frequencies.
+    """
+    if link.joint_damping is not None or not link.damping_ratio:
+        return 0.0
+    if link.bending == "spatial":
+        omega1 = min(first_bending_frequency(replace(link, bending="planar", axial=False,
+                                                     plane=plane))
+                     for plane in ("vertical", "lateral"))
+    else:
         omega1 = first_bending_frequency(link, piece_len)
-        return np.full(n, 2.0 * link.damping_ratio / omega1 * link.joint_stiffness)
-    return np.zeros(n)
+    return 2.0 * link.damping_ratio / omega1
+
+
+def _damping_value(link: FlexibleLink, kind: str, i: int, k_i: float, beta: float) -> float:
+    """Damping of one joint: the node's given value (shared by every joint of a spatial node),
+    else β·k_i (stiffness-proportional), N·m·s/rad (N·s/m for the axial joint)."""
+    if link.joint_damping is not None:
+        values = np.broadcast_to(np.asarray(link.joint_damping, dtype=float), (link.segments,))
+        return float(values[i])
+    return beta * k_i
 
 
 def planar_matrices(link: FlexibleLink, hub: bool = False) -> tuple[np.ndarray, np.ndarray]:
@@ -264,26 +375,29 @@ def planar_matrices(link: FlexibleLink, hub: bool = False) -> tuple[np.ndarray, 
 
 def _planar_matrices(link: FlexibleLink, piece_len: np.ndarray,
                      hub: bool = False) -> tuple[np.ndarray, np.ndarray]:
-    beam, n = link.beam, link.segments
+    n = link.segments
     axis = 1 if link.plane == "vertical" else 2
     with_hub = hub and link.hub is not None and AXES[link.hub.axis] == link.bending_axis
     x = link.joint_positions()
+    starts = np.concatenate(([0.0], x))
     # Bodies: piece k (k = 0 the clamp piece) starts at x[k-1] (0 for the clamp), then the payload.
-    masses = beam.mass_per_length * piece_len
-    com = np.concatenate(([0.0], x)) + piece_len / 2
-    inertia = np.array([beam.section.piece_inertia(m, ell)[axis] if ell > 0 else 0.0
-                        for m, ell in zip(masses, piece_len)])
+    props = [_piece_properties(link, float(a), float(a + ell)) if ell > 0 else (0.0, 0.0, np.zeros(3))
+             for a, ell in zip(starts, piece_len)]
+    masses = np.array([m for m, _, _ in props])
+    com = starts + np.array([c for _, c, _ in props])
+    inertia = np.array([i3[axis] for _, _, i3 in props])
     masses = np.append(masses, link.tip_mass)
-    com = np.append(com, beam.length)
+    com = np.append(com, link.beam.length)
     inertia = np.append(inertia, link.tip_inertia[axis] if link.tip_inertia else 0.0)
     owner = np.append(np.arange(n + 1), n)      # body k moves with joints 1..k (0: none)
+    k_bend = link.joint_stiffnesses("bend")
     if with_hub:
         x = np.concatenate(([0.0], x))            # the hub joint is coordinate 0, at the clamp
         owner = owner + 1
-        stiffness = np.concatenate(([0.0], np.full(n, link.joint_stiffness)))
+        stiffness = np.concatenate(([0.0], k_bend))
         hub_inertia = link.hub.inertia  # type: ignore[union-attr]
     else:
-        stiffness = np.full(n, link.joint_stiffness)
+        stiffness = k_bend
         hub_inertia = 0.0
     size = x.size
     mass_matrix = np.zeros((size, size))
@@ -298,7 +412,8 @@ def _planar_matrices(link: FlexibleLink, piece_len: np.ndarray,
 
 
 def first_bending_frequency(link: FlexibleLink, piece_len: np.ndarray | None = None) -> float:
-    """First bending angular frequency ω₁ of the chain, clamped (hub held), straight, rad/s."""
+    """First bending angular frequency ω₁ of the chain in its plane, clamped (hub held),
+    straight, rad/s."""
     if piece_len is None:
         mass_matrix, stiffness = planar_matrices(link)
     else:

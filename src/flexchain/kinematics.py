@@ -10,7 +10,7 @@ import pinocchio as pin
 if TYPE_CHECKING:  # pragma: no cover
     from .model import FlexModel
 
-__all__ = ["forward_kinematics", "tip_pose", "centerline"]
+__all__ = ["forward_kinematics", "tip_pose", "centerline", "centerline_joints"]
 
 
 def _update(fm: "FlexModel", q: Any) -> None:
@@ -32,13 +32,29 @@ def tip_pose(fm: "FlexModel", q: Any) -> pin.SE3:
     return pin.SE3(fm.data.oMi[fm._tip_joint] * fm._tip_in_joint)
 
 
+def centerline_joints(fm: "FlexModel") -> list[int]:
+    """Joint ids whose origins make the centreline: every joint except those stacked on the
+    same point as their parent through a massless body (the 2nd and 3rd joint of a spatial node,
+    an axial-stretch joint), which would only repeat a point."""
+    model = fm.model
+    out = []
+    for j in range(1, model.njoints):
+        parent = model.parents[j]
+        stacked = (parent > 0 and not np.any(model.jointPlacements[j].translation)
+                   and model.inertias[parent].mass == 0.0
+                   and not np.any(model.inertias[parent].inertia))
+        if not stacked:
+            out.append(j)
+    return out
+
+
 def centerline(fm: "FlexModel", q: Any) -> np.ndarray:
-    """Clamp origin, every joint origin (in q order) and the tip, as an (n, 3) array in m."""
+    """Clamp origin, every node's joint origin (in q order) and the tip, as an (n, 3) array in m."""
     q = fm._q(q)
     pin.forwardKinematics(fm.model, fm.data, q)
     data = fm.data
     points = [_root_point(fm)]
-    points += [data.oMi[j].translation.copy() for j in range(1, fm.model.njoints)]
+    points += [data.oMi[j].translation.copy() for j in centerline_joints(fm)]
     points.append((data.oMi[fm._tip_joint] * fm._tip_in_joint).translation.copy())
     return np.array(points)
 

@@ -10,12 +10,17 @@ import numpy as np
 
 from ._checks import non_negative, positive_int
 from .beam import Beam
-from .errors import SpecError
+from .errors import FlexchainError, SpecError
+from .nonuniform import AnyBeam, SteppedBeam, TaperedBeam, cell_rigidity
 
-__all__ = ["FlexibleLink", "Hub", "LAYOUTS", "PLANES", "Layout", "Plane"]
+__all__ = ["FlexibleLink", "Hub", "LAYOUTS", "PLANES", "BENDINGS", "Layout", "Plane", "Bending"]
 
 Layout = Literal["hencky", "uniform"]
 Plane = Literal["vertical", "lateral"]
+Bending = Literal["planar", "spatial"]
+#: Deformation models: "planar" (one bending joint per node) or "spatial" (both bendings and
+#: torsion at every node, optionally axial stretch).
+BENDINGS: tuple[str, ...] = ("planar", "spatial")
 #: The supported joint layouts (see DESIGN.md §3).
 LAYOUTS: tuple[str, ...] = ("hencky", "uniform")
 #: Bending planes: "vertical" (x-z plane, joints about y, E·I_y), "lateral" (x-y, about z, E·I_z).
@@ -64,8 +69,9 @@ class FlexibleLink:
 
     Parameters
     ----------
-    beam : Beam
-        The beam (length m, section, E Pa, ρ kg/m³).
+    beam : Beam, SteppedBeam or TaperedBeam
+        The beam (length m, section, E Pa, ρ kg/m³); a stepped or tapered beam gives each joint
+        the stiffness of the beam length it stands for (see :mod:`flexchain.nonuniform`).
     segments : int
         Number N of elastic joints (and of full-length rigid segments), >= 1.
     layout : {"hencky", "uniform"}
@@ -90,9 +96,16 @@ class FlexibleLink:
         ``"lateral"`` (x-y, joints about z, E·I_z/l).
     hub : Hub, optional
         A driven hub at the root (an actuated joint); ``None`` clamps the beam to the world.
+    bending : {"planar", "spatial"}
+        ``"planar"`` (default): one bending joint per node, in ``plane``. ``"spatial"``: at every
+        node three consecutive revolute joints with coincident origins, bending about y
+        (E·I_y/l), bending about z (E·I_z/l) and torsion about x (G·J/l), so the link bends both
+        ways and twists; ``plane`` is then ignored.
+    axial : bool
+        Add an axial-stretch prismatic joint (stiffness E·A/l, N/m) at every node (default off).
     """
 
-    beam: Beam
+    beam: AnyBeam
     segments: int = 10
     layout: Layout = "hencky"
     tip_mass: float = 0.0
@@ -102,10 +115,16 @@ class FlexibleLink:
     name_prefix: str = ""
     plane: Plane = "vertical"
     hub: Hub | None = None
+    bending: Bending = "planar"
+    axial: bool = False
 
     def __post_init__(self) -> None:
-        if not isinstance(self.beam, Beam):
-            raise SpecError("beam", self.beam, "a flexchain.Beam")
+        if not isinstance(self.beam, (Beam, SteppedBeam, TaperedBeam)):
+            raise SpecError("beam", self.beam, "a flexchain.Beam, SteppedBeam or TaperedBeam")
+        if self.bending not in BENDINGS:
+            raise SpecError("bending", self.bending, "one of " + ", ".join(map(repr, BENDINGS)))
+        if not isinstance(self.axial, bool):
+            raise SpecError("axial", self.axial, "True or False")
         object.__setattr__(self, "segments", positive_int("segments", self.segments))
         if self.layout not in LAYOUTS:
             raise SpecError("layout", self.layout, "one of " + ", ".join(map(repr, LAYOUTS)))
@@ -162,14 +181,57 @@ class FlexibleLink:
         return AXES[self.plane]
 
     @property
+    def uniform(self) -> bool:
+        """True for a uniform (prismatic) :class:`Beam`."""
+        return isinstance(self.beam, Beam)
+
+    def _uniform_beam(self, what: str) -> Beam:
+        if not isinstance(self.beam, Beam):
+            raise FlexchainError(f"{what} varies along a non-uniform link; use "
+                                 "joint_stiffnesses()")
+        return self.beam
+
+    @property
     def flexural_rigidity(self) -> float:
-        """E·I about the bending axis (E·I_y vertical, E·I_z lateral), N·m²."""
-        return self.beam.EI if self.plane == "vertical" else self.beam.EI_z
+        """E·I about the bending axis (E·I_y vertical, E·I_z lateral), N·m² (uniform beams)."""
+        beam = self._uniform_beam("flexural_rigidity")
+        return beam.EI if self.plane == "vertical" else beam.EI_z
 
     @property
     def joint_stiffness(self) -> float:
-        """Bending stiffness k = E·I/l of every elastic joint, N·m/rad."""
+        """Bending stiffness k = E·I/l of every elastic joint, N·m/rad (uniform beams)."""
         return self.flexural_rigidity / self.spacing
+
+    def cells(self) -> tuple[np.ndarray, np.ndarray]:
+        """Start and end (m) of the beam length each joint stands for: [x_i − l/2, x_i + l/2]
+        for the Hencky layout, [x_i, x_i + l] for the uniform one; they tile [0, L]."""
+        l = self.spacing
+        start = self.joint_positions() - (0.5 * l if self.layout == "hencky" else 0.0)
+        return start, start + l
+
+    def joint_stiffnesses(self, kind: str = "bend") -> np.ndarray:
+        """Stiffness of each node's joint of one kind, shape (N,).
+
+        Parameters
+        ----------
+        kind : {"bend", "bend_y", "bend_z", "torsion", "axial"}
+            ``"bend"`` is the bending plane's (about y for ``plane="vertical"``). Bending and
+            torsion in N·m/rad, axial in N/m.
+
+        Returns
+        -------
+        numpy.ndarray
+            k_i = R_i / l with R_i the cell rigidity of :func:`flexchain.nonuniform.cell_rigidity`
+            (the compliance average l / ∫ ds/X over the cell; E·I/l for a uniform beam).
+        """
+        if kind == "bend":
+            kind = "bend_y" if self.plane == "vertical" else "bend_z"
+        if kind not in ("bend_y", "bend_z", "torsion", "axial"):
+            raise SpecError("kind", kind, "'bend', 'bend_y', 'bend_z', 'torsion' or 'axial'")
+        l = self.spacing
+        a, b = self.cells()
+        return np.array([cell_rigidity(self.beam, float(lo), float(hi), kind) / l
+                         for lo, hi in zip(a, b)])
 
     @property
     def total_mass(self) -> float:
@@ -194,6 +256,8 @@ class FlexibleLink:
             "joint_damping": self.joint_damping,
             "plane": self.plane,
             "hub": None if self.hub is None else self.hub.parameters(),
+            "bending": self.bending,
+            "axial": self.axial,
             "beam": self.beam.parameters(),
         }
 

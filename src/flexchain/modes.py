@@ -17,7 +17,7 @@ import numpy as np
 import pinocchio as pin
 import scipy.linalg
 
-from . import statics
+from . import kinematics, statics
 from .errors import FlexchainError, SpecError
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -225,6 +225,7 @@ def _centerline_jacobian(fm: "FlexModel", q: np.ndarray) -> np.ndarray:
     pin.updateFramePlacements(model, data)
     lwa = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
     rows = [np.zeros((3, fm.nv))]
-    rows += [pin.getJointJacobian(model, data, j, lwa)[:3] for j in range(1, model.njoints)]
+    rows += [pin.getJointJacobian(model, data, j, lwa)[:3]
+             for j in kinematics.centerline_joints(fm)]
     rows.append(pin.getFrameJacobian(model, data, fm.tip_frame_id, lwa)[:3])
     return np.array(rows)

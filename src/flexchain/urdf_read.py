@@ -19,6 +19,7 @@ from lxml import etree
 from .beam import Beam
 from .errors import SpecError, URDFError
 from .link import FlexibleLink, Hub
+from .nonuniform import SteppedBeam, beam_from_parameters
 
 __all__ = ["UrdfInfo", "read_urdf", "urdf_text"]
 
@@ -204,13 +205,28 @@ def _hub_spec(el: etree._Element | None) -> Hub | None:
                damping=float(el.get("damping", "0")))
 
 
-def _link_spec(el: etree._Element) -> FlexibleLink:
-    beam_el = el.find("beam")
+def _beam_spec(el: etree._Element) -> Any:
+    """The beam of a <flexible_link>: <beam>, <stepped_beam> of <beam>s, or <tapered_beam>."""
+    beam_el, stepped, tapered = el.find("beam"), el.find("stepped_beam"), el.find("tapered_beam")
+    if stepped is not None:
+        return SteppedBeam(tuple(Beam.from_parameters(dict(b.attrib))
+                                 for b in stepped.findall("beam")))
+    if tapered is not None:
+        params: dict[str, Any] = dict(tapered.attrib)
+        for end in ("root", "tip"):
+            end_el = tapered.find(end)
+            if end_el is None:
+                raise URDFError(f"<tapered_beam> metadata without a <{end}> element")
+            params[end] = dict(end_el.attrib)
+        return beam_from_parameters(params)
     if beam_el is None:
         raise URDFError("<flexible_link> metadata without a <beam> element")
-    params: dict[str, Any] = dict(beam_el.attrib)
+    return Beam.from_parameters(dict(beam_el.attrib))
+
+
+def _link_spec(el: etree._Element) -> FlexibleLink:
     try:
-        beam = Beam.from_parameters(params)
+        beam = _beam_spec(el)
         opt = el.attrib
         joint_damping: Any = None
         if "joint_damping" in opt:
@@ -229,6 +245,8 @@ def _link_spec(el: etree._Element) -> FlexibleLink:
             name_prefix=opt.get("name_prefix", ""),
             plane=opt.get("plane", "vertical"),  # type: ignore[arg-type]
             hub=_hub_spec(el.find("hub")),
+            bending=opt.get("bending", "planar"),  # type: ignore[arg-type]
+            axial=opt.get("axial", "false") == "true",
         )
-    except (SpecError, ValueError) as exc:
+    except (SpecError, ValueError, KeyError, TypeError) as exc:
         raise URDFError(f"invalid flexchain metadata: {exc}") from None
