@@ -1,0 +1,206 @@
+"""Spatial links (bending about y and z, torsion, axial stretch) against rod theory.
+
+References: Saint-Venant torsion (T·L/(G·J), with J of the rectangle from its series, written
+here independently of flexchain.section), Euler-Bernoulli tip loads, the planar elastica
+(flexchain.analytic, solved by scipy independently of Pinocchio) and the exact Kirchhoff-rod
+helix under a tip moment. Tolerances are the issue's, each checked against the measured error.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import flexchain as fc
+from flexchain import analytic, statics
+
+
+def _rectangle_j(a: float, b: float) -> float:
+    """Saint-Venant J of an a × b rectangle (a ≥ b): a b³/3 − 64 b⁴/π⁵ Σ_odd tanh(nπa/2b)/n⁵."""
+    total = 0.0
+    for n in range(1, 200, 2):
+        total += math.tanh(n * math.pi * a / (2 * b)) / n**5
+    return a * b**3 / 3 - 64 * b**4 / math.pi**5 * total
+
+
+def _rod(length: float = 1.0, diameter: float = 0.01) -> fc.Beam:
+    return fc.Beam.circular(length, diameter, 200e9, 7850.0, poisson_ratio=0.3)
+
+
+def test_rectangle_torsion_constant_reference() -> None:
+    # Timoshenko & Goodier's table: J = β a b³ with β = 0.141 (a/b = 1), 0.229 (2), 0.312 (10).
+    for ratio, beta in ((1, 0.1406), (2, 0.2287), (10, 0.3123)):
+        assert _rectangle_j(ratio, 1.0) / ratio == pytest.approx(beta, abs=6e-4)
+    sec = fc.Rectangular(0.03, 0.01)
+    assert sec.J == pytest.approx(_rectangle_j(0.03, 0.01), rel=1e-12)
+    assert sec.J < 0.03 * 0.01**3 / 3 * 0.95          # not the thin-strip b·t³/3
+
+
+@pytest.mark.parametrize("beam", [
+    _rod(),
+    fc.Beam.rectangular(0.8, 0.03, 0.01, 70e9, 2700.0, poisson_ratio=0.33),
+], ids=["rod", "rectangle"])
+def test_tip_torque_twist(beam: fc.Beam) -> None:
+    sec = beam.section
+    if isinstance(sec, fc.Rectangular):
+        j = _rectangle_j(max(sec.width, sec.thickness), min(sec.width, sec.thickness))
+    else:
+        j = math.pi * sec.diameter**4 / 32
+    g = beam.youngs_modulus / (2 * (1 + 0.33 if isinstance(sec, fc.Rectangular) else 1 + 0.3))
+    model = fc.build(fc.FlexibleLink(beam, segments=20, bending="spatial"))
+    torque = 1e-3 * g * j / beam.length                    # a 1 mrad twist
+    eq = model.static_equilibrium(tip_moment=(torque, 0.0, 0.0), gravity=False)
+    twist = pin.log3(eq.tip_rotation)
+    assert twist[0] / (torque * beam.length / (g * j)) == pytest.approx(1.0, abs=1e-3)
+    assert np.abs(twist[1:]).max() < 1e-9 * twist[0]
+    assert np.abs(eq.tip_displacement).max() < 1e-12
+
+
+def test_biaxial_small_load() -> None:
+    beam = fc.Beam.rectangular(0.6, 0.02, 0.005, 200e9, 7850.0)   # I_z = 16 I_y
+    model = fc.build(fc.FlexibleLink(beam, segments=50, bending="spatial"))
+    e, w, t, length = 200e9, 0.02, 0.005, 0.6
+    iy, iz = w * t**3 / 12, t * w**3 / 12
+    pz = -1e-4 * e * iy / length**2
+    py = 1e-4 * e * iz / length**2
+    eq = model.static_equilibrium(tip_force=(0.0, py, pz), gravity=False)
+    d = eq.tip_displacement
+    assert d[2] / (pz * length**3 / (3 * e * iy)) == pytest.approx(1.0, abs=5e-4)
+    assert d[1] / (py * length**3 / (3 * e * iz)) == pytest.approx(1.0, abs=5e-4)
+
+
+def test_oblique_large_deflection_stays_in_the_plane_of_the_force() -> None:
+    beam = _rod()
+    length, ei = beam.length, beam.EI
+    model = fc.build(fc.FlexibleLink(beam, segments=100, bending="spatial"))
+    phi = math.radians(35.0)                               # force direction in the y-z plane
+    direction = np.array([0.0, math.sin(phi), -math.cos(phi)])
+    p = 3.0 * ei / length**2                               # α = P L² / EI = 3
+    eq = model.static_equilibrium(tip_force=p * direction, gravity=False)
+    line = model.centerline(eq.q)
+    normal = np.cross([1.0, 0.0, 0.0], direction)
+    assert np.abs(line @ normal).max() < 1e-3 * length     # in the plane of x and the force
+    ref = analytic.elastica(length, ei, tip_force=(0.0, -p))
+    tip = eq.tip_position
+    assert abs(tip[0] - ref.tip[0]) < 1e-3 * length
+    assert abs(tip @ direction + ref.tip[2]) < 1e-3 * length   # deflection along the force
+
+
+def _kirchhoff_helix(s: np.ndarray, moment: np.ndarray, ei: float) -> np.ndarray:
+    """Centreline of a clamped isotropic rod (axis x) under a dead tip moment M: its tangent turns
+    about M at the rate |M|/EI (the twist G·J drops out), so it is a helix about M."""
+    m = np.linalg.norm(moment)
+    u, rate = moment / m, m / ei
+    a = u[0]                                               # e_x · û
+    perp = np.array([1.0, 0.0, 0.0]) - a * u
+    return (a * np.outer(s, u) + np.outer(np.sin(rate * s) / rate, perp)
+            + np.outer((1 - np.cos(rate * s)) / rate, np.cross(u, perp)))
+
+
+def test_tip_moment_gives_the_kirchhoff_helix() -> None:
+    beam = _rod()
+    length, ei = beam.length, beam.EI
+    link = fc.FlexibleLink(beam, segments=100, bending="spatial")
+    model = fc.build(link)
+    direction = np.array([0.5, 0.3, 0.8]) / np.linalg.norm([0.5, 0.3, 0.8])
+    moment = 2.0 * ei / length * direction                 # the tangent turns by 2 rad
+    eq = model.static_equilibrium(tip_moment=moment, gravity=False)
+    s = np.concatenate(([0.0], link.joint_positions(), [length]))
+    err = np.abs(model.centerline(eq.q) - _kirchhoff_helix(s, moment, ei)).max()
+    assert err < 1e-3 * length                             # measured 3.1e-5 L
+    # The tip tangent is the exact one.
+    tangent = eq.tip_rotation[:, 0]
+    rot = pin.exp3(2.0 * direction)
+    np.testing.assert_allclose(tangent, rot[:, 0], atol=2e-3)
+
+
+def test_joint_order_alternation_converges_at_second_order() -> None:
+    beam = _rod()
+    ei, length = beam.EI, beam.length
+    direction = np.array([0.5, 0.3, 0.8]) / np.linalg.norm([0.5, 0.3, 0.8])
+    moment = 2.0 * ei / length * direction
+    errors = []
+    for n in (20, 40):
+        link = fc.FlexibleLink(beam, segments=n, bending="spatial")
+        model = fc.build(link)
+        eq = model.static_equilibrium(tip_moment=moment, gravity=False)
+        ref = _kirchhoff_helix(np.array([length]), moment, ei)[0]
+        errors.append(np.linalg.norm(eq.tip_position - ref))
+    assert 3.3 < errors[0] / errors[1] < 4.7                # O(1/N²)
+
+
+def _planar_and_spatial(beam: fc.Beam, n: int, **kw: object) -> tuple[fc.FlexModel, fc.FlexModel]:
+    planar = fc.build(fc.FlexibleLink(beam, segments=n, **kw))       # type: ignore[arg-type]
+    spatial = fc.build(fc.FlexibleLink(beam, segments=n, bending="spatial", **kw))  # type: ignore[arg-type]
+    return planar, spatial
+
+
+def test_spatial_on_a_planar_load_gives_the_planar_answers(paper_beam: fc.Beam) -> None:
+    planar, spatial = _planar_and_spatial(paper_beam, 12, tip_mass=0.05)
+    for force in ((0.0, 0.0, -1e-3), (0.0, 0.0, -2.0), (0.3, 0.0, -1.0)):
+        a = planar.static_equilibrium(tip_force=force)
+        b = spatial.static_equilibrium(tip_force=force)
+        np.testing.assert_allclose(b.tip_position, a.tip_position, rtol=0, atol=1e-9 * 0.5)
+        np.testing.assert_allclose(b.tip_rotation, a.tip_rotation, rtol=0, atol=1e-9)
+    f_planar = planar.natural_frequencies(4)
+    f_spatial = spatial.natural_frequencies()
+    for f in f_planar:                                     # each planar mode is a spatial one
+        assert np.abs(f_spatial / f - 1).min() < 1e-9
+
+
+def test_dead_load_tangent_is_the_derivative_in_3d() -> None:
+    beam = fc.Beam.rectangular(0.4, 0.02, 0.004, 70e9, 2700.0)
+    model = fc.build(fc.FlexibleLink(beam, segments=5, bending="spatial", axial=True,
+                                     tip_mass=0.1))
+    rng = np.random.default_rng(3)
+    q = rng.normal(scale=0.3, size=model.nv)
+    load = dict(tip_force=(3.0, -20.0, 40.0), tip_moment=(0.5, 1.0, -2.0), gravity=True)
+    t = statics.tangent(model, q, **load)
+    h = 1e-6
+    fd = np.empty_like(t)
+    for k in range(model.nv):
+        dq = np.zeros(model.nv)
+        dq[k] = h
+        fd[:, k] = (statics.residual(model, q + dq, **load)
+                    - statics.residual(model, q - dq, **load)) / (2 * h)
+    np.testing.assert_allclose(t, fd, rtol=1e-6, atol=1e-6 * np.abs(t).max())
+
+
+def test_axial_stretch() -> None:
+    beam = _rod(0.5, 0.004)
+    model = fc.build(fc.FlexibleLink(beam, segments=10, bending="spatial", axial=True))
+    ea = 200e9 * math.pi * 0.004**2 / 4
+    force = 1e-4 * ea                                       # ε = 1e-4
+    eq = model.static_equilibrium(tip_force=(force, 0.0, 0.0), gravity=False)
+    assert eq.tip_displacement[0] / (force * 0.5 / ea) == pytest.approx(1.0, rel=1e-9)
+    # Without the option the link is inextensible.
+    rigid = fc.build(fc.FlexibleLink(beam, segments=10, bending="spatial"))
+    eq = rigid.static_equilibrium(tip_force=(force, 0.0, 0.0), gravity=False)
+    assert abs(eq.tip_displacement[0]) < 1e-15
+
+
+def test_first_torsion_frequency_of_a_rod() -> None:
+    # Clamped-free shaft: ω₁ = (π/2) √(G J / (ρ J L²)) (the polar inertia of a round section is
+    # ρ J per length); Hencky chain error O(1/N²).
+    beam = _rod(1.0, 0.02)
+    g = 200e9 / 2.6
+    omega = math.pi / 2 * math.sqrt(g / 7850.0) / 1.0
+    model = fc.build(fc.FlexibleLink(beam, segments=30, bending="spatial"))
+    modes = model.modes()
+    torsion = [w for w, shape in zip(modes.omegas, modes.shapes.T)
+               if np.abs(shape[1::3]).max() > 0.9 * np.abs(shape).max()]   # x joints: 2nd of 3
+    assert torsion[0] / omega == pytest.approx(1.0, abs=5e-4)
+
+
+def test_spatial_simulation_conserves_energy() -> None:
+    beam = _rod(0.5, 0.005)
+    model = fc.build(fc.FlexibleLink(beam, segments=6, bending="spatial"))
+    eq = model.static_equilibrium(tip_force=(0.0, 0.5, -0.8), tip_moment=(0.02, 0.0, 0.0),
+                                  gravity=False)
+    traj = model.simulate(0.05, dt=1e-5, q0=eq.q, integrator="explicit", gravity=False)
+    e0 = sum(model.energy(traj.q[0], traj.v[0], gravity=False))
+    e1 = sum(model.energy(traj.q[-1], traj.v[-1], gravity=False))
+    assert abs(e1 / e0 - 1) < 1e-2
