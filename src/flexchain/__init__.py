@@ -12,8 +12,9 @@ equilibria from small deflections to the elastica. SI units throughout.
 >>> eq = arm.static_equilibrium(tip_force=(0, 0, -2.0), gravity=False)
 """
 
-from . import analytic, paper, plots, view
+from . import analytic, memory, paper, plots, view
 from ._version import __version__
+from .arm import Arm, DrivenJoint, RigidLink, discretize_arm
 from .beam import DEFAULT_POISSON_RATIO, Beam
 from .chain import Body, Chain, Joint, Visual, discretize, first_bending_frequency, planar_matrices
 from .dynamics import EquationsOfMotion
@@ -54,6 +55,11 @@ __all__ = [
     "Circular",
     "Tube",
     "FlexibleLink",
+    "Arm",
+    "DrivenJoint",
+    "RigidLink",
+    "discretize_arm",
+    "memory",
     "SteppedBeam",
     "TaperedBeam",
     "BENDINGS",

@@ -123,6 +123,7 @@ class Chain:
     joints: tuple[Joint, ...]
     tip_frame: str
     links: tuple[FlexibleLink, ...] = field(default=())
+    arm: Any = None
 
     @property
     def total_mass(self) -> float:
@@ -136,7 +137,10 @@ class Chain:
 
     def metadata(self) -> dict[str, Any]:
         """What the URDF's flexchain element records."""
-        return {"tip_frame": self.tip_frame, "links": [lk.metadata() for lk in self.links]}
+        out = {"tip_frame": self.tip_frame, "links": [lk.metadata() for lk in self.links]}
+        if self.arm is not None:
+            out["arm"] = self.arm.metadata()
+        return out
 
 
 def discretize(link: FlexibleLink, name: str = "flexchain") -> Chain:

@@ -48,16 +48,19 @@ class URDFError(FlexchainError, ValueError):
 class ModelTooLargeError(FlexchainError, ValueError):
     """Building the Pinocchio model would need more memory than the machine has available."""
 
-    def __init__(self, nv: int, required_bytes: int, available_bytes: int) -> None:
+    def __init__(self, nv: int, required_bytes: int, available_bytes: int,
+                 hint: str | None = None) -> None:
         self.nv = nv
         self.required_bytes = required_bytes
         self.available_bytes = available_bytes
+        self.hint = hint
         super().__init__(
             f"a model with nv = {nv} degrees of freedom needs about "
             f"{required_bytes / 2**30:.2f} GiB for Pinocchio's Data (it grows as nv^3, "
             f"upstream issue stack-of-tasks/pinocchio#2949), but only "
             f"{available_bytes / 2**30:.2f} GiB is available: use fewer segments "
-            f"(nv <= {_max_nv(available_bytes)}) or pass max_memory= to override"
+            f"(nv <= {_max_nv(available_bytes)}"
+            + (f"; {hint}" if hint else "") + ") or pass max_memory= to override"
         )
 
 

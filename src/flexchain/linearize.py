@@ -189,7 +189,7 @@ def _maps(fm: "FlexModel", jac: np.ndarray, names: tuple[str, ...], hub_name: st
         if name == hub_name:
             for j in hubs:
                 rows.append(np.eye(fm.nv)[j])
-                labels.append(hub_name if hubs.size == 1 else f"{hub_name}_{j}")
+                labels.append(hub_name if hubs.size == 1 else f"{hub_name}_{fm.joint_names[j]}")
         else:
             rows.append(jac[_AXES[name[-1]] + (3 if rotational(name) else 0)].copy())
             labels.append(name)

@@ -11,9 +11,12 @@ from __future__ import annotations
 
 import os
 
+from typing import Any
+
 from .errors import ModelTooLargeError
 
-__all__ = ["data_bytes", "available_memory", "check_fits", "max_dofs"]
+__all__ = ["data_bytes", "available_memory", "check_fits", "max_dofs", "model_dofs",
+           "max_segments", "check_spec_fits"]
 
 #: Peak bytes per nv³ while ``pinocchio.Data`` is constructed (measured, see module docstring).
 PEAK_BYTES_PER_NV3 = 64
@@ -73,3 +76,53 @@ def check_fits(nv: int, max_memory: int | None = None) -> int:
     if need > budget:
         raise ModelTooLargeError(nv, need, budget)
     return need
+
+
+def _per_node(link: Any) -> int:
+    return (1 if link.bending == "planar" else 3) + (1 if link.axial else 0)
+
+
+def model_dofs(item: Any, segments: int | None = None) -> int:
+    """Joint coordinates nv of the model of a FlexibleLink or an Arm, without building it.
+
+    ``segments`` (optional) replaces every flexible link's segment count, to ask "what if".
+    A spatial node has 3 coordinates (4 with axial stretch), a planar one 1 (2).
+    """
+    from .arm import Arm
+
+    if isinstance(item, Arm):
+        links = item.flexible_links
+        driven = len(item.joints)
+    else:
+        links = (item,)
+        driven = 0 if item.hub is None else 1
+    return driven + sum((lk.segments if segments is None else segments) * _per_node(lk)
+                        for lk in links)
+
+
+def max_segments(item: Any, max_memory: int | None = None) -> int:
+    """The largest segment count per flexible link whose model fits in memory (0 if none).
+
+    Parameters
+    ----------
+    item : FlexibleLink or Arm
+        The spec; every flexible link gets the same count.
+    max_memory : int, optional
+        Budget in bytes (default: 90 % of the memory available now).
+    """
+    budget = int(0.9 * available_memory()) if max_memory is None else int(max_memory)
+    nv_max = max_dofs(budget)
+    per_segment = model_dofs(item, 1) - model_dofs(item, 0)
+    return max(0, (nv_max - model_dofs(item, 0)) // per_segment)
+
+
+def check_spec_fits(item: Any, max_memory: int | None = None) -> int:
+    """:func:`check_fits` for a FlexibleLink or an Arm, before any URDF is rendered; the error
+    names the largest segment count per link that would fit. Returns the estimate, bytes."""
+    nv = model_dofs(item)
+    try:
+        return check_fits(nv, max_memory)
+    except ModelTooLargeError as exc:
+        n = max_segments(item, max_memory)
+        raise ModelTooLargeError(nv, exc.required_bytes, exc.available_bytes,
+                                 f"at most {n} segments per flexible link fit") from None

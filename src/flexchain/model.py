@@ -24,6 +24,7 @@ from .memory import check_fits
 from .urdf_read import UrdfInfo, read_urdf
 
 if TYPE_CHECKING:  # pragma: no cover
+    from .arm import Arm
     from .dynamics import EquationsOfMotion
     from .linearize import LinearModel
     from .modes import Modes
@@ -65,19 +66,26 @@ def load(source: str | os.PathLike[str], *, tip_frame: str | None = None,
     return FlexModel(read_urdf(source), tip_frame=tip_frame, max_memory=max_memory)
 
 
-def build(link: FlexibleLink, *, max_memory: int | None = None) -> "FlexModel":
+def build(link: "FlexibleLink | Arm", *, max_memory: int | None = None) -> "FlexModel":
     """Generate the URDF of ``link`` in memory and load it (same as ``load(urdf_string(link))``).
 
     Parameters
     ----------
-    link : FlexibleLink
+    link : FlexibleLink or Arm
         The spec (SI units).
     max_memory : int, optional
         Memory budget for Pinocchio's ``Data``, bytes.
+
+    Raises
+    ------
+    ModelTooLargeError
+        Before anything is rendered, when ``Data`` would not fit; the message names the largest
+        segment count per flexible link that fits (:func:`flexchain.memory.max_segments`).
     """
+    from .memory import check_spec_fits
     from .urdf_write import urdf_string
 
-    check_fits(link.segments, max_memory)  # before rendering a URDF that could not be loaded
+    check_spec_fits(link, max_memory)  # before rendering a URDF that could not be loaded
     return load(urdf_string(link), max_memory=max_memory)
 
 
@@ -121,6 +129,12 @@ class FlexModel:
                 stiffness[idx] = info.stiffness[name]
                 q_ref[idx] = info.reference[name]
                 elastic[idx] = True
+        armature = np.zeros(nv)
+        for name, value in info.armature.items():
+            if model.existJointName(name):
+                armature[model.idx_vs[model.getJointId(name)]] = value
+        model.armature = armature
+        self._armature = _frozen(armature.copy())
         self._stiffness = _frozen(stiffness)
         self._damping = _frozen(damping)
         self._q_ref = _frozen(q_ref)
@@ -183,6 +197,31 @@ class FlexModel:
     def elastic(self) -> np.ndarray:
         """Boolean mask of the joints that carry a spring (passive); the others are actuated."""
         return self._elastic
+
+    @property
+    def actuated(self) -> np.ndarray:
+        """Boolean mask of the actuated (driven) coordinates: those without a spring."""
+        return ~self._elastic
+
+    @property
+    def selection(self) -> np.ndarray:
+        """Selection matrix S (n_actuated × nv): τ_joints = Sᵀ u for actuator torques u (N·m)."""
+        return np.eye(self.nv)[~self._elastic]
+
+    @property
+    def armature(self) -> np.ndarray:
+        """Reflected rotor inertia n²·J on each coordinate, kg·m² (zero on elastic joints)."""
+        return self._armature
+
+    @property
+    def actuated_joint_names(self) -> tuple[str, ...]:
+        """Names of the actuated joints, in the order of q."""
+        return tuple(n for n, a in zip(self.joint_names, self.actuated) if a)
+
+    @property
+    def arm(self) -> "Arm | None":
+        """The arm spec recorded in the URDF (None for a single link or a hand-written URDF)."""
+        return self.info.arm
 
     @property
     def joint_names(self) -> tuple[str, ...]:

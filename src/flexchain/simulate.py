@@ -265,7 +265,7 @@ def simulate(fm: "FlexModel", duration: float, dt: float | None = None, q0: Any 
                         max_newton)
     finally:
         rec.close()
-        fm.model.armature = np.zeros(fm.nv)
+        fm.model.armature = fm._armature.copy()
         fm._use_gravity(True)
     return rec.trajectory(info)
 
@@ -332,13 +332,13 @@ def _linear_implicit_step(fm: "FlexModel", rec: _Recorder, inputs: _Inputs, q: n
         else:
             a = pin.aba(model, data, qt, vs, rhs, fm._tip_fext(qt, w, follower))
     finally:
-        model.armature = np.zeros(fm.nv)
+        model.armature = fm._armature.copy()
     return qt, vt, a
 
 
 def _implicit(fm: "FlexModel", rec: _Recorder, inputs: _Inputs, q: np.ndarray, v: np.ndarray,
               h: float, steps: int, gravity: bool, follower: bool, *_: Any) -> dict[str, Any]:
-    armature = BETA * h * h * fm._stiffness + GAMMA * h * fm._damping
+    armature = fm._armature + BETA * h * h * fm._stiffness + GAMMA * h * fm._damping
     bh2, gh = BETA * h * h, GAMMA * h
     a = _accel(fm, inputs, 0.0, q, v, gravity, follower)
     rec.add(0.0, q, v)
@@ -376,7 +376,7 @@ def _derivatives(fm: "FlexModel", q: np.ndarray, v: np.ndarray, tau: np.ndarray 
 def _newmark(fm: "FlexModel", rec: _Recorder, inputs: _Inputs, q: np.ndarray, v: np.ndarray,
              h: float, steps: int, gravity: bool, follower: bool, newton_tol: float,
              max_newton: int) -> dict[str, Any]:
-    armature = BETA * h * h * fm._stiffness + GAMMA * h * fm._damping
+    armature = fm._armature + BETA * h * h * fm._stiffness + GAMMA * h * fm._damping
     eye = np.eye(fm.nv)
     bh2, gh = BETA * h * h, GAMMA * h
     a = _accel(fm, inputs, 0.0, q, v, gravity, follower)

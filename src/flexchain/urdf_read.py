@@ -54,6 +54,12 @@ class UrdfInfo:
         The specs recorded in the metadata (empty for a hand-written URDF).
     version : str or None
         flexchain version that wrote the file.
+    leaf_links : tuple of str
+        Links that are no joint's parent.
+    arm : Arm or None
+        The arm spec recorded in the metadata (None for a single link).
+    armature : dict
+        Reflected rotor inertia of every driven joint of an arm, kg·m².
     """
 
     text: str
@@ -66,6 +72,8 @@ class UrdfInfo:
     links: tuple[FlexibleLink, ...] = field(default=())
     version: str | None = None
     leaf_links: tuple[str, ...] = field(default=())
+    arm: Any = None
+    armature: dict[str, float] = field(default_factory=dict)
 
 
 def urdf_text(source: str | os.PathLike[str]) -> str:
@@ -191,10 +199,13 @@ def read_urdf(source: str | os.PathLike[str]) -> UrdfInfo:
     meta = root.find("flexchain")
     tip_frame = None if meta is None else meta.get("tip_frame")
     specs = () if meta is None else tuple(_link_spec(el) for el in meta.findall("flexible_link"))
+    arm_el = None if meta is None else meta.find("arm")
+    arm = None if arm_el is None else _arm_spec(arm_el, specs)
+    armature = {} if arm is None else {j.name: j.armature for j in arm.joints}
     return UrdfInfo(text=text, movable_joints=tuple(movable), stiffness=stiffness,
                     reference=reference, damping=damping, masses=masses, tip_frame=tip_frame,
                     links=specs, version=None if meta is None else meta.get("version"),
-                    leaf_links=leaves)
+                    leaf_links=leaves, arm=arm, armature=armature)
 
 
 def _hub_spec(el: etree._Element | None) -> Hub | None:
@@ -250,3 +261,36 @@ def _link_spec(el: etree._Element) -> FlexibleLink:
         )
     except (SpecError, ValueError, KeyError, TypeError) as exc:
         raise URDFError(f"invalid flexchain metadata: {exc}") from None
+
+
+def _floats(text: str | None) -> tuple[float, ...]:
+    return tuple(float(v) for v in (text or "").split())
+
+
+def _arm_spec(el: etree._Element, flexible: tuple[FlexibleLink, ...]) -> Any:
+    from .arm import Arm, DrivenJoint, RigidLink
+
+    by_prefix = {lk.name_prefix: lk for lk in flexible}
+    parts: list[Any] = []
+    try:
+        for child in el:
+            a = child.attrib
+            if child.tag == "driven_joint":
+                parts.append(DrivenJoint(
+                    name=a["name"], axis=_floats(a.get("axis")), lower=float(a["lower"]),
+                    upper=float(a["upper"]), effort=float(a["effort"]),
+                    velocity=float(a["velocity"]), rotor_inertia=float(a["rotor_inertia"]),
+                    gear_ratio=float(a["gear_ratio"]), damping=float(a["damping"])))
+            elif child.tag == "rigid_link":
+                parts.append(RigidLink(name=a["name"], length=float(a["length"]),
+                                       mass=float(a["mass"]), radius=float(a["radius"]),
+                                       com=_floats(a.get("com")),  # type: ignore[arg-type]
+                                       inertia=_floats(a.get("inertia"))))  # type: ignore[arg-type]
+            elif child.tag == "flexible":
+                parts.append(by_prefix[a.get("name_prefix", "")])
+        inertia = el.get("payload_inertia")
+        return Arm(tuple(parts), payload_mass=float(el.get("payload_mass", "0")),
+                   payload_inertia=None if inertia is None else _floats(inertia),  # type: ignore[arg-type]
+                   name=el.get("name", "flexchain_arm"))
+    except (SpecError, ValueError, KeyError, TypeError) as exc:
+        raise URDFError(f"invalid flexchain arm metadata: {exc}") from None

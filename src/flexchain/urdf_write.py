@@ -18,6 +18,7 @@ import jinja2
 
 from ._atomic import write_text_atomic
 from ._version import __version__
+from .arm import Arm, discretize_arm
 from .chain import Chain, discretize
 from .link import FlexibleLink
 
@@ -71,15 +72,16 @@ def _environment(folder: str) -> jinja2.Environment:
     return env
 
 
-def urdf_string(item: FlexibleLink | Chain, robot_name: str = "flexchain") -> str:
+def urdf_string(item: FlexibleLink | Chain | Arm, robot_name: str = "flexchain") -> str:
     """URDF text of a flexible link (or of an already discretized chain).
 
     Parameters
     ----------
-    item : FlexibleLink or Chain
-        What to write. A link is discretized first (:func:`flexchain.chain.discretize`).
+    item : FlexibleLink, Arm or Chain
+        What to write. A link is discretized first (:func:`flexchain.chain.discretize`), an arm
+        by :func:`flexchain.arm.discretize_arm`.
     robot_name : str
-        The ``<robot name>`` of a link (a chain carries its own).
+        The ``<robot name>`` of a link (a chain or an arm carries its own).
 
     Returns
     -------
@@ -88,18 +90,23 @@ def urdf_string(item: FlexibleLink | Chain, robot_name: str = "flexchain") -> st
         spring stiffness (N·m/rad) in Gazebo extensions and damping (N·m·s/rad), and a
         ``<flexchain>`` metadata element with the beam parameters (SI units).
     """
-    chain = discretize(item, robot_name) if isinstance(item, FlexibleLink) else item
+    if isinstance(item, FlexibleLink):
+        chain = discretize(item, robot_name)
+    elif isinstance(item, Arm):
+        chain = discretize_arm(item)
+    else:
+        chain = item
     template = _environment(str(template_dir())).get_template(_TEMPLATE)
     return template.render(chain=chain, version=__version__)
 
 
-def write_urdf(item: FlexibleLink | Chain, path: str | os.PathLike[str],
+def write_urdf(item: FlexibleLink | Chain | Arm, path: str | os.PathLike[str],
                robot_name: str = "flexchain") -> Path:
     """Write the URDF of ``item`` to ``path`` atomically and return the path.
 
     Parameters
     ----------
-    item : FlexibleLink or Chain
+    item : FlexibleLink, Arm or Chain
         What to write (SI units throughout, see :func:`urdf_string`).
     path : str or os.PathLike
         Destination file; its folder must exist. Either the whole file is written or, on any

@@ -1,0 +1,155 @@
+"""Arms: driven joints with rigid and flexible links, against beam theory and the single link."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pinocchio as pin
+import pytest
+import yourdfpy
+
+import flexchain as fc
+from flexchain import Arm, DrivenJoint, RigidLink
+
+G = fc.STANDARD_GRAVITY
+BEAM = fc.Beam.rectangular(0.5, 0.02, 0.002, 200e9, 7850.0)
+
+
+def _two_link(n: int = 50, payload: float = 0.0, **joint: float) -> Arm:
+    return Arm((DrivenJoint("shoulder", "y", **joint), RigidLink("upper", 0.3, 1.2, radius=0.02),
+                DrivenJoint("elbow", "y"), fc.FlexibleLink(BEAM, segments=n, name_prefix="fore_")),
+               payload_mass=payload)
+
+
+def test_urdf_names_metadata_and_round_trip(tmp_path) -> None:
+    arm = _two_link(6, payload=0.1, rotor_inertia=2e-5, gear_ratio=100.0)
+    path = fc.write_urdf(arm, tmp_path / "arm.urdf")
+    assert yourdfpy.URDF.load(str(path)).validate()
+    model = fc.load(path)
+    assert model.arm == arm
+    assert model.actuated_joint_names == ("shoulder", "elbow")
+    assert model.joint_names[2:] == tuple(f"fore_j{i}" for i in range(1, 7))
+    np.testing.assert_array_equal(model.selection, np.eye(model.nv)[:2])
+    assert model.armature[0] == pytest.approx(100.0**2 * 2e-5)
+    assert model.total_mass == pytest.approx(arm.total_mass, rel=1e-12)
+
+
+def test_armature_enters_the_mass_matrix() -> None:
+    model = fc.build(_two_link(4, rotor_inertia=3e-5, gear_ratio=50.0))
+    bare = fc.build(_two_link(4))
+    q = np.full(model.nv, 0.1)
+    diff = pin.crba(model.model, model.data, q) - pin.crba(bare.model, bare.data, q)
+    expected = np.zeros((model.nv, model.nv))
+    expected[0, 0] = 50.0**2 * 3e-5
+    np.testing.assert_allclose(np.triu(diff), expected, atol=1e-15)
+
+
+@pytest.mark.parametrize("angles", [(0.0, 0.0), (-0.4, 0.9)])
+def test_small_load_is_the_superposition_of_beam_pieces(angles: tuple[float, float]) -> None:
+    model = fc.build(_two_link(50))
+    q0 = model.neutral()
+    q0[:2] = angles
+    p = 1e-4 * BEAM.EI / BEAM.length**2                     # a small tip load
+    eq = model.static_equilibrium(tip_force=(0.0, 0.0, -p), q0=q0, gravity=False)
+    phi = sum(angles)                                      # inclination of the flexible link
+    along = np.array([math.cos(phi), 0.0, -math.sin(phi)])
+    across = np.array([-math.sin(phi), 0.0, -math.cos(phi)])  # "down" normal to the link
+    length, ei = BEAM.length, BEAM.EI
+    rigid_end = 0.3 * np.array([math.cos(angles[0]), 0.0, -math.sin(angles[0])])
+    straight_tip = rigid_end + length * along
+    d = eq.tip_position - straight_tip
+    # rigid link + locked joints: only the flexible link bends, under the normal load P cos φ
+    assert (d @ across) / (p * math.cos(phi) * length**3 / (3 * ei)) == pytest.approx(1.0, abs=1e-3)
+    # the holding torque of each locked joint is minus the load's moment about its +y axis
+    assert eq.actuator_torque[1] == pytest.approx(-p * (straight_tip - rigid_end)[0], rel=1e-3)
+    assert eq.actuator_torque[0] == pytest.approx(-p * straight_tip[0], rel=1e-3)
+
+
+def test_actuator_torques_hold_the_weight() -> None:
+    # near the rigid limit (E × 1000: joint angles ~1e-7 rad), the torques are those of the
+    # straight arm's weights
+    stiff = fc.Beam.rectangular(0.5, 0.02, 0.02, 200e12, 7850.0)
+    arm = Arm((DrivenJoint("shoulder", "y"), RigidLink("upper", 0.3, 1.2),
+               DrivenJoint("elbow", "y"), fc.FlexibleLink(stiff, segments=10)),
+              payload_mass=0.3)
+    model = fc.build(arm)
+    q0 = model.neutral()
+    q0[:2] = (-0.4, 0.9)
+    eq = model.static_equilibrium(q0=q0)
+    phi = 0.5
+    end1 = 0.3 * np.array([math.cos(-0.4), 0.0, -math.sin(-0.4)])
+    along = np.array([math.cos(phi), 0.0, -math.sin(phi)])
+    weights = [(1.2, 0.5 * end1), (stiff.mass, end1 + 0.25 * along), (0.3, end1 + 0.5 * along)]
+    shoulder = -sum(m * G * c[0] for m, c in weights)
+    elbow = -sum(m * G * (c - end1)[0] for m, c in weights[1:])
+    assert eq.actuator_torque[0] == pytest.approx(shoulder, rel=1e-6)
+    assert eq.actuator_torque[1] == pytest.approx(elbow, rel=1e-6)
+
+
+def test_locked_clamped_frequency_is_the_single_link_one() -> None:
+    model = fc.build(_two_link(30))
+    single = fc.build(fc.FlexibleLink(BEAM, segments=30))
+    f_arm = model.natural_frequencies(3, actuated="locked")
+    f_one = single.natural_frequencies(3)
+    np.testing.assert_allclose(f_arm, f_one, rtol=1e-9)
+    beta = 1.87510407
+    f1 = beta**2 * math.sqrt(BEAM.EI / (BEAM.mass_per_length * BEAM.length**4)) / (2 * math.pi)
+    assert f_arm[0] / f1 == pytest.approx(1.0, abs=1e-3)
+
+
+def test_free_joints_add_rigid_modes() -> None:
+    model = fc.build(_two_link(10))
+    locked = model.natural_frequencies(4, actuated="locked", gravity=False)
+    free = model.natural_frequencies(4, actuated="free", gravity=False)
+    assert free[0] == 0.0 and free[1] == 0.0              # the two joints spin freely
+    assert free[2] > 0.0 and locked[0] > 0.0
+
+
+def test_one_input_per_actuator() -> None:
+    model = fc.build(_two_link(8))
+    lin = model.linearize(outputs=("tip_z",), gravity=False)
+    assert lin.inputs == ("hub_torque_shoulder", "hub_torque_elbow")
+    assert lin.B.shape == (2 * model.nv, 2)
+
+
+def test_joint_torque_work_equals_energy() -> None:
+    arm = Arm((DrivenJoint("slew", "z", rotor_inertia=1e-4, gear_ratio=10.0),
+               RigidLink("upper", 0.2, 0.5),
+               DrivenJoint("elbow", "z", damping=0.0),
+               fc.FlexibleLink(fc.Beam.rectangular(0.4, 0.002, 0.02, 200e9, 7850.0),
+                               segments=6, plane="lateral", name_prefix="f_")))
+    model = fc.build(arm)
+    torque = np.array([0.05, 0.0])
+    traj = model.simulate(0.3, dt=2e-4, torque=torque, gravity=False)
+    q, v = traj.q[-1], traj.v[-1]
+    kinetic, _, elastic = model.energy(q, v, gravity=False)
+    # (Pinocchio's kinetic energy includes the rotor's ½ armature v²)
+    work = torque @ q[:2]
+    assert (kinetic + elastic) / work == pytest.approx(1.0, abs=2e-3)
+
+
+def test_bad_arms_are_refused() -> None:
+    link = fc.FlexibleLink(BEAM, segments=3)
+    with pytest.raises(fc.SpecError, match="parts"):
+        Arm(())
+    with pytest.raises(fc.SpecError, match="followed by a link"):
+        Arm((link, DrivenJoint("j")))
+    with pytest.raises(fc.SpecError, match="name_prefix"):
+        Arm((DrivenJoint("a"), link, DrivenJoint("b"), link))
+    with pytest.raises(fc.SpecError, match="hub"):
+        Arm((fc.FlexibleLink(BEAM, segments=3, hub=fc.Hub(1e-3)),))
+    with pytest.raises(fc.SpecError, match="gear_ratio"):
+        DrivenJoint("j", gear_ratio=0.0)
+    with pytest.raises(fc.SpecError, match="axis"):
+        DrivenJoint("j", axis=(0, 0, 0))
+
+
+def test_memory_refusal_names_the_largest_arm() -> None:
+    arm = Arm((DrivenJoint("a"), fc.FlexibleLink(BEAM, segments=300, bending="spatial")))
+    budget = fc.data_bytes(400)
+    assert fc.memory.model_dofs(arm) == 901
+    n = fc.memory.max_segments(arm, budget)
+    assert fc.memory.model_dofs(arm, n) <= 400 < fc.memory.model_dofs(arm, n + 1)
+    with pytest.raises(fc.ModelTooLargeError, match=f"at most {n} segments"):
+        fc.build(arm, max_memory=budget)
