@@ -204,3 +204,45 @@ def test_spatial_simulation_conserves_energy() -> None:
     e0 = sum(model.energy(traj.q[0], traj.v[0], gravity=False))
     e1 = sum(model.energy(traj.q[-1], traj.v[-1], gravity=False))
     assert abs(e1 / e0 - 1) < 1e-2
+
+
+def test_link_deformation_is_the_papers_eq4_to_second_order() -> None:
+    beam = fc.Beam.rectangular(0.5, 0.03, 0.01, 200e9, 7850.0)
+    model = fc.build(fc.FlexibleLink(beam, segments=20, bending="spatial"))
+    base_load = np.array([0.0, 0.4, -0.3]) * beam.EI / beam.length**2
+    moment = np.array([0.2, 0.1, 0.3]) * beam.EI / beam.length
+    gaps, sizes = [], []
+    for scale in (1e-2, 5e-3):
+        eq = model.static_equilibrium(tip_force=scale * base_load, tip_moment=scale * moment,
+                                      gravity=False)
+        dfm = model.link_deformation(eq.q)
+        # the exact transform is the chain's tip in the clamp frame (identity at the root here)
+        np.testing.assert_allclose(dfm.transform, model.tip_pose(eq.q).homogeneous, atol=1e-15)
+        np.testing.assert_allclose(dfm.deflection, eq.tip_displacement, atol=1e-15)
+        theta = float(np.abs(dfm.angles).max())
+        gaps.append(np.abs(dfm.small_angle - dfm.transform).max())
+        sizes.append(theta)
+        assert gaps[-1] < theta**2                          # O(θ²): |cos θ − 1|, |sin θ − θ|
+    assert gaps[0] / gaps[1] == pytest.approx((sizes[0] / sizes[1]) ** 2, rel=0.05)
+    np.testing.assert_allclose(dfm.relative[:3, 3], dfm.deflection)
+
+
+def test_link_deformation_of_an_arm_link_is_relative_to_its_root() -> None:
+    arm = fc.Arm((fc.DrivenJoint("a", "z"), fc.RigidLink("r", 0.2, 0.5),
+                  fc.DrivenJoint("b", "y"),
+                  fc.FlexibleLink(_rod(0.4), segments=8, bending="spatial", name_prefix="f_")))
+    model = fc.build(arm)
+    q = model.neutral()
+    q[:2] = (0.7, -0.5)
+    rest = model.link_deformation(q, "f_")
+    straight = np.eye(4)
+    straight[0, 3] = 0.4                                     # Trans(l, 0, 0)
+    np.testing.assert_allclose(rest.transform, straight, atol=1e-14)
+    q[2:] = 0.01
+    moved = model.link_deformation(q, 0)
+    q2 = q.copy()
+    q2[:2] = 0.0                                              # driven joints do not deform it
+    np.testing.assert_allclose(model.link_deformation(q2, 0).transform, moved.transform,
+                               atol=1e-14)
+    with pytest.raises(fc.SpecError, match="link"):
+        model.link_deformation(q, "nope")

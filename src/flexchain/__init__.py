@@ -16,6 +16,7 @@ from . import analytic, memory, paper, plots, view
 from ._version import __version__
 from .arm import Arm, DrivenJoint, RigidLink, discretize_arm
 from .beam import DEFAULT_POISSON_RATIO, Beam
+from .deformation import LinkDeformation, link_deformation
 from .chain import Body, Chain, Joint, Visual, discretize, first_bending_frequency, planar_matrices
 from .dynamics import EquationsOfMotion
 from .errors import (
@@ -59,6 +60,8 @@ __all__ = [
     "DrivenJoint",
     "RigidLink",
     "discretize_arm",
+    "LinkDeformation",
+    "link_deformation",
     "memory",
     "SteppedBeam",
     "TaperedBeam",

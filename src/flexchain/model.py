@@ -25,6 +25,7 @@ from .urdf_read import UrdfInfo, read_urdf
 
 if TYPE_CHECKING:  # pragma: no cover
     from .arm import Arm
+    from .deformation import LinkDeformation
     from .dynamics import EquationsOfMotion
     from .linearize import LinearModel
     from .modes import Modes
@@ -350,6 +351,16 @@ class FlexModel:
     def centerline(self, q: Any) -> np.ndarray:
         """The deformed centreline: clamp origin, every joint, then the tip; shape (n, 3), m."""
         return kinematics.centerline(self, q)
+
+    def link_deformation(self, q: Any, link: Any = 0) -> "LinkDeformation":
+        """The seed paper's Eᵢ of one flexible link at ``q``: exact 4×4, deflections (m),
+        rotations (rad) and the small-angle eq. 4 (see :func:`flexchain.deformation.link_deformation`).
+
+        ``link`` is the link's index among :attr:`links`, its name_prefix, or the spec.
+        """
+        from .deformation import link_deformation
+
+        return link_deformation(self, q, link)
 
     # -- dynamics -------------------------------------------------------------------------------
     def inverse_dynamics(self, q: Any, v: Any, a: Any, tip_wrench: Any | None = None,
