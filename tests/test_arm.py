@@ -153,3 +153,43 @@ def test_memory_refusal_names_the_largest_arm() -> None:
     assert fc.memory.model_dofs(arm, n) <= 400 < fc.memory.model_dofs(arm, n + 1)
     with pytest.raises(fc.ModelTooLargeError, match=f"at most {n} segments"):
         fc.build(arm, max_memory=budget)
+
+
+def test_arm_toml_spec_through_the_cli(tmp_path) -> None:
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    from flexchain.spec_file import load_spec
+
+    spec = Path(__file__).resolve().parents[1] / "examples" / "two_link_arm.toml"
+    arm = load_spec(spec)
+    assert isinstance(arm, Arm) and [type(p).__name__ for p in arm.parts] == [
+        "DrivenJoint", "FlexibleLink", "DrivenJoint", "FlexibleLink"]
+    assert arm.joints[0].armature == pytest.approx(100.0**2 * 2e-5)
+
+    def run(*args: str) -> subprocess.CompletedProcess:
+        return subprocess.run([sys.executable, "-m", "flexchain", *args], capture_output=True,
+                              text=True, timeout=300, cwd=tmp_path)
+
+    out = run("generate", str(spec), "-o", str(tmp_path / "arm.urdf"))
+    assert out.returncode == 0, out.stderr
+    assert fc.load(tmp_path / "arm.urdf").arm == arm
+    for args in (("static", str(spec), "--json"), ("modes", str(spec), "--count", "3", "--json"),
+                 ("view", str(spec), "--equilibrium", "--html", str(tmp_path / "arm.html"))):
+        out = run(*args)
+        assert out.returncode == 0, (args, out.stderr)
+    assert (tmp_path / "arm.html").stat().st_size > 10_000
+
+
+def test_bad_arm_toml_is_refused(tmp_path) -> None:
+    from flexchain.spec_file import load_spec
+
+    path = tmp_path / "bad.toml"
+    path.write_text('[arm]\n[[part]]\ntype = "motor"\nname = "a"\n')
+    with pytest.raises(fc.SpecError, match="type"):
+        load_spec(path)
+    path.write_text('[[part]]\ntype = "joint"\nname = "a"\ncolour = 1\n[[part]]\ntype = "rigid"\n'
+                    'name = "b"\nlength = 0.2\nmass = 1.0\n')
+    with pytest.raises(fc.SpecError, match="colour"):
+        load_spec(path)

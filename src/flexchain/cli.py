@@ -110,6 +110,9 @@ def _cmd_generate(a: argparse.Namespace) -> int:
 
     link = load_spec(a.spec) if a.spec else _link_from_args(a)
     path = write_urdf(link, a.output)
+    if not isinstance(link, FlexibleLink) or not link.uniform:   # an arm, or a non-uniform link
+        print(f"wrote {path} (mass {link.total_mass:.6g} kg)")
+        return 0
     print(f"wrote {path} ({link.segments} segments, {link.layout} layout, "
           f"k = {link.joint_stiffness:.6g} N*m/rad per joint, mass {link.total_mass:.6g} kg)")
     return 0
@@ -121,7 +124,8 @@ def _beam_theory(model, force: np.ndarray, gravity: bool) -> dict[str, Any]:
     from .model import STANDARD_GRAVITY
 
     out: dict[str, Any] = {}
-    if len(model.links) != 1 or model.link.plane != "vertical":
+    if (len(model.links) != 1 or model.arm is not None or model.link.plane != "vertical"
+            or not model.link.uniform):
         return out
     link = model.link
     beam, ei, length = link.beam, link.flexural_rigidity, link.beam.length
@@ -181,7 +185,8 @@ def _cmd_modes(a: argparse.Namespace) -> int:
     result: dict[str, Any] = {"frequencies_hz": md.frequencies.tolist(),
                               "modal_masses_kg": md.modal_masses.tolist(),
                               "critical_time_step_s": model.critical_time_step(about=about)}
-    if len(model.links) == 1 and about is None:
+    if (len(model.links) == 1 and about is None and model.arm is None and model.link.uniform
+            and model.link.bending == "planar"):
         link = model.link
         hub = None
         if link.hub is not None and a.actuated == "free":

@@ -21,6 +21,33 @@ Format (every value in SI units; ``[hub]`` is optional)::
     [hub]
     inertia = 5e-3                 # kg·m²
     axis = "z"
+
+``[link]`` also takes ``bending = "spatial"`` and ``axial = true``. An arm is a list of parts,
+base outwards, instead of the three tables (every value SI)::
+
+    [arm]
+    name = "two_link"
+    payload_mass = 0.2             # kg
+
+    [[part]]
+    type = "joint"                 # a DrivenJoint: name, axis, lower, upper, effort, velocity,
+    name = "shoulder"              #   rotor_inertia (kg·m²), gear_ratio, damping (N·m·s/rad)
+    axis = "y"
+
+    [[part]]
+    type = "rigid"                 # a RigidLink: name, length (m), mass (kg), radius, com, inertia
+    name = "upper"
+    length = 0.3
+    mass = 1.2
+
+    [[part]]
+    type = "flexible"              # a FlexibleLink: a [part.beam] and a [part.link] table as above
+    [part.beam]
+    section = "rectangular"
+    ...
+    [part.link]
+    segments = 30
+    name_prefix = "fore_"
 """
 
 from __future__ import annotations
@@ -32,9 +59,10 @@ from typing import Any
 
 from .beam import Beam
 from .errors import FileFormatError, SpecError
+from .arm import Arm, DrivenJoint, RigidLink
 from .link import FlexibleLink, Hub
 
-__all__ = ["load_spec", "link_from_dict"]
+__all__ = ["load_spec", "link_from_dict", "arm_from_dict"]
 
 _BEAM_KEYS = {
     "rectangular": ("length", "width", "thickness"),
@@ -44,12 +72,17 @@ _BEAM_KEYS = {
 _MATERIAL = ("youngs_modulus", "density")
 _MATERIAL_OPTIONAL = ("shear_modulus", "poisson_ratio")
 _LINK_KEYS = ("segments", "layout", "plane", "tip_mass", "tip_inertia", "damping_ratio",
-              "joint_damping", "name_prefix")
+              "joint_damping", "name_prefix", "bending", "axial")
+_JOINT_KEYS = ("name", "axis", "lower", "upper", "effort", "velocity", "rotor_inertia",
+               "gear_ratio", "damping")
+_RIGID_KEYS = ("name", "length", "mass", "radius", "com", "inertia")
+_ARM_KEYS = ("name", "payload_mass", "payload_inertia")
 _HUB_KEYS = ("inertia", "axis", "damping")
 
 
-def load_spec(path: str | os.PathLike[str]) -> FlexibleLink:
-    """Read a TOML spec file into a :class:`FlexibleLink` (see the module docstring)."""
+def load_spec(path: str | os.PathLike[str]) -> "FlexibleLink | Arm":
+    """Read a TOML spec file into a :class:`FlexibleLink` or an :class:`~flexchain.arm.Arm`
+    (see the module docstring)."""
     p = Path(path)
     try:
         data = tomllib.loads(p.read_text(encoding="utf-8"))
@@ -57,7 +90,42 @@ def load_spec(path: str | os.PathLike[str]) -> FlexibleLink:
         raise FileFormatError(f"spec file not found: {str(p)!r}") from None
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
         raise FileFormatError(f"{str(p)!r} is not valid TOML: {exc}") from None
+    if "arm" in data or "part" in data:
+        return arm_from_dict(data)
     return link_from_dict(data)
+
+
+def arm_from_dict(data: dict[str, Any]) -> Arm:
+    """Build an :class:`~flexchain.arm.Arm` from the parsed tables ``arm`` and ``part``."""
+    extra = sorted(set(data) - {"arm", "part"})
+    if extra:
+        raise SpecError(f"[{extra[0]}]", data[extra[0]], "only [arm] and [[part]] in an arm spec")
+    arm_t = _table(data, "arm", required=False)
+    _unknown(arm_t, "arm", _ARM_KEYS)
+    parts_t = data.get("part")
+    if not isinstance(parts_t, list) or not parts_t:
+        raise SpecError("[[part]]", parts_t, "one or more [[part]] tables")
+    parts: list[Any] = []
+    for k, part in enumerate(parts_t):
+        if not isinstance(part, dict):
+            raise SpecError(f"[[part]] {k}", part, "a TOML table")
+        part = dict(part)
+        kind = part.pop("type", None)
+        where = f"[[part]] {k}"
+        if kind == "joint":
+            _unknown(part, where, _JOINT_KEYS)
+            parts.append(DrivenJoint(**part))
+        elif kind == "rigid":
+            _unknown(part, where, _RIGID_KEYS)
+            parts.append(RigidLink(**part))
+        elif kind == "flexible":
+            parts.append(link_from_dict(part))
+        else:
+            raise SpecError(f"{where}.type", kind, "'joint', 'rigid' or 'flexible'")
+    kwargs = dict(arm_t)
+    if isinstance(kwargs.get("payload_inertia"), list):
+        kwargs["payload_inertia"] = tuple(kwargs["payload_inertia"])
+    return Arm(tuple(parts), **kwargs)
 
 
 def _table(data: dict[str, Any], name: str, required: bool = True) -> dict[str, Any]:

@@ -267,8 +267,10 @@ class Viewer:
         if which not in ("euler-bernoulli", "elastica", "both"):
             raise FlexchainError(f"reference = {which!r} is invalid: expected 'none', "
                                  "'euler-bernoulli', 'elastica' or 'both'")
-        if len(fm.links) != 1 or fm.links[0].plane != "vertical" or fm.links[0].hub is not None:
-            warnings.warn("beam-theory overlays need a single clamped link bending vertically",
+        if (len(fm.links) != 1 or fm.arm is not None or fm.links[0].plane != "vertical"
+                or fm.links[0].hub is not None or not fm.links[0].uniform):
+            warnings.warn("beam-theory overlays need a single clamped uniform link bending "
+                          "vertically",
                           stacklevel=3)
             return
         link = fm.links[0]
