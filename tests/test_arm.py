@@ -193,3 +193,46 @@ def test_bad_arm_toml_is_refused(tmp_path) -> None:
                     'name = "b"\nlength = 0.2\nmass = 1.0\n')
     with pytest.raises(fc.SpecError, match="colour"):
         load_spec(path)
+
+
+from hypothesis import given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+from strategies import beams  # noqa: E402
+
+
+@st.composite
+def arms(draw: st.DrawFn) -> Arm:
+    parts: list = []
+    for k in range(draw(st.integers(1, 3))):
+        parts.append(DrivenJoint(f"m{k}", draw(st.sampled_from(["x", "y", "z"])),
+                                 rotor_inertia=draw(st.floats(0.0, 1e-3)),
+                                 gear_ratio=draw(st.floats(1.0, 100.0)),
+                                 damping=draw(st.floats(0.0, 0.1))))
+        if draw(st.booleans()):
+            parts.append(RigidLink(f"r{k}", draw(st.floats(0.05, 0.5)), draw(st.floats(0.0, 2.0))))
+        else:
+            parts.append(fc.FlexibleLink(draw(beams()), segments=draw(st.integers(1, 4)),
+                                         bending=draw(st.sampled_from(["planar", "spatial"])),
+                                         axial=draw(st.booleans()), name_prefix=f"f{k}_",
+                                         joint_damping=draw(st.floats(0.0, 0.01))))
+    return Arm(tuple(parts), payload_mass=draw(st.floats(0.0, 1.0)))
+
+
+@settings(max_examples=25, deadline=None)
+@given(arm=arms(), seed=st.integers(0, 2**31))
+def test_arm_round_trip_and_aba_inverts_rnea(arm: Arm, seed: int) -> None:
+    model = fc.load(fc.urdf_string(arm))
+    assert model.arm == arm
+    assert model.nv == fc.memory.model_dofs(arm) == arm.dofs
+    assert model.total_mass == pytest.approx(arm.total_mass, rel=1e-9)
+    rng = np.random.default_rng(seed)
+    q, v, a = (rng.normal(scale=0.3, size=model.nv) for _ in range(3))
+    tau = model.inverse_dynamics(q, v, a, tip_wrench=(1.0, -2.0, 0.5, 0.1, 0.0, -0.2))
+    back = model.forward_dynamics(q, v, tau, tip_wrench=(1.0, -2.0, 0.5, 0.1, 0.0, -0.2))
+    # Compared in torque space, where ABA is backward stable whatever the conditioning of M
+    # (hypothesis draws 1e-7 kg links next to 1 kg payloads): ‖M(back − a)‖ ~ ε‖M‖‖a‖.
+    again = model.inverse_dynamics(q, v, back, tip_wrench=(1.0, -2.0, 0.5, 0.1, 0.0, -0.2))
+    m_norm = np.abs(pin.crba(model.model, model.data, q)).max()
+    np.testing.assert_allclose(again, tau, rtol=0,
+                               atol=1e-10 * (m_norm * np.abs(a).max() + np.abs(tau).max()))

@@ -246,3 +246,47 @@ def test_link_deformation_of_an_arm_link_is_relative_to_its_root() -> None:
                                atol=1e-14)
     with pytest.raises(fc.SpecError, match="link"):
         model.link_deformation(q, "nope")
+
+
+def test_implicit_integrator_on_a_spatial_link() -> None:
+    beam = _rod(0.5, 0.005)
+    model = fc.build(fc.FlexibleLink(beam, segments=6, bending="spatial"))
+    eq = model.static_equilibrium(tip_force=(0.0, 0.5, -0.8), tip_moment=(0.02, 0.0, 0.0),
+                                  gravity=False)
+    # Released from the bent and twisted shape: Newmark's average acceleration keeps the energy
+    # of the nonlinear 3-D motion (measured drift 1e-4 at this step) and the motion stays bounded.
+    traj = model.simulate(0.05, dt=2e-5, q0=eq.q, gravity=False)
+    energies = [sum(model.energy(q, v, gravity=False)) for q, v in zip(traj.q, traj.v)]
+    assert max(abs(e / energies[0] - 1) for e in energies) < 2e-3
+
+
+def test_spatial_damping_ratio_is_that_of_the_first_mode() -> None:
+    beam = fc.Beam.rectangular(0.5, 0.03, 0.002, 200e9, 7850.0)
+    model = fc.build(fc.FlexibleLink(beam, segments=8, bending="spatial", damping_ratio=0.02))
+    poles = model.linearize(inputs=("tip_force_z",), outputs=("tip_z",), gravity=False).poles()
+    first = poles[np.argmin(np.abs(poles))]
+    assert -first.real / abs(first) == pytest.approx(0.02, rel=1e-6)
+
+
+def test_a_fixed_joint_order_is_only_first_order() -> None:
+    # The measurement behind the default: the same helix with the same (y, x, z) order at every
+    # node converges as O(1/N) and is ~100x worse at N = 40 than the alternating default.
+    from flexchain import chain as ch
+    from flexchain.urdf_write import urdf_string
+
+    beam = _rod()
+    ei, length = beam.EI, beam.length
+    direction = np.array([0.5, 0.3, 0.8]) / np.linalg.norm([0.5, 0.3, 0.8])
+    moment = 2.0 * ei / length * direction
+    ref = _kirchhoff_helix(np.array([length]), moment, ei)[0]
+    errors = {}
+    for alternate in (True, False):
+        for n in (20, 40):
+            link = fc.FlexibleLink(beam, segments=n, bending="spatial")
+            bodies, joints = [ch.Body(ch.BASE_LINK)], []
+            tip = ch.append_link(link, bodies, joints, ch.BASE_LINK, alternate=alternate)
+            model = fc.load(urdf_string(ch.Chain("x", tuple(bodies), tuple(joints), tip, (link,))))
+            eq = model.static_equilibrium(tip_moment=moment, gravity=False)
+            errors[alternate, n] = np.linalg.norm(eq.tip_position - ref)
+    assert 1.8 < errors[False, 20] / errors[False, 40] < 2.2            # O(1/N)
+    assert errors[False, 40] > 30 * errors[True, 40]

@@ -207,31 +207,22 @@ def node_joints(link: FlexibleLink, order: tuple[str, ...] | None = None) -> lis
     if link.bending == "planar":
         out = [("", "bend")]
     else:
-        out = [(f"_{a}", _KIND[a]) for a in (order or SPATIAL_ORDER)[:3]]
+        out = [(f"_{a}", _KIND[a]) for a in (order or SPATIAL_ORDER)]
     if link.axial:
         out.append(("_s", "axial"))
     return out
 
 
-def _even_order(order: tuple[str, ...] | None) -> tuple[str, ...] | None:
-    if order is None:
-        order = SPATIAL_ORDER
-    if len(order) == 4:  # (odd order, ..., "fixed") marker: the same order at every node
-        return order[:3]
-    return tuple(reversed(order)) if ALTERNATE else order
-
-
-#: Reverse the joint order at every other node (measured: turns the O(1/N) error of any fixed
-#: order into O(1/N²); see node_joints).
-ALTERNATE = True
-
-
 def append_link(link: FlexibleLink, bodies: list[Body], joints: list[Joint], root: str,
-                origin: Vec3 = (0.0, 0.0, 0.0), order: tuple[str, ...] | None = None) -> str:
+                origin: Vec3 = (0.0, 0.0, 0.0), order: tuple[str, ...] | None = None,
+                alternate: bool = True) -> str:
     """Append the bodies and joints of ``link`` clamped to body ``root`` at ``origin`` (m).
 
-    Returns the name of the link's end body (``{prefix}tip``), whose frame is the deformed end
-    of the link (the seed paper's E_i relative to the clamp).
+    ``order`` (default :data:`SPATIAL_ORDER`) and ``alternate`` (reverse it at even nodes) set
+    the joint order of a spatial node; the defaults are the measured best (see
+    :func:`node_joints`), the others are there to measure it. Returns the name of the link's end
+    body (``{prefix}tip``), whose frame is the deformed end of the link (the seed paper's Eᵢ
+    relative to the clamp).
     """
     n, p = link.segments, link.name_prefix
     length = link.beam.length
@@ -240,7 +231,8 @@ def append_link(link: FlexibleLink, bodies: list[Body], joints: list[Joint], roo
     ends = np.concatenate((x, [length]))
     piece_len = ends - starts
     per_node_odd = node_joints(link, order)
-    per_node_even = node_joints(link, _even_order(order))
+    odd = tuple(order or SPATIAL_ORDER)
+    per_node_even = node_joints(link, tuple(reversed(odd)) if alternate else odd)
     stiffness = {kind: link.joint_stiffnesses(kind) for _, kind in per_node_odd}
     beta = _damping_factor(link, piece_len)
     names = [f"{p}clamp"] + [f"{p}seg{i}" for i in range(1, n + 1)]

@@ -181,7 +181,7 @@ def read_urdf(source: str | os.PathLike[str]) -> UrdfInfo:
         stiffness[ref] = k
         reference[ref] = _float(None if ref_el is None else ref_el.text,
                                 f"springReference of joint {ref!r}", 0.0)
-    if not stiffness:
+    if not stiffness and root.find("flexchain/arm") is None:   # an arm may be all rigid
         raise URDFError("the URDF has no flexchain springs: no joint has a "
                         "<gazebo reference=\"JOINT\"><springStiffness> element (is this a "
                         "flexchain URDF?)")
