@@ -236,3 +236,29 @@ def test_arm_round_trip_and_aba_inverts_rnea(arm: Arm, seed: int) -> None:
     m_norm = np.abs(pin.crba(model.model, model.data, q)).max()
     np.testing.assert_allclose(again, tau, rtol=0,
                                atol=1e-10 * (m_norm * np.abs(a).max() + np.abs(tau).max()))
+
+
+def test_arm_and_spatial_urdfs_pass_check_urdf_and_pinocchio(tmp_path) -> None:
+    import subprocess
+
+    from conftest import require_tool
+
+    exe = require_tool("check_urdf", "apt-get install liburdfdom-tools")
+    stepped = fc.SteppedBeam((fc.Beam.tube(0.1, 0.03, 0.02, 200e9, 7850.0),
+                              fc.Beam.tube(0.4, 0.03, 0.026, 120e9, 1600.0)))
+    arm = Arm((DrivenJoint("shoulder", (0.0, 0.6, 0.8), rotor_inertia=1e-5, gear_ratio=30.0),
+               fc.FlexibleLink(stepped, segments=5, bending="spatial", axial=True,
+                               name_prefix="a_"),
+               DrivenJoint("elbow", "y", lower=-1.0, upper=2.0),
+               RigidLink("wrist", 0.05, 0.1),
+               fc.FlexibleLink(BEAM, segments=4, name_prefix="b_", tip_mass=0.05)),
+              payload_mass=0.2)
+    path = fc.write_urdf(arm, tmp_path / "arm.urdf")
+    out = subprocess.run([exe, str(path)], capture_output=True, text=True, timeout=60)
+    assert out.returncode == 0 and "Successfully Parsed XML" in out.stdout, out.stdout + out.stderr
+    assert yourdfpy.URDF.load(str(path)).validate()
+    model = pin.buildModelFromUrdf(str(path))
+    assert model.nv == arm.dofs == 2 + 5 * 4 + 4
+    text = path.read_text()
+    assert '<joint name="a_j1_s" type="prismatic">' in text
+    assert '<limit lower="-1.0" upper="2.0"' in text

@@ -149,3 +149,52 @@ def test_bad_nonuniform_specs() -> None:
         fc.SteppedBeam(())
     with pytest.raises(fc.SpecError, match="tip"):
         fc.TaperedBeam(1.0, fc.Rectangular(0.02, 0.002), fc.Circular(0.01), 200e9, 7850.0)
+
+
+def test_nonuniform_beams_from_toml(tmp_path) -> None:
+    from flexchain.spec_file import load_spec
+
+    path = tmp_path / "stepped.toml"
+    path.write_text('''
+[[beam.piece]]
+section = "rectangular"
+length = 0.37
+width = 0.03
+thickness = 0.004
+youngs_modulus = 200e9
+density = 7850.0
+[[beam.piece]]
+section = "rectangular"
+length = 0.63
+width = 0.03
+thickness = 0.002
+youngs_modulus = 70e9
+density = 2700.0
+[link]
+segments = 12
+''')
+    link = load_spec(path)
+    assert link.beam.pieces[1].section == fc.Rectangular(0.03, 0.002)
+    assert link.beam.pieces[0].youngs_modulus == 200e9
+    path.write_text('''
+[beam]
+section = "rectangular"
+length = 0.8
+width = 0.04
+thickness = 0.006
+youngs_modulus = 200e9
+density = 7850.0
+[beam.tip]
+width = 0.02
+thickness = 0.002
+[link]
+segments = 12
+bending = "spatial"
+''')
+    link = load_spec(path)
+    assert link.beam == fc.TaperedBeam(0.8, fc.Rectangular(0.04, 0.006), fc.Rectangular(0.02, 0.002),
+                                       200e9, 7850.0)
+    assert link.bending == "spatial"
+    path.write_text(path.read_text().replace("[beam.tip]\n", "[beam.tip]\ndiameter = 1.0\n"))
+    with pytest.raises(fc.SpecError, match="diameter"):
+        load_spec(path)

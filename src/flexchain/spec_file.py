@@ -22,7 +22,10 @@ Format (every value in SI units; ``[hub]`` is optional)::
     inertia = 5e-3                 # kg·m²
     axis = "z"
 
-``[link]`` also takes ``bending = "spatial"`` and ``axial = true``. An arm is a list of parts,
+``[link]`` also takes ``bending = "spatial"`` and ``axial = true``. A stepped beam is a list of
+``[[beam.piece]]`` tables (each a uniform ``[beam]``, root first); a linear taper is a ``[beam]``
+of the root section with a ``[beam.tip]`` table of the tip's dimensions (``width``,
+``thickness``; ``diameter``; ``outer_diameter``, ``inner_diameter``). An arm is a list of parts,
 base outwards, instead of the three tables (every value SI)::
 
     [arm]
@@ -61,6 +64,7 @@ from .beam import Beam
 from .errors import FileFormatError, SpecError
 from .arm import Arm, DrivenJoint, RigidLink
 from .link import FlexibleLink, Hub
+from .nonuniform import SteppedBeam, TaperedBeam
 
 __all__ = ["load_spec", "link_from_dict", "arm_from_dict"]
 
@@ -146,24 +150,55 @@ def _unknown(table: dict[str, Any], name: str, allowed: tuple[str, ...]) -> None
                         "one of the keys " + ", ".join(allowed))
 
 
+def _uniform_beam(beam_t: dict[str, Any], where: str, allow: tuple[str, ...] = ()) -> Beam:
+    section = beam_t.pop("section", "rectangular")
+    if section not in _BEAM_KEYS:
+        raise SpecError(f"[{where}].section", section, "'rectangular', 'circular' or 'tube'")
+    geometry = _BEAM_KEYS[section]
+    _unknown(beam_t, where, geometry + _MATERIAL + _MATERIAL_OPTIONAL + allow)
+    for key in geometry + _MATERIAL:
+        if key not in beam_t:
+            raise SpecError(f"[{where}].{key}", None, "present (SI units)")
+    make = {"rectangular": Beam.rectangular, "circular": Beam.circular, "tube": Beam.tube}[section]
+    return make(*(beam_t[k] for k in geometry), beam_t["youngs_modulus"], beam_t["density"],
+                shear_modulus=beam_t.get("shear_modulus"),
+                poisson_ratio=beam_t.get("poisson_ratio"))
+
+
+def _beam(beam_t: dict[str, Any], where: str) -> Any:
+    """A uniform beam; a SteppedBeam from ``[[beam.piece]]`` tables (each a uniform beam); or a
+    TaperedBeam from a root beam table plus a ``[beam.tip]`` table of tip section dimensions."""
+    if "piece" in beam_t:
+        pieces = beam_t.pop("piece")
+        if beam_t:
+            raise SpecError(f"[{where}].{sorted(beam_t)[0]}", beam_t[sorted(beam_t)[0]],
+                            f"inside a [[{where}.piece]] table")
+        if not isinstance(pieces, list) or not all(isinstance(t, dict) for t in pieces):
+            raise SpecError(f"[[{where}.piece]]", pieces, "one or more TOML tables")
+        return SteppedBeam(tuple(_uniform_beam(dict(t), f"{where}.piece {k}")
+                                 for k, t in enumerate(pieces)))
+    if "tip" in beam_t:
+        tip_t = beam_t.pop("tip")
+        root = _uniform_beam(dict(beam_t), where, ("tip",))
+        if not isinstance(tip_t, dict):
+            raise SpecError(f"[{where}.tip]", tip_t, "a TOML table of tip section dimensions")
+        dims = _BEAM_KEYS[root.section.kind][1:]
+        _unknown(tip_t, f"{where}.tip", dims)
+        for key in dims:
+            if key not in tip_t:
+                raise SpecError(f"[{where}.tip].{key}", None, "present (SI units)")
+        tip = type(root.section)(*(tip_t[k] for k in dims))
+        return TaperedBeam(root.length, root.section, tip, root.youngs_modulus, root.density,
+                           root.shear_modulus)
+    return _uniform_beam(beam_t, where)
+
+
 def link_from_dict(data: dict[str, Any]) -> FlexibleLink:
     """Build a :class:`FlexibleLink` from the parsed spec tables ``beam``, ``link``, ``hub``."""
     extra = sorted(set(data) - {"beam", "link", "hub"})
     if extra:
         raise SpecError(f"[{extra[0]}]", data[extra[0]], "only the tables [beam], [link], [hub]")
-    beam_t = dict(_table(data, "beam"))
-    section = beam_t.pop("section", "rectangular")
-    if section not in _BEAM_KEYS:
-        raise SpecError("[beam].section", section, "'rectangular', 'circular' or 'tube'")
-    geometry = _BEAM_KEYS[section]
-    _unknown(beam_t, "beam", geometry + _MATERIAL + _MATERIAL_OPTIONAL)
-    for key in geometry + _MATERIAL:
-        if key not in beam_t:
-            raise SpecError(f"[beam].{key}", None, "present (SI units)")
-    make = {"rectangular": Beam.rectangular, "circular": Beam.circular, "tube": Beam.tube}[section]
-    beam = make(*(beam_t[k] for k in geometry), beam_t["youngs_modulus"], beam_t["density"],
-                shear_modulus=beam_t.get("shear_modulus"),
-                poisson_ratio=beam_t.get("poisson_ratio"))
+    beam = _beam(dict(_table(data, "beam")), "beam")
     link_t = _table(data, "link", required=False)
     _unknown(link_t, "link", _LINK_KEYS)
     hub_t = _table(data, "hub", required=False)
