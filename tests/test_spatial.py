@@ -290,3 +290,23 @@ def test_a_fixed_joint_order_is_only_first_order() -> None:
             errors[alternate, n] = np.linalg.norm(eq.tip_position - ref)
     assert 1.8 < errors[False, 20] / errors[False, 40] < 2.2            # O(1/N)
     assert errors[False, 40] > 30 * errors[True, 40]
+
+
+def test_spatial_link_on_a_hub_slews_like_the_planar_one() -> None:
+    strip = fc.Beam.rectangular(0.5, 0.002, 0.03, 200e9, 7850.0)
+    hub = fc.Hub(inertia=2e-3, axis="z")
+    planar = fc.build(fc.FlexibleLink(strip, segments=8, plane="lateral", hub=hub))
+    spatial = fc.build(fc.FlexibleLink(strip, segments=8, bending="spatial", hub=hub))
+
+    def torque(t: float, q: np.ndarray, v: np.ndarray) -> float:
+        return 0.02 if t < 0.1 else -0.02 if t < 0.2 else 0.0
+
+    a = planar.simulate(0.3, dt=1e-3, torque=torque, gravity=False, progress=False)
+    b = spatial.simulate(0.3, dt=1e-3, torque=torque, gravity=False, progress=False)
+    scale = np.abs(a.tip_positions[:, 1]).max()
+    np.testing.assert_allclose(b.tip_positions, a.tip_positions, rtol=0, atol=1e-9 * scale)
+    np.testing.assert_allclose(spatial.natural_frequencies(3, actuated="free"),
+                               planar.natural_frequencies(3, actuated="free"), rtol=1e-9)
+    with pytest.raises(fc.SpecError, match="hub.inertia"):
+        fc.FlexibleLink(strip, segments=4, bending="spatial", layout="uniform",
+                        hub=fc.Hub(0.0, "y"))

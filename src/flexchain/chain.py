@@ -115,7 +115,8 @@ class Joint:
 class Chain:
     """A kinematic tree of bodies and joints, ready to be written as URDF.
 
-    ``links`` holds the spec of every flexible link it came from (for the metadata element).
+    ``links`` holds the spec of every flexible link it came from and ``arm`` the
+    :class:`~flexchain.arm.Arm` (or None), for the metadata element.
     """
 
     name: str
@@ -329,7 +330,7 @@ def _damping_factor(link: FlexibleLink, piece_len: np.ndarray) -> float:
         return 0.0
     if link.bending == "spatial":
         omega1 = min(first_bending_frequency(replace(link, bending="planar", axial=False,
-                                                     plane=plane))
+                                                     plane=plane, hub=None))
                      for plane in ("vertical", "lateral"))
     else:
         omega1 = first_bending_frequency(link, piece_len)

@@ -150,7 +150,7 @@ class FlexibleLink:
         if self.hub is not None and not isinstance(self.hub, Hub):
             raise SpecError("hub", self.hub, "None or a flexchain.Hub")
         if (self.hub is not None and self.hub.inertia == 0.0 and self.layout == "uniform"
-                and AXES[self.hub.axis] == self.bending_axis):
+                and (AXES[self.hub.axis] == self.bending_axis or self.bending == "spatial")):
             raise SpecError("hub.inertia", 0.0, "> 0 with the uniform layout, whose first joint "
                             "sits on the hub axis (or use the hencky layout)")
 
