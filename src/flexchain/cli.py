@@ -110,7 +110,7 @@ def _cmd_generate(a: argparse.Namespace) -> int:
 
     link = load_spec(a.spec) if a.spec else _link_from_args(a)
     path = write_urdf(link, a.output)
-    if not isinstance(link, FlexibleLink) or not link.uniform:   # an arm, or a non-uniform link
+    if not isinstance(link, FlexibleLink) or not link.uniform_beam:   # an arm, or a non-uniform link
         print(f"wrote {path} (mass {link.total_mass:.6g} kg)")
         return 0
     print(f"wrote {path} ({link.segments} segments, {link.layout} layout, "
@@ -125,7 +125,7 @@ def _beam_theory(model, force: np.ndarray, gravity: bool) -> dict[str, Any]:
 
     out: dict[str, Any] = {}
     if (len(model.links) != 1 or model.arm is not None or model.link.plane != "vertical"
-            or not model.link.uniform):
+            or not model.link.uniform_beam):
         return out
     link = model.link
     beam, ei, length = link.beam, link.flexural_rigidity, link.beam.length
@@ -185,7 +185,7 @@ def _cmd_modes(a: argparse.Namespace) -> int:
     result: dict[str, Any] = {"frequencies_hz": md.frequencies.tolist(),
                               "modal_masses_kg": md.modal_masses.tolist(),
                               "critical_time_step_s": model.critical_time_step(about=about)}
-    if (len(model.links) == 1 and about is None and model.arm is None and model.link.uniform
+    if (len(model.links) == 1 and about is None and model.arm is None and model.link.uniform_beam
             and model.link.bending == "planar"):
         link = model.link
         hub = None

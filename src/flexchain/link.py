@@ -181,8 +181,8 @@ class FlexibleLink:
         return AXES[self.plane]
 
     @property
-    def uniform(self) -> bool:
-        """True for a uniform (prismatic) :class:`Beam`."""
+    def uniform_beam(self) -> bool:
+        """True for a uniform (prismatic) :class:`Beam`, False for a stepped or tapered one."""
         return isinstance(self.beam, Beam)
 
     def _uniform_beam(self, what: str) -> Beam:

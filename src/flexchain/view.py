@@ -268,7 +268,7 @@ class Viewer:
             raise FlexchainError(f"reference = {which!r} is invalid: expected 'none', "
                                  "'euler-bernoulli', 'elastica' or 'both'")
         if (len(fm.links) != 1 or fm.arm is not None or fm.links[0].plane != "vertical"
-                or fm.links[0].hub is not None or not fm.links[0].uniform):
+                or fm.links[0].hub is not None or not fm.links[0].uniform_beam):
             warnings.warn("beam-theory overlays need a single clamped uniform link bending "
                           "vertically",
                           stacklevel=3)
