@@ -143,6 +143,8 @@ def test_bad_arms_are_refused() -> None:
         DrivenJoint("j", gear_ratio=0.0)
     with pytest.raises(fc.SpecError, match="axis"):
         DrivenJoint("j", axis=(0, 0, 0))
+    with pytest.raises(fc.SpecError, match="moves some mass"):
+        Arm((DrivenJoint("j", "x"), RigidLink("r", 0.5, 0.0)))
 
 
 def test_memory_refusal_names_the_largest_arm() -> None:
@@ -210,7 +212,7 @@ def arms(draw: st.DrawFn) -> Arm:
                                  gear_ratio=draw(st.floats(1.0, 100.0)),
                                  damping=draw(st.floats(0.0, 0.1))))
         if draw(st.booleans()):
-            parts.append(RigidLink(f"r{k}", draw(st.floats(0.05, 0.5)), draw(st.floats(0.0, 2.0))))
+            parts.append(RigidLink(f"r{k}", draw(st.floats(0.05, 0.5)), draw(st.floats(0.01, 2.0))))
         else:
             parts.append(fc.FlexibleLink(draw(beams()), segments=draw(st.integers(1, 4)),
                                          bending=draw(st.sampled_from(["planar", "spatial"])),

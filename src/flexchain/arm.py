@@ -218,6 +218,14 @@ class Arm:
                                _inertia6("payload_inertia", self.payload_inertia))
         _name("name", self.name)
         _check_names(parts)
+        for k, part in enumerate(parts):
+            if isinstance(part, DrivenJoint) and part.armature == 0.0 and self.payload_mass == 0.0 \
+                    and not any(isinstance(p, FlexibleLink) or (isinstance(p, RigidLink)
+                                                               and p.mass > 0.0)
+                                for p in parts[k + 1:]):
+                raise SpecError(f"parts[{k}]", part.name, "a joint that moves some mass (a "
+                                "massive link or payload beyond it, or a rotor_inertia > 0): "
+                                "with none its acceleration is undefined")
 
     @property
     def joints(self) -> tuple[DrivenJoint, ...]:

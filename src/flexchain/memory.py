@@ -20,8 +20,9 @@ __all__ = ["data_bytes", "available_memory", "check_fits", "max_dofs", "model_do
 
 #: Peak bytes per nv³ while ``pinocchio.Data`` is constructed (measured, see module docstring).
 PEAK_BYTES_PER_NV3 = 64
-#: Bytes per nv² and per nv for the other members (generous upper bounds).
-_BYTES_PER_NV2 = 64 * 8
+#: Bytes per nv² and per nv for the other members (upper bounds). Measured with pin 4.1 as the
+#: peak VmHWM growth minus 64·nv³: 855, 692, 622, 588 bytes per nv² at nv = 50, 100, 200, 300.
+_BYTES_PER_NV2 = 96 * 8
 _BYTES_PER_NV = 4096
 
 
