@@ -12,9 +12,11 @@ equilibria from small deflections to the elastica. SI units throughout.
 >>> eq = arm.static_equilibrium(tip_force=(0, 0, -2.0), gravity=False)
 """
 
-from . import analytic, paper, plots, view
+from . import analytic, memory, paper, plots, view
 from ._version import __version__
+from .arm import Arm, DrivenJoint, RigidLink, discretize_arm
 from .beam import DEFAULT_POISSON_RATIO, Beam
+from .deformation import LinkDeformation, link_deformation
 from .chain import Body, Chain, Joint, Visual, discretize, first_bending_frequency, planar_matrices
 from .dynamics import EquationsOfMotion
 from .errors import (
@@ -27,7 +29,8 @@ from .errors import (
     StaticSolveError,
     URDFError,
 )
-from .link import LAYOUTS, PLANES, FlexibleLink, Hub
+from .link import BENDINGS, LAYOUTS, PLANES, FlexibleLink, Hub
+from .nonuniform import SteppedBeam, TaperedBeam
 from .memory import check_fits, data_bytes
 from .model import STANDARD_GRAVITY, FlexModel, build, load
 from .section import Circular, Rectangular, Tube
@@ -53,6 +56,16 @@ __all__ = [
     "Circular",
     "Tube",
     "FlexibleLink",
+    "Arm",
+    "DrivenJoint",
+    "RigidLink",
+    "discretize_arm",
+    "LinkDeformation",
+    "link_deformation",
+    "memory",
+    "SteppedBeam",
+    "TaperedBeam",
+    "BENDINGS",
     "Hub",
     "LAYOUTS",
     "PLANES",

@@ -17,7 +17,7 @@ import numpy as np
 import pinocchio as pin
 import scipy.linalg
 
-from . import statics
+from . import kinematics, statics
 from .errors import FlexchainError, SpecError
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -227,6 +227,6 @@ def _centerline_jacobian(fm: "FlexModel", q: np.ndarray) -> np.ndarray:
     # Pinocchio returns a 6 × 1 Jacobian as a flat array: reshape so that N = 1 works too.
     rows = [np.zeros((3, fm.nv))]
     rows += [pin.getJointJacobian(model, data, j, lwa).reshape(6, fm.nv)[:3]
-             for j in range(1, model.njoints)]
+             for j in kinematics.centerline_joints(fm)]
     rows.append(pin.getFrameJacobian(model, data, fm.tip_frame_id, lwa).reshape(6, fm.nv)[:3])
     return np.array(rows)

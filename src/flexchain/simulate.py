@@ -332,7 +332,7 @@ def simulate(fm: "FlexModel", duration: float, dt: float | None = None, q0: Any 
                 info = driver.fixed(q, v, dt, steps)
     finally:
         rec.close()
-        fm.model.armature = np.zeros(fm.nv)
+        fm.model.armature = fm._armature.copy()
         fm._use_gravity(True)
     return rec.trajectory(info)
 
