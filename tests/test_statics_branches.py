@@ -303,12 +303,11 @@ def test_beck_column_follower_load_is_checked_for_flutter() -> None:
     # The symmetric part of the tangent is indefinite: a conservative test would say unstable.
     assert eq.min_eigenvalue < 0.0
     above = 1.03 * 20.05 * beam.EI / L**2
-    with pytest.raises(fc.StaticSolveError, match="unstable.*flutter") as info:
-        model.static_equilibrium(tip_force=(-above, 0.0, 0.0), gravity=False, follower=True)
-    assert info.value.q.shape == (20,)
-    eq = model.static_equilibrium(tip_force=(-above, 0.0, 0.0), gravity=False, follower=True,
-                                  allow_unstable=True)
-    assert not eq.stable and eq.converged
+    # Flutter is dynamic (its onset depends on mass and damping): the static equilibrium is
+    # returned, flagged unstable, with what was found.
+    eq = model.static_equilibrium(tip_force=(-above, 0.0, 0.0), gravity=False, follower=True)
+    assert eq.converged and not eq.stable and "flutter" in eq.stability_detail
+    np.testing.assert_allclose(eq.q, 0.0, atol=1e-12)
 
 
 def test_large_follower_force_is_the_dead_elastica_for_the_turned_load() -> None:

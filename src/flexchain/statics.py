@@ -36,9 +36,10 @@ slowly growing load reaches, so the load is applied by continuation from the unl
 Stability: for a conservative load the tangent is symmetric and the equilibrium is stable when it
 is positive definite (``min_eigenvalue`` is its smallest eigenvalue). A follower load or a tip
 moment has no potential and a non-symmetric tangent: stability is then checked on the undamped
-linearisation M δq̈ + T δq = 0, stable when every eigenvalue of M⁻¹T is real and positive (no
-divergence, no flutter); ``min_eigenvalue`` is then the smallest eigenvalue of the tangent's
-symmetric part.
+linearisation M δq̈ + T δq = 0, stable when every eigenvalue ω² of M⁻¹T has a positive real part
+(no divergence) and is real up to a growth rate that a modal damping ratio of 0.1 % removes
+(no flutter, :data:`FLUTTER_DAMPING_RATIO`); ``min_eigenvalue`` is then the smallest eigenvalue
+of the tangent's symmetric part.
 """
 
 from __future__ import annotations
@@ -65,8 +66,14 @@ __all__ = ["StaticResult", "solve", "residual", "tangent", "potential_energy", "
 METHODS = ("continuation", "direct")
 
 CONSERVATIVE_CHECK = "energy minimum: the symmetric tangent is positive definite"
-NONCONSERVATIVE_CHECK = ("undamped linearisation: every eigenvalue of M^-1 T is real and positive "
-                         "(no divergence, no flutter)")
+NONCONSERVATIVE_CHECK = ("undamped linearisation: every eigenvalue of M^-1 T has a positive real "
+                         "part (no divergence) and is real up to a growth that 0.1 % modal damping "
+                         "suppresses (no flutter)")
+
+#: Flutter is reported when an eigenvalue ω² of M⁻¹T has |Im ω²| > 2·ζ·|ω²| with this ζ: the
+#: undamped growth rate Im ω ≈ Im ω²/(2|ω|) then exceeds what a modal damping ratio ζ removes.
+#: (Equal bending frequencies of a round rod split into such pairs under any small dead moment.)
+FLUTTER_DAMPING_RATIO = 1e-3
 
 
 @dataclass(frozen=True)
@@ -88,8 +95,13 @@ class StaticResult:
     converged : bool
         Always True (a solve that does not converge raises :class:`StaticSolveError`).
     stable : bool
-        Whether the equilibrium is stable (see ``stability_check``). An unstable one is only
-        returned with ``allow_unstable=True``.
+        Whether the equilibrium is stable (see ``stability_check``). A statically unstable one
+        (an energy saddle, or divergence under a load without potential) raises unless
+        ``allow_unstable=True``; flutter (a dynamic instability of the undamped linearisation
+        under a follower load or a 3-D dead moment, whose onset depends on mass and damping) is
+        reported here with ``stable=False`` and explained in ``stability_detail``.
+    stability_detail : str
+        What the stability check found (smallest eigenvalue, or the flutter eigenvalue).
     min_eigenvalue : float
         Smallest eigenvalue of the (symmetric part of the) tangent stiffness on the elastic
         joints, N·m/rad. For a conservative load, stable ⇔ > 0.
@@ -140,6 +152,7 @@ class StaticResult:
     gravity: bool
     follower: bool
     stable: bool = True
+    stability_detail: str = ""
     min_eigenvalue: float = math.nan
     stability_check: str = CONSERVATIVE_CHECK
     energy: float | None = None
@@ -693,9 +706,9 @@ def solve(fm: "FlexModel", tip_force: Sequence[float] = (0.0, 0.0, 0.0),
     energy_tol : float
         Relative tolerance of the energy check of each increment (conservative loads).
     allow_unstable : bool
-        Return an unstable equilibrium (with ``stable=False``) instead of raising. Only possible
-        for loads without potential (follower loads, tip moments), whose continuation path can
-        itself lose stability by flutter or divergence.
+        Return a statically unstable equilibrium (with ``stable=False``) instead of raising. Only
+        possible for loads without potential (follower loads, tip moments), whose continuation
+        path can itself diverge. (Flutter never raises: it is reported in ``stable``.)
 
     Returns
     -------
@@ -704,8 +717,8 @@ def solve(fm: "FlexModel", tip_force: Sequence[float] = (0.0, 0.0, 0.0),
     Raises
     ------
     StaticSolveError
-        No convergence, or the equilibrium reached is unstable; carries the last iterate, its
-        residual and the iteration count, and the message says what was found.
+        No convergence, or the equilibrium reached is statically unstable; carries the last
+        iterate, its residual and the iteration count, and the message says what was found.
     """
     force = vector("tip_force", tip_force, 3, "N")
     moment = vector("tip_moment", tip_moment, 3, "N·m")
@@ -762,12 +775,13 @@ def _result(fm: "FlexModel", load: _Load, solver: _Solver, q: np.ndarray, method
     if load.conservative:
         check = CONSERVATIVE_CHECK
         stable = min_eig > 0.0
+        static_ok = stable
         what = f"smallest tangent eigenvalue {min_eig:.4g} N·m/rad"
     else:
         check = NONCONSERVATIVE_CHECK
-        stable, what = _dynamically_stable(fm, q, tf, free)
+        stable, static_ok, what = _dynamically_stable(fm, q, tf, free)
     pose = fm.tip_pose(q)
-    if not stable and not allow_unstable:
+    if not static_ok and not allow_unstable:
         raise StaticSolveError(
             f"the equilibrium reached is unstable ({what}; tip at "
             f"{np.array2string(pose.translation, precision=4)} m)", q, norm, solver.total, 1.0)
@@ -780,29 +794,29 @@ def _result(fm: "FlexModel", load: _Load, solver: _Solver, q: np.ndarray, method
                         iterations=solver.total, residual_norm=norm, load_steps=solver.steps,
                         actuator_torque=actuator, tip_position_unloaded=tip0,
                         tip_force=load.force, tip_moment=load.moment, gravity=load.gravity,
-                        follower=load.follower, stable=bool(stable), min_eigenvalue=min_eig,
+                        follower=load.follower, stable=bool(stable), stability_detail=what,
+                        min_eigenvalue=min_eig,
                         stability_check=check, energy=energy, tolerance=tol,
                         rejected_steps=solver.rejected, method=method,
                         fallbacks=tuple(solver.fallbacks), tip_rotation_vector=rotvec)
 
 
 def _dynamically_stable(fm: "FlexModel", q: np.ndarray, tf: np.ndarray,
-                        free: np.ndarray) -> tuple[bool, str]:
-    """Eigenvalues ω² of T x = ω² M x on the elastic joints: stable when all real and > 0."""
+                        free: np.ndarray) -> tuple[bool, bool, str]:
+    """Eigenvalues ω² of T x = ω² M x on the elastic joints: (stable, no divergence, what)."""
     if free.size == 0:
-        return True, "no elastic joint"
+        return True, True, "no elastic joint"
     m = pin.crba(fm.model, fm.data, q)
     m = np.triu(m) + np.triu(m, 1).T
     mu = scipy.linalg.eigvals(tf, m[np.ix_(free, free)])
-    size = float(np.abs(mu).max())
-    complex_ = np.abs(mu.imag) > 1e-8 * size
+    complex_ = np.abs(mu.imag) > 2.0 * FLUTTER_DAMPING_RATIO * np.abs(mu)
     negative = mu.real <= 0.0
-    if np.any(complex_):
-        return False, (f"flutter: M^-1 T has complex eigenvalues, e.g. "
-                       f"{mu[np.argmax(np.abs(mu.imag))]:.4g} 1/s^2")
     if np.any(negative):
-        return False, f"divergence: M^-1 T has the eigenvalue {mu.real.min():.4g} 1/s^2"
-    return True, f"smallest omega^2 = {mu.real.min():.4g} 1/s^2"
+        return False, False, f"divergence: M^-1 T has the eigenvalue {mu.real.min():.4g} 1/s^2"
+    if np.any(complex_):
+        return False, True, (f"flutter: M^-1 T has complex eigenvalues, e.g. "
+                             f"{mu[np.argmax(np.abs(mu.imag))]:.4g} 1/s^2")
+    return True, True, f"smallest omega^2 = {mu.real.min():.4g} 1/s^2"
 
 
 def _lift(r: np.ndarray, prev: np.ndarray) -> np.ndarray:
