@@ -21,7 +21,7 @@ from .link import AXES, FlexibleLink
 
 __all__ = ["Visual", "Body", "Joint", "Chain", "discretize", "BASE_LINK"]
 
-#: Name of the root link (the world-fixed base that carries the clamp).
+#: Name of the root link (the world-fixed base that carries the clamp), after the name prefix.
 BASE_LINK = "base"
 
 Vec3 = tuple[float, float, float]
@@ -138,11 +138,13 @@ def discretize(link: FlexibleLink, name: str = "flexchain") -> Chain:
     Returns
     -------
     Chain
-        Bodies ``base`` (world-fixed), optionally ``{prefix}hub`` (on the actuated joint
+        Bodies ``{prefix}base`` (world-fixed), optionally ``{prefix}hub`` (on the actuated joint
         ``{prefix}hub``), ``{prefix}clamp`` (the beam piece held rigidly by the clamp; zero
         length in the uniform layout), ``{prefix}seg1..N`` and ``{prefix}tip`` (the payload, at
         the free end); joints ``{prefix}j1..N`` about the bending axis with k = E·I/l, and
-        fixed joints to the clamp and the tip.
+        fixed joints to the clamp and the tip. Materials are ``{prefix}flexchain_beam``,
+        ``{prefix}flexchain_clamp`` and ``{prefix}flexchain_payload``: every name carries the
+        prefix.
     """
     n, p = link.segments, link.name_prefix
     length = link.beam.length
@@ -153,9 +155,10 @@ def discretize(link: FlexibleLink, name: str = "flexchain") -> Chain:
     stiffness = link.joint_stiffness
     damping = _joint_damping(link, piece_len)
 
-    bodies: list[Body] = [Body(BASE_LINK, visuals=(_clamp_visual(link),))]
+    base = f"{p}{BASE_LINK}"
+    bodies: list[Body] = [Body(base, visuals=(_clamp_visual(link),))]
     joints: list[Joint] = []
-    root = BASE_LINK
+    root = base
     if link.hub is not None:
         hub = link.hub
         root = f"{p}hub"
@@ -163,7 +166,7 @@ def discretize(link: FlexibleLink, name: str = "flexchain") -> Chain:
         inertia = {"z": (j / 2, j / 2, j), "y": (j / 2, j, j / 2)}[hub.axis]
         bodies.append(Body(root, 0.0, (0.0, 0.0, 0.0), inertia + (0.0, 0.0, 0.0),
                            (_hub_visual(link),)))
-        joints.append(Joint(root, BASE_LINK, root, (0.0, 0.0, 0.0), "actuated",
+        joints.append(Joint(root, base, root, (0.0, 0.0, 0.0), "actuated",
                             axis=AXES[hub.axis], damping=hub.damping))
     names = [f"{p}clamp"] + [f"{p}seg{i}" for i in range(1, n + 1)]
     for k, (body_name, ell) in enumerate(zip(names, piece_len)):
@@ -191,10 +194,11 @@ def _piece(link: FlexibleLink, name: str, length: float) -> Body:
     ixx, iyy, izz = beam.section.piece_inertia(mass, length)
     sec = beam.section
     if sec.kind == "rectangular":
-        visual = Visual("box", (length, sec.extent_y, sec.extent_z), (length / 2, 0.0, 0.0))
+        visual = Visual("box", (length, sec.extent_y, sec.extent_z), (length / 2, 0.0, 0.0),
+                        material=f"{link.name_prefix}flexchain_beam")
     else:
         visual = Visual("cylinder", (sec.extent_y / 2, length), (length / 2, 0.0, 0.0),
-                        (0.0, math.pi / 2, 0.0))
+                        (0.0, math.pi / 2, 0.0), material=f"{link.name_prefix}flexchain_beam")
     return Body(name, mass, (length / 2, 0.0, 0.0), (ixx, iyy, izz, 0.0, 0.0, 0.0), (visual,),
                 length)
 
@@ -206,7 +210,8 @@ def _payload(link: FlexibleLink, name: str) -> Body:
     # A sphere of the beam's density with the payload's mass, for the eye only.
     radius = (3.0 * link.tip_mass / (4.0 * math.pi * link.beam.density)) ** (1.0 / 3.0)
     radius = max(radius, 0.75 * min(link.beam.section.extent_y, link.beam.section.extent_z))
-    visual = Visual("sphere", (radius,), material="flexchain_payload", collision=False)
+    visual = Visual("sphere", (radius,), material=f"{link.name_prefix}flexchain_payload",
+                    collision=False)
     return Body(name, link.tip_mass, (0.0, 0.0, 0.0), inertia, (visual,))
 
 
@@ -216,16 +221,16 @@ def _hub_visual(link: FlexibleLink) -> Visual:
     radius = max(0.03 * length, 1.5 * max(sec.extent_y, sec.extent_z), 0.01)
     height = max(2.0 * radius, 4.0 * min(sec.extent_y, sec.extent_z))
     rpy = (0.0, 0.0, 0.0) if link.hub.axis == "z" else (math.pi / 2, 0.0, 0.0)
-    return Visual("cylinder", (radius, height), (0.0, 0.0, 0.0), rpy, material="flexchain_clamp",
-                  collision=False)
+    return Visual("cylinder", (radius, height), (0.0, 0.0, 0.0), rpy,
+                  material=f"{link.name_prefix}flexchain_clamp", collision=False)
 
 
 def _clamp_visual(link: FlexibleLink) -> Visual:
     sec, length = link.beam.section, link.beam.length
     depth = max(0.04 * length, 2.0 * sec.extent_z, 0.01)
     size = (depth, 1.5 * sec.extent_y, max(6.0 * sec.extent_z, 0.5 * sec.extent_y, 0.02))
-    return Visual("box", size, (-depth / 2, 0.0, 0.0), material="flexchain_clamp",
-                  collision=False)
+    return Visual("box", size, (-depth / 2, 0.0, 0.0),
+                  material=f"{link.name_prefix}flexchain_clamp", collision=False)
 
 
 def _joint_damping(link: FlexibleLink, piece_len: np.ndarray) -> np.ndarray:
