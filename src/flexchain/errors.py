@@ -16,6 +16,7 @@ __all__ = [
     "FlexchainError",
     "SpecError",
     "URDFError",
+    "NameClashError",
     "ModelTooLargeError",
     "InputShapeError",
     "StaticSolveError",
@@ -43,6 +44,10 @@ class SpecError(FlexchainError, ValueError):
 
 class URDFError(FlexchainError, ValueError):
     """A URDF could not be read as a flexchain model (malformed, hostile or without springs)."""
+
+
+class NameClashError(URDFError):
+    """A name flexchain would add to a robot's URDF is already used there."""
 
 
 class ModelTooLargeError(FlexchainError, ValueError):

@@ -298,7 +298,8 @@ def solve(fm: "FlexModel", tip_force: Sequence[float] = (0.0, 0.0, 0.0),
         load.set_fraction(1.0)
         r, _ = load.residual(q, with_tangent=False)
         pose = fm.tip_pose(q)
-        tip0 = fm.tip_pose(fm.neutral()).translation.copy()
+        # unloaded: the springs at rest, the actuated joints where they are held
+        tip0 = fm.tip_pose(np.where(fm.elastic, fm.q_ref, q)).translation.copy()
         actuator = np.where(fm.elastic, 0.0, r)
         return StaticResult(q=q, tip_position=pose.translation.copy(),
                             tip_rotation=pose.rotation.copy(), converged=True, iterations=total,

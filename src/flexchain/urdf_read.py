@@ -187,12 +187,14 @@ def read_urdf(source: str | os.PathLike[str]) -> UrdfInfo:
     leaves = tuple(str(lk.get("name")) for lk in links
                    if lk.get("name") in children and lk.get("name") not in parents)
 
-    meta = root.find("flexchain")
-    tip_frame = None if meta is None else meta.get("tip_frame")
-    specs = () if meta is None else tuple(_link_spec(el) for el in meta.findall("flexible_link"))
+    # A robot with flexible links mounted in it (flexchain.robot) has one block per link; the
+    # last block's tip frame (the link mounted last) is the default tip.
+    metas = root.findall("flexchain")
+    tip_frame = None if not metas else metas[-1].get("tip_frame")
+    specs = tuple(_link_spec(el) for meta in metas for el in meta.findall("flexible_link"))
     return UrdfInfo(text=text, movable_joints=tuple(movable), stiffness=stiffness,
                     reference=reference, damping=damping, masses=masses, tip_frame=tip_frame,
-                    links=specs, version=None if meta is None else meta.get("version"),
+                    links=specs, version=None if not metas else metas[0].get("version"),
                     leaf_links=leaves)
 
 
