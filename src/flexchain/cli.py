@@ -1,8 +1,8 @@
 """The ``flexchain`` command line (SI units in every option).
 
-Subcommands: ``generate``, ``static``, ``modes``, ``simulate``, ``view``, ``paper``. Errors print
-one line on stderr and exit with status 1 (``--verbose`` shows the traceback); no command leaves
-a half-written file behind.
+Subcommands: ``generate``, ``static``, ``modes``, ``simulate``, ``view``, ``attach``, ``splice``,
+``paper``. Errors print one line on stderr and exit with status 1 (``--verbose`` shows the
+traceback); no command leaves a half-written file behind.
 """
 
 from __future__ import annotations
@@ -151,14 +151,17 @@ def _cmd_static(a: argparse.Namespace) -> int:
         "iterations": eq.iterations, "load_steps": eq.load_steps,
         "residual_norm": eq.residual_norm,
     }
-    result.update(_beam_theory(model, force, not a.no_gravity) if not a.follower else {})
+    frame = _load_frame(model, eq)
+    result.update(frame)
+    if frame.get("link_alone", True):   # world-z theory below is for a link alone, not mounted
+        result.update(_beam_theory(model, force, not a.no_gravity) if not a.follower else {})
     if a.json:
         print(json.dumps(result, indent=2))
         return 0
-    d = eq.tip_displacement
     print(f"tip position      {_vec(eq.tip_position)} m")
-    print(f"tip displacement  {_vec(d)} m  (down {-d[2] * 1e3:.4f} mm)")
+    print(f"tip displacement  {_vec(eq.tip_displacement)} m")
     print(f"tip rotation      {_vec(pin.log3(eq.tip_rotation))} rad (rotation vector)")
+    _print_load_frame(frame)
     if "euler_bernoulli_tip_deflection" in result:
         print(f"Euler-Bernoulli   {result['euler_bernoulli_tip_deflection'] * 1e3:.4f} mm (linear theory)")
     if "elastica_tip_deflection" in result:
@@ -166,6 +169,32 @@ def _cmd_static(a: argparse.Namespace) -> int:
     print(f"Newton            {eq.iterations} iterations, {eq.load_steps} load step(s), "
           f"residual {eq.residual_norm:.2e} N*m")
     return 0
+
+
+def _load_frame(model, eq) -> dict[str, Any]:  # (FlexModel, StaticResult)
+    """The equilibrium in the load's frame and the link's frame, beside beam theory."""
+    from .load_frame import static_summary
+
+    if not model.links:
+        return {}
+    return static_summary(model, eq)
+
+
+def _print_load_frame(frame: dict[str, Any]) -> None:
+    if not frame:
+        return
+    if frame["tip_displacement_along_load"] is not None:
+        line = f"along the load    {frame['tip_displacement_along_load'] * 1e3:+.4f} mm"
+        if frame["euler_bernoulli_along_load"] is not None:
+            line += (f"  (Euler-Bernoulli, link end: "
+                     f"{frame['euler_bernoulli_along_load'] * 1e3:+.4f} mm)")
+        print(line)
+    print(f"link frame        deflection {frame['deflection'] * 1e3:.4f} mm perpendicular to "
+          f"the link, shortening {frame['shortening'] * 1e3:.4f} mm along it "
+          f"(link-end displacement {_vec(frame['link_end_displacement_local'])} m)")
+    print(f"Euler-Bernoulli   deflection {frame['euler_bernoulli_deflection'] * 1e3:.4f} mm "
+          f"perpendicular to the link, {_vec(frame['euler_bernoulli_local'])} m in its axes "
+          "(linear theory)")
 
 
 def _vec(v: Any) -> str:
@@ -240,7 +269,10 @@ def _cmd_view(a: argparse.Namespace) -> int:
                                       gravity=not a.no_gravity, follower=a.follower)
         q = eq.q
         loads = {"tip_force": a.tip_force}
-    viewer = Viewer(model, zmq_url=a.zmq_url)
+    dirs = list(a.package_dir or [])
+    if not a.source.endswith(".toml"):
+        dirs.append(str(Path(a.source).resolve().parent))
+    viewer = Viewer(model, zmq_url=a.zmq_url, package_dirs=dirs)
     try:
         viewer.display(q, ghost=a.ghost, reference=a.reference, **loads)
         if a.html:
@@ -264,6 +296,46 @@ def _wait() -> None:  # pragma: no cover - interactive
             time.sleep(1.0)
     except KeyboardInterrupt:
         pass
+
+
+def _mount_link(a: argparse.Namespace) -> FlexibleLink:
+    from .spec_file import load_spec
+
+    return load_spec(a.spec) if a.spec else _link_from_args(a)
+
+
+def _cmd_attach(a: argparse.Namespace) -> int:
+    from .robot import attach
+
+    origin = (tuple(a.xyz), tuple(a.rpy))
+    result = attach(a.robot, a.parent, _mount_link(a), origin, prefix=a.prefix,
+                    package_dirs=a.package_dir)
+    path = result.write(a.output)
+    print(f"wrote {path}: {result.describe()}")
+    return 0
+
+
+def _cmd_splice(a: argparse.Namespace) -> int:
+    from .robot import splice
+
+    result = splice(a.robot, a.link, _mount_link(a), through=a.through,
+                    bending_axis=a.bending_axis, mass=a.mass, distribution=a.distribution,
+                    keep_visuals=a.keep_visuals, prefix=a.prefix, package_dirs=a.package_dir)
+    path = result.write(a.output)
+    print(f"wrote {path}: {result.describe()}")
+    return 0
+
+
+def _add_mount_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("robot", help="the robot's URDF (xacro output; package:// meshes are kept)")
+    p.add_argument("--spec", help="TOML spec of the flexible link (see README); else the flags")
+    p.add_argument("--prefix", help="prefix of every added name (default: --name-prefix, else "
+                                    "flex_)")
+    p.add_argument("--package-dir", action="append", metavar="DIR",
+                   help="folder holding the packages of package:// meshes (repeatable; "
+                        "checked when given)")
+    p.add_argument("-o", "--output", type=Path, required=True, help="URDF file to write")
+    _add_beam_options(p)
 
 
 def _cmd_paper(a: argparse.Namespace) -> int:
@@ -353,8 +425,41 @@ def build_parser() -> argparse.ArgumentParser:
                     default="none", help="overlay a beam-theory centreline for the same load")
     vi.add_argument("--html", type=Path, help="write a self-contained HTML file instead of serving")
     vi.add_argument("--zmq-url", help="use a running meshcat server (tcp://...)")
+    vi.add_argument("--package-dir", action="append", metavar="DIR",
+                    help="folder holding the packages of package:// meshes (repeatable)")
     vi.add_argument("--open", action="store_true", help="open the browser")
     vi.set_defaults(func=_cmd_view)
+
+    at = sub.add_parser("attach", help="mount a flexible link below a link of a robot's URDF",
+                        description="Add a flexible link below any link of an existing robot "
+                                    "URDF at a given pose (m, rad); every added name is prefixed "
+                                    "and checked against the robot's.")
+    _add_mount_options(at)
+    at.add_argument("--parent", required=True, help="robot link that holds the clamp")
+    at.add_argument("--xyz", type=float, nargs=3, default=(0.0, 0.0, 0.0),
+                    metavar=("X", "Y", "Z"), help="clamp position in the parent link, m")
+    at.add_argument("--rpy", type=float, nargs=3, default=(0.0, 0.0, 0.0),
+                    metavar=("R", "P", "Y"), help="clamp orientation (roll pitch yaw), rad")
+    at.set_defaults(func=_cmd_attach)
+
+    sp = sub.add_parser("splice", help="replace a rigid link of a robot by a flexible one",
+                        description="Replace a rigid link of an existing robot URDF by a "
+                                    "flexible link of the same length and direction (from the "
+                                    "joint that ends it); the rest of the robot hangs on its "
+                                    "deformed end. --length is ignored (SI units).")
+    _add_mount_options(sp)
+    sp.add_argument("--link", required=True, help="the rigid link to replace")
+    sp.add_argument("--through", help="child joint that ends the link (default: the only one)")
+    sp.add_argument("--bending-axis", type=float, nargs=3, metavar=("X", "Y", "Z"),
+                    help="beam y axis in the link's frame, a direction in m (default: the axis "
+                         "of the joint that moves the link)")
+    sp.add_argument("--mass", choices=("beam", "keep"), default="beam",
+                    help="replace the link's mass by the beam's (default) or keep it")
+    sp.add_argument("--distribution", choices=("uniform", "clamp", "tip"), default="uniform",
+                    help="where a kept mass goes (default uniform along the beam)")
+    sp.add_argument("--keep-visuals", action="store_true",
+                    help="keep the rigid link's own meshes")
+    sp.set_defaults(func=_cmd_splice)
 
     pa = sub.add_parser("paper", help="reproduce the seed paper's worked example",
                         description="The seed paper's 500 x 80 x 1 mm strip: its table "

@@ -432,12 +432,14 @@ class FlexModel:
         """Show the arm at ``q`` (rad) in a meshcat browser view; returns the :class:`Viewer`.
 
         ``options`` go to :meth:`flexchain.view.Viewer.display` (``ghost``, ``reference``,
-        ``tip_force``, ``color_by``); ``zmq_url`` reuses a running meshcat server. The viewer
+        ``tip_force``, ``color_by``); ``zmq_url`` reuses a running meshcat server and
+        ``package_dirs`` says where a robot's ``package://`` meshes are. The viewer
         prints its URL; close it (or let it go) to stop a server it started.
         """
         from .view import Viewer
 
-        viewer = Viewer(self, zmq_url=options.pop("zmq_url", None), open=open)
+        viewer = Viewer(self, zmq_url=options.pop("zmq_url", None), open=open,
+                        package_dirs=options.pop("package_dirs", None))
         viewer.display(q, **options)
         return viewer
 

@@ -86,11 +86,16 @@ class Viewer:
         then owns and stops when it is closed.
     open : bool
         Open the browser at the viewer's URL.
+    package_dirs : sequence of path, optional
+        Folders holding the packages that ``package://`` meshes name, and where relative mesh
+        paths are looked up (Pinocchio's convention): a robot's own meshes are then drawn with
+        the flexible link.
 
     A viewer always needs a server, even to export static HTML (the server holds the scene).
     """
 
-    def __init__(self, model: "FlexModel", zmq_url: str | None = None, open: bool = False) -> None:
+    def __init__(self, model: "FlexModel", zmq_url: str | None = None, open: bool = False,
+                 package_dirs: Sequence[str | os.PathLike[str]] | None = None) -> None:
         import meshcat
         from pinocchio.visualize import MeshcatVisualizer
 
@@ -100,8 +105,9 @@ class Viewer:
         self._proc = getattr(self._vis.window, "server_proc", None)
         self._finalizer = weakref.finalize(self, _stop_server, self._proc)
         try:
-            self._visual = pin.buildGeomFromUrdfString(model.model, model.info.text,
-                                                       pin.GeometryType.VISUAL)
+            self._visual = pin.buildGeomFromUrdfString(
+                model.model, model.info.text, pin.GeometryType.VISUAL,
+                package_dirs=[str(d) for d in package_dirs or ()])
         except (RuntimeError, ValueError) as exc:
             self.close()
             raise FlexchainError(f"could not read the URDF's visual geometry: {exc}") from None
@@ -267,7 +273,8 @@ class Viewer:
         if which not in ("euler-bernoulli", "elastica", "both"):
             raise FlexchainError(f"reference = {which!r} is invalid: expected 'none', "
                                  "'euler-bernoulli', 'elastica' or 'both'")
-        if len(fm.links) != 1 or fm.links[0].plane != "vertical" or fm.links[0].hub is not None:
+        if (len(fm.links) != 1 or fm.links[0].plane != "vertical" or fm.links[0].hub is not None
+                or fm.nv != fm.links[0].segments):   # not a clamped link alone (e.g. in a robot)
             warnings.warn("beam-theory overlays need a single clamped link bending vertically",
                           stacklevel=3)
             return
