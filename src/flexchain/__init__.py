@@ -12,7 +12,7 @@ equilibria from small deflections to the elastica. SI units throughout.
 >>> eq = arm.static_equilibrium(tip_force=(0, 0, -2.0), gravity=False)
 """
 
-from . import analytic, paper, plots, view
+from . import analytic, paper, plots, robot, view
 from ._version import __version__
 from .beam import DEFAULT_POISSON_RATIO, Beam
 from .chain import Body, Chain, Joint, Visual, discretize, first_bending_frequency, planar_matrices
@@ -23,6 +23,7 @@ from .errors import (
     SimulationError,
     InputShapeError,
     ModelTooLargeError,
+    NameClashError,
     SpecError,
     StaticSolveError,
     URDFError,
@@ -32,6 +33,8 @@ from .memory import check_fits, data_bytes
 from .model import STANDARD_GRAVITY, FlexModel, build, load
 from .section import Circular, Rectangular, Tube
 from .linearize import LinearModel
+from .load_frame import static_summary
+from .robot import MountResult, attach, link_span, splice
 from .modes import Modes, UnstableConfigurationError
 from .simulate import INTEGRATORS
 from .statics import StaticResult
@@ -46,7 +49,13 @@ __all__ = [
     "paper",
     "plots",
     "view",
+    "robot",
     "Viewer",
+    "attach",
+    "splice",
+    "link_span",
+    "MountResult",
+    "static_summary",
     "Beam",
     "DEFAULT_POISSON_RATIO",
     "Rectangular",
@@ -83,6 +92,7 @@ __all__ = [
     "SpecError",
     "URDFError",
     "ModelTooLargeError",
+    "NameClashError",
     "InputShapeError",
     "StaticSolveError",
     "SimulationError",

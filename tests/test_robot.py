@@ -1,0 +1,544 @@
+"""Flexible links in real robots: the UR5 and the Panda of PyPI's example-robot-data.
+
+References are computed without the code under test: the rigid robot's own Pinocchio model
+(forward kinematics, gravity torques, RNEA joint wrenches) and closed-form cantilever theory.
+"""
+
+from __future__ import annotations
+
+import importlib.metadata
+import json
+import math
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import pytest
+import yourdfpy
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import flexchain as fc
+from conftest import IN_CI, require_tool
+from flexchain.cli import main
+from flexchain.robot import attach, link_span, robot_names, splice
+
+# -- the robots ------------------------------------------------------------------------------------
+_FILES = {"ur5": "ur_description/urdf/ur5_robot.urdf", "panda": "panda_description/urdf/panda.urdf"}
+
+
+def _robots_dir() -> Path | None:
+    """example-robot-data's robots/ folder (a cmeel package: <site>/cmeel.prefix/share/...)."""
+    try:
+        dist = importlib.metadata.distribution("example-robot-data")
+    except importlib.metadata.PackageNotFoundError:
+        return None
+    for f in dist.files or ():
+        if str(f).replace("\\", "/").endswith("robots/" + _FILES["ur5"]):
+            path = Path(str(dist.locate_file(f)))
+            return path.parents[2] if path.is_file() else None
+    return None
+
+
+ROBOTS = _robots_dir()
+
+
+@pytest.fixture(scope="module")
+def robots() -> Path:
+    if ROBOTS is None:
+        message = "example-robot-data is not installed (pip install example-robot-data)"
+        if IN_CI:
+            pytest.fail(message + "; CI must install it")
+        pytest.skip(message)
+    return ROBOTS
+
+
+def _urdf(robots: Path, name: str) -> Path:
+    return robots / _FILES[name]
+
+
+def _share(robots: Path) -> Path:
+    """The package folder of package://example-robot-data/... (Pinocchio's package_dirs)."""
+    return robots.parents[1]
+
+
+#: An aluminium tube for a UR5 forearm: EI ≈ 1.5e4 N·m², 0.57 kg over 0.39 m.
+TUBE = fc.Beam.tube(0.4, 0.06, 0.054, youngs_modulus=70e9, density=2700.0)
+#: A thin steel probe for the Panda.
+PROBE = fc.Beam.circular(0.3, 0.006, youngs_modulus=200e9, density=7850.0)
+#: (robot, link to splice): the UR5 forearm (along z of its frame) and the Panda's forearm
+#: panda_link4, whose span (-0.0825, 0.384, 0) is oblique to its frame.
+SPLICES = [("ur5", "forearm_link"), ("panda", "panda_link4")]
+
+
+def _rigid(robots: Path, name: str) -> pin.Model:
+    return pin.buildModelFromUrdf(str(_urdf(robots, name)))
+
+
+def _embed(rigid: pin.Model, fm: fc.FlexModel, q_rigid: np.ndarray) -> np.ndarray:
+    """The flexible model's q with the robot's joints at q_rigid and the beam straight."""
+    q = fm.neutral()
+    for jid in range(1, rigid.njoints):
+        q[fm.model.idx_qs[fm.model.getJointId(rigid.names[jid])]] = q_rigid[rigid.idx_qs[jid]]
+    return q
+
+
+def _robot_part(rigid: pin.Model, fm: fc.FlexModel, q_flex: np.ndarray) -> np.ndarray:
+    return np.array([q_flex[fm.model.idx_qs[fm.model.getJointId(rigid.names[j])]]
+                     for j in range(1, rigid.njoints)])
+
+
+def _random_q(rigid: pin.Model, rng: np.random.Generator) -> np.ndarray:
+    lo = np.maximum(rigid.lowerPositionLimit, -np.pi)
+    hi = np.minimum(rigid.upperPositionLimit, np.pi)
+    return rng.uniform(lo, hi)
+
+
+# -- kinematics and mass -----------------------------------------------------------------------------
+@pytest.mark.parametrize("name,link", SPLICES)
+def test_zero_deflection_keeps_every_original_frame(robots: Path, name: str, link: str) -> None:
+    rigid = _rigid(robots, name)
+    rdata = rigid.createData()
+    res = splice(_urdf(robots, name), link, fc.FlexibleLink(TUBE, segments=12),
+                 package_dirs=[_share(robots)])
+    fm = res.load()
+    assert fm.nv == rigid.nv + 12 and int(fm.elastic.sum()) == 12
+    rng = np.random.default_rng(7)
+    worst = 0.0
+    for _ in range(25):
+        qr = _random_q(rigid, rng)
+        pin.framesForwardKinematics(rigid, rdata, qr)
+        pin.framesForwardKinematics(fm.model, fm.data, _embed(rigid, fm, qr))
+        for k, frame in enumerate(rigid.frames):
+            if k == 0:
+                continue
+            assert fm.model.existFrame(frame.name, frame.type), frame.name
+            mine = fm.data.oMf[fm.model.getFrameId(frame.name, frame.type)].homogeneous
+            worst = max(worst, float(np.abs(mine - rdata.oMf[k].homogeneous).max()))
+    assert worst < 1e-9   # measured: ~5e-16
+
+
+@pytest.mark.parametrize("name,link", SPLICES)
+@pytest.mark.parametrize("mode,distribution", [("beam", "uniform"), ("keep", "uniform"),
+                                               ("keep", "clamp"), ("keep", "tip")])
+def test_total_mass_changes_by_what_was_asked(robots: Path, name: str, link: str, mode: str,
+                                              distribution: str) -> None:
+    rigid = _rigid(robots, name)
+    before = math.fsum(i.mass for i in rigid.inertias)
+    flex = fc.FlexibleLink(TUBE, segments=8, tip_mass=0.3)
+    res = splice(_urdf(robots, name), link, flex, mass=mode,  # type: ignore[arg-type]
+                 distribution=distribution)  # type: ignore[arg-type]
+    fm = res.load()
+    after = math.fsum(i.mass for i in fm.model.inertias)
+    link_mass = rigid.inertias[rigid.getJointId(
+        next(j for j in rigid.names if rigid.frames[rigid.getFrameId(link)].parentJoint
+             == rigid.getJointId(j)))].mass
+    span = link_span(_urdf(robots, name), link)[0]
+    beam_mass = TUBE.density * TUBE.area * span
+    expected = before + 0.3 + (beam_mass - link_mass if mode == "beam" else 0.0)
+    assert after == pytest.approx(expected, rel=1e-12, abs=1e-12)
+    assert res.mass_before == pytest.approx(before, rel=1e-12)
+    assert res.mass_after == pytest.approx(after, rel=1e-12)
+    assert res.mass_change == pytest.approx(expected - before, rel=1e-9, abs=1e-12)
+    assert res.removed_mass == (0.0 if (mode, distribution) == ("keep", "clamp") else
+                                pytest.approx(link_mass))
+    assert "kg" in res.describe()
+
+
+def test_attach_adds_exactly_the_link_mass(robots: Path) -> None:
+    rigid = _rigid(robots, "panda")
+    link = fc.FlexibleLink(PROBE, segments=10, tip_mass=0.05)
+    res = attach(_urdf(robots, "panda"), "panda_hand", link,
+                 ((0.0, 0.0, 0.1034), (0.0, -math.pi / 2, 0.0)))
+    fm = res.load()
+    assert math.fsum(i.mass for i in fm.model.inertias) == pytest.approx(
+        math.fsum(i.mass for i in rigid.inertias) + PROBE.mass + 0.05, rel=1e-12)
+    # the clamp sits at the TCP, the probe along the hand's z axis
+    q = _random_q(rigid, np.random.default_rng(3))
+    rdata = rigid.createData()
+    pin.framesForwardKinematics(rigid, rdata, q)
+    pin.framesForwardKinematics(fm.model, fm.data, _embed(rigid, fm, q))
+    tcp = rdata.oMf[rigid.getFrameId("panda_hand_tcp")]
+    base = fm.data.oMf[fm.model.getFrameId("flex_base")]
+    np.testing.assert_allclose(base.translation, tcp.translation, atol=1e-12)
+    np.testing.assert_allclose(base.rotation[:, 0], tcp.rotation[:, 2], atol=1e-12)
+    tip = fm.data.oMf[fm.model.getFrameId("flex_tip")].translation
+    np.testing.assert_allclose(tip, tcp.translation + PROBE.length * tcp.rotation[:, 2],
+                               atol=1e-12)
+
+
+# -- dynamics ------------------------------------------------------------------------------------------
+@pytest.mark.parametrize("name,link", SPLICES)
+def test_rnea_and_aba_invert_each_other(robots: Path, name: str, link: str) -> None:
+    res = splice(_urdf(robots, name), link, fc.FlexibleLink(TUBE, segments=10, tip_mass=0.2,
+                                                            damping_ratio=0.02))
+    fm = res.load()
+    rng = np.random.default_rng(11)
+    for _ in range(5):
+        q = fm.neutral() + rng.normal(0.0, 0.05, fm.nv)
+        v, a = rng.normal(0.0, 1.0, fm.nv), rng.normal(0.0, 1.0, fm.nv)
+        wrench = rng.normal(0.0, 2.0, 6)
+        tau = fm.inverse_dynamics(q, v, a, tip_wrench=wrench)
+        back = fm.forward_dynamics(q, v, tau, tip_wrench=wrench)
+        # in torque space the round trip is exact to round-off on the largest torque (springs)
+        np.testing.assert_allclose(fm.inverse_dynamics(q, v, back, tip_wrench=wrench), tau,
+                                   rtol=0, atol=1e-11 * np.abs(tau).max())
+        # in acceleration space to what round-off on the torques (the stiff springs' K q)
+        # allows through M⁻¹: ‖δa‖ ≲ ‖M⁻¹‖ · eps · ‖τ‖
+        mass = pin.crba(fm.model, fm.data, q)
+        mass = np.triu(mass) + np.triu(mass, 1).T
+        inv_norm = 1.0 / np.linalg.eigvalsh(mass)[0]
+        bound = 10 * inv_norm * np.finfo(float).eps * np.linalg.norm(tau)
+        assert np.linalg.norm(back - a) <= bound
+
+
+def _reference_gravity(rigid: pin.Model, q: np.ndarray, link: str, span: float,
+                       direction: np.ndarray, extra: list[tuple[float, float]],
+                       remove: bool) -> np.ndarray:
+    """Rigid robot's gravity torques with the link's mass removed and point masses added at
+    (mass, distance along the span): the beam's weight at its moment arm, by Pinocchio on the
+    rigid model."""
+    model = rigid.copy()
+    jid = model.frames[model.getFrameId(link)].parentJoint
+    inertia = model.inertias[jid] if not remove else pin.Inertia.Zero()
+    # panda_link4 / forearm_link sit at their joint's origin: the link frame is the joint frame
+    placement = model.frames[model.getFrameId(link)].placement
+    for mass, s in extra:
+        inertia = inertia + pin.Inertia(mass, placement.act(s * direction), np.zeros((3, 3)))
+    model.inertias[jid] = inertia
+    model.gravity.linear = np.array([0.0, 0.0, -fc.STANDARD_GRAVITY])
+    return pin.computeGeneralizedGravity(model, model.createData(), q)
+
+
+@pytest.mark.parametrize("name,link", SPLICES)
+@pytest.mark.parametrize("mode", ["beam", "keep-clamp"])
+def test_gravity_torques_are_the_rigid_robots_plus_the_beams_weight(
+        robots: Path, name: str, link: str, mode: str) -> None:
+    rigid = _rigid(robots, name)
+    span, direction, _ = link_span(_urdf(robots, name), link)
+    payload = 0.4
+    flex = fc.FlexibleLink(TUBE, segments=20, tip_mass=payload)
+    kw = {"mass": "beam"} if mode == "beam" else {"mass": "keep", "distribution": "clamp"}
+    fm = splice(_urdf(robots, name), link, flex, **kw).load()  # type: ignore[arg-type]
+    beam_mass = TUBE.density * TUBE.area * span
+    rng = np.random.default_rng(5)
+    worst = 0.0
+    for _ in range(4):
+        qr = _random_q(rigid, rng)
+        eq = fm.static_equilibrium(q0=_embed(rigid, fm, qr))
+        assert np.abs(eq.tip_displacement).max() < 1e-3 * span     # small deflection
+        tau = _robot_part(rigid, fm, eq.actuator_torque)
+        extra = [(payload, span)] + ([(beam_mass, span / 2)] if mode == "beam" else [])
+        ref = _reference_gravity(rigid, qr, link, span, direction, extra,
+                                 remove=(mode == "beam"))
+        scale = np.abs(ref).max()
+        worst = max(worst, float(np.abs(tau - ref).max() / scale))
+    assert worst < 5e-3, worst   # measured ~1e-5 (the deflection moves the masses slightly)
+
+
+def _end_load_in_world(rigid: pin.Model, q: np.ndarray, child_joint: str,
+                       end: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Force and moment (about ``end``) that the robot beyond ``child_joint`` puts on the
+    link's end, world axes, from the rigid robot's RNEA joint wrench (static, gravity only)."""
+    model = rigid.copy()
+    model.gravity.linear = np.array([0.0, 0.0, -fc.STANDARD_GRAVITY])
+    data = model.createData()
+    pin.rnea(model, data, q, np.zeros(model.nv), np.zeros(model.nv))
+    pin.forwardKinematics(model, data, q)             # rnea leaves oMi alone
+    jid = model.getJointId(child_joint)
+    support = data.oMi[jid].act(data.f[jid])          # about the world origin, world axes
+    force = -support.linear
+    moment = -support.angular - np.cross(end, force)   # move to the end point
+    return force, moment
+
+
+@pytest.mark.parametrize("pose", [
+    np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.0]),
+    np.array([0.7, -0.5, 0.5, 0.9, 0.4, -1.2]),     # turned, upper arm tilted, forearm level
+])
+def test_horizontal_forearm_sags_as_beam_theory(robots: Path, pose: np.ndarray) -> None:
+    rigid = _rigid(robots, "ur5")
+    payload = 1.5
+    flex = fc.FlexibleLink(TUBE, segments=50, tip_mass=payload)
+    res = splice(_urdf(robots, "ur5"), "forearm_link", flex)
+    fm = res.load()
+    eq = fm.static_equilibrium(q0=_embed(rigid, fm, pose))
+    # the rigid robot: where the forearm is and what hangs on its end
+    data = rigid.createData()
+    pin.framesForwardKinematics(rigid, data, pose)
+    start = data.oMi[rigid.getJointId("elbow_joint")]
+    end = data.oMi[rigid.getJointId("wrist_1_joint")].translation
+    axis = (end - start.translation) / np.linalg.norm(end - start.translation)
+    assert abs(axis[2]) < 1e-10        # horizontal (the URDF writes pi/2 to 11 digits)
+    bend = start.rotation @ np.array([0.0, 1.0, 0.0])             # elbow axis
+    up = np.cross(axis, bend)                                      # the beam's z
+    force, moment = _end_load_in_world(rigid, pose, "wrist_1_joint", end)
+    g = fc.STANDARD_GRAVITY
+    force = force + np.array([0.0, 0.0, -payload * g])
+    length, ei = res.length, TUBE.EI
+    w = TUBE.density * TUBE.area * g
+    # cantilever along `axis`, bending about `bend`: w(L) = F L³/3EI + q L⁴/8EI − M L²/2EI
+    f_z = float(force @ up)
+    m_y = float(moment @ bend)
+    q_z = -w * float(np.array([0.0, 0.0, 1.0]) @ up)
+    sag_theory = f_z * length**3 / (3 * ei) + q_z * length**4 / (8 * ei) \
+        - m_y * length**2 / (2 * ei)
+    pin.framesForwardKinematics(fm.model, fm.data, eq.q)
+    tip1 = fm.data.oMf[fm.model.getFrameId("flex_tip")].translation.copy()
+    pin.framesForwardKinematics(fm.model, fm.data, _embed(rigid, fm, pose))
+    tip0 = fm.data.oMf[fm.model.getFrameId("flex_tip")].translation.copy()
+    sag = float((tip1 - tip0) @ up)
+    assert sag < 0
+    assert sag == pytest.approx(sag_theory, rel=1e-3)   # measured: see the report
+    # the CLI summary's theory agrees with this independent one
+    from flexchain.load_frame import static_summary
+
+    summary = static_summary(fm, eq)
+    assert summary["euler_bernoulli_local"][2] == pytest.approx(sag_theory, rel=1e-9)
+    assert summary["link_end_displacement_local"][2] == pytest.approx(sag, rel=1e-9)
+
+
+def _ur5_held(robots: Path) -> tuple[fc.FlexModel, "fc.StaticResult"]:
+    rigid = _rigid(robots, "ur5")
+    fm = splice(_urdf(robots, "ur5"), "forearm_link",
+                fc.FlexibleLink(TUBE, segments=10, tip_mass=0.5, damping_ratio=0.02)).load()
+    pose = np.array([0.3, -0.8, 1.1, -0.4, 0.6, 0.2])
+    return fm, fm.static_equilibrium(q0=_embed(rigid, fm, pose))
+
+
+@pytest.mark.parametrize("integrator", fc.INTEGRATORS)
+def test_holding_torques_hold_the_robot_still(robots: Path, integrator: str) -> None:
+    fm, eq = _ur5_held(robots)
+    hold = eq.actuator_torque[~fm.elastic]
+    if integrator == "explicit":     # within its stability limit (1e-6 s here), briefly
+        dt = 0.5 * fm.critical_time_step(about=eq)
+        duration = 400 * dt
+    else:
+        dt, duration = 2e-3, 0.1
+    traj = fm.simulate(duration, dt=dt, q0=eq.q, torque=hold, integrator=integrator,
+                       progress=False)
+    assert np.abs(traj.q - eq.q).max() < 1e-9
+
+
+def test_released_robot_falls_alike_in_newmark_and_bdf(robots: Path) -> None:
+    fm, eq = _ur5_held(robots)
+    ref = fm.simulate(0.05, q0=eq.q, integrator="bdf", rtol=1e-8, atol=1e-10, progress=False)
+    run = fm.simulate(0.05, dt=5e-4, q0=eq.q, integrator="newmark", progress=False)
+    fall_ref = (ref.q[-1] - eq.q)[~fm.elastic]
+    fall = (run.q[-1] - eq.q)[~fm.elastic]
+    assert np.abs(fall_ref).max() > 1e-2                         # it does fall
+    # measured 5.6e-4 of the largest joint motion (Newmark's O(dt²) error at dt = 0.5 ms)
+    assert np.abs(fall - fall_ref).max() < 2e-3 * np.abs(fall_ref).max()
+
+
+@pytest.mark.xfail(strict=True, reason="the default 'implicit' integrator (linearly implicit, "
+                   "armature-preconditioned) is far off on a robot whose driven joints move "
+                   "freely: 1.16 rad instead of 0.003 rad after 50 ms at dt = 0.5 ms, blow-up at "
+                   "dt = 2 ms (simulate.py, not the robot splice; newmark/radau/bdf agree)")
+def test_released_robot_falls_alike_in_implicit_and_bdf(robots: Path) -> None:
+    fm, eq = _ur5_held(robots)
+    ref = fm.simulate(0.05, q0=eq.q, integrator="bdf", rtol=1e-8, atol=1e-10, progress=False)
+    run = fm.simulate(0.05, dt=5e-4, q0=eq.q, integrator="implicit", progress=False)
+    fall_ref = (ref.q[-1] - eq.q)[~fm.elastic]
+    fall = (run.q[-1] - eq.q)[~fm.elastic]
+    assert np.abs(fall - fall_ref).max() < 2e-2 * np.abs(fall_ref).max()
+
+
+def test_modes_and_linear_model_of_the_whole_robot(robots: Path) -> None:
+    rigid = _rigid(robots, "ur5")
+    fm = splice(_urdf(robots, "ur5"), "forearm_link",
+                fc.FlexibleLink(TUBE, segments=10, tip_mass=0.5)).load()
+    eq = fm.static_equilibrium(q0=_embed(rigid, fm, np.zeros(6)))
+    locked = fm.modes(4, about=eq, actuated="locked")
+    free = fm.modes(fm.nv, about=eq, actuated="free")
+    assert locked.frequencies.size == 4 and np.all(locked.frequencies > 0)
+    # freeing the robot's joints can only lower every frequency (Rayleigh)
+    free_elastic = free.frequencies[free.frequencies > 1e-6 * locked.frequencies[0]]
+    assert free_elastic.size >= 4
+    lin = fm.linearize(about=eq, actuated="locked")
+    omega = np.sort(np.abs(np.linalg.eigvals(lin.A).imag))[::2][:4]
+    np.testing.assert_allclose(omega / (2 * np.pi), locked.frequencies, rtol=1e-6)
+
+
+def test_any_named_frame_is_the_tip(robots: Path) -> None:
+    res = splice(_urdf(robots, "ur5"), "forearm_link", fc.FlexibleLink(TUBE, segments=50))
+    fm = res.load(tip_frame="tool0")
+    assert fm.tip_frame == "tool0"
+    rigid = _rigid(robots, "ur5")
+    q0 = _embed(rigid, fm, np.zeros(6))
+    force = np.array([0.0, 0.0, -50.0])
+    eq = fm.static_equilibrium(tip_force=force, gravity=False, q0=q0)
+    pin.framesForwardKinematics(fm.model, fm.data, eq.q)
+    np.testing.assert_allclose(eq.tip_position,
+                               fm.data.oMf[fm.model.getFrameId("tool0")].translation, atol=1e-15)
+    # the forearm's end sees the force and its moment about the end: hand statics
+    data = rigid.createData()
+    pin.framesForwardKinematics(rigid, data, np.zeros(6))
+    end = data.oMi[rigid.getJointId("wrist_1_joint")].translation
+    start = data.oMi[rigid.getJointId("elbow_joint")]
+    tool = data.oMf[rigid.getFrameId("tool0")].translation
+    axis = (end - start.translation) / np.linalg.norm(end - start.translation)
+    bend = start.rotation @ np.array([0.0, 1.0, 0.0])
+    up = np.cross(axis, bend)
+    moment = np.cross(tool - end, force)
+    length, ei = res.length, TUBE.EI
+    theory = float(force @ up) * length**3 / (3 * ei) - float(moment @ bend) * length**2 / (2 * ei)
+    pin.framesForwardKinematics(fm.model, fm.data, eq.q)
+    tip1 = fm.data.oMf[fm.model.getFrameId("flex_tip")].translation.copy()
+    pin.framesForwardKinematics(fm.model, fm.data, q0)
+    tip0 = fm.data.oMf[fm.model.getFrameId("flex_tip")].translation.copy()
+    assert float((tip1 - tip0) @ up) == pytest.approx(theory, rel=1e-3)
+
+
+# -- files and names ---------------------------------------------------------------------------------------
+def _written(robots: Path, tmp: Path) -> list[Path]:
+    out = []
+    for name, link in SPLICES:
+        for mode in ("beam", "keep"):
+            res = splice(_urdf(robots, name), link, fc.FlexibleLink(TUBE, segments=5),
+                         mass=mode)  # type: ignore[arg-type]
+            out.append(res.write(tmp / f"{name}_{mode}.urdf"))
+    probe = fc.FlexibleLink(PROBE, segments=5, tip_mass=0.01, name_prefix="probe_")
+    out.append(attach(_urdf(robots, "panda"), "panda_hand", probe,
+                      ((0, 0, 0.1034), (0, -math.pi / 2, 0))).write(tmp / "panda_probe.urdf"))
+    once = attach(_urdf(robots, "ur5"), "tool0", fc.FlexibleLink(PROBE, segments=4))
+    twice = attach(once.urdf, "upper_arm_link", fc.FlexibleLink(PROBE, segments=3),
+                   prefix="second_")
+    out.append(twice.write(tmp / "ur5_two_links.urdf"))
+    return out
+
+
+def test_every_written_file_passes_check_urdf_and_yourdfpy(robots: Path, tmp_path: Path) -> None:
+    exe = require_tool("check_urdf", "apt-get install liburdfdom-tools")
+    for path in _written(robots, tmp_path):
+        robot = yourdfpy.URDF.load(str(path), load_meshes=False, build_scene_graph=False)
+        assert robot.validate(), path.name
+        out = subprocess.run([exe, str(path)], capture_output=True, text=True, timeout=60)
+        assert out.returncode == 0 and "Successfully Parsed XML" in out.stdout, out.stdout
+        fm = fc.load(path)
+        names = [(f.name, f.type) for f in fm.model.frames]
+        assert len(names) == len(set(names)), path.name
+
+
+def test_names_never_clash(robots: Path) -> None:
+    ur5 = _urdf(robots, "ur5")
+    original = robot_names(ur5)
+    assert "base" in original                      # the UR5 has its own `base`
+    res = splice(ur5, "forearm_link", fc.FlexibleLink(TUBE, segments=5))
+    assert not set(res.added_names) & original
+    assert all(n.startswith("flex_") for n in res.added_names)
+    assert {"flex_base", "flex_flexchain_beam", "flex_mount"} <= set(res.added_names)
+    # an unprefixed chain would add `base`: refused, naming the clash
+    chain = fc.discretize(fc.FlexibleLink(TUBE, segments=3))
+    with pytest.raises(fc.NameClashError, match="base"):
+        attach(ur5, "tool0", chain)
+    # mounting twice with the same prefix clashes; with another one, both load
+    with pytest.raises(fc.NameClashError, match="flex_j1"):
+        attach(res.urdf, "tool0", fc.FlexibleLink(PROBE, segments=3))
+    both = attach(res.urdf, "tool0", fc.FlexibleLink(PROBE, segments=3), prefix="probe_")
+    fm = both.load()
+    assert len(fm.links) == 2 and fm.tip_frame == "probe_tip"
+    with pytest.raises(fc.SpecError, match="prefix"):
+        attach(ur5, "tool0", fc.FlexibleLink(PROBE, segments=3), prefix="")
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.text(alphabet="abcdefghijklmnopqrstuvwxyz_", min_size=1, max_size=8))
+def test_any_prefix_either_mounts_cleanly_or_names_the_clash(prefix: str) -> None:
+    if ROBOTS is None:
+        pytest.skip("example-robot-data is not installed")
+    ur5 = _urdf(ROBOTS, "ur5")
+    link = fc.FlexibleLink(PROBE, segments=2)
+    original = robot_names(ur5)
+    try:
+        res = attach(ur5, "wrist_3_link", link, prefix=prefix)
+    except fc.NameClashError as exc:
+        assert any(name in str(exc) for name in original)
+        return
+    assert not set(res.added_names) & original
+    fm = res.load()
+    assert fm.nv == 6 + 2
+
+
+def test_robots_as_they_come(robots: Path, tmp_path: Path) -> None:
+    # xacro output with mimic joints: the Panda's second finger mimics the first, and stays so
+    res = splice(_urdf(robots, "panda"), "panda_link4", fc.FlexibleLink(TUBE, segments=4),
+                 package_dirs=[_share(robots)])
+    assert '<mimic joint="panda_finger_joint1"' in res.urdf
+    assert res.reparented_joints == ("panda_joint5",)
+    # package:// meshes are checked against package_dirs
+    with pytest.raises(fc.URDFError, match="package_dirs"):
+        splice(_urdf(robots, "ur5"), "forearm_link", fc.FlexibleLink(TUBE, segments=4),
+               package_dirs=[tmp_path])
+    # relative mesh paths are made absolute against the robot file's folder
+    (tmp_path / "meshes").mkdir()
+    (tmp_path / "meshes" / "arm.stl").write_text("solid arm\nendsolid arm\n")
+    text = ('<robot name="r"><link name="a"/><link name="b"><visual><geometry>'
+            '<mesh filename="meshes/arm.stl"/></geometry></visual></link>'
+            '<joint name="j" type="revolute"><parent link="a"/><child link="b"/>'
+            '<axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>'
+            '</robot>')
+    (tmp_path / "r.urdf").write_text(text)
+    out = attach(tmp_path / "r.urdf", "b", fc.FlexibleLink(PROBE, segments=2))
+    assert f'filename="{(tmp_path / "meshes" / "arm.stl").resolve()}"' in out.urdf
+    # unprocessed xacro is refused with a hint
+    with pytest.raises(fc.URDFError, match="xacro"):
+        attach('<robot xmlns:xacro="x"><xacro:macro name="m"/></robot>', "a",
+               fc.FlexibleLink(PROBE, segments=2))
+    with pytest.raises(fc.SpecError, match="link_name"):
+        splice(_urdf(robots, "ur5"), "no_such_link", fc.FlexibleLink(TUBE, segments=2))
+
+
+# -- the CLI summary in the load's frame -------------------------------------------------------------------
+def _cli_json(capsys: pytest.CaptureFixture[str], *args: str) -> dict:
+    assert main(list(args)) == 0
+    return json.loads(capsys.readouterr().out)
+
+
+@pytest.mark.parametrize("rpy", [(0.0, 0.0, 0.0), (0.0, -math.pi / 2, 0.0), (0.3, 0.9, -2.1),
+                                 (math.pi / 2, 0.0, math.pi / 3)])
+def test_cli_deflection_perpendicular_to_the_link_is_pl3_over_3ei(
+        robots: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str],
+        rpy: tuple[float, float, float]) -> None:
+    n, force = 50, 0.2
+    link = fc.FlexibleLink(PROBE, segments=n)
+    res = attach(_urdf(robots, "ur5"), "wrist_3_link", link, ((0.01, 0.02, 0.03), rpy))
+    path = res.write(tmp_path / "probe.urdf")
+    # the link's axes in the world at the robot's zero pose, from the rigid robot
+    rigid = _rigid(robots, "ur5")
+    data = rigid.createData()
+    pin.framesForwardKinematics(rigid, data, np.zeros(6))
+    axes = data.oMf[rigid.getFrameId("wrist_3_link")].rotation @ pin.rpy.rpyToMatrix(*rpy)
+    world = axes @ np.array([0.0, 0.0, force])       # perpendicular to the link, in its plane
+    args = [f"{x:.17f}" for x in world]      # argparse takes -1e-05 for an option, not -0.00001
+    out = _cli_json(capsys, "static", str(path), "--tip-force", *args, "--no-gravity",
+                    "--json")
+    theory = force * PROBE.length**3 / (3 * PROBE.EI)
+    assert out["euler_bernoulli_deflection"] == pytest.approx(theory, rel=1e-12)
+    assert out["euler_bernoulli_along_load"] == pytest.approx(theory, rel=1e-12)
+    # the chain: Hencky's −1/(4N²) and the geometric nonlinearity (δ/L ~ 4e-4) are both < 2e-4
+    assert out["deflection"] == pytest.approx(theory, rel=2e-4)
+    assert out["tip_displacement_along_load"] == pytest.approx(theory, rel=2e-4)
+    assert 0 <= out["shortening"] < 1e-3 * theory
+    assert "euler_bernoulli_tip_deflection" not in out   # the world-z formula is not applied
+
+
+def test_cli_attach_and_splice(robots: Path, tmp_path: Path,
+                               capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "ur5_flex.urdf"
+    assert main(["splice", str(_urdf(robots, "ur5")), "--link", "forearm_link", "--section",
+                 "tube", "--outer-diameter", "0.06", "--inner-diameter", "0.054",
+                 "--youngs-modulus", "70e9", "--density", "2700", "--segments", "10",
+                 "--package-dir", str(_share(robots)), "-o", str(out)]) == 0
+    assert "forearm_link" in capsys.readouterr().out
+    assert fc.load(out).nv == 16
+    probe = tmp_path / "probe.urdf"
+    assert main(["attach", str(_urdf(robots, "panda")), "--parent", "panda_hand", "--xyz", "0",
+                 "0", "0.1034", "--rpy", "0", "-1.5707963267948966", "0", "--section",
+                 "circular", "--diameter", "0.006", "--length", "0.3", "--segments", "8",
+                 "-o", str(probe)]) == 0
+    assert fc.load(probe).nv == 9 + 8
+    assert main(["splice", str(_urdf(robots, "ur5")), "--link", "nope", "-o",
+                 str(tmp_path / "x.urdf")]) == 1
+    assert "link_name" in capsys.readouterr().err
