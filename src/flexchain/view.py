@@ -168,8 +168,9 @@ class Viewer:
     def side_camera(self, q: Any = None) -> None:
         """Frame the whole arm, seen along the normal of its bending plane."""
         fm = self.model
-        line = np.vstack((fm.centerline(fm.neutral()),
-                          fm.centerline(self._q if q is None else q)))
+        shown = self._q if q is None else fm._q(q)
+        line = np.vstack((fm.centerline(np.where(fm.elastic, fm.q_ref, shown)),
+                          fm.centerline(shown)))
         lo, hi = line.min(axis=0), line.max(axis=0)
         centre = 0.5 * (lo + hi)
         size = float(max(np.ptp(line, axis=0).max(), 1e-3))
@@ -231,8 +232,9 @@ class Viewer:
                                         visual_color=[0.6, 0.6, 0.6, 0.25])
         if self._ghost is not None:
             self._vis[GHOST].set_property("visible", bool(on))
-            if on:
-                self._ghost.display(self.model.neutral())
+            if on:   # the unloaded shape in the same pose (springs at rest, driven joints held)
+                fm = self.model
+                self._ghost.display(np.where(fm.elastic, fm.q_ref, self._q))
 
     def _color(self, on: bool) -> None:
         import meshcat.geometry as mg
