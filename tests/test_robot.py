@@ -542,3 +542,88 @@ def test_cli_attach_and_splice(robots: Path, tmp_path: Path,
     assert main(["splice", str(_urdf(robots, "ur5")), "--link", "nope", "-o",
                  str(tmp_path / "x.urdf")]) == 1
     assert "link_name" in capsys.readouterr().err
+
+
+# -- the other options -------------------------------------------------------------------------------------
+def test_bending_axis_through_and_keep_visuals(robots: Path) -> None:
+    ur5 = _urdf(robots, "ur5")
+    rigid = _rigid(robots, "ur5")
+    res = splice(ur5, "forearm_link", fc.FlexibleLink(TUBE, segments=6),
+                 bending_axis=(1.0, 0.0, 0.3), keep_visuals=True)
+    assert "meshes/ur5/visual/forearm.dae" in res.urdf        # the rigid mesh kept
+    fm = res.load()
+    q = _random_q(rigid, np.random.default_rng(2))
+    rdata = rigid.createData()
+    pin.framesForwardKinematics(rigid, rdata, q)
+    pin.framesForwardKinematics(fm.model, fm.data, _embed(rigid, fm, q))
+    forearm = rdata.oMf[rigid.getFrameId("forearm_link")]
+    # the elastic joints turn about the forearm's x axis (the given axis made perpendicular to
+    # the span, z): joint axis = local y of the beam = forearm x
+    jid = fm.model.getJointId("flex_j3")
+    axis_world = fm.data.oMi[jid].rotation @ np.array([0.0, 1.0, 0.0])
+    np.testing.assert_allclose(axis_world, forearm.rotation[:, 0], atol=1e-12)
+    tool = rdata.oMf[rigid.getFrameId("tool0")].homogeneous
+    np.testing.assert_allclose(fm.data.oMf[fm.model.getFrameId("tool0")].homogeneous, tool,
+                               atol=1e-9)
+    # a lateral link bends about the beam's z = x × y instead
+    lateral = splice(ur5, "forearm_link", fc.FlexibleLink(TUBE, segments=6, plane="lateral"))
+    lm = lateral.load()
+    pin.forwardKinematics(lm.model, lm.data, _embed(rigid, lm, q))
+    jid = lm.model.getJointId("flex_j3")
+    elbow = rdata.oMi[rigid.getJointId("elbow_joint")].rotation @ np.array([0.0, 1.0, 0.0])
+    span = forearm.rotation[:, 2]
+    np.testing.assert_allclose(lm.data.oMi[jid].rotation @ np.array([0.0, 0.0, 1.0]),
+                               np.cross(span, elbow), atol=1e-12)
+    # a link with several child joints needs `through`
+    panda = _urdf(robots, "panda")
+    with pytest.raises(fc.SpecError, match="through"):
+        splice(panda, "panda_hand", fc.FlexibleLink(PROBE, segments=3))
+    hand = splice(panda, "panda_hand", fc.FlexibleLink(PROBE, segments=3),
+                  through="panda_hand_tcp_joint")
+    assert hand.length == pytest.approx(0.1034, rel=1e-15)
+    assert set(hand.reparented_joints) == {"panda_hand_tcp_joint", "panda_finger_joint1",
+                                           "panda_finger_joint2"}
+    with pytest.raises(fc.SpecError, match="bending_axis"):
+        splice(ur5, "forearm_link", fc.FlexibleLink(TUBE, segments=3), bending_axis=(0, 0, 2))
+    with pytest.raises(fc.SpecError, match="mass"):
+        splice(ur5, "forearm_link", fc.FlexibleLink(TUBE, segments=3), mass="half")  # type: ignore[arg-type]
+    with pytest.raises(fc.SpecError, match="origin"):
+        attach(ur5, "tool0", fc.FlexibleLink(PROBE, segments=3), origin=np.eye(3))
+
+
+def test_hostile_robot_files_are_refused(tmp_path: Path) -> None:
+    bomb = ('<?xml version="1.0"?><!DOCTYPE r [<!ENTITY a "aaaa">]>'
+            '<robot name="&a;"><link name="x"/></robot>')
+    with pytest.raises(fc.URDFError, match="DTD"):
+        attach(bomb, "x", fc.FlexibleLink(PROBE, segments=2))
+    with pytest.raises(fc.URDFError, match="malformed"):
+        attach("<robot><link name='x'></robot>", "x", fc.FlexibleLink(PROBE, segments=2))
+    with pytest.raises(fc.URDFError, match="not found"):
+        splice(tmp_path / "missing.urdf", "x", fc.FlexibleLink(PROBE, segments=2))
+
+
+def test_attached_probe_gravity_torques(robots: Path) -> None:
+    """The probe's weight at its moment arm, on the rigid Panda's own model (within 0.5 %)."""
+    rigid = _rigid(robots, "panda")
+    tip_mass = 0.05
+    link = fc.FlexibleLink(PROBE, segments=20, tip_mass=tip_mass)
+    offset = np.array([0.0, 0.0, 0.1034])
+    fm = attach(_urdf(robots, "panda"), "panda_hand", link,
+                (offset, (0.0, -math.pi / 2, 0.0))).load()
+    model = rigid.copy()
+    hand = model.frames[model.getFrameId("panda_hand")]
+    jid = hand.parentJoint
+    axis = np.array([0.0, 0.0, 1.0])        # the probe along the hand's z
+    for mass, s in ((PROBE.mass, PROBE.length / 2), (tip_mass, PROBE.length)):
+        model.inertias[jid] = model.inertias[jid] + pin.Inertia(
+            mass, hand.placement.act(offset + s * axis), np.zeros((3, 3)))
+    model.gravity.linear = np.array([0.0, 0.0, -fc.STANDARD_GRAVITY])
+    rng = np.random.default_rng(9)
+    worst = 0.0
+    for _ in range(4):
+        q = _random_q(rigid, rng)
+        eq = fm.static_equilibrium(q0=_embed(rigid, fm, q))
+        ref = pin.computeGeneralizedGravity(model, model.createData(), q)
+        tau = _robot_part(rigid, fm, eq.actuator_torque)
+        worst = max(worst, float(np.abs(tau - ref).max() / np.abs(ref).max()))
+    assert worst < 5e-3, worst
