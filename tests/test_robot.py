@@ -433,6 +433,11 @@ def test_names_never_clash(robots: Path) -> None:
     chain = fc.discretize(fc.FlexibleLink(TUBE, segments=3))
     with pytest.raises(fc.NameClashError, match="base"):
         attach(ur5, "tool0", chain)
+    # a chain with prefixed names mounts as it is, its mount joint named after its root
+    chain = fc.discretize(fc.FlexibleLink(TUBE, segments=3, name_prefix="c_"))
+    mounted = attach(ur5, "tool0", chain)
+    assert "c_base_mount" in mounted.added_names
+    assert all(n.startswith("c_") for n in mounted.added_names)
     # mounting twice with the same prefix clashes; with another one, both load
     with pytest.raises(fc.NameClashError, match="flex_j1"):
         attach(res.urdf, "tool0", fc.FlexibleLink(PROBE, segments=3))
@@ -627,3 +632,28 @@ def test_attached_probe_gravity_torques(robots: Path) -> None:
         tau = _robot_part(rigid, fm, eq.actuator_torque)
         worst = max(worst, float(np.abs(tau - ref).max() / np.abs(ref).max()))
     assert worst < 5e-3, worst
+
+
+@settings(max_examples=20, deadline=None)
+@given(st.sampled_from("abxyz_"), st.text(alphabet="abcxyz_0123456789-.", max_size=5),
+       st.booleans(), st.floats(0.0, 1.0))
+def test_a_prefixed_link_prefixes_every_name_it_writes(first: str, rest: str, hub: bool,
+                                                       tip_mass: float) -> None:
+    prefix = first + rest
+    link = fc.FlexibleLink(PROBE, segments=3, tip_mass=tip_mass, name_prefix=prefix,
+                           hub=fc.Hub(1e-3, "z") if hub else None)
+    names = robot_names(fc.urdf_string(link))
+    assert names and all(n.startswith(prefix) for n in names), names
+
+
+def test_cli_static_on_a_robot_with_a_named_tip(robots: Path, tmp_path: Path,
+                                                capsys: pytest.CaptureFixture[str]) -> None:
+    path = splice(_urdf(robots, "ur5"), "forearm_link",
+                  fc.FlexibleLink(TUBE, segments=20)).write(tmp_path / "ur5.urdf")
+    out = _cli_json(capsys, "static", str(path), "--tip-frame", "tool0", "--tip-force", "0", "0",
+                    "-20", "--json")
+    fm = fc.load(path, tip_frame="tool0")
+    eq = fm.static_equilibrium(tip_force=(0, 0, -20.0))
+    np.testing.assert_allclose(out["tip_position"], eq.tip_position, atol=1e-15)
+    assert out["load_direction"] == [0.0, 0.0, -1.0]
+    assert out["tip_displacement_along_load"] == pytest.approx(-eq.tip_displacement[2])

@@ -83,14 +83,14 @@ def _required(value: float | None, flag: str) -> float:
     return value
 
 
-def _model(source: str):  # -> FlexModel
-    """A model from a URDF file or a TOML spec file."""
+def _model(source: str, tip_frame: str | None = None):  # -> FlexModel
+    """A model from a URDF file or a TOML spec file (``tip_frame``: any frame of a URDF)."""
     from .model import build, load
     from .spec_file import load_spec
 
     if source.endswith(".toml"):
         return build(load_spec(source))
-    return load(Path(source))
+    return load(Path(source), tip_frame=tip_frame)
 
 
 def _add_load_options(p: argparse.ArgumentParser) -> None:
@@ -139,7 +139,7 @@ def _beam_theory(model, force: np.ndarray, gravity: bool) -> dict[str, Any]:
 def _cmd_static(a: argparse.Namespace) -> int:
     import pinocchio as pin
 
-    model = _model(a.source)
+    model = _model(a.source, a.tip_frame)
     force = np.array(a.tip_force, dtype=float)
     eq = model.static_equilibrium(tip_force=force, tip_moment=a.tip_moment,
                                   gravity=not a.no_gravity, follower=a.follower)
@@ -381,6 +381,8 @@ def build_parser() -> argparse.ArgumentParser:
                                     "tip position and rotation next to beam theory (SI units).")
     st.add_argument("source", help=src_help)
     _add_load_options(st)
+    st.add_argument("--tip-frame", help="frame the tip load acts on (default: the flexible "
+                                        "link's tip; any frame of a URDF, e.g. a robot's tool)")
     st.add_argument("--json", action="store_true", help="machine-readable output")
     st.set_defaults(func=_cmd_static)
 

@@ -366,6 +366,11 @@ def _insert(robot: _Robot, fragment: etree._Element, mount: etree._Element,
     return tuple(added)
 
 
+def _mount_name(prefix: str, root_body: str) -> str:
+    """``{prefix}mount``; a Chain (no prefix of its own) names it after its root body."""
+    return f"{prefix}mount" if prefix else f"{root_body}_mount"
+
+
 def _mount_joint(name: str, parent: str, child: str, pose: pin.SE3) -> etree._Element:
     joint = etree.Element("joint", name=name, type="fixed")
     etree.SubElement(joint, "parent", link=parent)
@@ -433,7 +438,7 @@ def attach(robot_urdf: str | os.PathLike[str], parent_link: str, flexible_link: 
     chain = _as_chain(item)
     root_body = _root_body(chain)
     mass_before = robot.mass()
-    mount = _mount_joint(f"{chosen}mount", parent_link, root_body, pose)
+    mount = _mount_joint(_mount_name(chosen, root_body), parent_link, root_body, pose)
     added = _insert(robot, _fragment(chain), mount,
                     {"operation": "attach", "link": parent_link, "prefix": chosen,
                      "root_link": root_body})
@@ -634,7 +639,7 @@ def splice(robot_urdf: str | os.PathLike[str], link_name: str, flexible_link: Fl
         assert parent_el is not None
         parent_el.set("link", chain.tip_frame)
         moved.append(str(joint.get("name")))
-    mount = _mount_joint(f"{chosen}mount", link_name, root_body, mount_pose)
+    mount = _mount_joint(_mount_name(chosen, root_body), link_name, root_body, mount_pose)
     attributes = {"operation": "splice", "link": link_name, "prefix": chosen,
                   "root_link": root_body, "through": str(end.get("name")), "mass": mass}
     if mass == "keep":
