@@ -657,3 +657,22 @@ def test_cli_static_on_a_robot_with_a_named_tip(robots: Path, tmp_path: Path,
     np.testing.assert_allclose(out["tip_position"], eq.tip_position, atol=1e-15)
     assert out["load_direction"] == [0.0, 0.0, -1.0]
     assert out["tip_displacement_along_load"] == pytest.approx(-eq.tip_displacement[2])
+
+
+def test_viewer_draws_the_robots_meshes_with_the_coloured_link(robots: Path,
+                                                                tmp_path: Path) -> None:
+    fm = splice(_urdf(robots, "ur5"), "forearm_link", fc.FlexibleLink(TUBE, segments=5)).load()
+    with pytest.raises(fc.FlexchainError, match="package_dirs"):
+        fc.Viewer(fm)
+    with fc.Viewer(fm, package_dirs=[_share(robots)]) as viewer:
+        geoms = viewer._visual.geometryObjects
+        meshes = [g.name for g in geoms if g.meshPath.endswith(".dae")]
+        assert len(meshes) == 6        # every UR5 link but the replaced forearm
+        assert {"flex_seg1_0", "flex_clamp_0"} <= {g.name for g in geoms}
+        eq = fm.static_equilibrium()
+        viewer.display(eq.q, color_by="moment", ghost=True)
+        assert viewer._colorbar is not None and viewer._colorbar[0] == pytest.approx(
+            np.abs(fm.passive_torque(eq.q)).max())
+        html = viewer.save_html(tmp_path / "ur5.html").read_text()
+        assert "flexchain-colorbar" in html
+        assert len(html) > 5_000_000      # the meshes are embedded (a bare chain: 0.9 MB)

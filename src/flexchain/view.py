@@ -110,7 +110,9 @@ class Viewer:
                 package_dirs=[str(d) for d in package_dirs or ()])
         except (RuntimeError, ValueError) as exc:
             self.close()
-            raise FlexchainError(f"could not read the URDF's visual geometry: {exc}") from None
+            raise FlexchainError(f"could not read the URDF's visual geometry: {exc} (a robot's "
+                                 "meshes need package_dirs=, the folders holding its "
+                                 "packages)") from None
         self._viz = MeshcatVisualizer(model.model, self._visual, self._visual)
         self._viz.initViewer(viewer=self._vis)
         self._viz.loadViewerModel(rootNodeName=ROOT)
