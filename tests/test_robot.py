@@ -676,3 +676,46 @@ def test_viewer_draws_the_robots_meshes_with_the_coloured_link(robots: Path,
         html = viewer.save_html(tmp_path / "ur5.html").read_text()
         assert "flexchain-colorbar" in html
         assert len(html) > 5_000_000      # the meshes are embedded (a bare chain: 0.9 MB)
+
+
+def test_summary_with_tip_frames_off_the_link_end(robots: Path) -> None:
+    from flexchain.load_frame import static_summary
+
+    res = attach(_urdf(robots, "ur5"), "wrist_3_link", fc.FlexibleLink(PROBE, segments=10))
+    # a load on another branch of the robot does not bend the probe
+    other = res.load(tip_frame="shoulder_link")
+    eq = other.static_equilibrium(tip_force=(0.0, 0.0, -5.0), gravity=False)
+    s = static_summary(other, eq)
+    assert s["euler_bernoulli_deflection"] == 0.0 and s["deflection"] < 1e-15
+    # a load part-way along the probe: no end-load theory
+    mid = res.load(tip_frame="flex_seg5")
+    eq = mid.static_equilibrium(tip_force=(0.0, 0.0, -0.1), gravity=False)
+    s = static_summary(mid, eq)
+    assert s["euler_bernoulli_deflection"] is None and s["deflection"] > 0
+
+
+_angle = st.floats(-math.pi, math.pi, allow_nan=False)
+_offset = st.floats(-0.5, 0.5, allow_nan=False)
+
+
+@settings(max_examples=20, deadline=None)
+@given(st.tuples(_offset, _offset, _offset), st.tuples(_angle, _angle, _angle),
+       st.sampled_from(["base_link", "forearm_link", "wrist_3_link", "tool0", "world"]))
+def test_attached_clamp_sits_at_the_given_pose(xyz: tuple[float, float, float],
+                                               rpy: tuple[float, float, float],
+                                               parent: str) -> None:
+    if ROBOTS is None:
+        pytest.skip("example-robot-data is not installed")
+    rigid = _rigid(ROBOTS, "ur5")
+    fm = attach(_urdf(ROBOTS, "ur5"), parent, fc.FlexibleLink(PROBE, segments=2),
+                (xyz, rpy)).load()
+    q = _random_q(rigid, np.random.default_rng(abs(hash((xyz, rpy))) % 2**32))
+    data = rigid.createData()
+    pin.framesForwardKinematics(rigid, data, q)
+    pin.framesForwardKinematics(fm.model, fm.data, _embed(rigid, fm, q))
+    expected = data.oMf[rigid.getFrameId(parent)] * pin.SE3(pin.rpy.rpyToMatrix(*rpy),
+                                                            np.array(xyz))
+    got = fm.data.oMf[fm.model.getFrameId("flex_base")]
+    np.testing.assert_allclose(got.homogeneous, expected.homogeneous, atol=1e-9)
+    tip = fm.data.oMf[fm.model.getFrameId("flex_tip")].translation
+    np.testing.assert_allclose(tip, expected.act(np.array([PROBE.length, 0.0, 0.0])), atol=1e-9)

@@ -192,9 +192,10 @@ def _print_load_frame(frame: dict[str, Any]) -> None:
     print(f"link frame        deflection {frame['deflection'] * 1e3:.4f} mm perpendicular to "
           f"the link, shortening {frame['shortening'] * 1e3:.4f} mm along it "
           f"(link-end displacement {_vec(frame['link_end_displacement_local'])} m)")
-    print(f"Euler-Bernoulli   deflection {frame['euler_bernoulli_deflection'] * 1e3:.4f} mm "
-          f"perpendicular to the link, {_vec(frame['euler_bernoulli_local'])} m in its axes "
-          "(linear theory)")
+    if frame["euler_bernoulli_deflection"] is not None:
+        print(f"Euler-Bernoulli   deflection {frame['euler_bernoulli_deflection'] * 1e3:.4f} mm "
+              f"perpendicular to the link, {_vec(frame['euler_bernoulli_local'])} m in its "
+              "axes (linear theory)")
 
 
 def _vec(v: Any) -> str:

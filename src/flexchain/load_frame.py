@@ -65,8 +65,9 @@ def static_summary(fm: "FlexModel", eq: "StaticResult") -> dict[str, Any]:
         columns: the link's x, y, z in the world), ``link_end_displacement_local`` (m, link
         axes), ``deflection`` (perpendicular to the link, m), ``shortening`` (along it, m),
         ``euler_bernoulli_local`` (m, link axes), ``euler_bernoulli_deflection`` (m) and
-        ``euler_bernoulli_along_load`` (m), and ``link_alone`` (the model is the link and nothing
-        else).
+        ``euler_bernoulli_along_load`` (m; these three are None when the tip frame is part-way
+        along the link), and ``link_alone`` (the model is the link and nothing else). A tip
+        frame on another branch of a robot does not load the link.
     """
     link = _link_of(fm)
     p = link.name_prefix
@@ -101,11 +102,14 @@ def static_summary(fm: "FlexModel", eq: "StaticResult") -> dict[str, Any]:
         direction = gravity / np.linalg.norm(gravity)
 
     # loads at the link's end (world axes), linear theory: the undeformed geometry
-    f_end = force.copy()
-    m_end = moment + np.cross(tip0 - end0, force)
+    j_last = model.getJointId(f"{p}j{n}")
+    upstream = {model.getJointId(f"{p}j{i}") for i in range(1, n)}
+    mid_span = fm._tip_joint in upstream           # the load acts part-way along the link
+    through = fm._tip_joint in set(model.subtrees[j_last])
+    f_end = force.copy() if through else np.zeros(3)
+    m_end = moment + np.cross(tip0 - end0, force) if through else np.zeros(3)
     beam_weight = np.zeros(3)
     if eq.gravity:
-        j_last = model.getJointId(f"{p}j{n}")
         pin.forwardKinematics(model, data, q0)
         m_sub, moment_sub = 0.0, np.zeros(3)
         for k in model.subtrees[j_last]:
@@ -134,6 +138,12 @@ def static_summary(fm: "FlexModel", eq: "StaticResult") -> dict[str, Any]:
                      + mo[2] * length**2 / (2 * ei_z))
     along = None if direction is None else float(eq.tip_displacement @ direction)
     theory_along = None if direction is None else float((axes @ theory) @ direction)
+    if mid_span:                      # the end-load formulas do not apply
+        theory_local: list[float] | None = None
+        theory_perp: float | None = None
+        theory_along = None
+    else:
+        theory_local, theory_perp = theory.tolist(), float(np.hypot(theory[1], theory[2]))
     alone = fm.nv == n + (0 if link.hub is None else 1)
     return {
         "load_direction": None if direction is None else direction.tolist(),
@@ -143,8 +153,8 @@ def static_summary(fm: "FlexModel", eq: "StaticResult") -> dict[str, Any]:
         "link_end_displacement_local": local.tolist(),
         "deflection": float(np.hypot(local[1], local[2])),
         "shortening": float(-local[0]),
-        "euler_bernoulli_local": theory.tolist(),
-        "euler_bernoulli_deflection": float(np.hypot(theory[1], theory[2])),
+        "euler_bernoulli_local": theory_local,
+        "euler_bernoulli_deflection": theory_perp,
         "euler_bernoulli_along_load": theory_along,
         "link_alone": bool(alone),
     }
