@@ -538,6 +538,9 @@ def test_cli_attach_and_splice(robots: Path, tmp_path: Path,
                  "--package-dir", str(_share(robots)), "-o", str(out)]) == 0
     assert "forearm_link" in capsys.readouterr().out
     assert fc.load(out).nv == 16
+    modes = _cli_json(capsys, "modes", str(out), "--count", "2", "--json")
+    assert len(modes["frequencies_hz"]) == 2
+    assert "euler_bernoulli_hz" not in modes      # a lone cantilever's formula does not apply
     probe = tmp_path / "probe.urdf"
     assert main(["attach", str(_urdf(robots, "panda")), "--parent", "panda_hand", "--xyz", "0",
                  "0", "0.1034", "--rpy", "0", "-1.5707963267948966", "0", "--section",

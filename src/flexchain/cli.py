@@ -171,6 +171,12 @@ def _cmd_static(a: argparse.Namespace) -> int:
     return 0
 
 
+def _alone(model) -> bool:  # (FlexModel)
+    """The model is one flexible link and nothing else (not mounted in a robot)."""
+    link = model.links[0]
+    return bool(model.nv == link.segments + (0 if link.hub is None else 1))
+
+
 def _load_frame(model, eq) -> dict[str, Any]:  # (FlexModel, StaticResult)
     """The equilibrium in the load's frame and the link's frame, beside beam theory."""
     from .load_frame import static_summary
@@ -211,7 +217,7 @@ def _cmd_modes(a: argparse.Namespace) -> int:
     result: dict[str, Any] = {"frequencies_hz": md.frequencies.tolist(),
                               "modal_masses_kg": md.modal_masses.tolist(),
                               "critical_time_step_s": model.critical_time_step(about=about)}
-    if len(model.links) == 1 and about is None:
+    if len(model.links) == 1 and about is None and _alone(model):
         link = model.link
         hub = None
         if link.hub is not None and a.actuated == "free":
