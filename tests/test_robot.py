@@ -406,6 +406,9 @@ def _written(robots: Path, tmp: Path) -> list[Path]:
     twice = attach(once.urdf, "upper_arm_link", fc.FlexibleLink(PROBE, segments=3),
                    prefix="second_")
     out.append(twice.write(tmp / "ur5_two_links.urdf"))
+    pendulum = robots / "double_pendulum_description/urdf/double_pendulum_continuous.urdf"
+    out.append(attach(pendulum, "link2", fc.FlexibleLink(PROBE, segments=3)).write(
+        tmp / "pendulum.urdf"))
     return out
 
 
@@ -722,3 +725,29 @@ def test_attached_clamp_sits_at_the_given_pose(xyz: tuple[float, float, float],
     np.testing.assert_allclose(got.homogeneous, expected.homogeneous, atol=1e-9)
     tip = fm.data.oMf[fm.model.getFrameId("flex_tip")].translation
     np.testing.assert_allclose(tip, expected.act(np.array([PROBE.length, 0.0, 0.0])), atol=1e-9)
+
+
+def test_continuous_joints_become_unbounded_revolute_ones(robots: Path) -> None:
+    pendulum = robots / "double_pendulum_description/urdf/double_pendulum_continuous.urdf"
+    rigid = pin.buildModelFromUrdf(str(pendulum))
+    assert rigid.nq == 2 * rigid.nv                         # (cos, sin) per joint
+    res = attach(pendulum, "link2", fc.FlexibleLink(PROBE, segments=4),
+                 ((0.0, 0.0, 0.2), (0.0, -math.pi / 2, 0.0)))
+    assert res.converted_joints == ("joint1", "joint2") and "unbounded" in res.describe()
+    fm = res.load()
+    assert fm.nv == 2 + 4
+    data = rigid.createData()
+    for theta in ([0.3, -2.0], [3.0, 5.5], [-7.0, 0.1]):          # beyond ±π too
+        q_rigid = np.array([c for t in theta for c in (math.cos(t), math.sin(t))])
+        pin.framesForwardKinematics(rigid, data, q_rigid)
+        q = fm.neutral()
+        q[[fm.joint_names.index("joint1"), fm.joint_names.index("joint2")]] = theta
+        pin.framesForwardKinematics(fm.model, fm.data, q)
+        for k, frame in enumerate(rigid.frames):
+            if k:
+                mine = fm.data.oMf[fm.model.getFrameId(frame.name, frame.type)]
+                np.testing.assert_allclose(mine.homogeneous, data.oMf[k].homogeneous, atol=1e-12)
+    kept = attach(pendulum, "link2", fc.FlexibleLink(PROBE, segments=4), continuous="keep")
+    assert kept.converted_joints == () and 'type="continuous"' in kept.urdf
+    with pytest.raises(fc.URDFError, match="continuous"):
+        kept.load()

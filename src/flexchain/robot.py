@@ -94,6 +94,8 @@ class MountResult:
         Where a kept mass went: left on the link with its inertia (``"clamp"``), spread along
         the beam in proportion to length (``"uniform"``), or as a point mass at the tip
         (``"tip"``).
+    converted_joints : tuple of str
+        Continuous joints of the robot written as revolute joints without a bound.
     """
 
     urdf: str
@@ -114,6 +116,7 @@ class MountResult:
     removed_mass: float
     mass_mode: Literal["added", "beam", "keep"]
     distribution: Distribution | None = None
+    converted_joints: tuple[str, ...] = ()
 
     @property
     def mass_change(self) -> float:
@@ -136,8 +139,10 @@ class MountResult:
                     f"{self.payload_mass:.6g} kg added")
         moved = (f"; {', '.join(self.reparented_joints)} now hang on {self.tip_frame!r}"
                  if self.reparented_joints else "")
+        converted = (f"; continuous joints {', '.join(self.converted_joints)} written as "
+                     "unbounded revolute joints" if self.converted_joints else "")
         return (f"{what} (names prefixed {self.prefix!r}); {mass}: total mass "
-                f"{self.mass_before:.6g} -> {self.mass_after:.6g} kg{moved}")
+                f"{self.mass_before:.6g} -> {self.mass_after:.6g} kg{moved}{converted}")
 
     def write(self, path: str | os.PathLike[str]) -> Path:
         """Write :attr:`urdf` to ``path`` atomically and return the path."""
@@ -155,7 +160,10 @@ class _Robot:
     """The robot's XML tree and the maps between its links and joints."""
 
     def __init__(self, source: str | os.PathLike[str],
-                 package_dirs: Sequence[str | os.PathLike[str]] | None) -> None:
+                 package_dirs: Sequence[str | os.PathLike[str]] | None,
+                 continuous: str = "keep") -> None:
+        if continuous not in ("revolute", "keep"):
+            raise SpecError("continuous", continuous, "'revolute' or 'keep'")
         text = urdf_text(source)
         if "<xacro:" in text:
             raise URDFError("the robot file holds xacro macros; run xacro on it first and pass "
@@ -166,6 +174,7 @@ class _Robot:
             base = Path(source).resolve().parent
         self.package_dirs = tuple(str(Path(d)) for d in (package_dirs or ()))
         _resolve_meshes(self.root, base, self.package_dirs)
+        self.converted = _revolute(self.root) if continuous == "revolute" else ()
         self.links = {str(el.get("name")): el for el in self.root.findall("link")}
         self.joints = {str(el.get("name")): el for el in self.root.findall("joint")}
         self.parent_joint: dict[str, etree._Element] = {}
@@ -188,6 +197,27 @@ class _Robot:
         return math.fsum(_float_attr(el.find("inertial/mass"), "value", 0.0)
                          for el in self.root.findall("link")
                          if el.find("inertial/mass") is not None)
+
+
+#: Angle limits written on a continuous joint turned revolute (rad): no bound in practice.
+CONTINUOUS_LIMIT = 1e6
+
+
+def _revolute(root: etree._Element) -> tuple[str, ...]:
+    """Turn continuous joints into revolute ones without a bound (±CONTINUOUS_LIMIT rad), so
+    that q has one angle per joint (Pinocchio gives a continuous joint (cos, sin))."""
+    names = []
+    for joint in root.findall("joint"):
+        if joint.get("type") != "continuous":
+            continue
+        joint.set("type", "revolute")
+        limit = joint.find("limit")
+        if limit is None:
+            limit = etree.SubElement(joint, "limit", effort="0", velocity="0")
+        limit.set("lower", _num(-CONTINUOUS_LIMIT))
+        limit.set("upper", _num(CONTINUOUS_LIMIT))
+        names.append(str(joint.get("name")))
+    return tuple(names)
 
 
 def _float_attr(el: etree._Element | None, attr: str, default: float) -> float:
@@ -398,7 +428,8 @@ def _elastic(chain: Chain) -> tuple[str, ...]:
 # -- attach -----------------------------------------------------------------------------------------
 def attach(robot_urdf: str | os.PathLike[str], parent_link: str, flexible_link: Any,
            origin: Any = None, *, prefix: str | None = None,
-           package_dirs: Sequence[str | os.PathLike[str]] | None = None) -> MountResult:
+           package_dirs: Sequence[str | os.PathLike[str]] | None = None,
+           continuous: Literal["revolute", "keep"] = "revolute") -> MountResult:
     """Mount a flexible link below ``parent_link`` of a robot, at the pose ``origin``.
 
     Parameters
@@ -417,6 +448,10 @@ def attach(robot_urdf: str | os.PathLike[str], parent_link: str, flexible_link: 
     package_dirs : sequence of path, optional
         Folders holding the packages that ``package://`` meshes name (Pinocchio's convention);
         when given, every such mesh must be found there.
+    continuous : {"revolute", "keep"}
+        Write the robot's continuous joints as revolute joints without a bound (default; a
+        FlexModel needs one angle per joint), or keep them (the file then loads in other tools
+        but not in :func:`flexchain.load`).
 
     Returns
     -------
@@ -431,7 +466,7 @@ def attach(robot_urdf: str | os.PathLike[str], parent_link: str, flexible_link: 
     URDFError
         Malformed or hostile XML, unprocessed xacro, a mesh not found in ``package_dirs``.
     """
-    robot = _Robot(robot_urdf, package_dirs)
+    robot = _Robot(robot_urdf, package_dirs, continuous)
     robot.link(parent_link, "parent_link")
     pose = _pose(origin)
     item, chosen = _prefixed(flexible_link, prefix)
@@ -452,7 +487,8 @@ def attach(robot_urdf: str | os.PathLike[str], parent_link: str, flexible_link: 
         added_names=added, reparented_joints=(), length=length,
         direction=tuple(float(c) for c in direction),  # type: ignore[arg-type]
         mass_before=mass_before, mass_after=robot.mass(), beam_mass=beam_mass,
-        payload_mass=payload, removed_mass=0.0, mass_mode="added")
+        payload_mass=payload, removed_mass=0.0, mass_mode="added",
+        converted_joints=robot.converted)
 
 
 # -- splice -----------------------------------------------------------------------------------------
@@ -535,7 +571,8 @@ def splice(robot_urdf: str | os.PathLike[str], link_name: str, flexible_link: Fl
            *, through: str | None = None, bending_axis: Sequence[float] | None = None,
            mass: MassMode = "beam", distribution: Distribution = "uniform",
            keep_visuals: bool = False, prefix: str | None = None,
-           package_dirs: Sequence[str | os.PathLike[str]] | None = None) -> MountResult:
+           package_dirs: Sequence[str | os.PathLike[str]] | None = None,
+           continuous: Literal["revolute", "keep"] = "revolute") -> MountResult:
     """Replace a rigid link of a robot by a flexible link of the same length and direction.
 
     The link's span is the origin of the joint ``through`` that carries the rest of the robot:
@@ -575,6 +612,10 @@ def splice(robot_urdf: str | os.PathLike[str], link_name: str, flexible_link: Fl
         Prefix of every added name (default: the link's ``name_prefix``, else ``"flex_"``).
     package_dirs : sequence of path, optional
         Folders holding the ``package://`` packages (checked when given).
+    continuous : {"revolute", "keep"}
+        Write the robot's continuous joints as revolute joints without a bound (default; a
+        FlexModel needs one angle per joint), or keep them (the file then loads in other tools
+        but not in :func:`flexchain.load`).
 
     Returns
     -------
@@ -601,7 +642,7 @@ def splice(robot_urdf: str | os.PathLike[str], link_name: str, flexible_link: Fl
         axis = np.asarray(bending_axis, dtype=float)
         if axis.shape != (3,) or not np.isfinite(axis).all() or not axis.any():
             raise SpecError("bending_axis", bending_axis, "3 finite numbers, not all zero")
-    robot = _Robot(robot_urdf, package_dirs)
+    robot = _Robot(robot_urdf, package_dirs, continuous)
     link_el = robot.link(link_name, "link_name")
     end = _through(robot, link_name, through)
     length, direction = _span(end)
@@ -655,4 +696,5 @@ def splice(robot_urdf: str | os.PathLike[str], link_name: str, flexible_link: Fl
         direction=tuple(float(c) for c in direction),  # type: ignore[arg-type]
         mass_before=mass_before, mass_after=robot.mass(), beam_mass=beam_mass,
         payload_mass=payload, removed_mass=removed, mass_mode=mass,
-        distribution=distribution if mass == "keep" else None)
+        distribution=distribution if mass == "keep" else None,
+        converted_joints=robot.converted)
