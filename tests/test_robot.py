@@ -321,28 +321,22 @@ def test_holding_torques_hold_the_robot_still(robots: Path, integrator: str) -> 
     assert np.abs(traj.q - eq.q).max() < 1e-9
 
 
-def test_released_robot_falls_alike_in_newmark_and_bdf(robots: Path) -> None:
+@pytest.mark.parametrize("integrator,dt,tolerance", [
+    ("newmark", 5e-4, 2e-3),      # measured 5.6e-4 (O(dt²))
+    ("implicit", 5e-4, 1e-3),     # measured 2.8e-4
+    ("implicit", 2e-3, 5e-3),     # measured 1.6e-3
+])
+def test_released_robot_falls_alike_in_every_integrator(robots: Path, integrator: str,
+                                                        dt: float, tolerance: float) -> None:
+    """Let go (no torque), the robot falls; each scheme against BDF at tight tolerances, as a
+    fraction of the largest joint motion after 50 ms."""
     fm, eq = _ur5_held(robots)
     ref = fm.simulate(0.05, q0=eq.q, integrator="bdf", rtol=1e-8, atol=1e-10, progress=False)
-    run = fm.simulate(0.05, dt=5e-4, q0=eq.q, integrator="newmark", progress=False)
+    run = fm.simulate(0.05, dt=dt, q0=eq.q, integrator=integrator, progress=False)
     fall_ref = (ref.q[-1] - eq.q)[~fm.elastic]
     fall = (run.q[-1] - eq.q)[~fm.elastic]
     assert np.abs(fall_ref).max() > 1e-2                         # it does fall
-    # measured 5.6e-4 of the largest joint motion (Newmark's O(dt²) error at dt = 0.5 ms)
-    assert np.abs(fall - fall_ref).max() < 2e-3 * np.abs(fall_ref).max()
-
-
-@pytest.mark.xfail(strict=True, reason="the default 'implicit' integrator (linearly implicit, "
-                   "armature-preconditioned) is far off on a robot whose driven joints move "
-                   "freely: 1.16 rad instead of 0.003 rad after 50 ms at dt = 0.5 ms, blow-up at "
-                   "dt = 2 ms (simulate.py, not the robot splice; newmark/radau/bdf agree)")
-def test_released_robot_falls_alike_in_implicit_and_bdf(robots: Path) -> None:
-    fm, eq = _ur5_held(robots)
-    ref = fm.simulate(0.05, q0=eq.q, integrator="bdf", rtol=1e-8, atol=1e-10, progress=False)
-    run = fm.simulate(0.05, dt=5e-4, q0=eq.q, integrator="implicit", progress=False)
-    fall_ref = (ref.q[-1] - eq.q)[~fm.elastic]
-    fall = (run.q[-1] - eq.q)[~fm.elastic]
-    assert np.abs(fall - fall_ref).max() < 2e-2 * np.abs(fall_ref).max()
+    assert np.abs(fall - fall_ref).max() < tolerance * np.abs(fall_ref).max()
 
 
 def test_modes_and_linear_model_of_the_whole_robot(robots: Path) -> None:
