@@ -12,7 +12,7 @@ equilibria from small deflections to the elastica. SI units throughout.
 >>> eq = arm.static_equilibrium(tip_force=(0, 0, -2.0), gravity=False)
 """
 
-from . import analytic, memory, paper, plots, view
+from . import analytic, memory, paper, plots, robot, view
 from ._version import __version__
 from .arm import Arm, DrivenJoint, RigidLink, discretize_arm
 from .beam import DEFAULT_POISSON_RATIO, Beam
@@ -25,6 +25,7 @@ from .errors import (
     SimulationError,
     InputShapeError,
     ModelTooLargeError,
+    NameClashError,
     SpecError,
     StaticSolveError,
     URDFError,
@@ -35,6 +36,8 @@ from .memory import check_fits, data_bytes
 from .model import STANDARD_GRAVITY, FlexModel, build, load
 from .section import Circular, Rectangular, Tube
 from .linearize import LinearModel
+from .load_frame import static_summary
+from .robot import MountResult, attach, link_span, splice
 from .modes import Modes, UnstableConfigurationError
 from .simulate import INTEGRATORS
 from .statics import StaticResult
@@ -49,7 +52,13 @@ __all__ = [
     "paper",
     "plots",
     "view",
+    "robot",
     "Viewer",
+    "attach",
+    "splice",
+    "link_span",
+    "MountResult",
+    "static_summary",
     "Beam",
     "DEFAULT_POISSON_RATIO",
     "Rectangular",
@@ -96,6 +105,7 @@ __all__ = [
     "SpecError",
     "URDFError",
     "ModelTooLargeError",
+    "NameClashError",
     "InputShapeError",
     "StaticSolveError",
     "SimulationError",

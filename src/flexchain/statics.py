@@ -787,7 +787,8 @@ def _result(fm: "FlexModel", load: _Load, solver: _Solver, q: np.ndarray, method
             f"{np.array2string(pose.translation, precision=4)} m)", q, norm, solver.total, 1.0)
     energy = load.energy(q, 1.0) if load.conservative else None
     rotvec = _rotation_vector(fm, q)
-    tip0 = fm.tip_pose(fm.neutral()).translation.copy()
+    # unloaded: the springs at rest, the actuated joints where they are held
+    tip0 = fm.tip_pose(np.where(fm.elastic, fm.q_ref, q)).translation.copy()
     actuator = np.where(fm.elastic, 0.0, r)
     return StaticResult(q=q, tip_position=pose.translation.copy(),
                         tip_rotation=pose.rotation.copy(), converged=True,

@@ -196,15 +196,21 @@ def read_urdf(source: str | os.PathLike[str]) -> UrdfInfo:
     leaves = tuple(str(lk.get("name")) for lk in links
                    if lk.get("name") in children and lk.get("name") not in parents)
 
-    meta = root.find("flexchain")
-    tip_frame = None if meta is None else meta.get("tip_frame")
-    specs = () if meta is None else tuple(_link_spec(el) for el in meta.findall("flexible_link"))
-    arm_el = None if meta is None else meta.find("arm")
-    arm = None if arm_el is None else _arm_spec(arm_el, specs)
+    # A robot with flexible links mounted in it (flexchain.robot) has one block per link; the
+    # last block's tip frame (the link mounted last) is the default tip.
+    metas = root.findall("flexchain")
+    tip_frame = None if not metas else metas[-1].get("tip_frame")
+    specs = tuple(_link_spec(el) for meta in metas for el in meta.findall("flexible_link"))
+    arm_metas = [meta for meta in metas if meta.find("arm") is not None]
+    arm = None
+    if arm_metas:
+        arm_meta = arm_metas[-1]
+        arm = _arm_spec(arm_meta.find("arm"),
+                        tuple(_link_spec(el) for el in arm_meta.findall("flexible_link")))
     armature = {} if arm is None else {j.name: j.armature for j in arm.joints}
     return UrdfInfo(text=text, movable_joints=tuple(movable), stiffness=stiffness,
                     reference=reference, damping=damping, masses=masses, tip_frame=tip_frame,
-                    links=specs, version=None if meta is None else meta.get("version"),
+                    links=specs, version=None if not metas else metas[0].get("version"),
                     leaf_links=leaves, arm=arm, armature=armature)
 
 
