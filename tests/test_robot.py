@@ -745,3 +745,61 @@ def test_continuous_joints_become_unbounded_revolute_ones(robots: Path) -> None:
     assert kept.converted_joints == () and 'type="continuous"' in kept.urdf
     with pytest.raises(fc.URDFError, match="continuous"):
         kept.load()
+
+
+# -- an Arm mounted on a robot ---------------------------------------------------------------------------
+def test_attach_mounts_a_whole_arm(robots: Path, tmp_path: Path) -> None:
+    """A two-joint arm (rigid upper link, spatial and axial flexible forearm) on a UR5's tool0:
+    every name it writes is prefixed, its driven joints actuated, its elastic joints elastic,
+    the mass is the robot's plus the arm's (closed form), the robot's frames are unchanged."""
+    exe = require_tool("check_urdf", "apt-get install liburdfdom-tools")
+    fore = fc.FlexibleLink(PROBE, segments=3, name_prefix="fore_", bending="spatial", axial=True)
+    arm = fc.Arm((fc.DrivenJoint("shoulder", "z", rotor_inertia=1e-4, gear_ratio=50.0),
+                  fc.RigidLink("upper", 0.2, 1.0), fc.DrivenJoint("elbow", "y"), fore),
+                 payload_mass=0.1)
+    ur5 = _urdf(robots, "ur5")
+    res = attach(ur5, "tool0", arm, ((0.0, 0.0, 0.05), (0.0, -math.pi / 2, 0.0)))
+    original = robot_names(ur5)
+    assert not set(res.added_names) & original
+    assert all(n.startswith("flex_") for n in res.added_names), res.added_names
+    assert set(robot_names(res.urdf)) == original | set(res.added_names)
+    path = res.write(tmp_path / "ur5_arm.urdf")
+    assert yourdfpy.URDF.load(str(path), load_meshes=False, build_scene_graph=False).validate()
+    out = subprocess.run([exe, str(path)], capture_output=True, text=True, timeout=60)
+    assert out.returncode == 0 and "Successfully Parsed XML" in out.stdout, out.stdout
+
+    fm = fc.load(path)
+    rigid = _rigid(robots, "ur5")
+    # mass: the robot's plus the rigid link, the probe (rho A L) and the payload, kg
+    probe = 7850.0 * math.pi * 0.003**2 * 0.3   # PROBE: 6 mm diameter, 0.3 m of steel
+    assert math.fsum(i.mass for i in fm.model.inertias) == pytest.approx(
+        math.fsum(i.mass for i in rigid.inertias) + 1.0 + probe + 0.1, rel=1e-12)
+    # roles: the robot's 6 joints and the arm's 2 driven ones actuated; 3 nodes x (2 bending +
+    # torsion + axial) elastic
+    robot_joints = tuple(rigid.names[j] for j in range(1, rigid.njoints))
+    assert fm.actuated_joint_names == robot_joints + ("flex_shoulder", "flex_elbow")
+    elastic = [n for n, e in zip(fm.joint_names, fm.elastic) if e]
+    assert len(elastic) == 3 * 4 and all(n.startswith("flex_fore_j") for n in elastic)
+    assert fm.nv == 6 + 2 + 12 and fm.tip_frame == "flex_tool"
+    k = fm.armature[fm.model.idx_vs[fm.model.getJointId("flex_shoulder")]]
+    assert k == pytest.approx(50.0**2 * 1e-4, rel=1e-12)
+    assert fm.arm is not None and fm.arm.name_prefix == "flex_"
+    # zero deflection, arm joints at 0: the robot's frames are the rigid robot's, and the arm
+    # lies straight along tool0's z axis from 0.05 m out (rigid 0.2 m + probe 0.3 m)
+    rdata = rigid.createData()
+    for seed in range(5):
+        q = _random_q(rigid, np.random.default_rng(seed))
+        pin.framesForwardKinematics(rigid, rdata, q)
+        pin.framesForwardKinematics(fm.model, fm.data, _embed(rigid, fm, q))
+        for fid, frame in enumerate(rigid.frames):
+            got = fm.data.oMf[fm.model.getFrameId(frame.name, frame.type)]
+            np.testing.assert_allclose(got.homogeneous, rdata.oMf[fid].homogeneous, atol=1e-12)
+        tool0 = rdata.oMf[rigid.getFrameId("tool0")]
+        tip = fm.data.oMf[fm.model.getFrameId("flex_tool")].translation
+        np.testing.assert_allclose(tip, tool0.translation + (0.05 + 0.5) * tool0.rotation[:, 2],
+                                   atol=1e-12)
+    # the prefix is applied to every name, and an empty one is refused
+    other = attach(ur5, "tool0", arm, prefix="left_")
+    assert all(n.startswith("left_") for n in other.added_names)
+    with pytest.raises(fc.SpecError, match="prefix"):
+        attach(ur5, "tool0", arm, prefix="")

@@ -11,6 +11,7 @@ URDF: driven joints carry the user's names and no spring; elastic joints carry t
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import re
 from dataclasses import dataclass
@@ -187,12 +188,17 @@ class Arm:
         Payload inertia about its centre, kg·m².
     name : str
         Robot name in the URDF.
+    name_prefix : str
+        Prefix of the names the arm itself generates: its base link ``{prefix}base``, its end
+        body ``{prefix}tool`` and its materials ``{prefix}flexchain_*`` (the parts' own names are
+        as given; :meth:`with_prefix` prefixes those too).
     """
 
     parts: tuple[Part, ...]
     payload_mass: float = 0.0
     payload_inertia: tuple[float, float, float, float, float, float] | None = None
     name: str = "flexchain_arm"
+    name_prefix: str = ""
 
     def __post_init__(self) -> None:
         try:
@@ -217,7 +223,11 @@ class Arm:
             object.__setattr__(self, "payload_inertia",
                                _inertia6("payload_inertia", self.payload_inertia))
         _name("name", self.name)
-        _check_names(parts)
+        if not isinstance(self.name_prefix, str) or (
+                self.name_prefix and not _NAME.match(self.name_prefix)):
+            raise SpecError("name_prefix", self.name_prefix, "'' or a name of letters, digits, "
+                            "'_', '-', '.' not starting with a digit")
+        _check_names(parts, self.name_prefix)
         for k, part in enumerate(parts):
             if isinstance(part, DrivenJoint) and part.armature == 0.0 and self.payload_mass == 0.0 \
                     and not any(isinstance(p, FlexibleLink) or (isinstance(p, RigidLink)
@@ -249,9 +259,34 @@ class Arm:
                          for p in self.parts if not isinstance(p, DrivenJoint))
                      + self.payload_mass)
 
+    def with_prefix(self, prefix: str) -> "Arm":
+        """The same arm with ``prefix`` put before every name it writes to a URDF.
+
+        Driven joints and rigid links are renamed ``{prefix}{name}``, each flexible link's
+        ``name_prefix`` becomes ``{prefix}{name_prefix}`` and the arm's own
+        :attr:`name_prefix` (base, tool, materials) ``{prefix}{name_prefix}``: every link, joint
+        and material name of :meth:`to_chain` then starts with ``prefix``.
+        """
+        if not isinstance(prefix, str) or (prefix and not _NAME.match(prefix)):
+            raise SpecError("prefix", prefix, "'' or a name of letters, digits, '_', '-', '.' "
+                            "not starting with a digit")
+        parts: list[Part] = []
+        for p in self.parts:
+            if isinstance(p, FlexibleLink):
+                parts.append(dataclasses.replace(p, name_prefix=prefix + p.name_prefix))
+            else:
+                parts.append(dataclasses.replace(p, name=prefix + p.name))
+        return dataclasses.replace(self, parts=tuple(parts),
+                                   name_prefix=prefix + self.name_prefix)
+
+    def to_chain(self) -> Chain:
+        """The arm's chain of bodies and joints (:func:`discretize_arm`)."""
+        return discretize_arm(self)
+
     def metadata(self) -> dict[str, Any]:
         """The defining parameters (SI units)."""
-        return {"name": self.name, "payload_mass": self.payload_mass,
+        return {"name": self.name, "name_prefix": self.name_prefix,
+                "payload_mass": self.payload_mass,
                 "payload_inertia": self.payload_inertia,
                 "parts": [(type(p).__name__, p.metadata() if isinstance(p, FlexibleLink)
                            else p.parameters()) for p in self.parts]}
@@ -260,9 +295,9 @@ class Arm:
 _GENERATED = re.compile(r"^(clamp|tip|seg\d+|j\d+(_[a-z])?)(_fixed)?$")
 
 
-def _check_names(parts: tuple[Part, ...]) -> None:
+def _check_names(parts: tuple[Part, ...], prefix: str = "") -> None:
     """Refuse two parts whose URDF names would collide (without building the chain)."""
-    own: list[str] = [BASE_LINK, TOOL_FRAME]
+    own: list[str] = [prefix + BASE_LINK, prefix + TOOL_FRAME]
     for p in parts:
         if isinstance(p, DrivenJoint):
             own += [p.name, f"{p.name}_out"]
@@ -294,14 +329,17 @@ def discretize_arm(arm: Arm) -> Chain:
     Every driven joint ``name`` drives a massless body ``{name}_out`` to which the next link is
     fixed; a rigid link is the body ``{name}``; a flexible link gives its bodies and elastic
     joints as in :func:`flexchain.chain.discretize` (``{prefix}clamp`` … ``{prefix}tip``); the
-    end of the last link carries the body ``tool`` with the payload.
+    end of the last link carries the body ``tool`` with the payload. The base, the tool and
+    the materials are prefixed with the arm's ``name_prefix``.
     """
-    bodies: list[Body] = [Body(BASE_LINK, visuals=(Visual("box", (0.04, 0.04, 0.04),
-                                                          (-0.02, 0.0, 0.0),
-                                                          material="flexchain_clamp",
-                                                          collision=False),))]
+    p = arm.name_prefix
+    base, tool = f"{p}{BASE_LINK}", f"{p}{TOOL_FRAME}"
+    bodies: list[Body] = [Body(base, visuals=(Visual("box", (0.04, 0.04, 0.04),
+                                                     (-0.02, 0.0, 0.0),
+                                                     material=f"{p}flexchain_clamp",
+                                                     collision=False),))]
     joints: list[Joint] = []
-    at, origin = BASE_LINK, (0.0, 0.0, 0.0)
+    at, origin = base, (0.0, 0.0, 0.0)
     for k, part in enumerate(arm.parts):
         if isinstance(part, DrivenJoint):
             child = f"{part.name}_out"
@@ -313,7 +351,7 @@ def discretize_arm(arm: Arm) -> Chain:
             at, origin = child, (0.0, 0.0, 0.0)
         elif isinstance(part, RigidLink):
             vis = Visual("cylinder", (part.radius, part.length), (part.length / 2, 0.0, 0.0),
-                         (0.0, math.pi / 2, 0.0), material="flexchain_clamp")
+                         (0.0, math.pi / 2, 0.0), material=f"{p}flexchain_clamp")
             bodies.append(Body(part.name, part.mass, part.com, part.inertia,  # type: ignore[arg-type]
                                (vis,), part.length))
             joints.append(Joint(f"{part.name}_fixed", at, part.name, origin, "fixed"))
@@ -325,9 +363,10 @@ def discretize_arm(arm: Arm) -> Chain:
     visuals: tuple[Visual, ...] = ()
     if arm.payload_mass > 0:
         radius = max((3 * arm.payload_mass / (4 * math.pi * 7850.0)) ** (1 / 3), 0.005)
-        visuals = (Visual("sphere", (radius,), material="flexchain_payload", collision=False),)
-    bodies.append(Body(TOOL_FRAME, arm.payload_mass, (0.0, 0.0, 0.0), inertia, visuals))
-    joints.append(Joint(f"{TOOL_FRAME}_fixed", at, TOOL_FRAME, origin, "fixed"))
-    flex = tuple(p for p in arm.parts if isinstance(p, FlexibleLink))
-    return Chain(name=arm.name, bodies=tuple(bodies), joints=tuple(joints), tip_frame=TOOL_FRAME,
+        visuals = (Visual("sphere", (radius,), material=f"{p}flexchain_payload",
+                           collision=False),)
+    bodies.append(Body(tool, arm.payload_mass, (0.0, 0.0, 0.0), inertia, visuals))
+    joints.append(Joint(f"{tool}_fixed", at, tool, origin, "fixed"))
+    flex = tuple(lk for lk in arm.parts if isinstance(lk, FlexibleLink))
+    return Chain(name=arm.name, bodies=tuple(bodies), joints=tuple(joints), tip_frame=tool,
                  links=flex, arm=arm)

@@ -132,6 +132,14 @@ class Chain:
         return math.fsum(b.mass for b in self.bodies)
 
     @property
+    def material_prefixes(self) -> tuple[str, ...]:
+        """Prefixes of the ``{prefix}flexchain_*`` materials the chain's bodies use."""
+        prefixes = [lk.name_prefix for lk in self.links]
+        if self.arm is not None:
+            prefixes.append(self.arm.name_prefix)
+        return tuple(dict.fromkeys(prefixes)) or ("",)
+
+    @property
     def elastic_joints(self) -> tuple[Joint, ...]:
         """The joints with springs, in tree order."""
         return tuple(j for j in self.joints if j.role == "elastic")

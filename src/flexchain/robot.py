@@ -14,9 +14,11 @@ Every name flexchain adds (links, joints, materials, the flexible link's root) c
 joints are left as they are (driven); the new elastic joints carry their springs in Gazebo
 extensions, as in any flexchain URDF. SI units throughout (m, rad, kg).
 
-What can be mounted is anything that renders a flexchain URDF fragment: today a
-:class:`~flexchain.FlexibleLink` or an already discretized :class:`~flexchain.Chain`; any object
-with a ``to_chain() -> Chain`` method (a multi-link arm, for instance) is accepted as well.
+What can be mounted is anything that renders a flexchain URDF fragment: a
+:class:`~flexchain.FlexibleLink`, an :class:`~flexchain.Arm` (every name it writes, its driven
+joints and rigid links included, is prefixed: :meth:`~flexchain.Arm.with_prefix`; its driven
+joints stay actuated), an already discretized :class:`~flexchain.Chain`, or any object with a
+``to_chain() -> Chain`` method.
 """
 
 from __future__ import annotations
@@ -33,6 +35,7 @@ import pinocchio as pin
 from lxml import etree
 
 from ._atomic import write_text_atomic
+from .arm import Arm
 from .beam import Beam
 from .chain import Body, Chain, discretize
 from .errors import NameClashError, SpecError, URDFError
@@ -316,6 +319,11 @@ def _prefixed(item: Any, prefix: str | None) -> tuple[Any, str]:
         if prefix is not None:
             raise SpecError("prefix", prefix, "None for a Chain (its names are already set)")
         return item, ""
+    if isinstance(item, Arm):
+        chosen = DEFAULT_PREFIX if prefix is None else prefix
+        if not chosen:
+            raise SpecError("prefix", chosen, "a non-empty prefix for names added to a robot")
+        return item.with_prefix(chosen), chosen
     own = getattr(item, "name_prefix", None)
     if own is None:
         raise SpecError("flexible_link", type(item).__name__,
@@ -377,7 +385,11 @@ def _insert(robot: _Robot, fragment: etree._Element, mount: etree._Element,
             attributes: dict[str, str]) -> tuple[str, ...]:
     """Add the fragment's materials, links, joints, springs and metadata, and the mount joint."""
     existing = _names(robot.root)
-    added = sorted(_names(fragment) | {str(mount.get("name"))})
+    own = _names(fragment)
+    if mount.get("name") in own:
+        raise NameClashError(f"the mount joint {mount.get('name')!r} has the name of a part of "
+                             "what is mounted; rename that part or choose another prefix")
+    added = sorted(own | {str(mount.get("name"))})
     clashes = sorted(set(added) & existing)
     if clashes:
         raise NameClashError(f"names flexchain would add are already used by the robot: "
@@ -439,12 +451,14 @@ def attach(robot_urdf: str | os.PathLike[str], parent_link: str, flexible_link: 
         the file's folder; ``package://`` paths are kept.
     parent_link : str
         The robot link that holds the clamp.
-    flexible_link : FlexibleLink, Chain or an object with ``to_chain()``
-        What to mount; its x axis is the beam's axis, its clamp at the origin.
+    flexible_link : FlexibleLink, Arm, Chain or an object with ``to_chain()``
+        What to mount; its x axis is the beam's axis, its clamp (an arm's base) at the origin.
+        An arm's driven joints become actuated joints of the robot, its elastic joints elastic.
     origin : None, pinocchio.SE3, 4×4 array or (xyz, rpy)
         Pose of the clamp in ``parent_link``'s frame (m, rad); default identity.
     prefix : str, optional
-        Prefix of every added name (default: the link's ``name_prefix``, else ``"flex_"``).
+        Prefix of every added name (default: the link's ``name_prefix``, else ``"flex_"``; an
+        arm is always prefixed, by default with ``"flex_"``).
     package_dirs : sequence of path, optional
         Folders holding the packages that ``package://`` meshes name (Pinocchio's convention);
         when given, every such mesh must be found there.

@@ -297,6 +297,7 @@ def _arm_spec(el: etree._Element, flexible: tuple[FlexibleLink, ...]) -> Any:
         inertia = el.get("payload_inertia")
         return Arm(tuple(parts), payload_mass=float(el.get("payload_mass", "0")),
                    payload_inertia=None if inertia is None else _floats(inertia),  # type: ignore[arg-type]
-                   name=el.get("name", "flexchain_arm"))
+                   name=el.get("name", "flexchain_arm"),
+                   name_prefix=el.get("name_prefix", ""))
     except (SpecError, ValueError, KeyError, TypeError) as exc:
         raise URDFError(f"invalid flexchain arm metadata: {exc}") from None
