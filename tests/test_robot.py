@@ -10,6 +10,7 @@ import importlib.metadata
 import json
 import math
 import subprocess
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -803,3 +804,25 @@ def test_attach_mounts_a_whole_arm(robots: Path, tmp_path: Path) -> None:
     assert all(n.startswith("left_") for n in other.added_names)
     with pytest.raises(fc.SpecError, match="prefix"):
         attach(ur5, "tool0", arm, prefix="")
+
+
+# -- mimic joints ----------------------------------------------------------------------------------------
+def test_mimic_joints_are_named_in_a_warning(robots: Path) -> None:
+    """The Panda's second finger mimics the first: the loaded model treats it as independent
+    and says so. The reference is Pinocchio's own mimic-aware parse of the same file."""
+    res = attach(_urdf(robots, "panda"), "panda_hand", fc.FlexibleLink(PROBE, segments=3),
+                 ((0.0, 0.0, 0.1034), (0.0, -math.pi / 2, 0.0)))
+    assert fc.mimic_joints(res.urdf) == {"panda_finger_joint2": "panda_finger_joint1"}
+    with pytest.warns(fc.MimicJointWarning, match="'panda_finger_joint2' \\(mimics "
+                      "'panda_finger_joint1'\\)"):
+        fm = res.load()
+    # what the warning states: the mimicking joint has a coordinate of its own, one more than
+    # Pinocchio's mimic-aware model of the same file
+    mimic_aware = pin.buildModelFromXML(res.urdf, mimic=True)
+    assert fm.nv == mimic_aware.nv + 1
+    assert "panda_finger_joint2" in fm.actuated_joint_names
+    # a file without mimic joints loads silently
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", fc.MimicJointWarning)
+        attach(_urdf(robots, "ur5"), "tool0", fc.FlexibleLink(PROBE, segments=3)).load()
+    assert fc.mimic_joints(fc.urdf_string(fc.FlexibleLink(PROBE, segments=3))) == {}

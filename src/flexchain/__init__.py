@@ -33,6 +33,7 @@ from .errors import (
 from .link import BENDINGS, LAYOUTS, PLANES, FlexibleLink, Hub
 from .nonuniform import SteppedBeam, TaperedBeam
 from .memory import check_fits, data_bytes
+from .mimic import MimicJointWarning, mimic_joints
 from .model import STANDARD_GRAVITY, FlexModel, build, load
 from .section import Circular, Rectangular, Tube
 from .linearize import LinearModel
@@ -101,6 +102,8 @@ __all__ = [
     "STANDARD_GRAVITY",
     "data_bytes",
     "check_fits",
+    "MimicJointWarning",
+    "mimic_joints",
     "FlexchainError",
     "SpecError",
     "URDFError",

@@ -21,6 +21,7 @@ from ._checks import vector
 from .errors import InputShapeError, URDFError
 from .link import FlexibleLink
 from .memory import check_fits
+from .mimic import warn_mimic
 from .urdf_read import UrdfInfo, read_urdf
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -63,6 +64,12 @@ def load(source: str | os.PathLike[str], *, tip_frame: str | None = None,
         Malformed or hostile XML, no springs, unsupported joints, unknown tip frame.
     ModelTooLargeError
         ``Data`` would not fit in memory (it grows as nv³); raised before anything is allocated.
+
+    Warns
+    -----
+    MimicJointWarning
+        The URDF has ``<mimic>`` joints: the model treats each as an independent coordinate
+        (see :mod:`flexchain.mimic`); the warning names them.
     """
     return FlexModel(read_urdf(source), tip_frame=tip_frame, max_memory=max_memory)
 
@@ -109,6 +116,7 @@ class FlexModel:
                  max_memory: int | None = None) -> None:
         self.info = info
         self.memory_estimate = check_fits(len(info.movable_joints), max_memory)
+        warn_mimic(info.text, stacklevel=4)
         try:
             model = pin.buildModelFromXML(info.text)
         except (RuntimeError, ValueError) as exc:

@@ -4,8 +4,9 @@
 :func:`splice` replaces a rigid link (a UR5's forearm, say) by a flexible one of the same length
 and direction, found from the joint that carries the rest of the robot, and hangs everything
 downstream on the deformed end. Both read robot URDFs as they come (xacro output, ``package://``
-and relative mesh paths, mimic and fixed joints, branching trees), with the same hardened parser
-as :mod:`flexchain.urdf_read`, and return a :class:`MountResult`: the combined URDF text, which
+and relative mesh paths, mimic joints — kept in the file; :func:`flexchain.load` treats them as
+independent and warns, see :mod:`flexchain.mimic` — fixed joints, branching trees), with the
+same hardened parser as :mod:`flexchain.urdf_read`, and return a :class:`MountResult`: the combined URDF text, which
 :func:`flexchain.load` turns into a :class:`~flexchain.FlexModel` whose actuated coordinates are
 the robot's own joints, plus an account of every name added and of the mass.
 
