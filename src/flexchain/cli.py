@@ -20,7 +20,7 @@ import numpy as np
 from ._version import __version__
 from .beam import Beam
 from .errors import FlexchainError
-from .link import LAYOUTS, PLANES, FlexibleLink, Hub
+from .link import BENDINGS, LAYOUTS, PLANES, FlexibleLink, Hub
 
 __all__ = ["main", "build_parser"]
 
@@ -53,6 +53,11 @@ def _add_beam_options(p: argparse.ArgumentParser) -> None:
                    help="joint layout (default hencky; uniform is the seed paper's)")
     g.add_argument("--plane", choices=PLANES, default="vertical",
                    help="bending plane (default vertical: joints about y)")
+    g.add_argument("--bending", choices=BENDINGS, default="planar",
+                   help="planar (default: one bending joint per node, in --plane) or spatial "
+                        "(bending about y and z and torsion about x at every node)")
+    g.add_argument("--axial", action="store_true",
+                   help="add an axial-stretch prismatic joint (E*A/l, N/m) at every node")
     g.add_argument("--tip-mass", type=float, default=0.0, help="tip payload, kg (default 0)")
     g.add_argument("--damping-ratio", type=float, help="modal damping ratio of mode 1 (dimensionless)")
     g.add_argument("--joint-damping", type=float, help="viscous damping per joint, N*m*s/rad")
@@ -74,7 +79,8 @@ def _link_from_args(a: argparse.Namespace) -> FlexibleLink:
     hub = None if a.hub_inertia is None else Hub(a.hub_inertia, a.hub_axis)
     return FlexibleLink(beam, segments=a.segments, layout=a.layout, tip_mass=a.tip_mass,
                         damping_ratio=a.damping_ratio, joint_damping=a.joint_damping,
-                        name_prefix=a.name_prefix, plane=a.plane, hub=hub)
+                        name_prefix=a.name_prefix, plane=a.plane, hub=hub,
+                        bending=a.bending, axial=a.axial)
 
 
 def _required(value: float | None, flag: str) -> float:
@@ -112,6 +118,12 @@ def _cmd_generate(a: argparse.Namespace) -> int:
     path = write_urdf(link, a.output)
     if not isinstance(link, FlexibleLink) or not link.uniform_beam:   # an arm, or a non-uniform link
         print(f"wrote {path} (mass {link.total_mass:.6g} kg)")
+        return 0
+    if link.bending != "planar" or link.axial:
+        kinds = "bending y, z and torsion" if link.bending == "spatial" else "bending"
+        print(f"wrote {path} ({link.segments} segments, {link.layout} layout, {kinds}"
+              f"{' and axial' if link.axial else ''} joints at every node, bending "
+              f"k = {link.joint_stiffness:.6g} N*m/rad, mass {link.total_mass:.6g} kg)")
         return 0
     print(f"wrote {path} ({link.segments} segments, {link.layout} layout, "
           f"k = {link.joint_stiffness:.6g} N*m/rad per joint, mass {link.total_mass:.6g} kg)")
