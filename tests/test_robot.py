@@ -24,6 +24,7 @@ import flexchain as fc
 from conftest import IN_CI, require_tool
 from flexchain.cli import main
 from flexchain.robot import attach, link_span, robot_names, splice
+from flexchain.spec_file import load_spec
 
 # -- the robots ------------------------------------------------------------------------------------
 _FILES = {"ur5": "ur_description/urdf/ur5_robot.urdf", "panda": "panda_description/urdf/panda.urdf"}
@@ -826,3 +827,25 @@ def test_mimic_joints_are_named_in_a_warning(robots: Path) -> None:
         warnings.simplefilter("error", fc.MimicJointWarning)
         attach(_urdf(robots, "ur5"), "tool0", fc.FlexibleLink(PROBE, segments=3)).load()
     assert fc.mimic_joints(fc.urdf_string(fc.FlexibleLink(PROBE, segments=3))) == {}
+
+
+def test_cli_mounts_spatial_links_and_arms(robots: Path, tmp_path: Path,
+                                           capsys: pytest.CaptureFixture[str]) -> None:
+    ur5 = _urdf(robots, "ur5")
+    out = tmp_path / "ur5_spatial.urdf"
+    assert main(["splice", str(ur5), "--link", "forearm_link", "--section", "tube",
+                 "--outer-diameter", "0.06", "--inner-diameter", "0.054", "--youngs-modulus",
+                 "70e9", "--density", "2700", "--segments", "5", "--bending", "spatial",
+                 "--axial", "-o", str(out)]) == 0
+    fm = fc.load(out)
+    assert fm.nv == 6 + 5 * 4 and int(fm.elastic.sum()) == 5 * 4
+    # an arm spec (TOML) attaches as well: its driven joints join the robot's actuated ones
+    spec = Path(__file__).resolve().parents[1] / "examples" / "two_link_arm.toml"
+    arm = load_spec(spec)
+    assert isinstance(arm, fc.Arm)
+    out = tmp_path / "ur5_arm.urdf"
+    assert main(["attach", str(ur5), "--parent", "tool0", "--spec", str(spec),
+                 "-o", str(out)]) == 0
+    fm = fc.load(out)
+    assert fm.nv == 6 + arm.dofs
+    assert fm.actuated_joint_names[6:] == tuple("flex_" + j.name for j in arm.joints)
