@@ -11,6 +11,7 @@ start; a step hub torque on the README's lateral link.
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -61,6 +62,18 @@ def test_release_under_gravity_accuracy_energy_and_cost(paper_beam: fc.Beam, n: 
     e_ref = _energy(model, ref)
     k_ref = max(model.energy(q, v)[0] for q, v in zip(ref.q[::50], ref.v[::50]))
     assert np.abs(e_ref - e_ref[0]).max() <= 1e-3 * k_ref
+
+
+def test_fine_reference_against_the_explicit_integrator(paper_beam: fc.Beam) -> None:
+    # The N = 50 reference of the test above (the converged trapezoidal step at 0.625 ms)
+    # against code it does not share: symplectic Euler at half its stability limit, over the
+    # first fall (0.3 s, half a period, the largest motion of the run).
+    model = _arm(paper_beam, 50)
+    q0 = np.zeros(50)
+    explicit = model.simulate(0.3, q0=q0, integrator="explicit", progress=False)
+    fine = model.simulate(0.3, dt=0.000625, q0=q0, rho_inf=1.0, progress=False)
+    assert explicit.dt <= 0.5 * model.critical_time_step() * (1 + 1e-9)
+    assert _tip_rms(fine, explicit) <= 5e-5                             # measured 2.2e-5
 
 
 def test_release_under_gravity_against_the_explicit_integrator(paper_beam: fc.Beam) -> None:
@@ -163,43 +176,128 @@ def test_nyquist_mode_loses_what_the_spectral_radius_predicts(paper_beam: fc.Bea
 
 
 # -- inputs sampled consistently: a step hub torque --------------------------------------------
-def test_step_hub_torque_keeps_its_impulse() -> None:
-    slew = fc.FlexibleLink(fc.Beam.rectangular(0.5, 0.001, 0.08, 200e9, 7850.0), segments=20,
+def _lateral_link(n: int) -> fc.FlexibleLink:
+    return fc.FlexibleLink(fc.Beam.rectangular(0.5, 0.001, 0.08, 200e9, 7850.0), segments=n,
                            plane="lateral", hub=fc.Hub(inertia=5e-3, axis="z"))
-    model = fc.build(slew)
+
+
+def _step_torque(t, q, v):
+    return 0.05 * (t < 0.2)
+
+
+@functools.lru_cache(maxsize=None)
+def _step_torque_reference() -> tuple[fc.FlexModel, fc.Trajectory]:
+    # Independent reference: the explicit integrator at a quarter of its stability limit (it
+    # samples τ at the start of each of its ~1e5 steps: a negligible impulse error).
+    model = fc.build(_lateral_link(20))
+    ref = model.simulate(1.0, dt=model.critical_time_step() / 4, torque=_step_torque,
+                         gravity=False, integrator="explicit", progress=False)
+    return model, ref
+
+
+@pytest.mark.parametrize("rho, dt", [(1.0, 0.01), (0.8, 0.01), (None, 0.005), (0.0, 0.0025)])
+def test_step_hub_torque_keeps_its_impulse(rho: float | None, dt: float) -> None:
+    model, ref = _step_torque_reference()
+    # Hub angle at 1 s, measured: rho_inf = 1: -0.33 % at 10 ms; 0.8: -0.38 % at 10 ms; the
+    # default 0.6: +0.03 % at 5 ms; 0: -0.02 % at 2.5 ms. The bound is the issue's 0.5 %.
+    traj = model.simulate(1.0, dt=dt, torque=_step_torque, gravity=False, rho_inf=rho,
+                          progress=False)
+    assert traj.q[-1, 0] == pytest.approx(ref.q[-1, 0], rel=0.005)
+    # The whole impulse, 0.05 N·m × 0.2 s, is in the angular momentum about the hub axis, at
+    # every rho_inf (measured within 1.1e-5).
+    inertia = fc.planar_matrices(model.link, hub=True)[0]
+    assert float(inertia[0] @ traj.v[-1]) == pytest.approx(0.05 * 0.2, rel=5e-5)
+
+
+@pytest.mark.parametrize("rho, bound", [(None, 0.0075), (0.0, 0.03)])
+def test_step_hub_torque_at_10_ms_with_numerical_damping(rho: float | None,
+                                                          bound: float) -> None:
+    # At dt = 10 ms the second mode (20 Hz) has 5 steps per period; rho_inf < 1 damps it, and its
+    # share of the hub angle at 1 s goes with it: measured -0.62 % (default 0.6) and -2.6 %
+    # (rho_inf = 0), while the impulse stays exact (above). The issue's 0.5 % at 10 ms holds for
+    # rho_inf >= 0.8; these bounds (measured + 20 %) pin the damped cases.
+    model, ref = _step_torque_reference()
+    traj = model.simulate(1.0, dt=0.01, torque=_step_torque, gravity=False, rho_inf=rho,
+                          progress=False)
+    assert traj.q[-1, 0] == pytest.approx(ref.q[-1, 0], rel=bound)
+    inertia = fc.planar_matrices(model.link, hub=True)[0]
+    assert float(inertia[0] @ traj.v[-1]) == pytest.approx(0.05 * 0.2, rel=5e-5)
+
+
+@pytest.mark.parametrize("rho", [0.0, 0.6, 1.0])
+def test_inputs_are_sampled_at_the_schemes_intermediate_time(rho: float) -> None:
+    # Chung–Hulbert balance the forces at t_{n+1-α_f} = tₙ + (1 − α_f) h, α_f = ρ∞/(1 + ρ∞).
+    model = fc.build(_lateral_link(3))
+    calls: list[float] = []
 
     def torque(t, q, v):
-        return 0.05 * (t < 0.2)
+        calls.append(t)
+        return 0.01 * math.sin(3.0 * t)
 
-    # Independent reference: the explicit integrator at a quarter of its stability limit
-    # (it samples τ at the start of each of its ~1e5 steps: a negligible impulse error).
-    ref = model.simulate(1.0, dt=model.critical_time_step() / 4, torque=torque, gravity=False,
-                         integrator="explicit", progress=False)
-    # Measured at dt = 10 ms: -0.33 % (rho_inf = 1), -0.39 % (0.8); the default 0.6 damps the
-    # second mode (20 Hz, 5 steps per period) and is -0.61 % off (-0.03 % at dt = 5 ms).
-    for rho, dt in ((1.0, 0.01), (0.8, 0.01), (None, 0.005)):
-        traj = model.simulate(1.0, dt=dt, torque=torque, gravity=False, rho_inf=rho,
-                              progress=False)
-        assert traj.q[-1, 0] == pytest.approx(ref.q[-1, 0], rel=0.005)
-    # The whole impulse, 0.05 N·m × 0.2 s, is in the angular momentum about the hub axis.
-    inertia = fc.planar_matrices(model.link, hub=True)[0]
-    assert float(inertia[0] @ traj.v[-1]) == pytest.approx(0.05 * 0.2, rel=1e-3)
+    h = 0.01
+    model.simulate(0.05, dt=h, torque=torque, gravity=False, rho_inf=rho, progress=False)
+    alpha_f = rho / (1.0 + rho)
+    expected = (np.arange(5) + 1.0 - alpha_f) * h
+    # (ρ∞ = 0 samples 1e-6·h inside the step, so a switch on its end belongs to the next.)
+    np.testing.assert_allclose(sorted(set(calls)), expected, rtol=0, atol=1.01e-6 * h)
 
 
 # -- error-controlled steps -------------------------------------------------------------------
-@pytest.mark.slow
-def test_rtol_release_under_gravity(paper_beam: fc.Beam) -> None:
-    model = _arm(paper_beam, 50)
-    q0 = np.zeros(50)
-    ref = model.simulate(6.0, dt=0.000625, q0=q0, rho_inf=1.0, progress=False)
+def _tip_rms_axis(traj: fc.Trajectory, ref: fc.Trajectory, axis: int) -> float:
+    z_ref = np.interp(traj.times, ref.times, ref.tip_positions[:, axis])
+    peak = np.abs(ref.tip_positions[:, axis] - ref.tip_positions[0, axis]).max()
+    return float(np.sqrt(np.mean((traj.tip_positions[:, axis] - z_ref) ** 2)) / peak)
+
+
+def test_rtol_slew_takes_fewer_steps_than_an_equally_accurate_fixed_step() -> None:
+    # Case (c) of the issue on a cheaper model: a 90° rest-to-rest bang-bang slew of the
+    # lateral link (N = 10) in 1 s, then 1 s of residual vibration. Reference: the explicit
+    # integrator at a quarter of its stability limit (independent code).
+    link = _lateral_link(10)
+    model = fc.build(link)
+    inertia = float(fc.planar_matrices(link, hub=True)[0][0, 0])
+    tau0 = 4.0 * inertia * (math.pi / 2)
+
+    def torque(t, q, v):
+        return tau0 if t < 0.5 else (-tau0 if t < 1.0 else 0.0)
+
+    kw = dict(torque=torque, gravity=False, progress=False)
+    ref = model.simulate(2.0, dt=model.critical_time_step() / 4, integrator="explicit", **kw)
     rtol = 1e-3
-    traj = model.simulate(6.0, dt=0.02, q0=q0, rtol=rtol, progress=False)
+    adaptive = model.simulate(2.0, dt=0.01, rtol=rtol, breakpoints=(0.5, 1.0), **kw)
+    err = _tip_rms_axis(adaptive, ref, 1)
+    assert err <= 3 * rtol                                  # measured 0.10 × rtol
+    work = adaptive.info["steps"] + adaptive.info["rejected"]          # measured 581 + 21
+    # A fixed step on the switching grid (dt = 0.5 s / m) with at least as many steps is less
+    # accurate (measured 1.5× the error): the error control spends its steps better.
+    m = math.ceil(work / 4)
+    fixed = model.simulate(2.0, dt=0.5 / m, **kw)
+    assert fixed.info["steps"] >= work
+    assert _tip_rms_axis(fixed, ref, 1) > 1.2 * err
+    # Without the switching times the error control still keeps its promise.
+    blind = model.simulate(2.0, dt=0.01, rtol=rtol, **kw)
+    assert _tip_rms_axis(blind, ref, 1) <= 3 * rtol
+
+
+def test_rtol_release_under_gravity(paper_beam: fc.Beam) -> None:
+    # Case (b) of the issue (released straight under gravity) at N = 10 over 2 s (3.4 periods),
+    # against the explicit integrator at a quarter of its stability limit. (N = 50 and 200 over
+    # 6 s: benchmarks/bench_dynamics.py.)
+    model = _arm(paper_beam, 10)
+    q0 = np.zeros(10)
+    ref = model.simulate(2.0, dt=model.critical_time_step() / 4, q0=q0, integrator="explicit",
+                         progress=False)
+    rtol = 1e-3
+    traj = model.simulate(2.0, dt=0.02, q0=q0, rtol=rtol, progress=False)
     np.testing.assert_allclose(np.diff(traj.times), 0.02, rtol=1e-9)    # the output grid
-    assert traj.times[-1] == pytest.approx(6.0)
-    assert _tip_rms(traj, ref) <= 3 * rtol                              # measured 1.0 × rtol
+    assert traj.times[-1] == pytest.approx(2.0)
+    err = _tip_rms(traj, ref)
+    assert err <= 3 * rtol                                              # measured 0.91 × rtol
     assert traj.info["steps"] > 0 and traj.info["rejected"] >= 0
-    tighter = model.simulate(6.0, dt=0.02, q0=q0, rtol=rtol / 10, progress=False)
-    assert _tip_rms(tighter, ref) < _tip_rms(traj, ref) / 3
+    # A tenth of the tolerance: the global error of a second-order step under local error
+    # control falls as rtol^(2/3) (4.6×); measured 2.8× (0.033 % against the explicit run).
+    tighter = model.simulate(2.0, dt=0.02, q0=q0, rtol=rtol / 10, progress=False)
+    assert _tip_rms(tighter, ref) < err / 2
     assert tighter.info["steps"] > traj.info["steps"]
 
 
@@ -216,6 +314,7 @@ def test_rtol_output_is_interpolated_consistently(paper_beam: fc.Beam) -> None:
                           progress=False)
     amp = np.abs(fine.q - eq.q).max()
     assert np.abs(traj.q - fine.q[::100]).max() <= 1e-3 * amp
+
 
 
 # -- initial states, messages, tiny models -----------------------------------------------------
@@ -240,6 +339,11 @@ def test_bad_rho_and_rtol(paper_beam: fc.Beam) -> None:
     for bad in (0.0, -1e-3, 2.0):
         with pytest.raises(fc.SpecError, match="rtol"):
             model.simulate(0.1, rtol=bad, progress=False)
+    with pytest.raises(fc.SpecError, match="breakpoints"):
+        model.simulate(0.1, breakpoints=[0.05], progress=False)       # fixed steps: refused
+    for bad in ([math.nan], [[0.1, 0.2]], "x"):
+        with pytest.raises(fc.SpecError, match="breakpoints"):
+            model.simulate(0.1, rtol=1e-3, breakpoints=bad, progress=False)
 
 
 def test_blow_up_message_points_to_what_works(paper_beam: fc.Beam) -> None:

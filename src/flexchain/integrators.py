@@ -205,6 +205,51 @@ class StepSolver:
             fm.model.armature = np.zeros(fm.nv)
         return StepState(q.copy(), v.copy(), qdd, a)
 
+    def filtered(self, q: np.ndarray, x: np.ndarray, h: float) -> np.ndarray:
+        """(M(q) + c_β K + c_γ D)⁻¹ M(q) x for the step size ``h`` (s): ``x`` with the modes the
+        step does not resolve filtered out (resolved ones kept to 1 − O((ωh)²)). O(N)."""
+        fm = self.fm
+        model, data = fm.model, fm.data
+        zero = np.zeros(fm.nv)
+        g = np.array(pin.rnea(model, data, q, zero, zero))
+        mx = np.array(pin.rnea(model, data, q, zero, x))          # M x + g
+        self._coefficients(h)
+        model.armature = self._armature
+        try:
+            return np.array(pin.aba(model, data, q, zero, mx))    # (M + A)⁻¹ M x
+        finally:
+            model.armature = np.zeros(fm.nv)
+
+    def error_norm(self, q: np.ndarray, e: np.ndarray, h: float, filtered: bool = True,
+                   weight: float = 1.0) -> float:
+        """Mass-weighted size of the error estimate ``e`` (rad) at configuration ``q``, rad.
+
+        √(eᵀ M (M + A)⁻¹ M e / w) with A = c_β K + c_γ D the effective-mass terms of the step of
+        size ``h`` (s) and ``w`` = ``weight`` (kg·m², normally tr M at the start), so that it reads
+        as a mass-weighted RMS joint angle. In modal coordinates it is Σ mₖ eₖ² / (1 + c_β ωₖ²
+        + …) / w: the error of a mode is weighed by the mass that moves with it (what the user
+        sees: displacements of the beam's material, not the curvature of its last segments),
+        and the stiff end modes that the step leaves unresolved (and damps, for ρ∞ < 1) are
+        filtered out by 1/(1 + c_β ω²), as in Hairer & Wanner's error estimate of Radau IIA,
+        (I − hγ₀J)⁻¹·err; the resolved ones keep their weight to 1 − O((ωh)²). O(N): two RNEA
+        (M e and the gravity g) and one ABA with the effective mass in ``model.armature``.
+        ``filtered=False`` gives √(eᵀ M e / w).
+        """
+        fm = self.fm
+        model, data = fm.model, fm.data
+        zero = np.zeros(fm.nv)
+        g = np.array(pin.rnea(model, data, q, zero, zero))
+        me = np.array(pin.rnea(model, data, q, zero, e)) - g      # M e
+        if not filtered:
+            return math.sqrt(max(float(e @ me), 0.0) / weight)
+        self._coefficients(h)
+        model.armature = self._armature
+        try:
+            ef = np.array(pin.aba(model, data, q, zero, me + g))  # (M + A)⁻¹ M e
+        finally:
+            model.armature = np.zeros(fm.nv)
+        return math.sqrt(max(float(ef @ me), 0.0) / weight)
+
     # -- the step --------------------------------------------------------------------------------
     def step(self, s: StepState, h: float, tau: np.ndarray | None,
              w: np.ndarray | None) -> StepState | None:

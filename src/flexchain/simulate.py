@@ -23,8 +23,9 @@ so an explicit step must stay below 2/ω_max (:meth:`FlexModel.critical_time_ste
     undamped fast mode make them slow (seconds per simulated 0.1 s at N = 50): they are
     independent references for short runs of small or damped models, not production solvers.
 
-Inputs (torques, tip wrenches) are sampled by the implicit integrators once per step, at its
-midpoint, and held over it (see :class:`_Held`): a step input keeps its impulse.
+Inputs (torques, tip wrenches) are sampled by the implicit integrators once per step, at the
+scheme's intermediate time tₙ + (1 − α_f)h (Chung–Hulbert's t_{n+1−α_f}; the midpoint for
+ρ∞ = 1), and held over it (see :class:`_Held`): a step input keeps its impulse.
 """
 
 from __future__ import annotations
@@ -33,6 +34,7 @@ import math
 from typing import TYPE_CHECKING, Any, Callable
 
 import numpy as np
+import pinocchio as pin
 import scipy.integrate
 
 from ._checks import positive, vector
@@ -52,7 +54,7 @@ DEFAULT_RHO_INF = 0.6
 STEPS_PER_PERIOD = 60
 #: The local error tolerance is this fraction of rtol, so that the global error of a typical run
 #: (a few periods of the first mode) stays near rtol (measured: benchmarks/bench_dynamics.py).
-LOCAL_SAFETY = 0.1
+LOCAL_SAFETY = 0.015
 #: Most samples kept by default (longer runs record every k-th step).
 MAX_SAMPLES = 20_000
 
@@ -219,7 +221,7 @@ def simulate(fm: "FlexModel", duration: float, dt: float | None = None, q0: Any 
              progress: bool | None = None, record_every: int | None = None,
              rtol: float | None = None, atol: float | None = None,
              rho_inf: float | None = None, newton_tol: float = 1e-10,
-             max_newton: int = 20) -> Trajectory:
+             max_newton: int = 20, breakpoints: Any = None) -> Trajectory:
     """Simulate the motion of ``fm`` for ``duration`` seconds.
 
     Parameters
@@ -240,7 +242,8 @@ def simulate(fm: "FlexModel", duration: float, dt: float | None = None, q0: Any 
     torque : array_like, float or callable, optional
         Applied torques, N·m: a vector of nv joint torques, or the actuated joints' torque(s)
         (a float for a single driven hub), or a function ``torque(t, q, v)`` returning either.
-        The implicit integrators sample it once per step at the step's midpoint and hold it.
+        The implicit integrators sample it once per step at the scheme's intermediate time
+        tₙ + (1 − α_f)·h (the midpoint for ``rho_inf = 1``) and hold it over the step.
     tip_wrench : array_like or callable, optional
         (fx, fy, fz, mx, my, mz) at the tip, N and N·m (world axes, or tip axes with
         ``follower``), or a function ``tip_wrench(t, q, v)``.
@@ -265,6 +268,10 @@ def simulate(fm: "FlexModel", duration: float, dt: float | None = None, q0: Any 
     newton_tol, max_newton : float, int
         Convergence of the implicit step: the estimated error of qₙ₊₁ below ``newton_tol``
         rad, in at most ``max_newton`` iterations of each kind (else the step is cut).
+    breakpoints : array_like, optional
+        Times, s, at which the inputs jump (a bang-bang torque's switching times). With
+        ``rtol`` (error-controlled implicit steps only) the steps end exactly on them, so that
+        the held inputs switch between steps with their exact impulse.
 
     Returns
     -------
@@ -299,6 +306,7 @@ def simulate(fm: "FlexModel", duration: float, dt: float | None = None, q0: Any 
     if isinstance(max_newton, bool) or not isinstance(max_newton, int) or max_newton < 1:
         raise SpecError("max_newton", max_newton, "an integer >= 1")
     adaptive = implicit and rtol is not None
+    breaks = _breakpoints(breakpoints, adaptive)
     inputs = _Inputs(fm, torque, tip_wrench)
     if dt is None:
         dt = _default_step(fm, integrator, q)
@@ -327,7 +335,7 @@ def simulate(fm: "FlexModel", duration: float, dt: float | None = None, q0: Any 
                 period = _first_period(fm)
                 info = driver.adaptive(q, v, duration, dt, min(dt, period / STEPS_PER_PERIOD),
                                        min(duration, period / 8.0), rtol,
-                                       rtol * 1e-3 if atol is None else atol)
+                                       rtol * 1e-3 if atol is None else atol, breaks)
             else:
                 info = driver.fixed(q, v, dt, steps)
     finally:
@@ -350,6 +358,21 @@ def _scheme(integrator: str, rho_inf: float | None) -> GeneralizedAlpha:
             raise SpecError("rho_inf", rho_inf, "a number in [0, 1]")
         return GeneralizedAlpha.from_rho(r)
     return GeneralizedAlpha.from_rho(DEFAULT_RHO_INF if integrator == "implicit" else 1.0)
+
+
+def _breakpoints(value: Any, adaptive: bool) -> np.ndarray | None:
+    if value is None:
+        return None
+    if not adaptive:
+        raise SpecError("breakpoints", value, "None unless the steps are error-controlled "
+                        "(integrator 'implicit' or 'newmark' with rtol)")
+    try:
+        b = np.atleast_1d(np.asarray(value, dtype=float))
+    except (TypeError, ValueError):
+        raise SpecError("breakpoints", value, "a sequence of finite times, s") from None
+    if b.ndim != 1 or not np.isfinite(b).all():
+        raise SpecError("breakpoints", value, "a sequence of finite times, s")
+    return np.sort(b)
 
 
 def _check_representable(fm: "FlexModel", q: np.ndarray) -> None:
@@ -407,15 +430,32 @@ _derivatives = derivatives          # ∂a/∂q, ∂a/∂v (also the Radau/BDF J
 
 
 class _Held:
-    """The inputs of one step, sampled once at its midpoint and held over it (zero-order hold).
+    """The inputs of one step, sampled once at the scheme's intermediate time and held over it.
 
-    τ̄ = τ(tₙ + h/2, qₙ + h/2·vₙ, vₙ) and likewise w̄, so the impulse of an input over a step is
-    h·τ(tₙ + h/2): a step input that switches on a step boundary keeps its whole impulse, and a
-    smooth one is integrated to second order (midpoint rule).
+    Generalized-α in Chung–Hulbert form balances the forces at t_{n+1−α_f} = tₙ + (1 − α_f)h:
+    M a_{n+1−α_m} + C v_{n+1−α_f} + K q_{n+1−α_f} = F(t_{n+1−α_f}). The Arnold–Brüls form used
+    here writes the equations of motion at both ends of the step and filters the true
+    accelerations, (1 − α_m) aₙ₊₁ + α_m aₙ = (1 − α_f) q̈ₙ₊₁ + α_f q̈ₙ; with both q̈ₙ and q̈ₙ₊₁
+    evaluated under one held value F̄, the force enters the step through (1 − α_f) F̄ + α_f F̄,
+    i.e. as Chung–Hulbert's F(t_{n+1−α_f}) (exactly so for a linear system). So the consistent
+    sample is τ̄ = τ(tₙ + (1 − α_f)h, qₙ + (1 − α_f)h·vₙ, vₙ), and likewise w̄: the midpoint for
+    the trapezoidal rule (ρ∞ = 1, α_f = ½), later in the step for ρ∞ < 1 (α_f = ρ∞/(1 + ρ∞));
+    for ρ∞ = 0 (α_f = 0) 1e-6·h before the step's end, so that an input switching on the step's
+    end belongs to the next step.
+
+    Jumps: summing the recurrence over the steps of a rigid body gives
+    M vₙ − h(½ − α_f) M aₙ = M v₀ − h(½ − α_f) M a₀ + h Σ F̄ₖ: the pseudo-acceleration stores
+    h(½ − α_f)·F of momentum, which a jump of F would spill as an impulse error (a delay of the
+    jump by (½ − α_f)h). So where the held value changes, aₙ moves with q̈ₙ (filtered through the
+    effective mass for ρ∞ < 1, like a₀: see :meth:`_Implicit._prepare`), and a held input's
+    impulse is exact for any ρ∞.
     """
 
-    def __init__(self, inputs: _Inputs) -> None:
+    def __init__(self, inputs: _Inputs, alpha_f: float = 0.5) -> None:
         self.inputs = inputs
+        # Just inside the step for ρ∞ = 0 (α_f = 0): an input that switches on the step's end
+        # belongs to the next step.
+        self.fraction = min(1.0 - alpha_f, 1.0 - 1e-6)
         self.tau: np.ndarray | None = None
         self.w: np.ndarray | None = None
         self.constant = inputs._torque_fn is None and inputs._wrench_fn is None
@@ -424,7 +464,8 @@ class _Held:
         """Sample for the step [t, t + h]; True if the held values changed."""
         if self.constant and t > 0.0:
             return False
-        tm, qm = t + 0.5 * h, q + 0.5 * h * v
+        c = self.fraction * h
+        tm, qm = t + c, q + c * v
         tau, w = self.inputs.torque(tm, qm, v), self.inputs.wrench(tm, qm, v)
         changed = not (_same(tau, self.tau) and _same(w, self.w)) or t == 0.0
         self.tau, self.w = tau, w
@@ -461,7 +502,7 @@ class _Implicit:
                  follower: bool, tol: float, newton: bool, max_iterations: int) -> None:
         self.fm, self.rec, self.inputs = fm, rec, inputs
         self.solver = StepSolver(fm, scheme, follower, tol, newton, max_iterations)
-        self.held = _Held(inputs)
+        self.held = _Held(inputs, scheme.alpha_f)
 
     def start(self, q: np.ndarray, v: np.ndarray, h: float) -> StepState:
         self.held.sample(0.0, h, q, v)
@@ -471,8 +512,14 @@ class _Implicit:
         """Resample the inputs for [t, t + h]; the start acceleration follows them."""
         if self.held.sample(t, h, s.q, s.v) and t > 0.0:
             qdd = self.solver.accel(s.q, s.v, self.held.tau, self.held.w)
-            # Shift the pseudo-acceleration with it, so ρ∞ = 1 stays the trapezoidal rule.
-            s = StepState(s.q, s.v, qdd, s.a + (qdd - s.qdd))
+            # The pseudo-acceleration moves with the change of q̈ₙ, filtered through the
+            # effective mass as at the start (exactly for ρ∞ = 1, the trapezoidal rule): without
+            # it the scheme stores h(½ − α_f)·Δτ of momentum in aₙ at every jump of the input
+            # (see _Held), with it a held input's impulse is exact.
+            jump = qdd - s.qdd
+            if self.solver.p.rho_inf < 1.0:
+                jump = self.solver.filtered(s.q, jump, h)
+            s = StepState(s.q, s.v, qdd, s.a + jump)
         return s
 
     def _work(self, s0: StepState, s1: StepState, h: float) -> None:
@@ -509,12 +556,28 @@ class _Implicit:
                 rec.add(t, s.q, s.v)
         return self.info()
 
+    #: Error control: filter the estimate through the effective mass (see StepSolver.smooth).
+    FILTER = True
+    NORM = "mass"
+    #: Step-size controller: safety factor, largest growth and shrink per step.
+    SAFETY, GROW, SHRINK = 0.9, 2.0, 0.2
+    #: Exponents (k_I·k, k_P·k) of the PI step-size controller; empty: the elementary one.
+    PI: tuple[float, ...] = (0.7, 0.4)
+
     def adaptive(self, q: np.ndarray, v: np.ndarray, duration: float, out_dt: float,
-                 h0: float, h_max: float, rtol: float, atol: float) -> dict[str, Any]:
-        """Error-controlled steps: the local error of qₙ₊₁ is estimated (Zienkiewicz & Xie) as
-        qₙ₊₁ − [qₙ + h vₙ + h² (2 q̈ₙ + q̈ₙ₊₁)/6], the difference from the third-order
-        linear-acceleration update: (β − 1/6) h² (q̈ₙ₊₁ − q̈ₙ) for Newmark. A step is accepted
-        when |e|∞ ≤ rtol·S + atol (S: the largest |q − q_ref|∞ and |q − q₀|∞ met so far, rad)."""
+                 h0: float, h_max: float, rtol: float, atol: float,
+                 breakpoints: np.ndarray | None = None) -> dict[str, Any]:
+        """Error-controlled steps.
+
+        The local error of qₙ₊₁ is estimated after Zienkiewicz & Xie as its difference from the
+        third-order linear-acceleration update, (β − 1/6) h² (aₙ₊₁ − aₙ), then filtered through
+        the effective mass (:meth:`StepSolver.smooth`) so that the stiff end modes the step
+        leaves unresolved (and damps, for ρ∞ < 1) do not drive the step size. A step is
+        accepted when |e|∞ ≤ LOCAL_SAFETY·rtol·S + atol (S: the largest |q − q_ref|∞ and
+        |q − q₀|∞ met so far, rad); the next step is h·min(GROW, max(SHRINK, SAFETY·err^(−1/3))).
+        Steps end exactly on the ``breakpoints`` (s, where the inputs jump), so that a jump
+        falls between two steps, where the held input switches with its exact impulse.
+        """
         rec = self.rec
         s = self.start(q, v, h0)
         q_start, q_ref = s.q.copy(), self.fm._q_ref
@@ -524,18 +587,29 @@ class _Implicit:
         grid = grid[:: rec.every] if rec.every > 1 else grid
         if grid[-1] != duration:
             grid = np.append(grid, duration)
+        breaks = [] if breakpoints is None else sorted(
+            float(b) for b in breakpoints if 0.0 < b < duration)
         rec.add(0.0, s.q, s.v)
         k = 1
         t, h = 0.0, min(h0, h_max)
-        scale = max(float(np.abs(s.q - q_ref).max()), 0.0)
+        fm = self.fm
+        weight = float(np.trace(pin.crba(fm.model, fm.data, s.q))) if self.NORM == "mass" else 1.0
+        scale = (self.solver.error_norm(s.q, s.q - q_ref, h, False, weight)
+                 if self.NORM == "mass" else float(np.abs(s.q - q_ref).max()))
         accepted = rejected = 0
         ticks = 0
         beta = self.solver.p.beta
         self.h_history: list[float] = []
+        just_rejected = False
+        err_prev: float | None = None
         while t < duration * (1.0 - 1e-12):
             h = min(h, duration - t)
             if duration - t - h < 1e-3 * h:      # do not leave a sliver at the end
                 h = duration - t
+            while breaks and breaks[0] <= t * (1.0 + 1e-12):
+                breaks.pop(0)
+            if breaks and breaks[0] < t + h * (1.0 + 1e-3):
+                h = breaks[0] - t                # end this step on the jump
             s_in = self._prepare(s, t, h)
             new = self.solver.step(s_in, h, self.held.tau, self.held.w)
             if new is None:
@@ -546,12 +620,20 @@ class _Implicit:
                 h *= 0.25
                 continue
             e = (beta - 1.0 / 6.0) * h * h * (new.a - s_in.a)
-            size = max(scale, float(np.abs(new.q - q_ref).max()),
-                       float(np.abs(new.q - q_start).max()))
-            err = float(np.abs(e).max()) / (LOCAL_SAFETY * rtol * size + atol)
+            if self.NORM == "mass":
+                sol = self.solver
+                size = max(scale, sol.error_norm(new.q, new.q - q_ref, h, False, weight),
+                           sol.error_norm(new.q, new.q - q_start, h, False, weight))
+                e_norm = sol.error_norm(new.q, e, h, self.FILTER, weight)
+            else:
+                size = max(scale, float(np.abs(new.q - q_ref).max()),
+                           float(np.abs(new.q - q_start).max()))
+                e_norm = float(np.abs(e).max())
+            err = e_norm / (LOCAL_SAFETY * rtol * size + atol)
             if err > 1.0 and h > 1e-9 * duration:
                 rejected += 1
-                h *= max(0.2, 0.9 * err ** (-1.0 / 3.0))
+                just_rejected = True
+                h *= max(self.SHRINK, self.SAFETY * err ** (-1.0 / 3.0))
                 continue
             self._work(s_in, new, h)
             self.h_history.append(h)
@@ -568,7 +650,20 @@ class _Implicit:
             if step_ticks > 0:
                 rec.tick(step_ticks)
                 ticks += step_ticks
-            h = min(h_max, h * min(2.0, max(0.2, 0.9 * max(err, 1e-12) ** (-1.0 / 3.0))))
+            err = max(err, 1e-12)
+            if self.PI and err_prev is not None:
+                # Gustafsson's PI controller (k = 3, the order of the local error + 1): the
+                # proportional term follows the trend of err, so an estimate that oscillates
+                # with the phase of a resolved mode does not make h grow and then be rejected.
+                grow = self.SAFETY * err ** (-self.PI[0] / 3.0) * (err_prev / err) ** (
+                    self.PI[1] / 3.0)
+            else:
+                grow = self.SAFETY * err ** (-1.0 / 3.0)
+            grow = min(self.GROW, max(self.SHRINK, grow))
+            if just_rejected:
+                grow = min(grow, 1.0)
+            err_prev, just_rejected = err, False
+            h = min(h_max, h * grow)
         rec.check(t, s.q, s.v)
         info = self.info()
         info.update(steps=accepted, rejected=rejected)
