@@ -9,10 +9,18 @@ Cases (N = 50 and 200 segments; 500 × 80 × 1 mm steel, 0.2 kg payload):
     torque ±4Jθ/T² over T = 1 s, then 1 s of residual vibration, no gravity;
 (d) a 1e-4 rad random start (seed 0) under gravity, 3 s.
 
+Wall times: the machine is shared with other jobs, so absolute times are noisy; the ratios within
+one case, measured in the same run, are what to read.
+
 For each integrator: wall time per simulated second, its ratio to the default implicit step at
 dt = 10 ms, implicit steps taken (and rejected), ABA calls per step, and the tip RMS error over
 the peak tip excursion against the reference: the converged trapezoidal step (``rho_inf=1``) at
-dt = 0.25 ms (second order: 1600× below its error at 10 ms). The explicit integrator and MuJoCo
+dt = 0.25 ms (second order: 1600× below its error at 10 ms), or, where that blows up (case (d) at
+N = 200), generalized-α with rho_inf 0.8 or 0.6 at the same step. Each reference is checked
+against the explicit integrator (symplectic Euler at half its stability limit, code it does not
+share) over the first 0.3 s (N = 50) or 0.05 s (N = 200). The error-controlled runs (case (c):
+with the torque's switching times as ``breakpoints``) are compared with the fixed step of the
+same error, interpolated (log-log) between the fixed rho_inf = 0.6 runs at 10, 5 and 2.5 ms. The explicit integrator and MuJoCo
 (Euler and implicitfast, at their largest stable step found by bisection) are timed on (a) and
 (b) over a short span (their cost per step is constant), MuJoCo's error over the same span.
 ``pin.aba`` on the same model is timed in the same run, so the cost per step is also given in
@@ -92,6 +100,47 @@ def case(name: str, n: int):
     return arm, 3.0, dict(q0=q0), 2, link
 
 
+#: Switching times of each case's inputs (given to the error-controlled runs as breakpoints).
+BREAKS = {"c": (0.5, 1.0)}
+
+
+def reference(arm, duration, kw):
+    """The fine reference: the converged trapezoidal step at 0.25 ms; where that blows up (the
+    undamped scheme on the random start at N = 200), generalized-α with rho_inf = 0.8, then 0.6,
+    at the same step. Returns (trajectory, rho_inf used, wall s)."""
+    for rho in (1.0, 0.8, 0.6):
+        try:
+            t = time.perf_counter()
+            ref = arm.simulate(duration, dt=2.5e-4, rho_inf=rho, progress=False, **kw)
+            return ref, rho, time.perf_counter() - t
+        except fc.SimulationError as exc:
+            print(f"  (reference rho_inf={rho:g} at 0.25 ms blew up at t = {exc.time:.3g} s)")
+    raise RuntimeError("no reference")
+
+
+def explicit_check(arm, ref, kw, axis, span):
+    """Tip RMS difference between the reference and the explicit integrator (symplectic Euler at
+    half its stability limit: code the reference does not share) over the first ``span`` s,
+    over the reference's peak tip excursion over the whole run."""
+    ex, wall = timed(lambda: arm.simulate(span, progress=False, integrator="explicit", **kw))
+    full = ref.tip_positions[:, axis]
+    peak = np.abs(full - full[0]).max()
+    inside = ref.times <= span * (1 + 1e-12)
+    z = np.interp(ref.times[inside], ex.times, ex.tip_positions[:, axis])
+    return float(np.sqrt(np.mean((ref.tip_positions[inside, axis] - z) ** 2)) / peak), wall
+
+
+def equal_error_steps(fixed: list[tuple[int, float]], err: float) -> float:
+    """Steps a fixed step needs for the error ``err``: log-log interpolation (or extrapolation
+    with the two nearest) between the measured fixed-step runs (steps, error)."""
+    pts = sorted(fixed)
+    best = min(range(len(pts) - 1), key=lambda i: abs(math.log(pts[i][1] * pts[i + 1][1]) / 2
+                                                       - math.log(err)))
+    (n0, e0), (n1, e1) = pts[best], pts[best + 1]
+    slope = math.log(n1 / n0) / math.log(e1 / e0)
+    return n0 * (err / e0) ** slope
+
+
 def rms(traj: fc.Trajectory, ref: fc.Trajectory, axis: int) -> float:
     z_ref = np.interp(traj.times, ref.times, ref.tip_positions[:, axis])
     full = ref.tip_positions[:, axis]
@@ -155,19 +204,26 @@ def main() -> None:
         for name in "abcd":
             arm, duration, kw, axis, link = case(name, n)
             t_aba = aba_time(arm)
-            ref, t_ref = timed(lambda: arm.simulate(duration, dt=2.5e-4, rho_inf=1.0,
-                                                    progress=False, **kw))
-            print(f"\n({name}) N = {n}, {duration:g} s; reference {t_ref:.1f} s wall; "
-                  f"raw pin.aba {t_aba * 1e6:.1f} us")
+            print(f"\n({name}) N = {n}, {duration:g} s")
+            ref, ref_rho, t_ref = reference(arm, duration, kw)
+            span = 0.3 if n <= 50 else 0.05
+            check, t_check = explicit_check(arm, ref, kw, axis, span)
+            print(f"  reference rho_inf={ref_rho:g} at 0.25 ms ({t_ref:.1f} s wall); raw pin.aba "
+                  f"{t_aba * 1e6:.1f} us; reference vs explicit (half its limit) over the first "
+                  f"{span:g} s: {100 * check:.4f} % ({t_check:.1f} s wall)")
             runs = [("implicit rho=0.6 10ms", dict(dt=0.01)),
                     ("implicit rho=0.6 5ms", dict(dt=0.005)),
+                    ("implicit rho=0.6 2.5ms", dict(dt=0.0025)),
                     ("implicit rho=1 10ms", dict(dt=0.01, rho_inf=1.0)),
                     ("implicit rho=1 5ms", dict(dt=0.005, rho_inf=1.0)),
                     ("implicit rho=0.8 10ms", dict(dt=0.01, rho_inf=0.8)),
-                    ("implicit rtol=1e-3", dict(dt=0.01, rtol=1e-3)),
-                    ("implicit rtol=1e-4", dict(dt=0.01, rtol=1e-4)),
+                    ("implicit rtol=1e-3", dict(dt=0.01, rtol=1e-3,
+                                                breakpoints=BREAKS.get(name))),
+                    ("implicit rtol=1e-4", dict(dt=0.01, rtol=1e-4,
+                                                breakpoints=BREAKS.get(name))),
                     ("newmark 10ms", dict(dt=0.01, integrator="newmark"))]
             base = None
+            fixed: list[tuple[int, float]] = []
             for label, opts in runs:
                 if label.startswith("newmark") and n > 50 and name != "a":
                     continue
@@ -190,12 +246,20 @@ def main() -> None:
                     sag = arm.static_equilibrium()
                     usable = e[0] - sum(arm.energy(sag.q, np.zeros(n)))
                     extra = f"  energy rise {100 * (e.max() - e[0]) / usable:+.2f} % of usable"
+                err = rms(traj, ref, axis)
+                if label.startswith("implicit rho=0.6 "):
+                    fixed.append((steps, err))
+                if "rtol" in opts and len(fixed) >= 2:
+                    same = equal_error_steps(fixed, err)
+                    extra += (f"  fixed rho=0.6 step of the same error: {same:.0f} steps "
+                              f"(adaptive/fixed {steps / same:.2f}, with rejected "
+                              f"{(steps + info['rejected']) / same:.2f})")
                 if label == "implicit rho=0.6 10ms" and name == "b":
                     per_step[n] = wall / steps
                     extra = (f"  cost/step = {wall / steps / t_aba:.1f} raw ABA calls, "
                              f"fallbacks {info['fallbacks']}, cuts {info['cuts']}")
                 print(f"  {label:<24} {per_sec:10.4g} {per_sec / base:8.2f}x "
-                      f"{steps:>6}{rej:<8} {calls:5.2f} {100 * rms(traj, ref, axis):9.4f} %"
+                      f"{steps:>6}{rej:<8} {calls:5.2f} {100 * err:9.4f} %"
                       + extra)
             if name in "ab":
                 crit = arm.critical_time_step()

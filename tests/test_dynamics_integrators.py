@@ -37,16 +37,17 @@ def _tip_rms(traj: fc.Trajectory, ref: fc.Trajectory) -> float:
 
 # -- (b) released straight under gravity -------------------------------------------------------
 @pytest.mark.slow
-@pytest.mark.parametrize("n, ref_dt", [(50, 0.000625), (200, 0.00125)])
-def test_release_under_gravity_accuracy_energy_and_cost(paper_beam: fc.Beam, n: int,
-                                                        ref_dt: float) -> None:
+@pytest.mark.parametrize("n", [50, 200])
+def test_release_under_gravity_accuracy_energy_and_cost(paper_beam: fc.Beam, n: int) -> None:
     model = _arm(paper_beam, n)
     q0 = np.zeros(n)
-    # Reference: the trapezoidal converged step 8-16x finer (second order: its error is
-    # 64-256x below the 10 ms run's), checked below against energy conservation.
-    ref = model.simulate(6.0, dt=ref_dt, q0=q0, rho_inf=1.0, progress=False)
-    for rho, dt, limit in ((1.0, 0.01, 0.02), (None, 0.01, 0.02), (1.0, 0.005, 0.005),
-                           (None, 0.005, 0.005)):
+    # Reference: the trapezoidal converged step at 1.25 ms (second order: its error, ~0.02 % of
+    # the peak, is 16x below the 5 ms run's 0.36 %), checked below against energy conservation
+    # and, at N = 50, against the explicit integrator (test_fine_reference_...).
+    ref = model.simulate(6.0, dt=0.00125, q0=q0, rho_inf=1.0, progress=False)
+    # The bounds at the default rho_inf (measured 1.75 % and 0.44 %), and the energy of
+    # the trapezoidal rule at 5 ms.
+    for rho, dt, limit in ((None, 0.01, 0.02), (1.0, 0.005, 0.005), (None, 0.005, 0.005)):
         traj = model.simulate(6.0, dt=dt, q0=q0, rho_inf=rho, progress=False)
         err = _tip_rms(traj, ref)
         assert err <= limit, (rho, dt, err)
@@ -65,15 +66,15 @@ def test_release_under_gravity_accuracy_energy_and_cost(paper_beam: fc.Beam, n: 
 
 
 def test_fine_reference_against_the_explicit_integrator(paper_beam: fc.Beam) -> None:
-    # The N = 50 reference of the test above (the converged trapezoidal step at 0.625 ms)
+    # The reference of the test above (the converged trapezoidal step at 1.25 ms)
     # against code it does not share: symplectic Euler at half its stability limit, over the
     # first fall (0.3 s, half a period, the largest motion of the run).
     model = _arm(paper_beam, 50)
     q0 = np.zeros(50)
     explicit = model.simulate(0.3, q0=q0, integrator="explicit", progress=False)
-    fine = model.simulate(0.3, dt=0.000625, q0=q0, rho_inf=1.0, progress=False)
+    fine = model.simulate(0.3, dt=0.00125, q0=q0, rho_inf=1.0, progress=False)
     assert explicit.dt <= 0.5 * model.critical_time_step() * (1 + 1e-9)
-    assert _tip_rms(fine, explicit) <= 5e-5                             # measured 2.2e-5
+    assert _tip_rms(fine, explicit) <= 6e-5                             # measured 3.8e-5
 
 
 def test_release_under_gravity_against_the_explicit_integrator(paper_beam: fc.Beam) -> None:

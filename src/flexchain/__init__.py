@@ -33,7 +33,7 @@ from .model import STANDARD_GRAVITY, FlexModel, build, load
 from .section import Circular, Rectangular, Tube
 from .linearize import LinearModel
 from .modes import Modes, UnstableConfigurationError
-from .simulate import INTEGRATORS
+from .simulate import DEFAULT_RHO_INF, INTEGRATORS
 from .statics import StaticResult
 from .trajectory import Trajectory
 from .urdf_read import UrdfInfo, read_urdf
@@ -75,6 +75,7 @@ __all__ = [
     "Modes",
     "Trajectory",
     "INTEGRATORS",
+    "DEFAULT_RHO_INF",
     "LinearModel",
     "STANDARD_GRAVITY",
     "data_bytes",

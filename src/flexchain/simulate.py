@@ -556,9 +556,6 @@ class _Implicit:
                 rec.add(t, s.q, s.v)
         return self.info()
 
-    #: Error control: filter the estimate through the effective mass (see StepSolver.smooth).
-    FILTER = True
-    NORM = "mass"
     #: Step-size controller: safety factor, largest growth and shrink per step.
     SAFETY, GROW, SHRINK = 0.9, 2.0, 0.2
     #: Exponents (k_I·k, k_P·k) of the PI step-size controller; empty: the elementary one.
@@ -570,11 +567,13 @@ class _Implicit:
         """Error-controlled steps.
 
         The local error of qₙ₊₁ is estimated after Zienkiewicz & Xie as its difference from the
-        third-order linear-acceleration update, (β − 1/6) h² (aₙ₊₁ − aₙ), then filtered through
-        the effective mass (:meth:`StepSolver.smooth`) so that the stiff end modes the step
-        leaves unresolved (and damps, for ρ∞ < 1) do not drive the step size. A step is
-        accepted when |e|∞ ≤ LOCAL_SAFETY·rtol·S + atol (S: the largest |q − q_ref|∞ and
-        |q − q₀|∞ met so far, rad); the next step is h·min(GROW, max(SHRINK, SAFETY·err^(−1/3))).
+        third-order linear-acceleration update, (β − 1/6) h² (aₙ₊₁ − aₙ), and measured in the
+        mass-weighted norm filtered through the effective mass (:meth:`StepSolver.error_norm`),
+        so that the stiff end modes the step leaves unresolved (and damps, for ρ∞ < 1) do not
+        drive the step size. A step is accepted when ‖e‖ ≤ LOCAL_SAFETY·rtol·S + atol (S: the
+        largest mass-weighted size of q − q_ref and q − q₀ met so far, rad); the next step
+        follows Gustafsson's PI controller, within [SHRINK, GROW]× the last, never growing
+        right after a rejection.
         Steps end exactly on the ``breakpoints`` (s, where the inputs jump), so that a jump
         falls between two steps, where the held input switches with its exact impulse.
         """
@@ -593,9 +592,9 @@ class _Implicit:
         k = 1
         t, h = 0.0, min(h0, h_max)
         fm = self.fm
-        weight = float(np.trace(pin.crba(fm.model, fm.data, s.q))) if self.NORM == "mass" else 1.0
-        scale = (self.solver.error_norm(s.q, s.q - q_ref, h, False, weight)
-                 if self.NORM == "mass" else float(np.abs(s.q - q_ref).max()))
+        # tr M at the start, kg·m²: turns the mass-weighted norms into RMS joint angles, rad.
+        weight = float(np.trace(pin.crba(fm.model, fm.data, s.q)))
+        scale = self.solver.error_norm(s.q, s.q - q_ref, h, False, weight)
         accepted = rejected = 0
         ticks = 0
         beta = self.solver.p.beta
@@ -620,16 +619,10 @@ class _Implicit:
                 h *= 0.25
                 continue
             e = (beta - 1.0 / 6.0) * h * h * (new.a - s_in.a)
-            if self.NORM == "mass":
-                sol = self.solver
-                size = max(scale, sol.error_norm(new.q, new.q - q_ref, h, False, weight),
-                           sol.error_norm(new.q, new.q - q_start, h, False, weight))
-                e_norm = sol.error_norm(new.q, e, h, self.FILTER, weight)
-            else:
-                size = max(scale, float(np.abs(new.q - q_ref).max()),
-                           float(np.abs(new.q - q_start).max()))
-                e_norm = float(np.abs(e).max())
-            err = e_norm / (LOCAL_SAFETY * rtol * size + atol)
+            sol = self.solver
+            size = max(scale, sol.error_norm(new.q, new.q - q_ref, h, False, weight),
+                       sol.error_norm(new.q, new.q - q_start, h, False, weight))
+            err = sol.error_norm(new.q, e, h, True, weight) / (LOCAL_SAFETY * rtol * size + atol)
             if err > 1.0 and h > 1e-9 * duration:
                 rejected += 1
                 just_rejected = True
