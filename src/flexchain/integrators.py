@@ -205,50 +205,60 @@ class StepSolver:
             fm.model.armature = np.zeros(fm.nv)
         return StepState(q.copy(), v.copy(), qdd, a)
 
+    def _no_gravity(self) -> bool:
+        """Switch the model's gravity off (M x = RNEA(q, 0, x) then); returns whether it was on."""
+        was = bool(self.fm._gravity_on)
+        self.fm._use_gravity(False)
+        return was
+
     def filtered(self, q: np.ndarray, x: np.ndarray, h: float) -> np.ndarray:
         """(M(q) + c_β K + c_γ D)⁻¹ M(q) x for the step size ``h`` (s): ``x`` with the modes the
         step does not resolve filtered out (resolved ones kept to 1 − O((ωh)²)). O(N)."""
         fm = self.fm
-        model, data = fm.model, fm.data
         zero = np.zeros(fm.nv)
-        g = np.array(pin.rnea(model, data, q, zero, zero))
-        mx = np.array(pin.rnea(model, data, q, zero, x))          # M x + g
         self._coefficients(h)
-        model.armature = self._armature
+        was = self._no_gravity()
         try:
-            return np.array(pin.aba(model, data, q, zero, mx))    # (M + A)⁻¹ M x
+            mx = np.array(pin.rnea(fm.model, fm.data, q, zero, x))     # M x
+            fm.model.armature = self._armature
+            return np.array(pin.aba(fm.model, fm.data, q, zero, mx))  # (M + A)⁻¹ M x
         finally:
-            model.armature = np.zeros(fm.nv)
+            fm.model.armature = np.zeros(fm.nv)
+            fm._use_gravity(was)
 
-    def error_norm(self, q: np.ndarray, e: np.ndarray, h: float, filtered: bool = True,
-                   weight: float = 1.0) -> float:
-        """Mass-weighted size of the error estimate ``e`` (rad) at configuration ``q``, rad.
+    def error_norms(self, q: np.ndarray, e: np.ndarray, sizes: tuple[np.ndarray, ...], h: float,
+                    weight: float) -> tuple[float, tuple[float, ...]]:
+        """Mass-weighted sizes at configuration ``q``, rad: of the error estimate ``e`` filtered
+        through the effective mass of the step of size ``h`` (s), and of each of ``sizes``.
 
-        √(eᵀ M (M + A)⁻¹ M e / w) with A = c_β K + c_γ D the effective-mass terms of the step of
-        size ``h`` (s) and ``w`` = ``weight`` (kg·m², normally tr M at the start), so that it reads
-        as a mass-weighted RMS joint angle. In modal coordinates it is Σ mₖ eₖ² / (1 + c_β ωₖ²
-        + …) / w: the error of a mode is weighed by the mass that moves with it (what the user
-        sees: displacements of the beam's material, not the curvature of its last segments),
-        and the stiff end modes that the step leaves unresolved (and damps, for ρ∞ < 1) are
-        filtered out by 1/(1 + c_β ω²), as in Hairer & Wanner's error estimate of Radau IIA,
-        (I − hγ₀J)⁻¹·err; the resolved ones keep their weight to 1 − O((ωh)²). O(N): two RNEA
-        (M e and the gravity g) and one ABA with the effective mass in ``model.armature``.
-        ``filtered=False`` gives √(eᵀ M e / w).
+        ‖e‖ = √(eᵀ M (M + A)⁻¹ M e / w), A = c_β K + c_γ D, w = ``weight`` (kg·m², normally tr M
+        at the start) so that it reads as a mass-weighted RMS joint angle; ‖d‖ = √(dᵀ M d / w).
+        In modal coordinates ‖e‖² = Σ mₖ eₖ² / (1 + c_β ωₖ² + …) / w: the error of a mode is
+        weighed by the mass that moves with it (what the user sees: displacements of the beam's
+        material, not the curvature of its last segments), and the stiff end modes the step
+        leaves unresolved (and damps, for ρ∞ < 1) are filtered out by 1/(1 + c_β ω²), as in
+        Hairer & Wanner's error estimate of Radau IIA, (I − hγ₀J)⁻¹·err; the resolved ones keep
+        their weight to 1 − O((ωh)²). O(N): one RNEA per vector (gravity off: M x) and one ABA
+        with the effective mass in ``model.armature``.
         """
         fm = self.fm
         model, data = fm.model, fm.data
         zero = np.zeros(fm.nv)
-        g = np.array(pin.rnea(model, data, q, zero, zero))
-        me = np.array(pin.rnea(model, data, q, zero, e)) - g      # M e
-        if not filtered:
-            return math.sqrt(max(float(e @ me), 0.0) / weight)
         self._coefficients(h)
-        model.armature = self._armature
+        was = self._no_gravity()
         try:
-            ef = np.array(pin.aba(model, data, q, zero, me + g))  # (M + A)⁻¹ M e
+            out = []
+            for d in sizes:
+                md = pin.rnea(model, data, q, zero, d)
+                out.append(math.sqrt(max(float(d @ md), 0.0) / weight))
+            me = np.array(pin.rnea(model, data, q, zero, e))
+            model.armature = self._armature
+            ef = pin.aba(model, data, q, zero, me)
+            err = math.sqrt(max(float(ef @ me), 0.0) / weight)
         finally:
             model.armature = np.zeros(fm.nv)
-        return math.sqrt(max(float(ef @ me), 0.0) / weight)
+            fm._use_gravity(was)
+        return err, tuple(out)
 
     # -- the step --------------------------------------------------------------------------------
     def step(self, s: StepState, h: float, tau: np.ndarray | None,

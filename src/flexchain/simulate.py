@@ -568,7 +568,7 @@ class _Implicit:
 
         The local error of qₙ₊₁ is estimated after Zienkiewicz & Xie as its difference from the
         third-order linear-acceleration update, (β − 1/6) h² (aₙ₊₁ − aₙ), and measured in the
-        mass-weighted norm filtered through the effective mass (:meth:`StepSolver.error_norm`),
+        mass-weighted norm filtered through the effective mass (:meth:`StepSolver.error_norms`),
         so that the stiff end modes the step leaves unresolved (and damps, for ρ∞ < 1) do not
         drive the step size. A step is accepted when ‖e‖ ≤ LOCAL_SAFETY·rtol·S + atol (S: the
         largest mass-weighted size of q − q_ref and q − q₀ met so far, rad); the next step
@@ -594,7 +594,7 @@ class _Implicit:
         fm = self.fm
         # tr M at the start, kg·m²: turns the mass-weighted norms into RMS joint angles, rad.
         weight = float(np.trace(pin.crba(fm.model, fm.data, s.q)))
-        scale = self.solver.error_norm(s.q, s.q - q_ref, h, False, weight)
+        scale = self.solver.error_norms(s.q, np.zeros(fm.nv), (s.q - q_ref,), h, weight)[1][0]
         accepted = rejected = 0
         ticks = 0
         beta = self.solver.p.beta
@@ -619,10 +619,10 @@ class _Implicit:
                 h *= 0.25
                 continue
             e = (beta - 1.0 / 6.0) * h * h * (new.a - s_in.a)
-            sol = self.solver
-            size = max(scale, sol.error_norm(new.q, new.q - q_ref, h, False, weight),
-                       sol.error_norm(new.q, new.q - q_start, h, False, weight))
-            err = sol.error_norm(new.q, e, h, True, weight) / (LOCAL_SAFETY * rtol * size + atol)
+            e_norm, sizes = self.solver.error_norms(new.q, e, (new.q - q_ref, new.q - q_start),
+                                                    h, weight)
+            size = max(scale, *sizes)
+            err = e_norm / (LOCAL_SAFETY * rtol * size + atol)
             if err > 1.0 and h > 1e-9 * duration:
                 rejected += 1
                 just_rejected = True
