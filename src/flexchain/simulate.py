@@ -645,7 +645,7 @@ class _Implicit:
                 ticks += step_ticks
             err = max(err, 1e-12)
             if self.PI and err_prev is not None:
-                # Gustafsson's PI controller (k = 3, the order of the local error + 1): the
+                # Gustafsson's PI controller (k = 3: the local error is O(h³)); the
                 # proportional term follows the trend of err, so an estimate that oscillates
                 # with the phase of a resolved mode does not make h grow and then be rejected.
                 grow = self.SAFETY * err ** (-self.PI[0] / 3.0) * (err_prev / err) ** (
