@@ -109,7 +109,8 @@ def derivatives(fm: "FlexModel", q: np.ndarray, v: np.ndarray, tau: np.ndarray |
                 w: np.ndarray | None, follower: bool) -> tuple[np.ndarray, np.ndarray]:
     """∂a/∂q and ∂a/∂v of the forward dynamics with springs and dampers (fixed τ and w).
 
-    The model's gravity must already be set as wanted; the armature must be zero.
+    The model's gravity must already be set as wanted; the armature must be the rotor armature
+    alone (:attr:`FlexModel.armature`, zero without driven joints).
     """
     model, data = fm.model, fm.data
     nv = fm.nv
@@ -167,7 +168,7 @@ class StepSolver:
 
     def accel(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray | None,
               w: np.ndarray | None) -> np.ndarray:
-        """Forward dynamics (springs and dampers, zero armature), rad/s²."""
+        """Forward dynamics (springs and dampers, the rotor armature only), rad/s²."""
         fm = self.fm
         drive = fm._stiffness * (fm._q_ref - q) - fm._damping * v
         if tau is not None:
@@ -195,14 +196,14 @@ class StepSolver:
         drive = fm._stiffness * (fm._q_ref - q) - fm._damping * v
         if tau is not None:
             drive += tau
-        fm.model.armature = self._armature
+        fm.model.armature = fm._armature + self._armature   # rotor + c_β K + c_γ D
         try:
             if w is None:
                 a = pin.aba(fm.model, fm.data, q, v, drive)
             else:
                 a = pin.aba(fm.model, fm.data, q, v, drive, fm._tip_fext(q, w, self.follower))
         finally:
-            fm.model.armature = np.zeros(fm.nv)
+            fm.model.armature = fm._armature.copy()
         return StepState(q.copy(), v.copy(), qdd, a)
 
     def _no_gravity(self) -> bool:
@@ -220,10 +221,10 @@ class StepSolver:
         was = self._no_gravity()
         try:
             mx = np.array(pin.rnea(fm.model, fm.data, q, zero, x))     # M x
-            fm.model.armature = self._armature
+            fm.model.armature = fm._armature + self._armature      # rotor + c_β K + c_γ D
             return np.array(pin.aba(fm.model, fm.data, q, zero, mx))  # (M + A)⁻¹ M x
         finally:
-            fm.model.armature = np.zeros(fm.nv)
+            fm.model.armature = fm._armature.copy()
             fm._use_gravity(was)
 
     def error_norms(self, q: np.ndarray, e: np.ndarray, sizes: tuple[np.ndarray, ...], h: float,
@@ -252,11 +253,11 @@ class StepSolver:
                 md = pin.rnea(model, data, q, zero, d)
                 out.append(math.sqrt(max(float(d @ md), 0.0) / weight))
             me = np.array(pin.rnea(model, data, q, zero, e))
-            model.armature = self._armature
+            model.armature = fm._armature + self._armature         # rotor + c_β K + c_γ D
             ef = pin.aba(model, data, q, zero, me)
             err = math.sqrt(max(float(ef @ me), 0.0) / weight)
         finally:
-            model.armature = np.zeros(fm.nv)
+            model.armature = fm._armature.copy()
             fm._use_gravity(was)
         return err, tuple(out)
 
@@ -300,14 +301,14 @@ class StepSolver:
         drive = fm._stiffness * (fm._q_ref - q0) - fm._damping * v0
         if tau is not None:
             drive += tau
-        model.armature = self._armature
+        model.armature = fm._armature + self._armature
         try:
             if w is None:
                 x = pin.aba(model, data, s.q, s.v, drive)
             else:
                 x = pin.aba(model, data, s.q, s.v, drive, fm._tip_fext(s.q, w, self.follower))
         finally:
-            model.armature = np.zeros(fm.nv)
+            model.armature = fm._armature.copy()
         self.counters.iterations += 1
         return x
 
@@ -316,7 +317,7 @@ class StepSolver:
         fm = self.fm
         model, data = fm.model, fm.data
         arm = self._armature
-        model.armature = arm
+        model.armature = fm._armature + arm
         previous = math.inf
         try:
             for k in range(self.max_iterations):
@@ -343,7 +344,7 @@ class StepSolver:
                 previous = change
             return None
         finally:
-            model.armature = np.zeros(fm.nv)
+            model.armature = fm._armature.copy()
 
     def _newton(self, x: np.ndarray, q0: np.ndarray, v0: np.ndarray, cb: float, cg: float,
                 tau: np.ndarray | None, w: np.ndarray | None) -> np.ndarray | None:

@@ -28,6 +28,7 @@ import pinocchio as pin
 from . import analytic
 from ._atomic import write_text_atomic
 from .errors import FlexchainError
+from .load_frame import link_alone
 from .model import STANDARD_GRAVITY
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -86,11 +87,16 @@ class Viewer:
         then owns and stops when it is closed.
     open : bool
         Open the browser at the viewer's URL.
+    package_dirs : sequence of path, optional
+        Folders holding the packages that ``package://`` meshes name, and where relative mesh
+        paths are looked up (Pinocchio's convention): a robot's own meshes are then drawn with
+        the flexible link.
 
     A viewer always needs a server, even to export static HTML (the server holds the scene).
     """
 
-    def __init__(self, model: "FlexModel", zmq_url: str | None = None, open: bool = False) -> None:
+    def __init__(self, model: "FlexModel", zmq_url: str | None = None, open: bool = False,
+                 package_dirs: Sequence[str | os.PathLike[str]] | None = None) -> None:
         import meshcat
         from pinocchio.visualize import MeshcatVisualizer
 
@@ -100,11 +106,14 @@ class Viewer:
         self._proc = getattr(self._vis.window, "server_proc", None)
         self._finalizer = weakref.finalize(self, _stop_server, self._proc)
         try:
-            self._visual = pin.buildGeomFromUrdfString(model.model, model.info.text,
-                                                       pin.GeometryType.VISUAL)
+            self._visual = pin.buildGeomFromUrdfString(
+                model.model, model.info.text, pin.GeometryType.VISUAL,
+                package_dirs=[str(d) for d in package_dirs or ()])
         except (RuntimeError, ValueError) as exc:
             self.close()
-            raise FlexchainError(f"could not read the URDF's visual geometry: {exc}") from None
+            raise FlexchainError(f"could not read the URDF's visual geometry: {exc} (a robot's "
+                                 "meshes need package_dirs=, the folders holding its "
+                                 "packages)") from None
         self._viz = MeshcatVisualizer(model.model, self._visual, self._visual)
         self._viz.initViewer(viewer=self._vis)
         self._viz.loadViewerModel(rootNodeName=ROOT)
@@ -162,8 +171,9 @@ class Viewer:
     def side_camera(self, q: Any = None) -> None:
         """Frame the whole arm, seen along the normal of its bending plane."""
         fm = self.model
-        line = np.vstack((fm.centerline(fm.neutral()),
-                          fm.centerline(self._q if q is None else q)))
+        shown = self._q if q is None else fm._q(q)
+        line = np.vstack((fm.centerline(np.where(fm.elastic, fm.q_ref, shown)),
+                          fm.centerline(shown)))
         lo, hi = line.min(axis=0), line.max(axis=0)
         centre = 0.5 * (lo + hi)
         size = float(max(np.ptp(line, axis=0).max(), 1e-3))
@@ -225,8 +235,9 @@ class Viewer:
                                         visual_color=[0.6, 0.6, 0.6, 0.25])
         if self._ghost is not None:
             self._vis[GHOST].set_property("visible", bool(on))
-            if on:
-                self._ghost.display(self.model.neutral())
+            if on:   # the unloaded shape in the same pose (springs at rest, driven joints held)
+                fm = self.model
+                self._ghost.display(np.where(fm.elastic, fm.q_ref, self._q))
 
     def _color(self, on: bool) -> None:
         import meshcat.geometry as mg
@@ -267,8 +278,11 @@ class Viewer:
         if which not in ("euler-bernoulli", "elastica", "both"):
             raise FlexchainError(f"reference = {which!r} is invalid: expected 'none', "
                                  "'euler-bernoulli', 'elastica' or 'both'")
-        if len(fm.links) != 1 or fm.links[0].plane != "vertical" or fm.links[0].hub is not None:
-            warnings.warn("beam-theory overlays need a single clamped link bending vertically",
+        if (len(fm.links) != 1 or fm.arm is not None or fm.links[0].plane != "vertical"
+                or fm.links[0].hub is not None or not fm.links[0].uniform_beam
+                or not link_alone(fm)):   # not a clamped link alone (e.g. in a robot)
+            warnings.warn("beam-theory overlays need a single clamped uniform link bending "
+                          "vertically",
                           stacklevel=3)
             return
         link = fm.links[0]
