@@ -40,7 +40,7 @@ from .linearize import LinearModel
 from .load_frame import static_summary
 from .robot import MountResult, attach, link_span, splice
 from .modes import Modes, UnstableConfigurationError
-from .simulate import INTEGRATORS
+from .simulate import DEFAULT_RHO_INF, INTEGRATORS
 from .statics import StaticResult
 from .trajectory import Trajectory
 from .urdf_read import UrdfInfo, read_urdf
@@ -98,6 +98,7 @@ __all__ = [
     "Modes",
     "Trajectory",
     "INTEGRATORS",
+    "DEFAULT_RHO_INF",
     "LinearModel",
     "STANDARD_GRAVITY",
     "data_bytes",
