@@ -151,7 +151,8 @@ def test_every_subcommand_has_help_with_units() -> None:
     unit = re.compile(r"(\bm\b|Pa|kg|\bN\b|N\*m|\bs\b|rad|Hz|dimensionless|ratio)")
     parser = build_parser()
     subparsers = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
-    assert set(subparsers.choices) == {"generate", "static", "modes", "simulate", "view", "paper"}
+    assert set(subparsers.choices) == {"generate", "static", "modes", "simulate", "view", "paper",
+                                      "export"}
     for name, sub in subparsers.choices.items():
         assert run(name, "--help").returncode == 0
         for action in sub._actions:

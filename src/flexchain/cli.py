@@ -1,6 +1,6 @@
 """The ``flexchain`` command line (SI units in every option).
 
-Subcommands: ``generate``, ``static``, ``modes``, ``simulate``, ``view``, ``paper``. Errors print
+Subcommands: ``generate``, ``static``, ``modes``, ``simulate``, ``view``, ``export``, ``paper``. Errors print
 one line on stderr and exit with status 1 (``--verbose`` shows the traceback); no command leaves
 a half-written file behind.
 """
@@ -266,6 +266,30 @@ def _wait() -> None:  # pragma: no cover - interactive
         pass
 
 
+def _cmd_export(a: argparse.Namespace) -> int:
+    from . import export
+    from .spec_file import load_spec
+    from .urdf_write import urdf_string
+    from ._atomic import write_text_atomic
+
+    source: Any = load_spec(a.source) if a.source.endswith(".toml") else Path(a.source)
+    tree = export.as_tree(source)
+    if a.format == "mjcf":
+        text = export.to_mjcf(tree, timestep=a.timestep, integrator=a.integrator,
+                              gravity=not a.no_gravity, contacts=a.contacts)
+    elif a.format == "sdf":
+        text = export.to_sdf(tree, world=a.world is not False)
+    else:
+        if any(not np.allclose(r, np.eye(3)) for r in tree.rotations.values()):
+            raise export.ExportError("this URDF has rotated joint origins, which flexchain's "
+                                     "URDF writer cannot render from a URDF read back")
+        text = urdf_string(tree.chain, world=bool(a.world))
+    path = write_text_atomic(a.output, text)
+    print(f"wrote {path} ({a.format}, {len(tree.movable)} joints, "
+          f"mass {tree.chain.total_mass:.6g} kg)")
+    return 0
+
+
 def _cmd_paper(a: argparse.Namespace) -> int:
     from .paper import format_report, reproduce
 
@@ -355,6 +379,24 @@ def build_parser() -> argparse.ArgumentParser:
     vi.add_argument("--zmq-url", help="use a running meshcat server (tcp://...)")
     vi.add_argument("--open", action="store_true", help="open the browser")
     vi.set_defaults(func=_cmd_view)
+
+    ex = sub.add_parser("export", help="write the model as MJCF (MuJoCo), SDFormat (Gazebo) or URDF",
+                        description="Export a link with its springs: MJCF for MuJoCo, SDFormat "
+                                    "for Gazebo, or flexchain's URDF (SI units).")
+    ex.add_argument("source", help=src_help)
+    ex.add_argument("--format", choices=("mjcf", "sdf", "urdf"), required=True,
+                    help="output format")
+    ex.add_argument("-o", "--output", type=Path, required=True, help="file to write")
+    ex.add_argument("--timestep", type=float,
+                    help="MJCF time step, s (default: half the explicit limit 2/omega_max)")
+    ex.add_argument("--integrator", choices=("implicitfast", "implicit", "Euler", "RK4"),
+                    default="implicitfast", help="MJCF integrator (default implicitfast)")
+    ex.add_argument("--no-gravity", action="store_true",
+                    help="MJCF without gravity (default 9.80665 m/s^2 along -z)")
+    ex.add_argument("--contacts", action="store_true", help="MJCF geoms collide (default: visual only)")
+    ex.add_argument("--world", action=argparse.BooleanOptionalAction, default=None,
+                    help="fix the root to a 'world' link (default: yes for sdf, no for urdf)")
+    ex.set_defaults(func=_cmd_export)
 
     pa = sub.add_parser("paper", help="reproduce the seed paper's worked example",
                         description="The seed paper's 500 x 80 x 1 mm strip: its table "

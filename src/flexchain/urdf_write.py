@@ -71,7 +71,8 @@ def _environment(folder: str) -> jinja2.Environment:
     return env
 
 
-def urdf_string(item: FlexibleLink | Chain, robot_name: str = "flexchain") -> str:
+def urdf_string(item: FlexibleLink | Chain, robot_name: str = "flexchain", *,
+                world: bool = False) -> str:
     """URDF text of a flexible link (or of an already discretized chain).
 
     Parameters
@@ -80,21 +81,30 @@ def urdf_string(item: FlexibleLink | Chain, robot_name: str = "flexchain") -> st
         What to write. A link is discretized first (:func:`flexchain.chain.discretize`).
     robot_name : str
         The ``<robot name>`` of a link (a chain carries its own).
+    world : bool
+        Add a ``world`` link and a fixed joint ``world_fixed`` to the root, which Gazebo needs
+        to clamp the model (without it Gazebo leaves the model free-floating).
 
     Returns
     -------
     str
         A complete URDF: rigid pieces with mass (kg) and inertia (kg·m²), revolute joints with
         spring stiffness (N·m/rad) in Gazebo extensions and damping (N·m·s/rad), and a
-        ``<flexchain>`` metadata element with the beam parameters (SI units).
+        ``<flexchain>`` metadata element with the beam parameters (SI units), and a Gazebo
+        ``<frame>`` for the tip (SDFormat merges the fixed tip link into its parent).
     """
+    from .export.sdf import tip_frame_pose
+    from .export.tree import as_tree
+
     chain = discretize(item, robot_name) if isinstance(item, FlexibleLink) else item
+    tree = as_tree(chain)
     template = _environment(str(template_dir())).get_template(_TEMPLATE)
-    return template.render(chain=chain, version=__version__)
+    return template.render(chain=chain, version=__version__, gazebo_tip=tip_frame_pose(tree),
+                           world=tree.root if world else None)
 
 
 def write_urdf(item: FlexibleLink | Chain, path: str | os.PathLike[str],
-               robot_name: str = "flexchain") -> Path:
+               robot_name: str = "flexchain", *, world: bool = False) -> Path:
     """Write the URDF of ``item`` to ``path`` atomically and return the path.
 
     Parameters
@@ -106,5 +116,7 @@ def write_urdf(item: FlexibleLink | Chain, path: str | os.PathLike[str],
         error, nothing (a previous file at ``path`` is left as it was).
     robot_name : str
         The ``<robot name>``.
+    world : bool
+        Add a ``world`` link fixed to the root (see :func:`urdf_string`).
     """
-    return write_text_atomic(path, urdf_string(item, robot_name))
+    return write_text_atomic(path, urdf_string(item, robot_name, world=world))

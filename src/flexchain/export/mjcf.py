@@ -1,0 +1,365 @@
+"""MuJoCo export: MJCF text, or an ``MjSpec`` for chains too deep for MuJoCo's XML parser.
+
+Every movable joint becomes a MuJoCo ``hinge`` with the chain's spring (``stiffness`` N·m/rad,
+``springref`` rad), viscous ``damping`` (N·m·s/rad) and ``armature`` (rotor inertia, kg·m², when
+the chain gives one); every body keeps its mass (kg), centre of mass (m) and inertia about the
+centre of mass in the body frame (kg·m², MuJoCo's ``fullinertia`` order Ixx Iyy Izz Ixy Ixz Iyz is
+the chain's), so MuJoCo's mass matrix equals flexchain's. Bodies welded by fixed joints stay
+separate, jointless MuJoCo bodies (the names carry over); the root body and what is welded to it
+are static. The tip body carries a ``site`` named after the tip frame; driven joints get a
+``motor`` (torque) actuator of gear 1. Geoms (box, cylinder, sphere) are visual only by default:
+the chain's physics has no contacts.
+
+MuJoCo's XML parser (tinyxml2) refuses elements nested 500 deep, which a chain of about 495
+segments reaches (each body nests in its parent): :func:`to_mjcf` refuses such chains with that
+message and :func:`mjcf_spec` builds the same model through MuJoCo's ``MjSpec`` API, whatever N.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, Protocol
+
+import numpy as np
+from lxml import etree
+from scipy.spatial.transform import Rotation
+
+from .._atomic import write_text_atomic
+from .._version import __version__
+from ..chain import Body, Joint, Visual
+from ..model import STANDARD_GRAVITY
+from .tree import ExportError, Tree, as_tree, rpy_matrix
+
+if TYPE_CHECKING:  # pragma: no cover
+    import mujoco
+
+__all__ = ["to_mjcf", "write_mjcf", "mjcf_spec", "mjcf_model", "default_timestep",
+           "MJCF_MAX_DEPTH", "INTEGRATORS", "TIMESTEP_SAFETY"]
+
+#: Deepest element nesting MuJoCo's XML parser accepts (tinyxml2's limit is 500, exclusive).
+MJCF_MAX_DEPTH = 499
+#: MuJoCo's integrators.
+INTEGRATORS = ("Euler", "RK4", "implicit", "implicitfast")
+#: Default time step as a fraction of the explicit stability limit 2/ω_max.
+TIMESTEP_SAFETY = 0.5
+#: Mass given to a moving body that has inertia but no mass (MuJoCo refuses a massless moving
+#: body), kg; 1e-12 kg changes no printed digit of any result.
+MIN_MASS = 1e-12
+
+_RGBA = {"flexchain_beam": (0.27, 0.51, 0.71, 1.0), "flexchain_clamp": (0.25, 0.25, 0.28, 1.0),
+         "flexchain_payload": (0.93, 0.53, 0.13, 1.0)}
+
+
+def _num(x: float) -> str:
+    value = float(x)
+    if not math.isfinite(value):
+        raise ExportError(f"refusing to write a non-finite number ({value}) into MJCF")
+    return repr(value + 0.0)
+
+
+def _nums(values: Any) -> str:
+    return " ".join(_num(v) for v in values)
+
+
+def _quat(rot: np.ndarray) -> tuple[float, float, float, float] | None:
+    """MuJoCo quaternion (w, x, y, z) of a rotation, or None for the identity."""
+    if np.allclose(rot, np.eye(3), rtol=0.0, atol=1e-15):
+        return None
+    x, y, z, w = Rotation.from_matrix(rot).as_quat()
+    return (float(w), float(x), float(y), float(z))
+
+
+def default_timestep(tree: Tree) -> tuple[float, float]:
+    """(time step s, ω_max rad/s): TIMESTEP_SAFETY × 2/ω_max of the chain about q = 0.
+
+    MuJoCo integrates joint springs explicitly with every integrator (its implicit ones are
+    implicit in velocity only, and Euler only in joint damping), so a step above about 2/ω_max
+    (Euler, implicit, implicitfast; 2.8/ω_max for RK4) blows up; the factor leaves room for the
+    stiffening of large motions and gravity. A chain with no springs gets MuJoCo's 2 ms.
+    """
+    omega = tree.max_frequency()
+    if omega == 0.0:
+        return 0.002, 0.0
+    return TIMESTEP_SAFETY * 2.0 / omega, omega
+
+
+class _Backend(Protocol):
+    def body(self, parent: Any, name: str, pos: Any, quat: Any) -> Any: ...
+    def inertial(self, body: Any, mass: float, com: Any, inertia: Any) -> None: ...
+    def joint(self, body: Any, joint: Joint, armature: float) -> None: ...
+    def geom(self, body: Any, name: str, visual: Visual, contacts: bool) -> None: ...
+    def site(self, body: Any, name: str) -> None: ...
+    def motor(self, joint: str) -> None: ...
+
+
+def _geom_size(v: Visual) -> list[float]:
+    if v.shape == "box":
+        return [s / 2 for s in v.size]
+    if v.shape == "cylinder":
+        return [v.size[0], v.size[1] / 2]
+    return [v.size[0]]
+
+
+def _walk(tree: Tree, backend: _Backend, world: Any, contacts: bool) -> None:
+    """Emit every body, joint, geom, site and actuator of ``tree`` through ``backend``."""
+    bodies = tree.bodies
+    # depth-first with an explicit stack: chains are thousands of bodies deep
+    stack: list[tuple[Body, Any, bool]] = []
+    root = backend.body(world, tree.root, (0.0, 0.0, 0.0), None)
+    stack.append((bodies[tree.root], root, False))
+    while stack:
+        body, handle, is_moving = stack.pop()
+        if body.mass > 0.0 or any(body.inertia):
+            mass = body.mass if (body.mass > 0.0 or not is_moving) else MIN_MASS
+            backend.inertial(handle, mass, body.com, body.inertia)
+        for k, visual in enumerate(body.visuals):
+            backend.geom(handle, f"{body.name}_geom{k}" if k else f"{body.name}_geom", visual,
+                         contacts)
+        if body.name == tree.chain.tip_frame:
+            backend.site(handle, body.name)
+        pending = []
+        for j in tree.children(body.name):
+            child = backend.body(handle, j.child, j.origin, _quat(tree.rotations[j.name]))
+            if j.role != "fixed":
+                backend.joint(child, j, tree.armature[j.name])
+            pending.append((bodies[j.child], child, is_moving or j.role != "fixed"))
+        stack.extend(reversed(pending))
+    for j in tree.movable:
+        if j.role == "actuated":
+            backend.motor(j.name)
+
+
+class _Xml:
+    def __init__(self, root: etree._Element) -> None:
+        self.root = root
+        self.actuator: etree._Element | None = None
+
+    def body(self, parent: etree._Element, name: str, pos: Any, quat: Any) -> etree._Element:
+        el = etree.SubElement(parent, "body", name=name, pos=_nums(pos))
+        if quat is not None:
+            el.set("quat", _nums(quat))
+        return el
+
+    def inertial(self, body: etree._Element, mass: float, com: Any, inertia: Any) -> None:
+        attrs = {"pos": _nums(com), "mass": _num(mass)}
+        if any(inertia[3:]):
+            attrs["fullinertia"] = _nums(inertia)
+        else:
+            attrs["diaginertia"] = _nums(inertia[:3])
+        el = etree.Element("inertial", **attrs)
+        body.insert(0, el)
+
+    def joint(self, body: etree._Element, j: Joint, armature: float) -> None:
+        attrs = {"name": j.name, "type": "hinge", "axis": _nums(j.axis),
+                 "stiffness": _num(j.stiffness), "springref": _num(j.reference),
+                 "damping": _num(j.damping), "limited": "false"}
+        if armature:
+            attrs["armature"] = _num(armature)
+        etree.SubElement(body, "joint", **attrs)
+
+    def geom(self, body: etree._Element, name: str, v: Visual, contacts: bool) -> None:
+        attrs = {"name": name, "type": v.shape, "size": _nums(_geom_size(v)),
+                 "pos": _nums(v.origin), "rgba": _nums(_RGBA.get(v.material, (0.6, 0.6, 0.6, 1)))}
+        quat = _quat(rpy_matrix(v.rpy))
+        if quat is not None:
+            attrs["quat"] = _nums(quat)
+        if not (contacts and v.collision):
+            attrs["contype"], attrs["conaffinity"] = "0", "0"
+        etree.SubElement(body, "geom", **attrs)
+
+    def site(self, body: etree._Element, name: str) -> None:
+        etree.SubElement(body, "site", name=name, pos="0 0 0", size="0.005")
+
+    def motor(self, joint: str) -> None:
+        if self.actuator is None:
+            self.actuator = etree.SubElement(self.root, "actuator")
+        etree.SubElement(self.actuator, "motor", name=joint, joint=joint, gear="1")
+
+
+class _Spec:
+    def __init__(self, spec: "mujoco.MjSpec", mujoco: Any) -> None:
+        self.spec, self.mj = spec, mujoco
+        # MuJoCo 4 made joint stiffness and damping small arrays (polynomial coefficients).
+        probe = mujoco.MjSpec().worldbody.add_body().add_joint()
+        self.vector_k = np.ndim(probe.stiffness) > 0
+        self.vector_d = np.ndim(probe.damping) > 0
+
+    def body(self, parent: Any, name: str, pos: Any, quat: Any) -> Any:
+        b = parent.add_body(name=name, pos=list(pos))
+        if quat is not None:
+            b.quat = list(quat)
+        return b
+
+    def inertial(self, body: Any, mass: float, com: Any, inertia: Any) -> None:
+        body.explicitinertial = True
+        body.mass = float(mass)
+        body.ipos = list(com)
+        if any(inertia[3:]):
+            body.fullinertia = list(inertia)
+        else:
+            body.inertia = list(inertia[:3])
+
+    def joint(self, body: Any, j: Joint, armature: float) -> None:
+        body.add_joint(name=j.name, type=self.mj.mjtJoint.mjJNT_HINGE, axis=list(j.axis),
+                       stiffness=[float(j.stiffness), 0.0, 0.0] if self.vector_k
+                       else float(j.stiffness),
+                       springref=float(j.reference),
+                       damping=[float(j.damping), 0.0, 0.0] if self.vector_d
+                       else float(j.damping),
+                       armature=float(armature),
+                       limited=self.mj.mjtLimited.mjLIMITED_FALSE)
+
+    def geom(self, body: Any, name: str, v: Visual, contacts: bool) -> None:
+        kind = {"box": self.mj.mjtGeom.mjGEOM_BOX, "cylinder": self.mj.mjtGeom.mjGEOM_CYLINDER,
+                "sphere": self.mj.mjtGeom.mjGEOM_SPHERE}[v.shape]
+        size = (_geom_size(v) + [0.0, 0.0])[:3]
+        g = body.add_geom(name=name, type=kind, size=size, pos=list(v.origin),
+                          rgba=list(_RGBA.get(v.material, (0.6, 0.6, 0.6, 1))))
+        quat = _quat(rpy_matrix(v.rpy))
+        if quat is not None:
+            g.quat = list(quat)
+        if not (contacts and v.collision):
+            g.contype, g.conaffinity = 0, 0
+
+    def site(self, body: Any, name: str) -> None:
+        body.add_site(name=name, pos=[0.0, 0.0, 0.0], size=[0.005, 0.005, 0.005])
+
+    def motor(self, joint: str) -> None:
+        act = self.spec.add_actuator(name=joint, target=joint,
+                                     trntype=self.mj.mjtTrn.mjTRN_JOINT)
+        act.set_to_motor()
+
+
+def _settings(tree: Tree, timestep: float | None) -> tuple[float, str]:
+    if timestep is None:
+        step, omega = default_timestep(tree)
+        why = (f"timestep = {TIMESTEP_SAFETY:g} x 2/omega_max = {step:.6g} s: omega_max = "
+               f"{omega:.6g} rad/s is the highest natural frequency of the chain about its "
+               "reference pose (springs and mass matrix); MuJoCo integrates joint springs "
+               "explicitly with every integrator, so steps above about 2/omega_max "
+               "(2.8/omega_max with RK4) diverge, and the margin covers the stiffening of "
+               "large motions and gravity.")
+        return step, why
+    if not (math.isfinite(timestep) and timestep > 0.0):
+        raise ExportError(f"timestep = {timestep!r} is invalid: expected a finite number > 0, s")
+    return float(timestep), f"timestep = {timestep:.6g} s, given by the caller."
+
+
+def _check_integrator(integrator: str) -> None:
+    if integrator not in INTEGRATORS:
+        raise ExportError(f"integrator = {integrator!r} is invalid: expected one of "
+                          + ", ".join(map(repr, INTEGRATORS)))
+
+
+def to_mjcf(source: Any, *, timestep: float | None = None, integrator: str = "implicitfast",
+            gravity: bool = True, contacts: bool = False, name: str = "flexchain") -> str:
+    """MJCF text of a link, chain, loaded model or flexchain URDF.
+
+    Parameters
+    ----------
+    source : FlexibleLink, Chain, FlexModel, str or os.PathLike
+        What to export (a URDF as a path or as text).
+    timestep : float, optional
+        MuJoCo time step, s. Default: half the explicit stability limit 2/ω_max of the chain
+        (the file says so in a comment).
+    integrator : {"implicitfast", "implicit", "Euler", "RK4"}
+        MuJoCo's integrator.
+    gravity : bool
+        Gravity (0, 0, −9.80665) m/s², or none.
+    contacts : bool
+        Let the beam's geoms collide (default: visual only, as in flexchain's physics).
+    name : str
+        Model name when ``source`` is a link.
+
+    Returns
+    -------
+    str
+        The MJCF document.
+
+    Raises
+    ------
+    ExportError
+        The chain nests deeper than MuJoCo's XML parser accepts (use :func:`mjcf_spec`), or a
+        bad option.
+    """
+    _check_integrator(integrator)
+    tree = as_tree(source, name)
+    step, why = _settings(tree, timestep)
+    root = etree.Element("mujoco", model=tree.chain.name)
+    root.append(etree.Comment(
+        f" Generated by flexchain {__version__} from the chain {tree.chain.name!r} (SI units). "
+        "Hinge stiffness N*m/rad about springref rad, damping N*m*s/rad, inertias about the "
+        f"centre of mass in the body frame, kg*m^2. {why} "))
+    etree.SubElement(root, "compiler", angle="radian", inertiafromgeom="false",
+                     autolimits="true")
+    g = (0.0, 0.0, -STANDARD_GRAVITY) if gravity else (0.0, 0.0, 0.0)
+    etree.SubElement(root, "option", timestep=_num(step), integrator=integrator,
+                     gravity=_nums(g))
+    world = etree.SubElement(root, "worldbody")
+    backend = _Xml(root)
+    _walk(tree, backend, world, contacts)
+    depth = _depth(root)
+    if depth > MJCF_MAX_DEPTH:
+        movable = len(tree.movable)
+        raise ExportError(f"the MJCF of this chain ({movable} joints) nests elements {depth} deep; "
+                          f"MuJoCo's XML parser accepts at most {MJCF_MAX_DEPTH}: build it with "
+                          "flexchain.mjcf_spec(...) (MuJoCo's MjSpec API) or mjcf_model(...)")
+    etree.indent(root, space="  ")
+    return etree.tostring(root, encoding="unicode") + "\n"
+
+
+def _depth(el: etree._Element) -> int:
+    deepest, stack = 0, [(el, 1)]
+    while stack:
+        node, d = stack.pop()
+        deepest = max(deepest, d)
+        stack.extend((c, d + 1) for c in node if isinstance(c.tag, str))
+    return deepest
+
+
+def write_mjcf(source: Any, path: str | os.PathLike[str], **options: Any) -> Path:
+    """Write :func:`to_mjcf` of ``source`` to ``path`` atomically; returns the path.
+
+    ``options`` are those of :func:`to_mjcf`.
+    """
+    return write_text_atomic(path, to_mjcf(source, **options))
+
+
+def _import_mujoco() -> Any:
+    try:
+        import mujoco
+    except ImportError:
+        raise ExportError("mjcf_spec and mjcf_model need MuJoCo: pip install mujoco") from None
+    return mujoco
+
+
+def mjcf_spec(source: Any, *, timestep: float | None = None, integrator: str = "implicitfast",
+              gravity: bool = True, contacts: bool = False, name: str = "flexchain"
+              ) -> "mujoco.MjSpec":
+    """The model of :func:`to_mjcf` built as a ``mujoco.MjSpec`` (no XML, so any N).
+
+    Same parameters as :func:`to_mjcf`; compile it with ``spec.compile()``. (``spec.to_xml()``
+    of a chain deeper than :data:`MJCF_MAX_DEPTH` gives a file MuJoCo's parser cannot read.)
+    """
+    mujoco = _import_mujoco()
+    _check_integrator(integrator)
+    tree = as_tree(source, name)
+    step, why = _settings(tree, timestep)
+    spec = mujoco.MjSpec()
+    spec.modelname = tree.chain.name
+    spec.comment = why
+    spec.compiler.degree = False
+    spec.compiler.autolimits = True
+    spec.compiler.inertiafromgeom = mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_FALSE
+    spec.option.timestep = step
+    spec.option.integrator = getattr(mujoco.mjtIntegrator, f"mjINT_{integrator.upper()}")
+    spec.option.gravity = [0.0, 0.0, -STANDARD_GRAVITY if gravity else 0.0]
+    _walk(tree, _Spec(spec, mujoco), spec.worldbody, contacts)
+    return spec
+
+
+def mjcf_model(source: Any, **options: Any) -> "mujoco.MjModel":
+    """A compiled ``mujoco.MjModel`` of ``source`` (through :func:`mjcf_spec`, so any N)."""
+    return mjcf_spec(source, **options).compile()

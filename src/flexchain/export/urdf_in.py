@@ -1,0 +1,170 @@
+"""A :class:`~flexchain.chain.Chain` read back from a flexchain URDF, for the exporters.
+
+Uses flexchain's hardened reader (:func:`flexchain.urdf_read.read_urdf`: no DTDs, no entities, no
+network) for the springs, dampers and metadata, and reads the links' inertials, visuals and the
+joints' placements from the same parsed document. SI units.
+"""
+
+from __future__ import annotations
+
+import os
+from typing import Any
+
+import numpy as np
+
+from ..chain import Body, Chain, Joint, Visual
+from ..errors import URDFError
+from ..urdf_read import _float, _parse, read_urdf, urdf_text
+from .tree import rpy_matrix
+
+__all__ = ["chain_from_urdf"]
+
+
+def _vec(text: str | None, what: str) -> tuple[float, float, float]:
+    if text is None:
+        return (0.0, 0.0, 0.0)
+    parts = text.split()
+    if len(parts) != 3:
+        raise URDFError(f"{what} = {text!r} is not three numbers")
+    x, y, z = (_float(p, what) for p in parts)
+    return (x, y, z)
+
+
+def _origin(el: Any, what: str) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
+    origin = el.find("origin")
+    if origin is None:
+        return (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)
+    return _vec(origin.get("xyz"), f"{what} origin xyz"), _vec(origin.get("rpy"), f"{what} origin rpy")
+
+
+def _visual(el: Any, name: str, collision: bool) -> Visual | None:
+    geo = el.find("geometry")
+    if geo is None or len(geo) == 0:
+        return None
+    shape = geo[0]
+    xyz, rpy = _origin(el, f"visual of link {name!r}")
+    mat = el.find("material")
+    material = mat.get("name", "flexchain_beam") if mat is not None else "flexchain_beam"
+    if shape.tag == "box":
+        size: tuple[float, ...] = _vec(shape.get("size"), f"box of link {name!r}")
+    elif shape.tag == "cylinder":
+        size = (_float(shape.get("radius"), f"cylinder radius of link {name!r}"),
+                _float(shape.get("length"), f"cylinder length of link {name!r}"))
+    elif shape.tag == "sphere":
+        size = (_float(shape.get("radius"), f"sphere radius of link {name!r}"),)
+    else:
+        return None  # meshes are not carried over
+    return Visual(shape.tag, size, xyz, rpy, material, collision)  # type: ignore[arg-type]
+
+
+def _body(el: Any) -> Body:
+    name = str(el.get("name"))
+    mass, com = 0.0, (0.0, 0.0, 0.0)
+    inertia = (0.0,) * 6
+    inertial = el.find("inertial")
+    if inertial is not None:
+        com, rpy = _origin(inertial, f"inertial of link {name!r}")
+        mass_el = inertial.find("mass")
+        mass = _float(None if mass_el is None else mass_el.get("value"), f"mass of link {name!r}")
+        i_el = inertial.find("inertia")
+        keys = ("ixx", "iyy", "izz", "ixy", "ixz", "iyz")
+        values = [_float(None if i_el is None else i_el.get(k), f"{k} of link {name!r}", 0.0)
+                  for k in keys]
+        if any(rpy):  # turn the inertia into the link frame's axes
+            ixx, iyy, izz, ixy, ixz, iyz = values
+            rot = rpy_matrix(rpy)
+            mat = rot @ np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]]) @ rot.T
+            values = [mat[0, 0], mat[1, 1], mat[2, 2], mat[0, 1], mat[0, 2], mat[1, 2]]
+        inertia = tuple(float(v) for v in values)
+    visuals = [v for v in (_visual(x, name, False) for x in el.findall("visual")) if v]
+    if el.find("collision") is not None:  # flexchain draws a collision with each visual
+        visuals = [Visual(v.shape, v.size, v.origin, v.rpy, v.material, True)
+                   if v.material == "flexchain_beam" else v for v in visuals]
+    return Body(name, mass, com, inertia, tuple(visuals))  # type: ignore[arg-type]
+
+
+def chain_from_urdf(source: str | os.PathLike[str], tip_frame: str | None = None
+                    ) -> tuple[Chain, dict[str, np.ndarray]]:
+    """Read a flexchain URDF (path or text) as a :class:`Chain` and its joint rotations.
+
+    Parameters
+    ----------
+    source : str or os.PathLike
+        A URDF file, or its text.
+    tip_frame : str, optional
+        The tip; default: the one the metadata records, else the only leaf link.
+
+    Returns
+    -------
+    (Chain, dict)
+        The chain (bodies in document order, joints parent before child) and the rotation
+        matrix of every joint's ``rpy`` origin.
+
+    Raises
+    ------
+    URDFError
+        What :func:`flexchain.read_urdf` refuses, a link named twice, or no single tip.
+    """
+    text = urdf_text(source)
+    info = read_urdf(text)
+    root = _parse(text)
+    bodies = [_body(el) for el in root.findall("link")]
+    names = [b.name for b in bodies]
+    if len(set(names)) != len(names):
+        raise URDFError("the URDF names a link twice")
+    raw: list[tuple[Joint, np.ndarray]] = []
+    for el in root.findall("joint"):
+        name = str(el.get("name"))
+        xyz, rpy = _origin(el, f"joint {name!r}")
+        parent, child = el.find("parent"), el.find("child")
+        if parent is None or child is None:
+            raise URDFError(f"joint {name!r} has no parent or child")
+        if el.get("type") == "fixed":
+            role, axis = "fixed", (0.0, 1.0, 0.0)
+        else:
+            if el.get("type") != "revolute":
+                raise URDFError(f"joint {name!r} has type {el.get('type')!r}; the exporters write "
+                                "revolute and fixed joints")
+            axis_el = el.find("axis")
+            axis = _vec(None if axis_el is None else axis_el.get("xyz", "1 0 0"), f"joint {name!r} axis")
+            role = "elastic" if name in info.stiffness else "actuated"
+        joint = Joint(name, str(parent.get("link")), str(child.get("link")), xyz, role,  # type: ignore[arg-type]
+                      axis=axis, stiffness=info.stiffness.get(name, 0.0),
+                      damping=info.damping.get(name, 0.0), reference=info.reference.get(name, 0.0))
+        raw.append((joint, rpy_matrix(rpy)))
+    # order the joints parent before child
+    by_parent: dict[str, list[tuple[Joint, np.ndarray]]] = {}
+    for jr in raw:
+        by_parent.setdefault(jr[0].parent, []).append(jr)
+    children = {j.child for j, _ in raw}
+    roots = [n for n in names if n not in children]
+    if len(roots) != 1:
+        raise URDFError(f"the URDF must have one root link; it has {roots}")
+    start = roots[0]
+    if start == "world" and len(by_parent.get("world", [])) == 1:
+        # a Gazebo-style ``world`` link (see urdf_string(world=True)): the world itself
+        first = by_parent["world"][0][0]
+        if first.role == "fixed" and first.origin == (0.0, 0.0, 0.0):
+            start = first.child
+            bodies = [b for b in bodies if b.name != "world"]
+            names.remove("world")
+            raw = [jr for jr in raw if jr[0] is not first]
+    ordered: list[tuple[Joint, np.ndarray]] = []
+    stack = [start]
+    while stack:
+        link = stack.pop(0)
+        for jr in by_parent.get(link, []):
+            ordered.append(jr)
+            stack.append(jr[0].child)
+    if len(ordered) != len(raw):
+        raise URDFError("the URDF's joints do not form a tree from its root link")
+    tip = tip_frame or info.tip_frame
+    if tip is None:
+        if len(info.leaf_links) != 1:
+            raise URDFError(f"cannot tell the tip: leaf links {list(info.leaf_links)}")
+        tip = info.leaf_links[0]
+    if tip not in names:
+        raise URDFError(f"tip_frame = {tip!r} is not a link of the URDF")
+    chain = Chain(name=str(root.get("name", "flexchain")), bodies=tuple(bodies),
+                  joints=tuple(j for j, _ in ordered), tip_frame=tip, links=info.links)
+    return chain, {j.name: r for j, r in ordered}
