@@ -30,6 +30,8 @@ from .errors import (
 from .link import LAYOUTS, PLANES, FlexibleLink, Hub
 from .memory import check_fits, data_bytes
 from .model import STANDARD_GRAVITY, FlexModel, build, load
+from . import export
+from .export import ExportError, mjcf_model, mjcf_spec, to_mjcf, to_sdf, write_mjcf, write_sdf
 from .section import Circular, Rectangular, Tube
 from .linearize import LinearModel
 from .modes import Modes, UnstableConfigurationError
@@ -88,4 +90,12 @@ __all__ = [
     "SimulationError",
     "FileFormatError",
     "UnstableConfigurationError",
+    "export",
+    "to_mjcf",
+    "write_mjcf",
+    "mjcf_spec",
+    "mjcf_model",
+    "to_sdf",
+    "write_sdf",
+    "ExportError",
 ]

@@ -131,9 +131,15 @@ def to_sdf(source: Any, *, world: bool = True, name: str = "flexchain") -> str:
     model = etree.SubElement(sdf, "model", name=tree.chain.name)
     if world:
         wj = etree.SubElement(model, "joint", name="world_fixed", type="fixed")
+        _text(wj, "pose", "0 0 0 0 0 0", relative_to="__model__")
         _text(wj, "parent", "world")
         _text(wj, "child", tree.root)
     into = {j.child: j for j in tree.chain.joints}
+    # SDFormat puts links, joints and frames in one namespace (URDF does not): a joint named
+    # like a link (flexchain's ``hub``) is written as ``<name>_joint``.
+    taken = set(lumped) | {tree.chain.tip_frame}
+    joint_names = {j.name: (f"{j.name}_joint" if j.name in taken else j.name)
+                   for j in tree.chain.joints}
     for link_name, body in lumped.items():
         if link_name != tree.root:
             joint = into[link_name]
@@ -141,7 +147,8 @@ def to_sdf(source: Any, *, world: bool = True, name: str = "flexchain") -> str:
             rot_p, pos_p = lumped[parent].members[joint.parent]
             rot = rot_p @ tree.rotations[joint.name]
             pos = pos_p + rot_p @ np.asarray(joint.origin, dtype=float)
-            j_el = etree.SubElement(model, "joint", name=joint.name, type="revolute")
+            j_el = etree.SubElement(model, "joint", name=joint_names[joint.name],
+                                    type="revolute")
             _text(j_el, "pose", _pose(rot, pos), relative_to=parent)
             _text(j_el, "parent", parent)
             _text(j_el, "child", link_name)
@@ -159,7 +166,7 @@ def to_sdf(source: Any, *, world: bool = True, name: str = "flexchain") -> str:
             _text(dyn, "spring_stiffness", _num(joint.stiffness))
         link = etree.SubElement(model, "link", name=link_name)
         if link_name != tree.root:
-            _text(link, "pose", "0 0 0 0 0 0", relative_to=joint.name)
+            _text(link, "pose", "0 0 0 0 0 0", relative_to=joint_names[joint.name])
         _inertial(link, body)
         _shapes(link, tree, body)
     tip = tip_frame_pose(tree)

@@ -1,0 +1,387 @@
+"""Exporters cross-checked in the simulators themselves: MuJoCo (MJCF, MjSpec) and SDFormat.
+
+MuJoCo is an independent rigid-body engine: its static equilibrium (a root solve of its own
+forces), its mass matrix (``mj_fullM``) and its time integration are compared with flexchain's.
+SDFormat's own URDF converter (``ign sdf -p``) is the reference for the SDF writer.
+"""
+
+from __future__ import annotations
+
+import math
+import subprocess
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+import scipy.linalg
+import scipy.optimize
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from lxml import etree
+
+import flexchain as fc
+from flexchain.cli import main
+from flexchain.export.tree import as_tree
+
+from conftest import require_module, require_tool
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture
+def mujoco() -> Any:
+    return require_module("mujoco", "pip install mujoco")
+
+
+@pytest.fixture
+def paper_link(paper_beam: fc.Beam) -> fc.FlexibleLink:
+    """examples/paper_arm.toml: the seed paper's strip, N = 50, 0.2 kg payload."""
+    return fc.FlexibleLink(paper_beam, segments=50, tip_mass=0.2)
+
+
+def _full_mass(mj: Any, m: Any, d: Any) -> np.ndarray:
+    out = np.zeros((m.nv, m.nv))
+    try:
+        mj.mj_fullM(m, d, out)          # MuJoCo >= 3.3.x / 4
+    except TypeError:
+        mj.mj_fullM(m, out, d.qM)       # older MuJoCo
+    return out
+
+
+def _site(mj: Any, m: Any, name: str = "tip") -> int:
+    sid = mj.mj_name2id(m, mj.mjtObj.mjOBJ_SITE, name)
+    assert sid >= 0
+    return int(sid)
+
+
+# -- MuJoCo ---------------------------------------------------------------------------------------
+def test_mujoco_static_tip_deflection_matches(mujoco: Any, paper_link: fc.FlexibleLink) -> None:
+    # MuJoCo's own equilibrium: qfrc_passive (its springs) - qfrc_bias + J^T F = 0, root-solved.
+    m = mujoco.MjModel.from_xml_string(fc.to_mjcf(paper_link, gravity=False))
+    d = mujoco.MjData(m)
+    site = _site(mujoco, m)
+    force = np.array([0.0, 0.0, -2.0])
+
+    def residual(q: np.ndarray) -> np.ndarray:
+        d.qpos[:], d.qvel[:] = q, 0.0
+        mujoco.mj_forward(m, d)
+        applied = np.zeros(m.nv)
+        mujoco.mj_applyFT(m, d, force, np.zeros(3), d.site_xpos[site].copy(),
+                          int(m.site_bodyid[site]), applied)
+        return d.qfrc_passive - d.qfrc_bias + applied
+
+    sol = scipy.optimize.root(residual, np.zeros(m.nv), method="hybr", tol=1e-14)
+    assert sol.success
+    residual(sol.x)
+    mj_tip = d.site_xpos[site].copy()
+    eq = fc.build(paper_link).static_equilibrium(tip_force=force, gravity=False)
+    # measured agreement ~1e-13 relative; the issue's bound is 0.05 %
+    assert mj_tip[2] == pytest.approx(eq.tip_position[2], rel=5e-4)
+    assert np.allclose(mj_tip, eq.tip_position, rtol=0, atol=1e-9)
+    assert -mj_tip[2] == pytest.approx(0.0615184, abs=1e-7)   # the elastica's 61.518 mm
+
+
+def test_mujoco_frequencies_match(mujoco: Any, paper_link: fc.FlexibleLink) -> None:
+    m = mujoco.MjModel.from_xml_string(fc.to_mjcf(paper_link))
+    d = mujoco.MjData(m)
+    mujoco.mj_forward(m, d)
+    w2 = scipy.linalg.eigh(np.diag(m.jnt_stiffness), _full_mass(mujoco, m, d), eigvals_only=True)
+    mj_hz = np.sqrt(w2[:3]) / (2 * math.pi)
+    ours = fc.build(paper_link).natural_frequencies(3)
+    assert np.allclose(mj_hz, ours, rtol=5e-4, atol=0)
+    assert np.allclose(mj_hz, ours, rtol=1e-10, atol=0)   # measured ~1e-13
+    assert mj_hz[0] == pytest.approx(1.718196, abs=1e-6)   # the issue's figures
+
+
+def _slew_torque(t: float) -> float:
+    """A rest-to-rest slew: one period of 0.05 sin(2πt/0.4) N·m, then nothing."""
+    return 0.05 * math.sin(2 * math.pi * t / 0.4) if t < 0.4 else 0.0
+
+
+def test_mujoco_hub_slew_matches(mujoco: Any) -> None:
+    beam = fc.Beam.rectangular(0.5, 0.001, 0.08, 200e9, 7850.0)
+    link = fc.FlexibleLink(beam, segments=10, plane="lateral", damping_ratio=0.01,
+                           hub=fc.Hub(inertia=5e-3, axis="z", damping=1e-3))
+    m = fc.mjcf_model(link, gravity=False, integrator="RK4")
+    assert m.nu == 1 and m.actuator_trnid[0, 0] == 0          # the motor drives the hub
+    d = mujoco.MjData(m)
+    site = _site(mujoco, m)
+    duration = 1.0
+    steps = int(round(duration / m.opt.timestep))
+    times, tips, hub = np.zeros(steps), np.zeros((steps, 3)), np.zeros(steps)
+    for k in range(steps):
+        d.ctrl[0] = _slew_torque(d.time + 0.5 * m.opt.timestep)   # midpoint of the step
+        mujoco.mj_step(m, d)
+        times[k], tips[k], hub[k] = d.time, d.site_xpos[site], d.qpos[0]
+    arm = fc.build(link)
+    traj = arm.simulate(duration, dt=1e-4, integrator="implicit", gravity=False, progress=False,
+                        torque=lambda t, q, v: np.r_[_slew_torque(t), np.zeros(arm.nv - 1)])
+    ours = np.column_stack([np.interp(times, traj.times, traj.tip_positions[:, i])
+                            for i in range(3)])
+    start = np.array([0.5, 0.0, 0.0])
+    peak = np.linalg.norm(tips - start, axis=1).max()
+    rms = math.sqrt(np.mean(np.sum((ours - tips) ** 2, axis=1)))
+    assert peak > 0.01                                     # it really slews (~20 mm)
+    assert rms <= 0.01 * peak                              # the issue's bound; measured ~2e-4
+    # the elastic part alone: tip off the rigid line through the hub angle
+    def elastic(tip: np.ndarray, angle: np.ndarray) -> np.ndarray:
+        return -np.sin(angle) * tip[:, 0] + np.cos(angle) * tip[:, 1]
+    our_hub = np.interp(times, traj.times, traj.q[:, 0])
+    e_mj, e_ours = elastic(tips, hub), elastic(ours, our_hub)
+    assert math.sqrt(np.mean((e_mj - e_ours) ** 2)) <= 0.01 * np.abs(e_mj).max()
+
+
+def test_xml_and_mjspec_routes_give_the_same_model(mujoco: Any, paper_beam: fc.Beam) -> None:
+    links = [fc.FlexibleLink(paper_beam, segments=7, tip_mass=0.1, damping_ratio=0.02,
+                             tip_inertia=(3e-4, 4e-4, 5e-4, 1e-5, -2e-5, 3e-6)),
+             fc.FlexibleLink(fc.Beam.circular(0.4, 0.01, 70e9, 2700.0), segments=5,
+                             layout="uniform", plane="lateral", hub=fc.Hub(2e-3, "z", 0.01))]
+    for link in links:
+        a = mujoco.MjModel.from_xml_string(fc.to_mjcf(link))
+        b = fc.mjcf_model(link)
+        for field in ("body_mass", "body_inertia", "body_ipos", "body_iquat", "body_pos",
+                      "body_quat", "jnt_axis", "jnt_stiffness", "qpos_spring", "dof_damping",
+                      "dof_armature", "geom_size", "geom_pos", "geom_quat", "geom_type",
+                      "site_pos", "actuator_gear", "actuator_trnid"):
+            assert np.array_equal(getattr(a, field), getattr(b, field)), field
+        assert a.opt.timestep == b.opt.timestep and a.opt.integrator == b.opt.integrator
+
+
+finite = st.floats(-0.6, 0.6)
+
+
+@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(segments=st.integers(1, 8), layout=st.sampled_from(["hencky", "uniform"]),
+       plane=st.sampled_from(["vertical", "lateral"]), tip=st.floats(0.0, 0.5),
+       hub=st.booleans(), circular=st.booleans(), data=st.data())
+def test_mujoco_mass_matrix_and_springs_match_pinocchio_anywhere(
+        mujoco: Any, segments: int, layout: str, plane: str, tip: float, hub: bool,
+        circular: bool, data: st.DataObject) -> None:
+    # Inertial-frame conventions: MuJoCo's M(q) and passive forces at a bent, moving pose must
+    # equal Pinocchio's CRBA and flexchain's K(q - q_ref) + D v.
+    beam = (fc.Beam.circular(0.3, 0.008, 70e9, 2700.0) if circular
+            else fc.Beam.rectangular(0.5, 0.03, 0.002, 200e9, 7850.0))
+    link = fc.FlexibleLink(beam, segments=segments, layout=layout, plane=plane, tip_mass=tip,
+                           tip_inertia=(2e-5, 3e-5, 4e-5, 1e-6, 2e-6, -1e-6) if tip else None,
+                           joint_damping=0.003,
+                           hub=fc.Hub(3e-3, "z" if plane == "lateral" else "y") if hub else None)
+    arm = fc.build(link)
+    q = np.array(data.draw(st.lists(finite, min_size=arm.nv, max_size=arm.nv)))
+    v = np.array(data.draw(st.lists(finite, min_size=arm.nv, max_size=arm.nv)))
+    m = mujoco.MjModel.from_xml_string(fc.to_mjcf(link))
+    d = mujoco.MjData(m)
+    d.qpos[:], d.qvel[:] = q, v
+    mujoco.mj_forward(m, d)
+    eom = arm.equations_of_motion(q, v)
+    scale = np.abs(eom.M).max()
+    assert np.allclose(_full_mass(mujoco, m, d), eom.M, rtol=0, atol=1e-9 * scale)
+    assert np.allclose(-d.qfrc_passive, arm.passive_torque(q, v), rtol=1e-12, atol=1e-15)
+    # a massless hub gets MIN_MASS = 1e-12 kg (MuJoCo refuses massless moving bodies)
+    assert math.isclose(float(m.body_mass.sum()), link.total_mass, rel_tol=1e-12,
+                        abs_tol=2 * fc.export.mjcf.MIN_MASS)
+
+
+def test_default_timestep_is_half_the_explicit_limit_and_euler_breaks_above_it(
+        mujoco: Any, paper_beam: fc.Beam) -> None:
+    link = fc.FlexibleLink(paper_beam, segments=8, tip_mass=0.2)
+    arm = fc.build(link)
+    limit = arm.critical_time_step()            # flexchain's own 2/ω_max (Pinocchio)
+    text = fc.to_mjcf(link, integrator="Euler")
+    m = mujoco.MjModel.from_xml_string(text)
+    assert m.opt.timestep == pytest.approx(0.5 * limit, rel=1e-9)
+    assert "2/omega_max" in text and "explicit stability limit" in text   # the comment says why
+
+    def diverges(dt: float) -> bool:
+        m.opt.timestep = dt
+        d = mujoco.MjData(m)
+        d.qpos[:] = arm.static_equilibrium(tip_force=(0, 0, -1.0)).q   # released
+        for _ in range(int(0.2 / dt)):
+            mujoco.mj_step(m, d)
+        # MuJoCo resets a blown-up state to qpos0 and counts the event
+        bad = (d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number
+               + d.warning[mujoco.mjtWarning.mjWARN_BADQVEL].number)
+        return bool(bad > 0 or np.abs(d.qpos).max() > 1.0)
+
+    assert not diverges(0.5 * limit)            # bounded at the default step
+    assert not diverges(0.95 * limit)           # and up to the limit
+    assert diverges(1.1 * limit)                # it diverges just above it
+
+
+def test_deep_chain_needs_mjspec(mujoco: Any, paper_beam: fc.Beam) -> None:
+    ok = fc.FlexibleLink(paper_beam, segments=493)
+    assert mujoco.MjModel.from_xml_string(fc.to_mjcf(ok, timestep=1e-6)).nv == 493
+    deep = fc.FlexibleLink(paper_beam, segments=494)
+    with pytest.raises(fc.ExportError, match="mjcf_spec"):
+        fc.to_mjcf(deep, timestep=1e-6)
+    spec = fc.mjcf_spec(deep, timestep=1e-6)
+    model = spec.compile()
+    assert model.nv == 494
+    with pytest.raises(ValueError, match="nesting is too deep"):   # MuJoCo's own parser
+        mujoco.MjModel.from_xml_string(spec.to_xml())
+
+
+def test_mjcf_from_urdf_and_model_equal_from_link(paper_beam: fc.Beam, tmp_path: Path) -> None:
+    link = fc.FlexibleLink(paper_beam, segments=6, tip_mass=0.1, damping_ratio=0.05,
+                           plane="lateral", hub=fc.Hub(1e-3))
+    path = fc.write_urdf(link, tmp_path / "arm.urdf", world=True)
+    assert fc.to_mjcf(path) == fc.to_mjcf(link)
+    assert fc.to_mjcf(fc.load(path)) == fc.to_mjcf(link)
+    assert fc.to_sdf(path) == fc.to_sdf(link)
+
+
+def test_bad_export_options_are_refused(paper_link: fc.FlexibleLink) -> None:
+    with pytest.raises(fc.ExportError, match="integrator"):
+        fc.to_mjcf(paper_link, integrator="leapfrog")
+    with pytest.raises(fc.ExportError, match="timestep"):
+        fc.to_mjcf(paper_link, timestep=-1.0)
+    with pytest.raises(ValueError):
+        fc.to_sdf("<robot name='x'><link name='a'/></robot>")   # no springs
+
+
+def test_tree_mass_matrix_is_pinocchios(paper_beam: fc.Beam) -> None:
+    link = fc.FlexibleLink(paper_beam, segments=9, tip_mass=0.3, layout="uniform",
+                           tip_inertia=(1e-4, 2e-4, 3e-4), plane="lateral", hub=fc.Hub(4e-3))
+    arm = fc.build(link)
+    ref = arm.equations_of_motion(np.zeros(arm.nv), np.zeros(arm.nv)).M
+    assert np.allclose(as_tree(link).mass_matrix(), ref, rtol=0, atol=1e-12 * np.abs(ref).max())
+
+
+# -- SDFormat ------------------------------------------------------------------------------------
+def _ign(*args: str) -> subprocess.CompletedProcess[str]:
+    ign = require_tool("ign", "apt-get install ignition-tools libsdformat-dev")
+    return subprocess.run([ign, "sdf", *args], capture_output=True, text=True, timeout=120)
+
+
+def _floats(text: str | None) -> tuple[float, ...]:
+    return tuple(float(x) for x in (text or "").split())
+
+
+def _sdf_model(text: str) -> dict[str, Any]:
+    """Joints, springs, dampings, link masses/inertias and frames of an SDF (for comparison)."""
+    model = etree.fromstring(text.encode()).find("model")
+    assert model is not None
+    out: dict[str, Any] = {"joints": {}, "links": {}, "frames": {}}
+    for j in model.findall("joint"):
+        pose = j.find("pose")
+        dyn = j.find("axis/dynamics")
+        out["joints"][j.get("name")] = {
+            "type": j.get("type"), "parent": j.findtext("parent"), "child": j.findtext("child"),
+            "pose": _floats(None if pose is None else pose.text),
+            "relative_to": None if pose is None else pose.get("relative_to"),
+            "axis": _floats(j.findtext("axis/xyz")),
+            "stiffness": _floats(None if dyn is None else dyn.findtext("spring_stiffness")),
+            "reference": _floats(None if dyn is None else dyn.findtext("spring_reference")),
+            "damping": _floats(None if dyn is None else dyn.findtext("damping")),
+        }
+    for lk in model.findall("link"):
+        inertial = lk.find("inertial")
+        entry: dict[str, Any] = {"mass": None}
+        if inertial is not None:
+            entry = {"mass": float(inertial.findtext("mass")),
+                     "com": _floats(inertial.findtext("pose")),
+                     "inertia": tuple(float(inertial.findtext(f"inertia/{k}") or 0.0)
+                                      for k in ("ixx", "iyy", "izz", "ixy", "ixz", "iyz"))}
+        out["links"][lk.get("name")] = entry
+    for fr in model.findall("frame"):
+        out["frames"][fr.get("name")] = (fr.get("attached_to"), _floats(fr.findtext("pose")),
+                                         fr.find("pose").get("relative_to"))
+    return out
+
+
+def _close(a: Any, b: Any, where: str = "") -> None:
+    if isinstance(a, dict):
+        assert set(a) == set(b), where
+        for k in a:
+            _close(a[k], b[k], f"{where}/{k}")
+    elif isinstance(a, tuple) and a and isinstance(a[0], float):
+        assert np.allclose(a, b, rtol=1e-12, atol=1e-15), (where, a, b)
+    elif isinstance(a, tuple):
+        assert len(a) == len(b), where
+        for x, y in zip(a, b):
+            _close(x, y, where)
+    elif isinstance(a, float):
+        assert math.isclose(a, b, rel_tol=1e-12, abs_tol=1e-15), (where, a, b)
+    else:
+        assert a == b, (where, a, b)
+
+
+@pytest.mark.parametrize("kind", ["paper", "lateral_damped", "massless_tip"])
+def test_sdf_validates_and_agrees_with_sdformats_urdf_conversion(
+        kind: str, paper_beam: fc.Beam, tmp_path: Path) -> None:
+    link = {"paper": fc.FlexibleLink(paper_beam, segments=6, tip_mass=0.2),
+            "lateral_damped": fc.FlexibleLink(paper_beam, segments=5, plane="lateral",
+                                              damping_ratio=0.03, tip_mass=0.05,
+                                              tip_inertia=(2e-5, 3e-5, 4e-5, 0, 1e-6, 0)),
+            "massless_tip": fc.FlexibleLink(paper_beam, segments=4)}[kind]
+    sdf_path = fc.write_sdf(link, tmp_path / "arm.sdf")
+    check = _ign("-k", str(sdf_path))
+    assert check.returncode == 0 and "Valid" in check.stdout, check.stdout + check.stderr
+    urdf_path = fc.write_urdf(link, tmp_path / "arm.urdf", world=True)
+    converted = _ign("-p", str(urdf_path))
+    assert converted.returncode == 0, converted.stderr
+    ours = _ign("-p", str(sdf_path))                       # our SDF through the same parser
+    assert ours.returncode == 0, ours.stderr
+    a, b = _sdf_model(converted.stdout), _sdf_model(ours.stdout)
+    _close(a, b)
+    _close(_sdf_model(sdf_path.read_text()), b)             # and as written
+    tip = b["frames"][link.name_prefix + "tip"]
+    assert tip[0] == f"seg{link.segments}" and tip[2] == tip[0]
+    assert b["joints"]["world_fixed"]["parent"] == "world"
+    springs = {n: j["stiffness"][0] for n, j in b["joints"].items() if j["type"] == "revolute"}
+    assert springs == pytest.approx({f"j{i}": link.joint_stiffness
+                                     for i in range(1, link.segments + 1)}, rel=1e-15)
+    total = sum(lk["mass"] for lk in b["links"].values() if lk["mass"] is not None)
+    assert total == pytest.approx(link.total_mass, rel=1e-12)
+
+
+def test_sdf_of_a_hub_validates(paper_beam: fc.Beam, tmp_path: Path) -> None:
+    link = fc.FlexibleLink(paper_beam, segments=3, plane="lateral", hub=fc.Hub(5e-3))
+    path = fc.write_sdf(link, tmp_path / "hub.sdf", world=False)
+    assert "world_fixed" not in path.read_text()
+    out = _ign("-k", str(path))
+    # flexchain names the hub's joint and link alike, which SDFormat (one frame namespace)
+    # refuses: the exporter writes the joint as hub_joint
+    assert "<joint name=\"hub_joint\" type=\"revolute\">" in path.read_text()
+    assert out.returncode == 0 and "Valid" in out.stdout, out.stdout + out.stderr
+
+
+def test_urdf_world_link_changes_no_physics(paper_link: fc.FlexibleLink, tmp_path: Path) -> None:
+    check_urdf = require_tool("check_urdf", "apt-get install liburdfdom-tools")
+    path = fc.write_urdf(paper_link, tmp_path / "arm.urdf", world=True)
+    assert subprocess.run([check_urdf, str(path)], capture_output=True).returncode == 0
+    a, b = fc.load(path), fc.build(paper_link)
+    ea = a.static_equilibrium(tip_force=(0, 0, -2.0))
+    eb = b.static_equilibrium(tip_force=(0, 0, -2.0))
+    assert np.array_equal(ea.q, eb.q) and np.array_equal(ea.tip_position, eb.tip_position)
+
+
+# -- command line --------------------------------------------------------------------------------
+def test_cli_export_every_format(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    spec = REPO / "examples" / "paper_arm.toml"
+    from flexchain.spec_file import load_spec
+
+    link = load_spec(spec)
+    for fmt, writer in (("mjcf", fc.to_mjcf), ("sdf", fc.to_sdf), ("urdf", fc.urdf_string)):
+        out = tmp_path / f"arm.{fmt}"
+        assert main(["export", str(spec), "--format", fmt, "-o", str(out)]) == 0
+        assert out.read_text() == writer(link)
+    urdf = tmp_path / "arm.urdf"
+    assert main(["export", str(urdf), "--format", "sdf", "-o", str(tmp_path / "b.sdf")]) == 0
+    assert (tmp_path / "b.sdf").read_text() == fc.to_sdf(link)
+    assert main(["export", str(urdf), "--format", "mjcf", "--no-gravity", "--integrator", "RK4",
+                 "--timestep", "1e-5", "-o", str(tmp_path / "b.xml")]) == 0
+    assert (tmp_path / "b.xml").read_text() == fc.to_mjcf(link, gravity=False, integrator="RK4",
+                                                          timestep=1e-5)
+    assert "wrote" in capsys.readouterr().out
+
+
+def test_cli_export_failure_leaves_no_file(tmp_path: Path, capsys: pytest.CaptureFixture[str],
+                                           paper_beam: fc.Beam) -> None:
+    deep = fc.write_urdf(fc.FlexibleLink(paper_beam, segments=500), tmp_path / "deep.urdf")
+    out = tmp_path / "deep.xml"
+    assert main(["export", str(deep), "--format", "mjcf", "--timestep", "1e-6", "-o",
+                 str(out)]) == 1
+    err = capsys.readouterr().err
+    assert "mjcf_spec" in err and len(err.strip().splitlines()) == 1
+    assert not out.exists() and list(tmp_path.iterdir()) == [deep]
