@@ -20,17 +20,12 @@ from __future__ import annotations
 import argparse
 import math
 import platform
-import sys
 import time
-from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 
 import flexchain as fc
-
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from mjcf import mjcf_string  # noqa: E402
 
 try:
     import mujoco
@@ -129,7 +124,7 @@ def main() -> None:
         row["radau"] = wall(lambda: damped.simulate(span, dt=0.01, q0=q0, integrator="radau",
                                                     rtol=1e-6, progress=False), repeat=1) / span
         if mujoco is not None:
-            mj = mujoco.MjModel.from_xml_string(mjcf_string(fc.discretize(link), crit))
+            mj = mujoco.MjModel.from_xml_string(fc.to_mjcf(link, timestep=crit, integrator="Euler"))
             md = mujoco.MjData(mj)
             limit = mujoco_limit(mj, md, crit)
             row["mj limit"] = limit

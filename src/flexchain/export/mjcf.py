@@ -24,7 +24,6 @@ from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 from lxml import etree
-from scipy.spatial.transform import Rotation
 
 from .._atomic import write_text_atomic
 from .._version import __version__
@@ -67,6 +66,8 @@ def _quat(rot: np.ndarray) -> tuple[float, float, float, float] | None:
     """MuJoCo quaternion (w, x, y, z) of a rotation, or None for the identity."""
     if np.allclose(rot, np.eye(3), rtol=0.0, atol=1e-15):
         return None
+    from scipy.spatial.transform import Rotation  # imported only when needed (import cost)
+
     x, y, z, w = Rotation.from_matrix(rot).as_quat()
     return (float(w), float(x), float(y), float(z))
 
