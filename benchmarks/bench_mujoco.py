@@ -9,7 +9,9 @@ exported with ``flexchain.to_mjcf`` (same joints, springs, masses and inertias),
 
 MuJoCo runs with each of its integrators (Euler, implicitfast, implicit, RK4) at its largest
 stable step (bisection); flexchain's implicit integrator at the largest step of {10, 5, 2, 1,
-0.5, 0.2 ms} whose tip error meets the target. The common reference is MuJoCo RK4 at a quarter
+0.5, 0.2 ms} whose tip error meets the target. For N > 50 every run covers only
+``--long-span`` (0.02 s) and its wall time is scaled to 1 s (the cost per step is constant);
+its tip error is over that span. The common reference is MuJoCo RK4 at a quarter
 of RK4's theoretical limit 2.785/ω_max (sampled every 0.1 ms). Tip error: the largest |tip − reference| over the second, sampled
 every millisecond, in mm and as a fraction of the peak tip excursion from the start. Target:
 1 % of the peak excursion. Ratios: wall time over flexchain's, measured in the same run.
@@ -53,31 +55,37 @@ def mj_run(m, q0: np.ndarray, dt: float, duration: float = 1.0, sample: float = 
     mujoco.mj_kinematics(m, d)
     tips[0] = d.site_xpos[site]
     qmax = float(np.abs(q0).max())
+    nan_seen = False
     start = time.perf_counter()
     for k in range(1, n + 1):
         mujoco.mj_step(m, d, nstep=chunk)
         mujoco.mj_kinematics(m, d)
         times[k], tips[k] = d.time, d.site_xpos[site]
         qmax = max(qmax, float(np.abs(d.qpos).max()))
+        nan_seen = nan_seen or not np.isfinite(d.qpos).all()
     wall = time.perf_counter() - start
     bad = sum(d.warning[int(w)].number for w in (mujoco.mjtWarning.mjWARN_BADQACC,
                                                   mujoco.mjtWarning.mjWARN_BADQVEL))
-    if bad or not np.isfinite(tips).all():
+    if bad or nan_seen or not np.isfinite(tips).all():
         tips[:] = np.nan
         qmax = math.inf
     return wall, times, tips, qmax
 
 
-def mj_largest_stable(m, q0: np.ndarray, guess: float, qmax_ref: float
-                      ) -> tuple[float, float, np.ndarray, np.ndarray]:
-    """Largest step whose whole 1 s run is stable: the bisection's limit, lowered by 5 % until
-    the run stays finite and its largest joint angle within 1.5× the reference's (a step just
-    above the limit grows the fastest mode too slowly for a short bisection run to notice)."""
-    dt = mj_limit(m, q0, guess)
+def mj_largest_stable(m, q0: np.ndarray, guess: float, qmax_ref: float, span: float,
+                      ref_t: np.ndarray, ref: np.ndarray, peak: float
+                      ) -> tuple[float, float, float, np.ndarray, np.ndarray]:
+    """(bisection limit, step used, wall, times, tips): the largest step whose whole run is
+    stable, i.e. the bisection's limit lowered by 5 % until the run stays finite, its largest
+    joint angle within 1.5× the reference's and its tip within 10 % of the peak excursion of
+    the reference (a step just above the limit grows the fastest mode too slowly for a short
+    bisection run to notice; a stable step this small is otherwise far more accurate)."""
+    limit = mj_limit(m, q0, guess)
+    dt = limit
     for _ in range(40):
-        wall, t, tips, qmax = mj_run(m, q0, dt)
-        if qmax <= 1.5 * qmax_ref:
-            return dt, wall, t, tips
+        wall, t, tips, qmax = mj_run(m, q0, dt, span)
+        if qmax <= 1.5 * qmax_ref and error(t, tips, ref_t, ref) <= 0.1 * peak:
+            return limit, dt, wall, t, tips
         dt *= 0.95
     raise RuntimeError("no stable MuJoCo step found")
 
@@ -112,6 +120,8 @@ def error(times: np.ndarray, tips: np.ndarray, ref_t: np.ndarray, ref: np.ndarra
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--sizes", type=int, nargs="+", default=[10, 50, 200])
+    parser.add_argument("--long-span", type=float, default=0.02,
+                        help="simulated span for N > 50, s; wall times scaled to 1 s")
     args = parser.parse_args()
     beam = fc.Beam.rectangular(length=0.5, width=0.08, thickness=0.001,
                                youngs_modulus=200e9, density=7850.0)
@@ -125,38 +135,43 @@ def main() -> None:
         cases = {"free vibration": arm.static_equilibrium(tip_force=(0.0, 0.0, -0.5)).q,
                  "straight release": np.zeros(arm.nv)}
         for case, q0 in cases.items():
+            span = 1.0 if n <= 50 else args.long_span
             m = fc.mjcf_model(link, integrator="RK4")
             # reference: RK4 at a quarter of the theoretical RK4 limit 2.785/omega_max
             ref_dt = 2.785 / 2.0 * arm.critical_time_step() / 4
-            _, ref_t, ref, qmax_ref = mj_run(m, q0, ref_dt, sample=SAMPLE / 10)
+            _, ref_t, ref, qmax_ref = mj_run(m, q0, ref_dt, span, sample=SAMPLE / 10)
             peak = float(np.linalg.norm(ref - ref[0], axis=1).max())
             rows = []
             for integ in INTEGRATORS:
                 mm = fc.mjcf_model(link, integrator=integ)
-                dt, wall, t, tips = mj_largest_stable(mm, q0, mm.opt.timestep * 2, qmax_ref)
-                rows.append((f"mujoco {integ}", dt, wall, error(t, tips, ref_t, ref)))
+                limit, dt, wall, t, tips = mj_largest_stable(mm, q0, mm.opt.timestep * 2,
+                                                             qmax_ref, span, ref_t, ref, peak)
+                rows.append((f"mujoco {integ}", dt, wall / span, error(t, tips, ref_t, ref),
+                             limit))
             best = None
             for dt in STEPS:
                 try:
                     start = time.perf_counter()
-                    traj = arm.simulate(1.0, dt=dt, q0=q0, integrator="implicit", progress=False)
-                    wall = time.perf_counter() - start
+                    traj = arm.simulate(span, dt=min(dt, span / 10), q0=q0,
+                                        integrator="implicit", progress=False)
+                    wall = (time.perf_counter() - start) / span
                     err = error(traj.times, traj.tip_positions, ref_t, ref)
                 except fc.SimulationError:
                     wall, err = math.nan, math.inf
                 if best is None or err <= TARGET * peak:
-                    best = ("flexchain implicit", dt, wall, err)
+                    best = ("flexchain implicit", min(dt, span / 10), wall, err, math.nan)
                 if err <= TARGET * peak:
                     break
             assert best is not None
             rows.insert(0, best)
             base = best[2]
-            print(f"\nN = {n}, {case}: peak tip excursion {peak * 1e3:.2f} mm")
-            print(f"  {'method':<22} {'step s':>10} {'wall s':>10} {'ratio':>10} "
+            print(f"\nN = {n}, {case}, {span:g} s simulated (wall per simulated second): "
+                  f"peak tip excursion {peak * 1e3:.2f} mm")
+            print(f"  {'method':<22} {'limit s':>10} {'step s':>10} {'wall s':>10} {'ratio':>10} "
                   f"{'tip err mm':>11} {'err/peak':>9}")
-            for name, dt, wall, err in rows:
+            for name, dt, wall, err, limit in rows:
                 ok = "" if err <= TARGET * peak else "  (misses target)"
-                print(f"  {name:<22} {dt:>10.3g} {wall:>10.4g} {wall / base:>10.3g} "
+                print(f"  {name:<22} {limit:>10.3g} {dt:>10.3g} {wall:>10.4g} {wall / base:>10.3g} "
                       f"{err * 1e3:>11.4g} {err / peak:>9.2e}{ok}")
 
 
