@@ -12,9 +12,11 @@ equilibria from small deflections to the elastica. SI units throughout.
 >>> eq = arm.static_equilibrium(tip_force=(0, 0, -2.0), gravity=False)
 """
 
-from . import analytic, paper, plots, view
+from . import analytic, memory, paper, plots, robot, view
 from ._version import __version__
+from .arm import Arm, DrivenJoint, RigidLink, discretize_arm
 from .beam import DEFAULT_POISSON_RATIO, Beam
+from .deformation import LinkDeformation, link_deformation
 from .chain import Body, Chain, Joint, Visual, discretize, first_bending_frequency, planar_matrices
 from .dynamics import EquationsOfMotion
 from .errors import (
@@ -23,17 +25,21 @@ from .errors import (
     SimulationError,
     InputShapeError,
     ModelTooLargeError,
+    NameClashError,
     SpecError,
     StaticSolveError,
     URDFError,
 )
-from .link import LAYOUTS, PLANES, FlexibleLink, Hub
+from .link import BENDINGS, LAYOUTS, PLANES, FlexibleLink, Hub
+from .nonuniform import SteppedBeam, TaperedBeam
 from .memory import check_fits, data_bytes
 from .model import STANDARD_GRAVITY, FlexModel, build, load
 from . import export
 from .export import ExportError, mjcf_model, mjcf_spec, to_mjcf, to_sdf, write_mjcf, write_sdf
 from .section import Circular, Rectangular, Tube
 from .linearize import LinearModel
+from .load_frame import static_summary
+from .robot import MountResult, attach, link_span, splice
 from .modes import Modes, UnstableConfigurationError
 from .simulate import INTEGRATORS
 from .statics import StaticResult
@@ -48,13 +54,29 @@ __all__ = [
     "paper",
     "plots",
     "view",
+    "robot",
     "Viewer",
+    "attach",
+    "splice",
+    "link_span",
+    "MountResult",
+    "static_summary",
     "Beam",
     "DEFAULT_POISSON_RATIO",
     "Rectangular",
     "Circular",
     "Tube",
     "FlexibleLink",
+    "Arm",
+    "DrivenJoint",
+    "RigidLink",
+    "discretize_arm",
+    "LinkDeformation",
+    "link_deformation",
+    "memory",
+    "SteppedBeam",
+    "TaperedBeam",
+    "BENDINGS",
     "Hub",
     "LAYOUTS",
     "PLANES",
@@ -85,6 +107,7 @@ __all__ = [
     "SpecError",
     "URDFError",
     "ModelTooLargeError",
+    "NameClashError",
     "InputShapeError",
     "StaticSolveError",
     "SimulationError",

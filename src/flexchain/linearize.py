@@ -163,7 +163,7 @@ def linearize(fm: "FlexModel", about: Any = None, inputs: Sequence[str] | None =
     idx = op.coords
     data = fm.model.createData()
     jac = pin.computeFrameJacobian(fm.model, data, op.q, fm.tip_frame_id,
-                                   pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+                                   pin.ReferenceFrame.LOCAL_WORLD_ALIGNED).reshape(6, fm.nv)
     b_rows, in_names = _maps(fm, jac, inputs, "hub_torque", lambda n: "moment" in n)
     c_rows, out_names = _maps(fm, jac, outputs, "hub_angle", lambda n: n.startswith("tip_r"))
     bq = b_rows.T[idx]
@@ -189,7 +189,7 @@ def _maps(fm: "FlexModel", jac: np.ndarray, names: tuple[str, ...], hub_name: st
         if name == hub_name:
             for j in hubs:
                 rows.append(np.eye(fm.nv)[j])
-                labels.append(hub_name if hubs.size == 1 else f"{hub_name}_{j}")
+                labels.append(hub_name if hubs.size == 1 else f"{hub_name}_{fm.joint_names[j]}")
         else:
             rows.append(jac[_AXES[name[-1]] + (3 if rotational(name) else 0)].copy())
             labels.append(name)
