@@ -385,3 +385,26 @@ def test_cli_export_failure_leaves_no_file(tmp_path: Path, capsys: pytest.Captur
     err = capsys.readouterr().err
     assert "mjcf_spec" in err and len(err.strip().splitlines()) == 1
     assert not out.exists() and list(tmp_path.iterdir()) == [deep]
+
+
+def test_two_link_arm_exports_with_the_same_dynamics(mujoco: Any) -> None:
+    # The multi-link arm (driven joints with rotor armature, two flexible links) through the
+    # same exporter: MuJoCo's M(q) and passive forces equal Pinocchio's and flexchain's.
+    from flexchain.spec_file import load_spec
+
+    arm = load_spec(REPO / "examples" / "two_link_arm.toml")
+    model = fc.build(arm)
+    m = mujoco.MjModel.from_xml_string(fc.to_mjcf(arm))
+    assert m.nv == model.nv and m.nu == int((~model.elastic).sum())
+    assert [m.joint(i).name for i in range(m.njnt)] == list(model.joint_names)
+    d = mujoco.MjData(m)
+    rng = np.random.default_rng(3)
+    q, v = rng.uniform(-0.4, 0.4, model.nv), rng.uniform(-0.4, 0.4, model.nv)
+    d.qpos[:], d.qvel[:] = q, v
+    mujoco.mj_forward(m, d)
+    eom = model.equations_of_motion(q, v)
+    assert np.allclose(_full_mass(mujoco, m, d), eom.M, rtol=0, atol=1e-12 * np.abs(eom.M).max())
+    assert np.allclose(-d.qfrc_passive, model.passive_torque(q, v), rtol=1e-12, atol=1e-15)
+    zero = np.zeros(model.nv)
+    ref = model.equations_of_motion(zero, zero).M
+    assert np.allclose(as_tree(arm).mass_matrix(), ref, rtol=0, atol=1e-12 * np.abs(ref).max())

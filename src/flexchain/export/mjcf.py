@@ -154,7 +154,8 @@ class _Xml:
         body.insert(0, el)
 
     def joint(self, body: etree._Element, j: Joint, armature: float) -> None:
-        attrs = {"name": j.name, "type": "hinge", "axis": _nums(j.axis),
+        kind = "slide" if getattr(j, "kind", "revolute") == "prismatic" else "hinge"
+        attrs = {"name": j.name, "type": kind, "axis": _nums(j.axis),
                  "stiffness": _num(j.stiffness), "springref": _num(j.reference),
                  "damping": _num(j.damping), "limited": "false"}
         if armature:
@@ -204,7 +205,9 @@ class _Spec:
             body.inertia = list(inertia[:3])
 
     def joint(self, body: Any, j: Joint, armature: float) -> None:
-        body.add_joint(name=j.name, type=self.mj.mjtJoint.mjJNT_HINGE, axis=list(j.axis),
+        kind = (self.mj.mjtJoint.mjJNT_SLIDE if getattr(j, "kind", "revolute") == "prismatic"
+                else self.mj.mjtJoint.mjJNT_HINGE)
+        body.add_joint(name=j.name, type=kind, axis=list(j.axis),
                        stiffness=[float(j.stiffness), 0.0, 0.0] if self.vector_k
                        else float(j.stiffness),
                        springref=float(j.reference),

@@ -62,6 +62,11 @@ def _joint_rpy(joint: Joint) -> Vec3:
     return (float(rpy[0]), float(rpy[1]), float(rpy[2]))
 
 
+def _kind(joint: Joint) -> str:
+    """``"revolute"`` or ``"prismatic"`` (axial-stretch springs of spatial links)."""
+    return str(getattr(joint, "kind", "revolute"))
+
+
 def _joint_armature(joint: Joint) -> float:
     # Rotor inertia reflected to the joint (kg·m²), when the chain gives one.
     return float(getattr(joint, "armature", 0.0) or 0.0)
@@ -149,17 +154,24 @@ class Tree:
         n = len(movable)
         axes = np.array([place[j.child][0] @ np.asarray(j.axis, dtype=float) for j in movable])
         points = np.array([place[j.child][1] for j in movable]).reshape(n, 3)
+        slide = np.array([_kind(j) == "prismatic" for j in movable], dtype=bool)
         out = np.zeros((n, n))
         for j in movable:
             k = index[j.name]
             m_s, first, i_origin = mass[j.child], moment[j.child], inertia[j.child]
             a, p = axes[k], points[k]
-            # angular momentum about the world origin of a unit rotation about (a, p) ...
-            lin = np.cross(a, first - m_s * p)                   # linear momentum
-            h0 = i_origin @ a - np.cross(first, np.cross(a, p))
-            # ... (I_O a − Σ m x × (a × p)), then moved to each ancestor point p_i: h0 − p_i × L
+            if _kind(j) == "prismatic":   # unit slide along a: momentum m a, H_O = first × a
+                lin = m_s * a
+                h0 = np.cross(first, a)
+            else:
+                # angular momentum about the world origin of a unit rotation about (a, p) ...
+                lin = np.cross(a, first - m_s * p)               # linear momentum
+                h0 = i_origin @ a - np.cross(first, np.cross(a, p))
+            # ... (I_O a − Σ m x × (a × p)), then moved to each ancestor point p_i: h0 − p_i × L;
+            # an ancestor slide i sees a_i · L
             rows = np.array(above[j.child], dtype=int)
             h = h0[None, :] - np.cross(points[rows], lin[None, :])
+            h[slide[rows]] = lin
             out[rows, k] = np.einsum("ij,ij->i", axes[rows], h)
             out[k, rows] = out[rows, k]
         out[np.diag_indices(n)] += [self.armature[j.name] for j in movable]
@@ -235,7 +247,7 @@ def as_tree(source: "FlexibleLink | Chain | FlexModel | str | Any", name: str = 
 
     Parameters
     ----------
-    source : Tree, FlexibleLink, Chain, FlexModel, str or os.PathLike
+    source : Tree, FlexibleLink, Arm, Chain, FlexModel, str or os.PathLike
         What to export (a Tree is returned as it is). A URDF (a path, its text, or the URDF a :class:`FlexModel` was loaded
         from) is read back with flexchain's hardened parser.
     name : str
@@ -247,8 +259,12 @@ def as_tree(source: "FlexibleLink | Chain | FlexModel | str | Any", name: str = 
     if isinstance(source, Tree):
         return source
     rotations: dict[str, np.ndarray] = {}
+    from ..arm import Arm, discretize_arm
+
     if isinstance(source, FlexibleLink):
         chain = discretize(source, name)
+    elif isinstance(source, Arm):
+        chain = discretize_arm(source)
     elif isinstance(source, Chain):
         chain = source
     elif isinstance(source, FlexModel):

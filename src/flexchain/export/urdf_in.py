@@ -122,15 +122,16 @@ def chain_from_urdf(source: str | os.PathLike[str], tip_frame: str | None = None
         if el.get("type") == "fixed":
             role, axis = "fixed", (0.0, 1.0, 0.0)
         else:
-            if el.get("type") != "revolute":
+            if el.get("type") not in ("revolute", "prismatic"):
                 raise URDFError(f"joint {name!r} has type {el.get('type')!r}; the exporters write "
-                                "revolute and fixed joints")
+                                "revolute, prismatic and fixed joints")
             axis_el = el.find("axis")
             axis = _vec(None if axis_el is None else axis_el.get("xyz", "1 0 0"), f"joint {name!r} axis")
             role = "elastic" if name in info.stiffness else "actuated"
         joint = Joint(name, str(parent.get("link")), str(child.get("link")), xyz, role,  # type: ignore[arg-type]
                       axis=axis, stiffness=info.stiffness.get(name, 0.0),
-                      damping=info.damping.get(name, 0.0), reference=info.reference.get(name, 0.0))
+                      damping=info.damping.get(name, 0.0), reference=info.reference.get(name, 0.0),
+                      kind="prismatic" if el.get("type") == "prismatic" else "revolute")
         raw.append((joint, rpy_matrix(rpy)))
     # order the joints parent before child
     by_parent: dict[str, list[tuple[Joint, np.ndarray]]] = {}
