@@ -36,17 +36,13 @@ from __future__ import annotations
 import argparse
 import math
 import platform
-import sys
 import time
-from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 
 import flexchain as fc
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from mjcf import mjcf_string  # noqa: E402
 
 try:
     import mujoco
@@ -151,7 +147,7 @@ def rms(traj: fc.Trajectory, ref: fc.Trajectory, axis: int) -> float:
 def mujoco_run(link, arm, kw, span, integrator: str, ref, axis, guess):
     if hasattr(mujoco, "set_mju_user_warning"):
         mujoco.set_mju_user_warning(lambda message: None)   # the bisection's unstable trials
-    mj = mujoco.MjModel.from_xml_string(mjcf_string(fc.discretize(link), guess))
+    mj = mujoco.MjModel.from_xml_string(fc.to_mjcf(link, timestep=guess, integrator="Euler"))
     mj.opt.integrator = getattr(mujoco.mjtIntegrator, f"mjINT_{integrator.upper()}")
     md = mujoco.MjData(mj)
     bad = int(mujoco.mjtWarning.mjWARN_BADQACC)

@@ -152,7 +152,7 @@ def test_every_subcommand_has_help_with_units() -> None:
     parser = build_parser()
     subparsers = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
     assert set(subparsers.choices) == {"generate", "static", "modes", "simulate", "view", "attach",
-                                       "splice", "paper"}
+                                       "splice", "paper", "export"}
     for name, sub in subparsers.choices.items():
         assert run(name, "--help").returncode == 0
         for action in sub._actions:
