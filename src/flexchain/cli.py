@@ -239,7 +239,7 @@ def _cmd_view(a: argparse.Namespace) -> int:
         eq = model.static_equilibrium(tip_force=a.tip_force, tip_moment=a.tip_moment,
                                       gravity=not a.no_gravity, follower=a.follower)
         q = eq.q
-        loads = {"tip_force": a.tip_force}
+        loads = {"tip_force": a.tip_force, "gravity": not a.no_gravity}
     viewer = Viewer(model, zmq_url=a.zmq_url)
     try:
         viewer.display(q, ghost=a.ghost, reference=a.reference, **loads)
