@@ -160,3 +160,31 @@ def tube_inertia(mass: float, length: float, outer_radius: float, inner_radius: 
     s = outer_radius**2 + inner_radius**2
     t = mass * (3.0 * s + length**2) / 12.0
     return np.array([mass * s / 2.0, t, t])
+
+
+def hub_beam_beta_l(count: int, hub_inertia_ratio: float) -> np.ndarray:
+    """Roots λ = βL of a beam clamped to a free hub of inertia J (r = J / (ρA L³)), elastic modes.
+
+    Hub: J θ̈ = EI w''(0) with θ = w'(0) (from the variation of the elastic energy), so
+    w_ξξ(0) = −r λ⁴ w_ξ(0); with w = A ch + B sh + C cos + D sin, w(0) = 0 gives C = −A and the
+    free end w_ξξ(1) = w_ξξξ(1) = 0: the determinant of the 3×3 system in (A, B, D) vanishes.
+    r → ∞ gives the cantilever, r → 0 the pinned-free beam (λ₁ = 3.9266).
+    """
+    r = hub_inertia_ratio
+
+    def det(lam: float) -> float:
+        c, s, ch, sh = math.cos(lam), math.sin(lam), math.cosh(lam), math.sinh(lam)
+        m = np.array([[2.0, r * lam**3, r * lam**3],
+                      [ch + c, sh, -s],
+                      [sh - s, ch, -c]])
+        return float(np.linalg.det(m)) / (ch * ch * (1.0 + r * lam**3))
+
+    roots: list[float] = []
+    grid = np.linspace(0.5, 4.0 * count + 6.0, 4000 * count)
+    values = [det(g) for g in grid]
+    for a, b, fa, fb in zip(grid[:-1], grid[1:], values[:-1], values[1:]):
+        if fa * fb < 0:
+            roots.append(brentq(det, a, b, xtol=1e-15))
+            if len(roots) == count:
+                break
+    return np.array(roots)

@@ -5,10 +5,13 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 import pytest
+import scipy.linalg
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import flexchain as fc
+import reference_beam as rb
+import reference_planar as rp
 from strategies import links
 
 finite = st.floats(-1.0, 1.0)
@@ -90,19 +93,29 @@ def test_mass_matrix_matches_independent_planar_formula(paper_beam: fc.Beam, lay
     model = fc.build(link)
     m_pin = pin.crba(model.model, model.data, model.neutral())
     m_pin = np.triu(m_pin) + np.triu(m_pin, 1).T
-    m_np, k_np = fc.planar_matrices(link)
-    np.testing.assert_allclose(m_pin, m_np, rtol=1e-12, atol=1e-15)
-    np.testing.assert_array_equal(np.diag(k_np), model.stiffness)
+    ref = rp.straight_chain(0.5, paper_beam.EI, paper_beam.mass_per_length, 9, layout,
+                            lambda m, l: rb.box_inertia(m, l, 0.08, 0.001)[1], 0.2, 2e-5)
+    np.testing.assert_allclose(m_pin, ref.mass_matrix(model.neutral()), rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(model.stiffness, paper_beam.EI / (0.5 / 9), rtol=1e-14)
+    # away from the straight shape too (CRBA at a bent configuration)
+    q = np.linspace(-0.6, 0.9, 9)
+    m_bent = pin.crba(model.model, model.data, q)
+    np.testing.assert_allclose(np.triu(m_bent) + np.triu(m_bent, 1).T, ref.mass_matrix(q),
+                               rtol=1e-12, atol=1e-15)
+    # the code's own planar formula (used for ω₁ of the damping ratio) agrees with both
+    np.testing.assert_allclose(fc.planar_matrices(link)[0], m_pin, rtol=1e-12, atol=1e-15)
 
 
 def test_damping_ratio_gives_stiffness_proportional_damping(paper_beam: fc.Beam) -> None:
     link = fc.FlexibleLink(paper_beam, segments=20, tip_mass=0.2, damping_ratio=0.02)
     model = fc.build(link)
-    omega1 = fc.first_bending_frequency(link)
-    np.testing.assert_allclose(model.damping, 2 * 0.02 / omega1 * model.stiffness, rtol=1e-14)
-    # ω₁ of the chain is close to the continuous beam's with the tip mass (rough check here;
-    # the frequency tests of the dynamics issue are sharper).
-    assert 2 * np.pi * 1.0 < omega1 < 2 * np.pi * 10.0
+    ref = rp.straight_chain(0.5, paper_beam.EI, paper_beam.mass_per_length, 20, "hencky",
+                            lambda m, l: rb.box_inertia(m, l, 0.08, 0.001)[1], 0.2)
+    w2 = scipy.linalg.eigh(np.diag(ref.k), ref.mass_matrix(np.zeros(20)), eigvals_only=True)
+    omega1 = float(np.sqrt(w2[0]))
+    k = paper_beam.EI / (0.5 / 20)
+    np.testing.assert_allclose(model.damping, 2 * 0.02 / omega1 * k, rtol=1e-10)
+    assert fc.first_bending_frequency(link) == pytest.approx(omega1, rel=1e-10)
 
 
 def test_gravity_switch(paper_beam: fc.Beam) -> None:

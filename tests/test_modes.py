@@ -1,4 +1,11 @@
-"""Natural frequencies against Euler-Bernoulli theory (tolerances are ceilings)."""
+"""Natural frequencies against Euler-Bernoulli theory and the independent planar chain.
+
+Tolerances: the Hencky chain's frequencies converge as e_k(N) ≈ c_k/N². The constants c_k were
+measured at N = 25, 50, 100 (cantilever: c = 0.229, 0.794, 1.299 at N = 25, falling to 0.222,
+0.743, 1.179 at N = 100 as the 1/N⁴ term fades); each test allows 2.5 × c_k/N² with c_k the
+largest value seen, so a 1/N² error of the size theory predicts passes and a bug that adds a
+relative error above ~1e-4 at N = 100 does not.
+"""
 
 from __future__ import annotations
 
@@ -7,9 +14,18 @@ import math
 import numpy as np
 import pinocchio as pin
 import pytest
+import scipy.linalg
 
 import flexchain as fc
 from flexchain import analytic
+import reference_beam as rb
+import reference_planar as rp
+
+#: Largest measured c_k = e_k·N² (see the module docstring), per mode.
+C_CANTILEVER = (0.23, 0.80, 1.30)
+C_TIP_MASS = (0.18, 0.69)
+C_FREE_HUB = (0.15, 0.82)
+MARGIN = 2.5
 
 
 def _slewing_beam() -> fc.Beam:
@@ -29,28 +45,37 @@ def test_analytic_frequency_equations() -> None:
             assert abs(analytic.tip_mass_frequency_equation(lam, mu)) < 1e-9 * math.cosh(lam)
     # Tabulated: μ = 1 gives β₁L = 1.2479 (e.g. Blevins, Formulas for natural frequency).
     assert analytic.beam_beta_l(1, mass_ratio=1.0)[0] == pytest.approx(1.2479, abs=1e-4)
+    # ... and every equation against the independent roots of tests/reference_beam.py
+    for mu in (0.0, 0.2, 1.0, 5.0):
+        np.testing.assert_allclose(analytic.beam_beta_l(3, mass_ratio=mu),
+                                   rb.cantilever_beta_l(3, mu), rtol=1e-9)
+    for r in (1e-3, 0.1, 0.5, 10.0):
+        np.testing.assert_allclose(analytic.beam_beta_l(2, hub_inertia_ratio=r),
+                                   rb.hub_beam_beta_l(2, r), rtol=1e-9)
 
 
 def test_cantilever_frequencies_and_order(paper_beam: fc.Beam) -> None:
-    ref = analytic.beam_frequencies(paper_beam.length, paper_beam.EI,
+    ref = rb.cantilever_frequencies(paper_beam.length, paper_beam.EI,
                                     paper_beam.mass_per_length, 3) / (2 * math.pi)
     errors = {}
     for n in (25, 50, 100):
         f = fc.build(fc.FlexibleLink(paper_beam, segments=n)).natural_frequencies(3)
         errors[n] = f / ref - 1
-    assert np.all(np.abs(errors[100]) < 5e-3)                 # within 0.5 % at N = 100
+        bound = MARGIN * np.array(C_CANTILEVER) / n**2
+        assert np.all((0 < errors[n]) & (errors[n] < bound)), (n, errors[n], bound)
     for n in (25, 50):
         ratio = errors[n] / errors[2 * n]
-        assert np.all((3.5 <= ratio) & (ratio <= 4.5)), ratio  # second order
+        assert np.all((3.8 <= ratio) & (ratio <= 4.4)), ratio  # second order (measured 4.03–4.33)
 
 
 @pytest.mark.parametrize("mu", [0.2, 1.0, 5.0])
 def test_tip_mass_frequencies(paper_beam: fc.Beam, mu: float) -> None:
     m = mu * paper_beam.mass
-    ref = analytic.beam_frequencies(paper_beam.length, paper_beam.EI, paper_beam.mass_per_length,
+    ref = rb.cantilever_frequencies(paper_beam.length, paper_beam.EI, paper_beam.mass_per_length,
                                     2, tip_mass=m) / (2 * math.pi)
     f = fc.build(fc.FlexibleLink(paper_beam, segments=100, tip_mass=m)).natural_frequencies(2)
-    np.testing.assert_allclose(f, ref, rtol=5e-3)
+    error = f / ref - 1
+    assert np.all((0 < error) & (error < MARGIN * np.array(C_TIP_MASS) / 100**2)), error
 
 
 def test_locked_hub_gives_clamped_frequencies() -> None:
@@ -69,9 +94,11 @@ def test_free_hub_frequencies(hub_inertia: float) -> None:
                                      hub=fc.Hub(inertia=hub_inertia, axis="z")))
     f = model.natural_frequencies(3, actuated="free")
     assert f[0] == 0.0                                        # the rigid slewing mode
-    ref = analytic.beam_frequencies(beam.length, beam.EI_z, beam.mass_per_length, 2,
-                                    hub_inertia=hub_inertia) / (2 * math.pi)
-    np.testing.assert_allclose(f[1:], ref, rtol=5e-3)
+    mu = beam.mass_per_length
+    lam = rb.hub_beam_beta_l(2, hub_inertia / (mu * beam.length**3))
+    ref = lam**2 * math.sqrt(beam.EI_z / (mu * beam.length**4)) / (2 * math.pi)
+    error = f[1:] / ref - 1
+    assert np.all(np.abs(error) < MARGIN * np.array(C_FREE_HUB) / 100**2), error
 
 
 def test_hub_mass_matrix_matches_planar_formula() -> None:
@@ -80,9 +107,14 @@ def test_hub_mass_matrix_matches_planar_formula() -> None:
     model = fc.build(link)
     m = pin.crba(model.model, model.data, model.neutral())
     m = np.triu(m) + np.triu(m, 1).T
-    m_np, k_np = fc.planar_matrices(link, hub=True)
-    np.testing.assert_allclose(m, m_np, rtol=1e-12, atol=1e-16)
-    np.testing.assert_array_equal(np.diag(k_np), model.stiffness)
+    beam = link.beam
+    ref = rp.straight_chain(beam.length, beam.EI_z, beam.mass_per_length, 7, "hencky",
+                            lambda mm, ll: rb.box_inertia(mm, ll, 0.001, 0.08)[2], 0.3, 3e-5,
+                            hub_inertia=1e-3)
+    np.testing.assert_allclose(m, ref.mass_matrix(np.zeros(8)), rtol=1e-12, atol=1e-16)
+    np.testing.assert_allclose(model.stiffness, ref.stiffness_vector(), rtol=1e-14)
+    # the code's own planar formula (used for ω₁ of the damping ratio) agrees too
+    np.testing.assert_allclose(fc.planar_matrices(link, hub=True)[0], m, rtol=1e-12, atol=1e-16)
 
 
 def test_modes_about_gravity_equilibrium(paper_beam: fc.Beam) -> None:
@@ -124,8 +156,11 @@ def test_critical_step_grows_like_n_squared(paper_beam: fc.Beam) -> None:
     steps = {n: fc.build(fc.FlexibleLink(paper_beam, segments=n, tip_mass=0.2))
              .critical_time_step() for n in (25, 50, 100)}
     assert 3.6 < steps[25] / steps[50] < 4.4 and 3.6 < steps[50] / steps[100] < 4.4
-    # measured here (issue 3): about 19 µs at N = 50
-    assert 1.5e-5 < steps[50] < 2.5e-5
+    # 2/ω_max of the independent planar chain (its highest, zigzag mode)
+    ref = rp.straight_chain(paper_beam.length, paper_beam.EI, paper_beam.mass_per_length, 50,
+                            "hencky", lambda m, l: rb.box_inertia(m, l, 0.08, 0.001)[1], 0.2)
+    w2 = scipy.linalg.eigh(np.diag(ref.k), ref.mass_matrix(np.zeros(50)), eigvals_only=True)
+    assert steps[50] == pytest.approx(2 / math.sqrt(w2[-1]), rel=1e-9)
 
 
 def test_bad_mode_arguments(paper_beam: fc.Beam) -> None:

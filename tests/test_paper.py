@@ -49,13 +49,16 @@ def test_erratum_modulus(errata: dict) -> None:
 
 
 def test_erratum_I_and_EI(errata: dict) -> None:
-    i = 80 * 1**3 / 12
-    assert i == pytest.approx(6.6667, abs=1e-4) and paper.PAPER["I_mm4"] < i
-    ei = 2e5 * i
-    assert ei == pytest.approx(1.3333e6, rel=1e-4)
-    assert paper.PAPER["EI_N_mm2"] / ei == pytest.approx(9.99, abs=0.01)   # 10× too large
-    assert fc.Beam.rectangular(0.5, 0.08, 0.001, 200e9, 7850.0).EI == pytest.approx(ei * 1e-6)
-    assert {"I", "EI"} <= set(errata)
+    # The paper's printed I and EI (its data) against w·t³/12 and E·I: truncated, and 10× off.
+    i_mm4 = 80.0 * 1.0**3 / 12.0
+    assert paper.PAPER["I_mm4"] < i_mm4 < paper.PAPER["I_mm4"] + 0.01
+    assert paper.PAPER["EI_N_mm2"] / (paper.PAPER["E_used_N_per_mm2"] * i_mm4) == pytest.approx(
+        9.99, abs=0.01)
+    # The module's corrections state the right numbers, and the Beam computes the same E·I.
+    assert f"{i_mm4:.4f} mm⁴" in errata["I"].corrected and "6.66" in errata["I"].printed
+    assert "1.333e+06 N·mm²" in errata["EI"].corrected and "1.3333 N·m²" in errata["EI"].corrected
+    beam = fc.Beam.rectangular(0.5, 0.08, 0.001, 200e9, 7850.0)
+    assert beam.EI == pytest.approx(200e9 * 0.08 * 0.001**3 / 12, rel=1e-15)
 
 
 def test_erratum_load_and_consistent_reading(errata: dict) -> None:
@@ -68,16 +71,19 @@ def test_erratum_load_and_consistent_reading(errata: dict) -> None:
     assert {"load", "consistent_reading"} <= set(errata)
 
 
-def test_erratum_method(errata: dict) -> None:
-    # y_n = W(nl)³/3EI is not the beam's deflection curve except at the tip.
-    W, ei = paper.PAPER["W"], paper.PAPER["EI_N_mm2"]
-    x = np.arange(1, 51) * 10.0
-    paper_y = W * x**3 / (3 * ei)
-    beam_y = W * x**2 * (3 * 500 - x) / (6 * ei)
-    assert paper_y[-1] == pytest.approx(beam_y[-1], rel=1e-12)
-    assert np.all(paper_y[:-1] < beam_y[:-1])
-    assert beam_y[24] == pytest.approx(19.55, abs=0.01) and paper_y[24] == pytest.approx(7.82, abs=0.01)
-    assert "method" in errata
+def test_erratum_method(report: paper.PaperReport, errata: dict) -> None:
+    # y_n = W(nl)³/3EI is not the beam's deflection curve except at the tip: the report's two
+    # curves against the hand formulas (P = 2 N, EI = 4/3 N·m²).
+    x, ei = report.curve["x"], 200e9 * 0.08 * 0.001**3 / 12
+    beam_y = 2.0 * x**2 * (3 * 0.5 - x) / (6 * ei)
+    np.testing.assert_allclose(report.curve["euler_bernoulli"], beam_y, rtol=1e-13, atol=1e-18)
+    np.testing.assert_allclose(report.curve["paper_method"], 2.0 * x**3 / (3 * ei), rtol=1e-13)
+    inner = slice(1, -1)
+    assert np.all(report.curve["paper_method"][inner] < report.curve["euler_bernoulli"][inner])
+    # with the paper's own W and EI, at n = 25: 7.82 mm (its table) against 19.55 mm (the beam)
+    w, ei_p = paper.PAPER["W"], paper.PAPER["EI_N_mm2"]
+    assert paper.PAPER_TABLE[24][1] == pytest.approx(w * 250.0**3 / (3 * ei_p), abs=1e-4)
+    assert f"{w * 250.0**2 * (1500.0 - 250.0) / (6 * ei_p):.2f} mm" in errata["method"].check
 
 
 def test_erratum_theta_formula(errata: dict) -> None:
@@ -88,20 +94,31 @@ def test_erratum_theta_formula(errata: dict) -> None:
 
 
 def test_erratum_sum(report: paper.PaperReport, errata: dict) -> None:
-    ys = [r.y for r in report.table]
-    increments = np.diff(np.concatenate(([0.0], ys)))
-    assert increments.sum() == pytest.approx(ys[-1], rel=1e-14)
-    assert "sum" in errata
+    # The paper's total (10) is the sum of its own printed increments Y_n (each rounded to
+    # 5e-5 mm), and that is its single-formula y_50: the sum restates the answer, it checks
+    # nothing. Checked on the paper's printed numbers, not on arithmetic identities.
+    printed_increments = [row[2] for row in paper.PAPER_TABLE]
+    assert sum(printed_increments) == pytest.approx(paper.PAPER["y_total_mm"],
+                                                    abs=50 * 0.5e-4)
+    assert report.paper_tip_mm == pytest.approx(paper.PAPER["y_total_mm"], abs=5e-4)
+    # the recomputed table's Y_n are the increments of its y_n
+    ys = np.array([r.y for r in report.table])
+    np.testing.assert_allclose([r.Y for r in report.table], np.diff(ys, prepend=0.0), atol=1e-12)
+    assert "telescopes" in errata["sum"].corrected
 
 
-def test_erratum_equation_4(errata: dict) -> None:
-    # Equation (3) to first order is I + [θ]×: its (3, 2) entry is +θ_x.
-    th = np.array([1e-4, 2e-4, 3e-4])
-    rot = pin.exp3(th)
-    first_order = np.eye(3) + pin.skew(th)
-    assert np.abs(rot - first_order).max() < 1e-7
-    assert first_order[2, 1] == pytest.approx(+th[0])
-    assert "equation_4" in errata
+def test_erratum_equation_4(report: paper.PaperReport, errata: dict) -> None:
+    # Equation (3) to first order is I + [θ]×, skew-symmetric: checked on the report's matrices.
+    # The chain's link end turns about +y by θ (hand Rodrigues: R_y = [[c, 0, s], [0, 1, 0],
+    # [−s, 0, c]]); its small-angle form has +θ above and −θ below the diagonal.
+    theta = report.chain["hencky"]["tip_angle"]
+    c, s_ = math.cos(theta), math.sin(theta)
+    np.testing.assert_allclose(report.link_transform_exact[:3, :3],
+                               [[c, 0, s_], [0, 1, 0], [-s_, 0, c]], atol=1e-12)
+    small = report.link_transform_small_angle[:3, :3]
+    np.testing.assert_allclose(small, [[1, 0, theta], [0, 1, 0], [-theta, 0, 1]], atol=1e-12)
+    np.testing.assert_allclose(small - np.eye(3), -(small - np.eye(3)).T, atol=0)
+    assert "−θ_x" in errata["equation_4"].printed and "+θ_x" in errata["equation_4"].corrected
 
 
 def test_errata_rotation(report: paper.PaperReport, errata: dict) -> None:

@@ -10,11 +10,14 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 import pytest
+import scipy.linalg
 import yourdfpy
 from hypothesis import HealthCheck, given, settings
 
 import flexchain as fc
-from conftest import require_tool
+from conftest import IN_CI, require_tool
+import reference_beam as rb
+import reference_planar as rp
 from strategies import links
 
 
@@ -51,25 +54,83 @@ def test_urdf_contents(paper_beam: fc.Beam) -> None:
     assert set(info.stiffness) == {f"forearm_j{i}" for i in range(1, 5)}
 
 
+def _hand_section(link: fc.FlexibleLink) -> tuple[float, float]:
+    """(area m², second moment m⁴ about the bending axis), from the textbook formulas."""
+    p = link.beam.parameters()
+    kind = link.beam.section.kind
+    if kind == "rectangular":
+        w, t = p["width"], p["thickness"]
+        return w * t, (w * t**3 if link.plane == "vertical" else t * w**3) / 12.0
+    if kind == "circular":
+        d = p["diameter"]
+        return math.pi * d**2 / 4.0, math.pi * d**4 / 64.0
+    do, di = p["outer_diameter"], p["inner_diameter"]
+    return math.pi * (do**2 - di**2) / 4.0, math.pi * (do**4 - di**4) / 64.0
+
+
+def _hand_damping(link: fc.FlexibleLink, k: float, area: float) -> np.ndarray:
+    n = link.segments
+    if link.joint_damping is not None:
+        return np.broadcast_to(np.asarray(link.joint_damping, dtype=float), (n,))
+    if not link.damping_ratio:
+        return np.zeros(n)
+    axis = 1 if link.plane == "vertical" else 2
+    rho, length = link.beam.density, link.beam.length
+    tip_i = link.tip_inertia[axis] if link.tip_inertia else 0.0
+    prm, kind = link.beam.parameters(), link.beam.section.kind
+
+    def inertia(m: float, ell: float) -> float:
+        if kind == "rectangular":
+            return rb.box_inertia(m, ell, prm["width"], prm["thickness"])[axis]
+        if kind == "circular":
+            return rb.cylinder_inertia(m, ell, prm["diameter"] / 2)[axis]
+        return rb.tube_inertia(m, ell, prm["outer_diameter"] / 2, prm["inner_diameter"] / 2)[axis]
+
+    chain = rp.straight_chain(length, k * length / n, rho * area, n, link.layout, inertia,
+                              link.tip_mass, tip_i)
+    w2 = scipy.linalg.eigh(np.diag(chain.k), chain.mass_matrix(np.zeros(n)), eigvals_only=True)
+    return np.full(n, 2.0 * link.damping_ratio / math.sqrt(w2[0]) * k)
+
+
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(link=links())
 def test_round_trip_is_exact(link: fc.FlexibleLink) -> None:
-    chain = fc.discretize(link)
+    """What the loaded model holds equals the spec, by hand formulas (not discretize())."""
     model = fc.load(fc.urdf_string(link))
     assert model.link == link                      # every spec field, float for float
-    by_name = {j.name: j for j in chain.joints if j.role != "fixed"}
-    assert model.joint_names == tuple(by_name)     # the hub, then one joint per elastic node
-    assert int(model.elastic.sum()) == link.segments
-    for i, name in enumerate(model.joint_names):
-        assert model.stiffness[i] == by_name[name].stiffness
-        assert model.damping[i] == by_name[name].damping
-        assert model.elastic[i] == (by_name[name].role == "elastic")
-        assert model.q_ref[i] == 0.0
-    assert model.info.masses == {b.name: b.mass for b in chain.bodies if b.mass > 0 or any(b.inertia)}
-    # Pinocchio read the same numbers (no rounding in either direction).
+    n, p = link.segments, link.name_prefix
+    names = ((f"{p}hub",) if link.hub else ()) + tuple(f"{p}j{i}" for i in range(1, n + 1))
+    assert model.joint_names == names              # the hub, then one joint per elastic node
+    area, second = _hand_section(link)
+    ell = link.beam.length / n
+    k = link.beam.youngs_modulus * second / ell
+    off = 1 if link.hub else 0
+    np.testing.assert_allclose(model.stiffness[off:], k, rtol=1e-13)
+    assert np.all(model.stiffness[off:] == link.joint_stiffness)   # written and read bit for bit
+    # ω₁ of a chain whose payload outweighs the beam 10⁶:1 is only good to κ(M)·ε: 1e-7.
+    np.testing.assert_allclose(model.damping[off:], _hand_damping(link, k, area),
+                               rtol=1e-7, atol=0)
+    assert np.all(model.elastic[off:]) and not np.any(model.elastic[:off])
+    if link.hub:
+        assert model.stiffness[0] == 0.0 and model.damping[0] == link.hub.damping
+    assert np.all(model.q_ref == 0.0)
+    # Masses: ρA times the piece lengths of the layout, written out by hand.
+    mu = link.beam.density * area
+    pieces = ([ell / 2] + [ell] * (n - 1) + [ell / 2] if link.layout == "hencky"
+              else [0.0] + [ell] * n)
+    expected = {f"{p}clamp": pieces[0]} | {f"{p}seg{i}": pieces[i] for i in range(1, n + 1)}
+    expected = {name: mu * piece for name, piece in expected.items() if piece > 0}
+    if link.tip_mass > 0 or link.tip_inertia is not None:
+        expected[f"{p}tip"] = link.tip_mass
+    if link.hub is not None and link.hub.inertia > 0:
+        expected[f"{p}hub"] = 0.0
+    assert set(model.info.masses) == set(expected)
+    for name, mass in expected.items():
+        assert model.info.masses[name] == pytest.approx(mass, rel=1e-13, abs=0.0), name
+    # Pinocchio read the same damping (no rounding in either direction).
     for jid in range(1, model.model.njoints):
-        name = model.model.names[jid]
-        assert model.model.damping[model.model.idx_vs[jid]] == by_name[name].damping
+        idx = model.model.idx_vs[jid]
+        assert model.model.damping[idx] == model.damping[idx]
 
 
 @settings(max_examples=8, deadline=None)
@@ -137,6 +198,6 @@ def test_segment_geometry(paper_beam: fc.Beam) -> None:
 def test_templates_ship_with_the_package() -> None:
     folder = fc.urdf_write.template_dir()
     assert (folder / "chain.urdf.j2").is_file()
-    if os.environ.get("CI"):
+    if IN_CI:
         # CI runs the tests against a non-editable install: the wheel must carry the templates.
         assert "site-packages" in str(folder), folder
