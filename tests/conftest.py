@@ -1,11 +1,15 @@
-"""Shared fixtures: the seed paper's steel strip, and a guard for external tools."""
+"""Shared fixtures: the seed paper's steel strip, guards for external tools and test extras,
+and the hypothesis profiles (``ci``: more examples, derandomized; ``dev``: the default)."""
 
 from __future__ import annotations
 
+import importlib
 import os
 import shutil
+from types import ModuleType
 
 import pytest
+from hypothesis import HealthCheck, settings
 
 import flexchain as fc
 
@@ -22,6 +26,25 @@ def require_tool(name: str, install_hint: str) -> str:
             pytest.fail(message + "; CI must install it")
         pytest.skip(message)
     return path
+
+
+def require_module(name: str, extra: str) -> ModuleType:
+    """Import an optional test dependency, or skip (fail under CI) naming the extra to install."""
+    try:
+        return importlib.import_module(name)
+    except ImportError as exc:
+        message = f"the optional module {name!r} is missing ({exc}); pip install \"flexchain[{extra}]\""
+        if IN_CI:
+            pytest.fail(message + "; CI installs the test extra, so this is an error")
+        pytest.skip(message, allow_module_level=True)
+
+
+#: CI: derandomized (the same examples on every run, so a failure reproduces). Local runs keep
+#: hypothesis's random search and its example database. Select with HYPOTHESIS_PROFILE.
+settings.register_profile("ci", derandomize=True, deadline=None, print_blob=True,
+                          suppress_health_check=[HealthCheck.too_slow])
+settings.register_profile("dev", deadline=None)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci" if IN_CI else "dev"))
 
 
 @pytest.fixture

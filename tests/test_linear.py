@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 import flexchain as fc
+from conftest import require_module
 
 
 def _slewing(n: int = 20, damping_ratio: float | None = None) -> fc.FlexModel:
@@ -107,7 +108,7 @@ def test_bad_linearize_arguments(paper_beam: fc.Beam) -> None:
 
 
 def test_control_package_conversion(paper_beam: fc.Beam) -> None:
-    control = pytest.importorskip("control", reason="the optional 'control' package")
+    control = require_module("control", "control")
     lin = fc.build(fc.FlexibleLink(paper_beam, segments=5)).linearize()
     sys = lin.to_control()
     assert isinstance(sys, control.StateSpace) and sys.nstates == 10

@@ -8,9 +8,10 @@ import numpy as np
 import pytest
 
 import flexchain as fc
+from conftest import require_module
 from flexchain import analytic, plots
 
-pytest.importorskip("matplotlib", reason="plots need matplotlib (flexchain[plot])")
+require_module("matplotlib", "plot")
 
 
 @pytest.fixture

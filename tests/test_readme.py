@@ -24,3 +24,67 @@ def test_readme_has_exactly_two_setup_commands() -> None:
 def test_ci_runs_the_readme_test_command_verbatim() -> None:
     ci = (REPO / ".ci" / "run").read_text(encoding="utf-8").splitlines()
     assert _commands()[1] in ci
+
+
+# -- .ci/run, executed with stubs: what it really runs, in what order, with what environment -------
+_STUB = """#!/usr/bin/env bash
+# Records how it was called, then behaves just enough like the real program.
+printf '%s\\t%s\\t%s\\t%s\\n' "$(basename "$0")" "$*" "${CI-<unset>}" "${PYTEST_ADDOPTS-<unset>}" >> "$LOG"
+name="$(basename "$0")"
+if [ "$name" = python3.11 ] && [ "$1" = -m ] && [ "$2" = venv ]; then
+  mkdir -p "$3/bin"
+  for tool in pip python; do cp "$0" "$3/bin/$tool"; done
+fi
+if [ "$name" = python ] && [ "$2" = pytest ]; then exit "$PYTEST_STATUS"; fi
+exit 0
+"""
+
+
+def _run_ci(tmp_path: Path, pytest_status: int, tools: bool = True) -> tuple[int, list[list[str]]]:
+    """Run a copy of .ci/run with stubbed programs only on PATH; returns (status, calls)."""
+    import shutil
+    import subprocess
+
+    copy = tmp_path / "repo"
+    (copy / ".ci").mkdir(parents=True)
+    (copy / ".ci" / "run").write_text((REPO / ".ci" / "run").read_text(encoding="utf-8"))
+    stubs = tmp_path / "stubs"
+    stubs.mkdir()
+    for name in ("python3.11", "apt-get") + (("check_urdf", "chromium") if tools else ()):
+        (stubs / name).write_text(_STUB)
+        (stubs / name).chmod(0o755)
+    for util in ("bash", "dirname", "basename", "cp", "mkdir"):   # what the script and stubs use
+        (stubs / util).symlink_to(shutil.which(util))
+    log = tmp_path / "log.tsv"
+    env = {"PATH": str(stubs), "LOG": str(log), "PYTEST_STATUS": str(pytest_status),
+           "HOME": str(tmp_path)}
+    out = subprocess.run([shutil.which("bash"), str(copy / ".ci" / "run")], env=env,
+                         capture_output=True, text=True, timeout=60, cwd=tmp_path)
+    calls = [line.split("\t") for line in log.read_text().splitlines()] if log.exists() else []
+    return out.returncode, calls
+
+
+def test_ci_script_runs_the_readme_command_last_with_ci_set(tmp_path: Path) -> None:
+    status, calls = _run_ci(tmp_path, 0)
+    assert status == 0
+    assert [c[0] for c in calls] == ["python3.11", "pip", "python"]   # tools present: no apt
+    python, pip, pytest_call = calls
+    assert python[1] == "-m venv .venv" and pip[1] == "install .[test]"
+    # the effective last step: pytest with no arguments (no deselection), no PYTEST_ADDOPTS,
+    # under CI=true although the caller did not set it
+    assert pytest_call == ["python", "-m pytest", "true", "<unset>"]
+    assert all(call[2] == "true" for call in calls)
+
+
+def test_ci_script_exit_status_is_the_test_run(tmp_path: Path) -> None:
+    # A failing test run fails the script: nothing after the test command hides its status.
+    status, calls = _run_ci(tmp_path, 3)
+    assert status == 3 and calls[-1][:2] == ["python", "-m pytest"]
+
+
+def test_ci_script_installs_missing_tools(tmp_path: Path) -> None:
+    status, calls = _run_ci(tmp_path, 0, tools=False)
+    assert status == 0
+    assert calls[0][:2] == ["apt-get", "update -qq"]
+    assert calls[1][:2] == ["apt-get", "install -y -qq liburdfdom-tools chromium"]
+    assert calls[-1][:2] == ["python", "-m pytest"]
