@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 import flexchain as fc
+import reference_beam as rb
 from conftest import require_module
 
 
@@ -66,8 +67,8 @@ def test_reduced_model_keeps_the_first_modes(paper_beam: fc.Beam) -> None:
     dc_full = -(lin.C @ np.linalg.solve(lin.A, lin.B))[0, 0]
     dc_red = -(red.C @ np.linalg.solve(red.A, red.B))[0, 0]
     assert dc_red == pytest.approx(dc_full, rel=2e-3)
-    assert dc_full == pytest.approx(fc.analytic.tip_load_deflection(1.0, 0.5, paper_beam.EI) *
-                                    fc.analytic.chain_tip_load_ratio(30, "hencky"), rel=1e-9)
+    assert dc_full == pytest.approx(
+        rb.chain_tip_load_deflection(1.0, 0.5, paper_beam.EI, 30, "hencky"), rel=1e-9)
 
 
 def test_step_response_matches_the_nonlinear_simulation(paper_beam: fc.Beam) -> None:

@@ -140,7 +140,7 @@ def test_mode_shapes_and_modal_mass(paper_beam: fc.Beam) -> None:
     np.testing.assert_allclose(md.displacements[0][-1], [0, 0, 1], atol=1e-12)
     assert md.modal_masses[0] == pytest.approx(paper_beam.mass / 4, rel=1e-3)
     # Euler-Bernoulli mode shape of the first mode.
-    lam = analytic.CANTILEVER_BETA_L[0]
+    lam = rb.cantilever_beta_l(1)[0]
     x = model.centerline(model.neutral())[:, 0] / paper_beam.length
     sigma = (math.cosh(lam) + math.cos(lam)) / (math.sinh(lam) + math.sin(lam))
     shape = (np.cosh(lam * x) - np.cos(lam * x) - sigma * (np.sinh(lam * x) - np.sin(lam * x)))

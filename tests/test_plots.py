@@ -8,8 +8,9 @@ import numpy as np
 import pytest
 
 import flexchain as fc
+import reference_beam as rb
 from conftest import require_module
-from flexchain import analytic, plots
+from flexchain import plots
 
 require_module("matplotlib", "plot")
 
@@ -26,9 +27,10 @@ def test_deflection_figure_data(arm: fc.FlexModel, tmp_path: Path) -> None:
     line = arm.centerline(eq.q)
     np.testing.assert_allclose(chain.get_xydata(), np.column_stack((line[:, 0], -line[:, 2])) * 1e3)
     x = eb.get_xdata() / 1e3
-    np.testing.assert_allclose(eb.get_ydata() / 1e3, analytic.tip_load_curve(x, 4.0, 0.5, arm.link.beam.EI))
-    ref = analytic.elastica(0.5, arm.link.beam.EI, tip_force=(0.0, -4.0))
-    np.testing.assert_allclose(el.get_ydata()[-1] / 1e3, ref.vertical_deflection(), rtol=1e-9)
+    ei = 200e9 * 0.08 * 0.001**3 / 12
+    np.testing.assert_allclose(eb.get_ydata() / 1e3, rb.tip_load_curve(x, 4.0, 0.5, ei), rtol=1e-12)
+    _, drop, _ = rb.elastica_tip(4.0, 0.5, ei)        # shooting, independent of analytic.py
+    np.testing.assert_allclose(el.get_ydata()[-1] / 1e3, drop, rtol=1e-7)
     path = plots.save_figure(fig, tmp_path / "d.png")
     assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert plots.save_figure(fig, tmp_path / "d.svg").read_text().lstrip().startswith("<?xml")

@@ -1,0 +1,103 @@
+"""Mutation testing of one flexchain module with mutmut, in a scratch copy of the repository.
+
+Not a test module (pytest does not collect it). Usage, from the repository root::
+
+    nice -n 10 .venv/bin/python tests/mutation.py section            # default test files
+    nice -n 10 .venv/bin/python tests/mutation.py statics tests/test_statics.py
+
+It copies the working tree (tracked and untracked, not ignored files) to
+``/tmp/flexchain-mutmut/<module>``, writes a ``setup.cfg`` that tells mutmut to mutate only
+``src/flexchain/<module>.py`` and to run only the given test files, runs ``mutmut run`` with two
+workers, and prints the score (killed / all mutants that some test executes) and the survivors
+(``mutmut show`` gives each one's diff). ``mutmut`` comes with the ``dev`` extra. Results stay in
+the scratch folder (``mutants/``), so a second run only re-tests what changed.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+from collections import Counter
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+
+#: The test files that exercise each module (the physics and file modules of issue 10).
+DEFAULT_TESTS: dict[str, list[str]] = {
+    "section": ["tests/test_off_defaults.py", "tests/test_urdf.py", "tests/test_spec.py"],
+    "chain": ["tests/test_off_defaults.py", "tests/test_urdf.py", "tests/test_dynamics.py",
+              "tests/test_modes.py"],
+    "urdf_write": ["tests/test_urdf.py", "tests/test_off_defaults.py", "tests/test_load_errors.py"],
+    "urdf_read": ["tests/test_urdf.py", "tests/test_off_defaults.py", "tests/test_load_errors.py",
+                  "tests/test_spec.py"],
+    "statics": ["tests/test_statics.py", "tests/test_off_defaults.py"],
+    "dynamics": ["tests/test_dynamics.py", "tests/test_off_defaults.py"],
+    "simulate": ["tests/test_simulate.py", "tests/test_off_defaults.py"],
+    "cli": ["tests/test_cli_numbers.py", "tests/test_cli.py"],
+    "view": ["tests/test_view.py", "tests/test_view_overlays.py"],
+}
+
+COPY_SKIP = {".venv", "mutants", ".hypothesis", ".pytest_cache", "__pycache__"}
+
+
+def _copy_tree(target: Path) -> None:
+    files = subprocess.run(["git", "ls-files", "-co", "--exclude-standard"], cwd=REPO, check=True,
+                           capture_output=True, text=True).stdout.splitlines()
+    for rel in files:
+        if any(part in COPY_SKIP for part in Path(rel).parts):
+            continue
+        src, dst = REPO / rel, target / rel
+        if src.is_file():
+            dst.parent.mkdir(parents=True, exist_ok=True)
+            if not dst.exists() or dst.read_bytes() != src.read_bytes():
+                shutil.copy2(src, dst)
+
+
+def _setup_cfg(module: str, tests: list[str]) -> str:
+    lines = ["[mutmut]", "source_paths = src/flexchain",
+             f"only_mutate = src/flexchain/{module}.py",
+             "pytest_add_cli_args_test_selection ="] + [f"    {t}" for t in tests] + [
+             "pytest_add_cli_args =", "    -p", "    no:cacheprovider", "    -x",
+             "also_copy =", "    urdf_templates", "    examples", "    README.md", "    docs",
+             "    .ci", "    benchmarks"]
+    return "\n".join(lines) + "\n"
+
+
+def summarize(work: Path, module: str) -> dict:
+    """Counts per status and the survivors, from mutmut's .meta file of the module."""
+    meta = work / "mutants" / "src" / "flexchain" / f"{module}.py.meta"
+    data = json.loads(meta.read_text())
+    codes = data["exit_code_by_key"]
+    status = {1: "killed", 3: "killed", 0: "survived", 33: "no tests", 5: "no tests",
+              36: "timeout", 24: "timeout", -24: "timeout", 152: "timeout", 255: "timeout",
+              None: "not checked", 34: "skipped"}
+    names = {k: status.get(v, "suspicious") for k, v in codes.items()}
+    counts = Counter(names.values())
+    tested = counts["killed"] + counts["survived"] + counts["timeout"] + counts["suspicious"]
+    killed = counts["killed"] + counts["timeout"]
+    return {"module": module, "counts": dict(counts), "tested": tested, "killed": killed,
+            "score": killed / tested if tested else float("nan"),
+            "survivors": sorted(k for k, s in names.items() if s == "survived"),
+            "no_tests": sorted(k for k, s in names.items() if s == "no tests")}
+
+
+def main(argv: list[str]) -> int:
+    module, tests = argv[0], argv[1:] or DEFAULT_TESTS[argv[0]]
+    work = Path(os.environ.get("FLEXCHAIN_MUTMUT_DIR", "/tmp/flexchain-mutmut")) / module
+    work.mkdir(parents=True, exist_ok=True)
+    _copy_tree(work)
+    (work / "setup.cfg").write_text(_setup_cfg(module, tests))
+    mutmut = Path(sys.executable).with_name("mutmut")
+    env = dict(os.environ, PYTHONPATH="", HYPOTHESIS_PROFILE="ci")
+    subprocess.run([str(mutmut), "run", "--max-children", "2"], cwd=work, env=env, check=False)
+    summary = summarize(work, module)
+    (work / "summary.json").write_text(json.dumps(summary, indent=1))
+    print(json.dumps({k: v for k, v in summary.items() if k != "no_tests"}, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
