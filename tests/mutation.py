@@ -11,6 +11,10 @@ It copies the working tree (tracked and untracked, not ignored files) to
 workers, and prints the score (killed / all mutants that some test executes) and the survivors
 (``mutmut show`` gives each one's diff). ``mutmut`` comes with the ``dev`` extra. Results stay in
 the scratch folder (``mutants/``), so a second run only re-tests what changed.
+
+``FLEXCHAIN_MUTMUT_TESTS_REV=<commit>`` replaces the copied ``tests/`` by that commit's (to
+score the suite as it was: the "before" figures of docs/testing.md); test files that did not
+exist then are left out of the selection.
 """
 
 from __future__ import annotations
@@ -84,16 +88,30 @@ def summarize(work: Path, module: str) -> dict:
             "no_tests": sorted(k for k, s in names.items() if s == "no tests")}
 
 
+def _old_tests(work: Path, rev: str) -> None:
+    shutil.rmtree(work / "tests", ignore_errors=True)
+    archive = subprocess.run(["git", "archive", rev, "tests"], cwd=REPO, check=True,
+                             capture_output=True).stdout
+    subprocess.run(["tar", "-x", "-C", str(work)], input=archive, check=True)
+
+
 def main(argv: list[str]) -> int:
     module, tests = argv[0], argv[1:] or DEFAULT_TESTS[argv[0]]
-    work = Path(os.environ.get("FLEXCHAIN_MUTMUT_DIR", "/tmp/flexchain-mutmut")) / module
+    rev = os.environ.get("FLEXCHAIN_MUTMUT_TESTS_REV")
+    name = module if not rev else f"{module}-tests-{rev[:7]}"
+    work = Path(os.environ.get("FLEXCHAIN_MUTMUT_DIR", "/tmp/flexchain-mutmut")) / name
     work.mkdir(parents=True, exist_ok=True)
     _copy_tree(work)
+    if rev:
+        _old_tests(work, rev)
+        tests = [t for t in tests if (work / t).is_file()]
     (work / "setup.cfg").write_text(_setup_cfg(module, tests))
     mutmut = Path(sys.executable).with_name("mutmut")
     env = dict(os.environ, PYTHONPATH="", HYPOTHESIS_PROFILE="ci")
     subprocess.run([str(mutmut), "run", "--max-children", "2"], cwd=work, env=env, check=False)
     summary = summarize(work, module)
+    summary["tests"] = tests
+    summary["tests_rev"] = rev or "working tree"
     (work / "summary.json").write_text(json.dumps(summary, indent=1))
     print(json.dumps({k: v for k, v in summary.items() if k != "no_tests"}, indent=1))
     return 0
