@@ -17,6 +17,27 @@ import flexchain as fc
 IN_CI = os.environ.get("CI", "").lower() in {"1", "true", "yes"}
 
 
+@pytest.hookimpl(tryfirst=True)
+def pytest_cmdline_main(config: pytest.Config) -> None:
+    """A whole-suite run (no paths given) uses pytest-xdist's ``-n auto`` when it is installed.
+
+    Runs of chosen files or tests stay in one process (start-up of the workers would dominate);
+    ``-n 0`` forces a serial whole-suite run, ``-n N`` any other count. Every test is parallel
+    safe: files go to ``tmp_path``, meshcat servers bind the first free port themselves, and
+    hypothesis's example database is a directory of files.
+    """
+    if (not config.pluginmanager.hasplugin("xdist") or os.environ.get("PYTEST_XDIST_WORKER")
+            or config.getoption("numprocesses", None) is not None):
+        return
+    if config.args_source is pytest.Config.ArgsSource.TESTPATHS:
+        # what xdist's own pytest_cmdline_main makes of "-n auto" (it may have run already)
+        workers = int(config.hook.pytest_xdist_auto_num_workers(config=config))
+        if workers > 1 and not config.getoption("usepdb", False):
+            config.option.numprocesses = workers
+            config.option.dist = "load" if config.option.dist == "no" else config.option.dist
+            config.option.tx = ["popen"] * workers
+
+
 def require_tool(name: str, install_hint: str) -> str:
     """Path of an external program, or skip (fail under CI) with the reason."""
     path = shutil.which(name)
