@@ -201,3 +201,25 @@ def test_templates_ship_with_the_package() -> None:
     if IN_CI:
         # CI runs the tests against a non-editable install: the wheel must carry the templates.
         assert "site-packages" in str(folder), folder
+
+
+@pytest.mark.parametrize("axis", ["z", "y"])
+def test_hub_and_clamp_visuals_fit_the_beam(paper_beam: fc.Beam, axis: str) -> None:
+    link = fc.FlexibleLink(paper_beam, segments=3, hub=fc.Hub(1e-3, axis=axis))
+    import lxml.etree as et
+
+    root = et.fromstring(fc.urdf_string(link).encode())
+    hub = root.find("link[@name='hub']/visual")
+    rpy = [float(v) for v in hub.find("origin").get("rpy").split()]
+    rot = pin.rpy.rpyToMatrix(*rpy)
+    cylinder = hub.find("geometry/cylinder")
+    # the hub's drum turns about the hub axis: the cylinder's own axis (z) maps onto it
+    np.testing.assert_allclose(np.abs(rot[:, 2]), fc.link.AXES[axis], atol=1e-12)
+    radius, height = float(cylinder.get("radius")), float(cylinder.get("length"))
+    section = paper_beam.section
+    assert radius >= max(section.extent_y, section.extent_z) and height >= 2 * radius
+    clamp = root.find("link[@name='base']/visual")
+    box = [float(v) for v in clamp.find("geometry/box").get("size").split()]
+    x0 = float(clamp.find("origin").get("xyz").split()[0])
+    assert x0 + box[0] / 2 == pytest.approx(0.0, abs=1e-15)      # the clamp ends at x = 0
+    assert box[1] > section.extent_y and box[2] > section.extent_z
