@@ -12,6 +12,8 @@ workers, and prints the score (killed / all mutants that some test executes) and
 (``mutmut show`` gives each one's diff). ``mutmut`` comes with the ``dev`` extra. Results stay in
 the scratch folder (``mutants/``), so a second run only re-tests what changed.
 
+``FLEXCHAIN_MUTMUT_TIMEOUT=<seconds>`` stops the run after that long; the summary then counts
+the mutants checked so far ("not checked" for the rest).
 ``FLEXCHAIN_MUTMUT_TESTS_REV=<commit>`` replaces the copied ``tests/`` by that commit's (to
 score the suite as it was: the "before" figures of docs/testing.md); test files that did not
 exist then are left out of the selection.
@@ -22,6 +24,7 @@ from __future__ import annotations
 import json
 import os
 import shutil
+import signal
 import subprocess
 import sys
 from collections import Counter
@@ -31,10 +34,12 @@ REPO = Path(__file__).resolve().parents[1]
 
 #: The test files that exercise each module (the physics and file modules of issue 10).
 DEFAULT_TESTS: dict[str, list[str]] = {
-    "section": ["tests/test_off_defaults.py", "tests/test_urdf.py", "tests/test_spec.py"],
+    "section": ["tests/test_sections.py", "tests/test_off_defaults.py", "tests/test_urdf.py",
+                "tests/test_spec.py"],
     "chain": ["tests/test_off_defaults.py", "tests/test_urdf.py", "tests/test_dynamics.py",
               "tests/test_modes.py"],
-    "urdf_write": ["tests/test_urdf.py", "tests/test_off_defaults.py", "tests/test_load_errors.py"],
+    "urdf_write": ["tests/test_urdf.py", "tests/test_off_defaults.py", "tests/test_sections.py",
+                   "tests/test_load_errors.py"],
     "urdf_read": ["tests/test_urdf.py", "tests/test_off_defaults.py", "tests/test_load_errors.py",
                   "tests/test_spec.py"],
     "statics": ["tests/test_statics.py", "tests/test_off_defaults.py"],
@@ -65,6 +70,8 @@ def _setup_cfg(module: str, tests: list[str]) -> str:
              f"only_mutate = src/flexchain/{module}.py",
              "pytest_add_cli_args_test_selection ="] + [f"    {t}" for t in tests] + [
              "pytest_add_cli_args =", "    -p", "    no:cacheprovider", "    -x",
+             # measures the memory of a child process, which reads 0 under mutmut's runner
+             "    --deselect", "    tests/test_load_errors.py::test_memory_estimate_matches_measurement",
              "also_copy =", "    urdf_templates", "    examples", "    README.md", "    docs",
              "    .ci", "    benchmarks"]
     return "\n".join(lines) + "\n"
@@ -108,7 +115,14 @@ def main(argv: list[str]) -> int:
     (work / "setup.cfg").write_text(_setup_cfg(module, tests))
     mutmut = Path(sys.executable).with_name("mutmut")
     env = dict(os.environ, PYTHONPATH="", HYPOTHESIS_PROFILE="ci")
-    subprocess.run([str(mutmut), "run", "--max-children", "2"], cwd=work, env=env, check=False)
+    limit = float(os.environ.get("FLEXCHAIN_MUTMUT_TIMEOUT", "0")) or None
+    proc = subprocess.Popen([str(mutmut), "run", "--max-children", "2"], cwd=work, env=env,
+                            start_new_session=True)
+    try:
+        proc.wait(timeout=limit)
+    except subprocess.TimeoutExpired:      # a partial run: the summary counts what was checked
+        os.killpg(proc.pid, signal.SIGTERM)
+        proc.wait()
     summary = summarize(work, module)
     summary["tests"] = tests
     summary["tests_rev"] = rev or "working tree"
