@@ -44,7 +44,10 @@ DEFAULT_TESTS: dict[str, list[str]] = {
                   "tests/test_spec.py"],
     "statics": ["tests/test_statics.py", "tests/test_off_defaults.py"],
     "dynamics": ["tests/test_dynamics.py", "tests/test_off_defaults.py"],
-    "simulate": ["tests/test_simulate.py", "tests/test_off_defaults.py"],
+    "simulate": ["tests/test_simulate.py", "tests/test_dynamics_integrators.py",
+                 "tests/test_off_defaults.py"],
+    "integrators": ["tests/test_simulate.py", "tests/test_dynamics_integrators.py",
+                    "tests/test_off_defaults.py"],
     "cli": ["tests/test_cli_numbers.py", "tests/test_cli.py"],
     "view": ["tests/test_view.py", "tests/test_view_overlays.py"],
 }
