@@ -47,7 +47,7 @@ def test_round_section_constants() -> None:
 def test_dimensions_are_stored_as_python_floats() -> None:
     # NumPy scalars or ints in, plain floats out: the URDF writer prints them with repr().
     sections = [fc.section.Rectangular(np.float64(0.08), 1), fc.section.Circular(np.float32(0.5)),
-                fc.section.Tube(np.float64(0.02), 1e-2)]
+                fc.section.Tube(np.float64(0.02), np.float32(0.01))]
     for sec in sections:
         for name, value in sec.parameters().items():
             assert type(getattr(sec, name)) is float and type(value) is float, (sec, name)

@@ -218,6 +218,10 @@ def test_hub_and_clamp_visuals_fit_the_beam(paper_beam: fc.Beam, axis: str) -> N
     radius, height = float(cylinder.get("radius")), float(cylinder.get("length"))
     section = paper_beam.section
     assert radius >= max(section.extent_y, section.extent_z) and height >= 2 * radius
+    # ... and no bigger than it needs to be (a drum around the strip, at the clamp)
+    assert radius <= max(2 * max(section.extent_y, section.extent_z), 0.1 * paper_beam.length)
+    assert height <= 2.5 * radius
+    np.testing.assert_array_equal([float(v) for v in hub.find("origin").get("xyz").split()], 0.0)
     clamp = root.find("link[@name='base']/visual")
     box = [float(v) for v in clamp.find("geometry/box").get("size").split()]
     x0 = float(clamp.find("origin").get("xyz").split()[0])
