@@ -48,7 +48,8 @@ DEFAULT_TESTS: dict[str, list[str]] = {
                  "tests/test_off_defaults.py"],
     "integrators": ["tests/test_simulate.py", "tests/test_dynamics_integrators.py",
                     "tests/test_off_defaults.py"],
-    "cli": ["tests/test_cli_numbers.py", "tests/test_cli.py"],
+    # test_cli.py runs the CLI in subprocesses, which mutmut's trampolines cannot see
+    "cli": ["tests/test_cli_numbers.py"],
     "view": ["tests/test_view.py", "tests/test_view_overlays.py"],
 }
 

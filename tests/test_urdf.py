@@ -36,6 +36,9 @@ def test_paper_arm_urdf_passes_all_parsers(paper_beam: fc.Beam, tmp_path: Path) 
     assert len([j for j in robot.robot.joints if j.type == "revolute"]) == 50
     model = pin.buildModelFromUrdf(str(path))
     assert model.nq == 50
+    assert robot.robot.name == "flexchain"                       # the default robot name
+    named = yourdfpy.URDF.load(str(fc.write_urdf(link, tmp_path / "n.urdf", robot_name="forearm")))
+    assert named.robot.name == "forearm"
     _check_urdf(path)
 
 
