@@ -221,6 +221,9 @@ def test_modes_about_gravity(arm, capsys) -> None:
     np.testing.assert_allclose(data["frequencies_hz"], omegas[:2] / (2 * math.pi), rtol=1e-6)
     straight = _omegas(chain)[:2] / (2 * math.pi)
     assert abs(data["frequencies_hz"][0] / straight[0] - 1) > 1e-4   # gravity changes it
+    # the explicit step limit about the same equilibrium, and no straight-beam reference
+    assert data["critical_time_step_s"] == pytest.approx(2 / omegas[-1], rel=1e-6)
+    assert "euler_bernoulli_hz" not in data
 
 
 def test_modes_actuated_free(tmp_path, capsys) -> None:
@@ -233,6 +236,18 @@ def test_modes_actuated_free(tmp_path, capsys) -> None:
     np.testing.assert_allclose(free["frequencies_hz"][1:], hub[1:3], rtol=1e-8)
     np.testing.assert_allclose(locked["frequencies_hz"], _omegas(_planar(plane="lateral"))[:2]
                                / (2 * math.pi), rtol=1e-9)
+    # Beam theory beside them: the beam on a free hub (two elastic modes), or clamped.
+    mu, ei = RHO * W * T, E * T * W**3 / 12
+    scale = math.sqrt(ei / (mu * L**4)) / (2 * math.pi)
+    np.testing.assert_allclose(free["euler_bernoulli_hz"],
+                               rb.hub_beam_beta_l(2, 0.002 / (mu * L**3)) ** 2 * scale, rtol=1e-9)
+    np.testing.assert_allclose(locked["euler_bernoulli_hz"], rb.cantilever_beta_l(2) ** 2 * scale,
+                               rtol=1e-9)
+    text = _run(capsys, "modes", path, "--count", 3, "--actuated", "free")
+    rows = [ln.split() for ln in text.splitlines() if re.match(r"^\s+\d+\s", ln)]
+    assert len(rows[0]) == 3 and len(rows[1]) == 4               # no beam-theory value for 0 Hz
+    assert float(rows[1][2]) == pytest.approx(free["euler_bernoulli_hz"][0], rel=1e-5)
+    assert float(rows[2][2]) == pytest.approx(free["euler_bernoulli_hz"][1], rel=1e-5)
 
 
 def test_modes_text_lists_count_rows(arm, capsys) -> None:
@@ -240,7 +255,11 @@ def test_modes_text_lists_count_rows(arm, capsys) -> None:
     rows = [ln for ln in text.splitlines() if re.match(r"^\s+\d+\s", ln)]
     assert len(rows) == 4
     omegas = _omegas(_planar(tip_mass=0.05))
-    assert f"{omegas[1] / (2 * math.pi):>14.6g}" in rows[1]
+    ref = rb.cantilever_frequencies(L, E * W * T**3 / 12, RHO * W * T, 4, tip_mass=0.05)
+    for k in range(4):
+        assert f"{omegas[k] / (2 * math.pi):>14.6g}" in rows[k]
+        assert f"{ref[k] / (2 * math.pi):>20.6g}" in rows[k]
+    assert f"explicit integrator stability limit: {2 / omegas[-1]:.4g} s" in text
 
 
 # -- simulate --------------------------------------------------------------------------------------------
