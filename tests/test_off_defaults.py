@@ -305,3 +305,47 @@ def test_follower_load_in_a_damped_run_settles_on_the_follower_equilibrium(
     # what is left is the integrator's: measured 6.1e-7 m (implicit), 3.5e-10 m (the others).
     # Tolerance 2e-6 m: 3× the worst, and 6000× below the dead/follower gap.
     np.testing.assert_allclose(traj.tip_positions[-1], follower.tip_position, atol=2e-6)
+
+
+def test_equations_of_motion_terms_against_planar_reference() -> None:
+    model = fc.load(_hand_urdf())
+    ref = _hand_planar()
+    q, v = np.array([0.3, -0.2, 0.4]), np.array([0.5, -1.0, 2.0])
+    eom = model.equations_of_motion(q, v)
+    np.testing.assert_allclose(eom.M, ref.mass_matrix(q), rtol=1e-12, atol=1e-16)   # as given
+    # g: the gradient of the weights' potential; by the planar residual without springs
+    k0 = rp.PlanarChain(x=ref.x, k=np.zeros(3), masses=ref.masses, com=ref.com,
+                        inertia=ref.inertia, owner=ref.owner)
+    np.testing.assert_allclose(eom.g, k0.residual(q, 3 * SEG, np.zeros(2), 0.0, rp.GRAVITY),
+                               rtol=1e-12, atol=1e-14)
+    # C v: what is left of RNEA at zero acceleration, with Ṁ = Σ ∂M/∂q_i v_i ≈ by differences
+    h = 1e-6
+    mdot = sum((ref.mass_matrix(q + h * e) - ref.mass_matrix(q - h * e)) / (2 * h) * vi
+               for e, vi in zip(np.eye(3), v))
+    np.testing.assert_allclose(eom.C + eom.C.T, mdot, atol=1e-8)          # Ṁ − 2C skew
+    np.testing.assert_array_equal(np.diag(eom.K), K3)
+    np.testing.assert_array_equal(eom.q_ref, R3)
+    assert eom.S.shape == (0, 3)
+    # J_tip: the planar tip point's Jacobian (x and −z rows), and the rotation about y
+    jac = np.column_stack([(ref.tip(q + h * e, 3 * SEG)[0] - ref.tip(q - h * e, 3 * SEG)[0])
+                           / (2 * h) for e in np.eye(3)])
+    np.testing.assert_allclose(eom.J_tip[0], jac[0], atol=1e-8)
+    np.testing.assert_allclose(-eom.J_tip[2], jac[1], atol=1e-8)
+    np.testing.assert_allclose(eom.J_tip[4], 1.0, atol=1e-15)
+    # the defaults: gravity on, dead load
+    a = np.array([1.0, 2.0, -1.0])
+    w = np.array([0.0, 0.0, -1.0, 0.0, 0.0, 0.0])
+    np.testing.assert_array_equal(model.inverse_dynamics(q, v, a, tip_wrench=w),
+                                  model.inverse_dynamics(q, v, a, tip_wrench=w, gravity=True,
+                                                         follower=False))
+    np.testing.assert_array_equal(model.forward_dynamics(q, v, tip_wrench=w),
+                                  model.forward_dynamics(q, v, tip_wrench=w, gravity=True,
+                                                         follower=False))
+    assert not np.allclose(model.forward_dynamics(q, v, tip_wrench=w),
+                           model.forward_dynamics(q, v, tip_wrench=w, follower=True))
+
+
+def test_driven_hub_selection_matrix() -> None:
+    model = fc.build(_hub_link("y", "vertical"))
+    eom = model.equations_of_motion(model.neutral(), np.zeros(model.nv))
+    np.testing.assert_array_equal(eom.S, np.eye(model.nv)[:1])
