@@ -1,0 +1,112 @@
+"""The hand-made bugs of issue 10, put in one at a time in a scratch copy of src/ (not collected).
+
+Usage: ``nice -n 10 .venv/bin/python tests/hand_bugs.py [KEY ...]``. For each bug it copies
+``src/`` and ``urdf_templates/`` to a temporary folder, applies the edit there, runs the test
+files named for it with that copy first on PYTHONPATH, and prints which tests failed. A bug
+that no test catches prints SURVIVED. docs/testing.md records the last run.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+
+MUTANTS = [
+    ("damping_wrong_joints", "src/flexchain/chain.py",
+     "damping=float(damping[k - 1])))", "damping=float(damping[n - k])))"),
+    ("spring_reference_zero", "src/flexchain/urdf_read.py",
+     "reference[ref] = _float(None if ref_el is None else ref_el.text,",
+     "reference[ref] = 0.0 * _float(None if ref_el is None else ref_el.text,"),
+    ("circular_r2", "src/flexchain/section.py",
+     "r2 = (self.diameter / 2.0) ** 2\n        transverse = mass * (3.0 * r2 + length**2) / 12.0",
+     "r2 = (self.diameter / 2.0) ** 2\n        transverse = mass * (r2 + length**2) / 12.0"),
+    ("tube_r2", "src/flexchain/section.py",
+     "r2 = (self.outer_diameter**2 + self.inner_diameter**2) / 4.0\n        transverse = mass * (3.0 * r2 + length**2) / 12.0",
+     "r2 = (self.outer_diameter**2 + self.inner_diameter**2) / 4.0\n        transverse = mass * (r2 + length**2) / 12.0"),
+    ("hub_y_inertia_axis", "src/flexchain/chain.py",
+     '"y": (j / 2, j, j / 2)}', '"y": (j / 2, j / 2, j)}'),
+    ("follower_ignored_in_simulation", "src/flexchain/simulate.py",
+     '        if integrator in ("radau", "bdf"):', '        follower = False\n        if integrator in ("radau", "bdf"):'),
+    ("cli_width_thickness_swapped", "src/flexchain/cli.py",
+     "Beam.rectangular(a.length, a.width, a.thickness, **common)",
+     "Beam.rectangular(a.length, a.thickness, a.width, **common)"),
+    ("cli_tip_moment_ignored", "src/flexchain/cli.py",
+     "eq = model.static_equilibrium(tip_force=force, tip_moment=a.tip_moment,",
+     "eq = model.static_equilibrium(tip_force=force, tip_moment=(0.0, 0.0, 0.0),"),
+    ("cli_about_gravity_ignored", "src/flexchain/cli.py",
+     "about = model.static_equilibrium() if a.about_gravity else None",
+     "about = None"),
+    ("cli_release_sign", "src/flexchain/cli.py",
+     "q0 = model.static_equilibrium(tip_force=a.release, gravity=gravity).q",
+     "q0 = model.static_equilibrium(tip_force=[-f for f in a.release], gravity=gravity).q"),
+    ("view_curve_2EI", "src/flexchain/view.py",
+     "length, ei = link.beam.length, link.flexural_rigidity",
+     "length, ei = link.beam.length, 2 * link.flexural_rigidity"),
+    ("view_ghost_at_q", "src/flexchain/view.py",
+     "self._ghost.display(self.model.neutral())", "self._ghost.display(self._q)"),
+    ("view_arrow_reversed", "src/flexchain/view.py",
+     "direction = force / np.linalg.norm(force)", "direction = -force / np.linalg.norm(force)"),
+    ("actuator_torque_sign", "src/flexchain/statics.py",
+     "actuator = np.where(fm.elastic, 0.0, r)", "actuator = np.where(fm.elastic, 0.0, -r)"),
+    ("linear_rotation_outputs_translation_rows", "src/flexchain/linearize.py",
+     'c_rows, out_names = _maps(fm, jac, outputs, "hub_angle", lambda n: n.startswith("tip_r"))',
+     'c_rows, out_names = _maps(fm, jac, outputs, "hub_angle", lambda n: False)'),
+]
+
+#: The test selections that should catch each bug.
+TESTS: dict[str, list[str]] = {
+    'damping_wrong_joints': ['tests/test_off_defaults.py', 'tests/test_urdf.py::test_round_trip_is_exact'],
+    'spring_reference_zero': ['tests/test_off_defaults.py'],
+    'circular_r2': ['tests/test_off_defaults.py', 'tests/test_urdf.py::test_round_trip_is_exact'],
+    'tube_r2': ['tests/test_off_defaults.py', 'tests/test_urdf.py::test_round_trip_is_exact'],
+    'hub_y_inertia_axis': ['tests/test_off_defaults.py', 'tests/test_cli_numbers.py'],
+    'follower_ignored_in_simulation': ['tests/test_off_defaults.py', 'tests/test_cli_numbers.py'],
+    'cli_width_thickness_swapped': ['tests/test_cli_numbers.py'],
+    'cli_tip_moment_ignored': ['tests/test_cli_numbers.py'],
+    'cli_about_gravity_ignored': ['tests/test_cli_numbers.py'],
+    'cli_release_sign': ['tests/test_cli_numbers.py'],
+    'view_curve_2EI': ['tests/test_view_overlays.py', 'tests/test_cli_numbers.py::test_view_html_overlays'],
+    'view_ghost_at_q': ['tests/test_view_overlays.py'],
+    'view_arrow_reversed': ['tests/test_view_overlays.py'],
+    'actuator_torque_sign': ['tests/test_off_defaults.py'],
+    'linear_rotation_outputs_translation_rows': ['tests/test_off_defaults.py'],
+}
+
+
+def main(keys: list[str]) -> int:
+    survived = 0
+    with tempfile.TemporaryDirectory() as tmp:
+        copy = Path(tmp)
+        shutil.copytree(REPO / "src", copy / "src")
+        shutil.copytree(REPO / "urdf_templates", copy / "urdf_templates")
+        env = dict(os.environ, PYTHONPATH=str(copy / "src"))
+        for key, file, old, new in MUTANTS:
+            if keys and key not in keys:
+                continue
+            path = copy / file
+            text = path.read_text()
+            if text.count(old) != 1:
+                print(f"{key}: the edit no longer applies to {file}")
+                continue
+            path.write_text(text.replace(old, new))
+            try:
+                out = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider",
+                                      *TESTS[key]], cwd=REPO, env=env, capture_output=True,
+                                     text=True)
+            finally:
+                path.write_text(text)
+            failed = re.findall(r"^FAILED (\S+)", out.stdout, re.M)
+            survived += not failed
+            print(f"{key}: " + (", ".join(failed) if failed else "SURVIVED"), flush=True)
+    return 1 if survived else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
