@@ -109,7 +109,8 @@ def derivatives(fm: "FlexModel", q: np.ndarray, v: np.ndarray, tau: np.ndarray |
                 w: np.ndarray | None, follower: bool) -> tuple[np.ndarray, np.ndarray]:
     """∂a/∂q and ∂a/∂v of the forward dynamics with springs and dampers (fixed τ and w).
 
-    The model's gravity must already be set as wanted; the armature must be zero.
+    The model's gravity must already be set as wanted; the armature must be the rotor armature
+    alone (:attr:`FlexModel.armature`, zero without driven joints).
     """
     model, data = fm.model, fm.data
     nv = fm.nv
@@ -167,7 +168,7 @@ class StepSolver:
 
     def accel(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray | None,
               w: np.ndarray | None) -> np.ndarray:
-        """Forward dynamics (springs and dampers, zero armature), rad/s²."""
+        """Forward dynamics (springs and dampers, the rotor armature only), rad/s²."""
         fm = self.fm
         drive = fm._stiffness * (fm._q_ref - q) - fm._damping * v
         if tau is not None:
@@ -195,14 +196,14 @@ class StepSolver:
         drive = fm._stiffness * (fm._q_ref - q) - fm._damping * v
         if tau is not None:
             drive += tau
-        fm.model.armature = self._armature
+        fm.model.armature = fm._armature + self._armature   # rotor + c_β K + c_γ D
         try:
             if w is None:
                 a = pin.aba(fm.model, fm.data, q, v, drive)
             else:
                 a = pin.aba(fm.model, fm.data, q, v, drive, fm._tip_fext(q, w, self.follower))
         finally:
-            fm.model.armature = np.zeros(fm.nv)
+            fm.model.armature = fm._armature.copy()
         return StepState(q.copy(), v.copy(), qdd, a)
 
     # -- the step --------------------------------------------------------------------------------
@@ -245,14 +246,14 @@ class StepSolver:
         drive = fm._stiffness * (fm._q_ref - q0) - fm._damping * v0
         if tau is not None:
             drive += tau
-        model.armature = self._armature
+        model.armature = fm._armature + self._armature
         try:
             if w is None:
                 x = pin.aba(model, data, s.q, s.v, drive)
             else:
                 x = pin.aba(model, data, s.q, s.v, drive, fm._tip_fext(s.q, w, self.follower))
         finally:
-            model.armature = np.zeros(fm.nv)
+            model.armature = fm._armature.copy()
         self.counters.iterations += 1
         return x
 
@@ -261,7 +262,7 @@ class StepSolver:
         fm = self.fm
         model, data = fm.model, fm.data
         arm = self._armature
-        model.armature = arm
+        model.armature = fm._armature + arm
         previous = math.inf
         try:
             for k in range(self.max_iterations):
@@ -288,7 +289,7 @@ class StepSolver:
                 previous = change
             return None
         finally:
-            model.armature = np.zeros(fm.nv)
+            model.armature = fm._armature.copy()
 
     def _newton(self, x: np.ndarray, q0: np.ndarray, v0: np.ndarray, cb: float, cg: float,
                 tau: np.ndarray | None, w: np.ndarray | None) -> np.ndarray | None:

@@ -19,6 +19,7 @@ from lxml import etree
 from .beam import Beam
 from .errors import SpecError, URDFError
 from .link import FlexibleLink, Hub
+from .nonuniform import SteppedBeam, beam_from_parameters
 
 __all__ = ["UrdfInfo", "read_urdf", "urdf_text"]
 
@@ -53,6 +54,12 @@ class UrdfInfo:
         The specs recorded in the metadata (empty for a hand-written URDF).
     version : str or None
         flexchain version that wrote the file.
+    leaf_links : tuple of str
+        Links that are no joint's parent.
+    arm : Arm or None
+        The arm spec recorded in the metadata (None for a single link).
+    armature : dict
+        Reflected rotor inertia of every driven joint of an arm, kg·m².
     """
 
     text: str
@@ -65,6 +72,8 @@ class UrdfInfo:
     links: tuple[FlexibleLink, ...] = field(default=())
     version: str | None = None
     leaf_links: tuple[str, ...] = field(default=())
+    arm: Any = None
+    armature: dict[str, float] = field(default_factory=dict)
 
 
 def urdf_text(source: str | os.PathLike[str]) -> str:
@@ -172,7 +181,7 @@ def read_urdf(source: str | os.PathLike[str]) -> UrdfInfo:
         stiffness[ref] = k
         reference[ref] = _float(None if ref_el is None else ref_el.text,
                                 f"springReference of joint {ref!r}", 0.0)
-    if not stiffness:
+    if not stiffness and root.find("flexchain/arm") is None:   # an arm may be all rigid
         raise URDFError("the URDF has no flexchain springs: no joint has a "
                         "<gazebo reference=\"JOINT\"><springStiffness> element (is this a "
                         "flexchain URDF?)")
@@ -187,13 +196,22 @@ def read_urdf(source: str | os.PathLike[str]) -> UrdfInfo:
     leaves = tuple(str(lk.get("name")) for lk in links
                    if lk.get("name") in children and lk.get("name") not in parents)
 
-    meta = root.find("flexchain")
-    tip_frame = None if meta is None else meta.get("tip_frame")
-    specs = () if meta is None else tuple(_link_spec(el) for el in meta.findall("flexible_link"))
+    # A robot with flexible links mounted in it (flexchain.robot) has one block per link; the
+    # last block's tip frame (the link mounted last) is the default tip.
+    metas = root.findall("flexchain")
+    tip_frame = None if not metas else metas[-1].get("tip_frame")
+    specs = tuple(_link_spec(el) for meta in metas for el in meta.findall("flexible_link"))
+    arm_metas = [meta for meta in metas if meta.find("arm") is not None]
+    arm = None
+    if arm_metas:
+        arm_meta = arm_metas[-1]
+        arm = _arm_spec(arm_meta.find("arm"),
+                        tuple(_link_spec(el) for el in arm_meta.findall("flexible_link")))
+    armature = {} if arm is None else {j.name: j.armature for j in arm.joints}
     return UrdfInfo(text=text, movable_joints=tuple(movable), stiffness=stiffness,
                     reference=reference, damping=damping, masses=masses, tip_frame=tip_frame,
-                    links=specs, version=None if meta is None else meta.get("version"),
-                    leaf_links=leaves)
+                    links=specs, version=None if not metas else metas[0].get("version"),
+                    leaf_links=leaves, arm=arm, armature=armature)
 
 
 def _hub_spec(el: etree._Element | None) -> Hub | None:
@@ -204,13 +222,28 @@ def _hub_spec(el: etree._Element | None) -> Hub | None:
                damping=float(el.get("damping", "0")))
 
 
-def _link_spec(el: etree._Element) -> FlexibleLink:
-    beam_el = el.find("beam")
+def _beam_spec(el: etree._Element) -> Any:
+    """The beam of a <flexible_link>: <beam>, <stepped_beam> of <beam>s, or <tapered_beam>."""
+    beam_el, stepped, tapered = el.find("beam"), el.find("stepped_beam"), el.find("tapered_beam")
+    if stepped is not None:
+        return SteppedBeam(tuple(Beam.from_parameters(dict(b.attrib))
+                                 for b in stepped.findall("beam")))
+    if tapered is not None:
+        params: dict[str, Any] = dict(tapered.attrib)
+        for end in ("root", "tip"):
+            end_el = tapered.find(end)
+            if end_el is None:
+                raise URDFError(f"<tapered_beam> metadata without a <{end}> element")
+            params[end] = dict(end_el.attrib)
+        return beam_from_parameters(params)
     if beam_el is None:
         raise URDFError("<flexible_link> metadata without a <beam> element")
-    params: dict[str, Any] = dict(beam_el.attrib)
+    return Beam.from_parameters(dict(beam_el.attrib))
+
+
+def _link_spec(el: etree._Element) -> FlexibleLink:
     try:
-        beam = Beam.from_parameters(params)
+        beam = _beam_spec(el)
         opt = el.attrib
         joint_damping: Any = None
         if "joint_damping" in opt:
@@ -229,6 +262,41 @@ def _link_spec(el: etree._Element) -> FlexibleLink:
             name_prefix=opt.get("name_prefix", ""),
             plane=opt.get("plane", "vertical"),  # type: ignore[arg-type]
             hub=_hub_spec(el.find("hub")),
+            bending=opt.get("bending", "planar"),  # type: ignore[arg-type]
+            axial=opt.get("axial", "false") == "true",
         )
-    except (SpecError, ValueError) as exc:
+    except (SpecError, ValueError, KeyError, TypeError) as exc:
         raise URDFError(f"invalid flexchain metadata: {exc}") from None
+
+
+def _floats(text: str | None) -> tuple[float, ...]:
+    return tuple(float(v) for v in (text or "").split())
+
+
+def _arm_spec(el: etree._Element, flexible: tuple[FlexibleLink, ...]) -> Any:
+    from .arm import Arm, DrivenJoint, RigidLink
+
+    by_prefix = {lk.name_prefix: lk for lk in flexible}
+    parts: list[Any] = []
+    try:
+        for child in el:
+            a = child.attrib
+            if child.tag == "driven_joint":
+                parts.append(DrivenJoint(
+                    name=a["name"], axis=_floats(a.get("axis")), lower=float(a["lower"]),
+                    upper=float(a["upper"]), effort=float(a["effort"]),
+                    velocity=float(a["velocity"]), rotor_inertia=float(a["rotor_inertia"]),
+                    gear_ratio=float(a["gear_ratio"]), damping=float(a["damping"])))
+            elif child.tag == "rigid_link":
+                parts.append(RigidLink(name=a["name"], length=float(a["length"]),
+                                       mass=float(a["mass"]), radius=float(a["radius"]),
+                                       com=_floats(a.get("com")),  # type: ignore[arg-type]
+                                       inertia=_floats(a.get("inertia"))))  # type: ignore[arg-type]
+            elif child.tag == "flexible":
+                parts.append(by_prefix[a.get("name_prefix", "")])
+        inertia = el.get("payload_inertia")
+        return Arm(tuple(parts), payload_mass=float(el.get("payload_mass", "0")),
+                   payload_inertia=None if inertia is None else _floats(inertia),  # type: ignore[arg-type]
+                   name=el.get("name", "flexchain_arm"))
+    except (SpecError, ValueError, KeyError, TypeError) as exc:
+        raise URDFError(f"invalid flexchain arm metadata: {exc}") from None
