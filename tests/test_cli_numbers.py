@@ -195,7 +195,8 @@ def test_static_text_output_prints_the_numbers(arm, capsys) -> None:
     assert f"Euler-Bernoulli   {rb.tip_load_deflection(2.0, L, ei) * 1e3:.4f} mm" in text
     chain = _planar(tip_mass=0.05)
     tip, _ = chain.tip(chain.solve(L, force=(0.0, 2.0)), L)
-    assert f"(down {tip[1] * 1e3:.4f} mm)" in text
+    line = next(ln for ln in text.splitlines() if ln.startswith("tip position"))
+    assert f"{-tip[1]:+.6g}) m" in line and f"({tip[0]:+.6g}," in line
 
 
 # -- modes ----------------------------------------------------------------------------------------------
