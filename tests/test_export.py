@@ -31,7 +31,7 @@ REPO = Path(__file__).resolve().parents[1]
 
 @pytest.fixture
 def mujoco() -> Any:
-    return require_module("mujoco", "pip install mujoco")
+    return require_module("mujoco", "mujoco")
 
 
 @pytest.fixture

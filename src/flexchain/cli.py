@@ -302,7 +302,7 @@ def _cmd_view(a: argparse.Namespace) -> int:
         eq = model.static_equilibrium(tip_force=a.tip_force, tip_moment=a.tip_moment,
                                       gravity=not a.no_gravity, follower=a.follower)
         q = eq.q
-        loads = {"tip_force": a.tip_force}
+        loads = {"tip_force": a.tip_force, "gravity": not a.no_gravity}
     dirs = list(a.package_dir or [])
     if not a.source.endswith(".toml"):
         dirs.append(str(Path(a.source).resolve().parent))
