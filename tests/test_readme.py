@@ -50,7 +50,7 @@ def _run_ci(tmp_path: Path, pytest_status: int, tools: bool = True) -> tuple[int
     (copy / ".ci" / "run").write_text((REPO / ".ci" / "run").read_text(encoding="utf-8"))
     stubs = tmp_path / "stubs"
     stubs.mkdir()
-    for name in ("python3.11", "apt-get") + (("check_urdf", "chromium") if tools else ()):
+    for name in ("python3.11", "apt-get") + (("check_urdf", "chromium", "ign") if tools else ()):
         (stubs / name).write_text(_STUB)
         (stubs / name).chmod(0o755)
     for util in ("bash", "dirname", "basename", "cp", "mkdir"):   # what the script and stubs use
@@ -67,8 +67,10 @@ def _run_ci(tmp_path: Path, pytest_status: int, tools: bool = True) -> tuple[int
 def test_ci_script_runs_the_readme_command_last_with_ci_set(tmp_path: Path) -> None:
     status, calls = _run_ci(tmp_path, 0)
     assert status == 0
-    assert [c[0] for c in calls] == ["python3.11", "pip", "python"]   # tools present: no apt
-    python, pip, pytest_call = calls
+    # tools present: the `ign sdf` probe, then no apt
+    assert [c[0] for c in calls] == ["ign", "python3.11", "pip", "python"]
+    assert calls[0][1] == "sdf --help"
+    python, pip, pytest_call = calls[1:]
     assert python[1] == "-m venv .venv" and pip[1] == "install .[test]"
     # the effective last step: pytest with no arguments (no deselection), no PYTEST_ADDOPTS,
     # under CI=true although the caller did not set it
@@ -86,5 +88,5 @@ def test_ci_script_installs_missing_tools(tmp_path: Path) -> None:
     status, calls = _run_ci(tmp_path, 0, tools=False)
     assert status == 0
     assert calls[0][:2] == ["apt-get", "update -qq"]
-    assert calls[1][:2] == ["apt-get", "install -y -qq liburdfdom-tools chromium"]
+    assert calls[1][:2] == ["apt-get", "install -y -qq liburdfdom-tools chromium libsdformat-dev ignition-tools"]
     assert calls[-1][:2] == ["python", "-m pytest"]
