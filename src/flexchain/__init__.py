@@ -23,6 +23,7 @@ from .errors import (
     SimulationError,
     InputShapeError,
     ModelTooLargeError,
+    OutputPathError,
     SpecError,
     StaticSolveError,
     URDFError,
@@ -87,5 +88,6 @@ __all__ = [
     "StaticSolveError",
     "SimulationError",
     "FileFormatError",
+    "OutputPathError",
     "UnstableConfigurationError",
 ]

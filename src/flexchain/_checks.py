@@ -50,6 +50,38 @@ def positive_int(field: str, value: Any, maximum: int | None = None) -> int:
     return n
 
 
+def boolean(field: str, value: Any) -> bool:
+    """Return ``value`` as a bool, or raise :class:`SpecError` unless it is a real boolean.
+
+    Strings such as ``"no"`` are refused: ``bool("no")`` is ``True``, which would silently switch
+    on what the caller meant to switch off.
+    """
+    if value is True or value is False:
+        return value
+    if isinstance(value, np.bool_):
+        return bool(value)
+    raise SpecError(field, value, "True or False (a bool)")
+
+
+def finite_array(name: str, value: Any, shape: tuple[int, ...], unit: str) -> np.ndarray:
+    """``value`` as a float64 array of ``shape``, or :class:`InputShapeError` naming ``name``.
+
+    Refuses a wrong shape, something that is not numbers, and NaN or infinite entries.
+    """
+    try:
+        a = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise InputShapeError(f"{name} must be an array of numbers of shape {shape} ({unit}): "
+                              f"{exc}") from None
+    if a.shape != shape:
+        raise InputShapeError(f"{name} has shape {a.shape}, expected {shape} ({unit})")
+    if not np.isfinite(a).all():
+        i = int(np.flatnonzero(~np.isfinite(a.ravel()))[0])
+        raise InputShapeError(f"{name}[{i}] = {a.ravel()[i]} is not finite; expected finite "
+                              f"values ({unit})")
+    return a
+
+
 def _real(field: str, value: Any, valid: str) -> float:
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
         raise SpecError(field, value, valid)
@@ -67,5 +99,7 @@ def vector(name: str, value: Any, size: int, unit: str) -> np.ndarray:
             f"{name} has shape {a.shape}, expected ({size},) ({unit})"
         )
     if not np.isfinite(a).all():
-        raise InputShapeError(f"{name} contains non-finite values ({unit}): {a}")
+        i = int(np.flatnonzero(~np.isfinite(a))[0])
+        raise InputShapeError(f"{name}[{i}] = {a[i]} is not finite; expected finite values "
+                              f"({unit})")
     return a

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -54,6 +55,16 @@ class Beam:
         else:
             g = positive("shear_modulus", self.shear_modulus)
         object.__setattr__(self, "shear_modulus", g)
+        sec = self.section
+        for field, value, product, what in (
+                ("youngs_modulus", e, e * sec.I_y, "E·I_y (N·m²)"),
+                ("youngs_modulus", e, e * sec.I_z, "E·I_z (N·m²)"),
+                ("shear_modulus", g, g * sec.J, "G·J (N·m²)"),
+                ("density", self.density, self.density * sec.area, "ρ·A (kg/m)"),
+                ("length", self.length, self.density * sec.area * self.length, "the mass ρ·A·L (kg)")):
+            if not (math.isfinite(product) and product > 0.0):
+                raise SpecError(field, value, f"a value for which {what} is a finite number > 0 "
+                                f"(got {product!r})")
 
     # -- constructors ---------------------------------------------------------------------------
     @classmethod

@@ -35,11 +35,12 @@ def inverse_dynamics(fm: "FlexModel", q: Any, v: Any, a: Any, tip_wrench: Any = 
 
     See :meth:`flexchain.FlexModel.inverse_dynamics`.
     """
+    if gravity is not fm._gravity_on:          # switch, compute, and put the model back
+        with fm._gravity_scope(gravity):
+            return inverse_dynamics(fm, q, v, a, tip_wrench, fm._gravity_on, follower)
     q = fm._q(q)
     v = fm._v(v)
     a = fm._v(a, "a", "rad/s²")
-    if gravity is not fm._gravity_on:
-        fm._use_gravity(gravity)
     if tip_wrench is None:
         tau = pin.rnea(fm.model, fm.data, q, v, a)
     else:
@@ -57,6 +58,9 @@ def forward_dynamics(fm: "FlexModel", q: Any, v: Any, tau: Any = None, tip_wrenc
 
     See :meth:`flexchain.FlexModel.forward_dynamics`.
     """
+    if gravity is not fm._gravity_on:          # switch, compute, and put the model back
+        with fm._gravity_scope(gravity):
+            return forward_dynamics(fm, q, v, tau, tip_wrench, fm._gravity_on, follower)
     q = fm._q(q)
     v = fm._v(v)
     drive = fm._stiffness * (fm._q_ref - q) if fm._has_reference else fm._neg_stiffness * q
@@ -64,8 +68,6 @@ def forward_dynamics(fm: "FlexModel", q: Any, v: Any, tau: Any = None, tip_wrenc
         drive -= fm._damping * v
     if tau is not None:
         drive += fm._v(tau, "tau", "N·m")
-    if gravity is not fm._gravity_on:
-        fm._use_gravity(gravity)
     if tip_wrench is None:
         return pin.aba(fm.model, fm.data, q, v, drive)
     fext = fm._tip_fext(q, fm._wrench(tip_wrench), follower)
@@ -121,8 +123,12 @@ def equations_of_motion(fm: "FlexModel", q: Any, v: Any, gravity: bool = True) -
     """
     q = fm._q(q)
     v = fm._v(v)
+    with fm._gravity_scope(gravity):
+        return _equations_of_motion(fm, q, v)
+
+
+def _equations_of_motion(fm: "FlexModel", q: np.ndarray, v: np.ndarray) -> EquationsOfMotion:
     model, data = fm.model, fm.data
-    fm._use_gravity(gravity)
     m = pin.crba(model, data, q)
     m = np.triu(m) + np.triu(m, 1).T
     c = pin.computeCoriolisMatrix(model, data, q, v).copy()

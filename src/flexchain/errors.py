@@ -21,6 +21,8 @@ __all__ = [
     "StaticSolveError",
     "SimulationError",
     "FileFormatError",
+    "OutputPathError",
+    "OutputFolderNotFoundError",
 ]
 
 
@@ -48,15 +50,17 @@ class URDFError(FlexchainError, ValueError):
 class ModelTooLargeError(FlexchainError, ValueError):
     """Building the Pinocchio model would need more memory than the machine has available."""
 
-    def __init__(self, nv: int, required_bytes: int, available_bytes: int) -> None:
+    def __init__(self, nv: int, required_bytes: int, available_bytes: int,
+                 limit: str = "available memory") -> None:
         self.nv = nv
         self.required_bytes = required_bytes
         self.available_bytes = available_bytes
+        self.limit = limit
         super().__init__(
             f"a model with nv = {nv} degrees of freedom needs about "
             f"{required_bytes / 2**30:.2f} GiB for Pinocchio's Data (it grows as nv^3, "
             f"upstream issue stack-of-tasks/pinocchio#2949), but only "
-            f"{available_bytes / 2**30:.2f} GiB is available: use fewer segments "
+            f"{available_bytes / 2**30:.2f} GiB is available ({limit}): use fewer segments "
             f"(nv <= {_max_nv(available_bytes)}) or pass max_memory= to override"
         )
 
@@ -106,6 +110,14 @@ class StaticSolveError(FlexchainError, RuntimeError):
 
 class FileFormatError(FlexchainError, ValueError):
     """A file is not what flexchain expected (e.g. not a saved trajectory)."""
+
+
+class OutputPathError(FlexchainError, OSError):
+    """An output path cannot be written: empty, a directory, a missing or read-only folder."""
+
+
+class OutputFolderNotFoundError(OutputPathError, FileNotFoundError):
+    """The folder an output file should go to does not exist."""
 
 
 class SimulationError(FlexchainError, RuntimeError):

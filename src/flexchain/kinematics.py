@@ -17,12 +17,14 @@ def _update(fm: "FlexModel", q: Any) -> None:
     pin.framesForwardKinematics(fm.model, fm.data, fm._q(q))
 
 
-def forward_kinematics(fm: "FlexModel", q: Any) -> dict[str, np.ndarray]:
-    """World placement (4×4, m) of every body frame of ``fm`` at joint angles ``q`` (rad)."""
+def forward_kinematics(fm: "FlexModel", q: Any) -> dict[str, pin.SE3]:
+    """World placement (``pinocchio.SE3``, m) of every body frame of ``fm`` at ``q`` (rad).
+
+    Same type as :func:`tip_pose`; ``.homogeneous`` gives the 4×4 matrix.
+    """
     _update(fm, q)
     model, data = fm.model, fm.data
-    return {name: data.oMf[model.getFrameId(name)].homogeneous.copy()
-            for name in fm.frame_names}
+    return {name: pin.SE3(data.oMf[model.getFrameId(name)]) for name in fm.frame_names}
 
 
 def tip_pose(fm: "FlexModel", q: Any) -> pin.SE3:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import re
 from dataclasses import dataclass
 from typing import Any, Literal
@@ -130,6 +132,7 @@ class FlexibleLink:
             raise SpecError("plane", self.plane, "one of " + ", ".join(map(repr, PLANES)))
         if self.hub is not None and not isinstance(self.hub, Hub):
             raise SpecError("hub", self.hub, "None or a flexchain.Hub")
+        _check_scale(self)
         if (self.hub is not None and self.hub.inertia == 0.0 and self.layout == "uniform"
                 and AXES[self.hub.axis] == self.bending_axis):
             raise SpecError("hub.inertia", 0.0, "> 0 with the uniform layout, whose first joint "
@@ -139,6 +142,9 @@ class FlexibleLink:
         value = self.joint_damping
         if isinstance(value, (int, float)) and not isinstance(value, bool):
             return non_negative("joint_damping", value)
+        if isinstance(value, (str, bytes)):
+            raise SpecError("joint_damping", value,
+                            "a number >= 0 or a sequence of `segments` numbers >= 0, N·m·s/rad")
         try:
             values = tuple(value)  # type: ignore[arg-type]
         except TypeError:
@@ -196,6 +202,20 @@ class FlexibleLink:
             "hub": None if self.hub is None else self.hub.parameters(),
             "beam": self.beam.parameters(),
         }
+
+
+def _check_scale(link: FlexibleLink) -> None:
+    """Refuse a link whose joint stiffness or piece mass is not a finite number > 0."""
+    k = link.joint_stiffness
+    if not (math.isfinite(k) and k > 0.0):
+        raise SpecError("segments", link.segments,
+                        f"a count for which the joint stiffness E·I/l = {k!r} N·m/rad is finite "
+                        f"and > 0 (E·I = {link.flexural_rigidity!r} N·m², l = L/N = "
+                        f"{link.spacing!r} m)")
+    m = link.beam.mass_per_length * link.spacing / 2.0
+    if not (math.isfinite(m) and m > 0.0):
+        raise SpecError("segments", link.segments,
+                        f"a count for which the piece mass ρ·A·l/2 = {m!r} kg is finite and > 0")
 
 
 def _inertia6(field: str, value: Any) -> tuple[float, float, float, float, float, float]:

@@ -9,11 +9,12 @@ nv = 400. flexchain refuses, before it allocates anything, a model whose peak do
 
 from __future__ import annotations
 
+import math
 import os
 
-from .errors import ModelTooLargeError
+from .errors import ModelTooLargeError, SpecError
 
-__all__ = ["data_bytes", "available_memory", "check_fits", "max_dofs"]
+__all__ = ["data_bytes", "available_memory", "memory_limits", "check_fits", "max_dofs"]
 
 #: Peak bytes per nv³ while ``pinocchio.Data`` is constructed (measured, see module docstring).
 PEAK_BYTES_PER_NV3 = 64
@@ -27,19 +28,115 @@ def data_bytes(nv: int) -> int:
     return PEAK_BYTES_PER_NV3 * nv**3 + _BYTES_PER_NV2 * nv**2 + _BYTES_PER_NV * nv + 2**20
 
 
+def memory_limits() -> dict[str, int]:
+    """What this process may still allocate, bytes, by each limit that applies to it.
+
+    Keys: ``"MemAvailable"`` (the machine's free memory, /proc/meminfo, else physical memory),
+    ``"cgroup memory.max"`` (cgroup v2: memory.max − memory.current; v1: memory.limit_in_bytes −
+    memory.usage_in_bytes), ``"RLIMIT_AS"`` (the soft address-space limit, ``ulimit -v``, minus
+    the address space the process already maps). A limit that is not set is left out.
+    """
+    out: dict[str, int] = {"MemAvailable": _mem_available()}
+    cgroup = _cgroup_headroom()
+    if cgroup is not None:
+        out["cgroup memory.max"] = cgroup
+    rlimit = _rlimit_headroom()
+    if rlimit is not None:
+        out["RLIMIT_AS"] = rlimit
+    return out
+
+
 def available_memory() -> int:
-    """Memory available to this process now, bytes (``MemAvailable``, else total physical)."""
+    """Memory this process can still allocate now, bytes: the tightest of :func:`memory_limits`."""
+    return min(memory_limits().values())
+
+
+def _tightest() -> tuple[str, int]:
+    name, value = min(memory_limits().items(), key=lambda kv: kv[1])
+    return name, value
+
+
+def _mem_available() -> int:
     try:
         with open("/proc/meminfo", encoding="ascii") as fh:
             for line in fh:
                 if line.startswith("MemAvailable:"):
                     return int(line.split()[1]) * 1024
-    except OSError:
+    except (OSError, ValueError):
         pass
     try:
         return int(os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES"))
     except (ValueError, OSError, AttributeError):  # pragma: no cover - exotic platforms
         return 2**63 - 1
+
+
+def _read_int(path: str) -> int | None:
+    try:
+        with open(path, encoding="ascii") as fh:
+            text = fh.read().strip()
+    except OSError:
+        return None
+    if text == "max":
+        return None
+    try:
+        value = int(text)
+    except ValueError:
+        return None
+    return None if value >= 2**60 else value        # v1 writes ~2^63 for "no limit"
+
+
+def _cgroup_headroom() -> int | None:
+    """Limit minus usage of this process's memory cgroup (v2 or v1), bytes; None if unlimited."""
+    try:
+        with open("/proc/self/cgroup", encoding="utf-8") as fh:
+            lines = fh.read().splitlines()
+    except OSError:
+        return None
+    for line in lines:
+        parts = line.split(":", 2)
+        if len(parts) != 3:
+            continue
+        _, controllers, path = parts
+        if controllers == "":                                           # cgroup v2
+            base = "/sys/fs/cgroup"
+            candidates = [(f"{base}{path}/memory.max", f"{base}{path}/memory.current"),
+                          (f"{base}/memory.max", f"{base}/memory.current")]
+        elif "memory" in controllers.split(","):                        # cgroup v1
+            base = "/sys/fs/cgroup/memory"
+            candidates = [(f"{base}{path}/memory.limit_in_bytes",
+                           f"{base}{path}/memory.usage_in_bytes"),
+                          (f"{base}/memory.limit_in_bytes", f"{base}/memory.usage_in_bytes")]
+        else:
+            continue
+        for limit_file, usage_file in candidates:
+            if os.path.exists(limit_file):
+                limit = _read_int(limit_file)
+                if limit is None:
+                    break
+                usage = _read_int(usage_file) or 0
+                return max(0, limit - usage)
+    return None
+
+
+def _rlimit_headroom() -> int | None:
+    """Soft RLIMIT_AS minus the address space already mapped (VmSize), bytes; None if unlimited."""
+    try:
+        import resource
+    except ImportError:  # pragma: no cover - not POSIX
+        return None
+    soft, _ = resource.getrlimit(resource.RLIMIT_AS)
+    if soft == resource.RLIM_INFINITY or soft < 0:
+        return None
+    used = 0
+    try:
+        with open("/proc/self/status", encoding="ascii") as fh:
+            for line in fh:
+                if line.startswith("VmSize:"):
+                    used = int(line.split()[1]) * 1024
+                    break
+    except (OSError, ValueError):  # pragma: no cover
+        pass
+    return max(0, int(soft) - used)
 
 
 def max_dofs(budget_bytes: int) -> int:
@@ -61,7 +158,8 @@ def check_fits(nv: int, max_memory: int | None = None) -> int:
     nv : int
         Velocity DoFs of the model.
     max_memory : int, optional
-        Budget in bytes; default: 90 % of the memory available now.
+        Budget in bytes, a finite number > 0; default: 90 % of the tightest of the limits
+        :func:`memory_limits` reports (free memory, the cgroup's memory.max, RLIMIT_AS).
 
     Returns
     -------
@@ -69,7 +167,23 @@ def check_fits(nv: int, max_memory: int | None = None) -> int:
         The estimate, bytes.
     """
     need = data_bytes(nv)
-    budget = int(0.9 * available_memory()) if max_memory is None else int(max_memory)
+    if max_memory is None:
+        source, free = _tightest()
+        budget = int(0.9 * free)
+        limit = f"90 % of {source}"
+    else:
+        budget = int(_budget(max_memory))
+        limit = "max_memory"
     if need > budget:
-        raise ModelTooLargeError(nv, need, budget)
+        raise ModelTooLargeError(nv, need, budget, limit)
     return need
+
+
+def _budget(max_memory: object) -> float:
+    """``max_memory`` checked: a finite number of bytes > 0."""
+    import numbers
+
+    if (isinstance(max_memory, bool) or not isinstance(max_memory, numbers.Real)
+            or not math.isfinite(float(max_memory)) or float(max_memory) <= 0):
+        raise SpecError("max_memory", max_memory, "None or a finite number of bytes > 0")
+    return float(max_memory)

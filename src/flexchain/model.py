@@ -17,7 +17,7 @@ from . import dynamics, kinematics, statics
 from . import linearize as linearize_mod
 from . import modes as modes_mod
 from . import simulate as simulate_mod
-from ._checks import vector
+from ._checks import boolean, finite_array, positive_int, vector
 from .errors import InputShapeError, URDFError
 from .link import FlexibleLink
 from .memory import check_fits
@@ -62,7 +62,7 @@ def load(source: str | os.PathLike[str], *, tip_frame: str | None = None,
     ModelTooLargeError
         ``Data`` would not fit in memory (it grows as nv³); raised before anything is allocated.
     """
-    return FlexModel(read_urdf(source), tip_frame=tip_frame, max_memory=max_memory)
+    return FlexModel(read_urdf(source, max_memory), tip_frame=tip_frame, max_memory=max_memory)
 
 
 def build(link: FlexibleLink, *, max_memory: int | None = None) -> "FlexModel":
@@ -226,21 +226,32 @@ class FlexModel:
 
     # -- helpers shared by the algorithm modules -------------------------------------------------
     def _q(self, q: Any, name: str = "q") -> np.ndarray:
-        a = np.asarray(q, dtype=np.float64)
-        if a.shape != self._shape:
-            raise InputShapeError(f"{name} has shape {a.shape}, expected {self._shape} (rad)")
-        return a
+        """``q`` as a float vector of shape (nv,), finite, or :class:`InputShapeError`."""
+        return finite_array(name, q, self._shape, "rad")
 
     def _v(self, v: Any, name: str = "v", unit: str = "rad/s") -> np.ndarray:
-        a = np.asarray(v, dtype=np.float64)
-        if a.shape != self._shape:
-            raise InputShapeError(f"{name} has shape {a.shape}, expected {self._shape} ({unit})")
-        return a
+        """``v`` (or ``a``, ``tau``) as a finite float vector of shape (nv,)."""
+        return finite_array(name, v, self._shape, unit)
 
+    # Gravity. Pinocchio reads gravity from ``model.gravity``, so an algorithm without gravity
+    # must switch it off in the model. No call may leave that changed: the public entry points
+    # either find the model already in the state they need (the fast path a simulation takes),
+    # or switch it inside :meth:`_gravity_scope`, which puts back what was there on the way out,
+    # exceptions included. :meth:`_use_gravity` is the low-level switch for code that holds the
+    # model for a whole computation inside such a scope.
     def _use_gravity(self, on: bool) -> None:
+        """Switch gravity in ``self.model`` (low level: call it inside :meth:`_gravity_scope`)."""
+        on = boolean("gravity", on)
         if on is not self._gravity_on:
             self.model.gravity.linear = self._gravity if on else np.zeros(3)
-            self._gravity_on = bool(on)
+            self._gravity_on = on
+
+    def _gravity_scope(self, on: bool | None = None) -> "_ModelState":
+        """Context manager: gravity switched to ``on`` (unchanged if None), restored at exit.
+
+        Everything an algorithm may change on ``self.model`` (gravity, armature) is restored.
+        """
+        return _ModelState(self, None if on is None else boolean("gravity", on))
 
     def _wrench(self, tip_wrench: Any) -> np.ndarray:
         return vector("tip_wrench", tip_wrench, 6, "N, N·m: fx fy fz mx my mz")
@@ -254,6 +265,8 @@ class FlexModel:
         the tip frame's axes (which are the world's in the straight configuration).
         """
         fext = self._fext
+        if follower is not True and follower is not False:
+            follower = boolean("follower", follower)
         if follower:
             fext[self._tip_joint] = self._tip_in_joint.act(pin.Force(wrench[:3], wrench[3:]))
         else:
@@ -285,8 +298,12 @@ class FlexModel:
         return 0.5 * float(dq @ (self._stiffness * dq))
 
     # -- kinematics ------------------------------------------------------------------------------
-    def forward_kinematics(self, q: Any) -> dict[str, np.ndarray]:
-        """World placement of every body frame (clamp, segments, tip) as 4×4 matrices (m).
+    def forward_kinematics(self, q: Any) -> dict[str, pin.SE3]:
+        """World placement of every body frame (clamp, segments, tip), m.
+
+        The placements are ``pinocchio.SE3``, the type :meth:`tip_pose` returns (``.rotation``,
+        ``.translation`` in m, ``.homogeneous`` for the 4×4 matrix). Earlier versions
+        returned the 4×4 matrices: ``{k: p.homogeneous for k, p in frames.items()}`` gives them.
 
         Parameters
         ----------
@@ -296,12 +313,15 @@ class FlexModel:
         Returns
         -------
         dict
-            ``{frame name: 4×4 homogeneous transform}``, in :attr:`frame_names` order.
+            ``{frame name: pinocchio.SE3}``, in :attr:`frame_names` order.
         """
         return kinematics.forward_kinematics(self, q)
 
     def tip_pose(self, q: Any) -> pin.SE3:
-        """World placement of the tip frame (rotation, translation in m)."""
+        """World placement of the tip frame, ``pinocchio.SE3`` (rotation, translation in m).
+
+        The same type as the values of :meth:`forward_kinematics`; a new object each call.
+        """
         return kinematics.tip_pose(self, q)
 
     def tip_position(self, q: Any) -> np.ndarray:
@@ -368,9 +388,9 @@ class FlexModel:
         q, v = self._q(q), self._v(v)
         kinetic = float(pin.computeKineticEnergy(self.model, self.data, q, v))
         potential = 0.0
-        if gravity:
-            self._use_gravity(True)
-            potential = float(pin.computePotentialEnergy(self.model, self.data, q))
+        if boolean("gravity", gravity):
+            with self._gravity_scope(True):
+                potential = float(pin.computePotentialEnergy(self.model, self.data, q))
         return kinetic, potential, self.elastic_energy(q)
 
     # -- vibration --------------------------------------------------------------------------------
@@ -381,7 +401,8 @@ class FlexModel:
         Parameters
         ----------
         count : int, optional
-            Number of modes (all when omitted).
+            Number of modes (all when omitted); at most :attr:`nv` (a larger count raises
+            :class:`~flexchain.errors.SpecError`).
         about : None, StaticResult or array_like
             Linearize about the unloaded reference (``None``, springs only), a static
             equilibrium (with its gravity and load stiffness) or a configuration (rad, with
@@ -391,21 +412,34 @@ class FlexModel:
         gravity : bool, optional
             Override whether the gravity stiffness is included.
         """
-        return modes_mod.modes(self, count, about, actuated, gravity)  # type: ignore[arg-type]
+        count, gravity = self._mode_args(count, gravity)
+        with self._gravity_scope():
+            return modes_mod.modes(self, count, about, actuated, gravity)  # type: ignore[arg-type]
 
     def natural_frequencies(self, count: int | None = None, about: Any = None,
                             actuated: str = "locked", gravity: bool | None = None) -> np.ndarray:
         """Natural frequencies in Hz, increasing (see :meth:`modes`)."""
-        return modes_mod.natural_frequencies(self, count, about, actuated,  # type: ignore[arg-type]
-                                             gravity)
+        count, gravity = self._mode_args(count, gravity)
+        with self._gravity_scope():
+            return modes_mod.natural_frequencies(self, count, about,  # type: ignore[arg-type]
+                                                 actuated, gravity)  # type: ignore[arg-type]
+
+    def _mode_args(self, count: Any, gravity: Any) -> tuple[int | None, bool | None]:
+        if count is not None:
+            count = positive_int("count", count, self.nv)
+        return count, None if gravity is None else boolean("gravity", gravity)
 
     def critical_time_step(self, about: Any = None, gravity: bool | None = None) -> float:
         """Largest stable step of an explicit integrator, 2/ω_max, s."""
-        return modes_mod.critical_time_step(self, about, gravity)
+        gravity = None if gravity is None else boolean("gravity", gravity)
+        with self._gravity_scope():
+            return modes_mod.critical_time_step(self, about, gravity)
 
     def simulate(self, duration: float, dt: float | None = None, q0: Any = None, v0: Any = None,
-                 torque: Any = None, tip_wrench: Any = None, integrator: str = "implicit",
-                 **options: Any) -> "Trajectory":
+                 torque: Any = None, tip_wrench: Any = None, integrator: str = "implicit", *,
+                 gravity: bool = True, follower: bool = False, progress: bool | None = None,
+                 record_every: int | None = None, rtol: float = 1e-8, atol: float | None = None,
+                 newton_tol: float = 1e-10, max_newton: int = 20) -> "Trajectory":
         """Simulate the motion for ``duration`` s (see :func:`flexchain.simulate.simulate`).
 
         Parameters
@@ -422,38 +456,65 @@ class FlexModel:
             Tip (force N, moment N·m), or ``tip_wrench(t, q, v)``.
         integrator : {"implicit", "newmark", "explicit", "radau", "bdf"}
             Integration scheme.
-        **options
-            ``gravity``, ``follower``, ``progress``, ``record_every``, ``rtol``, ``atol``, ...
+        gravity : bool
+            Include gravity (0, 0, −9.80665) m/s².
+        follower : bool
+            The tip wrench turns with the tip.
+        progress : bool, optional
+            Show a progress bar; default only for runs longer than a second.
+        record_every : int, optional
+            Keep every k-th step.
+        rtol, atol : float
+            Tolerances of ``"radau"``/``"bdf"`` (atol in rad, rad/s).
+        newton_tol, max_newton : float, int
+            Convergence of ``"newmark"``'s Newton iterations.
         """
-        return simulate_mod.simulate(self, duration, dt, q0, v0, torque, tip_wrench, integrator,
-                                     **options)
+        gravity, follower = boolean("gravity", gravity), boolean("follower", follower)
+        with self._gravity_scope():
+            return simulate_mod.simulate(self, duration, dt, q0, v0, torque, tip_wrench,
+                                         integrator, gravity=gravity, follower=follower,
+                                         progress=progress, record_every=record_every,
+                                         rtol=rtol, atol=atol, newton_tol=newton_tol,
+                                         max_newton=max_newton)
 
-    def view(self, q: Any = None, open: bool = False, **options: Any) -> "Viewer":
+    def view(self, q: Any = None, open: bool = False, *, zmq_url: str | None = None,
+             ghost: bool = False, reference: str | None = None,
+             tip_force: Sequence[float] | None = None, gravity: bool | None = None,
+             color_by: str | None = None) -> "Viewer":
         """Show the arm at ``q`` (rad) in a meshcat browser view; returns the :class:`Viewer`.
 
-        ``options`` go to :meth:`flexchain.view.Viewer.display` (``ghost``, ``reference``,
-        ``tip_force``, ``color_by``); ``zmq_url`` reuses a running meshcat server. The viewer
-        prints its URL; close it (or let it go) to stop a server it started.
+        ``ghost``, ``reference``, ``tip_force`` (N), ``gravity`` and ``color_by`` are those of
+        :meth:`flexchain.view.Viewer.display`; ``zmq_url`` reuses a running meshcat server. The
+        viewer prints its URL; close it (or let it go) to stop a server it started.
         """
         from .view import Viewer
 
-        viewer = Viewer(self, zmq_url=options.pop("zmq_url", None), open=open)
-        viewer.display(q, **options)
+        viewer = Viewer(self, zmq_url=zmq_url, open=open)
+        viewer.display(q, ghost=ghost, reference=reference, tip_force=tip_force, gravity=gravity,
+                       color_by=color_by)
         return viewer
 
     def linearize(self, about: Any = None, inputs: Sequence[str] | None = None,
-                  outputs: Sequence[str] | None = None, **options: Any) -> "LinearModel":
+                  outputs: Sequence[str] | None = None, *, actuated: str | None = None,
+                  gravity: bool | None = None) -> "LinearModel":
         """Continuous linear state-space model (A, B, C, D) about an operating point.
 
         See :func:`flexchain.linearize.linearize`: inputs hub torque (N·m) and/or tip forces
-        (N) and moments (N·m); outputs tip displacements (m), small rotations (rad), hub angle.
+        (N) and moments (N·m); outputs tip displacements (m), small rotations (rad), hub angle;
+        ``actuated`` ("free" or "locked") and ``gravity`` as there.
         """
-        return linearize_mod.linearize(self, about, inputs, outputs, **options)
+        gravity = None if gravity is None else boolean("gravity", gravity)
+        with self._gravity_scope():
+            return linearize_mod.linearize(self, about, inputs, outputs, actuated=actuated,
+                                           gravity=gravity)
 
     # -- statics --------------------------------------------------------------------------------
     def static_equilibrium(self, tip_force: Sequence[float] = (0.0, 0.0, 0.0),
                            tip_moment: Sequence[float] = (0.0, 0.0, 0.0), gravity: bool = True,
-                           follower: bool = False, **options: Any) -> "StaticResult":
+                           follower: bool = False, *, q0: Any = None, rtol: float = 1e-10,
+                           atol: float = 1e-13, max_iterations: int = 200,
+                           max_step_iterations: int = 30,
+                           min_load_step: float = 1e-4) -> "StaticResult":
         """Static equilibrium under a tip load and/or gravity (see :func:`flexchain.statics.solve`).
 
         Parameters
@@ -466,10 +527,46 @@ class FlexModel:
             Include self-weight and payload weight.
         follower : bool
             The load turns with the tip (default: a dead load, fixed in the world).
-        **options
-            ``q0``, ``rtol``, ``atol``, ``max_iterations``, ``tau`` (applied joint torques, N·m).
+        q0 : array_like, optional
+            Initial guess, rad.
+        rtol, atol : float
+            Convergence tolerances of the residual (see :func:`flexchain.statics.solve`).
+        max_iterations, max_step_iterations : int
+            Newton iterations in all, and per load step.
+        min_load_step : float
+            Smallest load fraction of an automatic load step.
         """
-        return statics.solve(self, tip_force, tip_moment, gravity=gravity, follower=follower, **options)
+        gravity, follower = boolean("gravity", gravity), boolean("follower", follower)
+        with self._gravity_scope():
+            return statics.solve(self, tip_force, tip_moment, gravity=gravity, follower=follower,
+                                 q0=q0, rtol=rtol, atol=atol, max_iterations=max_iterations,
+                                 max_step_iterations=max_step_iterations,
+                                 min_load_step=min_load_step)
+
+
+class _ModelState:
+    """Snapshot of what algorithms change on a Pinocchio model; restored on exit (internal)."""
+
+    __slots__ = ("_fm", "_on", "_gravity", "_gravity_on", "_armature")
+
+    def __init__(self, fm: FlexModel, on: bool | None) -> None:
+        self._fm, self._on = fm, on
+
+    def __enter__(self) -> FlexModel:
+        fm = self._fm
+        self._gravity = pin.Motion(fm.model.gravity)
+        self._gravity_on = fm._gravity_on
+        self._armature = fm.model.armature.copy()
+        if self._on is not None:
+            fm.model.gravity.linear = fm._gravity if self._on else np.zeros(3)
+            fm._gravity_on = self._on
+        return fm
+
+    def __exit__(self, *exc: object) -> None:
+        fm = self._fm
+        fm.model.gravity = self._gravity
+        fm._gravity_on = self._gravity_on
+        fm.model.armature = self._armature
 
 
 def _root_link(model: pin.Model) -> str:

@@ -170,7 +170,10 @@ def _solve(op: OperatingPoint, count: int | None,
             "try actuated='locked')")
     w2 = np.maximum(w2, 0.0)
     critical = _critical_step(w2, vecs, np.zeros(len(idx)) if damping is None else damping[idx])
-    n = len(w2) if count is None else min(count, len(w2))
+    if count is not None and count > len(w2):
+        raise SpecError("count", count, f"an integer in [1, {len(w2)}]: the model has "
+                        f"{len(w2)} modes ({len(w2)} free degrees of freedom)")
+    n = len(w2) if count is None else count
     return w2[:n], vecs[:, :n], critical
 
 

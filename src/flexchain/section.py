@@ -19,6 +19,25 @@ from .errors import SpecError
 __all__ = ["Rectangular", "Circular", "Tube", "Section", "saint_venant_torsion_constant"]
 
 
+def _check_derived(section: object, dims: dict[str, float]) -> None:
+    """Refuse dimensions whose area, second moments or torsion constant overflow or underflow.
+
+    The field named is the largest dimension on an overflow, the smallest on an underflow.
+    """
+    for name, unit in (("area", "m²"), ("I_y", "m⁴"), ("I_z", "m⁴"), ("J", "m⁴")):
+        try:
+            x = float(getattr(section, name))
+        except (OverflowError, ZeroDivisionError, ValueError):
+            x = math.inf
+        if not (math.isfinite(x) and x > 0.0):
+            pick = max if not x == 0.0 else min
+            field = pick(dims, key=lambda k: dims[k])
+            given = ", ".join(f"{k} = {v!r} m" for k, v in dims.items())
+            raise SpecError(field, dims[field],
+                            f"dimensions whose {name} is a finite number > 0 {unit} "
+                            f"({given} give {name} = {x!r})")
+
+
 def saint_venant_torsion_constant(a: float, b: float, terms: int = 50) -> float:
     """Saint-Venant torsion constant of a solid rectangle, m⁴.
 
@@ -60,6 +79,7 @@ class Rectangular:
     def __post_init__(self) -> None:
         object.__setattr__(self, "width", positive("width", self.width))
         object.__setattr__(self, "thickness", positive("thickness", self.thickness))
+        _check_derived(self, {"width": self.width, "thickness": self.thickness})
 
     @property
     def area(self) -> float:
@@ -116,6 +136,7 @@ class Circular:
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "diameter", positive("diameter", self.diameter))
+        _check_derived(self, {"diameter": self.diameter})
 
     @property
     def area(self) -> float:
@@ -181,6 +202,7 @@ class Tube:
             )
         object.__setattr__(self, "outer_diameter", do)
         object.__setattr__(self, "inner_diameter", di)
+        _check_derived(self, {"outer_diameter": do, "inner_diameter": di})
 
     @property
     def area(self) -> float:

@@ -100,9 +100,9 @@ def link_from_dict(data: dict[str, Any]) -> FlexibleLink:
     _unknown(link_t, "link", _LINK_KEYS)
     hub_t = _table(data, "hub", required=False)
     _unknown(hub_t, "hub", _HUB_KEYS)
+    if hub_t and "inertia" not in hub_t:
+        raise SpecError("[hub].inertia", None, "present in a [hub] table, kg·m²")
     hub = Hub(**hub_t) if hub_t else None
-    if "inertia" not in hub_t and hub_t:
-        raise SpecError("[hub].inertia", None, "present, kg·m²")
     kwargs = dict(link_t)
     if isinstance(kwargs.get("joint_damping"), list):
         kwargs["joint_damping"] = tuple(kwargs["joint_damping"])

@@ -7,6 +7,7 @@ network and never loads external files.
 
 from __future__ import annotations
 
+import io
 import math
 import os
 import re
@@ -14,13 +15,15 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 from lxml import etree
 
 from .beam import Beam
 from .errors import SpecError, URDFError
 from .link import FlexibleLink, Hub
+from .memory import check_fits
 
-__all__ = ["UrdfInfo", "read_urdf", "urdf_text"]
+__all__ = ["UrdfInfo", "read_urdf", "urdf_text", "count_movable_joints"]
 
 _MOVABLE = {"revolute", "prismatic"}
 _UNSUPPORTED = {"continuous", "floating", "planar"}
@@ -67,13 +70,26 @@ class UrdfInfo:
     leaf_links: tuple[str, ...] = field(default=())
 
 
+def _check_path(source: str | os.PathLike[str]) -> Path:
+    path = Path(source)
+    if path.is_dir():
+        raise URDFError(f"{str(path)!r} is a directory, not a URDF file")
+    if not path.is_file():
+        raise URDFNotFoundError(f"URDF file not found: {str(path)!r}")
+    return path
+
+
+def _head(source: str | os.PathLike[str], size: int = 1 << 16) -> bytes:
+    """The first bytes of a file (a DTD, if any, comes before the root element)."""
+    with open(source, "rb") as fh:
+        return fh.read(size)
+
+
 def urdf_text(source: str | os.PathLike[str]) -> str:
     """Return URDF text from a path or from a string that already holds XML."""
     if isinstance(source, str) and source.lstrip().startswith("<"):
         return source
-    path = Path(source)
-    if not path.is_file():
-        raise URDFNotFoundError(f"URDF file not found: {str(path)!r}")
+    path = _check_path(source)
     data = path.read_bytes()
     try:
         return data.decode("utf-8")
@@ -112,13 +128,51 @@ def _float(value: str | None, what: str, default: float | None = None) -> float:
     return x
 
 
-def read_urdf(source: str | os.PathLike[str]) -> UrdfInfo:
+def count_movable_joints(source: str | os.PathLike[str] | bytes) -> int:
+    """Count the revolute and prismatic joints of a URDF while streaming it (lxml iterparse).
+
+    Memory stays small whatever the file's size: each element is dropped once seen, and no tree
+    is built. Used to refuse a model too large to load before reading the file into memory.
+
+    Parameters
+    ----------
+    source : str, os.PathLike or bytes
+        A path, or the XML itself (``str`` starting with ``<``, or ``bytes``).
+    """
+    if isinstance(source, bytes):
+        stream: Any = io.BytesIO(source)
+    elif isinstance(source, str) and source.lstrip().startswith("<"):
+        stream = io.BytesIO(source.encode("utf-8"))
+    else:
+        stream = os.fspath(source)
+    count = 0
+    try:
+        for _, el in etree.iterparse(stream, events=("end",), resolve_entities=False,
+                                     no_network=True, load_dtd=False, huge_tree=False):
+            if el.tag == "joint" and el.get("type") in _MOVABLE:
+                count += 1
+            parent = el.getparent()
+            if parent is not None and parent.getparent() is None:   # a child of <robot>
+                el.clear()                         # keep memory flat: drop what was seen
+                while el.getprevious() is not None:
+                    del parent[0]
+    except etree.XMLSyntaxError as exc:
+        raise URDFError(f"malformed URDF XML: {exc}") from None
+    return count
+
+
+def read_urdf(source: str | os.PathLike[str], max_memory: int | None = None) -> UrdfInfo:
     """Read springs, damping, masses and flexchain metadata from a URDF.
+
+    Before the file is read into memory, its movable joints are counted while streaming, and a
+    model whose Pinocchio ``Data`` would not fit is refused (see :mod:`flexchain.memory`).
 
     Parameters
     ----------
     source : str or os.PathLike
         A path, or a string holding the XML.
+    max_memory : int, optional
+        Memory budget for the model, bytes (default: what the process may still allocate).
 
     Returns
     -------
@@ -128,8 +182,15 @@ def read_urdf(source: str | os.PathLike[str]) -> UrdfInfo:
     ------
     URDFError
         Malformed or hostile XML, unsupported joint types, a spring on a joint that does not
-        exist or is not movable, a negative stiffness, or no springs at all.
+        exist or is not movable, two springs on one joint, a negative stiffness, mass or
+        inertia, metadata that disagrees with the springs, or no springs at all.
+    ModelTooLargeError
+        The model would not fit in memory (found while streaming, before reading the file).
     """
+    if not (isinstance(source, str) and source.lstrip().startswith("<")):
+        _check_path(source)
+        if not _DTD.search(_head(source)):
+            check_fits(count_movable_joints(source), max_memory)
     text = urdf_text(source)
     root = _parse(text)
 
@@ -165,6 +226,9 @@ def read_urdf(source: str | os.PathLike[str]) -> UrdfInfo:
         if ref not in damping:
             raise URDFError(f"<gazebo reference={ref!r}> gives a spring to a joint that is not a "
                             "revolute or prismatic joint of this URDF")
+        if ref in stiffness:
+            raise URDFError(f"joint {ref!r} has two <gazebo><springStiffness> entries; give "
+                            "each joint one spring")
         k = _float(k_el.text, f"springStiffness of joint {ref!r}")
         if k < 0:
             raise URDFError(f"springStiffness of joint {ref!r} = {k} is negative; expected >= 0")
@@ -182,18 +246,76 @@ def read_urdf(source: str | os.PathLike[str]) -> UrdfInfo:
     for link in links:
         mass_el = link.find("inertial/mass")
         if mass_el is not None:
-            masses[str(link.get("name"))] = _float(mass_el.get("value"),
-                                                   f"mass of link {link.get('name')!r}")
+            name = str(link.get("name"))
+            mass = _float(mass_el.get("value"), f"mass of link {name!r}")
+            if mass < 0.0:
+                raise URDFError(f"mass of link {name!r} = {mass!r} kg is negative; expected >= 0")
+            masses[name] = mass
+            _check_inertia(name, link.find("inertial/inertia"))
     leaves = tuple(str(lk.get("name")) for lk in links
                    if lk.get("name") in children and lk.get("name") not in parents)
 
     meta = root.find("flexchain")
     tip_frame = None if meta is None else meta.get("tip_frame")
     specs = () if meta is None else tuple(_link_spec(el) for el in meta.findall("flexible_link"))
+    _check_metadata(specs, stiffness, movable)
     return UrdfInfo(text=text, movable_joints=tuple(movable), stiffness=stiffness,
                     reference=reference, damping=damping, masses=masses, tip_frame=tip_frame,
                     links=specs, version=None if meta is None else meta.get("version"),
                     leaf_links=leaves)
+
+
+_INERTIA_KEYS = ("ixx", "iyy", "izz", "ixy", "ixz", "iyz")
+
+
+def _check_inertia(link: str, el: etree._Element | None) -> None:
+    """Refuse an ``<inertia>`` that is not symmetric positive semi-definite (kg·m²)."""
+    if el is None:
+        return
+    v = {k: _float(el.get(k), f"inertia {k} of link {link!r}", 0.0) for k in _INERTIA_KEYS}
+    matrix = np.array([[v["ixx"], v["ixy"], v["ixz"]],
+                       [v["ixy"], v["iyy"], v["iyz"]],
+                       [v["ixz"], v["iyz"], v["izz"]]])
+    eig = np.linalg.eigvalsh(matrix)
+    scale = float(np.abs(matrix).max())
+    if eig[0] < -1e-12 * scale:
+        raise URDFError(f"inertia of link {link!r} (ixx={v['ixx']!r}, iyy={v['iyy']!r}, "
+                        f"izz={v['izz']!r}, ixy={v['ixy']!r}, ixz={v['ixz']!r}, "
+                        f"iyz={v['iyz']!r} kg·m²) is not positive semi-definite: smallest "
+                        f"eigenvalue {eig[0]:.6g} kg·m²")
+
+
+def _check_metadata(specs: tuple[FlexibleLink, ...], stiffness: dict[str, float],
+                    movable: list[str]) -> None:
+    """Refuse flexchain metadata that disagrees with the springs it describes.
+
+    Each recorded link must own the joints ``{prefix}j1 … {prefix}jN`` with springs of its
+    stiffness E·I/l (to 1e-9 relative: the file stores numbers with ``repr``), and the recorded
+    links must account for every spring of the file.
+    """
+    if not specs:
+        return
+    total = sum(spec.segments for spec in specs)
+    if total != len(stiffness):
+        raise URDFError(f"flexchain metadata segments = {total} disagrees with the file's "
+                        f"{len(stiffness)} springs; fix or remove the <flexchain> element")
+    for spec in specs:
+        k = spec.joint_stiffness
+        for i in range(1, spec.segments + 1):
+            name = f"{spec.name_prefix}j{i}"
+            if name not in stiffness:
+                raise URDFError(f"flexchain metadata (segments = {spec.segments}) names joint "
+                                f"{name!r}, which has no spring in the file; fix or remove the "
+                                "<flexchain> element")
+            if not math.isclose(stiffness[name], k, rel_tol=1e-9):
+                raise URDFError(f"springStiffness of joint {name!r} = {stiffness[name]!r} N·m/rad "
+                                f"disagrees with the flexchain metadata (E·I/l = {k!r}); fix or "
+                                "remove the <flexchain> element")
+    hubs = sum(spec.hub is not None for spec in specs)
+    actuated = len(movable) - len(stiffness)
+    if hubs > actuated:
+        raise URDFError(f"flexchain metadata records {hubs} hub(s) but the file has {actuated} "
+                        "actuated joint(s)")
 
 
 def _hub_spec(el: etree._Element | None) -> Hub | None:
