@@ -77,7 +77,7 @@ def finite_array(name: str, value: Any, shape: tuple[int, ...], unit: str) -> np
         raise InputShapeError(f"{name} has shape {a.shape}, expected {shape} ({unit})")
     if not np.isfinite(a).all():
         i = int(np.flatnonzero(~np.isfinite(a.ravel()))[0])
-        raise InputShapeError(f"{name}[{i}] = {a.ravel()[i]} is not finite; expected finite "
+        raise InputShapeError(f"{name}[{i}] = {a.ravel()[i]} is non-finite; expected finite "
                               f"values ({unit})")
     return a
 
@@ -100,6 +100,6 @@ def vector(name: str, value: Any, size: int, unit: str) -> np.ndarray:
         )
     if not np.isfinite(a).all():
         i = int(np.flatnonzero(~np.isfinite(a))[0])
-        raise InputShapeError(f"{name}[{i}] = {a[i]} is not finite; expected finite values "
+        raise InputShapeError(f"{name}[{i}] = {a[i]} is non-finite; expected finite values "
                               f"({unit})")
     return a

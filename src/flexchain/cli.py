@@ -18,6 +18,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from ._version import __version__
+from ._atomic import check_writable
 from .beam import Beam
 from .errors import FlexchainError
 from .link import LAYOUTS, PLANES, FlexibleLink, Hub
@@ -93,6 +94,13 @@ def _model(source: str):  # -> FlexModel
     return load(Path(source))
 
 
+def _output_path(text: str) -> Path:
+    """argparse type of an output file: refuses an empty path at once."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError("an empty path: give a file name")
+    return Path(text)
+
+
 def _add_load_options(p: argparse.ArgumentParser) -> None:
     g = p.add_argument_group("load (SI units, world axes: x along the beam, z up)")
     g.add_argument("--tip-force", type=float, nargs=3, metavar=("FX", "FY", "FZ"),
@@ -105,10 +113,22 @@ def _add_load_options(p: argparse.ArgumentParser) -> None:
 
 # -- commands -----------------------------------------------------------------------------------------
 def _cmd_generate(a: argparse.Namespace) -> int:
+    from .errors import ModelTooLargeError
+    from .memory import check_fits
     from .spec_file import load_spec
     from .urdf_write import write_urdf
 
+    check_writable(a.output, "--output")
     link = load_spec(a.spec) if a.spec else _link_from_args(a)
+    if not a.force:   # a file that could not be loaded here is refused before it is rendered
+        try:
+            check_fits(link.segments + (link.hub is not None))
+        except ModelTooLargeError as exc:
+            raise CLIError(f"--segments = {link.segments}: the model (nv = {exc.nv}) would need "
+                           f"about {exc.required_bytes / 2**30:.3g} GiB to load (Pinocchio's "
+                           f"Data grows as nv^3), but {exc.available_bytes / 2**30:.3g} GiB is "
+                           f"available ({exc.limit}); refusing to write a URDF this machine "
+                           "could not load (--force writes it anyway)") from None
     path = write_urdf(link, a.output)
     print(f"wrote {path} ({link.segments} segments, {link.layout} layout, "
           f"k = {link.joint_stiffness:.6g} N*m/rad per joint, mass {link.total_mass:.6g} kg)")
@@ -211,6 +231,7 @@ def _cmd_modes(a: argparse.Namespace) -> int:
 
 
 def _cmd_simulate(a: argparse.Namespace) -> int:
+    check_writable(a.output, "--output")   # before the simulation, not after it
     model = _model(a.source)
     gravity = not a.no_gravity
     q0 = None
@@ -240,6 +261,8 @@ def _cmd_view(a: argparse.Namespace) -> int:
                                       gravity=not a.no_gravity, follower=a.follower)
         q = eq.q
         loads = {"tip_force": a.tip_force}
+    if a.html:
+        check_writable(a.html, "--html")
     viewer = Viewer(model, zmq_url=a.zmq_url)
     try:
         viewer.display(q, ghost=a.ghost, reference=a.reference, **loads)
@@ -294,13 +317,26 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"flexchain {__version__}")
     parser.add_argument("--verbose", action="store_true", help="show tracebacks on errors")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    # --verbose is accepted after the subcommand too; SUPPRESS keeps the main parser's value
+    # when it is not repeated there
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument("--verbose", action="store_true", default=argparse.SUPPRESS,
+                        help="show tracebacks on errors")
+    _add_parser = sub.add_parser
+
+    def add_parser(name: str, **kwargs: Any) -> argparse.ArgumentParser:
+        return _add_parser(name, parents=[common], **kwargs)
+
+    sub.add_parser = add_parser  # type: ignore[method-assign]
 
     gen = sub.add_parser("generate", help="write the URDF of a flexible link",
                          description="Write the URDF of a flexible link, from flags or a TOML "
                                      "spec; the spring stiffness is stored in the file (SI units).")
     gen.add_argument("spec", nargs="?", help="TOML spec file (see README); else the flags below")
     _add_beam_options(gen)
-    gen.add_argument("-o", "--output", type=Path, required=True, help="URDF file to write")
+    gen.add_argument("-o", "--output", type=_output_path, required=True, help="URDF file to write")
+    gen.add_argument("--force", action="store_true",
+                     help="write the URDF even if this machine could not load the model")
     gen.set_defaults(func=_cmd_generate)
 
     src_help = "a flexchain URDF, or a TOML spec file (.toml)"
@@ -338,7 +374,7 @@ def build_parser() -> argparse.ArgumentParser:
     si.add_argument("--hub-torque", type=float, help="constant hub torque, N*m")
     _add_load_options(si)
     si.add_argument("--no-progress", action="store_true", help="no progress bar")
-    si.add_argument("-o", "--output", type=Path, required=True, help=".npz file to write")
+    si.add_argument("-o", "--output", type=_output_path, required=True, help=".npz file to write")
     si.set_defaults(func=_cmd_simulate)
 
     vi = sub.add_parser("view", help="show the arm in meshcat, or export a static HTML",
@@ -351,7 +387,7 @@ def build_parser() -> argparse.ArgumentParser:
     vi.add_argument("--ghost", action="store_true", help="overlay the undeformed arm")
     vi.add_argument("--reference", choices=("none", "euler-bernoulli", "elastica", "both"),
                     default="none", help="overlay a beam-theory centreline for the same load")
-    vi.add_argument("--html", type=Path, help="write a self-contained HTML file instead of serving")
+    vi.add_argument("--html", type=_output_path, help="write a self-contained HTML file instead of serving")
     vi.add_argument("--zmq-url", help="use a running meshcat server (tcp://...)")
     vi.add_argument("--open", action="store_true", help="open the browser")
     vi.set_defaults(func=_cmd_view)
@@ -375,6 +411,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     try:
         return int(args.func(args))
+    except KeyboardInterrupt:
+        output = getattr(args, "output", None) or getattr(args, "html", None)
+        where = f" to {str(output)!r}" if output else ""
+        print(f"flexchain: interrupted (Ctrl-C): nothing was written{where}", file=sys.stderr)
+        return 130
     except (FlexchainError, OSError, RuntimeError) as exc:
         if args.verbose:
             traceback.print_exc()

@@ -23,6 +23,7 @@ __all__ = [
     "FileFormatError",
     "OutputPathError",
     "OutputFolderNotFoundError",
+    "ViewerConnectionError",
 ]
 
 
@@ -118,6 +119,10 @@ class OutputPathError(FlexchainError, OSError):
 
 class OutputFolderNotFoundError(OutputPathError, FileNotFoundError):
     """The folder an output file should go to does not exist."""
+
+
+class ViewerConnectionError(FlexchainError, ConnectionError):
+    """No meshcat server answered at the given ``zmq_url``."""
 
 
 class SimulationError(FlexchainError, RuntimeError):

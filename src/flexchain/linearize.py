@@ -16,6 +16,7 @@ import numpy as np
 import pinocchio as pin
 import scipy.linalg
 
+from ._summary import summary_repr
 from .errors import SpecError
 from .modes import operating_point
 
@@ -45,6 +46,8 @@ class LinearModel:
     M, K, Dm, Bq, Cq : numpy.ndarray
         The second-order form M δq̈ + Dm δq̇ + K δq = Bq u, y = Cq δq on the moving coordinates.
     """
+
+    __repr__ = summary_repr  # a one-line summary, not every array in full
 
     A: np.ndarray
     B: np.ndarray

@@ -14,7 +14,8 @@ import os
 
 from .errors import ModelTooLargeError, SpecError
 
-__all__ = ["data_bytes", "available_memory", "memory_limits", "check_fits", "max_dofs"]
+__all__ = ["data_bytes", "available_memory", "memory_limits", "check_fits", "max_dofs",
+           "simulation_bytes", "check_simulation_fits"]
 
 #: Peak bytes per nv³ while ``pinocchio.Data`` is constructed (measured, see module docstring).
 PEAK_BYTES_PER_NV3 = 64
@@ -187,3 +188,40 @@ def _budget(max_memory: object) -> float:
             or not math.isfinite(float(max_memory)) or float(max_memory) <= 0):
         raise SpecError("max_memory", max_memory, "None or a finite number of bytes > 0")
     return float(max_memory)
+
+
+def simulation_bytes(nv: int, duration: float, dt: float, integrator: str,
+                     record_every: int | None = None, max_samples: int = 20_000) -> int:
+    """Estimated memory a simulation allocates for its samples, bytes.
+
+    Every kept sample holds t, q, v and the tip position (2·nv + 4 doubles), twice (the
+    recorder's buffers and the returned arrays). ``"radau"``/``"bdf"`` also build the array of
+    all output times at ``dt`` before thinning it (two arrays of ``duration/dt`` doubles).
+    """
+    steps = max(1, math.ceil(duration / dt - 1e-9))
+    every = record_every if record_every is not None else max(1, math.ceil(steps / max_samples))
+    kept = steps // every + 2
+    total = 2 * 8 * (2 * nv + 4) * kept
+    if integrator in ("radau", "bdf"):
+        total += 2 * 8 * (steps + 2)
+    return int(total)
+
+
+def check_simulation_fits(nv: int, duration: float, dt: float, integrator: str,
+                          record_every: int | None = None, max_samples: int = 20_000) -> int:
+    """Raise :class:`~flexchain.errors.SpecError` naming ``dt`` if the samples would not fit.
+
+    The budget is half of what the process may still allocate (:func:`available_memory`): the
+    other half is left for the integrator's own work. Returns the estimate, bytes.
+    """
+    need = simulation_bytes(nv, duration, dt, integrator, record_every, max_samples)
+    budget = available_memory() // 2
+    if need > budget:
+        steps = math.ceil(duration / dt - 1e-9)
+        field, value = ("record_every", record_every) if (
+            record_every is not None and integrator not in ("radau", "bdf")) else ("dt", dt)
+        raise SpecError(field, value,
+                        f"a value for which the {steps:.3g} steps over duration = {duration:g} s "
+                        f"fit in memory: the samples would need about {need / 2**30:.3g} GiB, "
+                        f"{budget / 2**30:.3g} GiB is available (half of what is free)")
+    return need

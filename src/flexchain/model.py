@@ -17,10 +17,10 @@ from . import dynamics, kinematics, statics
 from . import linearize as linearize_mod
 from . import modes as modes_mod
 from . import simulate as simulate_mod
-from ._checks import boolean, finite_array, positive_int, vector
+from ._checks import boolean, finite_array, positive, positive_int, vector
 from .errors import InputShapeError, URDFError
 from .link import FlexibleLink
-from .memory import check_fits
+from .memory import check_fits, check_simulation_fits
 from .urdf_read import UrdfInfo, read_urdf
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -152,6 +152,7 @@ class FlexModel:
         model.gravity.linear = np.array([0.0, 0.0, -STANDARD_GRAVITY])
         self._gravity = model.gravity.linear.copy()
         self._gravity_on = True
+        self._simulating = False   # set only for the duration of simulate()
 
     # -- description ----------------------------------------------------------------------------
     @property
@@ -227,11 +228,23 @@ class FlexModel:
     # -- helpers shared by the algorithm modules -------------------------------------------------
     def _q(self, q: Any, name: str = "q") -> np.ndarray:
         """``q`` as a float vector of shape (nv,), finite, or :class:`InputShapeError`."""
+        if self._simulating:
+            return self._shaped(q, name, "rad")
         return finite_array(name, q, self._shape, "rad")
 
     def _v(self, v: Any, name: str = "v", unit: str = "rad/s") -> np.ndarray:
         """``v`` (or ``a``, ``tau``) as a finite float vector of shape (nv,)."""
+        if self._simulating:
+            return self._shaped(v, name, unit)
         return finite_array(name, v, self._shape, unit)
+
+    def _shaped(self, x: Any, name: str, unit: str) -> np.ndarray:
+        # Inside :meth:`simulate` only: a state that blew up to NaN must reach the simulator's
+        # own check, which raises SimulationError with the partial trajectory attached.
+        a = np.asarray(x, dtype=np.float64)
+        if a.shape != self._shape:
+            raise InputShapeError(f"{name} has shape {a.shape}, expected {self._shape} ({unit})")
+        return a
 
     # Gravity. Pinocchio reads gravity from ``model.gravity``, so an algorithm without gravity
     # must switch it off in the model. No call may leave that changed: the public entry points
@@ -470,12 +483,24 @@ class FlexModel:
             Convergence of ``"newmark"``'s Newton iterations.
         """
         gravity, follower = boolean("gravity", gravity), boolean("follower", follower)
-        with self._gravity_scope():
-            return simulate_mod.simulate(self, duration, dt, q0, v0, torque, tip_wrench,
-                                         integrator, gravity=gravity, follower=follower,
-                                         progress=progress, record_every=record_every,
-                                         rtol=rtol, atol=atol, newton_tol=newton_tol,
-                                         max_newton=max_newton)
+        if dt is not None and integrator in simulate_mod.INTEGRATORS:
+            # refuse, before allocating, a step whose samples would not fit in memory
+            check_simulation_fits(self.nv, positive("duration", duration), positive("dt", dt),
+                                  integrator, record_every if isinstance(record_every, int)
+                                  and not isinstance(record_every, bool) and record_every > 0
+                                  else None, simulate_mod.MAX_SAMPLES)
+        q0 = None if q0 is None else finite_array("q0", q0, self._shape, "rad")
+        v0 = None if v0 is None else finite_array("v0", v0, self._shape, "rad/s")
+        simulating, self._simulating = self._simulating, True
+        try:
+            with self._gravity_scope():
+                return simulate_mod.simulate(self, duration, dt, q0, v0, torque, tip_wrench,
+                                             integrator, gravity=gravity, follower=follower,
+                                             progress=progress, record_every=record_every,
+                                             rtol=rtol, atol=atol, newton_tol=newton_tol,
+                                             max_newton=max_newton)
+        finally:
+            self._simulating = simulating
 
     def view(self, q: Any = None, open: bool = False, *, zmq_url: str | None = None,
              ghost: bool = False, reference: str | None = None,

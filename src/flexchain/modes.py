@@ -18,6 +18,7 @@ import pinocchio as pin
 import scipy.linalg
 
 from . import statics
+from ._summary import summary_repr
 from .errors import FlexchainError, SpecError
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -118,6 +119,8 @@ class Modes:
     q : numpy.ndarray
         The configuration the modes are about, rad.
     """
+
+    __repr__ = summary_repr  # a one-line summary, not every array in full
 
     omegas: np.ndarray
     shapes: np.ndarray

@@ -51,6 +51,8 @@ _HUB_KEYS = ("inertia", "axis", "damping")
 def load_spec(path: str | os.PathLike[str]) -> FlexibleLink:
     """Read a TOML spec file into a :class:`FlexibleLink` (see the module docstring)."""
     p = Path(path)
+    if p.is_dir():
+        raise FileFormatError(f"spec file {str(p)!r} is a directory, not a TOML file")
     try:
         data = tomllib.loads(p.read_text(encoding="utf-8"))
     except FileNotFoundError:

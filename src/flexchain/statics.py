@@ -29,6 +29,7 @@ import pinocchio as pin
 import scipy.linalg
 
 from ._checks import non_negative, positive, positive_int, vector
+from ._summary import summary_repr
 from .errors import StaticSolveError
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -67,6 +68,8 @@ class StaticResult:
     gravity, follower : bool
         Whether gravity acted, and whether the tip load was a follower load.
     """
+
+    __repr__ = summary_repr  # a one-line summary, not every array in full
 
     q: np.ndarray
     tip_position: np.ndarray

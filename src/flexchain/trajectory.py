@@ -11,6 +11,7 @@ from typing import Any
 import numpy as np
 
 from ._atomic import write_bytes_atomic
+from ._summary import summary_repr
 from .errors import FileFormatError
 
 __all__ = ["Trajectory"]
@@ -35,6 +36,8 @@ class Trajectory:
     info : dict
         Further facts (steps taken, function evaluations, ...).
     """
+
+    __repr__ = summary_repr  # a one-line summary, not every array in full
 
     times: np.ndarray
     q: np.ndarray

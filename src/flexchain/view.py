@@ -16,6 +16,7 @@ import contextlib
 import io
 import math
 import os
+import re
 import time
 import warnings
 import weakref
@@ -27,14 +28,14 @@ import pinocchio as pin
 
 from . import analytic
 from ._atomic import write_text_atomic
-from .errors import FlexchainError
+from .errors import FlexchainError, SpecError, ViewerConnectionError
 from .model import STANDARD_GRAVITY
 
 if TYPE_CHECKING:  # pragma: no cover
     from .model import FlexModel
     from .trajectory import Trajectory
 
-__all__ = ["Viewer", "moment_colors", "COLORMAP"]
+__all__ = ["Viewer", "moment_colors", "COLORMAP", "check_zmq_url"]
 
 #: Everything flexchain draws hangs below SCENE, whose transform centres the arm on the camera's
 #: orbit target (meshcat's camera always looks at the world origin).
@@ -62,6 +63,47 @@ def moment_colors(values: np.ndarray, vmax: float | None = None) -> np.ndarray:
 def _hex(rgb: Sequence[float]) -> int:
     r, g, b = (int(round(255 * max(0.0, min(1.0, c)))) for c in rgb[:3])
     return (r << 16) | (g << 8) | b
+
+
+_ZMQ_URL = re.compile(r"^(tcp)://(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9_.-]+):([0-9]{1,5})$|^ipc://.+$")
+
+
+def check_zmq_url(zmq_url: str, timeout: float = 3.0) -> None:
+    """Check that a meshcat server answers at ``zmq_url`` within ``timeout`` s.
+
+    meshcat's own client sends a request and waits for the reply without a time limit, so a URL
+    nobody answers would hang; a malformed one raises a bare ``zmq.ZMQError``.
+
+    Raises
+    ------
+    SpecError
+        ``zmq_url`` is not ``tcp://HOST:PORT`` (or ``ipc://PATH``).
+    ViewerConnectionError
+        Nothing answered the request for the server's web address within ``timeout`` s.
+    """
+    import zmq
+
+    if not isinstance(zmq_url, str) or not _ZMQ_URL.match(zmq_url):
+        raise SpecError("zmq_url", zmq_url, "a meshcat server address tcp://HOST:PORT")
+    m = _ZMQ_URL.match(zmq_url)
+    if m and m.group(3) is not None and not 0 < int(m.group(3)) < 65536:
+        raise SpecError("zmq_url", zmq_url, "a port in 1..65535")
+    context = zmq.Context.instance()
+    sock = context.socket(zmq.REQ)
+    sock.setsockopt(zmq.LINGER, 0)
+    sock.setsockopt(zmq.RCVTIMEO, int(timeout * 1000))
+    sock.setsockopt(zmq.SNDTIMEO, int(timeout * 1000))
+    try:
+        sock.connect(zmq_url)
+        sock.send(b"url")
+        sock.recv()
+    except zmq.Again:
+        raise ViewerConnectionError(f"zmq_url = {zmq_url!r}: no meshcat server answered within "
+                                    f"{timeout:g} s") from None
+    except zmq.ZMQError as exc:
+        raise SpecError("zmq_url", zmq_url, f"an address zmq accepts ({exc})") from None
+    finally:
+        sock.close(linger=0)
 
 
 def _stop_server(proc: Any) -> None:
@@ -95,6 +137,8 @@ class Viewer:
         from pinocchio.visualize import MeshcatVisualizer
 
         self.model = model
+        if zmq_url is not None:
+            check_zmq_url(zmq_url)                      # meshcat would wait forever otherwise
         with contextlib.redirect_stdout(io.StringIO()):   # meshcat prints the URL itself
             self._vis = meshcat.Visualizer(zmq_url=zmq_url)
         self._proc = getattr(self._vis.window, "server_proc", None)
