@@ -23,10 +23,12 @@ from .errors import (
     SimulationError,
     InputShapeError,
     ModelTooLargeError,
+    OutputFolderNotFoundError,
     OutputPathError,
     SpecError,
     StaticSolveError,
     URDFError,
+    ViewerConnectionError,
 )
 from .link import LAYOUTS, PLANES, FlexibleLink, Hub
 from .memory import check_fits, data_bytes
@@ -89,5 +91,7 @@ __all__ = [
     "SimulationError",
     "FileFormatError",
     "OutputPathError",
+    "OutputFolderNotFoundError",
+    "ViewerConnectionError",
     "UnstableConfigurationError",
 ]

@@ -33,6 +33,8 @@ if TYPE_CHECKING:  # pragma: no cover
 
 __all__ = ["FlexModel", "load", "build", "STANDARD_GRAVITY"]
 
+_KEEP: Any = object()   # "leave gravity as it is" for FlexModel._gravity_scope
+
 #: Standard gravity, m/s², along −z of the world frame.
 STANDARD_GRAVITY = 9.80665
 
@@ -259,12 +261,13 @@ class FlexModel:
             self.model.gravity.linear = self._gravity if on else np.zeros(3)
             self._gravity_on = on
 
-    def _gravity_scope(self, on: bool | None = None) -> "_ModelState":
-        """Context manager: gravity switched to ``on`` (unchanged if None), restored at exit.
+    def _gravity_scope(self, on: Any = _KEEP) -> "_ModelState":
+        """Context manager: gravity switched to ``on`` (a bool; left as is when omitted).
 
-        Everything an algorithm may change on ``self.model`` (gravity, armature) is restored.
+        On exit, everything an algorithm may change on ``self.model`` (gravity, armature) is
+        put back as it was, exceptions included.
         """
-        return _ModelState(self, None if on is None else boolean("gravity", on))
+        return _ModelState(self, None if on is _KEEP else boolean("gravity", on))
 
     def _wrench(self, tip_wrench: Any) -> np.ndarray:
         return vector("tip_wrench", tip_wrench, 6, "N, N·m: fx fy fz mx my mz")
