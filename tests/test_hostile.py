@@ -27,6 +27,7 @@ import pytest
 
 import flexchain as fc
 from flexchain._atomic import check_writable, write_bytes_atomic
+from flexchain import cli
 from flexchain.spec_file import load_spec
 
 REPO = Path(__file__).resolve().parents[1]
@@ -373,39 +374,59 @@ def test_check_zmq_url_api() -> None:
         fc.view.check_zmq_url("tcp://127.0.0.1:9", timeout=0.2)
 
 
-def test_cli_radau_tiny_step(folder: Folder) -> None:
-    out = run_cli("simulate", str(folder.urdf), "--duration", "1", "--dt", "1e-9",
-                  "--integrator", "radau", "-o", "t.npz", cwd=folder.path)
-    one_line_error(out, "dt", "GiB")
+def main(capsys: pytest.CaptureFixture[str], *args: str) -> tuple[int, str]:
+    """Run the command line in this process (for what is not process-level): (status, stderr)."""
+    try:
+        status = cli.main(list(args))
+    except SystemExit as exc:                  # argparse usage errors
+        status = int(exc.code or 0)
+    return status, capsys.readouterr().err
 
 
-def test_cli_output_folder_checked_before_the_simulation(folder: Folder) -> None:
+def one_line(status: int, err: str, *needles: str) -> None:
+    assert status == 1, (status, err)
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("flexchain: error: "), err
+    for needle in needles:
+        assert needle in lines[0], (needle, lines[0])
+
+
+def test_cli_radau_tiny_step(folder: Folder, capsys: pytest.CaptureFixture[str]) -> None:
+    one_line(*main(capsys, "simulate", str(folder.urdf), "--duration", "1", "--dt", "1e-9",
+                   "--integrator", "radau", "-o", "t.npz"), "dt", "GiB")
+
+
+def test_cli_output_folder_checked_before_the_simulation(
+        folder: Folder, capsys: pytest.CaptureFixture[str]) -> None:
     start = time.perf_counter()
-    out = run_cli("simulate", str(folder.urdf), "--duration", "1e4", "-o", "missing/t.npz",
-                  cwd=folder.path, timeout=60)
-    one_line_error(out, "--output", "missing", "does not exist")
-    assert time.perf_counter() - start < 50     # 10⁴ s of simulation would take far longer
+    one_line(*main(capsys, "simulate", str(folder.urdf), "--duration", "1e4", "-o",
+                   "missing/t.npz"), "--output", "missing", "does not exist")
+    assert time.perf_counter() - start < 30     # 10⁴ s of simulation would take far longer
 
 
 @pytest.mark.parametrize("command", [["generate", "--segments", "3"],
                                      ["simulate", "arm.urdf", "--duration", "0.01"]])
-def test_cli_output_empty_or_a_directory(folder: Folder, command: list[str]) -> None:
-    out = run_cli(*command, "-o", "", cwd=folder.path)
-    assert out.returncode == 2 and "-o/--output" in out.stderr and "empty" in out.stderr
-    out = run_cli(*command, "-o", str(folder.path), cwd=folder.path)
-    one_line_error(out, "--output", "is a directory")
+def test_cli_output_empty_or_a_directory(folder: Folder, command: list[str],
+                                         capsys: pytest.CaptureFixture[str]) -> None:
+    status, err = main(capsys, *command, "-o", "")
+    assert status == 2 and "-o/--output" in err and "empty" in err
+    one_line(*main(capsys, *command, "-o", str(folder.path)), "--output", "is a directory")
 
 
-def test_cli_static_on_a_directory(folder: Folder) -> None:
-    one_line_error(run_cli("static", ".", cwd=folder.path), "'.'", "is a directory")
-    one_line_error(run_cli("static", "nothing.urdf", cwd=folder.path), "not found")
+def test_cli_static_on_a_directory(folder: Folder, capsys: pytest.CaptureFixture[str]) -> None:
+    one_line(*main(capsys, "static", "."), "'.'", "is a directory")
+    one_line(*main(capsys, "static", "nothing.urdf"), "not found")
+    one_line(*main(capsys, "generate", ".", "-o", "x.urdf"), "is a directory")   # spec: a folder
 
 
-def test_cli_verbose_after_the_subcommand(folder: Folder) -> None:
-    out = run_cli("static", "nothing.urdf", "--verbose", cwd=folder.path)
-    assert out.returncode == 1 and "Traceback" in out.stderr and "not found" in out.stderr
-    out = run_cli("--verbose", "static", "nothing.urdf", cwd=folder.path)
-    assert out.returncode == 1 and "Traceback" in out.stderr
+def test_cli_verbose_after_the_subcommand(folder: Folder,
+                                          capsys: pytest.CaptureFixture[str]) -> None:
+    status, err = main(capsys, "static", "nothing.urdf", "--verbose")
+    assert status == 1 and "Traceback" in err and "not found" in err
+    status, err = main(capsys, "--verbose", "static", "nothing.urdf")
+    assert status == 1 and "Traceback" in err
+    status, err = main(capsys, "static", "nothing.urdf")
+    assert status == 1 and "Traceback" not in err
 
 
 def test_cli_ctrl_c_during_simulate(folder: Folder) -> None:
