@@ -75,6 +75,10 @@ def finite_array(name: str, value: Any, shape: tuple[int, ...], unit: str) -> np
                               f"{exc}") from None
     if a.shape != shape:
         raise InputShapeError(f"{name} has shape {a.shape}, expected {shape} ({unit})")
+    # a·a is finite exactly when every entry is, unless it overflows (|x| > 1e154): the cheap
+    # test on the hot path, the entry-wise one only to tell an overflow from a NaN
+    if a.ndim == 1 and a.dot(a) < math.inf:
+        return a
     if not np.isfinite(a).all():
         i = int(np.flatnonzero(~np.isfinite(a.ravel()))[0])
         raise InputShapeError(f"{name}[{i}] = {a.ravel()[i]} is non-finite; expected finite "

@@ -36,8 +36,11 @@ def inverse_dynamics(fm: "FlexModel", q: Any, v: Any, a: Any, tip_wrench: Any = 
     See :meth:`flexchain.FlexModel.inverse_dynamics`.
     """
     if gravity is not fm._gravity_on:          # switch, compute, and put the model back
-        with fm._gravity_scope(gravity):
+        saved = fm._switch_gravity(gravity)
+        try:
             return inverse_dynamics(fm, q, v, a, tip_wrench, fm._gravity_on, follower)
+        finally:
+            fm._restore_gravity(saved)
     q = fm._q(q)
     v = fm._v(v)
     a = fm._v(a, "a", "rad/s²")
@@ -59,8 +62,11 @@ def forward_dynamics(fm: "FlexModel", q: Any, v: Any, tau: Any = None, tip_wrenc
     See :meth:`flexchain.FlexModel.forward_dynamics`.
     """
     if gravity is not fm._gravity_on:          # switch, compute, and put the model back
-        with fm._gravity_scope(gravity):
+        saved = fm._switch_gravity(gravity)
+        try:
             return forward_dynamics(fm, q, v, tau, tip_wrench, fm._gravity_on, follower)
+        finally:
+            fm._restore_gravity(saved)
     q = fm._q(q)
     v = fm._v(v)
     drive = fm._stiffness * (fm._q_ref - q) if fm._has_reference else fm._neg_stiffness * q

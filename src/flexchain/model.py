@@ -34,6 +34,7 @@ if TYPE_CHECKING:  # pragma: no cover
 __all__ = ["FlexModel", "load", "build", "STANDARD_GRAVITY"]
 
 _KEEP: Any = object()   # "leave gravity as it is" for FlexModel._gravity_scope
+_ZERO3 = np.zeros(3)
 
 #: Standard gravity, m/s², along −z of the world frame.
 STANDARD_GRAVITY = 9.80665
@@ -260,6 +261,22 @@ class FlexModel:
         if on is not self._gravity_on:
             self.model.gravity.linear = self._gravity if on else np.zeros(3)
             self._gravity_on = on
+
+    def _switch_gravity(self, on: Any) -> tuple[np.ndarray, bool]:
+        """Switch gravity to ``on`` (a bool) and return what to give :meth:`_restore_gravity`.
+
+        The light form of :meth:`_gravity_scope` for a single dynamics call (no generator, no
+        armature copy); the caller restores in a ``finally``.
+        """
+        on = boolean("gravity", on)
+        saved = (self.model.gravity.linear.copy(), self._gravity_on)
+        self.model.gravity.linear = self._gravity if on else _ZERO3
+        self._gravity_on = on
+        return saved
+
+    def _restore_gravity(self, saved: tuple[np.ndarray, bool]) -> None:
+        self.model.gravity.linear = saved[0]
+        self._gravity_on = saved[1]
 
     def _gravity_scope(self, on: Any = _KEEP) -> "_ModelState":
         """Context manager: gravity switched to ``on`` (a bool; left as is when omitted).
