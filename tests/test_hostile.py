@@ -618,7 +618,7 @@ def test_joints_counted_while_streaming_before_reading(folder: Folder,
         raise AssertionError("the file was read into memory before the size check")
 
     monkeypatch.setattr(fc.urdf_read, "urdf_text", must_not_read)
-    with raises(fc.ModelTooLargeError, "nv = 2000"):
+    with raises(fc.ModelTooLargeError, "nv >= "):
         fc.load(big)
 
 

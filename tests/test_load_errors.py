@@ -136,15 +136,22 @@ def test_oversized_model_refused_before_allocation(paper_beam: fc.Beam) -> None:
         fc.load(fc.urdf_string(fc.FlexibleLink(paper_beam, segments=400)), max_memory=2**30)
 
 
+# The peak resident size of this process image, VmHWM. Not getrusage's ru_maxrss: Linux keeps
+# that across exec, so a child of a large pytest process would start at pytest's peak.
 MEASURE = """
-import resource, sys
+import sys
 import pinocchio as pin
 import flexchain as fc
+
+def peak():
+    with open("/proc/self/status") as fh:
+        return next(int(line.split()[1]) * 1024 for line in fh if line.startswith("VmHWM:"))
+
 beam = fc.Beam.rectangular(0.5, 0.08, 0.001, 200e9, 7850.0)
 model = pin.buildModelFromXML(fc.urdf_string(fc.FlexibleLink(beam, segments=int(sys.argv[1]))))
-before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+before = peak()
 data = model.createData()
-print((resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - before) * 1024)
+print(peak() - before)
 """
 
 

@@ -52,14 +52,17 @@ class ModelTooLargeError(FlexchainError, ValueError):
     """Building the Pinocchio model would need more memory than the machine has available."""
 
     def __init__(self, nv: int, required_bytes: int, available_bytes: int,
-                 limit: str = "available memory") -> None:
+                 limit: str = "available memory", at_least: bool = False) -> None:
         self.nv = nv
         self.required_bytes = required_bytes
         self.available_bytes = available_bytes
         self.limit = limit
+        self.at_least = at_least
+        more = "at least " if at_least else ""
         super().__init__(
-            f"a model with nv = {nv} degrees of freedom needs about "
-            f"{required_bytes / 2**30:.2f} GiB for Pinocchio's Data (it grows as nv^3, "
+            f"a model with nv {'>=' if at_least else '='} {nv} degrees of freedom needs "
+            f"{more or 'about '}{required_bytes / 2**30:.2f} GiB for Pinocchio's Data (it grows "
+            f"as nv^3, "
             f"upstream issue stack-of-tasks/pinocchio#2949), but only "
             f"{available_bytes / 2**30:.2f} GiB is available ({limit}): use fewer segments "
             f"(nv <= {_max_nv(available_bytes)}) or pass max_memory= to override"

@@ -14,13 +14,15 @@ import os
 
 from .errors import ModelTooLargeError, SpecError
 
-__all__ = ["data_bytes", "available_memory", "memory_limits", "check_fits", "max_dofs",
+__all__ = ["data_bytes", "available_memory", "memory_limits", "memory_budget", "check_fits",
+           "max_dofs",
            "simulation_bytes", "check_simulation_fits"]
 
 #: Peak bytes per nv³ while ``pinocchio.Data`` is constructed (measured, see module docstring).
 PEAK_BYTES_PER_NV3 = 64
-#: Bytes per nv² and per nv for the other members (generous upper bounds).
-_BYTES_PER_NV2 = 64 * 8
+#: Bytes per nv² and per nv for the other members (upper bounds). Measured with pin 4.1 as the
+#: peak VmHWM growth minus 64·nv³: 855, 692, 622, 588 bytes per nv² at nv = 50, 100, 200, 300.
+_BYTES_PER_NV2 = 96 * 8
 _BYTES_PER_NV = 4096
 
 
@@ -168,16 +170,18 @@ def check_fits(nv: int, max_memory: int | None = None) -> int:
         The estimate, bytes.
     """
     need = data_bytes(nv)
-    if max_memory is None:
-        source, free = _tightest()
-        budget = int(0.9 * free)
-        limit = f"90 % of {source}"
-    else:
-        budget = int(_budget(max_memory))
-        limit = "max_memory"
+    budget, limit = memory_budget(max_memory)
     if need > budget:
         raise ModelTooLargeError(nv, need, budget, limit)
     return need
+
+
+def memory_budget(max_memory: float | None = None) -> tuple[int, str]:
+    """The budget :func:`check_fits` uses, bytes, and where it comes from (for messages)."""
+    if max_memory is None:
+        source, free = _tightest()
+        return int(0.9 * free), f"90 % of {source}"
+    return int(_budget(max_memory)), "max_memory"
 
 
 def _budget(max_memory: object) -> float:

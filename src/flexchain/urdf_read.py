@@ -19,9 +19,9 @@ import numpy as np
 from lxml import etree
 
 from .beam import Beam
-from .errors import SpecError, URDFError
+from .errors import ModelTooLargeError, SpecError, URDFError
 from .link import FlexibleLink, Hub
-from .memory import check_fits
+from .memory import data_bytes, max_dofs, memory_budget
 
 __all__ = ["UrdfInfo", "read_urdf", "urdf_text", "count_movable_joints"]
 
@@ -68,6 +68,15 @@ class UrdfInfo:
     links: tuple[FlexibleLink, ...] = field(default=())
     version: str | None = None
     leaf_links: tuple[str, ...] = field(default=())
+
+
+def _check_size(source: str | os.PathLike[str], max_memory: int | None) -> None:
+    """Refuse, while streaming and before any tree is built, a URDF too large to load."""
+    budget, limit = memory_budget(max_memory)
+    largest = max_dofs(budget)
+    count = count_movable_joints(source, stop_after=largest)
+    if count > largest:
+        raise ModelTooLargeError(count, data_bytes(count), budget, limit, at_least=True)
 
 
 def _check_path(source: str | os.PathLike[str]) -> Path:
@@ -128,7 +137,8 @@ def _float(value: str | None, what: str, default: float | None = None) -> float:
     return x
 
 
-def count_movable_joints(source: str | os.PathLike[str] | bytes) -> int:
+def count_movable_joints(source: str | os.PathLike[str] | bytes,
+                         stop_after: int | None = None) -> int:
     """Count the revolute and prismatic joints of a URDF while streaming it (lxml iterparse).
 
     Memory stays small whatever the file's size: each element is dropped once seen, and no tree
@@ -138,6 +148,9 @@ def count_movable_joints(source: str | os.PathLike[str] | bytes) -> int:
     ----------
     source : str, os.PathLike or bytes
         A path, or the XML itself (``str`` starting with ``<``, or ``bytes``).
+    stop_after : int, optional
+        Stop reading as soon as more than this many joints were seen (the count returned is
+        then ``stop_after + 1``): enough to refuse a file too large without reading all of it.
     """
     if isinstance(source, bytes):
         stream: Any = io.BytesIO(source)
@@ -151,6 +164,8 @@ def count_movable_joints(source: str | os.PathLike[str] | bytes) -> int:
                                      no_network=True, load_dtd=False, huge_tree=False):
             if el.tag == "joint" and el.get("type") in _MOVABLE:
                 count += 1
+                if stop_after is not None and count > stop_after:
+                    break
             parent = el.getparent()
             if parent is not None and parent.getparent() is None:   # a child of <robot>
                 el.clear()                         # keep memory flat: drop what was seen
@@ -187,10 +202,13 @@ def read_urdf(source: str | os.PathLike[str], max_memory: int | None = None) -> 
     ModelTooLargeError
         The model would not fit in memory (found while streaming, before reading the file).
     """
-    if not (isinstance(source, str) and source.lstrip().startswith("<")):
+    if isinstance(source, str) and source.lstrip().startswith("<"):
+        if not _DTD.search(source.encode("utf-8")):
+            _check_size(source, max_memory)
+    else:
         _check_path(source)
-        if not _DTD.search(_head(source)):
-            check_fits(count_movable_joints(source), max_memory)
+        if not _DTD.search(_head(source)):    # a DTD is refused by _parse, unread
+            _check_size(source, max_memory)
     text = urdf_text(source)
     root = _parse(text)
 
