@@ -471,7 +471,8 @@ class FlexModel:
     def simulate(self, duration: float, dt: float | None = None, q0: Any = None, v0: Any = None,
                  torque: Any = None, tip_wrench: Any = None, integrator: str = "implicit", *,
                  gravity: bool = True, follower: bool = False, progress: bool | None = None,
-                 record_every: int | None = None, rtol: float = 1e-8, atol: float | None = None,
+                 record_every: int | None = None, rtol: float | None = None,
+                 atol: float | None = None, rho_inf: float | None = None,
                  newton_tol: float = 1e-10, max_newton: int = 20) -> "Trajectory":
         """Simulate the motion for ``duration`` s (see :func:`flexchain.simulate.simulate`).
 
@@ -497,10 +498,14 @@ class FlexModel:
             Show a progress bar; default only for runs longer than a second.
         record_every : int, optional
             Keep every k-th step.
-        rtol, atol : float
-            Tolerances of ``"radau"``/``"bdf"`` (atol in rad, rad/s).
+        rtol, atol : float, optional
+            Error control: the step of ``"implicit"``/``"newmark"`` is chosen from them when
+            ``rtol`` is given (``dt`` is then the output interval); solve_ivp's tolerances for
+            ``"radau"``/``"bdf"`` (atol in rad, rad/s).
+        rho_inf : float, optional
+            Spectral radius at infinite frequency of the generalized-α step, in [0, 1].
         newton_tol, max_newton : float, int
-            Convergence of ``"newmark"``'s Newton iterations.
+            Convergence of the implicit step (rad; iterations).
         """
         gravity, follower = boolean("gravity", gravity), boolean("follower", follower)
         if dt is not None and integrator in simulate_mod.INTEGRATORS:
@@ -517,8 +522,8 @@ class FlexModel:
                 return simulate_mod.simulate(self, duration, dt, q0, v0, torque, tip_wrench,
                                              integrator, gravity=gravity, follower=follower,
                                              progress=progress, record_every=record_every,
-                                             rtol=rtol, atol=atol, newton_tol=newton_tol,
-                                             max_newton=max_newton)
+                                             rtol=rtol, atol=atol, rho_inf=rho_inf,
+                                             newton_tol=newton_tol, max_newton=max_newton)
         finally:
             self._simulating = simulating
 
