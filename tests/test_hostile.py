@@ -165,6 +165,45 @@ def test_non_finite_arrays_are_refused(model: fc.FlexModel, call: Callable, fiel
         call(model, x)
 
 
+BRANCHED = """<robot name="tree"><link name="base"/>
+<link name="a"><inertial><mass value="1"/><inertia ixx="1e-3" iyy="1e-3" izz="1e-3" ixy="0"
+ ixz="0" iyz="0"/></inertial></link>
+<link name="b"><inertial><origin xyz="0.1 0 0"/><mass value="1"/><inertia ixx="1e-3" iyy="1e-3"
+ izz="1e-3" ixy="0" ixz="0" iyz="0"/></inertial></link>
+<joint name="ja" type="revolute"><parent link="base"/><child link="a"/><axis xyz="0 1 0"/>
+ <limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+<joint name="jb" type="revolute"><parent link="base"/><child link="b"/><axis xyz="0 1 0"/>
+ <limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+<gazebo reference="ja"><springStiffness>10</springStiffness></gazebo>
+<gazebo reference="jb"><springStiffness>10</springStiffness></gazebo>
+</robot>"""
+
+
+@pytest.mark.parametrize("bad", BAD_NUMBERS)
+def test_every_entry_of_every_input_is_checked(bad: float) -> None:
+    # the dynamics test one entry of their result on a serial chain, the whole on a tree:
+    # a non-finite value anywhere must be caught, on a driven chain and on a branched tree
+    serial = fc.build(fc.FlexibleLink(BEAM, segments=4, hub=fc.Hub(1e-3, "z")))
+    tree = fc.load(BRANCHED, tip_frame="a")
+    assert serial._aba_probe == 4 and tree._aba_probe is None
+    for m in (serial, tree):
+        for which, i in np.ndindex(3, m.nv):
+            args = [np.full(m.nv, 0.1) for _ in range(3)]
+            args[which][i] = bad
+            name = ("q", "v", "tau")[which]
+            with np.errstate(invalid="ignore"), raises(fc.InputShapeError, f"{name}[{i}]"):
+                m.forward_dynamics(*args)
+            with np.errstate(invalid="ignore"), raises(fc.InputShapeError,
+                                                       f"{('q', 'v', 'a')[which]}[{i}]"):
+                m.inverse_dynamics(*args)
+
+
+def test_an_overflow_from_finite_inputs_is_returned(model: fc.FlexModel) -> None:
+    with np.errstate(over="ignore", invalid="ignore"):
+        a = model.forward_dynamics(np.zeros(5), np.full(5, 1e160))   # finite, absurd
+    assert not np.isfinite(a).all()          # not refused as "non-finite input"
+
+
 def test_not_numbers_are_refused(model: fc.FlexModel) -> None:
     with raises(fc.InputShapeError, "q"):
         model.forward_dynamics(["a"] * 5, np.zeros(5))

@@ -14,6 +14,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pinocchio as pin
 
+from ._checks import finite_array
+
 if TYPE_CHECKING:  # pragma: no cover
     from .model import FlexModel
 
@@ -41,9 +43,9 @@ def inverse_dynamics(fm: "FlexModel", q: Any, v: Any, a: Any, tip_wrench: Any = 
             return inverse_dynamics(fm, q, v, a, tip_wrench, fm._gravity_on, follower)
         finally:
             fm._restore_gravity(saved)
-    q = fm._q(q)
-    v = fm._v(v)
-    a = fm._v(a, "a", "rad/s²")
+    q = fm._shaped(q, "q", "rad")
+    v = fm._shaped(v, "v", "rad/s")
+    a = fm._shaped(a, "a", "rad/s²")
     if tip_wrench is None:
         tau = pin.rnea(fm.model, fm.data, q, v, a)
     else:
@@ -52,6 +54,9 @@ def inverse_dynamics(fm: "FlexModel", q: Any, v: Any, a: Any, tip_wrench: Any = 
     tau += fm._stiffness * (q - fm._q_ref) if fm._has_reference else fm._stiffness * q
     if fm._has_damping:
         tau += fm._damping * v
+    x = tau[fm._rnea_probe] if fm._rnea_probe is not None else tau.dot(tau)
+    if not x - x == 0.0 and not fm._simulating:          # NaN or ±inf
+        _refuse_non_finite(("q", q, "rad"), ("v", v, "rad/s"), ("a", a, "rad/s²"))
     return tau
 
 
@@ -67,17 +72,38 @@ def forward_dynamics(fm: "FlexModel", q: Any, v: Any, tau: Any = None, tip_wrenc
             return forward_dynamics(fm, q, v, tau, tip_wrench, fm._gravity_on, follower)
         finally:
             fm._restore_gravity(saved)
-    q = fm._q(q)
-    v = fm._v(v)
+    q = fm._shaped(q, "q", "rad")
+    v = fm._shaped(v, "v", "rad/s")
     drive = fm._stiffness * (fm._q_ref - q) if fm._has_reference else fm._neg_stiffness * q
     if fm._has_damping:
         drive -= fm._damping * v
     if tau is not None:
-        drive += fm._v(tau, "tau", "N·m")
+        tau = fm._shaped(tau, "tau", "N·m")
+        drive += tau
     if tip_wrench is None:
-        return pin.aba(fm.model, fm.data, q, v, drive)
-    fext = fm._tip_fext(q, fm._wrench(tip_wrench), follower)
-    return pin.aba(fm.model, fm.data, q, v, drive, fext)
+        acc = pin.aba(fm.model, fm.data, q, v, drive)
+    else:
+        acc = pin.aba(fm.model, fm.data, q, v, drive, fm._tip_fext(q, fm._wrench(tip_wrench),
+                                                                  follower))
+    x = acc[fm._aba_probe] if fm._aba_probe is not None else acc.dot(acc)
+    if not x - x == 0.0 and not fm._simulating:          # NaN or ±inf
+        _refuse_non_finite(("q", q, "rad"), ("v", v, "rad/s"),
+                           ("tau", np.zeros(1) if tau is None else tau, "N·m"))
+    return acc
+
+
+def _refuse_non_finite(*inputs: tuple[str, np.ndarray, str]) -> None:
+    """Raise InputShapeError naming the first non-finite input (no-op if all are finite).
+
+    The dynamics test their result, not every input: a NaN or an infinity in any input reaches
+    the result, and the inputs are examined one by one only when it did. On a serial chain one
+    entry is enough (:attr:`FlexModel._rnea_probe`, ``_aba_probe``): RNEA's first torque sums
+    the forces of every body, and ABA's last acceleration follows from the root acceleration,
+    which depends on every body; on a branched tree the whole result is tested (a·a). A
+    non-finite result from finite inputs (an overflow) is returned as it is.
+    """
+    for name, x, unit in inputs:
+        finite_array(name, x, x.shape, unit)
 
 
 @dataclass(frozen=True)

@@ -156,6 +156,11 @@ class FlexModel:
         self._gravity = model.gravity.linear.copy()
         self._gravity_on = True
         self._simulating = False   # set only for the duration of simulate()
+        # the entry of a result that every input reaches, on a serial chain (see
+        # dynamics._refuse_non_finite); None for a branched tree
+        serial = all(model.parents[j] == j - 1 for j in range(1, model.njoints))
+        self._rnea_probe: int | None = 0 if serial and nv else None
+        self._aba_probe: int | None = nv - 1 if serial and nv else None
 
     # -- description ----------------------------------------------------------------------------
     @property
@@ -242,9 +247,18 @@ class FlexModel:
         return finite_array(name, v, self._shape, unit)
 
     def _shaped(self, x: Any, name: str, unit: str) -> np.ndarray:
-        # Inside :meth:`simulate` only: a state that blew up to NaN must reach the simulator's
-        # own check, which raises SimulationError with the partial trajectory attached.
-        a = np.asarray(x, dtype=np.float64)
+        """``x`` as a float vector of shape (nv,), without the finiteness test.
+
+        For the dynamics, which test their result instead (cheaper, see
+        :func:`flexchain.dynamics._refuse_non_finite`), and inside :meth:`simulate`, where a
+        state that blew up to NaN must reach the simulator's own check (which raises
+        SimulationError with the partial trajectory attached).
+        """
+        try:
+            a = np.asarray(x, dtype=np.float64)
+        except (TypeError, ValueError) as exc:
+            raise InputShapeError(f"{name} must be an array of numbers of shape {self._shape} "
+                                  f"({unit}): {exc}") from None
         if a.shape != self._shape:
             raise InputShapeError(f"{name} has shape {a.shape}, expected {self._shape} ({unit})")
         return a
