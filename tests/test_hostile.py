@@ -245,7 +245,7 @@ def test_urdf_two_springs_for_one_joint(folder: Folder) -> None:
 def test_metadata_disagreeing_with_the_joints(folder: Folder) -> None:
     text = folder.urdf.read_text()
     assert 'segments="5"' in text
-    with raises(fc.URDFError, "segments = 7", "5 springs"):
+    with raises(fc.URDFError, "segments = 7", "7 springs", "5 springs"):
         fc.load(text.replace('segments="5"', 'segments="7"'))
     # a hand-edited stiffness beside the recorded beam: the CLI would compare against theory
     k = repr(fc.FlexibleLink(BEAM, segments=5).joint_stiffness)

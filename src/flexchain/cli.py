@@ -114,7 +114,7 @@ def _add_load_options(p: argparse.ArgumentParser) -> None:
 # -- commands -----------------------------------------------------------------------------------------
 def _cmd_generate(a: argparse.Namespace) -> int:
     from .errors import ModelTooLargeError
-    from .memory import check_fits
+    from .memory import check_spec_fits
     from .spec_file import load_spec
     from .urdf_write import write_urdf
 
@@ -122,14 +122,20 @@ def _cmd_generate(a: argparse.Namespace) -> int:
     link = load_spec(a.spec) if a.spec else _link_from_args(a)
     if not a.force:   # a file that could not be loaded here is refused before it is rendered
         try:
-            check_fits(link.segments + (link.hub is not None))
+            check_spec_fits(link)
         except ModelTooLargeError as exc:
-            raise CLIError(f"--segments = {link.segments}: the model (nv = {exc.nv}) would need "
-                           f"about {exc.required_bytes / 2**30:.3g} GiB to load (Pinocchio's "
-                           f"Data grows as nv^3), but {exc.available_bytes / 2**30:.3g} GiB is "
-                           f"available ({exc.limit}); refusing to write a URDF this machine "
-                           "could not load (--force writes it anyway)") from None
+            what = (f"--segments = {link.segments}" if isinstance(link, FlexibleLink)
+                    else "the arm")
+            hint = f" ({exc.hint})" if exc.hint else ""
+            raise CLIError(f"{what}: the model (nv = {exc.nv}) would need about "
+                           f"{exc.required_bytes / 2**30:.3g} GiB to load (Pinocchio's Data "
+                           f"grows as nv^3), but {exc.available_bytes / 2**30:.3g} GiB is "
+                           f"available ({exc.limit}){hint}; refusing to write a URDF this "
+                           "machine could not load (--force writes it anyway)") from None
     path = write_urdf(link, a.output)
+    if not isinstance(link, FlexibleLink) or not link.uniform_beam:   # an arm, or a non-uniform link
+        print(f"wrote {path} (mass {link.total_mass:.6g} kg)")
+        return 0
     print(f"wrote {path} ({link.segments} segments, {link.layout} layout, "
           f"k = {link.joint_stiffness:.6g} N*m/rad per joint, mass {link.total_mass:.6g} kg)")
     return 0
@@ -141,7 +147,8 @@ def _beam_theory(model, force: np.ndarray, gravity: bool) -> dict[str, Any]:
     from .model import STANDARD_GRAVITY
 
     out: dict[str, Any] = {}
-    if len(model.links) != 1 or model.link.plane != "vertical":
+    if (len(model.links) != 1 or model.arm is not None or model.link.plane != "vertical"
+            or not model.link.uniform_beam):
         return out
     link = model.link
     beam, ei, length = link.beam, link.flexural_rigidity, link.beam.length
@@ -201,7 +208,8 @@ def _cmd_modes(a: argparse.Namespace) -> int:
     result: dict[str, Any] = {"frequencies_hz": md.frequencies.tolist(),
                               "modal_masses_kg": md.modal_masses.tolist(),
                               "critical_time_step_s": model.critical_time_step(about=about)}
-    if len(model.links) == 1 and about is None:
+    if (len(model.links) == 1 and about is None and model.arm is None and model.link.uniform_beam
+            and model.link.bending == "planar"):
         link = model.link
         hub = None
         if link.hub is not None and a.actuated == "free":

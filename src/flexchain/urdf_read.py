@@ -22,6 +22,7 @@ from .beam import Beam
 from .errors import ModelTooLargeError, SpecError, URDFError
 from .link import FlexibleLink, Hub
 from .memory import data_bytes, max_dofs, memory_budget
+from .nonuniform import SteppedBeam, beam_from_parameters
 
 __all__ = ["UrdfInfo", "read_urdf", "urdf_text", "count_movable_joints"]
 
@@ -56,6 +57,12 @@ class UrdfInfo:
         The specs recorded in the metadata (empty for a hand-written URDF).
     version : str or None
         flexchain version that wrote the file.
+    leaf_links : tuple of str
+        Links that are no joint's parent.
+    arm : Arm or None
+        The arm spec recorded in the metadata (None for a single link).
+    armature : dict
+        Reflected rotor inertia of every driven joint of an arm, kg·m².
     """
 
     text: str
@@ -68,6 +75,8 @@ class UrdfInfo:
     links: tuple[FlexibleLink, ...] = field(default=())
     version: str | None = None
     leaf_links: tuple[str, ...] = field(default=())
+    arm: Any = None
+    armature: dict[str, float] = field(default_factory=dict)
 
 
 def _check_size(source: str | os.PathLike[str], max_memory: int | None) -> None:
@@ -254,7 +263,7 @@ def read_urdf(source: str | os.PathLike[str], max_memory: int | None = None) -> 
         stiffness[ref] = k
         reference[ref] = _float(None if ref_el is None else ref_el.text,
                                 f"springReference of joint {ref!r}", 0.0)
-    if not stiffness:
+    if not stiffness and root.find("flexchain/arm") is None:   # an arm may be all rigid
         raise URDFError("the URDF has no flexchain springs: no joint has a "
                         "<gazebo reference=\"JOINT\"><springStiffness> element (is this a "
                         "flexchain URDF?)")
@@ -276,11 +285,14 @@ def read_urdf(source: str | os.PathLike[str], max_memory: int | None = None) -> 
     meta = root.find("flexchain")
     tip_frame = None if meta is None else meta.get("tip_frame")
     specs = () if meta is None else tuple(_link_spec(el) for el in meta.findall("flexible_link"))
-    _check_metadata(specs, stiffness, movable)
+    arm_el = None if meta is None else meta.find("arm")
+    arm = None if arm_el is None else _arm_spec(arm_el, specs)
+    armature = {} if arm is None else {j.name: j.armature for j in arm.joints}
+    _check_metadata(specs, arm, stiffness, movable)
     return UrdfInfo(text=text, movable_joints=tuple(movable), stiffness=stiffness,
                     reference=reference, damping=damping, masses=masses, tip_frame=tip_frame,
                     links=specs, version=None if meta is None else meta.get("version"),
-                    leaf_links=leaves)
+                    leaf_links=leaves, arm=arm, armature=armature)
 
 
 _INERTIA_KEYS = ("ixx", "iyy", "izz", "ixy", "ixz", "iyz")
@@ -303,37 +315,39 @@ def _check_inertia(link: str, el: etree._Element | None) -> None:
                         f"eigenvalue {eig[0]:.6g} kg·m²")
 
 
-def _check_metadata(specs: tuple[FlexibleLink, ...], stiffness: dict[str, float],
+def _check_metadata(specs: tuple[FlexibleLink, ...], arm: Any, stiffness: dict[str, float],
                     movable: list[str]) -> None:
     """Refuse flexchain metadata that disagrees with the springs it describes.
 
-    Each recorded link must own the joints ``{prefix}j1 … {prefix}jN`` with springs of its
-    stiffness E·I/l (to 1e-9 relative: the file stores numbers with ``repr``), and the recorded
-    links must account for every spring of the file.
+    The recorded spec (the arm, else every flexible link) is discretized again (pure NumPy,
+    no URDF): its elastic joints must be the file's springs, name for name, with the same
+    stiffness to 1e-9 relative (the file stores numbers with ``repr``). Otherwise the model
+    would be described, and compared against beam theory, as something it is not.
     """
-    if not specs:
+    if not specs and arm is None:
         return
-    total = sum(spec.segments for spec in specs)
-    if total != len(stiffness):
-        raise URDFError(f"flexchain metadata segments = {total} disagrees with the file's "
-                        f"{len(stiffness)} springs; fix or remove the <flexchain> element")
-    for spec in specs:
-        k = spec.joint_stiffness
-        for i in range(1, spec.segments + 1):
-            name = f"{spec.name_prefix}j{i}"
-            if name not in stiffness:
-                raise URDFError(f"flexchain metadata (segments = {spec.segments}) names joint "
-                                f"{name!r}, which has no spring in the file; fix or remove the "
-                                "<flexchain> element")
-            if not math.isclose(stiffness[name], k, rel_tol=1e-9):
-                raise URDFError(f"springStiffness of joint {name!r} = {stiffness[name]!r} N·m/rad "
-                                f"disagrees with the flexchain metadata (E·I/l = {k!r}); fix or "
-                                "remove the <flexchain> element")
-    hubs = sum(spec.hub is not None for spec in specs)
-    actuated = len(movable) - len(stiffness)
-    if hubs > actuated:
-        raise URDFError(f"flexchain metadata records {hubs} hub(s) but the file has {actuated} "
-                        "actuated joint(s)")
+    from .arm import discretize_arm
+    from .chain import discretize
+
+    try:
+        chains = [discretize_arm(arm)] if arm is not None else [discretize(s) for s in specs]
+    except (SpecError, ValueError) as exc:
+        raise URDFError(f"invalid flexchain metadata: {exc}") from None
+    expected = {j.name: j.stiffness for c in chains for j in c.elastic_joints}
+    segments = "+".join(str(spec.segments) for spec in specs) or "?"
+    if len(expected) != len(stiffness):
+        raise URDFError(f"flexchain metadata segments = {segments} describes {len(expected)} "
+                        f"springs, the file has {len(stiffness)} springs; fix or remove the "
+                        "<flexchain> element")
+    for name, k in expected.items():
+        if name not in stiffness:
+            raise URDFError(f"flexchain metadata (segments = {segments}) names joint {name!r}, "
+                            "which has no spring in the file; fix or remove the <flexchain> "
+                            "element")
+        if not math.isclose(stiffness[name], k, rel_tol=1e-9):
+            raise URDFError(f"springStiffness of joint {name!r} = {stiffness[name]!r} disagrees "
+                            f"with the flexchain metadata ({k!r}); fix or remove the "
+                            "<flexchain> element")
 
 
 def _hub_spec(el: etree._Element | None) -> Hub | None:
@@ -344,13 +358,28 @@ def _hub_spec(el: etree._Element | None) -> Hub | None:
                damping=float(el.get("damping", "0")))
 
 
-def _link_spec(el: etree._Element) -> FlexibleLink:
-    beam_el = el.find("beam")
+def _beam_spec(el: etree._Element) -> Any:
+    """The beam of a <flexible_link>: <beam>, <stepped_beam> of <beam>s, or <tapered_beam>."""
+    beam_el, stepped, tapered = el.find("beam"), el.find("stepped_beam"), el.find("tapered_beam")
+    if stepped is not None:
+        return SteppedBeam(tuple(Beam.from_parameters(dict(b.attrib))
+                                 for b in stepped.findall("beam")))
+    if tapered is not None:
+        params: dict[str, Any] = dict(tapered.attrib)
+        for end in ("root", "tip"):
+            end_el = tapered.find(end)
+            if end_el is None:
+                raise URDFError(f"<tapered_beam> metadata without a <{end}> element")
+            params[end] = dict(end_el.attrib)
+        return beam_from_parameters(params)
     if beam_el is None:
         raise URDFError("<flexible_link> metadata without a <beam> element")
-    params: dict[str, Any] = dict(beam_el.attrib)
+    return Beam.from_parameters(dict(beam_el.attrib))
+
+
+def _link_spec(el: etree._Element) -> FlexibleLink:
     try:
-        beam = Beam.from_parameters(params)
+        beam = _beam_spec(el)
         opt = el.attrib
         joint_damping: Any = None
         if "joint_damping" in opt:
@@ -369,6 +398,41 @@ def _link_spec(el: etree._Element) -> FlexibleLink:
             name_prefix=opt.get("name_prefix", ""),
             plane=opt.get("plane", "vertical"),  # type: ignore[arg-type]
             hub=_hub_spec(el.find("hub")),
+            bending=opt.get("bending", "planar"),  # type: ignore[arg-type]
+            axial=opt.get("axial", "false") == "true",
         )
-    except (SpecError, ValueError) as exc:
+    except (SpecError, ValueError, KeyError, TypeError) as exc:
         raise URDFError(f"invalid flexchain metadata: {exc}") from None
+
+
+def _floats(text: str | None) -> tuple[float, ...]:
+    return tuple(float(v) for v in (text or "").split())
+
+
+def _arm_spec(el: etree._Element, flexible: tuple[FlexibleLink, ...]) -> Any:
+    from .arm import Arm, DrivenJoint, RigidLink
+
+    by_prefix = {lk.name_prefix: lk for lk in flexible}
+    parts: list[Any] = []
+    try:
+        for child in el:
+            a = child.attrib
+            if child.tag == "driven_joint":
+                parts.append(DrivenJoint(
+                    name=a["name"], axis=_floats(a.get("axis")), lower=float(a["lower"]),
+                    upper=float(a["upper"]), effort=float(a["effort"]),
+                    velocity=float(a["velocity"]), rotor_inertia=float(a["rotor_inertia"]),
+                    gear_ratio=float(a["gear_ratio"]), damping=float(a["damping"])))
+            elif child.tag == "rigid_link":
+                parts.append(RigidLink(name=a["name"], length=float(a["length"]),
+                                       mass=float(a["mass"]), radius=float(a["radius"]),
+                                       com=_floats(a.get("com")),  # type: ignore[arg-type]
+                                       inertia=_floats(a.get("inertia"))))  # type: ignore[arg-type]
+            elif child.tag == "flexible":
+                parts.append(by_prefix[a.get("name_prefix", "")])
+        inertia = el.get("payload_inertia")
+        return Arm(tuple(parts), payload_mass=float(el.get("payload_mass", "0")),
+                   payload_inertia=None if inertia is None else _floats(inertia),  # type: ignore[arg-type]
+                   name=el.get("name", "flexchain_arm"))
+    except (SpecError, ValueError, KeyError, TypeError) as exc:
+        raise URDFError(f"invalid flexchain arm metadata: {exc}") from None
