@@ -594,16 +594,18 @@ class FlexModel:
     def view(self, q: Any = None, open: bool = False, *, zmq_url: str | None = None,
              ghost: bool = False, reference: str | None = None,
              tip_force: Sequence[float] | None = None, gravity: bool | None = None,
-             color_by: str | None = None) -> "Viewer":
+             color_by: str | None = None,
+             package_dirs: Sequence[str] | None = None) -> "Viewer":
         """Show the arm at ``q`` (rad) in a meshcat browser view; returns the :class:`Viewer`.
 
         ``ghost``, ``reference``, ``tip_force`` (N), ``gravity`` and ``color_by`` are those of
-        :meth:`flexchain.view.Viewer.display`; ``zmq_url`` reuses a running meshcat server. The
-        viewer prints its URL; close it (or let it go) to stop a server it started.
+        :meth:`flexchain.view.Viewer.display`; ``zmq_url`` reuses a running meshcat server and
+        ``package_dirs`` says where a robot's ``package://`` meshes are. The viewer prints its
+        URL; close it (or let it go) to stop a server it started.
         """
         from .view import Viewer
 
-        viewer = Viewer(self, zmq_url=zmq_url, open=open)
+        viewer = Viewer(self, zmq_url=zmq_url, open=open, package_dirs=package_dirs)
         viewer.display(q, ghost=ghost, reference=reference, tip_force=tip_force, gravity=gravity,
                        color_by=color_by)
         return viewer

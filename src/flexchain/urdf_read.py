@@ -282,16 +282,22 @@ def read_urdf(source: str | os.PathLike[str], max_memory: int | None = None) -> 
     leaves = tuple(str(lk.get("name")) for lk in links
                    if lk.get("name") in children and lk.get("name") not in parents)
 
-    meta = root.find("flexchain")
-    tip_frame = None if meta is None else meta.get("tip_frame")
-    specs = () if meta is None else tuple(_link_spec(el) for el in meta.findall("flexible_link"))
-    arm_el = None if meta is None else meta.find("arm")
-    arm = None if arm_el is None else _arm_spec(arm_el, specs)
+    # A robot with flexible links mounted in it (flexchain.robot) has one block per link; the
+    # last block's tip frame (the link mounted last) is the default tip.
+    metas = root.findall("flexchain")
+    tip_frame = None if not metas else metas[-1].get("tip_frame")
+    specs = tuple(_link_spec(el) for meta in metas for el in meta.findall("flexible_link"))
+    arm_metas = [meta for meta in metas if meta.find("arm") is not None]
+    arm = None
+    if arm_metas:
+        arm_meta = arm_metas[-1]
+        arm = _arm_spec(arm_meta.find("arm"),
+                        tuple(_link_spec(el) for el in arm_meta.findall("flexible_link")))
     armature = {} if arm is None else {j.name: j.armature for j in arm.joints}
     _check_metadata(specs, arm, stiffness, movable)
     return UrdfInfo(text=text, movable_joints=tuple(movable), stiffness=stiffness,
                     reference=reference, damping=damping, masses=masses, tip_frame=tip_frame,
-                    links=specs, version=None if meta is None else meta.get("version"),
+                    links=specs, version=None if not metas else metas[0].get("version"),
                     leaf_links=leaves, arm=arm, armature=armature)
 
 
@@ -329,8 +335,10 @@ def _check_metadata(specs: tuple[FlexibleLink, ...], arm: Any, stiffness: dict[s
     from .arm import discretize_arm
     from .chain import discretize
 
+    in_arm = set() if arm is None else {lk.name_prefix for lk in arm.flexible_links}
     try:
-        chains = [discretize_arm(arm)] if arm is not None else [discretize(s) for s in specs]
+        chains = [discretize_arm(arm)] if arm is not None else []
+        chains += [discretize(s) for s in specs if s.name_prefix not in in_arm]
     except (SpecError, ValueError) as exc:
         raise URDFError(f"invalid flexchain metadata: {exc}") from None
     expected = {j.name: j.stiffness for c in chains for j in c.elastic_joints}
