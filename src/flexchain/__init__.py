@@ -36,13 +36,14 @@ from .errors import (
 from .link import BENDINGS, LAYOUTS, PLANES, FlexibleLink, Hub
 from .nonuniform import SteppedBeam, TaperedBeam
 from .memory import check_fits, data_bytes
+from .mimic import MimicJointWarning, mimic_joints
 from .model import STANDARD_GRAVITY, FlexModel, build, load
 from .section import Circular, Rectangular, Tube
 from .linearize import LinearModel
 from .load_frame import static_summary
 from .robot import MountResult, attach, link_span, splice
 from .modes import Modes, UnstableConfigurationError
-from .simulate import INTEGRATORS
+from .simulate import DEFAULT_RHO_INF, INTEGRATORS
 from .statics import StaticResult
 from .trajectory import Trajectory
 from .urdf_read import UrdfInfo, read_urdf
@@ -100,10 +101,13 @@ __all__ = [
     "Modes",
     "Trajectory",
     "INTEGRATORS",
+    "DEFAULT_RHO_INF",
     "LinearModel",
     "STANDARD_GRAVITY",
     "data_bytes",
     "check_fits",
+    "MimicJointWarning",
+    "mimic_joints",
     "FlexchainError",
     "SpecError",
     "URDFError",

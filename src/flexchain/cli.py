@@ -21,7 +21,7 @@ from ._version import __version__
 from ._atomic import check_writable
 from .beam import Beam
 from .errors import FlexchainError
-from .link import LAYOUTS, PLANES, FlexibleLink, Hub
+from .link import BENDINGS, LAYOUTS, PLANES, FlexibleLink, Hub
 
 __all__ = ["main", "build_parser"]
 
@@ -54,6 +54,11 @@ def _add_beam_options(p: argparse.ArgumentParser) -> None:
                    help="joint layout (default hencky; uniform is the seed paper's)")
     g.add_argument("--plane", choices=PLANES, default="vertical",
                    help="bending plane (default vertical: joints about y)")
+    g.add_argument("--bending", choices=BENDINGS, default="planar",
+                   help="planar (default: one bending joint per node, in --plane) or spatial "
+                        "(bending about y and z and torsion about x at every node)")
+    g.add_argument("--axial", action="store_true",
+                   help="add an axial-stretch prismatic joint (E*A/l, N/m) at every node")
     g.add_argument("--tip-mass", type=float, default=0.0, help="tip payload, kg (default 0)")
     g.add_argument("--damping-ratio", type=float, help="modal damping ratio of mode 1 (dimensionless)")
     g.add_argument("--joint-damping", type=float, help="viscous damping per joint, N*m*s/rad")
@@ -75,7 +80,8 @@ def _link_from_args(a: argparse.Namespace) -> FlexibleLink:
     hub = None if a.hub_inertia is None else Hub(a.hub_inertia, a.hub_axis)
     return FlexibleLink(beam, segments=a.segments, layout=a.layout, tip_mass=a.tip_mass,
                         damping_ratio=a.damping_ratio, joint_damping=a.joint_damping,
-                        name_prefix=a.name_prefix, plane=a.plane, hub=hub)
+                        name_prefix=a.name_prefix, plane=a.plane, hub=hub,
+                        bending=a.bending, axial=a.axial)
 
 
 def _required(value: float | None, flag: str) -> float:
@@ -136,6 +142,12 @@ def _cmd_generate(a: argparse.Namespace) -> int:
     if not isinstance(link, FlexibleLink) or not link.uniform_beam:   # an arm, or a non-uniform link
         print(f"wrote {path} (mass {link.total_mass:.6g} kg)")
         return 0
+    if link.bending != "planar" or link.axial:
+        kinds = "bending y, z and torsion" if link.bending == "spatial" else "bending"
+        print(f"wrote {path} ({link.segments} segments, {link.layout} layout, {kinds}"
+              f"{' and axial' if link.axial else ''} joints at every node, bending "
+              f"k = {link.joint_stiffness:.6g} N*m/rad, mass {link.total_mass:.6g} kg)")
+        return 0
     print(f"wrote {path} ({link.segments} segments, {link.layout} layout, "
           f"k = {link.joint_stiffness:.6g} N*m/rad per joint, mass {link.total_mass:.6g} kg)")
     return 0
@@ -157,15 +169,15 @@ def _beam_theory(model, force: np.ndarray, gravity: bool) -> dict[str, Any]:
     out["euler_bernoulli_tip_deflection"] = (analytic.tip_load_deflection(p, length, ei)
                                              + analytic.uniform_load_deflection(q, length, ei))
     if q == 0.0 and force[0] == 0.0:
-        el = analytic.elastica(length, ei, tip_force=(0.0, -p))
-        out["elastica_tip_deflection"] = el.vertical_deflection()
-        out["elastica_shortening"] = el.horizontal_shortening(length)
+        # A vertical tip load alone: the elastica in closed form (elliptic integrals), instant
+        # for any load.
+        el = analytic.elastica_tip_load(abs(p), length, ei)
+        out["elastica_tip_deflection"] = math.copysign(el.deflection, p)
+        out["elastica_shortening"] = length - el.axial
     return out
 
 
 def _cmd_static(a: argparse.Namespace) -> int:
-    import pinocchio as pin
-
     model = _model(a.source, a.tip_frame)
     force = np.array(a.tip_force, dtype=float)
     eq = model.static_equilibrium(tip_force=force, tip_moment=a.tip_moment,
@@ -174,9 +186,12 @@ def _cmd_static(a: argparse.Namespace) -> int:
         "tip_position": eq.tip_position.tolist(),
         "tip_displacement": eq.tip_displacement.tolist(),
         "tip_rotation": eq.tip_rotation.tolist(),
-        "tip_rotation_vector": pin.log3(eq.tip_rotation).tolist(),
+        "tip_rotation_vector": eq.tip_rotation_vector.tolist(),
         "iterations": eq.iterations, "load_steps": eq.load_steps,
-        "residual_norm": eq.residual_norm,
+        "rejected_steps": eq.rejected_steps, "method": eq.method,
+        "fallbacks": list(eq.fallbacks), "residual_norm": eq.residual_norm,
+        "tolerance": eq.tolerance, "stable": eq.stable, "min_eigenvalue": eq.min_eigenvalue,
+        "energy": eq.energy,
     }
     frame = _load_frame(model, eq)
     result.update(frame)
@@ -187,14 +202,20 @@ def _cmd_static(a: argparse.Namespace) -> int:
         return 0
     print(f"tip position      {_vec(eq.tip_position)} m")
     print(f"tip displacement  {_vec(eq.tip_displacement)} m")
-    print(f"tip rotation      {_vec(pin.log3(eq.tip_rotation))} rad (rotation vector)")
+    print(f"tip rotation      {_vec(eq.tip_rotation_vector)} rad (rotation vector, unwrapped)")
     _print_load_frame(frame)
     if "euler_bernoulli_tip_deflection" in result:
         print(f"Euler-Bernoulli   {result['euler_bernoulli_tip_deflection'] * 1e3:.4f} mm (linear theory)")
     if "elastica_tip_deflection" in result:
         print(f"elastica          {result['elastica_tip_deflection'] * 1e3:.4f} mm (exact)")
-    print(f"Newton            {eq.iterations} iterations, {eq.load_steps} load step(s), "
-          f"residual {eq.residual_norm:.2e} N*m")
+    print(f"Newton            {eq.iterations} iterations, {eq.load_steps} load step(s) "
+          f"({eq.rejected_steps} cut), residual {eq.residual_norm:.2e} N*m "
+          f"(tolerance {eq.tolerance:.2e})")
+    print(f"stability         {'stable' if eq.stable else 'UNSTABLE'}, smallest tangent "
+          f"eigenvalue {eq.min_eigenvalue:.6g} N*m/rad"
+          + (f", energy {eq.energy:.6g} J" if eq.energy is not None else ""))
+    for note in eq.fallbacks:
+        print(f"note              {note}")
     return 0
 
 

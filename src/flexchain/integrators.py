@@ -206,6 +206,61 @@ class StepSolver:
             fm.model.armature = fm._armature.copy()
         return StepState(q.copy(), v.copy(), qdd, a)
 
+    def _no_gravity(self) -> bool:
+        """Switch the model's gravity off (M x = RNEA(q, 0, x) then); returns whether it was on."""
+        was = bool(self.fm._gravity_on)
+        self.fm._use_gravity(False)
+        return was
+
+    def filtered(self, q: np.ndarray, x: np.ndarray, h: float) -> np.ndarray:
+        """(M(q) + c_β K + c_γ D)⁻¹ M(q) x for the step size ``h`` (s): ``x`` with the modes the
+        step does not resolve filtered out (resolved ones kept to 1 − O((ωh)²)). O(N)."""
+        fm = self.fm
+        zero = np.zeros(fm.nv)
+        self._coefficients(h)
+        was = self._no_gravity()
+        try:
+            mx = np.array(pin.rnea(fm.model, fm.data, q, zero, x))     # M x
+            fm.model.armature = fm._armature + self._armature      # rotor + c_β K + c_γ D
+            return np.array(pin.aba(fm.model, fm.data, q, zero, mx))  # (M + A)⁻¹ M x
+        finally:
+            fm.model.armature = fm._armature.copy()
+            fm._use_gravity(was)
+
+    def error_norms(self, q: np.ndarray, e: np.ndarray, sizes: tuple[np.ndarray, ...], h: float,
+                    weight: float) -> tuple[float, tuple[float, ...]]:
+        """Mass-weighted sizes at configuration ``q``, rad: of the error estimate ``e`` filtered
+        through the effective mass of the step of size ``h`` (s), and of each of ``sizes``.
+
+        ‖e‖ = √(eᵀ M (M + A)⁻¹ M e / w), A = c_β K + c_γ D, w = ``weight`` (kg·m², normally tr M
+        at the start) so that it reads as a mass-weighted RMS joint angle; ‖d‖ = √(dᵀ M d / w).
+        In modal coordinates ‖e‖² = Σ mₖ eₖ² / (1 + c_β ωₖ² + …) / w: the error of a mode is
+        weighed by the mass that moves with it (what the user sees: displacements of the beam's
+        material, not the curvature of its last segments), and the stiff end modes the step
+        leaves unresolved (and damps, for ρ∞ < 1) are filtered out by 1/(1 + c_β ω²), as in
+        Hairer & Wanner's error estimate of Radau IIA, (I − hγ₀J)⁻¹·err; the resolved ones keep
+        their weight to 1 − O((ωh)²). O(N): one RNEA per vector (gravity off: M x) and one ABA
+        with the effective mass in ``model.armature``.
+        """
+        fm = self.fm
+        model, data = fm.model, fm.data
+        zero = np.zeros(fm.nv)
+        self._coefficients(h)
+        was = self._no_gravity()
+        try:
+            out = []
+            for d in sizes:
+                md = pin.rnea(model, data, q, zero, d)
+                out.append(math.sqrt(max(float(d @ md), 0.0) / weight))
+            me = np.array(pin.rnea(model, data, q, zero, e))
+            model.armature = fm._armature + self._armature         # rotor + c_β K + c_γ D
+            ef = pin.aba(model, data, q, zero, me)
+            err = math.sqrt(max(float(ef @ me), 0.0) / weight)
+        finally:
+            model.armature = fm._armature.copy()
+            fm._use_gravity(was)
+        return err, tuple(out)
+
     # -- the step --------------------------------------------------------------------------------
     def step(self, s: StepState, h: float, tau: np.ndarray | None,
              w: np.ndarray | None) -> StepState | None:

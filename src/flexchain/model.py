@@ -21,6 +21,7 @@ from ._checks import boolean, finite_array, positive, positive_int, vector
 from .errors import InputShapeError, URDFError
 from .link import FlexibleLink
 from .memory import check_fits, check_simulation_fits
+from .mimic import warn_mimic
 from .urdf_read import UrdfInfo, read_urdf
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -66,6 +67,12 @@ def load(source: str | os.PathLike[str], *, tip_frame: str | None = None,
         Malformed or hostile XML, no springs, unsupported joints, unknown tip frame.
     ModelTooLargeError
         ``Data`` would not fit in memory (it grows as nv³); raised before anything is allocated.
+
+    Warns
+    -----
+    MimicJointWarning
+        The URDF has ``<mimic>`` joints: the model treats each as an independent coordinate
+        (see :mod:`flexchain.mimic`); the warning names them.
     """
     return FlexModel(read_urdf(source, max_memory), tip_frame=tip_frame, max_memory=max_memory)
 
@@ -112,6 +119,7 @@ class FlexModel:
                  max_memory: int | None = None) -> None:
         self.info = info
         self.memory_estimate = check_fits(len(info.movable_joints), max_memory)
+        warn_mimic(info.text, stacklevel=4)
         try:
             model = pin.buildModelFromXML(info.text)
         except (RuntimeError, ValueError) as exc:
@@ -627,10 +635,12 @@ class FlexModel:
     # -- statics --------------------------------------------------------------------------------
     def static_equilibrium(self, tip_force: Sequence[float] = (0.0, 0.0, 0.0),
                            tip_moment: Sequence[float] = (0.0, 0.0, 0.0), gravity: bool = True,
-                           follower: bool = False, *, q0: Any = None, rtol: float = 1e-10,
-                           atol: float = 1e-13, max_iterations: int = 200,
-                           max_step_iterations: int = 30,
-                           min_load_step: float = 1e-4) -> "StaticResult":
+                           follower: bool = False, *, q0: Any = None,
+                           method: str = "continuation", rtol: float = 1e-10, atol: float = 0.0,
+                           max_iterations: int = 2000, max_step_iterations: int = 12,
+                           max_rotation_step: float = 0.5, min_load_step: float = 1e-6,
+                           energy_tol: float = 1e-2,
+                           allow_unstable: bool = False) -> "StaticResult":
         """Static equilibrium under a tip load and/or gravity (see :func:`flexchain.statics.solve`).
 
         Parameters
@@ -643,21 +653,19 @@ class FlexModel:
             Include self-weight and payload weight.
         follower : bool
             The load turns with the tip (default: a dead load, fixed in the world).
-        q0 : array_like, optional
-            Initial guess, rad.
-        rtol, atol : float
-            Convergence tolerances of the residual (see :func:`flexchain.statics.solve`).
-        max_iterations, max_step_iterations : int
-            Newton iterations in all, and per load step.
-        min_load_step : float
-            Smallest load fraction of an automatic load step.
+        q0, method, rtol, atol, max_iterations, max_step_iterations, max_rotation_step, \
+min_load_step, energy_tol, allow_unstable
+            Initial guess (rad), solver and its tolerances: see :func:`flexchain.statics.solve`.
         """
         gravity, follower = boolean("gravity", gravity), boolean("follower", follower)
         with self._gravity_scope():
             return statics.solve(self, tip_force, tip_moment, gravity=gravity, follower=follower,
-                                 q0=q0, rtol=rtol, atol=atol, max_iterations=max_iterations,
+                                 q0=q0, method=method, rtol=rtol, atol=atol,
+                                 max_iterations=max_iterations,
                                  max_step_iterations=max_step_iterations,
-                                 min_load_step=min_load_step)
+                                 max_rotation_step=max_rotation_step,
+                                 min_load_step=min_load_step, energy_tol=energy_tol,
+                                 allow_unstable=allow_unstable)
 
 
 class _ModelState:
