@@ -545,7 +545,8 @@ class FlexModel:
                  gravity: bool = True, follower: bool = False, progress: bool | None = None,
                  record_every: int | None = None, rtol: float | None = None,
                  atol: float | None = None, rho_inf: float | None = None,
-                 newton_tol: float = 1e-10, max_newton: int = 20) -> "Trajectory":
+                 newton_tol: float = 1e-10, max_newton: int = 20,
+                 breakpoints: Any = None) -> "Trajectory":
         """Simulate the motion for ``duration`` s (see :func:`flexchain.simulate.simulate`).
 
         Parameters
@@ -578,6 +579,8 @@ class FlexModel:
             Spectral radius at infinite frequency of the generalized-α step, in [0, 1].
         newton_tol, max_newton : float, int
             Convergence of the implicit step (rad; iterations).
+        breakpoints : sequence of float, optional
+            Times (s) where the inputs jump; see :func:`flexchain.simulate.simulate`.
         """
         gravity, follower = boolean("gravity", gravity), boolean("follower", follower)
         if dt is not None and integrator in simulate_mod.INTEGRATORS:
@@ -595,7 +598,8 @@ class FlexModel:
                                              integrator, gravity=gravity, follower=follower,
                                              progress=progress, record_every=record_every,
                                              rtol=rtol, atol=atol, rho_inf=rho_inf,
-                                             newton_tol=newton_tol, max_newton=max_newton)
+                                             newton_tol=newton_tol, max_newton=max_newton,
+                                             breakpoints=breakpoints)
         finally:
             self._simulating = simulating
 
