@@ -38,6 +38,8 @@ from .nonuniform import SteppedBeam, TaperedBeam
 from .memory import check_fits, data_bytes
 from .mimic import MimicJointWarning, mimic_joints
 from .model import STANDARD_GRAVITY, FlexModel, build, load
+from . import export
+from .export import ExportError, mjcf_model, mjcf_spec, to_mjcf, to_sdf, write_mjcf, write_sdf
 from .section import Circular, Rectangular, Tube
 from .linearize import LinearModel
 from .load_frame import static_summary
@@ -121,4 +123,12 @@ __all__ = [
     "OutputFolderNotFoundError",
     "ViewerConnectionError",
     "UnstableConfigurationError",
+    "export",
+    "to_mjcf",
+    "write_mjcf",
+    "mjcf_spec",
+    "mjcf_model",
+    "to_sdf",
+    "write_sdf",
+    "ExportError",
 ]
