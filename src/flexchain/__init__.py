@@ -26,9 +26,12 @@ from .errors import (
     InputShapeError,
     ModelTooLargeError,
     NameClashError,
+    OutputFolderNotFoundError,
+    OutputPathError,
     SpecError,
     StaticSolveError,
     URDFError,
+    ViewerConnectionError,
 )
 from .link import BENDINGS, LAYOUTS, PLANES, FlexibleLink, Hub
 from .nonuniform import SteppedBeam, TaperedBeam
@@ -116,6 +119,9 @@ __all__ = [
     "StaticSolveError",
     "SimulationError",
     "FileFormatError",
+    "OutputPathError",
+    "OutputFolderNotFoundError",
+    "ViewerConnectionError",
     "UnstableConfigurationError",
     "export",
     "to_mjcf",
