@@ -340,6 +340,10 @@ def test_bad_rho_and_rtol(paper_beam: fc.Beam) -> None:
     for bad in (0.0, -1e-3, 2.0):
         with pytest.raises(fc.SpecError, match="rtol"):
             model.simulate(0.1, rtol=bad, progress=False)
+    # the explicit integrator has no error control: rtol/atol are refused, not ignored
+    for name in ("rtol", "atol"):
+        with pytest.raises(fc.SpecError, match=f"{name} = .*explicit integrator takes fixed"):
+            model.simulate(0.1, integrator="explicit", progress=False, **{name: 1e-3})
     with pytest.raises(fc.SpecError, match="breakpoints"):
         model.simulate(0.1, breakpoints=[0.05], progress=False)       # fixed steps: refused
     for bad in ([math.nan], [[0.1, 0.2]], "x"):

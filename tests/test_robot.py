@@ -849,3 +849,20 @@ def test_cli_mounts_spatial_links_and_arms(robots: Path, tmp_path: Path,
     fm = fc.load(out)
     assert fm.nv == 6 + arm.dofs
     assert fm.actuated_joint_names[6:] == tuple("flex_" + j.name for j in arm.joints)
+
+
+def test_splice_says_when_the_spec_length_is_replaced_by_the_span(robots: Path) -> None:
+    """A spec length other than the link's span is replaced, with a warning and in describe()."""
+    ur5 = _urdf(robots, "ur5")
+    span, _, _ = link_span(ur5, "forearm_link")
+    short = fc.Beam.tube(0.2, 0.06, 0.054, youngs_modulus=70e9, density=2700.0)
+    with pytest.warns(UserWarning, match=r"length 0\.2 m is replaced by the span"):
+        res = splice(ur5, "forearm_link", fc.FlexibleLink(short, segments=5))
+    assert res.length == pytest.approx(span, rel=1e-12)
+    assert res.given_length == 0.2
+    assert "the spec's 0.2 m replaced by the link's span" in res.describe()
+    exact = fc.Beam.tube(span, 0.06, 0.054, youngs_modulus=70e9, density=2700.0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", UserWarning)     # the span given: nothing to say
+        res = splice(ur5, "forearm_link", fc.FlexibleLink(exact, segments=5))
+    assert "replaced by the link's span" not in res.describe()

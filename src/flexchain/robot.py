@@ -27,6 +27,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import os
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Literal, Sequence
@@ -121,6 +122,7 @@ class MountResult:
     mass_mode: Literal["added", "beam", "keep"]
     distribution: Distribution | None = None
     converted_joints: tuple[str, ...] = ()
+    given_length: float | None = None
 
     @property
     def mass_change(self) -> float:
@@ -133,6 +135,9 @@ class MountResult:
                 if self.operation == "attach" else
                 f"replaced {self.link!r} by a flexible link of {len(self.elastic_joints)} elastic "
                 f"joints, {self.length:.6g} m long")
+        if self.given_length is not None and not math.isclose(self.given_length, self.length,
+                                                              rel_tol=1e-9):
+            what += f" (the spec's {self.given_length:.6g} m replaced by the link's span)"
         if self.mass_mode == "added":
             mass = f"beam {self.beam_mass:.6g} kg and payload {self.payload_mass:.6g} kg added"
         elif self.mass_mode == "beam":
@@ -604,7 +609,7 @@ def splice(robot_urdf: str | os.PathLike[str], link_name: str, flexible_link: Fl
         The rigid link to replace (it stays as the frame that holds the clamp).
     flexible_link : FlexibleLink
         The beam, segments, layout, payload (the payload sits at the tip, before the rest of the
-        robot). Its length is replaced by the span.
+        robot). Its length is replaced by the span (with a ``UserWarning`` when they differ).
     through : str, optional
         The child joint that ends the link (default: the only child joint, or the only movable).
     bending_axis : sequence of 3 float, optional
@@ -670,6 +675,11 @@ def splice(robot_urdf: str | os.PathLike[str], link_name: str, flexible_link: Fl
     rotation = _beam_rotation(direction, axis, parent_axis)
 
     item, chosen = _prefixed(flexible_link, prefix)
+    given_length = float(item.beam.length)
+    if not math.isclose(given_length, length, rel_tol=1e-9):
+        warnings.warn(f"splice: the flexible link's length {given_length:.6g} m is replaced by the "
+                      f"span of {link_name!r}, {length:.6g} m (its downstream joint's offset)",
+                      UserWarning, stacklevel=2)
     params = {**item.beam.parameters(), "length": length}
     item = dataclasses.replace(item, beam=Beam.from_parameters(params))
     mass_before = robot.mass()
@@ -712,4 +722,4 @@ def splice(robot_urdf: str | os.PathLike[str], link_name: str, flexible_link: Fl
         mass_before=mass_before, mass_after=robot.mass(), beam_mass=beam_mass,
         payload_mass=payload, removed_mass=removed, mass_mode=mass,
         distribution=distribution if mass == "keep" else None,
-        converted_joints=robot.converted)
+        converted_joints=robot.converted, given_length=given_length)

@@ -302,6 +302,12 @@ def simulate(fm: "FlexModel", duration: float, dt: float | None = None, q0: Any 
             raise SpecError("rtol", rtol, "a positive number below 1")
     if atol is not None:
         atol = positive("atol", atol)
+    if integrator == "explicit":
+        for name, value in (("rtol", rtol), ("atol", atol)):
+            if value is not None:
+                raise SpecError(name, value, "None: the explicit integrator takes fixed steps "
+                                "(error control: integrator 'implicit' or 'newmark' with rtol, "
+                                "or 'radau'/'bdf')")
     newton_tol = positive("newton_tol", newton_tol)
     if isinstance(max_newton, bool) or not isinstance(max_newton, int) or max_newton < 1:
         raise SpecError("max_newton", max_newton, "an integer >= 1")
