@@ -67,6 +67,9 @@ def _share(robots: Path) -> Path:
 
 #: An aluminium tube for a UR5 forearm: EI ≈ 1.5e4 N·m², 0.57 kg over 0.39 m.
 TUBE = fc.Beam.tube(0.4, 0.06, 0.054, youngs_modulus=70e9, density=2700.0)
+# TUBE's 0.4 m is replaced by each link's span (checked with its warning in
+# test_splice_says_when_the_spec_length_is_replaced_by_the_span); not repeated for every splice.
+pytestmark = pytest.mark.filterwarnings("ignore:splice. the flexible link's length:UserWarning")
 #: A thin steel probe for the Panda.
 PROBE = fc.Beam.circular(0.3, 0.006, youngs_modulus=200e9, density=7850.0)
 #: (robot, link to splice): the UR5 forearm (along z of its frame) and the Panda's forearm
