@@ -869,3 +869,17 @@ def test_splice_says_when_the_spec_length_is_replaced_by_the_span(robots: Path) 
         warnings.simplefilter("error", UserWarning)     # the span given: nothing to say
         res = splice(ur5, "forearm_link", fc.FlexibleLink(exact, segments=5))
     assert "replaced by the link's span" not in res.describe()
+
+
+def test_cli_splice_states_the_replaced_length_without_a_python_warning(
+        robots: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "ur5_flex.urdf"
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", UserWarning)
+        assert main(["splice", str(_urdf(robots, "ur5")), "--link", "forearm_link", "--section",
+                     "tube", "--outer-diameter", "0.06", "--inner-diameter", "0.054",
+                     "--length", "0.2", "--youngs-modulus", "70e9", "--density", "2700",
+                     "--segments", "4", "-o", str(out)]) == 0
+    printed = capsys.readouterr()
+    assert "the spec's 0.2 m replaced by the link's span" in printed.out
+    assert "Warning" not in printed.err

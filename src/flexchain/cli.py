@@ -12,6 +12,7 @@ import json
 import math
 import sys
 import traceback
+import warnings
 from pathlib import Path
 from typing import Any, Sequence
 
@@ -402,9 +403,13 @@ def _cmd_attach(a: argparse.Namespace) -> int:
 def _cmd_splice(a: argparse.Namespace) -> int:
     from .robot import splice
 
-    result = splice(a.robot, a.link, _mount_link(a), through=a.through,
-                    bending_axis=a.bending_axis, mass=a.mass, distribution=a.distribution,
-                    keep_visuals=a.keep_visuals, prefix=a.prefix, package_dirs=a.package_dir)
+    with warnings.catch_warnings():
+        # --length is documented as ignored here, and describe() below states the replacement
+        warnings.filterwarnings("ignore", message="splice: the flexible link's length",
+                                category=UserWarning)
+        result = splice(a.robot, a.link, _mount_link(a), through=a.through,
+                        bending_axis=a.bending_axis, mass=a.mass, distribution=a.distribution,
+                        keep_visuals=a.keep_visuals, prefix=a.prefix, package_dirs=a.package_dir)
     path = result.write(a.output)
     print(f"wrote {path}: {result.describe()}")
     return 0
