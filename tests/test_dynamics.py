@@ -143,3 +143,32 @@ def test_readonly_model_vectors(paper_beam: fc.Beam) -> None:
     model = fc.build(fc.FlexibleLink(paper_beam, segments=4))
     with pytest.raises(ValueError):
         model.stiffness[0] = 0.0
+
+
+def test_passive_torque_is_spring_plus_damper_away_from_rest(paper_beam: fc.Beam) -> None:
+    """K q + D v with both q and v non-zero (k = EI/(L/N) for the Hencky layout, D per joint)."""
+    d = np.array([0.3, 0.05, 0.01, 0.002, 0.0004])
+    model = fc.build(fc.FlexibleLink(paper_beam, segments=5, joint_damping=tuple(d)))
+    q, v = np.array([0.2, -0.1, 0.05, 0.3, -0.25]), np.array([1.0, -2.0, 0.5, 3.0, -1.5])
+    k = paper_beam.EI / (0.5 / 5)
+    np.testing.assert_allclose(model.passive_torque(q, v), k * q + d * v, rtol=1e-14)
+    np.testing.assert_allclose(model.passive_torque(q), k * q, rtol=1e-14)
+
+
+@pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf])
+@pytest.mark.parametrize("which", [0, 1, 2])
+def test_non_finite_dynamics_inputs_are_named(paper_beam: fc.Beam, bad: float, which: int) -> None:
+    """A NaN or an infinity in q, v, a (inverse) or q, v, tau (forward) is refused by name/unit."""
+    model = fc.build(fc.FlexibleLink(paper_beam, segments=4, joint_damping=0.01))
+    args = [np.full(4, 0.1), np.full(4, 0.2), np.full(4, 0.3)]
+    args[which][2] = bad
+    inv = [("q", "rad"), ("v", "rad/s"), ("a", "rad/s²")][which]
+    with pytest.raises(fc.InputShapeError,
+                       match=rf"^{inv[0]}\[2\] = .* is non-finite; expected finite values "
+                             rf"\({inv[1]}\)$"):
+        model.inverse_dynamics(*args)
+    fwd = [("q", "rad"), ("v", "rad/s"), ("tau", "N·m")][which]
+    with pytest.raises(fc.InputShapeError,
+                       match=rf"^{fwd[0]}\[2\] = .* is non-finite; expected finite values "
+                             rf"\({fwd[1]}\)$"):
+        model.forward_dynamics(*args)

@@ -105,6 +105,15 @@ def test_pre_curved_beam_rests_on_its_polygon() -> None:
     a = model.forward_dynamics(np.zeros(3), np.zeros(3), gravity=False)
     m = _hand_planar().mass_matrix(np.zeros(3))
     np.testing.assert_allclose(a, np.linalg.solve(m, np.array(K3) * np.array(R3)), rtol=1e-10)
+    # Away from q = 0 the spring acts on q_ref − q (not q_ref + q): at rest on the polygon no
+    # acceleration, and at a bent shape M(q) q̈ = K (q_ref − q) (v = 0, no gravity).
+    np.testing.assert_allclose(model.forward_dynamics(np.array(R3), np.zeros(3), gravity=False),
+                               0.0, atol=1e-12)
+    q = np.array([0.3, -0.2, 0.1])
+    a = model.forward_dynamics(q, np.zeros(3), gravity=False)
+    m = _hand_planar().mass_matrix(q)
+    np.testing.assert_allclose(a, np.linalg.solve(m, np.array(K3) * (np.array(R3) - q)),
+                               rtol=1e-10)
 
 
 @pytest.mark.parametrize("gravity, force, moment", [
