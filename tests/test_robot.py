@@ -883,3 +883,14 @@ def test_cli_splice_states_the_replaced_length_without_a_python_warning(
     printed = capsys.readouterr()
     assert "the spec's 0.2 m replaced by the link's span" in printed.out
     assert "Warning" not in printed.err
+
+
+@pytest.mark.parametrize("prefix", ["a--", "x-", "b--c_"])
+def test_prefixes_with_hyphens_write_well_formed_xml(robots: Path, prefix: str) -> None:
+    """Names may hold "--", XML comments may not: every written file still parses."""
+    link = fc.FlexibleLink(PROBE, segments=3, tip_mass=0.1, name_prefix=prefix)
+    text = fc.urdf_string(link)
+    assert all(n.startswith(prefix) for n in robot_names(text))
+    assert fc.load(text).nv == 3
+    res = attach(_urdf(robots, "ur5"), "tool0", link)
+    assert res.load().nv == 6 + 3

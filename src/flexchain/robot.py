@@ -401,9 +401,10 @@ def _insert(robot: _Robot, fragment: etree._Element, mount: etree._Element,
         raise NameClashError(f"names flexchain would add are already used by the robot: "
                              f"{', '.join(clashes)}; choose another prefix")
     root = robot.root
-    root.append(etree.Comment(f" flexchain: {attributes['operation']} on "
-                              f"{attributes['link']!r}, names prefixed "
-                              f"{attributes.get('prefix', '')!r} "))
+    note = (f"flexchain: {attributes['operation']} on {attributes['link']!r}, names prefixed "
+            f"{attributes.get('prefix', '')!r}")
+    # an XML comment may not hold "--" (names may: "a--b" is a valid URDF name)
+    root.append(etree.Comment(" " + note.replace("--", "- -") + " "))
     for el in fragment:
         if el.tag == "flexchain":
             for key, value in attributes.items():
