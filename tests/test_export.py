@@ -408,3 +408,60 @@ def test_two_link_arm_exports_with_the_same_dynamics(mujoco: Any) -> None:
     zero = np.zeros(model.nv)
     ref = model.equations_of_motion(zero, zero).M
     assert np.allclose(as_tree(arm).mass_matrix(), ref, rtol=0, atol=1e-12 * np.abs(ref).max())
+
+
+# -- spatial link and two-link arm in MuJoCo -------------------------------------------------------
+SPATIAL_CASES = {
+    "spatial_circular": (lambda: fc.FlexibleLink(fc.Beam.circular(0.5, 0.01, 70e9, 2700.0),
+                                                 segments=8, bending="spatial", tip_mass=0.1),
+                         (0.0, -0.3, -0.5)),
+    "spatial_rectangular": (lambda: fc.FlexibleLink(
+        fc.Beam.rectangular(0.5, 0.03, 0.002, 200e9, 7850.0), segments=8, bending="spatial",
+        tip_mass=0.1), (0.0, -0.05, -0.2)),
+    "two_link_arm": (lambda: __import__("flexchain.spec_file", fromlist=["load_spec"]).load_spec(
+        REPO / "examples" / "two_link_arm.toml"), (0.0, 0.0, -1.0)),
+}
+
+
+@pytest.mark.parametrize("kind", sorted(SPATIAL_CASES))
+def test_mujoco_statics_and_frequencies_of_spatial_link_and_arm(mujoco: Any, kind: str) -> None:
+    # A small oblique tip force; driven joints (the arm's motors) held at zero as flexchain's
+    # static_equilibrium and natural_frequencies do. Spatial nodes' massless intermediate bodies
+    # get MIN_MASS / MIN_INERTIA (MuJoCo refuses massless moving bodies).
+    make, f = SPATIAL_CASES[kind]
+    src = make()
+    force = np.array(f)
+    model = fc.build(src)
+    el = np.asarray(model.elastic, dtype=bool)
+    m = mujoco.MjModel.from_xml_string(fc.to_mjcf(src, gravity=False))
+    d = mujoco.MjData(m)
+    site = _site(mujoco, m, as_tree(src).chain.tip_frame)   # 'tip', the arm's 'tool'
+
+    def residual(qe: np.ndarray) -> np.ndarray:
+        d.qpos[:], d.qvel[:] = 0.0, 0.0
+        d.qpos[el] = qe
+        mujoco.mj_forward(m, d)
+        applied = np.zeros(m.nv)
+        mujoco.mj_applyFT(m, d, force, np.zeros(3), d.site_xpos[site].copy(),
+                          int(m.site_bodyid[site]), applied)
+        return (d.qfrc_passive - d.qfrc_bias + applied)[el]
+
+    sol = scipy.optimize.root(residual, np.zeros(int(el.sum())), method="hybr", tol=1e-13)
+    assert np.abs(residual(sol.x)).max() < 1e-9
+    mj_tip = d.site_xpos[site].copy()
+    eq = fc.build(src).static_equilibrium(tip_force=force, gravity=False)
+    straight = mujoco.MjData(m)
+    mujoco.mj_forward(m, straight)
+    deflection = np.linalg.norm(eq.tip_position - straight.site_xpos[site])
+    assert deflection > 1e-4                                  # it really bends (0.7-3 mm)
+    # measured ~2e-15 m (~1e-12 of the deflection); the issue's bound is 0.05 %
+    assert np.linalg.norm(mj_tip - eq.tip_position) <= 5e-4 * deflection
+    # frequencies from MuJoCo's own mass matrix and stiffness, driven joints locked
+    mujoco.mj_forward(m, d := mujoco.MjData(m))
+    k = m.jnt_stiffness[m.dof_jntid]
+    mass = _full_mass(mujoco, m, d)
+    w2 = scipy.linalg.eigh(np.diag(k[el]), mass[np.ix_(el, el)], eigvals_only=True)
+    mj_hz = np.sqrt(w2[:3]) / (2 * math.pi)
+    ours = model.natural_frequencies(3)
+    assert np.allclose(mj_hz, ours, rtol=5e-4, atol=0)
+    assert np.allclose(mj_hz, ours, rtol=1e-7, atol=0)    # measured <= 4.5e-9 (MIN_INERTIA)

@@ -46,6 +46,10 @@ TIMESTEP_SAFETY = 0.5
 #: Mass given to a moving body that has inertia but no mass (MuJoCo refuses a massless moving
 #: body), kg; 1e-12 kg changes no printed digit of any result.
 MIN_MASS = 1e-12
+#: Principal inertia given to a moving body with neither mass nor inertia (the massless
+#: intermediate body between the two hinges of a spatial node), kg·m²; with :data:`MIN_MASS`
+#: it changes flexchain's frequencies and deflections by < 1e-9 relative.
+MIN_INERTIA = 1e-12
 
 _RGBA = {"flexchain_beam": (0.27, 0.51, 0.71, 1.0), "flexchain_clamp": (0.25, 0.25, 0.28, 1.0),
          "flexchain_payload": (0.93, 0.53, 0.13, 1.0)}
@@ -107,6 +111,8 @@ def _geom_size(v: Visual) -> list[float]:
 def _walk(tree: Tree, backend: _Backend, world: Any, contacts: bool) -> None:
     """Emit every body, joint, geom, site and actuator of ``tree`` through ``backend``."""
     bodies = tree.bodies
+    # bodies MuJoCo would refuse: a joint without armature, and no mass or inertia of their own
+    jointed = {j.child for j in tree.movable if not tree.armature[j.name]}
     # depth-first with an explicit stack: chains are thousands of bodies deep
     stack: list[tuple[Body, Any, bool]] = []
     root = backend.body(world, tree.root, (0.0, 0.0, 0.0), None)
@@ -116,6 +122,10 @@ def _walk(tree: Tree, backend: _Backend, world: Any, contacts: bool) -> None:
         if body.mass > 0.0 or any(body.inertia):
             mass = body.mass if (body.mass > 0.0 or not is_moving) else MIN_MASS
             backend.inertial(handle, mass, body.com, body.inertia)
+        elif body.name in jointed:
+            # MuJoCo refuses a body with a joint (without armature) but no mass and inertia,
+            # e.g. the intermediate body between a spatial node's hinges: MIN_MASS, MIN_INERTIA
+            backend.inertial(handle, MIN_MASS, body.com, (MIN_INERTIA,) * 3 + (0.0,) * 3)
         for k, visual in enumerate(body.visuals):
             backend.geom(handle, f"{body.name}_geom{k}" if k else f"{body.name}_geom", visual,
                          contacts)
