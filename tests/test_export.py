@@ -465,3 +465,44 @@ def test_mujoco_statics_and_frequencies_of_spatial_link_and_arm(mujoco: Any, kin
     ours = model.natural_frequencies(3)
     assert np.allclose(mj_hz, ours, rtol=5e-4, atol=0)
     assert np.allclose(mj_hz, ours, rtol=1e-7, atol=0)    # measured <= 4.5e-9 (MIN_INERTIA)
+
+
+@pytest.mark.parametrize("kind", ["spatial_circular", "two_link_arm"])
+def test_sdf_of_spatial_link_and_arm(kind: str, tmp_path: Path) -> None:
+    # flexchain's SDF validates and keeps every joint, spring, damping and mass. SDFormat's URDF
+    # converter cannot express these models: it silently drops a massless link on a movable
+    # joint (a spatial node's intermediate bodies j*_a/j*_b, the arm's motor output links
+    # shoulder_out/elbow_out, whose rotor inertia is the joint's) together with everything after
+    # it, so only the part before the first such link survives `ign sdf -p`.
+    make, _ = SPATIAL_CASES[kind]
+    src = make()
+    tree = as_tree(src)
+    sdf_path = fc.write_sdf(src, tmp_path / "arm.sdf")
+    check = _ign("-k", str(sdf_path))
+    assert check.returncode == 0 and "Valid" in check.stdout, check.stdout + check.stderr
+    ours = _ign("-p", str(sdf_path))
+    assert ours.returncode == 0, ours.stderr
+    b = _sdf_model(ours.stdout)
+    _close(_sdf_model(sdf_path.read_text()), b)
+    movable = {j.name: j for j in tree.movable}
+    revolute = {n: j for n, j in b["joints"].items() if j["type"] == "revolute"}
+    assert set(revolute) == set(movable)
+    for n, j in revolute.items():
+        assert j["stiffness"] == pytest.approx((movable[n].stiffness,), rel=1e-15, abs=0)
+        assert j["damping"] == pytest.approx((movable[n].damping,), rel=1e-15, abs=0)
+        assert j["reference"] == pytest.approx((movable[n].reference,), abs=0)
+    total = sum(lk["mass"] for lk in b["links"].values() if lk["mass"] is not None)
+    assert total == pytest.approx(tree.chain.total_mass, rel=1e-12)
+    assert tree.chain.tip_frame in b["frames"]
+    # the converter's output: everything from the first massless jointed link on is gone
+    urdf_path = fc.write_urdf(src, tmp_path / "arm.urdf", world=True)
+    converted = _ign("-p", str(urdf_path))
+    assert converted.returncode == 0, converted.stderr
+    a = _sdf_model(converted.stdout)
+    bodies = tree.bodies
+    massless = [j for j in tree.movable if bodies[j.child].mass == 0.0]
+    assert massless                                       # the reason it cannot be expressed
+    assert massless[0].child not in a["links"] and massless[0].name not in a["joints"]
+    assert len(a["joints"]) < len(b["joints"])
+    for n in a["joints"]:                                 # what survives agrees with ours
+        _close(a["joints"][n], b["joints"][n], n)
