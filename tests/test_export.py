@@ -506,3 +506,52 @@ def test_sdf_of_spatial_link_and_arm(kind: str, tmp_path: Path) -> None:
     assert len(a["joints"]) < len(b["joints"])
     for n in a["joints"]:                                 # what survives agrees with ours
         _close(a["joints"][n], b["joints"][n], n)
+
+
+# -- a spliced robot -------------------------------------------------------------------------------
+@pytest.mark.filterwarnings("ignore:splice. the flexible link's length:UserWarning")
+def test_cli_export_of_a_spliced_ur5(mujoco: Any, tmp_path: Path,
+                                     capsys: pytest.CaptureFixture[str]) -> None:
+    # The UR5 of example-robot-data with a flexible forearm: MJCF and SDF are written without
+    # the meshes and the driven joints' position limits (the summary line says so); MuJoCo's
+    # M(q) and passive forces equal flexchain's (Pinocchio's) for the spliced robot. URDF output
+    # is refused with a one-line reason (the input already is that URDF).
+    from flexchain.robot import splice
+    from test_robot import ROBOTS, TUBE, _share, _urdf
+
+    if ROBOTS is None:
+        pytest.skip("example-robot-data is not installed (pip install example-robot-data)")
+    res = splice(_urdf(ROBOTS, "ur5"), "forearm_link", fc.FlexibleLink(TUBE, segments=4),
+                 package_dirs=[_share(ROBOTS)])
+    path = res.write(tmp_path / "ur5_flex.urdf")
+    xml = tmp_path / "ur5.xml"
+    assert main(["export", str(path), "--format", "mjcf", "-o", str(xml)]) == 0
+    out = capsys.readouterr().out
+    assert "not exported: 12 mesh visuals/collisions" in out
+    assert "position limits of 6 driven joints" in out and "elbow_joint" in out
+    m = mujoco.MjModel.from_xml_path(str(xml))
+    fm = res.load()
+    assert m.nv == fm.nv == 10 and m.nu == 6 and m.ngeom == 6   # flexchain's base, clamp, 4 segments
+    assert [m.joint(i).name for i in range(m.njnt)] == list(fm.joint_names)
+    rng = np.random.default_rng(5)
+    d = mujoco.MjData(m)
+    for _ in range(3):
+        q, v = rng.uniform(-1.0, 1.0, fm.nv), rng.uniform(-1.0, 1.0, fm.nv)
+        d.qpos[:], d.qvel[:] = q, v
+        mujoco.mj_forward(m, d)
+        eom = fm.equations_of_motion(q, v)
+        assert np.allclose(_full_mass(mujoco, m, d), eom.M, rtol=0,
+                           atol=1e-12 * np.abs(eom.M).max())
+        assert np.allclose(-d.qfrc_passive, fm.passive_torque(q, v), rtol=1e-12, atol=1e-12)
+    import pinocchio as pin
+    moving = float(m.body_mass[m.body_weldid != 0].sum())   # Pinocchio welds the base to world
+    assert moving == pytest.approx(pin.computeTotalMass(fm.model), rel=1e-12)
+    sdf = tmp_path / "ur5.sdf"
+    assert main(["export", str(path), "--format", "sdf", "-o", str(sdf)]) == 0
+    assert "not exported: 12 mesh" in capsys.readouterr().out
+    check = _ign("-k", str(sdf))
+    assert check.returncode == 0 and "Valid" in check.stdout, check.stdout + check.stderr
+    assert main(["export", str(path), "--format", "urdf", "-o", str(tmp_path / "x.urdf")]) == 1
+    err = capsys.readouterr().err
+    assert "rotated joint origins" in err and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "x.urdf").exists()

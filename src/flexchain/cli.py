@@ -375,11 +375,18 @@ def _cmd_export(a: argparse.Namespace) -> int:
     else:
         if any(not np.allclose(r, np.eye(3)) for r in tree.rotations.values()):
             raise export.ExportError("this URDF has rotated joint origins, which flexchain's "
-                                     "URDF writer cannot render from a URDF read back")
+                                     "URDF writer cannot render from a URDF read back (a "
+                                     "spliced robot's URDF already is the URDF: use it as is)")
         text = urdf_string(tree.chain, world=bool(a.world))
+    left_out: tuple[str, ...] = ()
+    if a.format != "urdf" and not a.source.endswith(".toml"):
+        from .export.urdf_in import unexported_features
+
+        left_out = unexported_features(a.source)
     path = write_text_atomic(a.output, text)
+    note = f"; not exported: {', '.join(left_out)}" if left_out else ""
     print(f"wrote {path} ({a.format}, {len(tree.movable)} joints, "
-          f"mass {tree.chain.total_mass:.6g} kg)")
+          f"mass {tree.chain.total_mass:.6g} kg{note})")
     return 0
 
 

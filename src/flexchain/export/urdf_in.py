@@ -17,7 +17,7 @@ from ..errors import URDFError
 from ..urdf_read import _float, _parse, read_urdf, urdf_text
 from .tree import rpy_matrix
 
-__all__ = ["chain_from_urdf"]
+__all__ = ["chain_from_urdf", "unexported_features"]
 
 
 def _vec(text: str | None, what: str) -> tuple[float, float, float]:
@@ -169,3 +169,38 @@ def chain_from_urdf(source: str | os.PathLike[str], tip_frame: str | None = None
     chain = Chain(name=str(root.get("name", "flexchain")), bodies=tuple(bodies),
                   joints=tuple(j for j, _ in ordered), tip_frame=tip, links=info.links)
     return chain, {j.name: r for j, r in ordered}
+
+
+def unexported_features(source: str | os.PathLike[str]) -> tuple[str, ...]:
+    """What of a URDF (path or text) the MJCF and SDF exporters leave out, one phrase each.
+
+    The exporters carry over bodies (mass, centre of mass, inertia), joints (origin, axis,
+    spring, reference, damping) and box/cylinder/sphere shapes. A robot spliced from a real
+    URDF usually also has mesh shapes and position limits on its driven joints: these are not
+    written, which changes no dynamics of the unconstrained chain.
+
+    Parameters
+    ----------
+    source : str or os.PathLike
+        A URDF file, or its text.
+
+    Returns
+    -------
+    tuple of str
+        E.g. ``("12 mesh visuals/collisions", "position limits of 6 driven joints (...)")``;
+        empty when the export is complete.
+    """
+    text = urdf_text(source)
+    root, springs = _parse(text), read_urdf(text).stiffness
+    out = []
+    meshes = len(root.findall("link/visual/geometry/mesh")) + len(
+        root.findall("link/collision/geometry/mesh"))
+    if meshes:
+        out.append(f"{meshes} mesh visuals/collisions")
+    # flexchain's elastic joints carry a nominal +-pi limit for URDF's sake only
+    limited = [str(el.get("name")) for el in root.findall("joint")
+               if el.get("type") in ("revolute", "prismatic") and el.get("name") not in springs
+               and (el.find("limit[@lower]") is not None or el.find("limit[@upper]") is not None)]
+    if limited:
+        out.append(f"position limits of {len(limited)} driven joints ({', '.join(limited)})")
+    return tuple(out)
