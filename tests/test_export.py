@@ -408,3 +408,150 @@ def test_two_link_arm_exports_with_the_same_dynamics(mujoco: Any) -> None:
     zero = np.zeros(model.nv)
     ref = model.equations_of_motion(zero, zero).M
     assert np.allclose(as_tree(arm).mass_matrix(), ref, rtol=0, atol=1e-12 * np.abs(ref).max())
+
+
+# -- spatial link and two-link arm in MuJoCo -------------------------------------------------------
+SPATIAL_CASES = {
+    "spatial_circular": (lambda: fc.FlexibleLink(fc.Beam.circular(0.5, 0.01, 70e9, 2700.0),
+                                                 segments=8, bending="spatial", tip_mass=0.1),
+                         (0.0, -0.3, -0.5)),
+    "spatial_rectangular": (lambda: fc.FlexibleLink(
+        fc.Beam.rectangular(0.5, 0.03, 0.002, 200e9, 7850.0), segments=8, bending="spatial",
+        tip_mass=0.1), (0.0, -0.05, -0.2)),
+    "two_link_arm": (lambda: __import__("flexchain.spec_file", fromlist=["load_spec"]).load_spec(
+        REPO / "examples" / "two_link_arm.toml"), (0.0, 0.0, -1.0)),
+}
+
+
+@pytest.mark.parametrize("kind", sorted(SPATIAL_CASES))
+def test_mujoco_statics_and_frequencies_of_spatial_link_and_arm(mujoco: Any, kind: str) -> None:
+    # A small oblique tip force; driven joints (the arm's motors) held at zero as flexchain's
+    # static_equilibrium and natural_frequencies do. Spatial nodes' massless intermediate bodies
+    # get MIN_MASS / MIN_INERTIA (MuJoCo refuses massless moving bodies).
+    make, f = SPATIAL_CASES[kind]
+    src = make()
+    force = np.array(f)
+    model = fc.build(src)
+    el = np.asarray(model.elastic, dtype=bool)
+    m = mujoco.MjModel.from_xml_string(fc.to_mjcf(src, gravity=False))
+    d = mujoco.MjData(m)
+    site = _site(mujoco, m, as_tree(src).chain.tip_frame)   # 'tip', the arm's 'tool'
+
+    def residual(qe: np.ndarray) -> np.ndarray:
+        d.qpos[:], d.qvel[:] = 0.0, 0.0
+        d.qpos[el] = qe
+        mujoco.mj_forward(m, d)
+        applied = np.zeros(m.nv)
+        mujoco.mj_applyFT(m, d, force, np.zeros(3), d.site_xpos[site].copy(),
+                          int(m.site_bodyid[site]), applied)
+        return (d.qfrc_passive - d.qfrc_bias + applied)[el]
+
+    sol = scipy.optimize.root(residual, np.zeros(int(el.sum())), method="hybr", tol=1e-13)
+    assert np.abs(residual(sol.x)).max() < 1e-9
+    mj_tip = d.site_xpos[site].copy()
+    eq = fc.build(src).static_equilibrium(tip_force=force, gravity=False)
+    straight = mujoco.MjData(m)
+    mujoco.mj_forward(m, straight)
+    deflection = np.linalg.norm(eq.tip_position - straight.site_xpos[site])
+    assert deflection > 1e-4                                  # it really bends (0.7-3 mm)
+    # measured ~2e-15 m (~1e-12 of the deflection); the issue's bound is 0.05 %
+    assert np.linalg.norm(mj_tip - eq.tip_position) <= 5e-4 * deflection
+    # frequencies from MuJoCo's own mass matrix and stiffness, driven joints locked
+    mujoco.mj_forward(m, d := mujoco.MjData(m))
+    k = m.jnt_stiffness[m.dof_jntid]
+    mass = _full_mass(mujoco, m, d)
+    w2 = scipy.linalg.eigh(np.diag(k[el]), mass[np.ix_(el, el)], eigvals_only=True)
+    mj_hz = np.sqrt(w2[:3]) / (2 * math.pi)
+    ours = model.natural_frequencies(3)
+    assert np.allclose(mj_hz, ours, rtol=5e-4, atol=0)
+    assert np.allclose(mj_hz, ours, rtol=1e-7, atol=0)    # measured <= 4.5e-9 (MIN_INERTIA)
+
+
+@pytest.mark.parametrize("kind", ["spatial_circular", "two_link_arm"])
+def test_sdf_of_spatial_link_and_arm(kind: str, tmp_path: Path) -> None:
+    # flexchain's SDF validates and keeps every joint, spring, damping and mass. SDFormat's URDF
+    # converter cannot express these models: it silently drops a massless link on a movable
+    # joint (a spatial node's intermediate bodies j*_a/j*_b, the arm's motor output links
+    # shoulder_out/elbow_out, whose rotor inertia is the joint's) together with everything after
+    # it, so only the part before the first such link survives `ign sdf -p`.
+    make, _ = SPATIAL_CASES[kind]
+    src = make()
+    tree = as_tree(src)
+    sdf_path = fc.write_sdf(src, tmp_path / "arm.sdf")
+    check = _ign("-k", str(sdf_path))
+    assert check.returncode == 0 and "Valid" in check.stdout, check.stdout + check.stderr
+    ours = _ign("-p", str(sdf_path))
+    assert ours.returncode == 0, ours.stderr
+    b = _sdf_model(ours.stdout)
+    _close(_sdf_model(sdf_path.read_text()), b)
+    movable = {j.name: j for j in tree.movable}
+    revolute = {n: j for n, j in b["joints"].items() if j["type"] == "revolute"}
+    assert set(revolute) == set(movable)
+    for n, j in revolute.items():
+        assert j["stiffness"] == pytest.approx((movable[n].stiffness,), rel=1e-15, abs=0)
+        assert j["damping"] == pytest.approx((movable[n].damping,), rel=1e-15, abs=0)
+        assert j["reference"] == pytest.approx((movable[n].reference,), abs=0)
+    total = sum(lk["mass"] for lk in b["links"].values() if lk["mass"] is not None)
+    assert total == pytest.approx(tree.chain.total_mass, rel=1e-12)
+    assert tree.chain.tip_frame in b["frames"]
+    # the converter's output: everything from the first massless jointed link on is gone
+    urdf_path = fc.write_urdf(src, tmp_path / "arm.urdf", world=True)
+    converted = _ign("-p", str(urdf_path))
+    assert converted.returncode == 0, converted.stderr
+    a = _sdf_model(converted.stdout)
+    bodies = tree.bodies
+    massless = [j for j in tree.movable if bodies[j.child].mass == 0.0]
+    assert massless                                       # the reason it cannot be expressed
+    assert massless[0].child not in a["links"] and massless[0].name not in a["joints"]
+    assert len(a["joints"]) < len(b["joints"])
+    for n in a["joints"]:                                 # what survives agrees with ours
+        _close(a["joints"][n], b["joints"][n], n)
+
+
+# -- a spliced robot -------------------------------------------------------------------------------
+@pytest.mark.filterwarnings("ignore:splice. the flexible link's length:UserWarning")
+def test_cli_export_of_a_spliced_ur5(mujoco: Any, tmp_path: Path,
+                                     capsys: pytest.CaptureFixture[str]) -> None:
+    # The UR5 of example-robot-data with a flexible forearm: MJCF and SDF are written without
+    # the meshes and the driven joints' position limits (the summary line says so); MuJoCo's
+    # M(q) and passive forces equal flexchain's (Pinocchio's) for the spliced robot. URDF output
+    # is refused with a one-line reason (the input already is that URDF).
+    from flexchain.robot import splice
+    from test_robot import ROBOTS, TUBE, _share, _urdf
+
+    if ROBOTS is None:
+        pytest.skip("example-robot-data is not installed (pip install example-robot-data)")
+    res = splice(_urdf(ROBOTS, "ur5"), "forearm_link", fc.FlexibleLink(TUBE, segments=4),
+                 package_dirs=[_share(ROBOTS)])
+    path = res.write(tmp_path / "ur5_flex.urdf")
+    xml = tmp_path / "ur5.xml"
+    assert main(["export", str(path), "--format", "mjcf", "-o", str(xml)]) == 0
+    out = capsys.readouterr().out
+    assert "not exported: 12 mesh visuals/collisions" in out
+    assert "position limits of 6 driven joints" in out and "elbow_joint" in out
+    m = mujoco.MjModel.from_xml_path(str(xml))
+    fm = res.load()
+    assert m.nv == fm.nv == 10 and m.nu == 6 and m.ngeom == 6   # flexchain's base, clamp, 4 segments
+    assert [m.joint(i).name for i in range(m.njnt)] == list(fm.joint_names)
+    rng = np.random.default_rng(5)
+    d = mujoco.MjData(m)
+    for _ in range(3):
+        q, v = rng.uniform(-1.0, 1.0, fm.nv), rng.uniform(-1.0, 1.0, fm.nv)
+        d.qpos[:], d.qvel[:] = q, v
+        mujoco.mj_forward(m, d)
+        eom = fm.equations_of_motion(q, v)
+        assert np.allclose(_full_mass(mujoco, m, d), eom.M, rtol=0,
+                           atol=1e-12 * np.abs(eom.M).max())
+        assert np.allclose(-d.qfrc_passive, fm.passive_torque(q, v), rtol=1e-12, atol=1e-12)
+    import pinocchio as pin
+    moving = float(m.body_mass[m.body_weldid != 0].sum())   # Pinocchio welds the base to world
+    assert moving == pytest.approx(pin.computeTotalMass(fm.model), rel=1e-12)
+    sdf = tmp_path / "ur5.sdf"
+    assert main(["export", str(path), "--format", "sdf", "-o", str(sdf)]) == 0
+    assert "not exported: 12 mesh" in capsys.readouterr().out
+    check = _ign("-k", str(sdf))
+    assert check.returncode == 0 and "Valid" in check.stdout, check.stdout + check.stderr
+    assert main(["export", str(path), "--format", "urdf", "-o", str(tmp_path / "x.urdf")]) == 1
+    err = capsys.readouterr().err
+    assert "rotated joint origins" in err and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "x.urdf").exists()
