@@ -107,3 +107,14 @@ def test_force_arrow_of_an_oblique_force(beam: fc.Beam) -> None:
     shaft = _points(objects["/meshcat/flexchain/overlays/force/shaft"])
     direction = (shaft[1] - shaft[0]) / np.linalg.norm(shaft[1] - shaft[0])
     np.testing.assert_allclose(direction, force, atol=1e-6)
+
+
+def test_no_single_link_theory_overlay_on_an_arm(beam: fc.Beam) -> None:
+    """A flexible link carried by a driven joint is not a lone cantilever: no PL³/3EI curve."""
+    arm = fc.Arm([fc.DrivenJoint("shoulder", axis="y"),
+                  fc.FlexibleLink(beam, segments=4, tip_mass=0.05, name_prefix="fore_")])
+    model = fc.build(arm)
+    with fc.view.Viewer(model) as viewer:
+        with pytest.warns(UserWarning, match="beam-theory overlays need a single clamped"):
+            viewer.display(model.neutral(), reference="euler-bernoulli",
+                           tip_force=(0.0, 0.0, -1.0), gravity=False)

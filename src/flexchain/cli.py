@@ -22,6 +22,7 @@ from ._version import __version__
 from ._atomic import check_writable
 from .beam import Beam
 from .errors import FlexchainError
+from .load_frame import link_alone
 from .link import BENDINGS, LAYOUTS, PLANES, FlexibleLink, Hub
 
 __all__ = ["main", "build_parser"]
@@ -220,13 +221,6 @@ def _cmd_static(a: argparse.Namespace) -> int:
     return 0
 
 
-def _alone(model) -> bool:  # (FlexModel)
-    """The model is one flexible link and nothing else (not mounted in a robot)."""
-    from .load_frame import link_alone
-
-    return link_alone(model)
-
-
 def _load_frame(model, eq) -> dict[str, Any]:  # (FlexModel, StaticResult)
     """The equilibrium in the load's frame and the link's frame, beside beam theory."""
     from .load_frame import static_summary
@@ -267,8 +261,8 @@ def _cmd_modes(a: argparse.Namespace) -> int:
     result: dict[str, Any] = {"frequencies_hz": md.frequencies.tolist(),
                               "modal_masses_kg": md.modal_masses.tolist(),
                               "critical_time_step_s": model.critical_time_step(about=about)}
-    if (len(model.links) == 1 and about is None and _alone(model) and model.arm is None
-            and model.link.uniform_beam and model.link.bending == "planar"):
+    if (about is None and link_alone(model) and model.link.uniform_beam
+            and model.link.bending == "planar"):
         link = model.link
         hub = None
         if link.hub is not None and a.actuated == "free":

@@ -322,9 +322,9 @@ class Viewer:
         if which not in ("euler-bernoulli", "elastica", "both"):
             raise FlexchainError(f"reference = {which!r} is invalid: expected 'none', "
                                  "'euler-bernoulli', 'elastica' or 'both'")
-        if (len(fm.links) != 1 or fm.arm is not None or fm.links[0].plane != "vertical"
-                or fm.links[0].hub is not None or not fm.links[0].uniform_beam
-                or not link_alone(fm)):   # not a clamped link alone (e.g. in a robot)
+        if (not link_alone(fm)            # one link and nothing else (not an arm or a robot)
+                or fm.links[0].plane != "vertical" or fm.links[0].hub is not None
+                or not fm.links[0].uniform_beam):
             warnings.warn("beam-theory overlays need a single clamped uniform link bending "
                           "vertically",
                           stacklevel=3)
