@@ -346,3 +346,18 @@ def test_paper_segments(capsys) -> None:
         chain = rp.straight_chain(0.5, beam.EI, beam.mass_per_length, 8, layout, lambda m, l: 0.0)
         tip, _ = chain.tip(chain.solve(0.5, force=(0.0, 2.0)), 0.5)
         assert data["chain"][layout]["tip_deflection"] == pytest.approx(tip[1], rel=1e-10)
+
+
+@pytest.mark.parametrize("value", ["-1e-1", "-1E-01", "-1.0e-1", "-.1", "-0.1"])
+def test_negative_numbers_in_scientific_notation_are_values(arm, capsys, value) -> None:
+    # argparse alone read "-1e-1" as an unknown option ("expected 3 arguments")
+    data = _json(capsys, "static", arm, "--tip-force", 0, 0, value, "--no-gravity")
+    chain = _planar(tip_mass=0.05)
+    tip, _ = chain.tip(chain.solve(L, force=(0.0, 0.1)), L)
+    np.testing.assert_allclose(data["tip_position"], [tip[0], 0.0, -tip[1]], atol=1e-12)
+
+
+def test_negative_infinity_reaches_the_named_check(arm, capsys) -> None:
+    assert main(["static", str(arm), "--tip-force", "0", "0", "-inf"]) != 0
+    err = capsys.readouterr().err
+    assert "tip_force[2] = -inf" in err and "expected 3 arguments" not in err

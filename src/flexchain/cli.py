@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import re
 import sys
 import traceback
 import warnings
@@ -447,9 +448,24 @@ def _cmd_paper(a: argparse.Namespace) -> int:
 
 
 # -- parser -------------------------------------------------------------------------------------------
+class _Parser(argparse.ArgumentParser):
+    """An argument parser that reads ``-1e-05`` as a negative number, not as an option.
+
+    argparse (Python 3.11) recognises only ``-5`` and ``-0.5`` as negative numbers, so
+    ``--tip-force 0 0 -1e-05`` stopped at ``-1e-05`` with "expected 3 arguments". No option of
+    flexchain's looks like a number, so any token that parses as one is a value. Subparsers
+    inherit the class.
+    """
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = re.compile(
+            r"^-(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?$|^-(?:inf|nan)$", re.IGNORECASE)
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``flexchain`` command."""
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="flexchain",
         description="Flexible robot links as chains of rigid segments with torsional springs "
                     "(SI units throughout).")
@@ -458,7 +474,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     # --verbose is accepted after the subcommand too; SUPPRESS keeps the main parser's value
     # when it is not repeated there
-    common = argparse.ArgumentParser(add_help=False)
+    common = _Parser(add_help=False)
     common.add_argument("--verbose", action="store_true", default=argparse.SUPPRESS,
                         help="show tracebacks on errors")
     _add_parser = sub.add_parser
