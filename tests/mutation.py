@@ -7,13 +7,14 @@ Not a test module (pytest does not collect it). Usage, from the repository root:
 
 It copies the working tree (tracked and untracked, not ignored files) to
 ``/tmp/flexchain-mutmut/<module>``, writes a ``setup.cfg`` that tells mutmut to mutate only
-``src/flexchain/<module>.py`` and to run only the given test files, runs ``mutmut run`` with two
-workers, and prints the score (killed / all mutants that some test executes) and the survivors
+``src/flexchain/<module>.py`` and to run only the given test files, runs ``mutmut run`` with one
+worker (``FLEXCHAIN_MUTMUT_CHILDREN=<n>`` for more), and prints the score (killed / all mutants that some test executes) and the survivors
 (``mutmut show`` gives each one's diff). ``mutmut`` comes with the ``dev`` extra. Results stay in
 the scratch folder (``mutants/``), so a second run only re-tests what changed.
 
 ``FLEXCHAIN_MUTMUT_TIMEOUT=<seconds>`` stops the run after that long; the summary then counts
 the mutants checked so far ("not checked" for the rest).
+``FLEXCHAIN_MUTMUT_DIR=<dir>`` puts the scratch copies under ``<dir>`` instead.
 ``FLEXCHAIN_MUTMUT_TESTS_REV=<commit>`` replaces the copied ``tests/`` by that commit's (to
 score the suite as it was: the "before" figures of docs/testing.md); test files that did not
 exist then are left out of the selection.
@@ -40,7 +41,7 @@ DEFAULT_TESTS: dict[str, list[str]] = {
               "tests/test_modes.py"],
     "urdf_write": ["tests/test_urdf.py", "tests/test_off_defaults.py", "tests/test_sections.py",
                    "tests/test_load_errors.py"],
-    "urdf_read": ["tests/test_urdf.py", "tests/test_off_defaults.py", "tests/test_load_errors.py",
+    "urdf_read": ["tests/test_mutants_urdf_read.py", "tests/test_urdf.py", "tests/test_off_defaults.py", "tests/test_load_errors.py",
                   "tests/test_spec.py"],
     "statics": ["tests/test_statics.py", "tests/test_off_defaults.py"],
     "dynamics": ["tests/test_dynamics.py", "tests/test_off_defaults.py"],
@@ -51,6 +52,18 @@ DEFAULT_TESTS: dict[str, list[str]] = {
     # test_cli.py runs the CLI in subprocesses, which mutmut's trampolines cannot see
     "cli": ["tests/test_cli_numbers.py"],
     "view": ["tests/test_view.py", "tests/test_view_overlays.py"],
+}
+
+#: Slow tests left out of a module's run (by default selection only): each adds no kill there,
+#: because faster tests in the selection reach the same code of that module. The explicit
+#: follower run (7 s, the slowest test of these files) goes through the same statics, chain,
+#: dynamics and URDF code as its radau/newmark/bdf/implicit siblings (0.2-0.4 s each); it stays
+#: in the integrator modules' runs, where its integrator is the code under test.
+_EXPLICIT_FOLLOWER = ("tests/test_off_defaults.py::"
+                      "test_follower_load_in_a_damped_run_settles_on_the_follower_equilibrium[explicit]")
+DEFAULT_DESELECT: dict[str, list[str]] = {
+    module: [_EXPLICIT_FOLLOWER]
+    for module in ("section", "chain", "urdf_write", "urdf_read", "statics", "dynamics")
 }
 
 COPY_SKIP = {".venv", "mutants", ".hypothesis", ".pytest_cache", "__pycache__"}
@@ -69,15 +82,17 @@ def _copy_tree(target: Path) -> None:
                 shutil.copy2(src, dst)
 
 
-def _setup_cfg(module: str, tests: list[str]) -> str:
+def _setup_cfg(module: str, tests: list[str], deselect: list[str]) -> str:
     lines = ["[mutmut]", "source_paths = src/flexchain",
              f"only_mutate = src/flexchain/{module}.py",
              "pytest_add_cli_args_test_selection ="] + [f"    {t}" for t in tests] + [
              "pytest_add_cli_args =", "    -p", "    no:cacheprovider", "    -x",
              # measures the memory of a child process, which reads 0 under mutmut's runner
-             "    --deselect", "    tests/test_load_errors.py::test_memory_estimate_matches_measurement",
-             "also_copy =", "    urdf_templates", "    examples", "    README.md", "    docs",
-             "    .ci", "    benchmarks"]
+             "    --deselect", "    tests/test_load_errors.py::test_memory_estimate_matches_measurement"]
+    for nodeid in deselect:
+        lines += ["    --deselect", f"    {nodeid}"]
+    lines += ["also_copy =", "    urdf_templates", "    examples", "    README.md", "    docs",
+              "    .ci", "    benchmarks"]
     return "\n".join(lines) + "\n"
 
 
@@ -108,6 +123,7 @@ def _old_tests(work: Path, rev: str) -> None:
 
 def main(argv: list[str]) -> int:
     module, tests = argv[0], argv[1:] or DEFAULT_TESTS[argv[0]]
+    deselect = [] if argv[1:] else DEFAULT_DESELECT.get(module, [])
     rev = os.environ.get("FLEXCHAIN_MUTMUT_TESTS_REV")
     name = module if not rev else f"{module}-tests-{rev[:7]}"
     work = Path(os.environ.get("FLEXCHAIN_MUTMUT_DIR", "/tmp/flexchain-mutmut")) / name
@@ -116,11 +132,12 @@ def main(argv: list[str]) -> int:
     if rev:
         _old_tests(work, rev)
         tests = [t for t in tests if (work / t).is_file()]
-    (work / "setup.cfg").write_text(_setup_cfg(module, tests))
+    (work / "setup.cfg").write_text(_setup_cfg(module, tests, deselect))
     mutmut = Path(sys.executable).with_name("mutmut")
     env = dict(os.environ, PYTHONPATH="", HYPOTHESIS_PROFILE="ci")
     limit = float(os.environ.get("FLEXCHAIN_MUTMUT_TIMEOUT", "0")) or None
-    proc = subprocess.Popen([str(mutmut), "run", "--max-children", "2"], cwd=work, env=env,
+    children = os.environ.get("FLEXCHAIN_MUTMUT_CHILDREN", "1")
+    proc = subprocess.Popen([str(mutmut), "run", "--max-children", children], cwd=work, env=env,
                             start_new_session=True)
     try:
         proc.wait(timeout=limit)
@@ -129,6 +146,7 @@ def main(argv: list[str]) -> int:
         proc.wait()
     summary = summarize(work, module)
     summary["tests"] = tests
+    summary["deselected"] = deselect
     summary["tests_rev"] = rev or "working tree"
     (work / "summary.json").write_text(json.dumps(summary, indent=1))
     print(json.dumps({k: v for k, v in summary.items() if k != "no_tests"}, indent=1))

@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 import flexchain as fc
+import reference_beam as rb
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -84,7 +85,11 @@ def test_static_json_against_theory(tmp_path: Path) -> None:
     assert out.returncode == 0, out.stderr
     data = json.loads(out.stdout)
     assert data["euler_bernoulli_tip_deflection"] == pytest.approx(0.0625, rel=1e-12)
-    assert -data["tip_displacement"][2] == pytest.approx(data["elastica_tip_deflection"], rel=2e-4)
+    # Against the shooting elastica of tests/reference_beam.py (not the CLI's own elastica
+    # column): the N = 50 Hencky chain is 1.0e-4 short of it (measured), bound 2e-4.
+    drop = rb.elastica_tip(2.0, 0.5, 200e9 * 0.08 * 0.001**3 / 12)[1]
+    assert -data["tip_displacement"][2] == pytest.approx(drop, rel=2e-4)
+    assert data["elastica_tip_deflection"] == pytest.approx(drop, rel=1e-9)
     assert data["iterations"] <= 30
     text = run("static", str(REPO / "examples" / "paper_arm.toml"), "--tip-force", "0", "0",
                "-2", "--no-gravity").stdout
@@ -95,7 +100,14 @@ def test_modes_json(tmp_path: Path) -> None:
     out = run("modes", str(REPO / "examples" / "paper_arm.toml"), "--count", "3", "--json")
     assert out.returncode == 0, out.stderr
     data = json.loads(out.stdout)
-    np.testing.assert_allclose(data["frequencies_hz"], data["euler_bernoulli_hz"], rtol=5e-3)
+    # Against the frequency equation with a tip mass (tests/reference_beam.py), not the CLI's
+    # own beam-theory column. Measured at N = 50: 6.0e-5, 2.6e-4, 4.6e-4; bound 2.5·c_k/N²
+    # with the cantilever's c_k of tests/test_modes.py (0.229, 0.794, 1.299).
+    ref = rb.cantilever_frequencies(0.5, 200e9 * 0.08 * 0.001**3 / 12, 7850.0 * 0.08 * 0.001, 3,
+                                    tip_mass=0.2) / (2 * np.pi)
+    for f, f_ref, c in zip(data["frequencies_hz"], ref, (0.229, 0.794, 1.299), strict=True):
+        assert f == pytest.approx(f_ref, rel=2.5 * c / 50**2)
+    np.testing.assert_allclose(data["euler_bernoulli_hz"], ref, rtol=1e-9)
     assert 1e-5 < data["critical_time_step_s"] < 3e-5
 
 

@@ -18,6 +18,8 @@ import numpy as np
 import pytest
 
 import flexchain as fc
+import reference_beam as rb
+import reference_planar as rp
 
 
 def _arm(beam: fc.Beam, n: int, **kw) -> fc.FlexModel:
@@ -182,6 +184,15 @@ def _lateral_link(n: int) -> fc.FlexibleLink:
                            plane="lateral", hub=fc.Hub(inertia=5e-3, axis="z"))
 
 
+def _hub_momentum(n: int, q: np.ndarray, v: np.ndarray) -> float:
+    """Angular momentum about the hub axis of ``_lateral_link(n)``, M(q)[0]·v (kg·m²/s), from
+    the independent planar chain of tests/reference_planar.py (not ``fc.planar_matrices``)."""
+    chain = rp.straight_chain(0.5, 0.0, 7850.0 * 0.001 * 0.08, n, "hencky",
+                              lambda m, l: rb.box_inertia(m, l, 0.001, 0.08)[2],
+                              hub_inertia=5e-3)
+    return float(chain.mass_matrix(q)[0] @ v)
+
+
 def _step_torque(t, q, v):
     return 0.05 * (t < 0.2)
 
@@ -204,10 +215,10 @@ def test_step_hub_torque_keeps_its_impulse(rho: float | None, dt: float) -> None
     traj = model.simulate(1.0, dt=dt, torque=_step_torque, gravity=False, rho_inf=rho,
                           progress=False)
     assert traj.q[-1, 0] == pytest.approx(ref.q[-1, 0], rel=0.005)
-    # The whole impulse, 0.05 N·m × 0.2 s, is in the angular momentum about the hub axis, at
-    # every rho_inf (measured within 1.1e-5).
-    inertia = fc.planar_matrices(model.link, hub=True)[0]
-    assert float(inertia[0] @ traj.v[-1]) == pytest.approx(0.05 * 0.2, rel=5e-5)
+    # The whole impulse, 0.05 N·m × 0.2 s, is in the angular momentum about the hub axis,
+    # M(q)[0]·v at the end state, at every rho_inf (measured within 2.0e-6 here and below with
+    # the independent planar M(q); bound 5e-6).
+    assert _hub_momentum(20, traj.q[-1], traj.v[-1]) == pytest.approx(0.05 * 0.2, rel=5e-6)
 
 
 @pytest.mark.parametrize("rho, bound", [(None, 0.0075), (0.0, 0.03)])
@@ -221,8 +232,7 @@ def test_step_hub_torque_at_10_ms_with_numerical_damping(rho: float | None,
     traj = model.simulate(1.0, dt=0.01, torque=_step_torque, gravity=False, rho_inf=rho,
                           progress=False)
     assert traj.q[-1, 0] == pytest.approx(ref.q[-1, 0], rel=bound)
-    inertia = fc.planar_matrices(model.link, hub=True)[0]
-    assert float(inertia[0] @ traj.v[-1]) == pytest.approx(0.05 * 0.2, rel=5e-5)
+    assert _hub_momentum(20, traj.q[-1], traj.v[-1]) == pytest.approx(0.05 * 0.2, rel=5e-6)
 
 
 @pytest.mark.parametrize("rho", [0.0, 0.6, 1.0])

@@ -35,14 +35,25 @@ def _slewing_beam() -> fc.Beam:
 
 
 def test_analytic_frequency_equations() -> None:
-    np.testing.assert_allclose(analytic.beam_beta_l(4), analytic.CANTILEVER_BETA_L, atol=1e-8)
+    # The clamped-free roots of 1 + cos λ cosh λ = 0 as tabulated (e.g. Blevins), written here
+    # rather than taken from the module's own table.
+    clamped = (1.87510407, 4.69409113, 7.85475744, 10.99554073)
+    np.testing.assert_allclose(analytic.beam_beta_l(4), clamped, atol=1e-8)
+    np.testing.assert_allclose(analytic.CANTILEVER_BETA_L, clamped, atol=1e-8)
     # hub inertia → ∞ is the clamped beam, → 0 the pinned-free one (βL = 3.9266).
-    np.testing.assert_allclose(analytic.beam_beta_l(3, hub_inertia_ratio=1e12),
-                               analytic.CANTILEVER_BETA_L[:3], atol=1e-6)
+    np.testing.assert_allclose(analytic.beam_beta_l(3, hub_inertia_ratio=1e12), clamped[:3],
+                               atol=1e-6)
     assert analytic.beam_beta_l(1, hub_inertia_ratio=0.0)[0] == pytest.approx(3.9266, abs=1e-4)
     for mu in (0.2, 1.0, 5.0):
         for lam in analytic.beam_beta_l(3, mass_ratio=mu):
-            assert abs(analytic.tip_mass_frequency_equation(lam, mu)) < 1e-9 * math.cosh(lam)
+            # the tip-mass frequency equation, written out here (not the module's function)
+            f = (1 + math.cos(lam) * math.cosh(lam)
+                 + mu * lam * (math.cos(lam) * math.sinh(lam) - math.sin(lam) * math.cosh(lam)))
+            assert abs(f) < 1e-9 * math.cosh(lam)
+        for lam in (0.5, 2.0, 3.3):                      # and the module's equation off its roots
+            f = (1 + math.cos(lam) * math.cosh(lam)
+                 + mu * lam * (math.cos(lam) * math.sinh(lam) - math.sin(lam) * math.cosh(lam)))
+            assert analytic.tip_mass_frequency_equation(lam, mu) == pytest.approx(f, rel=1e-12)
     # Tabulated: μ = 1 gives β₁L = 1.2479 (e.g. Blevins, Formulas for natural frequency).
     assert analytic.beam_beta_l(1, mass_ratio=1.0)[0] == pytest.approx(1.2479, abs=1e-4)
     # ... and every equation against the independent roots of tests/reference_beam.py

@@ -70,7 +70,9 @@ def test_segment_masses_come_from_their_own_pieces() -> None:
     total = ROOT.mass + TIP.mass
     assert sum(b.mass for b in pieces) == pytest.approx(total, rel=1e-12)
     moment = ROOT.mass * 0.37 / 2 + TIP.mass * (0.37 + 0.63 / 2)
-    x0 = np.concatenate(([0.0], link.joint_positions()))
+    # Piece b starts at joint b (the clamp piece at 0): Hencky joints at (i − 1/2)·l, l = 0.1 m,
+    # written out here rather than taken from the code's own layout.
+    x0 = np.concatenate(([0.0], (np.arange(1, 11) - 0.5) * 0.1))
     assert sum(b.mass * (x + b.com[0]) for b, x in zip(pieces, x0)) == pytest.approx(moment,
                                                                                      rel=1e-12)
     seg4 = pieces[4]                                               # [0.35, 0.45]: 0.02 steel

@@ -124,7 +124,8 @@ def test_erratum_equation_4(report: paper.PaperReport, errata: dict) -> None:
 def test_errata_rotation(report: paper.PaperReport, errata: dict) -> None:
     printed = np.array(paper.PAPER["R_printed"])
     assert not np.allclose(printed.T @ printed, np.eye(3), atol=0.05)   # not a rotation
-    assert math.hypot(0.337, 0.899) == pytest.approx(0.9601, abs=1e-4)
+    # its columns have length 0.9601, not 1 (on the recorded matrix, not on typed-in numbers)
+    np.testing.assert_allclose(np.linalg.norm(printed[:2, :2], axis=0), 0.9601, atol=1e-4)
     # FK of the paper's chain with the relative angles: the tip turns by θ₅₀.
     assert math.degrees(pin.log3(report.rotation_fk)[1]) == pytest.approx(
         paper.PAPER_TABLE[-1][3], abs=1e-9)

@@ -13,6 +13,8 @@ import numpy as np
 import pytest
 
 import flexchain as fc
+import reference_beam as rb
+import reference_planar as rp
 
 
 def _arm(beam: fc.Beam, n: int, **kw) -> fc.FlexModel:
@@ -177,9 +179,13 @@ def test_forcing_torque_and_wrench_callables() -> None:
     traj = model.simulate(0.5, dt=1e-3, torque=lambda t, q, v: torque, gravity=False,
                           progress=False)
     # Rigid-body check: the angular momentum about the hub axis grows as torque × t.
-    inertia_total = fc.planar_matrices(model.link, hub=True)[0]
-    h_end = inertia_total[0] @ traj.v[-1]
-    assert h_end == pytest.approx(torque * 0.5, rel=1e-3)
+    # M(q)[0]·v from the independent planar chain (tests/reference_planar.py), at the end state
+    # (measured 8.5e-11 relative; bound 1e-9).
+    chain = rp.straight_chain(0.5, 0.0, 7850.0 * 0.001 * 0.08, 10, "hencky",
+                              lambda m, l: rb.box_inertia(m, l, 0.001, 0.08)[2], tip_mass=0.1,
+                              hub_inertia=1e-2)
+    h_end = chain.mass_matrix(traj.q[-1])[0] @ traj.v[-1]
+    assert h_end == pytest.approx(torque * 0.5, rel=1e-9)
     const = model.simulate(0.5, dt=1e-3, torque=torque, gravity=False, progress=False)
     np.testing.assert_allclose(const.q, traj.q, atol=1e-14)
     pushed = model.simulate(0.2, dt=1e-3, gravity=False, progress=False,
