@@ -15,6 +15,10 @@ the scratch folder (``mutants/``), so a second run only re-tests what changed.
 ``FLEXCHAIN_MUTMUT_TIMEOUT=<seconds>`` stops the run after that long; the summary then counts
 the mutants checked so far ("not checked" for the rest).
 ``FLEXCHAIN_MUTMUT_DIR=<dir>`` puts the scratch copies under ``<dir>`` instead.
+``FLEXCHAIN_MUTMUT_RERUN=survived`` clears the survivors' results of an earlier run in the same
+scratch folder before running, so that only they (and unchecked mutants) are tested again, with
+the tests as they are now (new tests in the selected files are found by mutmut's incremental
+stats); the killed ones keep their result, which new tests cannot change.
 ``FLEXCHAIN_MUTMUT_TESTS_REV=<commit>`` replaces the copied ``tests/`` by that commit's (to
 score the suite as it was: the "before" figures of docs/testing.md); test files that did not
 exist then are left out of the selection.
@@ -33,17 +37,22 @@ from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
 
-#: The test files that exercise each module (the physics and file modules of issue 10).
+#: The test files (or single tests) that exercise each module (the physics and file modules of
+#: issue 10). mutmut runs, for each mutant, only the selected tests that reach the mutated
+#: function, fastest first; a survivor costs all of them, so the selection is the module's
+#: own tests, not the whole suite.
 DEFAULT_TESTS: dict[str, list[str]] = {
     "section": ["tests/test_sections.py", "tests/test_off_defaults.py", "tests/test_urdf.py",
                 "tests/test_spec.py"],
-    "chain": ["tests/test_off_defaults.py", "tests/test_urdf.py", "tests/test_dynamics.py",
-              "tests/test_modes.py"],
+    "chain": ["tests/test_mutants_chain.py", "tests/test_off_defaults.py", "tests/test_urdf.py",
+              "tests/test_dynamics.py", "tests/test_modes.py", "tests/test_nonuniform.py",
+              "tests/test_spatial.py::test_spatial_damping_ratio_is_that_of_the_first_mode"],
     "urdf_write": ["tests/test_urdf.py", "tests/test_off_defaults.py", "tests/test_sections.py",
                    "tests/test_load_errors.py"],
     "urdf_read": ["tests/test_mutants_urdf_read.py", "tests/test_urdf.py", "tests/test_off_defaults.py", "tests/test_load_errors.py",
                   "tests/test_spec.py"],
-    "statics": ["tests/test_statics.py", "tests/test_off_defaults.py"],
+    "statics": ["tests/test_mutants_statics.py", "tests/test_statics.py",
+                "tests/test_statics_branches.py", "tests/test_off_defaults.py"],
     "dynamics": ["tests/test_dynamics.py", "tests/test_off_defaults.py"],
     "simulate": ["tests/test_simulate.py", "tests/test_dynamics_integrators.py",
                  "tests/test_off_defaults.py"],
@@ -121,6 +130,18 @@ def _old_tests(work: Path, rev: str) -> None:
     subprocess.run(["tar", "-x", "-C", str(work)], input=archive, check=True)
 
 
+def _clear_survivors(work: Path, module: str) -> None:
+    meta = work / "mutants" / "src" / "flexchain" / f"{module}.py.meta"
+    if not meta.is_file():
+        return
+    data = json.loads(meta.read_text())
+    codes = data["exit_code_by_key"]
+    for key, code in codes.items():
+        if code == 0:
+            codes[key] = None
+    meta.write_text(json.dumps(data, indent=4))
+
+
 def main(argv: list[str]) -> int:
     module, tests = argv[0], argv[1:] or DEFAULT_TESTS[argv[0]]
     deselect = [] if argv[1:] else DEFAULT_DESELECT.get(module, [])
@@ -131,8 +152,10 @@ def main(argv: list[str]) -> int:
     _copy_tree(work)
     if rev:
         _old_tests(work, rev)
-        tests = [t for t in tests if (work / t).is_file()]
+        tests = [t for t in tests if (work / t.split("::")[0]).is_file()]
     (work / "setup.cfg").write_text(_setup_cfg(module, tests, deselect))
+    if os.environ.get("FLEXCHAIN_MUTMUT_RERUN") == "survived":
+        _clear_survivors(work, module)
     mutmut = Path(sys.executable).with_name("mutmut")
     env = dict(os.environ, PYTHONPATH="", HYPOTHESIS_PROFILE="ci")
     limit = float(os.environ.get("FLEXCHAIN_MUTMUT_TIMEOUT", "0")) or None

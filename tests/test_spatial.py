@@ -2,7 +2,7 @@
 
 References: Saint-Venant torsion (T·L/(G·J), with J of the rectangle from its series, written
 here independently of flexchain.section), Euler-Bernoulli tip loads, the planar elastica
-(flexchain.analytic, solved by scipy independently of Pinocchio) and the exact Kirchhoff-rod
+(tests/reference_beam.py, by shooting) and the exact Kirchhoff-rod
 helix under a tip moment. Tolerances are the issue's, each checked against the measured error.
 """
 
@@ -15,7 +15,8 @@ import pinocchio as pin
 import pytest
 
 import flexchain as fc
-from flexchain import analytic, statics
+import reference_beam as rb
+from flexchain import statics
 
 
 def _rectangle_j(a: float, b: float) -> float:
@@ -83,10 +84,10 @@ def test_oblique_large_deflection_stays_in_the_plane_of_the_force() -> None:
     line = model.centerline(eq.q)
     normal = np.cross([1.0, 0.0, 0.0], direction)
     assert np.abs(line @ normal).max() < 1e-3 * length     # in the plane of x and the force
-    ref = analytic.elastica(length, ei, tip_force=(0.0, -p))
+    x_tip, drop, _ = rb.elastica_tip(p, length, ei)       # shooting, independent of analytic.py
     tip = eq.tip_position
-    assert abs(tip[0] - ref.tip[0]) < 1e-3 * length
-    assert abs(tip @ direction + ref.tip[2]) < 1e-3 * length   # deflection along the force
+    assert abs(tip[0] - x_tip) < 1e-3 * length
+    assert abs(tip @ direction - drop) < 1e-3 * length     # deflection along the force
 
 
 def _kirchhoff_helix(s: np.ndarray, moment: np.ndarray, ei: float) -> np.ndarray:

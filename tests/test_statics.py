@@ -9,6 +9,7 @@ import pinocchio as pin
 import pytest
 
 import flexchain as fc
+import reference_beam as rb
 from flexchain import analytic, statics
 
 
@@ -74,10 +75,10 @@ def test_large_deflection_matches_elastica(paper_beam: fc.Beam, alpha: float) ->
     P = alpha * EI / L**2
     model = fc.build(fc.FlexibleLink(paper_beam, segments=100))
     eq = model.static_equilibrium(tip_force=(0.0, 0.0, -P), gravity=False)
-    ref = analytic.elastica(L, EI, tip_force=(0.0, -P))
+    x_tip, drop, _ = rb.elastica_tip(P, L, EI)        # shooting, independent of analytic.py
     u, v = -eq.tip_displacement[0] / L, -eq.tip_displacement[2] / L
-    assert u == pytest.approx(ref.horizontal_shortening(L) / L, rel=1e-3)
-    assert v == pytest.approx(ref.vertical_deflection() / L, rel=1e-3)
+    assert u == pytest.approx((L - x_tip) / L, rel=1e-3)
+    assert v == pytest.approx(drop / L, rel=1e-3)
     assert eq.converged and eq.residual_norm < 1e-9
 
 
