@@ -7,6 +7,9 @@ against those numbers, or the refusal against the named field.
 
 from __future__ import annotations
 
+import math
+import re
+
 import pytest
 
 import flexchain as fc
@@ -103,3 +106,111 @@ def test_metadata_without_its_optional_attributes_reads_the_documented_defaults(
     assert (link.tip_mass, link.name_prefix, link.plane, link.bending, link.axial) == (
         0.0, "", "vertical", "planar", False)
     assert (link.segments, link.layout) == (3, "hencky")
+
+
+# -- refusals: the inertia, the metadata against the springs, numbers, encoding ---------------------
+def _hand() -> str:
+    from test_off_defaults import _hand_urdf          # three pieces written out by hand
+    return _hand_urdf()
+
+
+def test_inertia_that_is_not_positive_semi_definite_is_refused_with_its_values() -> None:
+    # ixx = 1e-9, iyy = izz ≈ 4.2e-5 and ixy = 1: eigenvalues ≈ −1, 4.2e-5, +1 (one negative)
+    text = _hand()
+    i = text.index('<link name="p2">')
+    bad = text[:i] + text[i:].replace('ixy="0"', 'ixy="1.0"', 1)
+    with pytest.raises(fc.URDFError) as exc:
+        fc.read_urdf(bad)
+    msg = str(exc.value)
+    assert msg.startswith("inertia of link 'p2' (ixx=1e-09, iyy=")
+    assert "ixy=1.0, ixz=0.0, iyz=0.0 kg·m²) is not positive semi-definite" in msg
+    # the x-y block [[a, 1], [1, b]] has the eigenvalue (a + b)/2 − √(((a − b)/2)² + 1)
+    a, b = 1e-9, 0.05 * 0.1**2 / 12
+    smallest = (a + b) / 2 - math.sqrt(((a - b) / 2) ** 2 + 1.0)
+    assert msg.endswith(f"smallest eigenvalue {smallest:.6g} kg·m²")
+
+
+def test_inertia_without_products_reads_them_as_zero() -> None:
+    # Only the diagonal given (URDF readers take missing entries as 0): a valid diagonal inertia.
+    text = _hand().replace(' ixy="0" ixz="0" iyz="0"', "")
+    assert 'ixy="' not in text
+    assert fc.read_urdf(text).masses["p1"] == pytest.approx(0.05)
+    # ... and a link with a mass but no <inertia> at all is read too
+    i = text.index('<link name="p2">')
+    j = text.index("/>", text.index("<inertia ", i)) + 2
+    no_inertia = text[:text.index("<inertia ", i)] + text[j:]
+    assert fc.read_urdf(no_inertia).masses["p2"] == pytest.approx(0.05)
+
+
+def _three() -> str:
+    return fc.urdf_string(fc.FlexibleLink(BEAM, segments=3))
+
+
+def test_spring_disagreeing_with_the_metadata_is_refused() -> None:
+    text = _three()
+    value = re.search(r"<springStiffness>([^<]*)</springStiffness>", text).group(1)
+    k = float(value)
+    assert k == pytest.approx(200e9 * 0.02 * 0.002**3 / 12 / 0.1, rel=1e-14)   # E·I/l
+    old = f"<springStiffness>{value}</springStiffness>"
+    assert text.count(old) == 3
+    doubled = text.replace(old, f"<springStiffness>{2 * k!r}</springStiffness>", 1)
+    with pytest.raises(fc.URDFError, match=r"springStiffness of joint 'j1' = .* disagrees with "
+                                           r"the flexchain metadata .*; fix or remove the "
+                                           r"<flexchain> element$"):
+        fc.read_urdf(doubled)
+    start = text.index('<gazebo reference="j3">')
+    missing = text[:start] + text[text.index("</gazebo>", start) + len("</gazebo>"):]
+    with pytest.raises(fc.URDFError, match=r"^flexchain metadata segments = 3 describes 3 springs, "
+                                           r"the file has 2 springs; fix or remove the "
+                                           r"<flexchain> element$"):
+        fc.read_urdf(missing)
+    renamed = text.replace('"j3"', '"jx"')
+    with pytest.raises(fc.URDFError, match=r"^flexchain metadata \(segments = 3\) names joint "
+                                           r"'j3', which has no spring in the file; fix or remove "
+                                           r"the <flexchain> element$"):
+        fc.read_urdf(renamed)
+    bad_meta = text.replace('segments="3" layout="hencky"', 'segments="3" layout="nope"')
+    with pytest.raises(fc.URDFError, match=r"^invalid flexchain metadata: .*layout"):
+        fc.read_urdf(bad_meta)
+
+
+def test_arm_metadata_reads_back_and_is_checked_against_the_springs() -> None:
+    arm = fc.Arm((fc.DrivenJoint("shoulder", "y", rotor_inertia=2e-5, gear_ratio=50.0),
+                  fc.RigidLink("upper", 0.3, 1.2, radius=0.02), fc.DrivenJoint("elbow", "y"),
+                  fc.FlexibleLink(BEAM, segments=3, name_prefix="fore_")), payload_mass=0.1)
+    text = fc.urdf_string(arm)
+    info = fc.read_urdf(text)
+    assert info.arm == arm
+    assert info.armature == {"shoulder": 50.0**2 * 2e-5, "elbow": 0.0}
+    assert set(info.stiffness) == {"fore_j1", "fore_j2", "fore_j3"}
+    start = text.index('<gazebo reference="fore_j3">')
+    missing = text[:start] + text[text.index("</gazebo>", start) + len("</gazebo>"):]
+    with pytest.raises(fc.URDFError, match="describes 3 springs, the file has 2 springs"):
+        fc.read_urdf(missing)
+
+
+def test_numbers_missing_or_not_finite_are_named() -> None:
+    text = _hand()
+    with pytest.raises(fc.URDFError, match=r"^springStiffness of joint 'j2' is missing$"):
+        fc.read_urdf(text.replace("<springStiffness>25.0</springStiffness>",
+                                  "<springStiffness></springStiffness>"))
+    with pytest.raises(fc.URDFError, match=r"^springStiffness of joint 'j2' = 'inf' is not finite$"):
+        fc.read_urdf(text.replace("<springStiffness>25.0</springStiffness>",
+                                  "<springStiffness>inf</springStiffness>"))
+
+
+def test_dtd_and_encoding_refusals_say_what_is_wrong(tmp_path) -> None:
+    with pytest.raises(fc.URDFError, match=r"^the URDF contains a DTD or an entity declaration"):
+        fc.read_urdf('<?xml version="1.0"?><!DOCTYPE robot [<!ENTITY a "b">]><robot name="x"/>')
+    path = tmp_path / "latin1.urdf"
+    # declared Latin-1, so the XML parser accepts it; flexchain reads UTF-8 only
+    latin = '<?xml version="1.0" encoding="ISO-8859-1"?>' + _hand().replace('name="hand"',
+                                                                           'name="h\xe9"')
+    path.write_bytes(latin.encode("latin-1"))
+    with pytest.raises(fc.URDFError, match="is not UTF-8 text") as exc:
+        fc.read_urdf(path)
+    assert str(exc.value).startswith(repr(str(path)))
+
+
+def test_xml_text_with_leading_whitespace_is_read_as_xml() -> None:
+    assert fc.read_urdf("\n   " + _hand()).movable_joints == ("j1", "j2", "j3")
