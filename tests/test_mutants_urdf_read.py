@@ -200,8 +200,13 @@ def test_numbers_missing_or_not_finite_are_named() -> None:
 
 
 def test_dtd_and_encoding_refusals_say_what_is_wrong(tmp_path) -> None:
-    with pytest.raises(fc.URDFError, match=r"^the URDF contains a DTD or an entity declaration"):
+    with pytest.raises(fc.URDFError) as exc:
         fc.read_urdf('<?xml version="1.0"?><!DOCTYPE robot [<!ENTITY a "b">]><robot name="x"/>')
+    assert str(exc.value) == ("the URDF contains a DTD or an entity declaration (<!DOCTYPE / "
+                              "<!ENTITY); flexchain refuses them, as they can expand without "
+                              "bound or read local files")
+    with pytest.raises(fc.URDFError, match=r"^malformed URDF XML: .*line 1"):
+        fc.read_urdf('<robot name="x"><link name="a"></robot>')
     path = tmp_path / "latin1.urdf"
     # declared Latin-1, so the XML parser accepts it; flexchain reads UTF-8 only
     latin = '<?xml version="1.0" encoding="ISO-8859-1"?>' + _hand().replace('name="hand"',
@@ -214,3 +219,25 @@ def test_dtd_and_encoding_refusals_say_what_is_wrong(tmp_path) -> None:
 
 def test_xml_text_with_leading_whitespace_is_read_as_xml() -> None:
     assert fc.read_urdf("\n   " + _hand()).movable_joints == ("j1", "j2", "j3")
+
+
+# -- counting joints while streaming, and the memory refusal at its boundary --------------------------
+def test_movable_joints_counted_from_text_bytes_and_path(tmp_path) -> None:
+    text = _hand()                                   # three revolute joints and one fixed one
+    path = tmp_path / "hand.urdf"
+    path.write_text(text)
+    for source in (text, "\n  " + text, text.encode("utf-8"), path, str(path)):
+        assert fc.urdf_read.count_movable_joints(source) == 3
+    assert fc.urdf_read.count_movable_joints(text, stop_after=1) == 2    # stops after the 2nd
+
+
+def test_memory_refusal_at_its_boundary() -> None:
+    from flexchain.memory import data_bytes
+
+    text = _hand()
+    assert fc.read_urdf(text, max_memory=data_bytes(3)).movable_joints == ("j1", "j2", "j3")
+    with pytest.raises(fc.ModelTooLargeError) as exc:
+        fc.read_urdf(text, max_memory=data_bytes(3) - 1)
+    err = exc.value
+    assert (err.nv, err.required_bytes, err.available_bytes, err.limit, err.at_least) == (
+        3, data_bytes(3), data_bytes(3) - 1, "max_memory", True)
