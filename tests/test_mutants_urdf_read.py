@@ -231,13 +231,78 @@ def test_movable_joints_counted_from_text_bytes_and_path(tmp_path) -> None:
     assert fc.urdf_read.count_movable_joints(text, stop_after=1) == 2    # stops after the 2nd
 
 
-def test_memory_refusal_at_its_boundary() -> None:
+@pytest.mark.parametrize("as_file", [False, True])
+def test_memory_refusal_at_its_boundary(tmp_path, as_file: bool) -> None:
     from flexchain.memory import data_bytes
 
-    text = _hand()
-    assert fc.read_urdf(text, max_memory=data_bytes(3)).movable_joints == ("j1", "j2", "j3")
+    source = _hand()
+    if as_file:
+        source = tmp_path / "hand.urdf"
+        source.write_text(_hand())
+    assert fc.read_urdf(source, max_memory=data_bytes(3)).movable_joints == ("j1", "j2", "j3")
     with pytest.raises(fc.ModelTooLargeError) as exc:
-        fc.read_urdf(text, max_memory=data_bytes(3) - 1)
+        fc.read_urdf(source, max_memory=data_bytes(3) - 1)
     err = exc.value
     assert (err.nv, err.required_bytes, err.available_bytes, err.limit, err.at_least) == (
         3, data_bytes(3), data_bytes(3) - 1, "max_memory", True)
+
+
+# -- springs, dampers and joints of a hand-written URDF -------------------------------------------
+def test_gazebo_elements_without_a_spring_are_skipped() -> None:
+    # A <gazebo> that gives a link a material (no spring) before the springs, and one without a
+    # reference: neither stops nor breaks the reading of the springs after them.
+    extra = ('<gazebo reference="p1"><material>Gazebo/Blue</material></gazebo>'
+             '<gazebo><static>false</static></gazebo>')
+    text = _hand().replace("<gazebo ", extra + "<gazebo ", 1)
+    info = fc.read_urdf(text)
+    assert info.stiffness == {"j1": 40.0, "j2": 25.0, "j3": 10.0}
+
+
+def test_missing_spring_reference_and_dynamics_read_as_zero() -> None:
+    text = re.sub(r"<springReference>[^<]*</springReference>", "", _hand())
+    text = re.sub(r'<dynamics damping="[^"]*"/>', "", text)
+    info = fc.read_urdf(text)
+    assert info.reference == {"j1": 0.0, "j2": 0.0, "j3": 0.0}
+    assert info.damping == {"j1": 0.0, "j2": 0.0, "j3": 0.0}
+
+
+def test_zero_stiffness_is_a_free_hinge_and_negative_values_are_refused() -> None:
+    text = _hand()
+    assert fc.read_urdf(text.replace("<springStiffness>25.0<", "<springStiffness>0.0<")
+                        ).stiffness["j2"] == 0.0
+    with pytest.raises(fc.URDFError, match=r"^springStiffness of joint 'j2' = -25.0 is negative; "
+                                           r"expected >= 0$"):
+        fc.read_urdf(text.replace("<springStiffness>25.0<", "<springStiffness>-25.0<"))
+    with pytest.raises(fc.URDFError, match=r"^joint 'j2' damping = -0.02 is negative$"):
+        fc.read_urdf(text.replace('damping="0.02"', 'damping="-0.02"'))
+    with pytest.raises(fc.URDFError, match=r"^joint 'j2' damping = 'x' is not a number$"):
+        fc.read_urdf(text.replace('damping="0.02"', 'damping="x"'))
+    with pytest.raises(fc.URDFError, match=r"^springReference of joint 'j2' = 'x' is not a number$"):
+        fc.read_urdf(text.replace("<springReference>-0.05<", "<springReference>x<"))
+
+
+def test_two_springs_on_one_joint_and_unsupported_joints_are_refused_by_name() -> None:
+    text = _hand()
+    twice = text.replace('<gazebo reference="j1">', '<gazebo reference="j2"><springStiffness>1.0'
+                         '</springStiffness></gazebo><gazebo reference="j1">', 1)
+    with pytest.raises(fc.URDFError, match=r"^joint 'j2' has two <gazebo><springStiffness> "
+                                           r"entries; give each joint one spring$"):
+        fc.read_urdf(twice)
+    with pytest.raises(fc.URDFError, match=r"^<gazebo reference='p1'> gives a spring to a joint "
+                                           r"that is not a revolute or prismatic joint of this "
+                                           r"URDF$"):
+        fc.read_urdf(text.replace('<gazebo reference="j1">', '<gazebo reference="p1">'))
+    with pytest.raises(fc.URDFError, match=r"^joint 'j2' has type 'continuous'; flexchain models "
+                                           r"support revolute, prismatic and fixed joints$"):
+        fc.read_urdf(text.replace('name="j2" type="revolute"', 'name="j2" type="continuous"'))
+    with pytest.raises(fc.URDFError, match=r"^the URDF has no flexchain springs: no joint has a "
+                                           r"<gazebo reference=\"JOINT\"><springStiffness> "
+                                           r"element \(is this a flexchain URDF\?\)$"):
+        fc.read_urdf(re.sub(r"<gazebo .*?</gazebo>", "", text))
+
+
+def test_an_arm_without_flexible_links_has_no_springs_and_loads() -> None:
+    arm = fc.Arm((fc.DrivenJoint("shoulder", "y"), fc.RigidLink("upper", 0.3, 1.2, radius=0.02)))
+    info = fc.read_urdf(fc.urdf_string(arm))
+    assert info.stiffness == {} and info.arm == arm
+    assert info.movable_joints == ("shoulder",)
