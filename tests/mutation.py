@@ -15,8 +15,9 @@ the scratch folder (``mutants/``), so a second run only re-tests what changed.
 ``FLEXCHAIN_MUTMUT_TIMEOUT=<seconds>`` stops the run after that long; the summary then counts
 the mutants checked so far ("not checked" for the rest).
 ``FLEXCHAIN_MUTMUT_DIR=<dir>`` puts the scratch copies under ``<dir>`` instead.
-``FLEXCHAIN_MUTMUT_RERUN=survived`` clears the survivors' results of an earlier run in the same
-scratch folder before running, so that only they (and unchecked mutants) are tested again, with
+``FLEXCHAIN_MUTMUT_RERUN=survived`` clears the results "survived" and "no tests" of an earlier run
+in the same scratch folder before running, so that only they (and unchecked mutants) are tested
+again, with
 the tests as they are now (new tests in the selected files are found by mutmut's incremental
 stats); the killed ones keep their result, which new tests cannot change.
 ``FLEXCHAIN_MUTMUT_TESTS_REV=<commit>`` replaces the copied ``tests/`` by that commit's (to
@@ -137,7 +138,7 @@ def _clear_survivors(work: Path, module: str) -> None:
     data = json.loads(meta.read_text())
     codes = data["exit_code_by_key"]
     for key, code in codes.items():
-        if code == 0:
+        if code in (0, 33, 5):                       # survived, no tests
             codes[key] = None
     meta.write_text(json.dumps(data, indent=4))
 

@@ -76,7 +76,8 @@ def test_tapered_beam_metadata_without_an_end_is_refused_naming_it(end: str) -> 
     text = _tapered_urdf()
     start = text.index(f"<{end} ")
     stop = text.index("/>", start) + 2
-    with pytest.raises(fc.URDFError, match=f"<tapered_beam> metadata without a <{end}> element"):
+    with pytest.raises(fc.URDFError, match=f"^invalid flexchain metadata: <tapered_beam> "
+                                           f"metadata without a <{end}> element$"):
         fc.read_urdf(text[:start] + text[stop:])
 
 
@@ -84,7 +85,8 @@ def test_flexible_link_metadata_without_a_beam_is_refused_naming_it() -> None:
     text = _hub_urdf()
     start = text.index("<beam ")
     stop = text.index("/>", start) + 2
-    with pytest.raises(fc.URDFError, match="<flexible_link> metadata without a <beam> element"):
+    with pytest.raises(fc.URDFError, match="^invalid flexchain metadata: <flexible_link> "
+                                           "metadata without a <beam> element$"):
         fc.read_urdf(text[:start] + text[stop:])
 
 
@@ -128,6 +130,11 @@ def test_inertia_that_is_not_positive_semi_definite_is_refused_with_its_values()
     a, b = 1e-9, 0.05 * 0.1**2 / 12
     smallest = (a + b) / 2 - math.sqrt(((a - b) / 2) ** 2 + 1.0)
     assert msg.endswith(f"smallest eigenvalue {smallest:.6g} kg·m²")
+
+
+def test_inertia_entry_that_is_not_a_number_is_named() -> None:
+    with pytest.raises(fc.URDFError, match=r"^inertia ixz of link 'p1' = 'x' is not a number$"):
+        fc.read_urdf(_hand().replace('ixz="0"', 'ixz="x"', 1))
 
 
 def test_inertia_without_products_reads_them_as_zero() -> None:
@@ -306,3 +313,37 @@ def test_an_arm_without_flexible_links_has_no_springs_and_loads() -> None:
     info = fc.read_urdf(fc.urdf_string(arm))
     assert info.stiffness == {} and info.arm == arm
     assert info.movable_joints == ("shoulder",)
+
+
+def test_arm_metadata_reads_back_every_non_default_value() -> None:
+    arm = fc.Arm((fc.DrivenJoint("shoulder", "y", lower=-1.2, upper=0.8, effort=30.0,
+                                 velocity=2.5, rotor_inertia=3e-5, gear_ratio=80.0, damping=0.04),
+                  fc.RigidLink("upper", 0.3, 1.2, radius=0.03, com=(0.12, 0.0, 0.01),
+                               inertia=(1e-3, 9e-3, 9.5e-3, 0.0, 1e-5, 0.0)),
+                  fc.DrivenJoint("elbow", (0.0, 0.6, 0.8)),
+                  fc.FlexibleLink(BEAM, segments=3, name_prefix="fore_")),
+                 payload_mass=0.25, payload_inertia=(1e-4, 2e-4, 3e-4, 0.0, 0.0, 1e-6),
+                 name="my_arm", name_prefix="r1_")
+    back = fc.read_urdf(fc.urdf_string(arm)).arm
+    assert back == arm
+    shoulder, upper, elbow = back.parts[:3]
+    assert (shoulder.lower, shoulder.upper, shoulder.effort, shoulder.velocity,
+            shoulder.damping) == (-1.2, 0.8, 30.0, 2.5, 0.04)
+    assert (upper.radius, upper.com, upper.inertia) == (0.03, (0.12, 0.0, 0.01),
+                                                        (1e-3, 9e-3, 9.5e-3, 0.0, 1e-5, 0.0))
+    assert tuple(elbow.axis) == pytest.approx((0.0, 0.6, 0.8))
+    assert (back.payload_mass, back.payload_inertia, back.name, back.name_prefix) == (
+        0.25, (1e-4, 2e-4, 3e-4, 0.0, 0.0, 1e-6), "my_arm", "r1_")
+
+
+def test_arm_metadata_without_its_optional_attributes_reads_the_defaults() -> None:
+    arm = fc.Arm((fc.DrivenJoint("shoulder", "y"), fc.RigidLink("upper", 0.3, 1.2),
+                  fc.DrivenJoint("elbow", "y"), fc.FlexibleLink(BEAM, segments=3)))
+    text = fc.urdf_string(arm)
+    head = '<arm name="flexchain_arm" name_prefix="" payload_mass="0.0">'
+    assert head in text and '<flexible name_prefix=""/>' in text
+    text = text.replace(head, "<arm>").replace('<flexible name_prefix=""/>', "<flexible/>")
+    back = fc.read_urdf(text).arm
+    assert back == arm
+    assert (back.name, back.name_prefix, back.payload_mass, back.payload_inertia) == (
+        "flexchain_arm", "", 0.0, None)
