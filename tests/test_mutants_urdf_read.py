@@ -347,3 +347,14 @@ def test_arm_metadata_without_its_optional_attributes_reads_the_defaults() -> No
     assert back == arm
     assert (back.name, back.name_prefix, back.payload_mass, back.payload_inertia) == (
         "flexchain_arm", "", 0.0, None)
+
+
+def test_version_and_link_masses_are_read_and_checked() -> None:
+    assert fc.read_urdf(_three()).version == fc.__version__
+    assert fc.read_urdf(_hand()).version is None                 # no <flexchain> element
+    text = _hand()
+    with pytest.raises(fc.URDFError, match=r"^mass of link 'p1' = 'x' is not a number$"):
+        fc.read_urdf(text.replace('<mass value="0.05"/>', '<mass value="x"/>', 1))
+    with pytest.raises(fc.URDFError, match=r"^mass of link 'p1' = -0.05 kg is negative; "
+                                           r"expected >= 0$"):
+        fc.read_urdf(text.replace('<mass value="0.05"/>', '<mass value="-0.05"/>', 1))
