@@ -76,13 +76,6 @@ DEFAULT_DESELECT: dict[str, list[str]] = {
     for module in ("section", "chain", "urdf_write", "urdf_read", "statics", "dynamics")
 }
 
-#: Code left unmutated (mutmut's ``do_not_mutate_patterns``: a matching ``def`` line leaves out
-#: the whole function): the drawn clamp block and hub drum of ``chain`` are for the eye only
-#: (``collision=False``, no mass); their sizes and colours change no number flexchain computes.
-DO_NOT_MUTATE: dict[str, list[str]] = {
-    "chain": [r"^def _(hub|clamp)_visual\("],
-}
-
 COPY_SKIP = {".venv", "mutants", ".hypothesis", ".pytest_cache", "__pycache__"}
 
 
@@ -108,9 +101,6 @@ def _setup_cfg(module: str, tests: list[str], deselect: list[str]) -> str:
              "    --deselect", "    tests/test_load_errors.py::test_memory_estimate_matches_measurement"]
     for nodeid in deselect:
         lines += ["    --deselect", f"    {nodeid}"]
-    patterns = DO_NOT_MUTATE.get(module, [])
-    if patterns:
-        lines += ["do_not_mutate_patterns ="] + [f"    {pattern}" for pattern in patterns]
     lines += ["also_copy =", "    urdf_templates", "    examples", "    README.md", "    docs",
               "    .ci", "    benchmarks"]
     return "\n".join(lines) + "\n"
