@@ -39,3 +39,35 @@ def test_tip_inertia_with_or_without_a_tip_mass(plane, tip_mass, layout) -> None
     m = np.triu(m) + np.triu(m, 1).T
     np.testing.assert_allclose(m, _reference(plane, 4, tip_mass, layout).mass_matrix(q),
                                rtol=1e-12, atol=1e-16)
+
+
+def test_chain_name_and_metadata() -> None:
+    link = fc.FlexibleLink(fc.Beam.rectangular(L, W, T, E, RHO), segments=3, name_prefix="a_")
+    chain = fc.discretize(link)
+    assert chain.name == "flexchain"                        # the documented robot name
+    assert chain.tip_frame == "a_tip"
+    assert chain.metadata() == {"tip_frame": "a_tip", "links": [link.metadata()]}
+    arm = fc.Arm((fc.DrivenJoint("shoulder", "y"), fc.RigidLink("upper", 0.3, 1.2), link))
+    arm_chain = fc.discretize_arm(arm)
+    assert arm_chain.metadata() == {"tip_frame": arm_chain.tip_frame,
+                                    "links": [link.metadata()], "arm": arm.metadata()}
+
+
+def test_planar_matrices_hold_the_hub_unless_asked_and_put_no_spring_on_it() -> None:
+    # A slewing link (hub about z, bending in the lateral plane): by default the hub is held
+    # (N coordinates); hub=True adds it as coordinate 0, with its inertia and no spring.
+    hub = 4e-3
+    link = fc.FlexibleLink(fc.Beam.rectangular(L, W, T, E, RHO), segments=4, plane="lateral",
+                           hub=fc.Hub(inertia=hub, axis="z"))
+    ei = E * T * W**3 / 12
+    held = rp.straight_chain(L, ei, RHO * W * T, 4, "hencky",
+                             lambda m, l: rb.box_inertia(m, l, W, T)[2])
+    free = rp.straight_chain(L, ei, RHO * W * T, 4, "hencky",
+                             lambda m, l: rb.box_inertia(m, l, W, T)[2], hub_inertia=hub)
+    m, k = fc.planar_matrices(link)
+    np.testing.assert_allclose(m, held.mass_matrix(np.zeros(4)), rtol=1e-12, atol=1e-16)
+    np.testing.assert_allclose(np.diag(k), np.full(4, ei / (L / 4)), rtol=1e-12)
+    m, k = fc.planar_matrices(link, hub=True)
+    np.testing.assert_allclose(m, free.mass_matrix(np.zeros(5)), rtol=1e-12, atol=1e-16)
+    np.testing.assert_allclose(k, np.diag(np.concatenate(([0.0], np.full(4, ei / (L / 4))))),
+                               rtol=1e-12, atol=0)
