@@ -71,3 +71,47 @@ def test_planar_matrices_hold_the_hub_unless_asked_and_put_no_spring_on_it() -> 
     np.testing.assert_allclose(m, free.mass_matrix(np.zeros(5)), rtol=1e-12, atol=1e-16)
     np.testing.assert_allclose(k, np.diag(np.concatenate(([0.0], np.full(4, ei / (L / 4))))),
                                rtol=1e-12, atol=0)
+
+
+@pytest.mark.parametrize("axis, diag", [("z", (0.5, 0.5, 1.0)), ("y", (0.5, 1.0, 0.5))])
+def test_hub_body_is_a_thin_disc_about_its_axis(axis, diag) -> None:
+    # The hub drum's inertia: j about its axis and j/2 about each diameter (a thin disc,
+    # I_diameter = I_axis / 2), which matters once the link is mounted on a moving robot.
+    j = 3e-3
+    chain = fc.discretize(fc.FlexibleLink(fc.Beam.rectangular(L, W, T, E, RHO), segments=2,
+                                          hub=fc.Hub(inertia=j, axis=axis)))
+    hub = next(b for b in chain.bodies if b.name == "hub")
+    assert hub.inertia == pytest.approx(tuple(j * d for d in diag) + (0.0, 0.0, 0.0), rel=1e-15)
+
+
+def test_spatial_nodes_alternate_their_joint_order_and_axial_adds_a_prismatic_spring() -> None:
+    # Documented order (chain.node_joints): bending y, torsion x, bending z at odd nodes, the
+    # reverse at even ones; axial=True adds the stretch joint last, k = E·A/l along x.
+    n = 4
+    link = fc.FlexibleLink(fc.Beam.rectangular(L, W, T, E, RHO), segments=n, bending="spatial",
+                           axial=True)
+    chain = fc.discretize(link)
+    elastic = chain.elastic_joints
+    names = [j.name for j in elastic]
+    assert names == ["j1_y", "j1_x", "j1_z", "j1_s", "j2_z", "j2_x", "j2_y", "j2_s",
+                     "j3_y", "j3_x", "j3_z", "j3_s", "j4_z", "j4_x", "j4_y", "j4_s"]
+    unit = {"x": (1.0, 0.0, 0.0), "y": (0.0, 1.0, 0.0), "z": (0.0, 0.0, 1.0), "s": (1.0, 0.0, 0.0)}
+    assert [tuple(j.axis) for j in elastic] == [unit[name[-1]] for name in names]
+    stretch = [j for j in elastic if j.name.endswith("_s")]
+    assert all(j.kind == "prismatic" and (j.lower, j.upper) == (-L, L) for j in stretch)
+    assert all(j.kind == "revolute" for j in elastic if not j.name.endswith("_s"))
+    np.testing.assert_allclose([j.stiffness for j in stretch], E * W * T / (L / n), rtol=1e-12)
+    bend_y = [j.stiffness for j in elastic if j.name.endswith("_y")]
+    np.testing.assert_allclose(bend_y, E * W * T**3 / 12 / (L / n), rtol=1e-12)
+
+
+def test_hub_joint_is_actuated_at_the_clamp() -> None:
+    link = fc.FlexibleLink(fc.Beam.rectangular(L, W, T, E, RHO), segments=3,
+                           hub=fc.Hub(inertia=2e-3, axis="z"))
+    chain = fc.discretize(link)
+    hub = next(j for j in chain.joints if j.name == "hub")
+    assert (hub.role, hub.parent, hub.child, tuple(hub.axis), tuple(hub.origin)) == (
+        "actuated", "base", "hub", (0.0, 0.0, 1.0), (0.0, 0.0, 0.0))
+    line = fc.build(link).centerline(np.zeros(4))
+    np.testing.assert_allclose(line[0], 0.0, atol=1e-15)
+    np.testing.assert_allclose(line[-1], (L, 0.0, 0.0), atol=1e-15)
