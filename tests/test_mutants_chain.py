@@ -112,6 +112,8 @@ def test_hub_joint_is_actuated_at_the_clamp() -> None:
     hub = next(j for j in chain.joints if j.name == "hub")
     assert (hub.role, hub.parent, hub.child, tuple(hub.axis), tuple(hub.origin)) == (
         "actuated", "base", "hub", (0.0, 0.0, 1.0), (0.0, 0.0, 0.0))
+    fixed = [(j.name, j.parent, j.child) for j in chain.joints if j.role == "fixed"]
+    assert fixed == [("clamp_fixed", "hub", "clamp"), ("tip_fixed", "seg3", "tip")]
     line = fc.build(link).centerline(np.zeros(4))
     np.testing.assert_allclose(line[0], 0.0, atol=1e-15)
     np.testing.assert_allclose(line[-1], (L, 0.0, 0.0), atol=1e-15)
