@@ -117,3 +117,35 @@ def test_hub_joint_is_actuated_at_the_clamp() -> None:
     line = fc.build(link).centerline(np.zeros(4))
     np.testing.assert_allclose(line[0], 0.0, atol=1e-15)
     np.testing.assert_allclose(line[-1], (L, 0.0, 0.0), atol=1e-15)
+
+
+def test_piece_shapes_are_the_beam_they_stand_for() -> None:
+    # The beam pieces' shapes are also their collision geometry: a box (piece length × width ×
+    # thickness) or a cylinder along x (radius d/2), centred on the piece; the uniform layout's
+    # zero-length clamp piece has none. A tapered beam's piece is drawn with the section at its
+    # middle (every dimension linear in x).
+    n = 4
+    ell = L / n
+    hencky = fc.discretize(fc.FlexibleLink(fc.Beam.rectangular(L, W, T, E, RHO), segments=n))
+    edges = [0.0] + [(i + 0.5) * ell for i in range(n)] + [L]
+    pieces = [b for b in hencky.bodies if b.name == "clamp" or b.name.startswith("seg")]
+    for body, a, b in zip(pieces, edges[:-1], edges[1:], strict=True):
+        (vis,) = body.visuals
+        assert (vis.shape, vis.collision, vis.material) == ("box", True, "flexchain_beam")
+        assert vis.size == pytest.approx((b - a, W, T), rel=1e-12)
+        assert vis.origin == pytest.approx(((b - a) / 2, 0.0, 0.0), rel=1e-12)
+        assert body.length == pytest.approx(b - a, rel=1e-12)
+    uniform = fc.discretize(fc.FlexibleLink(fc.Beam.rectangular(L, W, T, E, RHO), segments=n,
+                                            layout="uniform"))
+    clamp = next(b for b in uniform.bodies if b.name == "clamp")
+    assert (clamp.mass, clamp.visuals, clamp.length) == (0.0, (), 0.0)
+    rod = fc.discretize(fc.FlexibleLink(fc.Beam.circular(L, 0.01, E, RHO), segments=n))
+    (vis,) = next(b for b in rod.bodies if b.name == "seg2").visuals
+    assert (vis.shape, vis.size, vis.rpy) == ("cylinder", pytest.approx((0.005, ell)),
+                                              pytest.approx((0.0, np.pi / 2, 0.0)))
+    taper = fc.TaperedBeam(L, fc.Rectangular(0.04, 0.006), fc.Rectangular(0.02, 0.002), E, RHO)
+    chain = fc.discretize(fc.FlexibleLink(taper, segments=n))
+    (vis,) = next(b for b in chain.bodies if b.name == "seg2").visuals   # [1.5 l, 2.5 l]
+    u = 2.0 * ell / L
+    assert vis.size == pytest.approx((ell, 0.04 + (0.02 - 0.04) * u, 0.006 + (0.002 - 0.006) * u),
+                                     rel=1e-12)
