@@ -149,3 +149,27 @@ def test_piece_shapes_are_the_beam_they_stand_for() -> None:
     u = 2.0 * ell / L
     assert vis.size == pytest.approx((ell, 0.04 + (0.02 - 0.04) * u, 0.006 + (0.002 - 0.006) * u),
                                      rel=1e-12)
+
+
+def test_append_link_with_another_spatial_order() -> None:
+    # The order and alternation of a spatial node can be chosen (to measure the default): with
+    # order (x, y, z), odd nodes are x, y, z and even ones z, y, x; alternate=False keeps x, y, z.
+    from flexchain.chain import append_link
+
+    link = fc.FlexibleLink(fc.Beam.rectangular(L, W, T, E, RHO), segments=2, bending="spatial")
+    for alternate, second in ((True, ["j2_z", "j2_y", "j2_x"]), (False, ["j2_x", "j2_y", "j2_z"])):
+        bodies, joints = [fc.Body("base")], []
+        append_link(link, bodies, joints, "base", order=("x", "y", "z"), alternate=alternate)
+        names = [j.name for j in joints if j.role == "elastic"]
+        assert names == ["j1_x", "j1_y", "j1_z"] + second
+
+
+@pytest.mark.parametrize("axis, rpy", [("z", (0.0, 0.0, 0.0)), ("y", (np.pi / 2, 0.0, 0.0))])
+def test_hub_drum_is_drawn_along_its_axis_and_never_collides(axis, rpy) -> None:
+    # A cylinder's axis is its local z: rpy turns it onto the hub axis (a roll of π/2 takes z
+    # to −y). Drawing only: no collision geometry, the clamp material.
+    chain = fc.discretize(fc.FlexibleLink(fc.Beam.rectangular(L, W, T, E, RHO), segments=2,
+                                          hub=fc.Hub(inertia=1e-3, axis=axis), name_prefix="h_"))
+    (vis,) = next(b for b in chain.bodies if b.name == "h_hub").visuals
+    assert (vis.shape, vis.collision, vis.material) == ("cylinder", False, "h_flexchain_clamp")
+    assert vis.rpy == pytest.approx(rpy) and vis.origin == (0.0, 0.0, 0.0)
