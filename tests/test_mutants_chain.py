@@ -139,10 +139,17 @@ def test_piece_shapes_are_the_beam_they_stand_for() -> None:
                                             layout="uniform"))
     clamp = next(b for b in uniform.bodies if b.name == "clamp")
     assert (clamp.mass, clamp.visuals, clamp.length) == (0.0, (), 0.0)
-    rod = fc.discretize(fc.FlexibleLink(fc.Beam.circular(L, 0.01, E, RHO), segments=n))
-    (vis,) = next(b for b in rod.bodies if b.name == "seg2").visuals
+    rod = fc.discretize(fc.FlexibleLink(fc.Beam.circular(L, 0.01, E, RHO), segments=n,
+                                        name_prefix="r_"))
+    (vis,) = next(b for b in rod.bodies if b.name == "r_seg2").visuals
     assert (vis.shape, vis.size, vis.rpy) == ("cylinder", pytest.approx((0.005, ell)),
                                               pytest.approx((0.0, np.pi / 2, 0.0)))
+    assert (vis.origin, vis.material, vis.collision) == (pytest.approx((ell / 2, 0.0, 0.0)),
+                                                         "r_flexchain_beam", True)
+    boxed = fc.discretize(fc.FlexibleLink(fc.Beam.rectangular(L, W, T, E, RHO), segments=n,
+                                          name_prefix="b_"))
+    assert next(b for b in boxed.bodies if b.name == "b_seg1").visuals[0].material == (
+        "b_flexchain_beam")
     taper = fc.TaperedBeam(L, fc.Rectangular(0.04, 0.006), fc.Rectangular(0.02, 0.002), E, RHO)
     chain = fc.discretize(fc.FlexibleLink(taper, segments=n))
     (vis,) = next(b for b in chain.bodies if b.name == "seg2").visuals   # [1.5 l, 2.5 l]
