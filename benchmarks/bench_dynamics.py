@@ -19,14 +19,24 @@ dt = 0.25 ms (second order: 1600× below its error at 10 ms), or, where that blo
 N = 200), generalized-α with rho_inf 0.8 or 0.6 at the same step. Each reference is checked
 against the explicit integrator (symplectic Euler at half its stability limit, code it does not
 share) over the first 0.3 s (N = 50) or 0.05 s (N = 200). The error-controlled runs (case (c):
-with the torque's switching times as ``breakpoints``) are compared with the fixed step of the
-same error, interpolated (log-log) between the fixed rho_inf = 0.6 runs at 10, 5 and 2.5 ms. The explicit integrator and MuJoCo
+with the torque's switching times as ``breakpoints``) are compared with a fixed step run with
+the same work (as many steps as the error-controlled run took, rejected ones included; for (c)
+on the switching grid): the error control keeps its promise of "fewer steps than the fixed step
+of the same error" where its error is below that fixed run's. (The fixed step of the same error
+interpolated log-log between the fixed rho_inf = 0.6 runs at 10, 5 and 2.5 ms is printed too;
+the interpolation is off by a few per cent, which is why the direct run decides.) The explicit integrator and MuJoCo
 (Euler and implicitfast, at their largest stable step found by bisection) are timed on (a) and
 (b) over a short span (their cost per step is constant), MuJoCo's error over the same span.
 ``pin.aba`` on the same model is timed in the same run, so the cost per step is also given in
 raw-ABA units. For (d), the largest rise of the total energy over the energy the motion can use.
 
-    python benchmarks/bench_dynamics.py [--quick]
+    python benchmarks/bench_dynamics.py [--quick] [--cases abcd] [--sizes 50,200] [--rtol-only]
+    python benchmarks/bench_dynamics.py --cost      # only: cost per step, N = 200 over N = 50
+
+``--rtol-only`` runs only what the error-controlled rows need (reference, the fixed rho_inf = 0.6
+runs, rtol = 1e-3 and 1e-4). ``--cost`` times the default step at dt = 10 ms on (b) at N = 50
+and N = 200 in alternation (best of 5 rounds each), so that the ratio is measured under the same
+load.
 
 MuJoCo (``pip install mujoco``) is optional; without it its rows are skipped.
 """
@@ -137,6 +147,17 @@ def equal_error_steps(fixed: list[tuple[int, float]], err: float) -> float:
     return n0 * (err / e0) ** slope
 
 
+def same_work(arm, duration, kw, axis, ref, name, work: int) -> tuple[int, float]:
+    """A fixed default step with ``work`` steps (on the inputs' switching grid where they
+    switch): (steps, tip RMS error over the peak)."""
+    if name in BREAKS:
+        dt = 0.5 / math.ceil(work * 0.5 / duration)      # the switches at 0.5 s and 1 s
+    else:
+        dt = duration / work
+    traj = arm.simulate(duration, dt=dt, progress=False, **kw)
+    return traj.info["steps"], rms(traj, ref, axis)
+
+
 def rms(traj: fc.Trajectory, ref: fc.Trajectory, axis: int) -> float:
     z_ref = np.interp(traj.times, ref.times, ref.tip_positions[:, axis])
     full = ref.tip_positions[:, axis]
@@ -186,24 +207,56 @@ def mujoco_run(link, arm, kw, span, integrator: str, ref, axis, guess):
     return dt, wall / (steps * dt), rms(traj, ref, axis)
 
 
+def cost_ratio(rounds: int = 5) -> None:
+    """Wall time per step of the default implicit step (dt = 10 ms) on (b), N = 200 over N = 50,
+    the two timed in alternation so that both see the same load (best of ``rounds`` each), with
+    the raw ``pin.aba`` of each model timed in the same rounds."""
+    models = {n: case("b", n) for n in (50, 200)}
+    best = {n: math.inf for n in models}
+    aba = {n: math.inf for n in models}
+    iters = {}
+    for _ in range(rounds):
+        for n, (arm, duration, kw, _axis, _link) in models.items():
+            traj, wall = timed(lambda: arm.simulate(duration, dt=0.01, progress=False, **kw))
+            best[n] = min(best[n], wall / traj.info["steps"])
+            aba[n] = min(aba[n], aba_time(arm))
+            iters[n] = traj.info["iterations_per_step"]
+    for n in models:
+        print(f"(b) N = {n}: {best[n] * 1e3:.3f} ms per step, {iters[n]:.2f} ABA calls per step, "
+              f"raw pin.aba {aba[n] * 1e6:.1f} us, one step = {best[n] / aba[n]:.1f} raw ABA calls")
+    print(f"cost per step N = 200 over N = 50: {best[200] / best[50]:.2f}x "
+          f"(raw pin.aba: {aba[200] / aba[50]:.2f}x)")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--quick", action="store_true", help="N = 50 only (smoke test)")
+    parser.add_argument("--cases", default="abcd", help="which of the cases a, b, c, d to run")
+    parser.add_argument("--sizes", default="50,200", help="comma-separated N")
+    parser.add_argument("--rtol-only", action="store_true",
+                        help="only the reference, the fixed rho_inf = 0.6 runs and the rtol runs")
+    parser.add_argument("--cost", action="store_true",
+                        help="only the cost per step on (b), N = 200 over N = 50")
     args = parser.parse_args()
+    if args.cost:
+        cost_ratio()
+        return
+    sizes = (50,) if args.quick else tuple(int(x) for x in args.sizes.split(","))
     print(f"flexchain {fc.__version__}, pin {pin.__version__}, "
           f"mujoco {getattr(mujoco, '__version__', 'not installed')}, "
           f"Python {platform.python_version()}, {platform.machine()}")
     print("columns: wall s per simulated s | ratio to implicit 10 ms | steps (rejected) | "
           "ABA calls/step | tip RMS error / peak tip excursion")
     per_step: dict[int, float] = {}
-    for n in ((50,) if args.quick else (50, 200)):
-        for name in "abcd":
+    for n in sizes:
+        for name in args.cases:
             arm, duration, kw, axis, link = case(name, n)
             t_aba = aba_time(arm)
             print(f"\n({name}) N = {n}, {duration:g} s")
             ref, ref_rho, t_ref = reference(arm, duration, kw)
             span = 0.3 if n <= 50 else 0.05
-            check, t_check = explicit_check(arm, ref, kw, axis, span)
+            check, t_check = (math.nan, 0.0) if args.rtol_only else explicit_check(
+                arm, ref, kw, axis, span)
             print(f"  reference rho_inf={ref_rho:g} at 0.25 ms ({t_ref:.1f} s wall); raw pin.aba "
                   f"{t_aba * 1e6:.1f} us; reference vs explicit (half its limit) over the first "
                   f"{span:g} s: {100 * check:.4f} % ({t_check:.1f} s wall)")
@@ -222,6 +275,9 @@ def main() -> None:
             fixed: list[tuple[int, float]] = []
             for label, opts in runs:
                 if label.startswith("newmark") and n > 50 and name != "a":
+                    continue
+                if args.rtol_only and not (label.startswith("implicit rho=0.6 ")
+                                           or "rtol" in opts):
                     continue
                 try:
                     traj, wall = timed(lambda: arm.simulate(duration, progress=False, **kw,
@@ -247,9 +303,13 @@ def main() -> None:
                     fixed.append((steps, err))
                 if "rtol" in opts and len(fixed) >= 2:
                     same = equal_error_steps(fixed, err)
-                    extra += (f"  fixed rho=0.6 step of the same error: {same:.0f} steps "
-                              f"(adaptive/fixed {steps / same:.2f}, with rejected "
-                              f"{(steps + info['rejected']) / same:.2f})")
+                    work = steps + info["rejected"]
+                    direct = same_work(arm, duration, kw, axis, ref, name, work)
+                    extra += (f"  x rtol {err / opts['rtol']:.2f}; fixed step of the same work "
+                              f"({direct[0]} steps): {100 * direct[1]:.4f} %, its error over "
+                              f"this one's {direct[1] / err:.3f}; interpolated fixed step of "
+                              f"the same error: {same:.0f} steps (adaptive/fixed "
+                              f"{steps / same:.2f}, with rejected {work / same:.2f})")
                 if label == "implicit rho=0.6 10ms" and name == "b":
                     per_step[n] = wall / steps
                     extra = (f"  cost/step = {wall / steps / t_aba:.1f} raw ABA calls, "
@@ -257,7 +317,7 @@ def main() -> None:
                 print(f"  {label:<24} {per_sec:10.4g} {per_sec / base:8.2f}x "
                       f"{steps:>6}{rej:<8} {calls:5.2f} {100 * err:9.4f} %"
                       + extra)
-            if name in "ab":
+            if name in "ab" and not args.rtol_only:
                 crit = arm.critical_time_step()
                 span = min(duration, 2000 * crit)
                 ref_span = ref

@@ -225,6 +225,26 @@ def test_step_hub_torque_at_10_ms_with_numerical_damping(rho: float | None,
     assert float(inertia[0] @ traj.v[-1]) == pytest.approx(0.05 * 0.2, rel=5e-5)
 
 
+@pytest.mark.parametrize("rho, dt, bound", [(1.0, 0.01, 0.0073), (None, 0.01, 0.0091),
+                                            (1.0, 0.005, 0.0020), (None, 0.005, 0.0025)])
+def test_step_hub_torque_hub_angle_over_the_whole_second(rho: float | None, dt: float,
+                                                          bound: float) -> None:
+    # The 0.5 % is on the hub angle at 1 s; that is one sample of an error which
+    # oscillates with the first mode (3.3 Hz): at 10 ms it swings over 2.9 % (rho_inf = 1) to
+    # 3.6 % (0.6) of the hub angle within the last 0.2 s, so the value at 1 s depends on where
+    # the phase error of the vibration happens to sit. What this checks is the RMS hub-angle
+    # error over [0, 1] s over the largest hub angle, against the explicit reference: measured
+    # 0.61 % (rho_inf = 1) and 0.76 % (default 0.6) at 10 ms, 0.16 % and 0.20 % at 5 ms (second
+    # order); the bounds are measured + 20 %. The 0.5 % holds at 5 ms at every rho_inf,
+    # at 10 ms for no rho_inf (the first mode's phase error, not the damping, dominates).
+    model, ref = _step_torque_reference()
+    traj = model.simulate(1.0, dt=dt, torque=_step_torque, gravity=False, rho_inf=rho,
+                          progress=False)
+    hub_ref = np.interp(traj.times, ref.times, ref.q[:, 0])
+    err = np.sqrt(np.mean((traj.q[:, 0] - hub_ref) ** 2)) / np.abs(ref.q[:, 0]).max()
+    assert err <= bound
+
+
 @pytest.mark.parametrize("rho", [0.0, 0.6, 1.0])
 def test_inputs_are_sampled_at_the_schemes_intermediate_time(rho: float) -> None:
     # Chung–Hulbert balance the forces at t_{n+1-α_f} = tₙ + (1 − α_f) h, α_f = ρ∞/(1 + ρ∞).
@@ -267,10 +287,10 @@ def test_rtol_slew_takes_fewer_steps_than_an_equally_accurate_fixed_step() -> No
     rtol = 1e-3
     adaptive = model.simulate(2.0, dt=0.01, rtol=rtol, breakpoints=(0.5, 1.0), **kw)
     err = _tip_rms_axis(adaptive, ref, 1)
-    assert err <= 3 * rtol                                  # measured 0.10 × rtol
-    work = adaptive.info["steps"] + adaptive.info["rejected"]          # measured 581 + 21
+    assert err <= 3 * rtol                                  # measured 0.08 × rtol
+    work = adaptive.info["steps"] + adaptive.info["rejected"]          # measured 678 + 2
     # A fixed step on the switching grid (dt = 0.5 s / m) with at least as many steps is less
-    # accurate (measured 1.5× the error): the error control spends its steps better.
+    # accurate (measured 1.46× the error): the error control spends its steps better.
     m = math.ceil(work / 4)
     fixed = model.simulate(2.0, dt=0.5 / m, **kw)
     assert fixed.info["steps"] >= work
@@ -293,10 +313,10 @@ def test_rtol_release_under_gravity(paper_beam: fc.Beam) -> None:
     np.testing.assert_allclose(np.diff(traj.times), 0.02, rtol=1e-9)    # the output grid
     assert traj.times[-1] == pytest.approx(2.0)
     err = _tip_rms(traj, ref)
-    assert err <= 3 * rtol                                              # measured 0.91 × rtol
+    assert err <= 3 * rtol                                              # measured 0.65 × rtol
     assert traj.info["steps"] > 0 and traj.info["rejected"] >= 0
     # A tenth of the tolerance: the global error of a second-order step under local error
-    # control falls as rtol^(2/3) (4.6×); measured 2.8× (0.033 % against the explicit run).
+    # control falls as rtol^(2/3) (4.6×); measured 2.2× (0.029 % against the explicit run).
     tighter = model.simulate(2.0, dt=0.02, q0=q0, rtol=rtol / 10, progress=False)
     assert _tip_rms(tighter, ref) < err / 2
     assert tighter.info["steps"] > traj.info["steps"]

@@ -562,8 +562,14 @@ class _Implicit:
                 rec.add(t, s.q, s.v)
         return self.info()
 
-    #: Step-size controller: safety factor, largest growth and shrink per step.
-    SAFETY, GROW, SHRINK = 0.9, 2.0, 0.2
+    #: Step-size controller: safety factor, largest growth and shrink per step. A growth cap
+    #: of 1.2 (not 2 or more as for transients) and the safety factor 0.8: the local estimate of
+    #: a resolved vibration oscillates with its phase, and a controller free to follow it grows h
+    #: into rejections (measured: benchmarks/RESULTS.md, Dynamics).
+    SAFETY, GROW, SHRINK = 0.8, 1.2, 0.2
+    #: The step is kept as it is when the controller proposes a growth within this band (as
+    #: RADAU5 keeps h for a proposed 1 ≤ h_new/h ≤ 1.2): small changes gain nothing.
+    DEADBAND = (1.0, 1.1)
     #: Exponents (k_I·k, k_P·k) of the PI step-size controller; empty: the elementary one.
     PI: tuple[float, ...] = (0.7, 0.4)
 
@@ -579,7 +585,9 @@ class _Implicit:
         drive the step size. A step is accepted when ‖e‖ ≤ LOCAL_SAFETY·rtol·S + atol (S: the
         largest mass-weighted size of q − q_ref and q − q₀ met so far, rad); the next step
         follows Gustafsson's PI controller, within [SHRINK, GROW]× the last, never growing
-        right after a rejection.
+        right after a rejection, and unchanged where the proposed growth is within DEADBAND.
+        A step shortened to end on a breakpoint or at ``duration`` does not shrink the next
+        one: the controller resumes from the step it wanted.
         Steps end exactly on the ``breakpoints`` (s, where the inputs jump), so that a jump
         falls between two steps, where the held input switches with its exact impulse.
         """
@@ -608,6 +616,7 @@ class _Implicit:
         just_rejected = False
         err_prev: float | None = None
         while t < duration * (1.0 - 1e-12):
+            wanted = h
             h = min(h, duration - t)
             if duration - t - h < 1e-3 * h:      # do not leave a sliver at the end
                 h = duration - t
@@ -615,6 +624,7 @@ class _Implicit:
                 breaks.pop(0)
             if breaks and breaks[0] < t + h * (1.0 + 1e-3):
                 h = breaks[0] - t                # end this step on the jump
+            shortened = h < wanted
             s_in = self._prepare(s, t, h)
             new = self.solver.step(s_in, h, self.held.tau, self.held.w)
             if new is None:
@@ -661,8 +671,10 @@ class _Implicit:
             grow = min(self.GROW, max(self.SHRINK, grow))
             if just_rejected:
                 grow = min(grow, 1.0)
+            if self.DEADBAND[0] <= grow <= self.DEADBAND[1]:
+                grow = 1.0
             err_prev, just_rejected = err, False
-            h = min(h_max, h * grow)
+            h = min(h_max, max(h * grow, wanted) if shortened else h * grow)
         rec.check(t, s.q, s.v)
         info = self.info()
         info.update(steps=accepted, rejected=rejected)
