@@ -215,8 +215,11 @@ def test_step_hub_torque_at_10_ms_with_numerical_damping(rho: float | None,
                                                           bound: float) -> None:
     # At dt = 10 ms the second mode (20 Hz) has 5 steps per period; rho_inf < 1 damps it, and its
     # share of the hub angle at 1 s goes with it: measured -0.62 % (default 0.6) and -2.6 %
-    # (rho_inf = 0), while the impulse stays exact (above). The 0.5 % at 10 ms holds for
-    # rho_inf >= 0.8; these bounds (measured + 20 %) pin the damped cases.
+    # (rho_inf = 0), while the impulse stays exact (above). The 0.5 % at 1 s and 10 ms
+    # holds for rho_inf >= 0.7 (-0.45 %; 0.65: -0.52 %), not at the default: this test checks
+    # the default against its measured value + 20 %, not against the 0.5 % (why the
+    # default stays 0.6, and the RMS error over the second: the test below and
+    # benchmarks/RESULTS.md, Dynamics).
     model, ref = _step_torque_reference()
     traj = model.simulate(1.0, dt=0.01, torque=_step_torque, gravity=False, rho_inf=rho,
                           progress=False)
