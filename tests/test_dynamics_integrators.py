@@ -323,6 +323,12 @@ def test_rtol_release_under_gravity(paper_beam: fc.Beam) -> None:
     tighter = model.simulate(2.0, dt=0.02, q0=q0, rtol=rtol / 10, progress=False)
     assert _tip_rms(tighter, ref) < err / 2
     assert tighter.info["steps"] > traj.info["steps"]
+    # The local estimate of a resolved vibration oscillates with its phase; the controller
+    # (growth capped at 1.2 per step, deadband, safety 0.8) does not chase it into rejections:
+    # measured 4 rejected of 887 and 4 of 2297 steps (0.45 %, 0.17 %; the previous controller,
+    # growth up to 2 and safety 0.9: 47 of 699 and 28 of 1819, 6.7 % and 1.5 %). Bound 1 %.
+    for run in (traj, tighter):
+        assert run.info["rejected"] <= 0.01 * run.info["steps"]
 
 
 def test_rtol_output_is_interpolated_consistently(paper_beam: fc.Beam) -> None:
