@@ -78,20 +78,23 @@ SPLICES = [("ur5", "forearm_link"), ("panda", "panda_link4")]
 
 
 def _rigid(robots: Path, name: str) -> pin.Model:
-    return pin.buildModelFromUrdf(str(_urdf(robots, name)))
+    """The rigid robot as its URDF says, mimic joints following (the Panda's second finger):
+    Pinocchio's kinematics with mimic joints are checked in tests/test_mimic.py."""
+    return pin.buildModelFromUrdf(str(_urdf(robots, name)), mimic=True)
 
 
 def _embed(rigid: pin.Model, fm: fc.FlexModel, q_rigid: np.ndarray) -> np.ndarray:
     """The flexible model's q with the robot's joints at q_rigid and the beam straight."""
     q = fm.neutral()
     for jid in range(1, rigid.njoints):
-        q[fm.model.idx_qs[fm.model.getJointId(rigid.names[jid])]] = q_rigid[rigid.idx_qs[jid]]
+        if rigid.nqs[jid]:                      # a mimicking joint has no coordinate
+            q[fm.model.idx_qs[fm.model.getJointId(rigid.names[jid])]] = q_rigid[rigid.idx_qs[jid]]
     return q
 
 
 def _robot_part(rigid: pin.Model, fm: fc.FlexModel, q_flex: np.ndarray) -> np.ndarray:
     return np.array([q_flex[fm.model.idx_qs[fm.model.getJointId(rigid.names[j])]]
-                     for j in range(1, rigid.njoints)])
+                     for j in range(1, rigid.njoints) if rigid.nqs[j]])
 
 
 def _random_q(rigid: pin.Model, rng: np.random.Generator) -> np.ndarray:
@@ -548,7 +551,7 @@ def test_cli_attach_and_splice(robots: Path, tmp_path: Path,
                  "0", "0.1034", "--rpy", "0", "-1.5707963267948966", "0", "--section",
                  "circular", "--diameter", "0.006", "--length", "0.3", "--segments", "8",
                  "-o", str(probe)]) == 0
-    assert fc.load(probe).nv == 9 + 8
+    assert fc.load(probe).nv == 8 + 8          # the second finger follows the first
     assert main(["splice", str(_urdf(robots, "ur5")), "--link", "nope", "-o",
                  str(tmp_path / "x.urdf")]) == 1
     assert "link_name" in capsys.readouterr().err
@@ -811,24 +814,49 @@ def test_attach_mounts_a_whole_arm(robots: Path, tmp_path: Path) -> None:
 
 
 # -- mimic joints ----------------------------------------------------------------------------------------
-def test_mimic_joints_are_named_in_a_warning(robots: Path) -> None:
-    """The Panda's second finger mimics the first: the loaded model treats it as independent
-    and says so. The reference is Pinocchio's own mimic-aware parse of the same file."""
+def test_the_pandas_second_finger_follows_the_first(robots: Path) -> None:
+    """The Panda's panda_finger_joint2 mimics panda_finger_joint1: loaded, it has no coordinate
+    and moves with the first finger. References: Pinocchio's plain parse of the original robot
+    (every joint independent) at q_finger2 = q_finger1, and the robot's own total mass."""
     res = attach(_urdf(robots, "panda"), "panda_hand", fc.FlexibleLink(PROBE, segments=3),
                  ((0.0, 0.0, 0.1034), (0.0, -math.pi / 2, 0.0)))
     assert fc.mimic_joints(res.urdf) == {"panda_finger_joint2": "panda_finger_joint1"}
-    with pytest.warns(fc.MimicJointWarning, match="'panda_finger_joint2' \\(mimics "
-                      "'panda_finger_joint1'\\)"):
-        fm = res.load()
-    # what the warning states: the mimicking joint has a coordinate of its own, one more than
-    # Pinocchio's mimic-aware model of the same file
-    mimic_aware = pin.buildModelFromXML(res.urdf, mimic=True)
-    assert fm.nv == mimic_aware.nv + 1
-    assert "panda_finger_joint2" in fm.actuated_joint_names
-    # a file without mimic joints loads silently
     with warnings.catch_warnings():
         warnings.simplefilter("error", fc.MimicJointWarning)
-        attach(_urdf(robots, "ur5"), "tool0", fc.FlexibleLink(PROBE, segments=3)).load()
+        fm = res.load()
+    assert fm.nv == 7 + 1 + 3 and "panda_finger_joint2" not in fm.joint_names
+    assert fm.mimic_joints == {"panda_finger_joint2": ("panda_finger_joint1", 1.0, 0.0)}
+    plain = pin.buildModelFromUrdf(str(_urdf(robots, "panda")))
+    data = plain.createData()
+    rng = np.random.default_rng(11)
+    for _ in range(5):
+        q_plain = rng.uniform(plain.lowerPositionLimit, plain.upperPositionLimit)
+        q_plain[plain.idx_qs[plain.getJointId("panda_finger_joint2")]] = \
+            q_plain[plain.idx_qs[plain.getJointId("panda_finger_joint1")]]   # finger 2 = 1
+        q = fm.neutral()
+        for jid in range(1, plain.njoints):
+            if plain.names[jid] in fm.joint_names:
+                q[fm.joint_names.index(plain.names[jid])] = q_plain[plain.idx_qs[jid]]
+        pin.framesForwardKinematics(plain, data, q_plain)
+        frames = fm.forward_kinematics(q)
+        for name in ("panda_leftfinger", "panda_rightfinger", "panda_hand"):
+            np.testing.assert_allclose(frames[name].homogeneous,
+                                       data.oMf[plain.getFrameId(name)].homogeneous, atol=1e-12)
+        # both fingers' masses move with the one coordinate: RNEA and ABA invert each other
+        v, tau = rng.normal(size=fm.nv), rng.normal(size=fm.nv)
+        a = fm.forward_dynamics(q, v, tau)
+        np.testing.assert_allclose(fm.inverse_dynamics(q, v, a), tau, atol=1e-9)
+    # loaded as independent, the second finger has its own coordinate, and the warning says so
+    with pytest.warns(fc.MimicJointWarning, match="'panda_finger_joint2' \\(mimics "
+                      "'panda_finger_joint1'\\)"):
+        independent = res.load(mimic="independent")
+    assert independent.nv == fm.nv + 1
+    assert "panda_finger_joint2" in independent.actuated_joint_names
+    # a file without mimic joints loads silently either way
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", fc.MimicJointWarning)
+        attach(_urdf(robots, "ur5"), "tool0", fc.FlexibleLink(PROBE, segments=3)).load(
+            mimic="independent")
     assert fc.mimic_joints(fc.urdf_string(fc.FlexibleLink(PROBE, segments=3))) == {}
 
 
@@ -894,3 +922,90 @@ def test_prefixes_with_hyphens_write_well_formed_xml(robots: Path, prefix: str) 
     assert fc.load(text).nv == 3
     res = attach(_urdf(robots, "ur5"), "tool0", link)
     assert res.load().nv == 6 + 3
+
+
+# -- children part-way along a spliced link ------------------------------------------------------------
+_LIMIT = '<limit lower="-3" upper="3" effort="10" velocity="1"/>'
+_INERTIAL = ('<inertial><origin xyz="{c} 0 0"/><mass value="{m}"/><inertia ixx="1e-3" '
+             'iyy="2e-3" izz="2e-3" ixy="0" ixz="0" iyz="0"/></inertial>')
+#: base -j1-> arm (0.4 m along x, to j2) -j2-> hand; on arm, part-way: a camera bracket
+#: off the link's line (fixed, 0.15 m along), a side arm on the line (revolute, 0.2 m along)
+#: and a counterweight behind the joint (fixed, -0.05 m).
+MID_LINK = f"""<robot name="mid">
+  <link name="base"/>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="arm"/>
+    <axis xyz="0 1 0"/>{_LIMIT}</joint>
+  <link name="arm">{_INERTIAL.format(c=0.2, m=2.0)}</link>
+  <joint name="j2" type="revolute"><parent link="arm"/><child link="hand"/>
+    <origin xyz="0.4 0 0"/><axis xyz="0 0 1"/>{_LIMIT}</joint>
+  <link name="hand">{_INERTIAL.format(c=0.05, m=0.5)}</link>
+  <joint name="bracket" type="fixed"><parent link="arm"/><child link="camera"/>
+    <origin xyz="0.15 0.01 0.03" rpy="0.1 0.2 0.3"/></joint>
+  <link name="camera">{_INERTIAL.format(c=0.0, m=0.2)}</link>
+  <joint name="side" type="revolute"><parent link="arm"/><child link="side_arm"/>
+    <origin xyz="0.2 0 0"/><axis xyz="1 0 0"/>{_LIMIT}</joint>
+  <link name="side_arm">{_INERTIAL.format(c=0.05, m=0.3)}</link>
+  <joint name="back" type="fixed"><parent link="arm"/><child link="weight"/>
+    <origin xyz="-0.05 0 0"/></joint>
+  <link name="weight">{_INERTIAL.format(c=0.0, m=1.0)}</link>
+</robot>"""
+STEEL = fc.Beam.circular(0.4, 0.02, youngs_modulus=200e9, density=7850.0)
+
+
+def _piece_at(link: fc.FlexibleLink, s: float) -> str:
+    """The piece whose span holds arc length s, from the layout's joint positions (by hand)."""
+    x = link.joint_positions()
+    below = [i + 1 for i, xi in enumerate(x) if xi <= s]
+    return f"flex_seg{below[-1]}" if below else "flex_clamp"
+
+
+def test_children_part_way_along_hang_where_they_sit() -> None:
+    link = fc.FlexibleLink(STEEL, segments=20)
+    res = splice(MID_LINK, "arm", link, through="j2")
+    parents = dict(zip(res.reparented_joints, res.new_parents))
+    assert parents == {"j2": "flex_tip", "bracket": _piece_at(link, 0.15),
+                       "side": _piece_at(link, 0.2)}
+    assert "back" not in parents                        # behind the clamp: left on the arm
+    assert f"side now hangs on {_piece_at(link, 0.2)!r}" in res.describe()
+    fm = res.load(tip_frame="flex_tip")
+    rigid = pin.buildModelFromXML(MID_LINK)
+    rdata = rigid.createData()
+    rng = np.random.default_rng(2)
+    worst = 0.0
+    for _ in range(20):
+        qr = rng.uniform(-3, 3, rigid.nq)
+        pin.framesForwardKinematics(rigid, rdata, qr)
+        pin.framesForwardKinematics(fm.model, fm.data, _embed(rigid, fm, qr))
+        for k, frame in enumerate(rigid.frames):
+            if k:
+                got = fm.data.oMf[fm.model.getFrameId(frame.name, frame.type)]
+                worst = max(worst, float(np.abs(got.homogeneous
+                                                - rdata.oMf[k].homogeneous).max()))
+    assert worst < 1e-12
+
+
+def test_a_child_part_way_along_moves_with_the_beam_there() -> None:
+    """A tip load P bends the spliced arm: the side arm's joint, 0.2 m along, moves by the
+    cantilever's w(s) = P s²(3L − s)/(6EI). The chain's pieces are straight between joints,
+    so the error falls as 1/N²: measured −1.0e-3, −1.6e-4, −4.0e-5 relative at N = 20, 50, 100
+    (≈ −0.4/N²); the bound at N = 50 is 3e-4. The counterweight behind the clamp does not
+    move."""
+    link = fc.FlexibleLink(STEEL, segments=50)
+    fm = splice(MID_LINK, "arm", link, through="j2").load(tip_frame="flex_tip")
+    force = -5.0
+    eq = fm.static_equilibrium(tip_force=(0.0, 0.0, force), gravity=False, q0=fm.neutral())
+    before = fm.forward_kinematics(fm.neutral())
+    after = fm.forward_kinematics(eq.q)
+    length, ei = STEEL.length, STEEL.EI
+    for name, s in (("side_arm", 0.2), ("camera", 0.15)):
+        w = force * s**2 * (3 * length - s) / (6 * ei)
+        moved = after[name].translation - before[name].translation
+        if name == "side_arm":
+            assert moved[2] == pytest.approx(w, rel=3e-4)
+        # the child keeps its pose relative to its piece
+        piece = _piece_at(link, s)
+        rel0 = before[piece].inverse() * before[name]
+        rel1 = after[piece].inverse() * after[name]
+        np.testing.assert_allclose(rel1.homogeneous, rel0.homogeneous, atol=1e-12)
+    np.testing.assert_allclose(after["weight"].homogeneous, before["weight"].homogeneous,
+                               atol=1e-15)

@@ -81,9 +81,9 @@ def forward_dynamics(fm: "FlexModel", q: Any, v: Any, tau: Any = None, tip_wrenc
         tau = fm._shaped(tau, "tau", "N·m")
         drive += tau
     if tip_wrench is None:
-        acc = pin.aba(fm.model, fm.data, q, v, drive)
+        acc = fm._pin.aba(fm.model, fm.data, q, v, drive)
     else:
-        acc = pin.aba(fm.model, fm.data, q, v, drive, fm._tip_fext(q, fm._wrench(tip_wrench),
+        acc = fm._pin.aba(fm.model, fm.data, q, v, drive, fm._tip_fext(q, fm._wrench(tip_wrench),
                                                                   follower))
     x = acc[fm._aba_probe] if fm._aba_probe is not None else acc.dot(acc)
     if not x - x == 0.0 and not fm._simulating:          # NaN or ±inf
@@ -161,9 +161,9 @@ def equations_of_motion(fm: "FlexModel", q: Any, v: Any, gravity: bool = True) -
 
 def _equations_of_motion(fm: "FlexModel", q: np.ndarray, v: np.ndarray) -> EquationsOfMotion:
     model, data = fm.model, fm.data
-    m = pin.crba(model, data, q)
+    m = fm._pin.crba(model, data, q)
     m = np.triu(m) + np.triu(m, 1).T
-    c = pin.computeCoriolisMatrix(model, data, q, v).copy()
+    c = fm._pin.computeCoriolisMatrix(model, data, q, v).copy()
     g = pin.computeGeneralizedGravity(model, data, q).copy()
     jac = pin.computeFrameJacobian(model, data, q, fm.tip_frame_id,
                                    pin.ReferenceFrame.LOCAL_WORLD_ALIGNED).copy()

@@ -118,9 +118,9 @@ def derivatives(fm: "FlexModel", q: np.ndarray, v: np.ndarray, tau: np.ndarray |
     if tau is not None:
         drive = drive + tau
     if w is None:
-        pin.computeABADerivatives(model, data, q, v, drive)
+        fm._pin.computeABADerivatives(model, data, q, v, drive)
     else:
-        pin.computeABADerivatives(model, data, q, v, drive, fm._tip_fext(q, w, follower))
+        fm._pin.computeABADerivatives(model, data, q, v, drive, fm._tip_fext(q, w, follower))
     minv = np.asarray(data.Minv).reshape(nv, nv)
     minv = np.triu(minv) + np.triu(minv, 1).T
     da_dq = np.asarray(data.ddq_dq).reshape(nv, nv) - minv * fm._stiffness   # M⁻¹(−K)
@@ -174,8 +174,8 @@ class StepSolver:
         if tau is not None:
             drive += tau
         if w is None:
-            return pin.aba(fm.model, fm.data, q, v, drive)
-        return pin.aba(fm.model, fm.data, q, v, drive, fm._tip_fext(q, w, self.follower))
+            return fm._pin.aba(fm.model, fm.data, q, v, drive)
+        return fm._pin.aba(fm.model, fm.data, q, v, drive, fm._tip_fext(q, w, self.follower))
 
     def initial_state(self, q: np.ndarray, v: np.ndarray, h: float, tau: np.ndarray | None,
                       w: np.ndarray | None) -> StepState:
@@ -199,9 +199,9 @@ class StepSolver:
         fm.model.armature = fm._armature + self._armature   # rotor + c_β K + c_γ D
         try:
             if w is None:
-                a = pin.aba(fm.model, fm.data, q, v, drive)
+                a = fm._pin.aba(fm.model, fm.data, q, v, drive)
             else:
-                a = pin.aba(fm.model, fm.data, q, v, drive, fm._tip_fext(q, w, self.follower))
+                a = fm._pin.aba(fm.model, fm.data, q, v, drive, fm._tip_fext(q, w, self.follower))
         finally:
             fm.model.armature = fm._armature.copy()
         return StepState(q.copy(), v.copy(), qdd, a)
@@ -222,7 +222,7 @@ class StepSolver:
         try:
             mx = np.array(pin.rnea(fm.model, fm.data, q, zero, x))     # M x
             fm.model.armature = fm._armature + self._armature      # rotor + c_β K + c_γ D
-            return np.array(pin.aba(fm.model, fm.data, q, zero, mx))  # (M + A)⁻¹ M x
+            return np.array(fm._pin.aba(fm.model, fm.data, q, zero, mx))  # (M + A)⁻¹ M x
         finally:
             fm.model.armature = fm._armature.copy()
             fm._use_gravity(was)
@@ -254,7 +254,7 @@ class StepSolver:
                 out.append(math.sqrt(max(float(d @ md), 0.0) / weight))
             me = np.array(pin.rnea(model, data, q, zero, e))
             model.armature = fm._armature + self._armature         # rotor + c_β K + c_γ D
-            ef = pin.aba(model, data, q, zero, me)
+            ef = fm._pin.aba(model, data, q, zero, me)
             err = math.sqrt(max(float(ef @ me), 0.0) / weight)
         finally:
             model.armature = fm._armature.copy()
@@ -304,9 +304,9 @@ class StepSolver:
         model.armature = fm._armature + self._armature
         try:
             if w is None:
-                x = pin.aba(model, data, s.q, s.v, drive)
+                x = fm._pin.aba(model, data, s.q, s.v, drive)
             else:
-                x = pin.aba(model, data, s.q, s.v, drive, fm._tip_fext(s.q, w, self.follower))
+                x = fm._pin.aba(model, data, s.q, s.v, drive, fm._tip_fext(s.q, w, self.follower))
         finally:
             model.armature = fm._armature.copy()
         self.counters.iterations += 1
@@ -326,9 +326,9 @@ class StepSolver:
                 if tau is not None:
                     drive += tau
                 if w is None:
-                    x_new = pin.aba(model, data, q1, v1, drive)
+                    x_new = fm._pin.aba(model, data, q1, v1, drive)
                 else:
-                    x_new = pin.aba(model, data, q1, v1, drive, fm._tip_fext(q1, w, self.follower))
+                    x_new = fm._pin.aba(model, data, q1, v1, drive, fm._tip_fext(q1, w, self.follower))
                 self.counters.iterations += 1
                 change = cb * float(np.abs(x_new - x).max())     # preconditioned residual, rad
                 x = x_new

@@ -21,7 +21,7 @@ from ._checks import boolean, finite_array, positive, positive_int, vector
 from .errors import InputShapeError, URDFError
 from .link import FlexibleLink
 from .memory import check_fits, check_simulation_fits
-from .mimic import warn_mimic
+from .mimic import MimicAlgorithms, build_models, check_mode
 from .urdf_read import UrdfInfo, read_urdf
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -44,7 +44,7 @@ STANDARD_GRAVITY = 9.80665
 
 
 def load(source: str | os.PathLike[str], *, tip_frame: str | None = None,
-         max_memory: int | None = None) -> "FlexModel":
+         max_memory: int | None = None, mimic: str = "follow") -> "FlexModel":
     """Load a flexchain URDF (a path, or the XML text itself) as a :class:`FlexModel`.
 
     Parameters
@@ -56,6 +56,10 @@ def load(source: str | os.PathLike[str], *, tip_frame: str | None = None,
         the only leaf link.
     max_memory : int, optional
         Memory budget for Pinocchio's ``Data`` in bytes (default: 90 % of what is available).
+    mimic : {"follow", "independent"}
+        ``<mimic>`` joints: honoured (default; a mimicking joint has no coordinate of its own
+        and follows q = multiplier·q_mimicked + offset), or loaded as independent coordinates
+        (with a :class:`~flexchain.MimicJointWarning`). See :mod:`flexchain.mimic`.
 
     Returns
     -------
@@ -64,17 +68,19 @@ def load(source: str | os.PathLike[str], *, tip_frame: str | None = None,
     Raises
     ------
     URDFError
-        Malformed or hostile XML, no springs, unsupported joints, unknown tip frame.
+        Malformed or hostile XML, no springs, unsupported joints, unknown tip frame, a mimic
+        relation that cannot be honoured (a spring on a mimicking or mimicked joint).
     ModelTooLargeError
         ``Data`` would not fit in memory (it grows as nv³); raised before anything is allocated.
 
     Warns
     -----
     MimicJointWarning
-        The URDF has ``<mimic>`` joints: the model treats each as an independent coordinate
-        (see :mod:`flexchain.mimic`); the warning names them.
+        With ``mimic="independent"``, when the URDF has ``<mimic>`` joints (named in it).
     """
-    return FlexModel(read_urdf(source, max_memory), tip_frame=tip_frame, max_memory=max_memory)
+    mode = check_mode(mimic)
+    return FlexModel(read_urdf(source, max_memory), tip_frame=tip_frame, max_memory=max_memory,
+                     mimic=mode)
 
 
 def build(link: "FlexibleLink | Arm", *, max_memory: int | None = None) -> "FlexModel":
@@ -116,14 +122,13 @@ class FlexModel:
     """
 
     def __init__(self, info: UrdfInfo, *, tip_frame: str | None = None,
-                 max_memory: int | None = None) -> None:
+                 max_memory: int | None = None, mimic: str = "follow") -> None:
         self.info = info
         self.memory_estimate = check_fits(len(info.movable_joints), max_memory)
-        warn_mimic(info.text, stacklevel=4)
-        try:
-            model = pin.buildModelFromXML(info.text)
-        except (RuntimeError, ValueError) as exc:
-            raise URDFError(f"Pinocchio could not build a model from the URDF: {exc}") from None
+        model, mimics = build_models(info.text, check_mode(mimic), info.stiffness)
+        #: Pinocchio's algorithms, or their mimic-aware stand-ins (see :mod:`flexchain.mimic`).
+        self._pin: Any = pin if mimics is None else mimics
+        self._mimic: MimicAlgorithms | None = mimics
         if model.nq != model.nv:  # pragma: no cover - urdf_read refuses such joints first
             raise URDFError("flexchain models need nq == nv (no continuous or floating joints)")
         self.model: pin.Model = model
@@ -136,11 +141,19 @@ class FlexModel:
         for jid in range(1, model.njoints):
             name = model.names[jid]
             idx = model.idx_vs[jid]
+            if model.nvs[jid] == 0:      # a mimicking joint: its damper acts through G
+                continue
             damping[idx] = info.damping.get(name, 0.0)
             if name in info.stiffness:
                 stiffness[idx] = info.stiffness[name]
                 q_ref[idx] = info.reference[name]
                 elastic[idx] = True
+        if mimics is not None:        # D = Gᵀ D_full G, diagonal (one mimicked joint per row)
+            full = mimics.full
+            d_full = np.zeros(full.nv)
+            for jid in range(1, full.njoints):
+                d_full[full.idx_vs[jid]] = info.damping.get(full.names[jid], 0.0)
+            damping = np.einsum("ji,j,ji->i", mimics.G, d_full, mimics.G)
         armature = np.zeros(nv)
         for name, value in info.armature.items():
             if model.existJointName(name):
@@ -243,8 +256,21 @@ class FlexModel:
 
     @property
     def joint_names(self) -> tuple[str, ...]:
-        """Names of the movable joints, in the order of q."""
-        return tuple(self.model.names[j] for j in range(1, self.model.njoints))
+        """Names of the movable joints that have a coordinate, in the order of q (a mimicking
+        joint has none: see :attr:`mimic_joints`)."""
+        model = self.model
+        return tuple(model.names[j] for j in range(1, model.njoints) if model.nvs[j])
+
+    @property
+    def mimic_joints(self) -> dict[str, tuple[str, float, float]]:
+        """Each mimicking joint followed by the model: (mimicked joint, multiplier, offset),
+        q = multiplier·q_mimicked + offset (rad or m). Empty with ``mimic="independent"``."""
+        model = self.model
+        out = {}
+        for b, a in zip(model.mimicking_joints, model.mimicked_joints):
+            joint = model.joints[b].extract()
+            out[model.names[b]] = (model.names[a], float(joint.scaling), float(joint.offset))
+        return out
 
     @property
     def frame_names(self) -> tuple[str, ...]:
@@ -491,11 +517,11 @@ class FlexModel:
         The gravitational energy is zero with the whole chain at z = 0.
         """
         q, v = self._q(q), self._v(v)
-        kinetic = float(pin.computeKineticEnergy(self.model, self.data, q, v))
+        kinetic = float(self._pin.computeKineticEnergy(self.model, self.data, q, v))
         potential = 0.0
         if boolean("gravity", gravity):
             with self._gravity_scope(True):
-                potential = float(pin.computePotentialEnergy(self.model, self.data, q))
+                potential = float(self._pin.computePotentialEnergy(self.model, self.data, q))
         return kinetic, potential, self.elastic_energy(q)
 
     # -- vibration --------------------------------------------------------------------------------

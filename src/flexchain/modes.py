@@ -91,7 +91,7 @@ def operating_point(fm: "FlexModel", about: Any = None, gravity: bool | None = N
                              "tangent stiffness of a follower load is not symmetric")
     k_t = statics.tangent(fm, q, tip_force=force, tip_moment=moment, gravity=grav)
     k_t = 0.5 * (k_t + k_t.T)
-    m = pin.crba(fm.model, fm.data, q)
+    m = fm._pin.crba(fm.model, fm.data, q)
     m = np.triu(m) + np.triu(m, 1).T
     coords = np.flatnonzero(fm.elastic) if actuated == "locked" else np.arange(fm.nv)
     return OperatingPoint(q=q, M=m, K=k_t, coords=coords)

@@ -80,7 +80,14 @@ class MountResult:
     added_names : tuple of str
         Every link, joint and material name flexchain added.
     reparented_joints : tuple of str
-        Robot joints that now hang on the flexible link's tip (``splice``).
+        Robot joints that now hang on the flexible link (``splice``): every child joint of the
+        replaced link except those behind the clamp.
+    new_parents : tuple of str
+        The body each of ``reparented_joints`` hangs on: the tip frame for a joint at or beyond
+        the link's end (the joint that ends it), else the rigid piece of the chain whose span
+        holds the joint's arc length along the link (its origin projected on the link's axis),
+        with its pose relative to that piece equal to the original at zero deflection (an
+        offset off the link's line is kept relative to the piece).
     length : float
         Length of the flexible link, m.
     direction : tuple of 3 float
@@ -123,6 +130,7 @@ class MountResult:
     distribution: Distribution | None = None
     converted_joints: tuple[str, ...] = ()
     given_length: float | None = None
+    new_parents: tuple[str, ...] = ()
 
     @property
     def mass_change(self) -> float:
@@ -146,8 +154,8 @@ class MountResult:
         else:
             mass = (f"the link's mass kept ({self.distribution}), payload "
                     f"{self.payload_mass:.6g} kg added")
-        moved = (f"; {', '.join(self.reparented_joints)} now hang on {self.tip_frame!r}"
-                 if self.reparented_joints else "")
+        moved = "".join(f"; {j} now hangs on {p!r}"
+                        for j, p in zip(self.reparented_joints, self.new_parents))
         converted = (f"; continuous joints {', '.join(self.converted_joints)} written as "
                      "unbounded revolute joints" if self.converted_joints else "")
         return (f"{what} (names prefixed {self.prefix!r}); {mass}: total mass "
@@ -440,6 +448,39 @@ def _masses(chain: Chain) -> tuple[float, float]:
     return pieces, tip
 
 
+def _pieces(chain: Chain) -> list[tuple[str, float, float, np.ndarray]]:
+    """(name, start, length, frame origin) of every rigid piece of the chain, root to tip, at
+    the reference shape; start is the arc length (m) of the piece's frame from the root."""
+    by_child = {j.child: j for j in chain.joints}
+    out = []
+    for body in chain.bodies:
+        if body.length <= 0.0:
+            continue
+        origin, name = np.zeros(3), body.name
+        while name in by_child:
+            origin = origin + np.asarray(by_child[name].origin, dtype=float)
+            name = by_child[name].parent
+        out.append((body.name, float(origin[0]), body.length, origin))
+    return out
+
+
+def _host(pieces: list[tuple[str, float, float, np.ndarray]], chain: Chain, s: float,
+          length: float) -> tuple[str | None, np.ndarray]:
+    """The body a child joint at arc length ``s`` (m) along the link hangs on, and its frame's
+    origin in the beam's axes: the rigid piece whose span holds s (the downstream one at a
+    node), the tip frame for s at or beyond the link's end, None (the link itself) behind the
+    clamp."""
+    if s >= length * (1.0 - 1e-12):
+        return chain.tip_frame, _root_to_tip(chain)
+    if s <= length * 1e-12:
+        return None, np.zeros(3)
+    for name, start, piece, origin in reversed(pieces):
+        if s >= start * (1.0 - 1e-12):
+            return name, origin
+    name, _, _, origin = pieces[0]      # pragma: no cover - the first piece starts at the root
+    return name, origin
+
+
 def _elastic(chain: Chain) -> tuple[str, ...]:
     return tuple(j.name for j in chain.elastic_joints)
 
@@ -598,9 +639,14 @@ def splice(robot_urdf: str | os.PathLike[str], link_name: str, flexible_link: Fl
 
     The link's span is the origin of the joint ``through`` that carries the rest of the robot:
     its length (m) becomes the beam's length (the spec is rebuilt with it) and its direction the
-    beam's axis. The clamp is fixed to the link's frame; every child joint of the link is moved
-    to the flexible link's tip, with its origin changed so that, undeformed, every downstream
-    frame is exactly where it was.
+    beam's axis. The clamp is fixed to the link's frame. Every child joint of the link is hung
+    on the flexible link where it sits along it, with its origin changed so that, undeformed,
+    every downstream frame is exactly where it was: ``through`` (and any child at or beyond the
+    link's end) on the tip frame; a child part-way along (a bracket, a second branch) on the
+    rigid piece whose span holds its arc length s (its origin projected on the link's axis, m),
+    so it moves with the deformed beam at s, an offset off the link's line kept relative to that
+    piece; a child behind the clamp (s <= 0) stays on the rigid link.
+    :attr:`MountResult.new_parents` says which body each one hangs on.
 
     Parameters
     ----------
@@ -697,15 +743,19 @@ def splice(robot_urdf: str | os.PathLike[str], link_name: str, flexible_link: Fl
 
     root_body = _root_body(chain)
     mount_pose = pin.SE3(rotation, np.zeros(3))
-    tip_pose = mount_pose * pin.SE3(np.eye(3), _root_to_tip(chain))
-    moved = []
+    moved, hosts = [], []
+    pieces = _pieces(chain)
     for joint in robot.child_joints.get(link_name, []):
         old = _origin(joint.find("origin"))
-        _set_origin(joint, tip_pose.actInv(old))
+        host, start = _host(pieces, chain, float(old.translation @ direction), length)
+        if host is None:
+            continue                       # behind the clamp: stays on the rigid link
+        _set_origin(joint, (mount_pose * pin.SE3(np.eye(3), start)).actInv(old))
         parent_el = joint.find("parent")
         assert parent_el is not None
-        parent_el.set("link", chain.tip_frame)
+        parent_el.set("link", host)
         moved.append(str(joint.get("name")))
+        hosts.append(host)
     mount = _mount_joint(_mount_name(chosen, root_body), link_name, root_body, mount_pose)
     attributes = {"operation": "splice", "link": link_name, "prefix": chosen,
                   "root_link": root_body, "through": str(end.get("name")), "mass": mass}
@@ -718,8 +768,8 @@ def splice(robot_urdf: str | os.PathLike[str], link_name: str, flexible_link: Fl
     return MountResult(
         urdf=_text(robot.root), operation="splice", link=link_name, prefix=chosen,
         root_link=root_body, tip_frame=chain.tip_frame, elastic_joints=_elastic(chain),
-        added_names=added, reparented_joints=tuple(moved), length=length,
-        direction=tuple(float(c) for c in direction),  # type: ignore[arg-type]
+        added_names=added, reparented_joints=tuple(moved), new_parents=tuple(hosts),
+        length=length, direction=tuple(float(c) for c in direction),  # type: ignore[arg-type]
         mass_before=mass_before, mass_after=robot.mass(), beam_mass=beam_mass,
         payload_mass=payload, removed_mass=removed, mass_mode=mass,
         distribution=distribution if mass == "keep" else None,

@@ -599,7 +599,7 @@ class _Implicit:
         t, h = 0.0, min(h0, h_max)
         fm = self.fm
         # tr M at the start, kg·m²: turns the mass-weighted norms into RMS joint angles, rad.
-        weight = float(np.trace(pin.crba(fm.model, fm.data, s.q)))
+        weight = float(np.trace(fm._pin.crba(fm.model, fm.data, s.q)))
         scale = self.solver.error_norms(s.q, np.zeros(fm.nv), (s.q - q_ref,), h, weight)[1][0]
         accepted = rejected = 0
         ticks = 0

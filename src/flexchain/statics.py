@@ -209,7 +209,7 @@ class _Load:
             tau = pin.computeStaticTorque(model, data, q, fext).copy()
             if not with_tangent:
                 return tau, None
-            return tau, pin.computeStaticTorqueDerivatives(model, data, q, fext).copy()
+            return tau, fm._pin.computeStaticTorqueDerivatives(model, data, q, fext).copy()
         tau = pin.computeGeneralizedGravity(model, data, q).copy()
         if self.has_wrench:
             pin.computeJointJacobians(model, data, q)
@@ -219,8 +219,10 @@ class _Load:
             tau -= jac[:3].T @ self.force + jac[3:].T @ n_o
         if not with_tangent:
             return tau, None
-        t = pin.computeGeneralizedGravityDerivatives(model, data, q).copy()
-        if self.has_wrench:
+        t = fm._pin.computeGeneralizedGravityDerivatives(model, data, q).copy()
+        if self.has_wrench and fm._mimic is not None:
+            t -= fm._mimic.dead_load_tangent(q, fm._tip_joint, p, self.force, n_o)
+        elif self.has_wrench:
             t -= _dead_load_derivative(jac, p, self.force, n_o, fm._ancestor_mask)
         return tau, t
 
@@ -239,7 +241,7 @@ class _Load:
     def potential(self, q: np.ndarray) -> float:
         """W(q): gravity potential − f·p_tip at the full load, J (conservative loads only)."""
         fm = self.fm
-        w = float(pin.computePotentialEnergy(fm.model, fm.data, q))  # runs forward kinematics
+        w = float(fm._pin.computePotentialEnergy(fm.model, fm.data, q))  # runs forward kinematics
         if self.has_wrench:
             w -= float(self.force @ self._tip_point())
         return w
@@ -810,7 +812,7 @@ def _dynamically_stable(fm: "FlexModel", q: np.ndarray, tf: np.ndarray,
     """Eigenvalues ω² of T x = ω² M x on the elastic joints: (stable, no divergence, what)."""
     if free.size == 0:
         return True, True, "no elastic joint"
-    m = pin.crba(fm.model, fm.data, q)
+    m = fm._pin.crba(fm.model, fm.data, q)
     m = np.triu(m) + np.triu(m, 1).T
     mu = scipy.linalg.eigvals(tf, m[np.ix_(free, free)])
     complex_ = np.abs(mu.imag) > 2.0 * FLUTTER_DAMPING_RATIO * np.abs(mu)
@@ -849,7 +851,7 @@ def _rotation_vector(fm: "FlexModel", q: np.ndarray) -> np.ndarray:
         before = data.oMi[model.parents[j]] * model.jointPlacements[j]
         w = _lift(before.rotation, w)
         s = np.asarray(data.joints[j].S, dtype=float).reshape(6, -1)
-        if s.shape[1] != 1:
+        if s.shape[1] != 1 or model.nvs[j] == 0:      # a mimicking joint: its rotation as is
             w = _lift(data.oMi[j].rotation, w)
             continue
         angle = float(q[model.idx_qs[j]])
