@@ -14,7 +14,6 @@ formula (SI units throughout).
 from __future__ import annotations
 
 import argparse
-import importlib.metadata
 import math
 import sys
 import time
@@ -25,20 +24,18 @@ import numpy as np
 import flexchain as fc
 from flexchain import analytic
 
-READY = np.array([0.0, -math.pi / 4, 0.0, -3 * math.pi / 4, 0.0, math.pi / 2, math.pi / 4,
-                  0.0, 0.0])       # seven arm joints, then the two fingers
+READY = dict(zip([f"panda_joint{i}" for i in range(1, 8)] + ["panda_finger_joint1"],
+                 [0.0, -math.pi / 4, 0.0, -3 * math.pi / 4, 0.0, math.pi / 2, math.pi / 4,
+                  0.0]))  # rad; the seven arm joints and the first finger (m), which the
+#                           second finger mimics
 
 
-def robots_dir() -> Path:
-    """example-robot-data's robots/ folder (a cmeel package under site-packages)."""
+def panda_file() -> tuple[Path, Path]:
+    """The Panda's URDF in example-robot-data and the folder for its package:// meshes."""
     try:
-        dist = importlib.metadata.distribution("example-robot-data")
-    except importlib.metadata.PackageNotFoundError:
-        sys.exit("this example needs example-robot-data: pip install example-robot-data")
-    for f in dist.files or ():
-        if str(f).replace("\\", "/").endswith("robots/panda_description/urdf/panda.urdf"):
-            return Path(str(dist.locate_file(f))).parents[2]
-    sys.exit("example-robot-data is installed but its Panda URDF was not found")
+        return fc.robot_data_path("panda"), fc.robot_data_package_dir()
+    except fc.RobotDataNotFoundError as exc:
+        sys.exit(f"this example needs example-robot-data: {exc}")
 
 
 def main() -> None:
@@ -49,9 +46,7 @@ def main() -> None:
     parser.add_argument("--html", help="write a self-contained HTML view")
     args = parser.parse_args()
 
-    robots = robots_dir()
-    panda = robots / "panda_description/urdf/panda.urdf"
-    share = robots.parents[1]
+    panda, share = panda_file()
     rod = fc.Beam.circular(0.3, 0.006, youngs_modulus=200e9, density=7850.0)
     probe = fc.FlexibleLink(rod, segments=args.segments, name_prefix="probe_")
     # the clamp at the TCP, the probe's x axis along the hand's z (approach) axis
@@ -62,9 +57,8 @@ def main() -> None:
         print(f"wrote {result.write(args.output)}")
     arm = result.load()
     q0 = arm.neutral()
-    names = arm.joint_names
-    robot_joints = [i for i, n in enumerate(names) if not n.startswith("probe_")]
-    q0[robot_joints] = READY
+    for name, value in READY.items():
+        q0[arm.joint_names.index(name)] = value
 
     eq0 = arm.static_equilibrium(q0=q0)                       # gravity alone: it hangs straight
     axes = np.array(fc.static_summary(arm, eq0)["link_axes"])
@@ -80,7 +74,8 @@ def main() -> None:
     print(f"  in the probe's frame: deflection {s['deflection'] * 1e3:.4f} mm perpendicular, "
           f"shortening {s['shortening'] * 1e3:.5f} mm along it")
     print("  motor torques, N·m: " + ", ".join(
-        f"{names[i]} {eq.actuator_torque[i]:+.4f}" for i in robot_joints[:7]))
+        f"{name} {eq.actuator_torque[arm.joint_names.index(name)]:+.4f}"
+        for name in list(READY)[:7]))
 
     modes = arm.modes(3, about=None, actuated="locked")       # the straight probe, no gravity
     beam = analytic.beam_frequencies(rod.length, rod.EI, rod.mass_per_length, 3) / (2 * math.pi)

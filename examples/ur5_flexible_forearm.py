@@ -14,7 +14,6 @@ tube 0.25 kg). SI units throughout.
 from __future__ import annotations
 
 import argparse
-import importlib.metadata
 import sys
 import time
 from pathlib import Path
@@ -31,16 +30,12 @@ POSES = {
 }
 
 
-def robots_dir() -> Path:
-    """example-robot-data's robots/ folder (a cmeel package under site-packages)."""
+def ur5_file() -> tuple[Path, Path]:
+    """The UR5's URDF in example-robot-data and the folder for its package:// meshes."""
     try:
-        dist = importlib.metadata.distribution("example-robot-data")
-    except importlib.metadata.PackageNotFoundError:
-        sys.exit("this example needs example-robot-data: pip install example-robot-data")
-    for f in dist.files or ():
-        if str(f).replace("\\", "/").endswith("robots/ur_description/urdf/ur5_robot.urdf"):
-            return Path(str(dist.locate_file(f))).parents[2]
-    sys.exit("example-robot-data is installed but its UR5 URDF was not found")
+        return fc.robot_data_path("ur5"), fc.robot_data_package_dir()
+    except fc.RobotDataNotFoundError as exc:
+        sys.exit(f"this example needs example-robot-data: {exc}")
 
 
 def main() -> None:
@@ -51,9 +46,7 @@ def main() -> None:
     parser.add_argument("--html", help="write a self-contained HTML view of the first pose")
     args = parser.parse_args()
 
-    robots = robots_dir()
-    ur5 = robots / "ur_description/urdf/ur5_robot.urdf"
-    share = robots.parents[1]                    # package://example-robot-data/... lives here
+    ur5, share = ur5_file()                      # package://example-robot-data/... in share
     tube = fc.Beam.tube(0.4, 0.040, 0.036, youngs_modulus=70e9, density=2700.0)
     result = fc.splice(ur5, "forearm_link", fc.FlexibleLink(tube, segments=args.segments),
                        package_dirs=[share])

@@ -27,20 +27,12 @@ from flexchain.robot import attach, link_span, robot_names, splice
 from flexchain.spec_file import load_spec
 
 # -- the robots ------------------------------------------------------------------------------------
-_FILES = {"ur5": "ur_description/urdf/ur5_robot.urdf", "panda": "panda_description/urdf/panda.urdf"}
-
-
 def _robots_dir() -> Path | None:
-    """example-robot-data's robots/ folder (a cmeel package: <site>/cmeel.prefix/share/...)."""
+    """example-robot-data's robots/ folder, or None when the package is not installed."""
     try:
-        dist = importlib.metadata.distribution("example-robot-data")
-    except importlib.metadata.PackageNotFoundError:
+        return fc.robot_data_path("ur5").parents[2]
+    except fc.RobotDataNotFoundError:
         return None
-    for f in dist.files or ():
-        if str(f).replace("\\", "/").endswith("robots/" + _FILES["ur5"]):
-            path = Path(str(dist.locate_file(f)))
-            return path.parents[2] if path.is_file() else None
-    return None
 
 
 ROBOTS = _robots_dir()
@@ -57,12 +49,36 @@ def robots() -> Path:
 
 
 def _urdf(robots: Path, name: str) -> Path:
-    return robots / _FILES[name]
+    return fc.robot_data_path(name)
 
 
 def _share(robots: Path) -> Path:
     """The package folder of package://example-robot-data/... (Pinocchio's package_dirs)."""
-    return robots.parents[1]
+    return fc.robot_data_package_dir()
+
+
+def test_robot_data_paths(robots: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """The helper finds the files by the package's install record, and refuses clearly."""
+    ur5 = fc.robot_data_path("ur5")
+    assert ur5.is_file() and ur5.name == "ur5_robot.urdf"
+    assert fc.robot_data_path("ur_description/urdf/ur5_robot.urdf") == ur5
+    # package://example-robot-data/robots/... resolves against the package folder
+    assert (fc.robot_data_package_dir() / "example-robot-data" / "robots" /
+            "ur_description" / "urdf" / "ur5_robot.urdf").samefile(ur5)
+    with pytest.raises(fc.RobotDataNotFoundError, match="no robot file 'kuka.urdf'"):
+        fc.robot_data_path("kuka.urdf")
+    for bad in ("", "../../etc/passwd", "/etc/passwd"):
+        with pytest.raises(fc.SpecError, match="name"):
+            fc.robot_data_path(bad)
+
+    def missing(name: str) -> None:
+        raise importlib.metadata.PackageNotFoundError(name)
+
+    monkeypatch.setattr(importlib.metadata, "distribution", missing)
+    with pytest.raises(fc.RobotDataNotFoundError, match="pip install example-robot-data"):
+        fc.robot_data_path("ur5")
+    with pytest.raises(FileNotFoundError):
+        fc.robot_data_package_dir()
 
 
 #: An aluminium tube for a UR5 forearm: EI ≈ 1.5e4 N·m², 0.57 kg over 0.39 m.
@@ -75,6 +91,7 @@ PROBE = fc.Beam.circular(0.3, 0.006, youngs_modulus=200e9, density=7850.0)
 #: (robot, link to splice): the UR5 forearm (along z of its frame) and the Panda's forearm
 #: panda_link4, whose span (-0.0825, 0.384, 0) is oblique to its frame.
 SPLICES = [("ur5", "forearm_link"), ("panda", "panda_link4")]
+
 
 
 def _rigid(robots: Path, name: str) -> pin.Model:
@@ -1009,3 +1026,106 @@ def test_a_child_part_way_along_moves_with_the_beam_there() -> None:
         np.testing.assert_allclose(rel1.homogeneous, rel0.homogeneous, atol=1e-12)
     np.testing.assert_allclose(after["weight"].homogeneous, before["weight"].homogeneous,
                                atol=1e-15)
+
+
+# -- the robot's pose from the command line ----------------------------------------------------------
+_UR5_JOINTS = ("shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_joint",
+               "wrist_2_joint", "wrist_3_joint")
+#: A thinner tube than TUBE, so that the printed sag (mm, 4 decimals) resolves 1e-4 of it.
+THIN = fc.Beam.tube(0.4, 0.03, 0.027, youngs_modulus=70e9, density=2700.0)
+
+
+@pytest.fixture(scope="module")
+def ur5_thin(robots: Path, tmp_path_factory: pytest.TempPathFactory) -> Path:
+    out = tmp_path_factory.mktemp("pose") / "ur5_thin.urdf"
+    splice(_urdf(robots, "ur5"), "forearm_link",
+           fc.FlexibleLink(THIN, segments=50, tip_mass=1.5)).write(out)
+    return out
+
+
+@pytest.mark.parametrize("pose", [
+    np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.0]),
+    np.array([0.7, -0.5, 0.5, 0.9, 0.4, -1.2]),     # turned, upper arm tilted, forearm level
+])
+def test_cli_pose_sag_of_a_horizontal_forearm_is_beam_theory(
+        robots: Path, ur5_thin: Path, capsys: pytest.CaptureFixture[str],
+        pose: np.ndarray) -> None:
+    """`flexchain static --pose ...`: the spliced forearm, level, sags under its own weight, the
+    1.5 kg payload and the wrist it carries as the cantilever formula for that direction says,
+    computed here from the rigid robot (its RNEA wrench at wrist_1_joint) and beam theory:
+    w(L) = F L³/3EI + q L⁴/8EI − M L²/2EI. Measured: the chain sags 1.6e-4 and 1.4e-4 less
+    (relative) at the two poses (Hencky's −1/(4N²) = −1e-4 at N = 50, and the uniform load's
+    own); the bound is 3e-4 (the issue asks for 0.1 %), plus half the printed 4th decimal of a
+    mm for the printed line."""
+    rigid = _rigid(robots, "ur5")
+    data = rigid.createData()
+    pin.framesForwardKinematics(rigid, data, pose)
+    start = data.oMi[rigid.getJointId("elbow_joint")]
+    end = data.oMi[rigid.getJointId("wrist_1_joint")].translation
+    axis = (end - start.translation) / np.linalg.norm(end - start.translation)
+    assert abs(axis[2]) < 1e-10                         # level
+    bend = start.rotation @ np.array([0.0, 1.0, 0.0])   # the elbow axis
+    up = np.cross(axis, bend)
+    force, moment = _end_load_in_world(rigid, pose, "wrist_1_joint", end)
+    g = fc.STANDARD_GRAVITY
+    force = force + np.array([0.0, 0.0, -1.5 * g])
+    length, ei = link_span(_urdf(robots, "ur5"), "forearm_link")[0], THIN.EI
+    q_z = -THIN.density * THIN.area * g * float(up[2])
+    sag = (float(force @ up) * length**3 / (3 * ei) + q_z * length**4 / (8 * ei)
+           - float(moment @ bend) * length**2 / (2 * ei))
+    args = [f"{n}={float(v)!r}" for n, v in zip(_UR5_JOINTS, pose)]
+    out = _cli_json(capsys, "static", str(ur5_thin), "--pose", *args, "--json")
+    assert np.allclose(np.array(out["link_axes"])[:, 0], axis, atol=1e-9)
+    assert out["link_end_displacement_local"][2] == pytest.approx(sag, rel=3e-4)
+    assert out["euler_bernoulli_local"][2] == pytest.approx(sag, rel=1e-9)
+    # the printed line, in mm
+    assert main(["static", str(ur5_thin), "--pose", *args]) == 0
+    text = capsys.readouterr().out
+    line = next(x for x in text.splitlines() if x.startswith("link frame"))
+    printed = float(line.split("deflection")[1].split("mm")[0])
+    assert printed == pytest.approx(abs(sag) * 1e3, rel=3e-4, abs=0.5e-4)
+    # a tip force perpendicular to the link, gravity off: PL³/3EI at this pose (Hencky's
+    # −1/(4N²) = −1e-4 at N = 50; the bound 2e-4)
+    push = 20.0 * up
+    out = _cli_json(capsys, "static", str(ur5_thin), "--pose", *args, "--no-gravity",
+                    "--tip-force", *(f"{c:.15f}" for c in push), "--json")
+    theory = 20.0 * length**3 / (3 * ei)
+    assert out["deflection"] == pytest.approx(theory, rel=2e-4)
+    assert out["tip_displacement_along_load"] == pytest.approx(theory, rel=2e-4)
+    assert out["euler_bernoulli_deflection"] == pytest.approx(theory, rel=1e-9)
+
+
+def test_cli_pose_refuses_what_is_not_a_driven_joint(
+        robots: Path, ur5_thin: Path, tmp_path: Path,
+        capsys: pytest.CaptureFixture[str]) -> None:
+    for args, message in [
+        (["nope=0.1"], "--pose 'nope' is not a joint: expected a driven joint "
+                       "(shoulder_pan_joint, "),
+        (["flex_j3=0.1"], "--pose 'flex_j3' is an elastic joint of the flexible link"),
+        (["elbow_joint"], "expected JOINT=VALUE"),
+        (["elbow_joint=abc"], "elbow_joint='abc' is invalid: expected a number"),
+        (["elbow_joint=1", "elbow_joint=2"], "given twice"),
+        (["elbow_joint=7"], "outside the joint's limits [-3.14159, 3.14159]"),
+    ]:
+        assert main(["static", str(ur5_thin), "--pose", *args]) == 1
+        assert message in capsys.readouterr().err, args
+    # a mimicking joint is named, with the joint to set instead
+    probe = attach(_urdf(robots, "panda"), "panda_hand", fc.FlexibleLink(PROBE, segments=3))
+    path = probe.write(tmp_path / "probe.urdf")
+    assert main(["static", str(path), "--pose", "panda_finger_joint2=0.01"]) == 1
+    assert "follows 'panda_finger_joint1'" in capsys.readouterr().err
+    # modes, simulate and view take the pose too
+    modes = _cli_json(capsys, "modes", str(path), "--pose", "panda_joint4=-2.0",
+                      "panda_finger_joint1=0.02", "--count", "2", "--json")
+    assert len(modes["frequencies_hz"]) == 2
+    out = tmp_path / "run.npz"
+    assert main(["simulate", str(path), "--pose", "panda_joint4=-2.0", "--duration", "0.002",
+                 "--dt", "0.001", "--no-progress", "--no-gravity", "-o", str(out)]) == 0
+    capsys.readouterr()
+    with np.load(out) as run:
+        fm = fc.load(path)
+        assert run["q"][0][fm.joint_names.index("panda_joint4")] == -2.0
+    html = tmp_path / "pose.html"
+    assert main(["view", str(path), "--pose", "panda_joint4=-2.0", "--package-dir",
+                 str(_share(robots)), "--html", str(html)]) == 0
+    assert html.stat().st_size > 0

@@ -28,6 +28,7 @@ from .errors import (
     NameClashError,
     OutputFolderNotFoundError,
     OutputPathError,
+    RobotDataNotFoundError,
     SpecError,
     StaticSolveError,
     URDFError,
@@ -44,6 +45,7 @@ from .section import Circular, Rectangular, Tube
 from .linearize import LinearModel
 from .load_frame import static_summary
 from .robot import MountResult, attach, link_span, splice
+from .robot_data import robot_data_package_dir, robot_data_path
 from .modes import Modes, UnstableConfigurationError
 from .simulate import DEFAULT_RHO_INF, INTEGRATORS
 from .statics import StaticResult
@@ -64,6 +66,9 @@ __all__ = [
     "splice",
     "link_span",
     "MountResult",
+    "robot_data_path",
+    "robot_data_package_dir",
+    "RobotDataNotFoundError",
     "static_summary",
     "Beam",
     "DEFAULT_POISSON_RATIO",

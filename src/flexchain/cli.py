@@ -92,14 +92,60 @@ def _required(value: float | None, flag: str) -> float:
     return value
 
 
-def _model(source: str, tip_frame: str | None = None):  # -> FlexModel
+def _model(source: str, tip_frame: str | None = None, mimic: str = "follow"):  # -> FlexModel
     """A model from a URDF file or a TOML spec file (``tip_frame``: any frame of a URDF)."""
     from .model import build, load
     from .spec_file import load_spec
 
     if source.endswith(".toml"):
         return build(load_spec(source))
-    return load(Path(source), tip_frame=tip_frame)
+    return load(Path(source), tip_frame=tip_frame, mimic=mimic)
+
+
+def _add_pose_options(p: argparse.ArgumentParser) -> None:
+    g = p.add_argument_group("robot pose (a URDF with driven joints, e.g. a spliced robot)")
+    g.add_argument("--pose", nargs="+", action="extend", metavar="JOINT=VALUE", default=[],
+                   help="angle (rad) or offset (m) of a driven joint, held there by its motor "
+                        "in `static` (repeatable; others at 0)")
+    g.add_argument("--mimic", choices=("follow", "independent"), default="follow",
+                   help="mimic joints follow the joint they mimic (default) or are independent")
+
+
+def _pose(model, items: Sequence[str]) -> np.ndarray | None:  # (FlexModel, ...)
+    """q with the driven joints set by ``--pose JOINT=VALUE`` (rad or m), the springs at rest."""
+    if not items:
+        return None
+    q = model.neutral()
+    names = model.joint_names
+    driven = [n for n, a in zip(names, model.actuated) if a]
+    lower, upper = model.model.lowerPositionLimit, model.model.upperPositionLimit
+    seen: set[str] = set()
+    for item in items:
+        name, sep, text = item.partition("=")
+        name = name.strip()
+        if not sep or not name:
+            raise CLIError(f"--pose {item!r} is invalid: expected JOINT=VALUE (rad or m)")
+        if name in model.mimic_joints:
+            raise CLIError(f"--pose {name!r} is a mimic joint (it follows "
+                           f"{model.mimic_joints[name][0]!r}): set that joint instead")
+        if name not in names or not model.actuated[names.index(name)]:
+            what = "an elastic joint of the flexible link" if name in names else "not a joint"
+            shown = ", ".join(driven[:12]) + (", ..." if len(driven) > 12 else "")
+            raise CLIError(f"--pose {name!r} is {what}: expected a driven joint ({shown})")
+        if name in seen:
+            raise CLIError(f"--pose {name!r} is given twice")
+        seen.add(name)
+        try:
+            value = float(text)
+        except ValueError:
+            raise CLIError(f"--pose {name}={text!r} is invalid: expected a number (rad or m)"
+                           ) from None
+        i = names.index(name)
+        if not lower[i] <= value <= upper[i]:
+            raise CLIError(f"--pose {name}={value!r} is outside the joint's limits "
+                           f"[{lower[i]:g}, {upper[i]:g}] (rad or m)")
+        q[i] = value
+    return q
 
 
 def _output_path(text: str) -> Path:
@@ -180,10 +226,11 @@ def _beam_theory(model, force: np.ndarray, gravity: bool) -> dict[str, Any]:
 
 
 def _cmd_static(a: argparse.Namespace) -> int:
-    model = _model(a.source, a.tip_frame)
+    model = _model(a.source, a.tip_frame, a.mimic)
     force = np.array(a.tip_force, dtype=float)
     eq = model.static_equilibrium(tip_force=force, tip_moment=a.tip_moment,
-                                  gravity=not a.no_gravity, follower=a.follower)
+                                  gravity=not a.no_gravity, follower=a.follower,
+                                  q0=_pose(model, a.pose))
     result: dict[str, Any] = {
         "tip_position": eq.tip_position.tolist(),
         "tip_displacement": eq.tip_displacement.tolist(),
@@ -255,12 +302,17 @@ def _vec(v: Any) -> str:
 def _cmd_modes(a: argparse.Namespace) -> int:
     from . import analytic
 
-    model = _model(a.source)
-    about = model.static_equilibrium() if a.about_gravity else None
-    md = model.modes(a.count, about=about, actuated=a.actuated)
+    model = _model(a.source, mimic=a.mimic)
+    pose = _pose(model, a.pose)
+    about: Any = model.static_equilibrium(q0=pose) if a.about_gravity else None
+    gravity = None
+    if about is None and pose is not None:
+        about, gravity = pose, False      # the robot at its pose, springs only
+    md = model.modes(a.count, about=about, actuated=a.actuated, gravity=gravity)
     result: dict[str, Any] = {"frequencies_hz": md.frequencies.tolist(),
                               "modal_masses_kg": md.modal_masses.tolist(),
-                              "critical_time_step_s": model.critical_time_step(about=about)}
+                              "critical_time_step_s": model.critical_time_step(
+                                  about=about, gravity=gravity)}
     if (about is None and link_alone(model) and model.link.uniform_beam
             and model.link.bending == "planar"):
         link = model.link
@@ -293,11 +345,11 @@ def _cmd_modes(a: argparse.Namespace) -> int:
 
 def _cmd_simulate(a: argparse.Namespace) -> int:
     check_writable(a.output, "--output")   # before the simulation, not after it
-    model = _model(a.source)
+    model = _model(a.source, mimic=a.mimic)
     gravity = not a.no_gravity
-    q0 = None
+    q0 = _pose(model, a.pose)
     if a.release:
-        q0 = model.static_equilibrium(tip_force=a.release, gravity=gravity).q
+        q0 = model.static_equilibrium(tip_force=a.release, gravity=gravity, q0=q0).q
     wrench = None
     if any(a.tip_force) or any(a.tip_moment):
         wrench = np.concatenate((a.tip_force, a.tip_moment))
@@ -314,12 +366,12 @@ def _cmd_simulate(a: argparse.Namespace) -> int:
 def _cmd_view(a: argparse.Namespace) -> int:
     from .view import Viewer
 
-    model = _model(a.source)
-    q = None
+    model = _model(a.source, mimic=a.mimic)
+    q = _pose(model, a.pose)
     loads: dict[str, Any] = {}
     if any(a.tip_force) or any(a.tip_moment) or a.equilibrium:
         eq = model.static_equilibrium(tip_force=a.tip_force, tip_moment=a.tip_moment,
-                                      gravity=not a.no_gravity, follower=a.follower)
+                                      gravity=not a.no_gravity, follower=a.follower, q0=q)
         q = eq.q
         loads = {"tip_force": a.tip_force, "gravity": not a.no_gravity}
     if a.html:
@@ -487,6 +539,7 @@ def build_parser() -> argparse.ArgumentParser:
     st.add_argument("--tip-frame", help="frame the tip load acts on (default: the flexible "
                                         "link's tip; any frame of a URDF, e.g. a robot's tool)")
     st.add_argument("--json", action="store_true", help="machine-readable output")
+    _add_pose_options(st)
     st.set_defaults(func=_cmd_static)
 
     mo = sub.add_parser("modes", help="natural frequencies and the explicit stability limit",
@@ -499,6 +552,7 @@ def build_parser() -> argparse.ArgumentParser:
     mo.add_argument("--actuated", choices=("locked", "free"), default="locked",
                     help="hold a driven hub still (default) or leave it free")
     mo.add_argument("--json", action="store_true", help="machine-readable output")
+    _add_pose_options(mo)
     mo.set_defaults(func=_cmd_modes)
 
     si = sub.add_parser("simulate", help="simulate a free or forced response to an .npz file",
@@ -522,6 +576,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_load_options(si)
     si.add_argument("--no-progress", action="store_true", help="no progress bar")
     si.add_argument("-o", "--output", type=_output_path, required=True, help=".npz file to write")
+    _add_pose_options(si)
     si.set_defaults(func=_cmd_simulate)
 
     vi = sub.add_parser("view", help="show the arm in meshcat, or export a static HTML",
@@ -539,6 +594,7 @@ def build_parser() -> argparse.ArgumentParser:
     vi.add_argument("--package-dir", action="append", metavar="DIR",
                     help="folder holding the packages of package:// meshes (repeatable)")
     vi.add_argument("--open", action="store_true", help="open the browser")
+    _add_pose_options(vi)
     vi.set_defaults(func=_cmd_view)
 
     ex = sub.add_parser("export", help="write the model as MJCF (MuJoCo), SDFormat (Gazebo) or URDF",

@@ -25,6 +25,7 @@ __all__ = [
     "OutputPathError",
     "OutputFolderNotFoundError",
     "ViewerConnectionError",
+    "RobotDataNotFoundError",
 ]
 
 
@@ -51,6 +52,10 @@ class URDFError(FlexchainError, ValueError):
 
 class NameClashError(URDFError):
     """A name flexchain would add to a robot's URDF is already used there."""
+
+
+class RobotDataNotFoundError(FlexchainError, FileNotFoundError):
+    """example-robot-data (PyPI) is not installed, or lacks the robot asked for."""
 
 
 class ModelTooLargeError(FlexchainError, ValueError):
