@@ -9,6 +9,7 @@ from __future__ import annotations
 import importlib.metadata
 import json
 import math
+import re
 import subprocess
 import warnings
 from pathlib import Path
@@ -1129,3 +1130,73 @@ def test_cli_pose_refuses_what_is_not_a_driven_joint(
     assert main(["view", str(path), "--pose", "panda_joint4=-2.0", "--package-dir",
                  str(_share(robots)), "--html", str(html)]) == 0
     assert html.stat().st_size > 0
+
+
+# -- several trees of frames ------------------------------------------------------------------------------
+def _tree(body: str) -> str:
+    return f'<robot name="trees"><link name="a"/>{body}</robot>'
+
+
+_B = f'<link name="b">{_INERTIAL.format(c=0.1, m=1.0)}</link>'
+_JAB = f'<joint name="j" type="revolute"><parent link="a"/><child link="b"/>' \
+       f'<axis xyz="0 0 1"/>{_LIMIT}</joint>'
+
+
+#: A flexible link's URDF without its <robot> element, root link "base".
+_FLEX_BODY = fc.urdf_string(fc.FlexibleLink(PROBE, segments=2)).split("<robot", 1)[1] \
+    .split(">", 1)[1]
+
+
+@pytest.mark.parametrize("body,message", [
+    (_B + _JAB + '<link name="c"/><link name="d"/><joint name="k" type="fixed">'
+     '<parent link="c"/><child link="d"/></joint>', "2 root links, 'a', 'c'"),
+    (_B + _JAB + '<link name="camera"/>', "2 root links, 'a', 'camera'"),
+    (_B + _JAB + '<link name="c"/><joint name="m" type="fixed"><parent link="a"/>'
+     '<child link="c"/></joint><joint name="k" type="fixed"><parent link="c"/>'
+     '<child link="b"/></joint>', "link 'b' is the child of two joints, 'j' and 'k'"),
+    (_B + _JAB + '<joint name="k" type="fixed"><parent link="b"/><child link="ghost"/></joint>',
+     "joint 'k' names child link 'ghost', which is not a link"),
+    (_B + '<link name="c"/><joint name="j" type="fixed"><parent link="b"/><child link="c"/>'
+     '</joint><joint name="k" type="fixed"><parent link="c"/><child link="b"/></joint>',
+     "links 'b', 'c' form a cycle of joints, not reached from the root link 'a'"),
+    (_B + '<joint name="j" type="fixed"><child link="b"/></joint>', "joint 'j' has no <parent"),
+])
+def test_what_is_not_one_tree_is_refused_by_name(body: str, message: str) -> None:
+    """urdfdom and Pinocchio refuse several roots without naming a joint, and Pinocchio drops
+    a cycle or a second parent without a word (check_urdf accepts both): refused by name, by
+    attach, splice and load alike."""
+    text = _tree(body)
+    for call in (lambda: attach(text, "b", fc.FlexibleLink(PROBE, segments=2)),
+                 lambda: splice(text, "b", fc.FlexibleLink(PROBE, segments=2)),
+                 lambda: fc.load(text.replace("</robot>", '<joint name="mnt" type="fixed">'
+                                              '<parent link="a"/><child link="base"/></joint>'
+                                              + _FLEX_BODY))):
+        with pytest.raises(fc.URDFError, match=re.escape(message)):
+            call()
+
+
+def test_trees_hung_from_one_world_link_mount_and_load(tmp_path: Path) -> None:
+    """xacro output often puts a robot and its surroundings under one `world` link with fixed
+    joints: accepted, and every frame stays where Pinocchio's plain parse of the file puts it."""
+    robot = ('<robot name="cell"><link name="world"/>'
+             '<joint name="to_a" type="fixed"><parent link="world"/><child link="a"/>'
+             '<origin xyz="0 0 0.5"/></joint><link name="a"/>' + _B + _JAB +
+             '<joint name="to_table" type="fixed"><parent link="world"/><child link="table"/>'
+             f'<origin xyz="1 0 0"/></joint><link name="table">{_INERTIAL.format(c=0, m=5)}'
+             '</link><joint name="slide" type="prismatic"><parent link="table"/>'
+             f'<child link="cart"/><axis xyz="1 0 0"/>{_LIMIT}</joint>'
+             f'<link name="cart">{_INERTIAL.format(c=0, m=1)}</link></robot>')
+    res = attach(robot, "b", fc.FlexibleLink(PROBE, segments=4), ((0.1, 0, 0), (0, 0, 0)))
+    fm = res.load()
+    assert fm.actuated_joint_names == ("j", "slide") and fm.nv == 2 + 4
+    rigid = pin.buildModelFromXML(robot)
+    data = rigid.createData()
+    q = np.array([0.4, -0.3])
+    pin.framesForwardKinematics(rigid, data, q)
+    frames = fm.forward_kinematics(_embed(rigid, fm, q))
+    for name in ("a", "b", "table", "cart"):
+        np.testing.assert_allclose(frames[name].homogeneous,
+                                   data.oMf[rigid.getFrameId(name)].homogeneous, atol=1e-15)
+    exe = require_tool("check_urdf", "apt-get install liburdfdom-tools")
+    path = res.write(tmp_path / "cell.urdf")
+    assert subprocess.run([exe, str(path)], capture_output=True).returncode == 0

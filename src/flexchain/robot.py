@@ -42,7 +42,7 @@ from .beam import Beam
 from .chain import Body, Chain, discretize
 from .errors import NameClashError, SpecError, URDFError
 from .link import FlexibleLink
-from .urdf_read import _parse, urdf_text
+from .urdf_read import _parse, check_tree, urdf_text
 from .urdf_write import _num, urdf_string
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -186,6 +186,7 @@ class _Robot:
             raise URDFError("the robot file holds xacro macros; run xacro on it first and pass "
                             "the generated URDF")
         self.root = _parse(text)
+        check_tree(self.root)
         base = None
         if not (isinstance(source, str) and source.lstrip().startswith("<")):
             base = Path(source).resolve().parent

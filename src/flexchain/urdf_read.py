@@ -24,7 +24,7 @@ from .link import FlexibleLink, Hub
 from .memory import data_bytes, max_dofs, memory_budget
 from .nonuniform import SteppedBeam, beam_from_parameters
 
-__all__ = ["UrdfInfo", "read_urdf", "urdf_text", "count_movable_joints"]
+__all__ = ["UrdfInfo", "read_urdf", "urdf_text", "count_movable_joints", "check_tree"]
 
 _MOVABLE = {"revolute", "prismatic"}
 _UNSUPPORTED = {"continuous", "floating", "planar"}
@@ -132,6 +132,67 @@ def _parse(text: str) -> etree._Element:
     return root
 
 
+def _names_list(names: list[str], most: int = 6) -> str:
+    shown = ", ".join(repr(n) for n in names[:most])
+    return shown + (f" and {len(names) - most} more" if len(names) > most else "")
+
+
+def check_tree(root: etree._Element) -> str:
+    """Refuse a URDF whose links and joints are not one tree; return the root link's name.
+
+    URDF allows one root: several trees must hang from a common link (a ``world`` link with
+    fixed joints to each, say), and every link must be reached from the root. urdfdom and
+    Pinocchio refuse several roots with a message that names no joint, and Pinocchio quietly
+    drops a cycle or a link with two parents (``check_urdf`` accepts both), so all are
+    refused here, naming the links and joints.
+
+    Raises
+    ------
+    URDFError
+        A joint without ``<parent>``/``<child>`` or naming a link that does not exist, a link
+        with two parent joints, no root or several roots, links in a cycle.
+    """
+    links = [str(el.get("name")) for el in root.findall("link")]
+    known = set(links)
+    parent_of: dict[str, str] = {}
+    children: dict[str, list[str]] = {}
+    for joint in root.findall("joint"):
+        name = str(joint.get("name"))
+        ends = []
+        for tag in ("parent", "child"):
+            el = joint.find(tag)
+            if el is None or el.get("link") is None:
+                raise URDFError(f"joint {name!r} has no <{tag} link=...>")
+            link = str(el.get("link"))
+            if link not in known:
+                raise URDFError(f"joint {name!r} names {tag} link {link!r}, which is not a "
+                                "link of the URDF")
+            ends.append(link)
+        parent, child = ends
+        if child in parent_of:
+            raise URDFError(f"link {child!r} is the child of two joints, {parent_of[child]!r} "
+                            f"and {name!r}; a URDF is a tree (a link has one parent joint)")
+        parent_of[child] = name
+        children.setdefault(parent, []).append(child)
+    roots = [lk for lk in links if lk not in parent_of]
+    if len(roots) > 1:
+        raise URDFError(f"the URDF has {len(roots)} root links, {_names_list(roots)}: a URDF is "
+                        "one tree; hang the others from one link with fixed joints (e.g. a "
+                        "'world' link), or remove frames that no joint connects")
+    reached: set[str] = set()
+    todo = roots[:]
+    while todo:
+        link = todo.pop()
+        reached.add(link)
+        todo.extend(children.get(link, ()))
+    if len(reached) != len(links):
+        lost = [lk for lk in links if lk not in reached]
+        raise URDFError(f"links {_names_list(lost)} form a cycle of joints" +
+                        (f", not reached from the root link {roots[0]!r}" if roots else
+                         " (the URDF has no root link)"))
+    return roots[0]
+
+
 def _float(value: str | None, what: str, default: float | None = None) -> float:
     if value is None:
         if default is None:
@@ -220,6 +281,7 @@ def read_urdf(source: str | os.PathLike[str], max_memory: int | None = None) -> 
             _check_size(source, max_memory)
     text = urdf_text(source)
     root = _parse(text)
+    check_tree(root)
 
     movable: list[str] = []
     damping: dict[str, float] = {}
