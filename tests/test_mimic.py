@@ -286,15 +286,18 @@ def test_linearization_is_the_reference_jacobian(fm: fc.FlexModel, ref: Referenc
         e = np.zeros(2 * nv)
         e[i] = h
         a_ref[:, i] = (f(x0 + e) - f(x0 - e)) / (2 * h)
-    np.testing.assert_allclose(lin.A, a_ref, rtol=1e-6, atol=1e-6 * float(np.abs(a_ref).max()))
+    # central differences, h = 1e-6: measured 4e-12 of the largest entry (7.9e6 s⁻²); bound 1e-10
+    np.testing.assert_allclose(lin.A, a_ref, rtol=0, atol=1e-10 * float(np.abs(a_ref).max()))
     b_ref = np.concatenate([np.zeros(nv), np.linalg.solve(ref.mass(x0[:nv]), np.eye(nv)[0])])
     np.testing.assert_allclose(lin.B[:, 0], b_ref, rtol=1e-9)
 
 
-@pytest.mark.parametrize("integrator", ["implicit", "bdf"])
+@pytest.mark.parametrize("integrator,bound", [("implicit", 5e-7), ("bdf", 1e-9)])
 def test_simulation_follows_the_reference_ode(fm: fc.FlexModel, ref: Reference,
-                                              integrator: str) -> None:
-    """Released from rest with the driven joint under a constant torque, 0.05 s."""
+                                              integrator: str, bound: float) -> None:
+    """Released from rest with the driven joint under a constant torque, 0.05 s (j1 turns by
+    0.34 rad), against DOP853 on the reference's equations (rtol 1e-11). Measured largest
+    difference: 1.5e-7 rad (implicit, rtol 1e-8) and 1.7e-10 rad (bdf); bounds 5e-7, 1e-9."""
     nv = fm.nv
     tau = np.zeros(nv)
     tau[0] = 2.0
@@ -309,7 +312,7 @@ def test_simulation_follows_the_reference_ode(fm: fc.FlexModel, ref: Reference,
     tr = fm.simulate(0.05, 1e-4, q0=q0, torque=tau, integrator=integrator, rtol=1e-8,
                      atol=1e-10, progress=False)
     want = sol.sol(tr.times)[:nv].T
-    np.testing.assert_allclose(tr.q, want, atol=2e-6)
+    np.testing.assert_allclose(tr.q, want, rtol=0, atol=bound)
 
 
 def test_chains_of_mimics_collapse_onto_the_independent_joint() -> None:
