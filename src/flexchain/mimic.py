@@ -19,6 +19,11 @@ M = Gᵀ M_full G + armature, forces Gᵀ τ_full, derivatives Gᵀ (∂τ_full)
 ``FlexModel._pin``, which is this object for a model with mimic joints and the ``pinocchio``
 module otherwise.
 
+The generalized force u on a mimicked coordinate (an actuator torque from the statics, an
+input of the linear model) is the work-conjugate of that coordinate, u = Gᵀ τ_full summed over
+the joint and its mimics: what one motor on the mimicked joint must give when the mimic
+follows through a lossless transmission (N·m or N).
+
 What cannot be honoured is refused with a :class:`~flexchain.errors.URDFError` naming the joint
 (a spring on a mimicking joint or on a mimicked one, a mimic of an unknown or fixed joint, a
 cycle of mimics). ``mimic="independent"`` loads every mimicking joint as an independent
@@ -230,7 +235,9 @@ class MimicAlgorithms:
                 g[row, reduced.idx_vs[jid]] = 1.0
         self.G, self.offset = g, c
         self._gt = np.ascontiguousarray(g.T)
-        self._ancestors = _ancestors(full)
+        from .statics import _ancestors_of
+
+        self._ancestors = _ancestors_of(full)
 
     def __getattr__(self, name: str) -> Any:
         return getattr(pin, name)
@@ -329,18 +336,6 @@ class MimicAlgorithms:
         jac = pin.getJointJacobian(self.full, self.full_data, joint, pin.ReferenceFrame.WORLD)
         d = _dead_load_derivative(jac, point, force, moment_o, self._ancestors)
         return np.asarray(self._gt @ d @ self.G)
-
-
-def _ancestors(model: pin.Model) -> np.ndarray:
-    """mask[i, k]: velocity index k belongs to the joint of index i or to an ancestor of it."""
-    mask = np.zeros((model.nv, model.nv), dtype=bool)
-    for jid in range(1, model.njoints):
-        i0, ni = model.idx_vs[jid], model.nvs[jid]
-        for anc in model.supports[jid]:
-            if anc:
-                k0, nk = model.idx_vs[anc], model.nvs[anc]
-                mask[i0:i0 + ni, k0:k0 + nk] = True
-    return mask
 
 
 def build_models(text: str, mode: MimicMode, stiffness: dict[str, float]

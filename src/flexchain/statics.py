@@ -270,7 +270,11 @@ def _dead_load_derivative(jac: np.ndarray, p: np.ndarray, f: np.ndarray, n_o: np
 
 def _ancestors(fm: "FlexModel") -> np.ndarray:
     """mask[i, k] = True when velocity index k belongs to joint i or to an ancestor of it."""
-    model = fm.model
+    return _ancestors_of(fm.model)
+
+
+def _ancestors_of(model: pin.Model) -> np.ndarray:
+    """:func:`_ancestors` of a Pinocchio model."""
     mask = np.zeros((model.nv, model.nv), dtype=bool)
     for jid in range(1, model.njoints):
         i0, ni = model.idx_vs[jid], model.nvs[jid]
