@@ -1115,6 +1115,14 @@ def test_cli_pose_refuses_what_is_not_a_driven_joint(
     path = probe.write(tmp_path / "probe.urdf")
     assert main(["static", str(path), "--pose", "panda_finger_joint2=0.01"]) == 1
     assert "follows 'panda_finger_joint1'" in capsys.readouterr().err
+    # --mimic independent gives the second finger a coordinate, and says so in a note
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", fc.MimicJointWarning)
+        assert main(["static", str(path), "--mimic", "independent", "--pose",
+                     "panda_finger_joint2=0.01", "--no-gravity"]) == 0
+    printed = capsys.readouterr()
+    assert "flexchain: note: the URDF has mimic joints" in printed.err
+    assert "Warning" not in printed.err
     # modes, simulate and view take the pose too
     modes = _cli_json(capsys, "modes", str(path), "--pose", "panda_joint4=-2.0",
                       "panda_finger_joint1=0.02", "--count", "2", "--json")
@@ -1200,3 +1208,42 @@ def test_trees_hung_from_one_world_link_mount_and_load(tmp_path: Path) -> None:
     exe = require_tool("check_urdf", "apt-get install liburdfdom-tools")
     path = res.write(tmp_path / "cell.urdf")
     assert subprocess.run([exe, str(path)], capture_output=True).returncode == 0
+
+
+@settings(max_examples=40, deadline=None)
+@given(s=st.floats(-0.1, 0.6), dy=st.floats(-0.05, 0.05), dz=st.floats(-0.05, 0.05),
+       rpy=st.tuples(*[st.floats(-3.0, 3.0)] * 3), segments=st.integers(1, 12),
+       layout=st.sampled_from(fc.LAYOUTS))
+def test_any_child_of_a_spliced_link_keeps_its_place(s: float, dy: float, dz: float,
+                                                     rpy: tuple[float, float, float],
+                                                     segments: int, layout: str) -> None:
+    """A child anywhere on or off the 0.4 m link (behind the clamp, part-way, beyond the end):
+    undeformed, its frame is where the original robot puts it, and it hangs on a piece whose
+    span holds its arc length (hand-computed from the layout's joint positions)."""
+    extra = (f'<joint name="extra" type="fixed"><parent link="arm"/><child link="thing"/>'
+             f'<origin xyz="{s!r} {dy!r} {dz!r}" rpy="{rpy[0]!r} {rpy[1]!r} {rpy[2]!r}"/>'
+             f'</joint><link name="thing">{_INERTIAL.format(c=0.01, m=0.1)}</link></robot>')
+    robot = MID_LINK.replace("</robot>", extra)
+    link = fc.FlexibleLink(STEEL, segments=segments, layout=layout)
+    res = splice(robot, "arm", link, through="j2")
+    parents = dict(zip(res.reparented_joints, res.new_parents))
+    length = STEEL.length
+    if s <= 0.0:
+        assert "extra" not in parents
+    elif s >= length * (1 - 1e-12):
+        assert parents["extra"] == "flex_tip"
+    else:
+        x = np.concatenate([[0.0], link.joint_positions(), [length]])
+        names = ["flex_clamp"] + [f"flex_seg{i}" for i in range(1, segments + 1)]
+        holding = {names[i] for i in range(len(names))
+                   if x[i] - 1e-9 <= s <= x[i + 1] + 1e-9 and x[i + 1] > x[i]}
+        assert parents["extra"] in holding
+    fm = res.load(tip_frame="flex_tip")
+    rigid = pin.buildModelFromXML(robot)
+    rdata = rigid.createData()
+    qr = np.array([0.3, -1.1, 0.7])
+    pin.framesForwardKinematics(rigid, rdata, qr)
+    pin.framesForwardKinematics(fm.model, fm.data, _embed(rigid, fm, qr))
+    got = fm.data.oMf[fm.model.getFrameId("thing")].homogeneous
+    np.testing.assert_allclose(got, rdata.oMf[rigid.getFrameId("thing")].homogeneous,
+                               atol=1e-12)

@@ -98,9 +98,19 @@ def _model(source: str, tip_frame: str | None = None, mimic: str = "follow"):  #
     from .model import build, load
     from .spec_file import load_spec
 
+    from .mimic import MimicJointWarning
+
     if source.endswith(".toml"):
         return build(load_spec(source))
-    return load(Path(source), tip_frame=tip_frame, mimic=mimic)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", MimicJointWarning)
+        model = load(Path(source), tip_frame=tip_frame, mimic=mimic)
+    for w in caught:     # --mimic independent was asked for: a note, not a Python warning
+        if issubclass(w.category, MimicJointWarning):
+            print(f"flexchain: note: {w.message}", file=sys.stderr)
+        else:            # pragma: no cover - nothing else warns while loading
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+    return model
 
 
 def _add_pose_options(p: argparse.ArgumentParser) -> None:

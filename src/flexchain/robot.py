@@ -473,7 +473,7 @@ def _host(pieces: list[tuple[str, float, float, np.ndarray]], chain: Chain, s: f
     clamp."""
     if s >= length * (1.0 - 1e-12):
         return chain.tip_frame, _root_to_tip(chain)
-    if s <= length * 1e-12:
+    if s <= 0.0:
         return None, np.zeros(3)
     for name, start, piece, origin in reversed(pieces):
         if s >= start * (1.0 - 1e-12):
