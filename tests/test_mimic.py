@@ -20,6 +20,7 @@ import scipy.integrate
 import scipy.linalg
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from lxml import etree
 
 import flexchain as fc
 from flexchain.robot import attach
@@ -74,9 +75,18 @@ class Reference:
                 self.c[row] = OFFSET
             else:
                 self.G[row, fm.joint_names.index(name)] = 1.0
-        plain = fc.load(PLAIN)            # its springs are the reference's K, D (no mimic)
-        self.K = self.G.T @ np.diag(plain.stiffness) @ self.G
-        self.D = self.G.T @ np.diag(plain.damping) @ self.G
+        # springs and dampers read from the file's own elements (lxml, not flexchain's reader)
+        root = etree.fromstring(PLAIN.encode())
+        k_full, d_full = np.zeros(self.model.nv), np.zeros(self.model.nv)
+        for row, name in enumerate(full):
+            joint = root.find(f"joint[@name='{name}']")
+            dyn = joint.find("dynamics")
+            d_full[row] = float(dyn.get("damping", 0.0)) if dyn is not None else 0.0
+            spring = root.find(f"gazebo[@reference='{name}']/springStiffness")
+            k_full[row] = float(spring.text) if spring is not None else 0.0
+        assert np.count_nonzero(k_full) == N
+        self.K = self.G.T @ np.diag(k_full) @ self.G
+        self.D = self.G.T @ np.diag(d_full) @ self.G
         self.q_ref = np.zeros(fm.nv)
         self.tip = self.model.getFrameId("flex_tip")
 
