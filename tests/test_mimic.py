@@ -368,3 +368,64 @@ def test_a_spring_in_a_mimic_relation_is_refused_but_loads_independent() -> None
         '<joint name="j1" type="revolute">', '<joint name="j1" type="revolute"><mimic joint="j2"/>')
     with pytest.raises(fc.URDFError, match="cycle"):
         fc.load(_mounted(cycle))
+
+
+def test_a_mimic_joint_on_an_unaligned_axis() -> None:
+    """Pinocchio once lost the axis of a mimic joint not along x, y or z (PR #2763): the
+    kinematics and the mass matrix against the plain model at q_full = G q + c."""
+    def robot(mimic: str) -> str:
+        return _mounted(_robot(mimic=mimic).replace(
+            '<origin xyz="0.4 0 0"/><axis xyz="0 1 0"/>',
+            '<origin xyz="0.4 0 0"/><axis xyz="0 0.6 0.8"/>'))
+
+    fm = fc.load(robot(f'<mimic joint="j1" multiplier="{MULT}" offset="{OFFSET}"/>'))
+    plain = pin.buildModelFromXML(robot(""))
+    data = plain.createData()
+    g = np.zeros((plain.nv, fm.nv))
+    c = np.zeros(plain.nv)
+    for row in range(plain.nv):
+        name = plain.names[row + 1]
+        if name == "j2":
+            g[row, 0], c[row] = MULT, OFFSET
+        else:
+            g[row, fm.joint_names.index(name)] = 1.0
+    q = np.random.default_rng(8).uniform(-1, 1, fm.nv)
+    pin.framesForwardKinematics(plain, data, g @ q + c)
+    for name, pose in fm.forward_kinematics(q).items():
+        np.testing.assert_allclose(pose.homogeneous,
+                                   data.oMf[plain.getFrameId(name)].homogeneous, atol=1e-12)
+    m = pin.crba(plain, data, g @ q + c)
+    m = np.triu(m) + np.triu(m, 1).T
+    np.testing.assert_allclose(fm.equations_of_motion(q, np.zeros(fm.nv)).M, g.T @ m @ g,
+                               rtol=1e-12, atol=1e-15)
+
+
+def test_what_pinocchio_does_with_mimic_joints_alone(fm: fc.FlexModel, ref: Reference) -> None:
+    """Why flexchain computes some algorithms itself (Pinocchio 4.1): ABA, the derivatives and
+    the energies refuse mimic joints, the Coriolis matrix is wrong, and CRBA is right on a fresh
+    Data only. If this test fails, Pinocchio changed: the stand-ins in flexchain.mimic may go."""
+    model = fm.model
+    rng = np.random.default_rng(9)
+    q, v = rng.uniform(-1, 1, fm.nv), rng.normal(size=fm.nv)
+    data = model.createData()
+    for call in (lambda: pin.aba(model, data, q, v, v),
+                 lambda: pin.computeABADerivatives(model, data, q, v, v),
+                 lambda: pin.computeRNEADerivatives(model, data, q, v, v),
+                 lambda: pin.computeGeneralizedGravityDerivatives(model, data, q),
+                 lambda: pin.computeKineticEnergy(model, data, q, v),
+                 lambda: pin.computePotentialEnergy(model, data, q)):
+        with pytest.raises(RuntimeError, match="does not support Joint Mimic"):
+            call()
+    c = pin.computeCoriolisMatrix(model, data, q, v)
+    c_ref = ref.G.T @ pin.computeCoriolisMatrix(ref.model, ref.data, ref.qf(q), ref.G @ v) @ ref.G
+    assert np.abs(c - c_ref).max() > 1e-3 * np.abs(c_ref).max()
+    first = np.triu(pin.crba(model, model.createData(), q))
+    np.testing.assert_allclose(first + np.triu(first, 1).T, ref.mass(q), atol=1e-14)
+    again = model.createData()
+    pin.crba(model, again, q)
+    second = np.triu(pin.crba(model, again, q))
+    assert np.abs(second + np.triu(second, 1).T - ref.mass(q)).max() > 1e-3
+    # what Pinocchio does right with them: RNEA, gravity, static torque, Jacobians
+    np.testing.assert_allclose(pin.rnea(model, data, q, v, v),
+                               ref.G.T @ pin.rnea(ref.model, ref.data, ref.qf(q), ref.G @ v,
+                                                  ref.G @ v), atol=1e-12)
