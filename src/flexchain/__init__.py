@@ -37,7 +37,7 @@ from .errors import (
 from .link import BENDINGS, LAYOUTS, PLANES, FlexibleLink, Hub
 from .nonuniform import SteppedBeam, TaperedBeam
 from .memory import check_fits, data_bytes
-from .mimic import MimicJointWarning, mimic_joints
+from .mimic import MimicJointWarning, MimicRelation, mimic_joints, mimic_relations
 from .model import STANDARD_GRAVITY, FlexModel, build, load
 from . import export
 from .export import ExportError, mjcf_model, mjcf_spec, to_mjcf, to_sdf, write_mjcf, write_sdf
@@ -115,6 +115,8 @@ __all__ = [
     "check_fits",
     "MimicJointWarning",
     "mimic_joints",
+    "mimic_relations",
+    "MimicRelation",
     "FlexchainError",
     "SpecError",
     "URDFError",
