@@ -181,6 +181,17 @@ def test_equations_of_motion_are_the_coupled_ones(fm: fc.FlexModel, ref: Referen
         assert potential == pytest.approx(
             pin.computePotentialEnergy(ref.model, ref.data, ref.qf(q)), rel=1e-12)
         assert elastic == pytest.approx(0.5 * q @ ref.K @ q, rel=1e-12)
+    # with a rotor armature A on the driven joint, as Pinocchio counts it: ½ vᵀ (M + A) v
+    saved = fm.model.armature.copy()
+    try:
+        fm.model.armature = np.array([0.07] + [0.0] * N)
+        kinetic = fm.energy(q, v)[0]
+        assert kinetic == pytest.approx(0.5 * v @ ref.mass(q) @ v + 0.5 * 0.07 * v[0]**2,
+                                        rel=1e-12)
+        m = fm.equations_of_motion(q, v).M
+        assert m[0, 0] == pytest.approx(ref.mass(q)[0, 0] + 0.07, rel=1e-12)
+    finally:
+        fm.model.armature = saved
 
 
 @settings(max_examples=30, deadline=None)

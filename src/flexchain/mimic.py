@@ -316,8 +316,11 @@ class MimicAlgorithms:
 
     def computeKineticEnergy(self, model: pin.Model, data: pin.Data, q: np.ndarray,
                              v: np.ndarray) -> float:
+        """½ vᵀ M v (J) with the armature, as Pinocchio's (which counts ½ vᵀ A v too)."""
+        v = np.asarray(v, dtype=float)
         return float(pin.computeKineticEnergy(self.full, self.full_data, self.q_full(q),
-                                              self.v_full(v)))
+                                              self.v_full(v))) + 0.5 * float(
+            v @ (np.asarray(model.armature) * v))
 
     def computePotentialEnergy(self, model: pin.Model, data: pin.Data, q: np.ndarray) -> float:
         """Gravity potential (J); also runs the mimic model's forward kinematics, as Pinocchio's."""
