@@ -81,26 +81,31 @@ class GeneralizedAlpha:
 @dataclass
 class StepState:
     """The state carried from step to step: q (rad), v (rad/s), true acceleration qdd (rad/s²)
-    and generalized-α's pseudo-acceleration a (rad/s²)."""
+    and generalized-α's pseudo-acceleration a (rad/s²); ``energy``: (total, kinetic + elastic)
+    energy, J, once :class:`~flexchain.energy_guard.EnergyGuard` has computed it."""
 
     q: np.ndarray
     v: np.ndarray
     qdd: np.ndarray
     a: np.ndarray
+    energy: tuple[float, float] | None = None
 
     def copy(self) -> "StepState":
-        return StepState(self.q.copy(), self.v.copy(), self.qdd.copy(), self.a.copy())
+        return StepState(self.q.copy(), self.v.copy(), self.qdd.copy(), self.a.copy(),
+                         self.energy)
 
 
 @dataclass
 class StepCounters:
     """What the steps cost: ABA calls of the fixed-point iteration, Newton iterations (full
-    tangent), steps that fell back to Newton, and step cuts."""
+    tangent), steps that fell back to Newton, and step cuts (of which ``energy_cuts`` were of
+    converged steps refused by the energy check)."""
 
     iterations: int = 0
     newton_iterations: int = 0
     fallbacks: int = 0
     cuts: int = 0
+    energy_cuts: int = 0
     steps: int = 0
     extra: dict[str, int] = field(default_factory=dict)
 

@@ -572,7 +572,7 @@ class FlexModel:
                  record_every: int | None = None, rtol: float | None = None,
                  atol: float | None = None, rho_inf: float | None = None,
                  newton_tol: float = 1e-10, max_newton: int = 20,
-                 breakpoints: Any = None) -> "Trajectory":
+                 breakpoints: Any = None, energy_tol: float | None = 1e-3) -> "Trajectory":
         """Simulate the motion for ``duration`` s (see :func:`flexchain.simulate.simulate`).
 
         Parameters
@@ -607,6 +607,9 @@ class FlexModel:
             Convergence of the implicit step (rad; iterations).
         breakpoints : sequence of float, optional
             Times (s) where the inputs jump; see :func:`flexchain.simulate.simulate`.
+        energy_tol : float or None
+            Largest energy gain of an implicit step beyond the inputs' work, as a fraction of
+            the motion's energy (None: no check); see :func:`flexchain.simulate.simulate`.
         """
         gravity, follower = boolean("gravity", gravity), boolean("follower", follower)
         if dt is not None and integrator in simulate_mod.INTEGRATORS:
@@ -625,7 +628,7 @@ class FlexModel:
                                              progress=progress, record_every=record_every,
                                              rtol=rtol, atol=atol, rho_inf=rho_inf,
                                              newton_tol=newton_tol, max_newton=max_newton,
-                                             breakpoints=breakpoints)
+                                             breakpoints=breakpoints, energy_tol=energy_tol)
         finally:
             self._simulating = simulating
 

@@ -38,6 +38,7 @@ import pinocchio as pin
 import scipy.integrate
 
 from ._checks import positive, vector
+from .energy_guard import ENERGY_TOL, EnergyGuard
 from .errors import InputShapeError, SimulationError, SpecError
 from .integrators import GeneralizedAlpha, StepSolver, StepState, derivatives
 from .trajectory import Trajectory
@@ -221,7 +222,8 @@ def simulate(fm: "FlexModel", duration: float, dt: float | None = None, q0: Any 
              progress: bool | None = None, record_every: int | None = None,
              rtol: float | None = None, atol: float | None = None,
              rho_inf: float | None = None, newton_tol: float = 1e-10,
-             max_newton: int = 20, breakpoints: Any = None) -> Trajectory:
+             max_newton: int = 20, breakpoints: Any = None,
+             energy_tol: float | None = ENERGY_TOL) -> Trajectory:
     """Simulate the motion of ``fm`` for ``duration`` seconds.
 
     Parameters
@@ -272,12 +274,20 @@ def simulate(fm: "FlexModel", duration: float, dt: float | None = None, q0: Any 
         Times, s, at which the inputs jump (a bang-bang torque's switching times). With
         ``rtol`` (error-controlled implicit steps only) the steps end exactly on them, so that
         the held inputs switch between steps with their exact impulse.
+    energy_tol : float or None
+        Energy check of the implicit steps (:mod:`flexchain.energy_guard`): a converged step
+        whose total energy (kinetic + elastic + gravity) rises by more than ``energy_tol`` × the
+        motion's energy (the largest kinetic + elastic energy so far) beyond the work of the
+        inputs is refused and cut like a step that did not converge (counted in
+        ``info["energy_cuts"]``). Default 1e-3; None switches the check off.
 
     Returns
     -------
     Trajectory
         ``info`` holds the steps taken (and rejected, with ``rtol``), the iterations (ABA calls),
-        Newton iterations, fallbacks to Newton and step cuts of the implicit integrators.
+        Newton iterations, fallbacks to Newton and step cuts of the implicit integrators, the
+        cuts the energy check caused (``energy_cuts``) and the largest energy gain of an
+        accepted step over the motion's energy (``energy_gain_max``).
 
     Raises
     ------
@@ -309,6 +319,7 @@ def simulate(fm: "FlexModel", duration: float, dt: float | None = None, q0: Any 
                                 "(error control: integrator 'implicit' or 'newmark' with rtol, "
                                 "or 'radau'/'bdf')")
     newton_tol = positive("newton_tol", newton_tol)
+    energy_tol = math.inf if energy_tol is None else positive("energy_tol", energy_tol)
     if isinstance(max_newton, bool) or not isinstance(max_newton, int) or max_newton < 1:
         raise SpecError("max_newton", max_newton, "an integer >= 1")
     adaptive = implicit and rtol is not None
@@ -335,7 +346,7 @@ def simulate(fm: "FlexModel", duration: float, dt: float | None = None, q0: Any 
             info = _explicit(fm, rec, inputs, q, v, dt, steps, gravity, follower)
         else:
             driver = _Implicit(fm, rec, inputs, scheme, follower, newton_tol,
-                               integrator == "newmark", max_newton)
+                               integrator == "newmark", max_newton, energy_tol)
             if adaptive:
                 assert rtol is not None
                 period = _first_period(fm)
@@ -505,10 +516,37 @@ class _Implicit:
     MAX_CUT_DEPTH = 8
 
     def __init__(self, fm: "FlexModel", rec: _Recorder, inputs: _Inputs, scheme: GeneralizedAlpha,
-                 follower: bool, tol: float, newton: bool, max_iterations: int) -> None:
+                 follower: bool, tol: float, newton: bool, max_iterations: int,
+                 energy_tol: float = ENERGY_TOL) -> None:
         self.fm, self.rec, self.inputs = fm, rec, inputs
         self.solver = StepSolver(fm, scheme, follower, tol, newton, max_iterations)
         self.held = _Held(inputs, scheme.alpha_f)
+        self.guard = EnergyGuard(fm, follower, scheme, energy_tol)
+        self.energy_failed = False        # the last refused step converged but gained energy
+
+    def _try(self, s: StepState, h: float) -> StepState | None:
+        """One step from the prepared state ``s``: None if it did not converge or if it gained
+        energy beyond the inputs' work (counted in ``energy_cuts``)."""
+        new = self.solver.step(s, h, self.held.tau, self.held.w)
+        self.energy_failed = False
+        if new is not None and not self.guard.accept(s, new, h, self.held.tau, self.held.w):
+            self.solver.counters.energy_cuts += 1
+            self.solver.counters.steps -= 1
+            self.energy_failed = True
+            return None
+        return new
+
+    def _failure(self, h: float, depth: int | None = None) -> str:
+        """What made the step at size ``h`` (s) fail, cut ``depth`` times in halves (None:
+        error-controlled steps)."""
+        cut = f"down to h = {h:.3g} s" if depth is None else (
+            f"even cut {2**depth} times (to {h:.3g} s)")
+        if self.energy_failed:
+            return (f"every implicit step {cut} converged to a state that gained "
+                    f"{self.guard.last_gain:.3g} of the motion's energy beyond the inputs' work "
+                    "(a spurious root of the step equations; allowed: "
+                    f"{self.guard.limit:.3g} with energy_tol = {self.guard.tol:.3g})")
+        return f"the implicit step did not converge {cut}"
 
     def start(self, q: np.ndarray, v: np.ndarray, h: float) -> StepState:
         self.held.sample(0.0, h, q, v)
@@ -525,7 +563,7 @@ class _Implicit:
             jump = qdd - s.qdd
             if self.solver.p.rho_inf < 1.0:
                 jump = self.solver.filtered(s.q, jump, h)
-            s = StepState(s.q, s.v, qdd, s.a + jump)
+            s = StepState(s.q, s.v, qdd, s.a + jump, s.energy)
         return s
 
     def _work(self, s0: StepState, s1: StepState, h: float) -> None:
@@ -536,13 +574,12 @@ class _Implicit:
     def advance(self, s: StepState, t: float, h: float, depth: int = 0) -> StepState:
         """One step of size h (s), cut in halves (recursively) where the iteration fails."""
         s = self._prepare(s, t, h)
-        new = self.solver.step(s, h, self.held.tau, self.held.w)
+        new = self._try(s, h)
         if new is not None:
             self._work(s, new, h)
             return new
         if depth >= self.MAX_CUT_DEPTH:
-            self.rec.fail(t, "the implicit step did not converge even cut "
-                          f"{2**depth} times (to {h:.3g} s)")
+            self.rec.fail(t, self._failure(h, depth))
         self.solver.counters.cuts += 1
         mid = self.advance(s, t, 0.5 * h, depth + 1)
         return self.advance(mid, t + 0.5 * h, 0.5 * h, depth + 1)
@@ -626,12 +663,12 @@ class _Implicit:
                 h = breaks[0] - t                # end this step on the jump
             shortened = h < wanted
             s_in = self._prepare(s, t, h)
-            new = self.solver.step(s_in, h, self.held.tau, self.held.w)
+            new = self._try(s_in, h)
             if new is None:
                 self.solver.counters.cuts += 1
                 rejected += 1
                 if h < 1e-9 * duration:
-                    rec.fail(t, f"the implicit step did not converge down to h = {h:.3g} s")
+                    rec.fail(t, self._failure(h))
                 h *= 0.25
                 continue
             e = (beta - 1.0 / 6.0) * h * h * (new.a - s_in.a)
@@ -684,7 +721,8 @@ class _Implicit:
         c = self.solver.counters
         return {"steps": c.steps, "iterations": c.iterations,
                 "newton_iterations": c.newton_iterations, "fallbacks": c.fallbacks,
-                "cuts": c.cuts, "rho_inf": self.solver.p.rho_inf,
+                "cuts": c.cuts, "energy_cuts": c.energy_cuts,
+                "energy_gain_max": self.guard.worst, "rho_inf": self.solver.p.rho_inf,
                 "iterations_per_step": c.iterations / max(c.steps, 1)}
 
 def _scipy(fm: "FlexModel", rec: _Recorder, inputs: _Inputs, q0: np.ndarray, v0: np.ndarray,
