@@ -60,6 +60,7 @@ def test_release_under_gravity_accuracy_energy_and_cost(paper_beam: fc.Beam, n: 
             info = traj.info
             assert info["iterations_per_step"] <= 6.0              # measured 3.2-3.4
             assert info["cuts"] == 0
+        assert traj.info["energy_cuts"] == 0                       # the energy check never fires
     e_ref = _energy(model, ref)
     k_ref = max(model.energy(q, v)[0] for q, v in zip(ref.q[::50], ref.v[::50]))
     assert np.abs(e_ref - e_ref[0]).max() <= 1e-3 * k_ref
@@ -171,6 +172,9 @@ def test_nyquist_mode_loses_what_the_spectral_radius_predicts(paper_beam: fc.Bea
     rows = np.column_stack([eta[2:-1], eta[1:-2], eta[:-3]])
     c = np.linalg.lstsq(rows, eta[3:], rcond=None)[0]
     measured = float(np.abs(np.roots([1.0, -c[0], -c[1], -c[2]])).max())
+    # The energy check allows the scheme's own step-to-step energy swing (linear_gain): it must
+    # not cut these steps, whose gains are the scheme's, not a spurious root's.
+    assert traj.info["energy_cuts"] == 0
     predicted = _chung_hulbert_radius(rho, math.pi)
     assert predicted < 1.0
     assert 1.0 - measured == pytest.approx(1.0 - predicted, rel=0.10)

@@ -47,6 +47,7 @@ from .load_frame import static_summary
 from .robot import MountResult, attach, link_span, splice
 from .robot_data import robot_data_package_dir, robot_data_path
 from .modes import Modes, UnstableConfigurationError
+from .energy_guard import ENERGY_TOL
 from .simulate import DEFAULT_RHO_INF, INTEGRATORS
 from .statics import StaticResult
 from .trajectory import Trajectory
@@ -109,6 +110,7 @@ __all__ = [
     "Trajectory",
     "INTEGRATORS",
     "DEFAULT_RHO_INF",
+    "ENERGY_TOL",
     "LinearModel",
     "STANDARD_GRAVITY",
     "data_bytes",

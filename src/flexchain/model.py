@@ -572,7 +572,8 @@ class FlexModel:
                  record_every: int | None = None, rtol: float | None = None,
                  atol: float | None = None, rho_inf: float | None = None,
                  newton_tol: float = 1e-10, max_newton: int = 20,
-                 breakpoints: Any = None, energy_tol: float | None = 1e-3) -> "Trajectory":
+                 breakpoints: Any = None,
+                 energy_tol: float | None = simulate_mod.ENERGY_TOL) -> "Trajectory":
         """Simulate the motion for ``duration`` s (see :func:`flexchain.simulate.simulate`).
 
         Parameters

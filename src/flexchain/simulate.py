@@ -157,9 +157,12 @@ class _Recorder:
             self.fail(t, "the state became non-finite, a joint bent past π or the energy ran "
                          "away")
 
-    def fail(self, t: float, what: str) -> None:
-        """Raise SimulationError at time t (s) with the trajectory up to the last good sample."""
-        if self.integrator == "explicit":
+    def fail(self, t: float, what: str, hint: str | None = None) -> None:
+        """Raise SimulationError at time t (s) with the trajectory up to the last good sample;
+        ``hint``: what to try (default: by integrator)."""
+        if hint is not None:
+            pass
+        elif self.integrator == "explicit":
             critical = self.fm.critical_time_step()
             hint = ("use a smaller dt (the explicit limit here is 2/ω_max = "
                     f"{critical:.3g} s) or integrator='implicit'")
@@ -536,6 +539,14 @@ class _Implicit:
             return None
         return new
 
+    def _hint(self) -> str | None:
+        """What to try after a step that kept gaining energy (None: the default hint)."""
+        if not self.energy_failed:
+            return None
+        return ("use a smaller dt, more numerical damping of the unresolved modes (a smaller "
+                f"rho_inf than {self.solver.p.rho_inf:g}, e.g. 0.3), or, if the gain is physical "
+                "(an input the check does not see), a larger energy_tol or energy_tol=None")
+
     def _failure(self, h: float, depth: int | None = None) -> str:
         """What made the step at size ``h`` (s) fail, cut ``depth`` times in halves (None:
         error-controlled steps)."""
@@ -543,8 +554,8 @@ class _Implicit:
             f"even cut {2**depth} times (to {h:.3g} s)")
         if self.energy_failed:
             return (f"every implicit step {cut} converged to a state that gained "
-                    f"{self.guard.last_gain:.3g} of the motion's energy beyond the inputs' work "
-                    "(a spurious root of the step equations; allowed: "
+                    f"{self.guard.last_gain:.3g} of the motion's energy beyond the inputs' work (for "
+                    "example a spurious root of the step equations; allowed: "
                     f"{self.guard.limit:.3g} with energy_tol = {self.guard.tol:.3g})")
         return f"the implicit step did not converge {cut}"
 
@@ -579,7 +590,7 @@ class _Implicit:
             self._work(s, new, h)
             return new
         if depth >= self.MAX_CUT_DEPTH:
-            self.rec.fail(t, self._failure(h, depth))
+            self.rec.fail(t, self._failure(h, depth), self._hint())
         self.solver.counters.cuts += 1
         mid = self.advance(s, t, 0.5 * h, depth + 1)
         return self.advance(mid, t + 0.5 * h, 0.5 * h, depth + 1)
@@ -668,7 +679,7 @@ class _Implicit:
                 self.solver.counters.cuts += 1
                 rejected += 1
                 if h < 1e-9 * duration:
-                    rec.fail(t, self._failure(h))
+                    rec.fail(t, self._failure(h), self._hint())
                 h *= 0.25
                 continue
             e = (beta - 1.0 / 6.0) * h * h * (new.a - s_in.a)

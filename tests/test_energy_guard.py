@@ -1,0 +1,153 @@
+"""The energy check of the implicit steps (flexchain.energy_guard).
+
+Finding: at N = 300 the 1e-4 rad random start of the paper arm at dt = 10 ms gained +348 % of
+the energy the motion can use in its first 0.04 s: the first step's fixed-point iteration
+stalled, and Newton's fallback converged to a spurious root of the step equations 36 % of that
+energy higher. References here: energy conservation (no damping; what the inputs do is their
+work, computed from the tip's displacement, which the check does not use) and the scheme's
+published property that the trapezoidal rule conserves the energy of a linear oscillator.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import flexchain as fc
+from flexchain.energy_guard import EnergyGuard, linear_gain
+from flexchain.integrators import GeneralizedAlpha, StepState
+
+
+def _arm(beam: fc.Beam, n: int) -> fc.FlexModel:
+    return fc.build(fc.FlexibleLink(beam, segments=n, tip_mass=0.2))
+
+
+def _energy(model: fc.FlexModel, traj: fc.Trajectory) -> np.ndarray:
+    return np.array([sum(model.energy(q, v)) for q, v in zip(traj.q, traj.v)])
+
+
+def test_spurious_root_at_n300_is_refused(paper_beam: fc.Beam) -> None:
+    model = _arm(paper_beam, 300)
+    q0 = 1e-4 * np.random.default_rng(1).standard_normal(300)
+    sag = model.static_equilibrium()
+    e_sag = sum(model.energy(sag.q, np.zeros(300)))
+    # Without the check: the finding, reproduced (measured +348 % of the usable energy at
+    # t = 0.04 s, one fallback to Newton, no cut).
+    bare = model.simulate(0.1, dt=0.01, q0=q0, energy_tol=None, progress=False)
+    e = _energy(model, bare)
+    usable = e[0] - e_sag
+    assert usable > 0
+    assert e.max() - e[0] > 1.0 * usable
+    assert bare.info["energy_cuts"] == 0
+    # With it (the default): the steps that gained energy are cut and the halves converge to
+    # the physical root (measured: 4 energy cuts, no rise at all over 3 s); bound: the issue's
+    # 1 % of the usable energy.
+    traj = model.simulate(0.1, dt=0.01, q0=q0, progress=False)
+    e = _energy(model, traj)
+    assert e.max() - e[0] <= 0.01 * usable
+    assert traj.info["energy_cuts"] >= 1
+    assert traj.info["cuts"] >= traj.info["energy_cuts"]
+    assert traj.times[-1] == pytest.approx(0.1)
+    np.testing.assert_allclose(np.diff(traj.times), 0.01, rtol=1e-9)   # output grid kept
+
+
+def test_check_that_cannot_be_met_raises_with_what_works(paper_beam: fc.Beam) -> None:
+    # A 1e-2 rad random start at N = 100 (end modes at ω_max·h ≈ 8000 for 20 ms): every step,
+    # down to 78 µs, gains 0.7 of the motion's energy (measured); silently +80 000 % before the
+    # check. It must raise and say what to try.
+    model = _arm(paper_beam, 100)
+    q0 = 1e-2 * np.random.default_rng(0).standard_normal(100)
+    with pytest.raises(fc.SimulationError) as info:
+        model.simulate(0.1, dt=0.02, q0=q0, progress=False)
+    text = str(info.value)
+    assert "gained" in text and "energy_tol" in text
+    assert "smaller dt" in text and "rho_inf" in text
+
+
+def test_release_under_gravity_does_not_trigger_the_check(paper_beam: fc.Beam) -> None:
+    # The undamped release at rho_inf = 1, dt = 5 ms, whose energy stays within 1 % (measured
+    # drift 1e-5 of the kinetic energy reached): the check must not fire, here nor at the
+    # default at 10 ms. (6 s at N = 50 and 200: tests/test_dynamics_integrators.py.)
+    model = _arm(paper_beam, 20)
+    for rho, dt in ((1.0, 0.005), (None, 0.01)):
+        traj = model.simulate(2.0, dt=dt, q0=np.zeros(20), rho_inf=rho, progress=False)
+        assert traj.info["energy_cuts"] == 0 and traj.info["cuts"] == 0
+        e = _energy(model, traj)
+        kinetic = max(model.energy(q, v)[0] for q, v in zip(traj.q, traj.v))
+        assert np.abs(e - e[0]).max() <= 0.01 * kinetic
+        assert 0.0 <= traj.info["energy_gain_max"] <= 1e-3
+
+
+@pytest.mark.parametrize("follower", [False, True])
+def test_tip_force_work_is_counted(paper_beam: fc.Beam, follower: bool) -> None:
+    # A 2 N tip force on the arm at rest, no gravity: the energy comes from the load's work,
+    # which the check counts; the check must not fire. Independent balance: for a dead load
+    # (fixed in the world) the work is F·Δp_tip exactly.
+    model = _arm(paper_beam, 10)
+    force = np.array([0.0, 0.0, -2.0, 0.0, 0.0, 0.0])
+    traj = model.simulate(0.5, dt=0.005, tip_wrench=force, follower=follower, gravity=False,
+                          rho_inf=1.0, progress=False)
+    assert traj.info["energy_cuts"] == 0
+    assert np.isfinite(traj.q).all()
+    if not follower:
+        e = np.array([sum(model.energy(q, v, gravity=False)) for q, v in zip(traj.q, traj.v)])
+        work = (traj.tip_positions - traj.tip_positions[0]) @ force[:3]
+        assert np.abs(e - work).max() <= 0.01 * np.abs(work).max()
+    # Measured largest gain per step beyond the work: 7.8e-6 (dead), 7.4e-6 (follower).
+    assert traj.info["energy_gain_max"] <= 1e-4
+    # The load's work is what lets the step pass: the same recorded step, checked as if no
+    # load acted, is refused (all its energy then looks created).
+    model._use_gravity(False)
+    try:
+        scheme = GeneralizedAlpha.from_rho(1.0)
+        steps = [StepState(traj.q[k], traj.v[k], traj.q[k], traj.q[k]) for k in (0, 1)]
+        assert EnergyGuard(model, follower, scheme, 1e-3).accept(*steps, 0.005, None, force)
+        blind = EnergyGuard(model, follower, scheme, 1e-3)
+        assert not blind.accept(*[s.copy() for s in steps], 0.005, None, None)
+        assert blind.last_gain > 0.5
+    finally:
+        model._use_gravity(True)
+
+
+def test_torque_work_is_counted() -> None:
+    # A hub torque pumping energy into the lateral link (no gravity): the check must not fire.
+    link = fc.FlexibleLink(fc.Beam.rectangular(0.5, 0.001, 0.08, 200e9, 7850.0), segments=10,
+                           plane="lateral", hub=fc.Hub(inertia=5e-3, axis="z"))
+    model = fc.build(link)
+    traj = model.simulate(1.0, dt=0.01, torque=lambda t, q, v: 0.05 * (t < 0.5),
+                          gravity=False, progress=False)
+    assert traj.info["energy_cuts"] == 0 and traj.info["cuts"] == 0
+    assert traj.info["energy_gain_max"] <= 1e-3                          # measured 6.2e-5
+    e = np.array([sum(model.energy(q, v, gravity=False)) for q, v in zip(traj.q, traj.v)])
+    work = 0.05 * (np.minimum(traj.q[:, 0], traj.q[np.searchsorted(traj.times, 0.5), 0])
+                   - traj.q[0, 0])
+    assert e[-1] == pytest.approx(work[-1], rel=0.01)
+
+
+def test_rtol_steps_are_checked_too(paper_beam: fc.Beam) -> None:
+    model = _arm(paper_beam, 300)
+    q0 = 1e-4 * np.random.default_rng(1).standard_normal(300)
+    traj = model.simulate(0.05, dt=0.01, q0=q0, rtol=1e-2, progress=False)
+    e = _energy(model, traj)
+    sag = model.static_equilibrium()
+    usable = e[0] - sum(model.energy(sag.q, np.zeros(300)))
+    assert e.max() - e[0] <= 0.01 * usable
+    assert "energy_cuts" in traj.info
+
+
+def test_linear_gain_of_the_scheme() -> None:
+    # The trapezoidal rule (rho_inf = 1) conserves a linear oscillator's energy exactly: no
+    # allowance. For rho_inf < 1 the physical energy of the half-resolved modes is not monotone
+    # from step to step (measured 0.0058 at 0.6, 0.035 at 0.8), and grows with rho_inf up to
+    # 0.9 (0.049).
+    assert linear_gain(GeneralizedAlpha.from_rho(1.0)) <= 1e-7
+    gains = [linear_gain(GeneralizedAlpha.from_rho(r)) for r in (0.3, 0.6, 0.8, 0.9)]
+    assert all(0.0 < g < 0.1 for g in gains)
+    assert gains == sorted(gains)
+
+
+@pytest.mark.parametrize("bad", [0.0, -1.0, float("nan"), "x"])
+def test_bad_energy_tol(paper_beam: fc.Beam, bad) -> None:
+    model = _arm(paper_beam, 3)
+    with pytest.raises(fc.SpecError, match="energy_tol"):
+        model.simulate(0.05, energy_tol=bad, progress=False)
