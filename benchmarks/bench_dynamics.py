@@ -210,20 +210,27 @@ def mujoco_run(link, arm, kw, span, integrator: str, ref, axis, guess):
 def cost_ratio(rounds: int = 5) -> None:
     """Wall time per step of the default implicit step (dt = 10 ms) on (b), N = 200 over N = 50,
     the two timed in alternation so that both see the same load (best of ``rounds`` each), with
-    the raw ``pin.aba`` of each model timed in the same rounds."""
+    the raw ``pin.aba`` of each model timed in the same rounds; and the cost of the per-step
+    energy check (the same runs with ``energy_tol=None``, timed in the same rounds)."""
     models = {n: case("b", n) for n in (50, 200)}
     best = {n: math.inf for n in models}
+    bare = {n: math.inf for n in models}
     aba = {n: math.inf for n in models}
     iters = {}
     for _ in range(rounds):
         for n, (arm, duration, kw, _axis, _link) in models.items():
             traj, wall = timed(lambda: arm.simulate(duration, dt=0.01, progress=False, **kw))
             best[n] = min(best[n], wall / traj.info["steps"])
+            unchecked, wall = timed(lambda: arm.simulate(duration, dt=0.01, progress=False,
+                                                         energy_tol=None, **kw))
+            bare[n] = min(bare[n], wall / unchecked.info["steps"])
             aba[n] = min(aba[n], aba_time(arm))
             iters[n] = traj.info["iterations_per_step"]
     for n in models:
         print(f"(b) N = {n}: {best[n] * 1e3:.3f} ms per step, {iters[n]:.2f} ABA calls per step, "
-              f"raw pin.aba {aba[n] * 1e6:.1f} us, one step = {best[n] / aba[n]:.1f} raw ABA calls")
+              f"raw pin.aba {aba[n] * 1e6:.1f} us, one step = {best[n] / aba[n]:.1f} raw ABA calls; "
+              f"energy check: {best[n] / bare[n]:.3f}x the step without it "
+              f"({(best[n] - bare[n]) / aba[n]:+.2f} raw ABA calls)")
     print(f"cost per step N = 200 over N = 50: {best[200] / best[50]:.2f}x "
           f"(raw pin.aba: {aba[200] / aba[50]:.2f}x)")
 

@@ -17,11 +17,14 @@ with S the energy of the motion: the largest kinetic + elastic energy of the run
 the step's two ends (J), so that the check reads as a fraction of what moves, whatever the
 gravity datum. W is exact for the held torque τ̄ (τ̄ · (qₙ₊₁ − qₙ), a constant generalized force)
 and the trapezoidal rule on the tip wrench's power (Fᵀ·V of the tip joint at both ends).
-Generalized-α with ρ∞ < 1 dissipates the linear part and the trapezoidal rule (ρ∞ = 1) conserves
-it; what is left, the nonlinear terms' O(h³) per step, was measured at 1.2e-4·S per step at most
-on the issue's cases at dt = 10 ms (release under gravity, random start, N = 50), the spurious
-roots at 0.11–0.90·S: :data:`ENERGY_TOL` = 1e-3 sits between them. O(N) per step: one forward
-kinematics pass and Pinocchio's kinetic and potential energies from it.
+The trapezoidal rule (ρ∞ = 1) conserves the energy of the linear part; generalized-α with ρ∞ < 1
+dissipates it over a period but not monotonically from step to step on the modes it half
+resolves (:func:`linear_gain`: up to 0.58 % of the energy per step at ρ∞ = 0.6, 3.5 % at 0.8),
+so the allowance is ``tol`` + 2 × that swing. What is left, the nonlinear terms, was measured
+at 1.2e-4·S per step at most on the issue's cases at dt = 10 ms (release under gravity, random
+start, N = 50), the spurious roots at 0.11–0.90·S. O(N) per step: one forward kinematics pass
+and Pinocchio's kinetic and potential energies from it (1.15–1.2× the step's cost).
+The check bounds each step, not their sum: a slow steady gain passes it.
 """
 
 from __future__ import annotations
