@@ -1,22 +1,39 @@
 """flexchain against MuJoCo on the exported model: 1 s of the paper arm at a stated tip accuracy.
 
 The seed paper's arm (500 × 80 × 1 mm steel, 0.2 kg payload, undamped) at N ∈ {10, 50, 200},
-exported with ``flexchain.to_mjcf`` (same joints, springs, masses and inertias), in two runs:
+exported with ``flexchain.mjcf_model`` (same joints, springs, masses and inertias), in two runs:
 
 (a) free vibration: released at rest from the equilibrium under gravity plus 0.5 N down at the
     tip, under gravity (oscillation about the gravity equilibrium);
 (b) straight release: the straight arm released at rest under gravity (a large swing).
 
-MuJoCo runs with each of its integrators (Euler, implicitfast, implicit, RK4) at its largest
-stable step (bisection); flexchain's implicit integrator at the largest step of {10, 5, 2, 1,
-0.5, 0.2 ms} whose tip error meets the target. For N > 50 every run covers only
-``--long-span`` (0.02 s) and its wall time is scaled to 1 s (the cost per step is constant);
-its tip error is over that span. The common reference is MuJoCo RK4 at a quarter
-of RK4's theoretical limit 2.785/ω_max (sampled every 0.1 ms). Tip error: the largest |tip − reference| over the second, sampled
-every millisecond, in mm and as a fraction of the peak tip excursion from the start. Target:
-1 % of the peak excursion. Ratios: wall time over flexchain's, measured in the same run.
+Common reference (computed once per case, before anything is timed): flexchain's converged
+trapezoidal step (``rho_inf=1``) at ``REF_DT`` = 0.1 ms over the whole second; its own error is
+estimated against the same scheme at 2 × REF_DT (second order: about a third of that difference),
+and it is checked against code it does not share, MuJoCo RK4 at half its stability limit
+2√2/ω_max, over 0.1 s (N <= 50) or the short span below (larger N).
 
-    python benchmarks/bench_mujoco.py [--sizes 10 50 200]
+MuJoCo runs with each of its integrators (Euler, implicitfast, implicit, RK4) at its largest
+stable step: a bisection between 0.7 and 1.3 × the theoretical limit (2/ω_max, RK4 2√2/ω_max (its bound
+on the imaginary axis),
+ω_max from flexchain's model), 8 halvings (0.3 % resolution) on ``BISECT_STEPS``-step runs (every
+unstable step above the limit grows the fastest mode by a factor of at least 1 + 2√(2ε) per step
+at ε above the limit, so 2000 steps resolve ε = 1e-4), then lowered by 5 % until the timed run
+stays finite, bounded and within 10 % of the peak excursion of the reference. For N <= 50 every
+run covers 1 s; for larger N, where MuJoCo needs ~750 000 steps of 0.6–6.4 ms each for one second
+(its step is stability-bound at ~1.3 µs whatever the integrator: its springs are explicit),
+MuJoCo runs cover only ``--short-span`` (10 ms) and their wall time is reported per simulated
+second (the cost per step does not change along the run); their tip error is over that span.
+flexchain's default integrator (generalized-α, ``rho_inf`` 0.6) always covers the full second: at
+the largest fixed step of 10, 5, 2, 1 ms and the largest rtol of 1e-2, 3e-3, 1e-3, 3e-4 (output
+every 1 ms) whose tip error meets the target; its wall time is the best of 3 runs.
+
+Tip error: the largest distance to the reference over the run, sampled every 1 ms (0.1 ms on the
+short span), in mm and as a fraction of the peak tip excursion of the reference over the second.
+Target: 1 % of the peak excursion. Ratios: wall time per simulated second over that of flexchain's
+fixed-step run, all measured in the same run (the machine is shared: absolute times are noisy).
+
+    python benchmarks/bench_mujoco.py [--sizes 10 50 200] [--short-span 0.01]
 """
 
 from __future__ import annotations
@@ -25,6 +42,7 @@ import argparse
 import math
 import platform
 import time
+from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
@@ -38,72 +56,82 @@ except ImportError:  # pragma: no cover
 
 SAMPLE = 1e-3          # s, tip sampling
 TARGET = 0.01          # tip error / peak excursion
-STEPS = (1e-2, 5e-3, 2e-3, 1e-3, 5e-4, 2e-4)
-INTEGRATORS = ("Euler", "implicitfast", "implicit", "RK4")
+REF_DT = 1e-4          # s, step of the common reference (trapezoidal)
+STEPS = (1e-2, 5e-3, 2e-3, 1e-3)
+RTOLS = (1e-2, 3e-3, 1e-3, 3e-4)
+MJ_INTEGRATORS = ("Euler", "implicitfast", "implicit", "RK4")
+BISECT_STEPS = 2000
+FULL_SPAN_UP_TO = 50   # largest N whose MuJoCo runs cover the full second
+RK4_LIMIT = 2 * math.sqrt(2)  # RK4's stability bound on the imaginary axis, × 1/ω
 
 
-def mj_run(m, q0: np.ndarray, dt: float, duration: float = 1.0, sample: float = SAMPLE
+@dataclass
+class Run:
+    """One row: a method's step (s), wall time per simulated second (s), tip error (m)."""
+
+    name: str
+    step: float
+    span: float
+    wall: float
+    err: float
+    limit: float = math.nan
+    note: str = ""
+
+
+def _bad(d) -> int:
+    """How many times MuJoCo found a non-finite or huge acceleration or velocity (and reset)."""
+    return sum(int(d.warning[int(w)].number) for w in (mujoco.mjtWarning.mjWARN_BADQACC,
+                                                        mujoco.mjtWarning.mjWARN_BADQVEL,
+                                                        mujoco.mjtWarning.mjWARN_BADQPOS))
+
+
+def mj_run(m, q0: np.ndarray, dt: float, duration: float, sample: float
            ) -> tuple[float, np.ndarray, np.ndarray, float]:
-    """(wall s, sample times s, tip positions m, largest |q| rad) of MuJoCo from q0 at rest."""
+    """(wall s, sample times s, tip positions m, largest |q| rad) of MuJoCo from q0 at rest.
+
+    ``mj_step(nstep=...)`` between samples: one Python call per sample, not per step.
+    """
     d = mujoco.MjData(m)
     m.opt.timestep = dt
     d.qpos[:] = q0
     site = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, "tip")
     chunk = max(1, int(round(sample / dt)))
-    n = int(math.ceil(duration / (chunk * dt)))
+    n = int(math.ceil(duration / (chunk * dt) - 1e-9))
     times, tips = np.zeros(n + 1), np.zeros((n + 1, 3))
     mujoco.mj_kinematics(m, d)
     tips[0] = d.site_xpos[site]
     qmax = float(np.abs(q0).max())
-    nan_seen = False
+    finite = True
     start = time.perf_counter()
     for k in range(1, n + 1):
         mujoco.mj_step(m, d, nstep=chunk)
         mujoco.mj_kinematics(m, d)
         times[k], tips[k] = d.time, d.site_xpos[site]
         qmax = max(qmax, float(np.abs(d.qpos).max()))
-        nan_seen = nan_seen or not np.isfinite(d.qpos).all()
+        finite = finite and bool(np.isfinite(d.qpos).all())
     wall = time.perf_counter() - start
-    bad = sum(d.warning[int(w)].number for w in (mujoco.mjtWarning.mjWARN_BADQACC,
-                                                  mujoco.mjtWarning.mjWARN_BADQVEL))
-    if bad or nan_seen or not np.isfinite(tips).all():
+    if _bad(d) or not finite or not np.isfinite(tips).all():
         tips[:] = np.nan
         qmax = math.inf
     return wall, times, tips, qmax
 
 
-def mj_largest_stable(m, q0: np.ndarray, guess: float, qmax_ref: float, span: float,
-                      ref_t: np.ndarray, ref: np.ndarray, peak: float
-                      ) -> tuple[float, float, float, np.ndarray, np.ndarray]:
-    """(bisection limit, step used, wall, times, tips): the largest step whose whole run is
-    stable, i.e. the bisection's limit lowered by 5 % until the run stays finite, its largest
-    joint angle within 1.5× the reference's and its tip within 10 % of the peak excursion of
-    the reference (a step just above the limit grows the fastest mode too slowly for a short
-    bisection run to notice; a stable step this small is otherwise far more accurate)."""
-    limit = mj_limit(m, q0, guess)
-    dt = limit
-    for _ in range(40):
-        wall, t, tips, qmax = mj_run(m, q0, dt, span)
-        if qmax <= 1.5 * qmax_ref and error(t, tips, ref_t, ref) <= 0.1 * peak:
-            return limit, dt, wall, t, tips
-        dt *= 0.95
-    raise RuntimeError("no stable MuJoCo step found")
-
-
-def mj_limit(m, q0: np.ndarray, guess: float) -> float:
-    """Largest stable step: bisection on 4000-step runs from q0 (1 % resolution), s."""
+def mj_limit(m, q0: np.ndarray, theory: float) -> float:
+    """Largest stable step, s: bisection in [0.7, 1.3] × ``theory`` on BISECT_STEPS-step runs."""
     def stable(dt: float) -> bool:
         d = mujoco.MjData(m)
         m.opt.timestep = dt
         d.qpos[:] = q0
-        mujoco.mj_step(m, d, nstep=4000)
-        bad = d.warning[int(mujoco.mjtWarning.mjWARN_BADQACC)].number
-        return bool(bad == 0 and np.isfinite(d.qpos).all() and np.abs(d.qpos).max() < 3.0)
+        mujoco.mj_step(m, d, nstep=BISECT_STEPS)
+        # MuJoCo resets a blown-up state to qpos0 and goes on: count its warnings
+        return bool(_bad(d) == 0 and np.isfinite(d.qpos).all() and np.abs(d.qpos).max() < 3.0)
 
-    lo, hi = guess / 8, guess * 8
+    lo, hi = 0.7 * theory, 1.3 * theory
     while not stable(lo):
-        lo /= 4
-    for _ in range(14):
+        lo, hi = lo / 2, lo
+    while stable(hi):
+        lo, hi = hi, hi * 2
+    for _ in range(8):
         mid = math.sqrt(lo * hi)
         lo, hi = (mid, hi) if stable(mid) else (lo, mid)
     return lo
@@ -117,62 +145,111 @@ def error(times: np.ndarray, tips: np.ndarray, ref_t: np.ndarray, ref: np.ndarra
     return float(np.linalg.norm(tips - ref_i, axis=1).max())
 
 
+def flexchain_run(arm: fc.FlexModel, q0: np.ndarray, ref_t: np.ndarray, ref: np.ndarray,
+                  repeats: int = 3, **options: float) -> tuple[float, float]:
+    """(best wall time of ``repeats`` 1-s runs s, tip error m) of the default integrator."""
+    best, err = math.inf, math.inf
+    for _ in range(repeats):
+        try:
+            start = time.perf_counter()
+            traj = arm.simulate(1.0, q0=q0, integrator="implicit", progress=False, **options)
+            best = min(best, time.perf_counter() - start)
+        except fc.SimulationError:
+            return math.nan, math.inf
+        err = error(traj.times, traj.tip_positions, ref_t, ref)
+    return best, err
+
+
+def case_rows(n: int, link: fc.FlexibleLink, arm: fc.FlexModel, models: dict[str, object],
+              q0: np.ndarray, short_span: float) -> tuple[list[Run], float, str]:
+    """The rows of one case, its peak tip excursion (m) and a line about the reference."""
+    omega = 2.0 / arm.critical_time_step()
+    start = time.perf_counter()
+    ref_traj = arm.simulate(1.0, dt=REF_DT, q0=q0, integrator="implicit", rho_inf=1.0,
+                            progress=False)
+    ref_t, ref = ref_traj.times, ref_traj.tip_positions
+    coarse = arm.simulate(1.0, dt=2 * REF_DT, q0=q0, integrator="implicit", rho_inf=1.0,
+                          progress=False)
+    peak = float(np.linalg.norm(ref - ref[0], axis=1).max())
+    self_err = error(coarse.times, coarse.tip_positions, ref_t, ref) / 3.0
+    full = n <= FULL_SPAN_UP_TO
+    span = 1.0 if full else short_span
+    check_span = 0.1 if full else short_span
+    m_rk4 = models["RK4"]
+    _, ct, ctips, _ = mj_run(m_rk4, q0, 0.5 * RK4_LIMIT / omega, check_span,
+                             SAMPLE if full else SAMPLE / 10)
+    check = error(ct, ctips, ref_t, ref)
+    ref_line = (f"reference (trapezoidal, {REF_DT * 1e3:g} ms, {time.perf_counter() - start:.1f} s "
+                f"to build and check): own error ~{self_err / peak:.1e} of the peak; "
+                f"MuJoCo RK4 at half its limit over the first {check_span:g} s differs by "
+                f"{check * 1e3:.3g} mm ({check / peak:.1e} of the peak)")
+    rows: list[Run] = []
+    for dt in STEPS:
+        wall, err = flexchain_run(arm, q0, ref_t, ref, dt=dt)
+        if err <= TARGET * peak or dt == STEPS[-1]:
+            rows.append(Run(f"flexchain dt={dt * 1e3:g} ms", dt, 1.0, wall, err))
+            break
+    for rtol in RTOLS:
+        wall, err = flexchain_run(arm, q0, ref_t, ref, dt=SAMPLE, rtol=rtol)
+        if err <= TARGET * peak or rtol == RTOLS[-1]:
+            rows.append(Run(f"flexchain rtol={rtol:g}", math.nan, 1.0, wall, err))
+            break
+    for integ in MJ_INTEGRATORS:
+        m = models[integ]
+        theory = (RK4_LIMIT if integ == "RK4" else 2.0) / omega
+        t0 = time.perf_counter()
+        limit = mj_limit(m, q0, theory)
+        bisect = time.perf_counter() - t0
+        dt = limit
+        for _ in range(20):
+            wall, t, tips, qmax = mj_run(m, q0, dt, span, SAMPLE if full else SAMPLE / 10)
+            err = error(t, tips, ref_t, ref)
+            if err <= 0.1 * peak and qmax <= 1.5 * float(np.abs(ref_traj.q).max()) + 0.05:
+                break
+            dt *= 0.95
+        else:
+            raise RuntimeError(f"no stable MuJoCo {integ} step found")
+        rows.append(Run(f"mujoco {integ}", dt, span, wall / span, err, limit,
+                        f"limit {limit / theory:.3f} x theory, bisection {bisect:.0f} s"))
+    return rows, peak, ref_line
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--sizes", type=int, nargs="+", default=[10, 50, 200])
-    parser.add_argument("--long-span", type=float, default=0.02,
-                        help="simulated span for N > 50, s; wall times scaled to 1 s")
+    parser.add_argument("--short-span", type=float, default=0.01,
+                        help=f"simulated span of MuJoCo's runs for N > {FULL_SPAN_UP_TO}, s")
     args = parser.parse_args()
+    # the bisection's unstable trials would print (and log to MUJOCO_LOG.TXT) MuJoCo warnings;
+    # they are counted in MjData.warning, which mj_run and mj_limit read
+    mujoco.set_mju_user_warning(lambda message: None)
     beam = fc.Beam.rectangular(length=0.5, width=0.08, thickness=0.001,
                                youngs_modulus=200e9, density=7850.0)
     print(f"flexchain {fc.__version__}, pin {pin.__version__}, mujoco {mujoco.__version__}, "
           f"numpy {np.__version__}, Python {platform.python_version()}, {platform.machine()}")
-    print(f"target: tip error <= {TARGET:.0%} of the peak tip excursion; reference: MuJoCo RK4 "
-          "at 1/4 of 2.785/omega_max")
+    print(f"target: tip error <= {TARGET:.0%} of the peak tip excursion over 1 s; wall: s per "
+          "simulated second; ratio: over flexchain's fixed-step row")
     for n in args.sizes:
         link = fc.FlexibleLink(beam, segments=n, tip_mass=0.2)
         arm = fc.build(link)
+        models = {integ: fc.mjcf_model(link, integrator=integ) for integ in MJ_INTEGRATORS}
         cases = {"free vibration": arm.static_equilibrium(tip_force=(0.0, 0.0, -0.5)).q,
                  "straight release": np.zeros(arm.nv)}
         for case, q0 in cases.items():
-            span = 1.0 if n <= 50 else args.long_span
-            m = fc.mjcf_model(link, integrator="RK4")
-            # reference: RK4 at a quarter of the theoretical RK4 limit 2.785/omega_max
-            ref_dt = 2.785 / 2.0 * arm.critical_time_step() / 4
-            _, ref_t, ref, qmax_ref = mj_run(m, q0, ref_dt, span, sample=SAMPLE / 10)
-            peak = float(np.linalg.norm(ref - ref[0], axis=1).max())
-            rows = []
-            for integ in INTEGRATORS:
-                mm = fc.mjcf_model(link, integrator=integ)
-                limit, dt, wall, t, tips = mj_largest_stable(mm, q0, mm.opt.timestep * 2,
-                                                             qmax_ref, span, ref_t, ref, peak)
-                rows.append((f"mujoco {integ}", dt, wall / span, error(t, tips, ref_t, ref),
-                             limit))
-            best = None
-            for dt in STEPS:
-                try:
-                    start = time.perf_counter()
-                    traj = arm.simulate(span, dt=min(dt, span / 10), q0=q0,
-                                        integrator="implicit", progress=False)
-                    wall = (time.perf_counter() - start) / span
-                    err = error(traj.times, traj.tip_positions, ref_t, ref)
-                except fc.SimulationError:
-                    wall, err = math.nan, math.inf
-                if best is None or err <= TARGET * peak:
-                    best = ("flexchain implicit", min(dt, span / 10), wall, err, math.nan)
-                if err <= TARGET * peak:
-                    break
-            assert best is not None
-            rows.insert(0, best)
-            base = best[2]
-            print(f"\nN = {n}, {case}, {span:g} s simulated (wall per simulated second): "
-                  f"peak tip excursion {peak * 1e3:.2f} mm")
-            print(f"  {'method':<22} {'limit s':>10} {'step s':>10} {'wall s':>10} {'ratio':>10} "
+            rows, peak, ref_line = case_rows(n, link, arm, models, q0, args.short_span)
+            base = rows[0].wall
+            print(f"\nN = {n}, {case}: peak tip excursion {peak * 1e3:.2f} mm; 2/omega_max = "
+                  f"{arm.critical_time_step():.4g} s")
+            print(f"  {ref_line}")
+            print(f"  {'method':<24} {'step s':>10} {'span s':>7} {'wall s':>10} {'ratio':>9} "
                   f"{'tip err mm':>11} {'err/peak':>9}")
-            for name, dt, wall, err, limit in rows:
-                ok = "" if err <= TARGET * peak else "  (misses target)"
-                print(f"  {name:<22} {limit:>10.3g} {dt:>10.3g} {wall:>10.4g} {wall / base:>10.3g} "
-                      f"{err * 1e3:>11.4g} {err / peak:>9.2e}{ok}")
+            for r in rows:
+                ok = "" if r.err <= TARGET * peak else "  (misses target)"
+                step = "" if math.isnan(r.step) else f"{r.step:.4g}"
+                note = f"  [{r.note}]" if r.note else ""
+                print(f"  {r.name:<24} {step:>10} {r.span:>7g} {r.wall:>10.4g} "
+                      f"{r.wall / base:>9.3g} {r.err * 1e3:>11.4g} {r.err / peak:>9.2e}{ok}{note}",
+                      flush=True)
 
 
 if __name__ == "__main__":

@@ -555,3 +555,208 @@ def test_cli_export_of_a_spliced_ur5(mujoco: Any, tmp_path: Path,
     err = capsys.readouterr().err
     assert "rotated joint origins" in err and len(err.strip().splitlines()) == 1
     assert not (tmp_path / "x.urdf").exists()
+
+
+# -- driven slews of a spatial link and a two-link arm in MuJoCo and flexchain ---------------------
+def _slew_both(mujoco: Any, src: Any, torque: Any, duration: float, gravity: bool, dt: float
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, Any]:
+    """(times s, MuJoCo tips m, flexchain tips m, MuJoCo q, flexchain q, model) of one slew.
+
+    MuJoCo: RK4 at the exporter's default step (half its explicit limit, damping included),
+    the motors' ``ctrl`` set to ``torque`` at the midpoint of every step; flexchain: its default
+    implicit integrator at ``dt`` with the same torques on the driven joints. Sampled every
+    0.2 ms of MuJoCo's run.
+    """
+    m = fc.mjcf_model(src, gravity=gravity, integrator="RK4")
+    model = fc.build(src)
+    driven = [n for n, e in zip(model.joint_names, model.elastic) if not e]
+    assert [m.joint(int(m.actuator_trnid[i, 0])).name for i in range(m.nu)] == driven
+    d = mujoco.MjData(m)
+    site = _site(mujoco, m, as_tree(src).chain.tip_frame)
+    h = m.opt.timestep
+    every = max(1, int(round(2e-4 / h)))
+    steps = int(round(duration / h)) // every * every
+    times, tips, qs = [], [], []
+    for k in range(steps):
+        d.ctrl[:] = torque(d.time + 0.5 * h)
+        mujoco.mj_step(m, d)
+        if (k + 1) % every == 0:
+            mujoco.mj_kinematics(m, d)
+            times.append(d.time)
+            tips.append(d.site_xpos[site].copy())
+            qs.append(d.qpos.copy())
+    assert d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number == 0
+    traj = model.simulate(duration, dt=dt, integrator="implicit", gravity=gravity,
+                          progress=False, torque=lambda t, q, v: torque(t))
+    t = np.array(times)
+    ours = np.column_stack([np.interp(t, traj.times, traj.tip_positions[:, i]) for i in range(3)])
+    our_q = np.column_stack([np.interp(t, traj.times, traj.q[:, i]) for i in range(model.nv)])
+    return t, np.array(tips), ours, np.array(qs), our_q, model
+
+
+def _rms(a: np.ndarray, b: np.ndarray) -> float:
+    return math.sqrt(np.mean(np.sum((np.atleast_2d(a.T).T - np.atleast_2d(b.T).T) ** 2, axis=1)))
+
+
+def test_mujoco_hub_slew_of_a_spatial_link_matches(mujoco: Any) -> None:
+    # A spatial aluminium rod (both bendings and torsion at every node) on a driven hub about z,
+    # under gravity, slewed by one period of 0.3 sin(2 pi t / 0.4) N m and left to vibrate: the
+    # tip swings ~98 mm sideways while sagging ~3 mm (the vertical bending, coupled).
+    # Convergence (measured): MuJoCo RK4 at half its step changes the tip by 1e-11 of the peak;
+    # flexchain's RMS difference to MuJoCo at dt = 0.5 / 0.2 / 0.1 ms, over each peak: tip
+    # 1.7e-4 / 6.5e-5 / 3.2e-5, sag 1.9e-3 / 4.6e-4 / 1.2e-4, lateral deflection 3.7e-3 /
+    # 5.5e-4 / 1.6e-4. The test runs at 0.2 ms.
+    rod = fc.Beam.circular(0.5, 0.01, 70e9, 2700.0)
+    link = fc.FlexibleLink(rod, segments=4, bending="spatial", tip_mass=0.1, joint_damping=1e-4,
+                           hub=fc.Hub(inertia=5e-3, axis="z", damping=1e-3))
+
+    def torque(t: float) -> np.ndarray:
+        return np.array([0.3 * math.sin(2 * math.pi * t / 0.4) if t < 0.4 else 0.0])
+
+    t, mj, ours, q_mj, q_ours, model = _slew_both(mujoco, link, torque, 0.6, True, 2e-4)
+    start = np.array([0.5, 0.0, 0.0])
+    peak = np.linalg.norm(mj - start, axis=1).max()
+    assert peak > 0.05                                     # it really slews (~98 mm)
+    assert _rms(ours, mj) <= 0.01 * peak                   # the issue's bound; measured 6.5e-5
+    # the elastic parts alone: the vertical sag (pure bending) and the lateral deflection off
+    # the rigid line through the hub angle, each within 1 % RMS of its own peak
+    sag_peak = np.abs(mj[:, 2]).max()
+    assert sag_peak > 1e-3                                 # ~3.2 mm
+    assert _rms(ours[:, 2], mj[:, 2]) <= 0.01 * sag_peak    # measured 4.6e-4
+
+    def lateral(tip: np.ndarray, angle: np.ndarray) -> np.ndarray:
+        return -np.sin(angle) * tip[:, 0] + np.cos(angle) * tip[:, 1]
+    e_mj, e_ours = lateral(mj, q_mj[:, 0]), lateral(ours, q_ours[:, 0])
+    assert np.abs(e_mj).max() > 3e-4                      # ~0.64 mm
+    assert _rms(e_ours, e_mj) <= 0.01 * np.abs(e_mj).max()   # measured 5.5e-4
+
+
+def test_mujoco_slew_of_a_two_link_arm_matches(mujoco: Any) -> None:
+    # A two-link arm (geared shoulder about z with rotor armature 0.2 kg m^2, an aluminium tube,
+    # geared elbow about y, a damped steel strip, 0.2 kg payload), both motors driven by
+    # rest-to-rest sine torques, no gravity: a spatial motion bending both links.
+    # Convergence (measured): MuJoCo RK4 at half its step changes the tip by 1e-8 of the peak;
+    # flexchain's tip RMS difference to MuJoCo is 1.6e-4 / 6.5e-5 / 3.2e-5 of the peak at
+    # dt = 0.5 / 0.2 / 0.1 ms, its elastic joint angles' 3.0e-4 / 1.3e-4 / 6.4e-5 of theirs.
+    tube = fc.Beam.tube(0.4, 0.03, 0.026, 70e9, 2700.0)
+    strip = fc.Beam.rectangular(0.5, 0.03, 0.003, 200e9, 7850.0)
+    arm = fc.Arm(parts=(fc.DrivenJoint("shoulder", axis="z", rotor_inertia=2e-5, gear_ratio=100.0),
+                        fc.FlexibleLink(tube, segments=4, name_prefix="upper_"),
+                        fc.DrivenJoint("elbow", axis="y", rotor_inertia=1e-5, gear_ratio=50.0),
+                        fc.FlexibleLink(strip, segments=4, name_prefix="fore_",
+                                        damping_ratio=0.02)),
+                 payload_mass=0.2, name="two_link_arm")
+
+    def torque(t: float) -> np.ndarray:
+        return np.array([2.0 * math.sin(2 * math.pi * t / 0.4) if t < 0.4 else 0.0,
+                         0.5 * math.sin(2 * math.pi * t / 0.3) if t < 0.3 else 0.0])
+
+    t, mj, ours, q_mj, q_ours, model = _slew_both(mujoco, arm, torque, 0.6, False, 5e-4)
+    start = np.array([0.9, 0.0, 0.0])
+    peak = np.linalg.norm(mj - start, axis=1).max()
+    assert peak > 0.05 and np.abs(mj[:, 2]).max() > 0.01   # ~93 mm, 34 mm of it vertical
+    assert _rms(ours, mj) <= 0.01 * peak                   # the issue's bound; measured 1.6e-4
+    el = np.asarray(model.elastic, dtype=bool)
+    q_peak = np.abs(q_mj[:, el]).max()
+    assert q_peak > 1e-3                                   # both links bend (~4e-3 rad)
+    rms_el = math.sqrt(np.mean((q_ours[:, el] - q_mj[:, el]) ** 2))
+    assert rms_el <= 0.01 * q_peak                         # measured 3.0e-4
+
+
+# -- orientations at gimbal lock -------------------------------------------------------------------
+def _rpy(r: float, p: float, y: float) -> np.ndarray:
+    """URDF/SDFormat fixed-axis roll-pitch-yaw, Rz(y) Ry(p) Rx(r), written out (the reference)."""
+    cr, sr, cp, sp, cy, sy = (math.cos(r), math.sin(r), math.cos(p), math.sin(p), math.cos(y),
+                              math.sin(y))
+    rx = np.array([[1, 0, 0], [0, cr, -sr], [0, sr, cr]])
+    ry = np.array([[cp, 0, sp], [0, 1, 0], [-sp, 0, cp]])
+    rz = np.array([[cy, -sy, 0], [sy, cy, 0], [0, 0, 1]])
+    return rz @ ry @ rx
+
+
+LOCK = math.pi / 2
+pitches = st.one_of(st.floats(-LOCK, LOCK), st.sampled_from([LOCK, -LOCK, 1.570796327]),
+                    st.floats(-16, -2).map(lambda e: LOCK - 10**e),
+                    st.floats(-16, -2).map(lambda e: -LOCK + 10**e))
+
+
+@settings(max_examples=300, deadline=None)
+@given(roll=st.floats(-math.pi, math.pi), pitch=pitches, yaw=st.floats(-math.pi, math.pi))
+def test_rpy_of_a_rotation_gives_it_back_at_and_near_gimbal_lock(roll: float, pitch: float,
+                                                                  yaw: float) -> None:
+    # scipy's as_euler warns "Gimbal lock detected" within ~1e-7 of pitch = ±90° and drops the
+    # third angle: 2e-8 off at 1e-8 from the lock. The exporter's angles must be exact there.
+    from flexchain.export.tree import matrix_rpy
+
+    rot = _rpy(roll, pitch, yaw)
+    import warnings
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        angles = matrix_rpy(rot)
+    assert np.abs(_rpy(*angles) - rot).max() <= 1e-15   # measured <= 3.6e-16
+
+
+def _pose(text: str | None) -> tuple[np.ndarray, np.ndarray]:
+    v = _floats(text)
+    return _rpy(*v[3:]), np.array(v[:3])
+
+
+def test_sdf_and_mjcf_frames_at_gimbal_lock_equal_pinocchios(mujoco: Any) -> None:
+    # Joint origins at (rpy="0.3 1.570796327 -0.7", 3e-10 from the lock, as in UR5 URDFs) and
+    # exactly at the lock, and the beam's cylinders (rpy = 0 pi/2 0): every link, visual and the
+    # tip frame of the SDF, composed with SDFormat's pose rules, and every MuJoCo body, are where
+    # Pinocchio puts them from the URDF (to 1e-12), with no warning from the exporter.
+    import re
+    import warnings
+
+    import pinocchio as pin
+
+    link = fc.FlexibleLink(fc.Beam.circular(0.5, 0.01, 70e9, 2700.0), segments=3, tip_mass=0.1)
+    text = fc.urdf_string(link)
+    for joint, rpy in (("j2", "0.3 1.570796327 -0.7"), ("j3", "0.2 -1.5707963267948966 0.4")):
+        text, n = re.subn(rf'(<joint name="{joint}".*?<origin xyz="[^"]*" rpy=")[^"]*',
+                          rf"\g<1>{rpy}", text, flags=re.S)
+        assert n == 1
+    fm = fc.load(text)
+    data = fm.model.createData()
+    pin.framesForwardKinematics(fm.model, data, np.zeros(fm.nv))
+    geom = pin.buildGeomFromUrdfString(fm.model, text, pin.GeometryType.VISUAL)
+    gdata = geom.createData()
+    pin.updateGeometryPlacements(fm.model, data, geom, gdata)
+    frame = {f.name: data.oMf[i] for i, f in enumerate(fm.model.frames)}
+    visual = {g.name: gdata.oMg[i] for i, g in enumerate(geom.geometryObjects)}
+
+    def same(rot: np.ndarray, pos: np.ndarray, se3: Any, where: str) -> None:
+        assert np.abs(rot - se3.rotation).max() <= 1e-12, where
+        assert np.abs(pos - se3.translation).max() <= 1e-12, where
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        sdf = etree.fromstring(fc.to_sdf(text).encode()).find("model")
+        mjcf = fc.to_mjcf(text)
+    world = {"base": (np.eye(3), np.zeros(3))}
+    joints = {j.get("name"): j for j in sdf.findall("joint")}
+    for lk in sdf.findall("link"):                  # parents come first in the file
+        name = lk.get("name")
+        if name != "base":
+            j = next(j for j in joints.values() if j.findtext("child") == name)
+            assert j.find("pose").get("relative_to") == j.findtext("parent")
+            r_p, p_p = world[j.findtext("parent")]
+            r_j, p_j = _pose(j.findtext("pose"))
+            world[name] = (r_p @ r_j, p_p + r_p @ p_j)
+        rot, pos = world[name]
+        same(rot, pos, frame[name], name)
+        for k, vis in enumerate(lk.findall("visual")):
+            r_v, p_v = _pose(vis.findtext("pose"))
+            member = vis.get("name").rsplit("_visual", 1)[0]
+            same(rot @ r_v, pos + rot @ p_v, visual[f"{member}_0"], vis.get("name"))
+    tip = sdf.find("frame")
+    r_t, p_t = _pose(tip.findtext("pose"))
+    rot, pos = world[tip.get("attached_to")]
+    same(rot @ r_t, pos + rot @ p_t, frame["tip"], "tip")
+    m = mujoco.MjModel.from_xml_string(mjcf)
+    d = mujoco.MjData(m)
+    mujoco.mj_kinematics(m, d)
+    for b in range(1, m.nbody):
+        name = m.body(b).name
+        same(d.xmat[b].reshape(3, 3), d.xpos[b], frame[name], name)

@@ -47,12 +47,26 @@ def rpy_matrix(rpy: Any) -> np.ndarray:
 
 
 def matrix_rpy(rot: np.ndarray) -> np.ndarray:
-    """URDF roll-pitch-yaw angles (rad) of a rotation matrix; exact zeros for the identity."""
-    if np.allclose(rot, np.eye(3), rtol=0.0, atol=1e-15):
-        return np.zeros(3)
-    from scipy.spatial.transform import Rotation
+    """URDF roll-pitch-yaw angles (rad) of a rotation matrix; exact zeros for the identity.
 
-    return Rotation.from_matrix(rot).as_euler("xyz")
+    R = Rz(yaw)·Ry(pitch)·Rx(roll). The yaw is the one that zeroes the second entry of the first
+    column of Rz(yaw)ᵀ·R, and roll and pitch are read from that matrix, Ry(pitch)·Rx(roll), so
+    the angles give back R to rounding for every rotation, including pitch = ±90° (gimbal lock,
+    where only roll ∓ yaw is defined and the yaw comes from rounding noise: any yaw is exact
+    there, as roll absorbs it) and poses within 1e-7 of it. scipy's ``as_euler`` treats the latter as gimbal lock
+    too, warns, and drops the third angle, which misplaces the frame by up to the distance to
+    the lock (2e-8 rad at 1e-8 from it; URDF origins such as ``rpy="0 1.570796327 0"`` are
+    there).
+    """
+    r = np.asarray(rot, dtype=float)
+    if np.allclose(r, np.eye(3), rtol=0.0, atol=1e-15):
+        return np.zeros(3)
+    yaw = math.atan2(r[1, 0], r[0, 0])                                # cos(pitch) >= 0
+    c, s = math.cos(yaw), math.sin(yaw)
+    m = np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]]) @ r   # Ry(pitch)·Rx(roll)
+    pitch = math.atan2(-m[2, 0], m[0, 0])
+    roll = math.atan2(-m[1, 2], m[1, 1])
+    return np.array([roll, pitch, yaw])
 
 
 def _joint_rpy(joint: Joint) -> Vec3:
