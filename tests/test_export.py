@@ -230,6 +230,30 @@ def test_mjcf_from_urdf_and_model_equal_from_link(paper_beam: fc.Beam, tmp_path:
     assert fc.to_sdf(path) == fc.to_sdf(link)
 
 
+@pytest.mark.parametrize("kind", ["two_link_arm", "spatial_axial"])
+def test_export_from_urdf_and_model_equal_from_spec(kind: str, tmp_path: Path) -> None:
+    # An arm's URDF read back keeps its driven joints' armature (rotor inertia, in the metadata:
+    # MuJoCo's M(q) depends on it), their limits, efforts and velocities, the <arm> metadata and
+    # the collisions of prefixed beam pieces; an axial stretch joint keeps its +-0.5 m limit.
+    # Exporting the spec, its URDF or the model loaded from it gives the same files.
+    from flexchain.spec_file import load_spec
+
+    if kind == "two_link_arm":
+        src: Any = load_spec(REPO / "examples" / "two_link_arm.toml")
+    else:
+        src = fc.FlexibleLink(fc.Beam.circular(0.5, 0.01, 70e9, 2700.0), segments=3,
+                              bending="spatial", axial=True, tip_mass=0.1, damping_ratio=0.01)
+    path = fc.write_urdf(src, tmp_path / "arm.urdf")
+    for source in (path, fc.load(path)):
+        assert fc.to_mjcf(source) == fc.to_mjcf(src)
+        assert fc.to_sdf(source) == fc.to_sdf(src)
+        assert fc.urdf_string(as_tree(source).chain) == fc.urdf_string(src)
+    if kind == "two_link_arm":
+        assert 'armature="0.2"' in fc.to_mjcf(path)       # 100^2 x 2e-5 kg m^2
+        # the links' prefixed materials (upper_flexchain_beam) keep flexchain's colours
+        assert 'rgba="0.27 0.51 0.71 1.0"' in fc.to_mjcf(src)
+        assert "<diffuse>0.27 0.51 0.71 1</diffuse>" in fc.to_sdf(src)
+
 def test_bad_export_options_are_refused(paper_link: fc.FlexibleLink) -> None:
     with pytest.raises(fc.ExportError, match="integrator"):
         fc.to_mjcf(paper_link, integrator="leapfrog")
@@ -548,7 +572,17 @@ def test_cli_export_of_a_spliced_ur5(mujoco: Any, tmp_path: Path,
     assert moving == pytest.approx(pin.computeTotalMass(fm.model), rel=1e-12)
     sdf = tmp_path / "ur5.sdf"
     assert main(["export", str(path), "--format", "sdf", "-o", str(sdf)]) == 0
-    assert "not exported: 12 mesh" in capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert "not exported: 12 mesh" in out and "limits" not in out
+    # SDF carries the robot's own joint limits (URDF <limit>), which the summary no longer lists
+    urdf_limits = {el.get("name"): el.find("limit") for el in
+                   etree.fromstring(path.read_bytes()).findall("joint")
+                   if el.get("type") == "revolute" and el.get("name").endswith("_joint")}
+    sdf_joints = {j.get("name"): j for j in etree.parse(str(sdf)).getroot().iter("joint")}
+    assert len(urdf_limits) == 6
+    for name, limit in urdf_limits.items():
+        for key in ("lower", "upper", "effort", "velocity"):
+            assert float(sdf_joints[name].findtext(f"axis/limit/{key}")) == float(limit.get(key))
     check = _ign("-k", str(sdf))
     assert check.returncode == 0 and "Valid" in check.stdout, check.stdout + check.stderr
     assert main(["export", str(path), "--format", "urdf", "-o", str(tmp_path / "x.urdf")]) == 1

@@ -376,7 +376,7 @@ def _cmd_export(a: argparse.Namespace) -> int:
     if a.format != "urdf" and not a.source.endswith(".toml"):
         from .export.urdf_in import unexported_features
 
-        left_out = unexported_features(a.source)
+        left_out = unexported_features(a.source, a.format)
     path = write_text_atomic(a.output, text)
     note = f"; not exported: {', '.join(left_out)}" if left_out else ""
     print(f"wrote {path} ({a.format}, {len(tree.movable)} joints, "
@@ -542,8 +542,10 @@ def build_parser() -> argparse.ArgumentParser:
     vi.set_defaults(func=_cmd_view)
 
     ex = sub.add_parser("export", help="write the model as MJCF (MuJoCo), SDFormat (Gazebo) or URDF",
-                        description="Export a link with its springs: MJCF for MuJoCo, SDFormat "
-                                    "for Gazebo, or flexchain's URDF (SI units).")
+                        description="Export a link, an arm or a spliced robot with its springs: "
+                                    "MJCF for MuJoCo, SDFormat for Gazebo, or flexchain's URDF "
+                                    "(SI units). What a format cannot carry is named in the "
+                                    "summary line.")
     ex.add_argument("source", help=src_help)
     ex.add_argument("--format", choices=("mjcf", "sdf", "urdf"), required=True,
                     help="output format")

@@ -55,6 +55,11 @@ _RGBA = {"flexchain_beam": (0.27, 0.51, 0.71, 1.0), "flexchain_clamp": (0.25, 0.
          "flexchain_payload": (0.93, 0.53, 0.13, 1.0)}
 
 
+def _rgba(material: str) -> tuple[float, float, float, float]:
+    """Colour of a flexchain material, whatever its prefix (``upper_flexchain_beam``); grey else."""
+    return next((c for key, c in _RGBA.items() if material.endswith(key)), (0.6, 0.6, 0.6, 1.0))
+
+
 def _num(x: float) -> str:
     value = float(x)
     if not math.isfinite(value):
@@ -174,7 +179,7 @@ class _Xml:
 
     def geom(self, body: etree._Element, name: str, v: Visual, contacts: bool) -> None:
         attrs = {"name": name, "type": v.shape, "size": _nums(_geom_size(v)),
-                 "pos": _nums(v.origin), "rgba": _nums(_RGBA.get(v.material, (0.6, 0.6, 0.6, 1)))}
+                 "pos": _nums(v.origin), "rgba": _nums(_rgba(v.material))}
         quat = _quat(rpy_matrix(v.rpy))
         if quat is not None:
             attrs["quat"] = _nums(quat)
@@ -231,7 +236,7 @@ class _Spec:
                 "sphere": self.mj.mjtGeom.mjGEOM_SPHERE}[v.shape]
         size = (_geom_size(v) + [0.0, 0.0])[:3]
         g = body.add_geom(name=name, type=kind, size=size, pos=list(v.origin),
-                          rgba=list(_RGBA.get(v.material, (0.6, 0.6, 0.6, 1))))
+                          rgba=list(_rgba(v.material)))
         quat = _quat(rpy_matrix(v.rpy))
         if quat is not None:
             g.quat = list(quat)

@@ -95,7 +95,9 @@ def _shapes(link: etree._Element, tree: Tree, body: LumpedBody) -> None:
             _text(vis, "pose", _pose(r, p))
             _geometry(vis, v.shape, v.size)
             mat = etree.SubElement(vis, "material")
-            rgba = _RGBA.get(v.material, "0.6 0.6 0.6 1")
+            # flexchain's materials, whatever their prefix (``upper_flexchain_beam``); grey else
+            rgba = next((c for key, c in _RGBA.items() if v.material.endswith(key)),
+                        "0.6 0.6 0.6 1")
             _text(mat, "diffuse", rgba)
             _text(mat, "ambient", rgba)
             if v.collision:

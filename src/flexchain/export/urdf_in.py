@@ -77,10 +77,22 @@ def _body(el: Any) -> Body:
             values = [mat[0, 0], mat[1, 1], mat[2, 2], mat[0, 1], mat[0, 2], mat[1, 2]]
         inertia = tuple(float(v) for v in values)
     visuals = [v for v in (_visual(x, name, False) for x in el.findall("visual")) if v]
-    if el.find("collision") is not None:  # flexchain draws a collision with each visual
-        visuals = [Visual(v.shape, v.size, v.origin, v.rpy, v.material, True)
-                   if v.material == "flexchain_beam" else v for v in visuals]
+    # a visual is also a collision when a <collision> has its shape, size and pose (flexchain
+    # writes one beside each beam piece's visual, whatever the material's prefix)
+    collisions = {(c.shape, c.size, c.origin, c.rpy) for c in
+                  (_visual(x, name, True) for x in el.findall("collision")) if c}
+    visuals = [Visual(v.shape, v.size, v.origin, v.rpy, v.material, True)
+               if (v.shape, v.size, v.origin, v.rpy) in collisions else v for v in visuals]
     return Body(name, mass, com, inertia, tuple(visuals))  # type: ignore[arg-type]
+
+
+def _limits(el: Any, name: str) -> dict[str, float]:
+    """The ``<limit>`` of a movable joint (rad or m, N·m or N, rad/s or m/s) that it gives."""
+    limit = el.find("limit")
+    if limit is None or el.get("type") == "fixed":
+        return {}
+    return {key: _float(limit.get(key), f"limit {key} of joint {name!r}")
+            for key in ("lower", "upper", "effort", "velocity") if limit.get(key) is not None}
 
 
 def chain_from_urdf(source: str | os.PathLike[str], tip_frame: str | None = None
@@ -131,7 +143,8 @@ def chain_from_urdf(source: str | os.PathLike[str], tip_frame: str | None = None
         joint = Joint(name, str(parent.get("link")), str(child.get("link")), xyz, role,  # type: ignore[arg-type]
                       axis=axis, stiffness=info.stiffness.get(name, 0.0),
                       damping=info.damping.get(name, 0.0), reference=info.reference.get(name, 0.0),
-                      kind="prismatic" if el.get("type") == "prismatic" else "revolute")
+                      kind="prismatic" if el.get("type") == "prismatic" else "revolute",
+                      armature=info.armature.get(name, 0.0), **_limits(el, name))
         raw.append((joint, rpy_matrix(rpy)))
     # order the joints parent before child
     by_parent: dict[str, list[tuple[Joint, np.ndarray]]] = {}
@@ -167,22 +180,27 @@ def chain_from_urdf(source: str | os.PathLike[str], tip_frame: str | None = None
     if tip not in names:
         raise URDFError(f"tip_frame = {tip!r} is not a link of the URDF")
     chain = Chain(name=str(root.get("name", "flexchain")), bodies=tuple(bodies),
-                  joints=tuple(j for j, _ in ordered), tip_frame=tip, links=info.links)
+                  joints=tuple(j for j, _ in ordered), tip_frame=tip, links=info.links,
+                  arm=info.arm)
     return chain, {j.name: r for j, r in ordered}
 
 
-def unexported_features(source: str | os.PathLike[str]) -> tuple[str, ...]:
-    """What of a URDF (path or text) the MJCF and SDF exporters leave out, one phrase each.
+def unexported_features(source: str | os.PathLike[str], fmt: str = "mjcf") -> tuple[str, ...]:
+    """What of a URDF (path or text) the MJCF or SDF exporter leaves out, one phrase each.
 
     The exporters carry over bodies (mass, centre of mass, inertia), joints (origin, axis,
-    spring, reference, damping) and box/cylinder/sphere shapes. A robot spliced from a real
-    URDF usually also has mesh shapes and position limits on its driven joints: these are not
-    written, which changes no dynamics of the unconstrained chain.
+    spring, reference, damping) and box/cylinder/sphere shapes; SDF also each joint's
+    ``<limit>`` (position, effort and velocity limits). A robot spliced from a real URDF usually
+    also has mesh shapes and position limits on its driven joints: meshes are not written, nor
+    (in MJCF, whose joints stay unlimited as in flexchain's dynamics) the limits; mimic
+    couplings become independent driven joints in both.
 
     Parameters
     ----------
     source : str or os.PathLike
         A URDF file, or its text.
+    fmt : {"mjcf", "sdf"}
+        The output format.
 
     Returns
     -------
@@ -201,6 +219,10 @@ def unexported_features(source: str | os.PathLike[str]) -> tuple[str, ...]:
     limited = [str(el.get("name")) for el in root.findall("joint")
                if el.get("type") in ("revolute", "prismatic") and el.get("name") not in springs
                and (el.find("limit[@lower]") is not None or el.find("limit[@upper]") is not None)]
-    if limited:
+    if limited and fmt == "mjcf":
         out.append(f"position limits of {len(limited)} driven joints ({', '.join(limited)})")
+    mimic = [str(el.get("name")) for el in root.findall("joint") if el.find("mimic") is not None]
+    if mimic:
+        out.append(f"the mimic coupling of {len(mimic)} joints ({', '.join(mimic)}: written as "
+                   "independent driven joints)")
     return tuple(out)
