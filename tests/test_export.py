@@ -254,6 +254,21 @@ def test_export_from_urdf_and_model_equal_from_spec(kind: str, tmp_path: Path) -
         assert 'rgba="0.27 0.51 0.71 1.0"' in fc.to_mjcf(src)
         assert "<diffuse>0.27 0.51 0.71 1</diffuse>" in fc.to_sdf(src)
 
+def test_unexported_features_name_mimic_couplings_and_mjcf_limits() -> None:
+    # MJCF joints stay unlimited (as in flexchain's dynamics); SDF carries the <limit>s
+    from flexchain.export.urdf_in import unexported_features
+    from flexchain.spec_file import load_spec
+
+    text = fc.urdf_string(load_spec(REPO / "examples" / "two_link_arm.toml"))
+    limits = "position limits of 2 driven joints (shoulder, elbow)"
+    assert unexported_features(text, "mjcf") == (limits,)
+    assert unexported_features(text, "sdf") == ()
+    text = text.replace('<joint name="elbow" type="revolute">',
+                        '<joint name="elbow" type="revolute"><mimic joint="shoulder"/>')
+    mimic = "the mimic coupling of 1 joints (elbow: written as independent driven joints)"
+    assert unexported_features(text, "mjcf") == (limits, mimic)
+    assert unexported_features(text, "sdf") == (mimic,)
+
 def test_bad_export_options_are_refused(paper_link: fc.FlexibleLink) -> None:
     with pytest.raises(fc.ExportError, match="integrator"):
         fc.to_mjcf(paper_link, integrator="leapfrog")

@@ -373,10 +373,11 @@ def _cmd_export(a: argparse.Namespace) -> int:
                                      "spliced robot's URDF already is the URDF: use it as is)")
         text = urdf_string(tree.chain, world=bool(a.world))
     left_out: tuple[str, ...] = ()
-    if a.format != "urdf" and not a.source.endswith(".toml"):
+    if a.format != "urdf":
         from .export.urdf_in import unexported_features
 
-        left_out = unexported_features(a.source, a.format)
+        left_out = unexported_features(a.source if isinstance(source, Path)
+                                       else urdf_string(source), a.format)
     path = write_text_atomic(a.output, text)
     note = f"; not exported: {', '.join(left_out)}" if left_out else ""
     print(f"wrote {path} ({a.format}, {len(tree.movable)} joints, "
