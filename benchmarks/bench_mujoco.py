@@ -14,24 +14,26 @@ and it is checked against code it does not share, MuJoCo RK4 at half its stabili
 2√2/ω_max, over 0.1 s (N <= 50) or the short span below (larger N).
 
 MuJoCo runs with each of its integrators (Euler, implicitfast, implicit, RK4) at its largest
-stable step: a bisection between 0.7 and 1.3 × the theoretical limit (2/ω_max, RK4 2√2/ω_max (its bound
-on the imaginary axis),
-ω_max from flexchain's model), 8 halvings (0.3 % resolution) on ``BISECT_STEPS``-step runs (every
-unstable step above the limit grows the fastest mode by a factor of at least 1 + 2√(2ε) per step
-at ε above the limit, so 2000 steps resolve ε = 1e-4), then lowered by 5 % until the timed run
-stays finite, bounded and within 10 % of the peak excursion of the reference. For N <= 50 every
-run covers 1 s; for larger N, where MuJoCo needs ~750 000 steps of 0.6–6.4 ms each for one second
-(its step is stability-bound at ~1.3 µs whatever the integrator: its springs are explicit),
-MuJoCo runs cover only ``--short-span`` (10 ms) and their wall time is reported per simulated
-second (the cost per step does not change along the run); their tip error is over that span.
+stable step: ``limit``, a bisection between 0.9 and 1.1 × the theoretical limit (2/ω_max; RK4:
+2√2/ω_max, its bound on the imaginary axis; ω_max from flexchain's model), 6 halvings (0.3 %
+resolution) on ``BISECT_STEPS``-step runs, then lowered by 5 % until the timed run is finite,
+bounded and meets the target (a step just above the bound grows the fastest mode slowly, by a
+factor 1 + O(ε) per step for RK4 at ε above it, which a short bisection run does not see).
+For N <= 50 every run covers 1 s. For larger N, where MuJoCo needs ~750 000 steps of 0.6–6.4 ms
+each for one second (its step is stability-bound at ~1.3 µs whatever the integrator, its
+springs being explicit), MuJoCo's runs cover only ``--short-span`` (10 ms): their wall time is
+reported per simulated second (the cost per step does not change along the run), their tip
+error is over that span only.
+
 flexchain's default integrator (generalized-α, ``rho_inf`` 0.6) always covers the full second: at
 the largest fixed step of 10, 5, 2, 1 ms and the largest rtol of 1e-2, 3e-3, 1e-3, 3e-4 (output
 every 1 ms) whose tip error meets the target; its wall time is the best of 3 runs.
 
 Tip error: the largest distance to the reference over the run, sampled every 1 ms (0.1 ms on the
-short span), in mm and as a fraction of the peak tip excursion of the reference over the second.
-Target: 1 % of the peak excursion. Ratios: wall time per simulated second over that of flexchain's
-fixed-step run, all measured in the same run (the machine is shared: absolute times are noisy).
+short span; flexchain's fixed-step runs at their steps, every 10 ms at dt = 10 ms), in mm and as
+a fraction of the peak tip excursion of the reference over the second. Target: 1 % of the peak
+excursion. Ratios: wall time per simulated second over that of flexchain's fixed-step run, all
+measured in the same run (the machine is shared: absolute times are noisy).
 
     python benchmarks/bench_mujoco.py [--sizes 10 50 200] [--short-span 0.01]
 """
@@ -117,7 +119,7 @@ def mj_run(m, q0: np.ndarray, dt: float, duration: float, sample: float
 
 
 def mj_limit(m, q0: np.ndarray, theory: float) -> float:
-    """Largest stable step, s: bisection in [0.7, 1.3] × ``theory`` on BISECT_STEPS-step runs."""
+    """Largest stable step, s: bisection in [0.9, 1.1] × ``theory`` on BISECT_STEPS-step runs."""
     def stable(dt: float) -> bool:
         d = mujoco.MjData(m)
         m.opt.timestep = dt
@@ -126,12 +128,12 @@ def mj_limit(m, q0: np.ndarray, theory: float) -> float:
         # MuJoCo resets a blown-up state to qpos0 and goes on: count its warnings
         return bool(_bad(d) == 0 and np.isfinite(d.qpos).all() and np.abs(d.qpos).max() < 3.0)
 
-    lo, hi = 0.7 * theory, 1.3 * theory
+    lo, hi = 0.9 * theory, 1.1 * theory
     while not stable(lo):
         lo, hi = lo / 2, lo
     while stable(hi):
         lo, hi = hi, hi * 2
-    for _ in range(8):
+    for _ in range(6):
         mid = math.sqrt(lo * hi)
         lo, hi = (mid, hi) if stable(mid) else (lo, mid)
     return lo
@@ -204,11 +206,11 @@ def case_rows(n: int, link: fc.FlexibleLink, arm: fc.FlexModel, models: dict[str
         for _ in range(20):
             wall, t, tips, qmax = mj_run(m, q0, dt, span, SAMPLE if full else SAMPLE / 10)
             err = error(t, tips, ref_t, ref)
-            if err <= 0.1 * peak and qmax <= 1.5 * float(np.abs(ref_traj.q).max()) + 0.05:
+            if err <= TARGET * peak and qmax <= 1.5 * float(np.abs(ref_traj.q).max()) + 0.05:
                 break
             dt *= 0.95
         else:
-            raise RuntimeError(f"no stable MuJoCo {integ} step found")
+            raise RuntimeError(f"no MuJoCo {integ} step meets the target")
         rows.append(Run(f"mujoco {integ}", dt, span, wall / span, err, limit,
                         f"limit {limit / theory:.3f} x theory, bisection {bisect:.0f} s"))
     return rows, peak, ref_line
