@@ -9,6 +9,7 @@ from __future__ import annotations
 import importlib.metadata
 import json
 import math
+import re
 import subprocess
 import warnings
 from pathlib import Path
@@ -27,20 +28,12 @@ from flexchain.robot import attach, link_span, robot_names, splice
 from flexchain.spec_file import load_spec
 
 # -- the robots ------------------------------------------------------------------------------------
-_FILES = {"ur5": "ur_description/urdf/ur5_robot.urdf", "panda": "panda_description/urdf/panda.urdf"}
-
-
 def _robots_dir() -> Path | None:
-    """example-robot-data's robots/ folder (a cmeel package: <site>/cmeel.prefix/share/...)."""
+    """example-robot-data's robots/ folder, or None when the package is not installed."""
     try:
-        dist = importlib.metadata.distribution("example-robot-data")
-    except importlib.metadata.PackageNotFoundError:
+        return fc.robot_data_path("ur5").parents[2]
+    except fc.RobotDataNotFoundError:
         return None
-    for f in dist.files or ():
-        if str(f).replace("\\", "/").endswith("robots/" + _FILES["ur5"]):
-            path = Path(str(dist.locate_file(f)))
-            return path.parents[2] if path.is_file() else None
-    return None
 
 
 ROBOTS = _robots_dir()
@@ -57,12 +50,36 @@ def robots() -> Path:
 
 
 def _urdf(robots: Path, name: str) -> Path:
-    return robots / _FILES[name]
+    return fc.robot_data_path(name)
 
 
 def _share(robots: Path) -> Path:
     """The package folder of package://example-robot-data/... (Pinocchio's package_dirs)."""
-    return robots.parents[1]
+    return fc.robot_data_package_dir()
+
+
+def test_robot_data_paths(robots: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """The helper finds the files by the package's install record, and refuses clearly."""
+    ur5 = fc.robot_data_path("ur5")
+    assert ur5.is_file() and ur5.name == "ur5_robot.urdf"
+    assert fc.robot_data_path("ur_description/urdf/ur5_robot.urdf") == ur5
+    # package://example-robot-data/robots/... resolves against the package folder
+    assert (fc.robot_data_package_dir() / "example-robot-data" / "robots" /
+            "ur_description" / "urdf" / "ur5_robot.urdf").samefile(ur5)
+    with pytest.raises(fc.RobotDataNotFoundError, match="no robot file 'kuka.urdf'"):
+        fc.robot_data_path("kuka.urdf")
+    for bad in ("", "../../etc/passwd", "/etc/passwd"):
+        with pytest.raises(fc.SpecError, match="name"):
+            fc.robot_data_path(bad)
+
+    def missing(name: str) -> None:
+        raise importlib.metadata.PackageNotFoundError(name)
+
+    monkeypatch.setattr(importlib.metadata, "distribution", missing)
+    with pytest.raises(fc.RobotDataNotFoundError, match="pip install example-robot-data"):
+        fc.robot_data_path("ur5")
+    with pytest.raises(FileNotFoundError):
+        fc.robot_data_package_dir()
 
 
 #: An aluminium tube for a UR5 forearm: EI ≈ 1.5e4 N·m², 0.57 kg over 0.39 m.
@@ -77,21 +94,25 @@ PROBE = fc.Beam.circular(0.3, 0.006, youngs_modulus=200e9, density=7850.0)
 SPLICES = [("ur5", "forearm_link"), ("panda", "panda_link4")]
 
 
+
 def _rigid(robots: Path, name: str) -> pin.Model:
-    return pin.buildModelFromUrdf(str(_urdf(robots, name)))
+    """The rigid robot as its URDF says, mimic joints following (the Panda's second finger):
+    Pinocchio's kinematics with mimic joints are checked in tests/test_mimic.py."""
+    return pin.buildModelFromUrdf(str(_urdf(robots, name)), mimic=True)
 
 
 def _embed(rigid: pin.Model, fm: fc.FlexModel, q_rigid: np.ndarray) -> np.ndarray:
     """The flexible model's q with the robot's joints at q_rigid and the beam straight."""
     q = fm.neutral()
     for jid in range(1, rigid.njoints):
-        q[fm.model.idx_qs[fm.model.getJointId(rigid.names[jid])]] = q_rigid[rigid.idx_qs[jid]]
+        if rigid.nqs[jid]:                      # a mimicking joint has no coordinate
+            q[fm.model.idx_qs[fm.model.getJointId(rigid.names[jid])]] = q_rigid[rigid.idx_qs[jid]]
     return q
 
 
 def _robot_part(rigid: pin.Model, fm: fc.FlexModel, q_flex: np.ndarray) -> np.ndarray:
     return np.array([q_flex[fm.model.idx_qs[fm.model.getJointId(rigid.names[j])]]
-                     for j in range(1, rigid.njoints)])
+                     for j in range(1, rigid.njoints) if rigid.nqs[j]])
 
 
 def _random_q(rigid: pin.Model, rng: np.random.Generator) -> np.ndarray:
@@ -548,7 +569,7 @@ def test_cli_attach_and_splice(robots: Path, tmp_path: Path,
                  "0", "0.1034", "--rpy", "0", "-1.5707963267948966", "0", "--section",
                  "circular", "--diameter", "0.006", "--length", "0.3", "--segments", "8",
                  "-o", str(probe)]) == 0
-    assert fc.load(probe).nv == 9 + 8
+    assert fc.load(probe).nv == 8 + 8          # the second finger follows the first
     assert main(["splice", str(_urdf(robots, "ur5")), "--link", "nope", "-o",
                  str(tmp_path / "x.urdf")]) == 1
     assert "link_name" in capsys.readouterr().err
@@ -811,24 +832,49 @@ def test_attach_mounts_a_whole_arm(robots: Path, tmp_path: Path) -> None:
 
 
 # -- mimic joints ----------------------------------------------------------------------------------------
-def test_mimic_joints_are_named_in_a_warning(robots: Path) -> None:
-    """The Panda's second finger mimics the first: the loaded model treats it as independent
-    and says so. The reference is Pinocchio's own mimic-aware parse of the same file."""
+def test_the_pandas_second_finger_follows_the_first(robots: Path) -> None:
+    """The Panda's panda_finger_joint2 mimics panda_finger_joint1: loaded, it has no coordinate
+    and moves with the first finger. References: Pinocchio's plain parse of the original robot
+    (every joint independent) at q_finger2 = q_finger1, and the robot's own total mass."""
     res = attach(_urdf(robots, "panda"), "panda_hand", fc.FlexibleLink(PROBE, segments=3),
                  ((0.0, 0.0, 0.1034), (0.0, -math.pi / 2, 0.0)))
     assert fc.mimic_joints(res.urdf) == {"panda_finger_joint2": "panda_finger_joint1"}
-    with pytest.warns(fc.MimicJointWarning, match="'panda_finger_joint2' \\(mimics "
-                      "'panda_finger_joint1'\\)"):
-        fm = res.load()
-    # what the warning states: the mimicking joint has a coordinate of its own, one more than
-    # Pinocchio's mimic-aware model of the same file
-    mimic_aware = pin.buildModelFromXML(res.urdf, mimic=True)
-    assert fm.nv == mimic_aware.nv + 1
-    assert "panda_finger_joint2" in fm.actuated_joint_names
-    # a file without mimic joints loads silently
     with warnings.catch_warnings():
         warnings.simplefilter("error", fc.MimicJointWarning)
-        attach(_urdf(robots, "ur5"), "tool0", fc.FlexibleLink(PROBE, segments=3)).load()
+        fm = res.load()
+    assert fm.nv == 7 + 1 + 3 and "panda_finger_joint2" not in fm.joint_names
+    assert fm.mimic_joints == {"panda_finger_joint2": ("panda_finger_joint1", 1.0, 0.0)}
+    plain = pin.buildModelFromUrdf(str(_urdf(robots, "panda")))
+    data = plain.createData()
+    rng = np.random.default_rng(11)
+    for _ in range(5):
+        q_plain = rng.uniform(plain.lowerPositionLimit, plain.upperPositionLimit)
+        q_plain[plain.idx_qs[plain.getJointId("panda_finger_joint2")]] = \
+            q_plain[plain.idx_qs[plain.getJointId("panda_finger_joint1")]]   # finger 2 = 1
+        q = fm.neutral()
+        for jid in range(1, plain.njoints):
+            if plain.names[jid] in fm.joint_names:
+                q[fm.joint_names.index(plain.names[jid])] = q_plain[plain.idx_qs[jid]]
+        pin.framesForwardKinematics(plain, data, q_plain)
+        frames = fm.forward_kinematics(q)
+        for name in ("panda_leftfinger", "panda_rightfinger", "panda_hand"):
+            np.testing.assert_allclose(frames[name].homogeneous,
+                                       data.oMf[plain.getFrameId(name)].homogeneous, atol=1e-12)
+        # both fingers' masses move with the one coordinate: RNEA and ABA invert each other
+        v, tau = rng.normal(size=fm.nv), rng.normal(size=fm.nv)
+        a = fm.forward_dynamics(q, v, tau)
+        np.testing.assert_allclose(fm.inverse_dynamics(q, v, a), tau, atol=1e-9)
+    # loaded as independent, the second finger has its own coordinate, and the warning says so
+    with pytest.warns(fc.MimicJointWarning, match="'panda_finger_joint2' \\(mimics "
+                      "'panda_finger_joint1'\\)"):
+        independent = res.load(mimic="independent")
+    assert independent.nv == fm.nv + 1
+    assert "panda_finger_joint2" in independent.actuated_joint_names
+    # a file without mimic joints loads silently either way
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", fc.MimicJointWarning)
+        attach(_urdf(robots, "ur5"), "tool0", fc.FlexibleLink(PROBE, segments=3)).load(
+            mimic="independent")
     assert fc.mimic_joints(fc.urdf_string(fc.FlexibleLink(PROBE, segments=3))) == {}
 
 
@@ -894,3 +940,310 @@ def test_prefixes_with_hyphens_write_well_formed_xml(robots: Path, prefix: str) 
     assert fc.load(text).nv == 3
     res = attach(_urdf(robots, "ur5"), "tool0", link)
     assert res.load().nv == 6 + 3
+
+
+# -- children part-way along a spliced link ------------------------------------------------------------
+_LIMIT = '<limit lower="-3" upper="3" effort="10" velocity="1"/>'
+_INERTIAL = ('<inertial><origin xyz="{c} 0 0"/><mass value="{m}"/><inertia ixx="1e-3" '
+             'iyy="2e-3" izz="2e-3" ixy="0" ixz="0" iyz="0"/></inertial>')
+#: base -j1-> arm (0.4 m along x, to j2) -j2-> hand; on arm, part-way: a camera bracket
+#: off the link's line (fixed, 0.15 m along), a side arm on the line (revolute, 0.2 m along)
+#: and a counterweight behind the joint (fixed, -0.05 m).
+MID_LINK = f"""<robot name="mid">
+  <link name="base"/>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="arm"/>
+    <axis xyz="0 1 0"/>{_LIMIT}</joint>
+  <link name="arm">{_INERTIAL.format(c=0.2, m=2.0)}</link>
+  <joint name="j2" type="revolute"><parent link="arm"/><child link="hand"/>
+    <origin xyz="0.4 0 0"/><axis xyz="0 0 1"/>{_LIMIT}</joint>
+  <link name="hand">{_INERTIAL.format(c=0.05, m=0.5)}</link>
+  <joint name="bracket" type="fixed"><parent link="arm"/><child link="camera"/>
+    <origin xyz="0.15 0.01 0.03" rpy="0.1 0.2 0.3"/></joint>
+  <link name="camera">{_INERTIAL.format(c=0.0, m=0.2)}</link>
+  <joint name="side" type="revolute"><parent link="arm"/><child link="side_arm"/>
+    <origin xyz="0.2 0 0"/><axis xyz="1 0 0"/>{_LIMIT}</joint>
+  <link name="side_arm">{_INERTIAL.format(c=0.05, m=0.3)}</link>
+  <joint name="back" type="fixed"><parent link="arm"/><child link="weight"/>
+    <origin xyz="-0.05 0 0"/></joint>
+  <link name="weight">{_INERTIAL.format(c=0.0, m=1.0)}</link>
+</robot>"""
+STEEL = fc.Beam.circular(0.4, 0.02, youngs_modulus=200e9, density=7850.0)
+
+
+def _piece_at(link: fc.FlexibleLink, s: float) -> str:
+    """The piece whose span holds arc length s, from the layout's joint positions (by hand)."""
+    x = link.joint_positions()
+    below = [i + 1 for i, xi in enumerate(x) if xi <= s]
+    return f"flex_seg{below[-1]}" if below else "flex_clamp"
+
+
+def test_children_part_way_along_hang_where_they_sit() -> None:
+    link = fc.FlexibleLink(STEEL, segments=20)
+    res = splice(MID_LINK, "arm", link, through="j2")
+    parents = dict(zip(res.reparented_joints, res.new_parents))
+    assert parents == {"j2": "flex_tip", "bracket": _piece_at(link, 0.15),
+                       "side": _piece_at(link, 0.2)}
+    assert "back" not in parents                        # behind the clamp: left on the arm
+    assert f"side now hangs on {_piece_at(link, 0.2)!r}" in res.describe()
+    fm = res.load(tip_frame="flex_tip")
+    rigid = pin.buildModelFromXML(MID_LINK)
+    rdata = rigid.createData()
+    rng = np.random.default_rng(2)
+    worst = 0.0
+    for _ in range(20):
+        qr = rng.uniform(-3, 3, rigid.nq)
+        pin.framesForwardKinematics(rigid, rdata, qr)
+        pin.framesForwardKinematics(fm.model, fm.data, _embed(rigid, fm, qr))
+        for k, frame in enumerate(rigid.frames):
+            if k:
+                got = fm.data.oMf[fm.model.getFrameId(frame.name, frame.type)]
+                worst = max(worst, float(np.abs(got.homogeneous
+                                                - rdata.oMf[k].homogeneous).max()))
+    assert worst < 1e-12
+
+
+def test_a_child_part_way_along_moves_with_the_beam_there() -> None:
+    """A tip load P bends the spliced arm: the side arm's joint, 0.2 m along, moves by the
+    cantilever's w(s) = P s²(3L − s)/(6EI). The chain's pieces are straight between joints,
+    so the error falls as 1/N²: measured −1.0e-3, −1.6e-4, −4.0e-5 relative at N = 20, 50, 100
+    (≈ −0.4/N²); the bound at N = 50 is 3e-4. The counterweight behind the clamp does not
+    move."""
+    link = fc.FlexibleLink(STEEL, segments=50)
+    fm = splice(MID_LINK, "arm", link, through="j2").load(tip_frame="flex_tip")
+    force = -5.0
+    eq = fm.static_equilibrium(tip_force=(0.0, 0.0, force), gravity=False, q0=fm.neutral())
+    before = fm.forward_kinematics(fm.neutral())
+    after = fm.forward_kinematics(eq.q)
+    length, ei = STEEL.length, STEEL.EI
+    for name, s in (("side_arm", 0.2), ("camera", 0.15)):
+        w = force * s**2 * (3 * length - s) / (6 * ei)
+        moved = after[name].translation - before[name].translation
+        if name == "side_arm":
+            assert moved[2] == pytest.approx(w, rel=3e-4)
+        # the child keeps its pose relative to its piece
+        piece = _piece_at(link, s)
+        rel0 = before[piece].inverse() * before[name]
+        rel1 = after[piece].inverse() * after[name]
+        np.testing.assert_allclose(rel1.homogeneous, rel0.homogeneous, atol=1e-12)
+    np.testing.assert_allclose(after["weight"].homogeneous, before["weight"].homogeneous,
+                               atol=1e-15)
+
+
+# -- the robot's pose from the command line ----------------------------------------------------------
+_UR5_JOINTS = ("shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_joint",
+               "wrist_2_joint", "wrist_3_joint")
+#: A thinner tube than TUBE, so that the printed sag (mm, 4 decimals) resolves 1e-4 of it.
+THIN = fc.Beam.tube(0.4, 0.03, 0.027, youngs_modulus=70e9, density=2700.0)
+
+
+@pytest.fixture(scope="module")
+def ur5_thin(robots: Path, tmp_path_factory: pytest.TempPathFactory) -> Path:
+    out = tmp_path_factory.mktemp("pose") / "ur5_thin.urdf"
+    splice(_urdf(robots, "ur5"), "forearm_link",
+           fc.FlexibleLink(THIN, segments=50, tip_mass=1.5)).write(out)
+    return out
+
+
+@pytest.mark.parametrize("pose", [
+    np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.0]),
+    np.array([0.7, -0.5, 0.5, 0.9, 0.4, -1.2]),     # turned, upper arm tilted, forearm level
+])
+def test_cli_pose_sag_of_a_horizontal_forearm_is_beam_theory(
+        robots: Path, ur5_thin: Path, capsys: pytest.CaptureFixture[str],
+        pose: np.ndarray) -> None:
+    """`flexchain static --pose ...`: the spliced forearm, level, sags under its own weight, the
+    1.5 kg payload and the wrist it carries as the cantilever formula for that direction says,
+    computed here from the rigid robot (its RNEA wrench at wrist_1_joint) and beam theory:
+    w(L) = F L³/3EI + q L⁴/8EI − M L²/2EI. Measured: the chain sags 1.6e-4 and 1.4e-4 less
+    (relative) at the two poses (Hencky's −1/(4N²) = −1e-4 at N = 50, and the uniform load's
+    own); the bound is 3e-4 (the issue asks for 0.1 %), plus half the printed 4th decimal of a
+    mm for the printed line."""
+    rigid = _rigid(robots, "ur5")
+    data = rigid.createData()
+    pin.framesForwardKinematics(rigid, data, pose)
+    start = data.oMi[rigid.getJointId("elbow_joint")]
+    end = data.oMi[rigid.getJointId("wrist_1_joint")].translation
+    axis = (end - start.translation) / np.linalg.norm(end - start.translation)
+    assert abs(axis[2]) < 1e-10                         # level
+    bend = start.rotation @ np.array([0.0, 1.0, 0.0])   # the elbow axis
+    up = np.cross(axis, bend)
+    force, moment = _end_load_in_world(rigid, pose, "wrist_1_joint", end)
+    g = fc.STANDARD_GRAVITY
+    force = force + np.array([0.0, 0.0, -1.5 * g])
+    length, ei = link_span(_urdf(robots, "ur5"), "forearm_link")[0], THIN.EI
+    q_z = -THIN.density * THIN.area * g * float(up[2])
+    sag = (float(force @ up) * length**3 / (3 * ei) + q_z * length**4 / (8 * ei)
+           - float(moment @ bend) * length**2 / (2 * ei))
+    args = [f"{n}={float(v)!r}" for n, v in zip(_UR5_JOINTS, pose)]
+    out = _cli_json(capsys, "static", str(ur5_thin), "--pose", *args, "--json")
+    assert np.allclose(np.array(out["link_axes"])[:, 0], axis, atol=1e-9)
+    assert out["link_end_displacement_local"][2] == pytest.approx(sag, rel=3e-4)
+    assert out["euler_bernoulli_local"][2] == pytest.approx(sag, rel=1e-9)
+    # the printed line, in mm
+    assert main(["static", str(ur5_thin), "--pose", *args]) == 0
+    text = capsys.readouterr().out
+    line = next(x for x in text.splitlines() if x.startswith("link frame"))
+    printed = float(line.split("deflection")[1].split("mm")[0])
+    assert printed == pytest.approx(abs(sag) * 1e3, rel=3e-4, abs=0.5e-4)
+    # a tip force perpendicular to the link, gravity off: PL³/3EI at this pose (Hencky's
+    # −1/(4N²) = −1e-4 at N = 50; the bound 2e-4)
+    push = 20.0 * up
+    out = _cli_json(capsys, "static", str(ur5_thin), "--pose", *args, "--no-gravity",
+                    "--tip-force", *(f"{c:.15f}" for c in push), "--json")
+    theory = 20.0 * length**3 / (3 * ei)
+    assert out["deflection"] == pytest.approx(theory, rel=2e-4)
+    assert out["tip_displacement_along_load"] == pytest.approx(theory, rel=2e-4)
+    assert out["euler_bernoulli_deflection"] == pytest.approx(theory, rel=1e-9)
+
+
+def test_cli_pose_refuses_what_is_not_a_driven_joint(
+        robots: Path, ur5_thin: Path, tmp_path: Path,
+        capsys: pytest.CaptureFixture[str]) -> None:
+    for args, message in [
+        (["nope=0.1"], "--pose 'nope' is not a joint: expected a driven joint "
+                       "(shoulder_pan_joint, "),
+        (["flex_j3=0.1"], "--pose 'flex_j3' is an elastic joint of the flexible link"),
+        (["elbow_joint"], "expected JOINT=VALUE"),
+        (["elbow_joint=abc"], "elbow_joint='abc' is invalid: expected a number"),
+        (["elbow_joint=1", "elbow_joint=2"], "given twice"),
+        (["elbow_joint=7"], "outside the joint's limits [-3.14159, 3.14159]"),
+    ]:
+        assert main(["static", str(ur5_thin), "--pose", *args]) == 1
+        assert message in capsys.readouterr().err, args
+    # a mimicking joint is named, with the joint to set instead
+    probe = attach(_urdf(robots, "panda"), "panda_hand", fc.FlexibleLink(PROBE, segments=3))
+    path = probe.write(tmp_path / "probe.urdf")
+    assert main(["static", str(path), "--pose", "panda_finger_joint2=0.01"]) == 1
+    assert "follows 'panda_finger_joint1'" in capsys.readouterr().err
+    # --mimic independent gives the second finger a coordinate, and says so in a note
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", fc.MimicJointWarning)
+        assert main(["static", str(path), "--mimic", "independent", "--pose",
+                     "panda_finger_joint2=0.01", "--no-gravity"]) == 0
+    printed = capsys.readouterr()
+    assert "flexchain: note: the URDF has mimic joints" in printed.err
+    assert "Warning" not in printed.err
+    # modes, simulate and view take the pose too
+    modes = _cli_json(capsys, "modes", str(path), "--pose", "panda_joint4=-2.0",
+                      "panda_finger_joint1=0.02", "--count", "2", "--json")
+    assert len(modes["frequencies_hz"]) == 2
+    out = tmp_path / "run.npz"
+    assert main(["simulate", str(path), "--pose", "panda_joint4=-2.0", "--duration", "0.002",
+                 "--dt", "0.001", "--no-progress", "--no-gravity", "-o", str(out)]) == 0
+    capsys.readouterr()
+    with np.load(out) as run:
+        fm = fc.load(path)
+        assert run["q"][0][fm.joint_names.index("panda_joint4")] == -2.0
+    html = tmp_path / "pose.html"
+    assert main(["view", str(path), "--pose", "panda_joint4=-2.0", "--package-dir",
+                 str(_share(robots)), "--html", str(html)]) == 0
+    assert html.stat().st_size > 0
+
+
+# -- several trees of frames ------------------------------------------------------------------------------
+def _tree(body: str) -> str:
+    return f'<robot name="trees"><link name="a"/>{body}</robot>'
+
+
+_B = f'<link name="b">{_INERTIAL.format(c=0.1, m=1.0)}</link>'
+_JAB = f'<joint name="j" type="revolute"><parent link="a"/><child link="b"/>' \
+       f'<axis xyz="0 0 1"/>{_LIMIT}</joint>'
+
+
+#: A flexible link's URDF without its <robot> element, root link "base".
+_FLEX_BODY = fc.urdf_string(fc.FlexibleLink(PROBE, segments=2)).split("<robot", 1)[1] \
+    .split(">", 1)[1]
+
+
+@pytest.mark.parametrize("body,message", [
+    (_B + _JAB + '<link name="c"/><link name="d"/><joint name="k" type="fixed">'
+     '<parent link="c"/><child link="d"/></joint>', "2 root links, 'a', 'c'"),
+    (_B + _JAB + '<link name="camera"/>', "2 root links, 'a', 'camera'"),
+    (_B + _JAB + '<link name="c"/><joint name="m" type="fixed"><parent link="a"/>'
+     '<child link="c"/></joint><joint name="k" type="fixed"><parent link="c"/>'
+     '<child link="b"/></joint>', "link 'b' is the child of two joints, 'j' and 'k'"),
+    (_B + _JAB + '<joint name="k" type="fixed"><parent link="b"/><child link="ghost"/></joint>',
+     "joint 'k' names child link 'ghost', which is not a link"),
+    (_B + '<link name="c"/><joint name="j" type="fixed"><parent link="b"/><child link="c"/>'
+     '</joint><joint name="k" type="fixed"><parent link="c"/><child link="b"/></joint>',
+     "links 'b', 'c' form a cycle of joints, not reached from the root link 'a'"),
+    (_B + '<joint name="j" type="fixed"><child link="b"/></joint>', "joint 'j' has no <parent"),
+])
+def test_what_is_not_one_tree_is_refused_by_name(body: str, message: str) -> None:
+    """urdfdom and Pinocchio refuse several roots without naming a joint, and Pinocchio drops
+    a cycle or a second parent without a word (check_urdf accepts both): refused by name, by
+    attach, splice and load alike."""
+    text = _tree(body)
+    for call in (lambda: attach(text, "b", fc.FlexibleLink(PROBE, segments=2)),
+                 lambda: splice(text, "b", fc.FlexibleLink(PROBE, segments=2)),
+                 lambda: fc.load(text.replace("</robot>", '<joint name="mnt" type="fixed">'
+                                              '<parent link="a"/><child link="base"/></joint>'
+                                              + _FLEX_BODY))):
+        with pytest.raises(fc.URDFError, match=re.escape(message)):
+            call()
+
+
+def test_trees_hung_from_one_world_link_mount_and_load(tmp_path: Path) -> None:
+    """xacro output often puts a robot and its surroundings under one `world` link with fixed
+    joints: accepted, and every frame stays where Pinocchio's plain parse of the file puts it."""
+    robot = ('<robot name="cell"><link name="world"/>'
+             '<joint name="to_a" type="fixed"><parent link="world"/><child link="a"/>'
+             '<origin xyz="0 0 0.5"/></joint><link name="a"/>' + _B + _JAB +
+             '<joint name="to_table" type="fixed"><parent link="world"/><child link="table"/>'
+             f'<origin xyz="1 0 0"/></joint><link name="table">{_INERTIAL.format(c=0, m=5)}'
+             '</link><joint name="slide" type="prismatic"><parent link="table"/>'
+             f'<child link="cart"/><axis xyz="1 0 0"/>{_LIMIT}</joint>'
+             f'<link name="cart">{_INERTIAL.format(c=0, m=1)}</link></robot>')
+    res = attach(robot, "b", fc.FlexibleLink(PROBE, segments=4), ((0.1, 0, 0), (0, 0, 0)))
+    fm = res.load()
+    assert fm.actuated_joint_names == ("j", "slide") and fm.nv == 2 + 4
+    rigid = pin.buildModelFromXML(robot)
+    data = rigid.createData()
+    q = np.array([0.4, -0.3])
+    pin.framesForwardKinematics(rigid, data, q)
+    frames = fm.forward_kinematics(_embed(rigid, fm, q))
+    for name in ("a", "b", "table", "cart"):
+        np.testing.assert_allclose(frames[name].homogeneous,
+                                   data.oMf[rigid.getFrameId(name)].homogeneous, atol=1e-15)
+    exe = require_tool("check_urdf", "apt-get install liburdfdom-tools")
+    path = res.write(tmp_path / "cell.urdf")
+    assert subprocess.run([exe, str(path)], capture_output=True).returncode == 0
+
+
+@settings(max_examples=40, deadline=None)
+@given(s=st.floats(-0.1, 0.6), dy=st.floats(-0.05, 0.05), dz=st.floats(-0.05, 0.05),
+       rpy=st.tuples(*[st.floats(-3.0, 3.0)] * 3), segments=st.integers(1, 12),
+       layout=st.sampled_from(fc.LAYOUTS))
+def test_any_child_of_a_spliced_link_keeps_its_place(s: float, dy: float, dz: float,
+                                                     rpy: tuple[float, float, float],
+                                                     segments: int, layout: str) -> None:
+    """A child anywhere on or off the 0.4 m link (behind the clamp, part-way, beyond the end):
+    undeformed, its frame is where the original robot puts it, and it hangs on a piece whose
+    span holds its arc length (hand-computed from the layout's joint positions)."""
+    extra = (f'<joint name="extra" type="fixed"><parent link="arm"/><child link="thing"/>'
+             f'<origin xyz="{s!r} {dy!r} {dz!r}" rpy="{rpy[0]!r} {rpy[1]!r} {rpy[2]!r}"/>'
+             f'</joint><link name="thing">{_INERTIAL.format(c=0.01, m=0.1)}</link></robot>')
+    robot = MID_LINK.replace("</robot>", extra)
+    link = fc.FlexibleLink(STEEL, segments=segments, layout=layout)
+    res = splice(robot, "arm", link, through="j2")
+    parents = dict(zip(res.reparented_joints, res.new_parents))
+    length = STEEL.length
+    if s <= 0.0:
+        assert "extra" not in parents
+    elif s >= length * (1 - 1e-12):
+        assert parents["extra"] == "flex_tip"
+    else:
+        x = np.concatenate([[0.0], link.joint_positions(), [length]])
+        names = ["flex_clamp"] + [f"flex_seg{i}" for i in range(1, segments + 1)]
+        holding = {names[i] for i in range(len(names))
+                   if x[i] - 1e-9 <= s <= x[i + 1] + 1e-9 and x[i + 1] > x[i]}
+        assert parents["extra"] in holding
+    fm = res.load(tip_frame="flex_tip")
+    rigid = pin.buildModelFromXML(robot)
+    rdata = rigid.createData()
+    qr = np.array([0.3, -1.1, 0.7])
+    pin.framesForwardKinematics(rigid, rdata, qr)
+    pin.framesForwardKinematics(fm.model, fm.data, _embed(rigid, fm, qr))
+    got = fm.data.oMf[fm.model.getFrameId("thing")].homogeneous
+    np.testing.assert_allclose(got, rdata.oMf[rigid.getFrameId("thing")].homogeneous,
+                               atol=1e-12)

@@ -28,6 +28,7 @@ from .errors import (
     NameClashError,
     OutputFolderNotFoundError,
     OutputPathError,
+    RobotDataNotFoundError,
     SpecError,
     StaticSolveError,
     URDFError,
@@ -36,7 +37,7 @@ from .errors import (
 from .link import BENDINGS, LAYOUTS, PLANES, FlexibleLink, Hub
 from .nonuniform import SteppedBeam, TaperedBeam
 from .memory import check_fits, data_bytes
-from .mimic import MimicJointWarning, mimic_joints
+from .mimic import MimicJointWarning, MimicRelation, mimic_joints, mimic_relations
 from .model import STANDARD_GRAVITY, FlexModel, build, load
 from . import export
 from .export import ExportError, mjcf_model, mjcf_spec, to_mjcf, to_sdf, write_mjcf, write_sdf
@@ -44,6 +45,7 @@ from .section import Circular, Rectangular, Tube
 from .linearize import LinearModel
 from .load_frame import static_summary
 from .robot import MountResult, attach, link_span, splice
+from .robot_data import robot_data_package_dir, robot_data_path
 from .modes import Modes, UnstableConfigurationError
 from .simulate import DEFAULT_RHO_INF, INTEGRATORS
 from .statics import StaticResult
@@ -64,6 +66,9 @@ __all__ = [
     "splice",
     "link_span",
     "MountResult",
+    "robot_data_path",
+    "robot_data_package_dir",
+    "RobotDataNotFoundError",
     "static_summary",
     "Beam",
     "DEFAULT_POISSON_RATIO",
@@ -110,6 +115,8 @@ __all__ = [
     "check_fits",
     "MimicJointWarning",
     "mimic_joints",
+    "mimic_relations",
+    "MimicRelation",
     "FlexchainError",
     "SpecError",
     "URDFError",
