@@ -2,7 +2,9 @@
 
 Prints, per case: tip (x, z) in m, Σq (rad), total potential energy (J, computed here from
 ``FlexModel.energy`` and the tip force), the smallest eigenvalue of the tangent
-(``statics.tangent``, N·m/rad), Newton iterations, load steps, tip rotation angle and wall time.
+(``statics.tangent``, N·m/rad), Newton iterations, load steps, tip rotation angle, wall time
+and that wall time over a raw ``pinocchio.rnea`` call on the same model measured in the same
+row (the baseline: timings on a shared machine are noisy, the ratio less so).
 Only API that existed before issue 9 is used, so the same script measures the old code:
 
     python benchmarks/statics_branches.py                       # this checkout
@@ -19,6 +21,7 @@ import sys
 import time
 
 import numpy as np
+import pinocchio as pin
 
 import flexchain as fc
 from flexchain import analytic, statics
@@ -36,6 +39,18 @@ def micro() -> fc.Beam:
                                youngs_modulus=169e9, density=2329.0)
 
 
+def rnea_seconds(model: fc.FlexModel, repeat: int = 2000) -> float:
+    """Median wall time of one raw ``pinocchio.rnea`` call on the model, s (the baseline)."""
+    q, zero = pin.neutral(model.model), np.zeros(model.nv)
+    samples = []
+    for _ in range(5):
+        start = time.perf_counter()
+        for _ in range(repeat):
+            pin.rnea(model.model, model.data, q, zero, zero)
+        samples.append((time.perf_counter() - start) / repeat)
+    return float(np.median(samples))
+
+
 def row(tag: str, model: fc.FlexModel, force: tuple[float, float, float] = (0.0, 0.0, 0.0),
         moment: tuple[float, float, float] = (0.0, 0.0, 0.0), gravity: bool = False) -> None:
     start = time.perf_counter()
@@ -45,6 +60,7 @@ def row(tag: str, model: fc.FlexModel, force: tuple[float, float, float] = (0.0,
         print(f"{tag:28s} raised: {str(exc)[:120]}")
         return
     wall = time.perf_counter() - start
+    baseline = rnea_seconds(model)
     _, grav, elastic = model.energy(eq.q, np.zeros(model.nv), gravity=gravity)
     energy = grav + elastic - float(np.dot(force, eq.tip_position))
     if any(moment):
@@ -54,7 +70,7 @@ def row(tag: str, model: fc.FlexModel, force: tuple[float, float, float] = (0.0,
     print(f"{tag:28s} tip=({eq.tip_position[0]:+.4f}, {eq.tip_position[2]:+.4g}) "
           f"sum q={eq.q.sum():+.3f} E={energy:+.5g} J eig_min={eig:+.4g} "
           f"its={eq.iterations} steps={eq.load_steps} rot={eq.tip_rotation_angle:.4f} "
-          f"{wall * 1e3:.1f} ms")
+          f"{wall * 1e3:.1f} ms = {wall / baseline:.3g} rnea")
 
 
 def main() -> None:
