@@ -361,3 +361,37 @@ def test_negative_infinity_reaches_the_named_check(arm, capsys) -> None:
     assert main(["static", str(arm), "--tip-force", "0", "0", "-inf"]) != 0
     err = capsys.readouterr().err
     assert "tip_force[2] = -inf" in err and "expected 3 arguments" not in err
+
+
+def test_simulate_energy_tol(arm, tmp_path, capsys) -> None:
+    # The undamped trapezoidal step (rho_inf = 1: no allowance beyond the tolerance) of a
+    # release gains at most 2.6e-7 of the motion's energy per step here (measured): the default
+    # 1e-3 never cuts; 1e-9 cuts steps (measured 9), which changes the trajectory; 'off' turns
+    # the check off and reports the gain as not measured (NaN).
+    runs = {}
+    for tol in ("default", "1e-9", "off"):
+        out = tmp_path / f"e{tol}.npz"
+        extra = () if tol == "default" else ("--energy-tol", tol)
+        _run(capsys, "simulate", arm, "--duration", 0.05, "--dt", 0.005, "--release", 0, 0,
+             -0.8, "--rho-inf", 1, *extra, "--no-progress", "-o", out)
+        runs[tol] = fc.Trajectory.load(out)
+    assert runs["default"].info["energy_cuts"] == 0
+    assert 0 < runs["default"].info["energy_gain_max"] <= 1e-3
+    assert runs["1e-9"].info["energy_cuts"] > 0
+    # accepted steps gain at most the tolerance plus the scheme's allowance, 2 × linear_gain
+    # (1.3e-8 at rho_inf = 1: rounding of the oscillator recurrence at ωh up to 1e4), and less
+    # than the default run's largest gain
+    assert runs["1e-9"].info["energy_gain_max"] <= 1e-9 + 3e-8
+    assert runs["1e-9"].info["energy_gain_max"] < runs["default"].info["energy_gain_max"]
+    assert math.isnan(runs["off"].info["energy_gain_max"])
+    assert runs["off"].info["energy_cuts"] == 0
+    np.testing.assert_array_equal(runs["off"].q, runs["default"].q)   # nothing was cut either
+    assert np.abs(runs["1e-9"].q[-1] - runs["default"].q[-1]).max() > 1e-6
+
+
+@pytest.mark.parametrize("bad", ["0", "-1e-3", "inf", "x"])
+def test_simulate_energy_tol_refused(arm, tmp_path, capsys, bad) -> None:
+    with pytest.raises(SystemExit):
+        main(["simulate", str(arm), "--duration", "0.01", "--energy-tol", bad,
+              "-o", str(tmp_path / "x.npz")])
+    assert "--energy-tol" in capsys.readouterr().err

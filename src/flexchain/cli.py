@@ -22,6 +22,7 @@ import numpy as np
 from ._version import __version__
 from ._atomic import check_writable
 from .beam import Beam
+from .energy_guard import ENERGY_TOL
 from .errors import FlexchainError
 from .load_frame import link_alone
 from .link import BENDINGS, LAYOUTS, PLANES, FlexibleLink, Hub
@@ -367,7 +368,8 @@ def _cmd_simulate(a: argparse.Namespace) -> int:
     torque = a.hub_torque if a.hub_torque is not None else None
     traj = model.simulate(a.duration, dt=a.dt, q0=q0, torque=torque, tip_wrench=wrench,
                           integrator=a.integrator, gravity=gravity, follower=a.follower,
-                          progress=not a.no_progress, rtol=a.rtol, rho_inf=a.rho_inf)
+                          progress=not a.no_progress, rtol=a.rtol, rho_inf=a.rho_inf,
+                          energy_tol=a.energy_tol)
     path = traj.save(a.output)
     print(f"wrote {path}: {len(traj)} samples over {traj.duration:g} s "
           f"({a.integrator}, dt = {traj.dt:.4g} s); final tip position {_vec(traj.tip_positions[-1])} m")
@@ -510,6 +512,20 @@ def _cmd_paper(a: argparse.Namespace) -> int:
     return 0
 
 
+def _energy_tol(text: str) -> float | None:
+    """``--energy-tol``: a positive number, or ``off`` (no energy check)."""
+    if text.strip().lower() in ("off", "none"):
+        return None
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number or 'off'") from None
+    if not (value > 0 and math.isfinite(value)):
+        raise argparse.ArgumentTypeError(f"{text!r}: expected a positive finite number "
+                                         "(dimensionless) or 'off'")
+    return value
+
+
 # -- parser -------------------------------------------------------------------------------------------
 class _Parser(argparse.ArgumentParser):
     """An argument parser that reads ``-1e-05`` as a negative number, not as an option.
@@ -594,6 +610,12 @@ def build_parser() -> argparse.ArgumentParser:
     si.add_argument("--rtol", type=float,
                     help="error-controlled steps: relative tolerance, dimensionless (with it, "
                          "--dt is the output interval, s)")
+    si.add_argument("--energy-tol", type=_energy_tol, dest="energy_tol", default=ENERGY_TOL,
+                    metavar="TOL|off",
+                    help="implicit steps: refuse and cut a step whose total energy rises by "
+                         "more than TOL (dimensionless, relative to the motion's energy) beyond "
+                         f"the inputs' work and the scheme's own allowance (default {ENERGY_TOL:g}; "
+                         "'off' disables the check)")
     si.add_argument("--rho-inf", type=float, dest="rho_inf",
                     help="spectral radius of the implicit step at infinite frequency, "
                          "dimensionless in [0, 1] (default 0.6; 1 = trapezoidal, no damping)")

@@ -290,7 +290,7 @@ def simulate(fm: "FlexModel", duration: float, dt: float | None = None, q0: Any 
         ``info`` holds the steps taken (and rejected, with ``rtol``), the iterations (ABA calls),
         Newton iterations, fallbacks to Newton and step cuts of the implicit integrators, the
         cuts the energy check caused (``energy_cuts``) and the largest energy gain of an
-        accepted step over the motion's energy (``energy_gain_max``).
+        accepted step over the motion's energy (``energy_gain_max``, NaN with ``energy_tol=None``).
 
     Raises
     ------
@@ -733,7 +733,10 @@ class _Implicit:
         return {"steps": c.steps, "iterations": c.iterations,
                 "newton_iterations": c.newton_iterations, "fallbacks": c.fallbacks,
                 "cuts": c.cuts, "energy_cuts": c.energy_cuts,
-                "energy_gain_max": self.guard.worst, "rho_inf": self.solver.p.rho_inf,
+                # not measured when the check is off (energy_tol=None): NaN, not a 0 that
+                # would read as "no gain"
+                "energy_gain_max": (self.guard.worst if math.isfinite(self.guard.limit)
+                                    else math.nan), "rho_inf": self.solver.p.rho_inf,
                 "iterations_per_step": c.iterations / max(c.steps, 1)}
 
 def _scipy(fm: "FlexModel", rec: _Recorder, inputs: _Inputs, q0: np.ndarray, v0: np.ndarray,
