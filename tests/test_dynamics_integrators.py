@@ -62,6 +62,7 @@ def test_release_under_gravity_accuracy_energy_and_cost(paper_beam: fc.Beam, n: 
             info = traj.info
             assert info["iterations_per_step"] <= 6.0              # measured 3.2-3.4
             assert info["cuts"] == 0
+        assert traj.info["energy_cuts"] == 0                       # the energy check never fires
     e_ref = _energy(model, ref)
     k_ref = max(model.energy(q, v)[0] for q, v in zip(ref.q[::50], ref.v[::50]))
     assert np.abs(e_ref - e_ref[0]).max() <= 1e-3 * k_ref
@@ -173,6 +174,9 @@ def test_nyquist_mode_loses_what_the_spectral_radius_predicts(paper_beam: fc.Bea
     rows = np.column_stack([eta[2:-1], eta[1:-2], eta[:-3]])
     c = np.linalg.lstsq(rows, eta[3:], rcond=None)[0]
     measured = float(np.abs(np.roots([1.0, -c[0], -c[1], -c[2]])).max())
+    # The energy check allows the scheme's own step-to-step energy swing (linear_gain): it must
+    # not cut these steps, whose gains are the scheme's, not a spurious root's.
+    assert traj.info["energy_cuts"] == 0
     predicted = _chung_hulbert_radius(rho, math.pi)
     assert predicted < 1.0
     assert 1.0 - measured == pytest.approx(1.0 - predicted, rel=0.10)
@@ -226,13 +230,36 @@ def test_step_hub_torque_at_10_ms_with_numerical_damping(rho: float | None,
                                                           bound: float) -> None:
     # At dt = 10 ms the second mode (20 Hz) has 5 steps per period; rho_inf < 1 damps it, and its
     # share of the hub angle at 1 s goes with it: measured -0.62 % (default 0.6) and -2.6 %
-    # (rho_inf = 0), while the impulse stays exact (above). The 0.5 % at 10 ms holds for
-    # rho_inf >= 0.8; these bounds (measured + 20 %) pin the damped cases.
+    # (rho_inf = 0), while the impulse stays exact (above). The 0.5 % at 1 s and 10 ms
+    # holds for rho_inf >= 0.7 (-0.45 %; 0.65: -0.52 %), not at the default: this test checks
+    # the default against its measured value + 20 %, not against the 0.5 % (why the
+    # default stays 0.6, and the RMS error over the second: the test below and
+    # benchmarks/RESULTS.md, Dynamics).
     model, ref = _step_torque_reference()
     traj = model.simulate(1.0, dt=0.01, torque=_step_torque, gravity=False, rho_inf=rho,
                           progress=False)
     assert traj.q[-1, 0] == pytest.approx(ref.q[-1, 0], rel=bound)
     assert _hub_momentum(20, traj.q[-1], traj.v[-1]) == pytest.approx(0.05 * 0.2, rel=5e-6)
+
+
+@pytest.mark.parametrize("rho, dt, bound", [(1.0, 0.01, 0.0073), (None, 0.01, 0.0091),
+                                            (1.0, 0.005, 0.0020), (None, 0.005, 0.0025)])
+def test_step_hub_torque_hub_angle_over_the_whole_second(rho: float | None, dt: float,
+                                                          bound: float) -> None:
+    # The 0.5 % is on the hub angle at 1 s; that is one sample of an error which
+    # oscillates with the first mode (3.3 Hz): at 10 ms it swings over 2.9 % (rho_inf = 1) to
+    # 3.6 % (0.6) of the hub angle within the last 0.2 s, so the value at 1 s depends on where
+    # the phase error of the vibration happens to sit. What this checks is the RMS hub-angle
+    # error over [0, 1] s over the largest hub angle, against the explicit reference: measured
+    # 0.61 % (rho_inf = 1) and 0.76 % (default 0.6) at 10 ms, 0.16 % and 0.20 % at 5 ms (second
+    # order); the bounds are measured + 20 %. The 0.5 % holds at 5 ms at every rho_inf,
+    # at 10 ms for no rho_inf (the first mode's phase error, not the damping, dominates).
+    model, ref = _step_torque_reference()
+    traj = model.simulate(1.0, dt=dt, torque=_step_torque, gravity=False, rho_inf=rho,
+                          progress=False)
+    hub_ref = np.interp(traj.times, ref.times, ref.q[:, 0])
+    err = np.sqrt(np.mean((traj.q[:, 0] - hub_ref) ** 2)) / np.abs(ref.q[:, 0]).max()
+    assert err <= bound
 
 
 @pytest.mark.parametrize("rho", [0.0, 0.6, 1.0])
@@ -277,10 +304,10 @@ def test_rtol_slew_takes_fewer_steps_than_an_equally_accurate_fixed_step() -> No
     rtol = 1e-3
     adaptive = model.simulate(2.0, dt=0.01, rtol=rtol, breakpoints=(0.5, 1.0), **kw)
     err = _tip_rms_axis(adaptive, ref, 1)
-    assert err <= 3 * rtol                                  # measured 0.10 × rtol
-    work = adaptive.info["steps"] + adaptive.info["rejected"]          # measured 581 + 21
+    assert err <= 3 * rtol                                  # measured 0.08 × rtol
+    work = adaptive.info["steps"] + adaptive.info["rejected"]          # measured 678 + 2
     # A fixed step on the switching grid (dt = 0.5 s / m) with at least as many steps is less
-    # accurate (measured 1.5× the error): the error control spends its steps better.
+    # accurate (measured 1.46× the error): the error control spends its steps better.
     m = math.ceil(work / 4)
     fixed = model.simulate(2.0, dt=0.5 / m, **kw)
     assert fixed.info["steps"] >= work
@@ -303,13 +330,19 @@ def test_rtol_release_under_gravity(paper_beam: fc.Beam) -> None:
     np.testing.assert_allclose(np.diff(traj.times), 0.02, rtol=1e-9)    # the output grid
     assert traj.times[-1] == pytest.approx(2.0)
     err = _tip_rms(traj, ref)
-    assert err <= 3 * rtol                                              # measured 0.91 × rtol
+    assert err <= 3 * rtol                                              # measured 0.65 × rtol
     assert traj.info["steps"] > 0 and traj.info["rejected"] >= 0
     # A tenth of the tolerance: the global error of a second-order step under local error
-    # control falls as rtol^(2/3) (4.6×); measured 2.8× (0.033 % against the explicit run).
+    # control falls as rtol^(2/3) (4.6×); measured 2.2× (0.029 % against the explicit run).
     tighter = model.simulate(2.0, dt=0.02, q0=q0, rtol=rtol / 10, progress=False)
     assert _tip_rms(tighter, ref) < err / 2
     assert tighter.info["steps"] > traj.info["steps"]
+    # The local estimate of a resolved vibration oscillates with its phase; the controller
+    # (growth capped at 1.2 per step, deadband, safety 0.8) does not chase it into rejections:
+    # measured 4 rejected of 887 and 4 of 2297 steps (0.45 %, 0.17 %; the previous controller,
+    # growth up to 2 and safety 0.9: 47 of 699 and 28 of 1819, 6.7 % and 1.5 %). Bound 1 %.
+    for run in (traj, tighter):
+        assert run.info["rejected"] <= 0.01 * run.info["steps"]
 
 
 def test_rtol_output_is_interpolated_consistently(paper_beam: fc.Beam) -> None:

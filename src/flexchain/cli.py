@@ -22,6 +22,7 @@ import numpy as np
 from ._version import __version__
 from ._atomic import check_writable
 from .beam import Beam
+from .energy_guard import ENERGY_TOL
 from .errors import FlexchainError
 from .load_frame import link_alone
 from .link import BENDINGS, LAYOUTS, PLANES, FlexibleLink, Hub
@@ -93,14 +94,70 @@ def _required(value: float | None, flag: str) -> float:
     return value
 
 
-def _model(source: str, tip_frame: str | None = None):  # -> FlexModel
+def _model(source: str, tip_frame: str | None = None, mimic: str = "follow"):  # -> FlexModel
     """A model from a URDF file or a TOML spec file (``tip_frame``: any frame of a URDF)."""
     from .model import build, load
     from .spec_file import load_spec
 
+    from .mimic import MimicJointWarning
+
     if source.endswith(".toml"):
         return build(load_spec(source))
-    return load(Path(source), tip_frame=tip_frame)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", MimicJointWarning)
+        model = load(Path(source), tip_frame=tip_frame, mimic=mimic)
+    for w in caught:     # --mimic independent was asked for: a note, not a Python warning
+        if issubclass(w.category, MimicJointWarning):
+            print(f"flexchain: note: {w.message}", file=sys.stderr)
+        else:            # pragma: no cover - nothing else warns while loading
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+    return model
+
+
+def _add_pose_options(p: argparse.ArgumentParser) -> None:
+    g = p.add_argument_group("robot pose (a URDF with driven joints, e.g. a spliced robot)")
+    g.add_argument("--pose", nargs="+", action="extend", metavar="JOINT=VALUE", default=[],
+                   help="angle (rad) or offset (m) of a driven joint, held there by its motor "
+                        "in `static` (repeatable; others at 0)")
+    g.add_argument("--mimic", choices=("follow", "independent"), default="follow",
+                   help="mimic joints follow the joint they mimic (default) or are independent")
+
+
+def _pose(model, items: Sequence[str]) -> np.ndarray | None:  # (FlexModel, ...)
+    """q with the driven joints set by ``--pose JOINT=VALUE`` (rad or m), the springs at rest."""
+    if not items:
+        return None
+    q = model.neutral()
+    names = model.joint_names
+    driven = [n for n, a in zip(names, model.actuated) if a]
+    lower, upper = model.model.lowerPositionLimit, model.model.upperPositionLimit
+    seen: set[str] = set()
+    for item in items:
+        name, sep, text = item.partition("=")
+        name = name.strip()
+        if not sep or not name:
+            raise CLIError(f"--pose {item!r} is invalid: expected JOINT=VALUE (rad or m)")
+        if name in model.mimic_joints:
+            raise CLIError(f"--pose {name!r} is a mimic joint (it follows "
+                           f"{model.mimic_joints[name][0]!r}): set that joint instead")
+        if name not in names or not model.actuated[names.index(name)]:
+            what = "an elastic joint of the flexible link" if name in names else "not a joint"
+            shown = ", ".join(driven[:12]) + (", ..." if len(driven) > 12 else "")
+            raise CLIError(f"--pose {name!r} is {what}: expected a driven joint ({shown})")
+        if name in seen:
+            raise CLIError(f"--pose {name!r} is given twice")
+        seen.add(name)
+        try:
+            value = float(text)
+        except ValueError:
+            raise CLIError(f"--pose {name}={text!r} is invalid: expected a number (rad or m)"
+                           ) from None
+        i = names.index(name)
+        if not lower[i] <= value <= upper[i]:
+            raise CLIError(f"--pose {name}={value!r} is outside the joint's limits "
+                           f"[{lower[i]:g}, {upper[i]:g}] (rad or m)")
+        q[i] = value
+    return q
 
 
 def _output_path(text: str) -> Path:
@@ -181,10 +238,11 @@ def _beam_theory(model, force: np.ndarray, gravity: bool) -> dict[str, Any]:
 
 
 def _cmd_static(a: argparse.Namespace) -> int:
-    model = _model(a.source, a.tip_frame)
+    model = _model(a.source, a.tip_frame, a.mimic)
     force = np.array(a.tip_force, dtype=float)
     eq = model.static_equilibrium(tip_force=force, tip_moment=a.tip_moment,
-                                  gravity=not a.no_gravity, follower=a.follower)
+                                  gravity=not a.no_gravity, follower=a.follower,
+                                  q0=_pose(model, a.pose))
     result: dict[str, Any] = {
         "tip_position": eq.tip_position.tolist(),
         "tip_displacement": eq.tip_displacement.tolist(),
@@ -256,12 +314,17 @@ def _vec(v: Any) -> str:
 def _cmd_modes(a: argparse.Namespace) -> int:
     from . import analytic
 
-    model = _model(a.source)
-    about = model.static_equilibrium() if a.about_gravity else None
-    md = model.modes(a.count, about=about, actuated=a.actuated)
+    model = _model(a.source, mimic=a.mimic)
+    pose = _pose(model, a.pose)
+    about: Any = model.static_equilibrium(q0=pose) if a.about_gravity else None
+    gravity = None
+    if about is None and pose is not None:
+        about, gravity = pose, False      # the robot at its pose, springs only
+    md = model.modes(a.count, about=about, actuated=a.actuated, gravity=gravity)
     result: dict[str, Any] = {"frequencies_hz": md.frequencies.tolist(),
                               "modal_masses_kg": md.modal_masses.tolist(),
-                              "critical_time_step_s": model.critical_time_step(about=about)}
+                              "critical_time_step_s": model.critical_time_step(
+                                  about=about, gravity=gravity)}
     if (about is None and link_alone(model) and model.link.uniform_beam
             and model.link.bending == "planar"):
         link = model.link
@@ -294,18 +357,19 @@ def _cmd_modes(a: argparse.Namespace) -> int:
 
 def _cmd_simulate(a: argparse.Namespace) -> int:
     check_writable(a.output, "--output")   # before the simulation, not after it
-    model = _model(a.source)
+    model = _model(a.source, mimic=a.mimic)
     gravity = not a.no_gravity
-    q0 = None
+    q0 = _pose(model, a.pose)
     if a.release:
-        q0 = model.static_equilibrium(tip_force=a.release, gravity=gravity).q
+        q0 = model.static_equilibrium(tip_force=a.release, gravity=gravity, q0=q0).q
     wrench = None
     if any(a.tip_force) or any(a.tip_moment):
         wrench = np.concatenate((a.tip_force, a.tip_moment))
     torque = a.hub_torque if a.hub_torque is not None else None
     traj = model.simulate(a.duration, dt=a.dt, q0=q0, torque=torque, tip_wrench=wrench,
                           integrator=a.integrator, gravity=gravity, follower=a.follower,
-                          progress=not a.no_progress, rtol=a.rtol, rho_inf=a.rho_inf)
+                          progress=not a.no_progress, rtol=a.rtol, rho_inf=a.rho_inf,
+                          energy_tol=a.energy_tol)
     path = traj.save(a.output)
     print(f"wrote {path}: {len(traj)} samples over {traj.duration:g} s "
           f"({a.integrator}, dt = {traj.dt:.4g} s); final tip position {_vec(traj.tip_positions[-1])} m")
@@ -315,12 +379,12 @@ def _cmd_simulate(a: argparse.Namespace) -> int:
 def _cmd_view(a: argparse.Namespace) -> int:
     from .view import Viewer
 
-    model = _model(a.source)
-    q = None
+    model = _model(a.source, mimic=a.mimic)
+    q = _pose(model, a.pose)
     loads: dict[str, Any] = {}
     if any(a.tip_force) or any(a.tip_moment) or a.equilibrium:
         eq = model.static_equilibrium(tip_force=a.tip_force, tip_moment=a.tip_moment,
-                                      gravity=not a.no_gravity, follower=a.follower)
+                                      gravity=not a.no_gravity, follower=a.follower, q0=q)
         q = eq.q
         loads = {"tip_force": a.tip_force, "gravity": not a.no_gravity}
     if a.html:
@@ -374,10 +438,11 @@ def _cmd_export(a: argparse.Namespace) -> int:
                                      "spliced robot's URDF already is the URDF: use it as is)")
         text = urdf_string(tree.chain, world=bool(a.world))
     left_out: tuple[str, ...] = ()
-    if a.format != "urdf" and not a.source.endswith(".toml"):
+    if a.format != "urdf":
         from .export.urdf_in import unexported_features
 
-        left_out = unexported_features(a.source)
+        left_out = unexported_features(a.source if isinstance(source, Path)
+                                       else urdf_string(source), a.format)
     path = write_text_atomic(a.output, text)
     note = f"; not exported: {', '.join(left_out)}" if left_out else ""
     print(f"wrote {path} ({a.format}, {len(tree.movable)} joints, "
@@ -447,6 +512,20 @@ def _cmd_paper(a: argparse.Namespace) -> int:
     return 0
 
 
+def _energy_tol(text: str) -> float | None:
+    """``--energy-tol``: a positive number, or ``off`` (no energy check)."""
+    if text.strip().lower() in ("off", "none"):
+        return None
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number or 'off'") from None
+    if not (value > 0 and math.isfinite(value)):
+        raise argparse.ArgumentTypeError(f"{text!r}: expected a positive finite number "
+                                         "(dimensionless) or 'off'")
+    return value
+
+
 # -- parser -------------------------------------------------------------------------------------------
 class _Parser(argparse.ArgumentParser):
     """An argument parser that reads ``-1e-05`` as a negative number, not as an option.
@@ -503,6 +582,7 @@ def build_parser() -> argparse.ArgumentParser:
     st.add_argument("--tip-frame", help="frame the tip load acts on (default: the flexible "
                                         "link's tip; any frame of a URDF, e.g. a robot's tool)")
     st.add_argument("--json", action="store_true", help="machine-readable output")
+    _add_pose_options(st)
     st.set_defaults(func=_cmd_static)
 
     mo = sub.add_parser("modes", help="natural frequencies and the explicit stability limit",
@@ -515,6 +595,7 @@ def build_parser() -> argparse.ArgumentParser:
     mo.add_argument("--actuated", choices=("locked", "free"), default="locked",
                     help="hold a driven hub still (default) or leave it free")
     mo.add_argument("--json", action="store_true", help="machine-readable output")
+    _add_pose_options(mo)
     mo.set_defaults(func=_cmd_modes)
 
     si = sub.add_parser("simulate", help="simulate a free or forced response to an .npz file",
@@ -529,6 +610,12 @@ def build_parser() -> argparse.ArgumentParser:
     si.add_argument("--rtol", type=float,
                     help="error-controlled steps: relative tolerance, dimensionless (with it, "
                          "--dt is the output interval, s)")
+    si.add_argument("--energy-tol", type=_energy_tol, dest="energy_tol", default=ENERGY_TOL,
+                    metavar="TOL|off",
+                    help="implicit steps: refuse and cut a step whose total energy rises by "
+                         "more than TOL (dimensionless, relative to the motion's energy) beyond "
+                         f"the inputs' work and the scheme's own allowance (default {ENERGY_TOL:g}; "
+                         "'off' disables the check)")
     si.add_argument("--rho-inf", type=float, dest="rho_inf",
                     help="spectral radius of the implicit step at infinite frequency, "
                          "dimensionless in [0, 1] (default 0.6; 1 = trapezoidal, no damping)")
@@ -538,6 +625,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_load_options(si)
     si.add_argument("--no-progress", action="store_true", help="no progress bar")
     si.add_argument("-o", "--output", type=_output_path, required=True, help=".npz file to write")
+    _add_pose_options(si)
     si.set_defaults(func=_cmd_simulate)
 
     vi = sub.add_parser("view", help="show the arm in meshcat, or export a static HTML",
@@ -555,11 +643,14 @@ def build_parser() -> argparse.ArgumentParser:
     vi.add_argument("--package-dir", action="append", metavar="DIR",
                     help="folder holding the packages of package:// meshes (repeatable)")
     vi.add_argument("--open", action="store_true", help="open the browser")
+    _add_pose_options(vi)
     vi.set_defaults(func=_cmd_view)
 
     ex = sub.add_parser("export", help="write the model as MJCF (MuJoCo), SDFormat (Gazebo) or URDF",
-                        description="Export a link with its springs: MJCF for MuJoCo, SDFormat "
-                                    "for Gazebo, or flexchain's URDF (SI units).")
+                        description="Export a link, an arm or a spliced robot with its springs: "
+                                    "MJCF for MuJoCo, SDFormat for Gazebo, or flexchain's URDF "
+                                    "(SI units). What a format cannot carry is named in the "
+                                    "summary line.")
     ex.add_argument("source", help=src_help)
     ex.add_argument("--format", choices=("mjcf", "sdf", "urdf"), required=True,
                     help="output format")

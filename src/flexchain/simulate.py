@@ -38,6 +38,7 @@ import pinocchio as pin
 import scipy.integrate
 
 from ._checks import positive, vector
+from .energy_guard import ENERGY_TOL, EnergyGuard
 from .errors import InputShapeError, SimulationError, SpecError
 from .integrators import GeneralizedAlpha, StepSolver, StepState, derivatives
 from .trajectory import Trajectory
@@ -156,9 +157,12 @@ class _Recorder:
             self.fail(t, "the state became non-finite, a joint bent past π or the energy ran "
                          "away")
 
-    def fail(self, t: float, what: str) -> None:
-        """Raise SimulationError at time t (s) with the trajectory up to the last good sample."""
-        if self.integrator == "explicit":
+    def fail(self, t: float, what: str, hint: str | None = None) -> None:
+        """Raise SimulationError at time t (s) with the trajectory up to the last good sample;
+        ``hint``: what to try (default: by integrator)."""
+        if hint is not None:
+            pass
+        elif self.integrator == "explicit":
             critical = self.fm.critical_time_step()
             hint = ("use a smaller dt (the explicit limit here is 2/ω_max = "
                     f"{critical:.3g} s) or integrator='implicit'")
@@ -221,7 +225,8 @@ def simulate(fm: "FlexModel", duration: float, dt: float | None = None, q0: Any 
              progress: bool | None = None, record_every: int | None = None,
              rtol: float | None = None, atol: float | None = None,
              rho_inf: float | None = None, newton_tol: float = 1e-10,
-             max_newton: int = 20, breakpoints: Any = None) -> Trajectory:
+             max_newton: int = 20, breakpoints: Any = None,
+             energy_tol: float | None = ENERGY_TOL) -> Trajectory:
     """Simulate the motion of ``fm`` for ``duration`` seconds.
 
     Parameters
@@ -272,12 +277,20 @@ def simulate(fm: "FlexModel", duration: float, dt: float | None = None, q0: Any 
         Times, s, at which the inputs jump (a bang-bang torque's switching times). With
         ``rtol`` (error-controlled implicit steps only) the steps end exactly on them, so that
         the held inputs switch between steps with their exact impulse.
+    energy_tol : float or None
+        Energy check of the implicit steps (:mod:`flexchain.energy_guard`): a converged step
+        whose total energy (kinetic + elastic + gravity) rises by more than ``energy_tol`` × the
+        motion's energy (the largest kinetic + elastic energy so far) beyond the work of the
+        inputs is refused and cut like a step that did not converge (counted in
+        ``info["energy_cuts"]``). Default 1e-3; None switches the check off.
 
     Returns
     -------
     Trajectory
         ``info`` holds the steps taken (and rejected, with ``rtol``), the iterations (ABA calls),
-        Newton iterations, fallbacks to Newton and step cuts of the implicit integrators.
+        Newton iterations, fallbacks to Newton and step cuts of the implicit integrators, the
+        cuts the energy check caused (``energy_cuts``) and the largest energy gain of an
+        accepted step over the motion's energy (``energy_gain_max``, NaN with ``energy_tol=None``).
 
     Raises
     ------
@@ -309,6 +322,7 @@ def simulate(fm: "FlexModel", duration: float, dt: float | None = None, q0: Any 
                                 "(error control: integrator 'implicit' or 'newmark' with rtol, "
                                 "or 'radau'/'bdf')")
     newton_tol = positive("newton_tol", newton_tol)
+    energy_tol = math.inf if energy_tol is None else positive("energy_tol", energy_tol)
     if isinstance(max_newton, bool) or not isinstance(max_newton, int) or max_newton < 1:
         raise SpecError("max_newton", max_newton, "an integer >= 1")
     adaptive = implicit and rtol is not None
@@ -335,7 +349,7 @@ def simulate(fm: "FlexModel", duration: float, dt: float | None = None, q0: Any 
             info = _explicit(fm, rec, inputs, q, v, dt, steps, gravity, follower)
         else:
             driver = _Implicit(fm, rec, inputs, scheme, follower, newton_tol,
-                               integrator == "newmark", max_newton)
+                               integrator == "newmark", max_newton, energy_tol)
             if adaptive:
                 assert rtol is not None
                 period = _first_period(fm)
@@ -505,10 +519,45 @@ class _Implicit:
     MAX_CUT_DEPTH = 8
 
     def __init__(self, fm: "FlexModel", rec: _Recorder, inputs: _Inputs, scheme: GeneralizedAlpha,
-                 follower: bool, tol: float, newton: bool, max_iterations: int) -> None:
+                 follower: bool, tol: float, newton: bool, max_iterations: int,
+                 energy_tol: float = ENERGY_TOL) -> None:
         self.fm, self.rec, self.inputs = fm, rec, inputs
         self.solver = StepSolver(fm, scheme, follower, tol, newton, max_iterations)
         self.held = _Held(inputs, scheme.alpha_f)
+        self.guard = EnergyGuard(fm, follower, scheme, energy_tol)
+        self.energy_failed = False        # the last refused step converged but gained energy
+
+    def _try(self, s: StepState, h: float) -> StepState | None:
+        """One step from the prepared state ``s``: None if it did not converge or if it gained
+        energy beyond the inputs' work (counted in ``energy_cuts``)."""
+        new = self.solver.step(s, h, self.held.tau, self.held.w)
+        self.energy_failed = False
+        if new is not None and not self.guard.accept(s, new, h, self.held.tau, self.held.w):
+            self.solver.counters.energy_cuts += 1
+            self.solver.counters.steps -= 1
+            self.energy_failed = True
+            return None
+        return new
+
+    def _hint(self) -> str | None:
+        """What to try after a step that kept gaining energy (None: the default hint)."""
+        if not self.energy_failed:
+            return None
+        return ("use a smaller dt, more numerical damping of the unresolved modes (a smaller "
+                f"rho_inf than {self.solver.p.rho_inf:g}, e.g. 0.3), or, if the gain is physical "
+                "(an input the check does not see), a larger energy_tol or energy_tol=None")
+
+    def _failure(self, h: float, depth: int | None = None) -> str:
+        """What made the step at size ``h`` (s) fail, cut ``depth`` times in halves (None:
+        error-controlled steps)."""
+        cut = f"down to h = {h:.3g} s" if depth is None else (
+            f"even cut {2**depth} times (to {h:.3g} s)")
+        if self.energy_failed:
+            return (f"every implicit step {cut} converged to a state that gained "
+                    f"{self.guard.last_gain:.3g} of the motion's energy beyond the inputs' work (for "
+                    "example a spurious root of the step equations; allowed: "
+                    f"{self.guard.limit:.3g} with energy_tol = {self.guard.tol:.3g})")
+        return f"the implicit step did not converge {cut}"
 
     def start(self, q: np.ndarray, v: np.ndarray, h: float) -> StepState:
         self.held.sample(0.0, h, q, v)
@@ -525,7 +574,7 @@ class _Implicit:
             jump = qdd - s.qdd
             if self.solver.p.rho_inf < 1.0:
                 jump = self.solver.filtered(s.q, jump, h)
-            s = StepState(s.q, s.v, qdd, s.a + jump)
+            s = StepState(s.q, s.v, qdd, s.a + jump, s.energy)
         return s
 
     def _work(self, s0: StepState, s1: StepState, h: float) -> None:
@@ -536,13 +585,12 @@ class _Implicit:
     def advance(self, s: StepState, t: float, h: float, depth: int = 0) -> StepState:
         """One step of size h (s), cut in halves (recursively) where the iteration fails."""
         s = self._prepare(s, t, h)
-        new = self.solver.step(s, h, self.held.tau, self.held.w)
+        new = self._try(s, h)
         if new is not None:
             self._work(s, new, h)
             return new
         if depth >= self.MAX_CUT_DEPTH:
-            self.rec.fail(t, "the implicit step did not converge even cut "
-                          f"{2**depth} times (to {h:.3g} s)")
+            self.rec.fail(t, self._failure(h, depth), self._hint())
         self.solver.counters.cuts += 1
         mid = self.advance(s, t, 0.5 * h, depth + 1)
         return self.advance(mid, t + 0.5 * h, 0.5 * h, depth + 1)
@@ -562,8 +610,14 @@ class _Implicit:
                 rec.add(t, s.q, s.v)
         return self.info()
 
-    #: Step-size controller: safety factor, largest growth and shrink per step.
-    SAFETY, GROW, SHRINK = 0.9, 2.0, 0.2
+    #: Step-size controller: safety factor, largest growth and shrink per step. A growth cap
+    #: of 1.2 (not 2 or more as for transients) and the safety factor 0.8: the local estimate of
+    #: a resolved vibration oscillates with its phase, and a controller free to follow it grows h
+    #: into rejections (measured: benchmarks/RESULTS.md, Dynamics).
+    SAFETY, GROW, SHRINK = 0.8, 1.2, 0.2
+    #: The step is kept as it is when the controller proposes a growth within this band (as
+    #: RADAU5 keeps h for a proposed 1 ≤ h_new/h ≤ 1.2): small changes gain nothing.
+    DEADBAND = (1.0, 1.1)
     #: Exponents (k_I·k, k_P·k) of the PI step-size controller; empty: the elementary one.
     PI: tuple[float, ...] = (0.7, 0.4)
 
@@ -579,7 +633,9 @@ class _Implicit:
         drive the step size. A step is accepted when ‖e‖ ≤ LOCAL_SAFETY·rtol·S + atol (S: the
         largest mass-weighted size of q − q_ref and q − q₀ met so far, rad); the next step
         follows Gustafsson's PI controller, within [SHRINK, GROW]× the last, never growing
-        right after a rejection.
+        right after a rejection, and unchanged where the proposed growth is within DEADBAND.
+        A step shortened to end on a breakpoint or at ``duration`` does not shrink the next
+        one: the controller resumes from the step it wanted.
         Steps end exactly on the ``breakpoints`` (s, where the inputs jump), so that a jump
         falls between two steps, where the held input switches with its exact impulse.
         """
@@ -599,7 +655,7 @@ class _Implicit:
         t, h = 0.0, min(h0, h_max)
         fm = self.fm
         # tr M at the start, kg·m²: turns the mass-weighted norms into RMS joint angles, rad.
-        weight = float(np.trace(pin.crba(fm.model, fm.data, s.q)))
+        weight = float(np.trace(fm._pin.crba(fm.model, fm.data, s.q)))
         scale = self.solver.error_norms(s.q, np.zeros(fm.nv), (s.q - q_ref,), h, weight)[1][0]
         accepted = rejected = 0
         ticks = 0
@@ -608,6 +664,7 @@ class _Implicit:
         just_rejected = False
         err_prev: float | None = None
         while t < duration * (1.0 - 1e-12):
+            wanted = h
             h = min(h, duration - t)
             if duration - t - h < 1e-3 * h:      # do not leave a sliver at the end
                 h = duration - t
@@ -615,13 +672,14 @@ class _Implicit:
                 breaks.pop(0)
             if breaks and breaks[0] < t + h * (1.0 + 1e-3):
                 h = breaks[0] - t                # end this step on the jump
+            shortened = h < wanted
             s_in = self._prepare(s, t, h)
-            new = self.solver.step(s_in, h, self.held.tau, self.held.w)
+            new = self._try(s_in, h)
             if new is None:
                 self.solver.counters.cuts += 1
                 rejected += 1
                 if h < 1e-9 * duration:
-                    rec.fail(t, f"the implicit step did not converge down to h = {h:.3g} s")
+                    rec.fail(t, self._failure(h), self._hint())
                 h *= 0.25
                 continue
             e = (beta - 1.0 / 6.0) * h * h * (new.a - s_in.a)
@@ -661,8 +719,10 @@ class _Implicit:
             grow = min(self.GROW, max(self.SHRINK, grow))
             if just_rejected:
                 grow = min(grow, 1.0)
+            if self.DEADBAND[0] <= grow <= self.DEADBAND[1]:
+                grow = 1.0
             err_prev, just_rejected = err, False
-            h = min(h_max, h * grow)
+            h = min(h_max, max(h * grow, wanted) if shortened else h * grow)
         rec.check(t, s.q, s.v)
         info = self.info()
         info.update(steps=accepted, rejected=rejected)
@@ -672,7 +732,11 @@ class _Implicit:
         c = self.solver.counters
         return {"steps": c.steps, "iterations": c.iterations,
                 "newton_iterations": c.newton_iterations, "fallbacks": c.fallbacks,
-                "cuts": c.cuts, "rho_inf": self.solver.p.rho_inf,
+                "cuts": c.cuts, "energy_cuts": c.energy_cuts,
+                # not measured when the check is off (energy_tol=None): NaN, not a 0 that
+                # would read as "no gain"
+                "energy_gain_max": (self.guard.worst if math.isfinite(self.guard.limit)
+                                    else math.nan), "rho_inf": self.solver.p.rho_inf,
                 "iterations_per_step": c.iterations / max(c.steps, 1)}
 
 def _scipy(fm: "FlexModel", rec: _Recorder, inputs: _Inputs, q0: np.ndarray, v0: np.ndarray,
