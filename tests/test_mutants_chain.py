@@ -180,3 +180,16 @@ def test_hub_drum_is_drawn_along_its_axis_and_never_collides(axis, rpy) -> None:
     (vis,) = next(b for b in chain.bodies if b.name == "h_hub").visuals
     assert (vis.shape, vis.collision, vis.material) == ("cylinder", False, "h_flexchain_clamp")
     assert vis.rpy == pytest.approx(rpy) and vis.origin == (0.0, 0.0, 0.0)
+
+
+def test_tapered_link_with_a_payload() -> None:
+    # The payload's drawn sphere takes the tip section of a tapered beam (section_at its end).
+    taper = fc.TaperedBeam(L, fc.Rectangular(0.04, 0.006), fc.Rectangular(0.02, 0.002), E, RHO)
+    chain = fc.discretize(fc.FlexibleLink(taper, segments=3, tip_mass=0.2))
+    tip = next(b for b in chain.bodies if b.name == "tip")
+    assert tip.mass == 0.2 and tip.inertia == (0.0,) * 6
+    (vis,) = tip.visuals
+    assert (vis.shape, vis.collision, vis.material) == ("sphere", False, "flexchain_payload")
+    # no payload: no inertial and nothing drawn
+    bare = fc.discretize(fc.FlexibleLink(taper, segments=3))
+    assert next(b for b in bare.bodies if b.name == "tip") == fc.Body("tip")
