@@ -6,9 +6,12 @@ inertia of ``tests/reference_beam.py``; nothing here takes a number from flexcha
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pinocchio as pin
 import pytest
+import scipy.linalg
 
 import flexchain as fc
 import reference_beam as rb
@@ -193,3 +196,20 @@ def test_tapered_link_with_a_payload() -> None:
     # no payload: no inertial and nothing drawn
     bare = fc.discretize(fc.FlexibleLink(taper, segments=3))
     assert next(b for b in bare.bodies if b.name == "tip") == fc.Body("tip")
+
+
+def test_spatial_damping_ratio_uses_the_weaker_bending_plane() -> None:
+    # A strip on edge (width 2 mm along y, thickness 30 mm along z) bends most easily about z,
+    # in the lateral plane: its stiffness-proportional damping β = 2ζ/ω₁ takes ω₁ of that plane
+    # (the planar reference's clamped chain), whatever the link's nominal plane.
+    n, w, t, zeta = 4, 0.002, 0.03, 0.02
+    link = fc.FlexibleLink(fc.Beam.rectangular(L, w, t, E, RHO), segments=n, bending="spatial",
+                           damping_ratio=zeta)
+    lateral = rp.straight_chain(L, 0.0, RHO * w * t, n, "hencky",
+                                lambda m, l: rb.box_inertia(m, l, w, t)[2])
+    k = E * t * w**3 / 12 / (L / n)
+    omega1 = math.sqrt(float(scipy.linalg.eigh(np.eye(n) * k, lateral.mass_matrix(np.zeros(n)),
+                                               eigvals_only=True)[0]))
+    beta = 2 * zeta / omega1
+    for joint in fc.discretize(link).elastic_joints:
+        assert joint.damping == pytest.approx(beta * joint.stiffness, rel=1e-9)
