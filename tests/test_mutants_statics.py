@@ -76,3 +76,24 @@ def test_potential_energy_by_hand(model) -> None:
     assert statics.potential_energy(model, Q) == pytest.approx(springs + weight, rel=1e-12)
     assert statics.potential_energy(model, Q, tip_force=FORCE, gravity=False) == pytest.approx(
         springs - float(FORCE @ tip_world), rel=1e-12)
+
+
+def test_residual_and_tangent_default_to_a_dead_load(model) -> None:
+    # follower=False by default: the world force stays put as the tip turns.
+    dead = _ref_residual(Q, FORCE, MOMENT, True, False)
+    np.testing.assert_allclose(statics.residual(model, Q, tip_force=FORCE, tip_moment=MOMENT),
+                               dead, rtol=0, atol=1e-12)
+    h = 1e-6
+    fd = np.column_stack([(_ref_residual(Q + h * e, FORCE, MOMENT) - _ref_residual(Q - h * e, FORCE,
+                                                                                 MOMENT)) / (2 * h)
+                          for e in np.eye(3)])
+    np.testing.assert_allclose(statics.tangent(model, Q, tip_force=FORCE, tip_moment=MOMENT), fd,
+                               rtol=0, atol=1e-8)
+
+
+@pytest.mark.parametrize("call", [statics.residual, statics.tangent])
+def test_loads_of_the_wrong_shape_are_refused_naming_them(model, call) -> None:
+    with pytest.raises(fc.InputShapeError, match=r"tip_force.*N"):
+        call(model, Q, tip_force=(1.0, 2.0))
+    with pytest.raises(fc.InputShapeError, match=r"tip_moment.*N·m"):
+        call(model, Q, tip_moment=(1.0, 2.0))
