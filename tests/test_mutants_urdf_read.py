@@ -102,7 +102,8 @@ def test_metadata_without_its_optional_attributes_reads_the_documented_defaults(
     # A hand-edited <flexible_link> with only the beam, segments and layout: no tip mass, no
     # name prefix, the vertical plane, planar bending, no axial stretch (FlexibleLink's defaults).
     text = fc.urdf_string(fc.FlexibleLink(BEAM, segments=3))
-    full = '<flexible_link name_prefix="" segments="3" layout="hencky" plane="vertical" tip_mass="0.0">'
+    full = ('<flexible_link name_prefix="" segments="3" layout="hencky" plane="vertical" '
+            'tip_mass="0.0">')
     assert full in text
     link = fc.read_urdf(text.replace(full, '<flexible_link segments="3" layout="hencky">')).links[0]
     assert (link.tip_mass, link.name_prefix, link.plane, link.bending, link.axial) == (
@@ -110,7 +111,7 @@ def test_metadata_without_its_optional_attributes_reads_the_documented_defaults(
     assert (link.segments, link.layout) == (3, "hencky")
 
 
-# -- refusals: the inertia, the metadata against the springs, numbers, encoding ---------------------
+# -- refusals: the inertia, the metadata against the springs, numbers, encoding ------------
 def _hand() -> str:
     from test_off_defaults import _hand_urdf          # three pieces written out by hand
     return _hand_urdf()
@@ -201,7 +202,8 @@ def test_numbers_missing_or_not_finite_are_named() -> None:
     with pytest.raises(fc.URDFError, match=r"^springStiffness of joint 'j2' is missing$"):
         fc.read_urdf(text.replace("<springStiffness>25.0</springStiffness>",
                                   "<springStiffness></springStiffness>"))
-    with pytest.raises(fc.URDFError, match=r"^springStiffness of joint 'j2' = 'inf' is not finite$"):
+    with pytest.raises(fc.URDFError,
+                       match=r"^springStiffness of joint 'j2' = 'inf' is not finite$"):
         fc.read_urdf(text.replace("<springStiffness>25.0</springStiffness>",
                                   "<springStiffness>inf</springStiffness>"))
 
@@ -228,7 +230,7 @@ def test_xml_text_with_leading_whitespace_is_read_as_xml() -> None:
     assert fc.read_urdf("\n   " + _hand()).movable_joints == ("j1", "j2", "j3")
 
 
-# -- counting joints while streaming, and the memory refusal at its boundary --------------------------
+# -- counting joints while streaming, and the memory refusal at its boundary ---------------
 def test_movable_joints_counted_from_text_bytes_and_path(tmp_path) -> None:
     text = _hand()                                   # three revolute joints and one fixed one
     path = tmp_path / "hand.urdf"
@@ -284,7 +286,8 @@ def test_zero_stiffness_is_a_free_hinge_and_negative_values_are_refused() -> Non
         fc.read_urdf(text.replace('damping="0.02"', 'damping="-0.02"'))
     with pytest.raises(fc.URDFError, match=r"^joint 'j2' damping = 'x' is not a number$"):
         fc.read_urdf(text.replace('damping="0.02"', 'damping="x"'))
-    with pytest.raises(fc.URDFError, match=r"^springReference of joint 'j2' = 'x' is not a number$"):
+    with pytest.raises(fc.URDFError,
+                       match=r"^springReference of joint 'j2' = 'x' is not a number$"):
         fc.read_urdf(text.replace("<springReference>-0.05<", "<springReference>x<"))
 
 
