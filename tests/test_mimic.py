@@ -411,6 +411,69 @@ def test_a_mimic_joint_on_an_unaligned_axis() -> None:
                                rtol=1e-12, atol=1e-15)
 
 
+def _with_mimic(text: str, joint: str, mimic: str) -> str:
+    """``text`` with a ``<mimic>`` element (written by lxml) in joint ``joint``."""
+    root = etree.fromstring(text.encode())
+    root.find(f"joint[@name='{joint}']").append(etree.fromstring(mimic))
+    return etree.tostring(root, encoding="unicode")
+
+
+def test_a_mimicking_joint_adds_its_rotor_inertia_to_its_leader() -> None:
+    """Arm with rotors on both driven joints (10:1 gears: A_a = 10²·1e-3 = 0.1 kg·m²,
+    A_b = 10²·2e-3 = 0.2 kg·m², read from the file), b made to mimic a with multiplier 2:
+    b's rotor turns twice as fast as a's, so the coordinate a carries A_a + 2²·A_b = 0.9 kg·m²
+    (kinetic energy ½(A_a + 4 A_b) q̇_a²). Reference: Pinocchio's plain model of the same file
+    (no mimic, no flexchain code), the hand-written A added to its CRBA and the hand-written G:
+    M = Gᵀ (M_full + A_full) G. It once read 0.2 (b's rotor replacing a's)."""
+    from flexchain.arm import Arm, DrivenJoint, RigidLink
+
+    arm = Arm((DrivenJoint("a", "y", rotor_inertia=1e-3, gear_ratio=10.0),
+               RigidLink("r", 0.3, 1.2, radius=0.02),
+               DrivenJoint("b", "y", rotor_inertia=2e-3, gear_ratio=10.0),
+               fc.FlexibleLink(STRIP, segments=3)))
+    plain_text = fc.urdf_string(arm)
+    text = _with_mimic(plain_text, "b", '<mimic joint="a" multiplier="2.0" offset="0"/>')
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", fc.MimicJointWarning)
+        fm = fc.load(text)
+    assert fm.mimic_joints == {"b": ("a", 2.0, 0.0)}
+    plain = pin.buildModelFromXML(plain_text)
+    plain.gravity.linear = np.array([0.0, 0.0, -9.80665])
+    data = plain.createData()
+    names = [plain.names[j] for j in range(1, plain.njoints)]
+    assert names[:2] == ["a", "b"] and fm.joint_names[0] == "a"
+    g = np.zeros((plain.nv, fm.nv))
+    g[0, 0], g[1, 0] = 1.0, 2.0
+    for row in range(2, plain.nv):
+        g[row, fm.joint_names.index(names[row])] = 1.0
+    a_full = np.zeros(plain.nv)
+    a_full[:2] = 0.1, 0.2
+    np.testing.assert_allclose(fm.armature, np.r_[0.9, np.zeros(fm.nv - 1)], rtol=1e-12)
+    rng = np.random.default_rng(12)
+    q, v = rng.uniform(-1, 1, fm.nv), rng.normal(size=fm.nv)
+    qf = g @ q
+    m_full = pin.crba(plain, data, qf)
+    m_full = np.triu(m_full) + np.triu(m_full, 1).T + np.diag(a_full)
+    m_ref = g.T @ m_full @ g
+    np.testing.assert_allclose(fm.equations_of_motion(q, v).M, m_ref, rtol=1e-12, atol=1e-15)
+    # the kinetic energy and the accelerations under a hub torque carry the same inertia
+    kinetic = 0.5 * (g @ v) @ m_full @ (g @ v)
+    assert fm.energy(q, v)[0] == pytest.approx(kinetic, rel=1e-12)
+    root = etree.fromstring(plain_text.encode())      # springs and dampers read by lxml
+    k_full, d_full = np.zeros(plain.nv), np.zeros(plain.nv)
+    for row, name in enumerate(names):
+        spring = root.find(f"gazebo[@reference='{name}']/springStiffness")
+        k_full[row] = float(spring.text) if spring is not None else 0.0
+        dyn = root.find(f"joint[@name='{name}']/dynamics")
+        d_full[row] = float(dyn.get("damping", 0.0)) if dyn is not None else 0.0
+    tau = np.zeros(fm.nv)
+    tau[0] = 1.5
+    nle = pin.rnea(plain, data, qf, g @ v, np.zeros(plain.nv))
+    rhs = tau - g.T @ (nle + k_full * qf + d_full * (g @ v))
+    np.testing.assert_allclose(fm.forward_dynamics(q, v, tau), np.linalg.solve(m_ref, rhs),
+                               rtol=1e-9, atol=1e-9)
+
+
 def test_what_pinocchio_does_with_mimic_joints_alone(fm: fc.FlexModel, ref: Reference) -> None:
     """Why flexchain computes some algorithms itself (Pinocchio 4.1): ABA, the derivatives and
     the energies refuse mimic joints, the Coriolis matrix is wrong, and CRBA is right on a fresh

@@ -148,16 +148,22 @@ class FlexModel:
                 stiffness[idx] = info.stiffness[name]
                 q_ref[idx] = info.reference[name]
                 elastic[idx] = True
-        if mimics is not None:        # D = Gᵀ D_full G, diagonal (one mimicked joint per row)
+        armature = np.zeros(nv)
+        if mimics is None:
+            for name, value in info.armature.items():
+                if model.existJointName(name):
+                    armature[model.idx_vs[model.getJointId(name)]] = value
+        else:
+            # D = Gᵀ D_full G and A = Gᵀ A_full G, diagonal (one mimicked joint per row of G):
+            # D_i = Σ_j G_ji² D_j over the full model's joints, the same for the rotor inertia
+            # (a mimicking joint's rotor turns m times as fast: it adds m²·A_b to its leader's)
             full = mimics.full
-            d_full = np.zeros(full.nv)
+            d_full, a_full = np.zeros(full.nv), np.zeros(full.nv)
             for jid in range(1, full.njoints):
                 d_full[full.idx_vs[jid]] = info.damping.get(full.names[jid], 0.0)
+                a_full[full.idx_vs[jid]] = info.armature.get(full.names[jid], 0.0)
             damping = np.einsum("ji,j,ji->i", mimics.G, d_full, mimics.G)
-        armature = np.zeros(nv)
-        for name, value in info.armature.items():
-            if model.existJointName(name):
-                armature[model.idx_vs[model.getJointId(name)]] = value
+            armature = np.einsum("ji,j,ji->i", mimics.G, a_full, mimics.G)
         model.armature = armature
         self._armature = _frozen(armature.copy())
         self._stiffness = _frozen(stiffness)
@@ -241,7 +247,8 @@ class FlexModel:
 
     @property
     def armature(self) -> np.ndarray:
-        """Reflected rotor inertia n²·J on each coordinate, kg·m² (zero on elastic joints)."""
+        """Reflected rotor inertia n²·J on each coordinate, kg·m² (zero on elastic joints); a
+        mimicking joint's (multiplier m) adds m²·n²·J to the coordinate it follows."""
         return self._armature
 
     @property
