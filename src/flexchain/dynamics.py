@@ -13,14 +13,16 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pinocchio as pin
+import scipy.linalg
 
 from ._checks import finite_array
+from .errors import SingularInertiaError
 
 if TYPE_CHECKING:  # pragma: no cover
     from .model import FlexModel
 
 __all__ = ["inverse_dynamics", "forward_dynamics", "passive_torque", "EquationsOfMotion",
-           "equations_of_motion"]
+           "equations_of_motion", "coordinate_names", "singular_inertia", "check_inertia"]
 
 
 def passive_torque(fm: "FlexModel", q: np.ndarray, v: np.ndarray) -> np.ndarray:
@@ -89,7 +91,56 @@ def forward_dynamics(fm: "FlexModel", q: Any, v: Any, tau: Any = None, tip_wrenc
     if not x - x == 0.0 and not fm._simulating:          # NaN or ±inf
         _refuse_non_finite(("q", q, "rad"), ("v", v, "rad/s"),
                            ("tau", np.zeros(1) if tau is None else tau, "N·m"))
+        # finite inputs: Pinocchio's ABA divides by zero on a coordinate that moves no mass
+        m = fm._pin.crba(fm.model, fm.data, q)
+        check_inertia(np.triu(m) + np.triu(m, 1).T, fm.joint_names)
     return acc
+
+
+def coordinate_names(model: pin.Model) -> tuple[str, ...]:
+    """Names of a Pinocchio model's joints that have a coordinate, in the order of v."""
+    return tuple(model.names[j] for j in range(1, model.njoints) if model.nvs[j])
+
+
+def singular_inertia(m: np.ndarray, names: Any) -> SingularInertiaError:
+    """The error for a joint-space inertia ``m`` (kg·m², kg; symmetric) that is singular.
+
+    It names the coordinates of ``names`` (one per row of ``m``) whose diagonal entry is zero
+    (below 1e-14 of the largest: they move no mass, and no rotor inertia is on them), or, when
+    every diagonal entry is positive, the coordinates of the null vector of ``m``.
+    """
+    diag = np.diag(m)
+    scale = max(float(np.abs(diag).max()) if diag.size else 0.0, 1e-300)
+    zero = tuple(str(names[i]) for i in np.flatnonzero(diag <= 1e-14 * scale))
+    hint = ("(kinematics and statics work without; forward dynamics, simulation, free modes "
+            "and linear models do not)")
+    if zero:
+        return SingularInertiaError(
+            f"the joint-space inertia is singular: no inertia on coordinate(s) "
+            f"{', '.join(map(repr, zero))} (diagonal 0 kg·m² or kg: the links they move are "
+            f"massless); give those links an <inertial> with mass and inertia, or the motor a "
+            f"rotor inertia " + hint, zero)
+    w, vecs = np.linalg.eigh(m)
+    null = vecs[:, 0]
+    big = np.flatnonzero(np.abs(null) >= 0.1 * np.abs(null).max())
+    together = ", ".join(repr(str(names[i])) for i in big)
+    return SingularInertiaError(
+        f"the joint-space inertia is singular at this configuration (smallest eigenvalue "
+        f"{w[0]:.3g}, largest {w[-1]:.3g} kg·m² or kg): coordinates {together} move together "
+        "with no inertia " + hint, ())
+
+
+def check_inertia(m: np.ndarray, names: Any) -> None:
+    """Raise :class:`~flexchain.errors.SingularInertiaError` unless the symmetric ``m``
+    (kg·m², kg) is positive definite: a Cholesky factorization succeeds, which fails only when
+    ``m`` is singular to working precision (condition number ≳ 1e16, where no solve with it
+    means anything; a 500-segment chain has 1.4e11)."""
+    if not m.size:
+        return
+    try:
+        scipy.linalg.cho_factor(m, check_finite=False)
+    except (np.linalg.LinAlgError, ValueError):
+        raise singular_inertia(m, names) from None
 
 
 def _refuse_non_finite(*inputs: tuple[str, np.ndarray, str]) -> None:

@@ -19,6 +19,7 @@ __all__ = [
     "NameClashError",
     "ModelTooLargeError",
     "InputShapeError",
+    "SingularInertiaError",
     "StaticSolveError",
     "SimulationError",
     "FileFormatError",
@@ -90,6 +91,25 @@ def _max_nv(available_bytes: int) -> int:
 
 class InputShapeError(FlexchainError, ValueError):
     """An array argument (q, v, a, tau, wrench) has the wrong shape or is not finite."""
+
+
+class SingularInertiaError(FlexchainError, ValueError):
+    """The joint-space inertia of a model is singular: some coordinate moves no mass.
+
+    Forward dynamics, simulation, free modes and linear models need M (Gᵀ M_full G + armature
+    with mimic joints) positive definite; kinematics and statics do not. The message names the
+    coordinates with no inertia (a zero diagonal entry of M, kg·m² or kg).
+
+    Attributes
+    ----------
+    coordinates : tuple of str
+        The coordinates with no inertia (empty when M is singular with every diagonal entry
+        positive: then the message names the coordinates of its null vector).
+    """
+
+    def __init__(self, message: str, coordinates: tuple[str, ...]) -> None:
+        self.coordinates = coordinates
+        super().__init__(message)
 
 
 class StaticSolveError(FlexchainError, RuntimeError):

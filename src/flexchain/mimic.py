@@ -277,7 +277,12 @@ class MimicAlgorithms:
         bias = (pin.rnea(self.full, self.full_data, qf, vf, zero) if fext is None
                 else pin.rnea(self.full, self.full_data, qf, vf, zero, fext))
         m = self._mass(model, qf)
-        a = scipy.linalg.solve(m, np.asarray(tau) - self._gt @ bias, assume_a="pos")
+        try:
+            a = scipy.linalg.solve(m, np.asarray(tau) - self._gt @ bias, assume_a="pos")
+        except np.linalg.LinAlgError:     # a coordinate that moves no mass, or a singular M
+            from .dynamics import coordinate_names, singular_inertia
+
+            raise singular_inertia(m, coordinate_names(model)) from None
         pin.forwardKinematics(model, data, q, v)
         data.ddq = a
         return a

@@ -507,6 +507,15 @@ class FlexModel:
             Applied joint torques, N·m (default zero).
         tip_wrench, gravity, follower
             As for :meth:`inverse_dynamics`.
+
+        Raises
+        ------
+        SingularInertiaError
+            A coordinate carries no inertia (every link it moves is massless, no rotor
+            inertia), named in the message. With mimic joints any singular M is refused; without,
+            Pinocchio's ABA is called as it is, and a singular M whose diagonal is positive
+            (coordinates that move together, with no inertia of their own) is not detected
+            here (:meth:`simulate`, the modes and :meth:`linearize` refuse it).
         """
         return dynamics.forward_dynamics(self, q, v, tau, tip_wrench, gravity, follower)
 
@@ -628,6 +637,9 @@ class FlexModel:
                                   else None, simulate_mod.MAX_SAMPLES)
         q0 = None if q0 is None else finite_array("q0", q0, self._shape, "rad")
         v0 = None if v0 is None else finite_array("v0", v0, self._shape, "rad/s")
+        # a coordinate without inertia is refused here, naming it, not as a step that failed
+        m = self._pin.crba(self.model, self.data, self.neutral() if q0 is None else q0)
+        dynamics.check_inertia(np.triu(m) + np.triu(m, 1).T, self.joint_names)
         simulating, self._simulating = self._simulating, True
         try:
             with self._gravity_scope():

@@ -19,6 +19,7 @@ import scipy.linalg
 
 from . import kinematics, statics
 from ._summary import summary_repr
+from .dynamics import check_inertia
 from .errors import FlexchainError, SpecError
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -94,6 +95,7 @@ def operating_point(fm: "FlexModel", about: Any = None, gravity: bool | None = N
     m = fm._pin.crba(fm.model, fm.data, q)
     m = np.triu(m) + np.triu(m, 1).T
     coords = np.flatnonzero(fm.elastic) if actuated == "locked" else np.arange(fm.nv)
+    check_inertia(m[np.ix_(coords, coords)], [fm.joint_names[i] for i in coords])
     return OperatingPoint(q=q, M=m, K=k_t, coords=coords)
 
 
