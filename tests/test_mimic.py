@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 import warnings
+from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
@@ -472,6 +473,48 @@ def test_a_mimicking_joint_adds_its_rotor_inertia_to_its_leader() -> None:
     rhs = tau - g.T @ (nle + k_full * qf + d_full * (g @ v))
     np.testing.assert_allclose(fm.forward_dynamics(q, v, tau), np.linalg.solve(m_ref, rhs),
                                rtol=1e-9, atol=1e-9)
+
+
+def test_cli_pose_checks_the_mimic_follower_against_its_limits(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """j2 = 2·j1 + 0.1 with j2's limits [−0.5, 0.5] rad (j1's [−3, 3]): j1 must stay within
+    [(−0.5 − 0.1)/2, (0.5 − 0.1)/2] = [−0.3, 0.2]. --pose j1=0.25 puts j2 at 0.6: refused
+    (exit status 1), naming j2, its value, its range and j1's allowed range, in every command
+    that takes a pose; the ends are accepted. An offset 0.7 puts j2 outside at the default
+    j1 = 0: refused without --pose too. It once ran with j2 at 2.5 rad."""
+    from flexchain.cli import main
+
+    def write(offset: float) -> str:
+        text = _mounted(_robot(mimic=f'<mimic joint="j1" multiplier="2.0" offset="{offset}"/>'))
+        root = etree.fromstring(text.encode())
+        limit = root.find("joint[@name='j2']/limit")
+        limit.set("lower", "-0.5")
+        limit.set("upper", "0.5")
+        path = tmp_path / f"mimic{offset}.urdf"
+        path.write_text(etree.tostring(root, encoding="unicode"))
+        return str(path)
+
+    path = write(0.1)
+    for good in ("j1=0.2", "j1=-0.3", "j1=0"):
+        assert main(["static", path, "--pose", good, "--no-gravity"]) == 0, good
+        capsys.readouterr()
+    assert main(["static", path, "--no-gravity"]) == 0
+    capsys.readouterr()
+    want = ("the pose puts the mimic joint 'j2' (= 2·j1 + 0.1) at 0.6 rad, outside its limits "
+            "[-0.5, 0.5] rad: keep j1 within [-0.3, 0.2]")
+    for command in (["static"], ["modes"], ["simulate", "--duration", "0.001", "--no-progress",
+                                            "-o", str(tmp_path / "run.npz")]):
+        assert main([command[0], path, *command[1:], "--pose", "j1=0.25"]) == 1, command
+        assert want in capsys.readouterr().err, command
+    assert not (tmp_path / "run.npz").exists()
+    assert main(["static", path, "--pose", "j1=-0.31"]) == 1
+    assert "'j2' (= 2·j1 + 0.1) at -0.52 rad" in capsys.readouterr().err
+    # --mimic independent: j2 is a driven joint of its own, at its default 0 (inside)
+    assert main(["static", path, "--mimic", "independent", "--pose", "j1=0.25"]) == 0
+    capsys.readouterr()
+    assert main(["static", write(0.7)]) == 1
+    assert ("the pose puts the mimic joint 'j2' (= 2·j1 + 0.7) at 0.7 rad, outside its limits "
+            "[-0.5, 0.5] rad: keep j1 within [-0.6, -0.1]") in capsys.readouterr().err
 
 
 def test_what_pinocchio_does_with_mimic_joints_alone(fm: fc.FlexModel, ref: Reference) -> None:

@@ -1119,7 +1119,7 @@ def test_cli_pose_refuses_what_is_not_a_driven_joint(
     with warnings.catch_warnings():
         warnings.simplefilter("error", fc.MimicJointWarning)
         assert main(["static", str(path), "--mimic", "independent", "--pose",
-                     "panda_finger_joint2=0.01", "--no-gravity"]) == 0
+                     "panda_finger_joint2=0.01", "panda_joint4=-2.0", "--no-gravity"]) == 0
     printed = capsys.readouterr()
     assert "flexchain: note: the URDF has mimic joints" in printed.err
     assert "Warning" not in printed.err
@@ -1138,6 +1138,34 @@ def test_cli_pose_refuses_what_is_not_a_driven_joint(
     assert main(["view", str(path), "--pose", "panda_joint4=-2.0", "--package-dir",
                  str(_share(robots)), "--html", str(html)]) == 0
     assert html.stat().st_size > 0
+
+
+def test_cli_pose_checks_every_driven_joint_not_only_those_given(
+        robots: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """The Panda's joint 4 has limits [−3.0718, −0.0698] rad (read here from its URDF with
+    lxml): a pose that leaves it at its default 0 is refused naming it, its value, its range and
+    how to set it, whichever joints were given (none, or another one); once it is set, the rest
+    at 0 is inside every other limit and the pose is accepted. It once ran with joint 4 at 0."""
+    from lxml import etree
+
+    urdf = etree.parse(str(_urdf(robots, "panda"))).getroot()
+    limits = {str(j.get("name")): (float(j.find("limit").get("lower")),
+                                   float(j.find("limit").get("upper")))
+              for j in urdf.findall("joint") if j.get("type") in ("revolute", "prismatic")}
+    lo, hi = limits["panda_joint4"]
+    assert hi < 0.0
+    assert all(a <= 0.0 <= b for n, (a, b) in limits.items() if n != "panda_joint4")
+    path = attach(_urdf(robots, "panda"), "panda_hand",
+                  fc.FlexibleLink(PROBE, segments=3)).write(tmp_path / "probe.urdf")
+    want = (f"the driven joint 'panda_joint4' is at 0 rad (not set by --pose: its default), "
+            f"outside its limits [{lo:g}, {hi:g}] rad: set it with --pose panda_joint4=VALUE")
+    for command in (["static"], ["modes"], ["static", "--mimic", "independent"]):
+        for pose in ([], ["--pose", "panda_joint1=0.1"], ["--pose", "panda_finger_joint1=0.02"]):
+            assert main([command[0], str(path), *command[1:], *pose]) == 1, (command, pose)
+            assert want in capsys.readouterr().err, (command, pose)
+    assert main(["static", str(path), "--pose", "panda_joint1=0.1", f"panda_joint4={hi!r}",
+                 "--no-gravity"]) == 0
+    capsys.readouterr()
 
 
 # -- several trees of frames ------------------------------------------------------------------------------

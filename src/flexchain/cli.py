@@ -118,15 +118,16 @@ def _add_pose_options(p: argparse.ArgumentParser) -> None:
     g = p.add_argument_group("robot pose (a URDF with driven joints, e.g. a spliced robot)")
     g.add_argument("--pose", nargs="+", action="extend", metavar="JOINT=VALUE", default=[],
                    help="angle (rad) or offset (m) of a driven joint, held there by its motor "
-                        "in `static` (repeatable; others at 0)")
+                        "in `static` (repeatable; others at 0; every joint, mimic ones included, "
+                        "must be within its limits)")
     g.add_argument("--mimic", choices=("follow", "independent"), default="follow",
                    help="mimic joints follow the joint they mimic (default) or are independent")
 
 
 def _pose(model, items: Sequence[str]) -> np.ndarray | None:  # (FlexModel, ...)
-    """q with the driven joints set by ``--pose JOINT=VALUE`` (rad or m), the springs at rest."""
-    if not items:
-        return None
+    """q with the driven joints set by ``--pose JOINT=VALUE`` (rad or m), the springs at rest
+    (None when no ``--pose`` is given: the default start). Every driven joint and every mimic
+    follower is then checked against its limits, those not given too (at 0)."""
     q = model.neutral()
     names = model.joint_names
     driven = [n for n, a in zip(names, model.actuated) if a]
@@ -157,7 +158,41 @@ def _pose(model, items: Sequence[str]) -> np.ndarray | None:  # (FlexModel, ...)
             raise CLIError(f"--pose {name}={value!r} is outside the joint's limits "
                            f"[{lower[i]:g}, {upper[i]:g}] (rad or m)")
         q[i] = value
-    return q
+    _check_limits(model, q, seen)
+    return q if items else None
+
+
+def _check_limits(model, q: np.ndarray, given: set[str]) -> None:  # (FlexModel, ...)
+    """Refuse a pose that puts a driven joint or a mimic follower (q_b = m·q_a + c) outside its
+    ``<limit>``, naming the joint, its value and the range (rad or m)."""
+    mimic = model._mimic
+    full = model.model if mimic is None else mimic.full
+    q_full = q if mimic is None else mimic.q_full(q)
+    followers = model.mimic_joints
+    for jid in range(1, full.njoints):
+        name = full.names[jid]
+        if name in model.info.stiffness:               # elastic: held by its spring, not a limit
+            continue
+        i = full.idx_qs[jid]
+        value, lo, hi = float(q_full[i]), float(full.lowerPositionLimit[i]), \
+            float(full.upperPositionLimit[i])
+        unit = "m" if full.joints[jid].shortname().startswith("JointModelP") else "rad"
+        span = f"[{lo:g}, {hi:g}] {unit}"
+        if name in followers:
+            leader, m, c = followers[name]
+            tol = 1e-12 * max(1.0, abs(lo), abs(hi))   # m·q_a + c rounds: not a refusal
+            if lo - tol <= value <= hi + tol:
+                continue
+            ends = sorted(((lo - c) / m, (hi - c) / m)) if m else None
+            fix = (f"keep {leader} within [{ends[0]:g}, {ends[1]:g}]" if ends
+                   else "its offset is outside them: fix the URDF")
+            raise CLIError(f"the pose puts the mimic joint {name!r} (= {m:g}·{leader} + {c:g}) at "
+                           f"{value:g} {unit}, outside its limits {span}: {fix}")
+        if lo <= value <= hi or name in given:        # a given value was checked already
+            continue
+        raise CLIError(f"the driven joint {name!r} is at {value:g} {unit} (not set by --pose: "
+                       f"its default), outside its limits {span}: set it with --pose "
+                       f"{name}=VALUE")
 
 
 def _output_path(text: str) -> Path:
