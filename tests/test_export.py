@@ -268,6 +268,11 @@ def test_unexported_features_name_mimic_couplings_and_mjcf_limits() -> None:
     mimic = "the mimic coupling of 1 joints (elbow: written as independent driven joints)"
     assert unexported_features(text, "mjcf") == (limits, mimic)
     assert unexported_features(text, "sdf") == (mimic,)
+    # any other format is refused, not answered as SDF
+    for fmt in ("urdf", "MJCF", "", None, 3):
+        with pytest.raises(fc.SpecError) as info:
+            unexported_features(text, fmt)
+        assert str(info.value) == f"fmt = {fmt!r} is invalid: expected 'mjcf' or 'sdf'"
 
 def test_bad_export_options_are_refused(paper_link: fc.FlexibleLink) -> None:
     with pytest.raises(fc.ExportError, match="integrator"):

@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 
 from ..chain import Body, Chain, Joint, Visual
-from ..errors import URDFError
+from ..errors import SpecError, URDFError
 from ..urdf_read import _float, _parse, read_urdf, urdf_text
 from .tree import rpy_matrix
 
@@ -207,7 +207,14 @@ def unexported_features(source: str | os.PathLike[str], fmt: str = "mjcf") -> tu
     tuple of str
         E.g. ``("12 mesh visuals/collisions", "position limits of 6 driven joints (...)")``;
         empty when the export is complete.
+
+    Raises
+    ------
+    SpecError
+        ``fmt`` is neither ``"mjcf"`` nor ``"sdf"``.
     """
+    if not isinstance(fmt, str) or fmt not in ("mjcf", "sdf"):
+        raise SpecError("fmt", fmt, "'mjcf' or 'sdf'")
     text = urdf_text(source)
     root, springs = _parse(text), read_urdf(text).stiffness
     out = []
