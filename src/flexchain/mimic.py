@@ -15,7 +15,10 @@ energies refuse them ("This algorithm does not support Joint Mimic type"),
 ``Data`` (a second call adds to the first's result); tests/test_mimic.py shows each. :class:`MimicAlgorithms` computes those on the model without the relation
 (one coordinate per joint, q_full = G q + c with the constant coupling matrix G) and projects:
 M = Gᵀ M_full G + armature, forces Gᵀ τ_full, derivatives Gᵀ (∂τ_full) G, Coriolis Gᵀ C_full G
-(exact, as G is constant). Every FlexModel algorithm calls Pinocchio through
+(exact, as G is constant); the armature and the damping are projected the same way by
+:class:`~flexchain.FlexModel` (A = Gᵀ A_full G: a mimicking rotor adds m²·A_b to its leader's).
+A singular M (a coordinate that moves no mass) is refused with
+:class:`~flexchain.errors.SingularInertiaError`, not a raw LinAlgError. Every FlexModel algorithm calls Pinocchio through
 ``FlexModel._pin``, which is this object for a model with mimic joints and the ``pinocchio``
 module otherwise.
 
