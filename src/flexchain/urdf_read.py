@@ -50,7 +50,8 @@ class UrdfInfo:
     damping : dict
         ``<dynamics damping>`` of every movable joint, N·m·s/rad (0 when absent).
     masses : dict
-        Mass of every link that has an ``<inertial>``, kg.
+        Mass of every link that has an ``<inertial>``, kg; in a file written with
+        ``gazebo=True`` the plain spec's masses (the recorded point masses given back).
     tip_frame : str or None
         The tip frame recorded in the metadata.
     links : tuple of FlexibleLink
@@ -341,6 +342,7 @@ def read_urdf(source: str | os.PathLike[str], max_memory: int | None = None) -> 
                 raise URDFError(f"mass of link {name!r} = {mass!r} kg is negative; expected >= 0")
             masses[name] = mass
             _check_inertia(name, link.find("inertial/inertia"))
+    _undo_point_masses(root, masses)
     leaves = tuple(str(lk.get("name")) for lk in links
                    if lk.get("name") in children and lk.get("name") not in parents)
 
@@ -361,6 +363,25 @@ def read_urdf(source: str | os.PathLike[str], max_memory: int | None = None) -> 
                     reference=reference, damping=damping, masses=masses, tip_frame=tip_frame,
                     links=specs, version=None if not metas else metas[0].get("version"),
                     leaf_links=leaves, arm=arm, armature=armature)
+
+
+def _undo_point_masses(root: etree._Element, masses: dict[str, float]) -> None:
+    """Give back the point masses ``urdf_string(gazebo=True)`` moved (kg), as recorded.
+
+    The file's dynamics are those of the plain spec (the moves change no M(q) or gravity
+    torque); the masses reported are the plain spec's, so a beam piece's mass is m·l again.
+    """
+    for meta in root.findall("flexchain"):
+        for el in meta.findall("gazebo_point_mass"):
+            source, target = str(el.get("from")), str(el.get("to"))
+            delta = _float(el.get("mass"), "mass of a <gazebo_point_mass>")
+            if source not in masses or target not in masses or not 0 < delta <= masses[target]:
+                raise URDFError(f"<gazebo_point_mass from={source!r} to={target!r} "
+                                f"mass={delta!r}> does not match the links' masses; fix or "
+                                "remove it")
+            masses[source] += delta
+            masses[target] = masses[target] - delta if masses[target] - delta > 1e-15 * delta \
+                else 0.0
 
 
 _INERTIA_KEYS = ("ixx", "iyy", "izz", "ixy", "ixz", "iyz")

@@ -73,7 +73,7 @@ def _environment(folder: str) -> jinja2.Environment:
 
 
 def urdf_string(item: FlexibleLink | Chain | Arm, robot_name: str = "flexchain", *,
-                world: bool = False) -> str:
+                world: bool = False, gazebo: bool = False) -> str:
     """URDF text of a flexible link (or of an already discretized chain).
 
     Parameters
@@ -86,6 +86,14 @@ def urdf_string(item: FlexibleLink | Chain | Arm, robot_name: str = "flexchain",
     world : bool
         Add a ``world`` link and a fixed joint ``world_fixed`` to the root, which Gazebo needs
         to clamp the model (without it Gazebo leaves the model free-floating).
+    gazebo : bool
+        Give every massless link (SDFormat's URDF converter, which Gazebo uses, drops one with
+        everything below it) a point mass moved from the nearest massive body to a point fixed
+        on both, which leaves M(q), gravity and the total mass unchanged to rounding (see
+        :mod:`flexchain.export.point_mass`); the moves are recorded in the ``<flexchain>``
+        element (``<gazebo_point_mass>``), and :func:`flexchain.read_urdf` reports the masses
+        of the plain spec. Off by default: the beam pieces' masses then differ from m·l by
+        the moved 1 %.
 
     Returns
     -------
@@ -105,13 +113,20 @@ def urdf_string(item: FlexibleLink | Chain | Arm, robot_name: str = "flexchain",
     else:
         chain = item
     tree = as_tree(chain)
+    moves: tuple[Any, ...] = ()
+    if gazebo:
+        from .export.point_mass import gazebo_tree
+
+        tree, moves = gazebo_tree(tree)
+        chain = tree.chain
     template = _environment(str(template_dir())).get_template(_TEMPLATE)
     return template.render(chain=chain, version=__version__, gazebo_tip=tip_frame_pose(tree),
-                           world=tree.root if world else None)
+                           world=tree.root if world else None, point_masses=moves)
 
 
 def write_urdf(item: FlexibleLink | Chain | Arm, path: str | os.PathLike[str],
-               robot_name: str = "flexchain", *, world: bool = False) -> Path:
+               robot_name: str = "flexchain", *, world: bool = False,
+               gazebo: bool = False) -> Path:
     """Write the URDF of ``item`` to ``path`` atomically and return the path.
 
     Parameters
@@ -125,5 +140,8 @@ def write_urdf(item: FlexibleLink | Chain | Arm, path: str | os.PathLike[str],
         The ``<robot name>``.
     world : bool
         Add a ``world`` link fixed to the root (see :func:`urdf_string`).
+    gazebo : bool
+        Give massless links a mass for Gazebo without changing the dynamics (see
+        :func:`urdf_string`).
     """
-    return write_text_atomic(path, urdf_string(item, robot_name, world=world))
+    return write_text_atomic(path, urdf_string(item, robot_name, world=world, gazebo=gazebo))

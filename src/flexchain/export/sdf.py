@@ -106,7 +106,8 @@ def _shapes(link: etree._Element, tree: Tree, body: LumpedBody) -> None:
                 _geometry(col, v.shape, v.size)
 
 
-def to_sdf(source: Any, *, world: bool = True, name: str = "flexchain") -> str:
+def to_sdf(source: Any, *, world: bool = True, name: str = "flexchain",
+           point_masses: bool = True) -> str:
     """SDFormat text of a link, chain, loaded model or flexchain URDF (SI units).
 
     Parameters
@@ -117,6 +118,12 @@ def to_sdf(source: Any, *, world: bool = True, name: str = "flexchain") -> str:
         Add a fixed joint ``world_fixed`` from ``world`` to the root link (the clamp).
     name : str
         Model name when ``source`` is a link.
+    point_masses : bool
+        Give every massless link a point mass moved from the nearest massive body, leaving
+        M(q), gravity and the total mass unchanged (:mod:`flexchain.export.point_mass`, as
+        ``urdf_string(gazebo=True)`` does, so the two agree). SDFormat gives a link without
+        ``<inertial>`` 1 kg, so ``False`` (the links written without one) is only for comparing
+        with SDFormat's conversion of a plain URDF.
 
     Returns
     -------
@@ -124,6 +131,10 @@ def to_sdf(source: Any, *, world: bool = True, name: str = "flexchain") -> str:
         An ``<sdf version="1.9">`` document holding one ``<model>``.
     """
     tree = as_tree(source, name)
+    if point_masses:
+        from .point_mass import gazebo_tree
+
+        tree = gazebo_tree(tree)[0]
     lumped, owner = lump_fixed(tree)
     sdf = etree.Element("sdf", version=SDF_VERSION)
     sdf.append(etree.Comment(
