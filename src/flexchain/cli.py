@@ -197,7 +197,7 @@ def _cmd_generate(a: argparse.Namespace) -> int:
                            f"grows as nv^3), but {exc.available_bytes / 2**30:.3g} GiB is "
                            f"available ({exc.limit}){hint}; refusing to write a URDF this "
                            "machine could not load (--force writes it anyway)") from None
-    path = write_urdf(link, a.output)
+    path = write_urdf(link, a.output, gazebo=a.gazebo)
     if not isinstance(link, FlexibleLink) or not link.uniform_beam:   # an arm, or a non-uniform link
         print(f"wrote {path} (mass {link.total_mass:.6g} kg)")
         return 0
@@ -416,6 +416,11 @@ def _wait() -> None:  # pragma: no cover - interactive
         pass
 
 
+_GAZEBO_HELP = ("give massless links a point mass moved from the nearest massive body (1 %% of "
+                "its mass, at a point on every joint axis between them: M(q), gravity and the "
+                "total mass unchanged), so Gazebo's URDF converter keeps every link")
+
+
 def _cmd_export(a: argparse.Namespace) -> int:
     from . import export
     from .spec_file import load_spec
@@ -434,7 +439,7 @@ def _cmd_export(a: argparse.Namespace) -> int:
             raise export.ExportError("this URDF has rotated joint origins, which flexchain's "
                                      "URDF writer cannot render from a URDF read back (a "
                                      "spliced robot's URDF already is the URDF: use it as is)")
-        text = urdf_string(tree.chain, world=bool(a.world))
+        text = urdf_string(tree.chain, world=bool(a.world), gazebo=a.gazebo)
     left_out: tuple[str, ...] = ()
     if a.format != "urdf":
         from .export.urdf_in import unexported_features
@@ -555,6 +560,7 @@ def build_parser() -> argparse.ArgumentParser:
     gen.add_argument("-o", "--output", type=_output_path, required=True, help="URDF file to write")
     gen.add_argument("--force", action="store_true",
                      help="write the URDF even if this machine could not load the model")
+    gen.add_argument("--gazebo", action="store_true", help=_GAZEBO_HELP)
     gen.set_defaults(func=_cmd_generate)
 
     src_help = "a flexchain URDF, or a TOML spec file (.toml)"
@@ -642,6 +648,8 @@ def build_parser() -> argparse.ArgumentParser:
     ex.add_argument("--contacts", action="store_true", help="MJCF geoms collide (default: visual only)")
     ex.add_argument("--world", action=argparse.BooleanOptionalAction, default=None,
                     help="fix the root to a 'world' link (default: yes for sdf, no for urdf)")
+    ex.add_argument("--gazebo", action="store_true",
+                    help=_GAZEBO_HELP + " (URDF; an SDF always has them)")
     ex.set_defaults(func=_cmd_export)
 
     at = sub.add_parser("attach", help="mount a flexible link below a link of a robot's URDF",

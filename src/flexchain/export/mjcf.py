@@ -126,7 +126,12 @@ def _walk(tree: Tree, backend: _Backend, world: Any, contacts: bool) -> None:
         body, handle, is_moving = stack.pop()
         if body.mass > 0.0 or any(body.inertia):
             mass = body.mass if (body.mass > 0.0 or not is_moving) else MIN_MASS
-            backend.inertial(handle, mass, body.com, body.inertia)
+            inertia = body.inertia
+            if not any(inertia) and body.name in jointed:
+                # a point mass on a joint (urdf_string(gazebo=True) puts one at a spatial
+                # node): MuJoCo refuses zero inertia on a jointed body, give MIN_INERTIA
+                inertia = (MIN_INERTIA,) * 3 + (0.0,) * 3
+            backend.inertial(handle, mass, body.com, inertia)
         elif body.name in jointed:
             # MuJoCo refuses a body with a joint (without armature) but no mass and inertia,
             # e.g. the intermediate body between a spatial node's hinges: MIN_MASS, MIN_INERTIA

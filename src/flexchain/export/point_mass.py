@@ -170,6 +170,9 @@ def gazebo_tree(tree: Tree) -> tuple[Tree, tuple[PointMass, ...]]:
         return None
 
     moves: list[PointMass] = []
+    # (δ kg, point in the body's own frame m) given to each target: added in its own frame, so
+    # a massless target gets its centre of mass exactly at the point and its inertia unchanged
+    received: dict[str, list[tuple[float, np.ndarray]]] = {}
     for g in [g for g in dict.fromkeys(owner.values()) if massless(g)]:
         donor = target = None
         point = np.zeros(3)
@@ -177,19 +180,20 @@ def gazebo_tree(tree: Tree) -> tuple[Tree, tuple[PointMass, ...]]:
             point = place[j.child][1]
             donor = search_down(j.child, point) if massless(j.child) else j.child
             if donor is not None and _on_axis(tree, j, point, place, scale):
-                target = j.parent
+                target, local = j.parent, np.asarray(j.origin, dtype=float)
                 break
             donor = None
         if donor is None and g in up:
             point = place[g][1]
-            donor, target = search_up(g, point), g
+            donor, target, local = search_up(g, point), g, np.zeros(3)
         if donor is None or target is None:
             raise ExportError(
                 f"link {g!r} has no mass ({group_mass(g)!r} kg) and no point common to it and "
                 "a massive body on every joint axis between them, so it cannot be given a "
                 "mass for Gazebo without changing the dynamics; give it a mass in the spec")
         # the body that takes the move: the donor link's own body first, then the heaviest
-        candidates = sorted(members[donor], key=lambda b: (b != donor, -state[b].mass))
+        candidates = sorted((b for b in members[donor] if b not in received),
+                            key=lambda b: (b != donor, -state[b].mass))
         failures = []
         for source in candidates:
             delta = max(MASS_FRACTION * bodies[source].mass, MIN_POINT_MASS)
@@ -203,8 +207,8 @@ def gazebo_tree(tree: Tree) -> tuple[Tree, tuple[PointMass, ...]]:
                 + "; ".join(failures) + f"); give {g!r} a mass in the spec")
         state[source].remove(delta, point)
         state[target].add(delta, point)
-        moves.append(PointMass(source, target, delta, _local(place[target], point),
-                               _local(place[source], point)))
+        received.setdefault(target, []).append((delta, local))
+        moves.append(PointMass(source, target, delta, _xyz(local), _local(place[source], point)))
     # libsdformat 12 also drops a massless body welded by a fixed joint when joints hang from
     # it (an arm's flexible link's ``tip`` carrying the next motor): give it δ from the
     # heaviest body of the same rigid group, at its own origin (no dynamics change at all)
@@ -214,7 +218,7 @@ def gazebo_tree(tree: Tree) -> tuple[Tree, tuple[PointMass, ...]]:
         if j.role != "fixed" or b not in has_children or state[b].mass > SDFORMAT_MIN_MASS:
             continue
         point = place[b][1]
-        candidates = sorted((m for m in members[owner[b]] if m != b),
+        candidates = sorted((m for m in members[owner[b]] if m != b and m not in received),
                             key=lambda m: -state[m].mass)
         for source in candidates:
             delta = max(MASS_FRACTION * bodies[source].mass, MIN_POINT_MASS)
@@ -225,12 +229,13 @@ def gazebo_tree(tree: Tree) -> tuple[Tree, tuple[PointMass, ...]]:
                               "for Gazebo; give it a mass in the spec")
         state[source].remove(delta, point)
         state[b].add(delta, point)
-        moves.append(PointMass(source, b, delta, _local(place[b], point),
-                               _local(place[source], point)))
+        received.setdefault(b, []).append((delta, np.zeros(3)))
+        moves.append(PointMass(source, b, delta, (0.0, 0.0, 0.0), _local(place[source], point)))
     if not moves:
         return tree, ()
-    changed = {m.source for m in moves} | {m.target for m in moves}
-    new_bodies = tuple(_body(b, state[b.name], place[b.name]) if b.name in changed else b
+    sources = {m.source for m in moves}
+    new_bodies = tuple(_body(b, state[b.name], place[b.name]) if b.name in sources
+                       else _with_points(b, received[b.name]) if b.name in received else b
                        for b in tree.chain.bodies)
     chain = replace(tree.chain, bodies=new_bodies)
     return replace(tree, chain=chain), tuple(moves)
@@ -254,6 +259,21 @@ def _local(frame: tuple[np.ndarray, np.ndarray], point: np.ndarray) -> tuple[flo
     rot, pos = frame
     x = rot.T @ (point - pos)
     return (float(x[0]), float(x[1]), float(x[2]))
+
+
+def _xyz(x: np.ndarray) -> tuple[float, float, float]:
+    return (float(x[0]), float(x[1]), float(x[2]))
+
+
+def _with_points(body: Body, points: list[tuple[float, np.ndarray]]) -> Body:
+    """``body`` with point masses (kg, at points of its own frame, m) added."""
+    s = _State(body.mass, np.asarray(body.com, dtype=float), _inertia_matrix(body.inertia))
+    for delta, p in points:
+        if s.mass == 0.0 or np.array_equal(p, s.com):   # exact: the centre of mass is the
+            s.mass, s.com = s.mass + delta, p.copy()        # point, the inertia unchanged
+        else:
+            s.add(delta, p)
+    return _body(body, s, (np.eye(3), np.zeros(3)))
 
 
 def _body(body: Body, s: _State, frame: tuple[np.ndarray, np.ndarray]) -> Body:
