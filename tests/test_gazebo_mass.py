@@ -163,6 +163,11 @@ def test_no_common_point_or_no_valid_donor_is_refused() -> None:
         gazebo_chain(pend)
     with pytest.raises(ExportError, match="'base'"):
         fc.urdf_string(pend, gazebo=True)
+    # a silicon micro-cantilever (2e-11 kg): every link is below SDFormat's 1e-6 kg, no donor
+    micro = fc.FlexibleLink(fc.Beam.rectangular(200e-6, 20e-6, 2e-6, 169e9, 2329.0),
+                            segments=4, hub=fc.Hub(1e-15))
+    with pytest.raises(ExportError, match="1e-06 kg"):
+        fc.urdf_string(micro, gazebo=True)
 
 
 def test_nothing_moves_when_no_link_is_massless(paper_beam: fc.Beam) -> None:

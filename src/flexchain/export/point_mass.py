@@ -21,7 +21,7 @@ original D. The total mass is unchanged.
   the first massive body (a spatial node's point; a hub's joint origin, on its axis). Failing
   that, upwards: L's own frame origin (its parent joint's origin), up to the first massive
   ancestor (a spatial node with ``axial``, whose last joint is prismatic).
-* A massless body welded by a fixed joint to a massive one, with joints hanging from it (an
+* A massless body welded by a fixed joint to a massive one, with a movable joint below it (an
   arm's link ``tip`` carrying the next motor), is dropped by libsdformat 12 too (measured): it
   gets δ from the heaviest body of its rigid group, at its own origin.
 * δ = max(:data:`MASS_FRACTION` × m_D, :data:`MIN_POINT_MASS`) for each move (a body gives one
@@ -45,8 +45,8 @@ __all__ = ["PointMass", "gazebo_tree", "gazebo_chain", "MASS_FRACTION", "MIN_POI
 
 #: Fraction of the donor body's mass moved to each massless link.
 MASS_FRACTION = 0.01
-#: Smallest point mass moved, kg (ten times libsdformat's zero-mass tolerance).
-MIN_POINT_MASS = 1e-5
+#: Smallest point mass moved, kg (twice libsdformat's zero-mass tolerance).
+MIN_POINT_MASS = 2e-6
 #: libsdformat drops a link whose merged mass is within this of zero, kg (measured with
 #: libsdformat 12.3: 5e-7 kg is dropped, 2e-6 kg kept; its ``equal(mass, 0.0)`` tolerance).
 SDFORMAT_MIN_MASS = 1e-6
@@ -188,9 +188,10 @@ def gazebo_tree(tree: Tree) -> tuple[Tree, tuple[PointMass, ...]]:
             donor, target, local = search_up(g, point), g, np.zeros(3)
         if donor is None or target is None:
             raise ExportError(
-                f"link {g!r} has no mass ({group_mass(g)!r} kg) and no point common to it and "
-                "a massive body on every joint axis between them, so it cannot be given a "
-                "mass for Gazebo without changing the dynamics; give it a mass in the spec")
+                f"link {g!r} has no mass ({group_mass(g)!r} kg; SDFormat drops a link of <= "
+                f"{SDFORMAT_MIN_MASS} kg) and no point common to it and a body heavier than "
+                "that on every joint axis between them, so it cannot be given a mass for "
+                "Gazebo without changing the dynamics; give it a mass in the spec")
         # the body that takes the move: the donor link's own body first, then the heaviest
         candidates = sorted((b for b in members[donor] if b not in received),
                             key=lambda b: (b != donor, -state[b].mass))
@@ -212,10 +213,13 @@ def gazebo_tree(tree: Tree) -> tuple[Tree, tuple[PointMass, ...]]:
     # libsdformat 12 also drops a massless body welded by a fixed joint when joints hang from
     # it (an arm's flexible link's ``tip`` carrying the next motor): give it δ from the
     # heaviest body of the same rigid group, at its own origin (no dynamics change at all)
-    has_children = {j.parent for j in tree.chain.joints}
+    carries_joint: set[str] = set()          # bodies with a movable joint below them
+    for j in reversed(tree.chain.joints):
+        if j.role != "fixed" or j.child in carries_joint:
+            carries_joint.add(j.parent)
     for j in tree.chain.joints:
         b = j.child
-        if j.role != "fixed" or b not in has_children or state[b].mass > SDFORMAT_MIN_MASS:
+        if j.role != "fixed" or b not in carries_joint or state[b].mass > SDFORMAT_MIN_MASS:
             continue
         point = place[b][1]
         candidates = sorted((m for m in members[owner[b]] if m != b and m not in received),
