@@ -18,6 +18,8 @@ import pinocchio as pin
 import pytest
 import scipy.linalg
 import yourdfpy
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 import flexchain as fc
 from flexchain.chain import Body, Chain, Joint
@@ -188,3 +190,41 @@ def test_cli_gazebo_flag(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> 
     assert main(["generate", str(spec), "--gazebo", "-o", str(gen)]) == 0
     assert gen.read_text() == fc.urdf_string(arm, gazebo=True)
     assert "wrote" in capsys.readouterr().out
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(length=st.floats(0.1, 2.0), width=st.floats(0.005, 0.05), rect=st.booleans(),
+       segments=st.integers(2, 6), uniform=st.booleans(), hub=st.sampled_from([None, "y", "z"]),
+       spatial=st.booleans(), axial=st.booleans(), tip=st.sampled_from([0.0, 1e-3, 0.3]),
+       seed=st.integers(0, 2**16))
+def test_dynamics_unchanged_for_any_link(length: float, width: float, rect: bool, segments: int,
+                                         uniform: bool, hub: str | None, spatial: bool,
+                                         axial: bool, tip: float, seed: int) -> None:
+    # Invariant: whatever the layout, hub, bending and payload, gazebo=True leaves Pinocchio's
+    # M(q) and gravity torques (oblique gravity) at a random q and the total mass as they were,
+    # and every moving body heavier than SDFormat's 1e-6 kg.
+    beam = (fc.Beam.rectangular(length, width, width / 10, 200e9, 7850.0) if rect
+            else fc.Beam.circular(length, width, 70e9, 2700.0))
+    link = fc.FlexibleLink(beam, segments=segments, layout="uniform" if uniform else "hencky",
+                           hub=None if hub is None else fc.Hub(1e-3, axis=hub),
+                           bending="spatial" if spatial else "planar",
+                           axial=spatial and axial, tip_mass=tip,
+                           plane="lateral" if hub == "z" else "vertical")
+    if uniform and spatial and axial:
+        # the first node sits on the massless root and ends in a slide: no point is fixed on
+        # both the root (or j1_a..c) and seg1, so no exact move exists: refused
+        with pytest.raises(ExportError, match="no point common"):
+            fc.urdf_string(link, gazebo=True)
+        return
+    plain = pin.buildModelFromXML(fc.urdf_string(link))
+    gz = pin.buildModelFromXML(fc.urdf_string(link, gazebo=True))
+    for m in (plain, gz):
+        m.gravity.linear = np.array([1.5, -2.0, -9.81])
+    q = np.random.default_rng(seed).uniform(-1.5, 1.5, plain.nq)
+    dp, dg = plain.createData(), gz.createData()
+    assert _rel(pin.crba(gz, dg, q), pin.crba(plain, dp, q)) < 1e-12
+    assert _rel(pin.computeGeneralizedGravity(gz, dg, q),
+                pin.computeGeneralizedGravity(plain, dp, q)) < 1e-12
+    assert math.isclose(math.fsum(i.mass for i in gz.inertias),
+                        math.fsum(i.mass for i in plain.inertias), rel_tol=1e-12)
+    assert min(i.mass for i in gz.inertias[1:]) > SDFORMAT_MIN_MASS

@@ -40,7 +40,8 @@ from .memory import check_fits, data_bytes
 from .mimic import MimicJointWarning, MimicRelation, mimic_joints, mimic_relations
 from .model import STANDARD_GRAVITY, FlexModel, build, load
 from . import export
-from .export import ExportError, mjcf_model, mjcf_spec, to_mjcf, to_sdf, write_mjcf, write_sdf
+from .export import (ExportError, PointMass, gazebo_chain, mjcf_model, mjcf_spec, to_mjcf, to_sdf,
+                     write_mjcf, write_sdf)
 from .section import Circular, Rectangular, Tube
 from .linearize import LinearModel
 from .load_frame import static_summary
@@ -137,5 +138,7 @@ __all__ = [
     "mjcf_model",
     "to_sdf",
     "write_sdf",
+    "gazebo_chain",
+    "PointMass",
     "ExportError",
 ]

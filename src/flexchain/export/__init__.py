@@ -7,8 +7,10 @@ so anything flexchain can write as URDF it can write in these formats too.
 """
 
 from .mjcf import INTEGRATORS, MJCF_MAX_DEPTH, mjcf_model, mjcf_spec, to_mjcf, write_mjcf
+from .point_mass import PointMass, gazebo_chain, gazebo_tree
 from .sdf import to_sdf, write_sdf
 from .tree import ExportError, Tree, as_tree
 
 __all__ = ["to_mjcf", "write_mjcf", "mjcf_spec", "mjcf_model", "MJCF_MAX_DEPTH", "INTEGRATORS",
-           "to_sdf", "write_sdf", "ExportError", "Tree", "as_tree"]
+           "to_sdf", "write_sdf", "gazebo_chain", "gazebo_tree", "PointMass", "ExportError",
+           "Tree", "as_tree"]
