@@ -126,6 +126,9 @@ def test_urdf_tools_accept_it_and_mujoco_gives_the_same_frequencies(kind: str,
         assert mass == pytest.approx(plain_info.masses.get(name, 0.0), rel=1e-12, abs=1e-18)
     loaded, built = fc.load(path), fc.build(src)
     ours = built.natural_frequencies(3)
+    # the centreline skips a spatial node's stacked joints also when they carry the point mass
+    q = np.random.default_rng(1).uniform(-0.5, 0.5, built.nv)
+    assert np.allclose(loaded.centerline(q), built.centerline(q), rtol=0, atol=1e-14)
     # M(q) agrees to ~2e-16 relative; the eigenvalues of K φ = ω² M φ move by up to
     # cond(M) · eps under such a change (cond of the elastic block: 1.8e7 for the arm, whose
     # payload and rotor-free tip pieces are tiny beside the links), measured 3.8e-9 for the arm

@@ -37,14 +37,16 @@ def tip_pose(fm: "FlexModel", q: Any) -> pin.SE3:
 def centerline_joints(fm: "FlexModel") -> list[int]:
     """Joint ids whose origins make the centreline: every joint except those stacked on the
     same point as their parent through a massless body (the 2nd and 3rd joint of a spatial node,
-    an axial-stretch joint), which would only repeat a point."""
+    an axial-stretch joint), which would only repeat a point. A point mass at the joint's origin
+    counts as massless here (``urdf_string(gazebo=True)`` puts one on such bodies)."""
     model = fm.model
     out = []
     for j in range(1, model.njoints):
         parent = model.parents[j]
+        inertia = model.inertias[parent]
         stacked = (parent > 0 and not np.any(model.jointPlacements[j].translation)
-                   and model.inertias[parent].mass == 0.0
-                   and not np.any(model.inertias[parent].inertia))
+                   and (inertia.mass == 0.0 or not np.any(inertia.lever))
+                   and not np.any(inertia.inertia))
         if not stacked:
             out.append(j)
     return out
