@@ -168,6 +168,9 @@ def test_no_common_point_or_no_valid_donor_is_refused() -> None:
         gazebo_chain(pend)
     with pytest.raises(ExportError, match="'base'"):
         fc.urdf_string(pend, gazebo=True)
+    with pytest.raises(ExportError, match="point_masses=False"):
+        fc.to_sdf(pend)
+    assert "<link name=\"base\"/>" in fc.to_sdf(pend, point_masses=False)   # no <inertial>
     # a silicon micro-cantilever (2e-11 kg): every link is below SDFormat's 1e-6 kg, no donor
     micro = fc.FlexibleLink(fc.Beam.rectangular(200e-6, 20e-6, 2e-6, 169e9, 2329.0),
                             segments=4, hub=fc.Hub(1e-15))

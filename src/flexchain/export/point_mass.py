@@ -124,7 +124,7 @@ def gazebo_tree(tree: Tree) -> tuple[Tree, tuple[PointMass, ...]]:
         A massless link with no point common to it and a massive body on every joint axis
         between them, or a donor whose remaining inertia would not be physically valid.
     """
-    lumped, owner = lump_fixed(tree)
+    owner = lump_fixed(tree)[1]
     bodies = tree.bodies
     place = tree.world_placements()
     state: dict[str, _State] = {}

@@ -134,7 +134,11 @@ def to_sdf(source: Any, *, world: bool = True, name: str = "flexchain",
     if point_masses:
         from .point_mass import gazebo_tree
 
-        tree = gazebo_tree(tree)[0]
+        try:
+            tree = gazebo_tree(tree)[0]
+        except ExportError as exc:
+            raise ExportError(f"{exc} (or pass point_masses=False: the link is then written "
+                              "without <inertial>, which SDFormat reads as 1 kg)") from None
     lumped, owner = lump_fixed(tree)
     sdf = etree.Element("sdf", version=SDF_VERSION)
     sdf.append(etree.Comment(
