@@ -384,10 +384,33 @@ def test_sdf_of_a_hub_validates(paper_beam: fc.Beam, tmp_path: Path) -> None:
     path = fc.write_sdf(link, tmp_path / "hub.sdf", world=False)
     assert "world_fixed" not in path.read_text()
     out = _ign("-k", str(path))
-    # flexchain names the hub's joint and link alike, which SDFormat (one frame namespace)
-    # refuses: the exporter writes the joint as hub_joint
-    assert "<joint name=\"hub_joint\" type=\"revolute\">" in path.read_text()
+    # SDFormat keeps links, joints and frames in one namespace: the hub's joint is "hub", its
+    # drum "hub_link", in the SDF as in the URDF
+    assert "<joint name=\"hub\" type=\"revolute\">" in path.read_text()
+    assert "<link name=\"hub_link\">" in path.read_text()
     assert out.returncode == 0 and "Valid" in out.stdout, out.stdout + out.stderr
+
+
+@pytest.mark.parametrize("gazebo", [False, True])
+def test_converted_urdf_of_a_hub_validates(paper_beam: fc.Beam, tmp_path: Path,
+                                           gazebo: bool) -> None:
+    # What Gazebo does with the URDF: SDFormat's converter, then its checker. With the hub's
+    # link and joint both named "hub" the converted model was refused ("Joint with non-unique
+    # name [hub]"); the massless root is dropped unless gazebo=True moves a point mass there.
+    link = fc.FlexibleLink(paper_beam, segments=3, plane="lateral", hub=fc.Hub(5e-3))
+    urdf = fc.write_urdf(link, tmp_path / "hub.urdf", gazebo=gazebo)
+    converted = _ign("-p", str(urdf))
+    assert converted.returncode == 0, converted.stderr
+    sdf = tmp_path / "converted.sdf"
+    sdf.write_text(converted.stdout)
+    check = _ign("-k", str(sdf))
+    if not gazebo:      # the documented limit: the massless root and all below it are dropped
+        assert check.returncode != 0 and "at least one link" in check.stdout + check.stderr
+        return
+    assert check.returncode == 0 and "Valid" in check.stdout, check.stdout + check.stderr
+    if gazebo:
+        joints = _sdf_model(converted.stdout)["joints"]
+        assert joints["hub"]["type"] == "revolute" and {"j1", "j2", "j3"} <= set(joints)
 
 
 def test_urdf_world_link_changes_no_physics(paper_link: fc.FlexibleLink, tmp_path: Path) -> None:

@@ -126,7 +126,7 @@ def test_round_trip_is_exact(link: fc.FlexibleLink) -> None:
     if link.tip_mass > 0 or link.tip_inertia is not None:
         expected[f"{p}tip"] = link.tip_mass
     if link.hub is not None and link.hub.inertia > 0:
-        expected[f"{p}hub"] = 0.0
+        expected[f"{p}hub_link"] = 0.0
     assert set(model.info.masses) == set(expected)
     for name, mass in expected.items():
         assert model.info.masses[name] == pytest.approx(mass, rel=1e-13, abs=0.0), name
@@ -212,7 +212,7 @@ def test_hub_and_clamp_visuals_fit_the_beam(paper_beam: fc.Beam, axis: str) -> N
     import lxml.etree as et
 
     root = et.fromstring(fc.urdf_string(link).encode())
-    hub = root.find("link[@name='hub']/visual")
+    hub = root.find("link[@name='hub_link']/visual")
     rpy = [float(v) for v in hub.find("origin").get("rpy").split()]
     rot = pin.rpy.rpyToMatrix(*rpy)
     cylinder = hub.find("geometry/cylinder")

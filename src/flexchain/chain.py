@@ -165,7 +165,7 @@ def discretize(link: FlexibleLink, name: str = "flexchain") -> Chain:
     Returns
     -------
     Chain
-        Bodies ``{prefix}base`` (world-fixed), optionally ``{prefix}hub`` (on the actuated joint
+        Bodies ``{prefix}base`` (world-fixed), optionally ``{prefix}hub_link`` (on the actuated joint
         ``{prefix}hub``), ``{prefix}clamp`` (the beam piece held rigidly by the clamp; zero
         length in the uniform layout), ``{prefix}seg1..N`` and ``{prefix}tip`` (the payload, at
         the free end); joints ``{prefix}j1..N`` about the bending axis with k = E·I/l, and
@@ -182,12 +182,14 @@ def discretize(link: FlexibleLink, name: str = "flexchain") -> Chain:
     root = base
     if link.hub is not None:
         hub = link.hub
-        root = f"{p}hub"
+        # the drum is ``hub_link`` and its joint ``hub``: SDFormat (Gazebo) keeps links and
+        # joints in one namespace and refuses a model whose link and joint share a name
+        root = f"{p}hub_link"
         j = hub.inertia
         inertia = {"z": (j / 2, j / 2, j), "y": (j / 2, j, j / 2)}[hub.axis]
         bodies.append(Body(root, 0.0, (0.0, 0.0, 0.0), inertia + (0.0, 0.0, 0.0),
                            (_hub_visual(link),)))
-        joints.append(Joint(root, base, root, (0.0, 0.0, 0.0), "actuated",
+        joints.append(Joint(f"{p}hub", base, root, (0.0, 0.0, 0.0), "actuated",
                             axis=AXES[hub.axis], damping=hub.damping))
     tip = append_link(link, bodies, joints, root)
     return Chain(name=name, bodies=tuple(bodies), joints=tuple(joints), tip_frame=tip,
