@@ -395,3 +395,16 @@ def test_simulate_energy_tol_refused(arm, tmp_path, capsys, bad) -> None:
         main(["simulate", str(arm), "--duration", "0.01", "--energy-tol", bad,
               "-o", str(tmp_path / "x.npz")])
     assert "--energy-tol" in capsys.readouterr().err
+
+
+def test_simulate_energy_tol_only_for_the_implicit_integrators(arm, tmp_path, capsys) -> None:
+    # --energy-tol is passed on only when given: the explicit integrator runs without it, and
+    # refuses it (it has no energy check) with an error naming the option and the integrator.
+    out = tmp_path / "explicit.npz"
+    _run(capsys, "simulate", arm, "--duration", 0.002, "--integrator", "explicit",
+         "--no-progress", "-o", out)
+    assert len(fc.Trajectory.load(out)) >= 2
+    assert main(["simulate", str(arm), "--duration", "0.002", "--integrator", "explicit",
+                 "--energy-tol", "1e-2", "--no-progress", "-o", str(tmp_path / "x.npz")]) != 0
+    err = capsys.readouterr().err
+    assert "energy_tol" in err and "'explicit'" in err

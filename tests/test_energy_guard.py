@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 import flexchain as fc
-from flexchain.energy_guard import EnergyGuard, linear_gain
+from flexchain.energy_guard import EnergyGuard, linear_gain, linear_swing
 from flexchain.integrators import GeneralizedAlpha, StepState
 
 
@@ -93,8 +93,9 @@ def test_tip_force_work_is_counted(paper_beam: fc.Beam, follower: bool) -> None:
         e = np.array([sum(model.energy(q, v, gravity=False)) for q, v in zip(traj.q, traj.v)])
         work = (traj.tip_positions - traj.tip_positions[0]) @ force[:3]
         assert np.abs(e - work).max() <= 0.01 * np.abs(work).max()
-    # Measured largest gain per step beyond the work: 7.8e-6 (dead), 7.4e-6 (follower).
-    assert traj.info["energy_gain_max"] <= 1e-4
+    # Measured largest gain per step beyond the work: 7.84e-6 (dead), 7.38e-6 (follower),
+    # deterministic; bound: the larger + 50 %.
+    assert traj.info["energy_gain_max"] <= 1.2e-5
     # The load's work is what lets the step pass: the same recorded step, checked as if no
     # load acted, is refused (all its energy then looks created).
     model._use_gravity(False)
@@ -117,7 +118,8 @@ def test_torque_work_is_counted() -> None:
     traj = model.simulate(1.0, dt=0.01, torque=lambda t, q, v: 0.05 * (t < 0.5),
                           gravity=False, progress=False)
     assert traj.info["energy_cuts"] == 0 and traj.info["cuts"] == 0
-    assert traj.info["energy_gain_max"] <= 1e-3                          # measured 6.2e-5
+    # Measured 6.24e-5 (deterministic); bound: + 50 %.
+    assert traj.info["energy_gain_max"] <= 9.4e-5
     e = np.array([sum(model.energy(q, v, gravity=False)) for q, v in zip(traj.q, traj.v)])
     work = 0.05 * (np.minimum(traj.q[:, 0], traj.q[np.searchsorted(traj.times, 0.5), 0])
                    - traj.q[0, 0])
@@ -125,25 +127,128 @@ def test_torque_work_is_counted() -> None:
 
 
 def test_rtol_steps_are_checked_too(paper_beam: fc.Beam) -> None:
+    # Error-controlled steps go through the same check: without it the same run rises 0.62 %
+    # of the usable energy with no cut (measured); with it 2 steps are refused (measured) and
+    # the energy does not rise at all (measured 0).
     model = _arm(paper_beam, 300)
     q0 = 1e-4 * np.random.default_rng(1).standard_normal(300)
-    traj = model.simulate(0.05, dt=0.01, q0=q0, rtol=1e-2, progress=False)
-    e = _energy(model, traj)
     sag = model.static_equilibrium()
+    e_sag = sum(model.energy(sag.q, np.zeros(300)))
+    rises = {}
+    for tol in (None, fc.ENERGY_TOL):
+        traj = model.simulate(0.05, dt=0.01, q0=q0, rtol=1e-2, progress=False, energy_tol=tol)
+        e = _energy(model, traj)
+        usable = e[0] - e_sag
+        rises[tol] = (e.max() - e[0]) / usable
+        if tol is None:
+            assert traj.info["energy_cuts"] == 0
+        else:
+            assert traj.info["energy_cuts"] >= 1
+    assert rises[fc.ENERGY_TOL] <= 0.01
+    assert rises[None] > 0.003                       # measured 0.0062: the check did something
+    assert rises[None] > rises[fc.ENERGY_TOL] + 0.003
+
+
+@pytest.mark.parametrize("rho", [0.8, 0.9])
+def test_spurious_roots_at_light_damping_are_refused(paper_beam: fc.Beam, rho: float) -> None:
+    # At rho_inf = 0.8-0.9 the scheme's own step-to-step swing allows 7.3-9.9 % of the
+    # motion's energy per step, and spurious roots gaining 4-8 % per step got through it
+    # (measured before the bound on the balance since the start: +10 % of the usable energy
+    # over 1 s at 0.9, no error). The balance E − E₀ − W may rise only by the tolerance plus
+    # the scheme's cumulative swing (0.41 % at 0.8, 3.1 % at 0.9): it must refuse steps here
+    # (measured 9 and 14 of the 12 and 21 energy cuts in 0.1 s), and the energy must stay
+    # within the issue's 1 % of the usable energy (measured rise 0.02 %, 0.2 %). Without any
+    # check the same start rises 61 % of it in 0.3 s at 0.8 (measured) and blows up at 0.9.
+    model = _arm(paper_beam, 300)
+    q0 = 1e-4 * np.random.default_rng(1).standard_normal(300)
+    sag = model.static_equilibrium()
+    traj = model.simulate(0.1, dt=0.01, q0=q0, rho_inf=rho, progress=False)
+    e = _energy(model, traj)
     usable = e[0] - sum(model.energy(sag.q, np.zeros(300)))
     assert e.max() - e[0] <= 0.01 * usable
-    assert "energy_cuts" in traj.info
+    info = traj.info
+    assert info["energy_balance_cuts"] >= 1
+    assert info["energy_cuts"] >= info["energy_balance_cuts"]
+    limit = fc.ENERGY_TOL + linear_swing(GeneralizedAlpha.from_rho(rho))[1]
+    assert 0.0 <= info["energy_balance_max"] <= limit
+    np.testing.assert_allclose(np.diff(traj.times), 0.01, rtol=1e-9)
+
+
+def _swing_from_the_amplification_matrix(rho: float, omega_h: np.ndarray, phases: int,
+                                         steps: int) -> tuple[float, float]:
+    """Per-step and cumulative physical-energy rise of Chung & Hulbert's (1993) generalized-α
+    on x'' + ω² x = 0, over the largest energy so far, from its amplification matrix.
+
+    Their method: x₁ = x₀ + h v₀ + h²[(½ − β) a₀ + β a₁], v₁ = v₀ + h[(1 − γ) a₀ + γ a₁],
+    (1 − α_m) a₁ + α_m a₀ + ω² [(1 − α_f) x₁ + α_f x₀] = 0, with α_m = (2ρ − 1)/(ρ + 1),
+    α_f = ρ/(ρ + 1), γ = ½ − α_m + α_f, β = ¼(1 − α_m + α_f)². The start (as flexchain starts):
+    a₀ = −ω² x₀ / (1 + β (1 − α_f)/(1 − α_m) ω² h²). Units h = 1; state (x, v, a)."""
+    am, af = (2 * rho - 1) / (rho + 1), rho / (rho + 1)
+    g, b = 0.5 - am + af, 0.25 * (1 - am + af) ** 2
+    w2 = omega_h**2
+    # Columns: the images of (x, v, a) = e₁, e₂, e₃; a₁ from the balance with x₁ substituted.
+    denom = (1 - am) + w2 * (1 - af) * b
+    a1 = np.stack([-(w2 * (1 - af) + w2 * af), -w2 * (1 - af),
+                   -(am + w2 * (1 - af) * (0.5 - b))], axis=-1) / denom[:, None]
+    x1 = np.array([1.0, 1.0, 0.5 - b]) + b * a1
+    v1 = np.array([0.0, 1.0, 1 - g]) + g * a1
+    amp = np.stack([x1, v1, a1], axis=-2)                        # (ω, 3, 3)
+    phi = np.linspace(0.0, 2 * np.pi, phases, endpoint=False)
+    x0 = np.cos(phi)[None, :] * np.ones_like(omega_h)[:, None]
+    v0 = -np.sin(phi)[None, :] * omega_h[:, None]
+    a0 = -w2[:, None] * x0 / (1 + b * (1 - af) / (1 - am) * w2[:, None])
+    z = np.stack([x0, v0, a0], axis=-1)                          # (ω, phase, 3)
+    energy = 0.5 * (z[..., 1] ** 2 + w2[:, None] * z[..., 0] ** 2)
+    start, top = energy.copy(), energy.copy()
+    step_rise = cum_rise = 0.0
+    for _ in range(steps):
+        z = np.einsum("wij,wpj->wpi", amp, z)
+        new = 0.5 * (z[..., 1] ** 2 + w2[:, None] * z[..., 0] ** 2)
+        top = np.maximum(top, new)
+        step_rise = max(step_rise, float(((new - energy) / top).max()))
+        cum_rise = max(cum_rise, float(((new - start) / top).max()))
+        energy = new
+    return step_rise, cum_rise
+
+
+@pytest.mark.parametrize("rho", [0.0, 0.6, 0.8, 0.9, 0.95])
+def test_linear_swing_against_the_amplification_matrix(rho: float) -> None:
+    # An independent grid (ωh from 0.3 to 30, 128 start phases over [0, 2π), 400 steps) of
+    # the amplification matrix written out above: the scheme's swing as linear_swing computes
+    # it must match the largest found there within 1 % (measured: within 0.12 %), and
+    # never be below it by more than that (it is an allowance).
+    step, cum = linear_swing(GeneralizedAlpha.from_rho(rho))
+    ref_step, ref_cum = _swing_from_the_amplification_matrix(
+        rho, np.geomspace(0.3, 30.0, 200), 128, 400)
+    assert step == pytest.approx(ref_step, rel=0.01, abs=1e-6)
+    assert cum == pytest.approx(ref_cum, rel=0.01, abs=1e-6)
+    assert linear_gain(GeneralizedAlpha.from_rho(rho)) == step
 
 
 def test_linear_gain_of_the_scheme() -> None:
     # The trapezoidal rule (rho_inf = 1) conserves a linear oscillator's energy exactly: no
     # allowance. For rho_inf < 1 the physical energy of the half-resolved modes is not monotone
-    # from step to step (measured 0.0058 at 0.6, 0.035 at 0.8), and grows with rho_inf up to
+    # from step to step (measured 0.0060 at 0.6, 0.036 at 0.8), and grows with rho_inf up to
     # 0.9 (0.049).
-    assert linear_gain(GeneralizedAlpha.from_rho(1.0)) <= 1e-7
+    assert max(linear_swing(GeneralizedAlpha.from_rho(1.0))) <= 1e-7
     gains = [linear_gain(GeneralizedAlpha.from_rho(r)) for r in (0.3, 0.6, 0.8, 0.9)]
     assert all(0.0 < g < 0.1 for g in gains)
     assert gains == sorted(gains)
+
+
+@pytest.mark.parametrize("integrator", ["explicit", "radau", "bdf"])
+@pytest.mark.parametrize("option", [{"energy_tol": 1e-2}, {"energy_tol": None},
+                                    {"newton_tol": 1e-8}, {"max_newton": 5}])
+def test_implicit_only_options_are_refused_elsewhere(paper_beam: fc.Beam, integrator: str,
+                                                     option: dict) -> None:
+    # The explicit and scipy integrators have no energy check and no Newton iteration: a
+    # non-default value would be silently ignored; it is refused, naming option and integrator.
+    model = _arm(paper_beam, 3)
+    (name, value), = option.items()
+    with pytest.raises(fc.SpecError, match=name) as info:
+        model.simulate(0.01, integrator=integrator, progress=False, **option)
+    assert repr(integrator) in str(info.value)
+    model.simulate(0.001, dt=1e-4, integrator=integrator, progress=False)   # defaults: fine
 
 
 @pytest.mark.parametrize("bad", [0.0, -1.0, float("nan"), "x"])

@@ -369,7 +369,7 @@ def _cmd_simulate(a: argparse.Namespace) -> int:
     traj = model.simulate(a.duration, dt=a.dt, q0=q0, torque=torque, tip_wrench=wrench,
                           integrator=a.integrator, gravity=gravity, follower=a.follower,
                           progress=not a.no_progress, rtol=a.rtol, rho_inf=a.rho_inf,
-                          energy_tol=a.energy_tol)
+                          **({"energy_tol": a.energy_tol} if "energy_tol" in a else {}))
     path = traj.save(a.output)
     print(f"wrote {path}: {len(traj)} samples over {traj.duration:g} s "
           f"({a.integrator}, dt = {traj.dt:.4g} s); final tip position {_vec(traj.tip_positions[-1])} m")
@@ -610,12 +610,12 @@ def build_parser() -> argparse.ArgumentParser:
     si.add_argument("--rtol", type=float,
                     help="error-controlled steps: relative tolerance, dimensionless (with it, "
                          "--dt is the output interval, s)")
-    si.add_argument("--energy-tol", type=_energy_tol, dest="energy_tol", default=ENERGY_TOL,
+    si.add_argument("--energy-tol", type=_energy_tol, dest="energy_tol", default=argparse.SUPPRESS,
                     metavar="TOL|off",
                     help="implicit steps: refuse and cut a step whose total energy rises by "
                          "more than TOL (dimensionless, relative to the motion's energy) beyond "
                          f"the inputs' work and the scheme's own allowance (default {ENERGY_TOL:g}; "
-                         "'off' disables the check)")
+                         "'off' disables the check; refused with the other integrators)")
     si.add_argument("--rho-inf", type=float, dest="rho_inf",
                     help="spectral radius of the implicit step at infinite frequency, "
                          "dimensionless in [0, 1] (default 0.6; 1 = trapezoidal, no damping)")

@@ -19,16 +19,30 @@ gravity datum. W is exact for the held torque τ̄ (τ̄ · (qₙ₊₁ − qₙ
 and the trapezoidal rule on the tip wrench's power (Fᵀ·V of the tip joint at both ends).
 The trapezoidal rule (ρ∞ = 1) conserves the energy of the linear part; generalized-α with ρ∞ < 1
 dissipates it over a period but not monotonically from step to step on the modes it half
-resolves (:func:`linear_gain`: up to 0.58 % of the energy per step at ρ∞ = 0.6, 3.5 % at 0.8),
-so the allowance is ``tol`` + 2 × that swing. What is left, the nonlinear terms, was measured
-at 1.2e-4·S per step at most on the issue's cases at dt = 10 ms (release under gravity, random
-start, N = 50), the spurious roots at 0.11–0.90·S. O(N) per step: one forward kinematics pass
-and Pinocchio's kinetic and potential energies from it (1.15–1.2× the step's cost).
-The check bounds each step, not their sum: a slow steady gain passes it.
+resolves (:func:`linear_swing`: up to 0.60 % of the energy per step at ρ∞ = 0.6, 3.6 % at
+0.8, 4.9 % at 0.9), so the allowance per step is ``tol`` + 2 × that swing. What is left, the
+nonlinear terms, was measured at 1.2e-4·S per step at most on the issue's cases at dt = 10 ms
+(release under gravity, random start, N = 50), the spurious roots at 0.11–0.90·S.
+
+Per step alone, that allowance lets spurious roots through at light numerical damping
+(measured at ρ∞ = 0.9, N = 300: steps gaining 4–8 % passed, +10 % of the usable energy over 1 s,
+no error). So the balance since the start is bounded too: dampers only remove energy, so
+
+    Eₙ − E₀ − W₀..ₙ ≤ (tol + C) · S,
+
+with C the scheme's own cumulative swing on a linear oscillator (the largest rise of its energy
+above the start over the largest energy so far: 7e-6 at ρ∞ = 0.6, 0.41 % at 0.8, 3.1 % at
+0.9, 5.1 % at 0.95, 0 at 1), again refusing and cutting a step that exceeds it. A step cut
+after the balance has filled up is refused again, so a steady gain ends in a SimulationError
+that says what to try. What it does not see: energy the scheme (or a damper) removed first
+leaves room below the bound for a later gain of as much (the balance is not reset).
+O(N) per step: one forward kinematics pass and Pinocchio's kinetic and potential energies from
+it (1.15–1.2× the step's cost); the bound on the balance reuses them (a few float operations).
 """
 
 from __future__ import annotations
 
+import functools
 import math
 from typing import TYPE_CHECKING
 
@@ -39,26 +53,34 @@ if TYPE_CHECKING:  # pragma: no cover
     from .integrators import GeneralizedAlpha, StepState
     from .model import FlexModel
 
-__all__ = ["ENERGY_TOL", "EnergyGuard", "linear_gain"]
+__all__ = ["ENERGY_TOL", "EnergyGuard", "linear_gain", "linear_swing"]
 
 #: Default largest energy gain of one implicit step beyond the inputs' work, as a fraction of
 #: the motion's energy (see the module docstring for how it was chosen).
 ENERGY_TOL = 1e-3
 
 
-def linear_gain(scheme: "GeneralizedAlpha", steps: int = 200) -> float:
-    """Largest rise of the physical energy in one step of the scheme on x'' + ω² x = 0, as a
-    fraction of the largest energy reached so far, over ωh from 0.01 to 10⁴ and every phase of
-    the start (dimensionless).
+@functools.lru_cache(maxsize=32)
+def linear_swing(scheme: "GeneralizedAlpha", steps: int = 200,
+                 phases: int = 64) -> tuple[float, float]:
+    """The scheme's own physical-energy swing on x'' + ω² x = 0, over ωh from 0.01 to 10⁴
+    (481 values) and ``phases`` start phases in [0, π), over ``steps`` steps (dimensionless):
+
+    * per step: the largest rise Eₖ₊₁ − Eₖ, over the largest energy reached so far;
+    * cumulative: the largest rise Eₖ − E₀ above the start, over the largest energy so far.
 
     Generalized-α with ρ∞ < 1 dissipates over a period but its physical energy is not monotone
-    from step to step on the modes it half resolves (ωh ≈ 1–3): measured with this recurrence,
-    ≈ 6e-3 for ρ∞ = 0.6, 3.5e-2 for 0.8, 4.8e-2 for 0.9; 0 (to rounding) for ρ∞ = 1. It starts
-    as :meth:`~flexchain.integrators.StepSolver.initial_state` does (a₀ filtered through the
-    effective mass for ρ∞ < 1).
+    on the modes it half resolves (ωh ≈ 1–5). Measured with this recurrence (64 phases, 200
+    steps; 400 steps give the same 4 digits, 32 phases up to 0.4 % less, 8 phases missed up to
+    half of it at ρ∞ = 0): per step 6.0e-3 at ρ∞ = 0.6, 3.6e-2 at 0.8, 4.9e-2 at 0.9, 4.2e-2
+    at 0.95; cumulative 7e-6, 4.1e-3, 3.1e-2, 5.1e-2; both 0 (to rounding) at ρ∞ = 1; checked
+    against the amplification matrix in tests/test_energy_guard.py. It starts as
+    :meth:`~flexchain.integrators.StepSolver.initial_state` does (a₀ filtered through the
+    effective mass for ρ∞ < 1). About 0.2 s per scheme, once: cached.
     """
     p = scheme
-    wh, phase = np.meshgrid(np.geomspace(0.01, 1e4, 241), np.linspace(0.0, math.pi, 8))
+    wh, phase = np.meshgrid(np.geomspace(0.01, 1e4, 481),
+                            np.linspace(0.0, math.pi, phases, endpoint=False))
     w2 = wh.ravel() ** 2                             # h = 1
     x, v = np.cos(phase.ravel()), -wh.ravel() * np.sin(phase.ravel())
     c = (1.0 - p.alpha_f) / (1.0 - p.alpha_m)
@@ -66,7 +88,8 @@ def linear_gain(scheme: "GeneralizedAlpha", steps: int = 200) -> float:
     qdd = -w2 * x
     a = qdd.copy() if p.rho_inf >= 1.0 else qdd / (1.0 + cb * w2)
     energy = 0.5 * (v * v + w2 * x * x)
-    top, worst = energy.copy(), np.zeros_like(energy)
+    start, top = energy.copy(), energy.copy()
+    worst, cumulative = np.zeros_like(energy), np.zeros_like(energy)
     for _ in range(steps):
         abar = (p.alpha_f * qdd - p.alpha_m * a) / (1.0 - p.alpha_m)
         q0 = x + v + (0.5 - p.beta) * a + p.beta * abar
@@ -74,10 +97,17 @@ def linear_gain(scheme: "GeneralizedAlpha", steps: int = 200) -> float:
         qdd = -w2 * q0 / (1.0 + cb * w2)
         x, v, a = q0 + cb * qdd, v0 + cg * qdd, c * qdd + abar
         new = 0.5 * (v * v + w2 * x * x)
-        top = np.maximum(top, new)
-        worst = np.maximum(worst, (new - energy) / top)
+        np.maximum(top, new, out=top)
+        np.maximum(worst, (new - energy) / top, out=worst)
+        np.maximum(cumulative, (new - start) / top, out=cumulative)
         energy = new
-    return float(worst.max())
+    return float(worst.max()), float(cumulative.max())
+
+
+def linear_gain(scheme: "GeneralizedAlpha") -> float:
+    """Largest rise of the physical energy in one step of the scheme on x'' + ω² x = 0, as a
+    fraction of the largest energy reached so far (dimensionless; :func:`linear_swing`)."""
+    return linear_swing(scheme)[0]
 
 
 class EnergyGuard:
@@ -93,18 +123,29 @@ class EnergyGuard:
     scheme : GeneralizedAlpha
         The step's parameters.
     tol : float
-        Largest gain per step beyond the inputs' work and beyond what the scheme itself makes
-        on a linear oscillator, as a fraction of the motion's energy: the check refuses a gain
-        above ``tol + 2 · linear_gain(scheme)`` (``math.inf``: no check).
+        Largest gain beyond the inputs' work and beyond what the scheme itself makes on a
+        linear oscillator, as a fraction of the motion's energy: the check refuses a step that
+        gains more than ``tol + 2 · linear_gain(scheme)`` or that takes the balance since the
+        start above ``tol + linear_swing(scheme)[1]`` (``math.inf``: no check).
     """
 
     def __init__(self, fm: "FlexModel", follower: bool, scheme: "GeneralizedAlpha",
                  tol: float) -> None:
         self.fm, self.follower, self.tol = fm, follower, tol
-        self.limit = tol + 2.0 * linear_gain(scheme) if math.isfinite(tol) else math.inf
+        if math.isfinite(tol):
+            step, cumulative = linear_swing(scheme)
+            self.limit = tol + 2.0 * step
+            self.balance_limit = tol + cumulative
+        else:
+            self.limit = self.balance_limit = math.inf
         self.scale = 0.0          # largest kinetic + elastic energy of the accepted states, J
         self.worst = 0.0          # largest accepted gain over the scale (dimensionless)
-        self.last_gain = 0.0      # the last refused step's gain over the scale
+        self.balance = 0.0        # E − E₀ − W since the start over the accepted steps, J
+        self.noise = 0.0          # rounding bound of ``balance``, J
+        self.balance_worst = 0.0  # largest accepted balance over the scale (dimensionless)
+        self.last_gain = 0.0      # the last refused step's gain (or balance) over the scale
+        self.last_kind = "step"   # which bound refused it: "step" or "balance"
+        self.balance_refusals = 0  # steps refused by the bound on the balance since the start
 
     def energy(self, s: "StepState") -> tuple[float, float]:
         """(total, kinetic + elastic) energy of the state, J; cached on the state."""
@@ -150,8 +191,16 @@ class EnergyGuard:
         noise = 64.0 * float(np.finfo(float).eps) * (abs(e0) + abs(e1) + scale)
         ratio = (gain - noise) / scale if scale > 0.0 else (math.inf if gain > noise else 0.0)
         if not ratio <= self.limit:         # also refuses a NaN
-            self.last_gain = ratio
+            self.last_gain, self.last_kind = ratio, "step"
             return False
-        self.scale = scale
+        balance, total_noise = self.balance + gain, self.noise + noise
+        b_ratio = ((balance - total_noise) / scale if scale > 0.0
+                   else (math.inf if balance > total_noise else 0.0))
+        if not b_ratio <= self.balance_limit:
+            self.last_gain, self.last_kind = b_ratio, "balance"
+            self.balance_refusals += 1
+            return False
+        self.scale, self.balance, self.noise = scale, balance, total_noise
         self.worst = max(self.worst, ratio)
+        self.balance_worst = max(self.balance_worst, b_ratio)
         return True

@@ -51,6 +51,8 @@ __all__ = ["simulate", "INTEGRATORS", "DEFAULT_RHO_INF"]
 INTEGRATORS = ("implicit", "newmark", "explicit", "radau", "bdf")
 #: Default spectral radius of "implicit" (see the README's Integrators paragraph for why).
 DEFAULT_RHO_INF = 0.6
+#: Defaults of the implicit step's convergence options (rad; iterations of each kind).
+NEWTON_TOL, MAX_NEWTON = 1e-10, 20
 #: Default number of steps per first-mode period for the fixed-step implicit integrators.
 STEPS_PER_PERIOD = 60
 #: The local error tolerance is this fraction of rtol, so that the global error of a typical run
@@ -224,8 +226,8 @@ def simulate(fm: "FlexModel", duration: float, dt: float | None = None, q0: Any 
              integrator: str = "implicit", gravity: bool = True, follower: bool = False,
              progress: bool | None = None, record_every: int | None = None,
              rtol: float | None = None, atol: float | None = None,
-             rho_inf: float | None = None, newton_tol: float = 1e-10,
-             max_newton: int = 20, breakpoints: Any = None,
+             rho_inf: float | None = None, newton_tol: float = NEWTON_TOL,
+             max_newton: int = MAX_NEWTON, breakpoints: Any = None,
              energy_tol: float | None = ENERGY_TOL) -> Trajectory:
     """Simulate the motion of ``fm`` for ``duration`` seconds.
 
@@ -273,16 +275,21 @@ def simulate(fm: "FlexModel", duration: float, dt: float | None = None, q0: Any 
     newton_tol, max_newton : float, int
         Convergence of the implicit step: the estimated error of qₙ₊₁ below ``newton_tol``
         rad, in at most ``max_newton`` iterations of each kind (else the step is cut).
+        Implicit integrators only: a value other than the default with ``"explicit"``,
+        ``"radau"`` or ``"bdf"`` is refused (SpecError), as is ``energy_tol``'s.
     breakpoints : array_like, optional
         Times, s, at which the inputs jump (a bang-bang torque's switching times). With
         ``rtol`` (error-controlled implicit steps only) the steps end exactly on them, so that
         the held inputs switch between steps with their exact impulse.
     energy_tol : float or None
         Energy check of the implicit steps (:mod:`flexchain.energy_guard`): a converged step
-        whose total energy (kinetic + elastic + gravity) rises by more than ``energy_tol`` × the
+        whose total energy (kinetic + elastic + gravity) rises by more than
+        ``energy_tol`` + 2 × the scheme's own step-to-step swing (``linear_gain``) times the
         motion's energy (the largest kinetic + elastic energy so far) beyond the work of the
-        inputs is refused and cut like a step that did not converge (counted in
-        ``info["energy_cuts"]``). Default 1e-3; None switches the check off.
+        inputs, or whose energy balance since the start (E − E₀ − W) exceeds ``energy_tol`` +
+        the scheme's own cumulative swing times it, is refused and cut like a step that did
+        not converge (counted in ``info["energy_cuts"]``). Default 1e-3; None switches the
+        check off.
 
     Returns
     -------
@@ -290,7 +297,10 @@ def simulate(fm: "FlexModel", duration: float, dt: float | None = None, q0: Any 
         ``info`` holds the steps taken (and rejected, with ``rtol``), the iterations (ABA calls),
         Newton iterations, fallbacks to Newton and step cuts of the implicit integrators, the
         cuts the energy check caused (``energy_cuts``) and the largest energy gain of an
-        accepted step over the motion's energy (``energy_gain_max``, NaN with ``energy_tol=None``).
+        accepted step over the motion's energy (``energy_gain_max``), the largest energy
+        balance since the start over it (``energy_balance_max``; both NaN with
+        ``energy_tol=None``) and how many of the energy cuts the bound on that balance made
+        (``energy_balance_cuts``).
 
     Raises
     ------
@@ -321,6 +331,13 @@ def simulate(fm: "FlexModel", duration: float, dt: float | None = None, q0: Any 
                 raise SpecError(name, value, "None: the explicit integrator takes fixed steps "
                                 "(error control: integrator 'implicit' or 'newmark' with rtol, "
                                 "or 'radau'/'bdf')")
+    if not implicit:
+        for name, value, default in (("energy_tol", energy_tol, ENERGY_TOL),
+                                     ("newton_tol", newton_tol, NEWTON_TOL),
+                                     ("max_newton", max_newton, MAX_NEWTON)):
+            if value is None or isinstance(value, bool) or value != default:
+                raise SpecError(name, value, f"its default ({default:g}): the {integrator!r} "
+                                "integrator does not use it (only 'implicit' and 'newmark' do)")
     newton_tol = positive("newton_tol", newton_tol)
     energy_tol = math.inf if energy_tol is None else positive("energy_tol", energy_tol)
     if isinstance(max_newton, bool) or not isinstance(max_newton, int) or max_newton < 1:
@@ -552,6 +569,12 @@ class _Implicit:
         error-controlled steps)."""
         cut = f"down to h = {h:.3g} s" if depth is None else (
             f"even cut {2**depth} times (to {h:.3g} s)")
+        if self.energy_failed and self.guard.last_kind == "balance":
+            return (f"every implicit step {cut} converged to a state whose energy since the start "
+                    f"exceeds the inputs' work by {self.guard.last_gain:.3g} of the motion's energy "
+                    "(small gains that added up, for example spurious roots of the step "
+                    f"equations; allowed: {self.guard.balance_limit:.3g} with energy_tol = "
+                    f"{self.guard.tol:.3g})")
         if self.energy_failed:
             return (f"every implicit step {cut} converged to a state that gained "
                     f"{self.guard.last_gain:.3g} of the motion's energy beyond the inputs' work (for "
@@ -736,7 +759,11 @@ class _Implicit:
                 # not measured when the check is off (energy_tol=None): NaN, not a 0 that
                 # would read as "no gain"
                 "energy_gain_max": (self.guard.worst if math.isfinite(self.guard.limit)
-                                    else math.nan), "rho_inf": self.solver.p.rho_inf,
+                                    else math.nan),
+                "energy_balance_max": (self.guard.balance_worst
+                                       if math.isfinite(self.guard.limit) else math.nan),
+                "energy_balance_cuts": self.guard.balance_refusals,
+                "rho_inf": self.solver.p.rho_inf,
                 "iterations_per_step": c.iterations / max(c.steps, 1)}
 
 def _scipy(fm: "FlexModel", rec: _Recorder, inputs: _Inputs, q0: np.ndarray, v0: np.ndarray,
