@@ -256,3 +256,35 @@ def test_bad_energy_tol(paper_beam: fc.Beam, bad) -> None:
     model = _arm(paper_beam, 3)
     with pytest.raises(fc.SpecError, match="energy_tol"):
         model.simulate(0.05, energy_tol=bad, progress=False)
+
+
+def test_small_gains_that_add_up_are_refused(paper_beam: fc.Beam) -> None:
+    # Steps that each gain 2 % of the motion's energy pass the per-step bound at rho_inf = 0.9
+    # (1e-3 + 2 × 4.9 %), but the balance since the start may rise only 1e-3 + 3.1 %: the
+    # second such step is refused by the balance bound, and a loss first leaves room for as
+    # much gain (what the bound does not see). Energies are given (cached on the states).
+    model = _arm(paper_beam, 3)
+    scheme = GeneralizedAlpha.from_rho(0.9)
+    z = np.zeros(3)
+
+    def state(total: float) -> StepState:
+        return StepState(z, z, z, z, (total, 1.0))                 # 1 J of motion
+
+    guard = EnergyGuard(model, False, scheme, 1e-3)
+    assert guard.limit == pytest.approx(1e-3 + 2 * linear_gain(scheme))
+    assert guard.balance_limit == pytest.approx(1e-3 + linear_swing(scheme)[1])
+    assert guard.accept(state(0.0), state(0.02), 0.01, None, None)
+    assert not guard.accept(state(0.02), state(0.04), 0.01, None, None)
+    assert guard.last_kind == "balance" and guard.last_gain == pytest.approx(0.04)
+    assert guard.balance_refusals == 1
+    assert guard.balance_worst == pytest.approx(0.02)
+    assert guard.accept(state(0.02), state(-0.03), 0.01, None, None)      # a loss of 5 %
+    assert guard.accept(state(-0.03), state(-0.01), 0.01, None, None)
+    assert guard.accept(state(-0.01), state(0.01), 0.01, None, None)
+    assert guard.accept(state(0.01), state(0.03), 0.01, None, None)      # balance 0.03 < 0.032
+    assert not guard.accept(state(0.03), state(0.05), 0.01, None, None)
+    assert guard.balance_refusals == 2
+    # The per-step bound still refuses a single large gain (a spurious root, 0.11 of it).
+    fresh = EnergyGuard(model, False, scheme, 1e-3)
+    assert not fresh.accept(state(0.0), state(0.11), 0.01, None, None)
+    assert fresh.last_kind == "step"
