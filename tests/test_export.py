@@ -268,6 +268,11 @@ def test_unexported_features_name_mimic_couplings_and_mjcf_limits() -> None:
     mimic = "the mimic coupling of 1 joints (elbow: written as independent driven joints)"
     assert unexported_features(text, "mjcf") == (limits, mimic)
     assert unexported_features(text, "sdf") == (mimic,)
+    # any other format is refused, not answered as SDF
+    for fmt in ("urdf", "MJCF", "", None, 3):
+        with pytest.raises(fc.SpecError) as info:
+            unexported_features(text, fmt)
+        assert str(info.value) == f"fmt = {fmt!r} is invalid: expected 'mjcf' or 'sdf'"
 
 def test_bad_export_options_are_refused(paper_link: fc.FlexibleLink) -> None:
     with pytest.raises(fc.ExportError, match="integrator"):
@@ -512,7 +517,9 @@ def test_sdf_of_spatial_link_and_arm(kind: str, tmp_path: Path) -> None:
     # converter cannot express these models: it silently drops a massless link on a movable
     # joint (a spatial node's intermediate bodies j*_a/j*_b, the arm's motor output links
     # shoulder_out/elbow_out, whose rotor inertia is the joint's) together with everything after
-    # it, so only the part before the first such link survives `ign sdf -p`.
+    # it, so only the part before the first such link survives `ign sdf -p` (shown below for
+    # the plain URDF; urdf_string(gazebo=True), which gives those links a mass without
+    # changing the dynamics, keeps every link: tests/test_gazebo_mass.py).
     make, _ = SPATIAL_CASES[kind]
     src = make()
     tree = as_tree(src)

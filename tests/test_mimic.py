@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 import warnings
+from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
@@ -409,6 +410,111 @@ def test_a_mimic_joint_on_an_unaligned_axis() -> None:
     m = np.triu(m) + np.triu(m, 1).T
     np.testing.assert_allclose(fm.equations_of_motion(q, np.zeros(fm.nv)).M, g.T @ m @ g,
                                rtol=1e-12, atol=1e-15)
+
+
+def _with_mimic(text: str, joint: str, mimic: str) -> str:
+    """``text`` with a ``<mimic>`` element (written by lxml) in joint ``joint``."""
+    root = etree.fromstring(text.encode())
+    root.find(f"joint[@name='{joint}']").append(etree.fromstring(mimic))
+    return etree.tostring(root, encoding="unicode")
+
+
+def test_a_mimicking_joint_adds_its_rotor_inertia_to_its_leader() -> None:
+    """Arm with rotors on both driven joints (10:1 gears: A_a = 10²·1e-3 = 0.1 kg·m²,
+    A_b = 10²·2e-3 = 0.2 kg·m², read from the file), b made to mimic a with multiplier 2:
+    b's rotor turns twice as fast as a's, so the coordinate a carries A_a + 2²·A_b = 0.9 kg·m²
+    (kinetic energy ½(A_a + 4 A_b) q̇_a²). Reference: Pinocchio's plain model of the same file
+    (no mimic, no flexchain code), the hand-written A added to its CRBA and the hand-written G:
+    M = Gᵀ (M_full + A_full) G. It once read 0.2 (b's rotor replacing a's)."""
+    from flexchain.arm import Arm, DrivenJoint, RigidLink
+
+    arm = Arm((DrivenJoint("a", "y", rotor_inertia=1e-3, gear_ratio=10.0),
+               RigidLink("r", 0.3, 1.2, radius=0.02),
+               DrivenJoint("b", "y", rotor_inertia=2e-3, gear_ratio=10.0),
+               fc.FlexibleLink(STRIP, segments=3)))
+    plain_text = fc.urdf_string(arm)
+    text = _with_mimic(plain_text, "b", '<mimic joint="a" multiplier="2.0" offset="0"/>')
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", fc.MimicJointWarning)
+        fm = fc.load(text)
+    assert fm.mimic_joints == {"b": ("a", 2.0, 0.0)}
+    plain = pin.buildModelFromXML(plain_text)
+    plain.gravity.linear = np.array([0.0, 0.0, -9.80665])
+    data = plain.createData()
+    names = [plain.names[j] for j in range(1, plain.njoints)]
+    assert names[:2] == ["a", "b"] and fm.joint_names[0] == "a"
+    g = np.zeros((plain.nv, fm.nv))
+    g[0, 0], g[1, 0] = 1.0, 2.0
+    for row in range(2, plain.nv):
+        g[row, fm.joint_names.index(names[row])] = 1.0
+    a_full = np.zeros(plain.nv)
+    a_full[:2] = 0.1, 0.2
+    np.testing.assert_allclose(fm.armature, np.r_[0.9, np.zeros(fm.nv - 1)], rtol=1e-12)
+    rng = np.random.default_rng(12)
+    q, v = rng.uniform(-1, 1, fm.nv), rng.normal(size=fm.nv)
+    qf = g @ q
+    m_full = pin.crba(plain, data, qf)
+    m_full = np.triu(m_full) + np.triu(m_full, 1).T + np.diag(a_full)
+    m_ref = g.T @ m_full @ g
+    np.testing.assert_allclose(fm.equations_of_motion(q, v).M, m_ref, rtol=1e-12, atol=1e-15)
+    # the kinetic energy and the accelerations under a hub torque carry the same inertia
+    kinetic = 0.5 * (g @ v) @ m_full @ (g @ v)
+    assert fm.energy(q, v)[0] == pytest.approx(kinetic, rel=1e-12)
+    root = etree.fromstring(plain_text.encode())      # springs and dampers read by lxml
+    k_full, d_full = np.zeros(plain.nv), np.zeros(plain.nv)
+    for row, name in enumerate(names):
+        spring = root.find(f"gazebo[@reference='{name}']/springStiffness")
+        k_full[row] = float(spring.text) if spring is not None else 0.0
+        dyn = root.find(f"joint[@name='{name}']/dynamics")
+        d_full[row] = float(dyn.get("damping", 0.0)) if dyn is not None else 0.0
+    tau = np.zeros(fm.nv)
+    tau[0] = 1.5
+    nle = pin.rnea(plain, data, qf, g @ v, np.zeros(plain.nv))
+    rhs = tau - g.T @ (nle + k_full * qf + d_full * (g @ v))
+    np.testing.assert_allclose(fm.forward_dynamics(q, v, tau), np.linalg.solve(m_ref, rhs),
+                               rtol=1e-9, atol=1e-9)
+
+
+def test_cli_pose_checks_the_mimic_follower_against_its_limits(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """j2 = 2·j1 + 0.1 with j2's limits [−0.5, 0.5] rad (j1's [−3, 3]): j1 must stay within
+    [(−0.5 − 0.1)/2, (0.5 − 0.1)/2] = [−0.3, 0.2]. --pose j1=0.25 puts j2 at 0.6: refused
+    (exit status 1), naming j2, its value, its range and j1's allowed range, in every command
+    that takes a pose; the ends are accepted. An offset 0.7 puts j2 outside at the default
+    j1 = 0: refused without --pose too. It once ran with j2 at 2.5 rad."""
+    from flexchain.cli import main
+
+    def write(offset: float) -> str:
+        text = _mounted(_robot(mimic=f'<mimic joint="j1" multiplier="2.0" offset="{offset}"/>'))
+        root = etree.fromstring(text.encode())
+        limit = root.find("joint[@name='j2']/limit")
+        limit.set("lower", "-0.5")
+        limit.set("upper", "0.5")
+        path = tmp_path / f"mimic{offset}.urdf"
+        path.write_text(etree.tostring(root, encoding="unicode"))
+        return str(path)
+
+    path = write(0.1)
+    for good in ("j1=0.2", "j1=-0.3", "j1=0"):
+        assert main(["static", path, "--pose", good, "--no-gravity"]) == 0, good
+        capsys.readouterr()
+    assert main(["static", path, "--no-gravity"]) == 0
+    capsys.readouterr()
+    want = ("the pose puts the mimic joint 'j2' (= 2·j1 + 0.1) at 0.6 rad, outside its limits "
+            "[-0.5, 0.5] rad: keep j1 within [-0.3, 0.2]")
+    for command in (["static"], ["modes"], ["simulate", "--duration", "0.001", "--no-progress",
+                                            "-o", str(tmp_path / "run.npz")]):
+        assert main([command[0], path, *command[1:], "--pose", "j1=0.25"]) == 1, command
+        assert want in capsys.readouterr().err, command
+    assert not (tmp_path / "run.npz").exists()
+    assert main(["static", path, "--pose", "j1=-0.31"]) == 1
+    assert "'j2' (= 2·j1 + 0.1) at -0.52 rad" in capsys.readouterr().err
+    # --mimic independent: j2 is a driven joint of its own, at its default 0 (inside)
+    assert main(["static", path, "--mimic", "independent", "--pose", "j1=0.25"]) == 0
+    capsys.readouterr()
+    assert main(["static", write(0.7)]) == 1
+    assert ("the pose puts the mimic joint 'j2' (= 2·j1 + 0.7) at 0.7 rad, outside its limits "
+            "[-0.5, 0.5] rad: keep j1 within [-0.6, -0.1]") in capsys.readouterr().err
 
 
 def test_what_pinocchio_does_with_mimic_joints_alone(fm: fc.FlexModel, ref: Reference) -> None:

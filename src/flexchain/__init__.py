@@ -24,6 +24,7 @@ from .errors import (
     FlexchainError,
     SimulationError,
     InputShapeError,
+    SingularInertiaError,
     ModelTooLargeError,
     NameClashError,
     OutputFolderNotFoundError,
@@ -40,7 +41,8 @@ from .memory import check_fits, data_bytes
 from .mimic import MimicJointWarning, MimicRelation, mimic_joints, mimic_relations
 from .model import STANDARD_GRAVITY, FlexModel, build, load
 from . import export
-from .export import ExportError, mjcf_model, mjcf_spec, to_mjcf, to_sdf, write_mjcf, write_sdf
+from .export import (ExportError, PointMass, gazebo_chain, mjcf_model, mjcf_spec, to_mjcf, to_sdf,
+                     write_mjcf, write_sdf)
 from .section import Circular, Rectangular, Tube
 from .linearize import LinearModel
 from .load_frame import static_summary
@@ -125,6 +127,7 @@ __all__ = [
     "ModelTooLargeError",
     "NameClashError",
     "InputShapeError",
+    "SingularInertiaError",
     "StaticSolveError",
     "SimulationError",
     "FileFormatError",
@@ -139,5 +142,7 @@ __all__ = [
     "mjcf_model",
     "to_sdf",
     "write_sdf",
+    "gazebo_chain",
+    "PointMass",
     "ExportError",
 ]

@@ -15,7 +15,10 @@ energies refuse them ("This algorithm does not support Joint Mimic type"),
 ``Data`` (a second call adds to the first's result); tests/test_mimic.py shows each. :class:`MimicAlgorithms` computes those on the model without the relation
 (one coordinate per joint, q_full = G q + c with the constant coupling matrix G) and projects:
 M = Gᵀ M_full G + armature, forces Gᵀ τ_full, derivatives Gᵀ (∂τ_full) G, Coriolis Gᵀ C_full G
-(exact, as G is constant). Every FlexModel algorithm calls Pinocchio through
+(exact, as G is constant); the armature and the damping are projected the same way by
+:class:`~flexchain.FlexModel` (A = Gᵀ A_full G: a mimicking rotor adds m²·A_b to its leader's).
+A singular M (a coordinate that moves no mass) is refused with
+:class:`~flexchain.errors.SingularInertiaError`, not a raw LinAlgError. Every FlexModel algorithm calls Pinocchio through
 ``FlexModel._pin``, which is this object for a model with mimic joints and the ``pinocchio``
 module otherwise.
 
@@ -277,7 +280,12 @@ class MimicAlgorithms:
         bias = (pin.rnea(self.full, self.full_data, qf, vf, zero) if fext is None
                 else pin.rnea(self.full, self.full_data, qf, vf, zero, fext))
         m = self._mass(model, qf)
-        a = scipy.linalg.solve(m, np.asarray(tau) - self._gt @ bias, assume_a="pos")
+        try:
+            a = scipy.linalg.solve(m, np.asarray(tau) - self._gt @ bias, assume_a="pos")
+        except np.linalg.LinAlgError:     # a coordinate that moves no mass, or a singular M
+            from .dynamics import coordinate_names, singular_inertia
+
+            raise singular_inertia(m, coordinate_names(model)) from None
         pin.forwardKinematics(model, data, q, v)
         data.ddq = a
         return a
