@@ -100,9 +100,8 @@ def test_sdformat_keeps_every_link_and_agrees_with_write_sdf(kind: str, tmp_path
     check = _ign("-k", str(sdf_path))
     assert check.returncode == 0 and "Valid" in check.stdout, check.stdout + check.stderr
     b = _sdf_model(_ign("-p", str(sdf_path)).stdout)
-    # SDFormat has one namespace for links and joints: write_sdf calls the hub's joint hub_joint
-    rename = {n: n[:-6] for n in b["joints"] if n.endswith("_joint") and n[:-6] in b["links"]}
-    b["joints"] = {rename.get(n, n): j for n, j in b["joints"].items()}
+    # the same names too (the hub's joint "hub", its link "hub_link", in both)
+    assert set(a["joints"]) == set(b["joints"]) and set(a["links"]) == set(b["links"])
     _close(a, b)
     tip = fc.build(src).tip_frame
     assert tip in a["frames"]
