@@ -359,8 +359,8 @@ def test_chains_of_mimics_collapse_onto_the_independent_joint() -> None:
 
 @pytest.mark.parametrize("mimic,match", [
     ('<mimic joint="nowhere"/>', "'j2' mimics 'nowhere', which is not a joint"),
-    ('<mimic joint="j1" multiplier="x"/>', "multiplier='x'"),
-    ('<mimic joint="j1" offset="nan"/>', "not finite"),
+    ('<mimic joint="j1" multiplier="x"/>', "<mimic multiplier> of joint 'j2' = 'x' is not a number"),
+    ('<mimic joint="j1" offset="nan"/>', "<mimic offset> of joint 'j2' = 'nan' is not finite"),
 ])
 def test_bad_mimic_relations_are_refused(mimic: str, match: str) -> None:
     with pytest.raises(fc.URDFError, match=match):

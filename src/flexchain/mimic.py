@@ -36,7 +36,6 @@ either way, so other tools see the relation.
 
 from __future__ import annotations
 
-import math
 import warnings
 from dataclasses import dataclass
 from typing import Any, Literal
@@ -47,7 +46,7 @@ import scipy.linalg
 from lxml import etree
 
 from .errors import SpecError, URDFError
-from .urdf_read import _parse
+from .urdf_read import _float, _parse
 
 __all__ = ["MimicJointWarning", "MimicRelation", "MimicAlgorithms", "MIMIC_MODES",
            "mimic_joints", "mimic_relations", "warn_mimic"]
@@ -93,16 +92,7 @@ def mimic_relations(text: str) -> tuple[MimicRelation, ...]:
 
 
 def _number(el: etree._Element, attr: str, default: float, joint: str) -> float:
-    raw = el.get(attr)
-    if raw is None:
-        return default
-    try:
-        x = float(raw)
-    except ValueError:
-        raise URDFError(f"<mimic {attr}={raw!r}> of joint {joint!r} is not a number") from None
-    if not math.isfinite(x):
-        raise URDFError(f"<mimic {attr}={raw!r}> of joint {joint!r} is not finite")
-    return x
+    return _float(el.get(attr), f"<mimic {attr}> of joint {joint!r}", default)
 
 
 def _written(root: etree._Element) -> list[MimicRelation]:
