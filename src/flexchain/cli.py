@@ -118,15 +118,16 @@ def _add_pose_options(p: argparse.ArgumentParser) -> None:
     g = p.add_argument_group("robot pose (a URDF with driven joints, e.g. a spliced robot)")
     g.add_argument("--pose", nargs="+", action="extend", metavar="JOINT=VALUE", default=[],
                    help="angle (rad) or offset (m) of a driven joint, held there by its motor "
-                        "in `static` (repeatable; others at 0)")
+                        "in `static` (repeatable; others at 0; every joint, mimic ones included, "
+                        "must be within its limits)")
     g.add_argument("--mimic", choices=("follow", "independent"), default="follow",
                    help="mimic joints follow the joint they mimic (default) or are independent")
 
 
 def _pose(model, items: Sequence[str]) -> np.ndarray | None:  # (FlexModel, ...)
-    """q with the driven joints set by ``--pose JOINT=VALUE`` (rad or m), the springs at rest."""
-    if not items:
-        return None
+    """q with the driven joints set by ``--pose JOINT=VALUE`` (rad or m), the springs at rest
+    (None when no ``--pose`` is given: the default start). Every driven joint and every mimic
+    follower is then checked against its limits, those not given too (at 0)."""
     q = model.neutral()
     names = model.joint_names
     driven = [n for n, a in zip(names, model.actuated) if a]
@@ -157,7 +158,41 @@ def _pose(model, items: Sequence[str]) -> np.ndarray | None:  # (FlexModel, ...)
             raise CLIError(f"--pose {name}={value!r} is outside the joint's limits "
                            f"[{lower[i]:g}, {upper[i]:g}] (rad or m)")
         q[i] = value
-    return q
+    _check_limits(model, q, seen)
+    return q if items else None
+
+
+def _check_limits(model, q: np.ndarray, given: set[str]) -> None:  # (FlexModel, ...)
+    """Refuse a pose that puts a driven joint or a mimic follower (q_b = m·q_a + c) outside its
+    ``<limit>``, naming the joint, its value and the range (rad or m)."""
+    mimic = model._mimic
+    full = model.model if mimic is None else mimic.full
+    q_full = q if mimic is None else mimic.q_full(q)
+    followers = model.mimic_joints
+    for jid in range(1, full.njoints):
+        name = full.names[jid]
+        if name in model.info.stiffness:               # elastic: held by its spring, not a limit
+            continue
+        i = full.idx_qs[jid]
+        value, lo, hi = float(q_full[i]), float(full.lowerPositionLimit[i]), \
+            float(full.upperPositionLimit[i])
+        unit = "m" if full.joints[jid].shortname().startswith("JointModelP") else "rad"
+        span = f"[{lo:g}, {hi:g}] {unit}"
+        if name in followers:
+            leader, m, c = followers[name]
+            tol = 1e-12 * max(1.0, abs(lo), abs(hi))   # m·q_a + c rounds: not a refusal
+            if lo - tol <= value <= hi + tol:
+                continue
+            ends = sorted(((lo - c) / m, (hi - c) / m)) if m else None
+            fix = (f"keep {leader} within [{ends[0]:g}, {ends[1]:g}]" if ends
+                   else "its offset is outside them: fix the URDF")
+            raise CLIError(f"the pose puts the mimic joint {name!r} (= {m:g}·{leader} + {c:g}) at "
+                           f"{value:g} {unit}, outside its limits {span}: {fix}")
+        if lo <= value <= hi or name in given:        # a given value was checked already
+            continue
+        raise CLIError(f"the driven joint {name!r} is at {value:g} {unit} (not set by --pose: "
+                       f"its default), outside its limits {span}: set it with --pose "
+                       f"{name}=VALUE")
 
 
 def _output_path(text: str) -> Path:
@@ -198,7 +233,7 @@ def _cmd_generate(a: argparse.Namespace) -> int:
                            f"grows as nv^3), but {exc.available_bytes / 2**30:.3g} GiB is "
                            f"available ({exc.limit}){hint}; refusing to write a URDF this "
                            "machine could not load (--force writes it anyway)") from None
-    path = write_urdf(link, a.output)
+    path = write_urdf(link, a.output, gazebo=a.gazebo)
     if not isinstance(link, FlexibleLink) or not link.uniform_beam:   # an arm, or a non-uniform link
         print(f"wrote {path} (mass {link.total_mass:.6g} kg)")
         return 0
@@ -369,7 +404,7 @@ def _cmd_simulate(a: argparse.Namespace) -> int:
     traj = model.simulate(a.duration, dt=a.dt, q0=q0, torque=torque, tip_wrench=wrench,
                           integrator=a.integrator, gravity=gravity, follower=a.follower,
                           progress=not a.no_progress, rtol=a.rtol, rho_inf=a.rho_inf,
-                          energy_tol=a.energy_tol)
+                          **({"energy_tol": a.energy_tol} if "energy_tol" in a else {}))
     path = traj.save(a.output)
     print(f"wrote {path}: {len(traj)} samples over {traj.duration:g} s "
           f"({a.integrator}, dt = {traj.dt:.4g} s); final tip position {_vec(traj.tip_positions[-1])} m")
@@ -418,6 +453,11 @@ def _wait() -> None:  # pragma: no cover - interactive
         pass
 
 
+_GAZEBO_HELP = ("give massless links a point mass moved from the nearest massive body (1 %% of "
+                "its mass, at a point on every joint axis between them: M(q), gravity and the "
+                "total mass unchanged), so Gazebo's URDF converter keeps every link")
+
+
 def _cmd_export(a: argparse.Namespace) -> int:
     from . import export
     from .spec_file import load_spec
@@ -436,7 +476,7 @@ def _cmd_export(a: argparse.Namespace) -> int:
             raise export.ExportError("this URDF has rotated joint origins, which flexchain's "
                                      "URDF writer cannot render from a URDF read back (a "
                                      "spliced robot's URDF already is the URDF: use it as is)")
-        text = urdf_string(tree.chain, world=bool(a.world))
+        text = urdf_string(tree.chain, world=bool(a.world), gazebo=a.gazebo)
     left_out: tuple[str, ...] = ()
     if a.format != "urdf":
         from .export.urdf_in import unexported_features
@@ -571,6 +611,7 @@ def build_parser() -> argparse.ArgumentParser:
     gen.add_argument("-o", "--output", type=_output_path, required=True, help="URDF file to write")
     gen.add_argument("--force", action="store_true",
                      help="write the URDF even if this machine could not load the model")
+    gen.add_argument("--gazebo", action="store_true", help=_GAZEBO_HELP)
     gen.set_defaults(func=_cmd_generate)
 
     src_help = "a flexchain URDF, or a TOML spec file (.toml)"
@@ -610,12 +651,12 @@ def build_parser() -> argparse.ArgumentParser:
     si.add_argument("--rtol", type=float,
                     help="error-controlled steps: relative tolerance, dimensionless (with it, "
                          "--dt is the output interval, s)")
-    si.add_argument("--energy-tol", type=_energy_tol, dest="energy_tol", default=ENERGY_TOL,
+    si.add_argument("--energy-tol", type=_energy_tol, dest="energy_tol", default=argparse.SUPPRESS,
                     metavar="TOL|off",
                     help="implicit steps: refuse and cut a step whose total energy rises by "
                          "more than TOL (dimensionless, relative to the motion's energy) beyond "
                          f"the inputs' work and the scheme's own allowance (default {ENERGY_TOL:g}; "
-                         "'off' disables the check)")
+                         "'off' disables the check; refused with the other integrators)")
     si.add_argument("--rho-inf", type=float, dest="rho_inf",
                     help="spectral radius of the implicit step at infinite frequency, "
                          "dimensionless in [0, 1] (default 0.6; 1 = trapezoidal, no damping)")
@@ -664,6 +705,8 @@ def build_parser() -> argparse.ArgumentParser:
     ex.add_argument("--contacts", action="store_true", help="MJCF geoms collide (default: visual only)")
     ex.add_argument("--world", action=argparse.BooleanOptionalAction, default=None,
                     help="fix the root to a 'world' link (default: yes for sdf, no for urdf)")
+    ex.add_argument("--gazebo", action="store_true",
+                    help=_GAZEBO_HELP + " (URDF; an SDF always has them)")
     ex.set_defaults(func=_cmd_export)
 
     at = sub.add_parser("attach", help="mount a flexible link below a link of a robot's URDF",

@@ -15,7 +15,10 @@ energies refuse them ("This algorithm does not support Joint Mimic type"),
 ``Data`` (a second call adds to the first's result); tests/test_mimic.py shows each. :class:`MimicAlgorithms` computes those on the model without the relation
 (one coordinate per joint, q_full = G q + c with the constant coupling matrix G) and projects:
 M = Gᵀ M_full G + armature, forces Gᵀ τ_full, derivatives Gᵀ (∂τ_full) G, Coriolis Gᵀ C_full G
-(exact, as G is constant). Every FlexModel algorithm calls Pinocchio through
+(exact, as G is constant); the armature and the damping are projected the same way by
+:class:`~flexchain.FlexModel` (A = Gᵀ A_full G: a mimicking rotor adds m²·A_b to its leader's).
+A singular M (a coordinate that moves no mass) is refused with
+:class:`~flexchain.errors.SingularInertiaError`, not a raw LinAlgError. Every FlexModel algorithm calls Pinocchio through
 ``FlexModel._pin``, which is this object for a model with mimic joints and the ``pinocchio``
 module otherwise.
 
@@ -33,7 +36,6 @@ either way, so other tools see the relation.
 
 from __future__ import annotations
 
-import math
 import warnings
 from dataclasses import dataclass
 from typing import Any, Literal
@@ -44,7 +46,7 @@ import scipy.linalg
 from lxml import etree
 
 from .errors import SpecError, URDFError
-from .urdf_read import _parse
+from .urdf_read import _float, _parse
 
 __all__ = ["MimicJointWarning", "MimicRelation", "MimicAlgorithms", "MIMIC_MODES",
            "mimic_joints", "mimic_relations", "warn_mimic"]
@@ -90,16 +92,7 @@ def mimic_relations(text: str) -> tuple[MimicRelation, ...]:
 
 
 def _number(el: etree._Element, attr: str, default: float, joint: str) -> float:
-    raw = el.get(attr)
-    if raw is None:
-        return default
-    try:
-        x = float(raw)
-    except ValueError:
-        raise URDFError(f"<mimic {attr}={raw!r}> of joint {joint!r} is not a number") from None
-    if not math.isfinite(x):
-        raise URDFError(f"<mimic {attr}={raw!r}> of joint {joint!r} is not finite")
-    return x
+    return _float(el.get(attr), f"<mimic {attr}> of joint {joint!r}", default)
 
 
 def _written(root: etree._Element) -> list[MimicRelation]:
@@ -277,7 +270,12 @@ class MimicAlgorithms:
         bias = (pin.rnea(self.full, self.full_data, qf, vf, zero) if fext is None
                 else pin.rnea(self.full, self.full_data, qf, vf, zero, fext))
         m = self._mass(model, qf)
-        a = scipy.linalg.solve(m, np.asarray(tau) - self._gt @ bias, assume_a="pos")
+        try:
+            a = scipy.linalg.solve(m, np.asarray(tau) - self._gt @ bias, assume_a="pos")
+        except np.linalg.LinAlgError:     # a coordinate that moves no mass, or a singular M
+            from .dynamics import coordinate_names, singular_inertia
+
+            raise singular_inertia(m, coordinate_names(model)) from None
         pin.forwardKinematics(model, data, q, v)
         data.ddq = a
         return a

@@ -148,16 +148,22 @@ class FlexModel:
                 stiffness[idx] = info.stiffness[name]
                 q_ref[idx] = info.reference[name]
                 elastic[idx] = True
-        if mimics is not None:        # D = Gᵀ D_full G, diagonal (one mimicked joint per row)
+        armature = np.zeros(nv)
+        if mimics is None:
+            for name, value in info.armature.items():
+                if model.existJointName(name):
+                    armature[model.idx_vs[model.getJointId(name)]] = value
+        else:
+            # D = Gᵀ D_full G and A = Gᵀ A_full G, diagonal (one mimicked joint per row of G):
+            # D_i = Σ_j G_ji² D_j over the full model's joints, the same for the rotor inertia
+            # (a mimicking joint's rotor turns m times as fast: it adds m²·A_b to its leader's)
             full = mimics.full
-            d_full = np.zeros(full.nv)
+            d_full, a_full = np.zeros(full.nv), np.zeros(full.nv)
             for jid in range(1, full.njoints):
                 d_full[full.idx_vs[jid]] = info.damping.get(full.names[jid], 0.0)
+                a_full[full.idx_vs[jid]] = info.armature.get(full.names[jid], 0.0)
             damping = np.einsum("ji,j,ji->i", mimics.G, d_full, mimics.G)
-        armature = np.zeros(nv)
-        for name, value in info.armature.items():
-            if model.existJointName(name):
-                armature[model.idx_vs[model.getJointId(name)]] = value
+            armature = np.einsum("ji,j,ji->i", mimics.G, a_full, mimics.G)
         model.armature = armature
         self._armature = _frozen(armature.copy())
         self._stiffness = _frozen(stiffness)
@@ -241,7 +247,8 @@ class FlexModel:
 
     @property
     def armature(self) -> np.ndarray:
-        """Reflected rotor inertia n²·J on each coordinate, kg·m² (zero on elastic joints)."""
+        """Reflected rotor inertia n²·J on each coordinate, kg·m² (zero on elastic joints); a
+        mimicking joint's (multiplier m) adds m²·n²·J to the coordinate it follows."""
         return self._armature
 
     @property
@@ -500,6 +507,15 @@ class FlexModel:
             Applied joint torques, N·m (default zero).
         tip_wrench, gravity, follower
             As for :meth:`inverse_dynamics`.
+
+        Raises
+        ------
+        SingularInertiaError
+            A coordinate carries no inertia (every link it moves is massless, no rotor
+            inertia), named in the message. With mimic joints any singular M is refused; without,
+            Pinocchio's ABA is called as it is, and a singular M whose diagonal is positive
+            (coordinates that move together, with no inertia of their own) is not detected
+            here (:meth:`simulate`, the modes and :meth:`linearize` refuse it).
         """
         return dynamics.forward_dynamics(self, q, v, tau, tip_wrench, gravity, follower)
 
@@ -621,6 +637,9 @@ class FlexModel:
                                   else None, simulate_mod.MAX_SAMPLES)
         q0 = None if q0 is None else finite_array("q0", q0, self._shape, "rad")
         v0 = None if v0 is None else finite_array("v0", v0, self._shape, "rad/s")
+        # a coordinate without inertia is refused here, naming it, not as a step that failed
+        m = self._pin.crba(self.model, self.data, self.neutral() if q0 is None else q0)
+        dynamics.check_inertia(np.triu(m) + np.triu(m, 1).T, self.joint_names)
         simulating, self._simulating = self._simulating, True
         try:
             with self._gravity_scope():
