@@ -83,7 +83,7 @@ def test_hub_body_is_a_thin_disc_about_its_axis(axis, diag) -> None:
     j = 3e-3
     chain = fc.discretize(fc.FlexibleLink(fc.Beam.rectangular(L, W, T, E, RHO), segments=2,
                                           hub=fc.Hub(inertia=j, axis=axis)))
-    hub = next(b for b in chain.bodies if b.name == "hub")
+    hub = next(b for b in chain.bodies if b.name == "hub_link")
     assert hub.inertia == pytest.approx(tuple(j * d for d in diag) + (0.0, 0.0, 0.0), rel=1e-15)
 
 
@@ -114,9 +114,9 @@ def test_hub_joint_is_actuated_at_the_clamp() -> None:
     chain = fc.discretize(link)
     hub = next(j for j in chain.joints if j.name == "hub")
     assert (hub.role, hub.parent, hub.child, tuple(hub.axis), tuple(hub.origin)) == (
-        "actuated", "base", "hub", (0.0, 0.0, 1.0), (0.0, 0.0, 0.0))
+        "actuated", "base", "hub_link", (0.0, 0.0, 1.0), (0.0, 0.0, 0.0))
     fixed = [(j.name, j.parent, j.child) for j in chain.joints if j.role == "fixed"]
-    assert fixed == [("clamp_fixed", "hub", "clamp"), ("tip_fixed", "seg3", "tip")]
+    assert fixed == [("clamp_fixed", "hub_link", "clamp"), ("tip_fixed", "seg3", "tip")]
     line = fc.build(link).centerline(np.zeros(4))
     np.testing.assert_allclose(line[0], 0.0, atol=1e-15)
     np.testing.assert_allclose(line[-1], (L, 0.0, 0.0), atol=1e-15)
@@ -180,7 +180,7 @@ def test_hub_drum_is_drawn_along_its_axis_and_never_collides(axis, rpy) -> None:
     # to −y). Drawing only: no collision geometry, the clamp material.
     chain = fc.discretize(fc.FlexibleLink(fc.Beam.rectangular(L, W, T, E, RHO), segments=2,
                                           hub=fc.Hub(inertia=1e-3, axis=axis), name_prefix="h_"))
-    (vis,) = next(b for b in chain.bodies if b.name == "h_hub").visuals
+    (vis,) = next(b for b in chain.bodies if b.name == "h_hub_link").visuals
     assert (vis.shape, vis.collision, vis.material) == ("cylinder", False, "h_flexchain_clamp")
     assert vis.rpy == pytest.approx(rpy) and vis.origin == (0.0, 0.0, 0.0)
 
