@@ -59,8 +59,9 @@ DEFAULT_TESTS: dict[str, list[str]] = {
                  "tests/test_off_defaults.py"],
     "integrators": ["tests/test_simulate.py", "tests/test_dynamics_integrators.py",
                     "tests/test_off_defaults.py"],
-    # test_cli.py runs the CLI in subprocesses, which mutmut's trampolines cannot see
-    "cli": ["tests/test_cli_numbers.py"],
+    # test_cli.py runs the CLI in subprocesses, which mutmut's trampolines cannot see;
+    # test_cli_numbers.py and test_cli_bending.py call cli.main in-process (0.3-0.7 s a test)
+    "cli": ["tests/test_mutants_cli.py", "tests/test_cli_numbers.py", "tests/test_cli_bending.py"],
     "view": ["tests/test_view.py", "tests/test_view_overlays.py"],
 }
 
@@ -75,6 +76,18 @@ DEFAULT_DESELECT: dict[str, list[str]] = {
     module: [_EXPLICIT_FOLLOWER]
     for module in ("section", "chain", "urdf_write", "urdf_read", "statics", "dynamics")
 }
+#: For ``simulate`` (the integrator drivers), the 200-segment cases of three parametrized
+#: tests (1.8-4 s each) run the same code of simulate.py as their 50-segment siblings (0.2-1.2 s),
+#: and the explicit follower run's follower input goes through ``_Inputs.wrench`` like its
+#: implicit siblings' while its explicit loop is reached by the explicit-integrator tests of
+#: test_simulate.py and test_dynamics_integrators.py: leaving these four out halves the time a
+#: survivor costs (29 s -> 14 s for the three files).
+DEFAULT_DESELECT["simulate"] = [
+    _EXPLICIT_FOLLOWER,
+    "tests/test_dynamics_integrators.py::test_release_under_gravity_accuracy_energy_and_cost[200]",
+    "tests/test_dynamics_integrators.py::test_random_start_does_not_gain_energy[200]",
+    "tests/test_simulate.py::test_implicit_far_above_the_explicit_limit[200-None]",
+]
 
 COPY_SKIP = {".venv", "mutants", ".hypothesis", ".pytest_cache", "__pycache__"}
 
