@@ -7,6 +7,7 @@ the CLI's own JSON. The CLI runs in-process.
 
 from __future__ import annotations
 
+import json
 import math
 import re
 from pathlib import Path
@@ -83,3 +84,23 @@ def test_modes_text_numbers_its_rows_from_one(arm, capsys) -> None:
     for row, w, f_eb in zip(rows, np.sqrt(w2[:3]), ref):
         assert float(row[1]) == pytest.approx(w / (2 * math.pi), rel=1e-5)   # 6 digits printed
         assert float(row[2]) == pytest.approx(f_eb, rel=1e-5)
+
+
+def test_modes_at_a_pose_are_springs_only(tmp_path: Path, capsys) -> None:
+    # `modes --pose`: the robot held at its pose by the hub's motor, springs only (no gravity).
+    # Tilting the clamped strip about its hub then changes nothing: the planar chain's
+    # clamped frequencies, and the explicit step limit 2/ω_max of the chain with its hub joint
+    # free (the explicit integrator's limit counts the driven joint as a degree of freedom).
+    target = tmp_path / "hub.urdf"
+    _run(capsys, "generate", "--length", L, "--width", W, "--thickness", T, "--segments", N,
+         "--tip-mass", TIP, "--hub-inertia", 0.002, "--hub-axis", "y", "-o", target)
+    data = json.loads(_run(capsys, "modes", target, "--count", 3, "--pose", "hub=0.5", "--json"))
+    chain = _chain()
+    w2 = scipy.linalg.eigh(np.diag(chain.stiffness_vector()), chain.mass_matrix(np.zeros(N)),
+                           eigvals_only=True)
+    np.testing.assert_allclose(data["frequencies_hz"], np.sqrt(w2[:3]) / (2 * math.pi), rtol=1e-9)
+    free = rp.straight_chain(L, EI, RHO * W * T, N, "hencky",
+                             lambda m, l: rb.box_inertia(m, l, W, T)[1], TIP, hub_inertia=0.002)
+    w2 = scipy.linalg.eigh(np.diag(free.stiffness_vector()), free.mass_matrix(np.zeros(N + 1)),
+                           eigvals_only=True)
+    assert data["critical_time_step_s"] == pytest.approx(2 / math.sqrt(w2[-1]), rel=1e-9)
