@@ -77,11 +77,11 @@ DEFAULT_DESELECT: dict[str, list[str]] = {
     for module in ("section", "chain", "urdf_write", "urdf_read", "statics", "dynamics")
 }
 #: For ``simulate`` (the integrator drivers), the 200-segment cases of three parametrized
-#: tests (1.8-4 s each) run the same code of simulate.py as their 50-segment siblings (0.2-1.2 s),
-#: and the explicit follower run's follower input goes through ``_Inputs.wrench`` like its
-#: implicit siblings' while its explicit loop is reached by the explicit-integrator tests of
-#: test_simulate.py and test_dynamics_integrators.py: leaving these four out halves the time a
-#: survivor costs (29 s -> 14 s for the three files).
+#: tests (1.8-4 s each) run the same code of simulate.py as their 50-segment siblings
+#: (0.2-1.2 s), and the explicit follower run (6.7 s) puts its tip wrench through the same
+#: ``_accel`` as the explicit and scipy tests left in (a sample run without it still killed
+#: ``inputs.wrench(...)`` -> ``None`` there): leaving these four out halves what a survivor
+#: costs (29 s -> 14 s for the three files).
 DEFAULT_DESELECT["simulate"] = [
     _EXPLICIT_FOLLOWER,
     "tests/test_dynamics_integrators.py::test_release_under_gravity_accuracy_energy_and_cost[200]",
