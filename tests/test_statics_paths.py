@@ -1,0 +1,192 @@
+"""Statics paths away from plain continuation, driven on purpose and checked on their numbers.
+
+References (none shares code with ``flexchain.statics``):
+
+* the one-joint Hencky chain (N = 1: a rigid arm of a = L/2 on a spring k = EI/L at x = L/2)
+  in closed form: under an axial dead force P its straight shape loses stability at
+  P_cr = k/a = 2EI/L², and past it the buckled arm rests at θ/sin θ = P/P_cr;
+* the N-joint Hencky chain's exact critical load, the smallest root of det(K − P G) = 0 with
+  G_ij = L − x_max(i,j) (the second derivative of the tip's x, written out by hand);
+* ``tests/reference_planar.py``: the residual (gradient of the potential) and mass matrix of an
+  independent planar chain, and scipy's root finder on it from a perturbed start.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import scipy.linalg
+import scipy.optimize
+
+import flexchain as fc
+import reference_planar as rp
+from flexchain import statics
+
+L = 0.5
+RHO = 7850.0
+
+
+def _strip() -> fc.Beam:
+    return fc.Beam.rectangular(length=L, width=0.08, thickness=0.001, youngs_modulus=200e9,
+                               density=RHO)
+
+
+def _reference(beam: fc.Beam, n: int) -> rp.PlanarChain:
+    mpl = RHO * 0.08 * 0.001
+    return rp.straight_chain(L, beam.EI, mpl, n, "hencky",
+                             lambda m, ell: m * (ell**2 + 0.001**2) / 12.0)
+
+
+def _hencky_critical_load(beam: fc.Beam, n: int) -> float:
+    """Smallest P with det(K − P G) = 0, G_ij = L − x_max(i,j), N."""
+    ell = L / n
+    x = (np.arange(1, n + 1) - 0.5) * ell
+    g = L - x[np.maximum.outer(np.arange(n), np.arange(n))]
+    k = np.eye(n) * beam.EI / ell
+    return float(scipy.linalg.eigh(k, g, eigvals_only=True)[0])
+
+
+def test_hencky_critical_load_by_hand() -> None:
+    # N = 1: P_cr = k/a = (EI/L)/(L/2) = 2EI/L². N = 2 by hand: joints at L/4 and 3L/4,
+    # G = [[3L/4, L/4], [L/4, L/4]], k = 2EI/L, det(k I − P G) = k² − kPL + P²L²/8 = 0.
+    beam = _strip()
+    assert _hencky_critical_load(beam, 1) == pytest.approx(2.0 * beam.EI / L**2, rel=1e-14)
+    k = 2.0 * beam.EI / L
+    roots = np.roots([L**2 / 8.0, -k * L, k**2])
+    assert _hencky_critical_load(beam, 2) == pytest.approx(roots.min(), rel=1e-12)
+
+
+# -- bifurcation: the branch switch -----------------------------------------------------------
+def test_one_joint_column_buckles_to_the_closed_form_angle() -> None:
+    # 1.2 P_cr: θ/sin θ = 1.2 → θ = 0.7593 rad; tip (a + a cos θ, ∓a sin θ). The two buckled
+    # shapes are mirror images with equal energy, both found (the note says so).
+    beam = _strip()
+    model = fc.build(fc.FlexibleLink(beam, segments=1))
+    p_cr = 2.0 * beam.EI / L**2
+    ratio = 1.2
+    theta = scipy.optimize.brentq(lambda t: t / math.sin(t) - ratio, 1e-6, 3.0)
+    eq = model.static_equilibrium(tip_force=(-ratio * p_cr, 0.0, 0.0), gravity=False)
+    a = L / 2
+    assert abs(eq.q[0]) == pytest.approx(theta, abs=1e-9)
+    assert eq.tip_position[0] == pytest.approx(a + a * math.cos(theta), abs=1e-10)
+    assert abs(eq.tip_position[2]) == pytest.approx(a * math.sin(theta), abs=1e-10)
+    k = beam.EI / L
+    energy = 0.5 * k * theta**2 + ratio * p_cr * (a + a * math.cos(theta))   # −f·p_tip, f = −P x̂
+    assert eq.energy == pytest.approx(energy, rel=1e-10)
+    assert eq.energy < ratio * p_cr * L                                      # below straight
+    # stable, with the closed-form tangent k − P a cos θ
+    assert eq.stable and eq.stability_check == statics.CONSERVATIVE_CHECK
+    assert eq.min_eigenvalue == pytest.approx(k - ratio * p_cr * a * math.cos(theta), rel=1e-9)
+    assert eq.method == "continuation" and len(eq.fallbacks) == 1
+    note = eq.fallbacks[0]
+    assert note.startswith("bifurcation at load fraction")
+    lam = float(note.split("load fraction ")[1].split(":")[0])
+    assert 1.0 / ratio <= lam <= 1.0                                          # past P_cr
+    assert "mirror image" in note                                            # both directions
+    assert eq.load_steps >= 1
+
+
+@pytest.mark.parametrize("n", [3, 4])
+def test_hencky_column_buckles_onto_the_lower_stable_branch(n: int) -> None:
+    beam = _strip()
+    model = fc.build(fc.FlexibleLink(beam, segments=n))
+    p_cr = _hencky_critical_load(beam, n)
+    below = model.static_equilibrium(tip_force=(-0.99 * p_cr, 0.0, 0.0), gravity=False)
+    assert below.fallbacks == () and np.abs(below.q).max() < 1e-12
+    P = 1.3 * p_cr
+    eq = model.static_equilibrium(tip_force=(-P, 0.0, 0.0), gravity=False)
+    assert eq.stable and eq.min_eigenvalue > 0.0
+    assert [f for f in eq.fallbacks if f.startswith("bifurcation")] == list(eq.fallbacks)
+    assert len(eq.fallbacks) == 1 and "mirror image" in eq.fallbacks[0]
+    ref = _reference(beam, n)
+    # the independent chain's residual vanishes at the answer (N·m, relative to P·L)
+    assert np.abs(ref.residual(eq.q, L, np.array([-P, 0.0]), 0.0)).max() < 1e-9 * P * L
+    # and scipy's root finder from a perturbed start (the sign of the answer) finds it again
+    start = 0.5 * eq.q + 0.05 * np.sign(eq.q)
+    sol = scipy.optimize.root(lambda q: ref.residual(q, L, np.array([-P, 0.0]), 0.0), start,
+                              method="hybr", options={"xtol": 1e-13})
+    assert sol.success
+    np.testing.assert_allclose(eq.q, sol.x, atol=1e-9)
+    tip, _ = ref.tip(sol.x, L)
+    assert eq.tip_position[0] == pytest.approx(tip[0], abs=1e-10)
+    assert -eq.tip_position[2] == pytest.approx(tip[1], abs=1e-10)
+    # lower energy than the straight (unstable) equilibrium, whose energy is P·L
+    assert eq.energy is not None and eq.energy < P * L
+    # the smallest eigenvalue is that of the hand-written Hessian of the reference (by finite
+    # differences of its residual)
+    h = 1e-6
+    hess = np.array([(ref.residual(eq.q + h * e, L, np.array([-P, 0.0]), 0.0)
+                      - ref.residual(eq.q - h * e, L, np.array([-P, 0.0]), 0.0)) / (2 * h)
+                     for e in np.eye(n)])
+    assert eq.min_eigenvalue == pytest.approx(np.linalg.eigvalsh(0.5 * (hess + hess.T))[0],
+                                              rel=1e-5)
+
+
+def test_stable_straight_column_reports_the_hand_eigenvalue() -> None:
+    # Below P_cr the straight column is the answer; its tangent K − P G is the hand matrix.
+    beam = _strip()
+    n = 3
+    model = fc.build(fc.FlexibleLink(beam, segments=n))
+    P = 0.5 * _hencky_critical_load(beam, n)
+    eq = model.static_equilibrium(tip_force=(-P, 0.0, 0.0), gravity=False)
+    ell = L / n
+    x = (np.arange(1, n + 1) - 0.5) * ell
+    g = L - x[np.maximum.outer(np.arange(n), np.arange(n))]
+    t = np.eye(n) * beam.EI / ell - P * g
+    w = np.linalg.eigvalsh(t)
+    assert eq.min_eigenvalue == pytest.approx(w[0], rel=1e-10)
+    assert eq.stable and "%.4g" % w[0] in eq.stability_detail
+    assert eq.method == "continuation" and eq.load_steps == 1 and eq.rejected_steps == 0
+    assert eq.energy == pytest.approx(P * L, rel=1e-12)
+
+
+# -- loads without potential: divergence, and a genuine limit point ---------------------------
+def test_divergence_of_a_load_without_potential_raises_and_is_reported() -> None:
+    # A twisting moment about x does nothing to a chain bending about y, but makes the load
+    # one without potential (no energy check, no branch switch): past P_cr the continuation
+    # stays straight and ends statically unstable, with ω² = (k − P a)/M₁₁ (M₁₁ from the
+    # reference's mass matrix) and the tangent's eigenvalue k − P a.
+    beam = _strip()
+    model = fc.build(fc.FlexibleLink(beam, segments=1))
+    p_cr = 2.0 * beam.EI / L**2
+    load = dict(tip_force=(-1.5 * p_cr, 0.0, 0.0), tip_moment=(1e-3, 0.0, 0.0), gravity=False)
+    with pytest.raises(fc.StaticSolveError, match="unstable .*divergence"):
+        model.static_equilibrium(**load)
+    eq = model.static_equilibrium(**load, allow_unstable=True)
+    assert not eq.stable and eq.stability_check == statics.NONCONSERVATIVE_CHECK
+    np.testing.assert_allclose(eq.q, 0.0, atol=1e-14)
+    k = beam.EI / L
+    t = k - 1.5 * p_cr * L / 2
+    assert eq.min_eigenvalue == pytest.approx(t, rel=1e-10)
+    mass = _reference(beam, 1).mass_matrix(np.zeros(1))[0, 0]
+    assert "divergence" in eq.stability_detail
+    assert "%.4g" % (t / mass) in eq.stability_detail
+    assert eq.energy is None
+
+
+def test_limit_point_of_a_load_without_potential_raises_at_the_closed_form_load() -> None:
+    # One joint, a dead pull P along +x and a dead moment M = 2 P a about y: λ(θ) = kθ/(M −
+    # P a sin θ) has its maximum where P a (sin θ − θ cos θ) = M, θ* = 2.1596 rad; beyond
+    # λ* no equilibrium is near the path, and a load without potential cannot snap (raise).
+    beam = _strip()
+    model = fc.build(fc.FlexibleLink(beam, segments=1))
+    k, a = beam.EI / L, L / 2
+    P = 3.0 * k / a
+    M = 2.0 * P * a
+    th = scipy.optimize.brentq(lambda t: P * a * (math.sin(t) - t * math.cos(t)) - M, 1.5, 3.0)
+    lam_star = k * th / (M - P * a * math.sin(th))
+    assert lam_star < 1.0
+    with pytest.raises(fc.StaticSolveError, match="limit point of a load without potential") as e:
+        model.static_equilibrium(tip_force=(P, 0.0, 0.0), tip_moment=(0.0, M, 0.0),
+                                 gravity=False)
+    assert e.value.load_fraction == pytest.approx(lam_star, abs=1e-3)
+    assert e.value.load_fraction <= lam_star + 1e-9
+    # just below λ* the same load is an equilibrium on the closed-form curve
+    eq = model.static_equilibrium(tip_force=(0.97 * lam_star * P, 0.0, 0.0),
+                                  tip_moment=(0.0, 0.97 * lam_star * M, 0.0), gravity=False)
+    assert eq.stable and eq.fallbacks == ()
+    th_eq = float(eq.q[0])
+    assert k * th_eq == pytest.approx(0.97 * lam_star * (M - P * a * math.sin(th_eq)), rel=1e-9)
+    assert th_eq < th
