@@ -146,24 +146,51 @@ def test_stable_straight_column_reports_the_hand_eigenvalue() -> None:
 def test_divergence_of_a_load_without_potential_raises_and_is_reported() -> None:
     # A twisting moment about x does nothing to a chain bending about y, but makes the load
     # one without potential (no energy check, no branch switch): past P_cr the continuation
-    # stays straight and ends statically unstable, with ω² = (k − P a)/M₁₁ (M₁₁ from the
-    # reference's mass matrix) and the tangent's eigenvalue k − P a.
+    # stays straight and ends statically unstable. Its tangent is the hand matrix K − P G, and
+    # ω² the eigenvalues of (K − P G, M) with M the reference's mass matrix.
     beam = _strip()
-    model = fc.build(fc.FlexibleLink(beam, segments=1))
-    p_cr = 2.0 * beam.EI / L**2
-    load = dict(tip_force=(-1.5 * p_cr, 0.0, 0.0), tip_moment=(1e-3, 0.0, 0.0), gravity=False)
+    n = 3
+    model = fc.build(fc.FlexibleLink(beam, segments=n))
+    P = 1.5 * _hencky_critical_load(beam, n)
+    load = dict(tip_force=(-P, 0.0, 0.0), tip_moment=(1e-3, 0.0, 0.0), gravity=False)
     with pytest.raises(fc.StaticSolveError, match="unstable .*divergence"):
         model.static_equilibrium(**load)
     eq = model.static_equilibrium(**load, allow_unstable=True)
     assert not eq.stable and eq.stability_check == statics.NONCONSERVATIVE_CHECK
     np.testing.assert_allclose(eq.q, 0.0, atol=1e-14)
-    k = beam.EI / L
-    t = k - 1.5 * p_cr * L / 2
-    assert eq.min_eigenvalue == pytest.approx(t, rel=1e-10)
-    mass = _reference(beam, 1).mass_matrix(np.zeros(1))[0, 0]
+    ell = L / n
+    x = (np.arange(1, n + 1) - 0.5) * ell
+    t = np.eye(n) * beam.EI / ell - P * (L - x[np.maximum.outer(np.arange(n), np.arange(n))])
+    assert eq.min_eigenvalue == pytest.approx(np.linalg.eigvalsh(t)[0], rel=1e-10)
+    omega2 = scipy.linalg.eigh(t, _reference(beam, n).mass_matrix(np.zeros(n)),
+                               eigvals_only=True)
+    assert omega2[0] < 0.0 < omega2[1]
     assert "divergence" in eq.stability_detail
-    assert "%.4g" % (t / mass) in eq.stability_detail
+    assert "%.4g" % omega2[0] in eq.stability_detail
     assert eq.energy is None
+
+
+# -- the energy-minimisation fallback ---------------------------------------------------------
+def test_snap_fallback_lands_on_the_reference_equilibrium_and_is_counted() -> None:
+    # Two Newton iterations per increment and a coarse step floor: increments are cut, and when
+    # they fall below the floor the energy is minimised at the next load. The answer must still
+    # be the equilibrium of the independent chain (α = 5 across the tip, N = 6), every snap
+    # must follow a cut increment, and each snap is an accepted step.
+    beam = _strip()
+    n = 6
+    model = fc.build(fc.FlexibleLink(beam, segments=n))
+    P = 5.0 * beam.EI / L**2
+    eq = model.static_equilibrium(tip_force=(0.0, 0.0, -P), gravity=False,
+                                  max_step_iterations=2, min_load_step=0.3)
+    snaps = [f for f in eq.fallbacks if "could not be followed" in f]
+    assert snaps and len(snaps) == len(eq.fallbacks)
+    assert eq.rejected_steps >= len(snaps) and eq.load_steps >= len(snaps)
+    assert eq.stable and eq.min_eigenvalue > 0.0
+    ref = _reference(beam, n)
+    q_ref = ref.solve(L, force=(0.0, P))
+    np.testing.assert_allclose(eq.q, q_ref, atol=1e-9)
+    plain = model.static_equilibrium(tip_force=(0.0, 0.0, -P), gravity=False)
+    assert plain.fallbacks == () and plain.rejected_steps == 0
 
 
 def test_limit_point_of_a_load_without_potential_raises_at_the_closed_form_load() -> None:
