@@ -217,3 +217,63 @@ def test_limit_point_of_a_load_without_potential_raises_at_the_closed_form_load(
     th_eq = float(eq.q[0])
     assert k * th_eq == pytest.approx(0.97 * lam_star * (M - P * a * math.sin(th_eq)), rel=1e-9)
     assert th_eq < th
+
+
+# -- flutter of a follower load: the Hencky chain's own flutter load --------------------------
+def _follower_tangent(beam: fc.Beam, n: int, P: float) -> np.ndarray:
+    """K − P G + P (L − x_i) 1ᵀ at the straight shape for a compressive follower force P.
+
+    The force −P (cos φ, sin φ), φ = Σq, at the tip does the generalized work
+    Q_i = P (G q)_i − P (L − x_i) Σ_j q_j (y_tip − y_i = (G q)_i), so T = K − ∂Q/∂q.
+    """
+    ell = L / n
+    x = (np.arange(1, n + 1) - 0.5) * ell
+    g = L - x[np.maximum.outer(np.arange(n), np.arange(n))]
+    return np.eye(n) * beam.EI / ell - P * g + P * np.outer(L - x, np.ones(n))
+
+
+def _flutter_load(beam: fc.Beam, n: int) -> float:
+    """Smallest P at which two eigenvalues of (T(P), M) meet and turn complex (bisection), N."""
+    m = _reference(beam, n).mass_matrix(np.zeros(n))
+
+    def complex_(P: float) -> bool:
+        mu = scipy.linalg.eigvals(_follower_tangent(beam, n, P), m)
+        return bool(np.any(np.abs(mu.imag) > 1e-9 * np.abs(mu)))
+
+    # (above the flutter range the chain diverges, as Ziegler's double pendulum does: scan first)
+    grid = np.arange(0.0, 100.0, 0.5) * beam.EI / L**2
+    first = next(i for i, P in enumerate(grid) if complex_(P))
+    lo, hi = grid[first - 1], grid[first]
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (lo, mid) if complex_(mid) else (mid, hi)
+    return hi
+
+
+@pytest.mark.parametrize("n", [2, 3])
+def test_follower_column_flutters_at_the_chains_own_flutter_load(n: int) -> None:
+    beam = _strip()
+    model = fc.build(fc.FlexibleLink(beam, segments=n))
+    p_f = _flutter_load(beam, n)
+    # the code's tangent at the straight shape is the hand-derived one
+    np.testing.assert_allclose(
+        statics.tangent(model, model.neutral(), tip_force=(-p_f, 0.0, 0.0), gravity=False,
+                        follower=True), _follower_tangent(beam, n, p_f), rtol=1e-12, atol=1e-12)
+    # 1e-5 either side: just above, |Im ω²|/|ω²| = 6.6e-3 (N = 3) to 8.0e-3 (N = 2), which
+    # 0.1 % modal damping (threshold 2e-3) does not remove; just below, ω² are real.
+    below = model.static_equilibrium(tip_force=(-(1 - 1e-5) * p_f, 0.0, 0.0), gravity=False,
+                                     follower=True)
+    assert below.stable and "smallest omega^2" in below.stability_detail
+    above = model.static_equilibrium(tip_force=(-(1 + 1e-5) * p_f, 0.0, 0.0), gravity=False,
+                                     follower=True)
+    assert not above.stable and "flutter" in above.stability_detail
+    np.testing.assert_allclose(above.q, 0.0, atol=1e-14)
+    assert above.min_eigenvalue == pytest.approx(np.linalg.eigvalsh(
+        0.5 * (lambda t: t + t.T)(_follower_tangent(beam, n, (1 + 1e-5) * p_f)))[0], rel=1e-10)
+
+
+def test_hencky_flutter_load_tends_to_becks() -> None:
+    # The hand-derived follower tangent with the reference mass matrix: N = 20 gives
+    # PL²/EI = 20.0009 against Beck's 20.05 (continuum): 0.25 % measured, 0.4 % allowed.
+    beam = _strip()
+    assert _flutter_load(beam, 20) * L**2 / beam.EI == pytest.approx(20.05, rel=4e-3)
