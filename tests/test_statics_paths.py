@@ -60,7 +60,7 @@ def test_hencky_critical_load_by_hand() -> None:
 
 # -- bifurcation: the branch switch -----------------------------------------------------------
 def test_one_joint_column_buckles_to_the_closed_form_angle() -> None:
-    # 1.2 P_cr: θ/sin θ = 1.2 → θ = 0.7593 rad; tip (a + a cos θ, ∓a sin θ). The two buckled
+    # 1.2 P_cr: θ/sin θ = 1.2 → θ = 1.0267 rad; tip (a + a cos θ, ∓a sin θ). The two buckled
     # shapes are mirror images with equal energy, both found (the note says so).
     beam = _strip()
     model = fc.build(fc.FlexibleLink(beam, segments=1))
@@ -195,7 +195,7 @@ def test_snap_fallback_lands_on_the_reference_equilibrium_and_is_counted() -> No
 
 def test_limit_point_of_a_load_without_potential_raises_at_the_closed_form_load() -> None:
     # One joint, a dead pull P along +x and a dead moment M = 2 P a about y: λ(θ) = kθ/(M −
-    # P a sin θ) has its maximum where P a (sin θ − θ cos θ) = M, θ* = 2.1596 rad; beyond
+    # P a sin θ) has its maximum where P a (sin θ − θ cos θ) = M, θ* = 2.1424 rad (λ* = 0.6162); beyond
     # λ* no equilibrium is near the path, and a load without potential cannot snap (raise).
     beam = _strip()
     model = fc.build(fc.FlexibleLink(beam, segments=1))
