@@ -60,8 +60,8 @@ def test_hencky_critical_load_by_hand() -> None:
 
 # -- bifurcation: the branch switch -----------------------------------------------------------
 def test_one_joint_column_buckles_to_the_closed_form_angle() -> None:
-    # 1.2 P_cr: θ/sin θ = 1.2 → θ = 1.0267 rad; tip (a + a cos θ, ∓a sin θ). The two buckled
-    # shapes are mirror images with equal energy, both found (the note says so).
+    # 1.2 P_cr: θ/sin θ = 1.2 → θ = 1.0267 rad; tip (a + a cos θ, ∓a sin θ). The two
+    # buckled shapes are mirror images with equal energy, both found (the note says so).
     beam = _strip()
     model = fc.build(fc.FlexibleLink(beam, segments=1))
     p_cr = 2.0 * beam.EI / L**2
@@ -73,7 +73,8 @@ def test_one_joint_column_buckles_to_the_closed_form_angle() -> None:
     assert eq.tip_position[0] == pytest.approx(a + a * math.cos(theta), abs=1e-10)
     assert abs(eq.tip_position[2]) == pytest.approx(a * math.sin(theta), abs=1e-10)
     k = beam.EI / L
-    energy = 0.5 * k * theta**2 + ratio * p_cr * (a + a * math.cos(theta))   # −f·p_tip, f = −P x̂
+    # springs + (−f·p_tip) with f = −P x̂
+    energy = 0.5 * k * theta**2 + ratio * p_cr * (a + a * math.cos(theta))
     assert eq.energy == pytest.approx(energy, rel=1e-10)
     assert eq.energy < ratio * p_cr * L                                      # below straight
     # stable, with the closed-form tangent k − P a cos θ
@@ -195,8 +196,8 @@ def test_snap_fallback_lands_on_the_reference_equilibrium_and_is_counted() -> No
 
 def test_limit_point_of_a_load_without_potential_raises_at_the_closed_form_load() -> None:
     # One joint, a dead pull P along +x and a dead moment M = 2 P a about y: λ(θ) = kθ/(M −
-    # P a sin θ) has its maximum where P a (sin θ − θ cos θ) = M, θ* = 2.1424 rad (λ* = 0.6162); beyond
-    # λ* no equilibrium is near the path, and a load without potential cannot snap (raise).
+    # P a sin θ) has its maximum where P a (sin θ − θ cos θ) = M, θ* = 2.1424 rad, λ* = 0.6162;
+    # beyond λ* no equilibrium is near the path, and a load without potential cannot snap.
     beam = _strip()
     model = fc.build(fc.FlexibleLink(beam, segments=1))
     k, a = beam.EI / L, L / 2
