@@ -16,7 +16,6 @@ from __future__ import annotations
 import argparse
 import math
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -90,11 +89,7 @@ def main() -> None:
                 print(f"wrote {viewer.save_html(args.html)}")
             if args.view:
                 print(f"meshcat: {viewer.url}  (Ctrl-C to quit)")
-                try:
-                    while True:
-                        time.sleep(1.0)
-                except KeyboardInterrupt:
-                    pass
+                viewer.wait()
         finally:
             viewer.close()
 

@@ -437,20 +437,10 @@ def _cmd_view(a: argparse.Namespace) -> int:
             print(f"meshcat: {viewer.url}  (Ctrl-C to quit)")
             if a.open:
                 viewer.open()
-            _wait()
+            viewer.wait()
     finally:
         viewer.close()
     return 0
-
-
-def _wait() -> None:  # pragma: no cover - interactive
-    import time
-
-    try:
-        while True:
-            time.sleep(1.0)
-    except KeyboardInterrupt:
-        pass
 
 
 _GAZEBO_HELP = ("give massless links a point mass moved from the nearest massive body (1 %% of "

@@ -192,6 +192,14 @@ class Viewer:
             self._vis.window.zmq_socket.close(linger=0)
         self._finalizer()
 
+    def wait(self) -> None:  # pragma: no cover - interactive
+        """Keep serving the view until Ctrl-C, then return (the caller still closes it)."""
+        try:
+            while True:
+                time.sleep(1.0)
+        except KeyboardInterrupt:
+            pass
+
     def __enter__(self) -> "Viewer":
         return self
 
