@@ -23,7 +23,7 @@ with the torque's switching times as ``breakpoints``) are compared with a fixed 
 the same work (as many steps as the error-controlled run took, rejected ones included; for (c)
 on the switching grid): the error control keeps its promise of "fewer steps than the fixed step
 of the same error" where its error is below that fixed run's. (The fixed step of the same error
-interpolated log-log between the fixed rho_inf = 0.6 runs at 10, 5 and 2.5 ms is printed too;
+interpolated log-log between the fixed default-rho_inf runs at 10, 5 and 2.5 ms is printed too;
 the interpolation is off by a few per cent, which is why the direct run decides.) The explicit integrator and MuJoCo
 (Euler and implicitfast, at their largest stable step found by bisection) are timed on (a) and
 (b) over a short span (their cost per step is constant), MuJoCo's error over the same span.
@@ -33,7 +33,7 @@ raw-ABA units. For (d), the largest rise of the total energy over the energy the
     python benchmarks/bench_dynamics.py [--quick] [--cases abcd] [--sizes 50,200] [--rtol-only]
     python benchmarks/bench_dynamics.py --cost      # only: cost per step, N = 200 over N = 50
 
-``--rtol-only`` runs only what the error-controlled rows need (reference, the fixed rho_inf = 0.6
+``--rtol-only`` runs only what the error-controlled rows need (reference, the fixed default-rho_inf
 runs, rtol = 1e-3 and 1e-4). ``--cost`` times the default step at dt = 10 ms on (b) at N = 50
 and N = 200 in alternation (best of 5 rounds each), so that the ratio is measured under the same
 load.
@@ -241,7 +241,7 @@ def main() -> None:
     parser.add_argument("--cases", default="abcd", help="which of the cases a, b, c, d to run")
     parser.add_argument("--sizes", default="50,200", help="comma-separated N")
     parser.add_argument("--rtol-only", action="store_true",
-                        help="only the reference, the fixed rho_inf = 0.6 runs and the rtol runs")
+                        help="only the reference, the fixed default-rho_inf runs and the rtol runs")
     parser.add_argument("--cost", action="store_true",
                         help="only the cost per step on (b), N = 200 over N = 50")
     args = parser.parse_args()
@@ -267,9 +267,12 @@ def main() -> None:
             print(f"  reference rho_inf={ref_rho:g} at 0.25 ms ({t_ref:.1f} s wall); raw pin.aba "
                   f"{t_aba * 1e6:.1f} us; reference vs explicit (half its limit) over the first "
                   f"{span:g} s: {100 * check:.4f} % ({t_check:.1f} s wall)")
-            runs = [("implicit rho=0.6 10ms", dict(dt=0.01)),
-                    ("implicit rho=0.6 5ms", dict(dt=0.005)),
-                    ("implicit rho=0.6 2.5ms", dict(dt=0.0025)),
+            default = f"implicit rho={fc.DEFAULT_RHO_INF:g} "       # the default step's rows
+            runs = [(default + "10ms", dict(dt=0.01)),
+                    (default + "5ms", dict(dt=0.005)),
+                    (default + "2.5ms", dict(dt=0.0025)),
+                    # the default before the energy check (see RESULTS.md, Dynamics)
+                    ("implicit rho=0.6 10ms*", dict(dt=0.01, rho_inf=0.6)),
                     ("implicit rho=1 10ms", dict(dt=0.01, rho_inf=1.0)),
                     ("implicit rho=1 5ms", dict(dt=0.005, rho_inf=1.0)),
                     ("implicit rho=0.8 10ms", dict(dt=0.01, rho_inf=0.8)),
@@ -283,7 +286,7 @@ def main() -> None:
             for label, opts in runs:
                 if label.startswith("newmark") and n > 50 and name != "a":
                     continue
-                if args.rtol_only and not (label.startswith("implicit rho=0.6 ")
+                if args.rtol_only and not (label.startswith(default)
                                            or "rtol" in opts):
                     continue
                 try:
@@ -306,7 +309,7 @@ def main() -> None:
                     usable = e[0] - sum(arm.energy(sag.q, np.zeros(n)))
                     extra = f"  energy rise {100 * (e.max() - e[0]) / usable:+.2f} % of usable"
                 err = rms(traj, ref, axis)
-                if label.startswith("implicit rho=0.6 "):
+                if label.startswith(default):
                     fixed.append((steps, err))
                 if "rtol" in opts and len(fixed) >= 2:
                     same = equal_error_steps(fixed, err)
@@ -317,7 +320,7 @@ def main() -> None:
                               f"this one's {direct[1] / err:.3f}; interpolated fixed step of "
                               f"the same error: {same:.0f} steps (adaptive/fixed "
                               f"{steps / same:.2f}, with rejected {work / same:.2f})")
-                if label == "implicit rho=0.6 10ms" and name == "b":
+                if label == default + "10ms" and name == "b":
                     per_step[n] = wall / steps
                     extra = (f"  cost/step = {wall / steps / t_aba:.1f} raw ABA calls, "
                              f"fallbacks {info['fallbacks']}, cuts {info['cuts']}")

@@ -47,8 +47,8 @@ def test_release_under_gravity_accuracy_energy_and_cost(paper_beam: fc.Beam, n: 
     # the peak, is 16x below the 5 ms run's 0.36 %), checked below against energy conservation
     # and, at N = 50, against the explicit integrator (test_fine_reference_...).
     ref = model.simulate(6.0, dt=0.00125, q0=q0, rho_inf=1.0, progress=False)
-    # The bounds at the default rho_inf (measured 1.75 % and 0.44 %), and the energy of
-    # the trapezoidal rule at 5 ms.
+    # The bounds at the default rho_inf 0.7 (measured 1.56 % and 0.40 %; at 0.6 1.75 %
+    # and 0.44 %), and the energy of the trapezoidal rule at 5 ms.
     for rho, dt, limit in ((None, 0.01, 0.02), (1.0, 0.005, 0.005), (None, 0.005, 0.005)):
         traj = model.simulate(6.0, dt=dt, q0=q0, rho_inf=rho, progress=False)
         err = _tip_rms(traj, ref)
@@ -60,7 +60,7 @@ def test_release_under_gravity_accuracy_energy_and_cost(paper_beam: fc.Beam, n: 
             assert np.abs(e - e[0]).max() <= 0.01 * kinetic.max()
         if dt == 0.01:
             info = traj.info
-            assert info["iterations_per_step"] <= 6.0              # measured 3.2-3.4
+            assert info["iterations_per_step"] <= 6.0              # measured 3.24-3.39
             assert info["cuts"] == 0
         assert traj.info["energy_cuts"] == 0                       # the energy check never fires
     e_ref = _energy(model, ref)
@@ -102,9 +102,15 @@ def test_random_start_does_not_gain_energy(paper_beam: fc.Beam, n: int) -> None:
     sag = model.static_equilibrium()
     usable = e[0] - sum(model.energy(sag.q, np.zeros(n)))
     assert usable > 0
-    # Measured: no rise at all (rho_inf = 0.6); the bound is 1 % of the usable energy.
+    # Measured at the default rho_inf 0.7: 0.000 % (N = 50, no energy cut) and 0.023 % (N = 200,
+    # 2 energy cuts) of the usable energy; the bound is 1 %.
     assert e.max() - e[0] <= 0.01 * usable
     assert np.isfinite(traj.q).all() and traj.times[-1] == pytest.approx(3.0)
+    # The energy check is not what holds it: the scheme alone (energy_tol=None) stays within the
+    # issue's 1 % too (measured 0.000 % and 0.23 %; seeds 1-3 at N = 200: 0.71-0.98 %).
+    bare = model.simulate(3.0, dt=0.01, q0=q0, energy_tol=None, progress=False)
+    assert bare.info["energy_cuts"] == 0
+    assert _energy(model, bare).max() - e[0] <= 0.01 * usable
 
 
 # -- generalized-α: accuracy on the resolved mode, damping at the Nyquist frequency -------------
@@ -211,11 +217,13 @@ def _step_torque_reference() -> tuple[fc.FlexModel, fc.Trajectory]:
     return model, ref
 
 
-@pytest.mark.parametrize("rho, dt", [(1.0, 0.01), (0.8, 0.01), (None, 0.005), (0.0, 0.0025)])
+@pytest.mark.parametrize("rho, dt", [(1.0, 0.01), (0.8, 0.01), (None, 0.01), (None, 0.005),
+                                     (0.0, 0.0025)])
 def test_step_hub_torque_keeps_its_impulse(rho: float | None, dt: float) -> None:
     model, ref = _step_torque_reference()
     # Hub angle at 1 s, measured: rho_inf = 1: -0.33 % at 10 ms; 0.8: -0.38 % at 10 ms; the
-    # default 0.6: +0.03 % at 5 ms; 0: -0.02 % at 2.5 ms. The bound is the 0.5 %.
+    # default 0.7: -0.45 % at 10 ms, +0.04 % at 5 ms; 0: -0.02 % at 2.5 ms. The bound is the
+    # issue's 0.5 %.
     traj = model.simulate(1.0, dt=dt, torque=_step_torque, gravity=False, rho_inf=rho,
                           progress=False)
     assert traj.q[-1, 0] == pytest.approx(ref.q[-1, 0], rel=0.005)
@@ -225,16 +233,14 @@ def test_step_hub_torque_keeps_its_impulse(rho: float | None, dt: float) -> None
     assert _hub_momentum(20, traj.q[-1], traj.v[-1]) == pytest.approx(0.05 * 0.2, rel=5e-6)
 
 
-@pytest.mark.parametrize("rho, bound", [(None, 0.0075), (0.0, 0.03)])
-def test_step_hub_torque_at_10_ms_with_numerical_damping(rho: float | None,
-                                                          bound: float) -> None:
+@pytest.mark.parametrize("rho, bound", [(0.6, 0.0075), (0.0, 0.03)])
+def test_step_hub_torque_at_10_ms_with_numerical_damping(rho: float, bound: float) -> None:
     # At dt = 10 ms the second mode (20 Hz) has 5 steps per period; rho_inf < 1 damps it, and its
-    # share of the hub angle at 1 s goes with it: measured -0.62 % (default 0.6) and -2.6 %
-    # (rho_inf = 0), while the impulse stays exact (above). The 0.5 % at 1 s and 10 ms
-    # holds for rho_inf >= 0.7 (-0.45 %; 0.65: -0.52 %), not at the default: this test checks
-    # the default against its measured value + 20 %, not against the 0.5 % (why the
-    # default stays 0.6, and the RMS error over the second: the test below and
-    # benchmarks/RESULTS.md, Dynamics).
+    # share of the hub angle at 1 s goes with it: measured -0.62 % (rho_inf = 0.6, the default
+    # until the energy check made 0.7 safe on the random starts) and -2.6 % (rho_inf = 0), while
+    # the impulse stays exact (above). The 0.5 % at 1 s and 10 ms holds for
+    # rho_inf >= 0.7 (-0.45 %, the default: the test above; 0.65: -0.52 %); below it this checks
+    # the measured value + 20 % (benchmarks/RESULTS.md, Dynamics).
     model, ref = _step_torque_reference()
     traj = model.simulate(1.0, dt=0.01, torque=_step_torque, gravity=False, rho_inf=rho,
                           progress=False)
@@ -242,8 +248,9 @@ def test_step_hub_torque_at_10_ms_with_numerical_damping(rho: float | None,
     assert _hub_momentum(20, traj.q[-1], traj.v[-1]) == pytest.approx(0.05 * 0.2, rel=5e-6)
 
 
-@pytest.mark.parametrize("rho, dt, bound", [(1.0, 0.01, 0.0073), (None, 0.01, 0.0091),
-                                            (1.0, 0.005, 0.0020), (None, 0.005, 0.0025)])
+@pytest.mark.parametrize("rho, dt, bound", [(1.0, 0.01, 0.0073), (None, 0.01, 0.0082),
+                                            (0.6, 0.01, 0.0091), (1.0, 0.005, 0.0020),
+                                            (None, 0.005, 0.0022)])
 def test_step_hub_torque_hub_angle_over_the_whole_second(rho: float | None, dt: float,
                                                           bound: float) -> None:
     # The 0.5 % is on the hub angle at 1 s; that is one sample of an error which
@@ -251,9 +258,10 @@ def test_step_hub_torque_hub_angle_over_the_whole_second(rho: float | None, dt: 
     # 3.6 % (0.6) of the hub angle within the last 0.2 s, so the value at 1 s depends on where
     # the phase error of the vibration happens to sit. What this checks is the RMS hub-angle
     # error over [0, 1] s over the largest hub angle, against the explicit reference: measured
-    # 0.61 % (rho_inf = 1) and 0.76 % (default 0.6) at 10 ms, 0.16 % and 0.20 % at 5 ms (second
-    # order); the bounds are measured + 20 %. The 0.5 % holds at 5 ms at every rho_inf,
-    # at 10 ms for no rho_inf (the first mode's phase error, not the damping, dominates).
+    # 0.61 % (rho_inf = 1), 0.69 % (default 0.7) and 0.76 % (0.6) at 10 ms, 0.16 % and 0.18 %
+    # at 5 ms (second order); the bounds are measured + 20 %. The 0.5 % holds at 5 ms at
+    # every rho_inf, at 10 ms for no rho_inf (the first mode's phase error, not the damping,
+    # dominates).
     model, ref = _step_torque_reference()
     traj = model.simulate(1.0, dt=dt, torque=_step_torque, gravity=False, rho_inf=rho,
                           progress=False)

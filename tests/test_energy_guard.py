@@ -31,8 +31,8 @@ def test_spurious_root_at_n300_is_refused(paper_beam: fc.Beam) -> None:
     q0 = 1e-4 * np.random.default_rng(1).standard_normal(300)
     sag = model.static_equilibrium()
     e_sag = sum(model.energy(sag.q, np.zeros(300)))
-    # Without the check: the finding, reproduced (measured +348 % of the usable energy at
-    # t = 0.04 s, one fallback to Newton, no cut).
+    # Without the check: the finding, reproduced (measured at the default rho_inf 0.7: +327 %
+    # of the usable energy at t = 0.05 s, two fallbacks to Newton, no cut; at 0.6: +348 %).
     bare = model.simulate(0.1, dt=0.01, q0=q0, energy_tol=None, progress=False)
     e = _energy(model, bare)
     usable = e[0] - e_sag
@@ -40,8 +40,8 @@ def test_spurious_root_at_n300_is_refused(paper_beam: fc.Beam) -> None:
     assert e.max() - e[0] > 1.0 * usable
     assert bare.info["energy_cuts"] == 0
     # With it (the default): the steps that gained energy are cut and the halves converge to
-    # the physical root (measured: 4 energy cuts, no rise at all over 3 s); bound: the issue's
-    # 1 % of the usable energy.
+    # the physical root (measured: 4 energy cuts, a rise of 0.02 % of the usable energy over
+    # 3 s at the default 0.7, none at 0.6); bound: the 1 % of the usable energy.
     traj = model.simulate(0.1, dt=0.01, q0=q0, progress=False)
     e = _energy(model, traj)
     assert e.max() - e[0] <= 0.01 * usable
@@ -110,16 +110,20 @@ def test_tip_force_work_is_counted(paper_beam: fc.Beam, follower: bool) -> None:
         model._use_gravity(True)
 
 
-def test_torque_work_is_counted() -> None:
+@pytest.mark.parametrize("rho, bound", [(0.6, 9.4e-5), (None, 3.0e-4)])
+def test_torque_work_is_counted(rho: float | None, bound: float) -> None:
     # A hub torque pumping energy into the lateral link (no gravity): the check must not fire.
     link = fc.FlexibleLink(fc.Beam.rectangular(0.5, 0.001, 0.08, 200e9, 7850.0), segments=10,
                            plane="lateral", hub=fc.Hub(inertia=5e-3, axis="z"))
     model = fc.build(link)
     traj = model.simulate(1.0, dt=0.01, torque=lambda t, q, v: 0.05 * (t < 0.5),
-                          gravity=False, progress=False)
+                          gravity=False, rho_inf=rho, progress=False)
     assert traj.info["energy_cuts"] == 0 and traj.info["cuts"] == 0
-    # Measured 6.24e-5 (deterministic); bound: + 50 %.
-    assert traj.info["energy_gain_max"] <= 9.4e-5
+    # Largest gain of an accepted step beyond the torque's work, measured (deterministic):
+    # 6.24e-5 at rho_inf = 0.6, 2.02e-4 at the default 0.7 (the scheme's own step-to-step swing
+    # of the half-resolved modes grows with rho_inf: linear_gain 0.60 % and 1.8 %, so the
+    # allowances are 1.3 % and 3.7 %); bounds: measured + 50 %.
+    assert traj.info["energy_gain_max"] <= bound
     e = np.array([sum(model.energy(q, v, gravity=False)) for q, v in zip(traj.q, traj.v)])
     work = 0.05 * (np.minimum(traj.q[:, 0], traj.q[np.searchsorted(traj.times, 0.5), 0])
                    - traj.q[0, 0])
@@ -127,9 +131,11 @@ def test_torque_work_is_counted() -> None:
 
 
 def test_rtol_steps_are_checked_too(paper_beam: fc.Beam) -> None:
-    # Error-controlled steps go through the same check: without it the same run rises 0.62 %
-    # of the usable energy with no cut (measured); with it 2 steps are refused (measured) and
-    # the energy does not rise at all (measured 0).
+    # Error-controlled steps go through the same check: without it the same run rises 2.1 %
+    # of the usable energy with no cut (measured at the default rho_inf 0.7; 0.62 % at 0.6);
+    # with it 2 steps are refused (measured) and the energy rises 0.83 % (measured; 0 at 0.6:
+    # the bound on the balance sees only the net gain since the start, and the scheme's damping
+    # of the end modes first removes energy, which leaves room).
     model = _arm(paper_beam, 300)
     q0 = 1e-4 * np.random.default_rng(1).standard_normal(300)
     sag = model.static_equilibrium()
@@ -145,7 +151,7 @@ def test_rtol_steps_are_checked_too(paper_beam: fc.Beam) -> None:
         else:
             assert traj.info["energy_cuts"] >= 1
     assert rises[fc.ENERGY_TOL] <= 0.01
-    assert rises[None] > 0.003                       # measured 0.0062: the check did something
+    assert rises[None] > 0.003                       # measured 0.021: the check did something
     assert rises[None] > rises[fc.ENERGY_TOL] + 0.003
 
 

@@ -26,6 +26,7 @@ from .energy_guard import ENERGY_TOL
 from .errors import FlexchainError
 from .load_frame import link_alone
 from .link import BENDINGS, LAYOUTS, PLANES, FlexibleLink, Hub
+from .simulate import DEFAULT_RHO_INF
 
 __all__ = ["main", "build_parser"]
 
@@ -649,7 +650,8 @@ def build_parser() -> argparse.ArgumentParser:
                          "'off' disables the check; refused with the other integrators)")
     si.add_argument("--rho-inf", type=float, dest="rho_inf",
                     help="spectral radius of the implicit step at infinite frequency, "
-                         "dimensionless in [0, 1] (default 0.6; 1 = trapezoidal, no damping)")
+                         f"dimensionless in [0, 1] (default {DEFAULT_RHO_INF:g}; 1 = trapezoidal, "
+                         "no damping)")
     si.add_argument("--release", type=float, nargs=3, metavar=("FX", "FY", "FZ"),
                     help="start from the equilibrium under this tip force, N, then release it")
     si.add_argument("--hub-torque", type=float, help="constant hub torque, N*m")

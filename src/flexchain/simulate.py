@@ -49,8 +49,13 @@ if TYPE_CHECKING:  # pragma: no cover
 __all__ = ["simulate", "INTEGRATORS", "DEFAULT_RHO_INF"]
 
 INTEGRATORS = ("implicit", "newmark", "explicit", "radau", "bdf")
-#: Default spectral radius of "implicit" (see the README's Integrators paragraph for why).
-DEFAULT_RHO_INF = 0.6
+#: Default spectral radius of "implicit": the lightest numerical damping measured to meet every
+#: target of issue 8 at dt = 10 ms (a step hub torque's hub angle at 1 s within 0.5 %: -0.45 %,
+#: where 0.6 damps the hub link's second mode to -0.62 %; the 1e-4 rad random starts, N = 50 and
+#: 200, within 1 % of the usable energy: at most 0.11 % with the energy check (0-3 energy cuts
+#: per 3 s), 0.98 % without it, where 0.75 and 0.8 need the check: 1.0-2.7 % and 3.2-8.1 %
+#: without). See the README's Integrators paragraph and benchmarks/RESULTS.md, Dynamics.
+DEFAULT_RHO_INF = 0.7
 #: Defaults of the implicit step's convergence options (rad; iterations of each kind).
 NEWTON_TOL, MAX_NEWTON = 1e-10, 20
 #: Default number of steps per first-mode period for the fixed-step implicit integrators.

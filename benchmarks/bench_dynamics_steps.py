@@ -1,0 +1,143 @@
+"""Where the error-controlled steps go: the step-size history of ``rtol`` runs, against the
+fixed step of the same work.
+
+For case (b) of issue 8 (the paper arm released straight under gravity, 6 s) and optionally
+(c) (the 90° bang-bang hub slew, 2 s, with ``breakpoints``) and (d) (the 1e-4 rad random start,
+3 s): the accepted step sizes over time (quantiles per window, the steps spent before h first
+reaches 90 % of its median over the run), rejected steps, and the tip RMS error over the peak
+excursion against the fine reference of benchmarks/bench_dynamics.py (the converged trapezoidal
+step at 0.25 ms; generalized-α 0.8 where that fails), together with a fixed default step taking
+as many steps (accepted + rejected): "its error over this one's" above 1 means the error control
+spent its steps better. References are cached in /tmp (they are deterministic).
+
+    python benchmarks/bench_dynamics_steps.py [--cases b] [--sizes 50,200] [--rtol 1e-3]
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import time
+
+import numpy as np
+
+import flexchain as fc
+import flexchain.simulate as fsim
+
+from bench_dynamics import BREAKS, case, reference, rms, same_work
+
+
+def run_adaptive(arm, duration, kw, rtol, breaks):
+    """The rtol run and the driver's accepted step sizes and their end times."""
+    store = {}
+    original = fsim._Implicit.adaptive
+
+    def spy(self, *args, **kwargs):
+        store["driver"] = self
+        return original(self, *args, **kwargs)
+
+    fsim._Implicit.adaptive = spy
+    try:
+        traj = arm.simulate(duration, dt=0.01, rtol=rtol, breakpoints=breaks, progress=False,
+                            **kw)
+    finally:
+        fsim._Implicit.adaptive = original
+    h = np.array(store["driver"].h_history)
+    return traj, h
+
+
+def cached_reference(name, n, arm, duration, kw):
+    path = f"/tmp/flexchain_ref_{name}_{n}.npz"
+    if os.path.exists(path):
+        d = np.load(path)
+        return fc.Trajectory(times=d["t"], q=d["q"][:, :1], v=d["q"][:, :1],
+                             tip_positions=d["tip"])
+    ref, rho, wall = reference(arm, duration, kw)
+    np.savez(path, t=ref.times, q=ref.q[:, :1], tip=ref.tip_positions)
+    print(f"  reference rho_inf={rho:g} at 0.25 ms: {wall:.0f} s wall")
+    return ref
+
+
+def describe(h: np.ndarray, duration: float) -> None:
+    t_end = np.cumsum(h)
+    med = float(np.median(h))
+    first = int(np.argmax(h >= 0.9 * med))
+    print(f"  accepted {h.size}, h median {1e3 * med:.3f} ms, min {1e3 * h.min():.4f} ms, "
+          f"max {1e3 * h.max():.3f} ms, first step {1e3 * h[0]:.4f} ms")
+    print(f"  steps before h first reaches 0.9 x median: {first} (t = "
+          f"{t_end[first - 1] if first else 0.0:.4f} s; a step of the median would take "
+          f"{(t_end[first - 1] if first else 0.0) / med:.1f} there)")
+    edges = [0, 0.01, 0.05, 0.1, 0.3, 0.6, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0]
+    edges = [e for e in edges if e < duration] + [duration]
+    rows = []
+    for a, b in zip(edges[:-1], edges[1:]):
+        inside = (t_end > a) & (t_end <= b + 1e-12)
+        k = int(inside.sum())
+        if k:
+            rows.append(f"[{a:g}, {b:g}] s: {k} steps (uniform median: {(b - a) / med:.1f}), "
+                        f"h {1e3 * h[inside].min():.3f}-{1e3 * h[inside].max():.3f} ms")
+    print("    " + "\n    ".join(rows))
+    # The steady part: how much does h vary with the phase of the vibration?
+    late = h[t_end > 1.0]
+    if late.size:
+        # Phase error of a second-order step ∝ Σ h³ = ∫ h² dt; for as many steps, a uniform
+        # step gives (Σ h)³ / n²: the ratio is the non-uniform step's penalty (Hölder, ≥ 1).
+        print(f"  after 1 s: {late.size} steps, h mean {1e3 * late.mean():.3f} ms, std/mean "
+              f"{late.std() / late.mean():.3f}; phase error over a uniform step's with as many "
+              f"steps, Σh³·n²/(Σh)³ = {np.sum(late**3) * late.size**2 / np.sum(late)**3:.4f}")
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p.add_argument("--cases", default="b")
+    p.add_argument("--sizes", default="50,200")
+    p.add_argument("--rtol", default="1e-3")
+    p.add_argument("--history", action="store_true", help="print every step size")
+    p.add_argument("--set", default="", help="controller attributes, e.g. FIRST_GROW=2,INITIAL=estimate")
+    p.add_argument("--brief", action="store_true", help="no step-size table")
+    a = p.parse_args()
+    ctl = fsim._Implicit
+    for item in filter(None, a.set.split(",")):
+        key, value = item.split("=")
+        if ":" in value:                                   # a tuple, e.g. DEADBAND=0.9:1.1
+            setattr(ctl, key, tuple(float(x) for x in value.split(":")))
+            continue
+        try:
+            setattr(ctl, key, float(value))
+        except ValueError:
+            setattr(ctl, key, value)
+    print(f"default rho_inf {fc.DEFAULT_RHO_INF:g}; controller: SAFETY {ctl.SAFETY}, GROW "
+          f"{ctl.GROW}, DEADBAND {ctl.DEADBAND}, PI {ctl.PI}")
+    for n in (int(x) for x in a.sizes.split(",")):
+        for name in a.cases:
+            arm, duration, kw, axis, _link = case(name, n)
+            print(f"\n({name}) N = {n}, {duration:g} s")
+            ref = cached_reference(name, n, arm, duration, kw)
+            for rtol in (float(x) for x in a.rtol.split(",")):
+                t0 = time.perf_counter()
+                traj, h = run_adaptive(arm, duration, kw, rtol, BREAKS.get(name))
+                wall = time.perf_counter() - t0
+                err = rms(traj, ref, axis)
+                i = traj.info
+                work = i["steps"] + i["rejected"]
+                fsteps, ferr = same_work(arm, duration, kw, axis, ref, name, work)
+                extra = ""
+                if name == "d":
+                    e = np.array([sum(arm.energy(q, v)) for q, v in zip(traj.q, traj.v)])
+                    sag = arm.static_equilibrium()
+                    usable = e[0] - sum(arm.energy(sag.q, np.zeros(n)))
+                    extra = (f", energy rise {100 * (e.max() - e[0]) / usable:+.3f} % of usable,"
+                             f" energy cuts {i['energy_cuts']}")
+                print(f" rtol {rtol:g}: {i['steps']} steps ({i['rejected']} rejected), tip error "
+                      f"{100 * err:.4f} % ({err / rtol:.2f} x rtol); fixed step of the same work "
+                      f"({fsteps} steps): {100 * ferr:.4f} %, its error over this one's "
+                      f"{ferr / err:.3f}{extra} [{wall:.0f} s]")
+                if not a.brief:
+                    describe(h, duration)
+                if a.history:
+                    print("  h (ms):", " ".join(f"{1e3 * x:.3f}" for x in h[:200]))
+
+
+if __name__ == "__main__":
+    main()
