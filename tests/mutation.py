@@ -55,10 +55,14 @@ DEFAULT_TESTS: dict[str, list[str]] = {
     "statics": ["tests/test_mutants_statics.py", "tests/test_statics.py",
                 "tests/test_statics_branches.py", "tests/test_off_defaults.py"],
     "dynamics": ["tests/test_dynamics.py", "tests/test_off_defaults.py"],
-    "simulate": ["tests/test_simulate.py", "tests/test_dynamics_integrators.py",
-                 "tests/test_off_defaults.py"],
-    "integrators": ["tests/test_simulate.py", "tests/test_dynamics_integrators.py",
-                    "tests/test_off_defaults.py"],
+    # test_mutants_simulate.py: the scipy drivers, the default step, the failure reports (2 s);
+    # the one energy-guard test that makes every implicit step gain energy (0.6 s) reads the
+    # refusal's text and hint
+    "simulate": ["tests/test_mutants_simulate.py", "tests/test_simulate.py",
+                 "tests/test_dynamics_integrators.py", "tests/test_off_defaults.py",
+                 "tests/test_energy_guard.py::test_check_that_cannot_be_met_raises_with_what_works"],
+    "integrators": ["tests/test_mutants_simulate.py", "tests/test_simulate.py",
+                    "tests/test_dynamics_integrators.py", "tests/test_off_defaults.py"],
     # test_cli.py runs the CLI in subprocesses, which mutmut's trampolines cannot see;
     # test_cli_numbers.py and test_cli_bending.py call cli.main in-process (0.3-0.7 s a test)
     "cli": ["tests/test_mutants_cli.py", "tests/test_cli_numbers.py", "tests/test_cli_bending.py"],
