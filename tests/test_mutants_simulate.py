@@ -342,6 +342,44 @@ def test_explicit_blow_up_keeps_only_the_samples_before_the_runaway() -> None:
     assert traj.times[-1] < info.value.time
 
 
+# -- error-controlled implicit steps: the output grid and its interpolation -----------------------
+def _free_hinge() -> tuple[fc.FlexModel, float]:
+    """One 0.1 kg piece on a hinge about y with no spring (k = 0), written out by hand; its
+    inertia about the hinge J = I_yy + m x_c² (kg·m²)."""
+    mass, iyy, x_c = 0.1, 1e-4, 0.05
+    urdf = ('<robot name="hinge"><link name="base"/>'
+            f'<link name="p"><inertial><origin xyz="{x_c} 0 0"/><mass value="{mass}"/>'
+            f'<inertia ixx="1e-6" iyy="{iyy}" izz="{iyy}" ixy="0" ixz="0" iyz="0"/></inertial>'
+            '</link><joint name="j" type="revolute"><parent link="base"/><child link="p"/>'
+            '<axis xyz="0 1 0"/><limit lower="-3" upper="3" effort="1" velocity="1"/></joint>'
+            '<gazebo reference="j"><springStiffness>0</springStiffness></gazebo></robot>')
+    return fc.load(urdf), iyy + mass * x_c**2
+
+
+@pytest.mark.parametrize("duration, every, times", [
+    (0.045, None, [0.0, 0.01, 0.02, 0.03, 0.04, 0.045]),
+    (0.05, 2, [0.0, 0.02, 0.04, 0.05])])
+def test_rtol_output_samples_of_a_constant_acceleration_are_exact(duration: float,
+                                                                  every: int | None,
+                                                                  times: list) -> None:
+    # A constant torque on a free rigid hinge: θ = τt²/(2J), θ̇ = τt/J. Generalized-α is exact
+    # for a constant acceleration at any step (for any rho_inf), and the cubic Hermite
+    # interpolant through exact end values of a quadratic is exact, so every output sample,
+    # between steps or on them, is exact to rounding (measured 3e-16; bound 1e-12). The grid:
+    # every 10 ms, a short last interval, every k-th sample and the end of the run kept.
+    model, inertia = _free_hinge()
+    tau = 0.01
+    traj = model.simulate(duration, dt=0.01, rtol=1e-4, torque=np.array([tau]), gravity=False,
+                          record_every=every, progress=False)
+    np.testing.assert_allclose(traj.times, times, rtol=0, atol=1e-15)
+    t = traj.times
+    assert traj.info["steps"] < 2 * len(times)          # the samples are mostly between steps
+    np.testing.assert_allclose(traj.q[:, 0], tau * t**2 / (2 * inertia), rtol=1e-12,
+                               atol=1e-12 * tau * duration**2 / inertia)
+    np.testing.assert_allclose(traj.v[:, 0], tau * t / inertia, rtol=1e-12,
+                               atol=1e-12 * tau * duration / inertia)
+
+
 # -- the default step: the locked first period over STEPS_PER_PERIOD ------------------------------
 def test_default_implicit_step_is_the_locked_first_period_over_its_count() -> None:
     # The hub arm's first mode with the hub locked is the one-joint cantilever's: ω² = k/J_e.
