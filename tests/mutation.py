@@ -20,6 +20,13 @@ in the same scratch folder before running, so that only they (and unchecked muta
 again, with
 the tests as they are now (new tests in the selected files are found by mutmut's incremental
 stats); the killed ones keep their result, which new tests cannot change.
+``FLEXCHAIN_MUTMUT_SAMPLE=<n>[:<seed>]`` tests a uniform random sample of ``n`` of the module's
+mutants (seed 0 unless given) instead of all of them, and scores that sample, with a 95 %
+Wilson interval for the score of the whole module: how a module of 2000 mutants, which takes
+hours to run in full on two cores, gets an unbiased score in minutes (a time-bounded run is not
+a sample: mutmut checks mutants in order of their tests' duration, so what it leaves out is
+the slowest code). Mutants of the sample with a result from an earlier run keep it (with
+``FLEXCHAIN_MUTMUT_RERUN=survived``, survivors are tested again).
 ``FLEXCHAIN_MUTMUT_TESTS_REV=<commit>`` replaces the copied ``tests/`` by that commit's (to
 score the suite as it was: the "before" figures of docs/testing.md); test files that did not
 exist then are left out of the selection.
@@ -28,11 +35,14 @@ exist then are left out of the selection.
 from __future__ import annotations
 
 import json
+import math
 import os
+import random
 import shutil
 import signal
 import subprocess
 import sys
+import time
 from collections import Counter
 from pathlib import Path
 
@@ -119,11 +129,29 @@ def _setup_cfg(module: str, tests: list[str], deselect: list[str]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def summarize(work: Path, module: str) -> dict:
-    """Counts per status and the survivors, from mutmut's .meta file of the module."""
-    meta = work / "mutants" / "src" / "flexchain" / f"{module}.py.meta"
-    data = json.loads(meta.read_text())
+def _meta(work: Path, module: str) -> Path:
+    return work / "mutants" / "src" / "flexchain" / f"{module}.py.meta"
+
+
+def wilson_interval(killed: int, tested: int, z: float = 1.96) -> tuple[float, float]:
+    """95 % Wilson score interval of a proportion ``killed / tested`` (a sample's score)."""
+    if tested == 0:
+        return (float("nan"), float("nan"))
+    p = killed / tested
+    centre = (p + z * z / (2 * tested)) / (1 + z * z / tested)
+    half = z * math.sqrt(p * (1 - p) / tested + z * z / (4 * tested * tested)) / (1 + z * z / tested)
+    return (centre - half, centre + half)
+
+
+def summarize(work: Path, module: str, only: list[str] | None = None) -> dict:
+    """Counts per status and the survivors, from mutmut's .meta file of the module.
+
+    ``only``: the names of a sample; the counts and the score are then the sample's.
+    """
+    data = json.loads(_meta(work, module).read_text())
     codes = data["exit_code_by_key"]
+    if only is not None:
+        codes = {k: codes.get(k) for k in only}
     status = {1: "killed", 3: "killed", 0: "survived", 33: "no tests", 5: "no tests",
               36: "timeout", 24: "timeout", -24: "timeout", 152: "timeout", 255: "timeout",
               None: "not checked", 34: "skipped"}
@@ -133,6 +161,7 @@ def summarize(work: Path, module: str) -> dict:
     killed = counts["killed"] + counts["timeout"]
     return {"module": module, "counts": dict(counts), "tested": tested, "killed": killed,
             "score": killed / tested if tested else float("nan"),
+            "score_95": wilson_interval(killed, tested),
             "survivors": sorted(k for k, s in names.items() if s == "survived"),
             "no_tests": sorted(k for k, s in names.items() if s == "no tests")}
 
@@ -145,7 +174,7 @@ def _old_tests(work: Path, rev: str) -> None:
 
 
 def _clear_survivors(work: Path, module: str) -> None:
-    meta = work / "mutants" / "src" / "flexchain" / f"{module}.py.meta"
+    meta = _meta(work, module)
     if not meta.is_file():
         return
     data = json.loads(meta.read_text())
@@ -174,14 +203,30 @@ def main(argv: list[str]) -> int:
     env = dict(os.environ, PYTHONPATH="", HYPOTHESIS_PROFILE="ci")
     limit = float(os.environ.get("FLEXCHAIN_MUTMUT_TIMEOUT", "0")) or None
     children = os.environ.get("FLEXCHAIN_MUTMUT_CHILDREN", "1")
-    proc = subprocess.Popen([str(mutmut), "run", "--max-children", children], cwd=work, env=env,
-                            start_new_session=True)
-    try:
-        proc.wait(timeout=limit)
-    except subprocess.TimeoutExpired:      # a partial run: the summary counts what was checked
-        os.killpg(proc.pid, signal.SIGTERM)
-        proc.wait()
-    summary = summarize(work, module)
+    command = [str(mutmut), "run", "--max-children", children]
+    sample = None
+    if os.environ.get("FLEXCHAIN_MUTMUT_SAMPLE"):
+        size, _, seed = os.environ["FLEXCHAIN_MUTMUT_SAMPLE"].partition(":")
+        # generates the mutants (again, if the code changed) and the test statistics, then stops
+        # on the name that matches no mutant
+        subprocess.run(command + ["flexchain-generate-only"], cwd=work, env=env,
+                       capture_output=True)
+        keys = sorted(json.loads(_meta(work, module).read_text())["exit_code_by_key"])
+        sample = random.Random(int(seed or 0)).sample(keys, min(int(size), len(keys)))
+        (work / "sample.json").write_text(json.dumps(sample, indent=1))
+        codes = json.loads(_meta(work, module).read_text())["exit_code_by_key"]
+        command += [k for k in sample if codes[k] is None]
+    started = time.monotonic()
+    if sample is None or len(command) > 4:
+        proc = subprocess.Popen(command, cwd=work, env=env, start_new_session=True)
+        try:
+            proc.wait(timeout=limit)
+        except subprocess.TimeoutExpired:      # a partial run: the summary counts what was checked
+            os.killpg(proc.pid, signal.SIGTERM)
+            proc.wait()
+    summary = summarize(work, module, only=sample)
+    summary["sample"] = len(sample) if sample is not None else "all"
+    summary["wall_time_s"] = round(time.monotonic() - started)
     summary["tests"] = tests
     summary["deselected"] = deselect
     summary["tests_rev"] = rev or "working tree"
