@@ -60,8 +60,10 @@ DEFAULT_TESTS: dict[str, list[str]] = {
     "integrators": ["tests/test_simulate.py", "tests/test_dynamics_integrators.py",
                     "tests/test_off_defaults.py"],
     # test_cli.py runs the CLI in subprocesses, which mutmut's trampolines cannot see;
-    # test_cli_numbers.py and test_cli_bending.py call cli.main in-process (0.3-0.7 s a test)
-    "cli": ["tests/test_mutants_cli.py", "tests/test_cli_numbers.py", "tests/test_cli_bending.py"],
+    # test_cli_numbers.py, test_cli_bending.py and test_cli_inprocess.py (export, splice,
+    # attach) call cli.main in-process (0.1-0.7 s a test)
+    "cli": ["tests/test_mutants_cli.py", "tests/test_cli_inprocess.py", "tests/test_cli_numbers.py",
+            "tests/test_cli_bending.py"],
     "view": ["tests/test_view.py", "tests/test_view_overlays.py"],
 }
 

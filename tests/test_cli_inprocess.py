@@ -1,0 +1,389 @@
+"""``flexchain export``, ``splice`` and ``attach`` run in-process, checked on the numbers they write.
+
+``tests/test_cli.py`` and the robot tests run these commands in subprocesses or through the
+library, which mutation testing cannot see; here ``flexchain.cli.main`` is called directly. Every
+written file is read back with lxml (not with flexchain's reader) and its joint stiffnesses,
+damping, masses, poses and options are compared with hand formulas from the beam's parameters:
+bending k = E·I/l (I = w t³/12, l = L/N), Hencky pieces of L/(2N), L/N, …, L/(2N) carrying
+ρ·w·t·(piece length), the payload at the tip. The printed summary line is compared with the same
+formulas. Tolerances: 1e-12 relative (the file holds ``repr`` floats; the formulas differ from the
+code's only by rounding), 1e-9 where an eigenvalue solve enters.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pytest
+import scipy.linalg
+from lxml import etree
+
+import reference_beam as rb
+import reference_planar as rp
+from flexchain.cli import main
+
+E, RHO, G = 200e9, 7850.0, 9.80665
+W, T, L, N, TIP, DAMP = 0.03, 0.002, 0.4, 3, 0.05, 0.0125
+EI = E * W * T**3 / 12
+MU = RHO * W * T                                    # kg/m
+REL = 1e-12
+
+#: A small robot: a driven shoulder (about y) holds a 0.4 m rigid "arm" (2 kg, one mesh), which
+#: ends at the driven wrist j2 (about z) holding a 0.5 kg hand; a second movable child, "side"
+#: (about x, 0.2 m along), so that splicing "arm" needs --through. Every driven joint is limited.
+_LIMIT = '<limit lower="-2" upper="2" effort="10" velocity="3"/>'
+_INERTIAL = ('<inertial><origin xyz="{c} 0 0"/><mass value="{m}"/><inertia ixx="0.001" '
+             'ixy="0" ixz="0" iyy="0.002" iyz="0" izz="0.003"/></inertial>')
+ROBOT = f"""<robot name="r">
+  <link name="base"/>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="arm"/>
+    <axis xyz="0 1 0"/>{_LIMIT}</joint>
+  <link name="arm">{_INERTIAL.format(c=0.2, m=2.0)}
+    <visual><geometry><mesh filename="{{mesh}}"/></geometry></visual></link>
+  <joint name="j2" type="revolute"><parent link="arm"/><child link="hand"/>
+    <origin xyz="0.4 0 0"/><axis xyz="0 0 1"/>{_LIMIT}</joint>
+  <link name="hand">{_INERTIAL.format(c=0.05, m=0.5)}</link>
+  <joint name="side" type="revolute"><parent link="arm"/><child link="side_arm"/>
+    <origin xyz="0.2 0 0"/><axis xyz="1 0 0"/>{_LIMIT}</joint>
+  <link name="side_arm">{_INERTIAL.format(c=0.05, m=0.3)}</link>
+</robot>"""
+ROBOT_MASS, ARM_MASS, SPAN = 2.8, 2.0, 0.4
+
+
+def _run(capsys, *args: object) -> str:
+    assert main([str(a) for a in args]) == 0
+    return capsys.readouterr().out
+
+
+def _pieces(length: float, n: int) -> list[float]:
+    """Hencky piece lengths, clamp to tip, m."""
+    return [length / (2 * n)] + [length / n] * (n - 1) + [length / (2 * n)]
+
+
+def _generate(tmp_path: Path, capsys, *extra: object, name: str = "link.urdf") -> Path:
+    out = tmp_path / name
+    _run(capsys, "generate", "--length", L, "--width", W, "--thickness", T, "--segments", N,
+         "--tip-mass", TIP, "--joint-damping", DAMP, *extra, "-o", out)
+    return out
+
+
+def _robot(tmp_path: Path, mesh: str = "arm.stl") -> Path:
+    (tmp_path / "arm.stl").write_text("solid arm\nendsolid arm\n")
+    path = tmp_path / "robot.urdf"
+    path.write_text(ROBOT.format(mesh=mesh))
+    return path
+
+
+def _xml(path: Path) -> etree._Element:
+    return etree.parse(str(path)).getroot()
+
+
+def _urdf_springs(root: etree._Element) -> dict[str, float]:
+    return {g.get("reference"): float(g.findtext("springStiffness"))
+            for g in root.findall("gazebo") if g.find("springStiffness") is not None}
+
+
+def _urdf_masses(root: etree._Element) -> dict[str, float]:
+    return {ln.get("name"): float(ln.find("inertial/mass").get("value"))
+            for ln in root.findall("link") if ln.find("inertial/mass") is not None}
+
+
+def _omega_max(n: int = N, tip: float = TIP) -> float:
+    chain = rp.straight_chain(L, EI, MU, n, "hencky",
+                              lambda m, l: rb.box_inertia(m, l, W, T)[1], tip)
+    w2 = scipy.linalg.eigh(np.diag(chain.stiffness_vector()), chain.mass_matrix(np.zeros(n)),
+                           eigvals_only=True)
+    return math.sqrt(w2[-1])
+
+
+# -- export ---------------------------------------------------------------------------------------
+def _check_mjcf(root: etree._Element, length: float, n: int, tip: float, damping: float) -> None:
+    hinges = root.findall(".//joint")
+    assert [j.get("type") for j in hinges] == ["hinge"] * n
+    for j in hinges:
+        assert float(j.get("stiffness")) == pytest.approx(E * W * T**3 / 12 / (length / n), rel=REL)
+        assert float(j.get("damping")) == pytest.approx(damping, rel=REL)
+        assert float(j.get("springref")) == 0.0
+    masses = {b.get("name"): float(b.find("inertial").get("mass"))
+              for b in root.iter("body") if b.find("inertial") is not None}
+    pieces = _pieces(length, n)
+    expected = {"clamp": MU * pieces[0], **{f"seg{i}": MU * pieces[i] for i in range(1, n + 1)}}
+    if tip:
+        expected["tip"] = tip
+    assert masses == pytest.approx(expected, rel=REL)
+
+
+def test_export_mjcf_writes_the_springs_masses_and_options(tmp_path, capsys) -> None:
+    urdf = _generate(tmp_path, capsys)
+    out = tmp_path / "a.xml"
+    line = _run(capsys, "export", urdf, "--format", "mjcf", "-o", out)
+    assert line == f"wrote {out} (mjcf, {N} joints, mass {MU * L + TIP:.6g} kg)\n"
+    root = _xml(out)
+    _check_mjcf(root, L, N, TIP, DAMP)
+    opt = root.find("option")
+    # the default step is half the explicit limit 2/ω_max of the planar chain
+    assert float(opt.get("timestep")) == pytest.approx(1.0 / _omega_max(), rel=1e-9)
+    assert opt.get("integrator") == "implicitfast"
+    assert [float(v) for v in opt.get("gravity").split()] == [0.0, 0.0, -G]
+    assert all(g.get("contype") == "0" and g.get("conaffinity") == "0" for g in root.iter("geom"))
+    # every option that changes a number
+    _run(capsys, "export", urdf, "--format", "mjcf", "--timestep", 2.5e-4, "--integrator", "RK4",
+         "--no-gravity", "--contacts", "-o", out)
+    opt = _xml(out).find("option")
+    assert float(opt.get("timestep")) == 2.5e-4 and opt.get("integrator") == "RK4"
+    assert [float(v) for v in opt.get("gravity").split()] == [0.0, 0.0, 0.0]
+    pieces = [g for g in _xml(out).iter("geom") if g.get("name") in
+              {"clamp_geom", *(f"seg{i}_geom" for i in range(1, N + 1))}]
+    assert len(pieces) == N + 1
+    assert all(g.get("contype") != "0" for g in pieces)       # MuJoCo's default: they collide
+
+
+def test_export_from_a_toml_spec_uses_the_spec(tmp_path, capsys) -> None:
+    # A spec different from the flags' defaults: its numbers must be the ones written.
+    spec = tmp_path / "link.toml"
+    spec.write_text(f'[beam]\nsection = "rectangular"\nlength = 0.3\nwidth = {W}\n'
+                    f'thickness = {T}\nyoungs_modulus = {E}\ndensity = {RHO}\n'
+                    f'[link]\nsegments = 2\ntip_mass = 0.0\njoint_damping = 0.02\n')
+    for fmt in ("mjcf", "sdf", "urdf"):
+        out = tmp_path / f"spec.{fmt}"
+        line = _run(capsys, "export", spec, "--format", fmt, "-o", out)
+        assert line == f"wrote {out} ({fmt}, 2 joints, mass {MU * 0.3:.6g} kg)\n"
+    _check_mjcf(_xml(tmp_path / "spec.mjcf"), 0.3, 2, 0.0, 0.02)
+    sdf = _xml(tmp_path / "spec.sdf")
+    k = [float(j.findtext("axis/dynamics/spring_stiffness")) for j in sdf.iter("joint")
+         if j.get("type") == "revolute"]
+    assert k == pytest.approx([EI / 0.15] * 2, rel=REL)
+    urdf = _xml(tmp_path / "spec.urdf")
+    assert list(_urdf_springs(urdf).values()) == pytest.approx([EI / 0.15] * 2, rel=REL)
+
+
+def test_export_sdf_writes_the_springs_masses_and_the_world_joint(tmp_path, capsys) -> None:
+    urdf = _generate(tmp_path, capsys)
+    out = tmp_path / "a.sdf"
+    line = _run(capsys, "export", urdf, "--format", "sdf", "-o", out)
+    assert line == f"wrote {out} (sdf, {N} joints, mass {MU * L + TIP:.6g} kg)\n"
+    model = _xml(out).find("model")
+    revolute = [j for j in model.findall("joint") if j.get("type") == "revolute"]
+    assert len(revolute) == N
+    for j in revolute:
+        assert float(j.findtext("axis/dynamics/spring_stiffness")) == pytest.approx(EI / (L / N),
+                                                                                   rel=REL)
+        assert float(j.findtext("axis/dynamics/damping")) == pytest.approx(DAMP, rel=REL)
+    # fixed bodies are merged into their parent link: the clamp piece into the base, the
+    # payload into the last segment
+    pieces = _pieces(L, N)
+    masses = {ln.get("name"): float(ln.findtext("inertial/mass")) for ln in model.findall("link")}
+    assert masses == pytest.approx({"base": MU * pieces[0],
+                                    **{f"seg{i}": MU * pieces[i] for i in range(1, N)},
+                                    f"seg{N}": MU * pieces[N] + TIP}, rel=REL)
+    fixed = [(j.findtext("parent"), j.findtext("child")) for j in model.findall("joint")
+             if j.get("type") == "fixed"]
+    assert fixed == [("world", "base")]                    # the default for SDF: fixed to world
+    for flag, world in (("--world", True), ("--no-world", False)):
+        _run(capsys, "export", urdf, "--format", "sdf", flag, "-o", out)
+        parents = [j.findtext("parent") for j in _xml(out).find("model").findall("joint")]
+        assert ("world" in parents) is world
+
+
+def test_export_urdf_world_and_gazebo_masses(tmp_path, capsys) -> None:
+    urdf = _generate(tmp_path, capsys)
+    out = tmp_path / "b.urdf"
+    line = _run(capsys, "export", urdf, "--format", "urdf", "-o", out)
+    assert line == f"wrote {out} (urdf, {N} joints, mass {MU * L + TIP:.6g} kg)\n"
+    root = _xml(out)
+    assert list(_urdf_springs(root).values()) == pytest.approx([EI / (L / N)] * N, rel=REL)
+    assert "world" not in {ln.get("name") for ln in root.findall("link")}   # default: no world
+    _run(capsys, "export", urdf, "--format", "urdf", "--world", "-o", out)
+    root = _xml(out)
+    assert "world" in {ln.get("name") for ln in root.findall("link")}
+    assert [j.find("parent").get("link") for j in root.findall("joint")
+            if j.find("child").get("link") == "base"] == ["world"]
+    # --gazebo: a spatial node's two massless bodies each get 1 % of the segment's mass, moved
+    # from it (N = 1: the clamp and the segment each stand for L/2)
+    spatial = _generate(tmp_path, capsys, "--segments", 1, "--bending", "spatial", name="s.urdf")
+    _run(capsys, "export", spatial, "--format", "urdf", "-o", out)
+    assert set(_urdf_masses(_xml(out))) == {"clamp", "seg1", "tip"}
+    _run(capsys, "export", spatial, "--format", "urdf", "--gazebo", "-o", out)
+    half = MU * L / 2
+    assert _urdf_masses(_xml(out)) == pytest.approx(
+        {"clamp": half, "seg1": 0.98 * half, "j1_a": 0.01 * half, "j1_b": 0.01 * half,
+         "tip": TIP}, rel=REL)
+
+
+def test_export_of_a_spliced_robot_names_what_is_left_out(tmp_path, capsys) -> None:
+    spliced = tmp_path / "spliced.urdf"
+    _run(capsys, "splice", _robot(tmp_path), "--link", "arm", "--through", "j2", "--length", SPAN,
+         "--width", W, "--thickness", T, "--segments", N, "--keep-visuals", "-o", spliced)
+    mass = ROBOT_MASS - ARM_MASS + MU * SPAN
+    out = tmp_path / "r.xml"
+    line = _run(capsys, "export", spliced, "--format", "mjcf", "-o", out)
+    assert line == (f"wrote {out} (mjcf, {N + 3} joints, mass {mass:.6g} kg; not exported: "
+                    "1 mesh visuals/collisions, position limits of 3 driven joints (j1, j2, side))\n")
+    k = {j.get("name"): float(j.get("stiffness", 0.0)) for j in _xml(out).iter("joint")}
+    assert k == pytest.approx({"j1": 0.0, "j2": 0.0, "side": 0.0,
+                               **{f"flex_j{i}": EI / (SPAN / N) for i in range(1, N + 1)}},
+                              rel=REL)
+    line = _run(capsys, "export", spliced, "--format", "sdf", "-o", tmp_path / "r.sdf")
+    assert line.endswith(f"(sdf, {N + 3} joints, mass {mass:.6g} kg; not exported: "
+                         "1 mesh visuals/collisions)\n")
+    # no joint origin of this spliced robot is rotated, so it can be re-rendered as URDF
+    line = _run(capsys, "export", spliced, "--format", "urdf", "-o", tmp_path / "r.urdf")
+    assert line == f"wrote {tmp_path / 'r.urdf'} (urdf, {N + 3} joints, mass {mass:.6g} kg)\n"
+
+
+def test_export_urdf_of_rotated_origins_is_refused_with_the_reason(tmp_path, capsys) -> None:
+    attached = tmp_path / "attached.urdf"
+    _run(capsys, "attach", _robot(tmp_path), "--parent", "hand", "--rpy", 0, 0.3, 0,
+         "--segments", 2, "-o", attached)
+    out = tmp_path / "x.urdf"
+    assert main(["export", str(attached), "--format", "urdf", "-o", str(out)]) == 1
+    assert capsys.readouterr().err == (
+        "flexchain: error: this URDF has rotated joint origins, which flexchain's URDF writer "
+        "cannot render from a URDF read back (a spliced robot's URDF already is the URDF: use "
+        "it as is)\n")
+    assert not out.exists()
+
+
+# -- splice ---------------------------------------------------------------------------------------
+def _mount(root: etree._Element, parent: str) -> etree._Element:
+    """The fixed joint that holds the flexible link's root body below ``parent``."""
+    (joint,) = [j for j in root.findall("joint") if j.get("type") == "fixed"
+                and j.find("parent").get("link") == parent]
+    return joint
+
+
+def _origin(joint: etree._Element) -> tuple[list[float], list[float]]:
+    o = joint.find("origin")
+    if o is None:
+        return [0.0] * 3, [0.0] * 3
+    return ([float(v) for v in o.get("xyz", "0 0 0").split()],
+            [float(v) for v in o.get("rpy", "0 0 0").split()])
+
+
+def test_splice_writes_the_beam_of_the_span(tmp_path, capsys) -> None:
+    robot, out = _robot(tmp_path), tmp_path / "s.urdf"
+    # --length 0.5 is replaced by the span 0.4 m: no Python warning escapes the command
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        line = _run(capsys, "splice", robot, "--link", "arm", "--through", "j2", "--length", 0.5,
+                    "--width", W, "--thickness", T, "--segments", N, "--tip-mass", TIP,
+                    "-o", out)
+    mass = ROBOT_MASS - ARM_MASS + MU * SPAN + TIP
+    assert line.startswith(f"wrote {out}: replaced 'arm' by a flexible link of {N} elastic "
+                           f"joints, {SPAN:.6g} m long (the spec's 0.5 m replaced")
+    assert line.endswith(f"total mass {ROBOT_MASS:.6g} -> {mass:.6g} kg; j2 now hangs on "
+                         f"'flex_tip'; side now hangs on 'flex_seg2'\n")
+    root = _xml(out)
+    movable = [j.get("name") for j in root.findall("joint") if j.get("type") != "fixed"]
+    assert sorted(movable) == sorted(["j1", "j2", "side", *(f"flex_j{i}" for i in range(1, N + 1))])
+    assert _urdf_springs(root) == pytest.approx(
+        {f"flex_j{i}": EI / (SPAN / N) for i in range(1, N + 1)}, rel=REL)
+    pieces = _pieces(SPAN, N)
+    masses = _urdf_masses(root)
+    assert "arm" not in masses                                  # --mass beam: the link's 2 kg go
+    assert {k: v for k, v in masses.items() if k.startswith("flex_")} == pytest.approx(
+        {"flex_clamp": MU * pieces[0], **{f"flex_seg{i}": MU * pieces[i] for i in range(1, N + 1)},
+         "flex_tip": TIP}, rel=REL)
+    assert math.fsum(masses.values()) == pytest.approx(mass, rel=REL)
+    assert root.find("link[@name='arm']/visual") is None        # the rigid link's mesh dropped
+    # default bending axis: the shoulder's (y), so the beam frame is the link's frame
+    xyz, rpy = _origin(_mount(root, "arm"))
+    assert xyz == [0.0] * 3 and rpy == pytest.approx([0.0] * 3, abs=1e-15)
+
+
+def test_splice_options(tmp_path, capsys) -> None:
+    robot, out = _robot(tmp_path), tmp_path / "s.urdf"
+    common = ("splice", robot, "--link", "arm", "--through", "j2", "--length", SPAN, "--width", W,
+              "--thickness", T, "--segments", N, "-o", out)
+    # the link has two movable children: without --through the command refuses
+    assert main([str(a) for a in common[:4]] + ["-o", str(out)]) == 1
+    assert "through" in capsys.readouterr().err
+    # --bending-axis z: the beam's y is the link's z, so the clamp is turned +90° about x
+    _run(capsys, *common, "--bending-axis", 0, 0, 1)
+    xyz, rpy = _origin(_mount(_xml(out), "arm"))
+    assert rpy == pytest.approx([math.pi / 2, 0.0, 0.0], abs=1e-12)
+    # --mass keep: the link's 2 kg spread over the pieces in proportion to length
+    _run(capsys, *common, "--mass", "keep")
+    masses = _urdf_masses(_xml(out))
+    assert "arm" not in masses
+    pieces = _pieces(SPAN, N)
+    assert [masses[f"flex_seg{i}"] for i in range(N + 1) if i] == pytest.approx(
+        [ARM_MASS * p / SPAN for p in pieces[1:]], rel=REL)
+    assert masses["flex_clamp"] == pytest.approx(ARM_MASS * pieces[0] / SPAN, rel=REL)
+    # --distribution tip: all of it at the tip, the pieces massless
+    line = _run(capsys, *common, "--mass", "keep", "--distribution", "tip")
+    assert "the link's mass kept (tip)" in line
+    masses = _urdf_masses(_xml(out))
+    assert masses["flex_tip"] == pytest.approx(ARM_MASS, rel=REL)
+    assert all(masses.get(f"flex_seg{i}", 0.0) == 0.0 for i in range(1, N + 1))
+    # --keep-visuals keeps the rigid link's mesh; --prefix names everything added
+    _run(capsys, *common, "--keep-visuals", "--prefix", "fore_")
+    root = _xml(out)
+    assert root.find("link[@name='arm']/visual/geometry/mesh") is not None
+    assert set(_urdf_springs(root)) == {f"fore_j{i}" for i in range(1, N + 1)}
+
+
+def test_splice_from_a_spec_file(tmp_path, capsys) -> None:
+    spec = tmp_path / "fore.toml"
+    spec.write_text(f'[beam]\nsection = "circular"\nlength = {SPAN}\ndiameter = 0.01\n'
+                    f'youngs_modulus = 7e10\ndensity = 2700.0\n[link]\nsegments = 2\n')
+    out = tmp_path / "s.urdf"
+    _run(capsys, "splice", _robot(tmp_path), "--link", "arm", "--through", "j2", "--spec", spec,
+         "-o", out)
+    k = 7e10 * math.pi * 0.01**4 / 64 / (SPAN / 2)
+    assert _urdf_springs(_xml(out)) == pytest.approx({"flex_j1": k, "flex_j2": k}, rel=REL)
+
+
+def test_package_dirs_are_checked_when_given(tmp_path, capsys) -> None:
+    robot = _robot(tmp_path, mesh="package://pkg/arm.stl")
+    (tmp_path / "share" / "pkg").mkdir(parents=True)
+    (tmp_path / "share" / "pkg" / "arm.stl").write_text("solid arm\nendsolid arm\n")
+    (tmp_path / "empty").mkdir()
+    for cmd in (("splice", "--link", "arm", "--through", "j2"), ("attach", "--parent", "hand")):
+        out = tmp_path / f"{cmd[0]}.urdf"
+        args = [cmd[0], str(robot), *cmd[1:], "--segments", "2", "-o", str(out)]
+        assert main(args + ["--package-dir", str(tmp_path / "empty")]) == 1
+        assert "package://pkg/arm.stl" in capsys.readouterr().err and not out.exists()
+        assert main(args + ["--package-dir", str(tmp_path / "share")]) == 0
+        assert capsys.readouterr().out.startswith(f"wrote {out}: ")
+
+
+# -- attach ---------------------------------------------------------------------------------------
+def test_attach_writes_the_link_at_the_pose(tmp_path, capsys) -> None:
+    out = tmp_path / "a.urdf"
+    line = _run(capsys, "attach", _robot(tmp_path), "--parent", "hand", "--xyz", 0.01, 0.02, 0.03,
+                "--rpy", 0.1, 0.2, 0.3, "--length", L, "--width", W, "--thickness", T,
+                "--segments", N, "--tip-mass", TIP, "--prefix", "probe_", "-o", out)
+    mass = ROBOT_MASS + MU * L + TIP
+    assert line == (f"wrote {out}: attached {N} elastic joints below 'hand' (names prefixed "
+                    f"'probe_'); beam {MU * L:.6g} kg and payload {TIP:.6g} kg added: total mass "
+                    f"{ROBOT_MASS:.6g} -> {mass:.6g} kg\n")
+    root = _xml(out)
+    xyz, rpy = _origin(_mount(root, "hand"))
+    assert xyz == pytest.approx([0.01, 0.02, 0.03], abs=1e-15)
+    assert rpy == pytest.approx([0.1, 0.2, 0.3], abs=1e-12)
+    movable = [j.get("name") for j in root.findall("joint") if j.get("type") != "fixed"]
+    assert len(movable) == 3 + N
+    assert _urdf_springs(root) == pytest.approx(
+        {f"probe_j{i}": EI / (L / N) for i in range(1, N + 1)}, rel=REL)
+    pieces = _pieces(L, N)
+    masses = _urdf_masses(root)
+    assert {k: v for k, v in masses.items() if k.startswith("probe_")} == pytest.approx(
+        {"probe_clamp": MU * pieces[0], **{f"probe_seg{i}": MU * pieces[i] for i in range(1, N + 1)},
+         "probe_tip": TIP}, rel=REL)
+    assert masses["arm"] == ARM_MASS                          # attach adds, removes nothing
+    assert math.fsum(masses.values()) == pytest.approx(mass, rel=REL)
+
+
+def test_attach_from_a_spec_file(tmp_path, capsys) -> None:
+    spec = tmp_path / "probe.toml"
+    spec.write_text('[beam]\nsection = "circular"\nlength = 0.25\ndiameter = 0.006\n'
+                    'youngs_modulus = 2e11\ndensity = 7850.0\n[link]\nsegments = 2\n'
+                    'name_prefix = "p_"\n')
+    out = tmp_path / "a.urdf"
+    _run(capsys, "attach", _robot(tmp_path), "--parent", "hand", "--spec", spec, "-o", out)
+    k = 2e11 * math.pi * 0.006**4 / 64 / 0.125
+    assert _urdf_springs(_xml(out)) == pytest.approx({"p_j1": k, "p_j2": k}, rel=REL)
