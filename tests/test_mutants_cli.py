@@ -20,7 +20,7 @@ import reference_beam as rb
 import reference_planar as rp
 from flexchain.cli import main
 
-E, RHO = 200e9, 7850.0
+E, RHO, G = 200e9, 7850.0, 9.80665
 W, T, L, N, TIP = 0.03, 0.002, 0.4, 6, 0.05
 EI = E * W * T**3 / 12
 
@@ -104,3 +104,173 @@ def test_modes_at_a_pose_are_springs_only(tmp_path: Path, capsys) -> None:
     w2 = scipy.linalg.eigh(np.diag(free.stiffness_vector()), free.mass_matrix(np.zeros(N + 1)),
                            eigvals_only=True)
     assert data["critical_time_step_s"] == pytest.approx(2 / math.sqrt(w2[-1]), rel=1e-9)
+
+
+# -- modes away from the test strip: below 1 Hz, one mode, hanging, a robot with a mimic joint -----
+def _eig_omegas(k: np.ndarray, m: np.ndarray) -> np.ndarray:
+    return np.sqrt(np.clip(scipy.linalg.eigh(k, m, eigvals_only=True), 0.0, None))
+
+
+def test_modes_of_a_link_softer_than_one_hertz(tmp_path: Path, capsys) -> None:
+    # E = 2 GPa, 2 m: ω₁ = 3.516·√(EI/ρAL⁴) = 0.26 rad/s (0.04 Hz), ω₂ = 1.6 rad/s (0.26 Hz):
+    # every printed reference must still sit in its row, none dropped as "not a mode".
+    soft, length = 2e9, 2.0
+    ei = soft * W * T**3 / 12
+    target = tmp_path / "soft.urdf"
+    _run(capsys, "generate", "--length", length, "--width", W, "--thickness", T,
+         "--youngs-modulus", soft, "--segments", N, "-o", target)
+    ref = rb.cantilever_frequencies(length, ei, RHO * W * T, 3) / (2 * math.pi)
+    assert ref[0] < 0.1 and ref[1] < 1.0
+    data = json.loads(_run(capsys, "modes", target, "--count", 3, "--json"))
+    np.testing.assert_allclose(data["euler_bernoulli_hz"], ref, rtol=1e-9)
+    chain = rp.straight_chain(length, ei, RHO * W * T, N, "hencky",
+                              lambda m, l: rb.box_inertia(m, l, W, T)[1])
+    omegas = _eig_omegas(np.diag(chain.stiffness_vector()), chain.mass_matrix(np.zeros(N)))
+    np.testing.assert_allclose(data["frequencies_hz"], omegas[:3] / (2 * math.pi), rtol=1e-9)
+    rows = [ln.split() for ln in _run(capsys, "modes", target, "--count", 3).splitlines()
+            if re.match(r"^\s+\d+\s", ln)]
+    assert [len(r) for r in rows] == [4, 4, 4]            # mode, chain, Euler-Bernoulli, mass
+    for row, f_eb in zip(rows, ref):
+        assert float(row[2]) == pytest.approx(f_eb, rel=1e-5)
+    # one mode asked for: one reference frequency
+    data = json.loads(_run(capsys, "modes", target, "--count", 1, "--json"))
+    np.testing.assert_allclose(data["euler_bernoulli_hz"], ref[:1], rtol=1e-9)
+
+
+def _gravity_stiffness(chain: rp.PlanarChain, x: np.ndarray) -> np.ndarray:
+    """Hessian of the potential of a chain hanging straight down from joints at arc lengths
+    ``x``: a body at arc length c rises by ½∫φ² ds, so ∂²V/∂θᵢ∂θₖ = g Σⱼ mⱼ max(0, cⱼ − max(xᵢ, xₖ))."""
+    far = np.maximum.outer(x, x)
+    return G * sum(m * np.clip(c - far, 0.0, None) for m, c in zip(chain.masses, chain.com))
+
+
+def test_modes_about_gravity_at_a_pose_hang_from_the_pose(tmp_path: Path, capsys) -> None:
+    # The strip on a hub about y, turned by +π/2: it hangs straight down, its equilibrium is the
+    # straight shape, and its weight stretches it: K + K_g (K_g by hand, above) with the
+    # planar chain's mass matrix, the hub held; the explicit step limit is that of the same
+    # problem with the hub free (a pendulum: its gravity stiffness g Σ m c).
+    target = tmp_path / "hub.urdf"
+    _run(capsys, "generate", "--length", L, "--width", W, "--thickness", T, "--segments", N,
+         "--tip-mass", TIP, "--hub-inertia", 0.002, "--hub-axis", "y", "-o", target)
+    data = json.loads(_run(capsys, "modes", target, "--count", 3, "--about-gravity", "--pose",
+                           f"hub={math.pi / 2!r}", "--json"))
+    chain = _chain()
+    k = np.diag(chain.stiffness_vector()) + _gravity_stiffness(chain, chain.x)
+    omegas = _eig_omegas(k, chain.mass_matrix(np.zeros(N)))
+    np.testing.assert_allclose(data["frequencies_hz"], omegas[:3] / (2 * math.pi), rtol=1e-7)
+    # the weight raises the first frequency by 0.9 %: a run about the straight, springs-only
+    # shape is 1e5 times the tolerance away
+    springs = _eig_omegas(np.diag(chain.stiffness_vector()), chain.mass_matrix(np.zeros(N)))
+    assert omegas[0] > 1.005 * springs[0]
+    free = rp.straight_chain(L, EI, RHO * W * T, N, "hencky",
+                             lambda m, l: rb.box_inertia(m, l, W, T)[1], TIP, hub_inertia=0.002)
+    x = np.concatenate(([0.0], free.x))
+    k = np.diag(free.stiffness_vector()) + _gravity_stiffness(free, x)
+    w_max = _eig_omegas(k, free.mass_matrix(np.zeros(N + 1)))[-1]
+    assert data["critical_time_step_s"] == pytest.approx(2 / w_max, rel=1e-7)
+
+
+_ROBOT = """<robot name="planar">
+  <link name="base"/>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="l1"/>
+    <axis xyz="0 1 0"/><limit lower="-3" upper="3" effort="50" velocity="5"/></joint>
+  <link name="l1"><inertial><origin xyz="0.2 0 0.02"/><mass value="1.3"/>
+    <inertia ixx="0.01" iyy="0.02" izz="0.03" ixy="0.001" ixz="0.002" iyz="0"/></inertial></link>
+  <joint name="j2" type="revolute"><parent link="l1"/><child link="l2"/>
+    <origin xyz="0.4 0 0"/><axis xyz="0 1 0"/><limit lower="-3" upper="3" effort="50" velocity="5"/>
+    {mimic}</joint>
+  <link name="l2"><inertial><origin xyz="0.12 0 0"/><mass value="0.8"/>
+    <inertia ixx="0.004" iyy="0.01" izz="0.008" ixy="0" ixz="0" iyz="0"/></inertial></link>
+</robot>"""
+
+
+def test_modes_of_a_robot_with_a_mimic_joint_at_a_pose(tmp_path: Path, capsys) -> None:
+    # j2 mimics j1 (q2 = −0.6 q1 + 0.3); the strip hangs below l2. `modes --actuated free
+    # --pose j1=0.8`, springs only: the eigenvalues of (K, Sᵀ M S) with M Pinocchio's own CRBA of
+    # the same robot parsed without the <mimic> (no flexchain code), S the coupling written out
+    # by hand and K = E·I/l on the strip's joints. The free driven joints give zero-frequency
+    # modes: one with the mimic followed, two with --mimic independent (j2 then its own joint,
+    # at 0). The pose matters: l1 and l2 turn against each other as j1 moves.
+    import pinocchio as pin
+    from flexchain.robot import attach
+
+    strip = (W, T, 0.3, 4)
+    beam_args = ["--length", 0.3, "--width", W, "--thickness", T, "--segments", 4]
+    paths = {}
+    for name, mimic in (("mimic", '<mimic joint="j1" multiplier="-0.6" offset="0.3"/>'),
+                        ("plain", "")):
+        robot = tmp_path / f"{name}_robot.urdf"
+        robot.write_text(_ROBOT.format(mimic=mimic))
+        paths[name] = tmp_path / f"{name}.urdf"
+        _run(capsys, "attach", robot, "--parent", "l2", "--xyz", 0.25, 0, 0, *beam_args,
+             "-o", paths[name])
+    plain = pin.buildModelFromXML(paths["plain"].read_text())
+    data = plain.createData()
+    names = [plain.names[j] for j in range(1, plain.njoints)]
+    k = np.array([0.0 if n in ("j1", "j2") else E * W * T**3 / 12 / (strip[2] / strip[3])
+                  for n in names])
+    i1, i2 = names.index("j1"), names.index("j2")
+
+    def reference(q_full: np.ndarray, s: np.ndarray) -> np.ndarray:
+        m = pin.crba(plain, data, q_full)
+        m = np.triu(m) + np.triu(m, 1).T
+        return _eig_omegas(s.T @ np.diag(k) @ s, s.T @ m @ s) / (2 * math.pi)
+
+    q = np.zeros(plain.nq)
+    q[i1], q[i2] = 0.8, -0.6 * 0.8 + 0.3
+    s = np.delete(np.eye(plain.nv), i2, axis=1)        # q_full = S q + c: j2 follows j1
+    s[i2, i1 - (1 if i2 < i1 else 0)] = -0.6
+    ref = reference(q, s)
+    follow = json.loads(_run(capsys, "modes", paths["mimic"], "--actuated", "free", "--count", 4,
+                             "--pose", "j1=0.8", "--json"))
+    np.testing.assert_allclose(follow["frequencies_hz"], ref[:4], rtol=1e-8, atol=1e-6)
+    assert ref[0] < 1e-6 < 0.5 < ref[1]
+
+    q[i2] = 0.0
+    ref = reference(q, np.eye(plain.nv))
+    assert main(["modes", str(paths["mimic"]), "--actuated", "free", "--count", "4", "--pose",
+                 "j1=0.8", "--mimic", "independent", "--json"]) == 0
+    out = capsys.readouterr()
+    assert "flexchain: note:" in out.err and "j2" in out.err
+    independent = json.loads(out.out)
+    np.testing.assert_allclose(independent["frequencies_hz"], ref[:4], rtol=1e-8, atol=1e-6)
+    assert ref[1] < 1e-6 < 0.5 < ref[2]
+    # a pose outside the joint's limits is refused, not ignored
+    assert main(["modes", str(paths["mimic"]), "--pose", "j1=3.5"]) == 1
+    assert "outside the joint's limits" in capsys.readouterr().err
+
+
+# -- paper ----------------------------------------------------------------------------------------
+def test_paper_json_and_text(capsys) -> None:
+    # The paper's table by its own method: y_n = W (n l)³ / (3 EI) with W = 20 N,
+    # EI = 13.32e6 N·mm², l = 10 mm; Y_n = y_n − y_{n−1}, θ_n = atan(Y_n / l). The consistent
+    # reading (E = 200 GPa, 500 × 80 × 1 mm, P = 2 N): PL³/3EI and the elastica of
+    # reference_beam.py; the chains against the planar reference chain's own equilibrium.
+    data = json.loads(_run(capsys, "paper", "--segments", 4, "--json"))
+    assert set(data) == {"paper_tip_mm", "table", "consistent", "elastica", "chain", "errata"}
+    y = [20.0 * (n * 10.0) ** 3 / (3 * 13.32e6) for n in range(1, 51)]
+    assert [r["n"] for r in data["table"]] == list(range(1, 51))
+    np.testing.assert_allclose([r["y_mm"] for r in data["table"]], y, rtol=1e-12)
+    big_y = np.diff(np.concatenate(([0.0], y)))
+    np.testing.assert_allclose([r["Y_mm"] for r in data["table"]], big_y, rtol=1e-12)
+    np.testing.assert_allclose([r["theta_deg"] for r in data["table"]],
+                               np.degrees(np.arctan(big_y / 10.0)), rtol=1e-12)
+    assert data["table"][-1]["printed"] == [62.5625, 3.6795, 20.2010]   # the paper's last row
+    assert data["paper_tip_mm"] == pytest.approx(y[-1], rel=1e-12)
+    ei = 200e9 * 0.08 * 0.001**3 / 12
+    assert data["consistent"]["EI"] == pytest.approx(ei, rel=1e-12)
+    assert data["consistent"]["tip_deflection"] == pytest.approx(
+        rb.tip_load_deflection(2.0, 0.5, ei), rel=1e-12)
+    _, v, _ = rb.elastica_tip(2.0, 0.5, ei)
+    assert data["elastica"]["tip_deflection"] == pytest.approx(v, rel=1e-6)
+    for layout in ("hencky", "uniform"):
+        chain = rp.straight_chain(0.5, ei, 7850.0 * 0.08 * 0.001, 4, layout,
+                                  lambda m, l: rb.box_inertia(m, l, 0.08, 0.001)[1])
+        tip, _ = chain.tip(chain.solve(0.5, force=(0.0, 2.0)), 0.5)
+        assert data["chain"][layout]["tip_deflection"] == pytest.approx(tip[1], rel=1e-8)
+    keys = {e["key"] for e in data["errata"]}
+    assert {"modulus", "EI", "load", "row23_theta", "row50_Y"} <= keys
+    assert all(set(e) == {"key", "what", "printed", "corrected", "check"} for e in data["errata"])
+    text = _run(capsys, "paper", "--segments", 4)
+    assert re.search(r"^\s+50\s+62\.5626\s+62\.5625\s+3\.6792\s+3\.6795\s+20\.1995\s+20\.2010",
+                     text, re.M)
