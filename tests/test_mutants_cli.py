@@ -68,6 +68,7 @@ def test_static_text_prints_the_load_and_link_frames(arm, capsys) -> None:
                                [tip[0] - L, 0.0, -tip[1]], rtol=1e-5, atol=1e-12)
     eb = next(ln for ln in text.splitlines() if ln.startswith("Euler-Bernoulli   deflection"))
     assert _mm(eb, "deflection") == pytest.approx(theory * 1e3, abs=5e-5)
+    assert eb.endswith(" m in its axes (linear theory)")
 
 
 def test_modes_text_numbers_its_rows_from_one(arm, capsys) -> None:
@@ -235,6 +236,13 @@ def test_modes_of_a_robot_with_a_mimic_joint_at_a_pose(tmp_path: Path, capsys) -
     independent = json.loads(out.out)
     np.testing.assert_allclose(independent["frequencies_hz"], ref[:4], rtol=1e-8, atol=1e-6)
     assert ref[1] < 1e-6 < 0.5 < ref[2]
+    # the text table of a robot has no Euler-Bernoulli column (no lone cantilever's formula)
+    rows = [ln.split() for ln in _run(capsys, "modes", paths["mimic"], "--actuated", "free",
+                                      "--count", 3, "--pose", "j1=0.8").splitlines()
+            if re.match(r"^\s+\d+\s", ln)]
+    assert [len(r) for r in rows] == [3, 3, 3]               # mode, frequency, modal mass
+    np.testing.assert_allclose([float(r[1]) for r in rows[1:]], follow["frequencies_hz"][1:3],
+                               rtol=1e-5)
     # a pose outside the joint's limits is refused, not ignored
     assert main(["modes", str(paths["mimic"]), "--pose", "j1=3.5"]) == 1
     assert "outside the joint's limits" in capsys.readouterr().err
@@ -274,3 +282,28 @@ def test_paper_json_and_text(capsys) -> None:
     text = _run(capsys, "paper", "--segments", 4)
     assert re.search(r"^\s+50\s+62\.5626\s+62\.5625\s+3\.6792\s+3\.6795\s+20\.1995\s+20\.2010",
                      text, re.M)
+
+
+# -- option parsing: --energy-tol and the section's required size ---------------------------------
+def test_energy_tol_values_and_refusals(capsys) -> None:
+    from flexchain.cli import build_parser
+
+    base = ["simulate", "arm.urdf", "--duration", "1", "-o", "out.npz", "--energy-tol"]
+    parser = build_parser()
+    for off in ("off", "none", " OFF "):
+        assert parser.parse_args(base + [off]).energy_tol is None
+    assert parser.parse_args(base + ["2e-3"]).energy_tol == 2e-3
+    for bad, message in (("abc", "'abc' is not a number or 'off'"),
+                         ("-1", "'-1': expected a positive finite number (dimensionless) or 'off'"),
+                         ("inf", "'inf': expected a positive finite number (dimensionless) or 'off'")):
+        with pytest.raises(SystemExit) as exc:
+            parser.parse_args(base + [bad])
+        assert exc.value.code == 2
+        assert message in capsys.readouterr().err
+
+
+def test_a_round_section_without_its_size_is_named(tmp_path: Path, capsys) -> None:
+    for section, flag in (("circular", "--diameter"), ("tube", "--outer-diameter")):
+        assert main(["generate", "--section", section, "-o", str(tmp_path / "x.urdf")]) == 1
+        assert capsys.readouterr().err == f"flexchain: error: {flag} is required for this section\n"
+    assert not (tmp_path / "x.urdf").exists()
