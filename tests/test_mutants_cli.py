@@ -307,3 +307,116 @@ def test_a_round_section_without_its_size_is_named(tmp_path: Path, capsys) -> No
         assert main(["generate", "--section", section, "-o", str(tmp_path / "x.urdf")]) == 1
         assert capsys.readouterr().err == f"flexchain: error: {flag} is required for this section\n"
     assert not (tmp_path / "x.urdf").exists()
+
+
+# -- simulate and static away from the defaults -----------------------------------------------------
+def _damped(tmp_path: Path, capsys, *extra: object) -> Path:
+    target = tmp_path / "damped.urdf"
+    _run(capsys, "generate", "--length", L, "--width", W, "--thickness", T, "--segments", N,
+         "--damping-ratio", 1.0, *extra, "-o", target)
+    return target
+
+
+def test_simulate_a_tip_force_alone_settles_on_its_equilibrium(tmp_path: Path, capsys) -> None:
+    # A dead tip force with no moment, critically damped first mode: after 1.5 s the transient
+    # is e^(−90) of the start; the planar chain's equilibrium (1e-6 m: the integrator's
+    # tolerance, as in test_cli_numbers). The printed final tip is the last sample, to its
+    # six printed digits.
+    out = tmp_path / "f.npz"
+    line = _run(capsys, "simulate", _damped(tmp_path, capsys), "--duration", 1.5, "--dt", 0.002,
+                "--tip-force", 0, 0, -2.0, "--no-gravity", "--integrator", "radau",
+                "--no-progress", "-o", out)
+    with np.load(out) as z:
+        tips = z["tip_positions"]
+    chain = rp.straight_chain(L, EI, RHO * W * T, N, "hencky",
+                              lambda m, l: rb.box_inertia(m, l, W, T)[1])
+    tip, _ = chain.tip(chain.solve(L, force=(0.0, 2.0)), L)
+    np.testing.assert_allclose(tips[-1], [tip[0], 0.0, -tip[1]], atol=1e-6)
+    printed = re.search(r"final tip position \(([^)]*)\) m$", line.strip()).group(1)
+    np.testing.assert_allclose([float(x) for x in printed.split(",")], tips[-1], rtol=5e-6,
+                               atol=1e-12)
+    assert line.startswith(f"wrote {out}: {len(tips)} samples over 1.5 s (radau, dt = 0.002 s)")
+
+
+def test_simulate_starts_at_the_pose_and_releases_from_it(tmp_path: Path, capsys) -> None:
+    target = tmp_path / "hub.urdf"
+    _run(capsys, "generate", "--length", L, "--width", W, "--thickness", T, "--segments", N,
+         "--hub-inertia", 0.002, "--hub-axis", "y", "-o", target)
+    out = tmp_path / "p.npz"
+    _run(capsys, "simulate", target, "--duration", 0.002, "--dt", 0.001, "--pose", "hub=0.5",
+         "--no-gravity", "--no-progress", "-o", out)
+    with np.load(out) as z:
+        np.testing.assert_array_equal(z["q"][0], [0.5] + [0.0] * N)
+    # --release from the pose: the hub held at 0.5 rad, the strip bent by a force along world
+    # -z, which is at 0.5 rad to the strip: its perpendicular part P·cos(0.5) bends it, its
+    # part along the strip (P·sin 0.5 of tension) stiffens it; the planar chain with both.
+    _run(capsys, "simulate", target, "--duration", 0.002, "--dt", 0.001, "--pose", "hub=0.5",
+         "--release", 0, 0, -2.0, "--no-gravity", "--no-progress", "-o", out)
+    chain = rp.straight_chain(L, EI, RHO * W * T, N, "hencky",
+                              lambda m, l: rb.box_inertia(m, l, W, T)[1])
+    q = chain.solve(L, force=(2.0 * math.sin(0.5), 2.0 * math.cos(0.5)))
+    with np.load(out) as z:
+        assert z["q"][0][0] == 0.5
+        np.testing.assert_allclose(z["q"][0][1:], q, rtol=1e-8, atol=1e-12)
+
+
+def test_simulate_follows_the_mimic_option(tmp_path: Path, capsys) -> None:
+    from flexchain.robot import attach
+
+    robot = tmp_path / "robot.urdf"
+    robot.write_text(_ROBOT.format(mimic='<mimic joint="j1" multiplier="-0.6" offset="0.3"/>'))
+    path = tmp_path / "mimic.urdf"
+    _run(capsys, "attach", robot, "--parent", "l2", "--length", 0.3, "--width", W,
+         "--thickness", T, "--segments", 2, "-o", path)
+    out = tmp_path / "m.npz"
+    for mode, nq in (("follow", 1 + 2), ("independent", 2 + 2)):
+        assert main(["simulate", str(path), "--duration", "0.002", "--dt", "0.001",
+                     "--no-gravity", "--no-progress", "--mimic", mode, "-o", str(out)]) == 0
+        err = capsys.readouterr().err
+        assert ("flexchain: note:" in err) is (mode == "independent")
+        with np.load(out) as z:
+            assert z["q"].shape == (3, nq)
+
+
+def test_simulate_rtol_controls_the_error(tmp_path: Path, capsys) -> None:
+    # Released from the equilibrium under 2 N, undamped, no gravity: the energy ½qᵀKq of the
+    # start is kept. After 0.1 s with --rtol 1e-4 the error-controlled steps have lost 3.5e-4
+    # of it (measured; bound 1e-3); fixed steps of the 0.02 s output interval (ω₁·dt ≈ 1.3,
+    # where the generalized-α step damps) lose 17 % (bound: more than 10 %).
+    target = tmp_path / "arm.urdf"
+    _run(capsys, "generate", "--length", L, "--width", W, "--thickness", T, "--segments", N,
+         "-o", target)
+    chain = rp.straight_chain(L, EI, RHO * W * T, N, "hencky",
+                              lambda m, l: rb.box_inertia(m, l, W, T)[1])
+    k = chain.stiffness_vector()
+
+    def energy(q: np.ndarray, v: np.ndarray) -> float:
+        return 0.5 * v @ chain.mass_matrix(q) @ v + 0.5 * q @ (k * q)
+
+    out = tmp_path / "r.npz"
+    for extra, lost in ((("--rtol", 1e-4), lambda e: abs(e) < 1e-3), ((), lambda e: e > 0.1)):
+        _run(capsys, "simulate", target, "--duration", 0.1, "--dt", 0.02, "--release", 0, 0,
+             -2.0, "--no-gravity", "--no-progress", *extra, "-o", out)
+        with np.load(out) as z:
+            e0, e1 = energy(z["q"][0], z["v"][0]), energy(z["q"][-1], z["v"][-1])
+        assert lost(1 - e1 / e0), (extra, 1 - e1 / e0)
+
+
+def test_simulate_names_an_unwritable_output(tmp_path: Path, capsys, arm) -> None:
+    out = tmp_path / "missing" / "x.npz"
+    assert main(["simulate", str(arm), "--duration", "0.01", "-o", str(out)]) == 1
+    err = capsys.readouterr().err
+    assert err.startswith("flexchain: error: --output") and len(err.splitlines()) == 1
+
+
+def test_static_of_a_lateral_link_has_no_vertical_beam_theory(tmp_path: Path, capsys) -> None:
+    # World-z beam theory is for a strip bending in the vertical plane; a lateral one under
+    # gravity bends about its stiff axis, which the chain has no joint for.
+    target = tmp_path / "lateral.urdf"
+    _run(capsys, "generate", "--length", L, "--width", W, "--thickness", T, "--segments", N,
+         "--plane", "lateral", "-o", target)
+    data = json.loads(_run(capsys, "static", target, "--tip-force", 0, 0.5, 0, "--json"))
+    assert "euler_bernoulli_tip_deflection" not in data
+    lateral = E * T * W**3 / 12
+    assert data["euler_bernoulli_deflection"] == pytest.approx(
+        rb.tip_load_deflection(0.5, L, lateral), rel=1e-12)
