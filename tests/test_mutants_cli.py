@@ -350,14 +350,19 @@ def test_simulate_starts_at_the_pose_and_releases_from_it(tmp_path: Path, capsys
     # --release from the pose: the hub held at 0.5 rad, the strip bent by a force along world
     # -z, which is at 0.5 rad to the strip: its perpendicular part P·cos(0.5) bends it, its
     # part along the strip (P·sin 0.5 of tension) stiffens it; the planar chain with both.
-    _run(capsys, "simulate", target, "--duration", 0.002, "--dt", 0.001, "--pose", "hub=0.5",
-         "--release", 0, 0, -2.0, "--no-gravity", "--no-progress", "-o", out)
+    line = _run(capsys, "simulate", target, "--duration", 0.002, "--dt", 0.001, "--pose",
+                "hub=0.5", "--release", 0, 0, -2.0, "--no-gravity", "--no-progress", "-o", out)
     chain = rp.straight_chain(L, EI, RHO * W * T, N, "hencky",
                               lambda m, l: rb.box_inertia(m, l, W, T)[1])
     q = chain.solve(L, force=(2.0 * math.sin(0.5), 2.0 * math.cos(0.5)))
     with np.load(out) as z:
         assert z["q"][0][0] == 0.5
         np.testing.assert_allclose(z["q"][0][1:], q, rtol=1e-8, atol=1e-12)
+        tips = z["tip_positions"]
+    # 2 ms after the release the tip still moves: the printed final tip is the last sample
+    printed = re.search(r"final tip position \(([^)]*)\) m$", line.strip()).group(1)
+    np.testing.assert_allclose([float(x) for x in printed.split(",")], tips[-1], rtol=5e-6)
+    assert np.abs(tips[-1] - tips[-2]).max() > 1e-4 * np.abs(tips[-1]).max()
 
 
 def test_simulate_follows_the_mimic_option(tmp_path: Path, capsys) -> None:
