@@ -193,7 +193,6 @@ def test_modes_of_a_robot_with_a_mimic_joint_at_a_pose(tmp_path: Path, capsys) -
     # modes: one with the mimic followed, two with --mimic independent (j2 then its own joint,
     # at 0). The pose matters: l1 and l2 turn against each other as j1 moves.
     import pinocchio as pin
-    from flexchain.robot import attach
 
     strip = (W, T, 0.3, 4)
     beam_args = ["--length", 0.3, "--width", W, "--thickness", T, "--segments", 4]
@@ -366,8 +365,6 @@ def test_simulate_starts_at_the_pose_and_releases_from_it(tmp_path: Path, capsys
 
 
 def test_simulate_follows_the_mimic_option(tmp_path: Path, capsys) -> None:
-    from flexchain.robot import attach
-
     robot = tmp_path / "robot.urdf"
     robot.write_text(_ROBOT.format(mimic='<mimic joint="j1" multiplier="-0.6" offset="0.3"/>'))
     path = tmp_path / "mimic.urdf"
