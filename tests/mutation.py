@@ -70,8 +70,10 @@ DEFAULT_TESTS: dict[str, list[str]] = {
     "integrators": ["tests/test_simulate.py", "tests/test_dynamics_integrators.py",
                     "tests/test_off_defaults.py"],
     # test_cli.py runs the CLI in subprocesses, which mutmut's trampolines cannot see;
-    # test_cli_numbers.py and test_cli_bending.py call cli.main in-process (0.3-0.7 s a test)
-    "cli": ["tests/test_mutants_cli.py", "tests/test_cli_numbers.py", "tests/test_cli_bending.py"],
+    # test_cli_numbers.py, test_cli_bending.py and test_cli_inprocess.py (export, splice,
+    # attach) call cli.main in-process (0.1-0.7 s a test)
+    "cli": ["tests/test_mutants_cli.py", "tests/test_cli_inprocess.py", "tests/test_cli_numbers.py",
+            "tests/test_cli_bending.py"],
     "view": ["tests/test_view.py", "tests/test_view_overlays.py"],
 }
 
@@ -92,6 +94,12 @@ DEFAULT_DESELECT: dict[str, list[str]] = {
 #: ``_accel`` as the explicit and scipy tests left in (a sample run without it still killed
 #: ``inputs.wrench(...)`` -> ``None`` there): leaving these four out halves what a survivor
 #: costs (29 s -> 14 s for the three files).
+#: For ``cli``, the one test that opens a meshcat Viewer (``view --html``): under mutmut's
+#: forked runner a Viewer hangs (docs/testing.md, ``view``), so it gives no verdict and made
+#: every survivor of a function it reaches (``_cmd_generate``, ``_link_from_args``, ...) cost
+#: mutmut's CPU limit and leave a meshcat server behind. ``_cmd_view``'s mutants are then
+#: "no tests"; the overlays it checks are scored with ``view``.
+DEFAULT_DESELECT["cli"] = ["tests/test_cli_numbers.py::test_view_html_overlays"]
 DEFAULT_DESELECT["simulate"] = [
     _EXPLICIT_FOLLOWER,
     "tests/test_dynamics_integrators.py::test_release_under_gravity_accuracy_energy_and_cost[200]",
