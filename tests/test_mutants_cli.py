@@ -384,7 +384,8 @@ def test_simulate_rtol_controls_the_error(tmp_path: Path, capsys) -> None:
     # Released from the equilibrium under 2 N, undamped, no gravity: the energy ½qᵀKq of the
     # start is kept. After 0.1 s with --rtol 1e-4 the error-controlled steps have lost 3.5e-4
     # of it (measured; bound 1e-3); fixed steps of the 0.02 s output interval (ω₁·dt ≈ 1.3,
-    # where the generalized-α step damps) lose 17 % (bound: more than 10 %).
+    # where the generalized-α step damps) lose 9.3 % at the default rho_inf 0.7 (17 % at 0.6;
+    # bound: more than 5 %).
     target = tmp_path / "arm.urdf"
     _run(capsys, "generate", "--length", L, "--width", W, "--thickness", T, "--segments", N,
          "-o", target)
@@ -396,7 +397,7 @@ def test_simulate_rtol_controls_the_error(tmp_path: Path, capsys) -> None:
         return 0.5 * v @ chain.mass_matrix(q) @ v + 0.5 * q @ (k * q)
 
     out = tmp_path / "r.npz"
-    for extra, lost in ((("--rtol", 1e-4), lambda e: abs(e) < 1e-3), ((), lambda e: e > 0.1)):
+    for extra, lost in ((("--rtol", 1e-4), lambda e: abs(e) < 1e-3), ((), lambda e: e > 0.05)):
         _run(capsys, "simulate", target, "--duration", 0.1, "--dt", 0.02, "--release", 0, 0,
              -2.0, "--no-gravity", "--no-progress", *extra, "-o", out)
         with np.load(out) as z:

@@ -175,8 +175,8 @@ class _Recorder:
                     f"{critical:.3g} s) or integrator='implicit'")
         elif self.integrator in ("implicit", "newmark"):
             hint = ("use a smaller dt, error-controlled steps (rtol=1e-4, no dt), or "
-                    "more numerical damping of the unresolved modes (integrator='implicit' "
-                    f"with a rho_inf below the default {DEFAULT_RHO_INF:g}, e.g. 0.5)")
+                    "numerical damping of the unresolved modes (integrator='implicit' with "
+                    "rho_inf=0.8)")
         else:
             hint = "use a smaller rtol or integrator='implicit'"
         self.close()
