@@ -237,24 +237,28 @@ def test_record_every_keeps_every_kth_output_sample(integrator: str) -> None:
     np.testing.assert_allclose(_momentum(chain, traj), tau * traj.times, rtol=1e-12, atol=1e-15)
 
 
-@pytest.mark.xfail(strict=True, raises=ValueError,
-                   reason="bug in simulate._scipy: 3 × 0.1 = 0.30000000000000004 > 0.3 puts the "
-                          "last output time past the duration, and solve_ivp refuses t_eval")
-def test_output_grid_whose_last_product_rounds_past_the_duration() -> None:
+# 3 × 0.1 = 0.30000000000000004 > 0.3: the last output time must still be the duration (solve_ivp
+# refuses a t_eval past its span), and each sample is the state at its own time (momentum τ·t).
+@pytest.mark.parametrize("integrator", SCIPY)
+def test_output_grid_whose_last_product_rounds_past_the_duration(integrator: str) -> None:
     model, chain, tau = _hub_arm(), _hub_chain(), 0.02
-    traj = model.simulate(0.3, dt=0.1, torque=tau, integrator="bdf", rtol=1e-3, gravity=False,
-                          progress=False)
+    traj = model.simulate(0.3, dt=0.1, torque=tau, integrator=integrator, rtol=1e-6,
+                          gravity=False, progress=False)
+    np.testing.assert_allclose(traj.times, [0.0, 0.1, 0.2, 0.3], rtol=0, atol=1e-15)
     assert traj.times[-1] == 0.3
+    np.testing.assert_allclose(_momentum(chain, traj), tau * traj.times, rtol=1e-12, atol=1e-15)
 
 
-@pytest.mark.xfail(strict=True,
-                   reason="bug in simulate._scipy: record_every drops the last sample when it "
-                          "does not divide the sample count (the implicit drivers keep it)")
-def test_record_every_keeps_the_end_of_the_run() -> None:
-    model, tau = _hub_arm(), 0.02
-    traj = model.simulate(0.05, dt=0.01, torque=tau, integrator="bdf", rtol=1e-3,
+# record_every = 2 on the 6 samples 0..50 ms: 0, 20, 40 ms and the run's end, 50 ms, as the
+# implicit drivers keep it; the same check of the states as above.
+@pytest.mark.parametrize("integrator", SCIPY + ("implicit",))
+def test_record_every_keeps_the_end_of_the_run(integrator: str) -> None:
+    model, chain, tau = _hub_arm(), _hub_chain(), 0.02
+    traj = model.simulate(0.05, dt=0.01, torque=tau, integrator=integrator,
+                          rtol=1e-6 if integrator in SCIPY else None,
                           gravity=False, record_every=2, progress=False)
-    assert traj.times[-1] == pytest.approx(0.05)
+    np.testing.assert_allclose(traj.times, [0.0, 0.02, 0.04, 0.05], rtol=0, atol=1e-15)
+    np.testing.assert_allclose(_momentum(chain, traj), tau * traj.times, rtol=1e-9, atol=1e-15)
 
 
 def test_progress_bar_of_a_scipy_run(capsys: pytest.CaptureFixture[str]) -> None:
@@ -306,8 +310,9 @@ def test_implicit_step_that_never_converges_says_how_far_it_was_cut(integrator: 
             f"(to {0.01 / 2**depth:.3g} s)") in text
     assert f"integrator={integrator!r}" in text
     for hint in ("use a smaller dt", "error-controlled steps (rtol=1e-4, no dt)",
-                 "numerical damping of the unresolved modes (integrator='implicit' with "
-                 "rho_inf=0.8)", "The trajectory up to the last good sample is in .trajectory"):
+                 "more numerical damping of the unresolved modes (integrator='implicit' with "
+                 f"rho_inf below the default {fc.simulate.DEFAULT_RHO_INF:g}, e.g. rho_inf=0.5)",
+                 "The trajectory up to the last good sample is in .trajectory"):
         assert hint in text
     with pytest.raises(fc.SimulationError) as info:
         model.simulate(0.05, dt=0.01, q0=[0.0, 0.01], integrator=integrator, gravity=False,

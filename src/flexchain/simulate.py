@@ -174,9 +174,9 @@ class _Recorder:
             hint = ("use a smaller dt (the explicit limit here is 2/ω_max = "
                     f"{critical:.3g} s) or integrator='implicit'")
         elif self.integrator in ("implicit", "newmark"):
-            hint = ("use a smaller dt, error-controlled steps (rtol=1e-4, no dt), or "
+            hint = ("use a smaller dt, error-controlled steps (rtol=1e-4, no dt), or more "
                     "numerical damping of the unresolved modes (integrator='implicit' with "
-                    "rho_inf=0.8)")
+                    f"rho_inf below the default {DEFAULT_RHO_INF:g}, e.g. rho_inf=0.5)")
         else:
             hint = "use a smaller rtol or integrator='implicit'"
         self.close()
@@ -792,10 +792,14 @@ def _scipy(fm: "FlexModel", rec: _Recorder, inputs: _Inputs, q0: np.ndarray, v0:
                                     follower)
         return np.block([[np.zeros((nv, nv)), np.eye(nv)], [da_dq, da_dv]])
 
-    samples = np.arange(0, int(math.floor(duration / dt + 1e-9)) + 1) * dt
+    # k·dt can round past the duration (3 × 0.1 > 0.3), which solve_ivp's t_eval refuses
+    samples = np.minimum(np.arange(0, int(math.floor(duration / dt + 1e-9)) + 1) * dt, duration)
     if samples[-1] < duration - 1e-12 * duration:
         samples = np.append(samples, duration)
-    samples = samples[:: rec.every] if rec.every > 1 else samples
+    samples[-1] = duration
+    if rec.every > 1:              # every k-th sample, and the end of the run (as the others do)
+        samples = np.append(samples[:: rec.every], samples[-1]) if (
+            (len(samples) - 1) % rec.every) else samples[:: rec.every]
     method = "Radau" if integrator == "radau" else "BDF"
     tol_abs = rtol * 1e-3 if atol is None else atol
     sol = scipy.integrate.solve_ivp(rhs, (0.0, duration), np.concatenate((q0, v0)), method=method,
