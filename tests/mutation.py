@@ -53,12 +53,13 @@ REPO = Path(__file__).resolve().parents[1]
 #: function, fastest first; a survivor costs all of them, so the selection is the module's
 #: own tests, not the whole suite.
 DEFAULT_TESTS: dict[str, list[str]] = {
-    "section": ["tests/test_sections.py", "tests/test_off_defaults.py", "tests/test_urdf.py",
-                "tests/test_spec.py"],
+    "section": ["tests/test_mutants_section.py", "tests/test_sections.py",
+                "tests/test_off_defaults.py", "tests/test_urdf.py", "tests/test_spec.py"],
     "chain": ["tests/test_mutants_chain.py", "tests/test_off_defaults.py", "tests/test_urdf.py",
               "tests/test_dynamics.py", "tests/test_modes.py", "tests/test_nonuniform.py",
               "tests/test_spatial.py::test_spatial_damping_ratio_is_that_of_the_first_mode"],
-    "urdf_write": ["tests/test_urdf.py", "tests/test_off_defaults.py", "tests/test_sections.py",
+    "urdf_write": ["tests/test_mutants_urdf_write.py", "tests/test_urdf.py",
+                   "tests/test_off_defaults.py", "tests/test_sections.py",
                    "tests/test_load_errors.py"],
     "urdf_read": ["tests/test_mutants_urdf_read.py", "tests/test_urdf.py", "tests/test_off_defaults.py", "tests/test_load_errors.py",
                   "tests/test_spec.py"],
