@@ -46,7 +46,8 @@ def saint_venant_torsion_constant(a: float, b: float, terms: int = 50) -> float:
     a, b : float
         Side lengths, m (either order).
     terms : int
-        Terms of the series (odd n up to ``2·terms−1``); 50 gives machine precision.
+        Terms of the series (odd n up to ``2·terms−1``); with 50 the truncated
+        tail leaves J at most 2e-9 (relative) above the converged series (square, the worst case).
 
     Returns
     -------
