@@ -144,3 +144,79 @@ def test_model_view_shortcut_and_bad_options(paper_arm: fc.FlexModel) -> None:
             viewer.play(paper_arm.simulate(0.02, dt=0.01, progress=False), speed=0)
     finally:
         viewer.close()
+
+
+def _tip_in_scene(cmds: list[dict]) -> np.ndarray:
+    """The payload's position in the world frame, from the server's set_transform commands."""
+    transforms = {c["path"]: np.array(c["matrix"], dtype=float).reshape(4, 4).T
+                  for c in cmds if c["type"] == "set_transform"}
+    scene = transforms["/meshcat/flexchain"]
+    tip = [p for p in transforms if p.startswith("/meshcat/flexchain/arm/") and "tip" in p]
+    return (scene @ transforms[tip[0]])[:3, 3] - scene[:3, 3]
+
+
+def _run_forked(target, timeout: float = 60.0) -> object:
+    """Run ``target()`` in a child made by multiprocessing's "fork"; its return value, or fail
+    (the child is killed) when it does not finish within ``timeout`` s."""
+    import multiprocessing as mp
+
+    ctx = mp.get_context("fork")
+    receive, send = ctx.Pipe(duplex=False)
+
+    def child() -> None:
+        try:
+            send.send(("ok", target()))
+        except BaseException as exc:            # noqa: BLE001 - reported to the parent
+            send.send(("error", repr(exc)))
+
+    proc = ctx.Process(target=child)
+    proc.start()
+    try:
+        assert receive.poll(timeout), f"the forked child hung (no answer in {timeout:g} s)"
+        status, value = receive.recv()
+    finally:
+        proc.join(5)
+        if proc.is_alive():
+            proc.kill()
+            proc.join()
+    assert status == "ok", value
+    return value
+
+
+def test_a_viewer_in_a_forked_child_after_one_in_the_parent(paper_arm: fc.FlexModel) -> None:
+    """meshcat's sockets come from one zmq context made at import; it does not survive fork,
+    so a child's viewer used to wait forever for the server's first reply."""
+    q = paper_arm.static_equilibrium(tip_force=(0, 0, -2.0), gravity=False).q
+    with fc.view.Viewer(paper_arm) as viewer:                 # uses meshcat's zmq in the parent
+        viewer.display(paper_arm.neutral())
+
+    def child() -> tuple[list[float], bool]:
+        with fc.view.Viewer(paper_arm) as inner:
+            inner.display(q)
+            cmds = _commands(inner.meshcat.static_html())
+            proc = inner._proc
+        return _tip_in_scene(cmds).tolist(), proc.poll() is not None
+
+    tip, stopped = _run_forked(child)
+    np.testing.assert_allclose(tip, paper_arm.tip_position(q), atol=1e-6)
+    assert stopped                                             # the child stopped its own server
+
+
+def test_a_viewer_inherited_by_a_forked_child_draws_on_the_parents_server(
+        paper_arm: fc.FlexModel) -> None:
+    """The child's copy reconnects to the same server; closing it leaves the parent's server."""
+    q = paper_arm.static_equilibrium(tip_force=(0, 0, -2.0), gravity=False).q
+    viewer = fc.view.Viewer(paper_arm)
+    try:
+        viewer.display(paper_arm.neutral())
+
+        def child() -> None:
+            viewer.display(q)
+            viewer.close()
+
+        _run_forked(child)
+        assert viewer._proc.poll() is None                     # still the parent's, still running
+        tip = _tip_in_scene(_commands(viewer.meshcat.static_html()))
+    finally:
+        viewer.close()
+    np.testing.assert_allclose(tip, paper_arm.tip_position(q), atol=1e-6)

@@ -7,12 +7,15 @@ the Euler-Bernoulli and/or elastica centreline for the same load, force arrows, 
 of every piece by the bending moment in its root joint (with a colour bar in the HTML export).
 
 A viewer that started its own meshcat server stops it when closed, when garbage-collected and
-at interpreter exit: no stray processes. SI units throughout.
+at interpreter exit: no stray processes. Viewers work in forked processes (``multiprocessing``'s
+"fork" start method) after a viewer ran in the parent; a forked child never stops its parent's
+server. SI units throughout.
 """
 
 from __future__ import annotations
 
 import contextlib
+import functools
 import io
 import math
 import os
@@ -107,8 +110,48 @@ def check_zmq_url(zmq_url: str, timeout: float = 3.0) -> None:
         sock.close(linger=0)
 
 
-def _stop_server(proc: Any) -> None:
-    if proc is not None and proc.poll() is None:
+@functools.cache
+def _window_class() -> type:
+    """meshcat's ``ViewerWindow`` with its zmq sockets from this process's own zmq context.
+
+    meshcat's ``ViewerWindow`` makes its sockets from one ``zmq.Context()`` created when meshcat
+    is imported (a class attribute). A zmq context does not survive ``fork``: its I/O thread
+    stays in the parent, so in a forked child (``os.fork``, ``multiprocessing``'s "fork" start
+    method, mutmut's per-mutant runs) a socket made from it queues every message and the first
+    reply is waited for forever, once any socket of that context was used before the fork.
+    pyzmq's ``Context.instance()`` is made anew in each process. A window inherited across a
+    fork reconnects (a new socket, to the same server) the first time it is used in the child.
+    """
+    import zmq
+    from meshcat.visualizer import ViewerWindow
+
+    class ProcessWindow(ViewerWindow):  # type: ignore[misc]
+        @property
+        def context(self) -> Any:
+            return zmq.Context.instance()
+
+        @property
+        def zmq_socket(self) -> Any:
+            if self._socket_pid != os.getpid():
+                self.connect_zmq()                   # the parent's socket is dead here
+            return self._socket
+
+        @zmq_socket.setter
+        def zmq_socket(self, socket: Any) -> None:
+            self._socket, self._socket_pid = socket, os.getpid()
+
+    return ProcessWindow
+
+
+def _window(zmq_url: str | None) -> Any:
+    """A fork-safe meshcat window on the server at ``zmq_url`` (None: start a server)."""
+    return _window_class()(zmq_url=zmq_url, start_server=zmq_url is None, server_args=[])
+
+
+def _stop_server(proc: Any, owner: int) -> None:
+    """Stop the server ``proc`` if it still runs and this is the process that started it
+    (``owner``, a pid: a forked child's copy of a viewer leaves its parent's server alone)."""
+    if proc is not None and os.getpid() == owner and proc.poll() is None:
         proc.terminate()
         try:
             proc.wait(timeout=5)
@@ -146,9 +189,9 @@ class Viewer:
         if zmq_url is not None:
             check_zmq_url(zmq_url)                      # meshcat would wait forever otherwise
         with contextlib.redirect_stdout(io.StringIO()):   # meshcat prints the URL itself
-            self._vis = meshcat.Visualizer(zmq_url=zmq_url)
+            self._vis = meshcat.Visualizer(window=_window(zmq_url))
         self._proc = getattr(self._vis.window, "server_proc", None)
-        self._finalizer = weakref.finalize(self, _stop_server, self._proc)
+        self._finalizer = weakref.finalize(self, _stop_server, self._proc, os.getpid())
         try:
             self._visual = pin.buildGeomFromUrdfString(
                 model.model, model.info.text, pin.GeometryType.VISUAL,
