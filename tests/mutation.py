@@ -62,7 +62,7 @@ DEFAULT_TESTS: dict[str, list[str]] = {
     # test_cli.py runs the CLI in subprocesses, which mutmut's trampolines cannot see;
     # test_cli_numbers.py and test_cli_bending.py call cli.main in-process (0.3-0.7 s a test)
     "cli": ["tests/test_mutants_cli.py", "tests/test_cli_numbers.py", "tests/test_cli_bending.py"],
-    "view": ["tests/test_view.py", "tests/test_view_overlays.py"],
+    "view": ["tests/test_mutants_view.py", "tests/test_view.py", "tests/test_view_overlays.py"],
 }
 
 #: Slow tests left out of a module's run (by default selection only): each adds no kill there,

@@ -467,11 +467,10 @@ class Viewer:
             pin.forwardKinematics(fm.model, data, q)
             pin.updateGeometryPlacements(fm.model, data, self._visual, vdata)
             with anim.at_frame(self._vis, k) as frame:
-                for path, geom, placement in zip(paths, self._visual.geometryObjects, vdata.oMg):
-                    m = placement.homogeneous
-                    if geom.geometry.__class__.__name__ == "Cylinder":
-                        m = m @ _cylinder_fix()
-                    frame[path].set_transform(m)
+                # the placements Pinocchio's display sends (it turns cylinders, which are
+                # along y in meshcat, in the object it loads, not in the transform)
+                for path, placement in zip(paths, vdata.oMg):
+                    frame[path].set_transform(placement.homogeneous)
         self._vis.set_animation(anim, play=False)
         return frames
 
@@ -487,12 +486,6 @@ class Viewer:
     def save_html(self, path: str | os.PathLike[str]) -> Path:
         """Write :meth:`static_html` to ``path`` atomically; it opens with no server running."""
         return write_text_atomic(path, self.static_html())
-
-
-def _cylinder_fix() -> np.ndarray:
-    """meshcat cylinders are along y; Pinocchio's MeshcatVisualizer turns them to z."""
-    return np.array([[1.0, 0.0, 0.0, 0.0], [0.0, 0.0, -1.0, 0.0], [0.0, 1.0, 0.0, 0.0],
-                     [0.0, 0.0, 0.0, 1.0]])
 
 
 def _colorbar_html(vmax: float, label: str) -> str:

@@ -1,0 +1,322 @@
+"""The viewer checked against references that do not share its code (written from mutmut's
+survivors on ``view.py``; docs/testing.md, "view: mutation testing made possible").
+
+What the viewer draws is read back from the meshcat server (``static_html`` holds the server's
+scene as msgpack drawing commands) and compared with numbers computed here by hand: the moment
+colours by linear interpolation between the five viridis anchors (themselves checked against
+matplotlib's viridis), the spring moments as k·q with k = EI·N/L, the URDF's own material
+colours, beam theory's curves (``reference_beam``), the straight beam's piece centres, the force
+arrow's proportions, the side camera's framing, and the frames of an animation at the
+trajectory's own samples. A fake clock (no real time) checks the live playback's schedule.
+"""
+
+from __future__ import annotations
+
+import base64
+import math
+import re
+
+import numpy as np
+import pytest
+from lxml import etree
+
+import flexchain as fc
+import reference_beam as rb
+from conftest import require_module
+
+G = 9.80665
+E, RHO, L, WIDTH, THICK = 200e9, 7850.0, 0.5, 0.08, 0.001
+EI = E * WIDTH * THICK**3 / 12                        # 1.333 N·m²
+#: The five anchors of the moment colour map: viridis at 0, 1/4, 1/2, 3/4, 1 (3 decimals).
+ANCHORS = np.array([[0.267, 0.005, 0.329], [0.229, 0.322, 0.546], [0.128, 0.567, 0.551],
+                    [0.369, 0.789, 0.383], [0.993, 0.906, 0.144]])
+
+
+# -- reading the scene back -----------------------------------------------------------------------
+
+def _commands(html: str) -> list[dict]:
+    import umsgpack
+
+    blobs = re.findall(r"data:application/octet-binary;base64,([A-Za-z0-9+/=]+)", html)
+    return [umsgpack.unpackb(base64.b64decode(b)) for b in blobs]
+
+
+def _objects(cmds: list[dict]) -> dict[str, dict]:
+    return {c["path"]: c for c in cmds if c["type"] == "set_object"}
+
+
+def _transforms(cmds: list[dict]) -> dict[str, np.ndarray]:
+    return {c["path"]: np.array(c["matrix"], dtype=float).reshape(4, 4).T
+            for c in cmds if c["type"] == "set_transform"}
+
+
+def _properties(cmds: list[dict]) -> dict[tuple[str, str], object]:
+    return {(c["path"], c["property"]): c["value"] for c in cmds if c["type"] == "set_property"}
+
+
+def _points(cmd: dict) -> np.ndarray:
+    array = cmd["object"]["geometries"][0]["data"]["attributes"]["position"]["array"]
+    return np.frombuffer(array.data, dtype=np.float32).reshape(-1, 3).astype(float)
+
+
+def _color(cmd: dict) -> int:
+    return int(cmd["object"]["materials"][0]["color"])
+
+
+# -- hand-made references ---------------------------------------------------------------------------
+
+def _viridis5(t: float) -> np.ndarray:
+    """Linear interpolation between the five anchors, t in [0, 1]."""
+    s = 4.0 * t
+    i = min(int(math.floor(s)), 3)
+    return ANCHORS[i] + (s - i) * (ANCHORS[i + 1] - ANCHORS[i])
+
+
+def _hex_of(rgb) -> int:
+    """0xRRGGBB of an RGB triple in 0..1, each channel rounded to the nearest of 0..255."""
+    return int("".join(f"{round(255 * float(c)):02x}" for c in rgb), 16)
+
+
+def _channels(color: int) -> np.ndarray:
+    return np.array([(color >> 16) & 0xFF, (color >> 8) & 0xFF, color & 0xFF])
+
+
+def _urdf_colors(text: str) -> dict[str, np.ndarray]:
+    """The RGB colour (0..255) of each link's visual, from the URDF's <material> definitions
+    (Pinocchio's viewer truncates 255·c where flexchain rounds: compare within one unit)."""
+    root = etree.fromstring(text.encode())
+    rgba = {m.get("name"): [float(v) for v in m.find("color").get("rgba").split()]
+            for m in root.findall("material")}
+    out = {}
+    for link in root.findall("link"):
+        for visual in link.findall("visual"):
+            name = visual.find("material").get("name")
+            out[link.get("name")] = 255 * np.array(rgba[name][:3])
+    return out
+
+
+def _beam() -> fc.Beam:
+    return fc.Beam.rectangular(L, WIDTH, THICK, E, RHO)
+
+
+@pytest.fixture(scope="module")
+def strip4() -> fc.FlexModel:
+    return fc.build(fc.FlexibleLink(_beam(), segments=4, tip_mass=0.05))
+
+
+# -- the colour map --------------------------------------------------------------------------------
+
+def test_colormap_anchors_are_viridis() -> None:
+    cm = require_module("matplotlib", "plot").colormaps["viridis"]
+    for t, anchor in zip((0.0, 0.25, 0.5, 0.75, 1.0), ANCHORS):
+        np.testing.assert_allclose(cm(t)[:3], anchor, atol=1e-3)
+    np.testing.assert_allclose(np.array(fc.view.COLORMAP), ANCHORS, atol=0)
+
+
+@pytest.mark.parametrize("vmax", [None, 2.0, 0.8])
+def test_moment_colors_interpolate_between_the_anchors(vmax: float | None) -> None:
+    values = np.array([0.0, -0.1, 0.25, 0.4, -0.5, 0.6, 0.75, 0.9, -1.0, 1.5, 3.0])
+    top = 3.0 if vmax is None else vmax
+    expected = np.array([_viridis5(min(abs(v) / top, 1.0)) for v in values])
+    np.testing.assert_allclose(fc.view.moment_colors(values, vmax), expected, atol=1e-12)
+
+
+def test_moment_colors_of_no_moment_are_the_first_anchor() -> None:
+    np.testing.assert_allclose(fc.view.moment_colors(np.zeros(3)), np.tile(ANCHORS[0], (3, 1)),
+                               atol=0)
+    np.testing.assert_allclose(fc.view.moment_colors([0, 1, 2]),
+                               [ANCHORS[0], _viridis5(0.5), ANCHORS[4]], atol=1e-12)
+
+
+# -- pieces coloured by the moment in their root spring ----------------------------------------------
+
+#: Joint angles (rad) of the 4 springs; k = EI·N/L = 10.667 N·m/rad, so the moments are
+#: 0.32, -0.16, 0.08, 0 N·m: t = 1, 1/2, 1/4, 0 on the colour map.
+Q4 = np.array([0.03, -0.015, 0.0075, 0.0])
+
+
+def test_pieces_are_coloured_by_their_spring_moment(strip4: fc.FlexModel) -> None:
+    k = EI * 4 / L
+    moments = k * Q4
+    with fc.view.Viewer(strip4) as viewer:
+        viewer.display(Q4, color_by="moment")
+        coloured = _commands(viewer.static_html())
+        viewer.display(Q4)                                     # back to the URDF's colours
+        plain = _commands(viewer.static_html())
+        plain_html = viewer.static_html()
+    urdf = _urdf_colors(strip4.info.text)
+    objects = _objects(coloured)
+    for i in range(4):
+        cmd = objects[f"/meshcat/flexchain/arm/visuals/seg{i + 1}_0"]
+        assert _color(cmd) == _hex_of(_viridis5(abs(moments[i]) / abs(moments).max())), i
+        assert cmd["object"]["materials"][0]["opacity"] == 1.0
+    for name in ("base", "clamp", "tip"):                   # no spring at their root: URDF colour
+        shown = _channels(_color(objects[f"/meshcat/flexchain/arm/visuals/{name}_0"]))
+        assert np.abs(shown - urdf[name]).max() <= 1.0, name
+    objects = _objects(plain)
+    for name in ("base", "clamp", "seg1", "seg2", "seg3", "seg4", "tip"):
+        shown = _channels(_color(objects[f"/meshcat/flexchain/arm/visuals/{name}_0"]))
+        assert np.abs(shown - urdf[name]).max() <= 1.0, name
+    assert "flexchain-colorbar" not in plain_html
+
+
+def _colorbar(html: str) -> tuple[list[str], list[tuple[tuple[int, int, int], str]]]:
+    bar = re.search(r'<div id="flexchain-colorbar".*?</div></div>', html, re.S)
+    assert bar is not None
+    labels = re.findall(r"<span>([^<]*)</span>", bar.group(0))
+    stops = re.findall(r"rgb\((\d+),(\d+),(\d+)\) (\d+)%", bar.group(0))
+    return labels, [((int(r), int(g), int(b)), p) for r, g, b, p in stops]
+
+
+def test_colorbar_labels_and_stops(strip4: fc.FlexModel) -> None:
+    with fc.view.Viewer(strip4) as viewer:
+        viewer.display(Q4, color_by="moment")
+        html = viewer.static_html()
+    assert html.index('id="flexchain-colorbar"') < html.index("</body>")
+    assert html.count('id="flexchain-colorbar"') == 1
+    labels, stops = _colorbar(html)
+    assert labels == ["0", "0.16", "0.32"]                      # 0, vmax/2, vmax in N·m
+    assert [p for _, p in stops] == ["0", "25", "50", "75", "100"]
+    for (rgb, _), anchor in zip(stops, ANCHORS):
+        assert np.abs(np.array(rgb) - 255 * anchor).max() <= 1.0, (rgb, anchor)
+    assert "bending moment" in html
+
+
+def test_unloaded_pieces_all_take_the_first_colour(strip4: fc.FlexModel) -> None:
+    with fc.view.Viewer(strip4) as viewer:
+        viewer.display(strip4.neutral(), color_by="moment")
+        html = viewer.static_html()
+    objects = _objects(_commands(html))
+    for i in range(1, 5):
+        assert _color(objects[f"/meshcat/flexchain/arm/visuals/seg{i}_0"]) == 0x440154
+    assert _colorbar(html)[0] == ["0", "0", "0"]
+
+
+# -- the server address --------------------------------------------------------------------------
+
+@pytest.mark.parametrize("url", [6000, None, "localhost:6000", "tcp://127.0.0.1", "ipc://",
+                                 "http://127.0.0.1:7000"])
+def test_a_malformed_server_address_is_refused_by_name(url) -> None:
+    with pytest.raises(fc.SpecError) as info:
+        fc.view.check_zmq_url(url)
+    assert info.value.field == "zmq_url" and info.value.value == url
+    assert "tcp://HOST:PORT" in info.value.valid
+    assert str(info.value).startswith(f"zmq_url = {url!r} is invalid")
+
+
+@pytest.mark.parametrize("port", [0, 65536, 99999])
+def test_a_port_out_of_range_is_refused_by_name(port: int) -> None:
+    url = f"tcp://127.0.0.1:{port}"
+    with pytest.raises(fc.SpecError) as info:
+        fc.view.check_zmq_url(url, timeout=0.2)
+    assert info.value.field == "zmq_url" and info.value.value == url
+    assert "1..65535" in info.value.valid
+
+
+@pytest.mark.parametrize("port", [1, 65535])
+def test_the_ends_of_the_port_range_are_tried(port: int) -> None:
+    """Ports 1 and 65535 are valid: nobody answers there, which is a connection error."""
+    url = f"tcp://127.0.0.1:{port}"
+    with pytest.raises(fc.ViewerConnectionError) as info:
+        fc.view.check_zmq_url(url, timeout=0.2)
+    assert repr(url) in str(info.value) and "0.2 s" in str(info.value)
+
+
+def test_an_address_zmq_rejects_is_a_spec_error() -> None:
+    with pytest.raises(fc.SpecError) as info:
+        fc.view.check_zmq_url("tcp://-:5000", timeout=0.2)
+    assert info.value.field == "zmq_url" and info.value.value == "tcp://-:5000"
+    assert "zmq accepts" in info.value.valid
+
+
+# -- motion ------------------------------------------------------------------------------------------
+
+def _trajectory(n: int = 11, dt: float = 0.02, t0: float = 0.1, nv: int = 3) -> fc.Trajectory:
+    times = t0 + dt * np.arange(n)
+    k = np.arange(n)[:, None]
+    q = 0.01 * k * np.array([1.0, 2.0, -1.0][:nv]) + 0.002 * k**2 * np.array([0.0, -1.0, 1.0][:nv])
+    return fc.Trajectory(times=times, q=q, v=np.zeros_like(q), tip_positions=np.zeros((n, 3)))
+
+
+class _FakeClock:
+    """A stand-in for the ``time`` module: its clock moves only when something sleeps."""
+
+    def __init__(self) -> None:
+        self.now = 1000.0
+        self.sleeps: list[float] = []
+
+    def perf_counter(self) -> float:
+        return self.now
+
+    def sleep(self, seconds: float) -> None:
+        self.sleeps.append(seconds)
+        self.now += seconds
+
+
+@pytest.fixture(scope="module")
+def rod3() -> fc.FlexModel:
+    return fc.build(fc.FlexibleLink(fc.Beam.circular(L, 0.004, E, RHO), segments=3,
+                                    tip_mass=0.05))
+
+
+@pytest.mark.parametrize("speed", [0.5, 1.0, 4.0])
+def test_play_shows_each_sample_on_schedule_and_ends_on_the_last(
+        rod3: fc.FlexModel, monkeypatch: pytest.MonkeyPatch, speed: float) -> None:
+    traj = _trajectory()
+    clock = _FakeClock()
+    with fc.view.Viewer(rod3) as viewer:
+        monkeypatch.setattr(fc.view, "time", clock)
+        viewer.play(traj, speed=speed)
+        monkeypatch.undo()
+        played = _transforms(_commands(viewer.static_html()))
+        viewer.display(traj.q[-1])                       # Pinocchio's own drawing of the last q
+        last = _transforms(_commands(viewer.static_html()))
+    # one sleep before each sample after the first, of the sample spacing over the speed
+    np.testing.assert_allclose(clock.sleeps, np.full(10, 0.02 / speed), rtol=1e-9)
+    for path, matrix in last.items():
+        if "/arm/visuals/" in path:
+            np.testing.assert_allclose(played[path], matrix, atol=1e-12)
+
+
+@pytest.mark.parametrize("speed", [0.0, -1.0, math.inf, math.nan])
+def test_play_refuses_a_speed_that_is_not_a_positive_number(rod3: fc.FlexModel,
+                                                            speed: float) -> None:
+    with fc.view.Viewer(rod3) as viewer:
+        with pytest.raises(fc.FlexchainError, match="speed"):
+            viewer.play(_trajectory(), speed=speed)
+
+
+def _rotation(quaternion_xyzw) -> np.ndarray:
+    from scipy.spatial.transform import Rotation
+
+    return Rotation.from_quat(quaternion_xyzw).as_matrix()
+
+
+@pytest.mark.parametrize(("fps", "speed", "step"), [(50.0, 1.0, 1), (50.0, 2.0, 2), (25.0, 1.0, 2)])
+def test_animation_frames_are_the_trajectory_samples(rod3: fc.FlexModel, fps: float,
+                                                     speed: float, step: int) -> None:
+    """Frame k is at t0 + k·speed/fps: with these fps and speeds, exactly every step-th sample.
+    Each frame's pose of each piece (cylinders included) is what Pinocchio's own display of
+    that sample puts on the server."""
+    traj = _trajectory()
+    with fc.view.Viewer(rod3) as viewer:
+        frames = viewer.animate(traj, fps=fps, speed=speed)
+        cmds = _commands(viewer.static_html())
+        expected = []
+        for q in traj.q[::step]:
+            viewer.display(q)
+            expected.append(_transforms(_commands(viewer.static_html())))
+    assert frames == 10 // step + 1 == len(expected)
+    anim = [c for c in cmds if c["type"] == "set_animation"]
+    assert len(anim) == 1 and anim[0]["options"]["play"] is False
+    tracks = {a["path"]: a["clip"] for a in anim[0]["animations"]}
+    assert {p for p in expected[0] if "/arm/visuals/" in p} == set(tracks)
+    for path, clip in tracks.items():
+        assert clip["fps"] == fps
+        keys = {t["name"]: t["keys"] for t in clip["tracks"]}
+        assert [k["time"] for k in keys[".position"]] == list(range(frames))
+        for k, shown in enumerate(expected):
+            np.testing.assert_allclose(keys[".position"][k]["value"], shown[path][:3, 3],
+                                       atol=1e-12, err_msg=f"{path} frame {k}")
+            np.testing.assert_allclose(_rotation(keys[".quaternion"][k]["value"]),
+                                       shown[path][:3, :3], atol=1e-9, err_msg=f"{path} frame {k}")
