@@ -39,6 +39,12 @@ def uniform_load_deflection(w: float, length: float, ei: float) -> float:
     return w * length**4 / (8.0 * ei)
 
 
+def uniform_load_curve(x: np.ndarray, w: float, length: float, ei: float) -> np.ndarray:
+    """Deflection curve under a distributed load w (N/m): w x² (6L² − 4Lx + x²) / (24 E I), m."""
+    x = np.asarray(x, dtype=float)
+    return w * x**2 * (6.0 * length**2 - 4.0 * length * x + x**2) / (24.0 * ei)
+
+
 def moment_arc_tip(moment: float, length: float, ei: float) -> tuple[float, float, float]:
     """Exact tip of a cantilever under a pure end moment: a circular arc of radius EI/M.
 
