@@ -477,3 +477,106 @@ def test_force_arrow_geometry(strip4: fc.FlexModel, force) -> None:
 def test_no_arrow_for_a_zero_force(strip4: fc.FlexModel) -> None:
     objects = _overlays(strip4, strip4.neutral(), tip_force=(0.0, 0.0, 0.0))
     assert not any(p.startswith(OVERLAY) for p in objects)
+
+
+# -- camera, ghost, scene set-up ----------------------------------------------------------------------
+
+CAMERA = "/Cameras/default/rotated/<object>"
+
+
+def _framing(model: fc.FlexModel, q: np.ndarray, normal, up) -> tuple[np.ndarray, np.ndarray]:
+    """Where the side camera must look (the centre of the box around the straight and the
+    shown centrelines) and sit (0.95 × the box's largest side away, along the bending plane's
+    normal raised 20° towards ``up``), in meshcat's y-up camera frame."""
+    line = np.vstack((model.centerline(model.neutral()), model.centerline(q)))
+    centre = 0.5 * (line.min(axis=0) + line.max(axis=0))
+    size = (line.max(axis=0) - line.min(axis=0)).max()
+    a = math.radians(20.0)
+    dx, dy, dz = 0.95 * size * (math.cos(a) * np.array(normal) + math.sin(a) * np.array(up))
+    return centre, np.array([dx, dz, -dy])
+
+
+@pytest.mark.parametrize("plane", ["vertical", "lateral"])
+def test_side_camera_frames_the_straight_and_the_bent_arm(plane: str) -> None:
+    model = fc.build(fc.FlexibleLink(_beam(), segments=4, tip_mass=0.05, plane=plane))
+    # the strip is (width/thickness)² = 6400 times stiffer in its own plane
+    force = (0.0, 0.0, -3.0) if plane == "vertical" else (0.0, -3.0 * 6400, 0.0)
+    q = model.static_equilibrium(tip_force=force, gravity=False).q
+    assert abs(q.sum()) > 0.2                                      # visibly bent (tip slope)
+    normal, up = ((0, -1, 0), (0, 0, 1)) if plane == "vertical" else ((0, 0, 1), (0, -1, 0))
+    centre, position = _framing(model, q, normal, up)
+    with fc.view.Viewer(model) as viewer:
+        viewer.display(model.neutral(), camera=False)               # the camera left alone
+        untouched = _commands(viewer.static_html())
+        viewer.side_camera(q)                                       # framed for q, not the shown
+        cmds = _commands(viewer.static_html())
+    assert "/meshcat/flexchain" not in _transforms(untouched)
+    assert (CAMERA, "position") not in _properties(untouched)
+    np.testing.assert_allclose(_transforms(cmds)["/meshcat/flexchain"][:3, 3], -centre, atol=1e-12)
+    np.testing.assert_allclose(_properties(cmds)[(CAMERA, "position")], position, atol=1e-12)
+
+
+def test_display_frames_the_first_shape_and_keeps_the_camera_after(strip4: fc.FlexModel) -> None:
+    q = strip4.static_equilibrium(tip_force=(0.0, 0.0, -3.0), gravity=False).q
+    centre, position = _framing(strip4, q, (0, -1, 0), (0, 0, 1))
+    with fc.view.Viewer(strip4) as viewer:
+        viewer.display(q)
+        viewer.display(strip4.neutral())                            # the user's view stays
+        cmds = _commands(viewer.static_html())
+    np.testing.assert_allclose(_transforms(cmds)["/meshcat/flexchain"][:3, 3], -centre, atol=1e-12)
+    np.testing.assert_allclose(_properties(cmds)[(CAMERA, "position")], position, atol=1e-12)
+
+
+def test_set_camera_shifts_the_scene_and_places_the_camera(strip4: fc.FlexModel) -> None:
+    with fc.view.Viewer(strip4) as viewer:
+        viewer.set_camera([0.1, 0.2, 0.3], [1.0, -2.0, 0.5])
+        cmds = _commands(viewer.static_html())
+    np.testing.assert_allclose(_transforms(cmds)["/meshcat/flexchain"],
+                               [[1, 0, 0, -0.1], [0, 1, 0, -0.2], [0, 0, 1, -0.3], [0, 0, 0, 1]],
+                               atol=0)
+    assert _properties(cmds)[(CAMERA, "position")] == [1.0, 0.5, 2.0]   # y-up: (x, z, −y)
+
+
+def test_grid_and_axes_are_hidden(strip4: fc.FlexModel) -> None:
+    with fc.view.Viewer(strip4) as viewer:
+        props = _properties(_commands(viewer.static_html()))
+    assert props[("/Grid", "visible")] is False
+    assert props[("/Axes", "visible")] is False
+
+
+def test_ghost_of_a_link_on_a_hub_follows_the_hub_with_its_springs_at_rest() -> None:
+    """The ghost is the unloaded arm in the same pose: the driven hub at its angle, every
+    spring at rest, so the strip is straight and turned by the hub angle about y."""
+    model = fc.build(fc.FlexibleLink(_beam(), segments=3, tip_mass=0.05,
+                                     hub=fc.Hub(inertia=0.01, axis="y")))
+    assert list(model.elastic) == [False, True, True, True]
+    q = np.array([0.4, 0.1, -0.05, 0.2])
+    c, s = math.cos(0.4), math.sin(0.4)
+    turn = np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])       # about +y
+    edges = np.concatenate(([0.0], (np.arange(1, 4) - 0.5) * L / 3, [L]))
+    with fc.view.Viewer(model) as viewer:
+        viewer.display(q, ghost=True)
+        on = _commands(viewer.static_html())
+        viewer.display(q, ghost=False)
+        off = _commands(viewer.static_html())
+    transforms = _transforms(on)
+    for k, name in enumerate(["clamp", "seg1", "seg2", "seg3"]):
+        placement = transforms[f"/meshcat/flexchain/ghost/visuals/{name}_0"]
+        centre = 0.5 * (edges[k] + edges[k + 1])
+        np.testing.assert_allclose(placement[:3, 3], turn @ [centre, 0.0, 0.0], atol=1e-12)
+        np.testing.assert_allclose(placement[:3, :3], turn, atol=1e-12)
+    material = _objects(on)["/meshcat/flexchain/ghost/visuals/seg1_0"]["object"]["materials"][0]
+    assert material["opacity"] == pytest.approx(0.25) and material["transparent"]
+    assert _properties(on)[("/meshcat/flexchain/ghost", "visible")] is True
+    assert _properties(off)[("/meshcat/flexchain/ghost", "visible")] is False
+
+
+def test_round_pieces_are_coloured_too(rod3: fc.FlexModel) -> None:
+    q = np.array([0.02, 0.01, 0.0])
+    with fc.view.Viewer(rod3) as viewer:
+        viewer.display(q, color_by="moment")
+        objects = _objects(_commands(viewer.static_html()))
+    for i, t in enumerate([1.0, 0.5, 0.0]):
+        cmd = objects[f"/meshcat/flexchain/arm/visuals/seg{i + 1}_0"]
+        assert cmd["object"]["geometries"][0]["type"] == "CylinderGeometry"
+        assert _color(cmd) == _hex_of(_viridis5(t)), i

@@ -301,7 +301,9 @@ class Viewer:
         color_by : {None, "moment"}
             Colour each piece by the bending moment k·(q − q_ref) of its root joint, N·m.
         camera : bool
-            Set the side camera (the first time, or always when True is passed explicitly).
+            Frame the shown arm with the side camera the first time the arm is shown (later
+            calls leave the camera where the user put it; :meth:`side_camera` frames again).
+            False: leave the camera alone.
         """
         fm = self.model
         self._q = fm.neutral() if q is None else fm._q(q).copy()
