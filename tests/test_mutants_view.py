@@ -259,14 +259,16 @@ def rod3() -> fc.FlexModel:
                                     tip_mass=0.05))
 
 
-@pytest.mark.parametrize("speed", [0.5, 1.0, 4.0])
+@pytest.mark.parametrize("speed", [0.5, None, 4.0])
 def test_play_shows_each_sample_on_schedule_and_ends_on_the_last(
-        rod3: fc.FlexModel, monkeypatch: pytest.MonkeyPatch, speed: float) -> None:
+        rod3: fc.FlexModel, monkeypatch: pytest.MonkeyPatch, speed: float | None) -> None:
+    """speed None: the default, real time."""
     traj = _trajectory()
     clock = _FakeClock()
     with fc.view.Viewer(rod3) as viewer:
         monkeypatch.setattr(fc.view, "time", clock)
-        viewer.play(traj, speed=speed)
+        viewer.play(traj) if speed is None else viewer.play(traj, speed=speed)
+        speed = speed or 1.0
         monkeypatch.undo()
         played = _transforms(_commands(viewer.static_html()))
         viewer.display(traj.q[-1])                       # Pinocchio's own drawing of the last q
@@ -284,6 +286,15 @@ def test_play_refuses_a_speed_that_is_not_a_positive_number(rod3: fc.FlexModel,
     with fc.view.Viewer(rod3) as viewer:
         with pytest.raises(fc.FlexchainError, match="speed"):
             viewer.play(_trajectory(), speed=speed)
+
+
+def test_animation_runs_at_30_frames_a_second_in_real_time_by_default(rod3: fc.FlexModel) -> None:
+    traj = _trajectory()                                   # 0.2 s
+    with fc.view.Viewer(rod3) as viewer:
+        frames = viewer.animate(traj)
+        anim = [c for c in _commands(viewer.static_html()) if c["type"] == "set_animation"]
+    assert frames == 7                                     # 0.2 s × 30 /s, and the first
+    assert {a["clip"]["fps"] for a in anim[0]["animations"]} == {30}
 
 
 def _rotation(quaternion_xyzw) -> np.ndarray:
