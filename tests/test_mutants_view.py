@@ -521,10 +521,17 @@ def test_side_camera_frames_the_straight_and_the_bent_arm(plane: str) -> None:
         untouched = _commands(viewer.static_html())
         viewer.side_camera(q)                                       # framed for q, not the shown
         cmds = _commands(viewer.static_html())
+        viewer.display(q, camera=False)
+        viewer.set_camera([0.0, 0.0, 0.0], [1.0, 1.0, 1.0])
+        viewer.side_camera()                                        # framed for the shown q
+        shown = _commands(viewer.static_html())
     assert "/meshcat/flexchain" not in _transforms(untouched)
     assert (CAMERA, "position") not in _properties(untouched)
-    np.testing.assert_allclose(_transforms(cmds)["/meshcat/flexchain"][:3, 3], -centre, atol=1e-12)
-    np.testing.assert_allclose(_properties(cmds)[(CAMERA, "position")], position, atol=1e-12)
+    for framed in (cmds, shown):
+        np.testing.assert_allclose(_transforms(framed)["/meshcat/flexchain"][:3, 3], -centre,
+                                   atol=1e-12)
+        np.testing.assert_allclose(_properties(framed)[(CAMERA, "position")], position,
+                                   atol=1e-12)
 
 
 def test_display_frames_the_first_shape_and_keeps_the_camera_after(strip4: fc.FlexModel) -> None:
@@ -591,3 +598,15 @@ def test_round_pieces_are_coloured_too(rod3: fc.FlexModel) -> None:
         cmd = objects[f"/meshcat/flexchain/arm/visuals/seg{i + 1}_0"]
         assert cmd["object"]["geometries"][0]["type"] == "CylinderGeometry"
         assert _color(cmd) == _hex_of(_viridis5(t)), i
+
+
+def test_display_defaults_draw_the_arm_alone(strip4: fc.FlexModel) -> None:
+    """No ghost, no overlay, no arrow unless asked; reference="none" is the same as None."""
+    with fc.view.Viewer(strip4) as viewer:
+        viewer.display(Q4)
+        plain = _objects(_commands(viewer.static_html()))
+        viewer.display(Q4, reference="none")
+        none = _objects(_commands(viewer.static_html()))
+    for objects in (plain, none):
+        assert not any(p.startswith(("/meshcat/flexchain/ghost", OVERLAY)) for p in objects)
+        assert "/meshcat/flexchain/arm/visuals/seg1_0" in objects
