@@ -177,6 +177,8 @@ def test_colorbar_labels_and_stops(strip4: fc.FlexModel) -> None:
     labels, stops = _colorbar(html)
     assert labels == ["0", "0.16", "0.32"]                      # 0, vmax/2, vmax in N·m
     assert [p for _, p in stops] == ["0", "25", "50", "75", "100"]
+    stop = r"rgb\(\d+,\d+,\d+\) \d+%"
+    assert re.search(rf"background:linear-gradient\(to right, {stop}(, {stop}){{4}}\)", html)
     for (rgb, _), anchor in zip(stops, ANCHORS):
         assert np.abs(np.array(rgb) - 255 * anchor).max() <= 1.0, (rgb, anchor)
     assert "bending moment" in html
