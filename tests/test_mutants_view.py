@@ -1,0 +1,614 @@
+"""The viewer checked against references that do not share its code (written from mutmut's
+survivors on ``view.py``; docs/testing.md, "view: mutation testing made possible").
+
+What the viewer draws is read back from the meshcat server (``static_html`` holds the server's
+scene as msgpack drawing commands) and compared with numbers computed here by hand: the moment
+colours by linear interpolation between the five viridis anchors (themselves checked against
+matplotlib's viridis), the spring moments as k·q with k = EI·N/L, the URDF's own material
+colours, beam theory's curves (``reference_beam``), the straight beam's piece centres, the force
+arrow's proportions, the side camera's framing, and the frames of an animation at the
+trajectory's own samples. A fake clock (no real time) checks the live playback's schedule.
+"""
+
+from __future__ import annotations
+
+import base64
+import math
+import re
+
+import numpy as np
+import pytest
+from lxml import etree
+
+import flexchain as fc
+import reference_beam as rb
+from conftest import require_module
+
+G = 9.80665
+E, RHO, L, WIDTH, THICK = 200e9, 7850.0, 0.5, 0.08, 0.001
+EI = E * WIDTH * THICK**3 / 12                        # 1.333 N·m²
+#: The five anchors of the moment colour map: viridis at 0, 1/4, 1/2, 3/4, 1 (3 decimals).
+ANCHORS = np.array([[0.267, 0.005, 0.329], [0.229, 0.322, 0.546], [0.128, 0.567, 0.551],
+                    [0.369, 0.789, 0.383], [0.993, 0.906, 0.144]])
+
+
+# -- reading the scene back -----------------------------------------------------------------------
+
+def _commands(html: str) -> list[dict]:
+    import umsgpack
+
+    blobs = re.findall(r"data:application/octet-binary;base64,([A-Za-z0-9+/=]+)", html)
+    return [umsgpack.unpackb(base64.b64decode(b)) for b in blobs]
+
+
+def _objects(cmds: list[dict]) -> dict[str, dict]:
+    return {c["path"]: c for c in cmds if c["type"] == "set_object"}
+
+
+def _transforms(cmds: list[dict]) -> dict[str, np.ndarray]:
+    return {c["path"]: np.array(c["matrix"], dtype=float).reshape(4, 4).T
+            for c in cmds if c["type"] == "set_transform"}
+
+
+def _properties(cmds: list[dict]) -> dict[tuple[str, str], object]:
+    return {(c["path"], c["property"]): c["value"] for c in cmds if c["type"] == "set_property"}
+
+
+def _points(cmd: dict) -> np.ndarray:
+    array = cmd["object"]["geometries"][0]["data"]["attributes"]["position"]["array"]
+    return np.frombuffer(array.data, dtype=np.float32).reshape(-1, 3).astype(float)
+
+
+def _color(cmd: dict) -> int:
+    return int(cmd["object"]["materials"][0]["color"])
+
+
+# -- hand-made references ---------------------------------------------------------------------------
+
+def _viridis5(t: float) -> np.ndarray:
+    """Linear interpolation between the five anchors, t in [0, 1]."""
+    s = 4.0 * t
+    i = min(int(math.floor(s)), 3)
+    return ANCHORS[i] + (s - i) * (ANCHORS[i + 1] - ANCHORS[i])
+
+
+def _hex_of(rgb) -> int:
+    """0xRRGGBB of an RGB triple in 0..1, each channel rounded to the nearest of 0..255."""
+    return int("".join(f"{round(255 * float(c)):02x}" for c in rgb), 16)
+
+
+def _channels(color: int) -> np.ndarray:
+    return np.array([(color >> 16) & 0xFF, (color >> 8) & 0xFF, color & 0xFF])
+
+
+def _urdf_colors(text: str) -> dict[str, np.ndarray]:
+    """The RGB colour (0..255) of each link's visual, from the URDF's <material> definitions
+    (Pinocchio's viewer truncates 255·c where flexchain rounds: compare within one unit)."""
+    root = etree.fromstring(text.encode())
+    rgba = {m.get("name"): [float(v) for v in m.find("color").get("rgba").split()]
+            for m in root.findall("material")}
+    out = {}
+    for link in root.findall("link"):
+        for visual in link.findall("visual"):
+            name = visual.find("material").get("name")
+            out[link.get("name")] = 255 * np.array(rgba[name][:3])
+    return out
+
+
+def _beam() -> fc.Beam:
+    return fc.Beam.rectangular(L, WIDTH, THICK, E, RHO)
+
+
+@pytest.fixture(scope="module")
+def strip4() -> fc.FlexModel:
+    return fc.build(fc.FlexibleLink(_beam(), segments=4, tip_mass=0.05))
+
+
+# -- the colour map --------------------------------------------------------------------------------
+
+def test_colormap_anchors_are_viridis() -> None:
+    cm = require_module("matplotlib", "plot").colormaps["viridis"]
+    for t, anchor in zip((0.0, 0.25, 0.5, 0.75, 1.0), ANCHORS):
+        np.testing.assert_allclose(cm(t)[:3], anchor, atol=1e-3)
+    np.testing.assert_allclose(np.array(fc.view.COLORMAP), ANCHORS, atol=0)
+
+
+@pytest.mark.parametrize("vmax", [None, 2.0, 0.8])
+def test_moment_colors_interpolate_between_the_anchors(vmax: float | None) -> None:
+    values = np.array([0.0, -0.1, 0.25, 0.4, -0.5, 0.6, 0.75, 0.9, -1.0, 1.5, 3.0])
+    top = 3.0 if vmax is None else vmax
+    expected = np.array([_viridis5(min(abs(v) / top, 1.0)) for v in values])
+    np.testing.assert_allclose(fc.view.moment_colors(values, vmax), expected, atol=1e-12)
+
+
+def test_moment_colors_of_no_moment_are_the_first_anchor() -> None:
+    np.testing.assert_allclose(fc.view.moment_colors(np.zeros(3)), np.tile(ANCHORS[0], (3, 1)),
+                               atol=0)
+    np.testing.assert_allclose(fc.view.moment_colors([0, 1, 2]),
+                               [ANCHORS[0], _viridis5(0.5), ANCHORS[4]], atol=1e-12)
+
+
+# -- pieces coloured by the moment in their root spring ----------------------------------------------
+
+#: Joint angles (rad) of the 4 springs; k = EI·N/L = 10.667 N·m/rad, so the moments are
+#: 0.32, -0.16, 0.08, 0 N·m: t = 1, 1/2, 1/4, 0 on the colour map.
+Q4 = np.array([0.03, -0.015, 0.0075, 0.0])
+
+
+def test_pieces_are_coloured_by_their_spring_moment(strip4: fc.FlexModel) -> None:
+    k = EI * 4 / L
+    moments = k * Q4
+    with fc.view.Viewer(strip4) as viewer:
+        viewer.display(Q4, color_by="moment")
+        coloured = _commands(viewer.static_html())
+        viewer.display(Q4)                                     # back to the URDF's colours
+        plain = _commands(viewer.static_html())
+        plain_html = viewer.static_html()
+    urdf = _urdf_colors(strip4.info.text)
+    objects = _objects(coloured)
+    for i in range(4):
+        cmd = objects[f"/meshcat/flexchain/arm/visuals/seg{i + 1}_0"]
+        assert _color(cmd) == _hex_of(_viridis5(abs(moments[i]) / abs(moments).max())), i
+        assert cmd["object"]["materials"][0]["opacity"] == 1.0
+    for name in ("base", "clamp", "tip"):                   # no spring at their root: URDF colour
+        shown = _channels(_color(objects[f"/meshcat/flexchain/arm/visuals/{name}_0"]))
+        assert np.abs(shown - urdf[name]).max() <= 1.0, name
+    objects = _objects(plain)
+    for name in ("base", "clamp", "seg1", "seg2", "seg3", "seg4", "tip"):
+        shown = _channels(_color(objects[f"/meshcat/flexchain/arm/visuals/{name}_0"]))
+        assert np.abs(shown - urdf[name]).max() <= 1.0, name
+    assert "flexchain-colorbar" not in plain_html
+
+
+def _colorbar(html: str) -> tuple[list[str], list[tuple[tuple[int, int, int], str]]]:
+    bar = re.search(r'<div id="flexchain-colorbar".*?</div></div>', html, re.S)
+    assert bar is not None
+    labels = re.findall(r"<span>([^<]*)</span>", bar.group(0))
+    stops = re.findall(r"rgb\((\d+),(\d+),(\d+)\) (\d+)%", bar.group(0))
+    return labels, [((int(r), int(g), int(b)), p) for r, g, b, p in stops]
+
+
+def test_colorbar_labels_and_stops(strip4: fc.FlexModel) -> None:
+    with fc.view.Viewer(strip4) as viewer:
+        viewer.display(Q4, color_by="moment")
+        html = viewer.static_html()
+    assert html.index('id="flexchain-colorbar"') < html.index("</body>")
+    assert html.count('id="flexchain-colorbar"') == 1
+    labels, stops = _colorbar(html)
+    assert labels == ["0", "0.16", "0.32"]                      # 0, vmax/2, vmax in N·m
+    assert [p for _, p in stops] == ["0", "25", "50", "75", "100"]
+    stop = r"rgb\(\d+,\d+,\d+\) \d+%"
+    assert re.search(rf"background:linear-gradient\(to right, {stop}(, {stop}){{4}}\)", html)
+    for (rgb, _), anchor in zip(stops, ANCHORS):
+        assert np.abs(np.array(rgb) - 255 * anchor).max() <= 1.0, (rgb, anchor)
+    assert "bending moment" in html
+
+
+def test_unloaded_pieces_all_take_the_first_colour(strip4: fc.FlexModel) -> None:
+    with fc.view.Viewer(strip4) as viewer:
+        viewer.display(strip4.neutral(), color_by="moment")
+        html = viewer.static_html()
+    objects = _objects(_commands(html))
+    for i in range(1, 5):
+        assert _color(objects[f"/meshcat/flexchain/arm/visuals/seg{i}_0"]) == 0x440154
+    assert _colorbar(html)[0] == ["0", "0", "0"]
+
+
+# -- the server address --------------------------------------------------------------------------
+
+@pytest.mark.parametrize("url", [6000, None, "localhost:6000", "tcp://127.0.0.1", "ipc://",
+                                 "http://127.0.0.1:7000"])
+def test_a_malformed_server_address_is_refused_by_name(url) -> None:
+    with pytest.raises(fc.SpecError) as info:
+        fc.view.check_zmq_url(url)
+    assert info.value.field == "zmq_url" and info.value.value == url
+    assert "tcp://HOST:PORT" in info.value.valid
+    assert str(info.value).startswith(f"zmq_url = {url!r} is invalid")
+
+
+@pytest.mark.parametrize("port", [0, 65536, 99999])
+def test_a_port_out_of_range_is_refused_by_name(port: int) -> None:
+    url = f"tcp://127.0.0.1:{port}"
+    with pytest.raises(fc.SpecError) as info:
+        fc.view.check_zmq_url(url, timeout=0.2)
+    assert info.value.field == "zmq_url" and info.value.value == url
+    assert "1..65535" in info.value.valid
+
+
+@pytest.mark.parametrize("port", [1, 65535])
+def test_the_ends_of_the_port_range_are_tried(port: int) -> None:
+    """Ports 1 and 65535 are valid: nobody answers there, which is a connection error."""
+    url = f"tcp://127.0.0.1:{port}"
+    with pytest.raises(fc.ViewerConnectionError) as info:
+        fc.view.check_zmq_url(url, timeout=0.2)
+    assert repr(url) in str(info.value) and "0.2 s" in str(info.value)
+
+
+def test_an_address_zmq_rejects_is_a_spec_error() -> None:
+    with pytest.raises(fc.SpecError) as info:
+        fc.view.check_zmq_url("tcp://-:5000", timeout=0.2)
+    assert info.value.field == "zmq_url" and info.value.value == "tcp://-:5000"
+    assert "zmq accepts" in info.value.valid
+
+
+# -- motion ------------------------------------------------------------------------------------------
+
+def _trajectory(n: int = 11, dt: float = 0.02, t0: float = 0.1, nv: int = 3) -> fc.Trajectory:
+    times = t0 + dt * np.arange(n)
+    k = np.arange(n)[:, None]
+    q = 0.01 * k * np.array([1.0, 2.0, -1.0][:nv]) + 0.002 * k**2 * np.array([0.0, -1.0, 1.0][:nv])
+    return fc.Trajectory(times=times, q=q, v=np.zeros_like(q), tip_positions=np.zeros((n, 3)))
+
+
+class _FakeClock:
+    """A stand-in for the ``time`` module: its clock moves only when something sleeps."""
+
+    def __init__(self) -> None:
+        self.now = 1000.0
+        self.sleeps: list[float] = []
+
+    def perf_counter(self) -> float:
+        return self.now
+
+    def sleep(self, seconds: float) -> None:
+        self.sleeps.append(seconds)
+        self.now += seconds
+
+
+@pytest.fixture(scope="module")
+def rod3() -> fc.FlexModel:
+    return fc.build(fc.FlexibleLink(fc.Beam.circular(L, 0.004, E, RHO), segments=3,
+                                    tip_mass=0.05))
+
+
+@pytest.mark.parametrize("speed", [0.5, None, 4.0])
+def test_play_shows_each_sample_on_schedule_and_ends_on_the_last(
+        rod3: fc.FlexModel, monkeypatch: pytest.MonkeyPatch, speed: float | None) -> None:
+    """speed None: the default, real time."""
+    traj = _trajectory()
+    clock = _FakeClock()
+    with fc.view.Viewer(rod3) as viewer:
+        monkeypatch.setattr(fc.view, "time", clock)
+        viewer.play(traj) if speed is None else viewer.play(traj, speed=speed)
+        speed = speed or 1.0
+        monkeypatch.undo()
+        played = _transforms(_commands(viewer.static_html()))
+        viewer.display(traj.q[-1])                       # Pinocchio's own drawing of the last q
+        last = _transforms(_commands(viewer.static_html()))
+    # one sleep before each sample after the first, of the sample spacing over the speed
+    np.testing.assert_allclose(clock.sleeps, np.full(10, 0.02 / speed), rtol=1e-9)
+    for path, matrix in last.items():
+        if "/arm/visuals/" in path:
+            np.testing.assert_allclose(played[path], matrix, atol=1e-12)
+
+
+@pytest.mark.parametrize("speed", [0.0, -1.0, math.inf, math.nan])
+def test_play_refuses_a_speed_that_is_not_a_positive_number(rod3: fc.FlexModel,
+                                                            speed: float) -> None:
+    with fc.view.Viewer(rod3) as viewer:
+        with pytest.raises(fc.FlexchainError, match="speed"):
+            viewer.play(_trajectory(), speed=speed)
+
+
+def test_animation_runs_at_30_frames_a_second_in_real_time_by_default(rod3: fc.FlexModel) -> None:
+    traj = _trajectory()                                   # 0.2 s
+    with fc.view.Viewer(rod3) as viewer:
+        frames = viewer.animate(traj)
+        anim = [c for c in _commands(viewer.static_html()) if c["type"] == "set_animation"]
+    assert frames == 7                                     # 0.2 s × 30 /s, and the first
+    assert {a["clip"]["fps"] for a in anim[0]["animations"]} == {30}
+
+
+def _rotation(quaternion_xyzw) -> np.ndarray:
+    from scipy.spatial.transform import Rotation
+
+    return Rotation.from_quat(quaternion_xyzw).as_matrix()
+
+
+@pytest.mark.parametrize(("fps", "speed", "step"), [(50.0, 1.0, 1), (50.0, 2.0, 2), (25.0, 1.0, 2)])
+def test_animation_frames_are_the_trajectory_samples(rod3: fc.FlexModel, fps: float,
+                                                     speed: float, step: int) -> None:
+    """Frame k is at t0 + k·speed/fps: with these fps and speeds, exactly every step-th sample.
+    Each frame's pose of each piece (cylinders included) is what Pinocchio's own display of
+    that sample puts on the server."""
+    traj = _trajectory()
+    with fc.view.Viewer(rod3) as viewer:
+        frames = viewer.animate(traj, fps=fps, speed=speed)
+        cmds = _commands(viewer.static_html())
+        expected = []
+        for q in traj.q[::step]:
+            viewer.display(q)
+            expected.append(_transforms(_commands(viewer.static_html())))
+    assert frames == 10 // step + 1 == len(expected)
+    anim = [c for c in cmds if c["type"] == "set_animation"]
+    assert len(anim) == 1 and anim[0]["options"]["play"] is False
+    tracks = {a["path"]: a["clip"] for a in anim[0]["animations"]}
+    assert {p for p in expected[0] if "/arm/visuals/" in p} == set(tracks)
+    for path, clip in tracks.items():
+        assert clip["fps"] == fps
+        keys = {t["name"]: t["keys"] for t in clip["tracks"]}
+        assert [k["time"] for k in keys[".position"]] == list(range(frames))
+        for k, shown in enumerate(expected):
+            np.testing.assert_allclose(keys[".position"][k]["value"], shown[path][:3, 3],
+                                       atol=1e-12, err_msg=f"{path} frame {k}")
+            np.testing.assert_allclose(_rotation(keys[".quaternion"][k]["value"]),
+                                       shown[path][:3, :3], atol=1e-9, err_msg=f"{path} frame {k}")
+
+
+# -- beam-theory overlays ----------------------------------------------------------------------------
+
+OVERLAY = "/meshcat/flexchain/overlays"
+
+
+def _overlays(model: fc.FlexModel, q, **options) -> dict[str, dict]:
+    with fc.view.Viewer(model) as viewer:
+        viewer.display(q, **options)
+        return _objects(_commands(viewer.static_html()))
+
+
+def _line_color_dominant(cmd: dict) -> int:
+    """Index (0 r, 1 g, 2 b) of the line's strongest colour channel; the others under half."""
+    rgb = _channels(int(cmd["object"]["materials"][0]["color"]))
+    top = int(np.argmax(rgb))
+    assert rgb[top] > 150 and np.delete(rgb, top).max() < 0.5 * rgb[top], rgb
+    return top
+
+
+def _in_front(pts: np.ndarray, width: float) -> None:
+    """Drawn in one plane just in front of the strip (y between −width and −width/2)."""
+    assert np.all(pts[:, 1] == pts[0, 1]) and -width < pts[0, 1] < -0.5 * width, pts[0]
+
+
+def test_self_weight_curve_when_no_tip_force_is_given(strip4: fc.FlexModel) -> None:
+    """No tip force: the overlay is beam theory under self-weight and the payload's weight."""
+    objects = _overlays(strip4, strip4.neutral(), reference="euler-bernoulli")
+    pts = _points(objects[f"{OVERLAY}/euler_bernoulli"])
+    w = RHO * WIDTH * THICK * G
+    expected = rb.tip_load_curve(pts[:, 0], 0.05 * G, L, EI) + rb.uniform_load_curve(pts[:, 0], w, L, EI)
+    np.testing.assert_allclose(-pts[:, 2], expected, rtol=1e-6, atol=1e-9)
+    np.testing.assert_allclose(pts[[0, -1], 0], [0.0, L], atol=1e-7)
+    _in_front(pts, WIDTH)
+    assert _line_color_dominant(objects[f"{OVERLAY}/euler_bernoulli"]) == 0        # red
+    assert not any(p.startswith(f"{OVERLAY}/force") for p in objects)            # no tip force
+
+
+def test_elastica_curve_ends_at_the_large_deflection_tip(strip4: fc.FlexModel) -> None:
+    p = 2.0 * EI / L**2                                     # α = PL²/EI = 2: far from linear
+    objects = _overlays(strip4, strip4.neutral(), reference="elastica", tip_force=(0, 0, -p),
+                        gravity=False)
+    assert f"{OVERLAY}/euler_bernoulli" not in objects
+    pts = _points(objects[f"{OVERLAY}/elastica"])
+    x_tip, v_tip, _ = rb.elastica_tip(p, L, EI)
+    np.testing.assert_allclose(pts[-1, [0, 2]], [x_tip, -v_tip], atol=2e-6)   # float32 + bvp tol
+    np.testing.assert_allclose(pts[0, [0, 2]], [0.0, 0.0], atol=1e-7)
+    arc = np.linalg.norm(np.diff(pts[:, [0, 2]], axis=0), axis=1).sum()
+    assert arc == pytest.approx(L, rel=1e-4)                # inextensible: the length is L
+    _in_front(pts, WIDTH)
+    assert _line_color_dominant(objects[f"{OVERLAY}/elastica"]) == 1               # green
+
+
+def test_both_curves_with_a_small_load_agree_with_each_other(strip4: fc.FlexModel) -> None:
+    p = 0.01 * EI / L**2                                    # α = 0.01: linear theory holds
+    objects = _overlays(strip4, strip4.neutral(), reference="both", tip_force=(0, 0, -p),
+                        gravity=False)
+    eb = _points(objects[f"{OVERLAY}/euler_bernoulli"])
+    el = _points(objects[f"{OVERLAY}/elastica"])
+    assert -eb[-1, 2] == pytest.approx(rb.tip_load_deflection(p, L, EI), rel=1e-6)
+    assert -el[-1, 2] == pytest.approx(rb.elastica_tip(p, L, EI)[1], rel=1e-4)
+    assert el[-1, 2] == pytest.approx(eb[-1, 2], rel=0.01)
+
+
+LIGHT = fc.Beam.rectangular(L, 0.01, THICK, E, RHO)          # w = 0.77 N/m: under 1 N/m
+
+
+@pytest.mark.parametrize(("beam", "force", "gravity"), [
+    (LIGHT, (0.0, 0.0, -0.2), True),                        # self-weight
+    (_beam(), (0.3, 0.0, -1.0), False),                     # an axial component
+    (_beam(), (0.0, 0.3, -1.0), False),                     # a lateral component
+])
+def test_elastica_overlay_is_refused_for_loads_it_does_not_solve(beam: fc.Beam, force,
+                                                                 gravity: bool) -> None:
+    model = fc.build(fc.FlexibleLink(beam, segments=3, tip_mass=0.01))
+    with fc.view.Viewer(model) as viewer:
+        with pytest.warns(UserWarning, match="elastica overlay needs a vertical tip load"):
+            viewer.display(model.neutral(), reference="both", tip_force=force, gravity=gravity)
+        objects = _objects(_commands(viewer.static_html()))
+    assert f"{OVERLAY}/elastica" not in objects and f"{OVERLAY}/euler_bernoulli" in objects
+
+
+@pytest.mark.parametrize("link", [
+    fc.FlexibleLink(_beam(), segments=3, plane="lateral"),
+    fc.FlexibleLink(_beam(), segments=3, hub=fc.Hub(inertia=0.01, axis="y")),
+    fc.FlexibleLink(fc.SteppedBeam((fc.Beam.rectangular(0.25, 0.08, 0.002, E, RHO),
+                                    fc.Beam.rectangular(0.25, 0.08, 0.001, E, RHO))), segments=4),
+], ids=["lateral", "hub", "stepped"])
+def test_theory_overlays_need_a_lone_clamped_uniform_vertical_link(link: fc.FlexibleLink) -> None:
+    model = fc.build(link)
+    with fc.view.Viewer(model) as viewer:
+        with pytest.warns(UserWarning, match="beam-theory overlays need a single clamped"):
+            viewer.display(model.neutral(), reference="both", tip_force=(0.0, 0.0, -1.0),
+                           gravity=False)
+        objects = _objects(_commands(viewer.static_html()))
+    assert not any("euler_bernoulli" in p or "elastica" in p for p in objects)
+
+
+def test_an_unknown_reference_is_refused_by_name(strip4: fc.FlexModel) -> None:
+    with fc.view.Viewer(strip4) as viewer:
+        with pytest.raises(fc.FlexchainError, match="reference = 'beam' is invalid"):
+            viewer.display(reference="beam")
+
+
+# -- the force arrow --------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("force", [(0.0, 0.0, -1.5), (2.0, 0.0, 0.0), (0.0, 3.0, 0.0),
+                                   (1.2, 1.5, -1.6)])
+def test_force_arrow_geometry(strip4: fc.FlexModel, force) -> None:
+    """A shaft along the force ending in a cone at the tip: the arrow is a quarter of the arm's
+    length (0.5 m), the cone 6 % long with a base of radius 35 % of that, 12 sides."""
+    f = np.array(force)
+    d = f / np.linalg.norm(f)
+    q = strip4.static_equilibrium(tip_force=force, gravity=False).q
+    objects = _overlays(strip4, q, tip_force=force, gravity=False)
+    tip = strip4.tip_position(q)
+    size, head, radius = L, 0.06 * L, 0.35 * 0.06 * L
+    shaft = _points(objects[f"{OVERLAY}/force/shaft"])
+    np.testing.assert_allclose(shaft, [tip - 0.25 * size * d, tip - head * d], atol=1e-6)
+    cone = objects[f"{OVERLAY}/force/head"]["object"]["geometries"][0]["data"]
+    assert cone["attributes"]["position"]["type"] == "Float32Array"
+    assert cone["index"]["type"] == "Uint32Array"
+    vertices = np.frombuffer(cone["attributes"]["position"]["array"].data,
+                             dtype=np.float32).reshape(-1, 3)
+    faces = np.frombuffer(cone["index"]["array"].data, dtype=np.uint32).reshape(-1, 3)
+    base = tip - head * d
+    np.testing.assert_allclose(vertices[:2], [tip, base], atol=1e-6)
+    ring = vertices[2:].astype(float) - base
+    assert len(ring) == 12
+    np.testing.assert_allclose(np.linalg.norm(ring, axis=1), radius, rtol=1e-5)
+    np.testing.assert_allclose(ring @ d, 0.0, atol=1e-7)                   # across the force
+    cosines = [np.dot(ring[i], ring[(i + 1) % 12]) / radius**2 for i in range(12)]
+    np.testing.assert_allclose(cosines, math.cos(math.pi / 6), atol=1e-5)  # 30° apart, in turn
+    # 12 sides, each a face to the point and a face of the base; sides face outwards, base back
+    assert len(faces) == 24
+    edges_cone, edges_base = [], []
+    for face in faces:
+        a, b, c = vertices[face].astype(float)
+        normal = np.cross(b - a, c - a)
+        centre = (a + b + c) / 3 - base
+        if 0 in face:
+            edges_cone.append(frozenset(face) - {0})
+            assert np.dot(normal, centre - (centre @ d) * d) > 0
+        else:
+            assert 1 in face
+            edges_base.append(frozenset(face) - {1})
+            assert np.dot(normal, d) < 0
+    sides = {frozenset((2 + i, 2 + (i + 1) % 12)) for i in range(12)}
+    assert set(edges_cone) == sides == set(edges_base) and len(edges_cone) == 12
+    assert _line_color_dominant(objects[f"{OVERLAY}/force/shaft"]) == 0
+    assert _line_color_dominant(objects[f"{OVERLAY}/force/head"]) == 0
+
+
+def test_no_arrow_for_a_zero_force(strip4: fc.FlexModel) -> None:
+    objects = _overlays(strip4, strip4.neutral(), tip_force=(0.0, 0.0, 0.0))
+    assert not any(p.startswith(OVERLAY) for p in objects)
+
+
+# -- camera, ghost, scene set-up ----------------------------------------------------------------------
+
+CAMERA = "/Cameras/default/rotated/<object>"
+
+
+def _framing(model: fc.FlexModel, q: np.ndarray, normal, up) -> tuple[np.ndarray, np.ndarray]:
+    """Where the side camera must look (the centre of the box around the straight and the
+    shown centrelines) and sit (0.95 × the box's largest side away, along the bending plane's
+    normal raised 20° towards ``up``), in meshcat's y-up camera frame."""
+    line = np.vstack((model.centerline(model.neutral()), model.centerline(q)))
+    centre = 0.5 * (line.min(axis=0) + line.max(axis=0))
+    size = (line.max(axis=0) - line.min(axis=0)).max()
+    a = math.radians(20.0)
+    dx, dy, dz = 0.95 * size * (math.cos(a) * np.array(normal) + math.sin(a) * np.array(up))
+    return centre, np.array([dx, dz, -dy])
+
+
+@pytest.mark.parametrize("plane", ["vertical", "lateral"])
+def test_side_camera_frames_the_straight_and_the_bent_arm(plane: str) -> None:
+    model = fc.build(fc.FlexibleLink(_beam(), segments=4, tip_mass=0.05, plane=plane))
+    # the strip is (width/thickness)² = 6400 times stiffer in its own plane
+    force = (0.0, 0.0, -3.0) if plane == "vertical" else (0.0, -3.0 * 6400, 0.0)
+    q = model.static_equilibrium(tip_force=force, gravity=False).q
+    assert abs(q.sum()) > 0.2                                      # visibly bent (tip slope)
+    normal, up = ((0, -1, 0), (0, 0, 1)) if plane == "vertical" else ((0, 0, 1), (0, -1, 0))
+    centre, position = _framing(model, q, normal, up)
+    with fc.view.Viewer(model) as viewer:
+        viewer.display(model.neutral(), camera=False)               # the camera left alone
+        untouched = _commands(viewer.static_html())
+        viewer.side_camera(q)                                       # framed for q, not the shown
+        cmds = _commands(viewer.static_html())
+        viewer.display(q, camera=False)
+        viewer.set_camera([0.0, 0.0, 0.0], [1.0, 1.0, 1.0])
+        viewer.side_camera()                                        # framed for the shown q
+        shown = _commands(viewer.static_html())
+    assert "/meshcat/flexchain" not in _transforms(untouched)
+    assert (CAMERA, "position") not in _properties(untouched)
+    for framed in (cmds, shown):
+        np.testing.assert_allclose(_transforms(framed)["/meshcat/flexchain"][:3, 3], -centre,
+                                   atol=1e-12)
+        np.testing.assert_allclose(_properties(framed)[(CAMERA, "position")], position,
+                                   atol=1e-12)
+
+
+def test_display_frames_the_first_shape_and_keeps_the_camera_after(strip4: fc.FlexModel) -> None:
+    q = strip4.static_equilibrium(tip_force=(0.0, 0.0, -3.0), gravity=False).q
+    centre, position = _framing(strip4, q, (0, -1, 0), (0, 0, 1))
+    with fc.view.Viewer(strip4) as viewer:
+        viewer.display(q)
+        viewer.display(strip4.neutral())                            # the user's view stays
+        cmds = _commands(viewer.static_html())
+    np.testing.assert_allclose(_transforms(cmds)["/meshcat/flexchain"][:3, 3], -centre, atol=1e-12)
+    np.testing.assert_allclose(_properties(cmds)[(CAMERA, "position")], position, atol=1e-12)
+
+
+def test_set_camera_shifts_the_scene_and_places_the_camera(strip4: fc.FlexModel) -> None:
+    with fc.view.Viewer(strip4) as viewer:
+        viewer.set_camera([0.1, 0.2, 0.3], [1.0, -2.0, 0.5])
+        cmds = _commands(viewer.static_html())
+    np.testing.assert_allclose(_transforms(cmds)["/meshcat/flexchain"],
+                               [[1, 0, 0, -0.1], [0, 1, 0, -0.2], [0, 0, 1, -0.3], [0, 0, 0, 1]],
+                               atol=0)
+    assert _properties(cmds)[(CAMERA, "position")] == [1.0, 0.5, 2.0]   # y-up: (x, z, −y)
+
+
+def test_grid_and_axes_are_hidden(strip4: fc.FlexModel) -> None:
+    with fc.view.Viewer(strip4) as viewer:
+        props = _properties(_commands(viewer.static_html()))
+    assert props[("/Grid", "visible")] is False
+    assert props[("/Axes", "visible")] is False
+
+
+def test_ghost_of_a_link_on_a_hub_follows_the_hub_with_its_springs_at_rest() -> None:
+    """The ghost is the unloaded arm in the same pose: the driven hub at its angle, every
+    spring at rest, so the strip is straight and turned by the hub angle about y."""
+    model = fc.build(fc.FlexibleLink(_beam(), segments=3, tip_mass=0.05,
+                                     hub=fc.Hub(inertia=0.01, axis="y")))
+    assert list(model.elastic) == [False, True, True, True]
+    q = np.array([0.4, 0.1, -0.05, 0.2])
+    c, s = math.cos(0.4), math.sin(0.4)
+    turn = np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])       # about +y
+    edges = np.concatenate(([0.0], (np.arange(1, 4) - 0.5) * L / 3, [L]))
+    with fc.view.Viewer(model) as viewer:
+        viewer.display(q, ghost=True)
+        on = _commands(viewer.static_html())
+        viewer.display(q, ghost=False)
+        off = _commands(viewer.static_html())
+    transforms = _transforms(on)
+    for k, name in enumerate(["clamp", "seg1", "seg2", "seg3"]):
+        placement = transforms[f"/meshcat/flexchain/ghost/visuals/{name}_0"]
+        centre = 0.5 * (edges[k] + edges[k + 1])
+        np.testing.assert_allclose(placement[:3, 3], turn @ [centre, 0.0, 0.0], atol=1e-12)
+        np.testing.assert_allclose(placement[:3, :3], turn, atol=1e-12)
+    material = _objects(on)["/meshcat/flexchain/ghost/visuals/seg1_0"]["object"]["materials"][0]
+    assert material["opacity"] == pytest.approx(0.25) and material["transparent"]
+    assert _properties(on)[("/meshcat/flexchain/ghost", "visible")] is True
+    assert _properties(off)[("/meshcat/flexchain/ghost", "visible")] is False
+
+
+def test_round_pieces_are_coloured_too(rod3: fc.FlexModel) -> None:
+    q = np.array([0.02, 0.01, 0.0])
+    with fc.view.Viewer(rod3) as viewer:
+        viewer.display(q, color_by="moment")
+        objects = _objects(_commands(viewer.static_html()))
+    for i, t in enumerate([1.0, 0.5, 0.0]):
+        cmd = objects[f"/meshcat/flexchain/arm/visuals/seg{i + 1}_0"]
+        assert cmd["object"]["geometries"][0]["type"] == "CylinderGeometry"
+        assert _color(cmd) == _hex_of(_viridis5(t)), i
+
+
+def test_display_defaults_draw_the_arm_alone(strip4: fc.FlexModel) -> None:
+    """No ghost, no overlay, no arrow unless asked; reference="none" is the same as None."""
+    with fc.view.Viewer(strip4) as viewer:
+        viewer.display(Q4)
+        plain = _objects(_commands(viewer.static_html()))
+        viewer.display(Q4, reference="none")
+        none = _objects(_commands(viewer.static_html()))
+    for objects in (plain, none):
+        assert not any(p.startswith(("/meshcat/flexchain/ghost", OVERLAY)) for p in objects)
+        assert "/meshcat/flexchain/arm/visuals/seg1_0" in objects
