@@ -99,13 +99,6 @@ DEFAULT_DESELECT: dict[str, list[str]] = {
 #: ``_accel`` as the explicit and scipy tests left in (a sample run without it still killed
 #: ``inputs.wrench(...)`` -> ``None`` there): leaving these four out halves what a survivor
 #: costs (29 s -> 14 s for the three files).
-#: For ``cli``, the one test that opens a meshcat Viewer (``view --html``): under mutmut's
-#: forked runner a Viewer hung (docs/testing.md, ``view``; fixed on branch mutview, the
-#: deselection is kept until a cli run without it is measured), so it gave no verdict and made
-#: every survivor of a function it reaches (``_cmd_generate``, ``_link_from_args``, ...) cost
-#: mutmut's CPU limit and leave a meshcat server behind. ``_cmd_view``'s mutants are then
-#: "no tests"; the overlays it checks are scored with ``view``.
-DEFAULT_DESELECT["cli"] = ["tests/test_cli_numbers.py::test_view_html_overlays"]
 DEFAULT_DESELECT["simulate"] = [
     _EXPLICIT_FOLLOWER,
     "tests/test_dynamics_integrators.py::test_release_under_gravity_accuracy_energy_and_cost[200]",

@@ -387,3 +387,131 @@ def test_attach_from_a_spec_file(tmp_path, capsys) -> None:
     _run(capsys, "attach", _robot(tmp_path), "--parent", "hand", "--spec", spec, "-o", out)
     k = 2e11 * math.pi * 0.006**4 / 64 / 0.125
     assert _urdf_springs(_xml(out)) == pytest.approx({"p_j1": k, "p_j2": k}, rel=REL)
+
+
+# -- options the mutation sample showed unchecked (issue 10) ----------------------------------------
+def test_generate_from_a_spec_uses_the_spec_and_prints_its_mass(tmp_path, capsys) -> None:
+    # A link spec: its (non-default) numbers must be the ones written and printed.
+    spec = tmp_path / "link.toml"
+    spec.write_text(f'[beam]\nsection = "rectangular"\nlength = 0.3\nwidth = {W}\n'
+                    f'thickness = {T}\nyoungs_modulus = {E}\ndensity = {RHO}\n'
+                    f'[link]\nsegments = 2\ntip_mass = {TIP}\n')
+    out = tmp_path / "spec.urdf"
+    line = _run(capsys, "generate", spec, "-o", out)
+    assert line == (f"wrote {out} (2 segments, hencky layout, k = {EI / 0.15:.6g} N*m/rad per "
+                    f"joint, mass {MU * 0.3 + TIP:.6g} kg)\n")
+    root = _xml(out)
+    assert list(_urdf_springs(root).values()) == pytest.approx([EI / 0.15] * 2, rel=REL)
+    assert math.fsum(_urdf_masses(root).values()) == pytest.approx(MU * 0.3 + TIP, rel=REL)
+    # An arm spec (one driven joint, one flexible part, a payload): the "mass only" summary.
+    arm = tmp_path / "arm.toml"
+    arm.write_text(f'[arm]\nname = "a"\npayload_mass = 0.2\n[[part]]\ntype = "joint"\n'
+                   f'name = "shoulder"\naxis = "y"\n[[part]]\ntype = "flexible"\n[part.beam]\n'
+                   f'section = "rectangular"\nlength = 0.3\nwidth = {W}\nthickness = {T}\n'
+                   f'youngs_modulus = {E}\ndensity = {RHO}\n[part.link]\nsegments = 2\n')
+    out = tmp_path / "arm.urdf"
+    line = _run(capsys, "generate", arm, "-o", out)
+    assert line == f"wrote {out} (mass {MU * 0.3 + 0.2:.6g} kg)\n"
+    root = _xml(out)
+    assert list(_urdf_springs(root).values()) == pytest.approx([EI / 0.15] * 2, rel=REL)
+    assert math.fsum(_urdf_masses(root).values()) == pytest.approx(MU * 0.3 + 0.2, rel=REL)
+
+
+def test_generate_output_is_checked_before_work_and_named(tmp_path, capsys) -> None:
+    out = tmp_path / "missing" / "link.urdf"
+    assert main(["generate", "--segments", "2", "-o", str(out)]) == 1
+    err = capsys.readouterr().err
+    assert err.startswith("flexchain: error: ") and "--output" in err and "missing" in err
+    assert not out.parent.exists()
+    with pytest.raises(SystemExit) as exc:          # an empty path is an argparse error
+        main(["generate", "--segments", "2", "-o", ""])
+    assert exc.value.code == 2
+    assert "-o/--output" in capsys.readouterr().err
+
+
+def test_static_json_has_the_solver_keys_and_tip_frame_is_honoured(tmp_path, capsys) -> None:
+    import json
+
+    urdf = _generate(tmp_path, capsys)
+    res = json.loads(_run(capsys, "static", urdf, "--json"))        # under gravity
+    assert res["load_steps"] >= 1 and 0.0 < res["tolerance"] < 1e-6
+    assert res["residual_norm"] <= res["tolerance"]
+    res = json.loads(_run(capsys, "static", urdf, "--no-gravity", "--json"))
+    assert res["tip_position"] == pytest.approx([L, 0.0, 0.0], abs=1e-15)
+    # the frame of the first segment, at the first Hencky node x = L/(2N), unloaded
+    res = json.loads(_run(capsys, "static", urdf, "--no-gravity", "--json", "--tip-frame", "seg1"))
+    assert res["tip_position"] == pytest.approx([L / (2 * N), 0.0, 0.0], abs=1e-15)
+
+
+def test_tip_moment_defaults_to_zero(tmp_path, capsys) -> None:
+    import json
+
+    # Unloaded without gravity, a link stays straight: tip at (L, 0, 0), no rotation. (A
+    # spatial link, where a default moment about x would show as twist, cannot be checked
+    # through ``static`` yet: load_frame.py looks up planar joint names and raises IndexError.)
+    urdf = _generate(tmp_path, capsys)
+    res = json.loads(_run(capsys, "static", urdf, "--no-gravity", "--json"))
+    assert res["tip_rotation_vector"] == [0.0, 0.0, 0.0]
+    from flexchain.cli import build_parser
+
+    for cmd in (["static", "x.urdf"], ["view", "x.urdf"], ["simulate", "x.urdf", "--duration",
+                                                           "1", "-o", "x.npz"]):
+        args = build_parser().parse_args(cmd)
+        assert tuple(args.tip_moment) == (0.0, 0.0, 0.0), cmd
+
+
+@pytest.mark.parametrize("argv", [
+    ["generate", "--plane", "diagonal", "-o", "x.urdf"],
+    ["view", "x.urdf", "--reference", "timoshenko"],
+    ["export", "x.urdf", "--format", "mjcf", "--integrator", "euler", "-o", "x.xml"],
+    ["simulate", "x.urdf", "-o", "x.npz"],                       # no --duration
+    ["attach", "r.urdf", "--segments", "2", "-o", "x.urdf"],    # no --parent
+    ["generate", "--verbose=yes", "-o", "x.urdf"],           # --verbose takes no value
+])
+def test_invalid_or_missing_options_are_argparse_errors(tmp_path, capsys, argv) -> None:
+    with pytest.raises(SystemExit) as exc:
+        main(argv)
+    assert exc.value.code == 2
+    assert "error:" in capsys.readouterr().err
+    assert not list(tmp_path.iterdir())
+
+
+def test_flags_parse_to_their_values() -> None:
+    from flexchain.cli import build_parser
+
+    p = build_parser()
+    a = p.parse_args(["view", "x.urdf", "--equilibrium", "--html", "v.html", "--package-dir", "d1",
+                      "--package-dir", "d2", "--reference", "both"])
+    assert a.equilibrium is True and a.html == Path("v.html") and a.package_dir == ["d1", "d2"]
+    assert a.reference == "both"
+    assert p.parse_args(["view", "x.urdf"]).equilibrium is False
+    assert p.parse_args(["--verbose", "generate", "-o", "x"]).verbose is True
+    assert p.parse_args(["generate", "-o", "x", "--verbose"]).verbose is True
+    assert p.parse_args(["generate", "-o", "x"]).verbose is False
+    assert p.parse_args(["generate", "-o", "x", "--plane", "lateral"]).plane == "lateral"
+    assert p.parse_args(["simulate", "x.urdf", "--duration", "0.5", "-o", "x.npz",
+                         "--rho-inf", "0.5"]).rho_inf == 0.5
+    for choice in ("none", "euler-bernoulli", "elastica", "both"):
+        assert p.parse_args(["view", "x.urdf", "--reference", choice]).reference == choice
+
+
+def test_export_euler_integrator_is_written(tmp_path, capsys) -> None:
+    urdf = _generate(tmp_path, capsys)
+    out = tmp_path / "e.xml"
+    _run(capsys, "export", urdf, "--format", "mjcf", "--integrator", "Euler", "-o", out)
+    assert _xml(out).find("option").get("integrator") == "Euler"
+
+
+def test_ctrl_c_reports_on_stderr_what_was_not_written(tmp_path, capsys, monkeypatch) -> None:
+    import flexchain.cli as cli
+
+    def interrupted(a):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(cli, "_cmd_generate", interrupted)
+    out = tmp_path / "link.urdf"
+    assert cli.main(["generate", "-o", str(out)]) == 130
+    captured = capsys.readouterr()
+    assert captured.out == ""
+    assert captured.err == (f"flexchain: interrupted (Ctrl-C): nothing was written to "
+                            f"{str(out)!r}\n")
