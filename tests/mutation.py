@@ -64,7 +64,8 @@ DEFAULT_TESTS: dict[str, list[str]] = {
                   "tests/test_spec.py"],
     "statics": ["tests/test_mutants_statics.py", "tests/test_statics.py",
                 "tests/test_statics_branches.py", "tests/test_off_defaults.py"],
-    "dynamics": ["tests/test_dynamics.py", "tests/test_off_defaults.py"],
+    "dynamics": ["tests/test_mutants_dynamics.py", "tests/test_dynamics.py",
+                 "tests/test_off_defaults.py"],
     # test_mutants_simulate.py: the scipy drivers, the default step, the failure reports (2 s);
     # the one energy-guard test that makes every implicit step gain energy (0.6 s) reads the
     # refusal's text and hint

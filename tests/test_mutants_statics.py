@@ -97,3 +97,84 @@ def test_loads_of_the_wrong_shape_are_refused_naming_them(model, call) -> None:
         call(model, Q, tip_force=(1.0, 2.0))
     with pytest.raises(fc.InputShapeError, match=r"tip_moment.*N·m"):
         call(model, Q, tip_moment=(1.0, 2.0))
+
+
+# --- survivors of the 150-mutant sample of 2026-12-15 (branch mutdyn) -----------------------
+
+_LIM = '<limit lower="-3.14" upper="3.14" effort="100" velocity="100"/>'
+# one body of 1 kg, centre 0.5 m from its joint, Iyy 0.05 kg·m² about its centre: its inertia
+# about the joint axis is m c² + Iyy = 0.3 kg·m² (parallel axes)
+_BODY = ('<inertial><origin xyz="0.5 0 0"/><mass value="1"/><inertia ixx="0.01" iyy="0.05" '
+         'izz="0.05" ixy="0" ixz="0" iyz="0"/></inertial>')
+_I_JOINT = 1.0 * 0.5**2 + 0.05
+
+
+def _pendulum(k: float, hub: bool = False) -> fc.FlexModel:
+    """One spring joint j1 (k N·m/rad, about y) carrying _BODY; with ``hub``, behind an
+    actuated joint ``hub`` (no spring) carrying another _BODY 1 m long. Written by hand."""
+    s = '<robot name="soft"><link name="base"/>'
+    parent = "base"
+    if hub:
+        s += (f'<joint name="hub" type="revolute"><parent link="base"/><child link="h"/>'
+              f'<axis xyz="0 1 0"/>{_LIM}</joint><link name="h">{_BODY}</link>')
+        parent = "h"
+    s += (f'<joint name="j1" type="revolute"><parent link="{parent}"/><child link="p1"/>'
+          f'<origin xyz="{1.0 if hub else 0.0} 0 0"/><axis xyz="0 1 0"/>{_LIM}</joint>'
+          f'<link name="p1">{_BODY}</link><gazebo reference="j1"><springStiffness>{k}'
+          '</springStiffness></gazebo></robot>')
+    return fc.load(s)
+
+
+@pytest.mark.parametrize("hub", [False, True])
+def test_follower_stability_of_a_soft_pendulum_is_its_frequency(hub) -> None:
+    """A follower force on one spring joint turns with its body: its torque does not depend on
+    q, so the tangent is K and the dynamic check's ω² = K / I_joint (the hub, when there, held:
+    only j1's row and column of M count). K = 0.1 N·m/rad: ω² = 1/3 s⁻², below 1 (a slow,
+    soft link is still stable)."""
+    fm = _pendulum(0.1, hub)
+    r = statics.solve(fm, tip_force=(0.0, 0.0, -0.01), gravity=False, follower=True)
+    assert r.follower is True
+    assert r.stable
+    assert r.stability_detail == f"smallest omega^2 = {0.1 / _I_JOINT:.4g} 1/s^2"
+    r = statics.solve(fm, tip_force=(0.0, 0.0, -0.01), gravity=False)
+    assert r.follower is False
+
+
+def test_solve_defaults_to_gravity_on() -> None:
+    """The pendulum under its own weight: K q = m g c cos q (gravity along −z, a positive angle
+    turns the body downwards), solved here by bisection (scipy's brentq)."""
+    from scipy.optimize import brentq
+    k = 20.0
+    fm = _pendulum(k)
+    want = brentq(lambda q: k * q - 1.0 * rp.GRAVITY * 0.5 * np.cos(q), 0.0, 1.0, xtol=1e-15)
+    r = statics.solve(fm)
+    assert r.q[0] == pytest.approx(want, abs=1e-10)
+    assert r.gravity is True
+    assert statics.solve(fm, gravity=False).q[0] == 0.0
+
+
+@pytest.mark.parametrize("kw,start", [
+    ({"method": "x"}, "method"),
+    ({"rtol": -1.0}, "rtol"),
+    ({"energy_tol": 0.0}, "energy_tol"),
+    ({"max_step_iterations": 0}, "max_step_iterations"),
+])
+def test_solver_options_out_of_range_are_refused_naming_them(model, kw, start) -> None:
+    with pytest.raises(fc.SpecError) as info:
+        statics.solve(model, **kw)
+    assert str(info.value).startswith(start + " ")
+
+
+def test_a_tip_moment_of_the_wrong_shape_is_refused_with_its_unit(model) -> None:
+    with pytest.raises(fc.InputShapeError, match=r"tip_moment.*N·m"):
+        statics.solve(model, tip_moment=(1.0, 2.0))
+
+
+def test_counts_reported_by_the_solver() -> None:
+    """Unloaded, the unloaded shape is already the equilibrium: no iteration is spent; the
+    direct method is one Newton solve at the full load: one load step."""
+    fm = _pendulum(20.0)
+    r = statics.solve(fm, gravity=False)
+    assert (r.iterations, r.load_steps) == (0, 1)
+    r = statics.solve(fm, method="direct")
+    assert r.load_steps == 1 and r.iterations >= 1
