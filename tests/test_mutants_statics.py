@@ -178,3 +178,13 @@ def test_counts_reported_by_the_solver() -> None:
     assert (r.iterations, r.load_steps) == (0, 1)
     r = statics.solve(fm, method="direct")
     assert r.load_steps == 1 and r.iterations >= 1
+
+
+def test_one_free_joint_still_obeys_the_rotation_step() -> None:
+    """A pure moment on the pendulum (gravity off): K q = M exactly, q = 3 rad. The predictor
+    may turn a body by at most ``max_rotation_step`` = 0.5 rad an increment, so the solve takes
+    at least 3 / 0.5 = 6 load steps, also with a single free joint."""
+    fm = _pendulum(1.0)
+    r = statics.solve(fm, tip_moment=(0.0, 3.0, 0.0), gravity=False)
+    assert r.q[0] == pytest.approx(3.0, abs=1e-9)
+    assert r.load_steps >= 6
