@@ -53,12 +53,13 @@ REPO = Path(__file__).resolve().parents[1]
 #: function, fastest first; a survivor costs all of them, so the selection is the module's
 #: own tests, not the whole suite.
 DEFAULT_TESTS: dict[str, list[str]] = {
-    "section": ["tests/test_sections.py", "tests/test_off_defaults.py", "tests/test_urdf.py",
-                "tests/test_spec.py"],
+    "section": ["tests/test_mutants_section.py", "tests/test_sections.py",
+                "tests/test_off_defaults.py", "tests/test_urdf.py", "tests/test_spec.py"],
     "chain": ["tests/test_mutants_chain.py", "tests/test_off_defaults.py", "tests/test_urdf.py",
               "tests/test_dynamics.py", "tests/test_modes.py", "tests/test_nonuniform.py",
               "tests/test_spatial.py::test_spatial_damping_ratio_is_that_of_the_first_mode"],
-    "urdf_write": ["tests/test_urdf.py", "tests/test_off_defaults.py", "tests/test_sections.py",
+    "urdf_write": ["tests/test_mutants_urdf_write.py", "tests/test_urdf.py",
+                   "tests/test_off_defaults.py", "tests/test_sections.py",
                    "tests/test_load_errors.py"],
     "urdf_read": ["tests/test_mutants_urdf_read.py", "tests/test_urdf.py", "tests/test_off_defaults.py", "tests/test_load_errors.py",
                   "tests/test_spec.py"],
@@ -79,7 +80,7 @@ DEFAULT_TESTS: dict[str, list[str]] = {
     # attach) call cli.main in-process (0.1-0.7 s a test)
     "cli": ["tests/test_mutants_cli.py", "tests/test_cli_inprocess.py", "tests/test_cli_numbers.py",
             "tests/test_cli_bending.py"],
-    "view": ["tests/test_view.py", "tests/test_view_overlays.py"],
+    "view": ["tests/test_mutants_view.py", "tests/test_view.py", "tests/test_view_overlays.py"],
 }
 
 #: Slow tests left out of a module's run (by default selection only): each adds no kill there,
@@ -100,7 +101,8 @@ DEFAULT_DESELECT: dict[str, list[str]] = {
 #: ``inputs.wrench(...)`` -> ``None`` there): leaving these four out halves what a survivor
 #: costs (29 s -> 14 s for the three files).
 #: For ``cli``, the one test that opens a meshcat Viewer (``view --html``): under mutmut's
-#: forked runner a Viewer hangs (docs/testing.md, ``view``), so it gives no verdict and made
+#: forked runner a Viewer hung (docs/testing.md, ``view``; fixed on branch mutview, the
+#: deselection is kept until a cli run without it is measured), so it gave no verdict and made
 #: every survivor of a function it reaches (``_cmd_generate``, ``_link_from_args``, ...) cost
 #: mutmut's CPU limit and leave a meshcat server behind. ``_cmd_view``'s mutants are then
 #: "no tests"; the overlays it checks are scored with ``view``.
