@@ -515,3 +515,28 @@ def test_ctrl_c_reports_on_stderr_what_was_not_written(tmp_path, capsys, monkeyp
     assert captured.out == ""
     assert captured.err == (f"flexchain: interrupted (Ctrl-C): nothing was written to "
                             f"{str(out)!r}\n")
+
+
+def test_static_of_a_spatial_link_bends_both_ways_as_theory_says(tmp_path, capsys) -> None:
+    # A spatial link (bending about y and z, torsion about x at each node) under a small tip
+    # force in y and z. Beam theory: w_y = F_y L³/(3 E I_z), w_z = F_z L³/(3 E I_y), with
+    # I_z = t w³/12 and I_y = w t³/12. The Hencky chain's linear tip deflection under a tip load
+    # is exactly PL³/(3EI)·(1 − 1/(4N²)) (Σ over the joints at (i − ½)l of P(L − xᵢ)²·l/EI).
+    # (This command crashed with an IndexError on spatial links: it looked up planar joint
+    # names; and its beam theory ignored the lateral bending.)
+    import json
+    n, fy, fz = 4, 0.01, -0.01
+    out = tmp_path / "s.urdf"
+    _run(capsys, "generate", "--length", L, "--width", W, "--thickness", T, "--segments", n,
+         "--bending", "spatial", "-o", out)
+    data = json.loads(_run(capsys, "static", out, "--no-gravity", "--tip-force", 0, fy, fz,
+                           "--json"))
+    e = 200e9
+    i_z, i_y = T * W**3 / 12, W * T**3 / 12
+    theory = [0.0, fy * L**3 / (3 * e * i_z), fz * L**3 / (3 * e * i_y)]
+    np.testing.assert_allclose(data["euler_bernoulli_local"], theory, rtol=1e-9, atol=1e-15)
+    hencky = 1 - 1 / (4 * n**2)
+    local = data["link_end_displacement_local"]
+    # nonlinearity: deflection/L ≈ 1e-3 here, its relative effect ~1e-6; bound 1e-4
+    assert local[1] == pytest.approx(hencky * theory[1], rel=1e-4)
+    assert local[2] == pytest.approx(hencky * theory[2], rel=1e-4)

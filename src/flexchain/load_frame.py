@@ -10,8 +10,8 @@ link carries beyond its end), and the weight of the beam itself as a uniform loa
     w_z(L) = F_z L³/(3 EI_y) + q_z L⁴/(8 EI_y) − M_y L²/(2 EI_y),
     w_y(L) = F_y L³/(3 EI_z) + q_y L⁴/(8 EI_z) + M_z L²/(2 EI_z),
 
-counted only in the directions the chain can bend (z for a ``"vertical"`` link, y for a
-``"lateral"`` one, both otherwise). SI units: m, N, N·m.
+counted only in the directions the chain can bend (z for a planar ``"vertical"`` link, y for a
+planar ``"lateral"`` one, both for a spatial link). SI units: m, N, N·m.
 """
 
 from __future__ import annotations
@@ -43,9 +43,12 @@ def _link_of(fm: "FlexModel") -> "FlexibleLink":
     return fm.links[-1]
 
 
-def _bends(plane: str) -> tuple[bool, bool]:
-    """(bends in y, bends in z) of the link's axes."""
-    return {"vertical": (False, True), "lateral": (True, False)}.get(plane, (True, True))
+def _bends(link: "FlexibleLink") -> tuple[bool, bool]:
+    """(bends in y, bends in z) of the link's axes: a spatial link both ways, a planar one in
+    its plane."""
+    if link.bending != "planar":
+        return (True, True)
+    return {"vertical": (False, True), "lateral": (True, False)}.get(link.plane, (True, True))
 
 
 def static_summary(fm: "FlexModel", eq: "StaticResult") -> dict[str, Any]:
@@ -103,8 +106,18 @@ def static_summary(fm: "FlexModel", eq: "StaticResult") -> dict[str, Any]:
         direction = gravity / np.linalg.norm(gravity)
 
     # loads at the link's end (world axes), linear theory: the undeformed geometry
-    j_last = model.getJointId(f"{p}j{n}")
-    upstream = {model.getJointId(f"{p}j{i}") for i in range(1, n)}
+    suffixes = [suffix for suffix, _ in node_joints(link)]
+
+    def node(i: int) -> list[int]:
+        """Joint ids at node i (one bending joint, or a spatial link's three, plus axial)."""
+        return [model.getJointId(f"{p}j{i}{s}") for s in suffixes
+                if model.existJointName(f"{p}j{i}{s}")]
+
+    if not node(n):
+        raise URDFError(f"the joints of node {n} of flexible link {p!r} are missing from the "
+                        "model")
+    j_last = min(node(n))                  # the first in chain order: its subtree is the end's
+    upstream = {j for i in range(1, n) for j in node(i)}
     mid_span = fm._tip_joint in upstream           # the load acts part-way along the link
     through = fm._tip_joint in set(model.subtrees[j_last])
     f_end = force.copy() if through else np.zeros(3)
@@ -129,7 +142,7 @@ def static_summary(fm: "FlexModel", eq: "StaticResult") -> dict[str, Any]:
         beam_weight = piece_mass / length * gravity      # N/m
     f, mo, w = axes.T @ f_end, axes.T @ m_end, axes.T @ beam_weight
     ei_y, ei_z = link.beam.EI, link.beam.EI_z
-    bend_y, bend_z = _bends(link.plane)
+    bend_y, bend_z = _bends(link)
     theory = np.zeros(3)
     if bend_z:
         theory[2] = (f[2] * length**3 / (3 * ei_y) + w[2] * length**4 / (8 * ei_y)
