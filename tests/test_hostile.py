@@ -471,7 +471,8 @@ def test_cli_verbose_after_the_subcommand(folder: Folder,
 def test_cli_ctrl_c_during_simulate(folder: Folder) -> None:
     proc = subprocess.Popen([sys.executable, "-m", "flexchain", "simulate", str(folder.urdf),
                              "--duration", "1e5", "--integrator", "explicit", "-o", "t.npz"],
-                            cwd=folder.path, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+                            cwd=folder.path, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            env=dict(os.environ, PYTHONFAULTHANDLER="1"))
     assert proc.stderr is not None
     seen = bytearray()
     started = threading.Event()
@@ -487,7 +488,16 @@ def test_cli_ctrl_c_during_simulate(folder: Folder) -> None:
     assert started.wait(90), "the progress bar never appeared"   # the simulation is running
     time.sleep(0.5)
     proc.send_signal(signal.SIGINT)
-    proc.wait(60)
+    try:
+        proc.wait(60)
+    except subprocess.TimeoutExpired:
+        # still running a minute after Ctrl-C: SIGABRT makes faulthandler (on in the child)
+        # print every thread's stack, so the failure says where the interrupt was lost
+        proc.send_signal(signal.SIGABRT)
+        proc.wait(30)
+        reader.join(10)
+        pytest.fail("no exit within 60 s of Ctrl-C; the child's stderr ends:\n"
+                    + seen.decode(errors="replace")[-6000:])
     reader.join(10)
     text = seen.decode(errors="replace")
     assert proc.returncode == 130, text
