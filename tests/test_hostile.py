@@ -468,11 +468,21 @@ def test_cli_verbose_after_the_subcommand(folder: Folder,
     assert status == 1 and "Traceback" not in err
 
 
+def _as_from_a_terminal() -> None:
+    """In the child before exec: SIGINT delivered and handled by default, as a shell started
+    from a terminal gives it. A disposition is inherited through exec when it is "ignore", and
+    so is the signal mask; this pytest worker's may have been changed by a library a test
+    loaded (the run then continued a minute past Ctrl-C in two full-suite runs, never alone)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, [signal.SIGINT])
+
+
 def test_cli_ctrl_c_during_simulate(folder: Folder) -> None:
     proc = subprocess.Popen([sys.executable, "-m", "flexchain", "simulate", str(folder.urdf),
                              "--duration", "1e5", "--integrator", "explicit", "-o", "t.npz"],
                             cwd=folder.path, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            env=dict(os.environ, PYTHONFAULTHANDLER="1"))
+                            env=dict(os.environ, PYTHONFAULTHANDLER="1"),
+                            preexec_fn=_as_from_a_terminal)
     assert proc.stderr is not None
     seen = bytearray()
     started = threading.Event()
