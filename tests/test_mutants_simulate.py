@@ -397,3 +397,16 @@ def test_default_implicit_step_is_the_locked_first_period_over_its_count() -> No
     # a whole number of steps ends on the duration: 200 (or 201 by rounding)
     assert traj.dt == pytest.approx(step, rel=1e-2)
     assert len(traj.times) in (201, 202)
+
+
+def test_error_controlled_steps_land_on_a_breakpoint_of_the_torque() -> None:
+    # A hub torque that switches on at t_b = 13.7 ms, told as a breakpoint: the steps must end
+    # there, so the impulse is exactly τ·(t − t_b) and the hub's angular momentum (about the
+    # axis, conserved otherwise: no gravity in the plane of a lateral link) is that at every
+    # sample. A step straddling t_b would sample the torque on one side of the jump and be off by
+    # up to τ·h (8.7 % here if the breakpoint is ignored). Measured 2.3e-12 relative; bound 1e-9.
+    model, chain, tau, t_b = _hub_arm(), _hub_chain(), 0.02, 0.0137
+    traj = model.simulate(0.05, dt=0.01, torque=lambda t, q, v: tau if t >= t_b else 0.0,
+                          rtol=1e-3, breakpoints=[t_b], gravity=False, progress=False)
+    expected = tau * np.maximum(traj.times - t_b, 0.0)
+    np.testing.assert_allclose(_momentum(chain, traj), expected, rtol=1e-9, atol=1e-15)
