@@ -113,10 +113,11 @@ def static_summary(fm: "FlexModel", eq: "StaticResult") -> dict[str, Any]:
         return [model.getJointId(f"{p}j{i}{s}") for s in suffixes
                 if model.existJointName(f"{p}j{i}{s}")]
 
-    if not node(n):
+    end_node = node(n)
+    if not end_node:
         raise URDFError(f"the joints of node {n} of flexible link {p!r} are missing from the "
                         "model")
-    j_last = min(node(n))                  # the first in chain order: its subtree is the end's
+    j_last = min(end_node)                 # the first in chain order: its subtree is the end's
     upstream = {j for i in range(1, n) for j in node(i)}
     mid_span = fm._tip_joint in upstream           # the load acts part-way along the link
     through = fm._tip_joint in set(model.subtrees[j_last])

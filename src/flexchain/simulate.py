@@ -797,9 +797,8 @@ def _scipy(fm: "FlexModel", rec: _Recorder, inputs: _Inputs, q0: np.ndarray, v0:
     if samples[-1] < duration - 1e-12 * duration:
         samples = np.append(samples, duration)
     samples[-1] = duration
-    if rec.every > 1:              # every k-th sample, and the end of the run (as the others do)
-        samples = np.append(samples[:: rec.every], samples[-1]) if (
-            (len(samples) - 1) % rec.every) else samples[:: rec.every]
+    kept = samples[:: rec.every]   # every k-th sample, and the end of the run (as the others do)
+    samples = kept if kept[-1] == samples[-1] else np.append(kept, samples[-1])
     method = "Radau" if integrator == "radau" else "BDF"
     tol_abs = rtol * 1e-3 if atol is None else atol
     sol = scipy.integrate.solve_ivp(rhs, (0.0, duration), np.concatenate((q0, v0)), method=method,
