@@ -423,3 +423,34 @@ def test_static_of_a_lateral_link_has_no_vertical_beam_theory(tmp_path: Path, ca
     lateral = E * T * W**3 / 12
     assert data["euler_bernoulli_deflection"] == pytest.approx(
         rb.tip_load_deflection(0.5, L, lateral), rel=1e-12)
+
+
+def _scene_paths(html: str) -> set[str]:
+    """The paths of the objects in meshcat's static HTML (its msgpack drawing commands)."""
+    import base64
+
+    import umsgpack
+
+    blobs = re.findall(r"data:application/octet-binary;base64,([A-Za-z0-9+/=]+)", html)
+    return {c["path"] for c in (umsgpack.unpackb(base64.b64decode(b)) for b in blobs)
+            if c["type"] == "set_object"}
+
+
+def test_view_draws_on_the_server_given_by_zmq_url(arm, tmp_path: Path, capsys) -> None:
+    """``view --zmq-url`` uses that server: the scene it draws (here the ghost) is on the
+    server's scene, the URL printed is the server's, and the server still runs afterwards."""
+    import flexchain as fc
+
+    ghost = "/meshcat/flexchain/ghost/visuals/seg1_0"
+    html = tmp_path / "v.html"
+    with fc.view.Viewer(fc.load(arm)) as owner:
+        assert "/meshcat/flexchain/arm/visuals/seg1_0" in _scene_paths(owner.static_html())
+        assert ghost not in _scene_paths(owner.static_html())
+        capsys.readouterr()
+        out = _run(capsys, "view", arm, "--ghost", "--zmq-url", owner.meshcat.window.zmq_url,
+                   "--html", html)
+        assert f"flexchain viewer: {owner.url}\n" in out
+        assert owner._proc.poll() is None
+        scene = _scene_paths(owner.static_html())
+    assert ghost in scene
+    assert ghost in _scene_paths(html.read_text())

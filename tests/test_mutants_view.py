@@ -612,3 +612,186 @@ def test_display_defaults_draw_the_arm_alone(strip4: fc.FlexModel) -> None:
     for objects in (plain, none):
         assert not any(p.startswith(("/meshcat/flexchain/ghost", OVERLAY)) for p in objects)
         assert "/meshcat/flexchain/arm/visuals/seg1_0" in objects
+
+
+# -- the browser, a robot's own meshes, a spring without a piece (branch mutview3) ---------------------
+
+def test_no_browser_opens_unless_asked(strip4: fc.FlexModel, monkeypatch: pytest.MonkeyPatch) -> None:
+    """A viewer made by a library call or by ``model.view()`` opens no browser (a script, a test
+    or a notebook on a server would start one); ``open=True`` and ``open()`` do, at its URL."""
+    import webbrowser
+
+    opened: list[str] = []
+    monkeypatch.setattr(webbrowser, "open", lambda url, *args, **kwargs: opened.append(url))
+    with fc.view.Viewer(strip4):
+        pass
+    strip4.view().close()
+    assert opened == []
+    with fc.view.Viewer(strip4, open=True) as viewer:
+        assert opened == [viewer.url]
+        viewer.open()
+        assert opened == [viewer.url] * 2
+
+
+#: A hand-written two-spring robot: j1 (about y, 20 N·m/rad) swings link "a", a 0.3 m box
+#: hanging down; j2 (about y, 50 N·m/rad) at (0.1, 0, −0.3) holds link "b", drawn only by a
+#: mesh from a package folder, turned 0.5 rad about z and scaled (2, 0.5, 3) in its visual.
+SEA = """<robot name="sea">
+  <link name="base"/>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="a"/><axis xyz="0 1 0"/>
+    <limit lower="-3" upper="3" effort="10" velocity="3"/></joint>
+  <link name="a">
+    <inertial><origin xyz="0.05 0 -0.15"/><mass value="1"/>
+      <inertia ixx="0.001" ixy="0" ixz="0" iyy="0.001" iyz="0" izz="0.001"/></inertial>
+    <visual><origin xyz="0.05 0 -0.15"/><geometry><box size="0.02 0.02 0.3"/></geometry></visual>
+  </link>
+  <joint name="j2" type="revolute"><parent link="a"/><child link="b"/><origin xyz="0.1 0 -0.3"/>
+    <axis xyz="0 1 0"/><limit lower="-3" upper="3" effort="10" velocity="3"/></joint>
+  <link name="b">
+    <inertial><mass value="0.5"/>
+      <inertia ixx="0.001" ixy="0" ixz="0" iyy="0.001" iyz="0" izz="0.001"/></inertial>
+    <visual><origin xyz="0.1 0 0.05" rpy="0 0 0.5"/>
+      <geometry><mesh filename="package://pkg/meshes/b.stl" scale="2 0.5 3"/></geometry></visual>
+  </link>
+  <gazebo reference="j1"><springStiffness>20</springStiffness></gazebo>
+  <gazebo reference="j2"><springStiffness>50</springStiffness></gazebo>
+</robot>"""
+SEA_K = (20.0, 50.0)
+SEA_J2 = np.array([0.1, 0.0, -0.3])
+SEA_BOX = np.array([0.05, 0.0, -0.15])                  # the box's centre in a's frame
+SEA_MESH, SEA_MESH_TURN = np.array([0.1, 0.0, 0.05]), 0.5
+SEA_SCALE = np.array([2.0, 0.5, 3.0])
+STL = b"solid b\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1 0\n" \
+      b"endloop\nendfacet\nendsolid b\n"
+
+
+@pytest.fixture(scope="module")
+def sea(tmp_path_factory: pytest.TempPathFactory) -> tuple[fc.FlexModel, str]:
+    """The robot, and the folder holding its package ``pkg``."""
+    share = tmp_path_factory.mktemp("sea") / "share"
+    (share / "pkg" / "meshes").mkdir(parents=True)
+    (share / "pkg" / "meshes" / "b.stl").write_bytes(STL)
+    return fc.load(SEA), str(share)
+
+
+def _about_y(angle: float) -> np.ndarray:
+    c, s = math.cos(angle), math.sin(angle)
+    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+
+
+def _about_z(angle: float) -> np.ndarray:
+    c, s = math.cos(angle), math.sin(angle)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def _sea_mesh(q) -> tuple[np.ndarray, np.ndarray]:
+    """World rotation and position of b's mesh frame at q = (q1, q2), by hand (unscaled)."""
+    rotation = _about_y(q[0] + q[1]) @ _about_z(SEA_MESH_TURN)
+    position = _about_y(q[0]) @ SEA_J2 + _about_y(q[0] + q[1]) @ SEA_MESH
+    return rotation, position
+
+
+MESH_NODE = "/meshcat/flexchain/arm/visuals/b_0"
+BOX_NODE = "/meshcat/flexchain/arm/visuals/a_0"
+
+
+def test_a_robots_mesh_is_found_in_its_package_folder_and_drawn_to_scale(sea) -> None:
+    """The mesh is read from ``package_dirs`` (its bytes are the file's) and placed at its
+    visual origin, turned and scaled as the URDF says; the box rides on j1 alone."""
+    model, share = sea
+    q = np.array([0.4, -0.7])
+    with fc.view.Viewer(model, package_dirs=[share]) as viewer:
+        viewer.display(q)
+        cmds = _commands(viewer.static_html())
+    mesh = _objects(cmds)[MESH_NODE]["object"]["geometries"][0]
+    assert mesh["type"] == "_meshfile" and mesh["format"] == "stl"
+    assert bytes(mesh["data"].data) == STL
+    rotation, position = _sea_mesh(q)
+    shown = _transforms(cmds)
+    np.testing.assert_allclose(shown[MESH_NODE][:3, :3], rotation @ np.diag(SEA_SCALE), atol=1e-12)
+    np.testing.assert_allclose(shown[MESH_NODE][:3, 3], position, atol=1e-12)
+    np.testing.assert_allclose(shown[BOX_NODE][:3, :3], _about_y(q[0]), atol=1e-12)
+    np.testing.assert_allclose(shown[BOX_NODE][:3, 3], _about_y(q[0]) @ SEA_BOX, atol=1e-12)
+
+
+def test_a_mesh_not_found_is_a_clear_error(sea, tmp_path) -> None:
+    model, _ = sea
+    for dirs in (None, [str(tmp_path)]):
+        with pytest.raises(fc.FlexchainError) as info:
+            fc.view.Viewer(model, package_dirs=dirs)
+        message = str(info.value)
+        assert message.startswith("could not read the URDF's visual geometry: ")
+        assert "package://pkg/meshes/b.stl" in message
+        assert message.endswith("(a robot's meshes need package_dirs=, the folders holding its "
+                                "packages)")
+
+
+def test_an_animation_keeps_a_meshs_scale(sea) -> None:
+    """meshcat's keyframes carry a position and a quaternion only; three.js keeps the node's
+    scale, last set by a transform (Pinocchio's, when it loads the model) — or by a ``.scale``
+    track, if one is sent. Either way, each frame composed as three.js does (T·R·S) must be the
+    mesh's placement at that sample, scaled: checked against the hand placement. (A headless
+    chromium render of such an animation, stopped at its end, matched ``display`` at the same
+    q pixel for pixel, and differed from the same mesh at another scale.)"""
+    model, share = sea
+    times = np.array([0.0, 0.1, 0.2])
+    qs = np.array([[0.0, 0.0], [0.3, -0.2], [0.8, 0.5]])
+    traj = fc.Trajectory(times=times, q=qs, v=np.zeros_like(qs), tip_positions=np.zeros((3, 3)))
+    with fc.view.Viewer(model, package_dirs=[share]) as viewer:
+        assert viewer.animate(traj, fps=10) == 3
+        cmds = _commands(viewer.static_html())
+    held = _transforms(cmds)[MESH_NODE][:3, :3]
+    anim = [c for c in cmds if c["type"] == "set_animation"][0]
+    keys = {t["name"]: t["keys"] for a in anim["animations"] if a["path"] == MESH_NODE
+            for t in a["clip"]["tracks"]}
+    for k, q in enumerate(qs):
+        scale = (np.array(keys[".scale"][k]["value"]) if ".scale" in keys
+                 else np.linalg.norm(held, axis=0))
+        rotation, position = _sea_mesh(q)
+        drawn = _rotation(keys[".quaternion"][k]["value"]) @ np.diag(scale)
+        np.testing.assert_allclose(drawn, rotation @ np.diag(SEA_SCALE), atol=1e-9, err_msg=k)
+        np.testing.assert_allclose(keys[".position"][k]["value"], position, atol=1e-12)
+
+
+def test_the_colour_scale_is_the_largest_spring_moment_even_without_a_piece(sea) -> None:
+    """j2's moment (50 × 0.3 = 15 N·m) is the largest, but its link is a mesh, not a piece:
+    the box on j1 (20 × 0.1 = 2 N·m) takes 2/15 of the colour map, and the bar reads 0–15."""
+    model, share = sea
+    q = np.array([0.1, 0.3])
+    moments = np.array(SEA_K) * q
+    with fc.view.Viewer(model, package_dirs=[share]) as viewer:
+        viewer.display(q, color_by="moment")
+        html = viewer.static_html()
+    objects = _objects(_commands(html))
+    assert _color(objects[BOX_NODE]) == _hex_of(_viridis5(moments[0] / moments[1]))
+    assert _colorbar(html)[0] == ["0", "7.5", "15"]
+
+
+def test_force_arrow_of_a_robot_is_a_quarter_of_its_largest_extent(sea) -> None:
+    """The arrow's scale is the largest side of the box around the straight centreline:
+    (0, 0, 0) to j2 at (0.1, 0, −0.3), so 0.3 m (not the 0.4 m from x's top to z's bottom)."""
+    model, share = sea
+    force = np.array([2.0, 0.0, 0.0])
+    with fc.view.Viewer(model, package_dirs=[share]) as viewer:
+        viewer.display(model.neutral(), tip_force=force)
+        objects = _objects(_commands(viewer.static_html()))
+    shaft = _points(objects[f"{OVERLAY}/force/shaft"])
+    size, d = 0.3, force / np.linalg.norm(force)
+    np.testing.assert_allclose(shaft, [SEA_J2 - 0.25 * size * d, SEA_J2 - 0.06 * size * d],
+                               atol=1e-7)
+
+
+def test_overlay_refusals_spell_the_valid_choices(strip4: fc.FlexModel) -> None:
+    """The refusal lists the values as they must be typed (lower case); the overlay warning
+    says what it needs in full."""
+    with fc.view.Viewer(strip4) as viewer:
+        with pytest.raises(fc.FlexchainError) as info:
+            viewer.display(reference="beam")
+        assert str(info.value) == ("reference = 'beam' is invalid: expected 'none', "
+                                   "'euler-bernoulli', 'elastica' or 'both'")
+    lateral = fc.build(fc.FlexibleLink(_beam(), segments=3, plane="lateral"))
+    with fc.view.Viewer(lateral) as viewer:
+        with pytest.warns(UserWarning) as record:
+            viewer.display(reference="both")
+    assert [str(w.message) for w in record] == [
+        "beam-theory overlays need a single clamped uniform link bending vertically"]
