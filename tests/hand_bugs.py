@@ -70,6 +70,26 @@ MUTANTS = [
      "frame[path].set_transform(placement.homogeneous @ np.array([[1.0, 0, 0, 0], [0, 0, -1.0, 0], "
      "[0, 1.0, 0, 0], [0, 0, 0, 1.0]]) if 'Cylinder' in repr(self._visual.geometryObjects[paths.index(path)].geometry) "
      "else placement.homogeneous)"),
+    # branch mutview3: the last realistic survivors of the view and cli samples
+    ("view_opens_browser_by_default", "src/flexchain/view.py",
+     "open: bool = False,", "open: bool = True,"),
+    ("view_package_dirs_dropped", "src/flexchain/view.py",
+     "                package_dirs=[str(d) for d in package_dirs or ()])", "                )"),
+    ("view_mesh_error_text_lost", "src/flexchain/view.py",
+     'raise FlexchainError(f"could not read the URDF\'s visual geometry: {exc} (a robot\'s "\n'
+     '                                 "meshes need package_dirs=, the folders holding its "\n'
+     '                                 "packages)") from None',
+     "raise FlexchainError(None) from None"),
+    ("view_colour_scale_without_vmax", "src/flexchain/view.py",
+     "moment_colors(np.array(list(colors.values())), vmax if vmax > 0 else None)",
+     "moment_colors(np.array(list(colors.values())), )"),
+    ("view_arrow_scale_flattened", "src/flexchain/view.py",
+     "np.ptp(fm.centerline(fm.neutral()), axis=0)", "np.ptp(fm.centerline(fm.neutral()), axis=None)"),
+    ("view_reference_choices_in_capitals", "src/flexchain/view.py",
+     "\"'euler-bernoulli', 'elastica' or 'both'\")", "\"'EULER-BERNOULLI', 'ELASTICA' OR 'BOTH'\")"),
+    ("cli_view_zmq_url_ignored", "src/flexchain/cli.py",
+     "Viewer(model, zmq_url=a.zmq_url, package_dirs=dirs)",
+     "Viewer(model, zmq_url=None, package_dirs=dirs)"),
     ("actuator_torque_sign", "src/flexchain/statics.py",
      "actuator = np.where(fm.elastic, 0.0, r)", "actuator = np.where(fm.elastic, 0.0, -r)"),
     ("linear_rotation_outputs_translation_rows", "src/flexchain/linearize.py",
@@ -98,6 +118,14 @@ TESTS: dict[str, list[str]] = {
     'view_elastica_upward': ['tests/test_mutants_view.py', 'tests/test_view.py', 'tests/test_view_overlays.py'],
     'view_play_ignores_speed': ['tests/test_mutants_view.py', 'tests/test_view.py', 'tests/test_view_overlays.py'],
     'view_animate_turns_cylinders_twice': ['tests/test_mutants_view.py', 'tests/test_view.py', 'tests/test_view_overlays.py'],
+    # only this test: with the bug in, any other viewer would start a real browser
+    'view_opens_browser_by_default': ['tests/test_mutants_view.py::test_no_browser_opens_unless_asked'],
+    'view_package_dirs_dropped': ['tests/test_mutants_view.py'],
+    'view_mesh_error_text_lost': ['tests/test_mutants_view.py'],
+    'view_colour_scale_without_vmax': ['tests/test_mutants_view.py'],
+    'view_arrow_scale_flattened': ['tests/test_mutants_view.py'],
+    'view_reference_choices_in_capitals': ['tests/test_mutants_view.py'],
+    'cli_view_zmq_url_ignored': ['tests/test_mutants_cli.py'],
     'actuator_torque_sign': ['tests/test_off_defaults.py'],
     'linear_rotation_outputs_translation_rows': ['tests/test_off_defaults.py'],
 }
