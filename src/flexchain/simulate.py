@@ -41,6 +41,7 @@ from ._checks import positive, vector
 from .energy_guard import ENERGY_TOL, EnergyGuard
 from .errors import InputShapeError, SimulationError, SpecError
 from .integrators import GeneralizedAlpha, StepSolver, StepState, derivatives
+from .horizon import tolerance_factor
 from .trajectory import Trajectory
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -648,6 +649,9 @@ class _Implicit:
     DEADBAND = (1.0, 1.1)
     #: Exponents (k_I·k, k_P·k) of the PI step-size controller; empty: the elementary one.
     PI: tuple[float, ...] = (0.7, 0.4)
+    #: The local tolerance is spread over the run's horizon (:mod:`flexchain.horizon`): tighter
+    #: early, looser late, for the least RMS error over the run for the steps taken.
+    HORIZON = True
 
     def adaptive(self, q: np.ndarray, v: np.ndarray, duration: float, out_dt: float,
                  h0: float, h_max: float, rtol: float, atol: float,
@@ -714,7 +718,10 @@ class _Implicit:
             e_norm, sizes = self.solver.error_norms(new.q, e, (new.q - q_ref, new.q - q_start),
                                                     h, weight)
             size = max(scale, *sizes)
-            err = e_norm / (LOCAL_SAFETY * rtol * size + atol)
+            tol = LOCAL_SAFETY * rtol * size + atol
+            if self.HORIZON:
+                tol *= tolerance_factor(t, duration)
+            err = e_norm / tol
             if err > 1.0 and h > 1e-9 * duration:
                 rejected += 1
                 just_rejected = True
