@@ -273,7 +273,10 @@ def simulate(fm: "FlexModel", duration: float, dt: float | None = None, q0: Any 
     rtol, atol : float, optional
         Error control. ``"implicit"``/``"newmark"``: given ``rtol``, the steps are chosen so that
         the local error estimate of q stays below rtol × (the largest |q − q_ref|∞ and
-        |q − q0|∞ met so far) + atol (rad); without it the step is fixed. ``"radau"``/``"bdf"``:
+        |q − q0|∞ met so far) + atol (rad), a tolerance allocated over the run's horizon
+        (tighter early, looser late, :mod:`flexchain.horizon`: an error made early is carried by
+        every later sample), aiming at a tip RMS error over the run within ~3× rtol of the
+        motion's size for runs of a few first-mode periods; without it the step is fixed. ``"radau"``/``"bdf"``:
         solve_ivp's tolerances (default rtol 1e-8). atol default: rtol × 1e-3 rad.
     rho_inf : float, optional
         Spectral radius at infinite frequency of the generalized-α step, in [0, 1]
@@ -662,8 +665,12 @@ class _Implicit:
         third-order linear-acceleration update, (β − 1/6) h² (aₙ₊₁ − aₙ), and measured in the
         mass-weighted norm filtered through the effective mass (:meth:`StepSolver.error_norms`),
         so that the stiff end modes the step leaves unresolved (and damps, for ρ∞ < 1) do not
-        drive the step size. A step is accepted when ‖e‖ ≤ LOCAL_SAFETY·rtol·S + atol (S: the
-        largest mass-weighted size of q − q_ref and q − q₀ met so far, rad); the next step
+        drive the step size. A step is accepted when ‖e‖ ≤ (LOCAL_SAFETY·rtol·S + atol)·w(t/T)
+        (S: the largest mass-weighted size of q − q_ref and q − q₀ met so far, rad; w: the
+        horizon weight of :mod:`flexchain.horizon`, 1 at the start, rising to 8 over the last
+        5 % of the run T = ``duration``: the tolerance is allocated over the run's horizon, since
+        a phase error made early is carried by every later sample of the run's RMS error, and
+        h(t)³ ∝ w minimizes that RMS for the steps taken; off with HORIZON = False); the next step
         follows Gustafsson's PI controller, within [SHRINK, GROW]× the last, never growing
         right after a rejection, and unchanged where the proposed growth is within DEADBAND.
         A step shortened to end on a breakpoint or at ``duration`` does not shrink the next
