@@ -108,7 +108,7 @@ def main() -> None:
         except ValueError:
             setattr(ctl, key, value)
     print(f"default rho_inf {fc.DEFAULT_RHO_INF:g}; controller: SAFETY {ctl.SAFETY}, GROW "
-          f"{ctl.GROW}, DEADBAND {ctl.DEADBAND}, PI {ctl.PI}")
+          f"{ctl.GROW}, DEADBAND {ctl.DEADBAND}, PI {ctl.PI}, HORIZON {ctl.HORIZON}")
     for n in (int(x) for x in a.sizes.split(",")):
         for name in a.cases:
             arm, duration, kw, axis, _link = case(name, n)

@@ -61,8 +61,9 @@ DEFAULT_RHO_INF = 0.7
 NEWTON_TOL, MAX_NEWTON = 1e-10, 20
 #: Default number of steps per first-mode period for the fixed-step implicit integrators.
 STEPS_PER_PERIOD = 60
-#: The local error tolerance is this fraction of rtol, so that the global error of a typical run
-#: (a few periods of the first mode) stays near rtol (measured: benchmarks/bench_dynamics.py).
+#: The local error tolerance is this fraction of rtol at the start of a run (the horizon weight,
+#: flexchain.horizon, loosens it later), so that the global error of a typical run (a few periods
+#: of the first mode) stays within ~3× rtol (measured: benchmarks/bench_dynamics_steps.py).
 LOCAL_SAFETY = 0.015
 #: Most samples kept by default (longer runs record every k-th step).
 MAX_SAMPLES = 20_000
