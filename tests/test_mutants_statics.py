@@ -188,3 +188,261 @@ def test_one_free_joint_still_obeys_the_rotation_step() -> None:
     r = statics.solve(fm, tip_moment=(0.0, 3.0, 0.0), gravity=False)
     assert r.q[0] == pytest.approx(3.0, abs=1e-9)
     assert r.load_steps >= 6
+
+
+# --- the open survivors of the integrator's sample (branch mutst3) ---------------------------
+# One-joint arms written by hand: an optional held hub (actuated, no spring) at the origin, the
+# spring joint j1 at x = a, and the tip point ("end") a further ``arm`` along x. With gravity
+# off and a dead tip force f = (f_x, 0, f_z), tip moment M about y and joint angle q (a positive
+# angle turns +x towards −z), the tip is at j1 + arm·(cos q, 0, −sin q), so the spring balances
+#     K q = λ g(q),   g(q) = arm·(−f_x sin q − f_z cos q) + M,
+# the whole planar statics of the arm (λ: the load fraction).
+
+_WIDE = '<limit lower="-10" upper="10" effort="100" velocity="100"/>'
+
+
+def _arm(k: float, arm: float = 1.0, hub: float | None = None, mass: float = 1.0) -> fc.FlexModel:
+    """Spring joint j1 (k N·m/rad about y) at x = ``hub`` (m) behind a held hub joint when
+    ``hub`` is not None, carrying a body of ``mass`` kg centred arm/2 out and the tip ``arm``
+    (m) out. Written by hand."""
+    inertia = mass * arm**2 / 12.0
+
+    def body(length: float) -> str:
+        return (f'<inertial><origin xyz="{length / 2} 0 0"/><mass value="{mass}"/><inertia '
+                f'ixx="{inertia}" iyy="{inertia}" izz="{inertia}" ixy="0" ixz="0" iyz="0"/>'
+                '</inertial>')
+
+    s = '<robot name="arm"><link name="base"/>'
+    parent, x = "base", 0.0
+    if hub is not None:
+        s += (f'<joint name="hub" type="revolute"><parent link="base"/><child link="h"/>'
+              f'<axis xyz="0 1 0"/>{_WIDE}</joint><link name="h">{body(hub)}</link>')
+        parent, x = "h", hub
+    s += (f'<joint name="j1" type="revolute"><parent link="{parent}"/><child link="p1"/>'
+          f'<origin xyz="{x} 0 0"/><axis xyz="0 1 0"/>{_WIDE}</joint><link name="p1">'
+          f'{body(arm)}</link><joint name="tip" type="fixed"><parent link="p1"/>'
+          f'<child link="end"/><origin xyz="{arm} 0 0"/></joint><link name="end"/>'
+          f'<gazebo reference="j1"><springStiffness>{k}</springStiffness></gazebo></robot>')
+    return fc.load(s)
+
+
+def _euler_branch(ratio: float) -> float:
+    """The buckled angle of the one-joint column, q = ratio·sin q (ratio = P·arm/K > 1), by
+    bisection."""
+    from scipy.optimize import brentq
+    return brentq(lambda q: q - ratio * np.sin(q), 1e-3, np.pi - 1e-9, xtol=1e-15)
+
+
+@pytest.mark.parametrize("angle", [4.0, -4.0, 5.5])
+def test_one_joint_turned_past_pi_reports_its_whole_rotation(angle) -> None:
+    """A pure moment on the one-joint arm (K = 1 N·m/rad, gravity off): K q = M, so the tip turns
+    by exactly M about y, here by more than π (the rotation vector is followed from the clamp,
+    not wrapped: a lone joint past π must count too)."""
+    fm = _arm(1.0)
+    r = statics.solve(fm, tip_moment=(0.0, angle, 0.0), gravity=False)
+    assert r.q[0] == pytest.approx(angle, abs=1e-9)
+    np.testing.assert_allclose(r.tip_rotation_vector, [0.0, angle, 0.0], atol=1e-9)
+
+
+@pytest.mark.parametrize("hub,scale", [(0.5, 1.0), (None, 1e-4), (0.5, 1e-4)])
+def test_one_joint_column_past_its_euler_load_buckles(hub, scale) -> None:
+    """A compressive dead force P along the straight arm: straight is an equilibrium for every
+    P, unstable above P·arm = K. At P·arm = 2K the solver must follow the buckling mode to the
+    bent branch q = 2 sin q (either sign: a mirror pair), also with the hub held (its row and
+    column are not part of the buckling problem) and at micro scale (arm 50 µm, K 2e-8 N·m/rad,
+    torques of 1e-8 N·m: the minimiser's tolerances must follow the scale). The hub's torque
+    is the moment of the force about it, P·arm·sin q (from g(q) with the hub at the origin)."""
+    arm, k = 0.5 * scale, 2.0 * scale**2
+    p = 2.0 * k / arm
+    fm = _arm(k, arm=arm, hub=None if hub is None else hub * scale, mass=1e-3 * scale)
+    r = statics.solve(fm, tip_force=(-p, 0.0, 0.0), gravity=False)
+    want = _euler_branch(2.0)                                       # 1.8955 rad
+    q1 = r.q[-1]
+    # |Δq| ≤ tolerance / (smallest tangent eigenvalue); measured 2e-16 rad
+    assert abs(q1) == pytest.approx(want, abs=r.tolerance / r.min_eigenvalue + 1e-14)
+    assert r.stable and r.min_eigenvalue > 0.0
+    assert len(r.fallbacks) == 1 and r.fallbacks[0].startswith("bifurcation at load fraction ")
+    assert r.fallbacks[0].endswith(" (its mirror image is an equally valid answer)")
+    if hub is not None:
+        assert r.q[0] == 0.0
+        # the hub holds the tip force's moment about the origin: τ = −(z_tip·f_x − x_tip·f_z)
+        # with z_tip = −arm·sin q1, f_x = −P, f_z = 0: its residual row is −P·arm·sin q1
+        assert r.actuator_torque[0] == pytest.approx(-p * arm * np.sin(q1), rel=1e-12)
+
+
+def test_direct_newton_at_the_straight_column_says_it_was_unstable() -> None:
+    """Newton at the full load from the straight column converges at once (straight is an
+    equilibrium) but the point is unstable (P·arm = 2K > K): the fallback note says so (not
+    "did not converge") and continuation buckles the column."""
+    fm = _arm(2.0, arm=0.5)
+    r = statics.solve(fm, tip_force=(-8.0, 0.0, 0.0), gravity=False, method="direct")
+    assert r.method == "continuation"
+    assert r.fallbacks[0] == ("Newton at the full load from q0 reached an unstable equilibrium; "
+                              "continuation from the unloaded shape used instead")
+    assert abs(r.q[0]) == pytest.approx(_euler_branch(2.0), abs=1e-9)
+
+
+def test_column_exactly_at_its_euler_load_is_a_solver_error() -> None:
+    """P·arm = K exactly (1 N on a 1 m arm, K = 1 N·m/rad): straight is an equilibrium whose
+    tangent K − P·arm is exactly zero, so the path's tangent is undefined there: a
+    StaticSolveError naming the singular tangent, not a crash."""
+    fm = _arm(1.0)
+    with pytest.raises(fc.StaticSolveError, match="tangent stiffness is singular at load "
+                                                  "fraction 1") as info:
+        statics.solve(fm, tip_force=(-1.0, 0.0, 0.0), gravity=False)
+    assert info.value.residual_norm == 0.0
+
+
+def test_a_fold_of_a_load_without_potential_is_refused() -> None:
+    """A dead force f_z = −1.5 N and a tip moment M = −2.2 N·m (no potential) on the one-joint
+    arm (K = 1, arm = 1 m): g(q) = 1.5 cos q − 2.2, and the branch from q = 0 is
+    λ(q) = q / g(q) for q < 0, which rises to a fold (dλ/dq = 0 ⇔ g = q g') below λ = 1 and
+    turns back (λ = 0.7246 at q = −1.1683 rad). No equilibrium connected to the unloaded shape
+    exists at the full load; just past the fold the nearest one is at q = −2.383 rad, 1.2 rad
+    away: a corrector jump larger than 2 × max_rotation_step (0.5 rad), which the solver must
+    refuse (the docstring's rule), so it stops at the fold. (A jump shorter than that, over a
+    fold of another load, is not caught: see docs/testing.md.)"""
+    from scipy.optimize import brentq
+
+    def g(q: float) -> float:
+        return 1.5 * np.cos(q) - 2.2
+
+    q_fold = brentq(lambda q: g(q) - q * (-1.5 * np.sin(q)), -1.5, -0.1, xtol=1e-14)
+    lam_fold = q_fold / g(q_fold)
+    assert 0.5 < lam_fold < 1.0
+    fm = _arm(1.0)
+    with pytest.raises(fc.StaticSolveError, match="limit point of a load without potential"
+                       ) as info:
+        statics.solve(fm, tip_force=(0.0, 0.0, -1.5), tip_moment=(0.0, -2.2, 0.0),
+                      gravity=False)
+    assert info.value.load_fraction == pytest.approx(lam_fold, abs=1e-3)
+
+
+def test_an_exhausted_iteration_budget_is_reported_as_such() -> None:
+    """The arm under its own weight (K = 20 N·m/rad: K q = m g c cos q, q = 0.238 rad) needs more
+    than one Newton iteration. With max_iterations = 1 the solver must say the budget ran out
+    (not that it met a limit point); with min_load_step = 0.5 the first cut increment is already
+    below the floor, so the solver tries to minimise the energy instead (the snap-through
+    fallback), has no iteration left for it, and must say that too."""
+    fm = _arm(20.0)
+    with pytest.raises(fc.StaticSolveError) as info:
+        statics.solve(fm, max_iterations=1)
+    assert str(info.value).startswith(
+        "static equilibrium did not converge: the iteration budget was used up (after 1 Newton")
+    assert info.value.iterations == 1 and info.value.load_fraction == 0.0
+    with pytest.raises(fc.StaticSolveError) as info:
+        statics.solve(fm, max_iterations=1, min_load_step=0.5)
+    assert str(info.value).startswith(
+        "static equilibrium did not converge: no equilibrium near load fraction 1 and the "
+        "iteration budget was used up (after 1 Newton")
+    assert info.value.iterations == 1 and info.value.load_fraction == 0.0
+    assert statics.solve(fm, max_iterations=3).q[0] == pytest.approx(0.23824141, abs=1e-8)
+
+
+def test_too_many_load_increments_raise_a_solver_error(monkeypatch) -> None:
+    """A pure moment turning the arm by 3 rad with max_rotation_step = 0.05 rad: K q = M is linear,
+    so the predictor is exact and every increment costs no Newton iteration: the iteration
+    budget never stops it, the count of increments must (here lowered to 20 of the ≥ 60
+    needed), with a StaticSolveError that says why."""
+    fm = _arm(1.0)
+    r = statics.solve(fm, tip_moment=(0.0, 3.0, 0.0), gravity=False, max_rotation_step=0.05)
+    assert r.q[0] == pytest.approx(3.0, abs=1e-9) and r.load_steps >= 60
+    assert r.iterations == 0
+    monkeypatch.setattr(statics, "MAX_LOAD_INCREMENTS", 20)
+    with pytest.raises(fc.StaticSolveError, match="more than 20 load increments tried "
+                                                  r"\(max_rotation_step = 0.05 rad") as info:
+        statics.solve(fm, tip_moment=(0.0, 3.0, 0.0), gravity=False, max_rotation_step=0.05)
+    assert 0.0 < info.value.load_fraction < 1.0
+
+
+# A robot with a mimic joint, written by hand: hub (actuated, about y) -> l1 (1.3 kg, centre
+# 0.2 m out) -> j2 at 0.4 m, mimicking the hub, q2 = MULT·q_hub + OFFSET -> l2 (0.8 kg, centre
+# 0.12 m out) -> spring j3 at 0.25 m (K 4) -> p3 (0.05 kg, centre 0.1 m) -> spring j4 at 0.2 m
+# (K 2.5) -> p4 (0.05 kg, centre 0.1 m) -> the tip 0.2 m further. Its coordinates are
+# (q_hub, q3, q4); the mimic joint has none.
+MULT, OFFSET = -0.6, 0.3
+K34 = np.array([4.0, 2.5])
+_MIMIC_X = np.array([0.0, 0.4, 0.65, 0.85])      # joints along the straight chain, m
+_MIMIC_TIP = 1.05                                # m
+
+
+def _mimic_urdf() -> str:
+    def link(name: str, mass: float, c: float) -> str:
+        return (f'<link name="{name}"><inertial><origin xyz="{c} 0 0"/><mass value="{mass}"/>'
+                '<inertia ixx="1e-4" iyy="1e-3" izz="1e-3" ixy="0" ixz="0" iyz="0"/>'
+                '</inertial></link>')
+
+    def joint(name: str, parent: str, child: str, x: float, extra: str = "") -> str:
+        return (f'<joint name="{name}" type="revolute"><parent link="{parent}"/>'
+                f'<child link="{child}"/><origin xyz="{x} 0 0"/><axis xyz="0 1 0"/>{_WIDE}'
+                f'{extra}</joint>')
+
+    return ('<robot name="mimic"><link name="base"/>'
+            + joint("hub", "base", "l1", 0.0) + link("l1", 1.3, 0.2)
+            + joint("j2", "l1", "l2", 0.4,
+                    f'<mimic joint="hub" multiplier="{MULT}" offset="{OFFSET}"/>')
+            + link("l2", 0.8, 0.12)
+            + joint("j3", "l2", "p3", 0.25) + link("p3", 0.05, 0.1)
+            + joint("j4", "p3", "p4", 0.2) + link("p4", 0.05, 0.1)
+            + '<joint name="tip" type="fixed"><parent link="p4"/><child link="end"/>'
+              '<origin xyz="0.2 0 0"/></joint><link name="end"/>'
+            + "".join(f'<gazebo reference="{j}"><springStiffness>{k}</springStiffness></gazebo>'
+                      for j, k in zip(("j3", "j4"), K34))
+            + "</robot>")
+
+
+def _mimic_planar() -> rp.PlanarChain:
+    """The same chain with every joint its own coordinate (q_hub, q2, q3, q4), springs on j3, j4
+    only: the reference knows nothing of mimic joints, the coupling is applied by hand."""
+    return rp.PlanarChain(x=_MIMIC_X, k=np.array([0.0, 0.0, *K34]),
+                          masses=np.array([1.3, 0.8, 0.05, 0.05]),
+                          com=np.array([0.2, 0.52, 0.75, 0.95]),
+                          inertia=np.full(4, 1e-3), owner=np.array([1, 2, 3, 4]))
+
+
+@pytest.fixture(scope="module")
+def mimic_model() -> fc.FlexModel:
+    return fc.load(_mimic_urdf())
+
+
+def test_mimic_robot_under_a_dead_tip_force_and_gravity(mimic_model) -> None:
+    """Held hub at 0.35 rad, a dead tip force (1, 0, −3) N and gravity. Reference: the planar
+    chain's residual in full coordinates at q_full = (q_hub, MULT·q_hub + OFFSET, q3, q4); its
+    j3, j4 rows vanish at the equilibrium (root of scipy's hybrid Powell, load raised in 10
+    steps); the hub must give what the hub and the mimic rows ask, r_hub + MULT·r_2 (the mimic
+    joint moves with the hub)."""
+    from scipy.optimize import root
+    chain, hub = _mimic_planar(), 0.35
+    force = np.array([1.0, 0.0, -3.0])
+    plane_force = np.array([force[0], -force[2]])
+
+    def full(z: np.ndarray) -> np.ndarray:
+        return np.array([hub, MULT * hub + OFFSET, z[0], z[1]])
+
+    z = np.zeros(2)
+    for lam in np.linspace(0.1, 1.0, 10):
+        sol = root(lambda z: chain.residual(full(z), _MIMIC_TIP, lam * plane_force, 0.0,
+                                            lam * rp.GRAVITY)[2:], z, method="hybr",
+                   options={"xtol": 1e-13})
+        z = sol.x
+    r_full = chain.residual(full(z), _MIMIC_TIP, plane_force, 0.0, rp.GRAVITY)
+    assert np.abs(r_full[2:]).max() < 1e-12
+    eq = statics.solve(mimic_model, tip_force=force, q0=(hub, 0.0, 0.0))
+    assert eq.stable and eq.q[0] == hub
+    # converged to ‖r‖ ≤ tolerance, so |Δq| ≤ tolerance / (smallest tangent eigenvalue); measured
+    # 1.1e-15 rad against the reference (itself to 6e-17 N·m)
+    np.testing.assert_allclose(eq.q[1:], z, rtol=0, atol=eq.tolerance / eq.min_eigenvalue + 1e-14)
+    assert eq.actuator_torque[0] == pytest.approx(r_full[0] + MULT * r_full[1], rel=1e-12)
+
+
+def test_mimic_robot_tip_rotation_is_followed_past_the_mimic_joint(mimic_model) -> None:
+    """Gravity off, a pure tip moment M = 6 N·m about y: each spring carries M, q3 = M/4,
+    q4 = M/2.5, and the tip turns by q_hub + (MULT·q_hub + OFFSET) + q3 + q4 = 4.34 rad about y
+    (more than π: the joints beyond the mimic joint must be followed too)."""
+    hub, m = 0.35, 6.0
+    eq = statics.solve(mimic_model, tip_moment=(0.0, m, 0.0), gravity=False, q0=(hub, 0.0, 0.0),
+                       allow_unstable=True)
+    np.testing.assert_allclose(eq.q[1:], m / K34, rtol=0, atol=1e-9)
+    turn = hub + MULT * hub + OFFSET + float(np.sum(m / K34))
+    assert turn > np.pi
+    np.testing.assert_allclose(eq.tip_rotation_vector, [0.0, turn, 0.0], atol=1e-9)

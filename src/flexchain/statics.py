@@ -76,6 +76,9 @@ NONCONSERVATIVE_CHECK = ("undamped linearisation: every eigenvalue of M^-1 T has
 #: (Equal bending frequencies of a round rod split into such pairs under any small dead moment.)
 FLUTTER_DAMPING_RATIO = 1e-3
 
+#: Load increments :func:`solve`'s continuation tries (accepted and cut) before it gives up.
+MAX_LOAD_INCREMENTS = 100_000
+
 
 @dataclass(frozen=True)
 class StaticResult:
@@ -556,8 +559,12 @@ class _Solver:
         guard = 0
         while self.lam < 1.0:
             guard += 1
-            if guard > 100_000:  # pragma: no cover - the iteration budget stops it first
-                raise self._fail("too many load increments", cur.q, math.nan)
+            # Increments whose predictor is already converged cost no Newton iteration, so the
+            # iteration budget alone does not bound their number (a tiny max_rotation_step).
+            if guard > MAX_LOAD_INCREMENTS:
+                raise self._fail(f"more than {MAX_LOAD_INCREMENTS} load increments tried "
+                                 f"(max_rotation_step = {step_cap:.4g} rad is small for this "
+                                 f"load)", cur.q, math.nan)
             h = min(dl, 1.0 - self.lam)
             target = 1.0 if 1.0 - (self.lam + h) <= 1e-12 else self.lam + h
             h = target - self.lam
@@ -640,8 +647,10 @@ class _Solver:
         """No nearby equilibrium beyond λ (a limit point): snap to the next energy minimum."""
         ok, qn, tn = self.minimize(cur.q, target)
         if not ok:
-            raise self._fail(f"no equilibrium near load fraction {target:.4g} and no energy "
-                             f"minimum found from the last one", cur.q, math.nan)
+            why = ("the iteration budget was used up" if self._budget() <= 0
+                   else "no energy minimum found from the last one")
+            raise self._fail(f"no equilibrium near load fraction {target:.4g} and {why}",
+                             cur.q, math.nan)
         self.fallbacks.append(
             f"the path could not be followed beyond load fraction {cur.lam:.4g} (a limit point, "
             f"or too few Newton iterations per increment): the energy was minimised from the last "
