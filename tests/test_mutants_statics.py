@@ -336,7 +336,20 @@ def test_an_exhausted_iteration_budget_is_reported_as_such() -> None:
         "static equilibrium did not converge: no equilibrium near load fraction 1 and the "
         "iteration budget was used up (after 1 Newton")
     assert info.value.iterations == 1 and info.value.load_fraction == 0.0
-    assert statics.solve(fm, max_iterations=3).q[0] == pytest.approx(0.23824141, abs=1e-8)
+    # One Newton iteration per increment, the same floor, two iterations in all: the fallback's
+    # minimiser gets one, its Newton polish none; the minimiser's last point is not an
+    # equilibrium (residual 0.15 N·m) and must not be returned as one.
+    with pytest.raises(fc.StaticSolveError, match="no equilibrium near load fraction 1 and the "
+                                                  "iteration budget was used up"):
+        statics.solve(fm, max_iterations=2, max_step_iterations=1, min_load_step=0.5)
+    # with enough iterations, the same fallback reaches the equilibrium (bisection of
+    # K q = m g c cos q; |Δq| ≤ tolerance / K = 4.9e-11 rad, measured 3.3e-12 rad)
+    from scipy.optimize import brentq
+    want = brentq(lambda q: 20.0 * q - rp.GRAVITY * 0.5 * np.cos(q), 0.0, 1.0, xtol=1e-15)
+    r = statics.solve(fm, max_iterations=4, max_step_iterations=1, min_load_step=0.5)
+    assert r.fallbacks and r.fallbacks[0].startswith("the path could not be followed")
+    assert r.residual_norm <= r.tolerance
+    assert r.q[0] == pytest.approx(want, abs=r.tolerance / 20.0)
 
 
 def test_too_many_load_increments_raise_a_solver_error(monkeypatch) -> None:
