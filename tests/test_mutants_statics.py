@@ -459,3 +459,27 @@ def test_mimic_robot_tip_rotation_is_followed_past_the_mimic_joint(mimic_model) 
     turn = hub + MULT * hub + OFFSET + float(np.sum(m / K34))
     assert turn > np.pi
     np.testing.assert_allclose(eq.tip_rotation_vector, [0.0, turn, 0.0], atol=1e-9)
+
+
+@pytest.mark.xfail(strict=True, raises=pytest.fail.Exception, reason="known gap: a load without potential has no energy check, "
+                   "and a jump over its fold shorter than 2 × max_rotation_step is accepted")
+def test_a_short_jump_over_a_fold_of_a_load_without_potential_is_refused() -> None:
+    """f = (−2, 0, −2.5) N and M = −2.8 N·m on the one-joint arm: g(q) = 2 sin q + 2.5 cos q − 2.8,
+    and the branch from q = 0 (λ(q) = q / g(q), q < 0) ends at a fold at λ = 0.3218
+    (q = −0.654 rad; it turns back to λ = 0.3190 at q = −1.100 rad). The nearest equilibrium
+    past the fold is 0.73 rad away, within 2 × 0.5 rad, so the jump is accepted today and the
+    solver returns q = −3.740 rad, an equilibrium not connected to the unloaded shape. (Only
+    the missing StaticSolveError counts as the expected failure.)"""
+    from scipy.optimize import brentq
+
+    def g(q: float) -> float:
+        return 2.0 * np.sin(q) + 2.5 * np.cos(q) - 2.8
+
+    def dg(q: float) -> float:
+        return 2.0 * np.cos(q) - 2.5 * np.sin(q)
+
+    q_fold = brentq(lambda q: g(q) - q * dg(q), -0.9, -0.3, xtol=1e-14)
+    assert q_fold / g(q_fold) == pytest.approx(0.3218, abs=1e-4)
+    with pytest.raises(fc.StaticSolveError, match="limit point"):
+        statics.solve(_arm(1.0), tip_force=(-2.0, 0.0, -2.5), tip_moment=(0.0, -2.8, 0.0),
+                      gravity=False)
