@@ -192,7 +192,7 @@ def test_one_free_joint_still_obeys_the_rotation_step() -> None:
 
 # --- the open survivors of the integrator's sample (branch mutst3) ---------------------------
 # One-joint arms written by hand: an optional held hub (actuated, no spring) at the origin, the
-# spring joint j1 at x = a, and the tip point ("end") a further ``arm`` along x. With gravity
+# spring joint j1 at x = hub (0 without one), and the tip point ("end") a further ``arm`` along x. With gravity
 # off and a dead tip force f = (f_x, 0, f_z), tip moment M about y and joint angle q (a positive
 # angle turns +x towards −z), the tip is at j1 + arm·(cos q, 0, −sin q), so the spring balances
 #     K q = λ g(q),   g(q) = arm·(−f_x sin q − f_z cos q) + M,
@@ -250,8 +250,8 @@ def test_one_joint_column_past_its_euler_load_buckles(hub, scale) -> None:
     P, unstable above P·arm = K. At P·arm = 2K the solver must follow the buckling mode to the
     bent branch q = 2 sin q (either sign: a mirror pair), also with the hub held (its row and
     column are not part of the buckling problem) and at micro scale (arm 50 µm, K 2e-8 N·m/rad,
-    torques of 1e-8 N·m: the minimiser's tolerances must follow the scale). The hub's torque
-    is the moment of the force about it, P·arm·sin q (from g(q) with the hub at the origin)."""
+    torques of 1e-8 N·m: the minimiser's tolerances must follow the scale). The hub holds the
+    force's moment about the origin, P·arm·sin q (its residual row is minus that)."""
     arm, k = 0.5 * scale, 2.0 * scale**2
     p = 2.0 * k / arm
     fm = _arm(k, arm=arm, hub=None if hub is None else hub * scale, mass=1e-3 * scale)
