@@ -132,6 +132,9 @@ MUTANTS = [
     ('statics_solve_205', "src/flexchain/statics.py",
      '("reached an unstable equilibrium" if ok',
      '("XXreached an unstable equilibriumXX" if ok'),
+    ("statics_tolerance_4", "src/flexchain/statics.py",
+     'elastic = fm._stiffness[free] * (q[free] - fm._q_ref[free])',
+     'elastic = fm._stiffness[free] * (q[free] + fm._q_ref[free])'),
 ]
 
 #: The test selections that should catch each bug.
@@ -175,6 +178,7 @@ TESTS: dict[str, list[str]] = {
     'statics_continuation_175': ['tests/test_mutants_statics.py'],
     'statics_point_28': ['tests/test_mutants_statics.py'],
     'statics_solve_205': ['tests/test_mutants_statics.py'],
+    'statics_tolerance_4': ['tests/test_mutants_statics.py'],
 }
 
 

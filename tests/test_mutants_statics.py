@@ -483,3 +483,20 @@ def test_a_short_jump_over_a_fold_of_a_load_without_potential_is_refused() -> No
     with pytest.raises(fc.StaticSolveError, match="limit point"):
         statics.solve(_arm(1.0), tip_force=(-2.0, 0.0, -2.5), tip_moment=(0.0, -2.8, 0.0),
                       gravity=False)
+
+
+def test_reported_tolerance_is_the_documented_formula(model) -> None:
+    """``tolerance`` = atol + rtol·max(‖K(q − q_ref)‖∞, ‖τ_load‖∞, G), with
+    G = (‖f‖ + m_total·g)·(chain length) + ‖m‖, on the pre-curved three-joint URDF (its spring
+    references are not zero, so q − q_ref is not q) under gravity and the dead FORCE. By hand:
+    m_total = 3 × 0.05 kg, the chain is 3 × 0.1 m long, K(q − q_ref) from the URDF numbers and
+    τ_load from the planar reference's residual minus its spring term."""
+    r = statics.solve(model, tip_force=FORCE, rtol=1e-10)
+    k, ref = np.array([40.0, 25.0, 10.0]), np.array([0.10, -0.05, 0.20])
+    spring = k * (r.q - ref)
+    load = _ref_residual(r.q, FORCE) - spring
+    g_scale = (float(np.linalg.norm(FORCE)) + 3 * 0.05 * rp.GRAVITY) * 3 * 0.1
+    want = 1e-10 * max(float(np.abs(spring).max()), float(np.abs(load).max()), g_scale)
+    # G decides here (1.72 N·m against 1.30 N·m for both torques); a spring term taken with
+    # the wrong sign of q_ref, K(q + q_ref), would be 9.3 N·m and decide instead
+    assert r.tolerance == pytest.approx(want, rel=1e-9)
