@@ -13,8 +13,9 @@ Wall times: the machine is shared with other jobs, so absolute times are noisy; 
 one case, measured in the same run, are what to read.
 
 For each integrator: wall time per simulated second, its ratio to the default implicit step at
-dt = 10 ms, implicit steps taken (and rejected), ABA calls per step, and the tip RMS error over
-the peak tip excursion against the reference: the converged trapezoidal step (``rho_inf=1``) at
+dt = 10 ms, implicit steps taken (and rejected), ABA calls per step, and the tip RMS error (the
+3-D distance |tip − tip_ref|; before 2026-12-15 one coordinate, z or for (c) y, which on (c)
+missed the residual vibration along x) over the peak tip excursion against the reference: the converged trapezoidal step (``rho_inf=1``) at
 dt = 0.25 ms (second order: 1600× below its error at 10 ms), or, where that blows up (case (d) at
 N = 200), generalized-α with rho_inf 0.8 or 0.6 at the same step. Each reference is checked
 against the explicit integrator (symplectic Euler at half its stability limit, code it does not
@@ -83,7 +84,8 @@ def aba_time(arm: fc.FlexModel) -> float:
 
 
 def case(name: str, n: int):
-    """(model, duration, simulate keyword arguments, tip coordinate index)."""
+    """(model, duration, simulate keyword arguments, the tip coordinate of the motion's plane
+    (the single-coordinate error of the figures before 2026-12-15), link)."""
     if name == "c":
         link = fc.FlexibleLink(LATERAL, segments=n, plane="lateral",
                                hub=fc.Hub(inertia=5e-3, axis="z"))
@@ -129,11 +131,13 @@ def explicit_check(arm, ref, kw, axis, span):
     half its stability limit: code the reference does not share) over the first ``span`` s,
     over the reference's peak tip excursion over the whole run."""
     ex, wall = timed(lambda: arm.simulate(span, progress=False, integrator="explicit", **kw))
-    full = ref.tip_positions[:, axis]
-    peak = np.abs(full - full[0]).max()
+    full = ref.tip_positions
+    peak = np.linalg.norm(full - full[0], axis=1).max()
     inside = ref.times <= span * (1 + 1e-12)
-    z = np.interp(ref.times[inside], ex.times, ex.tip_positions[:, axis])
-    return float(np.sqrt(np.mean((ref.tip_positions[inside, axis] - z) ** 2)) / peak), wall
+    z = np.stack([np.interp(ref.times[inside], ex.times, ex.tip_positions[:, j])
+                  for j in range(3)], axis=1)
+    d = np.linalg.norm(ref.tip_positions[inside] - z, axis=1)
+    return float(np.sqrt(np.mean(d**2)) / peak), wall
 
 
 def equal_error_steps(fixed: list[tuple[int, float]], err: float) -> float:
@@ -147,22 +151,29 @@ def equal_error_steps(fixed: list[tuple[int, float]], err: float) -> float:
     return n0 * (err / e0) ** slope
 
 
-def same_work(arm, duration, kw, axis, ref, name, work: int) -> tuple[int, float]:
+def same_work(arm, duration, kw, axis, ref, name, work: int):
     """A fixed default step with ``work`` steps (on the inputs' switching grid where they
-    switch): (steps, tip RMS error over the peak)."""
+    switch): (steps, tip RMS error over the peak (3-D), trajectory)."""
     if name in BREAKS:
         dt = 0.5 / math.ceil(work * 0.5 / duration)      # the switches at 0.5 s and 1 s
     else:
         dt = duration / work
     traj = arm.simulate(duration, dt=dt, progress=False, **kw)
-    return traj.info["steps"], rms(traj, ref, axis)
+    return traj.info["steps"], rms(traj, ref), traj
 
 
-def rms(traj: fc.Trajectory, ref: fc.Trajectory, axis: int) -> float:
-    z_ref = np.interp(traj.times, ref.times, ref.tip_positions[:, axis])
-    full = ref.tip_positions[:, axis]
-    peak = np.abs(full - full[0]).max()
-    return float(np.sqrt(np.mean((traj.tip_positions[:, axis] - z_ref) ** 2)) / peak)
+def rms(traj: fc.Trajectory, ref: fc.Trajectory, axis: int | None = None) -> float:
+    """Tip RMS error over the reference's peak tip excursion: RMS over the samples of
+    |tip − tip_ref| (the 3-D distance) over max |tip_ref − tip_ref(0)|. With ``axis`` (0, 1, 2),
+    the same on that coordinate alone (what the figures before 2026-12-15 used: on the slew (c)
+    the y coordinate misses the residual vibration along x once the link points along y)."""
+    cols = [0, 1, 2] if axis is None else [axis]
+    full = ref.tip_positions[:, cols]
+    z_ref = np.stack([np.interp(traj.times, ref.times, full[:, j]) for j in range(len(cols))],
+                     axis=1)
+    peak = np.linalg.norm(full - full[0], axis=1).max()
+    dist = np.linalg.norm(traj.tip_positions[:, cols] - z_ref, axis=1)
+    return float(np.sqrt(np.mean(dist**2)) / peak)
 
 
 def mujoco_run(link, arm, kw, span, integrator: str, ref, axis, guess):
@@ -204,7 +215,7 @@ def mujoco_run(link, arm, kw, span, integrator: str, ref, axis, guess):
     tips = np.array(tips) - tips[0] + ref.tip_positions[0]
     traj = fc.Trajectory(times=np.array(times), q=np.zeros((len(times), 1)),
                          v=np.zeros((len(times), 1)), tip_positions=tips)
-    return dt, wall / (steps * dt), rms(traj, ref, axis)
+    return dt, wall / (steps * dt), rms(traj, ref)
 
 
 def cost_ratio(rounds: int = 5) -> None:
@@ -308,7 +319,7 @@ def main() -> None:
                     sag = arm.static_equilibrium()
                     usable = e[0] - sum(arm.energy(sag.q, np.zeros(n)))
                     extra = f"  energy rise {100 * (e.max() - e[0]) / usable:+.2f} % of usable"
-                err = rms(traj, ref, axis)
+                err = rms(traj, ref)
                 if label.startswith(default):
                     fixed.append((steps, err))
                 if "rtol" in opts and len(fixed) >= 2:

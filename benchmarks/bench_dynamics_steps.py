@@ -8,9 +8,12 @@ reaches 90 % of its median over the run), rejected steps, and the tip RMS error 
 excursion against the fine reference of benchmarks/bench_dynamics.py (the converged trapezoidal
 step at 0.25 ms; generalized-α 0.8 where that fails), together with a fixed default step taking
 as many steps (accepted + rejected): "its error over this one's" above 1 means the error control
-spent its steps better. References are cached in /tmp (they are deterministic).
+spent its steps better. The tip error is the 3-D distance |tip − tip_ref|; the single coordinate
+of the motion's plane (z, or y for (c): what the figures before 2026-12-15 used) is printed
+after it. ``--horizon`` runs with ``horizon=True`` (the tolerance allocated over the run's
+horizon, flexchain.horizon). References are cached in /tmp (they are deterministic).
 
-    python benchmarks/bench_dynamics_steps.py [--cases b] [--sizes 50,200] [--rtol 1e-3]
+    python benchmarks/bench_dynamics_steps.py [--cases b] [--sizes 50,200] [--rtol 1e-3] [--horizon]
 """
 
 from __future__ import annotations
@@ -28,7 +31,7 @@ import flexchain.simulate as fsim
 from bench_dynamics import BREAKS, case, reference, rms, same_work
 
 
-def run_adaptive(arm, duration, kw, rtol, breaks):
+def run_adaptive(arm, duration, kw, rtol, breaks, horizon=False):
     """The rtol run and the driver's accepted step sizes and their end times."""
     store = {}
     original = fsim._Implicit.adaptive
@@ -40,7 +43,7 @@ def run_adaptive(arm, duration, kw, rtol, breaks):
     fsim._Implicit.adaptive = spy
     try:
         traj = arm.simulate(duration, dt=0.01, rtol=rtol, breakpoints=breaks, progress=False,
-                            **kw)
+                            horizon=horizon, **kw)
     finally:
         fsim._Implicit.adaptive = original
     h = np.array(store["driver"].h_history)
@@ -96,6 +99,8 @@ def main() -> None:
     p.add_argument("--history", action="store_true", help="print every step size")
     p.add_argument("--set", default="", help="controller attributes, e.g. FIRST_GROW=2,INITIAL=estimate")
     p.add_argument("--brief", action="store_true", help="no step-size table")
+    p.add_argument("--horizon", action="store_true",
+                   help="horizon=True: the tolerance allocated over the run's horizon")
     a = p.parse_args()
     ctl = fsim._Implicit
     for item in filter(None, a.set.split(",")):
@@ -108,7 +113,7 @@ def main() -> None:
         except ValueError:
             setattr(ctl, key, value)
     print(f"default rho_inf {fc.DEFAULT_RHO_INF:g}; controller: SAFETY {ctl.SAFETY}, GROW "
-          f"{ctl.GROW}, DEADBAND {ctl.DEADBAND}, PI {ctl.PI}, HORIZON {ctl.HORIZON}")
+          f"{ctl.GROW}, DEADBAND {ctl.DEADBAND}, PI {ctl.PI}; horizon={a.horizon}")
     for n in (int(x) for x in a.sizes.split(",")):
         for name in a.cases:
             arm, duration, kw, axis, _link = case(name, n)
@@ -116,12 +121,13 @@ def main() -> None:
             ref = cached_reference(name, n, arm, duration, kw)
             for rtol in (float(x) for x in a.rtol.split(",")):
                 t0 = time.perf_counter()
-                traj, h = run_adaptive(arm, duration, kw, rtol, BREAKS.get(name))
+                traj, h = run_adaptive(arm, duration, kw, rtol, BREAKS.get(name), a.horizon)
                 wall = time.perf_counter() - t0
-                err = rms(traj, ref, axis)
+                err = rms(traj, ref)
                 i = traj.info
                 work = i["steps"] + i["rejected"]
-                fsteps, ferr = same_work(arm, duration, kw, axis, ref, name, work)
+                fsteps, ferr, ftraj = same_work(arm, duration, kw, axis, ref, name, work)
+                err1, ferr1 = rms(traj, ref, axis), rms(ftraj, ref, axis)
                 extra = ""
                 if name == "d":
                     e = np.array([sum(arm.energy(q, v)) for q, v in zip(traj.q, traj.v)])
@@ -132,7 +138,10 @@ def main() -> None:
                 print(f" rtol {rtol:g}: {i['steps']} steps ({i['rejected']} rejected), tip error "
                       f"{100 * err:.4f} % ({err / rtol:.2f} x rtol); fixed step of the same work "
                       f"({fsteps} steps): {100 * ferr:.4f} %, its error over this one's "
-                      f"{ferr / err:.3f}{extra} [{wall:.0f} s]")
+                      f"{ferr / err:.3f}{extra} [{wall:.0f} s]\n"
+                      f"   on the coordinate {'xyz'[axis]} alone: {100 * err1:.4f} % "
+                      f"({err1 / rtol:.2f} x rtol), fixed {100 * ferr1:.4f} %, fixed over this "
+                      f"{ferr1 / err1:.3f}")
                 if not a.brief:
                     describe(h, duration)
                 if a.history:

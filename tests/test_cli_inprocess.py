@@ -23,6 +23,7 @@ from lxml import etree
 
 import reference_beam as rb
 import reference_planar as rp
+import flexchain as fc
 from flexchain.cli import main
 
 E, RHO, G = 200e9, 7850.0, 9.80665
@@ -540,3 +541,24 @@ def test_static_of_a_spatial_link_bends_both_ways_as_theory_says(tmp_path, capsy
     # nonlinearity: deflection/L ≈ 1e-3 here, its relative effect ~1e-6; bound 1e-4
     assert local[1] == pytest.approx(hencky * theory[1], rel=1e-4)
     assert local[2] == pytest.approx(hencky * theory[2], rel=1e-4)
+
+
+def test_simulate_horizon_flag_is_the_api_keyword(tmp_path, capsys) -> None:
+    # --horizon is simulate(..., horizon=True): the same samples as the API run on the same
+    # URDF; without --rtol it is refused, naming the option.
+    urdf = _generate(tmp_path, capsys)
+    args = ["simulate", urdf, "--duration", "0.3", "--rtol", "1e-3", "--release", "0", "0",
+            "-0.5", "--no-progress"]
+    _run(capsys, *args, "--horizon", "-o", tmp_path / "h.npz")
+    _run(capsys, *args, "-o", tmp_path / "u.npz")
+    with_flag = fc.Trajectory.load(tmp_path / "h.npz")
+    without = fc.Trajectory.load(tmp_path / "u.npz")
+    model = fc.load(urdf)
+    q0 = model.static_equilibrium(tip_force=(0.0, 0.0, -0.5)).q
+    api = model.simulate(0.3, q0=q0, rtol=1e-3, horizon=True, progress=False)
+    np.testing.assert_allclose(with_flag.q, api.q, rtol=0, atol=1e-12)
+    assert not np.allclose(with_flag.q, without.q, rtol=0, atol=1e-12)
+    assert main([str(a) for a in ["simulate", urdf, "--duration", "0.3", "--horizon",
+                                  "--no-progress", "-o", tmp_path / "x.npz"]]) != 0
+    assert "horizon = True is invalid" in capsys.readouterr().err
+    assert not (tmp_path / "x.npz").exists()

@@ -289,16 +289,24 @@ def test_inputs_are_sampled_at_the_schemes_intermediate_time(rho: float) -> None
 
 
 # -- error-controlled steps -------------------------------------------------------------------
-def _tip_rms_axis(traj: fc.Trajectory, ref: fc.Trajectory, axis: int) -> float:
-    z_ref = np.interp(traj.times, ref.times, ref.tip_positions[:, axis])
-    peak = np.abs(ref.tip_positions[:, axis] - ref.tip_positions[0, axis]).max()
-    return float(np.sqrt(np.mean((traj.tip_positions[:, axis] - z_ref) ** 2)) / peak)
+def _tip_rms_3d(traj: fc.Trajectory, ref: fc.Trajectory) -> float:
+    """RMS over traj's samples of the tip's 3-D distance to the reference, over the reference's
+    peak tip excursion max |tip − tip(0)|."""
+    z_ref = np.stack([np.interp(traj.times, ref.times, ref.tip_positions[:, j])
+                      for j in range(3)], axis=1)
+    peak = np.linalg.norm(ref.tip_positions - ref.tip_positions[0], axis=1).max()
+    dist = np.linalg.norm(traj.tip_positions - z_ref, axis=1)
+    return float(np.sqrt(np.mean(dist**2)) / peak)
 
 
-def test_rtol_slew_takes_fewer_steps_than_an_equally_accurate_fixed_step() -> None:
+def test_rtol_slew_keeps_its_tolerance_on_the_tip() -> None:
     # Case (c) of the issue on a cheaper model: a 90° rest-to-rest bang-bang slew of the
     # lateral link (N = 10) in 1 s, then 1 s of residual vibration. Reference: the explicit
-    # integrator at a quarter of its stability limit (independent code).
+    # integrator at a quarter of its stability limit (independent code). The tip error is the
+    # 3-D distance: at the end of the slew the link points along y and vibrates along x. (This
+    # test compared the y coordinate alone until 2026-12-15, which misses that vibration: there
+    # the error was 0.08 × rtol and a fixed step of the same work 1.46× less accurate; on the
+    # tip's distance the fixed step is the more accurate one, see below.)
     link = _lateral_link(10)
     model = fc.build(link)
     inertia = float(fc.planar_matrices(link, hub=True)[0][0, 0])
@@ -311,18 +319,22 @@ def test_rtol_slew_takes_fewer_steps_than_an_equally_accurate_fixed_step() -> No
     ref = model.simulate(2.0, dt=model.critical_time_step() / 4, integrator="explicit", **kw)
     rtol = 1e-3
     adaptive = model.simulate(2.0, dt=0.01, rtol=rtol, breakpoints=(0.5, 1.0), **kw)
-    err = _tip_rms_axis(adaptive, ref, 1)
-    assert err <= 3 * rtol                                  # measured 0.08 × rtol
-    work = adaptive.info["steps"] + adaptive.info["rejected"]          # measured 678 + 2
-    # A fixed step on the switching grid (dt = 0.5 s / m) with at least as many steps is less
-    # accurate (measured 1.46× the error): the error control spends its steps better.
+    err = _tip_rms_3d(adaptive, ref)
+    assert err <= 3 * rtol                                  # measured 0.62 × rtol
+    work = adaptive.info["steps"] + adaptive.info["rejected"]          # measured 643
+    # A fixed step on the switching grid (dt = 0.5 s / m) with at least as many steps: on the
+    # tip's distance it is MORE accurate than the error control (measured its error 0.886× this
+    # one's; 0.87× over the residual vibration, [1, 2] s): the error control does not win here
+    # (benchmarks/RESULTS.md, error control). Bound: it stays within 0.8×, so that a change that
+    # makes the error control worse on the slew is caught.
     m = math.ceil(work / 4)
     fixed = model.simulate(2.0, dt=0.5 / m, **kw)
     assert fixed.info["steps"] >= work
-    assert _tip_rms_axis(fixed, ref, 1) > 1.2 * err
-    # Without the switching times the error control still keeps its promise.
+    assert _tip_rms_3d(fixed, ref) >= 0.8 * err
+    # Without the switching times the error control still keeps its promise at 1e-3 (measured
+    # 0.96 × rtol; at 1e-4 it does not: 51 × rtol, the switches fall inside steps).
     blind = model.simulate(2.0, dt=0.01, rtol=rtol, **kw)
-    assert _tip_rms_axis(blind, ref, 1) <= 3 * rtol
+    assert _tip_rms_3d(blind, ref) <= 3 * rtol
 
 
 def test_rtol_release_under_gravity(paper_beam: fc.Beam) -> None:

@@ -13,6 +13,7 @@ figures the theory predicts.
 from __future__ import annotations
 
 import math
+from typing import Callable
 
 import numpy as np
 import pytest
@@ -140,10 +141,9 @@ def _run(model: fc.FlexModel, w: float, rtol: float, horizon: bool,
         return original(self, *args, **kwargs)
 
     monkeypatch.setattr(fsim._Implicit, "adaptive", spy)
-    monkeypatch.setattr(fsim._Implicit, "HORIZON", horizon)
     period, amplitude = 2.0 * math.pi / w, 0.01
     traj = model.simulate(10.0 * period, dt=period / 50.0, q0=[amplitude], rtol=rtol,
-                          gravity=False, progress=False)
+                          gravity=False, progress=False, horizon=horizon)
     err = np.sqrt(np.mean((traj.q[:, 0] - amplitude * np.cos(w * traj.times)) ** 2)) / amplitude
     return err, np.array(store["driver"].h_history), traj.info["steps"], traj.info["rejected"]
 
@@ -152,7 +152,7 @@ def _run(model: fc.FlexModel, w: float, rtol: float, horizon: bool,
 def test_oscillator_steps_and_error_follow_the_theory(rtol: float,
                                                       monkeypatch: pytest.MonkeyPatch) -> None:
     # Ten periods of ω ≈ 9.93 rad/s. Against the same controller with the uniform tolerance
-    # (HORIZON off), the theory predicts (test_documented_figures_by_quadrature_in_zeta): 0.863×
+    # (horizon=False), the theory predicts (test_documented_figures_by_quadrature_in_zeta): 0.863×
     # the steps, RMS_GROWTH = 1.219× the error, and for the same number of steps an error 1/1.101
     # of a uniform step's. Measured at rtol 1e-3 / 1e-4: steps 0.863 / 0.863, error 1.221 /
     # 1.209, same-work gain (below) 1.098 / 1.111; bounds ±3 %.
@@ -191,3 +191,84 @@ def test_oscillator_steps_and_error_follow_the_theory(rtol: float,
     gain_h = fixed_error(n_h + r_h) / e_h
     gain_u = fixed_error(n_u + r_u) / e_u
     assert gain_h / gain_u == pytest.approx(1.101, rel=0.03)
+
+
+# -- the keyword: off by default, validated ----------------------------------------------------------
+def test_horizon_is_off_by_default() -> None:
+    # horizon=False is the run without the keyword, sample for sample (the same steps); True
+    # changes the steps (fewer: the test above, 0.863× on this oscillator).
+    model, w = _oscillator()
+    period = 2.0 * math.pi / w
+    kw = dict(dt=period / 50.0, q0=[0.01], rtol=1e-3, gravity=False, progress=False)
+    plain = model.simulate(3.0 * period, **kw)
+    off = model.simulate(3.0 * period, horizon=False, **kw)
+    on = model.simulate(3.0 * period, horizon=True, **kw)
+    np.testing.assert_array_equal(off.q, plain.q)
+    np.testing.assert_array_equal(off.v, plain.v)
+    assert off.info["steps"] == plain.info["steps"]
+    assert off.info["rejected"] == plain.info["rejected"]
+    assert on.info["steps"] < plain.info["steps"]
+    # the module-level default too (no hidden switch anywhere)
+    assert not hasattr(fsim._Implicit, "HORIZON")
+
+
+@pytest.mark.parametrize("opts, fragment", [
+    (dict(rtol=1e-3, horizon="yes"), "True or False"),
+    (dict(rtol=1e-3, horizon=1), "True or False"),
+    (dict(horizon=True), "error-controlled"),                          # no rtol: fixed steps
+    (dict(horizon=True, integrator="explicit"), "error-controlled"),
+    (dict(rtol=1e-6, horizon=True, integrator="radau"), "error-controlled"),
+])
+def test_horizon_is_validated(opts: dict, fragment: str) -> None:
+    model, _ = _oscillator()
+    with pytest.raises(fc.SpecError, match="horizon") as info:
+        model.simulate(0.05, dt=0.01, q0=[0.01], gravity=False, progress=False, **opts)
+    assert fragment in str(info.value)
+
+
+# -- the final state of a quasi-static ramp: the default keeps rtol, the weight loosens it ----------
+def _ramp_case(zeta: float) -> tuple[fc.FlexModel, float, float, Callable[[float], float]]:
+    """The one-joint strip of :func:`_oscillator` with joint damping c = 2ζωJ, driven by a joint
+    torque ramp τ = a·t reaching ≈ 0.2 rad of static deflection after ten periods; returns the
+    model, the run's length (s), a (N·m/s) and the exact angle q(t) (rad) of J q̈ + c q̇ + k q = a t from
+    rest: q = (a/k)(t − 2ζ/ω) + e^(−ζωt)(A cos ω_d t + B sin ω_d t)."""
+    length, b, t, e, rho, tip = 0.5, 0.03, 0.001, 70e9, 2700.0, 0.05
+    arm, m_p = length / 2.0, rho * b * t * length / 2.0
+    k = e * b * t**3 / 12.0 / length
+    j = m_p * (arm**2 / 3.0 + t**2 / 12.0) + tip * arm**2
+    w = math.sqrt(k / j)
+    model = fc.build(fc.FlexibleLink(fc.Beam.rectangular(length, b, t, e, rho), segments=1,
+                                     tip_mass=tip, joint_damping=2.0 * zeta * w * j))
+    duration = 10.0 * 2.0 * math.pi / w
+    a = 0.2 * k / duration
+    wd = w * math.sqrt(1.0 - zeta**2)
+    big_a = a / k * 2.0 * zeta / w
+    big_b = (-a / k + zeta * w * big_a) / wd
+
+    def exact(time: float) -> float:
+        return (a / k * (time - 2.0 * zeta / w) + math.exp(-zeta * w * time)
+                * (big_a * math.cos(wd * time) + big_b * math.sin(wd * time)))
+
+    return model, duration, a, exact
+
+
+@pytest.mark.parametrize("rtol, default_bound", [(1e-3, 0.25), (1e-4, 1.1)])
+def test_final_state_of_a_quasi_static_ramp(rtol: float, default_bound: float) -> None:
+    # A slow, damped (ζ = 0.5) ramp: the error does not accumulate as a phase, so a looser
+    # tolerance late in the run only loosens the end. Measured final-angle error over q(T):
+    # default 0.178 × / 0.858 × rtol at rtol 1e-3 / 1e-4 (bounds: measured + ~30 %, within the
+    # promise of ~3× rtol); horizon=True 1.83× / 1.90× the default's, inside the 1.5–2.4× the
+    # docs state and below the 8^(2/3) = 4× a local tolerance 8× looser allows.
+    model, duration, a, exact = _ramp_case(0.5)
+    period = duration / 10.0
+    kw = dict(dt=period / 50.0, rtol=rtol, gravity=False, progress=False,
+              torque=lambda t, q, v: [a * t])
+    q_end = exact(duration)
+    default = model.simulate(duration, **kw)
+    weighted = model.simulate(duration, horizon=True, **kw)
+    assert default.times[-1] == pytest.approx(duration)
+    err_default = abs(default.q[-1, 0] - q_end) / abs(q_end)
+    err_weighted = abs(weighted.q[-1, 0] - q_end) / abs(q_end)
+    assert err_default <= default_bound * rtol
+    assert 1.5 <= err_weighted / err_default <= 2.4
+    assert weighted.info["steps"] < default.info["steps"]    # what it saves: 12-13 % of steps

@@ -1,7 +1,8 @@
 """How the error-controlled implicit steps spread their tolerance over the run's horizon.
 
-The promise of ``simulate(duration, rtol=…)`` is on the RMS of the error over the whole run, not
-on each step. On a resolved vibration the error a second-order step leaves in the state is a
+Used only when asked for: ``simulate(duration, rtol=…, horizon=True)`` (off by default, since it
+loosens the end of the run: see "What it costs" below). The measure it optimizes is the RMS of
+the error over the whole run, not the error at each step. On a resolved vibration the error a second-order step leaves in the state is a
 phase error, and a phase error made at time s is carried by every later sample: an error made
 early costs more than one made late. This module gives the local tolerance's weight w(s/T) that
 spends a given number of steps best for that RMS, and its normalization.
@@ -37,6 +38,13 @@ uniform tolerance's (while taking 0.863× its steps). Where the error does not a
 quasi-static or decaying error, ∝ h² locally), the RMS error grows by at most 1.72× (the RMS of
 w^(2/3)). tests/test_horizon.py checks these figures by independent quadrature and the shape
 of the weight against a numerical optimization of the step sequence.
+
+What it costs: the end of the run gets up to 8× the local tolerance, so the final state and a
+residual motion after a manoeuvre are less accurate (up to 8^(2/3) = 4× where the error does not
+accumulate; measured 1.5–2.4× on final states: benchmarks/RESULTS.md), and since w depends on
+t/T the result on [0, t] depends on the run's length T: a run continued in pieces, or a longer
+one, differs from one run. Over one run of sustained vibration it helps the RMS error; after a
+slew, on quasi-static or decaying motions and for the final state it does not.
 """
 
 from __future__ import annotations
@@ -81,5 +89,6 @@ def horizon_weight(x: float) -> float:
 
 def tolerance_factor(t: float, duration: float) -> float:
     """Factor of the local tolerance at time ``t`` (s) of a run of ``duration`` (s): w(t/T),
-    from 1 at the start (1.03 at T/5, 1.26 at T/2) to :data:`HORIZON_CAP` over the last 5 %."""
+    1 at the start, 1.035 at T/5, 1.28 at T/2, 1.47 at 0.6 T, 2.44 at 0.8 T, 4.33 at 0.9 T and
+    :data:`HORIZON_CAP` = 8 from 0.950 T on (used by ``simulate(..., rtol=…, horizon=True)``)."""
     return horizon_weight(t / duration)

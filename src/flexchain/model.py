@@ -589,7 +589,8 @@ class FlexModel:
                  atol: float | None = None, rho_inf: float | None = None,
                  newton_tol: float = 1e-10, max_newton: int = 20,
                  breakpoints: Any = None,
-                 energy_tol: float | None = simulate_mod.ENERGY_TOL) -> "Trajectory":
+                 energy_tol: float | None = simulate_mod.ENERGY_TOL,
+                 horizon: bool = False) -> "Trajectory":
         """Simulate the motion for ``duration`` s (see :func:`flexchain.simulate.simulate`).
 
         Parameters
@@ -627,6 +628,11 @@ class FlexModel:
         energy_tol : float or None
             Largest energy gain of an implicit step beyond the inputs' work, as a fraction of
             the motion's energy (None: no check); see :func:`flexchain.simulate.simulate`.
+        horizon : bool
+            With ``rtol`` (implicit integrators only): loosen the local tolerance over the run,
+            × w(t/T) from 1 at the start to 8 from 0.95 T on, for a lower RMS error over one run
+            of sustained vibration at the price of a looser end state (up to ~4×) and a result
+            on [0, T] that depends on T; default False. See :func:`flexchain.simulate.simulate`.
         """
         gravity, follower = boolean("gravity", gravity), boolean("follower", follower)
         if dt is not None and integrator in simulate_mod.INTEGRATORS:
@@ -648,7 +654,8 @@ class FlexModel:
                                              progress=progress, record_every=record_every,
                                              rtol=rtol, atol=atol, rho_inf=rho_inf,
                                              newton_tol=newton_tol, max_newton=max_newton,
-                                             breakpoints=breakpoints, energy_tol=energy_tol)
+                                             breakpoints=breakpoints, energy_tol=energy_tol,
+                                             horizon=horizon)
         finally:
             self._simulating = simulating
 

@@ -37,7 +37,7 @@ import numpy as np
 import pinocchio as pin
 import scipy.integrate
 
-from ._checks import positive, vector
+from ._checks import boolean, positive, vector
 from .energy_guard import ENERGY_TOL, EnergyGuard
 from .errors import InputShapeError, SimulationError, SpecError
 from .integrators import GeneralizedAlpha, StepSolver, StepState, derivatives
@@ -61,9 +61,10 @@ DEFAULT_RHO_INF = 0.7
 NEWTON_TOL, MAX_NEWTON = 1e-10, 20
 #: Default number of steps per first-mode period for the fixed-step implicit integrators.
 STEPS_PER_PERIOD = 60
-#: The local error tolerance is this fraction of rtol at the start of a run (the horizon weight,
-#: flexchain.horizon, loosens it later), so that the global error of a typical run (a few periods
-#: of the first mode) stays within ~3× rtol (measured: benchmarks/bench_dynamics_steps.py).
+#: The local error tolerance is this fraction of rtol of the motion's size (with ``horizon``,
+#: times the weight of flexchain.horizon), so that the tip RMS error of the dynamics issue's runs
+#: (a few first-mode periods) stays within ~3× rtol at rtol 1e-3 (measured 0.5–2.6×; up to 5.6×
+#: at 1e-4: benchmarks/bench_dynamics_steps.py, benchmarks/RESULTS.md).
 LOCAL_SAFETY = 0.015
 #: Most samples kept by default (longer runs record every k-th step).
 MAX_SAMPLES = 20_000
@@ -235,7 +236,7 @@ def simulate(fm: "FlexModel", duration: float, dt: float | None = None, q0: Any 
              rtol: float | None = None, atol: float | None = None,
              rho_inf: float | None = None, newton_tol: float = NEWTON_TOL,
              max_newton: int = MAX_NEWTON, breakpoints: Any = None,
-             energy_tol: float | None = ENERGY_TOL) -> Trajectory:
+             energy_tol: float | None = ENERGY_TOL, horizon: bool = False) -> Trajectory:
     """Simulate the motion of ``fm`` for ``duration`` seconds.
 
     Parameters
@@ -273,12 +274,14 @@ def simulate(fm: "FlexModel", duration: float, dt: float | None = None, q0: Any 
         Keep every k-th step or output sample (default: all, or fewer to keep at most 20 000).
     rtol, atol : float, optional
         Error control. ``"implicit"``/``"newmark"``: given ``rtol``, the steps are chosen so that
-        the local error estimate of q stays below rtol × (the largest |q − q_ref|∞ and
-        |q − q0|∞ met so far) + atol (rad), a tolerance allocated over the run's horizon
-        (tighter early, looser late, :mod:`flexchain.horizon`: an error made early is carried by
-        every later sample), aiming at a tip RMS error over the run within ~3× rtol of the
-        motion's size for runs of a few first-mode periods; without it the step is fixed. ``"radau"``/``"bdf"``:
-        solve_ivp's tolerances (default rtol 1e-8). atol default: rtol × 1e-3 rad.
+        the local error estimate of q stays below ``LOCAL_SAFETY`` × rtol × (the largest
+        mass-weighted size of q − q_ref and q − q0 met so far) + atol (rad); without it the step
+        is fixed. What that gives (benchmarks/RESULTS.md, the error-control sections): a tip RMS
+        error (3-D distance) over the run of 0.5–2.6× rtol of the peak tip excursion at rtol
+        1e-3 on the dynamics issue's runs (2–6 s, up to ten first-mode periods), more at smaller
+        rtol (1.0–5.6× at 1e-4) and on longer runs of a resolved vibration (a phase error grows
+        with the number of periods). See also ``horizon``. ``"radau"``/``"bdf"``: solve_ivp's tolerances (default rtol 1e-8).
+        atol default: rtol × 1e-3 rad.
     rho_inf : float, optional
         Spectral radius at infinite frequency of the generalized-α step, in [0, 1]
         (``"implicit"``: default :data:`DEFAULT_RHO_INF`; ``"newmark"``: default 1).
@@ -300,6 +303,20 @@ def simulate(fm: "FlexModel", duration: float, dt: float | None = None, q0: Any 
         the scheme's own cumulative swing times it, is refused and cut like a step that did
         not converge (counted in ``info["energy_cuts"]``). Default 1e-3; None switches the
         check off.
+    horizon : bool
+        Error-controlled implicit steps only (``rtol`` with ``"implicit"``/``"newmark"``; True
+        otherwise is refused, SpecError): allocate the local tolerance over the run's horizon
+        T = ``duration`` (:mod:`flexchain.horizon`), tolerance × w(t/T) with w = 1 at the start,
+        1.03 at 0.2 T, 1.28 at T/2, 1.47 at 0.6 T, 2.44 at 0.8 T, 4.33 at 0.9 T and 8 from
+        0.95 T on (steps up to 2× longer). What it buys: on one run of sustained vibration a
+        phase error made early is carried by every later sample, and this weight gives the least
+        RMS error over [0, T] for the steps taken (theory: 1/1.101 of the uniform tolerance's
+        for the same steps; 13 % fewer steps for 1.2× the error at the same start tolerance).
+        What it costs: the end of the run is computed with a looser tolerance, so the final
+        state and the residual motion after a manoeuvre are less accurate (local tolerance up to
+        8×, error up to 8^(2/3) ≈ 4× where the error does not accumulate; measured 1.5–2.4× on
+        the final state), and the answer on [0, t] depends on T (a run cut into pieces, or
+        continued, differs from one long run). Default False: the uniform tolerance.
 
     Returns
     -------
@@ -354,6 +371,7 @@ def simulate(fm: "FlexModel", duration: float, dt: float | None = None, q0: Any 
         raise SpecError("max_newton", max_newton, "an integer >= 1")
     adaptive = implicit and rtol is not None
     breaks = _breakpoints(breakpoints, adaptive)
+    horizon = _horizon(horizon, adaptive)
     inputs = _Inputs(fm, torque, tip_wrench)
     if dt is None:
         dt = _default_step(fm, integrator, q)
@@ -382,7 +400,8 @@ def simulate(fm: "FlexModel", duration: float, dt: float | None = None, q0: Any 
                 period = _first_period(fm)
                 info = driver.adaptive(q, v, duration, dt, min(dt, period / STEPS_PER_PERIOD),
                                        min(duration, period / 8.0), rtol,
-                                       rtol * 1e-3 if atol is None else atol, breaks)
+                                       rtol * 1e-3 if atol is None else atol, breaks,
+                                       horizon)
             else:
                 info = driver.fixed(q, v, dt, steps)
     finally:
@@ -405,6 +424,15 @@ def _scheme(integrator: str, rho_inf: float | None) -> GeneralizedAlpha:
             raise SpecError("rho_inf", rho_inf, "a number in [0, 1]")
         return GeneralizedAlpha.from_rho(r)
     return GeneralizedAlpha.from_rho(DEFAULT_RHO_INF if integrator == "implicit" else 1.0)
+
+
+def _horizon(value: Any, adaptive: bool) -> bool:
+    horizon = boolean("horizon", value)
+    if horizon and not adaptive:
+        raise SpecError("horizon", value, "False unless the steps are error-controlled "
+                        "(integrator 'implicit' or 'newmark' with rtol): it weights their "
+                        "local tolerance")
+    return horizon
 
 
 def _breakpoints(value: Any, adaptive: bool) -> np.ndarray | None:
@@ -653,25 +681,21 @@ class _Implicit:
     DEADBAND = (1.0, 1.1)
     #: Exponents (k_I·k, k_P·k) of the PI step-size controller; empty: the elementary one.
     PI: tuple[float, ...] = (0.7, 0.4)
-    #: The local tolerance is spread over the run's horizon (:mod:`flexchain.horizon`): tighter
-    #: early, looser late, for the least RMS error over the run for the steps taken.
-    HORIZON = True
 
     def adaptive(self, q: np.ndarray, v: np.ndarray, duration: float, out_dt: float,
                  h0: float, h_max: float, rtol: float, atol: float,
-                 breakpoints: np.ndarray | None = None) -> dict[str, Any]:
+                 breakpoints: np.ndarray | None = None,
+                 horizon: bool = False) -> dict[str, Any]:
         """Error-controlled steps.
 
         The local error of qₙ₊₁ is estimated after Zienkiewicz & Xie as its difference from the
         third-order linear-acceleration update, (β − 1/6) h² (aₙ₊₁ − aₙ), and measured in the
         mass-weighted norm filtered through the effective mass (:meth:`StepSolver.error_norms`),
         so that the stiff end modes the step leaves unresolved (and damps, for ρ∞ < 1) do not
-        drive the step size. A step is accepted when ‖e‖ ≤ (LOCAL_SAFETY·rtol·S + atol)·w(t/T)
-        (S: the largest mass-weighted size of q − q_ref and q − q₀ met so far, rad; w: the
-        horizon weight of :mod:`flexchain.horizon`, 1 at the start, rising to 8 over the last
-        5 % of the run T = ``duration``: the tolerance is allocated over the run's horizon, since
-        a phase error made early is carried by every later sample of the run's RMS error, and
-        h(t)³ ∝ w minimizes that RMS for the steps taken; off with HORIZON = False); the next step
+        drive the step size. A step is accepted when ‖e‖ ≤ (LOCAL_SAFETY·rtol·S + atol)·w
+        (S: the largest mass-weighted size of q − q_ref and q − q₀ met so far, rad; w = 1, or
+        with ``horizon`` the weight w(t/T) of :mod:`flexchain.horizon`, T = ``duration``: 1 at
+        the start, 1.47 at 0.6 T, 2.44 at 0.8 T, 4.33 at 0.9 T, 8 from 0.95 T on); the next step
         follows Gustafsson's PI controller, within [SHRINK, GROW]× the last, never growing
         right after a rejection, and unchanged where the proposed growth is within DEADBAND.
         A step shortened to end on a breakpoint or at ``duration`` does not shrink the next
@@ -727,7 +751,7 @@ class _Implicit:
                                                     h, weight)
             size = max(scale, *sizes)
             tol = LOCAL_SAFETY * rtol * size + atol
-            if self.HORIZON:
+            if horizon:
                 tol *= tolerance_factor(t, duration)
             err = e_norm / tol
             if err > 1.0 and h > 1e-9 * duration:
