@@ -410,3 +410,66 @@ def test_error_controlled_steps_land_on_a_breakpoint_of_the_torque() -> None:
                           rtol=1e-3, breakpoints=[t_b], gravity=False, progress=False)
     expected = tau * np.maximum(traj.times - t_b, 0.0)
     np.testing.assert_allclose(_momentum(chain, traj), expected, rtol=1e-9, atol=1e-15)
+
+
+# == the open survivors of the integrator's sample (branch mutsim3) ==============================
+# Each test below names the mutants it was written against; every kill was checked by putting the
+# mutant into simulate.py by hand (docs/testing.md, "simulate: the open survivors").
+
+import flexchain.simulate as sim_mod                                    # noqa: E402
+from flexchain.integrators import StepSolver                            # noqa: E402
+
+
+def _spring_hinge(k: float, q_ref: float) -> tuple[fc.FlexModel, float]:
+    """The hinge of :func:`_free_hinge` with a spring k (N·m/rad) about the reference q_ref
+    (rad): without gravity J q̈ + k (q − q_ref) = 0 exactly (one body about a fixed axis)."""
+    mass, iyy, x_c = 0.1, 1e-4, 0.05
+    urdf = ('<robot name="hinge"><link name="base"/>'
+            f'<link name="p"><inertial><origin xyz="{x_c} 0 0"/><mass value="{mass}"/>'
+            f'<inertia ixx="1e-6" iyy="{iyy}" izz="{iyy}" ixy="0" ixz="0" iyz="0"/></inertial>'
+            '</link><joint name="j" type="revolute"><parent link="base"/><child link="p"/>'
+            '<axis xyz="0 1 0"/><limit lower="-3" upper="3" effort="1" velocity="1"/></joint>'
+            f'<gazebo reference="j"><springStiffness>{k!r}</springStiffness>'
+            f'<springReference>{q_ref!r}</springReference></gazebo></robot>')
+    return fc.load(urdf), iyy + mass * x_c**2
+
+
+# -- refusals: each names its field, the value given and the valid range --------------------------
+@pytest.mark.parametrize("kwargs, error, start, valid", [
+    (dict(integrator="IMPL"), fc.SpecError, "integrator = 'IMPL' is invalid",
+     "one of 'implicit', 'newmark', 'explicit', 'radau', 'bdf'"),
+    (dict(q0=[1.0, 2.0, 3.0]), fc.InputShapeError, "q0 has shape (3,)", "expected (2,) (rad)"),
+    (dict(q0=[0.0, 3.5]), fc.SpecError, "q0 = \"3.5 rad at joint 'j1'\" is invalid",
+     "finite angles within π rad of each elastic joint's spring reference (a joint bent past π "
+     "is beyond what the chain represents)"),
+    (dict(rtol=1.5), fc.SpecError, "rtol = 1.5 is invalid", "a positive number below 1"),
+    (dict(rtol=1.0), fc.SpecError, "rtol = 1.0 is invalid", "a positive number below 1"),
+    (dict(max_newton=0), fc.SpecError, "max_newton = 0 is invalid", "an integer >= 1"),
+    (dict(integrator="explicit", max_newton=5), fc.SpecError, "max_newton = 5 is invalid",
+     "its default (20): the 'explicit' integrator does not use it (only 'implicit' and "
+     "'newmark' do)"),
+    (dict(rho_inf="abc"), fc.SpecError, "rho_inf = 'abc' is invalid", "a number in [0, 1]"),
+    (dict(breakpoints=[0.004]), fc.SpecError, "breakpoints = [0.004] is invalid",
+     "None unless the steps are error-controlled (integrator 'implicit' or 'newmark' with "
+     "rtol)"),
+    (dict(rtol=1e-3, breakpoints="x"), fc.SpecError, "breakpoints = 'x' is invalid",
+     "a sequence of finite times, s"),
+    (dict(torque=np.nan), fc.InputShapeError, "torque is not finite", "[nan  0.]"),
+])
+def test_refusals_name_the_field_the_value_and_the_range(kwargs: dict, error: type, start: str,
+                                                         valid: str) -> None:
+    # mutants: simulate 12, 42, 87, 132, 145, 171; _check_representable 26; _scheme 23;
+    # _breakpoints 9, 28; _Inputs._torque 23
+    with pytest.raises(error) as info:
+        _hub_arm().simulate(0.01, dt=0.005, progress=False, **kwargs)
+    text = str(info.value)
+    assert text.startswith(start) and valid in text
+
+
+def test_the_simulate_function_defaults_to_the_implicit_integrator() -> None:
+    # flexchain.simulate.simulate called without integrator (FlexModel.simulate passes its own
+    # default): the implicit integrator, with the hub's angular momentum τ·t (mutant simulate 2).
+    model, chain, tau = _hub_arm(), _hub_chain(), 0.02
+    traj = sim_mod.simulate(model, 0.03, dt=0.01, torque=tau, gravity=False, progress=False)
+    assert traj.integrator == "implicit"
+    np.testing.assert_allclose(_momentum(chain, traj), tau * traj.times, rtol=1e-9, atol=1e-15)

@@ -425,7 +425,7 @@ def _check_representable(fm: "FlexModel", q: np.ndarray) -> None:
     bend = np.abs(q[elastic] - fm.q_ref[elastic])
     worst = int(np.argmax(bend))
     if not (np.isfinite(q).all() and bend[worst] <= math.pi):
-        name = np.asarray(fm.joint_names)[elastic][worst]
+        name = str(np.asarray(fm.joint_names)[elastic][worst])   # not np.str_'s repr
         raise SpecError("q0", f"{float(q[elastic][worst]):.6g} rad at joint {name!r}",
                         "finite angles within π rad of each elastic joint's spring reference "
                         "(a joint bent past π is beyond what the chain represents)")
