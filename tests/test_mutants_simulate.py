@@ -473,3 +473,354 @@ def test_the_simulate_function_defaults_to_the_implicit_integrator() -> None:
     traj = sim_mod.simulate(model, 0.03, dt=0.01, torque=tau, gravity=False, progress=False)
     assert traj.integrator == "implicit"
     np.testing.assert_allclose(_momentum(chain, traj), tau * traj.times, rtol=1e-9, atol=1e-15)
+
+
+# -- the held inputs: sampled once per step at tₙ + h/(1 + ρ∞) -----------------------------------
+@pytest.mark.parametrize("rho", [1.0, 0.7, 0.5])
+def test_time_dependent_tip_moment_is_held_at_the_schemes_intermediate_time(rho: float) -> None:
+    # A tip moment m_z = d·t about the hub axis (a function of t): each step holds it at
+    # tₙ + c·h, c = 1 − α_f = 1/(1 + ρ∞), so the angular momentum at step n is the sum of the
+    # held impulses, Σ d (t_k + c h) h = d (tₙ²/2 + (c − ½) h tₙ) (the midpoint rule, exact,
+    # for ρ∞ = 1). Measured within 2.1e-12 of the largest; bound 1e-10. (Mutant _Held.sample 18:
+    # the wrench called with t = None.)
+    model, chain, d, h = _hub_arm(), _hub_chain(), 0.3, 0.005
+    traj = model.simulate(0.03, dt=h, tip_wrench=lambda t, q, v: (0, 0, 0, 0, 0, d * t),
+                          rho_inf=rho, gravity=False, progress=False)
+    t, c = traj.times, 1.0 / (1.0 + rho)
+    expected = d * (t**2 / 2.0 + (c - 0.5) * h * t)
+    assert np.abs(_momentum(chain, traj) - expected).max() <= 1e-10 * expected.max()
+
+
+def test_held_sample_reports_a_change_only_when_the_inputs_change() -> None:
+    # _Held.sample's contract: True at t = 0 and where the held values changed (then the step's
+    # start acceleration is recomputed, one forward dynamics more), False otherwise, for
+    # constant inputs and for functions; the function is called at t + h/(1 + ρ∞).
+    # (Mutants _Held.sample 4, 29, 36: "changed" at every step; 18: t = None.)
+    model = _hub_arm()
+    rho, h = 0.7, 0.01
+    alpha_f = rho / (1.0 + rho)
+    seen: list = []
+
+    def steady(t, q, v):
+        seen.append(t)
+        return 0.02
+
+    for torque in (0.02, steady, lambda t, q, v: 0.02 * t):
+        held = sim_mod._Held(sim_mod._Inputs(model, torque, None), alpha_f)
+        q, v = np.zeros(2), np.zeros(2)
+        assert held.sample(0.0, h, q, v) is True
+        assert held.sample(0.01, h, q, v) is (torque not in (0.02, steady))
+        assert held.sample(0.02, h, q, v) is (torque not in (0.02, steady))
+    np.testing.assert_allclose(seen, [h / (1.0 + rho), 0.01 + h / (1.0 + rho),
+                                      0.02 + h / (1.0 + rho)], rtol=1e-12)
+    tips: list = []
+    held = sim_mod._Held(sim_mod._Inputs(model, None, lambda t, q, v: tips.append(t) or
+                                         (0, 0, 0, 0, 0, 0.1)), alpha_f)
+    held.sample(0.0, h, np.zeros(2), np.zeros(2))
+    assert tips == [pytest.approx(h / (1.0 + rho), rel=1e-12)]
+
+
+# -- step cutting and the fallback to Newton: the physics of the pieces, and the counts ----------
+@pytest.mark.parametrize("longest, pieces", [(0.75, 2), (0.3, 4)])
+def test_cut_steps_keep_the_held_torques_impulse(longest: float, pieces: int,
+                                                 monkeypatch: pytest.MonkeyPatch) -> None:
+    # The iteration made to fail on every step longer than `longest`·dt: each 10 ms step is cut
+    # into `pieces` halves (or quarters), each of its own length, so the hub's angular momentum
+    # is still τ·t exactly (measured within 1e-15 relative; bound 1e-9), and info counts
+    # pieces − 1 cuts per step and every piece as a step (the leaves of the cutting tree).
+    # (Mutants _Implicit.advance 54: the second half given its depth as its length; 32:
+    # cuts = 1.)
+    real = StepSolver.step
+
+    def step(self, s, h, tau, w):
+        return None if h > longest * 0.01 else real(self, s, h, tau, w)
+
+    monkeypatch.setattr(StepSolver, "step", step)
+    model, chain, tau, n = _hub_arm(), _hub_chain(), 0.02, 5
+    traj = model.simulate(n * 0.01, dt=0.01, torque=tau, gravity=False, progress=False)
+    np.testing.assert_allclose(traj.times, 0.01 * np.arange(n + 1), rtol=0, atol=1e-15)
+    np.testing.assert_allclose(_momentum(chain, traj), tau * traj.times, rtol=1e-9, atol=1e-15)
+    assert traj.info["cuts"] == n * (pieces - 1)
+    assert traj.info["steps"] == n * pieces == n + traj.info["cuts"]
+
+
+def test_stalled_iteration_falls_back_to_newton_and_says_so(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    # The O(N) iteration made to stall on every step: each falls back to Newton, which the
+    # info reports (fallbacks = steps, Newton iterations ≥ 1 a step), with the same physics
+    # (momentum τ·t). Unpatched, "implicit" converges without Newton here and "newmark" uses
+    # only Newton. (Mutants _Implicit.info 8: the key "fallbacks"; simulate 353: "newmark" run
+    # with the O(N) iteration.)
+    model, chain, tau = _hub_arm(), _hub_chain(), 0.02
+    for integrator in ("implicit", "newmark"):
+        info = model.simulate(0.05, dt=0.01, torque=tau, integrator=integrator, gravity=False,
+                              progress=False).info
+        assert info["fallbacks"] == 0
+        if integrator == "implicit":
+            assert info["newton_iterations"] == 0
+        else:
+            assert info["newton_iterations"] >= info["steps"] == 5
+    monkeypatch.setattr(StepSolver, "_fixed_point", lambda self, *args: None)
+    traj = model.simulate(0.05, dt=0.01, torque=tau, gravity=False, progress=False)
+    np.testing.assert_allclose(_momentum(chain, traj), tau * traj.times, rtol=1e-9, atol=1e-15)
+    assert traj.info["fallbacks"] == traj.info["steps"] == 5
+    assert traj.info["newton_iterations"] >= 5
+
+
+# -- a run the energy check stops: what the error says -------------------------------------------
+@pytest.mark.parametrize("kind", ["step", "balance"])
+@pytest.mark.parametrize("rtol", [None, 1e-3])
+def test_energy_refusal_report_names_the_bound_and_what_to_try(
+        kind: str, rtol: float | None, monkeypatch: pytest.MonkeyPatch) -> None:
+    # An energy check that refuses every step, as the per-step bound or as the bound on the
+    # balance since the start (a gain of 0.5 of the motion's energy): the run stops at t = 0 and
+    # the error says which bound, by how much, the allowance (ρ∞ = 1: the scheme's own swing is
+    # 0, so both bounds are energy_tol itself), and what to try for an energy gain, not the
+    # default hint. (Mutants _Implicit.advance 27: the hint dropped; _failure 9, 10: "balance"
+    # misspelled; _failure 14, _hint 6: wording.)
+    from flexchain.energy_guard import EnergyGuard
+
+    def refuse(self, s0, s1, h, tau, w):
+        self.last_gain, self.last_kind = 0.5, kind
+        return False
+
+    monkeypatch.setattr(EnergyGuard, "accept", refuse)
+    with pytest.raises(fc.SimulationError) as info:
+        _hub_arm().simulate(0.05, dt=0.01, torque=0.02, rho_inf=1.0, energy_tol=2e-3, rtol=rtol,
+                            gravity=False, progress=False)
+    text = str(info.value)
+    assert info.value.time == 0.0 and len(info.value.trajectory) == 1
+    cut = ("even cut 256 times (to 3.91e-05 s)" if rtol is None else "down to h = ")
+    assert f"every implicit step {cut}" in text
+    if kind == "balance":
+        assert ("converged to a state whose energy since the start exceeds the inputs' work by "
+                "0.5 of the motion's energy (small gains that added up, for example spurious "
+                "roots of the step equations; allowed: 0.002 with energy_tol = 0.002)") in text
+    else:
+        assert ("converged to a state that gained 0.5 of the motion's energy beyond the inputs' "
+                "work (for example a spurious root of the step equations; allowed: 0.002 with "
+                "energy_tol = 0.002)") in text
+    assert ("use a smaller dt, more numerical damping of the unresolved modes (a smaller rho_inf "
+            "than 1, e.g. 0.3), or, if the gain is physical (an input the check does not see), a "
+            "larger energy_tol or energy_tol=None") in text
+    assert "error-controlled steps (rtol=1e-4, no dt)" not in text      # not the default hint
+
+
+# -- error-controlled steps: invariants of the counts, whatever the controller -------------------
+def _spy_driver(monkeypatch: pytest.MonkeyPatch) -> dict:
+    """Records the _Implicit driver of the next run and counts its StepSolver.step calls."""
+    store: dict = {"calls": 0}
+    real_adaptive, real_step = _Implicit.adaptive, StepSolver.step
+
+    def adaptive(self, *args, **kwargs):
+        store["driver"] = self
+        return real_adaptive(self, *args, **kwargs)
+
+    def step(self, *args, **kwargs):
+        store["calls"] += 1
+        return real_step(self, *args, **kwargs)
+
+    monkeypatch.setattr(_Implicit, "adaptive", adaptive)
+    monkeypatch.setattr(StepSolver, "step", step)
+    return store
+
+
+@pytest.mark.parametrize("case", ["hinge", "vibration"])
+def test_rtol_step_counts_add_up(case: str, monkeypatch: pytest.MonkeyPatch) -> None:
+    # Every attempt of an error-controlled step solves one step: attempts = steps + rejected; the
+    # accepted steps' lengths (h_history) are info["steps"] in number and sum to the duration.
+    # On the free hinge under a constant torque the error estimate (β − 1/6) h² Δa is zero (the
+    # acceleration is constant), so nothing is rejected. No count of the controller's is encoded.
+    # (Mutants _Implicit.adaptive 99: accepted = rejected = 1 at the start; 242: h_history of
+    # None.)
+    store = _spy_driver(monkeypatch)
+    if case == "hinge":
+        model, _ = _free_hinge()
+        traj = model.simulate(0.05, dt=0.01, rtol=1e-4, torque=np.array([0.01]), gravity=False,
+                              progress=False)
+        assert traj.info["rejected"] == 0
+    else:
+        model, w = _strip()
+        traj = model.simulate(2.0 * math.pi / w, dt=0.05, q0=[0.05], rtol=1e-3, gravity=False,
+                              progress=False)
+    h = np.array(store["driver"].h_history, dtype=float)
+    assert store["calls"] == traj.info["steps"] + traj.info["rejected"]
+    assert h.size == traj.info["steps"] >= 1
+    assert h.sum() == pytest.approx(traj.times[-1], rel=1e-12)
+
+
+def test_rtol_on_a_pre_curved_link_scales_with_the_motion_not_the_curvature() -> None:
+    # A hinge whose spring holds it at q_ref = 0.5 rad, released from q_ref + A, A = 1e-3 rad:
+    # q = q_ref + A cos ωt exactly. The error tolerance scales with |q − q_ref| and |q − q0|
+    # (the motion), not with q_ref: over one period the error is 3.9e-3 of A at rtol 1e-4
+    # (measured); bound 2e-2 of A. With the start's scale taken from q + q_ref (1000× the
+    # motion) the steps grow to a period over 8 and the error is 0.71 of A. (Mutant
+    # _Implicit.adaptive 95.)
+    q_ref, amplitude = 0.5, 1e-3
+    model, inertia = _spring_hinge(1.0, q_ref)
+    w = math.sqrt(1.0 / inertia)
+    traj = model.simulate(2.0 * math.pi / w, dt=0.01, q0=[q_ref + amplitude], rtol=1e-4,
+                          gravity=False, progress=False)
+    exact = q_ref + amplitude * np.cos(w * traj.times)
+    assert np.abs(traj.q[:, 0] - exact).max() <= 2e-2 * amplitude
+
+
+@pytest.mark.parametrize("t_b", [0.01 * (1.0 - 5e-4), 0.0137])
+def test_rtol_steps_land_on_a_breakpoint_near_a_steps_end(t_b: float) -> None:
+    # The free hinge, a torque switched on at t_b. Its first step is the output interval, 10 ms
+    # (no vibration: the stand-in period 1 s over 60 is longer): a breakpoint 5e-6 s before that
+    # step's end must shorten it (the step may stretch by 0.1 % to reach a breakpoint, not stop
+    # 0.1 % short of it), and one 3.7 ms into the second step must not be dropped as already
+    # passed. Then J θ̇ = τ (t − t_b)⁺ and θ = τ ((t − t_b)⁺)²/(2J) at every sample (measured
+    # within 1e-15; bound 1e-9 of the largest; straddling t_b costs 5e-4 and 0.3 of it).
+    # (Mutants _Implicit.adaptive 139 and 132.)
+    model, inertia = _free_hinge()
+    tau = 0.01
+    traj = model.simulate(0.03, dt=0.01, rtol=1e-4, breakpoints=[t_b], gravity=False,
+                          torque=lambda t, q, v: np.array([tau if t >= t_b else 0.0]),
+                          progress=False)
+    after = np.maximum(traj.times - t_b, 0.0)
+    v_exact = tau * after / inertia
+    np.testing.assert_allclose(traj.v[:, 0], v_exact, rtol=0, atol=1e-9 * v_exact.max())
+    q_exact = tau * after**2 / (2.0 * inertia)
+    np.testing.assert_allclose(traj.q[:, 0], q_exact, rtol=0, atol=1e-9 * q_exact.max())
+
+
+# -- the default step: the first period's, for a very soft link and for one that does not vibrate
+def test_default_step_of_a_link_slower_than_one_radian_per_second() -> None:
+    # A hinge with ω = √(k/J) = 0.5 rad/s: its first period 4π s over STEPS_PER_PERIOD is the
+    # default step, whatever the size of ω (mutant _first_period 22: a stand-in 1 s period below
+    # 1 rad/s). One period from q_ref + A returns to it (measured 2.1e-4 of A; bound 1e-2).
+    inertia = _spring_hinge(1.0, 0.0)[1]
+    k = 0.25 * inertia
+    model, _ = _spring_hinge(k, 0.0)
+    period = 2.0 * math.pi / 0.5
+    traj = model.simulate(period, q0=[1e-3], gravity=False, progress=False)
+    assert traj.dt == pytest.approx(period / STEPS_PER_PERIOD, rel=1e-12)
+    assert len(traj.times) == STEPS_PER_PERIOD + 1
+    assert abs(traj.q[-1, 0] - 1e-3) <= 1e-2 * 1e-3
+
+
+def test_default_step_of_a_chain_of_free_hinges_is_finite() -> None:
+    # No spring (k = 0): the locked first frequency is 0 and there is no period; the default
+    # step must still be a finite one (mutant _first_period 21: 2π/0), and the constant
+    # acceleration is exact at it (θ = τt²/(2J)).
+    model, inertia = _free_hinge()
+    tau = 0.01
+    traj = model.simulate(0.05, torque=np.array([tau]), gravity=False, progress=False)
+    assert 0.0 < traj.dt <= 0.05
+    np.testing.assert_allclose(traj.q[:, 0], tau * traj.times**2 / (2.0 * inertia), rtol=1e-12,
+                               atol=1e-15)
+
+
+# -- the progress bar: its total is the run's steps and it ends full ------------------------------
+class _FakeBar:
+    def __init__(self, total) -> None:
+        self.total, self.updates, self.closed = total, [], False
+
+    def update(self, n: int) -> None:
+        self.updates.append(n)
+
+    def close(self) -> None:
+        self.closed = True
+
+
+@pytest.mark.parametrize("integrator, rtol", [("explicit", None), ("implicit", None),
+                                              ("implicit", 1e-3)])
+def test_progress_bar_counts_every_step_once(integrator: str, rtol: float | None,
+                                             monkeypatch: pytest.MonkeyPatch) -> None:
+    # 2⁻⁴ s in steps (or output intervals, with rtol) of 2⁻¹⁰ s (explicit, 64 steps, checked
+    # every 32) and 2⁻⁷ s (implicit, 8; with 40 steps of 2⁻⁹·0.8 s the last check is a partial
+    # one): the bar's total is the count and its updates add up to it. Display only; the
+    # numbers the run returns do not depend on it. (Mutants _Recorder.__init__ 9: no total;
+    # _explicit 75 and _Implicit.fixed 39: the ticks of a partial check interval;
+    # _Implicit.adaptive 293, 298: the ticks of the output intervals passed.)
+    bars: list = []
+
+    def make(progress, steps, duration):
+        bars.append(_FakeBar(steps))
+        return bars[-1]
+
+    monkeypatch.setattr(sim_mod, "_progress_bar", make)
+    model = _hub_arm()
+    runs = ([(2.0**-4, 2.0**-10, 64)] if integrator == "explicit" else
+            [(2.0**-4, 2.0**-7, 8)] + ([(40 * 2.0**-9 * 0.8, 2.0**-9 * 0.8, 40)]
+                                       if rtol is None else []))
+    for duration, dt, steps in runs:
+        model.simulate(duration, dt=dt, integrator=integrator, rtol=rtol, torque=0.02,
+                       gravity=False, progress=True)
+        bar = bars.pop()
+        assert bar.total == steps and bar.closed
+        assert sum(bar.updates) == steps
+
+
+# -- the runaway check's allowance for the torques' work -----------------------------------------
+@pytest.mark.parametrize("rtol", [None, 1e-4])
+def test_runaway_allowance_counts_the_torques_work_once(rtol: float | None,
+                                                        monkeypatch: pytest.MonkeyPatch) -> None:
+    # The blow-up check allows the energy to rise by 100 × the work the applied torques have
+    # done (_Recorder.set_energy_scale); that work is ∫|τ·q̇| dt. On the free hinge under a
+    # constant torque from rest, θ̇ = τt/J ≥ 0, so the work at the end is τ θ(T) =
+    # τ² T²/(2J) (generalized-α is exact here, the trapezoid of the step's end velocities
+    # too: measured 1e-16 relative; bound 1e-12). (Mutant _Implicit._work 9: 3× the work.)
+    seen: list = []
+    real = sim_mod._Recorder.check
+
+    def check(self, t, q, v):
+        seen.append((t, self.work))
+        return real(self, t, q, v)
+
+    monkeypatch.setattr(sim_mod._Recorder, "check", check)
+    model, inertia = _free_hinge()
+    tau, duration = 0.01, 0.05
+    model.simulate(duration, dt=0.01, rtol=rtol, torque=np.array([tau]), gravity=False,
+                   progress=False)
+    t_end, work = seen[-1]
+    assert t_end == pytest.approx(duration, rel=1e-12)
+    assert work == pytest.approx(tau**2 * duration**2 / (2.0 * inertia), rel=1e-12)
+
+
+# -- the runaway threshold with gravity and with a tip force -------------------------------------
+@pytest.mark.parametrize("load", ["gravity", "tip force"])
+def test_explicit_blow_up_stops_at_the_documented_threshold_under_a_load(load: str) -> None:
+    # A 0.4 m aluminium square (10 mm, 50 g payload) on one joint, at 1.005 × its explicit limit
+    # 2/ω: the swing grows until the check stops the run. The threshold
+    # (_Recorder.set_energy_scale): the energy may rise above the start by 100 × the largest of
+    # the start's kinetic + elastic energy, every joint bent by 0.1 rad, the gravity energy of
+    # the whole mass falling by the reach 2L (the tip at L from the clamp), plus what the tip
+    # force can supply, |F|·2L. The symplectic Euler steps are reproduced here by hand on
+    # J_e q̈ + k q = M cos q (M = M_g with gravity, F·l with a dead tip force F down, l = L/2:
+    # the module docstring's one-joint chain), the energy ½J_e v² + ½k q² − M_g sin q (the tip
+    # force's work is not part of it). The partial trajectory is the hand steps up to the first
+    # past that threshold (here one of ≤ 3 rad: the energy decides, not the π bound).
+    # (Mutants _Recorder.set_energy_scale 24: reach 3L; 32: reach at least 2.002 m; 54: |F|/2L.)
+    length, c, e, rho, tip, force = 0.4, 0.01, 70e9, 2700.0, 0.05, 2.0
+    model = fc.build(fc.FlexibleLink(fc.Beam.rectangular(length, c, c, e, rho), segments=1,
+                                     tip_mass=tip))
+    k, j_e, m_g = _one_joint(length, c, e * c**4 / 12.0, rho * c * c, tip)
+    gravity = load == "gravity"
+    moment = m_g if gravity else force * length / 2.0
+    h = 1.005 * 2.0 / math.sqrt(k / j_e)
+    q0, steps = 0.05, 40
+    wrench = None if gravity else np.array([0.0, 0.0, -force, 0.0, 0.0, 0.0])
+    with pytest.raises(fc.SimulationError) as info:
+        model.simulate(steps * h, dt=h, q0=[q0], tip_wrench=wrench, integrator="explicit",
+                       gravity=gravity, progress=False)
+    traj = info.value.trajectory
+    qs, vs = [q0], [0.0]
+    for _ in range(steps):
+        v = vs[-1] + h * (moment * math.cos(qs[-1]) - k * qs[-1]) / j_e
+        vs.append(v)
+        qs.append(qs[-1] + h * v)
+    q, v = np.array(qs), np.array(vs)
+    rise = 0.5 * j_e * v**2 + 0.5 * k * (q**2 - q0**2)
+    if gravity:
+        rise -= m_g * (np.sin(q) - math.sin(q0))
+    mass = rho * c * c * length + tip
+    supply = mass * G * 2.0 * length if gravity else 0.0
+    bent = max(0.5 * k * 0.1**2, supply) + (0.0 if gravity else force * 2.0 * length)
+    limit = 100.0 * max(0.5 * k * q0**2, bent)
+    first = int(np.argmax(rise > limit))
+    assert rise[first] > limit and np.abs(q[:first + 1]).max() < 3.0
+    assert len(traj) == first
+    np.testing.assert_allclose(traj.q[:, 0], q[:first], rtol=1e-9, atol=1e-12)
