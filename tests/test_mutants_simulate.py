@@ -473,6 +473,9 @@ def test_the_simulate_function_defaults_to_the_implicit_integrator() -> None:
     traj = sim_mod.simulate(model, 0.03, dt=0.01, torque=tau, gravity=False, progress=False)
     assert traj.integrator == "implicit"
     np.testing.assert_allclose(_momentum(chain, traj), tau * traj.times, rtol=1e-9, atol=1e-15)
+    # FlexModel.simulate checks q0 itself; the function names it too (mutant simulate 42)
+    with pytest.raises(fc.InputShapeError, match=r"^q0 has shape \(3,\), expected \(2,\)"):
+        sim_mod.simulate(model, 0.01, q0=[1.0, 2.0, 3.0], progress=False)
 
 
 # -- the held inputs: sampled once per step at tₙ + h/(1 + ρ∞) -----------------------------------
@@ -481,7 +484,7 @@ def test_time_dependent_tip_moment_is_held_at_the_schemes_intermediate_time(rho:
     # A tip moment m_z = d·t about the hub axis (a function of t): each step holds it at
     # tₙ + c·h, c = 1 − α_f = 1/(1 + ρ∞), so the angular momentum at step n is the sum of the
     # held impulses, Σ d (t_k + c h) h = d (tₙ²/2 + (c − ½) h tₙ) (the midpoint rule, exact,
-    # for ρ∞ = 1). Measured within 2.1e-12 of the largest; bound 1e-10. (Mutant _Held.sample 18:
+    # for ρ∞ = 1). Measured within 1.6e-12 of the largest (ρ∞ = 1, 0.7, 0.5); bound 1e-10. (Mutant _Held.sample 18:
     # the wrench called with t = None.)
     model, chain, d, h = _hub_arm(), _hub_chain(), 0.3, 0.005
     traj = model.simulate(0.03, dt=h, tip_wrench=lambda t, q, v: (0, 0, 0, 0, 0, d * t),
@@ -526,7 +529,7 @@ def test_cut_steps_keep_the_held_torques_impulse(longest: float, pieces: int,
                                                  monkeypatch: pytest.MonkeyPatch) -> None:
     # The iteration made to fail on every step longer than `longest`·dt: each 10 ms step is cut
     # into `pieces` halves (or quarters), each of its own length, so the hub's angular momentum
-    # is still τ·t exactly (measured within 1e-15 relative; bound 1e-9), and info counts
+    # is still τ·t exactly (measured within 3.9e-12 relative; bound 1e-9), and info counts
     # pieces − 1 cuts per step and every piece as a step (the leaves of the cutting tree).
     # (Mutants _Implicit.advance 54: the second half given its depth as its length; 32:
     # cuts = 1.)
@@ -652,17 +655,16 @@ def test_rtol_step_counts_add_up(case: str, monkeypatch: pytest.MonkeyPatch) -> 
 def test_rtol_on_a_pre_curved_link_scales_with_the_motion_not_the_curvature() -> None:
     # A hinge whose spring holds it at q_ref = 0.5 rad, released from q_ref + A, A = 1e-3 rad:
     # q = q_ref + A cos ωt exactly. The error tolerance scales with |q − q_ref| and |q − q0|
-    # (the motion), not with q_ref: over one period the error is 3.9e-3 of A at rtol 1e-4
-    # (measured); bound 2e-2 of A. With the start's scale taken from q + q_ref (1000× the
-    # motion) the steps grow to a period over 8 and the error is 0.71 of A. (Mutant
-    # _Implicit.adaptive 95.)
+    # (the motion), not with q_ref itself (atol 1e-15, so that rtol decides): over two periods
+    # at rtol 1e-3 the error is 2.7e-3 of A (measured); bound 1e-2 of A. With the start's scale
+    # taken from q + q_ref (1000× the motion) it is 0.14 of A. (Mutant _Implicit.adaptive 95.)
     q_ref, amplitude = 0.5, 1e-3
     model, inertia = _spring_hinge(1.0, q_ref)
     w = math.sqrt(1.0 / inertia)
-    traj = model.simulate(2.0 * math.pi / w, dt=0.01, q0=[q_ref + amplitude], rtol=1e-4,
-                          gravity=False, progress=False)
+    traj = model.simulate(4.0 * math.pi / w, dt=0.01, q0=[q_ref + amplitude], rtol=1e-3,
+                          atol=1e-15, gravity=False, progress=False)
     exact = q_ref + amplitude * np.cos(w * traj.times)
-    assert np.abs(traj.q[:, 0] - exact).max() <= 2e-2 * amplitude
+    assert np.abs(traj.q[:, 0] - exact).max() <= 1e-2 * amplitude
 
 
 @pytest.mark.parametrize("t_b", [0.01 * (1.0 - 5e-4), 0.0137])
@@ -672,7 +674,8 @@ def test_rtol_steps_land_on_a_breakpoint_near_a_steps_end(t_b: float) -> None:
     # step's end must shorten it (the step may stretch by 0.1 % to reach a breakpoint, not stop
     # 0.1 % short of it), and one 3.7 ms into the second step must not be dropped as already
     # passed. Then J θ̇ = τ (t − t_b)⁺ and θ = τ ((t − t_b)⁺)²/(2J) at every sample (measured
-    # within 1e-15; bound 1e-9 of the largest; straddling t_b costs 5e-4 and 0.3 of it).
+    # within 2e-16 of the largest; bound 1e-9; with the mutants, 2.5e-4 of θ̇ and 5.0e-4 of θ
+    # for the first breakpoint, 0.23 and 0.51 for the second).
     # (Mutants _Implicit.adaptive 139 and 132.)
     model, inertia = _free_hinge()
     tau = 0.01
@@ -690,7 +693,7 @@ def test_rtol_steps_land_on_a_breakpoint_near_a_steps_end(t_b: float) -> None:
 def test_default_step_of_a_link_slower_than_one_radian_per_second() -> None:
     # A hinge with ω = √(k/J) = 0.5 rad/s: its first period 4π s over STEPS_PER_PERIOD is the
     # default step, whatever the size of ω (mutant _first_period 22: a stand-in 1 s period below
-    # 1 rad/s). One period from q_ref + A returns to it (measured 2.1e-4 of A; bound 1e-2).
+    # 1 rad/s). One period from A returns to it (measured 4.2e-5 of A; bound 1e-2).
     inertia = _spring_hinge(1.0, 0.0)[1]
     k = 0.25 * inertia
     model, _ = _spring_hinge(k, 0.0)
@@ -762,7 +765,7 @@ def test_runaway_allowance_counts_the_torques_work_once(rtol: float | None,
     # done (_Recorder.set_energy_scale); that work is ∫|τ·q̇| dt. On the free hinge under a
     # constant torque from rest, θ̇ = τt/J ≥ 0, so the work at the end is τ θ(T) =
     # τ² T²/(2J) (generalized-α is exact here, the trapezoid of the step's end velocities
-    # too: measured 1e-16 relative; bound 1e-12). (Mutant _Implicit._work 9: 3× the work.)
+    # too: measured 1.1e-16 relative; bound 1e-12). (Mutant _Implicit._work 9: 3× the work.)
     seen: list = []
     real = sim_mod._Recorder.check
 
