@@ -455,7 +455,8 @@ def _spring_hinge(k: float, q_ref: float) -> tuple[fc.FlexModel, float]:
     (dict(rtol=1e-3, breakpoints="x"), fc.SpecError, "breakpoints = 'x' is invalid",
      "a sequence of finite times, s"),
     (dict(torque=np.nan), fc.InputShapeError, "torque is not finite", "[nan  0.]"),
-])
+], ids=["integrator", "q0-shape", "q0-past-pi", "rtol-1.5", "rtol-1", "max_newton-0",
+        "max_newton-explicit", "rho_inf", "breakpoints-fixed", "breakpoints-text", "torque-nan"])
 def test_refusals_name_the_field_the_value_and_the_range(kwargs: dict, error: type, start: str,
                                                          valid: str) -> None:
     # mutants: simulate 12, 42, 87, 132, 145, 171; _check_representable 26; _scheme 23;
@@ -784,7 +785,7 @@ def test_runaway_allowance_counts_the_torques_work_once(rtol: float | None,
 
 
 # -- the runaway threshold with gravity and with a tip force -------------------------------------
-@pytest.mark.parametrize("load", ["gravity", "tip force"])
+@pytest.mark.parametrize("load", ["gravity", "tip-force"])
 def test_explicit_blow_up_stops_at_the_documented_threshold_under_a_load(load: str) -> None:
     # A 0.4 m aluminium square (10 mm, 50 g payload) on one joint, at 1.005 × its explicit limit
     # 2/ω: the swing grows until the check stops the run. The threshold
