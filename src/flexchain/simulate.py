@@ -41,6 +41,7 @@ from ._checks import positive, vector
 from .energy_guard import ENERGY_TOL, EnergyGuard
 from .errors import InputShapeError, SimulationError, SpecError
 from .integrators import GeneralizedAlpha, StepSolver, StepState, derivatives
+from .horizon import tolerance_factor
 from .trajectory import Trajectory
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -60,8 +61,9 @@ DEFAULT_RHO_INF = 0.7
 NEWTON_TOL, MAX_NEWTON = 1e-10, 20
 #: Default number of steps per first-mode period for the fixed-step implicit integrators.
 STEPS_PER_PERIOD = 60
-#: The local error tolerance is this fraction of rtol, so that the global error of a typical run
-#: (a few periods of the first mode) stays near rtol (measured: benchmarks/bench_dynamics.py).
+#: The local error tolerance is this fraction of rtol at the start of a run (the horizon weight,
+#: flexchain.horizon, loosens it later), so that the global error of a typical run (a few periods
+#: of the first mode) stays within ~3× rtol (measured: benchmarks/bench_dynamics_steps.py).
 LOCAL_SAFETY = 0.015
 #: Most samples kept by default (longer runs record every k-th step).
 MAX_SAMPLES = 20_000
@@ -272,7 +274,10 @@ def simulate(fm: "FlexModel", duration: float, dt: float | None = None, q0: Any 
     rtol, atol : float, optional
         Error control. ``"implicit"``/``"newmark"``: given ``rtol``, the steps are chosen so that
         the local error estimate of q stays below rtol × (the largest |q − q_ref|∞ and
-        |q − q0|∞ met so far) + atol (rad); without it the step is fixed. ``"radau"``/``"bdf"``:
+        |q − q0|∞ met so far) + atol (rad), a tolerance allocated over the run's horizon
+        (tighter early, looser late, :mod:`flexchain.horizon`: an error made early is carried by
+        every later sample), aiming at a tip RMS error over the run within ~3× rtol of the
+        motion's size for runs of a few first-mode periods; without it the step is fixed. ``"radau"``/``"bdf"``:
         solve_ivp's tolerances (default rtol 1e-8). atol default: rtol × 1e-3 rad.
     rho_inf : float, optional
         Spectral radius at infinite frequency of the generalized-α step, in [0, 1]
@@ -648,6 +653,9 @@ class _Implicit:
     DEADBAND = (1.0, 1.1)
     #: Exponents (k_I·k, k_P·k) of the PI step-size controller; empty: the elementary one.
     PI: tuple[float, ...] = (0.7, 0.4)
+    #: The local tolerance is spread over the run's horizon (:mod:`flexchain.horizon`): tighter
+    #: early, looser late, for the least RMS error over the run for the steps taken.
+    HORIZON = True
 
     def adaptive(self, q: np.ndarray, v: np.ndarray, duration: float, out_dt: float,
                  h0: float, h_max: float, rtol: float, atol: float,
@@ -658,8 +666,12 @@ class _Implicit:
         third-order linear-acceleration update, (β − 1/6) h² (aₙ₊₁ − aₙ), and measured in the
         mass-weighted norm filtered through the effective mass (:meth:`StepSolver.error_norms`),
         so that the stiff end modes the step leaves unresolved (and damps, for ρ∞ < 1) do not
-        drive the step size. A step is accepted when ‖e‖ ≤ LOCAL_SAFETY·rtol·S + atol (S: the
-        largest mass-weighted size of q − q_ref and q − q₀ met so far, rad); the next step
+        drive the step size. A step is accepted when ‖e‖ ≤ (LOCAL_SAFETY·rtol·S + atol)·w(t/T)
+        (S: the largest mass-weighted size of q − q_ref and q − q₀ met so far, rad; w: the
+        horizon weight of :mod:`flexchain.horizon`, 1 at the start, rising to 8 over the last
+        5 % of the run T = ``duration``: the tolerance is allocated over the run's horizon, since
+        a phase error made early is carried by every later sample of the run's RMS error, and
+        h(t)³ ∝ w minimizes that RMS for the steps taken; off with HORIZON = False); the next step
         follows Gustafsson's PI controller, within [SHRINK, GROW]× the last, never growing
         right after a rejection, and unchanged where the proposed growth is within DEADBAND.
         A step shortened to end on a breakpoint or at ``duration`` does not shrink the next
@@ -714,7 +726,10 @@ class _Implicit:
             e_norm, sizes = self.solver.error_norms(new.q, e, (new.q - q_ref, new.q - q_start),
                                                     h, weight)
             size = max(scale, *sizes)
-            err = e_norm / (LOCAL_SAFETY * rtol * size + atol)
+            tol = LOCAL_SAFETY * rtol * size + atol
+            if self.HORIZON:
+                tol *= tolerance_factor(t, duration)
+            err = e_norm / tol
             if err > 1.0 and h > 1e-9 * duration:
                 rejected += 1
                 just_rejected = True
