@@ -657,8 +657,9 @@ def test_rtol_on_a_pre_curved_link_scales_with_the_motion_not_the_curvature() ->
     # A hinge whose spring holds it at q_ref = 0.5 rad, released from q_ref + A, A = 1e-3 rad:
     # q = q_ref + A cos ωt exactly. The error tolerance scales with |q − q_ref| and |q − q0|
     # (the motion), not with q_ref itself (atol 1e-15, so that rtol decides): over two periods
-    # at rtol 1e-3 the error is 2.7e-3 of A (measured); bound 1e-2 of A. With the start's scale
-    # taken from q + q_ref (1000× the motion) it is 0.14 of A. (Mutant _Implicit.adaptive 95.)
+    # at rtol 1e-3 the error is 3.4e-3 of A (measured, with the horizon-weighted tolerance);
+    # bound 1e-2 of A. With the start's scale taken from q + q_ref (1000× the motion) it is 0.17
+    # of A. (Mutant _Implicit.adaptive 95.)
     q_ref, amplitude = 0.5, 1e-3
     model, inertia = _spring_hinge(1.0, q_ref)
     w = math.sqrt(1.0 / inertia)
