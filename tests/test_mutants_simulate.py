@@ -829,3 +829,178 @@ def test_explicit_blow_up_stops_at_the_documented_threshold_under_a_load(load: s
     assert rise[first] > limit and np.abs(q[:first + 1]).max() < 3.0
     assert len(traj) == first
     np.testing.assert_allclose(traj.q[:, 0], q[:first], rtol=1e-9, atol=1e-12)
+
+
+# == a fresh sample on today's code (branch mutsim4): see docs/testing.md ========================
+def _strip_k_j() -> tuple[fc.FlexModel, float, float, float]:
+    """The strip of :func:`_strip` with its k (N·m/rad), J_e (kg·m²) and M_g (N·m)."""
+    model, _ = _strip()
+    k, j_e, m_g = _one_joint(0.5, 0.001, 70e9 * 0.03 * 0.001**3 / 12.0, 2700.0 * 0.03 * 0.001,
+                             0.05)
+    return model, k, j_e, m_g
+
+
+@pytest.mark.parametrize("case", ["torque-of-t", "feedback-torque", "tip-moment-of-t"])
+def test_explicit_steps_sample_the_inputs_at_the_steps_start(case: str) -> None:
+    # The strip without gravity: J_e q̈ + k q = τ(t, q, v) + m_y(t) exactly (one piece about a
+    # fixed axis; a tip moment about the joint axis y enters whole). The symplectic Euler steps
+    # by hand, v += h (τ(tₙ, qₙ, vₙ) + m(tₙ) − k qₙ)/J_e, q += h v, with tₙ = n·h the step's
+    # start: a torque c·t, a feedback torque −k_p q − c_d q̇ (the PD law a user writes), a tip
+    # moment ramp d·t. Measured within 1e-15 of the hand steps; bound 1e-12 relative. An input
+    # taken one step late or early moves q by ≈ c h t/k: 2.6e-3 of it here. (Mutants _explicit
+    # 19, 20: t = (n ± 1)h − h ± h; 23: the torque called with q = None; 41: the wrench called
+    # with t = None.)
+    model, k, j_e, _ = _strip_k_j()
+    h, steps = 0.5 * model.critical_time_step(), 40
+    c, k_p, c_d, d = 2e-3, 0.2, 1e-3, 3e-3
+    torque = wrench = None
+    if case == "torque-of-t":
+        def torque(t, q, v):
+            return np.array([c * t])
+    elif case == "feedback-torque":
+        def torque(t, q, v):
+            return np.array([c - k_p * q[0] - c_d * v[0]])
+    else:
+        def wrench(t, q, v):
+            return (0.0, 0.0, 0.0, 0.0, d * t, 0.0)
+    traj = model.simulate(steps * h, dt=h, torque=torque, tip_wrench=wrench,
+                          integrator="explicit", gravity=False, progress=False)
+    q, v, qs = 0.0, 0.0, [0.0]
+    for n in range(steps):
+        t = n * h
+        load = {"torque-of-t": c * t, "feedback-torque": c - k_p * q - c_d * v,
+                "tip-moment-of-t": d * t}[case]
+        v += h * (load - k * q) / j_e
+        q += h * v
+        qs.append(q)
+    assert traj.times.size == steps + 1
+    np.testing.assert_allclose(traj.q[:, 0], qs, rtol=1e-12, atol=1e-12 * max(map(abs, qs)))
+
+
+def test_record_every_one_keeps_every_step_and_the_info_names_the_balance_cuts() -> None:
+    # record_every=1 is the documented "keep every step" (an integer >= 1): 5 implicit steps of
+    # 6 ms keep 6 samples at k·6 ms, with the hub's angular momentum τ·t (exact for a constant
+    # torque, as above). info names "energy_balance_cuts" (documented in simulate's Returns):
+    # an int, 0 here, and never more than the energy cuts. (Mutants simulate 248: record_every
+    # < 2 refused; _Implicit.info 24: the key renamed.)
+    model, chain, tau = _hub_arm(), _hub_chain(), 0.02
+    traj = model.simulate(0.03, dt=0.006, torque=tau, record_every=1, gravity=False,
+                          progress=False)
+    np.testing.assert_allclose(traj.times, 0.006 * np.arange(6), rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(_momentum(chain, traj), tau * traj.times, rtol=1e-9, atol=1e-15)
+    cuts = traj.info["energy_balance_cuts"]
+    assert isinstance(cuts, int) and 0 == cuts <= traj.info["energy_cuts"]
+
+
+@pytest.mark.parametrize("kwargs, start, valid", [
+    (dict(rtol=1e-3, atol=-1.0), "atol = -1.0 is invalid", "a finite number > 0"),
+    (dict(newton_tol=0.0), "newton_tol = 0.0 is invalid", "a finite number > 0"),
+    (dict(record_every=0), "record_every = 0 is invalid", "an integer >= 1"),
+    (dict(torque=[1.0, 2.0, 3.0]), "torque has shape (3,); expected ",
+     "a vector of 2 joint torques, or 1 actuated-joint torque(s) (N·m)"),
+], ids=["atol", "newton_tol", "record_every", "torque-shape"])
+def test_more_refusals_name_the_field_the_value_and_the_range(kwargs: dict, start: str,
+                                                              valid: str) -> None:
+    # (Mutants simulate 101: atol's field None; 153: "NEWTON_TOL"; 256: "RECORD_EVERY";
+    # _Inputs._torque 14: the valid shapes lost.)
+    with pytest.raises((fc.SpecError, fc.InputShapeError)) as info:
+        _hub_arm().simulate(0.01, dt=0.005, progress=False, **kwargs)
+    text = str(info.value)
+    assert text.startswith(start) and text.endswith(valid)
+
+
+def test_refusals_of_a_model_without_actuated_joint_and_of_the_functions_q0() -> None:
+    # The strip has no hub: a scalar torque has nowhere to go, and the refusal says why; the
+    # module function's own q0 check names the unit. (Mutants _Inputs._torque 18; simulate 46.)
+    model, _, _, _ = _strip_k_j()
+    with pytest.raises(fc.InputShapeError) as info:
+        model.simulate(0.01, dt=0.005, torque=0.5, progress=False)
+    assert str(info.value) == ("torque has shape (); expected a vector of 1 joint torques (this "
+                               "model has no actuated joint) (N·m)")
+    with pytest.raises(fc.InputShapeError) as info:
+        sim_mod.simulate(model, 0.01, q0=[1.0, 2.0], progress=False)
+    assert str(info.value) == "q0 has shape (2,), expected (1,) (rad)"
+
+
+def test_the_simulate_function_defaults_to_gravity_and_a_dead_tip_load() -> None:
+    # flexchain.simulate.simulate (public: flexchain.simulate is the module) without gravity
+    # and follower: gravity on, the tip force fixed in the world. On the strip with a tip force
+    # P down from rest: J_e q̈ + k q = (M_g + P l) cos q (l = L/2), solved here by solve_ivp at
+    # rtol 1e-11; q reaches ≈ 1.0 rad in 0.3 s, where gravity off or a follower force (moment
+    # P l, not P l cos q) move it by > 0.05 rad. Radau at rtol 1e-9: measured within 2.4e-9 rad;
+    # bound 1e-7 rad. (Mutants simulate 3: gravity=False; 4: follower=True.)
+    model, k, j_e, m_g = _strip_k_j()
+    force, l, duration = 0.5, 0.25, 0.3
+    traj = sim_mod.simulate(model, duration, dt=0.05, tip_wrench=(0.0, 0.0, -force, 0, 0, 0),
+                            integrator="radau", rtol=1e-9, progress=False)
+
+    def rhs(t, y):
+        return [y[1], ((m_g + force * l) * math.cos(y[0]) - k * y[0]) / j_e]
+
+    ref = scipy.integrate.solve_ivp(rhs, (0.0, duration), [0.0, 0.0], t_eval=traj.times,
+                                    rtol=1e-11, atol=1e-13, method="DOP853")
+    assert ref.y[0].max() > 0.9
+    assert np.abs(traj.q[:, 0] - ref.y[0]).max() <= 1e-7
+
+
+def test_newmark_takes_the_spectral_radius_it_is_given() -> None:
+    # integrator="newmark" with rho_inf=0.5 (documented: a spectral radius in [0, 1] for both
+    # implicit integrators): the step uses it, and the hub's angular momentum is τ·t.
+    # (Mutant _scheme 6: "newmark" refused a rho_inf.)
+    model, chain, tau = _hub_arm(), _hub_chain(), 0.02
+    traj = model.simulate(0.03, dt=0.01, torque=tau, integrator="newmark", rho_inf=0.5,
+                          gravity=False, progress=False)
+    assert traj.info["rho_inf"] == 0.5
+    np.testing.assert_allclose(_momentum(chain, traj), tau * traj.times, rtol=1e-9, atol=1e-15)
+
+
+def test_error_controlled_steps_do_not_skip_a_late_smooth_torque() -> None:
+    # The hub arm at rest for 8 first (locked) periods P, then a smooth torque bump
+    # τ₀ sin²(π(t − 8P)/2P) over two periods, no breakpoints: the error estimate is zero while
+    # nothing moves, so the steps grow at 1.2× a step up to their cap h_max = P/8; they must
+    # not outgrow the bump. The hub's angular momentum at the end is the impulse τ₀·P exactly
+    # (ḣ = τ). Measured -1.0e-3 of it at rtol 1e-3 (105 steps); bound 3e-3. With h_max = 8P
+    # the steps reach 1.5P by the bump, which two held samples cover: +54 % with no step
+    # rejected. (Mutant simulate 394.)
+    model, chain = _hub_arm(), _hub_chain()
+    period = 2.0 * math.pi / model.modes(1, actuated="locked").omegas[0]
+    tau0, t0, width = 0.02, 8.0 * period, 2.0 * period
+
+    def torque(t, q, v):
+        return tau0 * math.sin(math.pi * (t - t0) / width) ** 2 if t0 <= t <= t0 + width else 0.0
+
+    traj = model.simulate(12.0 * period, dt=period / 4.0, torque=torque, rtol=1e-3,
+                          gravity=False, progress=False)
+    impulse = tau0 * width / 2.0
+    assert abs(_momentum(chain, traj)[-1] - impulse) <= 3e-3 * impulse
+
+
+def test_energy_scale_samples_a_tabulated_tip_moment_at_the_start() -> None:
+    # A tip moment tabulated over the run, scipy's interp1d (which refuses times outside its
+    # table): m_z = d·t on [0, 20 ms] about the hub axis. The runaway threshold reads the tip
+    # load at t = 0 (what it can supply from the start); the run gives the hub's angular
+    # momentum ∫m_z dt held per step at tₙ + c h (c = 1/(1 + ρ∞)): d (t²/2 + (c − ½) h t), as
+    # in the held-input test above (measured 1.6e-12; bound 1e-10). (Mutant
+    # _Recorder.set_energy_scale 49: the wrench read at t = 1 s, outside the table.)
+    import scipy.interpolate
+
+    model, chain, d, h, duration = _hub_arm(), _hub_chain(), 0.3, 0.005, 0.02
+    table = scipy.interpolate.interp1d([0.0, duration], [0.0, d * duration])
+    traj = model.simulate(duration, dt=h, progress=False, gravity=False,
+                          tip_wrench=lambda t, q, v: (0, 0, 0, 0, 0, float(table(t))))
+    t, c = traj.times, 1.0 / (1.0 + fc.DEFAULT_RHO_INF)
+    expected = d * (t**2 / 2.0 + (c - 0.5) * h * t)
+    assert np.abs(_momentum(chain, traj) - expected).max() <= 1e-10 * expected.max()
+
+
+def test_explicit_blow_up_says_what_to_try(monkeypatch: pytest.MonkeyPatch) -> None:
+    # The strip at 1.005 × its explicit limit (see the blow-up test above): the message names
+    # the limit 2/ω_max and the two remedies. (Mutant _Recorder.fail 7: the hint's wording.)
+    model, w = _strip()
+    with pytest.raises(fc.SimulationError) as info:
+        model.simulate(100 * 1.005 * 2.0 / w, dt=1.005 * 2.0 / w, q0=[0.05],
+                       integrator="explicit", gravity=False, progress=False)
+    limit = model.critical_time_step()
+    assert limit == pytest.approx(2.0 / w, rel=1e-9)
+    assert (f"; use a smaller dt (the explicit limit here is 2/ω_max = {limit:.3g} s) or "
+            "integrator='implicit'. The trajectory") in str(info.value)
