@@ -846,10 +846,11 @@ def test_explicit_steps_sample_the_inputs_at_the_steps_start(case: str) -> None:
     # fixed axis; a tip moment about the joint axis y enters whole). The symplectic Euler steps
     # by hand, v += h (τ(tₙ, qₙ, vₙ) + m(tₙ) − k qₙ)/J_e, q += h v, with tₙ = n·h the step's
     # start: a torque c·t, a feedback torque −k_p q − c_d q̇ (the PD law a user writes), a tip
-    # moment ramp d·t. Measured within 1e-15 of the hand steps; bound 1e-12 relative. An input
-    # taken one step late or early moves q by ≈ c h t/k: 2.6e-3 of it here. (Mutants _explicit
-    # 19, 20: t = (n ± 1)h − h ± h; 23: the torque called with q = None; 41: the wrench called
-    # with t = None.)
+    # moment ramp d·t (40 steps of h = 0.1 s, half the limit 2/ω). Measured within 3.7e-15 of
+    # the largest |q| (the feedback case); bound 1e-12 of it.
+    # A ramp taken two steps late or one early moves q by 9.8 % and 4.9 % of it. (Mutants
+    # _explicit 19, 20: t = (n + 1)h, (n − 2)h; 23: the torque called with q = None; 41: the
+    # wrench called with t = None.)
     model, k, j_e, _ = _strip_k_j()
     h, steps = 0.5 * model.critical_time_step(), 40
     c, k_p, c_d, d = 2e-3, 0.2, 1e-3, 3e-3
@@ -926,9 +927,9 @@ def test_the_simulate_function_defaults_to_gravity_and_a_dead_tip_load() -> None
     # flexchain.simulate.simulate (public: flexchain.simulate is the module) without gravity
     # and follower: gravity on, the tip force fixed in the world. On the strip with a tip force
     # P down from rest: J_e q̈ + k q = (M_g + P l) cos q (l = L/2), solved here by solve_ivp at
-    # rtol 1e-11; q reaches ≈ 1.0 rad in 0.3 s, where gravity off or a follower force (moment
-    # P l, not P l cos q) move it by > 0.05 rad. Radau at rtol 1e-9: measured within 2.4e-9 rad;
-    # bound 1e-7 rad. (Mutants simulate 3: gravity=False; 4: follower=True.)
+    # rtol 1e-11; q reaches 1.19 rad in 0.3 s, where gravity off or a follower force (moment
+    # P l, not P l cos q) move it by 0.58 and 0.17 rad. Radau at rtol 1e-9: measured within
+    # 4.1e-11 rad; bound 1e-9 rad. (Mutants simulate 3: gravity=False; 4: follower=True.)
     model, k, j_e, m_g = _strip_k_j()
     force, l, duration = 0.5, 0.25, 0.3
     traj = sim_mod.simulate(model, duration, dt=0.05, tip_wrench=(0.0, 0.0, -force, 0, 0, 0),
@@ -939,8 +940,8 @@ def test_the_simulate_function_defaults_to_gravity_and_a_dead_tip_load() -> None
 
     ref = scipy.integrate.solve_ivp(rhs, (0.0, duration), [0.0, 0.0], t_eval=traj.times,
                                     rtol=1e-11, atol=1e-13, method="DOP853")
-    assert ref.y[0].max() > 0.9
-    assert np.abs(traj.q[:, 0] - ref.y[0]).max() <= 1e-7
+    assert ref.y[0].max() > 1.1
+    assert np.abs(traj.q[:, 0] - ref.y[0]).max() <= 1e-9
 
 
 def test_newmark_takes_the_spectral_radius_it_is_given() -> None:
@@ -1004,3 +1005,22 @@ def test_explicit_blow_up_says_what_to_try(monkeypatch: pytest.MonkeyPatch) -> N
     assert limit == pytest.approx(2.0 / w, rel=1e-9)
     assert (f"; use a smaller dt (the explicit limit here is 2/ω_max = {limit:.3g} s) or "
             "integrator='implicit'. The trajectory") in str(info.value)
+
+
+@pytest.mark.parametrize("progress, delay", [(None, 1.0), (True, 0.0), (False, None)])
+def test_automatic_progress_bar_waits_one_second(progress: bool | None, delay: float | None,
+                                                 monkeypatch: pytest.MonkeyPatch) -> None:
+    # Documented: progress=None shows the bar only for runs longer than a second (tqdm's
+    # ``delay``, s), True at once, False never. Display only. (Mutant _progress_bar 21: 2 s.)
+    import tqdm.auto
+
+    made: list[dict] = []
+
+    class Bar(_FakeBar):
+        def __init__(self, **kwargs) -> None:
+            super().__init__(kwargs["total"])
+            made.append(kwargs)
+
+    monkeypatch.setattr(tqdm.auto, "tqdm", Bar)
+    _hub_arm().simulate(0.01, dt=0.005, torque=0.02, gravity=False, progress=progress)
+    assert [m["delay"] for m in made] == ([] if delay is None else [delay])
