@@ -66,6 +66,10 @@ STEPS_PER_PERIOD = 60
 #: (a few first-mode periods) stays within ~3× rtol at rtol 1e-3 (measured 0.5–2.6×; up to 5.6×
 #: at 1e-4: benchmarks/bench_dynamics_steps.py, benchmarks/RESULTS.md).
 LOCAL_SAFETY = 0.015
+#: Error-controlled steps look for a jump of the inputs inside a step (and end the step on it)
+#: when the error that holding the inputs over the step can leave exceeds this fraction of the
+#: local tolerance (the held value's defect against the inputs at both ends of the step).
+JUMP_TRIGGER = 0.01
 #: Most samples kept by default (longer runs record every k-th step).
 MAX_SAMPLES = 20_000
 
@@ -547,6 +551,51 @@ class _Held:
         return changed
 
 
+    def defect(self, t: float, h: float, s0: StepState,
+               s1: StepState) -> tuple[np.ndarray | None, np.ndarray | None] | None:
+        """Whether the inputs jump inside the step [t, t + h]: the inputs at a probe time inside
+        the step minus their linear interpolant between samples just inside its ends (at the
+        step's start and end states), as (torque, wrench) differences; None where that looks
+        like a smooth change (or the inputs are constant).
+
+        The probe is the held sample at tₙ + c·h (c = 1 − α_f), or the midpoint for c > 0.9
+        (ρ∞ < 0.11, the held sample then sits on the step's end), an extra call. For an input
+        smooth over the step the defect is O(h²·τ̈), a fraction ≤ c(1 − c)·hω/2 of the change
+        over the step; where the input jumps by Δτ inside the step it is c·Δτ or (1 − c)·Δτ,
+        and the held value misses an impulse of up to |Δτ|·h, a first-order error the
+        truncation-error estimate of smooth motion does not see. The defect counts as a jump
+        when it is more than half of min(c, 1 − c) of the change between the ends.
+        """
+        if self.constant:
+            return None
+        eps = 1e-6 * h
+        ends = [(self.inputs.torque(x, st.q, st.v), self.inputs.wrench(x, st.q, st.v))
+                for x, st in ((t + eps, s0), (t + h - eps, s1))]
+        c = self.fraction
+        if c <= 0.9:
+            probe: tuple[np.ndarray | None, np.ndarray | None] = (self.tau, self.w)
+        else:
+            c = 0.5
+            qm, vm = _hermite(s0, s1, h, 0.5 * h)
+            probe = (self.inputs.torque(t + 0.5 * h, qm, vm),
+                     self.inputs.wrench(t + 0.5 * h, qm, vm))
+
+        def gap(k: int) -> np.ndarray | None:
+            x, a, b = probe[k], ends[0][k], ends[1][k]
+            if x is None or a is None or b is None:
+                return None
+            return x - ((1.0 - c) * a + c * b)
+
+        def flat(pair: tuple[Any, Any]) -> np.ndarray:
+            return np.concatenate([np.zeros(0) if p is None else np.ravel(p) for p in pair])
+
+        d_tau, d_w = gap(0), gap(1)
+        change = float(np.linalg.norm(flat(ends[1]) - flat(ends[0])))
+        if not float(np.linalg.norm(flat((d_tau, d_w)))) > 0.5 * min(c, 1.0 - c) * change:
+            return None
+        return d_tau, d_w
+
+
 def _same(a: np.ndarray | None, b: np.ndarray | None) -> bool:
     if a is None or b is None:
         return a is b
@@ -638,6 +687,59 @@ class _Implicit:
             s = StepState(s.q, s.v, qdd, s.a + jump, s.energy)
         return s
 
+    def _jump_error(self, s0: StepState, s1: StepState, t: float,
+                    h: float) -> np.ndarray | None:
+        """The error of q (rad) that holding the inputs over the step [t, t + h] can leave where
+        they jump inside it: h²·M⁻¹·(defect, :meth:`_Held.defect`), about h²·M⁻¹Δτ/2 (an
+        impulse error up to |Δτ|·h, whose velocity error h·M⁻¹Δτ the step carries over part of
+        its length). None for constant inputs or where the defect looks like a smooth change.
+        Costs two calls of each input function (three for c > 0.9) and, at a jump, two forward
+        dynamics."""
+        defect = self.held.defect(t, h, s0, s1)
+        if defect is None:
+            return None
+        d_tau, d_w = defect
+        if (d_tau is None or not d_tau.any()) and (d_w is None or not d_w.any()):
+            return None
+        zero_tau = None if d_tau is None else np.zeros_like(d_tau)
+        a_held = self.solver.accel(s1.q, s1.v, d_tau, d_w)
+        a_none = self.solver.accel(s1.q, s1.v, zero_tau, None if d_w is None else 0.0 * d_w)
+        return h * h * (a_held - a_none)
+
+    def _locate_jump(self, s0: StepState, s1: StepState, t: float, h: float) -> float | None:
+        """Where the inputs jump inside the step [t, t + h] (s): bisection on the half with the
+        larger change of the inputs (evaluated along the step's Hermite cubic), to 1e-10·h;
+        returns the end of the last bracket (just past the jump), or None if the inputs do not
+        jump there (less than half their change over the step is left across the last bracket:
+        a smooth change) or if the jump lies within 1e-3·h of either end (the held sample is
+        then on the larger side of it)."""
+        inputs = self.inputs
+
+        def at(x: float) -> np.ndarray:
+            q, v = _hermite(s0, s1, h, x - t)
+            parts = [inputs.torque(x, q, v), inputs.wrench(x, q, v)]
+            return np.concatenate([np.zeros(0) if p is None else np.ravel(p) for p in parts])
+
+        a, b = t + 1e-6 * h, t + h - 1e-6 * h
+        fa, fb = at(a), at(b)
+        total = float(np.linalg.norm(fb - fa))
+        for _ in range(40):
+            if b - a <= 1e-10 * h:
+                break
+            m = 0.5 * (a + b)
+            fm_ = at(m)
+            if np.linalg.norm(fm_ - fa) >= np.linalg.norm(fb - fm_):
+                b, fb = m, fm_
+            else:
+                a, fa = m, fm_
+        # A jump keeps most of the change across the last bracket; a smooth input leaves
+        # ~1e-10 of it there.
+        if not float(np.linalg.norm(fb - fa)) > 0.5 * total > 0.0:
+            return None
+        if not t + 1e-3 * h < b < t + h * (1.0 - 1e-3):
+            return None
+        return b
+
     def _work(self, s0: StepState, s1: StepState, h: float) -> None:
         tau = self.held.tau
         if tau is not None:
@@ -721,7 +823,8 @@ class _Implicit:
         # tr M at the start, kg·m²: turns the mass-weighted norms into RMS joint angles, rad.
         weight = float(np.trace(fm._pin.crba(fm.model, fm.data, s.q)))
         scale = self.solver.error_norms(s.q, np.zeros(fm.nv), (s.q - q_ref,), h, weight)[1][0]
-        accepted = rejected = 0
+        accepted = rejected = jumps = 0
+        split = False                    # the step from t was already ended on a located jump
         ticks = 0
         beta = self.solver.p.beta
         self.h_history: list[float] = []
@@ -747,12 +850,25 @@ class _Implicit:
                 h *= 0.25
                 continue
             e = (beta - 1.0 / 6.0) * h * h * (new.a - s_in.a)
+            jump = self._jump_error(s_in, new, t, h)
             e_norm, sizes = self.solver.error_norms(new.q, e, (new.q - q_ref, new.q - q_start),
                                                     h, weight)
             size = max(scale, *sizes)
             tol = LOCAL_SAFETY * rtol * size + atol
             if horizon:
                 tol *= tolerance_factor(t, duration)
+            if jump is not None and not split and (
+                    self.solver.error_norms(new.q, jump, (), h, weight)[0] > JUMP_TRIGGER * tol):
+                # The held inputs may miss an impulse: if they jump inside the step, end it on
+                # the jump (as on a breakpoint), whose impulse the held inputs then carry exactly.
+                t_jump = self._locate_jump(s_in, new, t, h)
+                if t_jump is not None:
+                    split = True
+                    rejected += 1
+                    jumps += 1
+                    breaks.insert(0, t_jump)
+                    h = wanted
+                    continue
             err = e_norm / tol
             if err > 1.0 and h > 1e-9 * duration:
                 rejected += 1
@@ -767,7 +883,7 @@ class _Implicit:
                 qg, vg = _hermite(s_in, new, h, min(grid[k] - t, h))
                 rec.add(float(grid[k]), qg, vg)
                 k += 1
-            t, s, scale = t_new, new, size
+            t, s, scale, split = t_new, new, size, False
             if accepted % 16 == 0:
                 rec.check(t, s.q, s.v)
             step_ticks = int(t / out_dt) - ticks
@@ -792,7 +908,7 @@ class _Implicit:
             h = min(h_max, max(h * grow, wanted) if shortened else h * grow)
         rec.check(t, s.q, s.v)
         info = self.info()
-        info.update(steps=accepted, rejected=rejected)
+        info.update(steps=accepted, rejected=rejected, jumps=jumps)
         return info
 
     def info(self) -> dict[str, Any]:
