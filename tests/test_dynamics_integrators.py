@@ -331,10 +331,78 @@ def test_rtol_slew_keeps_its_tolerance_on_the_tip() -> None:
     fixed = model.simulate(2.0, dt=0.5 / m, **kw)
     assert fixed.info["steps"] >= work
     assert _tip_rms_3d(fixed, ref) >= 0.8 * err
-    # Without the switching times the error control still keeps its promise at 1e-3 (measured
-    # 0.96 × rtol; at 1e-4 it does not: 51 × rtol, the switches fall inside steps).
+    # Without the switching times the error control finds the jumps inside its trial steps and
+    # ends the steps on them: the same steps and error as with breakpoints (measured 0.616 ×
+    # rtol at 1e-3, 3.51 × at 1e-4, at the cost of one extra trial step per jump; before it did
+    # so, 2026-12-15: 0.96 × and 51 × rtol, the switches fell inside steps). At 1e-4 the error
+    # is that of the controller with breakpoints too, above 3 × rtol (README: up to 5.6 × at
+    # 1e-4); bound 4 × rtol (measured + 14 %).
     blind = model.simulate(2.0, dt=0.01, rtol=rtol, **kw)
     assert _tip_rms_3d(blind, ref) <= 3 * rtol
+    assert blind.info["jumps"] == 2
+    assert blind.info["steps"] == adaptive.info["steps"]
+    assert _tip_rms_3d(blind, ref) == pytest.approx(err, rel=1e-6)
+    tight = model.simulate(2.0, dt=0.01, rtol=rtol / 10, breakpoints=(0.5, 1.0), **kw)
+    blind = model.simulate(2.0, dt=0.01, rtol=rtol / 10, **kw)
+    assert blind.info["jumps"] == 2
+    assert _tip_rms_3d(blind, ref) == pytest.approx(_tip_rms_3d(tight, ref), rel=1e-6)
+    assert _tip_rms_3d(blind, ref) <= 4 * rtol / 10
+
+
+@pytest.mark.parametrize("rho", [None, 0.0, 1.0])
+def test_rtol_without_breakpoints_keeps_the_impulse_of_a_bang_bang_torque(rho: float | None
+                                                                           ) -> None:
+    # The slew above at rtol 1e-4 without breakpoints. For the free hub with elastic joints
+    # (no gravity) the angular momentum about the hub axis obeys dh/dt = τ exactly, so
+    # h(t) = ∫τ dt: τ0·t up to 0.5 s, τ0·(1 − t) up to 1 s, 0 after. Holding a torque sampled
+    # on the wrong side of a switch inside a step of length h misses up to 2τ0·h of it: measured
+    # before the jumps were located, 2026-12-15, 3.2e-3 of the peak τ0/2 (default rho_inf,
+    # rtol 1e-4). Measured now (M(q) from the independent planar chain): 3.0e-7 (default),
+    # 6.4e-7 (rho_inf = 0), 3.6e-7 (1) over every output sample; bound 1e-6.
+    link = _lateral_link(10)
+    model = fc.build(link)
+    inertia = float(fc.planar_matrices(link, hub=True)[0][0, 0])
+    tau0 = 4.0 * inertia * (math.pi / 2)
+
+    def torque(t, q, v):
+        return tau0 if t < 0.5 else (-tau0 if t < 1.0 else 0.0)
+
+    traj = model.simulate(2.0, dt=0.01, rtol=1e-4, torque=torque, gravity=False, rho_inf=rho,
+                          progress=False)
+    t = traj.times
+    expected = tau0 * np.where(t < 0.5, t, np.where(t < 1.0, 1.0 - t, 0.0))
+    h = np.array([_hub_momentum(10, q, v) for q, v in zip(traj.q, traj.v)])
+    assert np.abs(h - expected).max() <= 1e-6 * (tau0 * 0.5)
+    assert traj.info["jumps"] == 2
+
+
+def test_rtol_finds_a_jump_of_the_tip_wrench_and_not_of_smooth_inputs() -> None:
+    # A tip force switched off at 0.3 s: without breakpoints the error control locates the jump
+    # (one extra trial step) and then takes the steps of a run given the breakpoint, so its
+    # error against the explicit reference is the same (measured 0.237 × rtol at 1e-3 and
+    # 0.919 × at 1e-4, N = 10).
+    model = fc.build(_lateral_link(10))
+
+    def wrench(t, q, v):
+        return (0.0, 0.3 if t < 0.3 else 0.0, 0.0, 0.0, 0.0, 0.0)
+
+    kw = dict(tip_wrench=wrench, gravity=False, progress=False)
+    ref = model.simulate(1.0, dt=model.critical_time_step() / 4, integrator="explicit", **kw)
+    blind = model.simulate(1.0, dt=0.01, rtol=1e-4, **kw)
+    given = model.simulate(1.0, dt=0.01, rtol=1e-4, breakpoints=(0.3,), **kw)
+    assert blind.info["jumps"] == 1 and given.info["jumps"] == 0
+    assert blind.info["steps"] == given.info["steps"]
+    assert _tip_rms_3d(blind, ref) == pytest.approx(_tip_rms_3d(given, ref), rel=1e-6)
+    assert _tip_rms_3d(blind, ref) <= 3e-4
+    # Smooth inputs (torque and tip force, up to 3.1 × the first mode's frequency): no jump is
+    # found, for the sample inside the step (default rho_inf) and at its end (rho_inf = 0).
+    w1 = model.modes(1, actuated="locked").omegas[0]
+    for rho in (None, 0.0):
+        smooth = model.simulate(
+            2.0, dt=0.01, rtol=1e-4, rho_inf=rho, gravity=False, progress=False,
+            torque=lambda t, q, v: 0.02 * math.sin(w1 * t) + 0.01 * math.sin(3.1 * w1 * t),
+            tip_wrench=lambda t, q, v: (0.0, 0.3 * math.sin(2 * w1 * t), 0.0, 0.0, 0.0, 0.0))
+        assert smooth.info["jumps"] == 0
 
 
 def test_rtol_release_under_gravity(paper_beam: fc.Beam) -> None:
