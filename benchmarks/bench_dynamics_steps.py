@@ -11,9 +11,11 @@ as many steps (accepted + rejected): "its error over this one's" above 1 means t
 spent its steps better. The tip error is the 3-D distance |tip − tip_ref|; the single coordinate
 of the motion's plane (z, or y for (c): what the figures before 2026-12-15 used) is printed
 after it. ``--horizon`` runs with ``horizon=True`` (the tolerance allocated over the run's
-horizon, flexchain.horizon). References are cached in /tmp (they are deterministic).
+horizon, flexchain.horizon). ``--blind`` runs (c) without its breakpoints (the error control
+then has to find the switches inside its trial steps). References are cached in /tmp (they are
+deterministic).
 
-    python benchmarks/bench_dynamics_steps.py [--cases b] [--sizes 50,200] [--rtol 1e-3] [--horizon]
+    python benchmarks/bench_dynamics_steps.py [--cases b] [--sizes 50,200] [--rtol 1e-3] [--horizon] [--blind]
 """
 
 from __future__ import annotations
@@ -99,6 +101,8 @@ def main() -> None:
     p.add_argument("--history", action="store_true", help="print every step size")
     p.add_argument("--set", default="", help="controller attributes, e.g. FIRST_GROW=2,INITIAL=estimate")
     p.add_argument("--brief", action="store_true", help="no step-size table")
+    p.add_argument("--blind", action="store_true",
+                   help="no breakpoints for (c): the error control has to find the switches")
     p.add_argument("--horizon", action="store_true",
                    help="horizon=True: the tolerance allocated over the run's horizon")
     a = p.parse_args()
@@ -121,7 +125,8 @@ def main() -> None:
             ref = cached_reference(name, n, arm, duration, kw)
             for rtol in (float(x) for x in a.rtol.split(",")):
                 t0 = time.perf_counter()
-                traj, h = run_adaptive(arm, duration, kw, rtol, BREAKS.get(name), a.horizon)
+                traj, h = run_adaptive(arm, duration, kw, rtol,
+                                       None if a.blind else BREAKS.get(name), a.horizon)
                 wall = time.perf_counter() - t0
                 err = rms(traj, ref)
                 i = traj.info

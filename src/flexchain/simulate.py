@@ -297,7 +297,16 @@ def simulate(fm: "FlexModel", duration: float, dt: float | None = None, q0: Any 
     breakpoints : array_like, optional
         Times, s, at which the inputs jump (a bang-bang torque's switching times). With
         ``rtol`` (error-controlled implicit steps only) the steps end exactly on them, so that
-        the held inputs switch between steps with their exact impulse.
+        the held inputs switch between steps with their exact impulse. Without them the error
+        control finds a jump of ``torque``/``tip_wrench`` inside a trial step (the held value
+        against the inputs just inside both ends of the step: two extra calls of each input
+        function per trial step, three for ``rho_inf`` < 0.11), locates it by bisection on the
+        inputs alone and ends the step on it, at the cost of one extra trial step per jump
+        (``info["jumps"]``); measured on a bang-bang hub slew (N = 10 and 50), the same steps
+        and error as with the breakpoints given. A jump whose missed impulse is below 1 % of
+        the local tolerance's worth (``JUMP_TRIGGER``), or within 1e-3 of a step of its ends,
+        is left inside the step. Breakpoints remain useful for an input that jumps back within
+        one step (an impulse too short for the samples at the step's ends to see).
     energy_tol : float or None
         Energy check of the implicit steps (:mod:`flexchain.energy_guard`): a converged step
         whose total energy (kinetic + elastic + gravity) rises by more than
@@ -331,7 +340,8 @@ def simulate(fm: "FlexModel", duration: float, dt: float | None = None, q0: Any 
         accepted step over the motion's energy (``energy_gain_max``), the largest energy
         balance since the start over it (``energy_balance_max``; both NaN with
         ``energy_tol=None``) and how many of the energy cuts the bound on that balance made
-        (``energy_balance_cuts``).
+        (``energy_balance_cuts``); with ``rtol``, the jumps of the inputs found inside trial
+        steps and ended on (``jumps``, see ``breakpoints``).
 
     Raises
     ------
@@ -803,7 +813,11 @@ class _Implicit:
         A step shortened to end on a breakpoint or at ``duration`` does not shrink the next
         one: the controller resumes from the step it wanted.
         Steps end exactly on the ``breakpoints`` (s, where the inputs jump), so that a jump
-        falls between two steps, where the held input switches with its exact impulse.
+        falls between two steps, where the held input switches with its exact impulse. A jump
+        inside a trial step that nobody announced (:meth:`_Held.defect`, whose missed impulse
+        :meth:`_jump_error` sizes against JUMP_TRIGGER × the tolerance) is located by
+        :meth:`_locate_jump` and becomes a breakpoint: the trial is discarded (counted as
+        rejected and in ``jumps``) and the step retried to end on it, once per step.
         """
         rec = self.rec
         s = self.start(q, v, h0)
