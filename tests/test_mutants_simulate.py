@@ -1024,3 +1024,36 @@ def test_automatic_progress_bar_waits_one_second(progress: bool | None, delay: f
     monkeypatch.setattr(tqdm.auto, "tqdm", Bar)
     _hub_arm().simulate(0.01, dt=0.005, torque=0.02, gravity=False, progress=progress)
     assert [m["delay"] for m in made] == ([] if delay is None else [delay])
+
+
+# -- the energy check's refusals in the step counts -----------------------------------------------
+@pytest.mark.parametrize("refused", [(2,), (2, 3, 7)])
+def test_energy_refusals_are_counted_once_and_not_as_steps(refused: tuple[int, ...],
+                                                           monkeypatch: pytest.MonkeyPatch) -> None:
+    # An energy check that refuses the given trial steps (by their order, counted here) of a fixed
+    # step run of the one-joint hub arm and accepts the rest: info["energy_cuts"] is the number it
+    # refused and info["steps"] the number it accepted, both counted by the stand-in itself, not
+    # by the driver; every refusal is a cut. (Mutants _Implicit._try 27: energy_cuts += 2; 29:
+    # a refused step counted as a step.)
+    from flexchain.energy_guard import EnergyGuard
+
+    real = EnergyGuard.accept
+    seen = {"calls": 0, "accepted": 0, "refused": 0}
+
+    def accept(self, s0, s1, h, tau, w):
+        seen["calls"] += 1
+        if seen["calls"] in refused:
+            self.last_gain, self.last_kind = 0.5, "step"
+            seen["refused"] += 1
+            return False
+        ok = real(self, s0, s1, h, tau, w)
+        seen["accepted" if ok else "refused"] += 1
+        return ok
+
+    monkeypatch.setattr(EnergyGuard, "accept", accept)
+    traj = _hub_arm().simulate(0.05, dt=0.01, torque=0.02, gravity=False, progress=False)
+    assert seen["refused"] == len(refused)
+    assert traj.info["energy_cuts"] == len(refused)
+    assert traj.info["steps"] == seen["accepted"]
+    assert traj.info["cuts"] >= len(refused)
+    assert traj.times[-1] == pytest.approx(0.05, rel=1e-12)
