@@ -12,6 +12,7 @@ start; a step hub torque on the README's lateral link.
 from __future__ import annotations
 
 import functools
+from typing import Any
 import math
 
 import numpy as np
@@ -299,6 +300,21 @@ def _tip_rms_3d(traj: fc.Trajectory, ref: fc.Trajectory) -> float:
     return float(np.sqrt(np.mean(dist**2)) / peak)
 
 
+def _slew() -> tuple[fc.FlexModel, float, Any]:
+    """The lateral link (N = 10) on its hub and the bang-bang torque (N·m) of a 90° rest-to-rest
+    slew in 1 s: ±τ0 = 4 J π/2 for 0.5 s each (J: the straight arm's inertia about the hub axis,
+    kg·m²), then 0."""
+    link = _lateral_link(10)
+    model = fc.build(link)
+    inertia = float(fc.planar_matrices(link, hub=True)[0][0, 0])
+    tau0 = 4.0 * inertia * (math.pi / 2)
+
+    def torque(t: float, q: np.ndarray, v: np.ndarray) -> float:
+        return tau0 if t < 0.5 else (-tau0 if t < 1.0 else 0.0)
+
+    return model, tau0, torque
+
+
 def test_rtol_slew_keeps_its_tolerance_on_the_tip() -> None:
     # Case (c) of the issue on a cheaper model: a 90° rest-to-rest bang-bang slew of the
     # lateral link (N = 10) in 1 s, then 1 s of residual vibration. Reference: the explicit
@@ -307,14 +323,7 @@ def test_rtol_slew_keeps_its_tolerance_on_the_tip() -> None:
     # test compared the y coordinate alone until 2026-12-15, which misses that vibration: there
     # the error was 0.08 × rtol and a fixed step of the same work 1.46× less accurate; on the
     # tip's distance the fixed step is the more accurate one, see below.)
-    link = _lateral_link(10)
-    model = fc.build(link)
-    inertia = float(fc.planar_matrices(link, hub=True)[0][0, 0])
-    tau0 = 4.0 * inertia * (math.pi / 2)
-
-    def torque(t, q, v):
-        return tau0 if t < 0.5 else (-tau0 if t < 1.0 else 0.0)
-
+    model, tau0, torque = _slew()
     kw = dict(torque=torque, gravity=False, progress=False)
     ref = model.simulate(2.0, dt=model.critical_time_step() / 4, integrator="explicit", **kw)
     rtol = 1e-3
@@ -359,14 +368,7 @@ def test_rtol_without_breakpoints_keeps_the_impulse_of_a_bang_bang_torque(rho: f
     # before the jumps were located, 2026-12-15, 3.2e-3 of the peak τ0/2 (default rho_inf,
     # rtol 1e-4). Measured now (M(q) from the independent planar chain): 3.0e-7 (default),
     # 6.4e-7 (rho_inf = 0), 3.6e-7 (1) over every output sample; bound 1e-6.
-    link = _lateral_link(10)
-    model = fc.build(link)
-    inertia = float(fc.planar_matrices(link, hub=True)[0][0, 0])
-    tau0 = 4.0 * inertia * (math.pi / 2)
-
-    def torque(t, q, v):
-        return tau0 if t < 0.5 else (-tau0 if t < 1.0 else 0.0)
-
+    model, tau0, torque = _slew()
     traj = model.simulate(2.0, dt=0.01, rtol=1e-4, torque=torque, gravity=False, rho_inf=rho,
                           progress=False)
     t = traj.times

@@ -351,13 +351,18 @@ def test_explicit_blow_up_keeps_only_the_samples_before_the_runaway() -> None:
 def _free_hinge() -> tuple[fc.FlexModel, float]:
     """One 0.1 kg piece on a hinge about y with no spring (k = 0), written out by hand; its
     inertia about the hinge J = I_yy + m x_c² (kg·m²)."""
+    return _hinge("<springStiffness>0</springStiffness>")
+
+
+def _hinge(spring: str) -> tuple[fc.FlexModel, float]:
+    """The 0.1 kg piece on its hinge about y with the given spring records, and J (kg·m²)."""
     mass, iyy, x_c = 0.1, 1e-4, 0.05
     urdf = ('<robot name="hinge"><link name="base"/>'
             f'<link name="p"><inertial><origin xyz="{x_c} 0 0"/><mass value="{mass}"/>'
             f'<inertia ixx="1e-6" iyy="{iyy}" izz="{iyy}" ixy="0" ixz="0" iyz="0"/></inertial>'
             '</link><joint name="j" type="revolute"><parent link="base"/><child link="p"/>'
             '<axis xyz="0 1 0"/><limit lower="-3" upper="3" effort="1" velocity="1"/></joint>'
-            '<gazebo reference="j"><springStiffness>0</springStiffness></gazebo></robot>')
+            f'<gazebo reference="j">{spring}</gazebo></robot>')
     return fc.load(urdf), iyy + mass * x_c**2
 
 
@@ -423,15 +428,8 @@ from flexchain.integrators import StepSolver                            # noqa: 
 def _spring_hinge(k: float, q_ref: float) -> tuple[fc.FlexModel, float]:
     """The hinge of :func:`_free_hinge` with a spring k (N·m/rad) about the reference q_ref
     (rad): without gravity J q̈ + k (q − q_ref) = 0 exactly (one body about a fixed axis)."""
-    mass, iyy, x_c = 0.1, 1e-4, 0.05
-    urdf = ('<robot name="hinge"><link name="base"/>'
-            f'<link name="p"><inertial><origin xyz="{x_c} 0 0"/><mass value="{mass}"/>'
-            f'<inertia ixx="1e-6" iyy="{iyy}" izz="{iyy}" ixy="0" ixz="0" iyz="0"/></inertial>'
-            '</link><joint name="j" type="revolute"><parent link="base"/><child link="p"/>'
-            '<axis xyz="0 1 0"/><limit lower="-3" upper="3" effort="1" velocity="1"/></joint>'
-            f'<gazebo reference="j"><springStiffness>{k!r}</springStiffness>'
-            f'<springReference>{q_ref!r}</springReference></gazebo></robot>')
-    return fc.load(urdf), iyy + mass * x_c**2
+    return _hinge(f"<springStiffness>{k!r}</springStiffness>"
+                  f"<springReference>{q_ref!r}</springReference>")
 
 
 # -- refusals: each names its field, the value given and the valid range --------------------------
