@@ -461,8 +461,6 @@ def test_mimic_robot_tip_rotation_is_followed_past_the_mimic_joint(mimic_model) 
     np.testing.assert_allclose(eq.tip_rotation_vector, [0.0, turn, 0.0], atol=1e-9)
 
 
-@pytest.mark.xfail(strict=True, raises=pytest.fail.Exception, reason="known gap: a load without potential has no energy check, "
-                   "and a jump over its fold shorter than 2 × max_rotation_step is accepted")
 def test_a_short_jump_over_a_fold_of_a_load_without_potential_is_refused() -> None:
     """f = (−2, 0, −2.5) N and M = −2.8 N·m on the one-joint arm: g(q) = 2 sin q + 2.5 cos q − 2.8,
     and the branch from q = 0 (λ(q) = q / g(q), q < 0) ends at a fold at λ = 0.3218
@@ -483,6 +481,21 @@ def test_a_short_jump_over_a_fold_of_a_load_without_potential_is_refused() -> No
     with pytest.raises(fc.StaticSolveError, match="limit point"):
         statics.solve(_arm(1.0), tip_force=(-2.0, 0.0, -2.5), tip_moment=(0.0, -2.8, 0.0),
                       gravity=False)
+
+
+@pytest.mark.parametrize("step", [0.5, 2.0, 3.0])
+@pytest.mark.parametrize("force, moment, lam_fold", [
+    ((0.0, 0.0, -1.5), -2.2, 0.7246), ((-2.0, 0.0, -2.5), -2.8, 0.3218)])
+def test_a_fold_is_refused_even_where_the_rotation_guard_would_allow_the_jump(
+        step: float, force: tuple[float, float, float], moment: float, lam_fold: float) -> None:
+    """The two folds above (λ from g = q g′ by bisection there) with max_rotation_step up to
+    3 rad: the jumps past them (1.2 and 0.9 rad) are then far inside 2 × max_rotation_step, so
+    only the path check (Δq against the trapezoid rule on q′) can refuse them. The solver must
+    stop at the fold (load fraction to 1e-3) and name it, never return the far branch."""
+    with pytest.raises(fc.StaticSolveError, match="limit point") as info:
+        statics.solve(_arm(1.0), tip_force=force, tip_moment=(0.0, moment, 0.0), gravity=False,
+                      max_rotation_step=step)
+    assert info.value.load_fraction == pytest.approx(lam_fold, abs=1e-3)
 
 
 def test_reported_tolerance_is_the_documented_formula(model) -> None:

@@ -23,6 +23,10 @@ slowly growing load reaches, so the load is applied by continuation from the unl
 * a tangent predictor q' = −T⁻¹ τ₁ sizes each increment so that no body turns by more than
   ``max_rotation_step`` (adaptive: the increment grows after easy steps, is cut after failed
   ones), and a corrector that moves a body by more than twice that is refused;
+* for a load without potential (no energy to check) every step is checked on the path: along a
+  connected path Δq ≈ h (q'₀ + q'₁)/2, and a corrector that misses this by more than half the
+  tangent-predicted motion h q' jumped over a limit point and is cut; at the fold the increment
+  then falls below ``min_load_step`` and :class:`StaticSolveError` names the limit point;
 * a Newton corrector with a backtracking line search on the potential energy;
 * for a conservative load (dead force and gravity) every step is checked on the energy: along a
   connected path Π(λ) = U(q) + λ W(q) has Π' = W and Π'' = τ₁·q', so the end-corrected trapezoid
@@ -500,6 +504,20 @@ class _Solver:
             return False
         return True
 
+    def path_consistent(self, a: _Point, b: _Point) -> bool:
+        """Δq against the trapezoid rule on q' = dq/dλ: a step along one connected path.
+
+        Along a smooth path Δq = h (q'_a + q'_b)/2 + O(h³ q'''); a corrector that jumped over a
+        limit point to another branch moves by far more than the tangents at either end say.
+        Refused when the body rotation of the mismatch exceeds half that of h q' at either end
+        (measured: at most 0.48 of it on the accepted steps of loads without potential in the
+        statics tests, 0.86 to 8.5 on the jumps over the folds in test_mutants_statics).
+        """
+        h = b.lam - a.lam
+        dq = b.q[self.free] - a.q[self.free]
+        miss = self.rotation(dq - 0.5 * h * (a.qp + b.qp))
+        return miss <= 0.5 * max(self.rotation(h * a.qp), self.rotation(h * b.qp))
+
     def energy_consistent(self, a: _Point, b: _Point) -> bool:
         """Π(b) − Π(a) against the end-corrected trapezoid rule on Π' = W, Π'' = W'."""
         h = b.lam - a.lam
@@ -586,6 +604,8 @@ class _Solver:
                         why = "energy"
                     elif not self.positive_definite(tn):
                         why = "unstable"
+                elif not self.path_consistent(cur, new):
+                    why = "jump"
             if not why:
                 assert new is not None
                 cur, self.lam = new, target
