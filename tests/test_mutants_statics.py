@@ -301,7 +301,8 @@ def test_a_fold_of_a_load_without_potential_is_refused() -> None:
     exists at the full load; just past the fold the nearest one is at q = −2.383 rad, 1.2 rad
     away: a corrector jump larger than 2 × max_rotation_step (0.5 rad), which the solver must
     refuse (the docstring's rule), so it stops at the fold. (A jump shorter than that, over a
-    fold of another load, is not caught: see docs/testing.md.)"""
+    fold of another load, is caught by the path check instead:
+    test_a_short_jump_over_a_fold_of_a_load_without_potential_is_refused.)"""
     from scipy.optimize import brentq
 
     def g(q: float) -> float:
