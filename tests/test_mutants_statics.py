@@ -514,3 +514,63 @@ def test_reported_tolerance_is_the_documented_formula(model) -> None:
     # G decides here (1.72 N·m against 1.30 N·m for both torques); a spring term taken with
     # the wrong sign of q_ref, K(q + q_ref), would be 9.3 N·m and decide instead
     assert r.tolerance == pytest.approx(want, rel=1e-9)
+
+
+# --- counts of the fresh sample's survivors (integrator, 2026-12-15) ---------------------------
+@pytest.mark.parametrize("refusals", [1, 2])
+def test_each_refused_increment_is_counted_once(refusals: int,
+                                                monkeypatch: pytest.MonkeyPatch) -> None:
+    """The pendulum under its own weight (a conservative load, so every increment passes the
+    energy check). A stand-in for the check refuses the first ``refusals`` increments and counts
+    them; the solve then reports exactly that many rejected steps and ends on the same
+    equilibrium as without them. (Mutant continuation 198: ``rejected += 2``.)"""
+    fm = _pendulum(20.0)
+    plain = statics.solve(fm)
+    assert plain.rejected_steps == 0
+    real = statics._Solver.energy_consistent
+    seen = {"refused": 0}
+
+    def check(self, a, b):
+        if seen["refused"] < refusals:
+            seen["refused"] += 1
+            return False
+        return real(self, a, b)
+
+    monkeypatch.setattr(statics._Solver, "energy_consistent", check)
+    eq = statics.solve(fm)
+    assert seen["refused"] == refusals
+    assert eq.rejected_steps == refusals
+    np.testing.assert_allclose(eq.q, plain.q, atol=1e-9)
+
+
+def test_iterations_count_every_newton_and_minimiser_iteration(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    """The snap-through fallback (too few Newton iterations per increment, a coarse step floor:
+    the energy is minimised from the last equilibrium): ``iterations`` is the sum of every Newton
+    iteration (``_Solver.newton``'s own count, read after each call) and every iteration of the
+    minimiser (scipy's ``res.nit``), both summed here by spies. (Mutant minimize 89:
+    ``total = nit`` forgets the iterations before the fallback.)"""
+    import scipy.optimize
+
+    beam = fc.Beam.rectangular(1.0, 0.02, 0.001, 200e9, 7850.0)
+    model = fc.build(fc.FlexibleLink(beam, segments=8))
+    p = 5.0 * beam.EI / beam.length**2
+    counts = {"newton": 0, "minimiser": 0}
+    real_newton, real_minimize = statics._Solver.newton, scipy.optimize.minimize
+
+    def newton(self, *args, **kwargs):
+        out = real_newton(self, *args, **kwargs)
+        counts["newton"] += self.last_iterations
+        return out
+
+    def minimize(*args, **kwargs):
+        res = real_minimize(*args, **kwargs)
+        counts["minimiser"] += int(res.nit)
+        return res
+
+    monkeypatch.setattr(statics._Solver, "newton", newton)
+    monkeypatch.setattr(scipy.optimize, "minimize", minimize)
+    eq = model.static_equilibrium(tip_force=(0.0, 0.0, -p), gravity=False,
+                                  max_step_iterations=2, min_load_step=0.3)
+    assert eq.fallbacks and counts["minimiser"] > 0 and counts["newton"] > 0
+    assert eq.iterations == counts["newton"] + counts["minimiser"]
