@@ -18,8 +18,9 @@ the mutants checked so far ("not checked" for the rest).
 ``FLEXCHAIN_MUTMUT_RERUN=survived`` clears the results "survived" and "no tests" of an earlier run
 in the same scratch folder before running, so that only they (and unchecked mutants) are tested
 again, with
-the tests as they are now (new tests in the selected files are found by mutmut's incremental
-stats); the killed ones keep their result, which new tests cannot change.
+the tests as they are now; the killed ones keep their result, which new tests cannot change.
+mutmut picks each mutant's tests from its incremental stats, which do not always include a test
+added since the first run, so score from a fresh folder; a re-run is a quick check.
 ``FLEXCHAIN_MUTMUT_SAMPLE=<n>[:<seed>]`` tests a uniform random sample of ``n`` of the module's
 mutants (seed 0 unless given) instead of all of them, and scores that sample, with a 95 %
 Wilson interval for the score of the whole module: how a module of 2000 mutants, which takes
