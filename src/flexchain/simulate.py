@@ -560,7 +560,6 @@ class _Held:
         self.tau, self.w = tau, w
         return changed
 
-
     def defect(self, t: float, h: float, s0: StepState,
                s1: StepState) -> tuple[np.ndarray | None, np.ndarray | None] | None:
         """Whether the inputs jump inside the step [t, t + h]: the inputs at a probe time inside
@@ -596,14 +595,16 @@ class _Held:
                 return None
             return x - ((1.0 - c) * a + c * b)
 
-        def flat(pair: tuple[Any, Any]) -> np.ndarray:
-            return np.concatenate([np.zeros(0) if p is None else np.ravel(p) for p in pair])
-
         d_tau, d_w = gap(0), gap(1)
-        change = float(np.linalg.norm(flat(ends[1]) - flat(ends[0])))
-        if not float(np.linalg.norm(flat((d_tau, d_w)))) > 0.5 * min(c, 1.0 - c) * change:
+        change = float(np.linalg.norm(_stacked(*ends[1]) - _stacked(*ends[0])))
+        if not float(np.linalg.norm(_stacked(d_tau, d_w))) > 0.5 * min(c, 1.0 - c) * change:
             return None
         return d_tau, d_w
+
+
+def _stacked(tau: np.ndarray | None, wrench: np.ndarray | None) -> np.ndarray:
+    """The inputs (torque, tip wrench) as one vector, an absent one contributing nothing."""
+    return np.concatenate([np.zeros(0) if p is None else np.ravel(p) for p in (tau, wrench)])
 
 
 def _same(a: np.ndarray | None, b: np.ndarray | None) -> bool:
@@ -727,8 +728,7 @@ class _Implicit:
 
         def at(x: float) -> np.ndarray:
             q, v = _hermite(s0, s1, h, x - t)
-            parts = [inputs.torque(x, q, v), inputs.wrench(x, q, v)]
-            return np.concatenate([np.zeros(0) if p is None else np.ravel(p) for p in parts])
+            return _stacked(inputs.torque(x, q, v), inputs.wrench(x, q, v))
 
         a, b = t + 1e-6 * h, t + h - 1e-6 * h
         fa, fb = at(a), at(b)
@@ -864,14 +864,14 @@ class _Implicit:
                 h *= 0.25
                 continue
             e = (beta - 1.0 / 6.0) * h * h * (new.a - s_in.a)
-            jump = self._jump_error(s_in, new, t, h)
             e_norm, sizes = self.solver.error_norms(new.q, e, (new.q - q_ref, new.q - q_start),
                                                     h, weight)
             size = max(scale, *sizes)
             tol = LOCAL_SAFETY * rtol * size + atol
             if horizon:
                 tol *= tolerance_factor(t, duration)
-            if jump is not None and not split and (
+            jump = None if split else self._jump_error(s_in, new, t, h)
+            if jump is not None and (
                     self.solver.error_norms(new.q, jump, (), h, weight)[0] > JUMP_TRIGGER * tol):
                 # The held inputs may miss an impulse: if they jump inside the step, end it on
                 # the jump (as on a breakpoint), whose impulse the held inputs then carry exactly.
