@@ -1,0 +1,130 @@
+"""How much any step-size allocation can gain over the uniform step, and where the error control's
+allocation loses it: prescribed step sequences on the cases of benchmarks/bench_dynamics.py.
+
+The dynamics issue asks the error-controlled runs (``rtol``) for "fewer steps than the fixed step
+that reaches the same error". At a given number of steps the error-controlled run can only win by
+placing its steps better than the uniform step. This benchmark measures the room there is, with
+the same integrator (default ``rho_inf``) on prescribed step sequences, each with the same number
+of steps n (the work of the ``rtol`` run, accepted + rejected):
+
+- **uniform**: n equal steps (on (c), with a step end on each torque switch);
+- **ideal**: the steps of flexchain.horizon's closed-form optimum for the RMS phase error over the
+  run, h(s) ∝ w(s/T)^(1/3) (w: the horizon weight), n of them; amplitude-blind;
+- **realized**: the accepted steps of the ``rtol`` run (``--horizon``: with ``horizon=True``),
+  replayed (a consistency check: its error equals the ``rtol`` run's to the printed digits).
+
+A prescribed sequence is run through the public API: ``simulate(duration, rtol=0.9,
+breakpoints=<its step ends>)``; at that tolerance the error control never shortens a step, so
+every step ends on the next breakpoint (the script checks that the step count is n). Errors are
+bench_dynamics.rms: the RMS over a uniform output grid of the 3-D tip distance to the fine
+reference, over the peak tip excursion (the grid matters: an RMS over the step ends would weigh
+the dense part of a non-uniform sequence more and flatter it).
+
+Beside each measured ratio, the single-mode model of flexchain.horizon predicts it from the
+steps alone: phase error φ(t) ∝ Σ h³ of the steps before t, RMS over the run of φ. The model
+ignores amplitudes, modes and transients; where it agrees with the measurement, the sequence's
+loss is explained by where its steps are in time. Then, per eighth of the run, the realized
+sequence's steps over the ideal's.
+
+    python benchmarks/bench_dynamics_allocation.py [--cases abcd] [--sizes 50,200] [--rtol 1e-3] [--horizon]
+"""
+
+from __future__ import annotations
+
+import argparse
+
+import numpy as np
+
+import flexchain as fc
+from flexchain.horizon import tolerance_factor
+
+from bench_dynamics import BREAKS, case, rms
+from bench_dynamics_steps import cached_reference, run_adaptive
+
+
+def prescribed(arm: fc.FlexModel, duration: float, kw: dict, ends: np.ndarray) -> fc.Trajectory:
+    """The default implicit step on the step ends ``ends`` (s, increasing, last = duration)."""
+    traj = arm.simulate(duration, dt=0.01, rtol=0.9, breakpoints=ends[:-1], progress=False,
+                        **kw)
+    taken = traj.info["steps"] + traj.info["rejected"]
+    if taken != ends.size:
+        raise RuntimeError(f"prescribed {ends.size} steps, the run took {taken}")
+    return traj
+
+
+def uniform_ends(n: int, duration: float, switches: tuple[float, ...]) -> np.ndarray:
+    """n equal steps, the nearest step end moved onto each switch."""
+    t = np.linspace(0.0, duration, n + 1)
+    for s in switches:
+        t[np.argmin(np.abs(t - s))] = s
+    return np.unique(t)[1:]
+
+
+def ideal_ends(n: int, duration: float, switches: tuple[float, ...]) -> np.ndarray:
+    """n steps with h ∝ w(t/T)^(1/3) (flexchain.horizon's optimum), snapped onto the switches."""
+    x = np.linspace(0.0, duration, 20001)
+    density = np.array([tolerance_factor(s, duration) for s in x]) ** (-1.0 / 3.0)
+    cum = np.concatenate([[0.0], np.cumsum((density[1:] + density[:-1]) / 2 * np.diff(x))])
+    t = np.interp(np.arange(n + 1) * cum[-1] / n, cum, x)
+    for s in switches:
+        t[np.argmin(np.abs(t - s))] = s
+    return np.unique(t)[1:]
+
+
+def model_rms(ends: np.ndarray) -> float:
+    """RMS over the run of the single-mode phase error Σ h³ (arbitrary units; ratios only)."""
+    t = np.concatenate([[0.0], ends])
+    h = np.diff(t)
+    phi = np.concatenate([[0.0], np.cumsum(h**3)])
+    return float(np.sqrt(np.sum((phi[1:] ** 2 + phi[:-1] ** 2) / 2 * h) / t[-1]))
+
+
+def per_eighth(ends: np.ndarray, ideal: np.ndarray, duration: float) -> str:
+    edges = np.linspace(0.0, duration, 9)
+    out = []
+    for a, b in zip(edges[:-1], edges[1:]):
+        mine = np.sum((ends > a) & (ends <= b + 1e-12))
+        best = np.sum((ideal > a) & (ideal <= b + 1e-12))
+        out.append(f"{mine / max(best, 1):.2f}")
+    return " ".join(out)
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p.add_argument("--cases", default="abcd")
+    p.add_argument("--sizes", default="50,200")
+    p.add_argument("--rtol", default="1e-3")
+    p.add_argument("--horizon", action="store_true",
+                   help="the rtol run with horizon=True (the realized sequence)")
+    a = p.parse_args()
+    print(f"default rho_inf {fc.DEFAULT_RHO_INF:g}; rtol run horizon={a.horizon}")
+    print("errors: 3-D tip RMS over the peak excursion, x rtol; ratios: uniform's error over the "
+          "sequence's (above 1: better than the uniform step), measured [single-mode model]")
+    for n in (int(x) for x in a.sizes.split(",")):
+        for name in a.cases:
+            arm, duration, kw, _axis, _link = case(name, n)
+            ref = cached_reference(name, n, arm, duration, kw)
+            switches = BREAKS.get(name, ())
+            for rtol in (float(x) for x in a.rtol.split(",")):
+                traj, h = run_adaptive(arm, duration, kw, rtol, BREAKS.get(name), a.horizon)
+                work = traj.info["steps"] + traj.info["rejected"]
+                realized = np.cumsum(h)
+                realized[-1] = duration
+                seqs = {"uniform": uniform_ends(work, duration, switches),
+                        "ideal": ideal_ends(work, duration, switches), "realized": realized}
+                err = {k: rms(prescribed(arm, duration, kw, v), ref) for k, v in seqs.items()}
+                mod = {k: model_rms(v) for k, v in seqs.items()}
+                e_rtol = rms(traj, ref)
+                print(f"({name}) N = {n}, rtol {rtol:g}: {work} steps ({traj.info['rejected']} "
+                      f"rejected); rtol run {e_rtol / rtol:.3f} x rtol, replayed "
+                      f"{err['realized'] / rtol:.3f}; uniform {err['uniform'] / rtol:.3f}, ideal "
+                      f"{err['ideal'] / rtol:.3f}\n"
+                      f"   uniform over ideal {err['uniform'] / err['ideal']:.3f} "
+                      f"[{mod['uniform'] / mod['ideal']:.3f}], uniform over realized "
+                      f"{err['uniform'] / err['realized']:.3f} "
+                      f"[{mod['uniform'] / mod['realized']:.3f}]; realized steps over the ideal's, "
+                      f"per eighth of the run: {per_eighth(seqs['realized'], seqs['ideal'], duration)}")
+
+
+if __name__ == "__main__":
+    main()
