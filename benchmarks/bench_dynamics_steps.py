@@ -11,11 +11,12 @@ as many steps (accepted + rejected): "its error over this one's" above 1 means t
 spent its steps better. The tip error is the 3-D distance |tip − tip_ref|; the single coordinate
 of the motion's plane (z, or y for (c): what the figures before 2026-12-15 used) is printed
 after it. ``--horizon`` runs with ``horizon=True`` (the tolerance allocated over the run's
-horizon, flexchain.horizon). ``--blind`` runs (c) without its breakpoints (the error control
+horizon, flexchain.horizon); ``--motion`` gives ``motion=`` the change each run is known to
+reach (the slew's 90°, the others' static sag minus the start: ``expected_motion``). ``--blind`` runs (c) without its breakpoints (the error control
 then has to find the switches inside its trial steps). References are cached in /tmp (they are
 deterministic).
 
-    python benchmarks/bench_dynamics_steps.py [--cases b] [--sizes 50,200] [--rtol 1e-3] [--horizon] [--blind]
+    python benchmarks/bench_dynamics_steps.py [--cases b] [--sizes 50,200] [--rtol 1e-3] [--horizon] [--motion] [--blind]
 """
 
 from __future__ import annotations
@@ -33,7 +34,19 @@ import flexchain.simulate as fsim
 from bench_dynamics import BREAKS, case, reference, rms, same_work
 
 
-def run_adaptive(arm, duration, kw, rtol, breaks, horizon=False):
+def expected_motion(name, arm, kw):
+    """What ``--motion`` gives ``simulate(motion=…)``: the configuration change the run is
+    expected to reach, known before it (rad): the 90° hub angle of the slew (c); for the others
+    the static sag under gravity minus the start (what the motion swings about)."""
+    q0 = kw.get("q0", np.zeros(arm.nv))
+    if name == "c":
+        d = np.zeros(arm.nv)
+        d[0] = math.pi / 2
+        return d
+    return arm.static_equilibrium().q - q0
+
+
+def run_adaptive(arm, duration, kw, rtol, breaks, horizon=False, motion=None):
     """The rtol run and the driver's accepted step sizes and their end times."""
     store = {}
     original = fsim._Implicit.adaptive
@@ -45,7 +58,7 @@ def run_adaptive(arm, duration, kw, rtol, breaks, horizon=False):
     fsim._Implicit.adaptive = spy
     try:
         traj = arm.simulate(duration, dt=0.01, rtol=rtol, breakpoints=breaks, progress=False,
-                            horizon=horizon, **kw)
+                            horizon=horizon, motion=motion, **kw)
     finally:
         fsim._Implicit.adaptive = original
     h = np.array(store["driver"].h_history)
@@ -105,6 +118,9 @@ def main() -> None:
                    help="no breakpoints for (c): the error control has to find the switches")
     p.add_argument("--horizon", action="store_true",
                    help="horizon=True: the tolerance allocated over the run's horizon")
+    p.add_argument("--motion", action="store_true",
+                   help="motion=: the tolerance relative to the motion's expected size from the "
+                        "start (expected_motion)")
     a = p.parse_args()
     ctl = fsim._Implicit
     for item in filter(None, a.set.split(",")):
@@ -117,7 +133,8 @@ def main() -> None:
         except ValueError:
             setattr(ctl, key, value)
     print(f"default rho_inf {fc.DEFAULT_RHO_INF:g}; controller: SAFETY {ctl.SAFETY}, GROW "
-          f"{ctl.GROW}, DEADBAND {ctl.DEADBAND}, PI {ctl.PI}; horizon={a.horizon}")
+          f"{ctl.GROW}, DEADBAND {ctl.DEADBAND}, PI {ctl.PI}; horizon={a.horizon}, "
+          f"motion={a.motion}")
     for n in (int(x) for x in a.sizes.split(",")):
         for name in a.cases:
             arm, duration, kw, axis, _link = case(name, n)
@@ -126,7 +143,8 @@ def main() -> None:
             for rtol in (float(x) for x in a.rtol.split(",")):
                 t0 = time.perf_counter()
                 traj, h = run_adaptive(arm, duration, kw, rtol,
-                                       None if a.blind else BREAKS.get(name), a.horizon)
+                                       None if a.blind else BREAKS.get(name), a.horizon,
+                                       expected_motion(name, arm, kw) if a.motion else None)
                 wall = time.perf_counter() - t0
                 err = rms(traj, ref)
                 i = traj.info

@@ -358,6 +358,54 @@ def test_rtol_slew_keeps_its_tolerance_on_the_tip() -> None:
     assert _tip_rms_3d(blind, ref) <= 4 * rtol / 10
 
 
+def test_rtol_slew_with_its_motion_given_beats_the_fixed_step() -> None:
+    # The slew above with what it is known to reach given from the start, motion = [π/2, 0, …],
+    # and horizon=True: the tolerance is then relative to the 90° from the first step (not to the
+    # rotation so far, tiny at the start) and allocated over the run. Measured at rtol 7e-4 /
+    # 1e-3 / 1.4e-3: a fixed step on the switching grid with as many steps is 1.056 / 1.056 /
+    # 1.054× LESS accurate than the error control (horizon=True alone: 0.84×, the default 0.89×;
+    # motion alone 0.93–0.97×), errors 0.94 / 0.80 / 0.67 × rtol, 547 / 492 / 452 steps. Bound:
+    # 1.03× (half the measured margin), so that the promise "fewer steps than the fixed step of
+    # the same error" is checked on the tip's 3-D distance.
+    model, _tau0, torque = _slew()
+    kw = dict(torque=torque, gravity=False, progress=False)
+    ref = model.simulate(2.0, dt=model.critical_time_step() / 4, integrator="explicit", **kw)
+    motion = np.zeros(model.nv)
+    motion[0] = math.pi / 2
+    rtol = 1e-3
+    traj = model.simulate(2.0, dt=0.01, rtol=rtol, breakpoints=(0.5, 1.0), horizon=True,
+                          motion=motion, **kw)
+    err = _tip_rms_3d(traj, ref)
+    assert err <= 3 * rtol                                            # measured 0.80 × rtol
+    work = traj.info["steps"] + traj.info["rejected"]                 # measured 492
+    fixed = model.simulate(2.0, dt=0.5 / math.ceil(work / 4), **kw)
+    assert fixed.info["steps"] >= work
+    assert _tip_rms_3d(fixed, ref) >= 1.03 * err                     # measured 1.056
+    # and the same tolerance without motion takes more steps for a larger error against the
+    # fixed step (measured 572 steps, fixed / this 0.836)
+    alone = model.simulate(2.0, dt=0.01, rtol=rtol, breakpoints=(0.5, 1.0), horizon=True, **kw)
+    assert alone.info["steps"] > traj.info["steps"]
+
+
+def test_motion_sets_a_floor_and_is_checked() -> None:
+    model, _tau0, torque = _slew()
+    kw = dict(torque=torque, gravity=False, progress=False, dt=0.01, rtol=1e-3,
+              breakpoints=(0.5, 1.0))
+    # a floor: a change of size 0 is below every size met, so nothing changes, to the bit
+    plain = model.simulate(0.6, **kw)
+    zero = model.simulate(0.6, motion=np.zeros(model.nv), **kw)
+    assert np.array_equal(plain.q, zero.q) and plain.info["steps"] == zero.info["steps"]
+    # a larger size loosens the start: fewer steps over the first 0.6 s (measured 265 → 151)
+    big = np.zeros(model.nv)
+    big[0] = math.pi / 2
+    assert model.simulate(0.6, motion=big, **kw).info["steps"] < plain.info["steps"]
+    with pytest.raises(fc.InputShapeError, match="motion"):
+        model.simulate(0.6, motion=np.zeros(model.nv + 1), **kw)
+    with pytest.raises(fc.InputShapeError, match="motion"):
+        model.simulate(0.6, motion=np.full(model.nv, np.nan), **kw)
+    with pytest.raises(fc.SpecError, match="motion"):
+        model.simulate(0.6, dt=0.01, motion=big, torque=torque, progress=False)
+
 @pytest.mark.parametrize("rho", [None, 0.0, 1.0])
 def test_rtol_without_breakpoints_keeps_the_impulse_of_a_bang_bang_torque(rho: float | None
                                                                            ) -> None:

@@ -590,7 +590,7 @@ class FlexModel:
                  newton_tol: float = 1e-10, max_newton: int = 20,
                  breakpoints: Any = None,
                  energy_tol: float | None = simulate_mod.ENERGY_TOL,
-                 horizon: bool = False) -> "Trajectory":
+                 horizon: bool = False, motion: Any = None) -> "Trajectory":
         """Simulate the motion for ``duration`` s (see :func:`flexchain.simulate.simulate`).
 
         Parameters
@@ -633,6 +633,10 @@ class FlexModel:
             × w(t/T) from 1 at the start to 8 from 0.95 T on, for a lower RMS error over one run
             of sustained vibration at the price of a looser end state (up to ~4×) and a result
             on [0, T] that depends on T; default False. See :func:`flexchain.simulate.simulate`.
+        motion : array_like, optional
+            With ``rtol`` (implicit integrators only): a configuration change the run is
+            expected to reach (rad per joint, nv entries); the tolerance is relative to at least
+            its size from the first step. See :func:`flexchain.simulate.simulate`.
         """
         gravity, follower = boolean("gravity", gravity), boolean("follower", follower)
         if dt is not None and integrator in simulate_mod.INTEGRATORS:
@@ -655,7 +659,7 @@ class FlexModel:
                                              rtol=rtol, atol=atol, rho_inf=rho_inf,
                                              newton_tol=newton_tol, max_newton=max_newton,
                                              breakpoints=breakpoints, energy_tol=energy_tol,
-                                             horizon=horizon)
+                                             horizon=horizon, motion=motion)
         finally:
             self._simulating = simulating
 

@@ -240,7 +240,8 @@ def simulate(fm: "FlexModel", duration: float, dt: float | None = None, q0: Any 
              rtol: float | None = None, atol: float | None = None,
              rho_inf: float | None = None, newton_tol: float = NEWTON_TOL,
              max_newton: int = MAX_NEWTON, breakpoints: Any = None,
-             energy_tol: float | None = ENERGY_TOL, horizon: bool = False) -> Trajectory:
+             energy_tol: float | None = ENERGY_TOL, horizon: bool = False,
+             motion: Any = None) -> Trajectory:
     """Simulate the motion of ``fm`` for ``duration`` seconds.
 
     Parameters
@@ -330,6 +331,21 @@ def simulate(fm: "FlexModel", duration: float, dt: float | None = None, q0: Any 
         8×, error up to 8^(2/3) ≈ 4× where the error does not accumulate; measured 1.5–2.4× on
         the final state), and the answer on [0, t] depends on T (a run cut into pieces, or
         continued, differs from one long run). Default False: the uniform tolerance.
+    motion : array_like, optional
+        Error-controlled implicit steps only (``rtol`` with ``"implicit"``/``"newmark"``;
+        refused otherwise, SpecError): a configuration change the run is expected to reach, rad
+        per joint (nv entries), e.g. a slew's hub angle (``[π/2, 0, …]``) or the static sag
+        minus ``q0``. The local tolerance is relative to the motion's size so far, S (the
+        largest mass-weighted RMS size of q − q_ref and q − q₀, rad); with ``motion`` S is at
+        least this change's size, √(dᵀ M(q₀) d / tr M(q₀)), from the first step, so that the
+        start of a run whose motion is still small is not computed with a tighter tolerance
+        than the rest of it (a change of 0 changes nothing). What it buys, measured on the
+        dynamics issue's 90° slew (N = 50 and 200, rtol 5e-4 to 2e-3, ``benchmarks/RESULTS.md``):
+        with ``horizon=True`` and ``motion=[π/2, 0, …]`` the fixed step of the same work is
+        1.045–1.082× less accurate than the error control, against 0.94–1.04× with
+        ``horizon=True`` alone; without ``horizon`` it does not help (0.88–0.97×). On a motion
+        smaller than ``atol``'s worth (the release under gravity at rtol 1e-3) it changes
+        little. Default None: the size met so far.
 
     Returns
     -------
@@ -386,6 +402,7 @@ def simulate(fm: "FlexModel", duration: float, dt: float | None = None, q0: Any 
     adaptive = implicit and rtol is not None
     breaks = _breakpoints(breakpoints, adaptive)
     horizon = _horizon(horizon, adaptive)
+    motion = _motion(fm, motion, adaptive)
     inputs = _Inputs(fm, torque, tip_wrench)
     if dt is None:
         dt = _default_step(fm, integrator, q)
@@ -415,7 +432,7 @@ def simulate(fm: "FlexModel", duration: float, dt: float | None = None, q0: Any 
                 info = driver.adaptive(q, v, duration, dt, min(dt, period / STEPS_PER_PERIOD),
                                        min(duration, period / 8.0), rtol,
                                        rtol * 1e-3 if atol is None else atol, breaks,
-                                       horizon)
+                                       horizon, motion)
             else:
                 info = driver.fixed(q, v, dt, steps)
     finally:
@@ -447,6 +464,16 @@ def _horizon(value: Any, adaptive: bool) -> bool:
                         "(integrator 'implicit' or 'newmark' with rtol): it weights their "
                         "local tolerance")
     return horizon
+
+
+def _motion(fm: "FlexModel", value: Any, adaptive: bool) -> np.ndarray | None:
+    if value is None:
+        return None
+    if not adaptive:
+        raise SpecError("motion", value, "None unless the steps are error-controlled "
+                        "(integrator 'implicit' or 'newmark' with rtol): it sets the size their "
+                        "tolerance is relative to")
+    return vector("motion", value, fm.nv, "rad").copy()
 
 
 def _breakpoints(value: Any, adaptive: bool) -> np.ndarray | None:
@@ -797,7 +824,7 @@ class _Implicit:
     def adaptive(self, q: np.ndarray, v: np.ndarray, duration: float, out_dt: float,
                  h0: float, h_max: float, rtol: float, atol: float,
                  breakpoints: np.ndarray | None = None,
-                 horizon: bool = False) -> dict[str, Any]:
+                 horizon: bool = False, motion: np.ndarray | None = None) -> dict[str, Any]:
         """Error-controlled steps.
 
         The local error of qₙ₊₁ is estimated after Zienkiewicz & Xie as its difference from the
@@ -805,7 +832,8 @@ class _Implicit:
         mass-weighted norm filtered through the effective mass (:meth:`StepSolver.error_norms`),
         so that the stiff end modes the step leaves unresolved (and damps, for ρ∞ < 1) do not
         drive the step size. A step is accepted when ‖e‖ ≤ (LOCAL_SAFETY·rtol·S + atol)·w
-        (S: the largest mass-weighted size of q − q_ref and q − q₀ met so far, rad; w = 1, or
+        (S: the largest mass-weighted size of q − q_ref and q − q₀ met so far, and of
+        ``motion`` if given, rad; w = 1, or
         with ``horizon`` the weight w(t/T) of :mod:`flexchain.horizon`, T = ``duration``: 1 at
         the start, 1.47 at 0.6 T, 2.44 at 0.8 T, 4.33 at 0.9 T, 8 from 0.95 T on); the next step
         follows Gustafsson's PI controller, within [SHRINK, GROW]× the last, never growing
@@ -836,7 +864,9 @@ class _Implicit:
         fm = self.fm
         # tr M at the start, kg·m²: turns the mass-weighted norms into RMS joint angles, rad.
         weight = float(np.trace(fm._pin.crba(fm.model, fm.data, s.q)))
-        scale = self.solver.error_norms(s.q, np.zeros(fm.nv), (s.q - q_ref,), h, weight)[1][0]
+        given = () if motion is None else (motion,)
+        scale = max(self.solver.error_norms(s.q, np.zeros(fm.nv), (s.q - q_ref,) + given, h,
+                                            weight)[1])
         accepted = rejected = jumps = 0
         split = False                    # the step from t was already ended on a located jump
         ticks = 0
