@@ -7,10 +7,11 @@ placing its steps better than the uniform step. This benchmark measures the room
 the same integrator (default ``rho_inf``) on prescribed step sequences, each with the same number
 of steps n (the work of the ``rtol`` run, accepted + rejected):
 
-- **uniform**: n equal steps (on (c), with a step end on each torque switch);
+- **uniform**: n equal steps (on (c), equal within each stretch between the torque switches);
 - **ideal**: the steps of flexchain.horizon's closed-form optimum for the RMS phase error over the
   run, h(s) ∝ w(s/T)^(1/3) (w: the horizon weight), n of them; amplitude-blind;
-- **realized**: the accepted steps of the ``rtol`` run (``--horizon``: with ``horizon=True``),
+- **realized**: the accepted steps of the ``rtol`` run (``--horizon``: with ``horizon=True``;
+  ``--motion``: with ``motion=`` what the run is known to reach, as bench_dynamics_steps.py),
   replayed (a consistency check: its error equals the ``rtol`` run's to the printed digits).
 
 A prescribed sequence is run through the public API: ``simulate(duration, rtol=0.9,
@@ -26,7 +27,7 @@ ignores amplitudes, modes and transients; where it agrees with the measurement, 
 loss is explained by where its steps are in time. Then, per eighth of the run, the realized
 sequence's steps over the ideal's.
 
-    python benchmarks/bench_dynamics_allocation.py [--cases abcd] [--sizes 50,200] [--rtol 1e-3] [--horizon]
+    python benchmarks/bench_dynamics_allocation.py [--cases abcd] [--sizes 50,200] [--rtol 1e-3] [--horizon] [--motion]
 """
 
 from __future__ import annotations
@@ -39,7 +40,7 @@ import flexchain as fc
 from flexchain.horizon import tolerance_factor
 
 from bench_dynamics import BREAKS, case, rms
-from bench_dynamics_steps import cached_reference, run_adaptive
+from bench_dynamics_steps import cached_reference, expected_motion, run_adaptive
 
 
 def prescribed(arm: fc.FlexModel, duration: float, kw: dict, ends: np.ndarray) -> fc.Trajectory:
@@ -53,22 +54,31 @@ def prescribed(arm: fc.FlexModel, duration: float, kw: dict, ends: np.ndarray) -
 
 
 def uniform_ends(n: int, duration: float, switches: tuple[float, ...]) -> np.ndarray:
-    """n equal steps, the nearest step end moved onto each switch."""
-    t = np.linspace(0.0, duration, n + 1)
-    for s in switches:
-        t[np.argmin(np.abs(t - s))] = s
-    return np.unique(t)[1:]
+    """n steps, equal within each stretch between switches (as many per stretch as its length
+    takes of n), so that a step ends on each switch and no step is much longer than the rest."""
+    edges = np.array([0.0, *switches, duration])
+    counts = np.maximum(1, np.round(n * np.diff(edges) / duration).astype(int))
+    counts[-1] = n - counts[:-1].sum()
+    pieces = [np.linspace(a, b, k + 1)[1:] for a, b, k in zip(edges[:-1], edges[1:], counts)]
+    return np.concatenate(pieces)
 
 
 def ideal_ends(n: int, duration: float, switches: tuple[float, ...]) -> np.ndarray:
-    """n steps with h ∝ w(t/T)^(1/3) (flexchain.horizon's optimum), snapped onto the switches."""
+    """n steps with h ∝ w(t/T)^(1/3) (flexchain.horizon's optimum): the steps of each stretch
+    between switches are as many as its share of ∫ h⁻¹ dt takes of n, placed by that density, so
+    that a step ends on each switch and no step is much longer than its neighbours."""
     x = np.linspace(0.0, duration, 20001)
     density = np.array([tolerance_factor(s, duration) for s in x]) ** (-1.0 / 3.0)
     cum = np.concatenate([[0.0], np.cumsum((density[1:] + density[:-1]) / 2 * np.diff(x))])
-    t = np.interp(np.arange(n + 1) * cum[-1] / n, cum, x)
-    for s in switches:
-        t[np.argmin(np.abs(t - s))] = s
-    return np.unique(t)[1:]
+    edges = np.array([0.0, *switches, duration])
+    at = np.interp(edges, x, cum)
+    counts = np.maximum(1, np.round(n * np.diff(at) / cum[-1]).astype(int))
+    counts[-1] = n - counts[:-1].sum()
+    pieces = [np.interp(np.linspace(a, b, k + 1)[1:], cum, x)
+              for a, b, k in zip(at[:-1], at[1:], counts)]
+    ends = np.concatenate(pieces)
+    ends[np.cumsum(counts) - 1] = edges[1:]          # exactly on the switches and the end
+    return ends
 
 
 def model_rms(ends: np.ndarray) -> float:
@@ -96,8 +106,11 @@ def main() -> None:
     p.add_argument("--rtol", default="1e-3")
     p.add_argument("--horizon", action="store_true",
                    help="the rtol run with horizon=True (the realized sequence)")
+    p.add_argument("--motion", action="store_true",
+                   help="the rtol run with motion= (bench_dynamics_steps.expected_motion)")
     a = p.parse_args()
-    print(f"default rho_inf {fc.DEFAULT_RHO_INF:g}; rtol run horizon={a.horizon}")
+    print(f"default rho_inf {fc.DEFAULT_RHO_INF:g}; rtol run horizon={a.horizon}, "
+          f"motion={a.motion}")
     print("errors: 3-D tip RMS over the peak excursion, x rtol; ratios: uniform's error over the "
           "sequence's (above 1: better than the uniform step), measured [single-mode model]")
     for n in (int(x) for x in a.sizes.split(",")):
@@ -106,10 +119,13 @@ def main() -> None:
             ref = cached_reference(name, n, arm, duration, kw)
             switches = BREAKS.get(name, ())
             for rtol in (float(x) for x in a.rtol.split(",")):
-                traj, h = run_adaptive(arm, duration, kw, rtol, BREAKS.get(name), a.horizon)
+                traj, h = run_adaptive(arm, duration, kw, rtol, BREAKS.get(name), a.horizon,
+                                       expected_motion(name, arm, kw) if a.motion else None)
                 work = traj.info["steps"] + traj.info["rejected"]
                 realized = np.cumsum(h)
                 realized[-1] = duration
+                for s in switches:       # a step ended on a switch: exactly there, not 1 ulp off
+                    realized[np.argmin(np.abs(realized - s))] = s
                 seqs = {"uniform": uniform_ends(work, duration, switches),
                         "ideal": ideal_ends(work, duration, switches), "realized": realized}
                 err = {k: rms(prescribed(arm, duration, kw, v), ref) for k, v in seqs.items()}

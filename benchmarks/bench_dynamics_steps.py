@@ -11,12 +11,14 @@ as many steps (accepted + rejected): "its error over this one's" above 1 means t
 spent its steps better. The tip error is the 3-D distance |tip − tip_ref|; the single coordinate
 of the motion's plane (z, or y for (c): what the figures before 2026-12-15 used) is printed
 after it. ``--horizon`` runs with ``horizon=True`` (the tolerance allocated over the run's
-horizon, flexchain.horizon); ``--motion`` gives ``motion=`` the change each run is known to
+horizon, flexchain.horizon); ``--equal`` also finds the fixed step that reaches the same error (a run at
+the count a second-order error predicts, then log-log interpolation, run: both step counts are
+printed); ``--motion`` gives ``motion=`` the change each run is known to
 reach (the slew's 90°, the others' static sag minus the start: ``expected_motion``). ``--blind`` runs (c) without its breakpoints (the error control
 then has to find the switches inside its trial steps). References are cached in /tmp (they are
 deterministic).
 
-    python benchmarks/bench_dynamics_steps.py [--cases b] [--sizes 50,200] [--rtol 1e-3] [--horizon] [--motion] [--blind]
+    python benchmarks/bench_dynamics_steps.py [--cases b] [--sizes 50,200] [--rtol 1e-3] [--horizon] [--motion] [--equal] [--blind]
 """
 
 from __future__ import annotations
@@ -77,6 +79,20 @@ def cached_reference(name, n, arm, duration, kw):
     return ref
 
 
+def equal_error(arm, duration, kw, axis, ref, name, work, ferr, err):
+    """The fixed default step that reaches the error ``err``: from the same-work run (``work``
+    steps, error ``ferr``), one run at the count a second-order error predicts, then the count
+    interpolated log-log between the two, run and returned as (steps, error)."""
+    n1 = max(2, round(work * math.sqrt(ferr / err)))
+    s1, e1, _ = same_work(arm, duration, kw, axis, ref, name, n1)
+    if s1 == work or e1 == ferr:
+        return s1, e1
+    slope = math.log(s1 / work) / math.log(e1 / ferr)
+    n2 = max(2, round(work * (err / ferr) ** slope))
+    s2, e2, _ = same_work(arm, duration, kw, axis, ref, name, n2)
+    return s2, e2
+
+
 def describe(h: np.ndarray, duration: float) -> None:
     t_end = np.cumsum(h)
     med = float(np.median(h))
@@ -118,6 +134,8 @@ def main() -> None:
                    help="no breakpoints for (c): the error control has to find the switches")
     p.add_argument("--horizon", action="store_true",
                    help="horizon=True: the tolerance allocated over the run's horizon")
+    p.add_argument("--equal", action="store_true",
+                   help="also find the fixed step that reaches the same error (two more runs)")
     p.add_argument("--motion", action="store_true",
                    help="motion=: the tolerance relative to the motion's expected size from the "
                         "start (expected_motion)")
@@ -165,6 +183,12 @@ def main() -> None:
                       f"   on the coordinate {'xyz'[axis]} alone: {100 * err1:.4f} % "
                       f"({err1 / rtol:.2f} x rtol), fixed {100 * ferr1:.4f} %, fixed over this "
                       f"{ferr1 / err1:.3f}")
+                if a.equal:
+                    n_eq, e_eq = equal_error(arm, duration, kw, axis, ref, name, work, ferr, err)
+                    print(f"   the fixed step of the same error: {n_eq} steps (its error "
+                          f"{100 * e_eq:.4f} %, {e_eq / err:.3f} x this one's); this run: {work} "
+                          f"steps ({100 * abs(1 - work / n_eq):.1f} % "
+                          f"{'fewer' if work < n_eq else 'more'})")
                 if not a.brief:
                     describe(h, duration)
                 if a.history:

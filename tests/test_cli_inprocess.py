@@ -562,3 +562,27 @@ def test_simulate_horizon_flag_is_the_api_keyword(tmp_path, capsys) -> None:
                                   "--no-progress", "-o", tmp_path / "x.npz"]]) != 0
     assert "horizon = True is invalid" in capsys.readouterr().err
     assert not (tmp_path / "x.npz").exists()
+
+
+def test_simulate_motion_flag_is_the_api_keyword(tmp_path, capsys) -> None:
+    # --motion DQ... is simulate(..., motion=DQ): the same samples as the API run on the same
+    # URDF, different from the run without it (a tolerance relative to a larger size from the
+    # first step); a wrong count of values, or no --rtol, is refused, naming the option.
+    urdf = _generate(tmp_path, capsys)
+    model = fc.load(urdf)
+    dq = model.static_equilibrium(tip_force=(0.0, 0.0, -5.0)).q
+    args = ["simulate", urdf, "--duration", "0.3", "--rtol", "1e-3", "--no-progress"]
+    _run(capsys, *args, "--motion", *[repr(float(x)) for x in dq], "-o", tmp_path / "m.npz")
+    _run(capsys, *args, "-o", tmp_path / "u.npz")
+    with_flag = fc.Trajectory.load(tmp_path / "m.npz")
+    without = fc.Trajectory.load(tmp_path / "u.npz")
+    api = model.simulate(0.3, rtol=1e-3, motion=dq, progress=False)
+    np.testing.assert_allclose(with_flag.q, api.q, rtol=0, atol=1e-12)
+    assert with_flag.info["steps"] < without.info["steps"]
+    assert main([str(a) for a in [*args, "--motion", "0.1", "-o", tmp_path / "x.npz"]]) != 0
+    assert "motion" in capsys.readouterr().err
+    assert main([str(a) for a in ["simulate", urdf, "--duration", "0.3", "--motion",
+                                  *[repr(float(x)) for x in dq], "--no-progress", "-o",
+                                  tmp_path / "y.npz"]]) != 0
+    assert "motion" in capsys.readouterr().err
+    assert not (tmp_path / "x.npz").exists() and not (tmp_path / "y.npz").exists()

@@ -362,9 +362,9 @@ def test_rtol_slew_with_its_motion_given_beats_the_fixed_step() -> None:
     # The slew above with what it is known to reach given from the start, motion = [π/2, 0, …],
     # and horizon=True: the tolerance is then relative to the 90° from the first step (not to the
     # rotation so far, tiny at the start) and allocated over the run. Measured at rtol 7e-4 /
-    # 1e-3 / 1.4e-3: a fixed step on the switching grid with as many steps is 1.056 / 1.056 /
-    # 1.054× LESS accurate than the error control (horizon=True alone: 0.84×, the default 0.89×;
-    # motion alone 0.93–0.97×), errors 0.94 / 0.80 / 0.67 × rtol, 547 / 492 / 452 steps. Bound:
+    # 1e-3 / 1.4e-3: a fixed step on the switching grid with as many steps is 1.069 / 1.064 /
+    # 1.059× LESS accurate than the error control (horizon=True alone: 0.86×, the default 0.89×;
+    # motion alone 0.93–0.97×), errors 0.96 / 0.80 / 0.69 × rtol, 536 / 488 / 444 steps. Bound:
     # 1.03× (half the measured margin), so that the promise "fewer steps than the fixed step of
     # the same error" is checked on the tip's 3-D distance.
     model, _tau0, torque = _slew()
@@ -377,12 +377,12 @@ def test_rtol_slew_with_its_motion_given_beats_the_fixed_step() -> None:
                           motion=motion, **kw)
     err = _tip_rms_3d(traj, ref)
     assert err <= 3 * rtol                                            # measured 0.80 × rtol
-    work = traj.info["steps"] + traj.info["rejected"]                 # measured 492
+    work = traj.info["steps"] + traj.info["rejected"]                 # measured 488
     fixed = model.simulate(2.0, dt=0.5 / math.ceil(work / 4), **kw)
     assert fixed.info["steps"] >= work
-    assert _tip_rms_3d(fixed, ref) >= 1.03 * err                     # measured 1.056
+    assert _tip_rms_3d(fixed, ref) >= 1.03 * err                     # measured 1.064
     # and the same tolerance without motion takes more steps for a larger error against the
-    # fixed step (measured 572 steps, fixed / this 0.836)
+    # fixed step (measured 576 steps, fixed / this 0.855)
     alone = model.simulate(2.0, dt=0.01, rtol=rtol, breakpoints=(0.5, 1.0), horizon=True, **kw)
     assert alone.info["steps"] > traj.info["steps"]
 
@@ -418,6 +418,21 @@ def test_rtol_without_breakpoints_keeps_the_impulse_of_a_bang_bang_torque(rho: f
     # 6.4e-7 (rho_inf = 0), 3.6e-7 (1) over every output sample; bound 1e-6.
     model, tau0, torque = _slew()
     traj = model.simulate(2.0, dt=0.01, rtol=1e-4, torque=torque, gravity=False, rho_inf=rho,
+                          progress=False)
+    t = traj.times
+    expected = tau0 * np.where(t < 0.5, t, np.where(t < 1.0, 1.0 - t, 0.0))
+    h = np.array([_hub_momentum(10, q, v) for q, v in zip(traj.q, traj.v)])
+    assert np.abs(h - expected).max() <= 1e-6 * (tau0 * 0.5)
+    assert traj.info["jumps"] == 2
+
+
+def test_horizon_keeps_the_impulse_of_a_bang_bang_torque() -> None:
+    # horizon=True steps from the averaged error constant and accepts a step up to 2× the
+    # tolerance: the jumps must still be located (the same check as above, rtol 1e-4, no
+    # breakpoints). Measured: 3.7e-7 of the peak momentum (3.0e-7 with horizon=False), both
+    # switches found, 1339 steps (1531); bound 1e-6.
+    model, tau0, torque = _slew()
+    traj = model.simulate(2.0, dt=0.01, rtol=1e-4, torque=torque, gravity=False, horizon=True,
                           progress=False)
     t = traj.times
     expected = tau0 * np.where(t < 0.5, t, np.where(t < 1.0, 1.0 - t, 0.0))

@@ -405,7 +405,7 @@ def _cmd_simulate(a: argparse.Namespace) -> int:
     traj = model.simulate(a.duration, dt=a.dt, q0=q0, torque=torque, tip_wrench=wrench,
                           integrator=a.integrator, gravity=gravity, follower=a.follower,
                           progress=not a.no_progress, rtol=a.rtol, rho_inf=a.rho_inf,
-                          horizon=a.horizon,
+                          horizon=a.horizon, motion=a.motion,
                           **({"energy_tol": a.energy_tol} if "energy_tol" in a else {}))
     path = traj.save(a.output)
     print(f"wrote {path}: {len(traj)} samples over {traj.duration:g} s "
@@ -647,6 +647,10 @@ def build_parser() -> argparse.ArgumentParser:
                     help="with --rtol: loosen the local tolerance over the run (x1 at the start "
                          "to x8 from 0.95 of --duration on): lower RMS error over one run of "
                          "sustained vibration, looser end state (default off)")
+    si.add_argument("--motion", type=float, nargs="+", metavar="DQ",
+                    help="with --rtol: a configuration change the run is expected to reach, rad "
+                         "per joint (one value per joint, e.g. a slew's hub angle then zeros); "
+                         "the tolerance is relative to at least its size from the first step")
     si.add_argument("--energy-tol", type=_energy_tol, dest="energy_tol", default=argparse.SUPPRESS,
                     metavar="TOL|off",
                     help="implicit steps: refuse and cut a step whose total energy rises by "

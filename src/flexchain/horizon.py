@@ -39,12 +39,23 @@ quasi-static or decaying error, ∝ h² locally), the RMS error grows by at most
 w^(2/3)). tests/test_horizon.py checks these figures by independent quadrature and the shape
 of the weight against a numerical optimization of the step sequence.
 
+The driver realizes these steps only if it does not follow the phase of the local estimate (which
+oscillates with a resolved vibration, while its phase error does not): with ``horizon=True`` the
+step follows the error constant averaged over the last half first-mode period
+(``simulate._Implicit.SMOOTH_WINDOW``). Measured on the one-joint oscillator of
+tests/test_horizon.py over ten periods: the fixed step of the same work is 1.08–1.09× less
+accurate than the error control (the theory's 1.101). Prescribed step sequences on the dynamics
+issue's runs (benchmarks/bench_dynamics_allocation.py) give the uniform step 1.07–1.13× the
+error of this module's optimum.
+
 What it costs: the end of the run gets up to 8× the local tolerance, so the final state and a
 residual motion after a manoeuvre are less accurate (up to 8^(2/3) = 4× where the error does not
-accumulate; measured 1.5–2.4× on final states: benchmarks/RESULTS.md), and since w depends on
+accumulate; measured 1.9–2.0× on the final state of a slow ramp: tests/test_horizon.py), and
+since w depends on
 t/T the result on [0, t] depends on the run's length T: a run continued in pieces, or a longer
-one, differs from one run. Over one run of sustained vibration it helps the RMS error; after a
-slew, on quasi-static or decaying motions and for the final state it does not.
+one, differs from one run. Over one run of sustained vibration it helps the RMS error (after a
+slew only with the slew's size given from the start, ``simulate(..., motion=…)``); on
+quasi-static or decaying motions and for the final state it does not.
 """
 
 from __future__ import annotations

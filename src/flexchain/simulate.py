@@ -324,12 +324,17 @@ def simulate(fm: "FlexModel", duration: float, dt: float | None = None, q0: Any 
         1.03 at 0.2 T, 1.28 at T/2, 1.47 at 0.6 T, 2.44 at 0.8 T, 4.33 at 0.9 T and 8 from
         0.95 T on (steps up to 2× longer). What it buys: on one run of sustained vibration a
         phase error made early is carried by every later sample, and this weight gives the least
-        RMS error over [0, T] for the steps taken (theory: 1/1.101 of the uniform tolerance's
-        for the same steps; 13 % fewer steps for 1.2× the error at the same start tolerance).
-        What it costs: the end of the run is computed with a looser tolerance, so the final
+        RMS error over [0, T] for the steps taken (theory: 1/1.101 of the uniform step's for the
+        same steps). The step then also follows the local error constant averaged over the last
+        half first-mode period (``_Implicit.SMOOTH_WINDOW``), not each step's, so that it does
+        not follow the phase of a resolved vibration, and a step is accepted up to 2× the
+        tolerance (``SMOOTH_ACCEPT``). Measured: on a one-joint oscillator over ten periods the
+        fixed step of the same work is 1.08–1.09× less accurate (the theory's 1.101; the uniform
+        tolerance 0.80–0.85×), for 16 % fewer steps than the uniform tolerance at 1.05–1.10× its
+        error. What it costs: the end of the run is computed with a looser tolerance, so the final
         state and the residual motion after a manoeuvre are less accurate (local tolerance up to
-        8×, error up to 8^(2/3) ≈ 4× where the error does not accumulate; measured 1.5–2.4× on
-        the final state), and the answer on [0, t] depends on T (a run cut into pieces, or
+        8×, error up to 8^(2/3) ≈ 4× where the error does not accumulate; measured 1.9–2.0× on
+        the final state of a slow ramp), and the answer on [0, t] depends on T (a run cut into pieces, or
         continued, differs from one long run). Default False: the uniform tolerance.
     motion : array_like, optional
         Error-controlled implicit steps only (``rtol`` with ``"implicit"``/``"newmark"``;
@@ -432,7 +437,7 @@ def simulate(fm: "FlexModel", duration: float, dt: float | None = None, q0: Any 
                 info = driver.adaptive(q, v, duration, dt, min(dt, period / STEPS_PER_PERIOD),
                                        min(duration, period / 8.0), rtol,
                                        rtol * 1e-3 if atol is None else atol, breaks,
-                                       horizon, motion)
+                                       horizon, motion, period)
             else:
                 info = driver.fixed(q, v, dt, steps)
     finally:
@@ -629,6 +634,12 @@ class _Held:
         return d_tau, d_w
 
 
+def _log_constant(e_norm: float, h: float) -> float:
+    """log of the local error constant ‖e‖/h³ (rad/s³), floored so that a zero estimate stays
+    finite."""
+    return math.log(max(e_norm, 1e-300)) - 3.0 * math.log(h)
+
+
 def _stacked(tau: np.ndarray | None, wrench: np.ndarray | None) -> np.ndarray:
     """The inputs (torque, tip wrench) as one vector, an absent one contributing nothing."""
     return np.concatenate([np.zeros(0) if p is None else np.ravel(p) for p in (tau, wrench)])
@@ -820,11 +831,21 @@ class _Implicit:
     DEADBAND = (1.0, 1.1)
     #: Exponents (k_I·k, k_P·k) of the PI step-size controller; empty: the elementary one.
     PI: tuple[float, ...] = (0.7, 0.4)
+    #: With ``horizon`` (the RMS error over the run is what counts) the step follows the local
+    #: error constant ‖e‖/h³ averaged over the last SMOOTH_WINDOW first-mode periods (a geometric
+    #: mean, weighted by time: a decaying start transient weighs as its logarithm), not each
+    #: step's: the estimate of a resolved vibration oscillates with its phase, its phase error
+    #: does not, and a step that follows the phase costs Σh³·n²/(Σh)³ ≈ 1.06 in phase error
+    #: (benchmarks/RESULTS.md). h = SMOOTH_SAFETY · (tolerance / average)^(1/3); a step is
+    #: accepted up to SMOOTH_ACCEPT × the tolerance (the average's target is SMOOTH_SAFETY³ ≈
+    #: 0.34 of it), and a rejection restarts the average from the rejected step.
+    SMOOTH_WINDOW, SMOOTH_ACCEPT, SMOOTH_SAFETY = 0.5, 2.0, 0.7
 
     def adaptive(self, q: np.ndarray, v: np.ndarray, duration: float, out_dt: float,
                  h0: float, h_max: float, rtol: float, atol: float,
                  breakpoints: np.ndarray | None = None,
-                 horizon: bool = False, motion: np.ndarray | None = None) -> dict[str, Any]:
+                 horizon: bool = False, motion: np.ndarray | None = None,
+                 period: float | None = None) -> dict[str, Any]:
         """Error-controlled steps.
 
         The local error of qₙ₊₁ is estimated after Zienkiewicz & Xie as its difference from the
@@ -864,6 +885,9 @@ class _Implicit:
         fm = self.fm
         # tr M at the start, kg·m²: turns the mass-weighted norms into RMS joint angles, rad.
         weight = float(np.trace(fm._pin.crba(fm.model, fm.data, s.q)))
+        if period is None:
+            period = 8.0 * h_max
+        window: list[tuple[float, float]] = []   # (h, log ‖e‖/h³) of the last steps (horizon)
         given = () if motion is None else (motion,)
         scale = max(self.solver.error_norms(s.q, np.zeros(fm.nv), (s.q - q_ref,) + given, h,
                                             weight)[1])
@@ -914,9 +938,11 @@ class _Implicit:
                     h = wanted
                     continue
             err = e_norm / tol
-            if err > 1.0 and h > 1e-9 * duration:
+            if err > (self.SMOOTH_ACCEPT if horizon else 1.0) and h > 1e-9 * duration:
                 rejected += 1
                 just_rejected = True
+                if horizon:                      # the average restarts from what was met
+                    window = [(h, _log_constant(e_norm, h))]
                 h *= max(self.SHRINK, self.SAFETY * err ** (-1.0 / 3.0))
                 continue
             self._work(s_in, new, h)
@@ -935,6 +961,19 @@ class _Implicit:
                 rec.tick(step_ticks)
                 ticks += step_ticks
             err = max(err, 1e-12)
+            if horizon:
+                # The step from the error constant ‖e‖/h³ averaged over the last SMOOTH_WINDOW
+                # first-mode periods (geometric mean, weighted by time), not from this step's.
+                window.append((h, _log_constant(e_norm, h)))
+                span = sum(x for x, _ in window)
+                while len(window) > 1 and span - window[0][0] >= self.SMOOTH_WINDOW * period:
+                    span -= window.pop(0)[0]
+                log_c = sum(x * c for x, c in window) / span
+                tol_next = (LOCAL_SAFETY * rtol * size + atol) * tolerance_factor(t, duration)
+                h_next = self.SMOOTH_SAFETY * math.exp((math.log(tol_next) - log_c) / 3.0)
+                base = max(h, wanted) if shortened else h
+                h = min(h_max, base * self.GROW, max(base * self.SHRINK, h_next))
+                continue
             if self.PI and err_prev is not None:
                 # Gustafsson's PI controller (k = 3: the local error is O(h³)); the
                 # proportional term follows the trend of err, so an estimate that oscillates
