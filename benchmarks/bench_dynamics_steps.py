@@ -11,9 +11,9 @@ as many steps (accepted + rejected): "its error over this one's" above 1 means t
 spent its steps better. The tip error is the 3-D distance |tip − tip_ref|; the single coordinate
 of the motion's plane (z, or y for (c): what the figures before 2026-12-15 used) is printed
 after it. ``--horizon`` runs with ``horizon=True`` (the tolerance allocated over the run's
-horizon, flexchain.horizon); ``--equal`` also finds the fixed step that reaches the same error (a run at
-the count a second-order error predicts, then log-log interpolation, run: both step counts are
-printed); ``--motion`` gives ``motion=`` the change each run is known to
+horizon, flexchain.horizon); ``--equal`` also finds the fixed step that reaches the same error (fixed
+runs until two bracket it, the first at the count a second-order error predicts; the count
+interpolated log-log between them: both step counts are printed); ``--motion`` gives ``motion=`` the change each run is known to
 reach (the slew's 90°, the others' static sag minus the start: ``expected_motion``). ``--blind`` runs (c) without its breakpoints (the error control
 then has to find the switches inside its trial steps). References are cached in /tmp (they are
 deterministic).
@@ -80,17 +80,30 @@ def cached_reference(name, n, arm, duration, kw):
 
 
 def equal_error(arm, duration, kw, axis, ref, name, work, ferr, err):
-    """The fixed default step that reaches the error ``err``: from the same-work run (``work``
-    steps, error ``ferr``), one run at the count a second-order error predicts, then the count
-    interpolated log-log between the two, run and returned as (steps, error)."""
-    n1 = max(2, round(work * math.sqrt(ferr / err)))
-    s1, e1, _ = same_work(arm, duration, kw, axis, ref, name, n1)
-    if s1 == work or e1 == ferr:
-        return s1, e1
-    slope = math.log(s1 / work) / math.log(e1 / ferr)
-    n2 = max(2, round(work * (err / ferr) ** slope))
-    s2, e2, _ = same_work(arm, duration, kw, axis, ref, name, n2)
-    return s2, e2
+    """Steps of the fixed default step that reaches the error ``err``: fixed runs are made until
+    two of them bracket it (the first at the count a second-order error predicts from the
+    same-work run, ``work`` steps with error ``ferr``), and the count is interpolated log-log
+    between the bracketing pair (a fraction of a step: the fixed step's counts on (c) are
+    multiples of 4). Returns (steps, (n_above, e_above), (n_below, e_below))."""
+    pts = [(work, ferr)]
+    n = max(2, round(work * math.sqrt(ferr / err)))
+    for _ in range(6):
+        s_, e_, _t = same_work(arm, duration, kw, axis, ref, name, n)
+        pts.append((s_, e_))
+        above = [p for p in pts if p[1] > err]
+        below = [p for p in pts if p[1] <= err]
+        if above and below:
+            break
+        # predict again from this run, 1 % beyond the target, and never the same count twice
+        n = max(2, round(s_ * math.sqrt(e_ / err) * (1.01 if e_ > err else 0.99)))
+        while any(n == p[0] for p in pts):
+            n += 4 if e_ > err else -4
+    if above and below:
+        a, b = max(above), min(below)
+    else:                                   # no bracket: the two nearest in error
+        a, b = sorted(pts, key=lambda p: abs(math.log(p[1] / err)))[:2]
+    slope = math.log(b[0] / a[0]) / math.log(b[1] / a[1])
+    return a[0] * (err / a[1]) ** slope, a, b
 
 
 def describe(h: np.ndarray, duration: float) -> None:
@@ -184,10 +197,11 @@ def main() -> None:
                       f"({err1 / rtol:.2f} x rtol), fixed {100 * ferr1:.4f} %, fixed over this "
                       f"{ferr1 / err1:.3f}")
                 if a.equal:
-                    n_eq, e_eq = equal_error(arm, duration, kw, axis, ref, name, work, ferr, err)
-                    print(f"   the fixed step of the same error: {n_eq} steps (its error "
-                          f"{100 * e_eq:.4f} %, {e_eq / err:.3f} x this one's); this run: {work} "
-                          f"steps ({100 * abs(1 - work / n_eq):.1f} % "
+                    n_eq, (na, ea), (nb, eb) = equal_error(arm, duration, kw, axis, ref, name,
+                                                           work, ferr, err)
+                    print(f"   the fixed step of the same error: {n_eq:.1f} steps (log-log between "
+                          f"{na} steps, {ea / err:.3f} x this error, and {nb}, {eb / err:.3f} x); "
+                          f"this run: {work} steps ({100 * abs(1 - work / n_eq):.1f} % "
                           f"{'fewer' if work < n_eq else 'more'})")
                 if not a.brief:
                     describe(h, duration)

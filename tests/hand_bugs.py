@@ -156,6 +156,23 @@ MUTANTS = [
     ("statics_tolerance_4", "src/flexchain/statics.py",
      'elastic = fm._stiffness[free] * (q[free] - fm._q_ref[free])',
      'elastic = fm._stiffness[free] * (q[free] + fm._q_ref[free])'),
+    # session 18: the error control with horizon=True and motion=
+    ("motion_ignored", "src/flexchain/simulate.py",
+     "given = () if motion is None else (motion,)", "given = ()"),
+    ("horizon_step_from_this_step_not_the_average", "src/flexchain/simulate.py",
+     "h_next = self.SMOOTH_SAFETY * math.exp((math.log(tol_next) - log_c) / 3.0)",
+     "h_next = self.SMOOTH_SAFETY * math.exp((math.log(tol_next) - window[-1][1]) / 3.0)"),
+    ("horizon_arithmetic_mean", "src/flexchain/simulate.py",
+     "log_c = sum(x * c for x, c in window) / span",
+     "log_c = math.log(sum(x * math.exp(c) for x, c in window) / span)"),
+    ("horizon_weight_dropped_from_the_smooth_step", "src/flexchain/simulate.py",
+     "tol_next = (LOCAL_SAFETY * rtol * size + atol) * tolerance_factor(t, duration)",
+     "tol_next = (LOCAL_SAFETY * rtol * size + atol)"),
+    ("retry_compares_with_the_rejected_trial", "src/flexchain/simulate.py",
+     "            self.held.tau, self.held.w = self._base_inputs",
+     "            pass"),
+    ("cli_motion_ignored", "src/flexchain/cli.py",
+     "horizon=a.horizon, motion=a.motion,", "horizon=a.horizon, motion=None,"),
 ]
 
 #: The test selections that should catch each bug.
@@ -208,6 +225,14 @@ TESTS: dict[str, list[str]] = {
     'statics_point_28': ['tests/test_mutants_statics.py'],
     'statics_solve_205': ['tests/test_mutants_statics.py'],
     'statics_tolerance_4': ['tests/test_mutants_statics.py'],
+    'motion_ignored': ['tests/test_dynamics_integrators.py'],
+    'horizon_step_from_this_step_not_the_average': ['tests/test_horizon.py',
+                                                    'tests/test_dynamics_integrators.py'],
+    'horizon_arithmetic_mean': ['tests/test_horizon.py', 'tests/test_dynamics_integrators.py',
+                                'tests/test_energy_guard.py'],
+    'horizon_weight_dropped_from_the_smooth_step': ['tests/test_horizon.py'],
+    'cli_motion_ignored': ['tests/test_cli_inprocess.py'],
+    'retry_compares_with_the_rejected_trial': ['tests/test_dynamics_integrators.py'],
 }
 
 

@@ -426,6 +426,31 @@ def test_rtol_without_breakpoints_keeps_the_impulse_of_a_bang_bang_torque(rho: f
     assert traj.info["jumps"] == 2
 
 
+@pytest.mark.parametrize("breakpoints", [True, False])
+def test_rtol_keeps_the_impulse_after_a_quiet_lead_in(breakpoints: bool) -> None:
+    # The slew after 0.5 s at rest: the steps grow to their cap (38 ms) while nothing moves, so
+    # the first trial after the torque starts is rejected and retried from the same state. The
+    # retry used to compare the inputs with the rejected trial's (unchanged) instead of with
+    # those the state was computed under, and started from the acceleration without the torque:
+    # the hub's momentum ∫τ dt was off by 2.5e-4 of its peak at rtol 1e-4 (8.7e-4 at 1e-3;
+    # found by a review, 2026-12-15), the tip error 2.3× rtol where the run without the lead-in
+    # reads 0.62×. Measured now: 2.5e-7 with or without the breakpoints (1.7e-6 at 1e-3);
+    # bound 1e-6.
+    model, tau0, _ = _slew()
+    lead = 0.5
+
+    def torque(t: float, q: np.ndarray, v: np.ndarray) -> float:
+        return 0.0 if t < lead else (tau0 if t < lead + 0.5 else (-tau0 if t < lead + 1.0 else 0.0))
+
+    traj = model.simulate(2.5, dt=0.01, rtol=1e-4, torque=torque, gravity=False, progress=False,
+                          breakpoints=(lead, lead + 0.5, lead + 1.0) if breakpoints else None)
+    assert traj.info["rejected"] >= 1                     # the retry this test is about
+    tt = np.clip(traj.times - lead, 0.0, None)
+    expected = tau0 * np.where(tt < 0.5, tt, np.where(tt < 1.0, 1.0 - tt, 0.0))
+    h = np.array([_hub_momentum(10, q, v) for q, v in zip(traj.q, traj.v)])
+    assert np.abs(h - expected).max() <= 1e-6 * (tau0 * 0.5)
+
+
 def test_horizon_keeps_the_impulse_of_a_bang_bang_torque() -> None:
     # horizon=True steps from the averaged error constant and accepts a step up to 2× the
     # tolerance: the jumps must still be located (the same check as above, rtol 1e-4, no

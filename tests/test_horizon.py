@@ -156,18 +156,19 @@ def test_oscillator_steps_and_error_follow_the_theory(rtol: float,
     # for RMS_GROWTH = 1.219× the error, and for the same number of steps the weighted steps
     # give 1/1.101 of a uniform step's error. With horizon=True the step also follows the
     # error constant averaged over half a period instead of each step's (SMOOTH_WINDOW), which
-    # removes the uniform tolerance's following of the phase: measured at rtol 1e-3 / 1e-4 0.840 /
-    # 0.838× the steps for 1.103 / 1.051× the error (before that change 0.863 / 0.863 and 1.221 /
-    # 1.209); bounds: fewer steps, and at most RMS_GROWTH× the error (+3 %).
+    # removes the uniform tolerance's following of the phase: measured at rtol 1e-3 / 1e-4 0.832 /
+    # 0.840× the steps for 1.130 / 1.047× the error (before that change 0.863 / 0.863 and 1.221 /
+    # 1.209, as the theory says for one controller). Bounds: the steps measured ±3 %, and at most
+    # RMS_GROWTH× the error (+3 %).
     model, w = _oscillator()
     period = 2.0 * math.pi / w
     e_h, h_h, n_h, r_h = _run(model, w, rtol, True, monkeypatch)
     e_u, h_u, n_u, _ = _run(model, w, rtol, False, monkeypatch)
-    assert n_h < n_u
+    assert n_h / n_u == pytest.approx(0.836, rel=0.03)
     assert e_h / e_u <= 1.03 * RMS_GROWTH
 
     # The steps grow over the run as h ∝ w^(1/3): median step over [0.75, 0.9] T over that over
-    # [0.05, 0.25] T (medians over 1.5-2 periods), predicted 1.401, measured 1.377 / 1.366
+    # [0.05, 0.25] T (medians over 1.5-2 periods), predicted 1.401, measured 1.369 / 1.371
     # (1.438 / 1.447 before the averaged error constant); bound ±6 %. Uniform tolerance: 1.011 /
     # 1.000, bound ±3 %.
     def late_over_early(h: np.ndarray) -> float:
@@ -185,7 +186,7 @@ def test_oscillator_steps_and_error_follow_the_theory(rtol: float,
     # error-controlled one's. The uniform tolerance loses to the uniform step on a pure
     # vibration (its h follows the phase of the estimate; measured 0.846 / 0.796); with
     # horizon=True the error control gains what the theory gives for the best steps, 1.101
-    # (measured 1.087 / 1.080; bound ±3 %). (Before the averaged error constant the gain over
+    # (measured 1.086 / 1.080; bound ±3 %). (Before the averaged error constant the gain over
     # the uniform tolerance's was 1.101 and over the fixed step 0.93 / 0.88.)
     def fixed_error(steps: int) -> float:
         t_end = 10.0 * period
@@ -260,9 +261,9 @@ def test_final_state_of_a_quasi_static_ramp(rtol: float, default_bound: float) -
     # A slow, damped (ζ = 0.5) ramp: the error does not accumulate as a phase, so a looser
     # tolerance late in the run only loosens the end. Measured final-angle error over q(T):
     # default 0.178 × / 0.858 × rtol at rtol 1e-3 / 1e-4 (bounds: measured + ~30 %, within the
-    # promise of ~3× rtol); horizon=True 1.94× / 1.99× the default's (1.83× / 1.90× before its
-    # averaged error constant), inside the 1.5–2.4× the docs state and below the 8^(2/3) = 4× a
-    # local tolerance 8× looser allows.
+    # promise of ~3× rtol); horizon=True 1.96× / 2.00× the default's (1.83× / 1.90× before its
+    # averaged error constant); bounds 1.5–2.4×, below the 8^(2/3) = 4× a local tolerance 8×
+    # looser allows.
     model, duration, a, exact = _ramp_case(0.5)
     period = duration / 10.0
     kw = dict(dt=period / 50.0, rtol=rtol, gravity=False, progress=False,
@@ -276,3 +277,20 @@ def test_final_state_of_a_quasi_static_ramp(rtol: float, default_bound: float) -
     assert err_default <= default_bound * rtol
     assert 1.5 <= err_weighted / err_default <= 2.4
     assert weighted.info["steps"] < default.info["steps"]    # what it saves: 17-18 % of steps
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_a_rough_start_costs_what_the_docs_say(seed: int) -> None:
+    # horizon=True averages the error constant over half a first-mode period; a rough start's
+    # decaying transient then holds the steps short for longer than the PI controller does. The
+    # average is a geometric mean so that the transient weighs as its logarithm: measured on
+    # 1e-4 rad random starts (N = 20, 1 s, rtol 1e-4) 1.235 / 1.241× the default's steps (an
+    # arithmetic mean: 1.363 / 1.390×; the docs state 1.2–1.6× over N = 20 and 50); bound 1.3×.
+    beam = fc.Beam.rectangular(0.5, 0.08, 0.001, 200e9, 7850.0)
+    model = fc.build(fc.FlexibleLink(beam, segments=20, tip_mass=0.2))
+    q0 = 1e-4 * np.random.default_rng(seed).standard_normal(20)
+    kw = dict(dt=0.01, rtol=1e-4, q0=q0, progress=False)
+    default = model.simulate(1.0, **kw)
+    weighted = model.simulate(1.0, horizon=True, **kw)
+    work = [t.info["steps"] + t.info["rejected"] for t in (default, weighted)]
+    assert work[1] <= 1.3 * work[0]

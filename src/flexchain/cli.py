@@ -648,9 +648,10 @@ def build_parser() -> argparse.ArgumentParser:
                          "to x8 from 0.95 of --duration on): lower RMS error over one run of "
                          "sustained vibration, looser end state (default off)")
     si.add_argument("--motion", type=float, nargs="+", metavar="DQ",
-                    help="with --rtol: a configuration change the run is expected to reach, rad "
-                         "per joint (one value per joint, e.g. a slew's hub angle then zeros); "
-                         "the tolerance is relative to at least its size from the first step")
+                    help="with --rtol: a configuration change the run is expected to reach, rad, "
+                         "one value per velocity coordinate (nv: the hub and every segment joint, "
+                         "in the model's joint order, e.g. a slew's hub angle then zeros); the "
+                         "tolerance is relative to at least its size from the first step")
     si.add_argument("--energy-tol", type=_energy_tol, dest="energy_tol", default=argparse.SUPPRESS,
                     metavar="TOL|off",
                     help="implicit steps: refuse and cut a step whose total energy rises by "

@@ -44,13 +44,15 @@ oscillates with a resolved vibration, while its phase error does not): with ``ho
 step follows the error constant averaged over the last half first-mode period
 (``simulate._Implicit.SMOOTH_WINDOW``). Measured on the one-joint oscillator of
 tests/test_horizon.py over ten periods: the fixed step of the same work is 1.08–1.09× less
-accurate than the error control (the theory's 1.101). Prescribed step sequences on the dynamics
-issue's runs (benchmarks/bench_dynamics_allocation.py) give the uniform step 1.07–1.13× the
-error of this module's optimum.
+accurate than the error control (the theory's 1.101). Replayed as prescribed step sequences on
+the dynamics issue's runs (benchmarks/bench_dynamics_allocation.py), this module's optimum is
+1.07–1.13× more accurate than the uniform step (an optimum of the single-mode model, not a bound:
+other sequences can do slightly better on a given run).
 
-What it costs: the end of the run gets up to 8× the local tolerance, so the final state and a
+What it costs: the end of the run gets up to 8× the local tolerance (and the driver accepts a
+step up to 2× that, ``SMOOTH_ACCEPT``), so the final state and a
 residual motion after a manoeuvre are less accurate (up to 8^(2/3) = 4× where the error does not
-accumulate; measured 1.9–2.0× on the final state of a slow ramp: tests/test_horizon.py), and
+accumulate; measured 2.0× on the final state of a slow ramp: tests/test_horizon.py), and
 since w depends on
 t/T the result on [0, t] depends on the run's length T: a run continued in pieces, or a longer
 one, differs from one run. Over one run of sustained vibration it helps the RMS error (after a

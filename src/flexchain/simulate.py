@@ -330,11 +330,13 @@ def simulate(fm: "FlexModel", duration: float, dt: float | None = None, q0: Any 
         not follow the phase of a resolved vibration, and a step is accepted up to 2× the
         tolerance (``SMOOTH_ACCEPT``). Measured: on a one-joint oscillator over ten periods the
         fixed step of the same work is 1.08–1.09× less accurate (the theory's 1.101; the uniform
-        tolerance 0.80–0.85×), for 16 % fewer steps than the uniform tolerance at 1.05–1.10× its
-        error. What it costs: the end of the run is computed with a looser tolerance, so the final
-        state and the residual motion after a manoeuvre are less accurate (local tolerance up to
-        8×, error up to 8^(2/3) ≈ 4× where the error does not accumulate; measured 1.9–2.0× on
-        the final state of a slow ramp), and the answer on [0, t] depends on T (a run cut into pieces, or
+        tolerance 0.80–0.85×), for 16–17 % fewer steps than the uniform tolerance at 1.05–1.13×
+        its error. What it costs: the end of the run is computed with a looser tolerance, so the
+        final state and the residual motion after a manoeuvre are less accurate (local tolerance
+        up to 8×, and steps accepted up to 2× that; error up to 8^(2/3) ≈ 4× where the error does
+        not accumulate; measured 2.0× on the final state of a slow ramp); a rough random start
+        at rtol 1e-4 takes 1.2–1.6× the default's steps (the start's decaying transient holds
+        the average up); and the answer on [0, t] depends on T (a run cut into pieces, or
         continued, differs from one long run). Default False: the uniform tolerance.
     motion : array_like, optional
         Error-controlled implicit steps only (``rtol`` with ``"implicit"``/``"newmark"``;
@@ -347,7 +349,7 @@ def simulate(fm: "FlexModel", duration: float, dt: float | None = None, q0: Any 
         than the rest of it (a change of 0 changes nothing). What it buys, measured on the
         dynamics issue's 90° slew (N = 50 and 200, rtol 5e-4 to 2e-3, ``benchmarks/RESULTS.md``):
         with ``horizon=True`` and ``motion=[π/2, 0, …]`` the fixed step of the same work is
-        1.045–1.082× less accurate than the error control, against 0.94–1.04× with
+        1.038–1.072× less accurate than the error control, against 0.97–1.06× with
         ``horizon=True`` alone; without ``horizon`` it does not help (0.88–0.97×). On a motion
         smaller than ``atol``'s worth (the release under gravity at rtol 1e-3) it changes
         little. Default None: the size met so far.
@@ -634,10 +636,11 @@ class _Held:
         return d_tau, d_w
 
 
-def _log_constant(e_norm: float, h: float) -> float:
-    """log of the local error constant ‖e‖/h³ (rad/s³), floored so that a zero estimate stays
-    finite."""
-    return math.log(max(e_norm, 1e-300)) - 3.0 * math.log(h)
+def _log_constant(e_norm: float, h: float, tol: float) -> float:
+    """log of the local error constant ‖e‖/h³ (rad/s³), the estimate floored at 1 % of the
+    step's tolerance ``tol``: a step of a motion at rest (estimate 0) must not drive the average
+    of :meth:`_Implicit.adaptive` towards −∞ and hold the steps long once the motion starts."""
+    return math.log(max(e_norm, 0.01 * tol)) - 3.0 * math.log(h)
 
 
 def _stacked(tau: np.ndarray | None, wrench: np.ndarray | None) -> np.ndarray:
@@ -677,6 +680,9 @@ class _Implicit:
         self.fm, self.rec, self.inputs = fm, rec, inputs
         self.solver = StepSolver(fm, scheme, follower, tol, newton, max_iterations)
         self.held = _Held(inputs, scheme.alpha_f)
+        # the state _prepare last started from, and the held inputs it was computed under
+        self._base_state: StepState | None = None
+        self._base_inputs: tuple[np.ndarray | None, np.ndarray | None] = (None, None)
         self.guard = EnergyGuard(fm, follower, scheme, energy_tol)
         self.energy_failed = False        # the last refused step converged but gained energy
 
@@ -723,7 +729,16 @@ class _Implicit:
         return self.solver.initial_state(q, v, h, self.held.tau, self.held.w)
 
     def _prepare(self, s: StepState, t: float, h: float) -> StepState:
-        """Resample the inputs for [t, t + h]; the start acceleration follows them."""
+        """Resample the inputs for [t, t + h]; the start acceleration follows them.
+
+        A retry from the same state ``s`` (after a rejected or cut trial) compares the new
+        sample with the inputs ``s`` was computed under, not with the rejected trial's: else a
+        held input that changed at ``t`` would be seen as unchanged on the retry, and the step
+        would start from the acceleration of the inputs before the change."""
+        if s is self._base_state:
+            self.held.tau, self.held.w = self._base_inputs
+        else:
+            self._base_state, self._base_inputs = s, (self.held.tau, self.held.w)
         if self.held.sample(t, h, s.q, s.v) and t > 0.0:
             qdd = self.solver.accel(s.q, s.v, self.held.tau, self.held.w)
             # The pseudo-acceleration moves with the change of q̈ₙ, filtered through the
@@ -859,6 +874,11 @@ class _Implicit:
         the start, 1.47 at 0.6 T, 2.44 at 0.8 T, 4.33 at 0.9 T, 8 from 0.95 T on); the next step
         follows Gustafsson's PI controller, within [SHRINK, GROW]× the last, never growing
         right after a rejection, and unchanged where the proposed growth is within DEADBAND.
+        With ``horizon`` instead: a step is accepted up to SMOOTH_ACCEPT (2) × that tolerance
+        (late in the run up to 16× the start's), and the next step is SMOOTH_SAFETY ×
+        (tolerance / C̄)^(1/3) within [SHRINK, GROW]× the last, C̄ the time-weighted geometric
+        mean of the error constant ‖e‖/h³ (the estimate floored at 1 % of the tolerance) over the
+        last SMOOTH_WINDOW first-mode periods, restarted by a rejection.
         A step shortened to end on a breakpoint or at ``duration`` does not shrink the next
         one: the controller resumes from the step it wanted.
         Steps end exactly on the ``breakpoints`` (s, where the inputs jump), so that a jump
@@ -942,7 +962,7 @@ class _Implicit:
                 rejected += 1
                 just_rejected = True
                 if horizon:                      # the average restarts from what was met
-                    window = [(h, _log_constant(e_norm, h))]
+                    window = [(h, _log_constant(e_norm, h, tol))]
                 h *= max(self.SHRINK, self.SAFETY * err ** (-1.0 / 3.0))
                 continue
             self._work(s_in, new, h)
@@ -964,7 +984,7 @@ class _Implicit:
             if horizon:
                 # The step from the error constant ‖e‖/h³ averaged over the last SMOOTH_WINDOW
                 # first-mode periods (geometric mean, weighted by time), not from this step's.
-                window.append((h, _log_constant(e_norm, h)))
+                window.append((h, _log_constant(e_norm, h, tol)))
                 span = sum(x for x, _ in window)
                 while len(window) > 1 and span - window[0][0] >= self.SMOOTH_WINDOW * period:
                     span -= window.pop(0)[0]
