@@ -5,7 +5,8 @@ The dynamics issue asks the error-controlled runs (``rtol``) for "fewer steps th
 that reaches the same error". At a given number of steps the error-controlled run can only win by
 placing its steps better than the uniform step. This benchmark measures the room there is, with
 the same integrator (default ``rho_inf``) on prescribed step sequences, each with the same number
-of steps n (the work of the ``rtol`` run, accepted + rejected):
+of steps n (the work of the ``rtol`` run, accepted + rejected; the replay of the ``rtol`` run has
+only its accepted steps, a bias against the error control):
 
 - **uniform**: n equal steps (on (c), equal within each stretch between the torque switches);
 - **ideal**: the steps of flexchain.horizon's closed-form optimum for the RMS phase error over the
