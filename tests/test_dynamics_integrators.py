@@ -406,6 +406,16 @@ def test_motion_sets_a_floor_and_is_checked() -> None:
     with pytest.raises(fc.SpecError, match="motion"):
         model.simulate(0.6, dt=0.01, motion=big, torque=torque, progress=False)
 
+def _slew_momentum_error(traj: fc.Trajectory, tau0: float, lead: float = 0.0) -> float:
+    """Largest |h − ∫τ dt| over the samples of a slew of the N = 10 link (``_slew``'s bang-bang
+    torque, starting at ``lead`` s), over the peak momentum τ0/2: for the free hub with elastic
+    joints and no gravity the angular momentum about the hub axis obeys dh/dt = τ exactly."""
+    t = np.clip(traj.times - lead, 0.0, None)
+    expected = tau0 * np.where(t < 0.5, t, np.where(t < 1.0, 1.0 - t, 0.0))
+    h = np.array([_hub_momentum(10, q, v) for q, v in zip(traj.q, traj.v)])
+    return float(np.abs(h - expected).max() / (tau0 * 0.5))
+
+
 @pytest.mark.parametrize("rho", [None, 0.0, 1.0])
 def test_rtol_without_breakpoints_keeps_the_impulse_of_a_bang_bang_torque(rho: float | None
                                                                            ) -> None:
@@ -419,10 +429,7 @@ def test_rtol_without_breakpoints_keeps_the_impulse_of_a_bang_bang_torque(rho: f
     model, tau0, torque = _slew()
     traj = model.simulate(2.0, dt=0.01, rtol=1e-4, torque=torque, gravity=False, rho_inf=rho,
                           progress=False)
-    t = traj.times
-    expected = tau0 * np.where(t < 0.5, t, np.where(t < 1.0, 1.0 - t, 0.0))
-    h = np.array([_hub_momentum(10, q, v) for q, v in zip(traj.q, traj.v)])
-    assert np.abs(h - expected).max() <= 1e-6 * (tau0 * 0.5)
+    assert _slew_momentum_error(traj, tau0) <= 1e-6
     assert traj.info["jumps"] == 2
 
 
@@ -445,10 +452,7 @@ def test_rtol_keeps_the_impulse_after_a_quiet_lead_in(breakpoints: bool) -> None
     traj = model.simulate(2.5, dt=0.01, rtol=1e-4, torque=torque, gravity=False, progress=False,
                           breakpoints=(lead, lead + 0.5, lead + 1.0) if breakpoints else None)
     assert traj.info["rejected"] >= 1                     # the retry this test is about
-    tt = np.clip(traj.times - lead, 0.0, None)
-    expected = tau0 * np.where(tt < 0.5, tt, np.where(tt < 1.0, 1.0 - tt, 0.0))
-    h = np.array([_hub_momentum(10, q, v) for q, v in zip(traj.q, traj.v)])
-    assert np.abs(h - expected).max() <= 1e-6 * (tau0 * 0.5)
+    assert _slew_momentum_error(traj, tau0, lead) <= 1e-6
 
 
 def test_horizon_keeps_the_impulse_of_a_bang_bang_torque() -> None:
@@ -459,10 +463,7 @@ def test_horizon_keeps_the_impulse_of_a_bang_bang_torque() -> None:
     model, tau0, torque = _slew()
     traj = model.simulate(2.0, dt=0.01, rtol=1e-4, torque=torque, gravity=False, horizon=True,
                           progress=False)
-    t = traj.times
-    expected = tau0 * np.where(t < 0.5, t, np.where(t < 1.0, 1.0 - t, 0.0))
-    h = np.array([_hub_momentum(10, q, v) for q, v in zip(traj.q, traj.v)])
-    assert np.abs(h - expected).max() <= 1e-6 * (tau0 * 0.5)
+    assert _slew_momentum_error(traj, tau0) <= 1e-6
     assert traj.info["jumps"] == 2
 
 
