@@ -82,7 +82,7 @@ def cached_reference(name, n, arm, duration, kw):
 def equal_error(arm, duration, kw, axis, ref, name, work, ferr, err):
     """Steps of the fixed default step that reaches the error ``err``: fixed runs are made until
     two of them bracket it (the first at the count a second-order error predicts from the
-    same-work run, ``work`` steps with error ``ferr``), and the count is interpolated log-log
+    same-work run, which took ``work`` steps with error ``ferr``), and the count is interpolated log-log
     between the bracketing pair (a fraction of a step: the fixed step's counts on (c) are
     multiples of 4). Returns (steps, (n_above, e_above), (n_below, e_below))."""
     pts = [(work, ferr)]
@@ -198,7 +198,7 @@ def main() -> None:
                       f"{ferr1 / err1:.3f}")
                 if a.equal:
                     n_eq, (na, ea), (nb, eb) = equal_error(arm, duration, kw, axis, ref, name,
-                                                           work, ferr, err)
+                                                           fsteps, ferr, err)
                     print(f"   the fixed step of the same error: {n_eq:.1f} steps (log-log between "
                           f"{na} steps, {ea / err:.3f} x this error, and {nb}, {eb / err:.3f} x); "
                           f"this run: {work} steps ({100 * abs(1 - work / n_eq):.1f} % "

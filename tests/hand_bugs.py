@@ -171,6 +171,9 @@ MUTANTS = [
     ("retry_compares_with_the_rejected_trial", "src/flexchain/simulate.py",
      "            self.held.tau, self.held.w = self._base_inputs",
      "            pass"),
+    ("start_acceleration_not_resampled_at_t0", "src/flexchain/simulate.py",
+     "        if self.held.sample(t, h, s.q, s.v):",
+     "        if self.held.sample(t, h, s.q, s.v) and t > 0.0:"),
     ("cli_motion_ignored", "src/flexchain/cli.py",
      "horizon=a.horizon, motion=a.motion,", "horizon=a.horizon, motion=None,"),
 ]
@@ -233,6 +236,7 @@ TESTS: dict[str, list[str]] = {
     'horizon_weight_dropped_from_the_smooth_step': ['tests/test_horizon.py'],
     'cli_motion_ignored': ['tests/test_cli_inprocess.py'],
     'retry_compares_with_the_rejected_trial': ['tests/test_dynamics_integrators.py'],
+    'start_acceleration_not_resampled_at_t0': ['tests/test_dynamics_integrators.py'],
 }
 
 

@@ -455,6 +455,25 @@ def test_rtol_keeps_the_impulse_after_a_quiet_lead_in(breakpoints: bool) -> None
     assert _slew_momentum_error(traj, tau0, lead) <= 1e-6
 
 
+@pytest.mark.parametrize("breakpoints", [True, False])
+def test_rtol_keeps_the_impulse_of_a_pulse_inside_the_first_step(breakpoints: bool) -> None:
+    # A 1 ms torque pulse from t = 0, shorter than the first step (5.1 ms): the first trial
+    # holds the pulse but used to start from the acceleration sampled for the first step's
+    # guess, without it (the start acceleration was not resampled at t = 0): 12.1 % of the
+    # pulse's impulse τ0 · 1 ms was lost (found by a review, 2026-12-15). Measured now:
+    # 1.6e-9 / 1.8e-9 of it (with / without the breakpoint); bound 1e-6.
+    model, tau0, _ = _slew()
+
+    def torque(t: float, q: np.ndarray, v: np.ndarray) -> float:
+        return tau0 if t < 1e-3 else 0.0
+
+    traj = model.simulate(0.5, dt=0.01, rtol=1e-4, torque=torque, gravity=False,
+                          breakpoints=(1e-3,) if breakpoints else None, progress=False)
+    after = traj.times > 2e-3
+    h = np.array([_hub_momentum(10, q, v) for q, v in zip(traj.q[after], traj.v[after])])
+    assert np.abs(h - tau0 * 1e-3).max() <= 1e-6 * (tau0 * 1e-3)
+
+
 def test_horizon_keeps_the_impulse_of_a_bang_bang_torque() -> None:
     # horizon=True steps from the averaged error constant and accepts a step up to 2× the
     # tolerance: the jumps must still be located (the same check as above, rtol 1e-4, no

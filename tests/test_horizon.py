@@ -158,14 +158,15 @@ def test_oscillator_steps_and_error_follow_the_theory(rtol: float,
     # error constant averaged over half a period instead of each step's (SMOOTH_WINDOW), which
     # removes the uniform tolerance's following of the phase: measured at rtol 1e-3 / 1e-4 0.832 /
     # 0.840× the steps for 1.130 / 1.047× the error (before that change 0.863 / 0.863 and 1.221 /
-    # 1.209, as the theory says for one controller). Bounds: the steps measured ±3 %, and at most
-    # RMS_GROWTH× the error (+3 %).
+    # 1.209, as the theory says for one controller). Bounds: the steps and the error measured
+    # ±3 %, and at most RMS_GROWTH× the error (+3 %).
     model, w = _oscillator()
     period = 2.0 * math.pi / w
     e_h, h_h, n_h, r_h = _run(model, w, rtol, True, monkeypatch)
     e_u, h_u, n_u, _ = _run(model, w, rtol, False, monkeypatch)
     assert n_h / n_u == pytest.approx(0.836, rel=0.03)
     assert e_h / e_u <= 1.03 * RMS_GROWTH
+    assert e_h / e_u == pytest.approx({1e-3: 1.130, 1e-4: 1.047}[rtol], rel=0.03)
 
     # The steps grow over the run as h ∝ w^(1/3): median step over [0.75, 0.9] T over that over
     # [0.05, 0.25] T (medians over 1.5-2 periods), predicted 1.401, measured 1.369 / 1.371
@@ -294,3 +295,14 @@ def test_a_rough_start_costs_what_the_docs_say(seed: int) -> None:
     weighted = model.simulate(1.0, horizon=True, **kw)
     work = [t.info["steps"] + t.info["rejected"] for t in (default, weighted)]
     assert work[1] <= 1.3 * work[0]
+
+
+def test_the_averaged_estimate_is_floored() -> None:
+    # horizon=True averages log(‖e‖/h³); an estimate below 1 % of the tolerance counts as 1 %
+    # of it, so that a step of a motion at rest (estimate 0) adds log(0.01·tol/h³), not −690.
+    from flexchain.simulate import _log_constant
+
+    h, tol = 2e-3, 3e-6
+    assert _log_constant(0.0, h, tol) == pytest.approx(math.log(0.01 * tol / h**3), rel=1e-12)
+    assert _log_constant(0.5 * tol, h, tol) == pytest.approx(math.log(0.5 * tol / h**3),
+                                                             rel=1e-12)

@@ -739,7 +739,7 @@ class _Implicit:
             self.held.tau, self.held.w = self._base_inputs
         else:
             self._base_state, self._base_inputs = s, (self.held.tau, self.held.w)
-        if self.held.sample(t, h, s.q, s.v) and t > 0.0:
+        if self.held.sample(t, h, s.q, s.v):
             qdd = self.solver.accel(s.q, s.v, self.held.tau, self.held.w)
             # The pseudo-acceleration moves with the change of q̈ₙ, filtered through the
             # effective mass as at the start (exactly for ρ∞ = 1, the trapezoidal rule): without
