@@ -54,22 +54,12 @@ def prescribed(arm: fc.FlexModel, duration: float, kw: dict, ends: np.ndarray) -
     return traj
 
 
-def uniform_ends(n: int, duration: float, switches: tuple[float, ...]) -> np.ndarray:
-    """n steps, equal within each stretch between switches (as many per stretch as its length
-    takes of n), so that a step ends on each switch and no step is much longer than the rest."""
-    edges = np.array([0.0, *switches, duration])
-    counts = np.maximum(1, np.round(n * np.diff(edges) / duration).astype(int))
-    counts[-1] = n - counts[:-1].sum()
-    pieces = [np.linspace(a, b, k + 1)[1:] for a, b, k in zip(edges[:-1], edges[1:], counts)]
-    return np.concatenate(pieces)
-
-
-def ideal_ends(n: int, duration: float, switches: tuple[float, ...]) -> np.ndarray:
-    """n steps with h ∝ w(t/T)^(1/3) (flexchain.horizon's optimum): the steps of each stretch
-    between switches are as many as its share of ∫ h⁻¹ dt takes of n, placed by that density, so
-    that a step ends on each switch and no step is much longer than its neighbours."""
-    x = np.linspace(0.0, duration, 20001)
-    density = np.array([tolerance_factor(s, duration) for s in x]) ** (-1.0 / 3.0)
+def by_density(n: int, duration: float, switches: tuple[float, ...],
+               density: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """The ends of n steps placed by a step density (steps per s, sampled at the times ``x``):
+    each stretch between switches gets as many as its share of ∫ density dt takes of n, placed
+    by that density, so that a step ends exactly on each switch and on ``duration``, and no step
+    is much longer than its neighbours."""
     cum = np.concatenate([[0.0], np.cumsum((density[1:] + density[:-1]) / 2 * np.diff(x))])
     edges = np.array([0.0, *switches, duration])
     at = np.interp(edges, x, cum)
@@ -78,8 +68,21 @@ def ideal_ends(n: int, duration: float, switches: tuple[float, ...]) -> np.ndarr
     pieces = [np.interp(np.linspace(a, b, k + 1)[1:], cum, x)
               for a, b, k in zip(at[:-1], at[1:], counts)]
     ends = np.concatenate(pieces)
-    ends[np.cumsum(counts) - 1] = edges[1:]          # exactly on the switches and the end
+    ends[np.cumsum(counts) - 1] = edges[1:]
     return ends
+
+
+def uniform_ends(n: int, duration: float, switches: tuple[float, ...]) -> np.ndarray:
+    """n steps, equal within each stretch between switches."""
+    x = np.array([0.0, duration])
+    return by_density(n, duration, switches, np.ones(2), x)
+
+
+def ideal_ends(n: int, duration: float, switches: tuple[float, ...]) -> np.ndarray:
+    """n steps with h ∝ w(t/T)^(1/3) (flexchain.horizon's optimum)."""
+    x = np.linspace(0.0, duration, 20001)
+    density = np.array([tolerance_factor(s, duration) for s in x]) ** (-1.0 / 3.0)
+    return by_density(n, duration, switches, density, x)
 
 
 def model_rms(ends: np.ndarray) -> float:

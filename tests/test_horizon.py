@@ -281,14 +281,13 @@ def test_final_state_of_a_quasi_static_ramp(rtol: float, default_bound: float) -
 
 
 @pytest.mark.parametrize("seed", [0, 1])
-def test_a_rough_start_costs_what_the_docs_say(seed: int) -> None:
+def test_a_rough_start_costs_what_the_docs_say(paper_beam: fc.Beam, seed: int) -> None:
     # horizon=True averages the error constant over half a first-mode period; a rough start's
     # decaying transient then holds the steps short for longer than the PI controller does. The
     # average is a geometric mean so that the transient weighs as its logarithm: measured on
     # 1e-4 rad random starts (N = 20, 1 s, rtol 1e-4) 1.235 / 1.241× the default's steps (an
     # arithmetic mean: 1.363 / 1.390×; the docs state 1.2–1.6× over N = 20 and 50); bound 1.3×.
-    beam = fc.Beam.rectangular(0.5, 0.08, 0.001, 200e9, 7850.0)
-    model = fc.build(fc.FlexibleLink(beam, segments=20, tip_mass=0.2))
+    model = fc.build(fc.FlexibleLink(paper_beam, segments=20, tip_mass=0.2))
     q0 = 1e-4 * np.random.default_rng(seed).standard_normal(20)
     kw = dict(dt=0.01, rtol=1e-4, q0=q0, progress=False)
     default = model.simulate(1.0, **kw)

@@ -439,7 +439,7 @@ def simulate(fm: "FlexModel", duration: float, dt: float | None = None, q0: Any 
                 info = driver.adaptive(q, v, duration, dt, min(dt, period / STEPS_PER_PERIOD),
                                        min(duration, period / 8.0), rtol,
                                        rtol * 1e-3 if atol is None else atol, breaks,
-                                       horizon, motion, period)
+                                       horizon, motion, period=period)
             else:
                 info = driver.fixed(q, v, dt, steps)
     finally:
@@ -859,8 +859,8 @@ class _Implicit:
     def adaptive(self, q: np.ndarray, v: np.ndarray, duration: float, out_dt: float,
                  h0: float, h_max: float, rtol: float, atol: float,
                  breakpoints: np.ndarray | None = None,
-                 horizon: bool = False, motion: np.ndarray | None = None,
-                 period: float | None = None) -> dict[str, Any]:
+                 horizon: bool = False, motion: np.ndarray | None = None, *,
+                 period: float) -> dict[str, Any]:
         """Error-controlled steps.
 
         The local error of qₙ₊₁ is estimated after Zienkiewicz & Xie as its difference from the
@@ -889,6 +889,12 @@ class _Implicit:
         rejected and in ``jumps``) and the step retried to end on it, once per step.
         """
         rec = self.rec
+
+        def tolerance(size: float, at: float) -> float:
+            """The local tolerance at time ``at`` (s) for the motion's size ``size`` (rad)."""
+            tol = LOCAL_SAFETY * rtol * size + atol
+            return tol * tolerance_factor(at, duration) if horizon else tol
+
         s = self.start(q, v, h0)
         q_start, q_ref = s.q.copy(), self.fm._q_ref
         grid = np.arange(0, int(math.floor(duration / out_dt + 1e-9)) + 1) * out_dt
@@ -905,8 +911,6 @@ class _Implicit:
         fm = self.fm
         # tr M at the start, kg·m²: turns the mass-weighted norms into RMS joint angles, rad.
         weight = float(np.trace(fm._pin.crba(fm.model, fm.data, s.q)))
-        if period is None:
-            period = 8.0 * h_max
         window: list[tuple[float, float]] = []   # (h, log ‖e‖/h³) of the last steps (horizon)
         given = () if motion is None else (motion,)
         scale = max(self.solver.error_norms(s.q, np.zeros(fm.nv), (s.q - q_ref,) + given, h,
@@ -941,9 +945,7 @@ class _Implicit:
             e_norm, sizes = self.solver.error_norms(new.q, e, (new.q - q_ref, new.q - q_start),
                                                     h, weight)
             size = max(scale, *sizes)
-            tol = LOCAL_SAFETY * rtol * size + atol
-            if horizon:
-                tol *= tolerance_factor(t, duration)
+            tol = tolerance(size, t)
             jump = None if split else self._jump_error(s_in, new, t, h)
             if jump is not None and (
                     self.solver.error_norms(new.q, jump, (), h, weight)[0] > JUMP_TRIGGER * tol):
@@ -989,8 +991,8 @@ class _Implicit:
                 while len(window) > 1 and span - window[0][0] >= self.SMOOTH_WINDOW * period:
                     span -= window.pop(0)[0]
                 log_c = sum(x * c for x, c in window) / span
-                tol_next = (LOCAL_SAFETY * rtol * size + atol) * tolerance_factor(t, duration)
-                h_next = self.SMOOTH_SAFETY * math.exp((math.log(tol_next) - log_c) / 3.0)
+                h_next = self.SMOOTH_SAFETY * math.exp((math.log(tolerance(size, t)) - log_c)
+                                                       / 3.0)
                 base = max(h, wanted) if shortened else h
                 h = min(h_max, base * self.GROW, max(base * self.SHRINK, h_next))
                 continue
