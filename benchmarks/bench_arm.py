@@ -58,9 +58,9 @@ def main() -> None:
     arm = fc.Arm(tuple(parts), payload_mass=0.5)
     print(f"flexchain {fc.__version__}, pin {pin.__version__}, numpy {np.__version__}, "
           f"Python {platform.python_version()}, {platform.machine()}")
-    print(f"3-link spatial arm, N = {args.segments} per link: nv = {fc.memory.model_dofs(arm)}, "
-          f"Data estimate {fc.data_bytes(fc.memory.model_dofs(arm)) / 2**30:.2f} GiB; largest N "
-          f"per link that fits now: {fc.memory.max_segments(arm)}")
+    print(f"3-link spatial arm, N = {args.segments} per link: nv = {fc.chain.memory.model_dofs(arm)}, "
+          f"Data estimate {fc.data_bytes(fc.chain.memory.model_dofs(arm)) / 2**30:.2f} GiB; largest N "
+          f"per link that fits now: {fc.chain.memory.max_segments(arm)}")
 
     text = fc.urdf_string(arm)
     t_build, t_raw_build = paired(lambda: fc.build(arm),

@@ -9,7 +9,7 @@ of steps n (the work of the ``rtol`` run, accepted + rejected; the replay of the
 only its accepted steps, a bias against the error control):
 
 - **uniform**: n equal steps (on (c), equal within each stretch between the torque switches);
-- **ideal**: the steps of flexchain.horizon's closed-form optimum for the RMS phase error over the
+- **ideal**: the steps of flexchain.analysis.horizon's closed-form optimum for the RMS phase error over the
   run, h(s) ∝ w(s/T)^(1/3) (w: the horizon weight), n of them; amplitude-blind;
 - **realized**: the accepted steps of the ``rtol`` run (``--horizon``: with ``horizon=True``;
   ``--motion``: with ``motion=`` what the run is known to reach, as bench_dynamics_steps.py),
@@ -22,7 +22,7 @@ bench_dynamics.rms: the RMS over a uniform output grid of the 3-D tip distance t
 reference, over the peak tip excursion (the grid matters: an RMS over the step ends would weigh
 the dense part of a non-uniform sequence more and flatter it).
 
-Beside each measured ratio, the single-mode model of flexchain.horizon predicts it from the
+Beside each measured ratio, the single-mode model of flexchain.analysis.horizon predicts it from the
 steps alone: phase error φ(t) ∝ Σ h³ of the steps before t, RMS over the run of φ. The model
 ignores amplitudes, modes and transients; where it agrees with the measurement, the sequence's
 loss is explained by where its steps are in time. Then, per eighth of the run, the realized
@@ -38,7 +38,7 @@ import argparse
 import numpy as np
 
 import flexchain as fc
-from flexchain.horizon import tolerance_factor
+from flexchain.analysis.horizon import tolerance_factor
 
 from bench_dynamics import BREAKS, case, rms
 from bench_dynamics_steps import cached_reference, expected_motion, run_adaptive
@@ -79,7 +79,7 @@ def uniform_ends(n: int, duration: float, switches: tuple[float, ...]) -> np.nda
 
 
 def ideal_ends(n: int, duration: float, switches: tuple[float, ...]) -> np.ndarray:
-    """n steps with h ∝ w(t/T)^(1/3) (flexchain.horizon's optimum)."""
+    """n steps with h ∝ w(t/T)^(1/3) (flexchain.analysis.horizon's optimum)."""
     x = np.linspace(0.0, duration, 20001)
     density = np.array([tolerance_factor(s, duration) for s in x]) ** (-1.0 / 3.0)
     return by_density(n, duration, switches, density, x)

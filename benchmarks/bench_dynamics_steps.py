@@ -11,7 +11,7 @@ as many steps (accepted + rejected): "its error over this one's" above 1 means t
 spent its steps better. The tip error is the 3-D distance |tip − tip_ref|; the single coordinate
 of the motion's plane (z, or y for (c): what the figures before 2026-12-15 used) is printed
 after it. ``--horizon`` runs with ``horizon=True`` (the tolerance allocated over the run's
-horizon, flexchain.horizon); ``--equal`` also finds the fixed step that reaches the same error (fixed
+horizon, flexchain.analysis.horizon); ``--equal`` also finds the fixed step that reaches the same error (fixed
 runs until two bracket it, the first at the count a second-order error predicts; the count
 interpolated log-log between them: both step counts are printed); ``--motion`` gives ``motion=`` the change each run is known to
 reach (the slew's 90°, the others' static sag minus the start: ``expected_motion``). ``--blind`` runs (c) without its breakpoints (the error control
@@ -31,7 +31,7 @@ import time
 import numpy as np
 
 import flexchain as fc
-import flexchain.simulate as fsim
+import flexchain.analysis.simulate as fsim
 
 from bench_dynamics import BREAKS, case, reference, rms, same_work
 

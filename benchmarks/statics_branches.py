@@ -24,7 +24,8 @@ import numpy as np
 import pinocchio as pin
 
 import flexchain as fc
-from flexchain import analytic, statics
+from flexchain import analytic
+from flexchain.analysis import statics
 
 L = 0.5
 

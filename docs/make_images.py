@@ -15,7 +15,7 @@ import tempfile
 from pathlib import Path
 
 import flexchain as fc
-from flexchain import plots
+from flexchain.view import plots
 
 OUT = Path(__file__).resolve().parent / "img"
 

@@ -12,7 +12,7 @@ import argparse
 
 import flexchain as fc
 from flexchain import analytic
-from flexchain.plots import convergence_order
+from flexchain.view.plots import convergence_order
 
 
 def main() -> None:
@@ -38,7 +38,7 @@ def main() -> None:
     for layout, errs in errors.items():
         print(f"measured order, {layout}: {convergence_order(segments, errs):.3f}")
     if args.plot:
-        from flexchain import plots
+        from flexchain.view import plots
 
         fig, data = plots.convergence_figure(beam, segments)
         plots.save_figure(fig, args.plot)

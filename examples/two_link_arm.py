@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 import flexchain as fc
-from flexchain.spec_file import load_spec
+from flexchain.io.spec import load_spec
 
 SPEC = Path(__file__).with_name("two_link_arm.toml")
 

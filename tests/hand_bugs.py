@@ -23,8 +23,8 @@ MUTANTS = [
      "d_i = _damping_value(link, kind, k - 1, k_i, beta)",
      "d_i = _damping_value(link, kind, link.segments - k, k_i, beta)"),
     ("spring_reference_zero", "src/flexchain/urdf_read.py",
-     "reference[ref] = _float(None if ref_el is None else ref_el.text,",
-     "reference[ref] = 0.0 * _float(None if ref_el is None else ref_el.text,"),
+     "reference[ref] = parse_float(None if ref_el is None else ref_el.text,",
+     "reference[ref] = 0.0 * parse_float(None if ref_el is None else ref_el.text,"),
     ("circular_r2", "src/flexchain/section.py",
      "r2 = (self.diameter / 2.0) ** 2\n        transverse = mass * (3.0 * r2 + length**2) / 12.0",
      "r2 = (self.diameter / 2.0) ** 2\n        transverse = mass * (r2 + length**2) / 12.0"),
@@ -97,7 +97,7 @@ MUTANTS = [
      'c_rows, out_names = _maps(fm, jac, outputs, "hub_angle", lambda n: n.startswith("tip_r"))',
      'c_rows, out_names = _maps(fm, jac, outputs, "hub_angle", lambda n: False)'),
     # branch mutst3: the survivors of the integrator's statics sample that tests now kill
-    # (the sample's names, flexchain.statics.…__mutmut_N, shortened; the same edits on this
+    # (the sample's names, flexchain.analysis.statics.…__mutmut_N, shortened; the same edits on this
     # code, whose failure messages were reworded)
     ('statics_rotation_vector_12', "src/flexchain/statics.py",
      '        if j == 0:\n            continue\n        before',

@@ -150,9 +150,9 @@ def test_bad_arms_are_refused() -> None:
 def test_memory_refusal_names_the_largest_arm() -> None:
     arm = Arm((DrivenJoint("a"), fc.FlexibleLink(BEAM, segments=300, bending="spatial")))
     budget = fc.data_bytes(400)
-    assert fc.memory.model_dofs(arm) == 901
-    n = fc.memory.max_segments(arm, budget)
-    assert fc.memory.model_dofs(arm, n) <= 400 < fc.memory.model_dofs(arm, n + 1)
+    assert fc.chain.memory.model_dofs(arm) == 901
+    n = fc.chain.memory.max_segments(arm, budget)
+    assert fc.chain.memory.model_dofs(arm, n) <= 400 < fc.chain.memory.model_dofs(arm, n + 1)
     with pytest.raises(fc.ModelTooLargeError, match=f"at most {n} segments"):
         fc.build(arm, max_memory=budget)
 
@@ -162,7 +162,7 @@ def test_arm_toml_spec_through_the_cli(tmp_path) -> None:
     import sys
     from pathlib import Path
 
-    from flexchain.spec_file import load_spec
+    from flexchain.io.spec import load_spec
 
     spec = Path(__file__).resolve().parents[1] / "examples" / "two_link_arm.toml"
     arm = load_spec(spec)
@@ -185,7 +185,7 @@ def test_arm_toml_spec_through_the_cli(tmp_path) -> None:
 
 
 def test_bad_arm_toml_is_refused(tmp_path) -> None:
-    from flexchain.spec_file import load_spec
+    from flexchain.io.spec import load_spec
 
     path = tmp_path / "bad.toml"
     path.write_text('[arm]\n[[part]]\ntype = "motor"\nname = "a"\n')
@@ -226,7 +226,7 @@ def arms(draw: st.DrawFn) -> Arm:
 def test_arm_round_trip_and_aba_inverts_rnea(arm: Arm, seed: int) -> None:
     model = fc.load(fc.urdf_string(arm))
     assert model.arm == arm
-    assert model.nv == fc.memory.model_dofs(arm) == arm.dofs
+    assert model.nv == fc.chain.memory.model_dofs(arm) == arm.dofs
     assert model.total_mass == pytest.approx(arm.total_mass, rel=1e-9)
     rng = np.random.default_rng(seed)
     q, v, a = (rng.normal(scale=0.3, size=model.nv) for _ in range(3))

@@ -158,7 +158,7 @@ def test_every_subcommand_has_help_with_units() -> None:
     import argparse
     import re
 
-    from flexchain.cli import build_parser
+    from flexchain.cli.main import build_parser
 
     unit = re.compile(r"(\bm\b|Pa|kg|\bN\b|N\*m|\bs\b|rad|Hz|dimensionless|ratio)")
     parser = build_parser()

@@ -15,7 +15,7 @@ import pytest
 from lxml import etree
 
 import flexchain as fc
-from flexchain.cli import main
+from flexchain.cli.main import main
 
 L, D, E, NU, RHO = 0.5, 0.004, 200e9, 0.3, 7850.0
 

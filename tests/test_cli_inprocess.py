@@ -1,7 +1,7 @@
 """``flexchain export``, ``splice`` and ``attach`` run in-process, checked on the numbers they write.
 
 ``tests/test_cli.py`` and the robot tests run these commands in subprocesses or through the
-library, which mutation testing cannot see; here ``flexchain.cli.main`` is called directly. Every
+library, which mutation testing cannot see; here ``flexchain.cli.main.main`` is called directly. Every
 written file is read back with lxml (not with flexchain's reader) and its joint stiffnesses,
 damping, masses, poses and options are compared with hand formulas from the beam's parameters:
 bending k = E·I/l (I = w t³/12, l = L/N), Hencky pieces of L/(2N), L/N, …, L/(2N) carrying
@@ -24,7 +24,7 @@ from lxml import etree
 import reference_beam as rb
 import reference_planar as rp
 import flexchain as fc
-from flexchain.cli import main
+from flexchain.cli.main import main
 
 E, RHO, G = 200e9, 7850.0, 9.80665
 W, T, L, N, TIP, DAMP = 0.03, 0.002, 0.4, 3, 0.05, 0.0125
@@ -453,7 +453,7 @@ def test_tip_moment_defaults_to_zero(tmp_path, capsys) -> None:
     urdf = _generate(tmp_path, capsys)
     res = json.loads(_run(capsys, "static", urdf, "--no-gravity", "--json"))
     assert res["tip_rotation_vector"] == [0.0, 0.0, 0.0]
-    from flexchain.cli import build_parser
+    from flexchain.cli.main import build_parser
 
     for cmd in (["static", "x.urdf"], ["view", "x.urdf"], ["simulate", "x.urdf", "--duration",
                                                            "1", "-o", "x.npz"]):
@@ -478,7 +478,7 @@ def test_invalid_or_missing_options_are_argparse_errors(tmp_path, capsys, argv) 
 
 
 def test_flags_parse_to_their_values() -> None:
-    from flexchain.cli import build_parser
+    from flexchain.cli.main import build_parser
 
     p = build_parser()
     a = p.parse_args(["view", "x.urdf", "--equilibrium", "--html", "v.html", "--package-dir", "d1",
@@ -504,7 +504,7 @@ def test_export_euler_integrator_is_written(tmp_path, capsys) -> None:
 
 
 def test_ctrl_c_reports_on_stderr_what_was_not_written(tmp_path, capsys, monkeypatch) -> None:
-    import flexchain.cli as cli
+    import flexchain.cli.main as cli
 
     def interrupted(a):
         raise KeyboardInterrupt

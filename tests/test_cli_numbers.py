@@ -1,6 +1,6 @@
 """Every CLI option whose value changes a number, checked on the number printed or written.
 
-The CLI runs in-process (``flexchain.cli.main``) so each check is cheap; the references are the
+The CLI runs in-process (``flexchain.cli.main.main``) so each check is cheap; the references are the
 hand formulas of tests/reference_beam.py and the independent planar chain of
 tests/reference_planar.py.
 """
@@ -20,7 +20,7 @@ import scipy.linalg
 import flexchain as fc
 import reference_beam as rb
 import reference_planar as rp
-from flexchain.cli import main
+from flexchain.cli.main import main
 
 E, RHO, G = 200e9, 7850.0, 9.80665
 W, T, L = 0.03, 0.002, 0.4          # a strip whose width and thickness differ by 15×

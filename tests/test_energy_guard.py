@@ -1,4 +1,4 @@
-"""The energy check of the implicit steps (flexchain.energy_guard).
+"""The energy check of the implicit steps (flexchain.analysis.energy_guard).
 
 Finding: at N = 300 the 1e-4 rad random start of the paper arm at dt = 10 ms gained +348 % of
 the energy the motion can use in its first 0.04 s: the first step's fixed-point iteration
@@ -14,8 +14,8 @@ import numpy as np
 import pytest
 
 import flexchain as fc
-from flexchain.energy_guard import EnergyGuard, linear_gain, linear_swing
-from flexchain.integrators import GeneralizedAlpha, StepState
+from flexchain.analysis.energy_guard import EnergyGuard, linear_gain, linear_swing
+from flexchain.analysis.integrators import GeneralizedAlpha, StepState
 
 
 def _arm(beam: fc.Beam, n: int) -> fc.FlexModel:

@@ -21,8 +21,8 @@ from hypothesis import strategies as st
 from lxml import etree
 
 import flexchain as fc
-from flexchain.cli import main
-from flexchain.export.tree import as_tree
+from flexchain.cli.main import main
+from flexchain.export.source import as_tree
 
 from conftest import require_module, require_tool
 
@@ -90,7 +90,11 @@ def test_mujoco_frequencies_match(mujoco: Any, paper_link: fc.FlexibleLink) -> N
     mj_hz = np.sqrt(w2[:3]) / (2 * math.pi)
     ours = fc.build(paper_link).natural_frequencies(3)
     assert np.allclose(mj_hz, ours, rtol=5e-4, atol=0)
-    assert np.allclose(mj_hz, ours, rtol=1e-10, atol=0)   # measured ~1e-13
+    # Same K and M (to 1e-15): the frequencies differ only by the eigensolvers' round-off, a
+    # backward error ~ n·eps relative to the largest eigenvalue, so ω_i² moves by up to
+    # n·eps·ω_max² (and f_i by half that relative to ω_i²)
+    bound = 0.5 * w2.size * np.finfo(float).eps * w2.max() / w2[:3]
+    assert np.all(np.abs(mj_hz / ours - 1) < bound)
     assert mj_hz[0] == pytest.approx(1.718196, abs=1e-6)   # the issue's figures
 
 
@@ -236,7 +240,7 @@ def test_export_from_urdf_and_model_equal_from_spec(kind: str, tmp_path: Path) -
     # MuJoCo's M(q) depends on it), their limits, efforts and velocities, the <arm> metadata and
     # the collisions of prefixed beam pieces; an axial stretch joint keeps its +-0.5 m limit.
     # Exporting the spec, its URDF or the model loaded from it gives the same files.
-    from flexchain.spec_file import load_spec
+    from flexchain.io.spec import load_spec
 
     if kind == "two_link_arm":
         src: Any = load_spec(REPO / "examples" / "two_link_arm.toml")
@@ -256,8 +260,8 @@ def test_export_from_urdf_and_model_equal_from_spec(kind: str, tmp_path: Path) -
 
 def test_unexported_features_name_mimic_couplings_and_mjcf_limits() -> None:
     # MJCF joints stay unlimited (as in flexchain's dynamics); SDF carries the <limit>s
-    from flexchain.export.urdf_in import unexported_features
-    from flexchain.spec_file import load_spec
+    from flexchain.io.urdf_tree import unexported_features
+    from flexchain.io.spec import load_spec
 
     text = fc.urdf_string(load_spec(REPO / "examples" / "two_link_arm.toml"))
     limits = "position limits of 2 driven joints (shoulder, elbow)"
@@ -426,7 +430,7 @@ def test_urdf_world_link_changes_no_physics(paper_link: fc.FlexibleLink, tmp_pat
 # -- command line --------------------------------------------------------------------------------
 def test_cli_export_every_format(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     spec = REPO / "examples" / "paper_arm.toml"
-    from flexchain.spec_file import load_spec
+    from flexchain.io.spec import load_spec
 
     link = load_spec(spec)
     for fmt, writer in (("mjcf", fc.to_mjcf), ("sdf", fc.to_sdf), ("urdf", fc.urdf_string)):
@@ -457,7 +461,7 @@ def test_cli_export_failure_leaves_no_file(tmp_path: Path, capsys: pytest.Captur
 def test_two_link_arm_exports_with_the_same_dynamics(mujoco: Any) -> None:
     # The multi-link arm (driven joints with rotor armature, two flexible links) through the
     # same exporter: MuJoCo's M(q) and passive forces equal Pinocchio's and flexchain's.
-    from flexchain.spec_file import load_spec
+    from flexchain.io.spec import load_spec
 
     arm = load_spec(REPO / "examples" / "two_link_arm.toml")
     model = fc.build(arm)
@@ -485,7 +489,7 @@ SPATIAL_CASES = {
     "spatial_rectangular": (lambda: fc.FlexibleLink(
         fc.Beam.rectangular(0.5, 0.03, 0.002, 200e9, 7850.0), segments=8, bending="spatial",
         tip_mass=0.1), (0.0, -0.05, -0.2)),
-    "two_link_arm": (lambda: __import__("flexchain.spec_file", fromlist=["load_spec"]).load_spec(
+    "two_link_arm": (lambda: __import__("flexchain.io.spec", fromlist=["load_spec"]).load_spec(
         REPO / "examples" / "two_link_arm.toml"), (0.0, 0.0, -1.0)),
 }
 
@@ -585,7 +589,7 @@ def test_cli_export_of_a_spliced_ur5(mujoco: Any, tmp_path: Path,
     # the meshes and the driven joints' position limits (the summary line says so); MuJoCo's
     # M(q) and passive forces equal flexchain's (Pinocchio's) for the spliced robot. URDF output
     # is refused with a one-line reason (the input already is that URDF).
-    from flexchain.robot import splice
+    from flexchain.robots.mount import splice
     from test_robot import ROBOTS, TUBE, _share, _urdf
 
     if ROBOTS is None:
@@ -765,7 +769,7 @@ def test_rpy_of_a_rotation_gives_it_back_at_and_near_gimbal_lock(roll: float, pi
                                                                   yaw: float) -> None:
     # scipy's as_euler warns "Gimbal lock detected" within ~1e-7 of pitch = ±90° and drops the
     # third angle: 2e-8 off at 1e-8 from the lock. The exporter's angles must be exact there.
-    from flexchain.export.tree import matrix_rpy
+    from flexchain.chain.tree import matrix_rpy
 
     rot = _rpy(roll, pitch, yaw)
     import warnings

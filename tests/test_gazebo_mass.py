@@ -1,6 +1,6 @@
 """``urdf_string(gazebo=True)``: massless links get a point mass without changing the dynamics.
 
-References, none sharing code with :mod:`flexchain.export.point_mass`: Pinocchio's CRBA, RNEA
+References, none sharing code with :mod:`flexchain.chain.point_mass`: Pinocchio's CRBA, RNEA
 and gravity torques of the plain URDF (whose masses are the spec's, written by code that does
 not know about the moves); SDFormat's own URDF converter (``ign sdf -p``), which drops a
 massless link with everything below it; ``check_urdf`` and yourdfpy; MuJoCo's mass matrix.
@@ -22,10 +22,10 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import flexchain as fc
-from flexchain.chain import Body, Chain, Joint
-from flexchain.cli import main
-from flexchain.export.point_mass import SDFORMAT_MIN_MASS, gazebo_chain
-from flexchain.export.tree import ExportError
+from flexchain.chain.chain import Body, Chain, Joint
+from flexchain.cli.main import main
+from flexchain.chain.point_mass import SDFORMAT_MIN_MASS, gazebo_chain
+from flexchain.errors import ExportError
 
 from conftest import require_module, require_tool
 from test_export import SPATIAL_CASES, _close, _full_mass, _ign, _sdf_model
@@ -184,7 +184,7 @@ def test_nothing_moves_when_no_link_is_massless(paper_beam: fc.Beam) -> None:
 
 def test_cli_gazebo_flag(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     spec = REPO / "examples" / "two_link_arm.toml"
-    from flexchain.spec_file import load_spec
+    from flexchain.io.spec import load_spec
 
     arm = load_spec(spec)
     out = tmp_path / "arm.urdf"

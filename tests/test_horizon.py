@@ -1,6 +1,6 @@
-"""The horizon weight of the error-controlled steps (flexchain.horizon) against its theory.
+"""The horizon weight of the error-controlled steps (flexchain.analysis.horizon) against its theory.
 
-The theory (module docstring of flexchain.horizon): a second-order step's phase error per step is
+The theory (module docstring of flexchain.analysis.horizon): a second-order step's phase error per step is
 c(ωh)³, so the phase error at t is φ(t) ∝ ∫₀ᵗ h² ds and the mean square error over the run
 ∝ ∫₀ᵀ φ² dt; for a given number of steps ∫ ds/h it is least for h(s)³ ∝ 1/∫ₛᵀ φ dt, in closed
 form h(s)/h(0) = 1/(1 − ζ²) with s/T = (15/16)(2ζ − (4/3)ζ³ + (2/5)ζ⁵). Checked here: the
@@ -23,8 +23,8 @@ from scipy.integrate import quad
 from scipy.optimize import minimize
 
 import flexchain as fc
-import flexchain.simulate as fsim
-from flexchain.horizon import HORIZON_CAP, RMS_GROWTH, horizon_weight, tolerance_factor
+import flexchain.analysis.simulate as fsim
+from flexchain.analysis.horizon import HORIZON_CAP, RMS_GROWTH, horizon_weight, tolerance_factor
 
 
 def _x_of(zeta: float) -> float:
@@ -299,7 +299,7 @@ def test_a_rough_start_costs_what_the_docs_say(paper_beam: fc.Beam, seed: int) -
 def test_the_averaged_estimate_is_floored() -> None:
     # horizon=True averages log(‖e‖/h³); an estimate below 1 % of the tolerance counts as 1 %
     # of it, so that a step of a motion at rest (estimate 0) adds log(0.01·tol/h³), not −690.
-    from flexchain.simulate import _log_constant
+    from flexchain.analysis.simulate import _log_constant
 
     h, tol = 2e-3, 3e-6
     assert _log_constant(0.0, h, tol) == pytest.approx(math.log(0.01 * tol / h**3), rel=1e-12)

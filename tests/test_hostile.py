@@ -26,9 +26,9 @@ import pinocchio as pin
 import pytest
 
 import flexchain as fc
-from flexchain._atomic import check_writable, write_bytes_atomic
-from flexchain import cli
-from flexchain.spec_file import load_spec
+from flexchain.io.atomic import check_writable, write_bytes_atomic
+from flexchain.cli import main as cli
+from flexchain.io.spec import load_spec
 
 REPO = Path(__file__).resolve().parents[1]
 BEAM = fc.Beam.rectangular(length=0.5, width=0.08, thickness=0.001, youngs_modulus=200e9,
@@ -386,9 +386,9 @@ def test_radau_with_a_tiny_step_is_refused_up_front(model: fc.FlexModel) -> None
 
 def test_simulation_bytes_matches_what_is_kept() -> None:
     # 1000 steps, all kept: (2·nv + 4) doubles per sample, twice, + the sample-time arrays
-    est = fc.memory.simulation_bytes(5, 1.0, 1e-3, "radau", record_every=1)
+    est = fc.chain.memory.simulation_bytes(5, 1.0, 1e-3, "radau", record_every=1)
     assert est == 2 * 8 * 14 * (1000 + 2) + 2 * 8 * 1002
-    assert fc.memory.simulation_bytes(5, 1.0, 1e-9, "implicit") < 10 * 2**20   # thinned
+    assert fc.chain.memory.simulation_bytes(5, 1.0, 1e-9, "implicit") < 10 * 2**20   # thinned
 
 
 # -- the command line ----------------------------------------------------------------------------------
@@ -408,9 +408,9 @@ def test_cli_zmq_url_garbage_and_nobody_answering(folder: Folder) -> None:
 
 def test_check_zmq_url_api() -> None:
     with raises(fc.SpecError, "zmq_url"):
-        fc.view.check_zmq_url("tcp://127.0.0.1:99999")
+        fc.view.viewer.check_zmq_url("tcp://127.0.0.1:99999")
     with raises(fc.ViewerConnectionError, "zmq_url"):
-        fc.view.check_zmq_url("tcp://127.0.0.1:9", timeout=0.2)
+        fc.view.viewer.check_zmq_url("tcp://127.0.0.1:9", timeout=0.2)
 
 
 def main(capsys: pytest.CaptureFixture[str], *args: str) -> tuple[int, str]:
@@ -641,7 +641,7 @@ def test_cli_generate_force_under_a_memory_limit(folder: Folder) -> None:
     out = run_cli("generate", "--segments", "300", "-o", "n300.urdf", "--force",
                   cwd=folder.path, preexec=_limit_address_space)
     assert out.returncode == 0, out.stderr
-    assert fc.urdf_read.count_movable_joints(folder.expect("n300.urdf")) == 300
+    assert fc.io.urdf_read.count_movable_joints(folder.expect("n300.urdf")) == 300
 
 
 LOAD_UNDER_LIMIT = """
@@ -671,18 +671,18 @@ def test_joints_counted_while_streaming_before_reading(folder: Folder,
                      f'<limit lower="-1" upper="1" effort="1" velocity="1"/></joint>'
                      for i in range(1, 2001))
     big.write_text(f'<robot name="r"><link name="l0"/>{joints}</robot>')
-    assert fc.urdf_read.count_movable_joints(big) == 2000
+    assert fc.io.urdf_read.count_movable_joints(big) == 2000
 
     def must_not_read(*a: Any) -> str:
         raise AssertionError("the file was read into memory before the size check")
 
-    monkeypatch.setattr(fc.urdf_read, "urdf_text", must_not_read)
+    monkeypatch.setattr(fc.io.urdf_read, "urdf_text", must_not_read)
     with raises(fc.ModelTooLargeError, "nv >= "):
         fc.load(big)
 
 
 def test_memory_limits_reports_rlimit() -> None:
-    code = "import flexchain as fc; print(sorted(fc.memory.memory_limits()))"
+    code = "import flexchain as fc; print(sorted(fc.chain.memory.memory_limits()))"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          timeout=60, preexec_fn=_limit_address_space, check=True)
     assert "RLIMIT_AS" in out.stdout

@@ -59,10 +59,15 @@ def test_reduced_model_keeps_the_first_modes(paper_beam: fc.Beam) -> None:
     lin = model.linearize()
     red = lin.reduce(modes=3)
     assert red.A.shape == (6, 6) and red.B.shape == (6, 1) and red.C.shape == (1, 6)
-    full = np.sort_complex(lin.poles())
-    kept = np.sort_complex(red.poles())
-    for p in kept:
-        assert np.min(np.abs(full - p)) < 1e-9 * abs(p)
+    # Both pole sets come from eigensolvers with a backward error ~ eps·||A||: a simple pole λ
+    # moves by at most its condition number s = ||y||·||x||/|yᴴx| times that (first order).
+    poles, vectors = np.linalg.eig(lin.A)
+    left = np.linalg.inv(vectors)
+    eps = np.finfo(float).eps
+    for p in red.poles():
+        i = int(np.argmin(np.abs(poles - p)))
+        s = np.linalg.norm(left[i]) * np.linalg.norm(vectors[:, i]) / abs(left[i] @ vectors[:, i])
+        assert abs(poles[i] - p) < 2 * eps * np.linalg.norm(lin.A, 2) * s
     # The static gain of the first modes is most of the tip compliance (3EI/L³)⁻¹ ≈ 1/32 m/N.
     dc_full = -(lin.C @ np.linalg.solve(lin.A, lin.B))[0, 0]
     dc_red = -(red.C @ np.linalg.solve(red.A, red.B))[0, 0]

@@ -162,4 +162,4 @@ def test_memory_estimate_matches_measurement() -> None:
                          text=True, timeout=120, check=True)
     measured = int(out.stdout.split()[-1])
     assert measured <= fc.data_bytes(nv) <= 1.5 * measured
-    assert fc.memory.max_dofs(fc.data_bytes(123)) == 123
+    assert fc.chain.memory.max_dofs(fc.data_bytes(123)) == 123

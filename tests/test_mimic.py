@@ -24,7 +24,7 @@ from hypothesis import strategies as st
 from lxml import etree
 
 import flexchain as fc
-from flexchain.robot import attach
+from flexchain.robots.mount import attach
 
 MULT, OFFSET = -0.6, 0.3
 D1, D2 = 0.05, 0.3        # joint damping of j1 and of the mimicking j2, N·m·s/rad
@@ -258,7 +258,7 @@ def test_the_static_tangent_on_every_coordinate(fm: fc.FlexModel, ref: Reference
                                                 follower: bool) -> None:
     """∂(g − Jᵀ w)/∂q, the mimicked joint's column included (it moves j2 as well), against
     central differences of the reference (h = 1e-6 rad; agreement measured to ~1e-9)."""
-    from flexchain.statics import _gravity, _make_load
+    from flexchain.analysis.statics import _gravity, _make_load
 
     force = np.array([0.5, 0.0, -3.0])
     load = _make_load(fm, force, (0.0, 0.1, 0.0), True, follower)
@@ -426,7 +426,7 @@ def test_a_mimicking_joint_adds_its_rotor_inertia_to_its_leader() -> None:
     (kinetic energy ½(A_a + 4 A_b) q̇_a²). Reference: Pinocchio's plain model of the same file
     (no mimic, no flexchain code), the hand-written A added to its CRBA and the hand-written G:
     M = Gᵀ (M_full + A_full) G. It once read 0.2 (b's rotor replacing a's)."""
-    from flexchain.arm import Arm, DrivenJoint, RigidLink
+    from flexchain.description.arm import Arm, DrivenJoint, RigidLink
 
     arm = Arm((DrivenJoint("a", "y", rotor_inertia=1e-3, gear_ratio=10.0),
                RigidLink("r", 0.3, 1.2, radius=0.02),
@@ -482,7 +482,7 @@ def test_cli_pose_checks_the_mimic_follower_against_its_limits(
     (exit status 1), naming j2, its value, its range and j1's allowed range, in every command
     that takes a pose; the ends are accepted. An offset 0.7 puts j2 outside at the default
     j1 = 0: refused without --pose too. It once ran with j2 at 2.5 rad."""
-    from flexchain.cli import main
+    from flexchain.cli.main import main
 
     def write(offset: float) -> str:
         text = _mounted(_robot(mimic=f'<mimic joint="j1" multiplier="2.0" offset="{offset}"/>'))
@@ -520,7 +520,7 @@ def test_cli_pose_checks_the_mimic_follower_against_its_limits(
 def test_what_pinocchio_does_with_mimic_joints_alone(fm: fc.FlexModel, ref: Reference) -> None:
     """Why flexchain computes some algorithms itself (Pinocchio 4.1): ABA, the derivatives and
     the energies refuse mimic joints, the Coriolis matrix is wrong, and CRBA is right on a fresh
-    Data only. If this test fails, Pinocchio changed: the stand-ins in flexchain.mimic may go."""
+    Data only. If this test fails, Pinocchio changed: the stand-ins in flexchain.model.mimic may go."""
     model = fm.model
     rng = np.random.default_rng(9)
     q, v = rng.uniform(-1, 1, fm.nv), rng.normal(size=fm.nv)

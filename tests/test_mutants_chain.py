@@ -164,7 +164,7 @@ def test_piece_shapes_are_the_beam_they_stand_for() -> None:
 def test_append_link_with_another_spatial_order() -> None:
     # The order and alternation of a spatial node can be chosen (to measure the default): with
     # order (x, y, z), odd nodes are x, y, z and even ones z, y, x; alternate=False keeps x, y, z.
-    from flexchain.chain import append_link
+    from flexchain.chain.chain import append_link
 
     link = fc.FlexibleLink(fc.Beam.rectangular(L, W, T, E, RHO), segments=2, bending="spatial")
     for alternate, second in ((True, ["j2_z", "j2_y", "j2_x"]), (False, ["j2_x", "j2_y", "j2_z"])):

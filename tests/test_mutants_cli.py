@@ -18,7 +18,7 @@ import scipy.linalg
 
 import reference_beam as rb
 import reference_planar as rp
-from flexchain.cli import main
+from flexchain.cli.main import main
 
 E, RHO, G = 200e9, 7850.0, 9.80665
 W, T, L, N, TIP = 0.03, 0.002, 0.4, 6, 0.05
@@ -285,7 +285,7 @@ def test_paper_json_and_text(capsys) -> None:
 
 # -- option parsing: --energy-tol and the section's required size ---------------------------------
 def test_energy_tol_values_and_refusals(capsys) -> None:
-    from flexchain.cli import build_parser
+    from flexchain.cli.main import build_parser
 
     base = ["simulate", "arm.urdf", "--duration", "1", "-o", "out.npz", "--energy-tol"]
     parser = build_parser()
@@ -443,7 +443,7 @@ def test_view_draws_on_the_server_given_by_zmq_url(arm, tmp_path: Path, capsys) 
 
     ghost = "/meshcat/flexchain/ghost/visuals/seg1_0"
     html = tmp_path / "v.html"
-    with fc.view.Viewer(fc.load(arm)) as owner:
+    with fc.view.viewer.Viewer(fc.load(arm)) as owner:
         assert "/meshcat/flexchain/arm/visuals/seg1_0" in _scene_paths(owner.static_html())
         assert ghost not in _scene_paths(owner.static_html())
         capsys.readouterr()

@@ -15,7 +15,7 @@ import pytest
 
 import flexchain as fc
 import reference_planar as rp
-from flexchain import dynamics
+from flexchain.model import dynamics
 from test_off_defaults import D3, SEG, _hand_planar, _hand_urdf
 
 Q = np.array([0.4, -0.3, 0.25])                  # rad: a bent shape away from the references

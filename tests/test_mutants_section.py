@@ -14,7 +14,7 @@ import math
 import pytest
 
 from flexchain.errors import SpecError
-from flexchain.section import Circular, Rectangular, Tube, saint_venant_torsion_constant
+from flexchain.description.section import Circular, Rectangular, Tube, saint_venant_torsion_constant
 
 
 def _refusal(make, *args: float) -> SpecError:

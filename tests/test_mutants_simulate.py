@@ -31,7 +31,7 @@ import scipy.linalg
 import flexchain as fc
 import reference_beam as rb
 import reference_planar as rp
-from flexchain.simulate import STEPS_PER_PERIOD, _Implicit
+from flexchain.analysis.simulate import STEPS_PER_PERIOD, _Implicit
 
 G = rp.GRAVITY
 SCIPY = ("radau", "bdf")
@@ -311,7 +311,7 @@ def test_implicit_step_that_never_converges_says_how_far_it_was_cut(integrator: 
     assert f"integrator={integrator!r}" in text
     for hint in ("use a smaller dt", "error-controlled steps (rtol=1e-4, no dt)",
                  "more numerical damping of the unresolved modes (integrator='implicit' with "
-                 f"rho_inf below the default {fc.simulate.DEFAULT_RHO_INF:g}, e.g. rho_inf=0.5)",
+                 f"rho_inf below the default {fc.analysis.simulate.DEFAULT_RHO_INF:g}, e.g. rho_inf=0.5)",
                  "The trajectory up to the last good sample is in .trajectory"):
         assert hint in text
     with pytest.raises(fc.SimulationError) as info:
@@ -421,8 +421,8 @@ def test_error_controlled_steps_land_on_a_breakpoint_of_the_torque() -> None:
 # Each test below names the mutants it was written against; every kill was checked by putting the
 # mutant into simulate.py by hand (docs/testing.md, "simulate: the open survivors").
 
-import flexchain.simulate as sim_mod                                    # noqa: E402
-from flexchain.integrators import StepSolver                            # noqa: E402
+import flexchain.analysis.simulate as sim_mod                                    # noqa: E402
+from flexchain.analysis.integrators import StepSolver                            # noqa: E402
 
 
 def _spring_hinge(k: float, q_ref: float) -> tuple[fc.FlexModel, float]:
@@ -466,7 +466,7 @@ def test_refusals_name_the_field_the_value_and_the_range(kwargs: dict, error: ty
 
 
 def test_the_simulate_function_defaults_to_the_implicit_integrator() -> None:
-    # flexchain.simulate.simulate called without integrator (FlexModel.simulate passes its own
+    # flexchain.analysis.simulate.simulate called without integrator (FlexModel.simulate passes its own
     # default): the implicit integrator, with the hub's angular momentum τ·t (mutant simulate 2).
     model, chain, tau = _hub_arm(), _hub_chain(), 0.02
     traj = sim_mod.simulate(model, 0.03, dt=0.01, torque=tau, gravity=False, progress=False)
@@ -580,7 +580,7 @@ def test_energy_refusal_report_names_the_bound_and_what_to_try(
     # 0, so both bounds are energy_tol itself), and what to try for an energy gain, not the
     # default hint. (Mutants _Implicit.advance 27: the hint dropped; _failure 9, 10: "balance"
     # misspelled; _failure 14, _hint 6: wording.)
-    from flexchain.energy_guard import EnergyGuard
+    from flexchain.analysis.energy_guard import EnergyGuard
 
     def refuse(self, s0, s1, h, tau, w):
         self.last_gain, self.last_kind = 0.5, kind
@@ -922,7 +922,7 @@ def test_refusals_of_a_model_without_actuated_joint_and_of_the_functions_q0() ->
 
 
 def test_the_simulate_function_defaults_to_gravity_and_a_dead_tip_load() -> None:
-    # flexchain.simulate.simulate (public: flexchain.simulate is the module) without gravity
+    # flexchain.analysis.simulate.simulate (public: flexchain.analysis.simulate is the module) without gravity
     # and follower: gravity on, the tip force fixed in the world. On the strip with a tip force
     # P down from rest: J_e q̈ + k q = (M_g + P l) cos q (l = L/2), solved here by solve_ivp at
     # rtol 1e-11; q reaches 1.19 rad in 0.3 s, where gravity off or a follower force (moment
@@ -1033,7 +1033,7 @@ def test_energy_refusals_are_counted_once_and_not_as_steps(refused: tuple[int, .
     # refused and info["steps"] the number it accepted, both counted by the stand-in itself, not
     # by the driver; every refusal is a cut. (Mutants _Implicit._try 27: energy_cuts += 2; 29:
     # a refused step counted as a step.)
-    from flexchain.energy_guard import EnergyGuard
+    from flexchain.analysis.energy_guard import EnergyGuard
 
     real = EnergyGuard.accept
     seen = {"calls": 0, "accepted": 0, "refused": 0}

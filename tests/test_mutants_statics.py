@@ -14,7 +14,7 @@ import pytest
 
 import flexchain as fc
 import reference_planar as rp
-from flexchain import statics
+from flexchain.analysis import statics
 from test_off_defaults import SEG, _hand_planar, _hand_urdf
 
 Q = np.array([0.4, -0.3, 0.25])                  # rad: a bent shape away from the references

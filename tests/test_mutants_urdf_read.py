@@ -236,13 +236,13 @@ def test_movable_joints_counted_from_text_bytes_and_path(tmp_path) -> None:
     path = tmp_path / "hand.urdf"
     path.write_text(text)
     for source in (text, "\n  " + text, text.encode("utf-8"), path, str(path)):
-        assert fc.urdf_read.count_movable_joints(source) == 3
-    assert fc.urdf_read.count_movable_joints(text, stop_after=1) == 2    # stops after the 2nd
+        assert fc.io.urdf_read.count_movable_joints(source) == 3
+    assert fc.io.urdf_read.count_movable_joints(text, stop_after=1) == 2    # stops after the 2nd
 
 
 @pytest.mark.parametrize("as_file", [False, True])
 def test_memory_refusal_at_its_boundary(tmp_path, as_file: bool) -> None:
-    from flexchain.memory import data_bytes
+    from flexchain.chain.memory import data_bytes
 
     source = _hand()
     if as_file:

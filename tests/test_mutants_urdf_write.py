@@ -18,7 +18,7 @@ from pathlib import Path
 import pytest
 
 import flexchain as fc
-import flexchain.urdf_write as uw
+import flexchain.io.urdf_write as uw
 from flexchain import Arm, DrivenJoint, RigidLink
 
 L, W, T, E, RHO, N = 0.5, 0.08, 0.001, 200e9, 7850.0, 2
@@ -132,14 +132,14 @@ def test_version_and_gazebo_tip_frame_are_written() -> None:
 
 
 def test_number_filters() -> None:
-    assert uw._num(-0.0) == "0.0"                  # no "-0.0" in a URDF
-    assert uw._num(0.1) == "0.1" and float(uw._num(1 / 3)) == 1 / 3
-    assert uw._nums(0.25) == "0.25"                # a scalar through the list filter
-    assert uw._nums([1, 2.5]) == "1.0 2.5"
+    assert uw.format_number(-0.0) == "0.0"                  # no "-0.0" in a URDF
+    assert uw.format_number(0.1) == "0.1" and float(uw.format_number(1 / 3)) == 1 / 3
+    assert uw.format_numbers(0.25) == "0.25"                # a scalar through the list filter
+    assert uw.format_numbers([1, 2.5]) == "1.0 2.5"
     for bad in (math.inf, -math.inf, math.nan):
         with pytest.raises(ValueError, match=r"refusing to write a non-finite number \(.*\) "
                                              r"into a URDF"):
-            uw._num(bad)
+            uw.format_number(bad)
 
 
 def test_template_dir_prefers_the_packaged_folder(tmp_path: Path,
@@ -154,8 +154,8 @@ def test_template_dir_falls_back_to_the_source_tree_then_refuses(
         tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setattr(uw.resources, "files", lambda name: tmp_path / "no_package")
     checkout = tmp_path / "checkout"
-    (checkout / "src" / "flexchain").mkdir(parents=True)
-    monkeypatch.setattr(uw, "__file__", str(checkout / "src" / "flexchain" / "urdf_write.py"))
+    (checkout / "src" / "flexchain" / "io").mkdir(parents=True)
+    monkeypatch.setattr(uw, "__file__", str(checkout / "src" / "flexchain" / "io" / "urdf_write.py"))
     (checkout / "urdf_templates").mkdir()          # <checkout>/urdf_templates, beside src/
     assert uw.template_dir() == checkout / "urdf_templates"
     (checkout / "urdf_templates").rmdir()

@@ -110,7 +110,7 @@ def test_colormap_anchors_are_viridis() -> None:
     cm = require_module("matplotlib", "plot").colormaps["viridis"]
     for t, anchor in zip((0.0, 0.25, 0.5, 0.75, 1.0), ANCHORS):
         np.testing.assert_allclose(cm(t)[:3], anchor, atol=1e-3)
-    np.testing.assert_allclose(np.array(fc.view.COLORMAP), ANCHORS, atol=0)
+    np.testing.assert_allclose(np.array(fc.view.viewer.COLORMAP), ANCHORS, atol=0)
 
 
 @pytest.mark.parametrize("vmax", [None, 2.0, 0.8])
@@ -118,13 +118,13 @@ def test_moment_colors_interpolate_between_the_anchors(vmax: float | None) -> No
     values = np.array([0.0, -0.1, 0.25, 0.4, -0.5, 0.6, 0.75, 0.9, -1.0, 1.5, 3.0])
     top = 3.0 if vmax is None else vmax
     expected = np.array([_viridis5(min(abs(v) / top, 1.0)) for v in values])
-    np.testing.assert_allclose(fc.view.moment_colors(values, vmax), expected, atol=1e-12)
+    np.testing.assert_allclose(fc.view.viewer.moment_colors(values, vmax), expected, atol=1e-12)
 
 
 def test_moment_colors_of_no_moment_are_the_first_anchor() -> None:
-    np.testing.assert_allclose(fc.view.moment_colors(np.zeros(3)), np.tile(ANCHORS[0], (3, 1)),
+    np.testing.assert_allclose(fc.view.viewer.moment_colors(np.zeros(3)), np.tile(ANCHORS[0], (3, 1)),
                                atol=0)
-    np.testing.assert_allclose(fc.view.moment_colors([0, 1, 2]),
+    np.testing.assert_allclose(fc.view.viewer.moment_colors([0, 1, 2]),
                                [ANCHORS[0], _viridis5(0.5), ANCHORS[4]], atol=1e-12)
 
 
@@ -138,7 +138,7 @@ Q4 = np.array([0.03, -0.015, 0.0075, 0.0])
 def test_pieces_are_coloured_by_their_spring_moment(strip4: fc.FlexModel) -> None:
     k = EI * 4 / L
     moments = k * Q4
-    with fc.view.Viewer(strip4) as viewer:
+    with fc.view.viewer.Viewer(strip4) as viewer:
         viewer.display(Q4, color_by="moment")
         coloured = _commands(viewer.static_html())
         viewer.display(Q4)                                     # back to the URDF's colours
@@ -169,7 +169,7 @@ def _colorbar(html: str) -> tuple[list[str], list[tuple[tuple[int, int, int], st
 
 
 def test_colorbar_labels_and_stops(strip4: fc.FlexModel) -> None:
-    with fc.view.Viewer(strip4) as viewer:
+    with fc.view.viewer.Viewer(strip4) as viewer:
         viewer.display(Q4, color_by="moment")
         html = viewer.static_html()
     assert html.index('id="flexchain-colorbar"') < html.index("</body>")
@@ -185,7 +185,7 @@ def test_colorbar_labels_and_stops(strip4: fc.FlexModel) -> None:
 
 
 def test_unloaded_pieces_all_take_the_first_colour(strip4: fc.FlexModel) -> None:
-    with fc.view.Viewer(strip4) as viewer:
+    with fc.view.viewer.Viewer(strip4) as viewer:
         viewer.display(strip4.neutral(), color_by="moment")
         html = viewer.static_html()
     objects = _objects(_commands(html))
@@ -200,7 +200,7 @@ def test_unloaded_pieces_all_take_the_first_colour(strip4: fc.FlexModel) -> None
                                  "http://127.0.0.1:7000"])
 def test_a_malformed_server_address_is_refused_by_name(url) -> None:
     with pytest.raises(fc.SpecError) as info:
-        fc.view.check_zmq_url(url)
+        fc.view.viewer.check_zmq_url(url)
     assert info.value.field == "zmq_url" and info.value.value == url
     assert "tcp://HOST:PORT" in info.value.valid
     assert str(info.value).startswith(f"zmq_url = {url!r} is invalid")
@@ -210,7 +210,7 @@ def test_a_malformed_server_address_is_refused_by_name(url) -> None:
 def test_a_port_out_of_range_is_refused_by_name(port: int) -> None:
     url = f"tcp://127.0.0.1:{port}"
     with pytest.raises(fc.SpecError) as info:
-        fc.view.check_zmq_url(url, timeout=0.2)
+        fc.view.viewer.check_zmq_url(url, timeout=0.2)
     assert info.value.field == "zmq_url" and info.value.value == url
     assert "1..65535" in info.value.valid
 
@@ -220,13 +220,13 @@ def test_the_ends_of_the_port_range_are_tried(port: int) -> None:
     """Ports 1 and 65535 are valid: nobody answers there, which is a connection error."""
     url = f"tcp://127.0.0.1:{port}"
     with pytest.raises(fc.ViewerConnectionError) as info:
-        fc.view.check_zmq_url(url, timeout=0.2)
+        fc.view.viewer.check_zmq_url(url, timeout=0.2)
     assert repr(url) in str(info.value) and "0.2 s" in str(info.value)
 
 
 def test_an_address_zmq_rejects_is_a_spec_error() -> None:
     with pytest.raises(fc.SpecError) as info:
-        fc.view.check_zmq_url("tcp://-:5000", timeout=0.2)
+        fc.view.viewer.check_zmq_url("tcp://-:5000", timeout=0.2)
     assert info.value.field == "zmq_url" and info.value.value == "tcp://-:5000"
     assert "zmq accepts" in info.value.valid
 
@@ -267,8 +267,8 @@ def test_play_shows_each_sample_on_schedule_and_ends_on_the_last(
     """speed None: the default, real time."""
     traj = _trajectory()
     clock = _FakeClock()
-    with fc.view.Viewer(rod3) as viewer:
-        monkeypatch.setattr(fc.view, "time", clock)
+    with fc.view.viewer.Viewer(rod3) as viewer:
+        monkeypatch.setattr(fc.view.viewer, "time", clock)
         viewer.play(traj) if speed is None else viewer.play(traj, speed=speed)
         speed = speed or 1.0
         monkeypatch.undo()
@@ -285,14 +285,14 @@ def test_play_shows_each_sample_on_schedule_and_ends_on_the_last(
 @pytest.mark.parametrize("speed", [0.0, -1.0, math.inf, math.nan])
 def test_play_refuses_a_speed_that_is_not_a_positive_number(rod3: fc.FlexModel,
                                                             speed: float) -> None:
-    with fc.view.Viewer(rod3) as viewer:
+    with fc.view.viewer.Viewer(rod3) as viewer:
         with pytest.raises(fc.FlexchainError, match="speed"):
             viewer.play(_trajectory(), speed=speed)
 
 
 def test_animation_runs_at_30_frames_a_second_in_real_time_by_default(rod3: fc.FlexModel) -> None:
     traj = _trajectory()                                   # 0.2 s
-    with fc.view.Viewer(rod3) as viewer:
+    with fc.view.viewer.Viewer(rod3) as viewer:
         frames = viewer.animate(traj)
         anim = [c for c in _commands(viewer.static_html()) if c["type"] == "set_animation"]
     assert frames == 7                                     # 0.2 s × 30 /s, and the first
@@ -312,7 +312,7 @@ def test_animation_frames_are_the_trajectory_samples(rod3: fc.FlexModel, fps: fl
     Each frame's pose of each piece (cylinders included) is what Pinocchio's own display of
     that sample puts on the server."""
     traj = _trajectory()
-    with fc.view.Viewer(rod3) as viewer:
+    with fc.view.viewer.Viewer(rod3) as viewer:
         frames = viewer.animate(traj, fps=fps, speed=speed)
         cmds = _commands(viewer.static_html())
         expected = []
@@ -341,7 +341,7 @@ OVERLAY = "/meshcat/flexchain/overlays"
 
 
 def _overlays(model: fc.FlexModel, q, **options) -> dict[str, dict]:
-    with fc.view.Viewer(model) as viewer:
+    with fc.view.viewer.Viewer(model) as viewer:
         viewer.display(q, **options)
         return _objects(_commands(viewer.static_html()))
 
@@ -409,7 +409,7 @@ LIGHT = fc.Beam.rectangular(L, 0.01, THICK, E, RHO)          # w = 0.77 N/m: und
 def test_elastica_overlay_is_refused_for_loads_it_does_not_solve(beam: fc.Beam, force,
                                                                  gravity: bool) -> None:
     model = fc.build(fc.FlexibleLink(beam, segments=3, tip_mass=0.01))
-    with fc.view.Viewer(model) as viewer:
+    with fc.view.viewer.Viewer(model) as viewer:
         with pytest.warns(UserWarning, match="elastica overlay needs a vertical tip load"):
             viewer.display(model.neutral(), reference="both", tip_force=force, gravity=gravity)
         objects = _objects(_commands(viewer.static_html()))
@@ -424,7 +424,7 @@ def test_elastica_overlay_is_refused_for_loads_it_does_not_solve(beam: fc.Beam, 
 ], ids=["lateral", "hub", "stepped"])
 def test_theory_overlays_need_a_lone_clamped_uniform_vertical_link(link: fc.FlexibleLink) -> None:
     model = fc.build(link)
-    with fc.view.Viewer(model) as viewer:
+    with fc.view.viewer.Viewer(model) as viewer:
         with pytest.warns(UserWarning, match="beam-theory overlays need a single clamped"):
             viewer.display(model.neutral(), reference="both", tip_force=(0.0, 0.0, -1.0),
                            gravity=False)
@@ -433,7 +433,7 @@ def test_theory_overlays_need_a_lone_clamped_uniform_vertical_link(link: fc.Flex
 
 
 def test_an_unknown_reference_is_refused_by_name(strip4: fc.FlexModel) -> None:
-    with fc.view.Viewer(strip4) as viewer:
+    with fc.view.viewer.Viewer(strip4) as viewer:
         with pytest.raises(fc.FlexchainError, match="reference = 'beam' is invalid"):
             viewer.display(reference="beam")
 
@@ -518,7 +518,7 @@ def test_side_camera_frames_the_straight_and_the_bent_arm(plane: str) -> None:
     assert abs(q.sum()) > 0.2                                      # visibly bent (tip slope)
     normal, up = ((0, -1, 0), (0, 0, 1)) if plane == "vertical" else ((0, 0, 1), (0, -1, 0))
     centre, position = _framing(model, q, normal, up)
-    with fc.view.Viewer(model) as viewer:
+    with fc.view.viewer.Viewer(model) as viewer:
         viewer.display(model.neutral(), camera=False)               # the camera left alone
         untouched = _commands(viewer.static_html())
         viewer.side_camera(q)                                       # framed for q, not the shown
@@ -539,7 +539,7 @@ def test_side_camera_frames_the_straight_and_the_bent_arm(plane: str) -> None:
 def test_display_frames_the_first_shape_and_keeps_the_camera_after(strip4: fc.FlexModel) -> None:
     q = strip4.static_equilibrium(tip_force=(0.0, 0.0, -3.0), gravity=False).q
     centre, position = _framing(strip4, q, (0, -1, 0), (0, 0, 1))
-    with fc.view.Viewer(strip4) as viewer:
+    with fc.view.viewer.Viewer(strip4) as viewer:
         viewer.display(q)
         viewer.display(strip4.neutral())                            # the user's view stays
         cmds = _commands(viewer.static_html())
@@ -548,7 +548,7 @@ def test_display_frames_the_first_shape_and_keeps_the_camera_after(strip4: fc.Fl
 
 
 def test_set_camera_shifts_the_scene_and_places_the_camera(strip4: fc.FlexModel) -> None:
-    with fc.view.Viewer(strip4) as viewer:
+    with fc.view.viewer.Viewer(strip4) as viewer:
         viewer.set_camera([0.1, 0.2, 0.3], [1.0, -2.0, 0.5])
         cmds = _commands(viewer.static_html())
     np.testing.assert_allclose(_transforms(cmds)["/meshcat/flexchain"],
@@ -558,7 +558,7 @@ def test_set_camera_shifts_the_scene_and_places_the_camera(strip4: fc.FlexModel)
 
 
 def test_grid_and_axes_are_hidden(strip4: fc.FlexModel) -> None:
-    with fc.view.Viewer(strip4) as viewer:
+    with fc.view.viewer.Viewer(strip4) as viewer:
         props = _properties(_commands(viewer.static_html()))
     assert props[("/Grid", "visible")] is False
     assert props[("/Axes", "visible")] is False
@@ -574,7 +574,7 @@ def test_ghost_of_a_link_on_a_hub_follows_the_hub_with_its_springs_at_rest() -> 
     c, s = math.cos(0.4), math.sin(0.4)
     turn = np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])       # about +y
     edges = np.concatenate(([0.0], (np.arange(1, 4) - 0.5) * L / 3, [L]))
-    with fc.view.Viewer(model) as viewer:
+    with fc.view.viewer.Viewer(model) as viewer:
         viewer.display(q, ghost=True)
         on = _commands(viewer.static_html())
         viewer.display(q, ghost=False)
@@ -593,7 +593,7 @@ def test_ghost_of_a_link_on_a_hub_follows_the_hub_with_its_springs_at_rest() -> 
 
 def test_round_pieces_are_coloured_too(rod3: fc.FlexModel) -> None:
     q = np.array([0.02, 0.01, 0.0])
-    with fc.view.Viewer(rod3) as viewer:
+    with fc.view.viewer.Viewer(rod3) as viewer:
         viewer.display(q, color_by="moment")
         objects = _objects(_commands(viewer.static_html()))
     for i, t in enumerate([1.0, 0.5, 0.0]):
@@ -604,7 +604,7 @@ def test_round_pieces_are_coloured_too(rod3: fc.FlexModel) -> None:
 
 def test_display_defaults_draw_the_arm_alone(strip4: fc.FlexModel) -> None:
     """No ghost, no overlay, no arrow unless asked; reference="none" is the same as None."""
-    with fc.view.Viewer(strip4) as viewer:
+    with fc.view.viewer.Viewer(strip4) as viewer:
         viewer.display(Q4)
         plain = _objects(_commands(viewer.static_html()))
         viewer.display(Q4, reference="none")
@@ -623,11 +623,11 @@ def test_no_browser_opens_unless_asked(strip4: fc.FlexModel, monkeypatch: pytest
 
     opened: list[str] = []
     monkeypatch.setattr(webbrowser, "open", lambda url, *args, **kwargs: opened.append(url))
-    with fc.view.Viewer(strip4):
+    with fc.view.viewer.Viewer(strip4):
         pass
     strip4.view().close()
     assert opened == []
-    with fc.view.Viewer(strip4, open=True) as viewer:
+    with fc.view.viewer.Viewer(strip4, open=True) as viewer:
         assert opened == [viewer.url]
         viewer.open()
         assert opened == [viewer.url] * 2
@@ -700,7 +700,7 @@ def test_a_robots_mesh_is_found_in_its_package_folder_and_drawn_to_scale(sea) ->
     visual origin, turned and scaled as the URDF says; the box rides on j1 alone."""
     model, share = sea
     q = np.array([0.4, -0.7])
-    with fc.view.Viewer(model, package_dirs=[share]) as viewer:
+    with fc.view.viewer.Viewer(model, package_dirs=[share]) as viewer:
         viewer.display(q)
         cmds = _commands(viewer.static_html())
     mesh = _objects(cmds)[MESH_NODE]["object"]["geometries"][0]
@@ -718,7 +718,7 @@ def test_a_mesh_not_found_is_a_clear_error(sea, tmp_path) -> None:
     model, _ = sea
     for dirs in (None, [str(tmp_path)]):
         with pytest.raises(fc.FlexchainError) as info:
-            fc.view.Viewer(model, package_dirs=dirs)
+            fc.view.viewer.Viewer(model, package_dirs=dirs)
         message = str(info.value)
         assert message.startswith("could not read the URDF's visual geometry: ")
         assert "package://pkg/meshes/b.stl" in message
@@ -737,7 +737,7 @@ def test_an_animation_keeps_a_meshs_scale(sea) -> None:
     times = np.array([0.0, 0.1, 0.2])
     qs = np.array([[0.0, 0.0], [0.3, -0.2], [0.8, 0.5]])
     traj = fc.Trajectory(times=times, q=qs, v=np.zeros_like(qs), tip_positions=np.zeros((3, 3)))
-    with fc.view.Viewer(model, package_dirs=[share]) as viewer:
+    with fc.view.viewer.Viewer(model, package_dirs=[share]) as viewer:
         assert viewer.animate(traj, fps=10) == 3
         cmds = _commands(viewer.static_html())
     held = _transforms(cmds)[MESH_NODE][:3, :3]
@@ -759,7 +759,7 @@ def test_the_colour_scale_is_the_largest_spring_moment_even_without_a_piece(sea)
     model, share = sea
     q = np.array([0.1, 0.3])
     moments = np.array(SEA_K) * q
-    with fc.view.Viewer(model, package_dirs=[share]) as viewer:
+    with fc.view.viewer.Viewer(model, package_dirs=[share]) as viewer:
         viewer.display(q, color_by="moment")
         html = viewer.static_html()
     objects = _objects(_commands(html))
@@ -772,7 +772,7 @@ def test_force_arrow_of_a_robot_is_a_quarter_of_its_largest_extent(sea) -> None:
     (0, 0, 0) to j2 at (0.1, 0, −0.3), so 0.3 m (not the 0.4 m from x's top to z's bottom)."""
     model, share = sea
     force = np.array([2.0, 0.0, 0.0])
-    with fc.view.Viewer(model, package_dirs=[share]) as viewer:
+    with fc.view.viewer.Viewer(model, package_dirs=[share]) as viewer:
         viewer.display(model.neutral(), tip_force=force)
         objects = _objects(_commands(viewer.static_html()))
     shaft = _points(objects[f"{OVERLAY}/force/shaft"])
@@ -784,13 +784,13 @@ def test_force_arrow_of_a_robot_is_a_quarter_of_its_largest_extent(sea) -> None:
 def test_overlay_refusals_spell_the_valid_choices(strip4: fc.FlexModel) -> None:
     """The refusal lists the values as they must be typed (lower case); the overlay warning
     says what it needs in full."""
-    with fc.view.Viewer(strip4) as viewer:
+    with fc.view.viewer.Viewer(strip4) as viewer:
         with pytest.raises(fc.FlexchainError) as info:
             viewer.display(reference="beam")
         assert str(info.value) == ("reference = 'beam' is invalid: expected 'none', "
                                    "'euler-bernoulli', 'elastica' or 'both'")
     lateral = fc.build(fc.FlexibleLink(_beam(), segments=3, plane="lateral"))
-    with fc.view.Viewer(lateral) as viewer:
+    with fc.view.viewer.Viewer(lateral) as viewer:
         with pytest.warns(UserWarning) as record:
             viewer.display(reference="both")
     assert [str(w.message) for w in record] == [

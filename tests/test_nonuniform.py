@@ -154,7 +154,7 @@ def test_bad_nonuniform_specs() -> None:
 
 
 def test_nonuniform_beams_from_toml(tmp_path) -> None:
-    from flexchain.spec_file import load_spec
+    from flexchain.io.spec import load_spec
 
     path = tmp_path / "stepped.toml"
     path.write_text('''

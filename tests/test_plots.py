@@ -10,7 +10,7 @@ import pytest
 import flexchain as fc
 import reference_beam as rb
 from conftest import require_module
-from flexchain import plots
+from flexchain.view import plots
 
 require_module("matplotlib", "plot")
 

@@ -23,9 +23,9 @@ from hypothesis import strategies as st
 
 import flexchain as fc
 from conftest import IN_CI, require_tool
-from flexchain.cli import main
-from flexchain.robot import attach, link_span, robot_names, splice
-from flexchain.spec_file import load_spec
+from flexchain.cli.main import main
+from flexchain.robots.mount import attach, link_span, robot_names, splice
+from flexchain.io.spec import load_spec
 
 # -- the robots ------------------------------------------------------------------------------------
 def _robots_dir() -> Path | None:
@@ -318,7 +318,7 @@ def test_horizontal_forearm_sags_as_beam_theory(robots: Path, pose: np.ndarray) 
     assert sag < 0
     assert sag == pytest.approx(sag_theory, rel=1e-3)   # measured: see the report
     # the CLI summary's theory agrees with this independent one
-    from flexchain.load_frame import static_summary
+    from flexchain.analysis.load_frame import static_summary
 
     summary = static_summary(fm, eq)
     assert summary["euler_bernoulli_local"][2] == pytest.approx(sag_theory, rel=1e-9)
@@ -705,7 +705,7 @@ def test_viewer_draws_the_robots_meshes_with_the_coloured_link(robots: Path,
 
 
 def test_summary_with_tip_frames_off_the_link_end(robots: Path) -> None:
-    from flexchain.load_frame import static_summary
+    from flexchain.analysis.load_frame import static_summary
 
     res = attach(_urdf(robots, "ur5"), "wrist_3_link", fc.FlexibleLink(PROBE, segments=10))
     # a load on another branch of the robot does not bend the probe

@@ -237,7 +237,7 @@ def test_simulation_leaves_the_model_as_it_was(paper_beam: fc.Beam) -> None:
 
 def test_integrator_jacobian_matches_finite_differences(paper_beam: fc.Beam) -> None:
     # ∂a/∂q and ∂a/∂v used by "newmark" and by Radau/BDF, springs and dampers included.
-    from flexchain.simulate import _derivatives
+    from flexchain.analysis.simulate import _derivatives
 
     model = _arm(paper_beam, 5, damping_ratio=0.05)
     rng = np.random.default_rng(7)

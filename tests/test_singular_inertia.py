@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 import flexchain as fc
-from flexchain.robot import attach
+from flexchain.robots.mount import attach
 
 STRIP = fc.Beam.rectangular(0.3, 0.03, 0.002, youngs_modulus=200e9, density=7850.0)
 _LIMIT = '<limit lower="0" upper="0.04" effort="20" velocity="0.2"/>'

@@ -1,7 +1,7 @@
 """Spatial links (bending about y and z, torsion, axial stretch) against rod theory.
 
 References: Saint-Venant torsion (T·L/(G·J), with J of the rectangle from its series, written
-here independently of flexchain.section), Euler-Bernoulli tip loads, the planar elastica
+here independently of flexchain.description.section), Euler-Bernoulli tip loads, the planar elastica
 (tests/reference_beam.py, by shooting) and the exact Kirchhoff-rod
 helix under a tip moment. Tolerances are the issue's, each checked against the measured error.
 """
@@ -16,7 +16,7 @@ import pytest
 
 import flexchain as fc
 import reference_beam as rb
-from flexchain import statics
+from flexchain.analysis import statics
 
 
 def _rectangle_j(a: float, b: float) -> float:
@@ -272,8 +272,9 @@ def test_spatial_damping_ratio_is_that_of_the_first_mode() -> None:
 def test_a_fixed_joint_order_is_only_first_order() -> None:
     # The measurement behind the default: the same helix with the same (y, x, z) order at every
     # node converges as O(1/N) and is ~100x worse at N = 40 than the alternating default.
-    from flexchain import chain as ch
-    from flexchain.urdf_write import urdf_string
+    from flexchain.chain import chain as ch
+    from flexchain.description.arm import BASE_LINK
+    from flexchain.io.urdf_write import urdf_string
 
     beam = _rod()
     ei, length = beam.EI, beam.length
@@ -284,8 +285,8 @@ def test_a_fixed_joint_order_is_only_first_order() -> None:
     for alternate in (True, False):
         for n in (20, 40):
             link = fc.FlexibleLink(beam, segments=n, bending="spatial")
-            bodies, joints = [ch.Body(ch.BASE_LINK)], []
-            tip = ch.append_link(link, bodies, joints, ch.BASE_LINK, alternate=alternate)
+            bodies, joints = [ch.Body(BASE_LINK)], []
+            tip = ch.append_link(link, bodies, joints, BASE_LINK, alternate=alternate)
             model = fc.load(urdf_string(ch.Chain("x", tuple(bodies), tuple(joints), tip, (link,))))
             eq = model.static_equilibrium(tip_moment=moment, gravity=False)
             errors[alternate, n] = np.linalg.norm(eq.tip_position - ref)

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import flexchain as fc
-from flexchain.section import saint_venant_torsion_constant
+from flexchain.description.section import saint_venant_torsion_constant
 
 
 def test_rectangular_section_properties(paper_beam: fc.Beam) -> None:

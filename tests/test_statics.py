@@ -10,7 +10,8 @@ import pytest
 
 import flexchain as fc
 import reference_beam as rb
-from flexchain import analytic, statics
+from flexchain import analytic
+from flexchain.analysis import statics
 
 
 def _tip_deflection(beam: fc.Beam, n: int, layout: str, force: float) -> float:

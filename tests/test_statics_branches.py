@@ -6,7 +6,7 @@ References, none of which shares code with the solver under test:
   :func:`flexchain.analytic.elastica_tip_load`) and by ``solve_bvp``
   (:func:`flexchain.analytic.elastica`), with their energies;
 * a plain fixed-step continuation written here (200 equal load steps, undamped Newton on
-  :func:`flexchain.statics.residual` / :func:`~flexchain.statics.tangent`, which
+  :func:`flexchain.analysis.statics.residual` / :func:`~flexchain.analysis.statics.tangent`, which
   ``test_statics.py`` checks against finite differences);
 * the buckled Euler column (elliptic integrals, below), Beck's follower column (critical
   α = 20.05), a chain of vanishing stiffness hanging straight down, PL³/3EI and qL⁴/8EI.
@@ -26,7 +26,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import flexchain as fc
-from flexchain import analytic, statics
+from flexchain import analytic
+from flexchain.analysis import statics
 
 L = 0.5
 

@@ -1,6 +1,6 @@
 """Statics paths away from plain continuation, driven on purpose and checked on their numbers.
 
-References (none shares code with ``flexchain.statics``):
+References (none shares code with ``flexchain.analysis.statics``):
 
 * the one-joint Hencky chain (N = 1: a rigid arm of a = L/2 on a spring k = EI/L at x = L/2)
   in closed form: under an axial dead force P its straight shape loses stability at
@@ -22,7 +22,7 @@ import scipy.optimize
 
 import flexchain as fc
 import reference_planar as rp
-from flexchain import statics
+from flexchain.analysis import statics
 
 L = 0.5
 RHO = 7850.0

@@ -199,7 +199,7 @@ def test_segment_geometry(paper_beam: fc.Beam) -> None:
 
 
 def test_templates_ship_with_the_package() -> None:
-    folder = fc.urdf_write.template_dir()
+    folder = fc.io.urdf_write.template_dir()
     assert (folder / "chain.urdf.j2").is_file()
     if IN_CI:
         # CI runs the tests against a non-editable install: the wheel must carry the templates.
@@ -217,7 +217,7 @@ def test_hub_and_clamp_visuals_fit_the_beam(paper_beam: fc.Beam, axis: str) -> N
     rot = pin.rpy.rpyToMatrix(*rpy)
     cylinder = hub.find("geometry/cylinder")
     # the hub's drum turns about the hub axis: the cylinder's own axis (z) maps onto it
-    np.testing.assert_allclose(np.abs(rot[:, 2]), fc.link.AXES[axis], atol=1e-12)
+    np.testing.assert_allclose(np.abs(rot[:, 2]), fc.description.link.AXES[axis], atol=1e-12)
     radius, height = float(cylinder.get("radius")), float(cylinder.get("length"))
     section = paper_beam.section
     assert radius >= max(section.extent_y, section.extent_z) and height >= 2 * radius

@@ -44,7 +44,7 @@ def _screenshot(html: Path, png: Path, tmp_path: Path) -> np.ndarray:
 
 def test_static_html_renders_the_deformed_arm(paper_arm: fc.FlexModel, tmp_path: Path) -> None:
     eq = paper_arm.static_equilibrium(tip_force=(0, 0, -3.0))
-    with fc.view.Viewer(paper_arm) as viewer:
+    with fc.view.viewer.Viewer(paper_arm) as viewer:
         viewer.display(eq.q)
         html = viewer.save_html(tmp_path / "arm.html")
     img = _screenshot(html, tmp_path / "arm.png", tmp_path)
@@ -71,7 +71,7 @@ def test_static_html_renders_the_deformed_arm(paper_arm: fc.FlexModel, tmp_path:
 
 def test_moment_colors_and_colorbar(paper_arm: fc.FlexModel, tmp_path: Path) -> None:
     eq = paper_arm.static_equilibrium(tip_force=(0, 0, -3.0), gravity=False)
-    with fc.view.Viewer(paper_arm) as viewer:
+    with fc.view.viewer.Viewer(paper_arm) as viewer:
         viewer.display(eq.q, color_by="moment", ghost=True, reference="both",
                        tip_force=(0, 0, -3.0))
         html = viewer.static_html()
@@ -84,13 +84,13 @@ def test_moment_colors_and_colorbar(paper_arm: fc.FlexModel, tmp_path: Path) -> 
     # The piece at the clamp carries the largest moment: it gets the colour map's top colour.
     colors = [c for c in cmds if c["type"] == "set_object" and "/arm/" in c["path"]
               and "seg1_0" in c["path"]]
-    top = fc.view.moment_colors(np.array([moments.max()]), moments.max())[0]
-    assert colors and colors[-1]["object"]["materials"][0]["color"] == fc.view._hex(top)
+    top = fc.view.viewer.moment_colors(np.array([moments.max()]), moments.max())[0]
+    assert colors and colors[-1]["object"]["materials"][0]["color"] == fc.view.viewer._hex(top)
 
 
 def test_server_scene_matches_forward_kinematics(paper_arm: fc.FlexModel) -> None:
     q = paper_arm.static_equilibrium(tip_force=(0, 0, -2.0)).q
-    viewer = fc.view.Viewer(paper_arm)
+    viewer = fc.view.viewer.Viewer(paper_arm)
     try:
         proc = viewer._proc
         assert proc is not None and proc.poll() is None
@@ -111,9 +111,9 @@ def test_server_scene_matches_forward_kinematics(paper_arm: fc.FlexModel) -> Non
 
 
 def test_reusing_a_running_server(paper_arm: fc.FlexModel) -> None:
-    owner = fc.view.Viewer(paper_arm)
+    owner = fc.view.viewer.Viewer(paper_arm)
     try:
-        guest = fc.view.Viewer(paper_arm, zmq_url=owner.meshcat.window.zmq_url)
+        guest = fc.view.viewer.Viewer(paper_arm, zmq_url=owner.meshcat.window.zmq_url)
         assert guest._proc is None
         guest.display(paper_arm.neutral())
         guest.close()
@@ -126,7 +126,7 @@ def test_reusing_a_running_server(paper_arm: fc.FlexModel) -> None:
 def test_animation_is_kept_in_the_html(paper_arm: fc.FlexModel, tmp_path: Path) -> None:
     q0 = paper_arm.static_equilibrium(tip_force=(0, 0, -1.0)).q
     traj = paper_arm.simulate(0.5, dt=0.01, q0=q0, progress=False)
-    with fc.view.Viewer(paper_arm) as viewer:
+    with fc.view.viewer.Viewer(paper_arm) as viewer:
         frames = viewer.animate(traj, fps=20)
         html = viewer.static_html()
     assert frames == 11
@@ -187,11 +187,11 @@ def test_a_viewer_in_a_forked_child_after_one_in_the_parent(paper_arm: fc.FlexMo
     """meshcat's sockets come from one zmq context made at import; it does not survive fork,
     so a child's viewer used to wait forever for the server's first reply."""
     q = paper_arm.static_equilibrium(tip_force=(0, 0, -2.0), gravity=False).q
-    with fc.view.Viewer(paper_arm) as viewer:                 # uses meshcat's zmq in the parent
+    with fc.view.viewer.Viewer(paper_arm) as viewer:                 # uses meshcat's zmq in the parent
         viewer.display(paper_arm.neutral())
 
     def child() -> tuple[list[float], bool]:
-        with fc.view.Viewer(paper_arm) as inner:
+        with fc.view.viewer.Viewer(paper_arm) as inner:
             inner.display(q)
             cmds = _commands(inner.meshcat.static_html())
             proc = inner._proc
@@ -206,7 +206,7 @@ def test_a_viewer_inherited_by_a_forked_child_draws_on_the_parents_server(
         paper_arm: fc.FlexModel) -> None:
     """The child's copy reconnects to the same server; closing it leaves the parent's server."""
     q = paper_arm.static_equilibrium(tip_force=(0, 0, -2.0), gravity=False).q
-    viewer = fc.view.Viewer(paper_arm)
+    viewer = fc.view.viewer.Viewer(paper_arm)
     try:
         viewer.display(paper_arm.neutral())
 

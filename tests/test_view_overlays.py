@@ -34,7 +34,7 @@ def _points(cmd: dict) -> np.ndarray:
 def _scene(beam: fc.Beam, force, gravity: bool) -> tuple[fc.FlexModel, np.ndarray, dict, dict]:
     model = fc.build(fc.FlexibleLink(beam, segments=6, tip_mass=0.05))
     q = model.static_equilibrium(tip_force=force, gravity=gravity).q
-    with fc.view.Viewer(model) as viewer:
+    with fc.view.viewer.Viewer(model) as viewer:
         viewer.display(q, ghost=True, reference="euler-bernoulli", tip_force=force,
                        gravity=gravity)
         cmds = _commands(viewer.static_html())
@@ -114,7 +114,7 @@ def test_no_single_link_theory_overlay_on_an_arm(beam: fc.Beam) -> None:
     arm = fc.Arm([fc.DrivenJoint("shoulder", axis="y"),
                   fc.FlexibleLink(beam, segments=4, tip_mass=0.05, name_prefix="fore_")])
     model = fc.build(arm)
-    with fc.view.Viewer(model) as viewer:
+    with fc.view.viewer.Viewer(model) as viewer:
         with pytest.warns(UserWarning, match="beam-theory overlays need a single clamped"):
             viewer.display(model.neutral(), reference="euler-bernoulli",
                            tip_force=(0.0, 0.0, -1.0), gravity=False)

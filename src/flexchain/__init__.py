@@ -12,14 +12,20 @@ equilibria from small deflections to the elastica. SI units throughout.
 >>> eq = arm.static_equilibrium(tip_force=(0, 0, -2.0), gravity=False)
 """
 
-from . import analytic, memory, paper, plots, robot, view
-from ._version import __version__
-from .arm import Arm, DrivenJoint, RigidLink, discretize_arm
-from .beam import DEFAULT_POISSON_RATIO, Beam
-from .deformation import LinkDeformation, link_deformation
-from .chain import Body, Chain, Joint, Visual, discretize, first_bending_frequency, planar_matrices
-from .dynamics import EquationsOfMotion
-from .errors import (
+from flexchain import analytic
+from flexchain.chain import memory
+from flexchain import paper
+from flexchain.view import plots
+from flexchain.robots import mount as robot
+from flexchain import view
+from flexchain._version import __version__
+from flexchain.description.arm import Arm, DrivenJoint, RigidLink
+from flexchain.chain.arm import discretize_arm
+from flexchain.description.beam import DEFAULT_POISSON_RATIO, Beam
+from flexchain.model.deformation import LinkDeformation, link_deformation
+from flexchain.chain.chain import Body, Chain, Joint, Visual, discretize, first_bending_frequency, planar_matrices
+from flexchain.model.dynamics import EquationsOfMotion
+from flexchain.errors import (
     FileFormatError,
     FlexchainError,
     SimulationError,
@@ -35,27 +41,28 @@ from .errors import (
     URDFError,
     ViewerConnectionError,
 )
-from .link import BENDINGS, LAYOUTS, PLANES, FlexibleLink, Hub
-from .nonuniform import SteppedBeam, TaperedBeam
-from .memory import check_fits, data_bytes
-from .mimic import MimicJointWarning, MimicRelation, mimic_joints, mimic_relations
-from .model import STANDARD_GRAVITY, FlexModel, build, load
-from . import export
-from .export import (ExportError, PointMass, gazebo_chain, mjcf_model, mjcf_spec, to_mjcf, to_sdf,
+from flexchain.description.link import BENDINGS, LAYOUTS, PLANES, FlexibleLink, Hub
+from flexchain.description.nonuniform import SteppedBeam, TaperedBeam
+from flexchain.chain.memory import check_fits, data_bytes
+from flexchain.model.mimic import MimicJointWarning, MimicRelation, mimic_joints, mimic_relations
+from flexchain.flexmodel import FlexModel, build, load
+from flexchain.units import STANDARD_GRAVITY
+from flexchain import export
+from flexchain.export import (ExportError, PointMass, gazebo_chain, mjcf_model, mjcf_spec, to_mjcf, to_sdf,
                      write_mjcf, write_sdf)
-from .section import Circular, Rectangular, Tube
-from .linearize import LinearModel
-from .load_frame import static_summary
-from .robot import MountResult, attach, link_span, splice
-from .robot_data import robot_data_package_dir, robot_data_path
-from .modes import Modes, UnstableConfigurationError
-from .energy_guard import ENERGY_TOL
-from .simulate import DEFAULT_RHO_INF, INTEGRATORS
-from .statics import StaticResult
-from .trajectory import Trajectory
-from .urdf_read import UrdfInfo, read_urdf
-from .urdf_write import urdf_string, write_urdf
-from .view import Viewer
+from flexchain.description.section import Circular, Rectangular, Tube
+from flexchain.analysis.linearize import LinearModel
+from flexchain.analysis.load_frame import static_summary
+from flexchain.robots.mount import MountResult, attach, link_span, splice
+from flexchain.robots.data import robot_data_package_dir, robot_data_path
+from flexchain.analysis.modes import Modes, UnstableConfigurationError
+from flexchain.analysis.energy_guard import ENERGY_TOL
+from flexchain.analysis.simulate import DEFAULT_RHO_INF, INTEGRATORS
+from flexchain.analysis.statics import StaticResult
+from flexchain.analysis.trajectory import Trajectory
+from flexchain.io.urdf_read import UrdfInfo, read_urdf
+from flexchain.io.urdf_write import urdf_string, write_urdf
+from flexchain.view.viewer import Viewer
 
 __all__ = [
     "__version__",

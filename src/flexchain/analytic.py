@@ -16,8 +16,8 @@ from typing import Any, NamedTuple
 import numpy as np
 import scipy.integrate
 
-from ._checks import positive, positive_int
-from .errors import SpecError
+from flexchain.validation import positive, positive_int
+from flexchain.errors import SpecError
 
 __all__ = [
     "tip_load_deflection",

@@ -62,10 +62,11 @@ class RobotDataNotFoundError(FlexchainError, FileNotFoundError):
 class ModelTooLargeError(FlexchainError, ValueError):
     """Building the Pinocchio model would need more memory than the machine has available."""
 
-    def __init__(self, nv: int, required_bytes: int, available_bytes: int,
+    def __init__(self, nv: int, required_bytes: int, available_bytes: int, max_nv: int,
                  limit: str = "available memory", at_least: bool = False,
                  hint: str | None = None) -> None:
         self.nv = nv
+        self.max_nv = max_nv
         self.required_bytes = required_bytes
         self.available_bytes = available_bytes
         self.limit = limit
@@ -78,15 +79,9 @@ class ModelTooLargeError(FlexchainError, ValueError):
             f"as nv^3, "
             f"upstream issue stack-of-tasks/pinocchio#2949), but only "
             f"{available_bytes / 2**30:.2f} GiB is available ({limit}): use fewer segments "
-            f"(nv <= {_max_nv(available_bytes)}"
+            f"(nv <= {max_nv}"
             + (f"; {hint}" if hint else "") + ") or pass max_memory= to override"
         )
-
-
-def _max_nv(available_bytes: int) -> int:
-    from .memory import max_dofs  # local import: memory imports this module
-
-    return max_dofs(available_bytes)
 
 
 class InputShapeError(FlexchainError, ValueError):
@@ -176,3 +171,7 @@ class SimulationError(FlexchainError, RuntimeError):
         self.time = float(time)
         self.trajectory = trajectory
         super().__init__(message)
+
+
+class ExportError(FlexchainError, ValueError):
+    """A model cannot be written in the requested format (the message says why and what to do)."""

@@ -19,10 +19,11 @@ from dataclasses import dataclass, field
 import numpy as np
 import pinocchio as pin
 
-from . import analytic
-from .beam import Beam
-from .link import FlexibleLink
-from .model import STANDARD_GRAVITY, build
+from flexchain import analytic
+from flexchain.description.beam import Beam
+from flexchain.description.link import FlexibleLink
+from flexchain.flexmodel import build
+from flexchain.units import STANDARD_GRAVITY
 
 __all__ = ["PAPER_TABLE", "PAPER", "PaperRow", "Erratum", "PaperReport", "paper_table", "errata",
            "reproduce", "format_report"]

@@ -25,11 +25,13 @@ from typing import TYPE_CHECKING, Any, Protocol
 import numpy as np
 from lxml import etree
 
-from .._atomic import write_text_atomic
-from .._version import __version__
-from ..chain import Body, Joint, Visual
-from ..model import STANDARD_GRAVITY
-from .tree import ExportError, Tree, as_tree, rpy_matrix
+from flexchain.io.atomic import write_text_atomic
+from flexchain._version import __version__
+from flexchain.chain.chain import Body, Joint, Visual
+from flexchain.units import STANDARD_GRAVITY
+from flexchain.chain.tree import Tree, rpy_matrix
+from flexchain.errors import ExportError
+from flexchain.export.source import as_tree
 
 if TYPE_CHECKING:  # pragma: no cover
     import mujoco

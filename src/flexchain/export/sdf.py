@@ -19,11 +19,13 @@ from typing import Any
 import numpy as np
 from lxml import etree
 
-from .._atomic import write_text_atomic
-from .._version import __version__
-from .tree import ExportError, LumpedBody, Tree, as_tree, lump_fixed, matrix_rpy, rpy_matrix
+from flexchain.io.atomic import write_text_atomic
+from flexchain._version import __version__
+from flexchain.chain.tree import LumpedBody, Tree, lump_fixed, pose_text, rpy_matrix, tip_frame_pose
+from flexchain.errors import ExportError
+from flexchain.export.source import as_tree
 
-__all__ = ["to_sdf", "write_sdf", "SDF_VERSION", "tip_frame_pose"]
+__all__ = ["to_sdf", "write_sdf", "SDF_VERSION"]
 
 #: SDFormat version written (that of libsdformat 12, Gazebo Fortress).
 SDF_VERSION = "1.9"
@@ -36,31 +38,17 @@ def _num(x: float) -> str:
     return repr(value + 0.0)
 
 
-def _pose(rot: np.ndarray, pos: Any) -> str:
-    return " ".join(_num(v) for v in (*np.asarray(pos, dtype=float), *matrix_rpy(rot)))
-
-
 def _text(parent: etree._Element, tag: str, text: str, **attrs: str) -> etree._Element:
     el = etree.SubElement(parent, tag, **attrs)
     el.text = text
     return el
 
 
-def tip_frame_pose(tree: Tree) -> tuple[str, str] | None:
-    """(link the tip is merged into, pose "x y z roll pitch yaw" there), or None if not merged."""
-    lumped, owner = lump_fixed(tree)
-    tip = tree.chain.tip_frame
-    if owner[tip] == tip:
-        return None
-    rot, pos = lumped[owner[tip]].members[tip]
-    return owner[tip], _pose(rot, pos)
-
-
 def _inertial(link: etree._Element, body: LumpedBody) -> None:
     if body.mass == 0.0 and not body.inertia.any():
         return  # as SDFormat's URDF converter: no <inertial> for a link without one
     el = etree.SubElement(link, "inertial")
-    _text(el, "pose", _pose(np.eye(3), body.com))
+    _text(el, "pose", pose_text(np.eye(3), body.com))
     _text(el, "mass", _num(body.mass))
     i = etree.SubElement(el, "inertia")
     for tag, (r, c) in (("ixx", (0, 0)), ("ixy", (0, 1)), ("ixz", (0, 2)), ("iyy", (1, 1)),
@@ -92,7 +80,7 @@ def _shapes(link: etree._Element, tree: Tree, body: LumpedBody) -> None:
             p = pos + rot @ np.asarray(v.origin, dtype=float)
             suffix = f"_{k}" if k else ""
             vis = etree.SubElement(link, "visual", name=f"{member}_visual{suffix}")
-            _text(vis, "pose", _pose(r, p))
+            _text(vis, "pose", pose_text(r, p))
             _geometry(vis, v.shape, v.size)
             mat = etree.SubElement(vis, "material")
             # flexchain's materials, whatever their prefix (``upper_flexchain_beam``); grey else
@@ -102,7 +90,7 @@ def _shapes(link: etree._Element, tree: Tree, body: LumpedBody) -> None:
             _text(mat, "ambient", rgba)
             if v.collision:
                 col = etree.SubElement(link, "collision", name=f"{member}_collision{suffix}")
-                _text(col, "pose", _pose(r, p))
+                _text(col, "pose", pose_text(r, p))
                 _geometry(col, v.shape, v.size)
 
 
@@ -120,7 +108,7 @@ def to_sdf(source: Any, *, world: bool = True, name: str = "flexchain",
         Model name when ``source`` is a link.
     point_masses : bool
         Give every massless link a point mass moved from the nearest massive body, leaving
-        M(q), gravity and the total mass unchanged (:mod:`flexchain.export.point_mass`, as
+        M(q), gravity and the total mass unchanged (:mod:`flexchain.chain.point_mass`, as
         ``urdf_string(gazebo=True)`` does, so the two agree). SDFormat gives a link without
         ``<inertial>`` 1 kg, so ``False`` (the links written without one) is only for comparing
         with SDFormat's conversion of a plain URDF.
@@ -132,7 +120,7 @@ def to_sdf(source: Any, *, world: bool = True, name: str = "flexchain",
     """
     tree = as_tree(source, name)
     if point_masses:
-        from .point_mass import gazebo_tree
+        from flexchain.chain.point_mass import gazebo_tree
 
         try:
             tree = gazebo_tree(tree)[0]
@@ -166,7 +154,7 @@ def to_sdf(source: Any, *, world: bool = True, name: str = "flexchain",
             pos = pos_p + rot_p @ np.asarray(joint.origin, dtype=float)
             j_el = etree.SubElement(model, "joint", name=joint_names[joint.name],
                                     type=getattr(joint, "kind", "revolute"))
-            _text(j_el, "pose", _pose(rot, pos), relative_to=parent)
+            _text(j_el, "pose", pose_text(rot, pos), relative_to=parent)
             _text(j_el, "parent", parent)
             _text(j_el, "child", link_name)
             axis = etree.SubElement(j_el, "axis")

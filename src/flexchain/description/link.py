@@ -1,0 +1,311 @@
+"""A flexible link: a beam discretized into rigid segments, with payload and damping (SI units)."""
+
+from __future__ import annotations
+
+import math
+
+import re
+from dataclasses import dataclass
+from typing import Any, Literal
+
+import numpy as np
+
+from flexchain.validation import non_negative, positive_int
+from flexchain.description.beam import Beam
+from flexchain.errors import FlexchainError, SpecError
+from flexchain.description.nonuniform import AnyBeam, SteppedBeam, TaperedBeam, cell_rigidity
+
+__all__ = ["FlexibleLink", "Hub", "LAYOUTS", "PLANES", "BENDINGS", "Layout", "Plane", "Bending"]
+
+Layout = Literal["hencky", "uniform"]
+Plane = Literal["vertical", "lateral"]
+Bending = Literal["planar", "spatial"]
+#: Deformation models: "planar" (one bending joint per node) or "spatial" (both bendings and
+#: torsion at every node, optionally axial stretch).
+BENDINGS: tuple[str, ...] = ("planar", "spatial")
+#: The supported joint layouts (see DESIGN.md §3).
+LAYOUTS: tuple[str, ...] = ("hencky", "uniform")
+#: Bending planes: "vertical" (x-z plane, joints about y, E·I_y), "lateral" (x-y, about z, E·I_z).
+PLANES: tuple[str, ...] = ("vertical", "lateral")
+#: Joint axis of each bending plane, and of each hub axis name.
+AXES: dict[str, tuple[float, float, float]] = {"vertical": (0.0, 1.0, 0.0),
+                                               "lateral": (0.0, 0.0, 1.0),
+                                               "y": (0.0, 1.0, 0.0), "z": (0.0, 0.0, 1.0)}
+
+
+@dataclass(frozen=True)
+class Hub:
+    """A driven hub: an actuated revolute joint at the root of the link, the beam clamped to it.
+
+    Parameters
+    ----------
+    inertia : float
+        Rotational inertia of the hub (motor rotor, gearing, clamp) about its axis, kg·m².
+    axis : {"z", "y"}
+        ``"z"`` (vertical axis): a horizontal slewing arm, which bends in the lateral plane;
+        ``"y"``: a vertical arm, which bends in the vertical plane.
+    damping : float
+        Viscous friction of the hub bearing, N·m·s/rad.
+    """
+
+    inertia: float
+    axis: Literal["z", "y"] = "z"
+    damping: float = 0.0
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "inertia", non_negative("hub.inertia", self.inertia))
+        if self.axis not in ("z", "y"):
+            raise SpecError("hub.axis", self.axis, "'z' (slewing arm) or 'y' (vertical arm)")
+        object.__setattr__(self, "damping", non_negative("hub.damping", self.damping))
+
+    def parameters(self) -> dict[str, Any]:
+        """The defining parameters (SI units)."""
+        return {"inertia": self.inertia, "axis": self.axis, "damping": self.damping}
+
+_NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_.-]*$")
+
+
+@dataclass(frozen=True)
+class FlexibleLink:
+    """A beam clamped at its root, discretized into rigid segments joined by elastic joints.
+
+    Parameters
+    ----------
+    beam : Beam, SteppedBeam or TaperedBeam
+        The beam (length m, section, E Pa, ρ kg/m³); a stepped or tapered beam gives each joint
+        the stiffness of the beam length it stands for (see :mod:`flexchain.description.nonuniform`).
+    segments : int
+        Number N of elastic joints (and of full-length rigid segments), >= 1.
+    layout : {"hencky", "uniform"}
+        ``"hencky"`` (default): joints at x_i = (i − ½)·L/N, half-length pieces at the clamp and
+        the tip; tip-load error −1/(4N²). ``"uniform"`` (the seed paper's): a joint at the start
+        of each of N equal segments, the first at the clamp; tip-load ratio (N+1)(2N+1)/(2N²).
+    tip_mass : float
+        Point payload at the free end, kg.
+    tip_inertia : sequence of float, optional
+        Payload inertia about its centre, kg·m²: three principal values (Ixx, Iyy, Izz), or six
+        (Ixx, Iyy, Izz, Ixy, Ixz, Iyz), or a 3×3 matrix. Must be symmetric positive semi-definite.
+    damping_ratio : float, optional
+        Modal damping ratio ζ of the first bending mode, dimensionless, in [0, 10). Turned into
+        stiffness-proportional joint damping d_i = β·k_i with β = 2ζ/ω₁.
+    joint_damping : float or sequence of float, optional
+        Viscous damping of every elastic joint (one value) or of each joint (N values), N·m·s/rad.
+        Exclusive with ``damping_ratio``.
+    name_prefix : str
+        Prefix of every link and joint name in the URDF (``"forearm_"`` gives ``forearm_j3``).
+    plane : {"vertical", "lateral"}
+        Bending plane: ``"vertical"`` (default; x-z, joints about y, stiffness E·I_y/l) or
+        ``"lateral"`` (x-y, joints about z, E·I_z/l).
+    hub : Hub, optional
+        A driven hub at the root (an actuated joint); ``None`` clamps the beam to the world.
+    bending : {"planar", "spatial"}
+        ``"planar"`` (default): one bending joint per node, in ``plane``. ``"spatial"``: at every
+        node three consecutive revolute joints with coincident origins, bending about y
+        (E·I_y/l), bending about z (E·I_z/l) and torsion about x (G·J/l), so the link bends both
+        ways and twists; ``plane`` is then ignored.
+    axial : bool
+        Add an axial-stretch prismatic joint (stiffness E·A/l, N/m) at every node (default off).
+    """
+
+    beam: AnyBeam
+    segments: int = 10
+    layout: Layout = "hencky"
+    tip_mass: float = 0.0
+    tip_inertia: tuple[float, float, float, float, float, float] | None = None
+    damping_ratio: float | None = None
+    joint_damping: float | tuple[float, ...] | None = None
+    name_prefix: str = ""
+    plane: Plane = "vertical"
+    hub: Hub | None = None
+    bending: Bending = "planar"
+    axial: bool = False
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.beam, (Beam, SteppedBeam, TaperedBeam)):
+            raise SpecError("beam", self.beam, "a flexchain.Beam, SteppedBeam or TaperedBeam")
+        if self.bending not in BENDINGS:
+            raise SpecError("bending", self.bending, "one of " + ", ".join(map(repr, BENDINGS)))
+        if not isinstance(self.axial, bool):
+            raise SpecError("axial", self.axial, "True or False")
+        object.__setattr__(self, "segments", positive_int("segments", self.segments))
+        if self.layout not in LAYOUTS:
+            raise SpecError("layout", self.layout, "one of " + ", ".join(map(repr, LAYOUTS)))
+        object.__setattr__(self, "tip_mass", non_negative("tip_mass", self.tip_mass))
+        if self.tip_inertia is not None:
+            object.__setattr__(self, "tip_inertia", inertia6("tip_inertia", self.tip_inertia))
+        if self.damping_ratio is not None and self.joint_damping is not None:
+            raise SpecError("joint_damping", self.joint_damping,
+                            "None when damping_ratio is given (give one of the two)")
+        if self.damping_ratio is not None:
+            zeta = non_negative("damping_ratio", self.damping_ratio)
+            if zeta >= 10.0:
+                raise SpecError("damping_ratio", self.damping_ratio, "a number in [0, 10)")
+            object.__setattr__(self, "damping_ratio", zeta)
+        if self.joint_damping is not None:
+            object.__setattr__(self, "joint_damping", self._check_joint_damping())
+        if not isinstance(self.name_prefix, str) or (
+                self.name_prefix and not _NAME.match(self.name_prefix)):
+            raise SpecError("name_prefix", self.name_prefix,
+                            "'' or a name of letters, digits, '_', '-', '.' not starting with a digit")
+        if self.plane not in PLANES:
+            raise SpecError("plane", self.plane, "one of " + ", ".join(map(repr, PLANES)))
+        if self.hub is not None and not isinstance(self.hub, Hub):
+            raise SpecError("hub", self.hub, "None or a flexchain.Hub")
+        _check_scale(self)
+        if (self.hub is not None and self.hub.inertia == 0.0 and self.layout == "uniform"
+                and (AXES[self.hub.axis] == self.bending_axis or self.bending == "spatial")):
+            raise SpecError("hub.inertia", 0.0, "> 0 with the uniform layout, whose first joint "
+                            "sits on the hub axis (or use the hencky layout)")
+
+    def _check_joint_damping(self) -> float | tuple[float, ...]:
+        value = self.joint_damping
+        if isinstance(value, (int, float)) and not isinstance(value, bool):
+            return non_negative("joint_damping", value)
+        if isinstance(value, (str, bytes)):
+            raise SpecError("joint_damping", value,
+                            "a number >= 0 or a sequence of `segments` numbers >= 0, N·m·s/rad")
+        try:
+            values = tuple(value)  # type: ignore[arg-type]
+        except TypeError:
+            raise SpecError("joint_damping", value,
+                            "a number >= 0 or a sequence of `segments` numbers >= 0") from None
+        if len(values) != self.segments:
+            raise SpecError("joint_damping", value,
+                            f"a sequence of segments = {self.segments} numbers >= 0 "
+                            f"(got {len(values)})")
+        return tuple(non_negative(f"joint_damping[{i}]", d) for i, d in enumerate(values))
+
+    # -- derived ---------------------------------------------------------------------------------
+    @property
+    def spacing(self) -> float:
+        """Distance l = L/N between neighbouring joints, m."""
+        return self.beam.length / self.segments
+
+    @property
+    def bending_axis(self) -> tuple[float, float, float]:
+        """Axis of the elastic joints: y for vertical bending, z for lateral bending."""
+        return AXES[self.plane]
+
+    @property
+    def uniform_beam(self) -> bool:
+        """True for a uniform (prismatic) :class:`Beam`, False for a stepped or tapered one."""
+        return isinstance(self.beam, Beam)
+
+    def _uniform_beam(self, what: str) -> Beam:
+        if not isinstance(self.beam, Beam):
+            raise FlexchainError(f"{what} varies along a non-uniform link; use "
+                                 "joint_stiffnesses()")
+        return self.beam
+
+    @property
+    def flexural_rigidity(self) -> float:
+        """E·I about the bending axis (E·I_y vertical, E·I_z lateral), N·m² (uniform beams)."""
+        beam = self._uniform_beam("flexural_rigidity")
+        return beam.EI if self.plane == "vertical" else beam.EI_z
+
+    @property
+    def joint_stiffness(self) -> float:
+        """Bending stiffness k = E·I/l of every elastic joint, N·m/rad (uniform beams)."""
+        return self.flexural_rigidity / self.spacing
+
+    def cells(self) -> tuple[np.ndarray, np.ndarray]:
+        """Start and end (m) of the beam length each joint stands for: [x_i − l/2, x_i + l/2]
+        for the Hencky layout, [x_i, x_i + l] for the uniform one; they tile [0, L]."""
+        l = self.spacing
+        start = self.joint_positions() - (0.5 * l if self.layout == "hencky" else 0.0)
+        return start, start + l
+
+    def joint_stiffnesses(self, kind: str = "bend") -> np.ndarray:
+        """Stiffness of each node's joint of one kind, shape (N,).
+
+        Parameters
+        ----------
+        kind : {"bend", "bend_y", "bend_z", "torsion", "axial"}
+            ``"bend"`` is the bending plane's (about y for ``plane="vertical"``). Bending and
+            torsion in N·m/rad, axial in N/m.
+
+        Returns
+        -------
+        numpy.ndarray
+            k_i = R_i / l with R_i the cell rigidity of :func:`flexchain.description.nonuniform.cell_rigidity`
+            (the compliance average l / ∫ ds/X over the cell; E·I/l for a uniform beam).
+        """
+        if kind == "bend":
+            kind = "bend_y" if self.plane == "vertical" else "bend_z"
+        if kind not in ("bend_y", "bend_z", "torsion", "axial"):
+            raise SpecError("kind", kind, "'bend', 'bend_y', 'bend_z', 'torsion' or 'axial'")
+        l = self.spacing
+        a, b = self.cells()
+        return np.array([cell_rigidity(self.beam, float(lo), float(hi), kind) / l
+                         for lo, hi in zip(a, b)])
+
+    @property
+    def total_mass(self) -> float:
+        """Beam mass plus payload, kg."""
+        return self.beam.mass + self.tip_mass
+
+    def joint_positions(self) -> np.ndarray:
+        """Positions x_i of the elastic joints along the undeformed beam, m (shape (N,))."""
+        n, l = self.segments, self.spacing
+        i = np.arange(n, dtype=float)
+        return (i + 0.5) * l if self.layout == "hencky" else i * l
+
+    def metadata(self) -> dict[str, Any]:
+        """The defining parameters as stored in the URDF's flexchain element (SI units)."""
+        return {
+            "name_prefix": self.name_prefix,
+            "segments": self.segments,
+            "layout": self.layout,
+            "tip_mass": self.tip_mass,
+            "tip_inertia": self.tip_inertia,
+            "damping_ratio": self.damping_ratio,
+            "joint_damping": self.joint_damping,
+            "plane": self.plane,
+            "hub": None if self.hub is None else self.hub.parameters(),
+            "bending": self.bending,
+            "axial": self.axial,
+            "beam": self.beam.parameters(),
+        }
+
+
+def _check_scale(link: FlexibleLink) -> None:
+    """Refuse a link whose joint stiffness or piece mass is not a finite number > 0.
+
+    Checked here for a uniform beam; a stepped or tapered beam checks its own sections.
+    """
+    if not link.uniform_beam:
+        return
+    k = link.joint_stiffness
+    if not (math.isfinite(k) and k > 0.0):
+        raise SpecError("segments", link.segments,
+                        f"a count for which the joint stiffness E·I/l = {k!r} N·m/rad is finite "
+                        f"and > 0 (E·I = {link.flexural_rigidity!r} N·m², l = L/N = "
+                        f"{link.spacing!r} m)")
+    m = link.beam.mass_per_length * link.spacing / 2.0
+    if not (math.isfinite(m) and m > 0.0):
+        raise SpecError("segments", link.segments,
+                        f"a count for which the piece mass ρ·A·l/2 = {m!r} kg is finite and > 0")
+
+
+def inertia6(field: str, value: Any) -> tuple[float, float, float, float, float, float]:
+    valid = ("3 principal values, 6 values (Ixx, Iyy, Izz, Ixy, Ixz, Iyz) or a 3x3 matrix, "
+             "symmetric positive semi-definite, kg·m²")
+    try:
+        a = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise SpecError(field, value, valid) from None
+    if a.shape == (3,):
+        m = np.diag(a)
+    elif a.shape == (6,):
+        m = np.array([[a[0], a[3], a[4]], [a[3], a[1], a[5]], [a[4], a[5], a[2]]])
+    elif a.shape == (3, 3):
+        m = a
+    else:
+        raise SpecError(field, value, valid)
+    if not np.isfinite(m).all() or not np.allclose(m, m.T, rtol=0, atol=1e-15 + 1e-12 * abs(m).max()):
+        raise SpecError(field, value, valid)
+    scale = max(abs(m).max(), 1e-300)
+    if np.linalg.eigvalsh(m).min() < -1e-12 * scale:
+        raise SpecError(field, value, valid)
+    out = (m[0, 0], m[1, 1], m[2, 2], m[0, 1], m[0, 2], m[1, 2])
+    return tuple(float(x) for x in out)  # type: ignore[return-value]

@@ -1,0 +1,1 @@
+"""flexchain.io."""

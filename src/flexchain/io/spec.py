@@ -1,0 +1,214 @@
+"""Flexible links from TOML spec files (SI units), as used by ``flexchain generate arm.toml``.
+
+Format (every value in SI units; ``[hub]`` is optional)::
+
+    [beam]
+    section = "rectangular"        # or "circular" (diameter), "tube" (outer/inner_diameter)
+    length = 0.5                   # m
+    width = 0.08                   # m
+    thickness = 0.001              # m
+    youngs_modulus = 200e9         # Pa
+    density = 7850.0               # kg/m³
+    poisson_ratio = 0.3            # or shear_modulus (Pa)
+
+    [link]
+    segments = 50
+    layout = "hencky"              # or "uniform"
+    plane = "vertical"             # or "lateral"
+    tip_mass = 0.2                 # kg
+    damping_ratio = 0.02           # or joint_damping (N·m·s/rad)
+
+    [hub]
+    inertia = 5e-3                 # kg·m²
+    axis = "z"
+
+``[link]`` also takes ``bending = "spatial"`` and ``axial = true``. A stepped beam is a list of
+``[[beam.piece]]`` tables (each a uniform ``[beam]``, root first); a linear taper is a ``[beam]``
+of the root section with a ``[beam.tip]`` table of the tip's dimensions (``width``,
+``thickness``; ``diameter``; ``outer_diameter``, ``inner_diameter``). An arm is a list of parts,
+base outwards, instead of the three tables (every value SI)::
+
+    [arm]
+    name = "two_link"
+    payload_mass = 0.2             # kg
+
+    [[part]]
+    type = "joint"                 # a DrivenJoint: name, axis, lower, upper, effort, velocity,
+    name = "shoulder"              #   rotor_inertia (kg·m²), gear_ratio, damping (N·m·s/rad)
+    axis = "y"
+
+    [[part]]
+    type = "rigid"                 # a RigidLink: name, length (m), mass (kg), radius, com, inertia
+    name = "upper"
+    length = 0.3
+    mass = 1.2
+
+    [[part]]
+    type = "flexible"              # a FlexibleLink: a [part.beam] and a [part.link] table as above
+    [part.beam]
+    section = "rectangular"
+    ...
+    [part.link]
+    segments = 30
+    name_prefix = "fore_"
+"""
+
+from __future__ import annotations
+
+import os
+import tomllib
+from pathlib import Path
+from typing import Any
+
+from flexchain.description.beam import Beam
+from flexchain.errors import FileFormatError, SpecError
+from flexchain.description.arm import Arm, DrivenJoint, RigidLink
+from flexchain.description.link import FlexibleLink, Hub
+from flexchain.description.nonuniform import SteppedBeam, TaperedBeam
+
+__all__ = ["load_spec", "link_from_dict", "arm_from_dict"]
+
+_BEAM_KEYS = {
+    "rectangular": ("length", "width", "thickness"),
+    "circular": ("length", "diameter"),
+    "tube": ("length", "outer_diameter", "inner_diameter"),
+}
+_MATERIAL = ("youngs_modulus", "density")
+_MATERIAL_OPTIONAL = ("shear_modulus", "poisson_ratio")
+_LINK_KEYS = ("segments", "layout", "plane", "tip_mass", "tip_inertia", "damping_ratio",
+              "joint_damping", "name_prefix", "bending", "axial")
+_JOINT_KEYS = ("name", "axis", "lower", "upper", "effort", "velocity", "rotor_inertia",
+               "gear_ratio", "damping")
+_RIGID_KEYS = ("name", "length", "mass", "radius", "com", "inertia")
+_ARM_KEYS = ("name", "payload_mass", "payload_inertia")
+_HUB_KEYS = ("inertia", "axis", "damping")
+
+
+def load_spec(path: str | os.PathLike[str]) -> "FlexibleLink | Arm":
+    """Read a TOML spec file into a :class:`FlexibleLink` or an :class:`~flexchain.description.arm.Arm`
+    (see the module docstring)."""
+    p = Path(path)
+    if p.is_dir():
+        raise FileFormatError(f"spec file {str(p)!r} is a directory, not a TOML file")
+    try:
+        data = tomllib.loads(p.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise FileFormatError(f"spec file not found: {str(p)!r}") from None
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise FileFormatError(f"{str(p)!r} is not valid TOML: {exc}") from None
+    if "arm" in data or "part" in data:
+        return arm_from_dict(data)
+    return link_from_dict(data)
+
+
+def arm_from_dict(data: dict[str, Any]) -> Arm:
+    """Build an :class:`~flexchain.description.arm.Arm` from the parsed tables ``arm`` and ``part``."""
+    extra = sorted(set(data) - {"arm", "part"})
+    if extra:
+        raise SpecError(f"[{extra[0]}]", data[extra[0]], "only [arm] and [[part]] in an arm spec")
+    arm_t = _table(data, "arm", required=False)
+    _unknown(arm_t, "arm", _ARM_KEYS)
+    parts_t = data.get("part")
+    if not isinstance(parts_t, list) or not parts_t:
+        raise SpecError("[[part]]", parts_t, "one or more [[part]] tables")
+    parts: list[Any] = []
+    for k, part in enumerate(parts_t):
+        if not isinstance(part, dict):
+            raise SpecError(f"[[part]] {k}", part, "a TOML table")
+        part = dict(part)
+        kind = part.pop("type", None)
+        where = f"[[part]] {k}"
+        if kind == "joint":
+            _unknown(part, where, _JOINT_KEYS)
+            parts.append(DrivenJoint(**part))
+        elif kind == "rigid":
+            _unknown(part, where, _RIGID_KEYS)
+            parts.append(RigidLink(**part))
+        elif kind == "flexible":
+            parts.append(link_from_dict(part))
+        else:
+            raise SpecError(f"{where}.type", kind, "'joint', 'rigid' or 'flexible'")
+    kwargs = dict(arm_t)
+    if isinstance(kwargs.get("payload_inertia"), list):
+        kwargs["payload_inertia"] = tuple(kwargs["payload_inertia"])
+    return Arm(tuple(parts), **kwargs)
+
+
+def _table(data: dict[str, Any], name: str, required: bool = True) -> dict[str, Any]:
+    value = data.get(name)
+    if value is None:
+        if required:
+            raise SpecError(f"[{name}]", None, f"a [{name}] table in the spec")
+        return {}
+    if not isinstance(value, dict):
+        raise SpecError(f"[{name}]", value, f"a TOML table [{name}]")
+    return value
+
+
+def _unknown(table: dict[str, Any], name: str, allowed: tuple[str, ...]) -> None:
+    extra = sorted(set(table) - set(allowed))
+    if extra:
+        raise SpecError(f"[{name}].{extra[0]}", table[extra[0]],
+                        "one of the keys " + ", ".join(allowed))
+
+
+def _uniform_beam(beam_t: dict[str, Any], where: str, allow: tuple[str, ...] = ()) -> Beam:
+    section = beam_t.pop("section", "rectangular")
+    if section not in _BEAM_KEYS:
+        raise SpecError(f"[{where}].section", section, "'rectangular', 'circular' or 'tube'")
+    geometry = _BEAM_KEYS[section]
+    _unknown(beam_t, where, geometry + _MATERIAL + _MATERIAL_OPTIONAL + allow)
+    for key in geometry + _MATERIAL:
+        if key not in beam_t:
+            raise SpecError(f"[{where}].{key}", None, "present (SI units)")
+    make = {"rectangular": Beam.rectangular, "circular": Beam.circular, "tube": Beam.tube}[section]
+    return make(*(beam_t[k] for k in geometry), beam_t["youngs_modulus"], beam_t["density"],
+                shear_modulus=beam_t.get("shear_modulus"),
+                poisson_ratio=beam_t.get("poisson_ratio"))
+
+
+def _beam(beam_t: dict[str, Any], where: str) -> Any:
+    """A uniform beam; a SteppedBeam from ``[[beam.piece]]`` tables (each a uniform beam); or a
+    TaperedBeam from a root beam table plus a ``[beam.tip]`` table of tip section dimensions."""
+    if "piece" in beam_t:
+        pieces = beam_t.pop("piece")
+        if beam_t:
+            raise SpecError(f"[{where}].{sorted(beam_t)[0]}", beam_t[sorted(beam_t)[0]],
+                            f"inside a [[{where}.piece]] table")
+        if not isinstance(pieces, list) or not all(isinstance(t, dict) for t in pieces):
+            raise SpecError(f"[[{where}.piece]]", pieces, "one or more TOML tables")
+        return SteppedBeam(tuple(_uniform_beam(dict(t), f"{where}.piece {k}")
+                                 for k, t in enumerate(pieces)))
+    if "tip" in beam_t:
+        tip_t = beam_t.pop("tip")
+        root = _uniform_beam(dict(beam_t), where, ("tip",))
+        if not isinstance(tip_t, dict):
+            raise SpecError(f"[{where}.tip]", tip_t, "a TOML table of tip section dimensions")
+        dims = _BEAM_KEYS[root.section.kind][1:]
+        _unknown(tip_t, f"{where}.tip", dims)
+        for key in dims:
+            if key not in tip_t:
+                raise SpecError(f"[{where}.tip].{key}", None, "present (SI units)")
+        tip = type(root.section)(*(tip_t[k] for k in dims))
+        return TaperedBeam(root.length, root.section, tip, root.youngs_modulus, root.density,
+                           root.shear_modulus)
+    return _uniform_beam(beam_t, where)
+
+
+def link_from_dict(data: dict[str, Any]) -> FlexibleLink:
+    """Build a :class:`FlexibleLink` from the parsed spec tables ``beam``, ``link``, ``hub``."""
+    extra = sorted(set(data) - {"beam", "link", "hub"})
+    if extra:
+        raise SpecError(f"[{extra[0]}]", data[extra[0]], "only the tables [beam], [link], [hub]")
+    beam = _beam(dict(_table(data, "beam")), "beam")
+    link_t = _table(data, "link", required=False)
+    _unknown(link_t, "link", _LINK_KEYS)
+    hub_t = _table(data, "hub", required=False)
+    _unknown(hub_t, "hub", _HUB_KEYS)
+    if hub_t and "inertia" not in hub_t:
+        raise SpecError("[hub].inertia", None, "present in a [hub] table, kg·m²")
+    hub = Hub(**hub_t) if hub_t else None
+    kwargs = dict(link_t)
+    if isinstance(kwargs.get("joint_damping"), list):
+        kwargs["joint_damping"] = tuple(kwargs["joint_damping"])
+    return FlexibleLink(beam, hub=hub, **kwargs)

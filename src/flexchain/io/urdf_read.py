@@ -1,0 +1,531 @@
+"""Reading a flexchain URDF back: springs, damping, masses and metadata, with a hardened parser.
+
+The parser refuses DTDs and entity declarations outright (so neither "billion laughs" entity
+expansion nor external entities pointing at local files can do anything), never touches the
+network and never loads external files.
+"""
+
+from __future__ import annotations
+
+import io
+import math
+import os
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from lxml import etree
+
+from flexchain.description.beam import Beam
+from flexchain.errors import ModelTooLargeError, SpecError, URDFError
+from flexchain.description.link import FlexibleLink, Hub
+from flexchain.chain.memory import data_bytes, max_dofs, memory_budget
+from flexchain.description.nonuniform import SteppedBeam, beam_from_parameters
+
+__all__ = ["UrdfInfo", "read_urdf", "urdf_text", "count_movable_joints", "check_tree"]
+
+_MOVABLE = {"revolute", "prismatic"}
+_UNSUPPORTED = {"continuous", "floating", "planar"}
+_DTD = re.compile(rb"<!\s*(DOCTYPE|ENTITY)", re.IGNORECASE)
+
+
+class URDFNotFoundError(URDFError, FileNotFoundError):
+    """The URDF file given to :func:`flexchain.load` does not exist."""
+
+
+@dataclass(frozen=True)
+class UrdfInfo:
+    """What flexchain reads from a URDF besides what Pinocchio parses (SI units).
+
+    Attributes
+    ----------
+    text : str
+        The URDF text.
+    movable_joints : tuple of str
+        Names of revolute/prismatic joints, in document order.
+    stiffness, reference : dict
+        Spring stiffness (N·m/rad) and reference angle (rad) of every elastic joint.
+    damping : dict
+        ``<dynamics damping>`` of every movable joint, N·m·s/rad (0 when absent).
+    masses : dict
+        Mass of every link that has an ``<inertial>``, kg; in a file written with
+        ``gazebo=True`` the plain spec's masses (the recorded point masses given back).
+    tip_frame : str or None
+        The tip frame recorded in the metadata.
+    links : tuple of FlexibleLink
+        The specs recorded in the metadata (empty for a hand-written URDF).
+    version : str or None
+        flexchain version that wrote the file.
+    leaf_links : tuple of str
+        Links that are no joint's parent.
+    arm : Arm or None
+        The arm spec recorded in the metadata (None for a single link).
+    armature : dict
+        Reflected rotor inertia of every driven joint of an arm, kg·m².
+    """
+
+    text: str
+    movable_joints: tuple[str, ...]
+    stiffness: dict[str, float]
+    reference: dict[str, float]
+    damping: dict[str, float]
+    masses: dict[str, float]
+    tip_frame: str | None
+    links: tuple[FlexibleLink, ...] = field(default=())
+    version: str | None = None
+    leaf_links: tuple[str, ...] = field(default=())
+    arm: Any = None
+    armature: dict[str, float] = field(default_factory=dict)
+
+
+def _check_size(source: str | os.PathLike[str], max_memory: int | None) -> None:
+    """Refuse, while streaming and before any tree is built, a URDF too large to load."""
+    budget, limit = memory_budget(max_memory)
+    largest = max_dofs(budget)
+    count = count_movable_joints(source, stop_after=largest)
+    if count > largest:
+        raise ModelTooLargeError(count, data_bytes(count), budget, max_dofs(budget), limit,
+                                 at_least=True)
+
+
+def _check_path(source: str | os.PathLike[str]) -> Path:
+    path = Path(source)
+    if path.is_dir():
+        raise URDFError(f"{str(path)!r} is a directory, not a URDF file")
+    if not path.is_file():
+        raise URDFNotFoundError(f"URDF file not found: {str(path)!r}")
+    return path
+
+
+def _head(source: str | os.PathLike[str], size: int = 1 << 16) -> bytes:
+    """The first bytes of a file (a DTD, if any, comes before the root element)."""
+    with open(source, "rb") as fh:
+        return fh.read(size)
+
+
+def urdf_text(source: str | os.PathLike[str]) -> str:
+    """Return URDF text from a path or from a string that already holds XML."""
+    if isinstance(source, str) and source.lstrip().startswith("<"):
+        return source
+    path = _check_path(source)
+    data = path.read_bytes()
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise URDFError(f"{str(path)!r} is not UTF-8 text: {exc}") from None
+
+
+def parse_xml(text: str) -> etree._Element:
+    raw = text.encode("utf-8")
+    if _DTD.search(raw):
+        raise URDFError("the URDF contains a DTD or an entity declaration (<!DOCTYPE / <!ENTITY); "
+                        "flexchain refuses them, as they can expand without bound or read local "
+                        "files")
+    parser = etree.XMLParser(resolve_entities=False, no_network=True, load_dtd=False,
+                             dtd_validation=False, huge_tree=False, remove_comments=True)
+    try:
+        root = etree.fromstring(raw, parser)
+    except etree.XMLSyntaxError as exc:
+        raise URDFError(f"malformed URDF XML: {exc}") from None
+    if root.tag != "robot":
+        raise URDFError(f"not a URDF: the root element is <{root.tag}>, expected <robot>")
+    return root
+
+
+def _names_list(names: list[str], most: int = 6) -> str:
+    shown = ", ".join(repr(n) for n in names[:most])
+    return shown + (f" and {len(names) - most} more" if len(names) > most else "")
+
+
+def check_tree(root: etree._Element) -> str:
+    """Refuse a URDF whose links and joints are not one tree; return the root link's name.
+
+    URDF allows one root: several trees must hang from a common link (a ``world`` link with
+    fixed joints to each, say), and every link must be reached from the root. urdfdom and
+    Pinocchio refuse several roots with a message that names no joint, and Pinocchio quietly
+    drops a cycle or a link with two parents (``check_urdf`` accepts both), so all are
+    refused here, naming the links and joints.
+
+    Raises
+    ------
+    URDFError
+        A joint without ``<parent>``/``<child>`` or naming a link that does not exist, a link
+        with two parent joints, no root or several roots, links in a cycle.
+    """
+    links = [str(el.get("name")) for el in root.findall("link")]
+    known = set(links)
+    parent_of: dict[str, str] = {}
+    children: dict[str, list[str]] = {}
+    for joint in root.findall("joint"):
+        name = str(joint.get("name"))
+        ends = []
+        for tag in ("parent", "child"):
+            el = joint.find(tag)
+            if el is None or el.get("link") is None:
+                raise URDFError(f"joint {name!r} has no <{tag} link=...>")
+            link = str(el.get("link"))
+            if link not in known:
+                raise URDFError(f"joint {name!r} names {tag} link {link!r}, which is not a "
+                                "link of the URDF")
+            ends.append(link)
+        parent, child = ends
+        if child in parent_of:
+            raise URDFError(f"link {child!r} is the child of two joints, {parent_of[child]!r} "
+                            f"and {name!r}; a URDF is a tree (a link has one parent joint)")
+        parent_of[child] = name
+        children.setdefault(parent, []).append(child)
+    roots = [lk for lk in links if lk not in parent_of]
+    if len(roots) > 1:
+        raise URDFError(f"the URDF has {len(roots)} root links, {_names_list(roots)}: a URDF is "
+                        "one tree; hang the others from one link with fixed joints (e.g. a "
+                        "'world' link), or remove frames that no joint connects")
+    reached: set[str] = set()
+    todo = roots[:]
+    while todo:
+        link = todo.pop()
+        reached.add(link)
+        todo.extend(children.get(link, ()))
+    if len(reached) != len(links):
+        lost = [lk for lk in links if lk not in reached]
+        raise URDFError(f"links {_names_list(lost)} form a cycle of joints" +
+                        (f", not reached from the root link {roots[0]!r}" if roots else
+                         " (the URDF has no root link)"))
+    return roots[0]
+
+
+def parse_float(value: str | None, what: str, default: float | None = None) -> float:
+    if value is None:
+        if default is None:
+            raise URDFError(f"{what} is missing")
+        return default
+    try:
+        x = float(value)
+    except ValueError:
+        raise URDFError(f"{what} = {value!r} is not a number") from None
+    if not math.isfinite(x):
+        raise URDFError(f"{what} = {value!r} is not finite")
+    return x
+
+
+def count_movable_joints(source: str | os.PathLike[str] | bytes,
+                         stop_after: int | None = None) -> int:
+    """Count the revolute and prismatic joints of a URDF while streaming it (lxml iterparse).
+
+    Memory stays small whatever the file's size: each element is dropped once seen, and no tree
+    is built. Used to refuse a model too large to load before reading the file into memory.
+
+    Parameters
+    ----------
+    source : str, os.PathLike or bytes
+        A path, or the XML itself (``str`` starting with ``<``, or ``bytes``).
+    stop_after : int, optional
+        Stop reading as soon as more than this many joints were seen (the count returned is
+        then ``stop_after + 1``): enough to refuse a file too large without reading all of it.
+    """
+    if isinstance(source, bytes):
+        stream: Any = io.BytesIO(source)
+    elif isinstance(source, str) and source.lstrip().startswith("<"):
+        stream = io.BytesIO(source.encode("utf-8"))
+    else:
+        stream = os.fspath(source)
+    count = 0
+    try:
+        for _, el in etree.iterparse(stream, events=("end",), resolve_entities=False,
+                                     no_network=True, load_dtd=False, huge_tree=False):
+            if el.tag == "joint" and el.get("type") in _MOVABLE:
+                count += 1
+                if stop_after is not None and count > stop_after:
+                    break
+            parent = el.getparent()
+            if parent is not None and parent.getparent() is None:   # a child of <robot>
+                el.clear()                         # keep memory flat: drop what was seen
+                while el.getprevious() is not None:
+                    del parent[0]
+    except etree.XMLSyntaxError as exc:
+        raise URDFError(f"malformed URDF XML: {exc}") from None
+    return count
+
+
+def read_urdf(source: str | os.PathLike[str], max_memory: int | None = None) -> UrdfInfo:
+    """Read springs, damping, masses and flexchain metadata from a URDF.
+
+    Before the file is read into memory, its movable joints are counted while streaming, and a
+    model whose Pinocchio ``Data`` would not fit is refused (see :mod:`flexchain.chain.memory`).
+
+    Parameters
+    ----------
+    source : str or os.PathLike
+        A path, or a string holding the XML.
+    max_memory : int, optional
+        Memory budget for the model, bytes (default: what the process may still allocate).
+
+    Returns
+    -------
+    UrdfInfo
+
+    Raises
+    ------
+    URDFError
+        Malformed or hostile XML, unsupported joint types, a spring on a joint that does not
+        exist or is not movable, two springs on one joint, a negative stiffness, mass or
+        inertia, metadata that disagrees with the springs, or no springs at all.
+    ModelTooLargeError
+        The model would not fit in memory (found while streaming, before reading the file).
+    """
+    if isinstance(source, str) and source.lstrip().startswith("<"):
+        if not _DTD.search(source.encode("utf-8")):
+            _check_size(source, max_memory)
+    else:
+        _check_path(source)
+        if not _DTD.search(_head(source)):    # a DTD is refused by parse_xml, unread
+            _check_size(source, max_memory)
+    text = urdf_text(source)
+    root = parse_xml(text)
+    check_tree(root)
+
+    movable: list[str] = []
+    damping: dict[str, float] = {}
+    children: set[str] = set()
+    parents: set[str] = set()
+    for joint in root.findall("joint"):
+        name, jtype = joint.get("name"), joint.get("type")
+        child, parent = joint.find("child"), joint.find("parent")
+        if child is not None:
+            children.add(child.get("link", ""))
+        if parent is not None:
+            parents.add(parent.get("link", ""))
+        if jtype in _UNSUPPORTED:
+            raise URDFError(f"joint {name!r} has type {jtype!r}; flexchain models support "
+                            "revolute, prismatic and fixed joints")
+        if jtype in _MOVABLE:
+            movable.append(str(name))
+            dyn = joint.find("dynamics")
+            damping[str(name)] = parse_float(None if dyn is None else dyn.get("damping"),
+                                        f"joint {name!r} damping", 0.0)
+            if damping[str(name)] < 0:
+                raise URDFError(f"joint {name!r} damping = {damping[str(name)]} is negative")
+
+    stiffness: dict[str, float] = {}
+    reference: dict[str, float] = {}
+    for gz in root.findall("gazebo"):
+        ref = gz.get("reference")
+        k_el = gz.find("springStiffness")
+        if ref is None or k_el is None:
+            continue
+        if ref not in damping:
+            raise URDFError(f"<gazebo reference={ref!r}> gives a spring to a joint that is not a "
+                            "revolute or prismatic joint of this URDF")
+        if ref in stiffness:
+            raise URDFError(f"joint {ref!r} has two <gazebo><springStiffness> entries; give "
+                            "each joint one spring")
+        k = parse_float(k_el.text, f"springStiffness of joint {ref!r}")
+        if k < 0:
+            raise URDFError(f"springStiffness of joint {ref!r} = {k} is negative; expected >= 0")
+        ref_el = gz.find("springReference")
+        stiffness[ref] = k
+        reference[ref] = parse_float(None if ref_el is None else ref_el.text,
+                                f"springReference of joint {ref!r}", 0.0)
+    if not stiffness and root.find("flexchain/arm") is None:   # an arm may be all rigid
+        raise URDFError("the URDF has no flexchain springs: no joint has a "
+                        "<gazebo reference=\"JOINT\"><springStiffness> element (is this a "
+                        "flexchain URDF?)")
+
+    masses: dict[str, float] = {}
+    links = root.findall("link")
+    for link in links:
+        mass_el = link.find("inertial/mass")
+        if mass_el is not None:
+            name = str(link.get("name"))
+            mass = parse_float(mass_el.get("value"), f"mass of link {name!r}")
+            if mass < 0.0:
+                raise URDFError(f"mass of link {name!r} = {mass!r} kg is negative; expected >= 0")
+            masses[name] = mass
+            _check_inertia(name, link.find("inertial/inertia"))
+    _undo_point_masses(root, masses)
+    leaves = tuple(str(lk.get("name")) for lk in links
+                   if lk.get("name") in children and lk.get("name") not in parents)
+
+    # A robot with flexible links mounted in it (flexchain.robots.mount) has one block per link; the
+    # last block's tip frame (the link mounted last) is the default tip.
+    metas = root.findall("flexchain")
+    tip_frame = None if not metas else metas[-1].get("tip_frame")
+    specs = tuple(_link_spec(el) for meta in metas for el in meta.findall("flexible_link"))
+    arm_metas = [meta for meta in metas if meta.find("arm") is not None]
+    arm = None
+    if arm_metas:
+        arm_meta = arm_metas[-1]
+        arm = _arm_spec(arm_meta.find("arm"),
+                        tuple(_link_spec(el) for el in arm_meta.findall("flexible_link")))
+    armature = {} if arm is None else {j.name: j.armature for j in arm.joints}
+    _check_metadata(specs, arm, stiffness, movable)
+    return UrdfInfo(text=text, movable_joints=tuple(movable), stiffness=stiffness,
+                    reference=reference, damping=damping, masses=masses, tip_frame=tip_frame,
+                    links=specs, version=None if not metas else metas[0].get("version"),
+                    leaf_links=leaves, arm=arm, armature=armature)
+
+
+def _undo_point_masses(root: etree._Element, masses: dict[str, float]) -> None:
+    """Give back the point masses ``urdf_string(gazebo=True)`` moved (kg), as recorded.
+
+    The file's dynamics are those of the plain spec (the moves change no M(q) or gravity
+    torque); the masses reported are the plain spec's, so a beam piece's mass is m·l again.
+    """
+    for meta in root.findall("flexchain"):
+        for el in meta.findall("gazebo_point_mass"):
+            source, target = str(el.get("from")), str(el.get("to"))
+            delta = parse_float(el.get("mass"), "mass of a <gazebo_point_mass>")
+            if source not in masses or target not in masses or not 0 < delta <= masses[target]:
+                raise URDFError(f"<gazebo_point_mass from={source!r} to={target!r} "
+                                f"mass={delta!r}> does not match the links' masses; fix or "
+                                "remove it")
+            masses[source] += delta
+            masses[target] = masses[target] - delta if masses[target] - delta > 1e-15 * delta \
+                else 0.0
+
+
+_INERTIA_KEYS = ("ixx", "iyy", "izz", "ixy", "ixz", "iyz")
+
+
+def _check_inertia(link: str, el: etree._Element | None) -> None:
+    """Refuse an ``<inertia>`` that is not symmetric positive semi-definite (kg·m²)."""
+    if el is None:
+        return
+    v = {k: parse_float(el.get(k), f"inertia {k} of link {link!r}", 0.0) for k in _INERTIA_KEYS}
+    matrix = np.array([[v["ixx"], v["ixy"], v["ixz"]],
+                       [v["ixy"], v["iyy"], v["iyz"]],
+                       [v["ixz"], v["iyz"], v["izz"]]])
+    eig = np.linalg.eigvalsh(matrix)
+    scale = float(np.abs(matrix).max())
+    if eig[0] < -1e-12 * scale:
+        raise URDFError(f"inertia of link {link!r} (ixx={v['ixx']!r}, iyy={v['iyy']!r}, "
+                        f"izz={v['izz']!r}, ixy={v['ixy']!r}, ixz={v['ixz']!r}, "
+                        f"iyz={v['iyz']!r} kg·m²) is not positive semi-definite: smallest "
+                        f"eigenvalue {eig[0]:.6g} kg·m²")
+
+
+def _check_metadata(specs: tuple[FlexibleLink, ...], arm: Any, stiffness: dict[str, float],
+                    movable: list[str]) -> None:
+    """Refuse flexchain metadata that disagrees with the springs it describes.
+
+    The recorded spec (the arm, else every flexible link) is discretized again (pure NumPy,
+    no URDF): its elastic joints must be the file's springs, name for name, with the same
+    stiffness to 1e-9 relative (the file stores numbers with ``repr``). Otherwise the model
+    would be described, and compared against beam theory, as something it is not.
+    """
+    if not specs and arm is None:
+        return
+    from flexchain.chain.arm import discretize_arm
+    from flexchain.chain.chain import discretize
+
+    in_arm = set() if arm is None else {lk.name_prefix for lk in arm.flexible_links}
+    try:
+        chains = [discretize_arm(arm)] if arm is not None else []
+        chains += [discretize(s) for s in specs if s.name_prefix not in in_arm]
+    except (SpecError, ValueError) as exc:
+        raise URDFError(f"invalid flexchain metadata: {exc}") from None
+    expected = {j.name: j.stiffness for c in chains for j in c.elastic_joints}
+    segments = "+".join(str(spec.segments) for spec in specs) or "?"
+    if len(expected) != len(stiffness):
+        raise URDFError(f"flexchain metadata segments = {segments} describes {len(expected)} "
+                        f"springs, the file has {len(stiffness)} springs; fix or remove the "
+                        "<flexchain> element")
+    for name, k in expected.items():
+        if name not in stiffness:
+            raise URDFError(f"flexchain metadata (segments = {segments}) names joint {name!r}, "
+                            "which has no spring in the file; fix or remove the <flexchain> "
+                            "element")
+        if not math.isclose(stiffness[name], k, rel_tol=1e-9):
+            raise URDFError(f"springStiffness of joint {name!r} = {stiffness[name]!r} disagrees "
+                            f"with the flexchain metadata ({k!r}); fix or remove the "
+                            "<flexchain> element")
+
+
+def _hub_spec(el: etree._Element | None) -> Hub | None:
+    if el is None:
+        return None
+    return Hub(inertia=float(el.get("inertia", "nan")),
+               axis=el.get("axis", ""),  # type: ignore[arg-type]
+               damping=float(el.get("damping", "0")))
+
+
+def _beam_spec(el: etree._Element) -> Any:
+    """The beam of a <flexible_link>: <beam>, <stepped_beam> of <beam>s, or <tapered_beam>."""
+    beam_el, stepped, tapered = el.find("beam"), el.find("stepped_beam"), el.find("tapered_beam")
+    if stepped is not None:
+        return SteppedBeam(tuple(Beam.from_parameters(dict(b.attrib))
+                                 for b in stepped.findall("beam")))
+    if tapered is not None:
+        params: dict[str, Any] = dict(tapered.attrib)
+        for end in ("root", "tip"):
+            end_el = tapered.find(end)
+            if end_el is None:
+                raise URDFError(f"<tapered_beam> metadata without a <{end}> element")
+            params[end] = dict(end_el.attrib)
+        return beam_from_parameters(params)
+    if beam_el is None:
+        raise URDFError("<flexible_link> metadata without a <beam> element")
+    return Beam.from_parameters(dict(beam_el.attrib))
+
+
+def _link_spec(el: etree._Element) -> FlexibleLink:
+    try:
+        beam = _beam_spec(el)
+        opt = el.attrib
+        joint_damping: Any = None
+        if "joint_damping" in opt:
+            joint_damping = float(opt["joint_damping"])
+        elif "joint_damping_per_joint" in opt:
+            joint_damping = tuple(float(v) for v in opt["joint_damping_per_joint"].split())
+        return FlexibleLink(
+            beam,
+            segments=int(opt.get("segments", "0")),
+            layout=opt.get("layout", ""),  # type: ignore[arg-type]
+            tip_mass=float(opt.get("tip_mass", "0")),
+            tip_inertia=(tuple(float(v) for v in opt["tip_inertia"].split())  # type: ignore[arg-type]
+                         if "tip_inertia" in opt else None),
+            damping_ratio=float(opt["damping_ratio"]) if "damping_ratio" in opt else None,
+            joint_damping=joint_damping,
+            name_prefix=opt.get("name_prefix", ""),
+            plane=opt.get("plane", "vertical"),  # type: ignore[arg-type]
+            hub=_hub_spec(el.find("hub")),
+            bending=opt.get("bending", "planar"),  # type: ignore[arg-type]
+            axial=opt.get("axial", "false") == "true",
+        )
+    except (SpecError, ValueError, KeyError, TypeError) as exc:
+        raise URDFError(f"invalid flexchain metadata: {exc}") from None
+
+
+def _floats(text: str | None) -> tuple[float, ...]:
+    return tuple(float(v) for v in (text or "").split())
+
+
+def _arm_spec(el: etree._Element, flexible: tuple[FlexibleLink, ...]) -> Any:
+    from flexchain.description.arm import Arm, DrivenJoint, RigidLink
+
+    by_prefix = {lk.name_prefix: lk for lk in flexible}
+    parts: list[Any] = []
+    try:
+        for child in el:
+            a = child.attrib
+            if child.tag == "driven_joint":
+                parts.append(DrivenJoint(
+                    name=a["name"], axis=_floats(a.get("axis")), lower=float(a["lower"]),
+                    upper=float(a["upper"]), effort=float(a["effort"]),
+                    velocity=float(a["velocity"]), rotor_inertia=float(a["rotor_inertia"]),
+                    gear_ratio=float(a["gear_ratio"]), damping=float(a["damping"])))
+            elif child.tag == "rigid_link":
+                parts.append(RigidLink(name=a["name"], length=float(a["length"]),
+                                       mass=float(a["mass"]), radius=float(a["radius"]),
+                                       com=_floats(a.get("com")),  # type: ignore[arg-type]
+                                       inertia=_floats(a.get("inertia"))))  # type: ignore[arg-type]
+            elif child.tag == "flexible":
+                parts.append(by_prefix[a.get("name_prefix", "")])
+        inertia = el.get("payload_inertia")
+        return Arm(tuple(parts), payload_mass=float(el.get("payload_mass", "0")),
+                   payload_inertia=None if inertia is None else _floats(inertia),  # type: ignore[arg-type]
+                   name=el.get("name", "flexchain_arm"),
+                   name_prefix=el.get("name_prefix", ""))
+    except (SpecError, ValueError, KeyError, TypeError) as exc:
+        raise URDFError(f"invalid flexchain arm metadata: {exc}") from None

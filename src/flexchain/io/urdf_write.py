@@ -1,0 +1,146 @@
+"""URDF text from a chain, through the Jinja2 templates in ``urdf_templates/``.
+
+This is the only place flexchain writes URDF XML. Numbers are written with Python's ``repr``,
+the shortest decimal that reads back to the same float, so a load gives back exactly the
+stiffness, damping and masses that were written.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+import os
+from importlib import resources
+from pathlib import Path
+from typing import Any, Iterable
+
+import jinja2
+
+from flexchain.chain.point_mass import gazebo_tree
+from flexchain.chain.tree import chain_tree, tip_frame_pose
+
+from flexchain.io.atomic import write_text_atomic
+from flexchain._version import __version__
+from flexchain.description.arm import Arm
+from flexchain.chain.arm import discretize_arm
+from flexchain.chain.chain import Chain, discretize
+from flexchain.description.link import FlexibleLink
+
+__all__ = ["urdf_string", "write_urdf", "template_dir"]
+
+_TEMPLATE = "chain.urdf.j2"
+
+
+def template_dir() -> Path:
+    """Folder holding the URDF templates.
+
+    Installed wheels carry them as ``flexchain/urdf_templates``; a source checkout (an editable
+    install, or tests run from the tree) uses the top-level ``urdf_templates/``.
+    """
+    packaged = resources.files("flexchain") / "urdf_templates"
+    if packaged.is_dir():
+        return Path(str(packaged))
+    source_tree = Path(__file__).resolve().parents[3] / "urdf_templates"
+    if source_tree.is_dir():
+        return source_tree
+    raise FileNotFoundError(f"flexchain's URDF templates are missing (looked in {packaged} and "
+                            f"{source_tree}); reinstall flexchain")
+
+
+def format_number(x: Any) -> str:
+    value = float(x)
+    if not math.isfinite(value):
+        raise ValueError(f"refusing to write a non-finite number ({value}) into a URDF")
+    return repr(value + 0.0)  # + 0.0 turns -0.0 into 0.0
+
+
+def format_numbers(values: Iterable[Any]) -> str:
+    if isinstance(values, (int, float)):
+        return format_number(values)
+    return " ".join(format_number(v) for v in values)
+
+
+@functools.lru_cache(maxsize=4)
+def _environment(folder: str) -> jinja2.Environment:
+    env = jinja2.Environment(
+        loader=jinja2.FileSystemLoader(folder),
+        autoescape=True,
+        undefined=jinja2.StrictUndefined,
+        trim_blocks=True,
+        lstrip_blocks=True,
+        keep_trailing_newline=True,
+    )
+    env.filters["num"] = format_number
+    env.filters["nums"] = format_numbers
+    env.globals["pi"] = math.pi
+    return env
+
+
+def urdf_string(item: FlexibleLink | Chain | Arm, robot_name: str = "flexchain", *,
+                world: bool = False, gazebo: bool = False) -> str:
+    """URDF text of a flexible link (or of an already discretized chain).
+
+    Parameters
+    ----------
+    item : FlexibleLink, Arm or Chain
+        What to write. A link is discretized first (:func:`flexchain.chain.chain.discretize`), an arm
+        by :func:`flexchain.chain.arm.discretize_arm`.
+    robot_name : str
+        The ``<robot name>`` of a link (a chain or an arm carries its own).
+    world : bool
+        Add a ``world`` link and a fixed joint ``world_fixed`` to the root, which Gazebo needs
+        to clamp the model (without it Gazebo leaves the model free-floating).
+    gazebo : bool
+        Give every massless link (SDFormat's URDF converter, which Gazebo uses, drops one with
+        everything below it) a point mass moved from the nearest massive body to a point fixed
+        on both, which leaves M(q), gravity and the total mass unchanged to rounding (see
+        :mod:`flexchain.chain.point_mass`); the moves are recorded in the ``<flexchain>``
+        element (``<gazebo_point_mass>``), and :func:`flexchain.read_urdf` reports the masses
+        of the plain spec. Off by default: the beam pieces' masses then differ from m·l by
+        the moved 1 %.
+
+    Returns
+    -------
+    str
+        A complete URDF: rigid pieces with mass (kg) and inertia (kg·m²), revolute joints with
+        spring stiffness (N·m/rad) in Gazebo extensions and damping (N·m·s/rad), and a
+        ``<flexchain>`` metadata element with the beam parameters (SI units), and a Gazebo
+        ``<frame>`` for the tip (SDFormat merges the fixed tip link into its parent).
+    """
+    if isinstance(item, FlexibleLink):
+        chain = discretize(item, robot_name)
+    elif isinstance(item, Arm):
+        chain = discretize_arm(item)
+    else:
+        chain = item
+    tree = chain_tree(chain)
+    moves: tuple[Any, ...] = ()
+    if gazebo:
+        tree, moves = gazebo_tree(tree)
+        chain = tree.chain
+    template = _environment(str(template_dir())).get_template(_TEMPLATE)
+    return template.render(chain=chain, version=__version__, gazebo_tip=tip_frame_pose(tree),
+                           world=tree.root if world else None, point_masses=moves)
+
+
+def write_urdf(item: FlexibleLink | Chain | Arm, path: str | os.PathLike[str],
+               robot_name: str = "flexchain", *, world: bool = False,
+               gazebo: bool = False) -> Path:
+    """Write the URDF of ``item`` to ``path`` atomically and return the path.
+
+    Parameters
+    ----------
+    item : FlexibleLink, Arm or Chain
+        What to write (SI units throughout, see :func:`urdf_string`).
+    path : str or os.PathLike
+        Destination file; its folder must exist. Either the whole file is written or, on any
+        error, nothing (a previous file at ``path`` is left as it was).
+    robot_name : str
+        The ``<robot name>``.
+    world : bool
+        Add a ``world`` link fixed to the root (see :func:`urdf_string`).
+    gazebo : bool
+        Give massless links a mass for Gazebo without changing the dynamics (see
+        :func:`urdf_string`).
+    """
+    return write_text_atomic(path, urdf_string(item, robot_name, world=world, gazebo=gazebo))
