@@ -127,14 +127,14 @@ class FlexModel(ChainModel):
             Override whether the gravity stiffness is included.
         """
         count, gravity = self._mode_args(count, gravity)
-        with self._gravity_scope():
+        with self.gravity_scope():
             return modes_mod.modes(self, count, about, actuated, gravity)  # type: ignore[arg-type]
 
     def natural_frequencies(self, count: int | None = None, about: Any = None,
                             actuated: str = "locked", gravity: bool | None = None) -> np.ndarray:
         """Natural frequencies in Hz, increasing (see :meth:`modes`)."""
         count, gravity = self._mode_args(count, gravity)
-        with self._gravity_scope():
+        with self.gravity_scope():
             return modes_mod.natural_frequencies(self, count, about,  # type: ignore[arg-type]
                                                  actuated, gravity)  # type: ignore[arg-type]
 
@@ -146,7 +146,7 @@ class FlexModel(ChainModel):
     def critical_time_step(self, about: Any = None, gravity: bool | None = None) -> float:
         """Largest stable step of an explicit integrator, 2/ω_max, s."""
         gravity = None if gravity is None else boolean("gravity", gravity)
-        with self._gravity_scope():
+        with self.gravity_scope():
             return modes_mod.critical_time_step(self, about, gravity)
 
     def simulate(self, duration: float, dt: float | None = None, q0: Any = None, v0: Any = None,
@@ -212,14 +212,14 @@ class FlexModel(ChainModel):
                                   integrator, record_every if isinstance(record_every, int)
                                   and not isinstance(record_every, bool) and record_every > 0
                                   else None, simulate_mod.MAX_SAMPLES)
-        q0 = None if q0 is None else finite_array("q0", q0, self._shape, "rad")
-        v0 = None if v0 is None else finite_array("v0", v0, self._shape, "rad/s")
+        q0 = None if q0 is None else finite_array("q0", q0, (self.nv,), "rad")
+        v0 = None if v0 is None else finite_array("v0", v0, (self.nv,), "rad/s")
         # a coordinate without inertia is refused here, naming it, not as a step that failed
-        m = self._pin.crba(self.model, self.data, self.neutral() if q0 is None else q0)
+        m = self.algorithms.crba(self.model, self.data, self.neutral() if q0 is None else q0)
         dynamics.check_inertia(np.triu(m) + np.triu(m, 1).T, self.joint_names)
         simulating, self._simulating = self._simulating, True
         try:
-            with self._gravity_scope():
+            with self.gravity_scope():
                 return simulate_mod.simulate(self, duration, dt, q0, v0, torque, tip_wrench,
                                              integrator, gravity=gravity, follower=follower,
                                              progress=progress, record_every=record_every,
@@ -257,7 +257,7 @@ class FlexModel(ChainModel):
         ``actuated`` ("free" or "locked") and ``gravity`` as there.
         """
         gravity = None if gravity is None else boolean("gravity", gravity)
-        with self._gravity_scope():
+        with self.gravity_scope():
             return linearize_mod.linearize(self, about, inputs, outputs, actuated=actuated,
                                            gravity=gravity)
 
@@ -287,7 +287,7 @@ min_load_step, energy_tol, allow_unstable
             Initial guess (rad), solver and its tolerances: see :func:`flexchain.analysis.statics.solve`.
         """
         gravity, follower = boolean("gravity", gravity), boolean("follower", follower)
-        with self._gravity_scope():
+        with self.gravity_scope():
             return statics.solve(self, tip_force, tip_moment, gravity=gravity, follower=follower,
                                  q0=q0, method=method, rtol=rtol, atol=atol,
                                  max_iterations=max_iterations,

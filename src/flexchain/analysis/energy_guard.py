@@ -151,15 +151,15 @@ class EnergyGuard:
         """(total, kinetic + elastic) energy of the state, J; cached on the state."""
         if s.energy is None:
             fm = self.fm
-            dq = s.q - fm._q_ref
-            elastic = 0.5 * float(dq @ (fm._stiffness * dq))
-            if fm._pin is pin:
+            dq = s.q - fm.q_ref
+            elastic = 0.5 * float(dq @ (fm.stiffness * dq))
+            if fm.algorithms is pin:
                 pin.forwardKinematics(fm.model, fm.data, s.q, s.v)
                 kinetic = float(pin.computeKineticEnergy(fm.model, fm.data))
                 potential = float(pin.computePotentialEnergy(fm.model, fm.data))
             else:                  # mimic joints: the stand-in's energies (full model)
-                kinetic = float(fm._pin.computeKineticEnergy(fm.model, fm.data, s.q, s.v))
-                potential = float(fm._pin.computePotentialEnergy(fm.model, fm.data, s.q))
+                kinetic = float(fm.algorithms.computeKineticEnergy(fm.model, fm.data, s.q, s.v))
+                potential = float(fm.algorithms.computePotentialEnergy(fm.model, fm.data, s.q))
             s.energy = (kinetic + potential + elastic, kinetic + elastic)
         return s.energy
 
@@ -167,8 +167,8 @@ class EnergyGuard:
         """Power of the tip wrench ``w`` (N, N·m) at the state, W."""
         fm = self.fm
         pin.forwardKinematics(fm.model, fm.data, s.q, s.v)
-        fext = fm._tip_fext(s.q, w, self.follower, kinematics_done=True)[fm._tip_joint]
-        return float(fext.vector @ fm.data.v[fm._tip_joint].vector)
+        fext = fm.tip_forces(s.q, w, self.follower, kinematics_done=True)[fm.tip_joint]
+        return float(fext.vector @ fm.data.v[fm.tip_joint].vector)
 
     def work(self, s0: "StepState", s1: "StepState", h: float, tau: np.ndarray | None,
              w: np.ndarray | None) -> float:

@@ -119,17 +119,17 @@ def derivatives(fm: "ChainModel", q: np.ndarray, v: np.ndarray, tau: np.ndarray 
     """
     model, data = fm.model, fm.data
     nv = fm.nv
-    drive = -(fm._stiffness * (q - fm._q_ref)) - fm._damping * v
+    drive = -(fm.stiffness * (q - fm.q_ref)) - fm.damping * v
     if tau is not None:
         drive = drive + tau
     if w is None:
-        fm._pin.computeABADerivatives(model, data, q, v, drive)
+        fm.algorithms.computeABADerivatives(model, data, q, v, drive)
     else:
-        fm._pin.computeABADerivatives(model, data, q, v, drive, fm._tip_fext(q, w, follower))
+        fm.algorithms.computeABADerivatives(model, data, q, v, drive, fm.tip_forces(q, w, follower))
     minv = np.asarray(data.Minv).reshape(nv, nv)
     minv = np.triu(minv) + np.triu(minv, 1).T
-    da_dq = np.asarray(data.ddq_dq).reshape(nv, nv) - minv * fm._stiffness   # M⁻¹(−K)
-    da_dv = np.asarray(data.ddq_dv).reshape(nv, nv) - minv * fm._damping
+    da_dq = np.asarray(data.ddq_dq).reshape(nv, nv) - minv * fm.stiffness   # M⁻¹(−K)
+    da_dv = np.asarray(data.ddq_dv).reshape(nv, nv) - minv * fm.damping
     return da_dq, da_dv
 
 
@@ -168,19 +168,19 @@ class StepSolver:
         cb, cg = p.beta * h * h * c, p.gamma * h * c
         if h != self._h:
             self._h = h
-            self._armature = cb * self.fm._stiffness + cg * self.fm._damping
+            self._armature = cb * self.fm.stiffness + cg * self.fm.damping
         return cb, cg
 
     def accel(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray | None,
               w: np.ndarray | None) -> np.ndarray:
         """Forward dynamics (springs and dampers, the rotor armature only), rad/s²."""
         fm = self.fm
-        drive = fm._stiffness * (fm._q_ref - q) - fm._damping * v
+        drive = fm.stiffness * (fm.q_ref - q) - fm.damping * v
         if tau is not None:
             drive += tau
         if w is None:
-            return fm._pin.aba(fm.model, fm.data, q, v, drive)
-        return fm._pin.aba(fm.model, fm.data, q, v, drive, fm._tip_fext(q, w, self.follower))
+            return fm.algorithms.aba(fm.model, fm.data, q, v, drive)
+        return fm.algorithms.aba(fm.model, fm.data, q, v, drive, fm.tip_forces(q, w, self.follower))
 
     def initial_state(self, q: np.ndarray, v: np.ndarray, h: float, tau: np.ndarray | None,
                       w: np.ndarray | None) -> StepState:
@@ -198,17 +198,17 @@ class StepSolver:
             return StepState(q.copy(), v.copy(), qdd, qdd.copy())
         fm = self.fm
         self._coefficients(h)
-        drive = fm._stiffness * (fm._q_ref - q) - fm._damping * v
+        drive = fm.stiffness * (fm.q_ref - q) - fm.damping * v
         if tau is not None:
             drive += tau
-        fm.model.armature = fm._armature + self._armature   # rotor + c_β K + c_γ D
+        fm.model.armature = fm.armature + self._armature   # rotor + c_β K + c_γ D
         try:
             if w is None:
-                a = fm._pin.aba(fm.model, fm.data, q, v, drive)
+                a = fm.algorithms.aba(fm.model, fm.data, q, v, drive)
             else:
-                a = fm._pin.aba(fm.model, fm.data, q, v, drive, fm._tip_fext(q, w, self.follower))
+                a = fm.algorithms.aba(fm.model, fm.data, q, v, drive, fm.tip_forces(q, w, self.follower))
         finally:
-            fm.model.armature = fm._armature.copy()
+            fm.model.armature = fm.armature.copy()
         return StepState(q.copy(), v.copy(), qdd, a)
 
     def _no_gravity(self) -> bool:
@@ -226,10 +226,10 @@ class StepSolver:
         was = self._no_gravity()
         try:
             mx = np.array(pin.rnea(fm.model, fm.data, q, zero, x))     # M x
-            fm.model.armature = fm._armature + self._armature      # rotor + c_β K + c_γ D
-            return np.array(fm._pin.aba(fm.model, fm.data, q, zero, mx))  # (M + A)⁻¹ M x
+            fm.model.armature = fm.armature + self._armature      # rotor + c_β K + c_γ D
+            return np.array(fm.algorithms.aba(fm.model, fm.data, q, zero, mx))  # (M + A)⁻¹ M x
         finally:
-            fm.model.armature = fm._armature.copy()
+            fm.model.armature = fm.armature.copy()
             fm._use_gravity(was)
 
     def error_norms(self, q: np.ndarray, e: np.ndarray, sizes: tuple[np.ndarray, ...], h: float,
@@ -258,11 +258,11 @@ class StepSolver:
                 md = pin.rnea(model, data, q, zero, d)
                 out.append(math.sqrt(max(float(d @ md), 0.0) / weight))
             me = np.array(pin.rnea(model, data, q, zero, e))
-            model.armature = fm._armature + self._armature         # rotor + c_β K + c_γ D
-            ef = fm._pin.aba(model, data, q, zero, me)
+            model.armature = fm.armature + self._armature         # rotor + c_β K + c_γ D
+            ef = fm.algorithms.aba(model, data, q, zero, me)
             err = math.sqrt(max(float(ef @ me), 0.0) / weight)
         finally:
-            model.armature = fm._armature.copy()
+            model.armature = fm.armature.copy()
             fm._use_gravity(was)
         return err, tuple(out)
 
@@ -303,17 +303,17 @@ class StepSolver:
         a linear spring-mass system, so qₙ₊₁ = Q₀ + c_β x is bounded."""
         fm = self.fm
         model, data = fm.model, fm.data
-        drive = fm._stiffness * (fm._q_ref - q0) - fm._damping * v0
+        drive = fm.stiffness * (fm.q_ref - q0) - fm.damping * v0
         if tau is not None:
             drive += tau
-        model.armature = fm._armature + self._armature
+        model.armature = fm.armature + self._armature
         try:
             if w is None:
-                x = fm._pin.aba(model, data, s.q, s.v, drive)
+                x = fm.algorithms.aba(model, data, s.q, s.v, drive)
             else:
-                x = fm._pin.aba(model, data, s.q, s.v, drive, fm._tip_fext(s.q, w, self.follower))
+                x = fm.algorithms.aba(model, data, s.q, s.v, drive, fm.tip_forces(s.q, w, self.follower))
         finally:
-            model.armature = fm._armature.copy()
+            model.armature = fm.armature.copy()
         self.counters.iterations += 1
         return x
 
@@ -322,18 +322,18 @@ class StepSolver:
         fm = self.fm
         model, data = fm.model, fm.data
         arm = self._armature
-        model.armature = fm._armature + arm
+        model.armature = fm.armature + arm
         previous = math.inf
         try:
             for k in range(self.max_iterations):
                 q1, v1 = q0 + cb * x, v0 + cg * x
-                drive = fm._stiffness * (fm._q_ref - q1) - fm._damping * v1 + arm * x
+                drive = fm.stiffness * (fm.q_ref - q1) - fm.damping * v1 + arm * x
                 if tau is not None:
                     drive += tau
                 if w is None:
-                    x_new = fm._pin.aba(model, data, q1, v1, drive)
+                    x_new = fm.algorithms.aba(model, data, q1, v1, drive)
                 else:
-                    x_new = fm._pin.aba(model, data, q1, v1, drive, fm._tip_fext(q1, w, self.follower))
+                    x_new = fm.algorithms.aba(model, data, q1, v1, drive, fm.tip_forces(q1, w, self.follower))
                 self.counters.iterations += 1
                 change = cb * float(np.abs(x_new - x).max())     # preconditioned residual, rad
                 x = x_new
@@ -349,7 +349,7 @@ class StepSolver:
                 previous = change
             return None
         finally:
-            model.armature = fm._armature.copy()
+            model.armature = fm.armature.copy()
 
     def _newton(self, x: np.ndarray, q0: np.ndarray, v0: np.ndarray, cb: float, cg: float,
                 tau: np.ndarray | None, w: np.ndarray | None) -> np.ndarray | None:

@@ -88,7 +88,7 @@ def static_summary(fm: "ChainModel", eq: "StaticResult") -> dict[str, Any]:
     pin.framesForwardKinematics(model, data, q0)
     axes = data.oMf[clamp].rotation.copy()
     end0 = data.oMf[end].translation.copy()
-    tip0 = (data.oMi[fm._tip_joint] * fm._tip_in_joint).translation.copy()
+    tip0 = (data.oMi[fm.tip_joint] * fm.tip_placement).translation.copy()
     length = link.beam.length
     piece = length - float(link.joint_positions()[-1])
     last_com = data.oMf[last].act(np.array([piece / 2, 0.0, 0.0]))
@@ -119,8 +119,8 @@ def static_summary(fm: "ChainModel", eq: "StaticResult") -> dict[str, Any]:
                         "model")
     j_last = min(end_node)                 # the first in chain order: its subtree is the end's
     upstream = {j for i in range(1, n) for j in node(i)}
-    mid_span = fm._tip_joint in upstream           # the load acts part-way along the link
-    through = fm._tip_joint in set(model.subtrees[j_last])
+    mid_span = fm.tip_joint in upstream           # the load acts part-way along the link
+    through = fm.tip_joint in set(model.subtrees[j_last])
     f_end = force.copy() if through else np.zeros(3)
     m_end = moment + np.cross(tip0 - end0, force) if through else np.zeros(3)
     beam_weight = np.zeros(3)

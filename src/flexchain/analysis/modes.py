@@ -82,18 +82,18 @@ def operating_point(fm: "ChainModel", about: Any = None, gravity: bool | None = 
         q = fm.neutral()
         grav = False if gravity is None else gravity
     elif isinstance(about, statics.StaticResult):
-        q = fm._q(about.q)
+        q = fm.check_q(about.q)
         force, moment, follower = about.tip_force, about.tip_moment, about.follower
         grav = about.gravity if gravity is None else gravity
     else:
-        q = fm._q(about).copy()
+        q = fm.check_q(about).copy()
         grav = True if gravity is None else gravity
     if follower:
         raise FlexchainError("modes about a follower-load equilibrium are not supported: the "
                              "tangent stiffness of a follower load is not symmetric")
     k_t = statics.tangent(fm, q, tip_force=force, tip_moment=moment, gravity=grav)
     k_t = 0.5 * (k_t + k_t.T)
-    m = fm._pin.crba(fm.model, fm.data, q)
+    m = fm.algorithms.crba(fm.model, fm.data, q)
     m = np.triu(m) + np.triu(m, 1).T
     coords = np.flatnonzero(fm.elastic) if actuated == "locked" else np.arange(fm.nv)
     check_inertia(m[np.ix_(coords, coords)], [fm.joint_names[i] for i in coords])

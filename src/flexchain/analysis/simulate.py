@@ -86,7 +86,7 @@ class _Inputs:
         self._torque_const = None if callable(torque) or torque is None else self._torque(torque)
         self._wrench_fn = tip_wrench if callable(tip_wrench) else None
         self._wrench_const = (None if callable(tip_wrench) or tip_wrench is None
-                              else fm._wrench(tip_wrench))
+                              else fm.check_wrench(tip_wrench))
 
     def _torque(self, value: Any) -> np.ndarray:
         a = np.asarray(value, dtype=float)
@@ -112,7 +112,7 @@ class _Inputs:
 
     def wrench(self, t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray | None:
         if self._wrench_fn is not None:
-            return self.fm._wrench(self._wrench_fn(t, q, v))
+            return self.fm.check_wrench(self._wrench_fn(t, q, v))
         return self._wrench_const
 
 
@@ -444,7 +444,7 @@ def simulate(fm: "ChainModel", duration: float, dt: float | None = None, q0: Any
                 info = driver.fixed(q, v, dt, steps)
     finally:
         rec.close()
-        fm.model.armature = fm._armature.copy()
+        fm.model.armature = fm.armature.copy()
         fm._use_gravity(True)
     return rec.trajectory(info)
 
@@ -896,7 +896,7 @@ class _Implicit:
             return tol * tolerance_factor(at, duration) if horizon else tol
 
         s = self.start(q, v, h0)
-        q_start, q_ref = s.q.copy(), self.fm._q_ref
+        q_start, q_ref = s.q.copy(), self.fm.q_ref
         grid = np.arange(0, int(math.floor(duration / out_dt + 1e-9)) + 1) * out_dt
         if grid[-1] < duration * (1.0 - 1e-12):
             grid = np.append(grid, duration)
@@ -910,7 +910,7 @@ class _Implicit:
         t, h = 0.0, min(h0, h_max)
         fm = self.fm
         # tr M at the start, kg·m²: turns the mass-weighted norms into RMS joint angles, rad.
-        weight = float(np.trace(fm._pin.crba(fm.model, fm.data, s.q)))
+        weight = float(np.trace(fm.algorithms.crba(fm.model, fm.data, s.q)))
         window: list[tuple[float, float]] = []   # (h, log ‖e‖/h³) of the last steps (horizon)
         given = () if motion is None else (motion,)
         scale = max(self.solver.error_norms(s.q, np.zeros(fm.nv), (s.q - q_ref,) + given, h,

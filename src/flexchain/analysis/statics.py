@@ -201,12 +201,12 @@ class _Load:
     def _follower_fext(self) -> pin.StdVec_Force:
         fm = self.fm
         fext = fm._fext
-        fext[fm._tip_joint] = fm._tip_in_joint.act(pin.Force(self.force, self.moment))
+        fext[fm.tip_joint] = fm.tip_placement.act(pin.Force(self.force, self.moment))
         return fext
 
     def _tip_point(self) -> np.ndarray:
         fm = self.fm
-        return (fm.data.oMi[fm._tip_joint] * fm._tip_in_joint).translation
+        return (fm.data.oMi[fm.tip_joint] * fm.tip_placement).translation
 
     def torque(self, q: np.ndarray, with_tangent: bool) -> tuple[np.ndarray, np.ndarray | None]:
         """τ₁(q) = g(q) − Jᵀ w (N·m) and, optionally, ∂τ₁/∂q (N·m/rad), at the full load."""
@@ -217,21 +217,21 @@ class _Load:
             tau = pin.computeStaticTorque(model, data, q, fext).copy()
             if not with_tangent:
                 return tau, None
-            return tau, fm._pin.computeStaticTorqueDerivatives(model, data, q, fext).copy()
+            return tau, fm.algorithms.computeStaticTorqueDerivatives(model, data, q, fext).copy()
         tau = pin.computeGeneralizedGravity(model, data, q).copy()
         if self.has_wrench:
             pin.computeJointJacobians(model, data, q)
-            jac = pin.getJointJacobian(model, data, fm._tip_joint, pin.ReferenceFrame.WORLD)
+            jac = pin.getJointJacobian(model, data, fm.tip_joint, pin.ReferenceFrame.WORLD)
             p = self._tip_point().copy()
             n_o = self.moment + np.cross(p, self.force)
             tau -= jac[:3].T @ self.force + jac[3:].T @ n_o
         if not with_tangent:
             return tau, None
-        t = fm._pin.computeGeneralizedGravityDerivatives(model, data, q).copy()
-        if self.has_wrench and fm._mimic is not None:
-            t -= fm._mimic.dead_load_tangent(q, fm._tip_joint, p, self.force, n_o)
+        t = fm.algorithms.computeGeneralizedGravityDerivatives(model, data, q).copy()
+        if self.has_wrench and fm.mimic is not None:
+            t -= fm.mimic.dead_load_tangent(q, fm.tip_joint, p, self.force, n_o)
         elif self.has_wrench:
-            t -= dead_load_derivative(jac, p, self.force, n_o, fm._ancestor_mask)
+            t -= dead_load_derivative(jac, p, self.force, n_o, fm.ancestor_mask)
         return tau, t
 
     def residual(self, q: np.ndarray, lam: float,
@@ -239,17 +239,17 @@ class _Load:
         """r(q, λ) (N·m) and, optionally, the tangent ∂r/∂q (N·m/rad)."""
         fm = self.fm
         tau, dtau = self.torque(q, with_tangent)
-        r = fm._stiffness * (q - fm._q_ref) + lam * tau
+        r = fm.stiffness * (q - fm.q_ref) + lam * tau
         if dtau is None:
             return r, None
         t = lam * dtau
-        t[np.diag_indices_from(t)] += fm._stiffness
+        t[np.diag_indices_from(t)] += fm.stiffness
         return r, t
 
     def potential(self, q: np.ndarray) -> float:
         """W(q): gravity potential − f·p_tip at the full load, J (conservative loads only)."""
         fm = self.fm
-        w = float(fm._pin.computePotentialEnergy(fm.model, fm.data, q))  # runs forward kinematics
+        w = float(fm.algorithms.computePotentialEnergy(fm.model, fm.data, q))  # runs forward kinematics
         if self.has_wrench:
             w -= float(self.force @ self._tip_point())
         return w
@@ -285,7 +285,7 @@ def residual(fm: "ChainModel", q: Any, tip_force: Sequence[float] = (0.0, 0.0, 0
     """Equilibrium residual K (q − q_ref) + g(q) − Jᵀ(q) w at ``q`` (rad), N·m."""
     load = _make_load(fm, tip_force, tip_moment, gravity, follower)
     with _gravity(fm, load.gravity):
-        return load.residual(fm._q(q), 1.0, with_tangent=False)[0].copy()
+        return load.residual(fm.check_q(q), 1.0, with_tangent=False)[0].copy()
 
 
 def tangent(fm: "ChainModel", q: Any, tip_force: Sequence[float] = (0.0, 0.0, 0.0),
@@ -294,7 +294,7 @@ def tangent(fm: "ChainModel", q: Any, tip_force: Sequence[float] = (0.0, 0.0, 0.
     """Tangent stiffness ∂r/∂q (N·m/rad) of :func:`residual` at ``q`` (rad)."""
     load = _make_load(fm, tip_force, tip_moment, gravity, follower)
     with _gravity(fm, load.gravity):
-        t = load.residual(fm._q(q), 1.0, with_tangent=True)[1]
+        t = load.residual(fm.check_q(q), 1.0, with_tangent=True)[1]
         assert t is not None
         return t
 
@@ -308,7 +308,7 @@ def potential_energy(fm: "ChainModel", q: Any, tip_force: Sequence[float] = (0.0
     """
     load = _make_load(fm, tip_force, (0.0, 0.0, 0.0), gravity, False)
     with _gravity(fm, load.gravity):
-        return load.energy(fm._q(q), 1.0)
+        return load.energy(fm.check_q(q), 1.0)
 
 
 # -- the solver ---------------------------------------------------------------------------------
@@ -337,7 +337,7 @@ class _Solver:
         self.max_rotation_step, self.min_load_step = max_rotation_step, min_load_step
         self.energy_tol = energy_tol
         self.load_scale = _load_scale(load)
-        self.chain = load.fm._ancestor_mask[np.ix_(free, free)].astype(float)
+        self.chain = load.fm.ancestor_mask[np.ix_(free, free)].astype(float)
         self.total = 0
         self.steps = 0
         self.rejected = 0
@@ -362,7 +362,7 @@ class _Solver:
     def tolerance(self, q: np.ndarray, rf: np.ndarray, lam: float) -> float:
         """atol + rtol·max(‖K(q − q_ref)‖∞, ‖λτ₁‖∞, λ·G), N·m (G: :func:`_load_scale`)."""
         fm, free = self.load.fm, self.free
-        elastic = fm._stiffness[free] * (q[free] - fm._q_ref[free])
+        elastic = fm.stiffness[free] * (q[free] - fm.q_ref[free])
         scale = max(float(np.abs(elastic).max(initial=0.0)),
                     float(np.abs(rf - elastic).max(initial=0.0)), lam * self.load_scale)
         return self.atol + self.rtol * scale
@@ -740,7 +740,7 @@ def solve(fm: "ChainModel", tip_force: Sequence[float] = (0.0, 0.0, 0.0),
     guess = fm.neutral() if q0 is None else vector("q0", q0, fm.nq, "rad").copy()
     free = np.flatnonzero(fm.elastic)
     start = guess.copy()
-    start[free] = fm._q_ref[free]
+    start[free] = fm.q_ref[free]
     load = _Load(fm, force, moment, bool(gravity), bool(follower))
     solver = _Solver(load, free, rtol, atol, max_iterations, max_step_iterations,
                      max_rotation_step, min_load_step, energy_tol)
@@ -811,7 +811,7 @@ def _dynamically_stable(fm: "ChainModel", q: np.ndarray, tf: np.ndarray,
     """Eigenvalues ω² of T x = ω² M x on the elastic joints: (stable, no divergence, what)."""
     if free.size == 0:
         return True, True, "no elastic joint"
-    m = fm._pin.crba(fm.model, fm.data, q)
+    m = fm.algorithms.crba(fm.model, fm.data, q)
     m = np.triu(m) + np.triu(m, 1).T
     mu = scipy.linalg.eigvals(tf, m[np.ix_(free, free)])
     complex_ = np.abs(mu.imag) > 2.0 * FLUTTER_DAMPING_RATIO * np.abs(mu)
@@ -844,7 +844,7 @@ def _rotation_vector(fm: "ChainModel", q: np.ndarray) -> np.ndarray:
     model, data = fm.model, fm.data
     pin.forwardKinematics(model, data, q)
     w = np.zeros(3)
-    for j in model.supports[fm._tip_joint]:
+    for j in model.supports[fm.tip_joint]:
         if j == 0:
             continue
         before = data.oMi[model.parents[j]] * model.jointPlacements[j]
@@ -857,4 +857,4 @@ def _rotation_vector(fm: "ChainModel", q: np.ndarray) -> np.ndarray:
         pieces = max(1, math.ceil(abs(angle) / (math.pi / 4)))
         for i in range(1, pieces + 1):
             w = _lift(before.rotation @ pin.exp3(s[3:, 0] * angle * i / pieces), w)
-    return _lift((data.oMi[fm._tip_joint] * fm._tip_in_joint).rotation, w)
+    return _lift((data.oMi[fm.tip_joint] * fm.tip_placement).rotation, w)

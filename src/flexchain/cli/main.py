@@ -166,7 +166,7 @@ def _pose(model, items: Sequence[str]) -> np.ndarray | None:  # (FlexModel, ...)
 def _check_limits(model, q: np.ndarray, given: set[str]) -> None:  # (FlexModel, ...)
     """Refuse a pose that puts a driven joint or a mimic follower (q_b = m·q_a + c) outside its
     ``<limit>``, naming the joint, its value and the range (rad or m)."""
-    mimic = model._mimic
+    mimic = model.mimic
     full = model.model if mimic is None else mimic.full
     q_full = q if mimic is None else mimic.q_full(q)
     followers = model.mimic_joints

@@ -33,7 +33,7 @@ if TYPE_CHECKING:  # pragma: no cover
 
 __all__ = ["ChainModel"]
 
-_KEEP: Any = object()   # "leave gravity as it is" for FlexModel._gravity_scope
+_KEEP: Any = object()   # "leave gravity as it is" for FlexModel.gravity_scope
 _ZERO3 = np.zeros(3)
 
 class ChainModel:
@@ -58,8 +58,8 @@ class ChainModel:
         self.memory_estimate = check_fits(len(info.movable_joints), max_memory)
         model, mimics = build_models(info.text, check_mode(mimic), info.stiffness)
         #: Pinocchio's algorithms, or their mimic-aware stand-ins (see :mod:`flexchain.model.mimic`).
-        self._pin: Any = pin if mimics is None else mimics
-        self._mimic: MimicAlgorithms | None = mimics
+        self.algorithms: Any = pin if mimics is None else mimics
+        self.mimic: MimicAlgorithms | None = mimics
         if model.nq != model.nv:  # pragma: no cover - urdf_read refuses such joints first
             raise URDFError("flexchain models need nq == nv (no continuous or floating joints)")
         self.model: pin.Model = model
@@ -101,8 +101,8 @@ class ChainModel:
         self._damping = _frozen(damping)
         self._q_ref = _frozen(q_ref)
         self._elastic = _frozen(elastic)
-        self._has_reference = bool(np.any(q_ref != 0.0))
-        self._has_damping = bool(np.any(damping != 0.0))
+        self.has_reference = bool(np.any(q_ref != 0.0))
+        self.has_damping = bool(np.any(damping != 0.0))
         self._neg_stiffness = _frozen(-stiffness)
 
         tip = tip_frame or info.tip_frame
@@ -115,16 +115,16 @@ class ChainModel:
             raise URDFError(f"tip_frame = {tip!r} is not a frame of the model")
         self.tip_frame: str = tip
         self.tip_frame_id: int = model.getFrameId(tip)
-        self._tip_joint: int = model.frames[self.tip_frame_id].parentJoint
-        self._tip_in_joint: pin.SE3 = model.frames[self.tip_frame_id].placement
-        self._tip_skew = pin.skew(self._tip_in_joint.translation)
+        self.tip_joint: int = model.frames[self.tip_frame_id].parentJoint
+        self.tip_placement: pin.SE3 = model.frames[self.tip_frame_id].placement
+        self._tip_skew = pin.skew(self.tip_placement.translation)
         root = _root_link(model)
         self._body_frames = tuple(
             f.name for f in model.frames if f.type == pin.FrameType.BODY and f.name != root
         )
         self._fext = pin.StdVec_Force()
         self._fext.extend([pin.Force.Zero() for _ in range(model.njoints)])
-        self._ancestor_mask = ancestor_mask(model)
+        self.ancestor_mask = ancestor_mask(model)
         model.gravity.linear = np.array([0.0, 0.0, -STANDARD_GRAVITY])
         self._gravity = model.gravity.linear.copy()
         self._gravity_on = True
@@ -132,8 +132,8 @@ class ChainModel:
         # the entry of a result that every input reaches, on a serial chain (see
         # dynamics._refuse_non_finite); None for a branched tree
         serial = all(model.parents[j] == j - 1 for j in range(1, model.njoints))
-        self._rnea_probe: int | None = 0 if serial and nv else None
-        self._aba_probe: int | None = nv - 1 if serial and nv else None
+        self.rnea_probe: int | None = 0 if serial and nv else None
+        self.aba_probe: int | None = nv - 1 if serial and nv else None
 
     # -- description ----------------------------------------------------------------------------
     @property
@@ -246,19 +246,19 @@ class ChainModel:
                 f"tip_frame={self.tip_frame!r}, mass={self.total_mass:.6g} kg)")
 
     # -- helpers shared by the algorithm modules -------------------------------------------------
-    def _q(self, q: Any, name: str = "q") -> np.ndarray:
+    def check_q(self, q: Any, name: str = "q") -> np.ndarray:
         """``q`` as a float vector of shape (nv,), finite, or :class:`InputShapeError`."""
         if self._simulating:
-            return self._shaped(q, name, "rad")
+            return self.as_vector(q, name, "rad")
         return finite_array(name, q, self._shape, "rad")
 
-    def _v(self, v: Any, name: str = "v", unit: str = "rad/s") -> np.ndarray:
+    def check_v(self, v: Any, name: str = "v", unit: str = "rad/s") -> np.ndarray:
         """``v`` (or ``a``, ``tau``) as a finite float vector of shape (nv,)."""
         if self._simulating:
-            return self._shaped(v, name, unit)
+            return self.as_vector(v, name, unit)
         return finite_array(name, v, self._shape, unit)
 
-    def _shaped(self, x: Any, name: str, unit: str) -> np.ndarray:
+    def as_vector(self, x: Any, name: str, unit: str) -> np.ndarray:
         """``x`` as a float vector of shape (nv,), without the finiteness test.
 
         For the dynamics, which test their result instead (cheaper, see
@@ -304,7 +304,7 @@ class ChainModel:
         self.model.gravity.linear = saved[0]
         self._gravity_on = saved[1]
 
-    def _gravity_scope(self, on: Any = _KEEP) -> "_ModelState":
+    def gravity_scope(self, on: Any = _KEEP) -> "_ModelState":
         """Context manager: gravity switched to ``on`` (a bool; left as is when omitted).
 
         On exit, everything an algorithm may change on ``self.model`` (gravity, armature) is
@@ -312,10 +312,10 @@ class ChainModel:
         """
         return _ModelState(self, None if on is _KEEP else boolean("gravity", on))
 
-    def _wrench(self, tip_wrench: Any) -> np.ndarray:
+    def check_wrench(self, tip_wrench: Any) -> np.ndarray:
         return vector("tip_wrench", tip_wrench, 6, "N, N·m: fx fy fz mx my mz")
 
-    def _tip_fext(self, q: np.ndarray, wrench: np.ndarray, follower: bool,
+    def tip_forces(self, q: np.ndarray, wrench: np.ndarray, follower: bool,
                   kinematics_done: bool = False) -> pin.StdVec_Force:
         """External forces for Pinocchio: the tip wrench in the local frame of the tip's joint.
 
@@ -327,14 +327,14 @@ class ChainModel:
         if follower is not True and follower is not False:
             follower = boolean("follower", follower)
         if follower:
-            fext[self._tip_joint] = self._tip_in_joint.act(pin.Force(wrench[:3], wrench[3:]))
+            fext[self.tip_joint] = self.tip_placement.act(pin.Force(wrench[:3], wrench[3:]))
         else:
             if not kinematics_done:
                 pin.forwardKinematics(self.model, self.data, q)
-            rot_t = self.data.oMi[self._tip_joint].rotation.T
+            rot_t = self.data.oMi[self.tip_joint].rotation.T
             force = rot_t @ wrench[:3]                     # world force in joint axes
             # moment about the joint origin: Rᵀ m + t × (Rᵀ f), t = tip point in the joint frame
-            fext[self._tip_joint] = pin.Force(force, rot_t @ wrench[3:] + self._tip_skew @ force)
+            fext[self.tip_joint] = pin.Force(force, rot_t @ wrench[3:] + self._tip_skew @ force)
         return fext
 
     # -- springs and dampers -------------------------------------------------------------------
@@ -348,12 +348,12 @@ class ChainModel:
         v : array_like, shape (nv,), optional
             Joint velocities, rad/s (omitted: springs only).
         """
-        q = self._q(q)
-        return dynamics.passive_torque(self, q, np.zeros(self.nv) if v is None else self._v(v))
+        q = self.check_q(q)
+        return dynamics.passive_torque(self, q, np.zeros(self.nv) if v is None else self.check_v(v))
 
     def elastic_energy(self, q: Any) -> float:
         """Energy stored in the springs ½ (q − q_ref)ᵀ K (q − q_ref), J."""
-        dq = self._q(q) - self._q_ref
+        dq = self.check_q(q) - self._q_ref
         return 0.5 * float(dq @ (self._stiffness * dq))
 
     # -- kinematics ------------------------------------------------------------------------------
@@ -463,12 +463,12 @@ class ChainModel:
 
         The gravitational energy is zero with the whole chain at z = 0.
         """
-        q, v = self._q(q), self._v(v)
-        kinetic = float(self._pin.computeKineticEnergy(self.model, self.data, q, v))
+        q, v = self.check_q(q), self.check_v(v)
+        kinetic = float(self.algorithms.computeKineticEnergy(self.model, self.data, q, v))
         potential = 0.0
         if boolean("gravity", gravity):
-            with self._gravity_scope(True):
-                potential = float(self._pin.computePotentialEnergy(self.model, self.data, q))
+            with self.gravity_scope(True):
+                potential = float(self.algorithms.computePotentialEnergy(self.model, self.data, q))
         return kinetic, potential, self.elastic_energy(q)
 
 class _ModelState:

@@ -110,7 +110,7 @@ def link_deformation(fm: "ChainModel", q: Any, link: Any = 0) -> LinkDeformation
     LinkDeformation
     """
     spec = _link_index(fm, link)
-    q = fm._q(q)
+    q = fm.check_q(q)
     p = spec.name_prefix
     model, data = fm.model, fm.data
     pin.framesForwardKinematics(model, data, q)

@@ -27,9 +27,9 @@ __all__ = ["inverse_dynamics", "forward_dynamics", "passive_torque", "EquationsO
 
 def passive_torque(fm: "ChainModel", q: np.ndarray, v: np.ndarray) -> np.ndarray:
     """K (q − q_ref) + D v for validated ``q`` (rad) and ``v`` (rad/s), N·m (a new array)."""
-    tau = fm._stiffness * (q - fm._q_ref) if fm._has_reference else fm._stiffness * q
-    if fm._has_damping:
-        tau += fm._damping * v
+    tau = fm.stiffness * (q - fm.q_ref) if fm.has_reference else fm.stiffness * q
+    if fm.has_damping:
+        tau += fm.damping * v
     return tau
 
 
@@ -45,18 +45,18 @@ def inverse_dynamics(fm: "ChainModel", q: Any, v: Any, a: Any, tip_wrench: Any =
             return inverse_dynamics(fm, q, v, a, tip_wrench, fm._gravity_on, follower)
         finally:
             fm._restore_gravity(saved)
-    q = fm._shaped(q, "q", "rad")
-    v = fm._shaped(v, "v", "rad/s")
-    a = fm._shaped(a, "a", "rad/s²")
+    q = fm.as_vector(q, "q", "rad")
+    v = fm.as_vector(v, "v", "rad/s")
+    a = fm.as_vector(a, "a", "rad/s²")
     if tip_wrench is None:
         tau = pin.rnea(fm.model, fm.data, q, v, a)
     else:
-        fext = fm._tip_fext(q, fm._wrench(tip_wrench), follower)
+        fext = fm.tip_forces(q, fm.check_wrench(tip_wrench), follower)
         tau = pin.rnea(fm.model, fm.data, q, v, a, fext)
-    tau += fm._stiffness * (q - fm._q_ref) if fm._has_reference else fm._stiffness * q
-    if fm._has_damping:
-        tau += fm._damping * v
-    x = tau[fm._rnea_probe] if fm._rnea_probe is not None else tau.dot(tau)
+    tau += fm.stiffness * (q - fm.q_ref) if fm.has_reference else fm.stiffness * q
+    if fm.has_damping:
+        tau += fm.damping * v
+    x = tau[fm.rnea_probe] if fm.rnea_probe is not None else tau.dot(tau)
     if not x - x == 0.0 and not fm._simulating:          # NaN or ±inf
         _refuse_non_finite(("q", q, "rad"), ("v", v, "rad/s"), ("a", a, "rad/s²"))
     return tau
@@ -74,25 +74,25 @@ def forward_dynamics(fm: "ChainModel", q: Any, v: Any, tau: Any = None, tip_wren
             return forward_dynamics(fm, q, v, tau, tip_wrench, fm._gravity_on, follower)
         finally:
             fm._restore_gravity(saved)
-    q = fm._shaped(q, "q", "rad")
-    v = fm._shaped(v, "v", "rad/s")
-    drive = fm._stiffness * (fm._q_ref - q) if fm._has_reference else fm._neg_stiffness * q
-    if fm._has_damping:
-        drive -= fm._damping * v
+    q = fm.as_vector(q, "q", "rad")
+    v = fm.as_vector(v, "v", "rad/s")
+    drive = fm.stiffness * (fm.q_ref - q) if fm.has_reference else fm._neg_stiffness * q
+    if fm.has_damping:
+        drive -= fm.damping * v
     if tau is not None:
-        tau = fm._shaped(tau, "tau", "N·m")
+        tau = fm.as_vector(tau, "tau", "N·m")
         drive += tau
     if tip_wrench is None:
-        acc = fm._pin.aba(fm.model, fm.data, q, v, drive)
+        acc = fm.algorithms.aba(fm.model, fm.data, q, v, drive)
     else:
-        acc = fm._pin.aba(fm.model, fm.data, q, v, drive, fm._tip_fext(q, fm._wrench(tip_wrench),
+        acc = fm.algorithms.aba(fm.model, fm.data, q, v, drive, fm.tip_forces(q, fm.check_wrench(tip_wrench),
                                                                   follower))
-    x = acc[fm._aba_probe] if fm._aba_probe is not None else acc.dot(acc)
+    x = acc[fm.aba_probe] if fm.aba_probe is not None else acc.dot(acc)
     if not x - x == 0.0 and not fm._simulating:          # NaN or ±inf
         _refuse_non_finite(("q", q, "rad"), ("v", v, "rad/s"),
                            ("tau", np.zeros(1) if tau is None else tau, "N·m"))
         # finite inputs: Pinocchio's ABA divides by zero on a coordinate that moves no mass
-        m = fm._pin.crba(fm.model, fm.data, q)
+        m = fm.algorithms.crba(fm.model, fm.data, q)
         check_inertia(np.triu(m) + np.triu(m, 1).T, fm.joint_names)
     return acc
 
@@ -148,7 +148,7 @@ def _refuse_non_finite(*inputs: tuple[str, np.ndarray, str]) -> None:
 
     The dynamics test their result, not every input: a NaN or an infinity in any input reaches
     the result, and the inputs are examined one by one only when it did. On a serial chain one
-    entry is enough (:attr:`FlexModel._rnea_probe`, ``_aba_probe``): RNEA's first torque sums
+    entry is enough (:attr:`FlexModel.rnea_probe`, ``_aba_probe``): RNEA's first torque sums
     the forces of every body, and ABA's last acceleration follows from the root acceleration,
     which depends on every body; on a branched tree the whole result is tested (a·a). A
     non-finite result from finite inputs (an overflow) is returned as it is.
@@ -204,17 +204,17 @@ def equations_of_motion(fm: "ChainModel", q: Any, v: Any, gravity: bool = True) 
 
     See :class:`EquationsOfMotion`. ``gravity=False`` gives g = 0.
     """
-    q = fm._q(q)
-    v = fm._v(v)
-    with fm._gravity_scope(gravity):
+    q = fm.check_q(q)
+    v = fm.check_v(v)
+    with fm.gravity_scope(gravity):
         return _equations_of_motion(fm, q, v)
 
 
 def _equations_of_motion(fm: "ChainModel", q: np.ndarray, v: np.ndarray) -> EquationsOfMotion:
     model, data = fm.model, fm.data
-    m = fm._pin.crba(model, data, q)
+    m = fm.algorithms.crba(model, data, q)
     m = np.triu(m) + np.triu(m, 1).T
-    c = fm._pin.computeCoriolisMatrix(model, data, q, v).copy()
+    c = fm.algorithms.computeCoriolisMatrix(model, data, q, v).copy()
     g = pin.computeGeneralizedGravity(model, data, q).copy()
     jac = pin.computeFrameJacobian(model, data, q, fm.tip_frame_id,
                                    pin.ReferenceFrame.LOCAL_WORLD_ALIGNED).copy()

@@ -14,7 +14,7 @@ __all__ = ["forward_kinematics", "tip_pose", "centerline", "centerline_joints"]
 
 
 def _update(fm: "ChainModel", q: Any) -> None:
-    pin.framesForwardKinematics(fm.model, fm.data, fm._q(q))
+    pin.framesForwardKinematics(fm.model, fm.data, fm.check_q(q))
 
 
 def forward_kinematics(fm: "ChainModel", q: Any) -> dict[str, pin.SE3]:
@@ -29,9 +29,9 @@ def forward_kinematics(fm: "ChainModel", q: Any) -> dict[str, pin.SE3]:
 
 def tip_pose(fm: "ChainModel", q: Any) -> pin.SE3:
     """World placement of the tip frame at ``q`` (rad): rotation and translation (m)."""
-    q = fm._q(q)
+    q = fm.check_q(q)
     pin.forwardKinematics(fm.model, fm.data, q)
-    return pin.SE3(fm.data.oMi[fm._tip_joint] * fm._tip_in_joint)
+    return pin.SE3(fm.data.oMi[fm.tip_joint] * fm.tip_placement)
 
 
 def centerline_joints(fm: "ChainModel") -> list[int]:
@@ -54,12 +54,12 @@ def centerline_joints(fm: "ChainModel") -> list[int]:
 
 def centerline(fm: "ChainModel", q: Any) -> np.ndarray:
     """Clamp origin, every node's joint origin (in q order) and the tip, as an (n, 3) array in m."""
-    q = fm._q(q)
+    q = fm.check_q(q)
     pin.forwardKinematics(fm.model, fm.data, q)
     data = fm.data
     points = [_root_point(fm)]
     points += [data.oMi[j].translation.copy() for j in centerline_joints(fm)]
-    points.append((data.oMi[fm._tip_joint] * fm._tip_in_joint).translation.copy())
+    points.append((data.oMi[fm.tip_joint] * fm.tip_placement).translation.copy())
     return np.array(points)
 
 

@@ -19,7 +19,7 @@ M = Gᵀ M_full G + armature, forces Gᵀ τ_full, derivatives Gᵀ (∂τ_full)
 :class:`~flexchain.FlexModel` (A = Gᵀ A_full G: a mimicking rotor adds m²·A_b to its leader's).
 A singular M (a coordinate that moves no mass) is refused with
 :class:`~flexchain.errors.SingularInertiaError`, not a raw LinAlgError. Every FlexModel algorithm calls Pinocchio through
-``FlexModel._pin``, which is this object for a model with mimic joints and the ``pinocchio``
+``FlexModel.algorithms``, which is this object for a model with mimic joints and the ``pinocchio``
 module otherwise.
 
 The generalized force u on a mimicked coordinate (an actuator torque from the statics, an
