@@ -258,10 +258,10 @@ def test_the_static_tangent_on_every_coordinate(fm: fc.FlexModel, ref: Reference
                                                 follower: bool) -> None:
     """∂(g − Jᵀ w)/∂q, the mimicked joint's column included (it moves j2 as well), against
     central differences of the reference (h = 1e-6 rad; agreement measured to ~1e-9)."""
-    from flexchain.analysis.statics import _gravity, _make_load
+    from flexchain.analysis.static_load import make_load
 
     force = np.array([0.5, 0.0, -3.0])
-    load = _make_load(fm, force, (0.0, 0.1, 0.0), True, follower)
+    load = make_load(fm, force, (0.0, 0.1, 0.0), True, follower)
     q = np.random.default_rng(5).uniform(-0.5, 0.5, fm.nv)
 
     def tau(x: np.ndarray) -> np.ndarray:
@@ -273,7 +273,7 @@ def test_the_static_tangent_on_every_coordinate(fm: fc.FlexModel, ref: Reference
             w = np.concatenate([force, [0.0, 0.1, 0.0]])
         return ref.gravity(x) - ref.jacobian(x).T @ w
 
-    with _gravity(fm, True):
+    with fm.gravity_scope(True):
         got, tangent = load.torque(q, with_tangent=True)
     np.testing.assert_allclose(got, tau(q), rtol=1e-12, atol=1e-12)
     h = 1e-6

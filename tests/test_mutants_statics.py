@@ -14,7 +14,7 @@ import pytest
 
 import flexchain as fc
 import reference_planar as rp
-from flexchain.analysis import statics
+from flexchain.analysis import continuation, statics
 from test_off_defaults import SEG, _hand_planar, _hand_urdf
 
 Q = np.array([0.4, -0.3, 0.25])                  # rad: a bent shape away from the references
@@ -362,7 +362,7 @@ def test_too_many_load_increments_raise_a_solver_error(monkeypatch) -> None:
     r = statics.solve(fm, tip_moment=(0.0, 3.0, 0.0), gravity=False, max_rotation_step=0.05)
     assert r.q[0] == pytest.approx(3.0, abs=1e-9) and r.load_steps >= 60
     assert r.iterations == 0
-    monkeypatch.setattr(statics, "MAX_LOAD_INCREMENTS", 20)
+    monkeypatch.setattr(continuation, "MAX_LOAD_INCREMENTS", 20)
     with pytest.raises(fc.StaticSolveError, match="more than 20 load increments tried "
                                                   r"\(max_rotation_step = 0.05 rad") as info:
         statics.solve(fm, tip_moment=(0.0, 3.0, 0.0), gravity=False, max_rotation_step=0.05)
@@ -527,7 +527,7 @@ def test_each_refused_increment_is_counted_once(refusals: int,
     fm = _pendulum(20.0)
     plain = statics.solve(fm)
     assert plain.rejected_steps == 0
-    real = statics._Solver.energy_consistent
+    real = continuation.Continuation.energy_consistent
     seen = {"refused": 0}
 
     def check(self, a, b):
@@ -536,7 +536,7 @@ def test_each_refused_increment_is_counted_once(refusals: int,
             return False
         return real(self, a, b)
 
-    monkeypatch.setattr(statics._Solver, "energy_consistent", check)
+    monkeypatch.setattr(continuation.Continuation, "energy_consistent", check)
     eq = statics.solve(fm)
     assert seen["refused"] == refusals
     assert eq.rejected_steps == refusals
@@ -556,7 +556,7 @@ def test_iterations_count_every_newton_and_minimiser_iteration(
     model = fc.build(fc.FlexibleLink(beam, segments=8))
     p = 5.0 * beam.EI / beam.length**2
     counts = {"newton": 0, "minimiser": 0}
-    real_newton, real_minimize = statics._Solver.newton, scipy.optimize.minimize
+    real_newton, real_minimize = continuation.Continuation.newton, scipy.optimize.minimize
 
     def newton(self, *args, **kwargs):
         out = real_newton(self, *args, **kwargs)
@@ -568,7 +568,7 @@ def test_iterations_count_every_newton_and_minimiser_iteration(
         counts["minimiser"] += int(res.nit)
         return res
 
-    monkeypatch.setattr(statics._Solver, "newton", newton)
+    monkeypatch.setattr(continuation.Continuation, "newton", newton)
     monkeypatch.setattr(scipy.optimize, "minimize", minimize)
     eq = model.static_equilibrium(tip_force=(0.0, 0.0, -p), gravity=False,
                                   max_step_iterations=2, min_load_step=0.3)

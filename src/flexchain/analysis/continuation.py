@@ -1,0 +1,374 @@
+"""Load continuation with a Newton corrector: the path a slowly growing static load follows.
+
+From the unloaded shape the load fraction λ grows from 0 to 1 in adaptive increments sized by a
+tangent predictor; each increment is corrected by Newton with a line search and checked to stay on
+the path (energy for conservative loads, the predicted motion otherwise). Bifurcations and limit
+points fall back to energy minimisation (see :mod:`flexchain.analysis.statics`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+import scipy.linalg
+import scipy.optimize
+
+from flexchain.errors import StaticSolveError
+from flexchain.analysis.static_load import StaticLoad
+
+__all__ = ["Continuation", "MAX_LOAD_INCREMENTS"]
+
+#: Load increments :func:`flexchain.analysis.statics.solve`'s continuation tries (accepted and
+#: cut) before it gives up.
+MAX_LOAD_INCREMENTS = 100_000
+
+
+@dataclass
+class _Point:
+    """A converged equilibrium on the path: q (rad), λ, tangent, predictor q' = dq/dλ, energies."""
+
+    q: np.ndarray
+    lam: float
+    t: np.ndarray
+    qp: np.ndarray            # dq/dλ on the free joints, rad
+    w: float = 0.0            # W(q), J
+    wp: float = 0.0           # dW/dλ along the path, J
+    pi: float = 0.0           # Π(q, λ), J
+
+
+class Continuation:
+    """Load continuation with a Newton corrector; holds the counters of one :func:`solve` call."""
+
+    def __init__(self, load: StaticLoad, free: np.ndarray, rtol: float, atol: float,
+                 max_iterations: int, max_step_iterations: int, max_rotation_step: float,
+                 min_load_step: float, energy_tol: float) -> None:
+        self.load, self.free = load, free
+        self.rtol, self.atol = rtol, atol
+        self.max_iterations, self.max_step_iterations = max_iterations, max_step_iterations
+        self.max_rotation_step, self.min_load_step = max_rotation_step, min_load_step
+        self.energy_tol = energy_tol
+        self.load_scale = _load_scale(load)
+        self.chain = load.fm.ancestor_mask[np.ix_(free, free)].astype(float)
+        self.total = 0
+        self.steps = 0
+        self.rejected = 0
+        self.fallbacks: list[str] = []
+        self.lam = 0.0
+        self.last_iterations = 0
+        self.last_q: np.ndarray | None = None
+        self.last_norm = math.nan
+
+    # -- pieces ---------------------------------------------------------------------------------
+    def _fail(self, why: str, q: np.ndarray, norm: float) -> StaticSolveError:
+        """The error to raise; without a residual at hand, the last Newton iterate and its own."""
+        if not math.isfinite(norm) and self.last_q is not None:
+            q, norm = self.last_q, self.last_norm
+        return StaticSolveError(f"static equilibrium did not converge: {why}", q, norm,
+                                self.total, self.lam)
+
+    def _budget(self, limit: int | None = None) -> int:
+        left = self.max_iterations - self.total
+        return max(0, min(self.max_step_iterations if limit is None else limit, left))
+
+    def tolerance(self, q: np.ndarray, rf: np.ndarray, lam: float) -> float:
+        """atol + rtol·max(‖K(q − q_ref)‖∞, ‖λτ₁‖∞, λ·G), N·m (G: :func:`_load_scale`)."""
+        fm, free = self.load.fm, self.free
+        elastic = fm.stiffness[free] * (q[free] - fm.q_ref[free])
+        scale = max(float(np.abs(elastic).max(initial=0.0)),
+                    float(np.abs(rf - elastic).max(initial=0.0)), lam * self.load_scale)
+        return self.atol + self.rtol * scale
+
+    def newton(self, q: np.ndarray, lam: float, budget: int
+               ) -> tuple[bool, np.ndarray, float, np.ndarray]:
+        """Newton at a fixed load fraction; (converged, q, residual norm, tangent at q)."""
+        load, free = self.load, self.free
+        q = q.copy()
+        its = 0
+        norm = math.nan
+        try:
+            while True:
+                r, t = load.residual(q, lam, with_tangent=True)
+                assert t is not None
+                rf = r[free]
+                norm = float(np.abs(rf).max(initial=0.0))
+                if not math.isfinite(norm):
+                    return False, q, norm, t
+                if norm <= self.tolerance(q, rf, lam):
+                    return True, q, norm, t
+                if its >= budget:
+                    return False, q, norm, t
+                try:
+                    d = scipy.linalg.solve(t[np.ix_(free, free)], -rf, assume_a="gen",
+                                          check_finite=True)
+                except (scipy.linalg.LinAlgError, ValueError):
+                    return False, q, norm, t
+                its += 1
+                trial = self._line_search(q, lam, d, rf)
+                if trial is None:
+                    return False, q, norm, t
+                q = trial
+        finally:
+            self.total += its
+            self.last_iterations = its
+            self.last_q, self.last_norm = q, norm
+
+    def _line_search(self, q: np.ndarray, lam: float, d: np.ndarray,
+                     rf: np.ndarray) -> np.ndarray | None:
+        """Backtracking on the energy (conservative loads) or on ½‖r‖², Armijo condition."""
+        load, free = self.load, self.free
+        slope = float(rf @ d)
+        use_energy = load.conservative and slope < 0.0
+        merit: Callable[[np.ndarray], float]
+        if use_energy:
+            def merit(x: np.ndarray) -> float:
+                return load.energy(x, lam)
+            m0, dm0 = merit(q), slope
+        else:
+            def merit(x: np.ndarray) -> float:
+                return 0.5 * float(np.sum(load.residual(x, lam, with_tangent=False)[0][free] ** 2))
+            m0 = 0.5 * float(rf @ rf)
+            dm0 = -2.0 * m0
+        r0 = float(np.abs(rf).max())
+        s = 1.0
+        for _ in range(30):
+            trial = q.copy()
+            trial[free] += s * d
+            m = merit(trial)
+            if math.isfinite(m):
+                if m <= m0 + 1e-4 * s * dm0 + 1e-13 * abs(m0):
+                    return trial
+                # Near convergence the energy drowns in round-off: a full step that halves the
+                # residual also counts.
+                if use_energy and s == 1.0:
+                    rt = load.residual(trial, lam, with_tangent=False)[0][free]
+                    if float(np.abs(rt).max()) < 0.5 * r0:
+                        return trial
+            s *= 0.5
+        return None
+
+    def point(self, q: np.ndarray, lam: float, t: np.ndarray) -> _Point:
+        """The path's tangent q' = −T⁻¹ τ₁ and, for a conservative load, W, W' and Π."""
+        load, free = self.load, self.free
+        tau, _ = load.torque(q, with_tangent=False)
+        tf = t[np.ix_(free, free)]
+        try:
+            qp = scipy.linalg.solve(tf, -tau[free], assume_a="gen", check_finite=True)
+        except (scipy.linalg.LinAlgError, ValueError):
+            raise self._fail(f"the tangent stiffness is singular at load fraction {lam:.4g}",
+                             q, math.nan) from None
+        p = _Point(q=q, lam=lam, t=t, qp=qp)
+        if load.conservative:
+            p.w = load.potential(q)
+            p.wp = float(tau[free] @ qp)
+            p.pi = self.load.fm.elastic_energy(q) + lam * p.w
+        return p
+
+    def rotation(self, dq: np.ndarray) -> float:
+        """Largest change of a body's rotation for joint changes ``dq`` (free joints), rad.
+
+        Each body turns by the sum of the joint angles between it and the clamp, so this bound
+        does not depend on how finely the beam is cut.
+        """
+        if dq.size == 0:
+            return 0.0
+        return float(np.abs(self.chain @ dq).max())
+
+    def positive_definite(self, t: np.ndarray) -> bool:
+        tf = t[np.ix_(self.free, self.free)]
+        try:
+            scipy.linalg.cholesky(0.5 * (tf + tf.T), check_finite=True)
+        except (scipy.linalg.LinAlgError, ValueError):
+            return False
+        return True
+
+    def path_consistent(self, a: _Point, b: _Point) -> bool:
+        """Δq against the trapezoid rule on q' = dq/dλ: a step along one connected path.
+
+        Along a smooth path Δq = h (q'_a + q'_b)/2 + O(h³ q'''); a corrector that jumped over a
+        limit point to another branch moves by far more than the tangents at either end say.
+        Refused when the body rotation of the mismatch exceeds half that of h q' at either end
+        (measured: at most 0.48 of it on the accepted steps of loads without potential in the
+        statics tests, 0.86 to 8.5 on the jumps over the folds in test_mutants_statics).
+        """
+        h = b.lam - a.lam
+        dq = b.q[self.free] - a.q[self.free]
+        miss = self.rotation(dq - 0.5 * h * (a.qp + b.qp))
+        return miss <= 0.5 * max(self.rotation(h * a.qp), self.rotation(h * b.qp))
+
+    def energy_consistent(self, a: _Point, b: _Point) -> bool:
+        """Π(b) − Π(a) against the end-corrected trapezoid rule on Π' = W, Π'' = W'."""
+        h = b.lam - a.lam
+        est = 0.5 * h * (a.w + b.w) + h * h / 12.0 * (a.wp - b.wp)
+        scale = (0.5 * h * (abs(a.w) + abs(b.w)) + h * h / 12.0 * (abs(a.wp) + abs(b.wp))
+                 + 1e-12 * (abs(a.pi) + abs(b.pi)))
+        return abs((b.pi - a.pi) - est) <= self.energy_tol * scale
+
+    def minimize(self, q: np.ndarray, lam: float) -> tuple[bool, np.ndarray, np.ndarray]:
+        """A local minimum of Π(·, λ) from ``q`` (trust-region Newton, then a Newton polish)."""
+        load, free = self.load, self.free
+        base = q.copy()
+
+        def full(x: np.ndarray) -> np.ndarray:
+            y = base.copy()
+            y[free] = x
+            return y
+
+        def fun(x: np.ndarray) -> float:
+            return load.energy(full(x), lam)
+
+        def jac(x: np.ndarray) -> np.ndarray:
+            return load.residual(full(x), lam, with_tangent=False)[0][free]
+
+        def hess(x: np.ndarray) -> np.ndarray:
+            t = load.residual(full(x), lam, with_tangent=True)[1]
+            assert t is not None
+            tf = t[np.ix_(free, free)]
+            return 0.5 * (tf + tf.T)
+
+        r0 = jac(q[free])
+        gtol = max(1e-3 * self.tolerance(q, r0, lam), 1e-300) * math.sqrt(free.size)
+        budget = self._budget(10 * self.max_step_iterations)
+        if budget <= 0:
+            return False, q, np.zeros((0, 0))
+        try:
+            res = scipy.optimize.minimize(fun, q[free], jac=jac, hess=hess, method="trust-exact",
+                                          options={"gtol": gtol, "maxiter": budget})
+        except (ValueError, np.linalg.LinAlgError, scipy.linalg.LinAlgError):
+            return False, q, np.zeros((0, 0))
+        self.total += int(res.nit)
+        ok, qn, _, t = self.newton(full(res.x), lam, self._budget())
+        return ok and self.positive_definite(t), qn, t
+
+    # -- paths ----------------------------------------------------------------------------------
+    def continuation(self, q_start: np.ndarray) -> np.ndarray:
+        """Follow the equilibrium from the unloaded shape (λ = 0) to the full load (λ = 1)."""
+        load, free = self.load, self.free
+        self.lam = 0.0
+        _, t0 = load.residual(q_start, 0.0, with_tangent=True)
+        assert t0 is not None
+        cur = self.point(q_start, 0.0, t0)
+        step_cap = self.max_rotation_step
+        qp_max = self.rotation(cur.qp)
+        dl = 1.0 if qp_max * 1.0 <= step_cap else step_cap / qp_max
+        floor = self.min_load_step * min(1.0, dl)
+        guard = 0
+        while self.lam < 1.0:
+            guard += 1
+            # Increments whose predictor is already converged cost no Newton iteration, so the
+            # iteration budget alone does not bound their number (a tiny max_rotation_step).
+            if guard > MAX_LOAD_INCREMENTS:
+                raise self._fail(f"more than {MAX_LOAD_INCREMENTS} load increments tried "
+                                 f"(max_rotation_step = {step_cap:.4g} rad is small for this "
+                                 f"load)", cur.q, math.nan)
+            h = min(dl, 1.0 - self.lam)
+            target = 1.0 if 1.0 - (self.lam + h) <= 1e-12 else self.lam + h
+            h = target - self.lam
+            budget = self._budget()
+            if budget <= 0:
+                raise self._fail("the iteration budget was used up", cur.q, math.nan)
+            pred = cur.q.copy()
+            pred[free] += h * cur.qp
+            ok, qn, norm, tn = self.newton(pred, target, budget)
+            its = self.last_iterations
+            why = "" if ok else "newton"
+            if ok and self.rotation(qn[free] - cur.q[free]) > 2.0 * step_cap:
+                why = "jump"
+            new: _Point | None = None
+            if not why:
+                new = self.point(qn, target, tn)
+                if load.conservative:
+                    if not self.energy_consistent(cur, new):
+                        why = "energy"
+                    elif not self.positive_definite(tn):
+                        why = "unstable"
+                elif not self.path_consistent(cur, new):
+                    why = "jump"
+            if not why:
+                assert new is not None
+                cur, self.lam = new, target
+                self.steps += 1
+                # Grow after easy steps, within the joint-step cap along the new tangent.
+                growth = 4.0 if its <= 3 else 2.0 if its <= 6 else 1.0
+                qp_max = self.rotation(cur.qp)
+                cap = math.inf if qp_max == 0.0 else step_cap / qp_max
+                dl = min(growth * h, cap)
+                continue
+            if why == "unstable":
+                assert new is not None
+                cur = self._branch_switch(new)
+                self.steps += 1
+                qp_max = self.rotation(cur.qp)
+                dl = min(h, math.inf if qp_max == 0.0 else step_cap / qp_max)
+                continue
+            self.rejected += 1
+            dl = h / 4.0
+            if dl < floor:
+                if not load.conservative:
+                    raise self._fail(
+                        f"the load increment fell below min_load_step at load fraction "
+                        f"{self.lam:.4g} (a limit point of a load without potential?)", qn, norm)
+                cur = self._snap(cur, target)
+                dl = max(h, floor)
+        return cur.q
+
+    def _branch_switch(self, at: _Point) -> _Point:
+        """The connected path became unstable (bifurcation): follow the critical mode downhill."""
+        free = self.free
+        tf = at.t[np.ix_(free, free)]
+        w, v = scipy.linalg.eigh(0.5 * (tf + tf.T))
+        phi = v[:, 0] / np.abs(v[:, 0]).max()
+        phi *= np.sign(phi[np.argmax(np.abs(phi))])
+        found: list[tuple[float, np.ndarray, np.ndarray]] = []
+        for sign in (1.0, -1.0):
+            start = at.q.copy()
+            start[free] += sign * 1e-3 * phi
+            ok, qn, tn = self.minimize(start, at.lam)
+            if ok:
+                found.append((self.load.energy(qn, at.lam), qn, tn))
+        if not found:
+            raise StaticSolveError(
+                f"the equilibrium path became unstable at load fraction {at.lam:.4g} (tangent "
+                f"eigenvalue {w[0]:.4g} N·m/rad) and no stable branch was found from it",
+                at.q, math.nan, self.total, self.lam)
+        found.sort(key=lambda e: e[0])
+        energy, qn, tn = found[0]
+        mirror = len(found) == 2 and abs(found[1][0] - energy) <= 1e-9 * max(abs(energy), 1e-300)
+        self.fallbacks.append(
+            f"bifurcation at load fraction {at.lam:.4g}: the path lost stability (tangent "
+            f"eigenvalue {w[0]:.4g} N·m/rad); followed the critical mode to the stable branch"
+            + (" (its mirror image is an equally valid answer)" if mirror else ""))
+        self.lam = at.lam
+        return self.point(qn, at.lam, tn)
+
+    def _snap(self, cur: _Point, target: float) -> _Point:
+        """No nearby equilibrium beyond λ (a limit point): snap to the next energy minimum."""
+        ok, qn, tn = self.minimize(cur.q, target)
+        if not ok:
+            why = ("the iteration budget was used up" if self._budget() <= 0
+                   else "no energy minimum found from the last one")
+            raise self._fail(f"no equilibrium near load fraction {target:.4g} and {why}",
+                             cur.q, math.nan)
+        self.fallbacks.append(
+            f"the path could not be followed beyond load fraction {cur.lam:.4g} (a limit point, "
+            f"or too few Newton iterations per increment): the energy was minimised from the last "
+            f"equilibrium at load fraction {target:.4g} (at a limit point this is a snap-through, "
+            f"a dynamic jump that damping could send elsewhere)")
+        self.lam = target
+        self.steps += 1
+        return self.point(qn, target, tn)
+
+
+def _load_scale(load: StaticLoad) -> float:
+    """G = (‖f‖ + m_total·‖g‖)·ℓ + ‖m‖, N·m: the size of the load's moments (ℓ: chain length).
+
+    The generalized load torque is a sum of such moments, and its round-off is relative to them,
+    also where they cancel (a chain hanging straight down).
+    """
+    fm = load.fm
+    points = fm.centerline(fm.neutral())
+    reach = float(np.linalg.norm(np.diff(points, axis=0), axis=1).sum())
+    weight = fm.total_mass * float(np.linalg.norm(fm.gravity)) if load.gravity else 0.0
+    return (float(np.linalg.norm(load.force)) + weight) * reach + float(np.linalg.norm(load.moment))
