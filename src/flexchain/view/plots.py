@@ -16,15 +16,19 @@ from typing import TYPE_CHECKING, Any, Sequence
 import numpy as np
 
 from flexchain import analytic
+from flexchain.analysis import modes as modes_mod
+from flexchain.analysis import statics
 from flexchain.io.atomic import write_bytes_atomic
-from flexchain.flexmodel import build
+from flexchain.io.urdf_read import read_urdf
+from flexchain.io.urdf_write import urdf_string
+from flexchain.model.core import ChainModel
 from flexchain.units import STANDARD_GRAVITY
+from flexchain.validation import positive_int
 
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.figure import Figure
 
     from flexchain.description.beam import Beam
-    from flexchain.model.core import ChainModel
     from flexchain.analysis.modes import Modes
     from flexchain.analysis.statics import StaticResult
     from flexchain.analysis.trajectory import Trajectory
@@ -111,10 +115,11 @@ def convergence_figure(beam: "Beam", segments: Sequence[int] = (5, 10, 20, 40, 8
     ref = analytic.beam_frequencies(length, ei, beam.mass_per_length, modes) / (2 * math.pi)
     tip_err, freq_err = [], []
     for n in segments:
-        model = build(FlexibleLink(beam, segments=n))
-        eq = model.static_equilibrium(tip_force=(0.0, 0.0, -force), gravity=False)
+        model = ChainModel(read_urdf(urdf_string(FlexibleLink(beam, segments=n))))
+        eq = statics.solve(model, tip_force=(0.0, 0.0, -force), gravity=False)
         tip_err.append(-eq.tip_displacement[2] / linear - 1.0)
-        freq_err.append(model.natural_frequencies(modes) / ref - 1.0)
+        count = positive_int("count", modes, model.nv)        # as FlexModel checks it
+        freq_err.append(modes_mod.natural_frequencies(model, count) / ref - 1.0)
     tip_err_a, freq_err_a = np.array(tip_err), np.array(freq_err)
     orders = {"tip": convergence_order(segments, tip_err_a)}
     fig, axes = _figure(1, 2, (10.0, 4.2))
