@@ -509,7 +509,7 @@ def test_ctrl_c_reports_on_stderr_what_was_not_written(tmp_path, capsys, monkeyp
     def interrupted(a):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(cli, "_cmd_generate", interrupted)
+    monkeypatch.setattr(cli, "cmd_generate", interrupted)
     out = tmp_path / "link.urdf"
     assert cli.main(["generate", "-o", str(out)]) == 130
     captured = capsys.readouterr()

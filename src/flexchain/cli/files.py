@@ -1,0 +1,123 @@
+"""The commands that write a model file: ``generate``, ``export``, ``attach``, ``splice``.
+
+Each checks that its output can be written before the work, writes it atomically and prints
+what it wrote (SI units).
+"""
+
+from __future__ import annotations
+
+import argparse
+import warnings
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from flexchain.cli.options import CLIError, link_from_args
+from flexchain.description.link import FlexibleLink
+from flexchain.io.atomic import check_writable
+
+__all__ = ["cmd_generate", "cmd_export", "cmd_attach", "cmd_splice"]
+
+
+def cmd_generate(a: argparse.Namespace) -> int:
+    """``flexchain generate``: write the URDF of a link or an arm (SI units); exit status."""
+    from flexchain.errors import ModelTooLargeError
+    from flexchain.chain.memory import check_spec_fits
+    from flexchain.io.spec import load_spec
+    from flexchain.io.urdf_write import write_urdf
+
+    check_writable(a.output, "--output")
+    link = load_spec(a.spec) if a.spec else link_from_args(a)
+    if not a.force:   # a file that could not be loaded here is refused before it is rendered
+        try:
+            check_spec_fits(link)
+        except ModelTooLargeError as exc:
+            what = (f"--segments = {link.segments}" if isinstance(link, FlexibleLink)
+                    else "the arm")
+            hint = f" ({exc.hint})" if exc.hint else ""
+            raise CLIError(f"{what}: the model (nv = {exc.nv}) would need about "
+                           f"{exc.required_bytes / 2**30:.3g} GiB to load (Pinocchio's Data "
+                           f"grows as nv^3), but {exc.available_bytes / 2**30:.3g} GiB is "
+                           f"available ({exc.limit}){hint}; refusing to write a URDF this "
+                           "machine could not load (--force writes it anyway)") from None
+    path = write_urdf(link, a.output, gazebo=a.gazebo)
+    if not isinstance(link, FlexibleLink) or not link.uniform_beam:   # an arm, or a non-uniform link
+        print(f"wrote {path} (mass {link.total_mass:.6g} kg)")
+        return 0
+    if link.bending != "planar" or link.axial:
+        kinds = "bending y, z and torsion" if link.bending == "spatial" else "bending"
+        print(f"wrote {path} ({link.segments} segments, {link.layout} layout, {kinds}"
+              f"{' and axial' if link.axial else ''} joints at every node, bending "
+              f"k = {link.joint_stiffness:.6g} N*m/rad, mass {link.total_mass:.6g} kg)")
+        return 0
+    print(f"wrote {path} ({link.segments} segments, {link.layout} layout, "
+          f"k = {link.joint_stiffness:.6g} N*m/rad per joint, mass {link.total_mass:.6g} kg)")
+    return 0
+
+
+def cmd_export(a: argparse.Namespace) -> int:
+    """``flexchain export``: write MJCF, SDFormat or URDF with the springs; exit status."""
+    from flexchain import export
+    from flexchain.io.spec import load_spec
+    from flexchain.io.urdf_write import urdf_string
+    from flexchain.io.atomic import write_text_atomic
+
+    source: Any = load_spec(a.source) if a.source.endswith(".toml") else Path(a.source)
+    tree = export.as_tree(source)
+    if a.format == "mjcf":
+        text = export.to_mjcf(tree, timestep=a.timestep, integrator=a.integrator,
+                              gravity=not a.no_gravity, contacts=a.contacts)
+    elif a.format == "sdf":
+        text = export.to_sdf(tree, world=a.world is not False)
+    else:
+        if any(not np.allclose(r, np.eye(3)) for r in tree.rotations.values()):
+            raise export.ExportError("this URDF has rotated joint origins, which flexchain's "
+                                     "URDF writer cannot render from a URDF read back (a "
+                                     "spliced robot's URDF already is the URDF: use it as is)")
+        text = urdf_string(tree.chain, world=bool(a.world), gazebo=a.gazebo)
+    left_out: tuple[str, ...] = ()
+    if a.format != "urdf":
+        from flexchain.io.urdf_tree import unexported_features
+
+        left_out = unexported_features(a.source if isinstance(source, Path)
+                                       else urdf_string(source), a.format)
+    path = write_text_atomic(a.output, text)
+    note = f"; not exported: {', '.join(left_out)}" if left_out else ""
+    print(f"wrote {path} ({a.format}, {len(tree.movable)} joints, "
+          f"mass {tree.chain.total_mass:.6g} kg{note})")
+    return 0
+
+
+def _mount_link(a: argparse.Namespace) -> FlexibleLink:
+    from flexchain.io.spec import load_spec
+
+    return load_spec(a.spec) if a.spec else link_from_args(a)
+
+
+def cmd_attach(a: argparse.Namespace) -> int:
+    """``flexchain attach``: mount a link below a robot link at a pose (m, rad)."""
+    from flexchain.robots.mount import attach
+
+    origin = (tuple(a.xyz), tuple(a.rpy))
+    result = attach(a.robot, a.parent, _mount_link(a), origin, prefix=a.prefix,
+                    package_dirs=a.package_dir)
+    path = result.write(a.output)
+    print(f"wrote {path}: {result.describe()}")
+    return 0
+
+
+def cmd_splice(a: argparse.Namespace) -> int:
+    """``flexchain splice``: replace a rigid robot link by a flexible one."""
+    from flexchain.robots.mount import splice
+
+    with warnings.catch_warnings():
+        # --length is documented as ignored here, and describe() below states the replacement
+        warnings.filterwarnings("ignore", message="splice: the flexible link's length",
+                                category=UserWarning)
+        result = splice(a.robot, a.link, _mount_link(a), through=a.through,
+                        bending_axis=a.bending_axis, mass=a.mass, distribution=a.distribution,
+                        keep_visuals=a.keep_visuals, prefix=a.prefix, package_dirs=a.package_dir)
+    path = result.write(a.output)
+    print(f"wrote {path}: {result.describe()}")
+    return 0
