@@ -185,7 +185,7 @@ def test_every_entry_of_every_input_is_checked(bad: float) -> None:
     # a non-finite value anywhere must be caught, on a driven chain and on a branched tree
     serial = fc.build(fc.FlexibleLink(BEAM, segments=4, hub=fc.Hub(1e-3, "z")))
     tree = fc.load(BRANCHED, tip_frame="a")
-    assert serial._aba_probe == 4 and tree._aba_probe is None
+    assert serial.aba_probe == 4 and tree.aba_probe is None
     for m in (serial, tree):
         for which, i in np.ndindex(3, m.nv):
             args = [np.full(m.nv, 0.1) for _ in range(3)]
