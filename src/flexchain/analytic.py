@@ -19,22 +19,10 @@ import scipy.integrate
 from flexchain.validation import positive, positive_int
 from flexchain.errors import SpecError
 
-__all__ = [
-    "tip_load_deflection",
-    "tip_load_slope",
-    "tip_load_curve",
-    "uniform_load_deflection",
-    "uniform_load_slope",
-    "uniform_load_curve",
-    "tip_moment_rotation",
-    "tip_moment_deflection",
-    "tip_moment_arc",
-    "chain_tip_load_ratio",
-    "ElasticaSolution",
-    "elastica",
-    "EllipticTipLoad",
-    "elastica_tip_load",
-]
+__all__ = ["tip_load_deflection", "tip_load_slope", "tip_load_curve", "uniform_load_deflection",
+           "uniform_load_slope", "uniform_load_curve", "tip_moment_rotation",
+           "tip_moment_deflection", "tip_moment_arc", "chain_tip_load_ratio", "ElasticaSolution",
+           "elastica", "EllipticTipLoad", "elastica_tip_load"]
 
 
 # -- linear Euler-Bernoulli ------------------------------------------------------------------------
