@@ -40,7 +40,8 @@ class _Point:
 
 
 class Continuation:
-    """Load continuation with a Newton corrector; holds the counters of one :func:`solve` call."""
+    """Load continuation with a Newton corrector; the counters of one static solve
+    (:func:`flexchain.analysis.statics.solve`)."""
 
     def __init__(self, load: StaticLoad, free: np.ndarray, rtol: float, atol: float,
                  max_iterations: int, max_step_iterations: int, max_rotation_step: float,

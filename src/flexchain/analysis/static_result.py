@@ -58,8 +58,8 @@ class StaticResult:
     residual_norm : float
         Max-norm of the residual on the elastic joints, N·m.
     tolerance : float
-        Residual tolerance used, N·m: ``atol + rtol·max(‖K(q − q_ref)‖∞, ‖τ_load‖∞, G)`` with
-        G the size of the load's moments (see :func:`solve`).
+        Residual tolerance used, N·m: ``atol + rtol·max(‖K(q − q_ref)‖∞, ‖τ_load‖∞, G)``
+        with G the size of the load's moments (:func:`flexchain.analysis.statics.solve`).
     load_steps : int
         Accepted load increments (1 when the full load was reached at once).
     rejected_steps : int
