@@ -59,7 +59,7 @@ def main() -> None:
     print(f"flexchain {fc.__version__}, pin {pin.__version__}, numpy {np.__version__}, "
           f"Python {platform.python_version()}, {platform.machine()}")
     print(f"3-link spatial arm, N = {args.segments} per link: nv = {fc.chain.memory.model_dofs(arm)}, "
-          f"Data estimate {fc.data_bytes(fc.chain.memory.model_dofs(arm)) / 2**30:.2f} GiB; largest N "
+          f"Data estimate {fc.chain.memory.data_bytes(fc.chain.memory.model_dofs(arm)) / 2**30:.2f} GiB; largest N "
           f"per link that fits now: {fc.chain.memory.max_segments(arm)}")
 
     text = fc.urdf_string(arm)

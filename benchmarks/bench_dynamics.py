@@ -90,7 +90,7 @@ def case(name: str, n: int):
         link = fc.FlexibleLink(LATERAL, segments=n, plane="lateral",
                                hub=fc.Hub(inertia=5e-3, axis="z"))
         arm = fc.build(link)
-        inertia = float(fc.planar_matrices(link, hub=True)[0][0, 0])
+        inertia = float(fc.chain.chain.planar_matrices(link, hub=True)[0][0, 0])
         tau0 = 4.0 * inertia * (math.pi / 2) / 1.0**2
 
         def torque(t, q, v):
@@ -121,7 +121,7 @@ def reference(arm, duration, kw):
             t = time.perf_counter()
             ref = arm.simulate(duration, dt=2.5e-4, rho_inf=rho, progress=False, **kw)
             return ref, rho, time.perf_counter() - t
-        except fc.SimulationError as exc:
+        except fc.errors.SimulationError as exc:
             print(f"  (reference rho_inf={rho:g} at 0.25 ms blew up at t = {exc.time:.3g} s)")
     raise RuntimeError("no reference")
 
@@ -278,7 +278,7 @@ def main() -> None:
             print(f"  reference rho_inf={ref_rho:g} at 0.25 ms ({t_ref:.1f} s wall); raw pin.aba "
                   f"{t_aba * 1e6:.1f} us; reference vs explicit (half its limit) over the first "
                   f"{span:g} s: {100 * check:.4f} % ({t_check:.1f} s wall)")
-            default = f"implicit rho={fc.DEFAULT_RHO_INF:g} "       # the default step's rows
+            default = f"implicit rho={fc.analysis.simulate.DEFAULT_RHO_INF:g} "       # the default step's rows
             runs = [(default + "10ms", dict(dt=0.01)),
                     (default + "5ms", dict(dt=0.005)),
                     (default + "2.5ms", dict(dt=0.0025)),
@@ -303,7 +303,7 @@ def main() -> None:
                 try:
                     traj, wall = timed(lambda: arm.simulate(duration, progress=False, **kw,
                                                             **opts))
-                except fc.SimulationError as exc:
+                except fc.errors.SimulationError as exc:
                     print(f"  {label:<24} FAILED at t = {exc.time:.3g} s")
                     continue
                 per_sec = wall / duration

@@ -113,7 +113,7 @@ def main() -> None:
     p.add_argument("--motion", action="store_true",
                    help="the rtol run with motion= (bench_dynamics_steps.expected_motion)")
     a = p.parse_args()
-    print(f"default rho_inf {fc.DEFAULT_RHO_INF:g}; rtol run horizon={a.horizon}, "
+    print(f"default rho_inf {fc.analysis.simulate.DEFAULT_RHO_INF:g}; rtol run horizon={a.horizon}, "
           f"motion={a.motion}")
     print("errors: 3-D tip RMS over the peak excursion, x rtol; ratios: uniform's error over the "
           "sequence's (above 1: better than the uniform step), measured [single-mode model]")

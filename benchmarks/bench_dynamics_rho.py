@@ -51,7 +51,7 @@ def part_d(rhos: list[float], sizes: list[int], seeds: list[int]) -> None:
                 t0 = time.perf_counter()
                 try:
                     traj = model.simulate(3.0, dt=0.01, q0=q0, rho_inf=rho, progress=False)
-                except fc.SimulationError as exc:
+                except fc.errors.SimulationError as exc:
                     print(f"  N={n:3d} seed {seed} rho {rho:.2f}: RAISED at t = {exc.time:.3g} s")
                     continue
                 e = energy(model, traj)
@@ -125,7 +125,7 @@ def main() -> None:
     a = p.parse_args()
     rhos = [float(x) for x in a.rho.split(",")]
     sizes = [int(x) for x in a.sizes.split(",")]
-    print(f"flexchain {fc.__version__}, energy_tol {fc.ENERGY_TOL:g} (default)")
+    print(f"flexchain {fc.__version__}, energy_tol {fc.analysis.simulate.ENERGY_TOL:g} (default)")
     if "h" in a.parts:
         part_h(rhos)
     if "d" in a.parts:

@@ -163,7 +163,7 @@ def main() -> None:
             setattr(ctl, key, float(value))
         except ValueError:
             setattr(ctl, key, value)
-    print(f"default rho_inf {fc.DEFAULT_RHO_INF:g}; controller: SAFETY {ctl.SAFETY}, GROW "
+    print(f"default rho_inf {fc.analysis.simulate.DEFAULT_RHO_INF:g}; controller: SAFETY {ctl.SAFETY}, GROW "
           f"{ctl.GROW}, DEADBAND {ctl.DEADBAND}, PI {ctl.PI}; horizon={a.horizon}, "
           f"motion={a.motion}")
     for n in (int(x) for x in a.sizes.split(",")):

@@ -26,7 +26,7 @@ def run(n: int, seed: int, rho: float | None, duration: float) -> None:
     error = ""
     try:
         traj = model.simulate(duration, dt=0.01, q0=q0, rho_inf=rho, progress=False)
-    except fc.SimulationError as exc:
+    except fc.errors.SimulationError as exc:
         traj, error = exc.trajectory, "raised: " + " ".join(str(exc).split())[:300]
     e = np.array([sum(model.energy(q, v)) for q, v in zip(traj.q, traj.v)])
     rise = (e.max() - e[0]) / (e[0] - e_sag)

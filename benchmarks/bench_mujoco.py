@@ -1,7 +1,7 @@
 """flexchain against MuJoCo on the exported model: 1 s of the paper arm at a stated tip accuracy.
 
 The seed paper's arm (500 × 80 × 1 mm steel, 0.2 kg payload, undamped) at N ∈ {10, 50, 200},
-exported with ``flexchain.mjcf_model`` (same joints, springs, masses and inertias), in two runs:
+exported with ``flexchain.export.mjcf_model`` (same joints, springs, masses and inertias), in two runs:
 
 (a) free vibration: released at rest from the equilibrium under gravity plus 0.5 N down at the
     tip, under gravity (oscillation about the gravity equilibrium);
@@ -156,7 +156,7 @@ def flexchain_run(arm: fc.FlexModel, q0: np.ndarray, ref_t: np.ndarray, ref: np.
             start = time.perf_counter()
             traj = arm.simulate(1.0, q0=q0, integrator="implicit", progress=False, **options)
             best = min(best, time.perf_counter() - start)
-        except fc.SimulationError:
+        except fc.errors.SimulationError:
             return math.nan, math.inf
         err = error(traj.times, traj.tip_positions, ref_t, ref)
     return best, err
@@ -234,7 +234,7 @@ def main() -> None:
     for n in args.sizes:
         link = fc.FlexibleLink(beam, segments=n, tip_mass=0.2)
         arm = fc.build(link)
-        models = {integ: fc.mjcf_model(link, integrator=integ) for integ in MJ_INTEGRATORS}
+        models = {integ: fc.export.mjcf_model(link, integrator=integ) for integ in MJ_INTEGRATORS}
         cases = {"free vibration": arm.static_equilibrium(tip_force=(0.0, 0.0, -0.5)).q,
                  "straight release": np.zeros(arm.nv)}
         for case, q0 in cases.items():

@@ -57,7 +57,7 @@ def row(tag: str, model: fc.FlexModel, force: tuple[float, float, float] = (0.0,
     start = time.perf_counter()
     try:
         eq = model.static_equilibrium(tip_force=force, tip_moment=moment, gravity=gravity)
-    except fc.StaticSolveError as exc:
+    except fc.errors.StaticSolveError as exc:
         print(f"{tag:28s} raised: {str(exc)[:120]}")
         return
     wall = time.perf_counter() - start

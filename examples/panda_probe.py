@@ -32,8 +32,8 @@ READY = dict(zip([f"panda_joint{i}" for i in range(1, 8)] + ["panda_finger_joint
 def panda_file() -> tuple[Path, Path]:
     """The Panda's URDF in example-robot-data and the folder for its package:// meshes."""
     try:
-        return fc.robot_data_path("panda"), fc.robot_data_package_dir()
-    except fc.RobotDataNotFoundError as exc:
+        return fc.robots.data.robot_data_path("panda"), fc.robots.data.robot_data_package_dir()
+    except fc.errors.RobotDataNotFoundError as exc:
         sys.exit(f"this example needs example-robot-data: {exc}")
 
 
@@ -60,11 +60,11 @@ def main() -> None:
         q0[arm.joint_names.index(name)] = value
 
     eq0 = arm.static_equilibrium(q0=q0)                       # gravity alone: it hangs straight
-    axes = np.array(fc.static_summary(arm, eq0)["link_axes"])
+    axes = np.array(fc.analysis.load_frame.static_summary(arm, eq0)["link_axes"])
     push = axes @ np.array([0.0, 0.0, 1.0])     # sideways, in the plane the probe bends in
     force = 1.0 * push
     eq = arm.static_equilibrium(tip_force=force, q0=q0)
-    s = fc.static_summary(arm, eq)
+    s = fc.analysis.load_frame.static_summary(arm, eq)
     print(f"\nready pose, probe axis {np.round(axes[:, 0], 4).tolist()} (world), 1 N sideways "
           f"along {np.round(push, 4).tolist()}, gravity on:")
     print(f"  along the load: {s['tip_displacement_along_load'] * 1e3:.4f} mm "

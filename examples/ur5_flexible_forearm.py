@@ -32,8 +32,8 @@ POSES = {
 def ur5_file() -> tuple[Path, Path]:
     """The UR5's URDF in example-robot-data and the folder for its package:// meshes."""
     try:
-        return fc.robot_data_path("ur5"), fc.robot_data_package_dir()
-    except fc.RobotDataNotFoundError as exc:
+        return fc.robots.data.robot_data_path("ur5"), fc.robots.data.robot_data_package_dir()
+    except fc.errors.RobotDataNotFoundError as exc:
         sys.exit(f"this example needs example-robot-data: {exc}")
 
 
@@ -70,7 +70,7 @@ def main() -> None:
         q0[robot_idx] = pose
         eq = flex.static_equilibrium(tip_force=weight, q0=q0)
         eq_stiff = stiff.static_equilibrium(tip_force=weight, q0=q0)
-        summary = fc.static_summary(flex, eq)
+        summary = fc.analysis.load_frame.static_summary(flex, eq)
         # the rigid robot: gravity plus the payload through the tool's Jacobian
         pin.computeJointJacobians(rigid, rdata, pose)
         pin.framesForwardKinematics(rigid, rdata, pose)

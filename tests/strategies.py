@@ -42,11 +42,11 @@ def links(draw: st.DrawFn, max_segments: int = 12) -> fc.FlexibleLink:
     tip_mass = draw(st.one_of(st.just(0.0), st.floats(1e-3, 5.0)))
     if tip_mass and draw(st.booleans()):
         kwargs["tip_inertia"] = tuple(draw(st.lists(st.floats(0.0, 1e-3), min_size=3, max_size=3)))
-    layout = draw(st.sampled_from(fc.LAYOUTS))
+    layout = draw(st.sampled_from(fc.description.link.LAYOUTS))
     if draw(st.booleans()):
         kwargs["hub"] = fc.Hub(inertia=draw(st.floats(1e-4, 1.0)), axis=draw(st.sampled_from("zy")),
                                damping=draw(st.floats(0.0, 0.1)))
-    return fc.FlexibleLink(beam, segments=n, layout=layout, plane=draw(st.sampled_from(fc.PLANES)),
+    return fc.FlexibleLink(beam, segments=n, layout=layout, plane=draw(st.sampled_from(fc.description.link.PLANES)),
                            tip_mass=tip_mass,
                            name_prefix=draw(st.sampled_from(["", "arm_", "forearm_"])),
                            **kwargs)

@@ -131,29 +131,29 @@ def test_joint_torque_work_equals_energy() -> None:
 
 def test_bad_arms_are_refused() -> None:
     link = fc.FlexibleLink(BEAM, segments=3)
-    with pytest.raises(fc.SpecError, match="parts"):
+    with pytest.raises(fc.errors.SpecError, match="parts"):
         Arm(())
-    with pytest.raises(fc.SpecError, match="followed by a link"):
+    with pytest.raises(fc.errors.SpecError, match="followed by a link"):
         Arm((link, DrivenJoint("j")))
-    with pytest.raises(fc.SpecError, match="name_prefix"):
+    with pytest.raises(fc.errors.SpecError, match="name_prefix"):
         Arm((DrivenJoint("a"), link, DrivenJoint("b"), link))
-    with pytest.raises(fc.SpecError, match="hub"):
+    with pytest.raises(fc.errors.SpecError, match="hub"):
         Arm((fc.FlexibleLink(BEAM, segments=3, hub=fc.Hub(1e-3)),))
-    with pytest.raises(fc.SpecError, match="gear_ratio"):
+    with pytest.raises(fc.errors.SpecError, match="gear_ratio"):
         DrivenJoint("j", gear_ratio=0.0)
-    with pytest.raises(fc.SpecError, match="axis"):
+    with pytest.raises(fc.errors.SpecError, match="axis"):
         DrivenJoint("j", axis=(0, 0, 0))
-    with pytest.raises(fc.SpecError, match="moves some mass"):
+    with pytest.raises(fc.errors.SpecError, match="moves some mass"):
         Arm((DrivenJoint("j", "x"), RigidLink("r", 0.5, 0.0)))
 
 
 def test_memory_refusal_names_the_largest_arm() -> None:
     arm = Arm((DrivenJoint("a"), fc.FlexibleLink(BEAM, segments=300, bending="spatial")))
-    budget = fc.data_bytes(400)
+    budget = fc.chain.memory.data_bytes(400)
     assert fc.chain.memory.model_dofs(arm) == 901
     n = fc.chain.memory.max_segments(arm, budget)
     assert fc.chain.memory.model_dofs(arm, n) <= 400 < fc.chain.memory.model_dofs(arm, n + 1)
-    with pytest.raises(fc.ModelTooLargeError, match=f"at most {n} segments"):
+    with pytest.raises(fc.errors.ModelTooLargeError, match=f"at most {n} segments"):
         fc.build(arm, max_memory=budget)
 
 
@@ -189,11 +189,11 @@ def test_bad_arm_toml_is_refused(tmp_path) -> None:
 
     path = tmp_path / "bad.toml"
     path.write_text('[arm]\n[[part]]\ntype = "motor"\nname = "a"\n')
-    with pytest.raises(fc.SpecError, match="type"):
+    with pytest.raises(fc.errors.SpecError, match="type"):
         load_spec(path)
     path.write_text('[[part]]\ntype = "joint"\nname = "a"\ncolour = 1\n[[part]]\ntype = "rigid"\n'
                     'name = "b"\nlength = 0.2\nmass = 1.0\n')
-    with pytest.raises(fc.SpecError, match="colour"):
+    with pytest.raises(fc.errors.SpecError, match="colour"):
         load_spec(path)
 
 

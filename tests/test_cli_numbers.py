@@ -60,7 +60,7 @@ def _omegas(chain: rp.PlanarChain, q: np.ndarray | None = None,
 
 
 # -- generate ------------------------------------------------------------------------------------------
-@pytest.mark.parametrize("plane", fc.PLANES)
+@pytest.mark.parametrize("plane", fc.description.link.PLANES)
 def test_generate_width_thickness_length_modulus_density(tmp_path, capsys, plane) -> None:
     out = _run(capsys, "generate", "--length", L, "--width", W, "--thickness", T, "--segments", 6,
                "--youngs-modulus", 7e10, "--density", 2700, "--plane", plane,
@@ -342,7 +342,7 @@ def test_view_html_overlays(arm, tmp_path, capsys) -> None:
 def test_paper_segments(capsys) -> None:
     data = _json(capsys, "paper", "--segments", 8)
     beam = fc.Beam.rectangular(0.5, 0.08, 0.001, E, RHO)
-    for layout in fc.LAYOUTS:
+    for layout in fc.description.link.LAYOUTS:
         chain = rp.straight_chain(0.5, beam.EI, beam.mass_per_length, 8, layout, lambda m, l: 0.0)
         tip, _ = chain.tip(chain.solve(0.5, force=(0.0, 2.0)), 0.5)
         assert data["chain"][layout]["tip_deflection"] == pytest.approx(tip[1], rel=1e-10)

@@ -86,7 +86,7 @@ def test_tip_wrench_maps_through_the_frame_jacobian(paper_beam: fc.Beam) -> None
     np.testing.assert_allclose(tau_f, tau, atol=1e-12)
 
 
-@pytest.mark.parametrize("layout", fc.LAYOUTS)
+@pytest.mark.parametrize("layout", fc.description.link.LAYOUTS)
 def test_mass_matrix_matches_independent_planar_formula(paper_beam: fc.Beam, layout: str) -> None:
     link = fc.FlexibleLink(paper_beam, segments=9, layout=layout, tip_mass=0.2,
                            tip_inertia=(1e-5, 2e-5, 3e-5))
@@ -103,7 +103,7 @@ def test_mass_matrix_matches_independent_planar_formula(paper_beam: fc.Beam, lay
     np.testing.assert_allclose(np.triu(m_bent) + np.triu(m_bent, 1).T, ref.mass_matrix(q),
                                rtol=1e-12, atol=1e-15)
     # the code's own planar formula (used for ω₁ of the damping ratio) agrees with both
-    np.testing.assert_allclose(fc.planar_matrices(link)[0], m_pin, rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(fc.chain.chain.planar_matrices(link)[0], m_pin, rtol=1e-12, atol=1e-15)
 
 
 def test_damping_ratio_gives_stiffness_proportional_damping(paper_beam: fc.Beam) -> None:
@@ -115,7 +115,7 @@ def test_damping_ratio_gives_stiffness_proportional_damping(paper_beam: fc.Beam)
     omega1 = float(np.sqrt(w2[0]))
     k = paper_beam.EI / (0.5 / 20)
     np.testing.assert_allclose(model.damping, 2 * 0.02 / omega1 * k, rtol=1e-10)
-    assert fc.first_bending_frequency(link) == pytest.approx(omega1, rel=1e-10)
+    assert fc.chain.chain.first_bending_frequency(link) == pytest.approx(omega1, rel=1e-10)
 
 
 def test_gravity_switch(paper_beam: fc.Beam) -> None:
@@ -129,11 +129,11 @@ def test_gravity_switch(paper_beam: fc.Beam) -> None:
 
 def test_bad_shapes_are_named(paper_beam: fc.Beam) -> None:
     model = fc.build(fc.FlexibleLink(paper_beam, segments=4))
-    with pytest.raises(fc.InputShapeError, match=r"q has shape \(3,\), expected \(4,\)"):
+    with pytest.raises(fc.errors.InputShapeError, match=r"q has shape \(3,\), expected \(4,\)"):
         model.forward_dynamics(np.zeros(3), np.zeros(4))
-    with pytest.raises(fc.InputShapeError, match="tau"):
+    with pytest.raises(fc.errors.InputShapeError, match="tau"):
         model.forward_dynamics(np.zeros(4), np.zeros(4), np.zeros(5))
-    with pytest.raises(fc.InputShapeError, match="tip_wrench"):
+    with pytest.raises(fc.errors.InputShapeError, match="tip_wrench"):
         model.inverse_dynamics(np.zeros(4), np.zeros(4), np.zeros(4), tip_wrench=(0, 0, 1))
     with pytest.raises(ValueError):
         model.tip_pose([0, 0])
@@ -163,12 +163,12 @@ def test_non_finite_dynamics_inputs_are_named(paper_beam: fc.Beam, bad: float, w
     args = [np.full(4, 0.1), np.full(4, 0.2), np.full(4, 0.3)]
     args[which][2] = bad
     inv = [("q", "rad"), ("v", "rad/s"), ("a", "rad/s²")][which]
-    with pytest.raises(fc.InputShapeError,
+    with pytest.raises(fc.errors.InputShapeError,
                        match=rf"^{inv[0]}\[2\] = .* is non-finite; expected finite values "
                              rf"\({inv[1]}\)$"):
         model.inverse_dynamics(*args)
     fwd = [("q", "rad"), ("v", "rad/s"), ("tau", "N·m")][which]
-    with pytest.raises(fc.InputShapeError,
+    with pytest.raises(fc.errors.InputShapeError,
                        match=rf"^{fwd[0]}\[2\] = .* is non-finite; expected finite values "
                              rf"\({fwd[1]}\)$"):
         model.forward_dynamics(*args)

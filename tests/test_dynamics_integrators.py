@@ -197,7 +197,7 @@ def _lateral_link(n: int) -> fc.FlexibleLink:
 
 def _hub_momentum(n: int, q: np.ndarray, v: np.ndarray) -> float:
     """Angular momentum about the hub axis of ``_lateral_link(n)``, M(q)[0]·v (kg·m²/s), from
-    the independent planar chain of tests/reference_planar.py (not ``fc.planar_matrices``)."""
+    the independent planar chain of tests/reference_planar.py (not ``fc.chain.chain.planar_matrices``)."""
     chain = rp.straight_chain(0.5, 0.0, 7850.0 * 0.001 * 0.08, n, "hencky",
                               lambda m, l: rb.box_inertia(m, l, 0.001, 0.08)[2],
                               hub_inertia=5e-3)
@@ -306,7 +306,7 @@ def _slew() -> tuple[fc.FlexModel, float, Any]:
     kg·m²), then 0."""
     link = _lateral_link(10)
     model = fc.build(link)
-    inertia = float(fc.planar_matrices(link, hub=True)[0][0, 0])
+    inertia = float(fc.chain.chain.planar_matrices(link, hub=True)[0][0, 0])
     tau0 = 4.0 * inertia * (math.pi / 2)
 
     def torque(t: float, q: np.ndarray, v: np.ndarray) -> float:
@@ -399,11 +399,11 @@ def test_motion_sets_a_floor_and_is_checked() -> None:
     big = np.zeros(model.nv)
     big[0] = math.pi / 2
     assert model.simulate(0.6, motion=big, **kw).info["steps"] < plain.info["steps"]
-    with pytest.raises(fc.InputShapeError, match="motion"):
+    with pytest.raises(fc.errors.InputShapeError, match="motion"):
         model.simulate(0.6, motion=np.zeros(model.nv + 1), **kw)
-    with pytest.raises(fc.InputShapeError, match="motion"):
+    with pytest.raises(fc.errors.InputShapeError, match="motion"):
         model.simulate(0.6, motion=np.full(model.nv, np.nan), **kw)
-    with pytest.raises(fc.SpecError, match="motion"):
+    with pytest.raises(fc.errors.SpecError, match="motion"):
         model.simulate(0.6, dt=0.01, motion=big, torque=torque, progress=False)
 
 def _slew_momentum_error(traj: fc.Trajectory, tau0: float, lead: float = 0.0) -> float:
@@ -564,7 +564,7 @@ def test_initial_state_past_pi_is_refused(paper_beam: fc.Beam) -> None:
     model = _arm(paper_beam, 5)
     q0 = np.zeros(5)
     q0[2] = 3.5
-    with pytest.raises(fc.SpecError, match=r"q0.*π"):
+    with pytest.raises(fc.errors.SpecError, match=r"q0.*π"):
         model.simulate(0.1, q0=q0, progress=False)
     q0[2] = math.nan
     with pytest.raises(fc.FlexchainError, match="q0"):
@@ -574,21 +574,21 @@ def test_initial_state_past_pi_is_refused(paper_beam: fc.Beam) -> None:
 def test_bad_rho_and_rtol(paper_beam: fc.Beam) -> None:
     model = _arm(paper_beam, 5)
     for bad in (-0.1, 1.5, "x"):
-        with pytest.raises(fc.SpecError, match="rho_inf"):
+        with pytest.raises(fc.errors.SpecError, match="rho_inf"):
             model.simulate(0.1, rho_inf=bad, progress=False)
-    with pytest.raises(fc.SpecError, match="rho_inf"):
+    with pytest.raises(fc.errors.SpecError, match="rho_inf"):
         model.simulate(0.1, integrator="explicit", rho_inf=0.5, progress=False)
     for bad in (0.0, -1e-3, 2.0):
-        with pytest.raises(fc.SpecError, match="rtol"):
+        with pytest.raises(fc.errors.SpecError, match="rtol"):
             model.simulate(0.1, rtol=bad, progress=False)
     # the explicit integrator has no error control: rtol/atol are refused, not ignored
     for name in ("rtol", "atol"):
-        with pytest.raises(fc.SpecError, match=f"{name} = .*explicit integrator takes fixed"):
+        with pytest.raises(fc.errors.SpecError, match=f"{name} = .*explicit integrator takes fixed"):
             model.simulate(0.1, integrator="explicit", progress=False, **{name: 1e-3})
-    with pytest.raises(fc.SpecError, match="breakpoints"):
+    with pytest.raises(fc.errors.SpecError, match="breakpoints"):
         model.simulate(0.1, breakpoints=[0.05], progress=False)       # fixed steps: refused
     for bad in ([math.nan], [[0.1, 0.2]], "x"):
-        with pytest.raises(fc.SpecError, match="breakpoints"):
+        with pytest.raises(fc.errors.SpecError, match="breakpoints"):
             model.simulate(0.1, rtol=1e-3, breakpoints=bad, progress=False)
 
 
@@ -596,7 +596,7 @@ def test_blow_up_message_points_to_what_works(paper_beam: fc.Beam) -> None:
     # One Newton-free iteration and no step cutting cannot converge a 0.3 s step of a released
     # arm: the error must say so and suggest what works.
     model = _arm(paper_beam, 10)
-    with pytest.raises(fc.SimulationError) as info:
+    with pytest.raises(fc.errors.SimulationError) as info:
         model.simulate(1.0, dt=0.3, q0=np.zeros(10), max_newton=1, newton_tol=1e-14,
                        progress=False)
     text = str(info.value)

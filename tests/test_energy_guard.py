@@ -57,7 +57,7 @@ def test_check_that_cannot_be_met_raises_with_what_works(paper_beam: fc.Beam) ->
     # check. It must raise and say what to try.
     model = _arm(paper_beam, 100)
     q0 = 1e-2 * np.random.default_rng(0).standard_normal(100)
-    with pytest.raises(fc.SimulationError) as info:
+    with pytest.raises(fc.errors.SimulationError) as info:
         model.simulate(0.1, dt=0.02, q0=q0, progress=False)
     text = str(info.value)
     assert "gained" in text and "energy_tol" in text
@@ -141,7 +141,7 @@ def test_rtol_steps_are_checked_too(paper_beam: fc.Beam) -> None:
     sag = model.static_equilibrium()
     e_sag = sum(model.energy(sag.q, np.zeros(300)))
     rises = {}
-    for tol in (None, fc.ENERGY_TOL):
+    for tol in (None, fc.analysis.simulate.ENERGY_TOL):
         traj = model.simulate(0.05, dt=0.01, q0=q0, rtol=1e-2, progress=False, energy_tol=tol)
         e = _energy(model, traj)
         usable = e[0] - e_sag
@@ -150,9 +150,9 @@ def test_rtol_steps_are_checked_too(paper_beam: fc.Beam) -> None:
             assert traj.info["energy_cuts"] == 0
         else:
             assert traj.info["energy_cuts"] >= 1
-    assert rises[fc.ENERGY_TOL] <= 0.01
+    assert rises[fc.analysis.simulate.ENERGY_TOL] <= 0.01
     assert rises[None] > 0.003                       # measured 0.021: the check did something
-    assert rises[None] > rises[fc.ENERGY_TOL] + 0.003
+    assert rises[None] > rises[fc.analysis.simulate.ENERGY_TOL] + 0.003
 
 
 @pytest.mark.parametrize("seed", [1, 2])
@@ -193,7 +193,7 @@ def test_spurious_roots_at_light_damping_are_refused(paper_beam: fc.Beam, rho: f
     info = traj.info
     assert info["energy_balance_cuts"] >= 1
     assert info["energy_cuts"] >= info["energy_balance_cuts"]
-    limit = fc.ENERGY_TOL + linear_swing(GeneralizedAlpha.from_rho(rho))[1]
+    limit = fc.analysis.simulate.ENERGY_TOL + linear_swing(GeneralizedAlpha.from_rho(rho))[1]
     assert 0.0 <= info["energy_balance_max"] <= limit
     np.testing.assert_allclose(np.diff(traj.times), 0.01, rtol=1e-9)
 
@@ -269,7 +269,7 @@ def test_implicit_only_options_are_refused_elsewhere(paper_beam: fc.Beam, integr
     # non-default value would be silently ignored; it is refused, naming option and integrator.
     model = _arm(paper_beam, 3)
     (name, value), = option.items()
-    with pytest.raises(fc.SpecError, match=name) as info:
+    with pytest.raises(fc.errors.SpecError, match=name) as info:
         model.simulate(0.01, integrator=integrator, progress=False, **option)
     assert repr(integrator) in str(info.value)
     model.simulate(0.001, dt=1e-4, integrator=integrator, progress=False)   # defaults: fine
@@ -278,7 +278,7 @@ def test_implicit_only_options_are_refused_elsewhere(paper_beam: fc.Beam, integr
 @pytest.mark.parametrize("bad", [0.0, -1.0, float("nan"), "x"])
 def test_bad_energy_tol(paper_beam: fc.Beam, bad) -> None:
     model = _arm(paper_beam, 3)
-    with pytest.raises(fc.SpecError, match="energy_tol"):
+    with pytest.raises(fc.errors.SpecError, match="energy_tol"):
         model.simulate(0.05, energy_tol=bad, progress=False)
 
 

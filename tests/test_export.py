@@ -107,7 +107,7 @@ def test_mujoco_hub_slew_matches(mujoco: Any) -> None:
     beam = fc.Beam.rectangular(0.5, 0.001, 0.08, 200e9, 7850.0)
     link = fc.FlexibleLink(beam, segments=10, plane="lateral", damping_ratio=0.01,
                            hub=fc.Hub(inertia=5e-3, axis="z", damping=1e-3))
-    m = fc.mjcf_model(link, gravity=False, integrator="RK4")
+    m = fc.export.mjcf_model(link, gravity=False, integrator="RK4")
     assert m.nu == 1 and m.actuator_trnid[0, 0] == 0          # the motor drives the hub
     d = mujoco.MjData(m)
     site = _site(mujoco, m)
@@ -143,7 +143,7 @@ def test_xml_and_mjspec_routes_give_the_same_model(mujoco: Any, paper_beam: fc.B
                              layout="uniform", plane="lateral", hub=fc.Hub(2e-3, "z", 0.01))]
     for link in links:
         a = mujoco.MjModel.from_xml_string(fc.to_mjcf(link))
-        b = fc.mjcf_model(link)
+        b = fc.export.mjcf_model(link)
         for field in ("body_mass", "body_inertia", "body_ipos", "body_iquat", "body_pos",
                       "body_quat", "jnt_axis", "jnt_stiffness", "qpos_spring", "dof_damping",
                       "dof_armature", "geom_size", "geom_pos", "geom_quat", "geom_type",
@@ -216,9 +216,9 @@ def test_deep_chain_needs_mjspec(mujoco: Any, paper_beam: fc.Beam) -> None:
     ok = fc.FlexibleLink(paper_beam, segments=493)
     assert mujoco.MjModel.from_xml_string(fc.to_mjcf(ok, timestep=1e-6)).nv == 493
     deep = fc.FlexibleLink(paper_beam, segments=494)
-    with pytest.raises(fc.ExportError, match="mjcf_spec"):
+    with pytest.raises(fc.errors.ExportError, match="mjcf_spec"):
         fc.to_mjcf(deep, timestep=1e-6)
-    spec = fc.mjcf_spec(deep, timestep=1e-6)
+    spec = fc.export.mjcf_spec(deep, timestep=1e-6)
     model = spec.compile()
     assert model.nv == 494
     with pytest.raises(ValueError, match="nesting is too deep"):   # MuJoCo's own parser
@@ -274,14 +274,14 @@ def test_unexported_features_name_mimic_couplings_and_mjcf_limits() -> None:
     assert unexported_features(text, "sdf") == (mimic,)
     # any other format is refused, not answered as SDF
     for fmt in ("urdf", "MJCF", "", None, 3):
-        with pytest.raises(fc.SpecError) as info:
+        with pytest.raises(fc.errors.SpecError) as info:
             unexported_features(text, fmt)
         assert str(info.value) == f"fmt = {fmt!r} is invalid: expected 'mjcf' or 'sdf'"
 
 def test_bad_export_options_are_refused(paper_link: fc.FlexibleLink) -> None:
-    with pytest.raises(fc.ExportError, match="integrator"):
+    with pytest.raises(fc.errors.ExportError, match="integrator"):
         fc.to_mjcf(paper_link, integrator="leapfrog")
-    with pytest.raises(fc.ExportError, match="timestep"):
+    with pytest.raises(fc.errors.ExportError, match="timestep"):
         fc.to_mjcf(paper_link, timestep=-1.0)
     with pytest.raises(ValueError):
         fc.to_sdf("<robot name='x'><link name='a'/></robot>")   # no springs
@@ -650,7 +650,7 @@ def _slew_both(mujoco: Any, src: Any, torque: Any, duration: float, gravity: boo
     implicit integrator at ``dt`` with the same torques on the driven joints. Sampled every
     0.2 ms of MuJoCo's run.
     """
-    m = fc.mjcf_model(src, gravity=gravity, integrator="RK4")
+    m = fc.export.mjcf_model(src, gravity=gravity, integrator="RK4")
     model = fc.build(src)
     driven = [n for n, e in zip(model.joint_names, model.elastic) if not e]
     assert [m.joint(int(m.actuator_trnid[i, 0])).name for i in range(m.nu)] == driven

@@ -226,7 +226,7 @@ def test_horizon_is_off_by_default() -> None:
 ])
 def test_horizon_is_validated(opts: dict, fragment: str) -> None:
     model, _ = _oscillator()
-    with pytest.raises(fc.SpecError, match="horizon") as info:
+    with pytest.raises(fc.errors.SpecError, match="horizon") as info:
         model.simulate(0.05, dt=0.01, q0=[0.01], gravity=False, progress=False, **opts)
     assert fragment in str(info.value)
 

@@ -161,7 +161,7 @@ def test_non_finite_arrays_are_refused(model: fc.FlexModel, call: Callable, fiel
                                        bad: float) -> None:
     x = np.zeros(5)
     x[3] = bad
-    with raises(fc.InputShapeError, f"{field}[3]", "non-finite"):
+    with raises(fc.errors.InputShapeError, f"{field}[3]", "non-finite"):
         call(model, x)
 
 
@@ -191,9 +191,9 @@ def test_every_entry_of_every_input_is_checked(bad: float) -> None:
             args = [np.full(m.nv, 0.1) for _ in range(3)]
             args[which][i] = bad
             name = ("q", "v", "tau")[which]
-            with np.errstate(invalid="ignore"), raises(fc.InputShapeError, f"{name}[{i}]"):
+            with np.errstate(invalid="ignore"), raises(fc.errors.InputShapeError, f"{name}[{i}]"):
                 m.forward_dynamics(*args)
-            with np.errstate(invalid="ignore"), raises(fc.InputShapeError,
+            with np.errstate(invalid="ignore"), raises(fc.errors.InputShapeError,
                                                        f"{('q', 'v', 'a')[which]}[{i}]"):
                 m.inverse_dynamics(*args)
 
@@ -205,7 +205,7 @@ def test_an_overflow_from_finite_inputs_is_returned(model: fc.FlexModel) -> None
 
 
 def test_not_numbers_are_refused(model: fc.FlexModel) -> None:
-    with raises(fc.InputShapeError, "q"):
+    with raises(fc.errors.InputShapeError, "q"):
         model.forward_dynamics(["a"] * 5, np.zeros(5))
 
 
@@ -213,7 +213,7 @@ def test_hub_without_inertia(folder: Folder) -> None:
     spec = folder.path / "hub.toml"
     spec.write_text(SPEC_OK + "\n[hub]\naxis = \"z\"\n")
     folder.before = _snapshot(folder.path)
-    with raises(fc.SpecError, "[hub].inertia"):
+    with raises(fc.errors.SpecError, "[hub].inertia"):
         load_spec(spec)
 
 
@@ -230,7 +230,7 @@ def _urdf_with(text: str, old: str, new: str, count: int = 1) -> str:
 def test_urdf_negative_mass_or_inertia(folder: Folder, old: str, new: str,
                                        fields: tuple[str, ...]) -> None:
     text = _urdf_with(folder.urdf.read_text(), old, new)
-    with raises(fc.URDFError, *fields):
+    with raises(fc.errors.URDFError, *fields):
         fc.load(text)
 
 
@@ -238,21 +238,21 @@ def test_urdf_two_springs_for_one_joint(folder: Folder) -> None:
     text = folder.urdf.read_text()
     extra = ('<gazebo reference="j2"><springStiffness>1.0</springStiffness></gazebo>'
              '</robot>')
-    with raises(fc.URDFError, "'j2'", "two", "springStiffness"):
+    with raises(fc.errors.URDFError, "'j2'", "two", "springStiffness"):
         fc.load(text.replace("</robot>", extra))
 
 
 def test_metadata_disagreeing_with_the_joints(folder: Folder) -> None:
     text = folder.urdf.read_text()
     assert 'segments="5"' in text
-    with raises(fc.URDFError, "segments = 7", "7 springs", "5 springs"):
+    with raises(fc.errors.URDFError, "segments = 7", "7 springs", "5 springs"):
         fc.load(text.replace('segments="5"', 'segments="7"'))
     # a hand-edited stiffness beside the recorded beam: the CLI would compare against theory
     k = repr(fc.FlexibleLink(BEAM, segments=5).joint_stiffness)
     edited = text.replace(f"<springStiffness>{k}</springStiffness>",
                           "<springStiffness>1.0</springStiffness>", 1)
     assert edited != text
-    with raises(fc.URDFError, "springStiffness of joint 'j1'", "metadata"):
+    with raises(fc.errors.URDFError, "springStiffness of joint 'j1'", "metadata"):
         fc.load(edited)
 
 
@@ -266,27 +266,27 @@ def test_metadata_disagreeing_with_the_joints(folder: Folder) -> None:
 def test_section_overflow_and_underflow(kwargs: dict[str, float], field: str) -> None:
     args = dict(length=0.5, width=0.08, thickness=0.001, youngs_modulus=200e9, density=7850.0)
     args.update(kwargs)
-    with raises(fc.SpecError, field):
+    with raises(fc.errors.SpecError, field):
         fc.Beam.rectangular(**args)
 
 
 def test_circular_and_tube_overflow() -> None:
-    with raises(fc.SpecError, "diameter"):
+    with raises(fc.errors.SpecError, "diameter"):
         fc.Beam.circular(0.5, 1e100, 200e9, 7850.0)
-    with raises(fc.SpecError, "outer_diameter"):
+    with raises(fc.errors.SpecError, "outer_diameter"):
         fc.Beam.tube(0.5, 1e100, 1.0, 200e9, 7850.0)
 
 
 @pytest.mark.parametrize("value", [-1, 0, float("nan"), float("inf"), True, "1e9"])
 def test_max_memory_must_be_a_positive_number(value: Any) -> None:
-    with raises(fc.SpecError, "max_memory"):
+    with raises(fc.errors.SpecError, "max_memory"):
         fc.build(fc.FlexibleLink(BEAM, segments=3), max_memory=value)
-    with raises(fc.SpecError, "max_memory"):
-        fc.check_fits(3, value)
+    with raises(fc.errors.SpecError, "max_memory"):
+        fc.chain.memory.check_fits(3, value)
 
 
 def test_joint_damping_string() -> None:
-    with raises(fc.SpecError, "joint_damping") as info:
+    with raises(fc.errors.SpecError, "joint_damping") as info:
         fc.FlexibleLink(BEAM, segments=3, joint_damping="x")
     assert "got 1" not in str(info.value)      # it used to count the string's characters
 
@@ -302,16 +302,16 @@ def test_joint_damping_string() -> None:
     lambda m, g: m.modes(2, gravity=g) if g is not None else m.modes(2, gravity="x"),
 ])
 def test_gravity_must_be_a_real_boolean(model: fc.FlexModel, call: Callable, value: Any) -> None:
-    with raises(fc.SpecError, "gravity"):
+    with raises(fc.errors.SpecError, "gravity"):
         call(model, value)
     assert model._gravity_on is True
     np.testing.assert_array_equal(model.model.gravity.linear, [0, 0, -fc.STANDARD_GRAVITY])
 
 
 def test_follower_must_be_a_real_boolean(model: fc.FlexModel) -> None:
-    with raises(fc.SpecError, "follower"):
+    with raises(fc.errors.SpecError, "follower"):
         model.forward_dynamics(np.zeros(5), np.zeros(5), tip_wrench=np.ones(6), follower="no")
-    with raises(fc.SpecError, "follower"):
+    with raises(fc.errors.SpecError, "follower"):
         model.static_equilibrium(tip_force=(0, 0, -1), follower="yes")
 
 
@@ -321,14 +321,14 @@ def test_numpy_booleans_are_booleans(model: fc.FlexModel) -> None:
 
 
 def test_more_modes_than_the_model_has(model: fc.FlexModel) -> None:
-    with raises(fc.SpecError, "count", "1000"):
+    with raises(fc.errors.SpecError, "count", "1000"):
         model.modes(1000)
-    with raises(fc.SpecError, "count"):
+    with raises(fc.errors.SpecError, "count"):
         model.natural_frequencies(6)
     assert model.modes(5).omegas.size == 5
     hub = fc.build(fc.FlexibleLink(BEAM, segments=4, hub=fc.Hub(1e-3, "y")))
     assert hub.nv == 5
-    with raises(fc.SpecError, "count", "4 modes"):          # the locked hub is no mode
+    with raises(fc.errors.SpecError, "count", "4 modes"):          # the locked hub is no mode
         hub.modes(5, actuated="locked")
 
 
@@ -377,10 +377,10 @@ def test_no_call_leaves_the_model_changed(name: str, call: Callable) -> None:
 # -- simulate: memory estimated before anything is allocated ----------------------------------------
 def test_radau_with_a_tiny_step_is_refused_up_front(model: fc.FlexModel) -> None:
     start = time.perf_counter()
-    with raises(fc.SpecError, "dt", "GiB"):
+    with raises(fc.errors.SpecError, "dt", "GiB"):
         model.simulate(1.0, dt=1e-9, integrator="radau")
     assert time.perf_counter() - start < 5.0     # refused, not computed (generous bound)
-    with raises(fc.SpecError, "record_every"):
+    with raises(fc.errors.SpecError, "record_every"):
         model.simulate(1.0, dt=1e-9, integrator="explicit", record_every=1)
 
 
@@ -407,9 +407,9 @@ def test_cli_zmq_url_garbage_and_nobody_answering(folder: Folder) -> None:
 
 
 def test_check_zmq_url_api() -> None:
-    with raises(fc.SpecError, "zmq_url"):
+    with raises(fc.errors.SpecError, "zmq_url"):
         fc.view.viewer.check_zmq_url("tcp://127.0.0.1:99999")
-    with raises(fc.ViewerConnectionError, "zmq_url"):
+    with raises(fc.errors.ViewerConnectionError, "zmq_url"):
         fc.view.viewer.check_zmq_url("tcp://127.0.0.1:9", timeout=0.2)
 
 
@@ -589,9 +589,9 @@ def test_write_through_a_hard_link_keeps_the_link(folder: Folder) -> None:
 
 
 @pytest.mark.parametrize("path, error, needle", [
-    ("", fc.OutputPathError, "''"),
-    (".", fc.OutputPathError, "is a directory"),
-    ("missing/x.urdf", fc.OutputFolderNotFoundError, "does not exist"),
+    ("", fc.errors.OutputPathError, "''"),
+    (".", fc.errors.OutputPathError, "is a directory"),
+    ("missing/x.urdf", fc.errors.OutputFolderNotFoundError, "does not exist"),
 ])
 def test_bad_output_paths(path: str, error: type, needle: str) -> None:
     with raises(error, "output", needle):
@@ -616,7 +616,7 @@ def test_read_only_folder_refused_before_work(folder: Folder) -> None:  # pragma
     ro.mkdir()
     ro.chmod(0o555)
     try:
-        with raises(fc.OutputPathError, "not writable"):
+        with raises(fc.errors.OutputPathError, "not writable"):
             check_writable(ro / "x.urdf")
     finally:
         ro.chmod(0o755)
@@ -649,7 +649,7 @@ import flexchain as fc
 beam = fc.Beam.rectangular(0.5, 0.08, 0.001, 200e9, 7850.0)
 try:
     fc.build(fc.FlexibleLink(beam, segments=300))
-except fc.ModelTooLargeError as exc:
+except fc.errors.ModelTooLargeError as exc:
     print("refused:", exc)
 """
 
@@ -677,7 +677,7 @@ def test_joints_counted_while_streaming_before_reading(folder: Folder,
         raise AssertionError("the file was read into memory before the size check")
 
     monkeypatch.setattr(fc.io.urdf_read, "urdf_text", must_not_read)
-    with raises(fc.ModelTooLargeError, "nv >= "):
+    with raises(fc.errors.ModelTooLargeError, "nv >= "):
         fc.load(big)
 
 

@@ -105,11 +105,11 @@ def test_hub_torque_model_against_simulation() -> None:
 
 def test_bad_linearize_arguments(paper_beam: fc.Beam) -> None:
     model = fc.build(fc.FlexibleLink(paper_beam, segments=4))
-    with pytest.raises(fc.SpecError, match="inputs"):
+    with pytest.raises(fc.errors.SpecError, match="inputs"):
         model.linearize(inputs=["hub_torque"])
-    with pytest.raises(fc.SpecError, match="outputs"):
+    with pytest.raises(fc.errors.SpecError, match="outputs"):
         model.linearize(outputs=["elbow"])
-    with pytest.raises(fc.SpecError, match="modes"):
+    with pytest.raises(fc.errors.SpecError, match="modes"):
         model.linearize().reduce(modes=0)
 
 

@@ -43,7 +43,7 @@ def _xxe(secret: Path) -> str:
 def test_billion_laughs_is_refused_fast_and_small() -> None:
     before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     start = time.perf_counter()
-    with pytest.raises(fc.URDFError, match="DTD|entity"):
+    with pytest.raises(fc.errors.URDFError, match="DTD|entity"):
         fc.load(BILLION_LAUGHS)
     assert time.perf_counter() - start < 1.0
     assert resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - before < 50_000  # KiB
@@ -52,23 +52,23 @@ def test_billion_laughs_is_refused_fast_and_small() -> None:
 def test_external_entity_does_not_leak_file(tmp_path: Path) -> None:
     secret = tmp_path / "secret.txt"
     secret.write_text("TOP-SECRET-12345")
-    with pytest.raises(fc.URDFError) as info:
+    with pytest.raises(fc.errors.URDFError) as info:
         fc.load(_xxe(secret))
     assert "TOP-SECRET" not in str(info.value)
     path = tmp_path / "x.urdf"
     path.write_text(_xxe(secret))
-    with pytest.raises(fc.URDFError) as info:
+    with pytest.raises(fc.errors.URDFError) as info:
         fc.read_urdf(path)
     assert "TOP-SECRET" not in str(info.value)
 
 
 def test_malformed_xml() -> None:
-    with pytest.raises(fc.URDFError, match="malformed"):
+    with pytest.raises(fc.errors.URDFError, match="malformed"):
         fc.load("<robot name='x'><link name='a'></robot>")
 
 
 def test_not_a_robot() -> None:
-    with pytest.raises(fc.URDFError, match="root element"):
+    with pytest.raises(fc.errors.URDFError, match="root element"):
         fc.load("<sdf version='1.6'/>")
 
 
@@ -76,12 +76,12 @@ def test_urdf_without_springs(paper_beam: fc.Beam) -> None:
     text = fc.urdf_string(fc.FlexibleLink(paper_beam, segments=3))
     start = text.index("  <gazebo")
     stripped = text[:start] + text[text.index("</robot>"):]
-    with pytest.raises(fc.URDFError, match="no flexchain springs"):
+    with pytest.raises(fc.errors.URDFError, match="no flexchain springs"):
         fc.load(stripped)
 
 
 def test_missing_file(tmp_path: Path) -> None:
-    with pytest.raises(fc.URDFError, match="not found") as info:
+    with pytest.raises(fc.errors.URDFError, match="not found") as info:
         fc.load(tmp_path / "nope.urdf")
     assert isinstance(info.value, FileNotFoundError)
 
@@ -89,21 +89,21 @@ def test_missing_file(tmp_path: Path) -> None:
 def test_negative_stiffness_in_file(paper_beam: fc.Beam) -> None:
     text = fc.urdf_string(fc.FlexibleLink(paper_beam, segments=2))
     k = repr(paper_beam.EI / 0.25)
-    with pytest.raises(fc.URDFError, match="negative"):
+    with pytest.raises(fc.errors.URDFError, match="negative"):
         fc.load(text.replace(f"<springStiffness>{k}", f"<springStiffness>-{k}", 1))
-    with pytest.raises(fc.URDFError, match="not a number"):
+    with pytest.raises(fc.errors.URDFError, match="not a number"):
         fc.load(text.replace(f"<springStiffness>{k}", "<springStiffness>stiff", 1))
 
 
 def test_spring_on_unknown_joint(paper_beam: fc.Beam) -> None:
     text = fc.urdf_string(fc.FlexibleLink(paper_beam, segments=2))
-    with pytest.raises(fc.URDFError, match="not a revolute"):
+    with pytest.raises(fc.errors.URDFError, match="not a revolute"):
         fc.load(text.replace('<gazebo reference="j2">', '<gazebo reference="j99">'))
 
 
 def test_continuous_joint_refused(paper_beam: fc.Beam) -> None:
     text = fc.urdf_string(fc.FlexibleLink(paper_beam, segments=2))
-    with pytest.raises(fc.URDFError, match="continuous"):
+    with pytest.raises(fc.errors.URDFError, match="continuous"):
         fc.load(text.replace('name="j1" type="revolute"', 'name="j1" type="continuous"'))
 
 
@@ -125,14 +125,14 @@ def test_oversized_model_refused_before_allocation(paper_beam: fc.Beam) -> None:
     # nv = 3000 would need 64·3000³ B ≈ 1.7 TB for Pinocchio's Data: refused, fast.
     link = fc.FlexibleLink(paper_beam, segments=3000)
     start = time.perf_counter()
-    with pytest.raises(fc.ModelTooLargeError) as info:
+    with pytest.raises(fc.errors.ModelTooLargeError) as info:
         fc.build(link)
     assert time.perf_counter() - start < 2.0
     message = str(info.value)
     assert "nv = 3000" in message and "GiB" in message and "#2949" in message
-    assert info.value.required_bytes == fc.data_bytes(3000)
+    assert info.value.required_bytes == fc.chain.memory.data_bytes(3000)
     # the same check guards load() of a file
-    with pytest.raises(fc.ModelTooLargeError):
+    with pytest.raises(fc.errors.ModelTooLargeError):
         fc.load(fc.urdf_string(fc.FlexibleLink(paper_beam, segments=400)), max_memory=2**30)
 
 
@@ -161,5 +161,5 @@ def test_memory_estimate_matches_measurement() -> None:
     out = subprocess.run([sys.executable, "-c", MEASURE, str(nv)], capture_output=True,
                          text=True, timeout=120, check=True)
     measured = int(out.stdout.split()[-1])
-    assert measured <= fc.data_bytes(nv) <= 1.5 * measured
-    assert fc.chain.memory.max_dofs(fc.data_bytes(123)) == 123
+    assert measured <= fc.chain.memory.data_bytes(nv) <= 1.5 * measured
+    assert fc.chain.memory.max_dofs(fc.chain.memory.data_bytes(123)) == 123

@@ -121,7 +121,7 @@ class Reference:
 @pytest.fixture(scope="module")
 def fm() -> fc.FlexModel:
     with warnings.catch_warnings():
-        warnings.simplefilter("error", fc.MimicJointWarning)   # honoured: nothing to warn about
+        warnings.simplefilter("error", fc.model.mimic.MimicJointWarning)   # honoured: nothing to warn about
         return fc.load(TEXT)
 
 
@@ -140,11 +140,11 @@ def test_the_mimicking_joint_has_no_coordinate(fm: fc.FlexModel, ref: Reference)
     np.testing.assert_allclose(np.diag(fm.damping), ref.D, rtol=1e-14, atol=0)
     np.testing.assert_allclose(np.diag(fm.stiffness), ref.K, rtol=1e-14, atol=0)
     # the independent reading keeps a coordinate for j2, and says so
-    with pytest.warns(fc.MimicJointWarning, match="'j2' \\(mimics 'j1'\\)"):
+    with pytest.warns(fc.model.mimic.MimicJointWarning, match="'j2' \\(mimics 'j1'\\)"):
         independent = fc.load(TEXT, mimic="independent")
     assert independent.nv == fm.nv + 1 and "j2" in independent.joint_names
     assert independent.mimic_joints == {}
-    with pytest.raises(fc.SpecError, match="mimic"):
+    with pytest.raises(fc.errors.SpecError, match="mimic"):
         fc.load(TEXT, mimic="honour")
 
 
@@ -363,7 +363,7 @@ def test_chains_of_mimics_collapse_onto_the_independent_joint() -> None:
     ('<mimic joint="j1" offset="nan"/>', "<mimic offset> of joint 'j2' = 'nan' is not finite"),
 ])
 def test_bad_mimic_relations_are_refused(mimic: str, match: str) -> None:
-    with pytest.raises(fc.URDFError, match=match):
+    with pytest.raises(fc.errors.URDFError, match=match):
         fc.load(_mounted(_robot(mimic=mimic)))
 
 
@@ -372,13 +372,13 @@ def test_a_spring_in_a_mimic_relation_is_refused_but_loads_independent() -> None
     text = _mounted(_robot(mimic="")).replace(
         '<joint name="j1" type="revolute">',
         '<joint name="j1" type="revolute"><mimic joint="flex_j1"/>')
-    with pytest.raises(fc.URDFError, match="'flex_j1' carries a spring.*mimic='independent'"):
+    with pytest.raises(fc.errors.URDFError, match="'flex_j1' carries a spring.*mimic='independent'"):
         fc.load(text)
-    with pytest.warns(fc.MimicJointWarning):
+    with pytest.warns(fc.model.mimic.MimicJointWarning):
         assert fc.load(text, mimic="independent").nv == 2 + N
     cycle = _robot(mimic='<mimic joint="j1"/>').replace(
         '<joint name="j1" type="revolute">', '<joint name="j1" type="revolute"><mimic joint="j2"/>')
-    with pytest.raises(fc.URDFError, match="cycle"):
+    with pytest.raises(fc.errors.URDFError, match="cycle"):
         fc.load(_mounted(cycle))
 
 
@@ -435,7 +435,7 @@ def test_a_mimicking_joint_adds_its_rotor_inertia_to_its_leader() -> None:
     plain_text = fc.urdf_string(arm)
     text = _with_mimic(plain_text, "b", '<mimic joint="a" multiplier="2.0" offset="0"/>')
     with warnings.catch_warnings():
-        warnings.simplefilter("error", fc.MimicJointWarning)
+        warnings.simplefilter("error", fc.model.mimic.MimicJointWarning)
         fm = fc.load(text)
     assert fm.mimic_joints == {"b": ("a", 2.0, 0.0)}
     plain = pin.buildModelFromXML(plain_text)

@@ -125,7 +125,7 @@ def test_hub_mass_matrix_matches_planar_formula() -> None:
     np.testing.assert_allclose(m, ref.mass_matrix(np.zeros(8)), rtol=1e-12, atol=1e-16)
     np.testing.assert_allclose(model.stiffness, ref.stiffness_vector(), rtol=1e-14)
     # the code's own planar formula (used for ω₁ of the damping ratio) agrees too
-    np.testing.assert_allclose(fc.planar_matrices(link, hub=True)[0], m, rtol=1e-12, atol=1e-16)
+    np.testing.assert_allclose(fc.chain.chain.planar_matrices(link, hub=True)[0], m, rtol=1e-12, atol=1e-16)
 
 
 def test_modes_about_gravity_equilibrium(paper_beam: fc.Beam) -> None:
@@ -176,9 +176,9 @@ def test_critical_step_grows_like_n_squared(paper_beam: fc.Beam) -> None:
 
 def test_bad_mode_arguments(paper_beam: fc.Beam) -> None:
     model = fc.build(fc.FlexibleLink(paper_beam, segments=5))
-    with pytest.raises(fc.SpecError, match="count"):
+    with pytest.raises(fc.errors.SpecError, match="count"):
         model.modes(0)
-    with pytest.raises(fc.SpecError, match="actuated"):
+    with pytest.raises(fc.errors.SpecError, match="actuated"):
         model.modes(2, actuated="loose")
 
 
@@ -188,6 +188,6 @@ def test_unstable_configuration_is_reported(paper_beam: fc.Beam) -> None:
     model = fc.build(link)
     upright = model.neutral()
     upright[0] = -math.pi / 2                                   # hub turned: the beam points up
-    with pytest.raises(fc.UnstableConfigurationError, match="not a stable"):
+    with pytest.raises(fc.analysis.modes.UnstableConfigurationError, match="not a stable"):
         model.modes(2, about=upright, actuated="free")
     model.modes(2, about=upright, actuated="locked")            # held by the motor: fine

@@ -108,7 +108,7 @@ def test_coordinate_names_are_the_moving_joints_in_order(model) -> None:
     (lambda m, b: dynamics.inverse_dynamics(m, np.zeros(3), np.zeros(3), b), "a", "rad/s²"),
 ])
 def test_inputs_of_the_wrong_shape_are_refused_naming_them(model, call, name, unit) -> None:
-    with pytest.raises(fc.InputShapeError) as info:
+    with pytest.raises(fc.errors.InputShapeError) as info:
         call(model, np.zeros(2))
     assert str(info.value) == f"{name} has shape (2,), expected (3,) ({unit})"
 
@@ -121,7 +121,7 @@ def test_forward_dynamics_refuses_a_massless_coordinate_naming_it() -> None:
     fm = _load(_gripper(0.0), "independent")
     q, v = fm.neutral(), np.zeros(fm.nv)
     for tau in (None, np.zeros(fm.nv)):
-        with pytest.raises(fc.SingularInertiaError) as info:
+        with pytest.raises(fc.errors.SingularInertiaError) as info:
             dynamics.forward_dynamics(fm, q, v, tau)
         assert info.value.coordinates == ("f1", "f2")
         assert "no inertia on coordinate(s) 'f1', 'f2' (diagonal 0 kg·m² or kg" in str(info.value)
@@ -135,7 +135,7 @@ def test_check_inertia_on_hand_matrices() -> None:
     dynamics.check_inertia(np.zeros((0, 0)), ())                     # nothing to check
     dynamics.check_inertia(np.array([[2.0, 0.5], [0.5, 1.0]]), names)   # positive definite
     # a zero diagonal entry: named, with the hint
-    with pytest.raises(fc.SingularInertiaError) as info:
+    with pytest.raises(fc.errors.SingularInertiaError) as info:
         dynamics.check_inertia(np.diag([0.0, 3.0]), names)
     assert info.value.coordinates == ("a",)
     assert str(info.value).startswith("the joint-space inertia is singular: no inertia on "
@@ -146,7 +146,7 @@ def test_check_inertia_on_hand_matrices() -> None:
     # positive diagonal, singular: m [[1, 1], [1, 1]] (eigenvalues 0 and 2 m), a third
     # coordinate off the null vector (0, 1, −1)/√2 is not named
     m3 = np.array([[5.0, 0.0, 0.0], [0.0, 1.0, 1.0], [0.0, 1.0, 1.0]])   # exact in binary
-    with pytest.raises(fc.SingularInertiaError) as info:
+    with pytest.raises(fc.errors.SingularInertiaError) as info:
         dynamics.check_inertia(m3, ("c", "s1", "s2"))
     assert info.value.coordinates == ()
     text = str(info.value)
@@ -176,7 +176,7 @@ def test_a_non_finite_input_on_a_branched_tree_is_named() -> None:
     v[5] = np.nan
     for call in (lambda: dynamics.forward_dynamics(fm, q, v),
                  lambda: dynamics.inverse_dynamics(fm, q, v, np.zeros(fm.nv))):
-        with pytest.raises(fc.InputShapeError,
+        with pytest.raises(fc.errors.InputShapeError,
                            match=r"^v\[5\] = nan is non-finite; expected finite values \(rad/s\)$"):
             call()
     assert np.isfinite(dynamics.inverse_dynamics(fm, q, np.zeros(fm.nv), np.zeros(fm.nv))).all()

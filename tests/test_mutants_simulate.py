@@ -280,7 +280,7 @@ def test_failed_scipy_run_names_its_method_and_keeps_the_samples_before(integrat
     # (30 ms), and carries the samples up to it, each with h = ∫τ = 1e-3 (1/(t₀ − t) − 1/t₀)
     # (measured within 1.8e-5 (radau) and 1.0e-4 (bdf) at rtol 1e-3; bound 5e-4).
     model, chain, t0 = _hub_arm(), _hub_chain(), 0.0355
-    with pytest.raises(fc.SimulationError) as info:
+    with pytest.raises(fc.errors.SimulationError) as info:
         model.simulate(0.05, dt=0.01, torque=lambda t, q, v: 1e-3 / abs(t0 - t) ** 2,
                        integrator=integrator, rtol=1e-3, gravity=False, progress=False)
     err = info.value
@@ -301,7 +301,7 @@ def test_implicit_step_that_never_converges_says_how_far_it_was_cut(integrator: 
     # to try. Error-controlled steps instead shrink below 1e-9 of the duration.
     model = _hub_arm()
     depth = _Implicit.MAX_CUT_DEPTH
-    with pytest.raises(fc.SimulationError) as info:
+    with pytest.raises(fc.errors.SimulationError) as info:
         model.simulate(0.05, dt=0.01, q0=[0.0, 0.01], integrator=integrator, gravity=False,
                        max_newton=1, newton_tol=1e-300, progress=False)
     text = str(info.value)
@@ -314,7 +314,7 @@ def test_implicit_step_that_never_converges_says_how_far_it_was_cut(integrator: 
                  f"rho_inf below the default {fc.analysis.simulate.DEFAULT_RHO_INF:g}, e.g. rho_inf=0.5)",
                  "The trajectory up to the last good sample is in .trajectory"):
         assert hint in text
-    with pytest.raises(fc.SimulationError) as info:
+    with pytest.raises(fc.errors.SimulationError) as info:
         model.simulate(0.05, dt=0.01, q0=[0.0, 0.01], integrator=integrator, gravity=False,
                        max_newton=1, newton_tol=1e-300, rtol=1e-4, progress=False)
     text = str(info.value)
@@ -333,7 +333,7 @@ def test_explicit_blow_up_keeps_only_the_samples_before_the_runaway() -> None:
     k, j_e, _ = _one_joint(0.5, 0.001, 70e9 * 0.03 * 0.001**3 / 12.0, 2700.0 * 0.03 * 0.001,
                            0.05)
     q0 = 0.05
-    with pytest.raises(fc.SimulationError) as info:
+    with pytest.raises(fc.errors.SimulationError) as info:
         model.simulate(100 * 1.005 * 2.0 / w, dt=1.005 * 2.0 / w, q0=[q0],
                        integrator="explicit", gravity=False, progress=False)
     traj = info.value.trajectory
@@ -434,25 +434,25 @@ def _spring_hinge(k: float, q_ref: float) -> tuple[fc.FlexModel, float]:
 
 # -- refusals: each names its field, the value given and the valid range --------------------------
 @pytest.mark.parametrize("kwargs, error, start, valid", [
-    (dict(integrator="IMPL"), fc.SpecError, "integrator = 'IMPL' is invalid",
+    (dict(integrator="IMPL"), fc.errors.SpecError, "integrator = 'IMPL' is invalid",
      "one of 'implicit', 'newmark', 'explicit', 'radau', 'bdf'"),
-    (dict(q0=[1.0, 2.0, 3.0]), fc.InputShapeError, "q0 has shape (3,)", "expected (2,) (rad)"),
-    (dict(q0=[0.0, 3.5]), fc.SpecError, "q0 = \"3.5 rad at joint 'j1'\" is invalid",
+    (dict(q0=[1.0, 2.0, 3.0]), fc.errors.InputShapeError, "q0 has shape (3,)", "expected (2,) (rad)"),
+    (dict(q0=[0.0, 3.5]), fc.errors.SpecError, "q0 = \"3.5 rad at joint 'j1'\" is invalid",
      "finite angles within π rad of each elastic joint's spring reference (a joint bent past π "
      "is beyond what the chain represents)"),
-    (dict(rtol=1.5), fc.SpecError, "rtol = 1.5 is invalid", "a positive number below 1"),
-    (dict(rtol=1.0), fc.SpecError, "rtol = 1.0 is invalid", "a positive number below 1"),
-    (dict(max_newton=0), fc.SpecError, "max_newton = 0 is invalid", "an integer >= 1"),
-    (dict(integrator="explicit", max_newton=5), fc.SpecError, "max_newton = 5 is invalid",
+    (dict(rtol=1.5), fc.errors.SpecError, "rtol = 1.5 is invalid", "a positive number below 1"),
+    (dict(rtol=1.0), fc.errors.SpecError, "rtol = 1.0 is invalid", "a positive number below 1"),
+    (dict(max_newton=0), fc.errors.SpecError, "max_newton = 0 is invalid", "an integer >= 1"),
+    (dict(integrator="explicit", max_newton=5), fc.errors.SpecError, "max_newton = 5 is invalid",
      "its default (20): the 'explicit' integrator does not use it (only 'implicit' and "
      "'newmark' do)"),
-    (dict(rho_inf="abc"), fc.SpecError, "rho_inf = 'abc' is invalid", "a number in [0, 1]"),
-    (dict(breakpoints=[0.004]), fc.SpecError, "breakpoints = [0.004] is invalid",
+    (dict(rho_inf="abc"), fc.errors.SpecError, "rho_inf = 'abc' is invalid", "a number in [0, 1]"),
+    (dict(breakpoints=[0.004]), fc.errors.SpecError, "breakpoints = [0.004] is invalid",
      "None unless the steps are error-controlled (integrator 'implicit' or 'newmark' with "
      "rtol)"),
-    (dict(rtol=1e-3, breakpoints="x"), fc.SpecError, "breakpoints = 'x' is invalid",
+    (dict(rtol=1e-3, breakpoints="x"), fc.errors.SpecError, "breakpoints = 'x' is invalid",
      "a sequence of finite times, s"),
-    (dict(torque=np.nan), fc.InputShapeError, "torque is not finite", "[nan  0.]"),
+    (dict(torque=np.nan), fc.errors.InputShapeError, "torque is not finite", "[nan  0.]"),
 ], ids=["integrator", "q0-shape", "q0-past-pi", "rtol-1.5", "rtol-1", "max_newton-0",
         "max_newton-explicit", "rho_inf", "breakpoints-fixed", "breakpoints-text", "torque-nan"])
 def test_refusals_name_the_field_the_value_and_the_range(kwargs: dict, error: type, start: str,
@@ -473,7 +473,7 @@ def test_the_simulate_function_defaults_to_the_implicit_integrator() -> None:
     assert traj.integrator == "implicit"
     np.testing.assert_allclose(_momentum(chain, traj), tau * traj.times, rtol=1e-9, atol=1e-15)
     # FlexModel.simulate checks q0 itself; the function names it too (mutant simulate 42)
-    with pytest.raises(fc.InputShapeError, match=r"^q0 has shape \(3,\), expected \(2,\)"):
+    with pytest.raises(fc.errors.InputShapeError, match=r"^q0 has shape \(3,\), expected \(2,\)"):
         sim_mod.simulate(model, 0.01, q0=[1.0, 2.0, 3.0], progress=False)
 
 
@@ -587,7 +587,7 @@ def test_energy_refusal_report_names_the_bound_and_what_to_try(
         return False
 
     monkeypatch.setattr(EnergyGuard, "accept", refuse)
-    with pytest.raises(fc.SimulationError) as info:
+    with pytest.raises(fc.errors.SimulationError) as info:
         _hub_arm().simulate(0.05, dt=0.01, torque=0.02, rho_inf=1.0, energy_tol=2e-3, rtol=rtol,
                             gravity=False, progress=False)
     text = str(info.value)
@@ -806,7 +806,7 @@ def test_explicit_blow_up_stops_at_the_documented_threshold_under_a_load(load: s
     h = 1.005 * 2.0 / math.sqrt(k / j_e)
     q0, steps = 0.05, 40
     wrench = None if gravity else np.array([0.0, 0.0, -force, 0.0, 0.0, 0.0])
-    with pytest.raises(fc.SimulationError) as info:
+    with pytest.raises(fc.errors.SimulationError) as info:
         model.simulate(steps * h, dt=h, q0=[q0], tip_wrench=wrench, integrator="explicit",
                        gravity=gravity, progress=False)
     traj = info.value.trajectory
@@ -902,7 +902,7 @@ def test_more_refusals_name_the_field_the_value_and_the_range(kwargs: dict, star
                                                               valid: str) -> None:
     # (Mutants simulate 101: atol's field None; 153: "NEWTON_TOL"; 256: "RECORD_EVERY";
     # _Inputs._torque 14: the valid shapes lost.)
-    with pytest.raises((fc.SpecError, fc.InputShapeError)) as info:
+    with pytest.raises((fc.errors.SpecError, fc.errors.InputShapeError)) as info:
         _hub_arm().simulate(0.01, dt=0.005, progress=False, **kwargs)
     text = str(info.value)
     assert text.startswith(start) and text.endswith(valid)
@@ -912,11 +912,11 @@ def test_refusals_of_a_model_without_actuated_joint_and_of_the_functions_q0() ->
     # The strip has no hub: a scalar torque has nowhere to go, and the refusal says why; the
     # module function's own q0 check names the unit. (Mutants _Inputs._torque 18; simulate 46.)
     model, _, _, _ = _strip_k_j()
-    with pytest.raises(fc.InputShapeError) as info:
+    with pytest.raises(fc.errors.InputShapeError) as info:
         model.simulate(0.01, dt=0.005, torque=0.5, progress=False)
     assert str(info.value) == ("torque has shape (); expected a vector of 1 joint torques (this "
                                "model has no actuated joint) (N·m)")
-    with pytest.raises(fc.InputShapeError) as info:
+    with pytest.raises(fc.errors.InputShapeError) as info:
         sim_mod.simulate(model, 0.01, q0=[1.0, 2.0], progress=False)
     assert str(info.value) == "q0 has shape (2,), expected (1,) (rad)"
 
@@ -987,7 +987,7 @@ def test_energy_scale_samples_a_tabulated_tip_moment_at_the_start() -> None:
     table = scipy.interpolate.interp1d([0.0, duration], [0.0, d * duration])
     traj = model.simulate(duration, dt=h, progress=False, gravity=False,
                           tip_wrench=lambda t, q, v: (0, 0, 0, 0, 0, float(table(t))))
-    t, c = traj.times, 1.0 / (1.0 + fc.DEFAULT_RHO_INF)
+    t, c = traj.times, 1.0 / (1.0 + fc.analysis.simulate.DEFAULT_RHO_INF)
     expected = d * (t**2 / 2.0 + (c - 0.5) * h * t)
     assert np.abs(_momentum(chain, traj) - expected).max() <= 1e-10 * expected.max()
 
@@ -996,7 +996,7 @@ def test_explicit_blow_up_says_what_to_try(monkeypatch: pytest.MonkeyPatch) -> N
     # The strip at 1.005 × its explicit limit (see the blow-up test above): the message names
     # the limit 2/ω_max and the two remedies. (Mutant _Recorder.fail 7: the hint's wording.)
     model, w = _strip()
-    with pytest.raises(fc.SimulationError) as info:
+    with pytest.raises(fc.errors.SimulationError) as info:
         model.simulate(100 * 1.005 * 2.0 / w, dt=1.005 * 2.0 / w, q0=[0.05],
                        integrator="explicit", gravity=False, progress=False)
     limit = model.critical_time_step()

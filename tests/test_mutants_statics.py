@@ -93,9 +93,9 @@ def test_residual_and_tangent_default_to_a_dead_load(model) -> None:
 
 @pytest.mark.parametrize("call", [statics.residual, statics.tangent])
 def test_loads_of_the_wrong_shape_are_refused_naming_them(model, call) -> None:
-    with pytest.raises(fc.InputShapeError, match=r"tip_force.*N"):
+    with pytest.raises(fc.errors.InputShapeError, match=r"tip_force.*N"):
         call(model, Q, tip_force=(1.0, 2.0))
-    with pytest.raises(fc.InputShapeError, match=r"tip_moment.*N·m"):
+    with pytest.raises(fc.errors.InputShapeError, match=r"tip_moment.*N·m"):
         call(model, Q, tip_moment=(1.0, 2.0))
 
 
@@ -160,13 +160,13 @@ def test_solve_defaults_to_gravity_on() -> None:
     ({"max_step_iterations": 0}, "max_step_iterations"),
 ])
 def test_solver_options_out_of_range_are_refused_naming_them(model, kw, start) -> None:
-    with pytest.raises(fc.SpecError) as info:
+    with pytest.raises(fc.errors.SpecError) as info:
         statics.solve(model, **kw)
     assert str(info.value).startswith(start + " ")
 
 
 def test_a_tip_moment_of_the_wrong_shape_is_refused_with_its_unit(model) -> None:
-    with pytest.raises(fc.InputShapeError, match=r"tip_moment.*N·m"):
+    with pytest.raises(fc.errors.InputShapeError, match=r"tip_moment.*N·m"):
         statics.solve(model, tip_moment=(1.0, 2.0))
 
 
@@ -287,7 +287,7 @@ def test_column_exactly_at_its_euler_load_is_a_solver_error() -> None:
     tangent K − P·arm is exactly zero, so the path's tangent is undefined there: a
     StaticSolveError naming the singular tangent, not a crash."""
     fm = _arm(1.0)
-    with pytest.raises(fc.StaticSolveError, match="tangent stiffness is singular at load "
+    with pytest.raises(fc.errors.StaticSolveError, match="tangent stiffness is singular at load "
                                                   "fraction 1") as info:
         statics.solve(fm, tip_force=(-1.0, 0.0, 0.0), gravity=False)
     assert info.value.residual_norm == 0.0
@@ -312,7 +312,7 @@ def test_a_fold_of_a_load_without_potential_is_refused() -> None:
     lam_fold = q_fold / g(q_fold)
     assert 0.5 < lam_fold < 1.0
     fm = _arm(1.0)
-    with pytest.raises(fc.StaticSolveError, match="limit point of a load without potential"
+    with pytest.raises(fc.errors.StaticSolveError, match="limit point of a load without potential"
                        ) as info:
         statics.solve(fm, tip_force=(0.0, 0.0, -1.5), tip_moment=(0.0, -2.2, 0.0),
                       gravity=False)
@@ -326,12 +326,12 @@ def test_an_exhausted_iteration_budget_is_reported_as_such() -> None:
     below the floor, so the solver tries to minimise the energy instead (the snap-through
     fallback), has no iteration left for it, and must say that too."""
     fm = _arm(20.0)
-    with pytest.raises(fc.StaticSolveError) as info:
+    with pytest.raises(fc.errors.StaticSolveError) as info:
         statics.solve(fm, max_iterations=1)
     assert str(info.value).startswith(
         "static equilibrium did not converge: the iteration budget was used up (after 1 Newton")
     assert info.value.iterations == 1 and info.value.load_fraction == 0.0
-    with pytest.raises(fc.StaticSolveError) as info:
+    with pytest.raises(fc.errors.StaticSolveError) as info:
         statics.solve(fm, max_iterations=1, min_load_step=0.5)
     assert str(info.value).startswith(
         "static equilibrium did not converge: no equilibrium near load fraction 1 and the "
@@ -340,7 +340,7 @@ def test_an_exhausted_iteration_budget_is_reported_as_such() -> None:
     # One Newton iteration per increment, the same floor, two iterations in all: the fallback's
     # minimiser gets one, its Newton polish none; the minimiser's last point is not an
     # equilibrium (residual 0.15 N·m) and must not be returned as one.
-    with pytest.raises(fc.StaticSolveError, match="no equilibrium near load fraction 1 and the "
+    with pytest.raises(fc.errors.StaticSolveError, match="no equilibrium near load fraction 1 and the "
                                                   "iteration budget was used up"):
         statics.solve(fm, max_iterations=2, max_step_iterations=1, min_load_step=0.5)
     # with enough iterations, the same fallback reaches the equilibrium (bisection of
@@ -363,7 +363,7 @@ def test_too_many_load_increments_raise_a_solver_error(monkeypatch) -> None:
     assert r.q[0] == pytest.approx(3.0, abs=1e-9) and r.load_steps >= 60
     assert r.iterations == 0
     monkeypatch.setattr(statics, "MAX_LOAD_INCREMENTS", 20)
-    with pytest.raises(fc.StaticSolveError, match="more than 20 load increments tried "
+    with pytest.raises(fc.errors.StaticSolveError, match="more than 20 load increments tried "
                                                   r"\(max_rotation_step = 0.05 rad") as info:
         statics.solve(fm, tip_moment=(0.0, 3.0, 0.0), gravity=False, max_rotation_step=0.05)
     assert 0.0 < info.value.load_fraction < 1.0
@@ -479,7 +479,7 @@ def test_a_short_jump_over_a_fold_of_a_load_without_potential_is_refused() -> No
 
     q_fold = brentq(lambda q: g(q) - q * dg(q), -0.9, -0.3, xtol=1e-14)
     assert q_fold / g(q_fold) == pytest.approx(0.3218, abs=1e-4)
-    with pytest.raises(fc.StaticSolveError, match="limit point"):
+    with pytest.raises(fc.errors.StaticSolveError, match="limit point"):
         statics.solve(_arm(1.0), tip_force=(-2.0, 0.0, -2.5), tip_moment=(0.0, -2.8, 0.0),
                       gravity=False)
 
@@ -493,7 +493,7 @@ def test_a_fold_is_refused_even_where_the_rotation_guard_would_allow_the_jump(
     3 rad: the jumps past them (1.2 and 0.9 rad) are then far inside 2 × max_rotation_step, so
     only the path check (Δq against the trapezoid rule on q′) can refuse them. The solver must
     stop at the fold (load fraction to 1e-3) and name it, never return the far branch."""
-    with pytest.raises(fc.StaticSolveError, match="limit point") as info:
+    with pytest.raises(fc.errors.StaticSolveError, match="limit point") as info:
         statics.solve(_arm(1.0), tip_force=force, tip_moment=(0.0, moment, 0.0), gravity=False,
                       max_rotation_step=step)
     assert info.value.load_fraction == pytest.approx(lam_fold, abs=1e-3)

@@ -31,7 +31,7 @@ def test_hub_metadata_without_damping_reads_as_no_damping() -> None:
 
 def test_hub_metadata_without_inertia_is_refused_naming_it() -> None:
     text = _hub_urdf().replace('<hub inertia="0.002" ', "<hub ")
-    with pytest.raises(fc.URDFError, match=r"hub\.inertia"):
+    with pytest.raises(fc.errors.URDFError, match=r"hub\.inertia"):
         fc.read_urdf(text)
 
 
@@ -47,11 +47,11 @@ def test_stepped_beam_metadata_reads_back_piece_by_piece() -> None:
 
 
 def test_path_errors_name_the_path(tmp_path) -> None:
-    with pytest.raises(fc.URDFError, match="is a directory") as exc:
+    with pytest.raises(fc.errors.URDFError, match="is a directory") as exc:
         fc.load(tmp_path)
     assert repr(str(tmp_path)) in str(exc.value)
     missing = tmp_path / "nope.urdf"
-    with pytest.raises(fc.URDFError, match="not found") as exc:
+    with pytest.raises(fc.errors.URDFError, match="not found") as exc:
         fc.load(missing)
     assert repr(str(missing)) in str(exc.value)
 
@@ -76,7 +76,7 @@ def test_tapered_beam_metadata_without_an_end_is_refused_naming_it(end: str) -> 
     text = _tapered_urdf()
     start = text.index(f"<{end} ")
     stop = text.index("/>", start) + 2
-    with pytest.raises(fc.URDFError, match=f"^invalid flexchain metadata: <tapered_beam> "
+    with pytest.raises(fc.errors.URDFError, match=f"^invalid flexchain metadata: <tapered_beam> "
                                            f"metadata without a <{end}> element$"):
         fc.read_urdf(text[:start] + text[stop:])
 
@@ -85,7 +85,7 @@ def test_flexible_link_metadata_without_a_beam_is_refused_naming_it() -> None:
     text = _hub_urdf()
     start = text.index("<beam ")
     stop = text.index("/>", start) + 2
-    with pytest.raises(fc.URDFError, match="^invalid flexchain metadata: <flexible_link> "
+    with pytest.raises(fc.errors.URDFError, match="^invalid flexchain metadata: <flexible_link> "
                                            "metadata without a <beam> element$"):
         fc.read_urdf(text[:start] + text[stop:])
 
@@ -122,7 +122,7 @@ def test_inertia_that_is_not_positive_semi_definite_is_refused_with_its_values()
     text = _hand()
     i = text.index('<link name="p2">')
     bad = text[:i] + text[i:].replace('ixy="0"', 'ixy="1.0"', 1)
-    with pytest.raises(fc.URDFError) as exc:
+    with pytest.raises(fc.errors.URDFError) as exc:
         fc.read_urdf(bad)
     msg = str(exc.value)
     assert msg.startswith("inertia of link 'p2' (ixx=1e-09, iyy=")
@@ -134,7 +134,7 @@ def test_inertia_that_is_not_positive_semi_definite_is_refused_with_its_values()
 
 
 def test_inertia_entry_that_is_not_a_number_is_named() -> None:
-    with pytest.raises(fc.URDFError, match=r"^inertia ixz of link 'p1' = 'x' is not a number$"):
+    with pytest.raises(fc.errors.URDFError, match=r"^inertia ixz of link 'p1' = 'x' is not a number$"):
         fc.read_urdf(_hand().replace('ixz="0"', 'ixz="x"', 1))
 
 
@@ -162,23 +162,23 @@ def test_spring_disagreeing_with_the_metadata_is_refused() -> None:
     old = f"<springStiffness>{value}</springStiffness>"
     assert text.count(old) == 3
     doubled = text.replace(old, f"<springStiffness>{2 * k!r}</springStiffness>", 1)
-    with pytest.raises(fc.URDFError, match=r"springStiffness of joint 'j1' = .* disagrees with "
+    with pytest.raises(fc.errors.URDFError, match=r"springStiffness of joint 'j1' = .* disagrees with "
                                            r"the flexchain metadata .*; fix or remove the "
                                            r"<flexchain> element$"):
         fc.read_urdf(doubled)
     start = text.index('<gazebo reference="j3">')
     missing = text[:start] + text[text.index("</gazebo>", start) + len("</gazebo>"):]
-    with pytest.raises(fc.URDFError, match=r"^flexchain metadata segments = 3 describes 3 springs, "
+    with pytest.raises(fc.errors.URDFError, match=r"^flexchain metadata segments = 3 describes 3 springs, "
                                            r"the file has 2 springs; fix or remove the "
                                            r"<flexchain> element$"):
         fc.read_urdf(missing)
     renamed = text.replace('"j3"', '"jx"')
-    with pytest.raises(fc.URDFError, match=r"^flexchain metadata \(segments = 3\) names joint "
+    with pytest.raises(fc.errors.URDFError, match=r"^flexchain metadata \(segments = 3\) names joint "
                                            r"'j3', which has no spring in the file; fix or remove "
                                            r"the <flexchain> element$"):
         fc.read_urdf(renamed)
     bad_meta = text.replace('segments="3" layout="hencky"', 'segments="3" layout="nope"')
-    with pytest.raises(fc.URDFError, match=r"^invalid flexchain metadata: .*layout"):
+    with pytest.raises(fc.errors.URDFError, match=r"^invalid flexchain metadata: .*layout"):
         fc.read_urdf(bad_meta)
 
 
@@ -193,35 +193,35 @@ def test_arm_metadata_reads_back_and_is_checked_against_the_springs() -> None:
     assert set(info.stiffness) == {"fore_j1", "fore_j2", "fore_j3"}
     start = text.index('<gazebo reference="fore_j3">')
     missing = text[:start] + text[text.index("</gazebo>", start) + len("</gazebo>"):]
-    with pytest.raises(fc.URDFError, match="describes 3 springs, the file has 2 springs"):
+    with pytest.raises(fc.errors.URDFError, match="describes 3 springs, the file has 2 springs"):
         fc.read_urdf(missing)
 
 
 def test_numbers_missing_or_not_finite_are_named() -> None:
     text = _hand()
-    with pytest.raises(fc.URDFError, match=r"^springStiffness of joint 'j2' is missing$"):
+    with pytest.raises(fc.errors.URDFError, match=r"^springStiffness of joint 'j2' is missing$"):
         fc.read_urdf(text.replace("<springStiffness>25.0</springStiffness>",
                                   "<springStiffness></springStiffness>"))
-    with pytest.raises(fc.URDFError,
+    with pytest.raises(fc.errors.URDFError,
                        match=r"^springStiffness of joint 'j2' = 'inf' is not finite$"):
         fc.read_urdf(text.replace("<springStiffness>25.0</springStiffness>",
                                   "<springStiffness>inf</springStiffness>"))
 
 
 def test_dtd_and_encoding_refusals_say_what_is_wrong(tmp_path) -> None:
-    with pytest.raises(fc.URDFError) as exc:
+    with pytest.raises(fc.errors.URDFError) as exc:
         fc.read_urdf('<?xml version="1.0"?><!DOCTYPE robot [<!ENTITY a "b">]><robot name="x"/>')
     assert str(exc.value) == ("the URDF contains a DTD or an entity declaration (<!DOCTYPE / "
                               "<!ENTITY); flexchain refuses them, as they can expand without "
                               "bound or read local files")
-    with pytest.raises(fc.URDFError, match=r"^malformed URDF XML: .*line 1"):
+    with pytest.raises(fc.errors.URDFError, match=r"^malformed URDF XML: .*line 1"):
         fc.read_urdf('<robot name="x"><link name="a"></robot>')
     path = tmp_path / "latin1.urdf"
     # declared Latin-1, so the XML parser accepts it; flexchain reads UTF-8 only
     latin = '<?xml version="1.0" encoding="ISO-8859-1"?>' + _hand().replace('name="hand"',
                                                                            'name="h\xe9"')
     path.write_bytes(latin.encode("latin-1"))
-    with pytest.raises(fc.URDFError, match="is not UTF-8 text") as exc:
+    with pytest.raises(fc.errors.URDFError, match="is not UTF-8 text") as exc:
         fc.read_urdf(path)
     assert str(exc.value).startswith(repr(str(path)))
 
@@ -249,7 +249,7 @@ def test_memory_refusal_at_its_boundary(tmp_path, as_file: bool) -> None:
         source = tmp_path / "hand.urdf"
         source.write_text(_hand())
     assert fc.read_urdf(source, max_memory=data_bytes(3)).movable_joints == ("j1", "j2", "j3")
-    with pytest.raises(fc.ModelTooLargeError) as exc:
+    with pytest.raises(fc.errors.ModelTooLargeError) as exc:
         fc.read_urdf(source, max_memory=data_bytes(3) - 1)
     err = exc.value
     assert (err.nv, err.required_bytes, err.available_bytes, err.limit, err.at_least) == (
@@ -279,14 +279,14 @@ def test_zero_stiffness_is_a_free_hinge_and_negative_values_are_refused() -> Non
     text = _hand()
     assert fc.read_urdf(text.replace("<springStiffness>25.0<", "<springStiffness>0.0<")
                         ).stiffness["j2"] == 0.0
-    with pytest.raises(fc.URDFError, match=r"^springStiffness of joint 'j2' = -25.0 is negative; "
+    with pytest.raises(fc.errors.URDFError, match=r"^springStiffness of joint 'j2' = -25.0 is negative; "
                                            r"expected >= 0$"):
         fc.read_urdf(text.replace("<springStiffness>25.0<", "<springStiffness>-25.0<"))
-    with pytest.raises(fc.URDFError, match=r"^joint 'j2' damping = -0.02 is negative$"):
+    with pytest.raises(fc.errors.URDFError, match=r"^joint 'j2' damping = -0.02 is negative$"):
         fc.read_urdf(text.replace('damping="0.02"', 'damping="-0.02"'))
-    with pytest.raises(fc.URDFError, match=r"^joint 'j2' damping = 'x' is not a number$"):
+    with pytest.raises(fc.errors.URDFError, match=r"^joint 'j2' damping = 'x' is not a number$"):
         fc.read_urdf(text.replace('damping="0.02"', 'damping="x"'))
-    with pytest.raises(fc.URDFError,
+    with pytest.raises(fc.errors.URDFError,
                        match=r"^springReference of joint 'j2' = 'x' is not a number$"):
         fc.read_urdf(text.replace("<springReference>-0.05<", "<springReference>x<"))
 
@@ -295,17 +295,17 @@ def test_two_springs_on_one_joint_and_unsupported_joints_are_refused_by_name() -
     text = _hand()
     twice = text.replace('<gazebo reference="j1">', '<gazebo reference="j2"><springStiffness>1.0'
                          '</springStiffness></gazebo><gazebo reference="j1">', 1)
-    with pytest.raises(fc.URDFError, match=r"^joint 'j2' has two <gazebo><springStiffness> "
+    with pytest.raises(fc.errors.URDFError, match=r"^joint 'j2' has two <gazebo><springStiffness> "
                                            r"entries; give each joint one spring$"):
         fc.read_urdf(twice)
-    with pytest.raises(fc.URDFError, match=r"^<gazebo reference='p1'> gives a spring to a joint "
+    with pytest.raises(fc.errors.URDFError, match=r"^<gazebo reference='p1'> gives a spring to a joint "
                                            r"that is not a revolute or prismatic joint of this "
                                            r"URDF$"):
         fc.read_urdf(text.replace('<gazebo reference="j1">', '<gazebo reference="p1">'))
-    with pytest.raises(fc.URDFError, match=r"^joint 'j2' has type 'continuous'; flexchain models "
+    with pytest.raises(fc.errors.URDFError, match=r"^joint 'j2' has type 'continuous'; flexchain models "
                                            r"support revolute, prismatic and fixed joints$"):
         fc.read_urdf(text.replace('name="j2" type="revolute"', 'name="j2" type="continuous"'))
-    with pytest.raises(fc.URDFError, match=r"^the URDF has no flexchain springs: no joint has a "
+    with pytest.raises(fc.errors.URDFError, match=r"^the URDF has no flexchain springs: no joint has a "
                                            r"<gazebo reference=\"JOINT\"><springStiffness> "
                                            r"element \(is this a flexchain URDF\?\)$"):
         fc.read_urdf(re.sub(r"<gazebo .*?</gazebo>", "", text))
@@ -356,8 +356,8 @@ def test_version_and_link_masses_are_read_and_checked() -> None:
     assert fc.read_urdf(_three()).version == fc.__version__
     assert fc.read_urdf(_hand()).version is None                 # no <flexchain> element
     text = _hand()
-    with pytest.raises(fc.URDFError, match=r"^mass of link 'p1' = 'x' is not a number$"):
+    with pytest.raises(fc.errors.URDFError, match=r"^mass of link 'p1' = 'x' is not a number$"):
         fc.read_urdf(text.replace('<mass value="0.05"/>', '<mass value="x"/>', 1))
-    with pytest.raises(fc.URDFError, match=r"^mass of link 'p1' = -0.05 kg is negative; "
+    with pytest.raises(fc.errors.URDFError, match=r"^mass of link 'p1' = -0.05 kg is negative; "
                                            r"expected >= 0$"):
         fc.read_urdf(text.replace('<mass value="0.05"/>', '<mass value="-0.05"/>', 1))

@@ -98,7 +98,7 @@ def test_gazebo_gives_massless_links_a_mass_and_keeps_the_total(how: str, tmp_pa
 
 
 def test_a_chain_and_an_arm_are_written_like_a_link() -> None:
-    chain = fc.discretize(_link(), "given_chain")
+    chain = fc.chain.discretize(_link(), "given_chain")
     root = ET.fromstring(fc.urdf_string(chain))
     assert root.get("name") == "given_chain"
     assert _stiffness(root) == {f"j{i}": pytest.approx(EI / SEG, rel=1e-14)

@@ -199,7 +199,7 @@ def test_unloaded_pieces_all_take_the_first_colour(strip4: fc.FlexModel) -> None
 @pytest.mark.parametrize("url", [6000, None, "localhost:6000", "tcp://127.0.0.1", "ipc://",
                                  "http://127.0.0.1:7000"])
 def test_a_malformed_server_address_is_refused_by_name(url) -> None:
-    with pytest.raises(fc.SpecError) as info:
+    with pytest.raises(fc.errors.SpecError) as info:
         fc.view.viewer.check_zmq_url(url)
     assert info.value.field == "zmq_url" and info.value.value == url
     assert "tcp://HOST:PORT" in info.value.valid
@@ -209,7 +209,7 @@ def test_a_malformed_server_address_is_refused_by_name(url) -> None:
 @pytest.mark.parametrize("port", [0, 65536, 99999])
 def test_a_port_out_of_range_is_refused_by_name(port: int) -> None:
     url = f"tcp://127.0.0.1:{port}"
-    with pytest.raises(fc.SpecError) as info:
+    with pytest.raises(fc.errors.SpecError) as info:
         fc.view.viewer.check_zmq_url(url, timeout=0.2)
     assert info.value.field == "zmq_url" and info.value.value == url
     assert "1..65535" in info.value.valid
@@ -219,13 +219,13 @@ def test_a_port_out_of_range_is_refused_by_name(port: int) -> None:
 def test_the_ends_of_the_port_range_are_tried(port: int) -> None:
     """Ports 1 and 65535 are valid: nobody answers there, which is a connection error."""
     url = f"tcp://127.0.0.1:{port}"
-    with pytest.raises(fc.ViewerConnectionError) as info:
+    with pytest.raises(fc.errors.ViewerConnectionError) as info:
         fc.view.viewer.check_zmq_url(url, timeout=0.2)
     assert repr(url) in str(info.value) and "0.2 s" in str(info.value)
 
 
 def test_an_address_zmq_rejects_is_a_spec_error() -> None:
-    with pytest.raises(fc.SpecError) as info:
+    with pytest.raises(fc.errors.SpecError) as info:
         fc.view.viewer.check_zmq_url("tcp://-:5000", timeout=0.2)
     assert info.value.field == "zmq_url" and info.value.value == "tcp://-:5000"
     assert "zmq accepts" in info.value.valid

@@ -65,7 +65,7 @@ def test_cell_across_a_piece_boundary_adds_compliances() -> None:
 
 def test_segment_masses_come_from_their_own_pieces() -> None:
     link = fc.FlexibleLink(STEPPED, segments=10)
-    chain = fc.discretize(link)
+    chain = fc.chain.discretize(link)
     pieces = [b for b in chain.bodies if b.name.startswith("seg") or b.name == "clamp"]
     total = ROOT.mass + TIP.mass
     assert sum(b.mass for b in pieces) == pytest.approx(total, rel=1e-12)
@@ -147,9 +147,9 @@ def test_round_trip_and_spatial_nonuniform() -> None:
 
 
 def test_bad_nonuniform_specs() -> None:
-    with pytest.raises(fc.SpecError, match="pieces"):
+    with pytest.raises(fc.errors.SpecError, match="pieces"):
         fc.SteppedBeam(())
-    with pytest.raises(fc.SpecError, match="tip"):
+    with pytest.raises(fc.errors.SpecError, match="tip"):
         fc.TaperedBeam(1.0, fc.Rectangular(0.02, 0.002), fc.Circular(0.01), 200e9, 7850.0)
 
 
@@ -198,5 +198,5 @@ bending = "spatial"
                                        200e9, 7850.0)
     assert link.bending == "spatial"
     path.write_text(path.read_text().replace("[beam.tip]\n", "[beam.tip]\ndiameter = 1.0\n"))
-    with pytest.raises(fc.SpecError, match="diameter"):
+    with pytest.raises(fc.errors.SpecError, match="diameter"):
         load_spec(path)

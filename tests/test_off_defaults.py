@@ -180,7 +180,7 @@ def test_piece_inertia_is_the_textbook_one(kind: str) -> None:
 
 
 @pytest.mark.parametrize("kind", SECTIONS)
-@pytest.mark.parametrize("plane", fc.PLANES)
+@pytest.mark.parametrize("plane", fc.description.link.PLANES)
 def test_mass_matrix_of_every_section_and_plane(kind: str, plane: str) -> None:
     make, textbook, _ = SECTIONS[kind]
     beam = make()
@@ -270,7 +270,7 @@ def test_actuator_torque_under_gravity_against_planar_reference() -> None:
 
 
 # -- the linear model's outputs: translations and rotations ------------------------------------------
-@pytest.mark.parametrize("plane", fc.PLANES)
+@pytest.mark.parametrize("plane", fc.description.link.PLANES)
 def test_linear_model_static_gains_of_force_and_moment(paper_beam: fc.Beam, plane: str) -> None:
     n = 8
     model = fc.build(fc.FlexibleLink(paper_beam, segments=n, plane=plane))

@@ -31,8 +31,8 @@ from flexchain.io.spec import load_spec
 def _robots_dir() -> Path | None:
     """example-robot-data's robots/ folder, or None when the package is not installed."""
     try:
-        return fc.robot_data_path("ur5").parents[2]
-    except fc.RobotDataNotFoundError:
+        return fc.robots.data.robot_data_path("ur5").parents[2]
+    except fc.errors.RobotDataNotFoundError:
         return None
 
 
@@ -50,36 +50,36 @@ def robots() -> Path:
 
 
 def _urdf(robots: Path, name: str) -> Path:
-    return fc.robot_data_path(name)
+    return fc.robots.data.robot_data_path(name)
 
 
 def _share(robots: Path) -> Path:
     """The package folder of package://example-robot-data/... (Pinocchio's package_dirs)."""
-    return fc.robot_data_package_dir()
+    return fc.robots.data.robot_data_package_dir()
 
 
 def test_robot_data_paths(robots: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     """The helper finds the files by the package's install record, and refuses clearly."""
-    ur5 = fc.robot_data_path("ur5")
+    ur5 = fc.robots.data.robot_data_path("ur5")
     assert ur5.is_file() and ur5.name == "ur5_robot.urdf"
-    assert fc.robot_data_path("ur_description/urdf/ur5_robot.urdf") == ur5
+    assert fc.robots.data.robot_data_path("ur_description/urdf/ur5_robot.urdf") == ur5
     # package://example-robot-data/robots/... resolves against the package folder
-    assert (fc.robot_data_package_dir() / "example-robot-data" / "robots" /
+    assert (fc.robots.data.robot_data_package_dir() / "example-robot-data" / "robots" /
             "ur_description" / "urdf" / "ur5_robot.urdf").samefile(ur5)
-    with pytest.raises(fc.RobotDataNotFoundError, match="no robot file 'kuka.urdf'"):
-        fc.robot_data_path("kuka.urdf")
+    with pytest.raises(fc.errors.RobotDataNotFoundError, match="no robot file 'kuka.urdf'"):
+        fc.robots.data.robot_data_path("kuka.urdf")
     for bad in ("", "../../etc/passwd", "/etc/passwd"):
-        with pytest.raises(fc.SpecError, match="name"):
-            fc.robot_data_path(bad)
+        with pytest.raises(fc.errors.SpecError, match="name"):
+            fc.robots.data.robot_data_path(bad)
 
     def missing(name: str) -> None:
         raise importlib.metadata.PackageNotFoundError(name)
 
     monkeypatch.setattr(importlib.metadata, "distribution", missing)
-    with pytest.raises(fc.RobotDataNotFoundError, match="pip install example-robot-data"):
-        fc.robot_data_path("ur5")
+    with pytest.raises(fc.errors.RobotDataNotFoundError, match="pip install example-robot-data"):
+        fc.robots.data.robot_data_path("ur5")
     with pytest.raises(FileNotFoundError):
-        fc.robot_data_package_dir()
+        fc.robots.data.robot_data_package_dir()
 
 
 #: An aluminium tube for a UR5 forearm: EI ≈ 1.5e4 N·m², 0.57 kg over 0.39 m.
@@ -333,7 +333,7 @@ def _ur5_held(robots: Path) -> tuple[fc.FlexModel, "fc.StaticResult"]:
     return fm, fm.static_equilibrium(q0=_embed(rigid, fm, pose))
 
 
-@pytest.mark.parametrize("integrator", fc.INTEGRATORS)
+@pytest.mark.parametrize("integrator", fc.analysis.simulate.INTEGRATORS)
 def test_holding_torques_hold_the_robot_still(robots: Path, integrator: str) -> None:
     fm, eq = _ur5_held(robots)
     hold = eq.actuator_torque[~fm.elastic]
@@ -453,21 +453,21 @@ def test_names_never_clash(robots: Path) -> None:
     assert all(n.startswith("flex_") for n in res.added_names)
     assert {"flex_base", "flex_flexchain_beam", "flex_mount"} <= set(res.added_names)
     # an unprefixed chain would add `base`: refused, naming the clash
-    chain = fc.discretize(fc.FlexibleLink(TUBE, segments=3))
-    with pytest.raises(fc.NameClashError, match="base"):
+    chain = fc.chain.discretize(fc.FlexibleLink(TUBE, segments=3))
+    with pytest.raises(fc.errors.NameClashError, match="base"):
         attach(ur5, "tool0", chain)
     # a chain with prefixed names mounts as it is, its mount joint named after its root
-    chain = fc.discretize(fc.FlexibleLink(TUBE, segments=3, name_prefix="c_"))
+    chain = fc.chain.discretize(fc.FlexibleLink(TUBE, segments=3, name_prefix="c_"))
     mounted = attach(ur5, "tool0", chain)
     assert "c_base_mount" in mounted.added_names
     assert all(n.startswith("c_") for n in mounted.added_names)
     # mounting twice with the same prefix clashes; with another one, both load
-    with pytest.raises(fc.NameClashError, match="flex_j1"):
+    with pytest.raises(fc.errors.NameClashError, match="flex_j1"):
         attach(res.urdf, "tool0", fc.FlexibleLink(PROBE, segments=3))
     both = attach(res.urdf, "tool0", fc.FlexibleLink(PROBE, segments=3), prefix="probe_")
     fm = both.load()
     assert len(fm.links) == 2 and fm.tip_frame == "probe_tip"
-    with pytest.raises(fc.SpecError, match="prefix"):
+    with pytest.raises(fc.errors.SpecError, match="prefix"):
         attach(ur5, "tool0", fc.FlexibleLink(PROBE, segments=3), prefix="")
 
 
@@ -481,7 +481,7 @@ def test_any_prefix_either_mounts_cleanly_or_names_the_clash(prefix: str) -> Non
     original = robot_names(ur5)
     try:
         res = attach(ur5, "wrist_3_link", link, prefix=prefix)
-    except fc.NameClashError as exc:
+    except fc.errors.NameClashError as exc:
         assert any(name in str(exc) for name in original)
         return
     assert not set(res.added_names) & original
@@ -496,7 +496,7 @@ def test_robots_as_they_come(robots: Path, tmp_path: Path) -> None:
     assert '<mimic joint="panda_finger_joint1"' in res.urdf
     assert res.reparented_joints == ("panda_joint5",)
     # package:// meshes are checked against package_dirs
-    with pytest.raises(fc.URDFError, match="package_dirs"):
+    with pytest.raises(fc.errors.URDFError, match="package_dirs"):
         splice(_urdf(robots, "ur5"), "forearm_link", fc.FlexibleLink(TUBE, segments=4),
                package_dirs=[tmp_path])
     # relative mesh paths are made absolute against the robot file's folder
@@ -511,10 +511,10 @@ def test_robots_as_they_come(robots: Path, tmp_path: Path) -> None:
     out = attach(tmp_path / "r.urdf", "b", fc.FlexibleLink(PROBE, segments=2))
     assert f'filename="{(tmp_path / "meshes" / "arm.stl").resolve()}"' in out.urdf
     # unprocessed xacro is refused with a hint
-    with pytest.raises(fc.URDFError, match="xacro"):
+    with pytest.raises(fc.errors.URDFError, match="xacro"):
         attach('<robot xmlns:xacro="x"><xacro:macro name="m"/></robot>', "a",
                fc.FlexibleLink(PROBE, segments=2))
-    with pytest.raises(fc.SpecError, match="link_name"):
+    with pytest.raises(fc.errors.SpecError, match="link_name"):
         splice(_urdf(robots, "ur5"), "no_such_link", fc.FlexibleLink(TUBE, segments=2))
 
 
@@ -607,29 +607,29 @@ def test_bending_axis_through_and_keep_visuals(robots: Path) -> None:
                                np.cross(span, elbow), atol=1e-12)
     # a link with several child joints needs `through`
     panda = _urdf(robots, "panda")
-    with pytest.raises(fc.SpecError, match="through"):
+    with pytest.raises(fc.errors.SpecError, match="through"):
         splice(panda, "panda_hand", fc.FlexibleLink(PROBE, segments=3))
     hand = splice(panda, "panda_hand", fc.FlexibleLink(PROBE, segments=3),
                   through="panda_hand_tcp_joint")
     assert hand.length == pytest.approx(0.1034, rel=1e-15)
     assert set(hand.reparented_joints) == {"panda_hand_tcp_joint", "panda_finger_joint1",
                                            "panda_finger_joint2"}
-    with pytest.raises(fc.SpecError, match="bending_axis"):
+    with pytest.raises(fc.errors.SpecError, match="bending_axis"):
         splice(ur5, "forearm_link", fc.FlexibleLink(TUBE, segments=3), bending_axis=(0, 0, 2))
-    with pytest.raises(fc.SpecError, match="mass"):
+    with pytest.raises(fc.errors.SpecError, match="mass"):
         splice(ur5, "forearm_link", fc.FlexibleLink(TUBE, segments=3), mass="half")  # type: ignore[arg-type]
-    with pytest.raises(fc.SpecError, match="origin"):
+    with pytest.raises(fc.errors.SpecError, match="origin"):
         attach(ur5, "tool0", fc.FlexibleLink(PROBE, segments=3), origin=np.eye(3))
 
 
 def test_hostile_robot_files_are_refused(tmp_path: Path) -> None:
     bomb = ('<?xml version="1.0"?><!DOCTYPE r [<!ENTITY a "aaaa">]>'
             '<robot name="&a;"><link name="x"/></robot>')
-    with pytest.raises(fc.URDFError, match="DTD"):
+    with pytest.raises(fc.errors.URDFError, match="DTD"):
         attach(bomb, "x", fc.FlexibleLink(PROBE, segments=2))
-    with pytest.raises(fc.URDFError, match="malformed"):
+    with pytest.raises(fc.errors.URDFError, match="malformed"):
         attach("<robot><link name='x'></robot>", "x", fc.FlexibleLink(PROBE, segments=2))
-    with pytest.raises(fc.URDFError, match="not found"):
+    with pytest.raises(fc.errors.URDFError, match="not found"):
         splice(tmp_path / "missing.urdf", "x", fc.FlexibleLink(PROBE, segments=2))
 
 
@@ -769,7 +769,7 @@ def test_continuous_joints_become_unbounded_revolute_ones(robots: Path) -> None:
                 np.testing.assert_allclose(mine.homogeneous, data.oMf[k].homogeneous, atol=1e-12)
     kept = attach(pendulum, "link2", fc.FlexibleLink(PROBE, segments=4), continuous="keep")
     assert kept.converted_joints == () and 'type="continuous"' in kept.urdf
-    with pytest.raises(fc.URDFError, match="continuous"):
+    with pytest.raises(fc.errors.URDFError, match="continuous"):
         kept.load()
 
 
@@ -827,7 +827,7 @@ def test_attach_mounts_a_whole_arm(robots: Path, tmp_path: Path) -> None:
     # the prefix is applied to every name, and an empty one is refused
     other = attach(ur5, "tool0", arm, prefix="left_")
     assert all(n.startswith("left_") for n in other.added_names)
-    with pytest.raises(fc.SpecError, match="prefix"):
+    with pytest.raises(fc.errors.SpecError, match="prefix"):
         attach(ur5, "tool0", arm, prefix="")
 
 
@@ -838,9 +838,9 @@ def test_the_pandas_second_finger_follows_the_first(robots: Path) -> None:
     (every joint independent) at q_finger2 = q_finger1, and the robot's own total mass."""
     res = attach(_urdf(robots, "panda"), "panda_hand", fc.FlexibleLink(PROBE, segments=3),
                  ((0.0, 0.0, 0.1034), (0.0, -math.pi / 2, 0.0)))
-    assert fc.mimic_joints(res.urdf) == {"panda_finger_joint2": "panda_finger_joint1"}
+    assert fc.model.mimic.mimic_joints(res.urdf) == {"panda_finger_joint2": "panda_finger_joint1"}
     with warnings.catch_warnings():
-        warnings.simplefilter("error", fc.MimicJointWarning)
+        warnings.simplefilter("error", fc.model.mimic.MimicJointWarning)
         fm = res.load()
     assert fm.nv == 7 + 1 + 3 and "panda_finger_joint2" not in fm.joint_names
     assert fm.mimic_joints == {"panda_finger_joint2": ("panda_finger_joint1", 1.0, 0.0)}
@@ -865,17 +865,17 @@ def test_the_pandas_second_finger_follows_the_first(robots: Path) -> None:
         a = fm.forward_dynamics(q, v, tau)
         np.testing.assert_allclose(fm.inverse_dynamics(q, v, a), tau, atol=1e-9)
     # loaded as independent, the second finger has its own coordinate, and the warning says so
-    with pytest.warns(fc.MimicJointWarning, match="'panda_finger_joint2' \\(mimics "
+    with pytest.warns(fc.model.mimic.MimicJointWarning, match="'panda_finger_joint2' \\(mimics "
                       "'panda_finger_joint1'\\)"):
         independent = res.load(mimic="independent")
     assert independent.nv == fm.nv + 1
     assert "panda_finger_joint2" in independent.actuated_joint_names
     # a file without mimic joints loads silently either way
     with warnings.catch_warnings():
-        warnings.simplefilter("error", fc.MimicJointWarning)
+        warnings.simplefilter("error", fc.model.mimic.MimicJointWarning)
         attach(_urdf(robots, "ur5"), "tool0", fc.FlexibleLink(PROBE, segments=3)).load(
             mimic="independent")
-    assert fc.mimic_joints(fc.urdf_string(fc.FlexibleLink(PROBE, segments=3))) == {}
+    assert fc.model.mimic.mimic_joints(fc.urdf_string(fc.FlexibleLink(PROBE, segments=3))) == {}
 
 
 def test_cli_mounts_spatial_links_and_arms(robots: Path, tmp_path: Path,
@@ -1117,7 +1117,7 @@ def test_cli_pose_refuses_what_is_not_a_driven_joint(
     assert "follows 'panda_finger_joint1'" in capsys.readouterr().err
     # --mimic independent gives the second finger a coordinate, and says so in a note
     with warnings.catch_warnings():
-        warnings.simplefilter("error", fc.MimicJointWarning)
+        warnings.simplefilter("error", fc.model.mimic.MimicJointWarning)
         assert main(["static", str(path), "--mimic", "independent", "--pose",
                      "panda_finger_joint2=0.01", "panda_joint4=-2.0", "--no-gravity"]) == 0
     printed = capsys.readouterr()
@@ -1207,7 +1207,7 @@ def test_what_is_not_one_tree_is_refused_by_name(body: str, message: str) -> Non
                  lambda: fc.load(text.replace("</robot>", '<joint name="mnt" type="fixed">'
                                               '<parent link="a"/><child link="base"/></joint>'
                                               + _FLEX_BODY))):
-        with pytest.raises(fc.URDFError, match=re.escape(message)):
+        with pytest.raises(fc.errors.URDFError, match=re.escape(message)):
             call()
 
 
@@ -1241,7 +1241,7 @@ def test_trees_hung_from_one_world_link_mount_and_load(tmp_path: Path) -> None:
 @settings(max_examples=40, deadline=None)
 @given(s=st.floats(-0.1, 0.6), dy=st.floats(-0.05, 0.05), dz=st.floats(-0.05, 0.05),
        rpy=st.tuples(*[st.floats(-3.0, 3.0)] * 3), segments=st.integers(1, 12),
-       layout=st.sampled_from(fc.LAYOUTS))
+       layout=st.sampled_from(fc.description.link.LAYOUTS))
 def test_any_child_of_a_spliced_link_keeps_its_place(s: float, dy: float, dz: float,
                                                      rpy: tuple[float, float, float],
                                                      segments: int, layout: str) -> None:

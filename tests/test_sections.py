@@ -67,5 +67,5 @@ def test_dimensions_are_stored_as_python_floats() -> None:
     (lambda: fc.description.section.Tube(0.02, 0.02), r"^inner_diameter = 0\.02.*\(0, outer_diameter = 0\.02\)"),
 ])
 def test_bad_dimensions_name_the_field_value_and_range(make, match: str) -> None:
-    with pytest.raises(fc.SpecError, match=match):
+    with pytest.raises(fc.errors.SpecError, match=match):
         make()

@@ -162,7 +162,7 @@ def test_explicit_blow_up_is_caught_with_the_partial_trajectory(paper_beam: fc.B
     model = _arm(paper_beam, 10)
     crit = model.critical_time_step()
     q0 = model.static_equilibrium(tip_force=(0, 0, -0.5)).q
-    with pytest.raises(fc.SimulationError) as info:
+    with pytest.raises(fc.errors.SimulationError) as info:
         model.simulate(0.5, dt=3 * crit, q0=q0, integrator="explicit", progress=False)
     err = info.value
     assert "smaller dt" in str(err) and "implicit" in str(err) and f"{crit:.3g}" in str(err)
@@ -202,7 +202,7 @@ def test_trajectory_round_trip(tmp_path, paper_beam: fc.Beam) -> None:
         np.testing.assert_array_equal(getattr(back, name), getattr(traj, name))
     assert back.integrator == "implicit" and back.dt == 1e-3 and back.info == traj.info
     (tmp_path / "junk.npz").write_bytes(b"not a zip")
-    with pytest.raises(fc.FileFormatError):
+    with pytest.raises(fc.errors.FileFormatError):
         fc.Trajectory.load(tmp_path / "junk.npz")
 
 
@@ -216,13 +216,13 @@ def test_progress_bar(capsys, paper_beam: fc.Beam) -> None:
 
 def test_bad_simulation_input(paper_beam: fc.Beam) -> None:
     model = _arm(paper_beam, 5)
-    with pytest.raises(fc.SpecError, match="integrator"):
+    with pytest.raises(fc.errors.SpecError, match="integrator"):
         model.simulate(0.1, integrator="rk4")
-    with pytest.raises(fc.SpecError, match="duration"):
+    with pytest.raises(fc.errors.SpecError, match="duration"):
         model.simulate(-1.0)
-    with pytest.raises(fc.InputShapeError, match="torque"):
+    with pytest.raises(fc.errors.InputShapeError, match="torque"):
         model.simulate(0.01, dt=1e-3, torque=1.0, progress=False)     # no actuated joint
-    with pytest.raises(fc.InputShapeError, match="q0"):
+    with pytest.raises(fc.errors.InputShapeError, match="q0"):
         model.simulate(0.01, q0=np.zeros(3))
 
 

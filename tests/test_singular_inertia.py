@@ -51,7 +51,7 @@ def _gripper(finger_mass: float, mimic: bool = True) -> str:
 
 def _load(text: str, mimic: str) -> fc.FlexModel:
     with warnings.catch_warnings():
-        warnings.simplefilter("ignore", fc.MimicJointWarning)
+        warnings.simplefilter("ignore", fc.model.mimic.MimicJointWarning)
         return fc.load(text, mimic=mimic)
 
 
@@ -75,7 +75,7 @@ def test_massless_fingers_are_refused_naming_them(mimic: str, massless: tuple[st
     for what, call in calls.items():
         with warnings.catch_warnings():
             warnings.simplefilter("error")           # no NaN warning on the way either
-            with pytest.raises(fc.SingularInertiaError) as info:
+            with pytest.raises(fc.errors.SingularInertiaError) as info:
                 call()
         assert info.value.coordinates == massless, what
         assert isinstance(info.value, ValueError)
@@ -133,7 +133,7 @@ def test_a_singular_inertia_with_a_positive_diagonal_names_the_coordinates_movin
     for call in (lambda: fm.simulate(0.01, dt=1e-3, progress=False),
                  lambda: fm.natural_frequencies(2, actuated="free"),
                  lambda: fm.linearize(None, inputs=("hub_torque",), actuated="free")):
-        with pytest.raises(fc.SingularInertiaError,
+        with pytest.raises(fc.errors.SingularInertiaError,
                            match="coordinates 's1', 's2' move together") as info:
             call()
         assert info.value.coordinates == ()

@@ -245,7 +245,7 @@ def test_link_deformation_of_an_arm_link_is_relative_to_its_root() -> None:
     q2[:2] = 0.0                                              # driven joints do not deform it
     np.testing.assert_allclose(model.link_deformation(q2, 0).transform, moved.transform,
                                atol=1e-14)
-    with pytest.raises(fc.SpecError, match="link"):
+    with pytest.raises(fc.errors.SpecError, match="link"):
         model.link_deformation(q, "nope")
 
 
@@ -309,6 +309,6 @@ def test_spatial_link_on_a_hub_slews_like_the_planar_one() -> None:
     np.testing.assert_allclose(b.tip_positions, a.tip_positions, rtol=0, atol=1e-9 * scale)
     np.testing.assert_allclose(spatial.natural_frequencies(3, actuated="free"),
                                planar.natural_frequencies(3, actuated="free"), rtol=1e-9)
-    with pytest.raises(fc.SpecError, match="hub.inertia"):
+    with pytest.raises(fc.errors.SpecError, match="hub.inertia"):
         fc.FlexibleLink(strip, segments=4, bending="spatial", layout="uniform",
                         hub=fc.Hub(0.0, "y"))

@@ -54,8 +54,8 @@ def test_circular_and_tube() -> None:
 def test_piece_inertia_sums_to_beam_inertia(paper_beam: fc.Beam) -> None:
     # The pieces of any chain carry the beam's own mass and rotational inertia about the clamp.
     L, m = paper_beam.length, paper_beam.mass
-    for layout in fc.LAYOUTS:
-        chain = fc.discretize(fc.FlexibleLink(paper_beam, segments=7, layout=layout))
+    for layout in fc.description.link.LAYOUTS:
+        chain = fc.chain.discretize(fc.FlexibleLink(paper_beam, segments=7, layout=layout))
         x0 = 0.0
         iyy_clamp = 0.0
         for body in chain.bodies:
@@ -84,7 +84,7 @@ def test_piece_inertia_sums_to_beam_inertia(paper_beam: fc.Beam) -> None:
     ],
 )
 def test_bad_beam_names_field_value_and_range(make, field: str) -> None:
-    with pytest.raises(fc.SpecError) as info:
+    with pytest.raises(fc.errors.SpecError) as info:
         make()
     assert info.value.field == field
     message = str(info.value)
@@ -109,7 +109,7 @@ def test_bad_beam_names_field_value_and_range(make, field: str) -> None:
     ],
 )
 def test_bad_link_names_field(paper_beam: fc.Beam, kwargs: dict, field: str) -> None:
-    with pytest.raises(fc.SpecError) as info:
+    with pytest.raises(fc.errors.SpecError) as info:
         fc.FlexibleLink(paper_beam, **kwargs)
     assert info.value.field == field
     assert repr(info.value.value) in str(info.value)

@@ -83,7 +83,7 @@ def test_large_deflection_matches_elastica(paper_beam: fc.Beam, alpha: float) ->
     assert eq.converged and eq.residual_norm < 1e-9
 
 
-@pytest.mark.parametrize("layout", fc.LAYOUTS)
+@pytest.mark.parametrize("layout", fc.description.link.LAYOUTS)
 @pytest.mark.parametrize("n", [1, 2, 7, 40])
 def test_tip_moment_rotation_is_exact(paper_beam: fc.Beam, layout: str, n: int) -> None:
     L, EI = paper_beam.length, paper_beam.EI
@@ -185,7 +185,7 @@ def test_dead_tangent_is_symmetric_for_a_conservative_load(paper_beam: fc.Beam) 
 def test_non_convergence_raises_with_last_iterate(paper_beam: fc.Beam) -> None:
     model = fc.build(fc.FlexibleLink(paper_beam, segments=20))
     P = 10 * paper_beam.EI / paper_beam.length**2
-    with pytest.raises(fc.StaticSolveError) as info:
+    with pytest.raises(fc.errors.StaticSolveError) as info:
         model.static_equilibrium(tip_force=(0, 0, -P), gravity=False, max_iterations=2)
     err = info.value
     assert isinstance(err, RuntimeError)
@@ -205,11 +205,11 @@ def test_solver_leaves_gravity_as_it_was(paper_beam: fc.Beam) -> None:
 
 def test_bad_load_input(paper_beam: fc.Beam) -> None:
     model = fc.build(fc.FlexibleLink(paper_beam, segments=3))
-    with pytest.raises(fc.InputShapeError, match="tip_force"):
+    with pytest.raises(fc.errors.InputShapeError, match="tip_force"):
         model.static_equilibrium(tip_force=(0, -1.0))
-    with pytest.raises(fc.InputShapeError, match="non-finite"):
+    with pytest.raises(fc.errors.InputShapeError, match="non-finite"):
         model.static_equilibrium(tip_force=(0, 0, math.nan))
-    with pytest.raises(fc.SpecError, match="max_iterations"):
+    with pytest.raises(fc.errors.SpecError, match="max_iterations"):
         model.static_equilibrium(max_iterations=0)
 
 
@@ -249,7 +249,7 @@ def test_result_says_how_it_was_obtained(paper_beam: fc.Beam) -> None:
 def test_failed_solve_leaves_gravity_as_it_was(paper_beam: fc.Beam) -> None:
     model = fc.build(fc.FlexibleLink(paper_beam, segments=20))
     before = model.model.gravity.linear.copy()
-    with pytest.raises(fc.StaticSolveError):
+    with pytest.raises(fc.errors.StaticSolveError):
         model.static_equilibrium(tip_force=(0, 0, -1e4), gravity=False, max_iterations=3)
     np.testing.assert_array_equal(model.model.gravity.linear, before)
     statics.residual(model, model.neutral(), gravity=False)

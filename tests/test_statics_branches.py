@@ -361,11 +361,11 @@ def test_increments_adapt_to_the_load() -> None:
 
 def test_options_are_checked() -> None:
     model = fc.build(fc.FlexibleLink(_strip(), segments=3))
-    with pytest.raises(fc.SpecError, match="method"):
+    with pytest.raises(fc.errors.SpecError, match="method"):
         model.static_equilibrium(method="newton")
-    with pytest.raises(fc.SpecError, match="max_rotation_step"):
+    with pytest.raises(fc.errors.SpecError, match="max_rotation_step"):
         model.static_equilibrium(max_rotation_step=0.0)
-    with pytest.raises(fc.SpecError, match="allow_unstable"):
+    with pytest.raises(fc.errors.SpecError, match="allow_unstable"):
         model.static_equilibrium(allow_unstable="yes")
 
 
@@ -387,7 +387,7 @@ def test_path_that_newton_cannot_follow_falls_back_to_energy_minimisation() -> N
 def test_budget_exhaustion_raises_with_the_load_fraction_reached() -> None:
     beam = _strip()
     model = fc.build(fc.FlexibleLink(beam, segments=30))
-    with pytest.raises(fc.StaticSolveError) as info:
+    with pytest.raises(fc.errors.StaticSolveError) as info:
         model.static_equilibrium(tip_force=(0.0, 0.0, -3e4 * beam.EI / L**2), gravity=False,
                                  max_iterations=8)
     assert 0.0 <= info.value.load_fraction < 1.0
@@ -421,7 +421,7 @@ def test_elliptic_tip_load_limits() -> None:
     assert huge.axial == pytest.approx(math.sqrt(2e-5), rel=1e-4)
     assert huge.tip_angle == pytest.approx(math.pi / 2, abs=1e-12)
     assert analytic.elastica_tip_load(0.0, 1.0, 1.0).deflection == 0.0
-    with pytest.raises(fc.SpecError, match="force"):
+    with pytest.raises(fc.errors.SpecError, match="force"):
         analytic.elastica_tip_load(-1.0, 1.0, 1.0)
 
 

@@ -154,7 +154,7 @@ def test_divergence_of_a_load_without_potential_raises_and_is_reported() -> None
     model = fc.build(fc.FlexibleLink(beam, segments=n))
     P = 1.5 * _hencky_critical_load(beam, n)
     load = dict(tip_force=(-P, 0.0, 0.0), tip_moment=(1e-3, 0.0, 0.0), gravity=False)
-    with pytest.raises(fc.StaticSolveError, match="unstable .*divergence"):
+    with pytest.raises(fc.errors.StaticSolveError, match="unstable .*divergence"):
         model.static_equilibrium(**load)
     eq = model.static_equilibrium(**load, allow_unstable=True)
     assert not eq.stable and eq.stability_check == statics.NONCONSERVATIVE_CHECK
@@ -206,7 +206,7 @@ def test_limit_point_of_a_load_without_potential_raises_at_the_closed_form_load(
     th = scipy.optimize.brentq(lambda t: P * a * (math.sin(t) - t * math.cos(t)) - M, 1.5, 3.0)
     lam_star = k * th / (M - P * a * math.sin(th))
     assert lam_star < 1.0
-    with pytest.raises(fc.StaticSolveError, match="limit point of a load without potential") as e:
+    with pytest.raises(fc.errors.StaticSolveError, match="limit point of a load without potential") as e:
         model.static_equilibrium(tip_force=(P, 0.0, 0.0), tip_moment=(0.0, M, 0.0),
                                  gravity=False)
     assert e.value.load_fraction == pytest.approx(lam_star, abs=1e-3)

@@ -146,7 +146,7 @@ def test_random_specs_pass_yourdfpy_and_check_urdf(link: fc.FlexibleLink, tmp_pa
 
 def test_total_mass_independent_of_n_and_layout(paper_beam: fc.Beam) -> None:
     expected = paper_beam.density * paper_beam.area * paper_beam.length + 0.2
-    for layout in fc.LAYOUTS:
+    for layout in fc.description.link.LAYOUTS:
         for n in (1, 2, 7, 50, 200):
             link = fc.FlexibleLink(paper_beam, segments=n, layout=layout, tip_mass=0.2)
             model = fc.build(link)
@@ -172,10 +172,10 @@ def test_write_is_atomic(paper_beam: fc.Beam, tmp_path: Path, monkeypatch) -> No
 
 
 def test_chain_bodies_are_validated() -> None:
-    with pytest.raises(fc.SpecError, match="mass"):
-        fc.Body("base", mass=math.nan)
-    with pytest.raises(fc.SpecError, match="stiffness"):
-        fc.Joint("j", "a", "b", (0.0, 0.0, 0.0), "elastic", stiffness=-1.0)
+    with pytest.raises(fc.errors.SpecError, match="mass"):
+        fc.chain.Body("base", mass=math.nan)
+    with pytest.raises(fc.errors.SpecError, match="stiffness"):
+        fc.chain.Joint("j", "a", "b", (0.0, 0.0, 0.0), "elastic", stiffness=-1.0)
 
 
 def test_write_into_missing_folder_leaves_nothing(paper_beam: fc.Beam, tmp_path: Path) -> None:
@@ -186,7 +186,7 @@ def test_write_into_missing_folder_leaves_nothing(paper_beam: fc.Beam, tmp_path:
 
 def test_segment_geometry(paper_beam: fc.Beam) -> None:
     # Straight chain: joint origins at x_i, tip at L, for both layouts.
-    for layout in fc.LAYOUTS:
+    for layout in fc.description.link.LAYOUTS:
         link = fc.FlexibleLink(paper_beam, segments=5, layout=layout)
         model = fc.build(link)
         line = model.centerline(model.neutral())

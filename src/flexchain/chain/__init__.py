@@ -6,6 +6,9 @@ dampings d_i (N·m·s/rad), which :mod:`flexchain.io` writes as a URDF.
 
 from __future__ import annotations
 
+import importlib
+from typing import Any
+
 from flexchain.chain.arm import discretize_arm
 from flexchain.chain.chain import Body, Chain, Joint, Visual
 from flexchain.chain.chain import discretize as discretize_link
@@ -14,6 +17,10 @@ from flexchain.description.link import FlexibleLink
 from flexchain.errors import SpecError
 
 __all__ = ["Body", "Chain", "Joint", "Visual", "discretize"]
+
+
+#: Submodules, imported on first access (``flexchain.chain.arm``, ...).
+_SUBMODULES = ("arm", "chain", "memory", "point_mass", "tree")
 
 
 def discretize(item: FlexibleLink | Arm, name: str = "flexchain") -> Chain:
@@ -37,3 +44,10 @@ def discretize(item: FlexibleLink | Arm, name: str = "flexchain") -> Chain:
     if isinstance(item, FlexibleLink):
         return discretize_link(item, name)
     raise SpecError("item", item, "a FlexibleLink or an Arm")
+
+
+def __getattr__(name: str) -> Any:
+    """Import a submodule on first access."""
+    if name in _SUBMODULES:
+        return importlib.import_module(f"{__name__}.{name}")
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -1,1 +1,16 @@
-"""flexchain.cli."""
+"""The ``flexchain`` command line (:func:`flexchain.cli.main.main`)."""
+
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
+#: Submodules, imported on first access (``flexchain.cli.main``, ...).
+_SUBMODULES = ("main",)
+
+
+def __getattr__(name: str) -> Any:
+    """Import a submodule on first access."""
+    if name in _SUBMODULES:
+        return importlib.import_module(f"{__name__}.{name}")
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

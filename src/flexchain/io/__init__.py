@@ -1,1 +1,16 @@
-"""flexchain.io."""
+"""Files: the URDF writer and reader, TOML specs, atomic writes."""
+
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
+#: Submodules, imported on first access (``flexchain.io.atomic``, ...).
+_SUBMODULES = ("atomic", "spec", "urdf_read", "urdf_tree", "urdf_write")
+
+
+def __getattr__(name: str) -> Any:
+    """Import a submodule on first access."""
+    if name in _SUBMODULES:
+        return importlib.import_module(f"{__name__}.{name}")
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
