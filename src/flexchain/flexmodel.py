@@ -18,6 +18,7 @@ from flexchain.analysis import modes as modes_mod
 from flexchain.analysis import simulate as simulate_mod
 from flexchain.analysis import statics
 from flexchain.chain.memory import check_simulation_fits, check_spec_fits
+from flexchain.deprecation import positional_keywords
 from flexchain.io.urdf_read import read_urdf
 from flexchain.io.urdf_write import urdf_string
 from flexchain.model import dynamics
@@ -108,7 +109,8 @@ class FlexModel(ChainModel):
     """
 
     # -- vibration --------------------------------------------------------------------------------
-    def modes(self, count: int | None = None, about: Any = None, actuated: str = "locked",
+    @positional_keywords("gravity")
+    def modes(self, count: int | None = None, about: Any = None, actuated: str = "locked", *,
               gravity: bool | None = None) -> "Modes":
         """Natural modes: frequencies (Hz), shapes, centreline displacements, modal masses (kg).
 
@@ -130,8 +132,10 @@ class FlexModel(ChainModel):
         with self.gravity_scope():
             return modes_mod.modes(self, count, about, actuated, gravity)  # type: ignore[arg-type]
 
+    @positional_keywords("gravity")
     def natural_frequencies(self, count: int | None = None, about: Any = None,
-                            actuated: str = "locked", gravity: bool | None = None) -> np.ndarray:
+                            actuated: str = "locked", *,
+                            gravity: bool | None = None) -> np.ndarray:
         """Natural frequencies in Hz, increasing (see :meth:`modes`)."""
         count, gravity = self._mode_args(count, gravity)
         with self.gravity_scope():
@@ -143,7 +147,8 @@ class FlexModel(ChainModel):
             count = positive_int("count", count, self.nv)
         return count, None if gravity is None else boolean("gravity", gravity)
 
-    def critical_time_step(self, about: Any = None, gravity: bool | None = None) -> float:
+    @positional_keywords("gravity")
+    def critical_time_step(self, about: Any = None, *, gravity: bool | None = None) -> float:
         """Largest stable step of an explicit integrator, 2/ω_max, s."""
         gravity = None if gravity is None else boolean("gravity", gravity)
         with self.gravity_scope():
@@ -230,7 +235,8 @@ class FlexModel(ChainModel):
         finally:
             self._simulating = simulating
 
-    def view(self, q: Any = None, open: bool = False, *, zmq_url: str | None = None,
+    @positional_keywords("open")
+    def view(self, q: Any = None, *, open: bool = False, zmq_url: str | None = None,
              ghost: bool = False, reference: str | None = None,
              tip_force: Sequence[float] | None = None, gravity: bool | None = None,
              color_by: str | None = None,
@@ -262,9 +268,10 @@ class FlexModel(ChainModel):
                                            gravity=gravity)
 
     # -- statics --------------------------------------------------------------------------------
+    @positional_keywords("gravity", "follower")
     def static_equilibrium(self, tip_force: Sequence[float] = (0.0, 0.0, 0.0),
-                           tip_moment: Sequence[float] = (0.0, 0.0, 0.0), gravity: bool = True,
-                           follower: bool = False, *, q0: Any = None,
+                           tip_moment: Sequence[float] = (0.0, 0.0, 0.0), *,
+                           gravity: bool = True, follower: bool = False, q0: Any = None,
                            method: str = "continuation", rtol: float = 1e-10, atol: float = 0.0,
                            max_iterations: int = 2000, max_step_iterations: int = 12,
                            max_rotation_step: float = 0.5, min_load_step: float = 1e-6,

@@ -525,8 +525,8 @@ def _default_step(fm: "ChainModel", integrator: str, q: np.ndarray) -> float:
 
 def _accel(fm: "ChainModel", inputs: _Inputs, t: float, q: np.ndarray, v: np.ndarray,
            gravity: bool, follower: bool) -> np.ndarray:
-    return fm.forward_dynamics(q, v, inputs.torque(t, q, v), inputs.wrench(t, q, v), gravity,
-                               follower)
+    return fm.forward_dynamics(q, v, inputs.torque(t, q, v), inputs.wrench(t, q, v),
+                               gravity=gravity, follower=follower)
 
 
 def _explicit(fm: "ChainModel", rec: _Recorder, inputs: _Inputs, q: np.ndarray, v: np.ndarray,
@@ -536,7 +536,8 @@ def _explicit(fm: "ChainModel", rec: _Recorder, inputs: _Inputs, q: np.ndarray, 
     for n in range(1, steps + 1):
         t = (n - 1) * h
         tau = inputs.torque(t, q, v)
-        a = fm.forward_dynamics(q, v, tau, inputs.wrench(t, q, v), gravity, follower)
+        a = fm.forward_dynamics(q, v, tau, inputs.wrench(t, q, v), gravity=gravity,
+                                follower=follower)
         if tau is not None:
             rec.add_work(float(tau @ v), h)
         v += h * a

@@ -18,6 +18,7 @@ import pinocchio as pin
 from flexchain.model import dynamics
 from flexchain.model import kinematics
 from flexchain.validation import boolean, finite_array, positive, positive_int, vector
+from flexchain.deprecation import positional_keywords
 from flexchain.errors import InputShapeError, URDFError
 from flexchain.description.link import FlexibleLink
 from flexchain.chain.memory import check_fits, check_simulation_fits
@@ -402,7 +403,8 @@ class ChainModel:
         return link_deformation(self, q, link)
 
     # -- dynamics -------------------------------------------------------------------------------
-    def inverse_dynamics(self, q: Any, v: Any, a: Any, tip_wrench: Any | None = None,
+    @positional_keywords("gravity", "follower")
+    def inverse_dynamics(self, q: Any, v: Any, a: Any, tip_wrench: Any | None = None, *,
                          gravity: bool = True, follower: bool = False) -> np.ndarray:
         """Joint torques for a motion: RNEA plus spring and damper torques, N·m.
 
@@ -423,8 +425,9 @@ class ChainModel:
         """
         return dynamics.inverse_dynamics(self, q, v, a, tip_wrench, gravity, follower)
 
+    @positional_keywords("gravity", "follower")
     def forward_dynamics(self, q: Any, v: Any, tau: Any | None = None,
-                         tip_wrench: Any | None = None, gravity: bool = True,
+                         tip_wrench: Any | None = None, *, gravity: bool = True,
                          follower: bool = False) -> np.ndarray:
         """Joint accelerations (rad/s²) from ABA with the springs and dampers included.
 
@@ -450,7 +453,8 @@ class ChainModel:
         """
         return dynamics.forward_dynamics(self, q, v, tau, tip_wrench, gravity, follower)
 
-    def equations_of_motion(self, q: Any, v: Any, gravity: bool = True) -> "EquationsOfMotion":
+    @positional_keywords("gravity")
+    def equations_of_motion(self, q: Any, v: Any, *, gravity: bool = True) -> "EquationsOfMotion":
         """M (CRBA), C (Coriolis), g, K, D, S and the tip Jacobian at ``q`` (rad), ``v`` (rad/s).
 
         The Lagrange-Euler form M q̈ + C q̇ + g + K (q − q_ref) + D q̇ = Sᵀ τ + Jᵀ w (SI units);
@@ -458,7 +462,8 @@ class ChainModel:
         """
         return dynamics.equations_of_motion(self, q, v, gravity)
 
-    def energy(self, q: Any, v: Any, gravity: bool = True) -> tuple[float, float, float]:
+    @positional_keywords("gravity")
+    def energy(self, q: Any, v: Any, *, gravity: bool = True) -> tuple[float, float, float]:
         """(kinetic, gravitational, elastic) energy at ``q`` (rad), ``v`` (rad/s), J.
 
         The gravitational energy is zero with the whole chain at z = 0.
