@@ -14,7 +14,6 @@ from dataclasses import dataclass
 from typing import Any, NamedTuple
 
 import numpy as np
-import scipy.integrate
 
 from flexchain.validation import positive, positive_int
 from flexchain.errors import SpecError
@@ -240,6 +239,7 @@ def elastica(length: float, EI: float, tip_force: tuple[float, float] = (0.0, 0.
             jb[1, 1] = 1.0
             return ja, jb
 
+        import scipy.integrate
         return scipy.integrate.solve_bvp(rhs, bc, mesh, y, fun_jac=jac, bc_jac=bc_jac,
                                          tol=tol_now, max_nodes=max_nodes)
 

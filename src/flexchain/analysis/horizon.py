@@ -64,7 +64,6 @@ from __future__ import annotations
 
 import math
 
-from scipy.optimize import brentq
 
 #: Largest weight of the local tolerance (steps at most HORIZON_CAP^(1/3) = 2× the first).
 HORIZON_CAP = 8.0
@@ -96,6 +95,7 @@ def horizon_weight(x: float) -> float:
     if x >= _X_CAP:
         return HORIZON_CAP
     # s/T(ζ) is strictly increasing on [0, 1) (its derivative is (15/8)(1 − ζ²)²).
+    from scipy.optimize import brentq
     zeta = brentq(lambda z: _time_of(z) - x, 0.0, _ZETA_CAP, xtol=1e-13)
     return min(HORIZON_CAP, (1.0 - zeta * zeta) ** -3)
 

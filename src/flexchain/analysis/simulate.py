@@ -35,7 +35,6 @@ from typing import TYPE_CHECKING, Any, Callable
 
 import numpy as np
 import pinocchio as pin
-import scipy.integrate
 
 from flexchain.validation import boolean, positive, vector
 from flexchain.analysis.energy_guard import ENERGY_TOL, EnergyGuard
@@ -1062,6 +1061,7 @@ def _scipy(fm: "ChainModel", rec: _Recorder, inputs: _Inputs, q0: np.ndarray, v0
     samples = kept if kept[-1] == samples[-1] else np.append(kept, samples[-1])
     method = "Radau" if integrator == "radau" else "BDF"
     tol_abs = rtol * 1e-3 if atol is None else atol
+    import scipy.integrate
     sol = scipy.integrate.solve_ivp(rhs, (0.0, duration), np.concatenate((q0, v0)), method=method,
                                     t_eval=samples, jac=jac, rtol=rtol, atol=tol_abs)
     for t, y in zip(sol.t, sol.y.T):

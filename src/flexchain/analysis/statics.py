@@ -56,7 +56,6 @@ from contextlib import contextmanager
 import numpy as np
 import pinocchio as pin
 import scipy.linalg
-import scipy.optimize
 
 from flexchain.validation import non_negative, positive, positive_int, vector
 from flexchain.summary import summary_repr
@@ -519,6 +518,7 @@ class _Solver:
         budget = self._budget(10 * self.max_step_iterations)
         if budget <= 0:
             return False, q, np.zeros((0, 0))
+        import scipy.optimize
         try:
             res = scipy.optimize.minimize(fun, q[free], jac=jac, hess=hess, method="trust-exact",
                                           options={"gtol": gtol, "maxiter": budget})

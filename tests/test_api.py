@@ -1,0 +1,111 @@
+"""The public surface: a short top level, lazy imports, and one release of deprecated aliases."""
+
+from __future__ import annotations
+
+import inspect
+import subprocess
+import sys
+import warnings
+
+import numpy as np
+import pytest
+
+import flexchain as fc
+from flexchain.deprecation import positional_keywords
+
+
+def test_top_level_is_short_and_every_name_resolves() -> None:
+    assert len(fc.__all__) <= 41
+    for name in fc.__all__:
+        assert getattr(fc, name) is not None, name
+    assert fc.errors.FlexchainError is fc.FlexchainError
+    assert set(fc.__all__) <= set(dir(fc))
+
+
+def test_import_flexchain_loads_no_heavy_dependency() -> None:
+    code = ("import sys, flexchain; "
+            "print(sorted(m for m in ('scipy', 'pinocchio', 'jinja2', 'lxml', 'flexchain.flexmodel')"
+            " if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]"
+
+
+def test_facade_does_not_load_scipy_integrate_or_optimize() -> None:
+    code = ("import sys, flexchain; flexchain.FlexModel; flexchain.Viewer; "
+            "print(sorted(m for m in ('scipy.integrate', 'scipy.optimize', 'matplotlib', 'meshcat')"
+            " if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]"
+
+
+@pytest.mark.parametrize("name", sorted(fc._MOVED))
+def test_moved_name_warns_with_its_new_path_and_is_the_same_object(name: str) -> None:
+    module, attr = fc._MOVED[name]
+    new = module if attr is None else f"{module}.{attr}"
+    with pytest.warns(DeprecationWarning, match=f"flexchain.{name} is deprecated.*use {new}$"):
+        old = getattr(fc, name)
+    target = sys.modules[module] if attr is None else getattr(sys.modules[module], attr)
+    assert old is target
+    assert name not in fc.__all__
+
+
+def test_unknown_name_is_an_attribute_error() -> None:
+    with pytest.raises(AttributeError, match="has no attribute 'nope'"):
+        fc.nope  # noqa: B018
+    with pytest.raises(AttributeError, match="has no attribute 'nope'"):
+        fc.analysis.nope  # noqa: B018
+
+
+def test_subpackages_import_their_modules_on_access() -> None:
+    assert fc.analysis.statics.StaticResult is fc.StaticResult
+    assert fc.chain.memory.data_bytes is sys.modules["flexchain.chain.memory"].data_bytes
+
+
+def test_export_integrators_renamed() -> None:
+    assert fc.export.MJCF_INTEGRATORS == ("Euler", "RK4", "implicit", "implicitfast")
+    with pytest.warns(DeprecationWarning, match="use flexchain.export.MJCF_INTEGRATORS"):
+        assert fc.export.INTEGRATORS is fc.export.MJCF_INTEGRATORS
+    assert "INTEGRATORS" not in fc.export.__all__
+
+
+@pytest.mark.parametrize("method, flags", [
+    ("static_equilibrium", ("gravity", "follower")), ("modes", ("gravity",)),
+    ("natural_frequencies", ("gravity",)), ("critical_time_step", ("gravity",)),
+    ("view", ("open",)), ("inverse_dynamics", ("gravity", "follower")),
+    ("forward_dynamics", ("gravity", "follower")), ("equations_of_motion", ("gravity",)),
+    ("energy", ("gravity",))])
+def test_booleans_are_keyword_only(method: str, flags: tuple[str, ...]) -> None:
+    params = inspect.signature(getattr(fc.FlexModel, method)).parameters
+    for flag in flags:
+        assert params[flag].kind is inspect.Parameter.KEYWORD_ONLY, (method, flag)
+
+
+def test_positional_booleans_still_work_for_one_release(paper_beam: fc.Beam) -> None:
+    model = fc.build(fc.FlexibleLink(paper_beam, segments=4))
+    q, v, a = np.full(4, 0.1), np.full(4, 0.2), np.full(4, 0.3)
+    w = (0.0, 0.0, -1.0, 0.0, 0.0, 0.0)
+    with pytest.warns(DeprecationWarning, match="passing gravity, follower positionally"):
+        old = model.inverse_dynamics(q, v, a, w, False, True)
+    np.testing.assert_array_equal(old, model.inverse_dynamics(q, v, a, w, gravity=False,
+                                                              follower=True))
+    with pytest.warns(DeprecationWarning, match="pass gravity=...$"):
+        old_e = model.energy(q, v, False)
+    assert old_e == model.energy(q, v, gravity=False)
+    with pytest.warns(DeprecationWarning):
+        eq = model.static_equilibrium((0, 0, -0.1), (0, 0, 0), False)
+    np.testing.assert_array_equal(eq.q, model.static_equilibrium((0, 0, -0.1), gravity=False).q)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        model.energy(q, v, gravity=False)
+
+
+def test_positional_keywords_refuses_a_value_given_twice() -> None:
+    @positional_keywords("flag")
+    def f(x: int, *, flag: bool = False) -> tuple[int, bool]:
+        return x, flag
+
+    with pytest.raises(TypeError, match="multiple values for argument 'flag'"):
+        f(1, True, flag=False)
+    with pytest.raises(TypeError):
+        f(1, True, False)
+    assert f(2, flag=True) == (2, True)
