@@ -20,12 +20,13 @@ def test_top_level_is_short_and_every_name_resolves() -> None:
         assert getattr(fc, name) is not None, name
     assert fc.errors.FlexchainError is fc.FlexchainError
     assert set(fc.__all__) <= set(dir(fc))
+    assert set(fc.__all__) == {"__version__", *fc._NAMES, *fc._SUBPACKAGES}
 
 
 def test_import_flexchain_loads_no_heavy_dependency() -> None:
     code = ("import sys, flexchain; "
-            "print(sorted(m for m in ('scipy', 'pinocchio', 'jinja2', 'lxml', 'flexchain.flexmodel')"
-            " if m in sys.modules))")
+            "print(sorted(m for m in ('scipy', 'pinocchio', 'jinja2', 'lxml', "
+            "'flexchain.flexmodel') if m in sys.modules))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[]"
 

@@ -71,7 +71,7 @@ def test_ci_script_runs_the_readme_command_last_with_ci_set(tmp_path: Path) -> N
     assert [c[0] for c in calls] == ["ign", "python3.11", "pip", "python"]
     assert calls[0][1] == "sdf --help"
     python, pip, pytest_call = calls[1:]
-    assert python[1] == "-m venv .venv" and pip[1] == "install .[test]"
+    assert python[1] == "-m venv .venv" and pip[1] == "install -c constraints.txt .[test]"
     # the effective last step: pytest with no arguments (no deselection), no PYTEST_ADDOPTS,
     # under CI=true although the caller did not set it
     assert pytest_call == ["python", "-m pytest", "true", "<unset>"]

@@ -143,7 +143,20 @@ _MOVED: dict[str, tuple[str, str | None]] = {
         "ViewerConnectionError", "ExportError")},
 }
 
-__all__ = ["__version__", *_NAMES, *_SUBPACKAGES]
+__all__ = [
+    "__version__",
+    # description
+    "Beam", "Rectangular", "Circular", "Tube", "SteppedBeam", "TaperedBeam", "FlexibleLink", "Hub",
+    "Arm", "DrivenJoint", "RigidLink",
+    # model, files and robots
+    "load", "build", "FlexModel", "urdf_string", "write_urdf", "read_urdf", "to_mjcf",
+    "write_mjcf", "to_sdf", "write_sdf", "attach", "splice", "Viewer",
+    # results, the base exception, constants
+    "StaticResult", "Modes", "Trajectory", "LinearModel", "EquationsOfMotion", "FlexchainError",
+    "STANDARD_GRAVITY",
+    # subpackages
+    "analysis", "chain", "description", "errors", "export", "io", "model", "robots", "view",
+]
 
 
 def __getattr__(name: str) -> Any:
@@ -170,8 +183,9 @@ def __dir__() -> list[str]:
 
 
 if TYPE_CHECKING:  # pragma: no cover
-    from flexchain import (analysis, analytic, chain, description, errors, export, io, model,
-                           paper, robots, view)
+    from flexchain import analysis, chain, description, errors, export, io, model, robots, view
+    from flexchain import analytic as analytic
+    from flexchain import paper as paper
     from flexchain.analysis.linearize import LinearModel
     from flexchain.analysis.modes import Modes
     from flexchain.analysis.statics import StaticResult

@@ -5,7 +5,8 @@ from __future__ import annotations
 import functools
 import inspect
 import warnings
-from typing import Any, Callable, TypeVar
+from collections.abc import Callable
+from typing import Any, TypeVar
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -29,7 +30,7 @@ def positional_keywords(*names: str) -> Callable[[F], F]:
                 if len(extra) > len(names):   # too many positionals: the function's own error
                     return func(*args, **kwargs)
                 given = names[: len(extra)]
-                for name, value in zip(given, extra):
+                for name, value in zip(given, extra, strict=True):
                     if name in kwargs:
                         raise TypeError(f"{func.__qualname__}() got multiple values for "
                                         f"argument {name!r}")

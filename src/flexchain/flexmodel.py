@@ -139,8 +139,8 @@ class FlexModel(ChainModel):
         """Natural frequencies in Hz, increasing (see :meth:`modes`)."""
         count, gravity = self._mode_args(count, gravity)
         with self.gravity_scope():
-            return modes_mod.natural_frequencies(self, count, about,  # type: ignore[arg-type]
-                                                 actuated, gravity)  # type: ignore[arg-type]
+            return modes_mod.natural_frequencies(
+                self, count, about, actuated, gravity)  # type: ignore[arg-type]
 
     def _mode_args(self, count: Any, gravity: Any) -> tuple[int | None, bool | None]:
         if count is not None:

@@ -2,8 +2,8 @@
 
 Each exporter reads a :class:`~flexchain.chain.tree.Tree` (bodies, joints, axes, k_i, d_i,
 q_ref, inertias), built from a :class:`~flexchain.description.link.FlexibleLink`, a
-:class:`~flexchain.chain.chain.Chain`, a loaded :class:`~flexchain.model.core.FlexModel` or a flexchain URDF,
-so anything flexchain can write as URDF it can write in these formats too.
+:class:`~flexchain.chain.chain.Chain`, a loaded :class:`~flexchain.flexmodel.FlexModel` or a
+flexchain URDF, so anything flexchain can write as URDF it can write in these formats too.
 """
 
 import warnings
