@@ -24,7 +24,6 @@ from flexchain.io.urdf_write import urdf_string
 from flexchain.model import dynamics
 from flexchain.model.core import ChainModel
 from flexchain.model.mimic import check_mode
-from flexchain.view.viewer import Viewer
 from flexchain.validation import boolean, finite_array, positive, positive_int
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -248,6 +247,8 @@ class FlexModel(ChainModel):
         ``package_dirs`` says where a robot's ``package://`` meshes are. The viewer prints its
         URL; close it (or let it go) to stop a server it started.
         """
+        from flexchain.view.viewer import Viewer
+
         viewer = Viewer(self, zmq_url=zmq_url, open=open, package_dirs=package_dirs)
         viewer.display(q, ghost=ghost, reference=reference, tip_force=tip_force, gravity=gravity,
                        color_by=color_by)
