@@ -14,7 +14,6 @@ from typing import Callable
 
 import numpy as np
 import scipy.linalg
-import scipy.optimize
 
 from flexchain.errors import StaticSolveError
 from flexchain.analysis.static_load import StaticLoad
@@ -234,6 +233,8 @@ class Continuation:
         budget = self._budget(10 * self.max_step_iterations)
         if budget <= 0:
             return False, q, np.zeros((0, 0))
+        import scipy.optimize
+
         try:
             res = scipy.optimize.minimize(fun, q[free], jac=jac, hess=hess, method="trust-exact",
                                           options={"gtol": gtol, "maxiter": budget})

@@ -35,7 +35,6 @@ from typing import TYPE_CHECKING, Any, Callable
 
 import numpy as np
 import pinocchio as pin
-import scipy.integrate
 
 from flexchain.validation import boolean, positive, vector
 from flexchain.analysis.energy_guard import ENERGY_TOL, EnergyGuard
@@ -525,8 +524,8 @@ def _default_step(fm: "ChainModel", integrator: str, q: np.ndarray) -> float:
 
 def _accel(fm: "ChainModel", inputs: _Inputs, t: float, q: np.ndarray, v: np.ndarray,
            gravity: bool, follower: bool) -> np.ndarray:
-    return fm.forward_dynamics(q, v, inputs.torque(t, q, v), inputs.wrench(t, q, v), gravity,
-                               follower)
+    return fm.forward_dynamics(q, v, inputs.torque(t, q, v), inputs.wrench(t, q, v),
+                               gravity=gravity, follower=follower)
 
 
 def _explicit(fm: "ChainModel", rec: _Recorder, inputs: _Inputs, q: np.ndarray, v: np.ndarray,
@@ -536,7 +535,8 @@ def _explicit(fm: "ChainModel", rec: _Recorder, inputs: _Inputs, q: np.ndarray, 
     for n in range(1, steps + 1):
         t = (n - 1) * h
         tau = inputs.torque(t, q, v)
-        a = fm.forward_dynamics(q, v, tau, inputs.wrench(t, q, v), gravity, follower)
+        a = fm.forward_dynamics(q, v, tau, inputs.wrench(t, q, v), gravity=gravity,
+                                follower=follower)
         if tau is not None:
             rec.add_work(float(tau @ v), h)
         v += h * a
@@ -1061,6 +1061,7 @@ def _scipy(fm: "ChainModel", rec: _Recorder, inputs: _Inputs, q0: np.ndarray, v0
     samples = kept if kept[-1] == samples[-1] else np.append(kept, samples[-1])
     method = "Radau" if integrator == "radau" else "BDF"
     tol_abs = rtol * 1e-3 if atol is None else atol
+    import scipy.integrate
     sol = scipy.integrate.solve_ivp(rhs, (0.0, duration), np.concatenate((q0, v0)), method=method,
                                     t_eval=samples, jac=jac, rtol=rtol, atol=tol_abs)
     for t, y in zip(sol.t, sol.y.T):
