@@ -889,7 +889,7 @@ def test_cli_mounts_spatial_links_and_arms(robots: Path, tmp_path: Path,
     fm = fc.load(out)
     assert fm.nv == 6 + 5 * 4 and int(fm.elastic.sum()) == 5 * 4
     # an arm spec (TOML) attaches as well: its driven joints join the robot's actuated ones
-    spec = Path(__file__).resolve().parents[1] / "examples" / "two_link_arm.toml"
+    spec = Path(__file__).resolve().parents[2] / "examples" / "two_link_arm.toml"
     arm = load_spec(spec)
     assert isinstance(arm, fc.Arm)
     out = tmp_path / "ur5_arm.urdf"

@@ -164,7 +164,7 @@ def test_arm_toml_spec_through_the_cli(tmp_path) -> None:
 
     from flexchain.io.spec import load_spec
 
-    spec = Path(__file__).resolve().parents[1] / "examples" / "two_link_arm.toml"
+    spec = Path(__file__).resolve().parents[2] / "examples" / "two_link_arm.toml"
     arm = load_spec(spec)
     assert isinstance(arm, Arm) and [type(p).__name__ for p in arm.parts] == [
         "DrivenJoint", "FlexibleLink", "DrivenJoint", "FlexibleLink"]

@@ -13,7 +13,7 @@ import pytest
 import flexchain as fc
 import reference_beam as rb
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 
 
 def run(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess:

@@ -30,7 +30,7 @@ from flexchain.errors import ExportError
 from conftest import require_module, require_tool
 from test_export import SPATIAL_CASES, _close, _full_mass, _ign, _sdf_model
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 
 CASES: dict[str, Callable[[], Any]] = {
     "hub": lambda: fc.FlexibleLink(fc.Beam.rectangular(0.5, 0.03, 0.002, 200e9, 7850.0),

@@ -26,7 +26,7 @@ from flexchain.export.source import as_tree
 
 from conftest import require_module, require_tool
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 
 
 @pytest.fixture
