@@ -1,4 +1,4 @@
-"""Hostile-but-fair inputs (issue 9, sections 2 to 5): every one is refused with a one-line error
+"""Hostile-but-fair inputs: every one is refused with a one-line error
 of the right type that names the field, or handled as documented, and no file is changed.
 
 Each test runs in its own temporary folder (the working directory too, so a stray relative

@@ -2,12 +2,12 @@
 
 Not a test module (pytest does not collect it). Usage, from the repository root::
 
-    nice -n 10 .venv/bin/python tests/mutation.py section            # default test files
-    nice -n 10 .venv/bin/python tests/mutation.py statics tests/test_statics.py
+    nice -n 10 .venv/bin/python tools/mutation.py section            # default test files
+    nice -n 10 .venv/bin/python tools/mutation.py statics tests/analysis/test_statics.py
 
 It copies the working tree (tracked and untracked, not ignored files) to
 ``/tmp/flexchain-mutmut/<module>``, writes a ``setup.cfg`` that tells mutmut to mutate only
-``src/flexchain/<module>.py`` and to run only the given test files, runs ``mutmut run`` with one
+the module's file (``SOURCES``: ``src/flexchain/<layer>/<file>.py``) and to run only the given test files, runs ``mutmut run`` with one
 worker (``FLEXCHAIN_MUTMUT_CHILDREN=<n>`` for more), and prints the score (killed / all mutants that some test executes) and the survivors
 (``mutmut show`` gives each one's diff). ``mutmut`` comes with the ``dev`` extra. Results stay in
 the scratch folder (``mutants/``), so a second run only re-tests what changed.
@@ -54,34 +54,41 @@ REPO = Path(__file__).resolve().parents[1]
 #: function, fastest first; a survivor costs all of them, so the selection is the module's
 #: own tests, not the whole suite.
 DEFAULT_TESTS: dict[str, list[str]] = {
-    "section": ["tests/test_mutants_section.py", "tests/test_sections.py",
-                "tests/test_off_defaults.py", "tests/test_urdf.py", "tests/test_spec.py"],
-    "chain": ["tests/test_mutants_chain.py", "tests/test_off_defaults.py", "tests/test_urdf.py",
-              "tests/test_dynamics.py", "tests/test_modes.py", "tests/test_nonuniform.py",
-              "tests/test_spatial.py::test_spatial_damping_ratio_is_that_of_the_first_mode"],
-    "urdf_write": ["tests/test_mutants_urdf_write.py", "tests/test_urdf.py",
-                   "tests/test_off_defaults.py", "tests/test_sections.py",
-                   "tests/test_load_errors.py"],
-    "urdf_read": ["tests/test_mutants_urdf_read.py", "tests/test_urdf.py", "tests/test_off_defaults.py", "tests/test_load_errors.py",
-                  "tests/test_spec.py"],
-    "statics": ["tests/test_mutants_statics.py", "tests/test_statics.py",
-                "tests/test_statics_branches.py", "tests/test_off_defaults.py"],
-    "dynamics": ["tests/test_mutants_dynamics.py", "tests/test_dynamics.py",
-                 "tests/test_off_defaults.py"],
-    # test_mutants_simulate.py: the scipy drivers, the default step, the failure reports (2 s);
+    "section": ["tests/description/test_sections.py", "tests/test_off_defaults.py",
+                "tests/io/test_urdf_write.py", "tests/description/test_beam.py"],
+    "chain": ["tests/chain/test_chain.py", "tests/test_off_defaults.py", "tests/io/test_urdf_write.py",
+              "tests/model/test_dynamics.py", "tests/analysis/test_modes.py",
+              "tests/description/test_nonuniform.py",
+              "tests/analysis/test_spatial.py::test_spatial_damping_ratio_is_that_of_the_first_mode"],
+    "urdf_write": ["tests/io/test_urdf_write.py", "tests/test_off_defaults.py",
+                   "tests/description/test_sections.py", "tests/io/test_urdf_read.py"],
+    "urdf_read": ["tests/io/test_urdf_read.py", "tests/io/test_urdf_write.py",
+                  "tests/test_off_defaults.py", "tests/description/test_beam.py"],
+    "statics": ["tests/analysis/test_statics.py", "tests/analysis/test_statics_branches.py",
+                "tests/test_off_defaults.py"],
+    "dynamics": ["tests/model/test_dynamics.py", "tests/test_off_defaults.py"],
+    # tests/analysis/test_simulate.py: the scipy drivers, the default step, the failure reports;
     # the one energy-guard test that makes every implicit step gain energy (0.6 s) reads the
     # refusal's text and hint
-    "simulate": ["tests/test_mutants_simulate.py", "tests/test_simulate.py",
-                 "tests/test_dynamics_integrators.py", "tests/test_off_defaults.py",
-                 "tests/test_energy_guard.py::test_check_that_cannot_be_met_raises_with_what_works"],
-    "integrators": ["tests/test_mutants_simulate.py", "tests/test_simulate.py",
-                    "tests/test_dynamics_integrators.py", "tests/test_off_defaults.py"],
-    # test_cli.py runs the CLI in subprocesses, which mutmut's trampolines cannot see;
+    "simulate": ["tests/analysis/test_simulate.py", "tests/analysis/test_integrators.py",
+                 "tests/test_off_defaults.py",
+                 "tests/analysis/test_energy_guard.py::test_check_that_cannot_be_met_raises_with_what_works"],
+    "integrators": ["tests/analysis/test_simulate.py", "tests/analysis/test_integrators.py",
+                    "tests/test_off_defaults.py"],
+    # tests/cli/test_cli.py runs the CLI in subprocesses, which mutmut's trampolines cannot see;
     # test_cli_numbers.py, test_cli_bending.py and test_cli_inprocess.py (export, splice,
     # attach) call cli.main in-process (0.1-0.7 s a test)
-    "cli": ["tests/test_mutants_cli.py", "tests/test_cli_inprocess.py", "tests/test_cli_numbers.py",
-            "tests/test_cli_bending.py"],
-    "view": ["tests/test_mutants_view.py", "tests/test_view.py", "tests/test_view_overlays.py"],
+    "cli": ["tests/cli/test_cli_inprocess.py", "tests/cli/test_cli_numbers.py",
+            "tests/cli/test_cli_bending.py"],
+    "view": ["tests/view/test_view.py", "tests/view/test_view_overlays.py"],
+}
+
+#: Where each module's source lives, under src/flexchain/.
+SOURCES: dict[str, str] = {
+    "section": "description/section", "chain": "chain/chain", "urdf_write": "io/urdf_write",
+    "urdf_read": "io/urdf_read", "statics": "analysis/statics", "dynamics": "model/dynamics",
+    "simulate": "analysis/simulate", "integrators": "analysis/integrators", "cli": "cli/main",
+    "view": "view/viewer",
 }
 
 #: Slow tests left out of a module's run (by default selection only): each adds no kill there,
@@ -103,9 +110,9 @@ DEFAULT_DESELECT: dict[str, list[str]] = {
 #: costs (29 s -> 14 s for the three files).
 DEFAULT_DESELECT["simulate"] = [
     _EXPLICIT_FOLLOWER,
-    "tests/test_dynamics_integrators.py::test_release_under_gravity_accuracy_energy_and_cost[200]",
-    "tests/test_dynamics_integrators.py::test_random_start_does_not_gain_energy[200]",
-    "tests/test_simulate.py::test_implicit_far_above_the_explicit_limit[200-None]",
+    "tests/analysis/test_integrators.py::test_release_under_gravity_accuracy_energy_and_cost[200]",
+    "tests/analysis/test_integrators.py::test_random_start_does_not_gain_energy[200]",
+    "tests/analysis/test_simulate.py::test_implicit_far_above_the_explicit_limit[200-None]",
 ]
 
 COPY_SKIP = {".venv", "mutants", ".hypothesis", ".pytest_cache", "__pycache__"}
@@ -126,11 +133,11 @@ def _copy_tree(target: Path) -> None:
 
 def _setup_cfg(module: str, tests: list[str], deselect: list[str]) -> str:
     lines = ["[mutmut]", "source_paths = src/flexchain",
-             f"only_mutate = src/flexchain/{module}.py",
+             f"only_mutate = src/flexchain/{SOURCES.get(module, module)}.py",
              "pytest_add_cli_args_test_selection ="] + [f"    {t}" for t in tests] + [
              "pytest_add_cli_args =", "    -p", "    no:cacheprovider", "    -x",
              # measures the memory of a child process, which reads 0 under mutmut's runner
-             "    --deselect", "    tests/test_load_errors.py::test_memory_estimate_matches_measurement"]
+             "    --deselect", "    tests/io/test_urdf_read.py::test_memory_estimate_matches_measurement"]
     for nodeid in deselect:
         lines += ["    --deselect", f"    {nodeid}"]
     lines += ["also_copy =", "    urdf_templates", "    examples", "    README.md", "    docs",
@@ -139,7 +146,7 @@ def _setup_cfg(module: str, tests: list[str], deselect: list[str]) -> str:
 
 
 def _meta(work: Path, module: str) -> Path:
-    return work / "mutants" / "src" / "flexchain" / f"{module}.py.meta"
+    return work / "mutants" / "src" / "flexchain" / f"{SOURCES.get(module, module)}.py.meta"
 
 
 def wilson_interval(killed: int, tested: int, z: float = 1.96) -> tuple[float, float]:

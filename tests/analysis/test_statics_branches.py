@@ -1,4 +1,4 @@
-"""Statics never returns an unstable or disconnected branch as converged (issue 9, part 1).
+"""Statics never returns an unstable or disconnected branch as converged.
 
 References, none of which shares code with the solver under test:
 
@@ -105,8 +105,8 @@ def test_large_tip_force_matches_a_fixed_step_continuation(n: int, alpha: float)
     np.testing.assert_allclose(eq.q, ref, atol=1e-8)
 
 
-def test_alpha_50_numbers_of_the_issue() -> None:
-    # Issue 9: the right answer is tip ≈ (0.100, −0.459) m at energy −111.2 J; the elastica
+def test_alpha_50_reaches_the_elasticas_tip_and_energy() -> None:
+    # The right answer is tip ≈ (0.100, −0.459) m at energy −111.2 J; the elastica
     # gives (0.1000, −0.4586) m and −111.24 J (the chain at N = 50 is 3.5e-4 L off, above).
     beam = _strip()
     P = 50.0 * beam.EI / L**2

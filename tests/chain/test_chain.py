@@ -1,4 +1,4 @@
-"""The chain's bodies away from the defaults: the cases mutation testing of ``chain`` found open.
+"""The chain's bodies, joints and springs, away from the defaults.
 
 References: the independent planar chain of ``tests/reference_planar.py`` and the textbook box
 inertia of ``tests/reference_beam.py``; nothing here takes a number from flexchain's layout.

@@ -1,7 +1,7 @@
 """``flexchain export``, ``splice`` and ``attach`` run in-process, checked on the numbers they write.
 
-``tests/test_cli.py`` and the robot tests run these commands in subprocesses or through the
-library, which mutation testing cannot see; here ``flexchain.cli.main.main`` is called directly. Every
+``tests/cli/test_cli.py`` and the robot tests run these commands in subprocesses or through the
+library; here ``flexchain.cli.main.main`` is called directly. Every
 written file is read back with lxml (not with flexchain's reader) and its joint stiffnesses,
 damping, masses, poses and options are compared with hand formulas from the beam's parameters:
 bending k = E·I/l (I = w t³/12, l = L/N), Hencky pieces of L/(2N), L/N, …, L/(2N) carrying
@@ -390,7 +390,7 @@ def test_attach_from_a_spec_file(tmp_path, capsys) -> None:
     assert _urdf_springs(_xml(out)) == pytest.approx({"p_j1": k, "p_j2": k}, rel=REL)
 
 
-# -- options the mutation sample showed unchecked (issue 10) ----------------------------------------
+# -- generate and static options, argparse errors, Ctrl-C, the simulate keywords --------------------
 def test_generate_from_a_spec_uses_the_spec_and_prints_its_mass(tmp_path, capsys) -> None:
     # A link spec: its (non-default) numbers must be the ones written and printed.
     spec = tmp_path / "link.toml"
