@@ -392,6 +392,7 @@ def test_simulation_bytes_matches_what_is_kept() -> None:
 
 
 # -- the command line ----------------------------------------------------------------------------------
+@pytest.mark.slow
 def test_cli_zmq_url_garbage_and_nobody_answering(folder: Folder) -> None:
     out = run_cli("view", str(folder.urdf), "--zmq-url", "garbage", timeout=60)
     one_line_error(out, "zmq_url", "garbage")
@@ -477,6 +478,7 @@ def _as_from_a_terminal() -> None:
     signal.pthread_sigmask(signal.SIG_UNBLOCK, [signal.SIGINT])
 
 
+@pytest.mark.slow
 def test_cli_ctrl_c_during_simulate(folder: Folder) -> None:
     proc = subprocess.Popen([sys.executable, "-m", "flexchain", "simulate", str(folder.urdf),
                              "--duration", "1e5", "--integrator", "explicit", "-o", "t.npz"],
@@ -623,6 +625,7 @@ def test_read_only_folder_refused_before_work(folder: Folder) -> None:  # pragma
 
 
 # == 4. memory and size guards =======================================================================
+@pytest.mark.slow
 def test_cli_generate_refuses_what_could_not_be_loaded(folder: Folder) -> None:
     start = time.perf_counter()
     out = run_cli("generate", "--segments", "1000000", "-o", "big.urdf", cwd=folder.path)
@@ -634,6 +637,7 @@ def _limit_address_space() -> None:
     resource.setrlimit(resource.RLIMIT_AS, (2_000_000 * 1024, 2_000_000 * 1024))  # ulimit -v
 
 
+@pytest.mark.slow
 def test_cli_generate_force_under_a_memory_limit(folder: Folder) -> None:
     out = run_cli("generate", "--segments", "300", "-o", "n300.urdf", cwd=folder.path,
                   preexec=_limit_address_space)
@@ -654,6 +658,7 @@ except fc.ModelTooLargeError as exc:
 """
 
 
+@pytest.mark.slow
 def test_n300_refused_cleanly_under_ulimit_v() -> None:
     out = subprocess.run([sys.executable, "-c", LOAD_UNDER_LIMIT], capture_output=True,
                          text=True, timeout=120, preexec_fn=_limit_address_space)
@@ -681,6 +686,7 @@ def test_joints_counted_while_streaming_before_reading(folder: Folder,
         fc.load(big)
 
 
+@pytest.mark.slow
 def test_memory_limits_reports_rlimit() -> None:
     code = "import flexchain as fc; print(sorted(fc.chain.memory.memory_limits()))"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
@@ -714,6 +720,7 @@ def test_public_methods_have_explicit_keywords() -> None:
         assert inspect.Parameter.VAR_KEYWORD not in kinds, name
 
 
+@pytest.mark.slow
 def test_mujoco_log_is_not_committed() -> None:
     assert "MUJOCO_LOG.TXT" in (REPO / ".gitignore").read_text().split()
     tracked = subprocess.run(["git", "ls-files", "MUJOCO_LOG.TXT"], cwd=REPO,

@@ -163,6 +163,7 @@ def test_beam_theory_beside_the_paper(report: paper.PaperReport) -> None:
     assert diff == pytest.approx(1 - math.cos(angle), rel=1e-3)
 
 
+@pytest.mark.slow
 def test_flexchain_paper_command() -> None:
     out = subprocess.run([sys.executable, "-m", "flexchain", "paper"], capture_output=True,
                          text=True, timeout=300)

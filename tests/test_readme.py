@@ -5,6 +5,8 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
+import pytest
+
 REPO = Path(__file__).resolve().parents[1]
 
 
@@ -64,6 +66,7 @@ def _run_ci(tmp_path: Path, pytest_status: int, tools: bool = True) -> tuple[int
     return out.returncode, calls
 
 
+@pytest.mark.slow
 def test_ci_script_runs_the_readme_command_last_with_ci_set(tmp_path: Path) -> None:
     status, calls = _run_ci(tmp_path, 0)
     assert status == 0
@@ -78,12 +81,14 @@ def test_ci_script_runs_the_readme_command_last_with_ci_set(tmp_path: Path) -> N
     assert all(call[2] == "true" for call in calls)
 
 
+@pytest.mark.slow
 def test_ci_script_exit_status_is_the_test_run(tmp_path: Path) -> None:
     # A failing test run fails the script: nothing after the test command hides its status.
     status, calls = _run_ci(tmp_path, 3)
     assert status == 3 and calls[-1][:2] == ["python", "-m pytest"]
 
 
+@pytest.mark.slow
 def test_ci_script_installs_missing_tools(tmp_path: Path) -> None:
     status, calls = _run_ci(tmp_path, 0, tools=False)
     assert status == 0

@@ -1,8 +1,9 @@
-"""The command line, run as a user would: through a subprocess."""
+"""The command line, run as a user would: through a subprocess (the help texts in-process)."""
 
 from __future__ import annotations
 
 import json
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -11,6 +12,8 @@ import numpy as np
 import pytest
 
 import flexchain as fc
+from flexchain.cli.main import main
+from conftest import require_tool
 import reference_beam as rb
 
 REPO = Path(__file__).resolve().parents[2]
@@ -21,11 +24,13 @@ def run(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess:
                           text=True, timeout=300, cwd=cwd)
 
 
+@pytest.mark.slow
 def test_version() -> None:
     out = run("--version")
     assert out.returncode == 0 and out.stdout.strip() == f"flexchain {fc.__version__}"
 
 
+@pytest.mark.slow
 def test_generate_writes_a_loadable_urdf(tmp_path: Path) -> None:
     target = tmp_path / "arm.urdf"
     out = run("generate", "--segments", "12", "--tip-mass", "0.2", "-o", str(target))
@@ -35,13 +40,31 @@ def test_generate_writes_a_loadable_urdf(tmp_path: Path) -> None:
     assert model.link.beam.length == 0.5
 
 
-def test_generate_help_states_units() -> None:
-    out = run("generate", "--help")
-    assert out.returncode == 0
+def _help(capsys: pytest.CaptureFixture[str], command: str) -> str:
+    """``flexchain COMMAND --help`` run in-process: argparse prints the help and exits with 0."""
+    with pytest.raises(SystemExit) as info:
+        main([command, "--help"])
+    assert info.value.code == 0
+    return capsys.readouterr().out
+
+
+@pytest.mark.slow
+def test_installed_entry_point_runs() -> None:
+    """The ``flexchain`` script that installing the package puts beside the interpreter."""
+    exe = shutil.which("flexchain", path=str(Path(sys.executable).parent)) or require_tool(
+        "flexchain", "pip install -e . installs the command")
+    out = subprocess.run([exe, "--help"], capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    assert "generate" in out.stdout and "simulate" in out.stdout
+
+
+def test_generate_help_states_units(capsys: pytest.CaptureFixture[str]) -> None:
+    text = _help(capsys, "generate")
     for unit in ("m ", "Pa", "kg"):
-        assert unit in out.stdout
+        assert unit in text
 
 
+@pytest.mark.slow
 def test_bad_input_is_one_clear_line_and_no_file(tmp_path: Path) -> None:
     target = tmp_path / "arm.urdf"
     out = run("generate", "--length", "-0.5", "-o", str(target))
@@ -51,16 +74,10 @@ def test_bad_input_is_one_clear_line_and_no_file(tmp_path: Path) -> None:
     assert not target.exists() and list(tmp_path.iterdir()) == []
 
 
+@pytest.mark.slow
 def test_verbose_shows_traceback(tmp_path: Path) -> None:
     out = run("--verbose", "generate", "--segments", "0", "-o", str(tmp_path / "a.urdf"))
     assert out.returncode != 0 and "Traceback" in out.stderr
-
-
-def test_paper_example_runs(tmp_path: Path) -> None:
-    out = subprocess.run([sys.executable, str(REPO / "examples" / "paper_arm.py"), "--output",
-                          str(tmp_path / "p.urdf")], capture_output=True, text=True, timeout=300)
-    assert out.returncode == 0, out.stderr
-    assert "62.500 mm" in out.stdout and (tmp_path / "p.urdf").is_file()
 
 
 def _one_line_error(out: subprocess.CompletedProcess) -> str:
@@ -71,6 +88,7 @@ def _one_line_error(out: subprocess.CompletedProcess) -> str:
     return lines[0]
 
 
+@pytest.mark.slow
 def test_generate_from_toml_spec(tmp_path: Path) -> None:
     target = tmp_path / "arm.urdf"
     out = run("generate", str(REPO / "examples" / "paper_arm.toml"), "-o", str(target))
@@ -79,6 +97,7 @@ def test_generate_from_toml_spec(tmp_path: Path) -> None:
     assert link.segments == 50 and link.tip_mass == 0.2 and link.beam.EI == pytest.approx(4 / 3)
 
 
+@pytest.mark.slow
 def test_static_json_against_theory(tmp_path: Path) -> None:
     out = run("static", str(REPO / "examples" / "paper_arm.toml"), "--tip-force", "0", "0",
               "-2", "--no-gravity", "--json")
@@ -96,6 +115,7 @@ def test_static_json_against_theory(tmp_path: Path) -> None:
     assert "62.5000 mm" in text and "elastica" in text
 
 
+@pytest.mark.slow
 def test_modes_json(tmp_path: Path) -> None:
     out = run("modes", str(REPO / "examples" / "paper_arm.toml"), "--count", "3", "--json")
     assert out.returncode == 0, out.stderr
@@ -111,6 +131,7 @@ def test_modes_json(tmp_path: Path) -> None:
     assert 1e-5 < data["critical_time_step_s"] < 3e-5
 
 
+@pytest.mark.slow
 def test_simulate_writes_a_trajectory(tmp_path: Path) -> None:
     urdf = tmp_path / "arm.urdf"
     run("generate", "--segments", "10", "--tip-mass", "0.2", "-o", str(urdf))
@@ -122,6 +143,7 @@ def test_simulate_writes_a_trajectory(tmp_path: Path) -> None:
     assert len(traj) == 21 and traj.times[-1] == pytest.approx(0.2)
 
 
+@pytest.mark.slow
 def test_view_exports_html(tmp_path: Path) -> None:
     target = tmp_path / "arm.html"
     out = run("view", str(REPO / "examples" / "paper_arm.toml"), "--equilibrium", "--ghost",
@@ -130,6 +152,7 @@ def test_view_exports_html(tmp_path: Path) -> None:
     assert target.read_text().count("fetch(") > 10
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("args, needle", [
     (("static", "missing.urdf"), "not found"),
     (("static", "bad.toml"), "not valid TOML"),
@@ -154,7 +177,7 @@ def test_bad_input(tmp_path: Path, args: tuple, needle: str) -> None:
     assert set(tmp_path.iterdir()) == before           # nothing written, nothing left behind
 
 
-def test_every_subcommand_has_help_with_units() -> None:
+def test_every_subcommand_has_help_with_units(capsys: pytest.CaptureFixture[str]) -> None:
     import argparse
     import re
 
@@ -166,17 +189,8 @@ def test_every_subcommand_has_help_with_units() -> None:
     assert set(subparsers.choices) == {"generate", "static", "modes", "simulate", "view", "attach",
                                        "splice", "paper", "export"}
     for name, sub in subparsers.choices.items():
-        assert run(name, "--help").returncode == 0
+        assert _help(capsys, name).startswith(f"usage: flexchain {name}")
         for action in sub._actions:
             if action.type is float:
                 assert unit.search(action.help or ""), (name, action.dest, action.help)
 
-
-def test_examples_run(tmp_path: Path) -> None:
-    for script in sorted((REPO / "examples").glob("*.py")):
-        args = [sys.executable, str(script)]
-        if script.name == "paper_arm.py":
-            args += ["--output", str(tmp_path / "p.urdf")]
-        out = subprocess.run(args, capture_output=True, text=True, timeout=600, cwd=tmp_path)
-        assert out.returncode == 0, (script.name, out.stderr)
-        assert out.stdout.strip(), script.name

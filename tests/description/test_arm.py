@@ -157,6 +157,7 @@ def test_memory_refusal_names_the_largest_arm() -> None:
         fc.build(arm, max_memory=budget)
 
 
+@pytest.mark.slow
 def test_arm_toml_spec_through_the_cli(tmp_path) -> None:
     import subprocess
     import sys
@@ -240,6 +241,7 @@ def test_arm_round_trip_and_aba_inverts_rnea(arm: Arm, seed: int) -> None:
                                atol=1e-10 * (m_norm * np.abs(a).max() + np.abs(tau).max()))
 
 
+@pytest.mark.slow
 def test_arm_and_spatial_urdfs_pass_check_urdf_and_pinocchio(tmp_path) -> None:
     import subprocess
 

@@ -354,6 +354,7 @@ def _close(a: Any, b: Any, where: str = "") -> None:
         assert a == b, (where, a, b)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("kind", ["paper", "lateral_damped", "massless_tip"])
 def test_sdf_validates_and_agrees_with_sdformats_urdf_conversion(
         kind: str, paper_beam: fc.Beam, tmp_path: Path) -> None:
@@ -383,6 +384,7 @@ def test_sdf_validates_and_agrees_with_sdformats_urdf_conversion(
     assert total == pytest.approx(link.total_mass, rel=1e-12)
 
 
+@pytest.mark.slow
 def test_sdf_of_a_hub_validates(paper_beam: fc.Beam, tmp_path: Path) -> None:
     link = fc.FlexibleLink(paper_beam, segments=3, plane="lateral", hub=fc.Hub(5e-3))
     path = fc.write_sdf(link, tmp_path / "hub.sdf", world=False)
@@ -395,6 +397,7 @@ def test_sdf_of_a_hub_validates(paper_beam: fc.Beam, tmp_path: Path) -> None:
     assert out.returncode == 0 and "Valid" in out.stdout, out.stdout + out.stderr
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("gazebo", [False, True])
 def test_converted_urdf_of_a_hub_validates(paper_beam: fc.Beam, tmp_path: Path,
                                            gazebo: bool) -> None:
@@ -417,6 +420,7 @@ def test_converted_urdf_of_a_hub_validates(paper_beam: fc.Beam, tmp_path: Path,
         assert joints["hub"]["type"] == "revolute" and {"j1", "j2", "j3"} <= set(joints)
 
 
+@pytest.mark.slow
 def test_urdf_world_link_changes_no_physics(paper_link: fc.FlexibleLink, tmp_path: Path) -> None:
     check_urdf = require_tool("check_urdf", "apt-get install liburdfdom-tools")
     path = fc.write_urdf(paper_link, tmp_path / "arm.urdf", world=True)
@@ -538,6 +542,7 @@ def test_mujoco_statics_and_frequencies_of_spatial_link_and_arm(mujoco: Any, kin
     assert np.allclose(mj_hz, ours, rtol=1e-7, atol=0)    # measured <= 4.5e-9 (MIN_INERTIA)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("kind", ["spatial_circular", "two_link_arm"])
 def test_sdf_of_spatial_link_and_arm(kind: str, tmp_path: Path) -> None:
     # flexchain's SDF validates and keeps every joint, spring, damping and mass. SDFormat's URDF
@@ -582,6 +587,7 @@ def test_sdf_of_spatial_link_and_arm(kind: str, tmp_path: Path) -> None:
 
 
 # -- a spliced robot -------------------------------------------------------------------------------
+@pytest.mark.slow
 @pytest.mark.filterwarnings("ignore:splice. the flexible link's length:UserWarning")
 def test_cli_export_of_a_spliced_ur5(mujoco: Any, tmp_path: Path,
                                      capsys: pytest.CaptureFixture[str]) -> None:

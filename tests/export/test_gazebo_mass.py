@@ -107,6 +107,7 @@ def test_sdformat_keeps_every_link_and_agrees_with_write_sdf(kind: str, tmp_path
     assert tip in a["frames"]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("kind", ["hub", "spatial_rectangular", "two_link_arm"])
 def test_urdf_tools_accept_it_and_mujoco_gives_the_same_frequencies(kind: str,
                                                                     tmp_path: Path) -> None:

@@ -162,6 +162,7 @@ print(peak() - before)
 """
 
 
+@pytest.mark.slow
 def test_memory_estimate_matches_measurement() -> None:
     # The estimate must cover the real peak of building Data, and not overstate it much.
     nv = 200

@@ -38,6 +38,7 @@ def _check_urdf(path: Path) -> None:
     assert "Successfully Parsed XML" in out.stdout
 
 
+@pytest.mark.slow
 def test_paper_arm_urdf_passes_all_parsers(paper_beam: fc.Beam, tmp_path: Path) -> None:
     link = fc.FlexibleLink(paper_beam, segments=50, tip_mass=0.2, damping_ratio=0.02)
     path = fc.write_urdf(link, tmp_path / "arm.urdf")
@@ -146,6 +147,7 @@ def test_round_trip_is_exact(link: fc.FlexibleLink) -> None:
         assert model.model.damping[idx] == model.damping[idx]
 
 
+@pytest.mark.slow
 @settings(max_examples=8, deadline=None)
 @given(link=links(max_segments=6))
 def test_random_specs_pass_yourdfpy_and_check_urdf(link: fc.FlexibleLink, tmp_path_factory) -> None:

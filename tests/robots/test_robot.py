@@ -432,6 +432,7 @@ def _written(robots: Path, tmp: Path) -> list[Path]:
     return out
 
 
+@pytest.mark.slow
 def test_every_written_file_passes_check_urdf_and_yourdfpy(robots: Path, tmp_path: Path) -> None:
     exe = require_tool("check_urdf", "apt-get install liburdfdom-tools")
     for path in _written(robots, tmp_path):
@@ -774,6 +775,7 @@ def test_continuous_joints_become_unbounded_revolute_ones(robots: Path) -> None:
 
 
 # -- an Arm mounted on a robot ---------------------------------------------------------------------------
+@pytest.mark.slow
 def test_attach_mounts_a_whole_arm(robots: Path, tmp_path: Path) -> None:
     """A two-joint arm (rigid upper link, spatial and axial flexible forearm) on a UR5's tool0:
     every name it writes is prefixed, its driven joints actuated, its elastic joints elastic,
@@ -1211,6 +1213,7 @@ def test_what_is_not_one_tree_is_refused_by_name(body: str, message: str) -> Non
             call()
 
 
+@pytest.mark.slow
 def test_trees_hung_from_one_world_link_mount_and_load(tmp_path: Path) -> None:
     """xacro output often puts a robot and its surroundings under one `world` link with fixed
     joints: accepted, and every frame stays where Pinocchio's plain parse of the file puts it."""

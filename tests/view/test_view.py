@@ -52,6 +52,7 @@ def _screenshot(html: Path, png: Path, tmp_path: Path) -> np.ndarray:
     return np.asarray(Image.open(png).convert("RGB")).astype(int)
 
 
+@pytest.mark.slow
 def test_static_html_renders_the_deformed_arm(paper_arm: fc.FlexModel, tmp_path: Path) -> None:
     eq = paper_arm.static_equilibrium(tip_force=(0, 0, -3.0))
     with fc.view.viewer.Viewer(paper_arm) as viewer:
