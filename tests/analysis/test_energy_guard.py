@@ -67,7 +67,7 @@ def test_check_that_cannot_be_met_raises_with_what_works(paper_beam: fc.Beam) ->
 def test_release_under_gravity_does_not_trigger_the_check(paper_beam: fc.Beam) -> None:
     # The undamped release at rho_inf = 1, dt = 5 ms, whose energy stays within 1 % (measured
     # drift 1e-5 of the kinetic energy reached): the check must not fire, here nor at the
-    # default at 10 ms. (6 s at N = 50 and 200: tests/test_dynamics_integrators.py.)
+    # default at 10 ms. (6 s at N = 50 and 200: tests/analysis/test_integrators.py.)
     model = _arm(paper_beam, 20)
     for rho, dt in ((1.0, 0.005), (None, 0.01)):
         traj = model.simulate(2.0, dt=dt, q0=np.zeros(20), rho_inf=rho, progress=False)

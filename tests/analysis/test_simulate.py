@@ -77,7 +77,7 @@ def test_explicit_energy_at_its_stable_step(paper_beam: fc.Beam) -> None:
     assert np.diff(_crossings(traj.times, z)).mean() == pytest.approx(md.periods[0], rel=5e-3)
 
 
-# (rho_inf = 0.8 at N = 50 on this very run: test_dynamics_integrators.py::test_rho_08_keeps_...)
+# (rho_inf = 0.8 at N = 50 on this very run: test_integrators.py::test_rho_08_keeps_...)
 @pytest.mark.parametrize("n, rho", [(50, None), (200, None), (50, 1.0)])
 def test_implicit_far_above_the_explicit_limit(paper_beam: fc.Beam, n: int,
                                                rho: float | None) -> None:

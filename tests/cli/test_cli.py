@@ -122,7 +122,7 @@ def test_modes_json(tmp_path: Path) -> None:
     data = json.loads(out.stdout)
     # Against the frequency equation with a tip mass (tests/reference_beam.py), not the CLI's
     # own beam-theory column. Measured at N = 50: 6.0e-5, 2.6e-4, 4.6e-4; bound 2.5·c_k/N²
-    # with the cantilever's c_k of tests/test_modes.py (0.229, 0.794, 1.299).
+    # with the cantilever's c_k of tests/analysis/test_modes.py (0.229, 0.794, 1.299).
     ref = rb.cantilever_frequencies(0.5, 200e9 * 0.08 * 0.001**3 / 12, 7850.0 * 0.08 * 0.001, 3,
                                     tip_mass=0.2) / (2 * np.pi)
     for f, f_ref, c in zip(data["frequencies_hz"], ref, (0.229, 0.794, 1.299), strict=True):

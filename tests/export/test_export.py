@@ -551,7 +551,7 @@ def test_sdf_of_spatial_link_and_arm(kind: str, tmp_path: Path) -> None:
     # shoulder_out/elbow_out, whose rotor inertia is the joint's) together with everything after
     # it, so only the part before the first such link survives `ign sdf -p` (shown below for
     # the plain URDF; urdf_string(gazebo=True), which gives those links a mass without
-    # changing the dynamics, keeps every link: tests/test_gazebo_mass.py).
+    # changing the dynamics, keeps every link: tests/export/test_gazebo_mass.py).
     make, _ = SPATIAL_CASES[kind]
     src = make()
     tree = as_tree(src)

@@ -97,7 +97,7 @@ SPLICES = [("ur5", "forearm_link"), ("panda", "panda_link4")]
 
 def _rigid(robots: Path, name: str) -> pin.Model:
     """The rigid robot as its URDF says, mimic joints following (the Panda's second finger):
-    Pinocchio's kinematics with mimic joints are checked in tests/test_mimic.py."""
+    Pinocchio's kinematics with mimic joints are checked in tests/model/test_mimic.py."""
     return pin.buildModelFromUrdf(str(_urdf(robots, name)), mimic=True)
 
 
