@@ -1,22 +1,8 @@
-"""simulate.py's drivers against closed-form physics: tests written from mutmut's survivors.
+"""Time simulation against the model's own modal analysis, energy, damping theory and Radau.
 
-Each test holds a run to numbers computed here by hand (or by ``tests/reference_planar.py``,
-``tests/reference_beam.py``), never by flexchain. The models are the smallest that carry the
-physics, so that every test takes a fraction of a second:
-
-- a one-joint chain (Hencky layout, N = 1): the joint at L/2, one moving piece of length
-  l = L/2 and mass m_p = ρA·L/2 on a spring k = EI/L. Its inertia about the joint is
-  J_e = m_p (l²/3 + c²/12) + m_t l² (a box piece of side c across the bending plane, and the
-  payload m_t at the tip), so without gravity J_e q̈ + k q = 0 exactly (the piece turns about a
-  fixed axis: M is constant, no Coriolis term), ω² = k/J_e, and with gravity
-  J_e q̈ + k q = M_g cos q, M_g = g (m_p l/2 + m_t l);
-- the same beam on a hub about z (lateral plane): rigid inertia about the hub axis
-  J = J_hub + ρA L³/3 + ρA L c²/12, and the angular momentum about the hub axis,
-  h = M(q)[0]·v (M from the independent planar chain), grows by exactly the applied torque
-  plus the tip moment about z: ḣ = τ + m_z, whatever the beam's flexibility.
-
-References for the scipy integrators (``"radau"``, ``"bdf"``) use solve_ivp's error control
-only through ``rtol``/``atol``: bounds are stated against the measured error.
+Free vibrations start from the gravity equilibrium of the paper arm (0.2 kg payload) displaced
+along its first mode, which keeps the response close to a single mode so that the period and
+the amplitude can be read off the tip motion.
 """
 
 from __future__ import annotations
@@ -29,9 +15,254 @@ import scipy.integrate
 import scipy.linalg
 
 import flexchain as fc
+import flexchain.analysis.simulate as sim_mod
+from flexchain.analysis.integrators import StepSolver
+from flexchain.analysis.simulate import STEPS_PER_PERIOD, _Implicit
 import reference_beam as rb
 import reference_planar as rp
-from flexchain.analysis.simulate import STEPS_PER_PERIOD, _Implicit
+
+
+def _arm(beam: fc.Beam, n: int, **kw) -> fc.FlexModel:
+    return fc.build(fc.FlexibleLink(beam, segments=n, tip_mass=0.2, **kw))
+
+
+def _first_mode_start(model: fc.FlexModel, tip_amplitude: float = 0.005):
+    eq = model.static_equilibrium()
+    md = model.modes(1, about=eq)
+    q0 = eq.q + tip_amplitude * md.shapes[:, 0]
+    return eq, md, q0
+
+
+def _crossings(t: np.ndarray, z: np.ndarray) -> np.ndarray:
+    s = np.sign(z)
+    i = np.flatnonzero((s[:-1] < 0) & (s[1:] >= 0))
+    return t[i] - z[i] * (t[i + 1] - t[i]) / (z[i + 1] - z[i])
+
+
+def _peaks(z: np.ndarray) -> np.ndarray:
+    i = np.flatnonzero((z[1:-1] > z[:-2]) & (z[1:-1] >= z[2:])) + 1
+    return z[i]
+
+
+def _energy_drift(model: fc.FlexModel, traj: fc.Trajectory, eq: fc.StaticResult) -> float:
+    """(max − min) of kinetic + gravity + spring energy over the vibration energy."""
+    e = np.array([sum(model.energy(q, v)) for q, v in zip(traj.q, traj.v)])
+    e_rest = sum(model.energy(eq.q, np.zeros(model.nv)))
+    return float((e.max() - e.min()) / (e[0] - e_rest))
+
+
+@pytest.mark.parametrize("integrator, dt, rho", [("implicit", 5e-3, 1.0), ("newmark", 5e-3, None),
+                                                 ("implicit", 5e-3, None)])
+def test_free_vibration_frequency_and_energy(paper_beam: fc.Beam, integrator: str,
+                                             dt: float, rho: float | None) -> None:
+    model = _arm(paper_beam, 50)
+    eq, md, q0 = _first_mode_start(model)
+    period = md.periods[0]
+    traj = model.simulate(10 * period, dt=dt, q0=q0, integrator=integrator, rho_inf=rho,
+                          progress=False)
+    z = traj.tip_positions[:, 2] - eq.tip_position[2]
+    measured = np.diff(_crossings(traj.times, z)).mean()
+    assert measured == pytest.approx(period, rel=5e-3)                 # frequency within 0.5 %
+    assert _energy_drift(model, traj, eq) < 1e-3                        # energy within 0.1 %
+
+
+def test_explicit_energy_at_its_stable_step(paper_beam: fc.Beam) -> None:
+    # N = 20 keeps the explicit run short (its step scales as 1/N²); default dt = ½·2/ω_max.
+    model = _arm(paper_beam, 20)
+    eq, md, q0 = _first_mode_start(model)
+    traj = model.simulate(10 * md.periods[0], q0=q0, integrator="explicit", progress=False)
+    assert traj.dt == pytest.approx(0.5 * model.critical_time_step(), rel=1e-4)
+    assert _energy_drift(model, traj, eq) < 1e-3
+    z = traj.tip_positions[:, 2] - eq.tip_position[2]
+    assert np.diff(_crossings(traj.times, z)).mean() == pytest.approx(md.periods[0], rel=5e-3)
+
+
+# (rho_inf = 0.8 at N = 50 on this very run: test_integrators.py::test_rho_08_keeps_...)
+@pytest.mark.parametrize("n, rho", [(50, None), (200, None), (50, 1.0)])
+def test_implicit_far_above_the_explicit_limit(paper_beam: fc.Beam, n: int,
+                                               rho: float | None) -> None:
+    model = _arm(paper_beam, n)
+    eq, md, q0 = _first_mode_start(model)
+    dt = 0.01
+    assert dt > 400 * model.critical_time_step()
+    period = md.periods[0]
+    traj = model.simulate(10 * period, dt=dt, q0=q0, rho_inf=rho, progress=False)
+    z = traj.tip_positions[:, 2] - eq.tip_position[2]
+    assert np.diff(_crossings(traj.times, z)).mean() == pytest.approx(period, rel=1e-2)
+    peaks = _peaks(z)
+    assert len(peaks) >= 9
+    assert peaks[-1] == pytest.approx(peaks[0], rel=1e-2)               # no amplitude loss
+
+
+@pytest.mark.parametrize("rho", [None, 1.0, 0.8])
+def test_damped_logarithmic_decrement(paper_beam: fc.Beam, rho: float | None) -> None:
+    zeta = 0.02
+    model = _arm(paper_beam, 30, damping_ratio=zeta)
+    eq, md, q0 = _first_mode_start(model)
+    traj = model.simulate(8 * md.periods[0], dt=md.periods[0] / 200, q0=q0, rho_inf=rho,
+                          progress=False)
+    z = traj.tip_positions[:, 2] - eq.tip_position[2]
+    peaks = _peaks(z)
+    delta = np.log(peaks[:-1] / peaks[1:]).mean()
+    assert delta == pytest.approx(2 * math.pi * zeta / math.sqrt(1 - zeta**2), rel=0.05)
+
+
+def test_integrators_converge_to_radau_at_their_orders(paper_beam: fc.Beam) -> None:
+    # Light stiffness-proportional damping (ζ₁ = 1 %) makes the fastest modes die out, so the
+    # errors measured are those of the motion and not of the phase of modes no fixed step at
+    # this size resolves.
+    model = _arm(paper_beam, 6, damping_ratio=0.01)
+    eq, md, q0 = _first_mode_start(model, tip_amplitude=0.02)
+    duration = md.periods[0]
+    ref = model.simulate(duration, dt=duration / 8, q0=q0, integrator="radau", rtol=1e-8,
+                         progress=False)
+    assert ref.times[-1] == pytest.approx(duration)
+
+    def error(integrator: str, dt: float, rho: float | None = None) -> float:
+        traj = model.simulate(duration, dt=dt, q0=q0, integrator=integrator, rho_inf=rho,
+                              progress=False)
+        assert traj.times[-1] == pytest.approx(duration, rel=1e-12)
+        return float(np.abs(traj.q[-1] - ref.q[-1]).max())
+
+    h = duration / 200
+    implicit = [error("implicit", h / 2**k) for k in range(3)]
+    trapezoidal = [error("implicit", h / 2**k, 1.0) for k in range(3)]
+    alpha = [error("implicit", h / 2**k, 0.8) for k in range(3)]
+    newmark = [error("newmark", h / 2**k) for k in range(3)]
+    h_e = 0.5 * model.critical_time_step()
+    explicit = [error("explicit", h_e / 2**k) for k in range(3)]
+    for errs, order in ((implicit, 2), (trapezoidal, 2), (alpha, 2), (newmark, 2),
+                        (explicit, 1)):
+        ratios = np.array(errs[:-1]) / np.array(errs[1:])
+        assert np.all(np.abs(np.log2(ratios) - order) < 0.2), (errs, ratios)
+    assert implicit[-1] < 1e-6 * np.abs(q0 - eq.q).max() * 1e3         # well below the motion
+    # The converged step solves the same equations as Newton: the same answer to its tolerance.
+    assert abs(trapezoidal[-1] - newmark[-1]) < 1e-3 * newmark[-1]
+    bdf = model.simulate(duration, dt=duration / 8, q0=q0, integrator="bdf", rtol=1e-9,
+                         atol=1e-12, progress=False)
+    assert np.abs(bdf.q[-1] - ref.q[-1]).max() < 1e-5 * np.abs(q0 - eq.q).max()
+
+
+def test_damped_critical_step(paper_beam: fc.Beam) -> None:
+    # Stiffness-proportional damping overdamps the fast modes and lowers the explicit limit to
+    # min 2(√(1+ζ²) − ζ)/ω. Check it against the spectral radius of the explicit integrator's
+    # own linearized step map (v ← v + h·a, q ← q + h·v) about the straight configuration.
+    model = _arm(paper_beam, 8, damping_ratio=0.05)
+    crit = model.critical_time_step(gravity=False)
+    assert crit < _arm(paper_beam, 8).critical_time_step()
+    eom = model.equations_of_motion(model.neutral(), np.zeros(8), gravity=False)
+    minv = np.linalg.inv(eom.M)
+    eye = np.eye(8)
+
+    def radius(h: float) -> float:
+        av, avx = eye - h * minv @ eom.D, -h * minv @ eom.K
+        step = np.block([[eye + h * avx, h * av], [avx, av]])
+        return float(np.abs(np.linalg.eigvals(step)).max())
+
+    assert radius(0.99 * crit) <= 1.0 + 1e-9
+    assert radius(1.01 * crit) > 1.0 + 1e-3
+
+
+def test_explicit_blow_up_is_caught_with_the_partial_trajectory(paper_beam: fc.Beam) -> None:
+    model = _arm(paper_beam, 10)
+    crit = model.critical_time_step()
+    q0 = model.static_equilibrium(tip_force=(0, 0, -0.5)).q
+    with pytest.raises(fc.errors.SimulationError) as info:
+        model.simulate(0.5, dt=3 * crit, q0=q0, integrator="explicit", progress=False)
+    err = info.value
+    assert "smaller dt" in str(err) and "implicit" in str(err) and f"{crit:.3g}" in str(err)
+    assert 0 < err.time < 0.5
+    assert len(err.trajectory) >= 1 and np.isfinite(err.trajectory.q).all()
+    assert err.trajectory.times[-1] <= err.time
+
+
+def test_forcing_torque_and_wrench_callables() -> None:
+    beam = fc.Beam.rectangular(0.5, 0.001, 0.08, 200e9, 7850.0)
+    model = fc.build(fc.FlexibleLink(beam, segments=10, plane="lateral", tip_mass=0.1,
+                                     hub=fc.Hub(inertia=1e-2, axis="z")))
+    torque = 0.02                                                       # N·m on the hub
+    traj = model.simulate(0.5, dt=1e-3, torque=lambda t, q, v: torque, gravity=False,
+                          progress=False)
+    # Rigid-body check: the angular momentum about the hub axis grows as torque × t.
+    # M(q)[0]·v from the independent planar chain (tests/reference_planar.py), at the end state
+    # (measured 8.5e-11 relative; bound 1e-9).
+    chain = rp.straight_chain(0.5, 0.0, 7850.0 * 0.001 * 0.08, 10, "hencky",
+                              lambda m, l: rb.box_inertia(m, l, 0.001, 0.08)[2], tip_mass=0.1,
+                              hub_inertia=1e-2)
+    h_end = chain.mass_matrix(traj.q[-1])[0] @ traj.v[-1]
+    assert h_end == pytest.approx(torque * 0.5, rel=1e-9)
+    const = model.simulate(0.5, dt=1e-3, torque=torque, gravity=False, progress=False)
+    np.testing.assert_allclose(const.q, traj.q, atol=1e-14)
+    pushed = model.simulate(0.2, dt=1e-3, gravity=False, progress=False,
+                            tip_wrench=lambda t, q, v: (0.0, 0.01, 0.0, 0.0, 0.0, 0.0))
+    assert pushed.tip_positions[-1, 1] > 0
+
+
+def test_trajectory_round_trip(tmp_path, paper_beam: fc.Beam) -> None:
+    model = _arm(paper_beam, 5)
+    traj = model.simulate(0.05, dt=1e-3, progress=False)
+    path = traj.save(tmp_path / "run.npz")
+    back = fc.Trajectory.load(path)
+    for name in ("times", "q", "v", "tip_positions"):
+        np.testing.assert_array_equal(getattr(back, name), getattr(traj, name))
+    assert back.integrator == "implicit" and back.dt == 1e-3 and back.info == traj.info
+    (tmp_path / "junk.npz").write_bytes(b"not a zip")
+    with pytest.raises(fc.errors.FileFormatError):
+        fc.Trajectory.load(tmp_path / "junk.npz")
+
+
+def test_progress_bar(capsys, paper_beam: fc.Beam) -> None:
+    model = _arm(paper_beam, 5)
+    model.simulate(0.05, dt=1e-3, progress=True)
+    assert "simulating" in capsys.readouterr().err
+    model.simulate(0.05, dt=1e-3, progress=False)
+    assert capsys.readouterr().err == ""
+
+
+def test_bad_simulation_input(paper_beam: fc.Beam) -> None:
+    model = _arm(paper_beam, 5)
+    with pytest.raises(fc.errors.SpecError, match="integrator"):
+        model.simulate(0.1, integrator="rk4")
+    with pytest.raises(fc.errors.SpecError, match="duration"):
+        model.simulate(-1.0)
+    with pytest.raises(fc.errors.InputShapeError, match="torque"):
+        model.simulate(0.01, dt=1e-3, torque=1.0, progress=False)     # no actuated joint
+    with pytest.raises(fc.errors.InputShapeError, match="q0"):
+        model.simulate(0.01, q0=np.zeros(3))
+
+
+def test_simulation_leaves_the_model_as_it_was(paper_beam: fc.Beam) -> None:
+    model = _arm(paper_beam, 5)
+    q = np.full(5, 0.02)
+    before = model.forward_dynamics(q, q)
+    model.simulate(0.02, dt=1e-3, gravity=False, progress=False)
+    np.testing.assert_array_equal(model.forward_dynamics(q, q), before)
+    assert not model.model.armature.any()
+
+
+def test_integrator_jacobian_matches_finite_differences(paper_beam: fc.Beam) -> None:
+    # ∂a/∂q and ∂a/∂v used by "newmark" and by Radau/BDF, springs and dampers included.
+    from flexchain.analysis.simulate import _derivatives
+
+    model = _arm(paper_beam, 5, damping_ratio=0.05)
+    rng = np.random.default_rng(7)
+    q, v = rng.normal(scale=0.2, size=5), rng.normal(size=5)
+    w = np.array([0.0, 0.1, -1.0, 0.0, 0.02, 0.0])
+    da_dq, da_dv = _derivatives(model, q, v, None, w, True)      # follower: fixed in the tip
+    h = 1e-6
+    for k in range(5):
+        e = np.zeros(5)
+        e[k] = h
+        fq = (model.forward_dynamics(q + e, v, tip_wrench=w, follower=True)
+              - model.forward_dynamics(q - e, v, tip_wrench=w, follower=True)) / (2 * h)
+        fv = (model.forward_dynamics(q, v + e, tip_wrench=w, follower=True)
+              - model.forward_dynamics(q, v - e, tip_wrench=w, follower=True)) / (2 * h)
+        assert np.abs(da_dq[:, k] - fq).max() < 1e-6 * np.abs(da_dq).max()
+        assert np.abs(da_dv[:, k] - fv).max() < 1e-6 * np.abs(da_dv).max()
+
+
+# -- the drivers against closed-form physics on the smallest models ----------------------------
+
 
 G = rp.GRAVITY
 SCIPY = ("radau", "bdf")
@@ -417,14 +648,6 @@ def test_error_controlled_steps_land_on_a_breakpoint_of_the_torque() -> None:
     np.testing.assert_allclose(_momentum(chain, traj), expected, rtol=1e-9, atol=1e-15)
 
 
-# == the open survivors of the integrator's sample (branch mutsim3) ==============================
-# Each test below names the mutants it was written against; every kill was checked by putting the
-# mutant into simulate.py by hand (docs/testing.md, "simulate: the open survivors").
-
-import flexchain.analysis.simulate as sim_mod                                    # noqa: E402
-from flexchain.analysis.integrators import StepSolver                            # noqa: E402
-
-
 def _spring_hinge(k: float, q_ref: float) -> tuple[fc.FlexModel, float]:
     """The hinge of :func:`_free_hinge` with a spring k (N·m/rad) about the reference q_ref
     (rad): without gravity J q̈ + k (q − q_ref) = 0 exactly (one body about a fixed axis)."""
@@ -457,8 +680,6 @@ def _spring_hinge(k: float, q_ref: float) -> tuple[fc.FlexModel, float]:
         "max_newton-explicit", "rho_inf", "breakpoints-fixed", "breakpoints-text", "torque-nan"])
 def test_refusals_name_the_field_the_value_and_the_range(kwargs: dict, error: type, start: str,
                                                          valid: str) -> None:
-    # mutants: simulate 12, 42, 87, 132, 145, 171; _check_representable 26; _scheme 23;
-    # _breakpoints 9, 28; _Inputs._torque 23
     with pytest.raises(error) as info:
         _hub_arm().simulate(0.01, dt=0.005, progress=False, **kwargs)
     text = str(info.value)
@@ -467,12 +688,12 @@ def test_refusals_name_the_field_the_value_and_the_range(kwargs: dict, error: ty
 
 def test_the_simulate_function_defaults_to_the_implicit_integrator() -> None:
     # flexchain.analysis.simulate.simulate called without integrator (FlexModel.simulate passes its own
-    # default): the implicit integrator, with the hub's angular momentum τ·t (mutant simulate 2).
+    # default): the implicit integrator, with the hub's angular momentum τ·t .
     model, chain, tau = _hub_arm(), _hub_chain(), 0.02
     traj = sim_mod.simulate(model, 0.03, dt=0.01, torque=tau, gravity=False, progress=False)
     assert traj.integrator == "implicit"
     np.testing.assert_allclose(_momentum(chain, traj), tau * traj.times, rtol=1e-9, atol=1e-15)
-    # FlexModel.simulate checks q0 itself; the function names it too (mutant simulate 42)
+    # FlexModel.simulate checks q0 itself; the function names it too
     with pytest.raises(fc.errors.InputShapeError, match=r"^q0 has shape \(3,\), expected \(2,\)"):
         sim_mod.simulate(model, 0.01, q0=[1.0, 2.0, 3.0], progress=False)
 
@@ -483,8 +704,7 @@ def test_time_dependent_tip_moment_is_held_at_the_schemes_intermediate_time(rho:
     # A tip moment m_z = d·t about the hub axis (a function of t): each step holds it at
     # tₙ + c·h, c = 1 − α_f = 1/(1 + ρ∞), so the angular momentum at step n is the sum of the
     # held impulses, Σ d (t_k + c h) h = d (tₙ²/2 + (c − ½) h tₙ) (the midpoint rule, exact,
-    # for ρ∞ = 1). Measured within 1.6e-12 of the largest (ρ∞ = 1, 0.7, 0.5); bound 1e-10. (Mutant _Held.sample 18:
-    # the wrench called with t = None.)
+    # for ρ∞ = 1). Measured within 1.6e-12 of the largest (ρ∞ = 1, 0.7, 0.5); bound 1e-10.
     model, chain, d, h = _hub_arm(), _hub_chain(), 0.3, 0.005
     traj = model.simulate(0.03, dt=h, tip_wrench=lambda t, q, v: (0, 0, 0, 0, 0, d * t),
                           rho_inf=rho, gravity=False, progress=False)
@@ -497,7 +717,6 @@ def test_held_sample_reports_a_change_only_when_the_inputs_change() -> None:
     # _Held.sample's contract: True at t = 0 and where the held values changed (then the step's
     # start acceleration is recomputed, one forward dynamics more), False otherwise, for
     # constant inputs and for functions; the function is called at t + h/(1 + ρ∞).
-    # (Mutants _Held.sample 4, 29, 36: "changed" at every step; 18: t = None.)
     model = _hub_arm()
     rho, h = 0.7, 0.01
     alpha_f = rho / (1.0 + rho)
@@ -530,8 +749,6 @@ def test_cut_steps_keep_the_held_torques_impulse(longest: float, pieces: int,
     # into `pieces` halves (or quarters), each of its own length, so the hub's angular momentum
     # is still τ·t exactly (measured within 3.9e-12 relative; bound 1e-9), and info counts
     # pieces − 1 cuts per step and every piece as a step (the leaves of the cutting tree).
-    # (Mutants _Implicit.advance 54: the second half given its depth as its length; 32:
-    # cuts = 1.)
     real = StepSolver.step
 
     def step(self, s, h, tau, w):
@@ -551,8 +768,7 @@ def test_stalled_iteration_falls_back_to_newton_and_says_so(
     # The O(N) iteration made to stall on every step: each falls back to Newton, which the
     # info reports (fallbacks = steps, Newton iterations ≥ 1 a step), with the same physics
     # (momentum τ·t). Unpatched, "implicit" converges without Newton here and "newmark" uses
-    # only Newton. (Mutants _Implicit.info 8: the key "fallbacks"; simulate 353: "newmark" run
-    # with the O(N) iteration.)
+    # only Newton.
     model, chain, tau = _hub_arm(), _hub_chain(), 0.02
     for integrator in ("implicit", "newmark"):
         info = model.simulate(0.05, dt=0.01, torque=tau, integrator=integrator, gravity=False,
@@ -578,8 +794,7 @@ def test_energy_refusal_report_names_the_bound_and_what_to_try(
     # balance since the start (a gain of 0.5 of the motion's energy): the run stops at t = 0 and
     # the error says which bound, by how much, the allowance (ρ∞ = 1: the scheme's own swing is
     # 0, so both bounds are energy_tol itself), and what to try for an energy gain, not the
-    # default hint. (Mutants _Implicit.advance 27: the hint dropped; _failure 9, 10: "balance"
-    # misspelled; _failure 14, _hint 6: wording.)
+    # default hint.
     from flexchain.analysis.energy_guard import EnergyGuard
 
     def refuse(self, s0, s1, h, tau, w):
@@ -633,8 +848,6 @@ def test_rtol_step_counts_add_up(case: str, monkeypatch: pytest.MonkeyPatch) -> 
     # accepted steps' lengths (h_history) are info["steps"] in number and sum to the duration.
     # On the free hinge under a constant torque the error estimate (β − 1/6) h² Δa is zero (the
     # acceleration is constant), so nothing is rejected. No count of the controller's is encoded.
-    # (Mutants _Implicit.adaptive 99: accepted = rejected = 1 at the start; 242: h_history of
-    # None.)
     store = _spy_driver(monkeypatch)
     if case == "hinge":
         model, _ = _free_hinge()
@@ -657,7 +870,7 @@ def test_rtol_on_a_pre_curved_link_scales_with_the_motion_not_the_curvature() ->
     # (the motion), not with q_ref itself (atol 1e-15, so that rtol decides): over two periods
     # at rtol 1e-3 the error is 3.4e-3 of A (measured, with the horizon-weighted tolerance);
     # bound 1e-2 of A. With the start's scale taken from q + q_ref (1000× the motion) it is 0.17
-    # of A. (Mutant _Implicit.adaptive 95.)
+    # of A.
     q_ref, amplitude = 0.5, 1e-3
     model, inertia = _spring_hinge(1.0, q_ref)
     w = math.sqrt(1.0 / inertia)
@@ -674,9 +887,8 @@ def test_rtol_steps_land_on_a_breakpoint_near_a_steps_end(t_b: float) -> None:
     # step's end must shorten it (the step may stretch by 0.1 % to reach a breakpoint, not stop
     # 0.1 % short of it), and one 3.7 ms into the second step must not be dropped as already
     # passed. Then J θ̇ = τ (t − t_b)⁺ and θ = τ ((t − t_b)⁺)²/(2J) at every sample (measured
-    # within 2e-16 of the largest; bound 1e-9; with the mutants, 2.5e-4 of θ̇ and 5.0e-4 of θ
-    # for the first breakpoint, 0.23 and 0.51 for the second).
-    # (Mutants _Implicit.adaptive 139 and 132.)
+    # within 2e-16 of the largest; bound 1e-9; a step stopping short of the first breakpoint is
+    # off by 2.5e-4 of θ̇ and 5.0e-4 of θ, one dropping the second by 0.23 and 0.51).
     model, inertia = _free_hinge()
     tau = 0.01
     traj = model.simulate(0.03, dt=0.01, rtol=1e-4, breakpoints=[t_b], gravity=False,
@@ -692,8 +904,7 @@ def test_rtol_steps_land_on_a_breakpoint_near_a_steps_end(t_b: float) -> None:
 # -- the default step: the first period's, for a very soft link and for one that does not vibrate
 def test_default_step_of_a_link_slower_than_one_radian_per_second() -> None:
     # A hinge with ω = √(k/J) = 0.5 rad/s: its first period 4π s over STEPS_PER_PERIOD is the
-    # default step, whatever the size of ω (mutant _first_period 22: a stand-in 1 s period below
-    # 1 rad/s). One period from A returns to it (measured 4.2e-5 of A; bound 1e-2).
+    # default step, whatever the size of ω (no stand-in 1 s period below 1 rad/s). One period from A returns to it (measured 4.2e-5 of A; bound 1e-2).
     inertia = _spring_hinge(1.0, 0.0)[1]
     k = 0.25 * inertia
     model, _ = _spring_hinge(k, 0.0)
@@ -706,7 +917,7 @@ def test_default_step_of_a_link_slower_than_one_radian_per_second() -> None:
 
 def test_default_step_of_a_chain_of_free_hinges_is_finite() -> None:
     # No spring (k = 0): the locked first frequency is 0 and there is no period; the default
-    # step must still be a finite one (mutant _first_period 21: 2π/0), and the constant
+    # step must still be a finite one (not 2π/0), and the constant
     # acceleration is exact at it (θ = τt²/(2J)).
     model, inertia = _free_hinge()
     tau = 0.01
@@ -735,9 +946,8 @@ def test_progress_bar_counts_every_step_once(integrator: str, rtol: float | None
     # 2⁻⁴ s in steps (or output intervals, with rtol) of 2⁻¹⁰ s (explicit, 64 steps, checked
     # every 32) and 2⁻⁷ s (implicit, 8; with 40 steps of 2⁻⁹·0.8 s the last check is a partial
     # one): the bar's total is the count and its updates add up to it. Display only; the
-    # numbers the run returns do not depend on it. (Mutants _Recorder.__init__ 9: no total;
-    # _explicit 75 and _Implicit.fixed 39: the ticks of a partial check interval;
-    # _Implicit.adaptive 293, 298: the ticks of the output intervals passed.)
+    # numbers the run returns do not depend on it. The ticks of a partial check interval and of
+    # the output intervals passed count too.
     bars: list = []
 
     def make(progress, steps, duration):
@@ -765,7 +975,7 @@ def test_runaway_allowance_counts_the_torques_work_once(rtol: float | None,
     # done (_Recorder.set_energy_scale); that work is ∫|τ·q̇| dt. On the free hinge under a
     # constant torque from rest, θ̇ = τt/J ≥ 0, so the work at the end is τ θ(T) =
     # τ² T²/(2J) (generalized-α is exact here, the trapezoid of the step's end velocities
-    # too: measured 1.1e-16 relative; bound 1e-12). (Mutant _Implicit._work 9: 3× the work.)
+    # too: measured 1.1e-16 relative; bound 1e-12).
     seen: list = []
     real = sim_mod._Recorder.check
 
@@ -796,7 +1006,6 @@ def test_explicit_blow_up_stops_at_the_documented_threshold_under_a_load(load: s
     # the module docstring's one-joint chain), the energy ½J_e v² + ½k q² − M_g sin q (the tip
     # force's work is not part of it). The partial trajectory is the hand steps up to the first
     # past that threshold (here one of ≤ 3 rad: the energy decides, not the π bound).
-    # (Mutants _Recorder.set_energy_scale 24: reach 3L; 32: reach at least 2.002 m; 54: |F|/2L.)
     length, c, e, rho, tip, force = 0.4, 0.01, 70e9, 2700.0, 0.05, 2.0
     model = fc.build(fc.FlexibleLink(fc.Beam.rectangular(length, c, c, e, rho), segments=1,
                                      tip_mass=tip))
@@ -829,7 +1038,7 @@ def test_explicit_blow_up_stops_at_the_documented_threshold_under_a_load(load: s
     np.testing.assert_allclose(traj.q[:, 0], q[:first], rtol=1e-9, atol=1e-12)
 
 
-# == a fresh sample on today's code (branch mutsim4): see docs/testing.md ========================
+# -- explicit steps' inputs, record_every, refusals, defaults, the energy scale and the bar -------
 def _strip_k_j() -> tuple[fc.FlexModel, float, float, float]:
     """The strip of :func:`_strip` with its k (N·m/rad), J_e (kg·m²) and M_g (N·m)."""
     model, _ = _strip()
@@ -846,9 +1055,7 @@ def test_explicit_steps_sample_the_inputs_at_the_steps_start(case: str) -> None:
     # start: a torque c·t, a feedback torque −k_p q − c_d q̇ (the PD law a user writes), a tip
     # moment ramp d·t (40 steps of h = 0.1 s, half the limit 2/ω). Measured within 3.7e-15 of
     # the largest |q| (the feedback case); bound 1e-12 of it.
-    # A ramp taken two steps late or one early moves q by 9.8 % and 4.9 % of it. (Mutants
-    # _explicit 19, 20: t = (n + 1)h, (n − 2)h; 23: the torque called with q = None; 41: the
-    # wrench called with t = None.)
+    # A ramp taken two steps late or one early moves q by 9.8 % and 4.9 % of it.
     model, k, j_e, _ = _strip_k_j()
     h, steps = 0.5 * model.critical_time_step(), 40
     c, k_p, c_d, d = 2e-3, 0.2, 1e-3, 3e-3
@@ -880,8 +1087,7 @@ def test_record_every_one_keeps_every_step_and_the_info_names_the_balance_cuts()
     # record_every=1 is the documented "keep every step" (an integer >= 1): 5 implicit steps of
     # 6 ms keep 6 samples at k·6 ms, with the hub's angular momentum τ·t (exact for a constant
     # torque, as above). info names "energy_balance_cuts" (documented in simulate's Returns):
-    # an int, 0 here, and never more than the energy cuts. (Mutants simulate 248: record_every
-    # < 2 refused; _Implicit.info 24: the key renamed.)
+    # an int, 0 here, and never more than the energy cuts.
     model, chain, tau = _hub_arm(), _hub_chain(), 0.02
     traj = model.simulate(0.03, dt=0.006, torque=tau, record_every=1, gravity=False,
                           progress=False)
@@ -900,8 +1106,6 @@ def test_record_every_one_keeps_every_step_and_the_info_names_the_balance_cuts()
 ], ids=["atol", "newton_tol", "record_every", "torque-shape"])
 def test_more_refusals_name_the_field_the_value_and_the_range(kwargs: dict, start: str,
                                                               valid: str) -> None:
-    # (Mutants simulate 101: atol's field None; 153: "NEWTON_TOL"; 256: "RECORD_EVERY";
-    # _Inputs._torque 14: the valid shapes lost.)
     with pytest.raises((fc.errors.SpecError, fc.errors.InputShapeError)) as info:
         _hub_arm().simulate(0.01, dt=0.005, progress=False, **kwargs)
     text = str(info.value)
@@ -910,7 +1114,7 @@ def test_more_refusals_name_the_field_the_value_and_the_range(kwargs: dict, star
 
 def test_refusals_of_a_model_without_actuated_joint_and_of_the_functions_q0() -> None:
     # The strip has no hub: a scalar torque has nowhere to go, and the refusal says why; the
-    # module function's own q0 check names the unit. (Mutants _Inputs._torque 18; simulate 46.)
+    # module function's own q0 check names the unit.
     model, _, _, _ = _strip_k_j()
     with pytest.raises(fc.errors.InputShapeError) as info:
         model.simulate(0.01, dt=0.005, torque=0.5, progress=False)
@@ -927,7 +1131,7 @@ def test_the_simulate_function_defaults_to_gravity_and_a_dead_tip_load() -> None
     # P down from rest: J_e q̈ + k q = (M_g + P l) cos q (l = L/2), solved here by solve_ivp at
     # rtol 1e-11; q reaches 1.19 rad in 0.3 s, where gravity off or a follower force (moment
     # P l, not P l cos q) move it by 0.58 and 0.17 rad. Radau at rtol 1e-9: measured within
-    # 4.1e-11 rad; bound 1e-9 rad. (Mutants simulate 3: gravity=False; 4: follower=True.)
+    # 4.1e-11 rad; bound 1e-9 rad.
     model, k, j_e, m_g = _strip_k_j()
     force, l, duration = 0.5, 0.25, 0.3
     traj = sim_mod.simulate(model, duration, dt=0.05, tip_wrench=(0.0, 0.0, -force, 0, 0, 0),
@@ -945,7 +1149,6 @@ def test_the_simulate_function_defaults_to_gravity_and_a_dead_tip_load() -> None
 def test_newmark_takes_the_spectral_radius_it_is_given() -> None:
     # integrator="newmark" with rho_inf=0.5 (documented: a spectral radius in [0, 1] for both
     # implicit integrators): the step uses it, and the hub's angular momentum is τ·t.
-    # (Mutant _scheme 6: "newmark" refused a rho_inf.)
     model, chain, tau = _hub_arm(), _hub_chain(), 0.02
     traj = model.simulate(0.03, dt=0.01, torque=tau, integrator="newmark", rho_inf=0.5,
                           gravity=False, progress=False)
@@ -960,7 +1163,7 @@ def test_error_controlled_steps_do_not_skip_a_late_smooth_torque() -> None:
     # not outgrow the bump. The hub's angular momentum at the end is the impulse τ₀·P exactly
     # (ḣ = τ). Measured -1.0e-3 of it at rtol 1e-3 (105 steps); bound 3e-3. With h_max = 8P
     # the steps reach 1.5P by the bump, which two held samples cover: +54 % with no step
-    # rejected. (Mutant simulate 394.)
+    # rejected.
     model, chain = _hub_arm(), _hub_chain()
     period = 2.0 * math.pi / model.modes(1, actuated="locked").omegas[0]
     tau0, t0, width = 0.02, 8.0 * period, 2.0 * period
@@ -979,8 +1182,8 @@ def test_energy_scale_samples_a_tabulated_tip_moment_at_the_start() -> None:
     # table): m_z = d·t on [0, 20 ms] about the hub axis. The runaway threshold reads the tip
     # load at t = 0 (what it can supply from the start); the run gives the hub's angular
     # momentum ∫m_z dt held per step at tₙ + c h (c = 1/(1 + ρ∞)): d (t²/2 + (c − ½) h t), as
-    # in the held-input test above (measured 1.6e-12; bound 1e-10). (Mutant
-    # _Recorder.set_energy_scale 49: the wrench read at t = 1 s, outside the table.)
+    # in the held-input test above (measured 1.6e-12; bound 1e-10). Read at t = 1 s, outside the
+    # table, the wrench would be wrong.
     import scipy.interpolate
 
     model, chain, d, h, duration = _hub_arm(), _hub_chain(), 0.3, 0.005, 0.02
@@ -994,7 +1197,7 @@ def test_energy_scale_samples_a_tabulated_tip_moment_at_the_start() -> None:
 
 def test_explicit_blow_up_says_what_to_try(monkeypatch: pytest.MonkeyPatch) -> None:
     # The strip at 1.005 × its explicit limit (see the blow-up test above): the message names
-    # the limit 2/ω_max and the two remedies. (Mutant _Recorder.fail 7: the hint's wording.)
+    # the limit 2/ω_max and the two remedies.
     model, w = _strip()
     with pytest.raises(fc.errors.SimulationError) as info:
         model.simulate(100 * 1.005 * 2.0 / w, dt=1.005 * 2.0 / w, q0=[0.05],
@@ -1009,7 +1212,7 @@ def test_explicit_blow_up_says_what_to_try(monkeypatch: pytest.MonkeyPatch) -> N
 def test_automatic_progress_bar_waits_one_second(progress: bool | None, delay: float | None,
                                                  monkeypatch: pytest.MonkeyPatch) -> None:
     # Documented: progress=None shows the bar only for runs longer than a second (tqdm's
-    # ``delay``, s), True at once, False never. Display only. (Mutant _progress_bar 21: 2 s.)
+    # ``delay``, s), True at once, False never. Display only.
     import tqdm.auto
 
     made: list[dict] = []
@@ -1031,8 +1234,7 @@ def test_energy_refusals_are_counted_once_and_not_as_steps(refused: tuple[int, .
     # An energy check that refuses the given trial steps (by their order, counted here) of a fixed
     # step run of the one-joint hub arm and accepts the rest: info["energy_cuts"] is the number it
     # refused and info["steps"] the number it accepted, both counted by the stand-in itself, not
-    # by the driver; every refusal is a cut. (Mutants _Implicit._try 27: energy_cuts += 2; 29:
-    # a refused step counted as a step.)
+    # by the driver; every refusal is a cut, counted once, and not as a step.
     from flexchain.analysis.energy_guard import EnergyGuard
 
     real = EnergyGuard.accept

@@ -157,6 +157,7 @@ def test_memory_refusal_names_the_largest_arm() -> None:
         fc.build(arm, max_memory=budget)
 
 
+@pytest.mark.slow
 def test_arm_toml_spec_through_the_cli(tmp_path) -> None:
     import subprocess
     import sys
@@ -164,7 +165,7 @@ def test_arm_toml_spec_through_the_cli(tmp_path) -> None:
 
     from flexchain.io.spec import load_spec
 
-    spec = Path(__file__).resolve().parents[1] / "examples" / "two_link_arm.toml"
+    spec = Path(__file__).resolve().parents[2] / "examples" / "two_link_arm.toml"
     arm = load_spec(spec)
     assert isinstance(arm, Arm) and [type(p).__name__ for p in arm.parts] == [
         "DrivenJoint", "FlexibleLink", "DrivenJoint", "FlexibleLink"]
@@ -240,6 +241,7 @@ def test_arm_round_trip_and_aba_inverts_rnea(arm: Arm, seed: int) -> None:
                                atol=1e-10 * (m_norm * np.abs(a).max() + np.abs(tau).max()))
 
 
+@pytest.mark.slow
 def test_arm_and_spatial_urdfs_pass_check_urdf_and_pinocchio(tmp_path) -> None:
     import subprocess
 

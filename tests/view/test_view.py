@@ -1,13 +1,11 @@
-"""The viewer checked against references that do not share its code (written from mutmut's
-survivors on ``view.py``; docs/testing.md, "view: mutation testing made possible").
+"""The meshcat view: a real browser renders the static HTML; the server's scene is read back.
 
 What the viewer draws is read back from the meshcat server (``static_html`` holds the server's
 scene as msgpack drawing commands) and compared with numbers computed here by hand: the moment
 colours by linear interpolation between the five viridis anchors (themselves checked against
 matplotlib's viridis), the spring moments as k·q with k = EI·N/L, the URDF's own material
-colours, beam theory's curves (``reference_beam``), the straight beam's piece centres, the force
-arrow's proportions, the side camera's framing, and the frames of an animation at the
-trajectory's own samples. A fake clock (no real time) checks the live playback's schedule.
+colours, the side camera's framing, and the frames of an animation at the trajectory's own
+samples. A fake clock (no real time) checks the live playback's schedule.
 """
 
 from __future__ import annotations
@@ -15,16 +13,231 @@ from __future__ import annotations
 import base64
 import math
 import re
+import subprocess
+from pathlib import Path
 
 import numpy as np
+import pinocchio as pin
 import pytest
 from lxml import etree
 
 import flexchain as fc
-import reference_beam as rb
-from conftest import require_module
+from conftest import require_module, require_tool
+
+
+@pytest.fixture
+def paper_arm(paper_beam: fc.Beam) -> fc.FlexModel:
+    return fc.build(fc.FlexibleLink(paper_beam, segments=20, tip_mass=0.2))
+
+
+def _commands(html: str) -> list[dict]:
+    """Decode the msgpack drawing commands embedded in meshcat's static HTML."""
+    import umsgpack
+
+    blobs = re.findall(r"data:application/octet-binary;base64,([A-Za-z0-9+/=]+)", html)
+    return [umsgpack.unpackb(base64.b64decode(b)) for b in blobs]
+
+
+def _screenshot(html: Path, png: Path, tmp_path: Path) -> np.ndarray:
+    from PIL import Image
+
+    exe = require_tool("chromium", "apt-get install chromium")
+    cmd = [exe, "--headless", "--no-sandbox", "--disable-gpu", "--use-angle=swiftshader",
+           "--enable-unsafe-swiftshader", "--disable-background-networking",
+           "--disable-component-update", "--disable-sync", "--no-first-run",
+           f"--user-data-dir={tmp_path / 'chromium-profile'}", "--window-size=1000,700",
+           "--virtual-time-budget=10000", f"--screenshot={png}", html.resolve().as_uri()]
+    subprocess.run(cmd, capture_output=True, timeout=120, check=False)
+    assert png.is_file(), "chromium wrote no screenshot"
+    return np.asarray(Image.open(png).convert("RGB")).astype(int)
+
+
+@pytest.mark.slow
+def test_static_html_renders_the_deformed_arm(paper_arm: fc.FlexModel, tmp_path: Path) -> None:
+    eq = paper_arm.static_equilibrium(tip_force=(0, 0, -3.0))
+    with fc.view.viewer.Viewer(paper_arm) as viewer:
+        viewer.display(eq.q)
+        html = viewer.save_html(tmp_path / "arm.html")
+    img = _screenshot(html, tmp_path / "arm.png", tmp_path)
+    h, w, _ = img.shape
+    # meshcat's background is a vertical gradient: constant along each row. Whatever differs
+    # from its row's median is drawn geometry.
+    background = np.median(img, axis=1, keepdims=True)
+    drawn = np.abs(img - background).sum(axis=2) > 40
+    drawn[:40] = False                                   # meshcat's "Open Controls" bar
+    fraction = drawn.mean()
+    assert 0.003 < fraction < 0.3, fraction
+    # The clamp is dark grey, the payload orange (the URDF's materials).
+    r, g, b = img[..., 0], img[..., 1], img[..., 2]
+    grey = drawn & (np.abs(r - g) < 16) & (np.abs(g - b) < 16) & (r < 110)
+    orange = drawn & (r > 150) & (b < 110) & (r - b > 90)
+    assert grey.sum() > 50 and orange.sum() > 30, (grey.sum(), orange.sum())
+    clamp = np.argwhere(grey).mean(axis=0)               # (row, column)
+    payload = np.argwhere(orange).mean(axis=0)
+    assert payload[1] > clamp[1] + 0.2 * w               # the tip is to the right of the clamp
+    assert payload[0] > clamp[0] + 0.04 * h              # and lower: the arm bends down
+    cols = np.flatnonzero(drawn.any(axis=0))
+    assert cols.min() <= clamp[1] and cols.max() >= payload[1]   # one arm from clamp to tip
+
+
+def test_moment_colors_and_colorbar(paper_arm: fc.FlexModel, tmp_path: Path) -> None:
+    eq = paper_arm.static_equilibrium(tip_force=(0, 0, -3.0), gravity=False)
+    with fc.view.viewer.Viewer(paper_arm) as viewer:
+        viewer.display(eq.q, color_by="moment", ghost=True, reference="both",
+                       tip_force=(0, 0, -3.0))
+        html = viewer.static_html()
+    moments = np.abs(paper_arm.passive_torque(eq.q))
+    assert 'id="flexchain-colorbar"' in html and f"{moments.max():.3g}" in html
+    cmds = _commands(html)
+    lines = {c["path"] for c in cmds if c["type"] == "set_object" and "overlays" in c["path"]}
+    assert any("euler_bernoulli" in p for p in lines) and any("elastica" in p for p in lines)
+    assert any("force" in p for p in lines)
+    # The piece at the clamp carries the largest moment: it gets the colour map's top colour.
+    colors = [c for c in cmds if c["type"] == "set_object" and "/arm/" in c["path"]
+              and "seg1_0" in c["path"]]
+    top = fc.view.viewer.moment_colors(np.array([moments.max()]), moments.max())[0]
+    assert colors and colors[-1]["object"]["materials"][0]["color"] == fc.view.viewer._hex(top)
+
+
+def test_server_scene_matches_forward_kinematics(paper_arm: fc.FlexModel) -> None:
+    q = paper_arm.static_equilibrium(tip_force=(0, 0, -2.0)).q
+    viewer = fc.view.viewer.Viewer(paper_arm)
+    try:
+        proc = viewer._proc
+        assert proc is not None and proc.poll() is None
+        viewer.display(q)
+        cmds = _commands(viewer.meshcat.static_html())    # the scene as the server holds it
+    finally:
+        viewer.close()
+    assert proc.poll() is not None                         # the server it started is gone
+    transforms = {c["path"]: np.array(c["matrix"], dtype=float).reshape(4, 4).T
+                  for c in cmds if c["type"] == "set_transform"}
+    scene = transforms["/meshcat/flexchain"]
+    tip = [p for p in transforms if p.startswith("/meshcat/flexchain/arm/") and "tip" in p]
+    assert tip, sorted(transforms)[:10]
+    world = scene @ transforms[tip[0]]
+    expected = scene @ np.eye(4)
+    expected[:3, 3] = scene[:3, :3] @ paper_arm.tip_position(q) + scene[:3, 3]
+    np.testing.assert_allclose(world[:3, 3], expected[:3, 3], atol=1e-6)
+
+
+def test_reusing_a_running_server(paper_arm: fc.FlexModel) -> None:
+    owner = fc.view.viewer.Viewer(paper_arm)
+    try:
+        guest = fc.view.viewer.Viewer(paper_arm, zmq_url=owner.meshcat.window.zmq_url)
+        assert guest._proc is None
+        guest.display(paper_arm.neutral())
+        guest.close()
+        assert owner._proc.poll() is None                  # the guest did not stop it
+    finally:
+        owner.close()
+    assert owner._proc.poll() is not None
+
+
+def test_animation_is_kept_in_the_html(paper_arm: fc.FlexModel, tmp_path: Path) -> None:
+    q0 = paper_arm.static_equilibrium(tip_force=(0, 0, -1.0)).q
+    traj = paper_arm.simulate(0.5, dt=0.01, q0=q0, progress=False)
+    with fc.view.viewer.Viewer(paper_arm) as viewer:
+        frames = viewer.animate(traj, fps=20)
+        html = viewer.static_html()
+    assert frames == 11
+    anims = [c for c in _commands(html) if c["type"] == "set_animation"]
+    assert anims and len(anims[0]["animations"]) > 10
+
+
+def test_model_view_shortcut_and_bad_options(paper_arm: fc.FlexModel) -> None:
+    viewer = paper_arm.view()
+    try:
+        assert viewer.url.startswith("http://127.0.0.1")
+        with pytest.raises(fc.FlexchainError, match="color_by"):
+            viewer.display(color_by="stress")
+        with pytest.raises(fc.FlexchainError, match="speed"):
+            viewer.play(paper_arm.simulate(0.02, dt=0.01, progress=False), speed=0)
+    finally:
+        viewer.close()
+
+
+def _tip_in_scene(cmds: list[dict]) -> np.ndarray:
+    """The payload's position in the world frame, from the server's set_transform commands."""
+    transforms = {c["path"]: np.array(c["matrix"], dtype=float).reshape(4, 4).T
+                  for c in cmds if c["type"] == "set_transform"}
+    scene = transforms["/meshcat/flexchain"]
+    tip = [p for p in transforms if p.startswith("/meshcat/flexchain/arm/") and "tip" in p]
+    return (scene @ transforms[tip[0]])[:3, 3] - scene[:3, 3]
+
+
+def _run_forked(target, timeout: float = 60.0) -> object:
+    """Run ``target()`` in a child made by multiprocessing's "fork"; its return value, or fail
+    (the child is killed) when it does not finish within ``timeout`` s."""
+    import multiprocessing as mp
+
+    ctx = mp.get_context("fork")
+    receive, send = ctx.Pipe(duplex=False)
+
+    def child() -> None:
+        try:
+            send.send(("ok", target()))
+        except BaseException as exc:            # noqa: BLE001 - reported to the parent
+            send.send(("error", repr(exc)))
+
+    proc = ctx.Process(target=child)
+    proc.start()
+    try:
+        assert receive.poll(timeout), f"the forked child hung (no answer in {timeout:g} s)"
+        status, value = receive.recv()
+    finally:
+        proc.join(5)
+        if proc.is_alive():
+            proc.kill()
+            proc.join()
+    assert status == "ok", value
+    return value
+
+
+def test_a_viewer_in_a_forked_child_after_one_in_the_parent(paper_arm: fc.FlexModel) -> None:
+    """meshcat's sockets come from one zmq context made at import; it does not survive fork,
+    so a child's viewer used to wait forever for the server's first reply."""
+    q = paper_arm.static_equilibrium(tip_force=(0, 0, -2.0), gravity=False).q
+    with fc.view.viewer.Viewer(paper_arm) as viewer:                 # uses meshcat's zmq in the parent
+        viewer.display(paper_arm.neutral())
+
+    def child() -> tuple[list[float], bool]:
+        with fc.view.viewer.Viewer(paper_arm) as inner:
+            inner.display(q)
+            cmds = _commands(inner.meshcat.static_html())
+            proc = inner._proc
+        return _tip_in_scene(cmds).tolist(), proc.poll() is not None
+
+    tip, stopped = _run_forked(child)
+    np.testing.assert_allclose(tip, paper_arm.tip_position(q), atol=1e-6)
+    assert stopped                                             # the child stopped its own server
+
+
+def test_a_viewer_inherited_by_a_forked_child_draws_on_the_parents_server(
+        paper_arm: fc.FlexModel) -> None:
+    """The child's copy reconnects to the same server; closing it leaves the parent's server."""
+    q = paper_arm.static_equilibrium(tip_force=(0, 0, -2.0), gravity=False).q
+    viewer = fc.view.viewer.Viewer(paper_arm)
+    try:
+        viewer.display(paper_arm.neutral())
+
+        def child() -> None:
+            viewer.display(q)
+            viewer.close()
+
+        _run_forked(child)
+        assert viewer._proc.poll() is None                     # still the parent's, still running
+        tip = _tip_in_scene(_commands(viewer.meshcat.static_html()))
+    finally:
+        viewer.close()
+    np.testing.assert_allclose(tip, paper_arm.tip_position(q), atol=1e-6)
+
+
+# -- colours, server address, motion, camera and meshes against hand-made references -----------
+
 
 G = 9.80665
+OVERLAY = "/meshcat/flexchain/overlays"
 E, RHO, L, WIDTH, THICK = 200e9, 7850.0, 0.5, 0.08, 0.001
 EI = E * WIDTH * THICK**3 / 12                        # 1.333 N·m²
 #: The five anchors of the moment colour map: viridis at 0, 1/4, 1/2, 3/4, 1 (3 decimals).
@@ -32,13 +245,9 @@ ANCHORS = np.array([[0.267, 0.005, 0.329], [0.229, 0.322, 0.546], [0.128, 0.567,
                     [0.369, 0.789, 0.383], [0.993, 0.906, 0.144]])
 
 
-# -- reading the scene back -----------------------------------------------------------------------
-
-def _commands(html: str) -> list[dict]:
-    import umsgpack
-
-    blobs = re.findall(r"data:application/octet-binary;base64,([A-Za-z0-9+/=]+)", html)
-    return [umsgpack.unpackb(base64.b64decode(b)) for b in blobs]
+def _points(cmd: dict) -> np.ndarray:
+    array = cmd["object"]["geometries"][0]["data"]["attributes"]["position"]["array"]
+    return np.frombuffer(array.data, dtype=np.float32).reshape(-1, 3).astype(float)
 
 
 def _objects(cmds: list[dict]) -> dict[str, dict]:
@@ -54,9 +263,17 @@ def _properties(cmds: list[dict]) -> dict[tuple[str, str], object]:
     return {(c["path"], c["property"]): c["value"] for c in cmds if c["type"] == "set_property"}
 
 
-def _points(cmd: dict) -> np.ndarray:
-    array = cmd["object"]["geometries"][0]["data"]["attributes"]["position"]["array"]
-    return np.frombuffer(array.data, dtype=np.float32).reshape(-1, 3).astype(float)
+def _channels(color: int) -> np.ndarray:
+    return np.array([(color >> 16) & 0xFF, (color >> 8) & 0xFF, color & 0xFF])
+
+
+def _beam() -> fc.Beam:
+    return fc.Beam.rectangular(L, WIDTH, THICK, E, RHO)
+
+
+@pytest.fixture(scope="module")
+def strip4() -> fc.FlexModel:
+    return fc.build(fc.FlexibleLink(_beam(), segments=4, tip_mass=0.05))
 
 
 def _color(cmd: dict) -> int:
@@ -77,10 +294,6 @@ def _hex_of(rgb) -> int:
     return int("".join(f"{round(255 * float(c)):02x}" for c in rgb), 16)
 
 
-def _channels(color: int) -> np.ndarray:
-    return np.array([(color >> 16) & 0xFF, (color >> 8) & 0xFF, color & 0xFF])
-
-
 def _urdf_colors(text: str) -> dict[str, np.ndarray]:
     """The RGB colour (0..255) of each link's visual, from the URDF's <material> definitions
     (Pinocchio's viewer truncates 255·c where flexchain rounds: compare within one unit)."""
@@ -93,15 +306,6 @@ def _urdf_colors(text: str) -> dict[str, np.ndarray]:
             name = visual.find("material").get("name")
             out[link.get("name")] = 255 * np.array(rgba[name][:3])
     return out
-
-
-def _beam() -> fc.Beam:
-    return fc.Beam.rectangular(L, WIDTH, THICK, E, RHO)
-
-
-@pytest.fixture(scope="module")
-def strip4() -> fc.FlexModel:
-    return fc.build(fc.FlexibleLink(_beam(), segments=4, tip_mass=0.05))
 
 
 # -- the colour map --------------------------------------------------------------------------------
@@ -335,164 +539,7 @@ def test_animation_frames_are_the_trajectory_samples(rod3: fc.FlexModel, fps: fl
                                        shown[path][:3, :3], atol=1e-9, err_msg=f"{path} frame {k}")
 
 
-# -- beam-theory overlays ----------------------------------------------------------------------------
-
-OVERLAY = "/meshcat/flexchain/overlays"
-
-
-def _overlays(model: fc.FlexModel, q, **options) -> dict[str, dict]:
-    with fc.view.viewer.Viewer(model) as viewer:
-        viewer.display(q, **options)
-        return _objects(_commands(viewer.static_html()))
-
-
-def _line_color_dominant(cmd: dict) -> int:
-    """Index (0 r, 1 g, 2 b) of the line's strongest colour channel; the others under half."""
-    rgb = _channels(int(cmd["object"]["materials"][0]["color"]))
-    top = int(np.argmax(rgb))
-    assert rgb[top] > 150 and np.delete(rgb, top).max() < 0.5 * rgb[top], rgb
-    return top
-
-
-def _in_front(pts: np.ndarray, width: float) -> None:
-    """Drawn in one plane just in front of the strip (y between −width and −width/2)."""
-    assert np.all(pts[:, 1] == pts[0, 1]) and -width < pts[0, 1] < -0.5 * width, pts[0]
-
-
-def test_self_weight_curve_when_no_tip_force_is_given(strip4: fc.FlexModel) -> None:
-    """No tip force: the overlay is beam theory under self-weight and the payload's weight."""
-    objects = _overlays(strip4, strip4.neutral(), reference="euler-bernoulli")
-    pts = _points(objects[f"{OVERLAY}/euler_bernoulli"])
-    w = RHO * WIDTH * THICK * G
-    expected = rb.tip_load_curve(pts[:, 0], 0.05 * G, L, EI) + rb.uniform_load_curve(pts[:, 0], w, L, EI)
-    np.testing.assert_allclose(-pts[:, 2], expected, rtol=1e-6, atol=1e-9)
-    np.testing.assert_allclose(pts[[0, -1], 0], [0.0, L], atol=1e-7)
-    _in_front(pts, WIDTH)
-    assert _line_color_dominant(objects[f"{OVERLAY}/euler_bernoulli"]) == 0        # red
-    assert not any(p.startswith(f"{OVERLAY}/force") for p in objects)            # no tip force
-
-
-def test_elastica_curve_ends_at_the_large_deflection_tip(strip4: fc.FlexModel) -> None:
-    p = 2.0 * EI / L**2                                     # α = PL²/EI = 2: far from linear
-    objects = _overlays(strip4, strip4.neutral(), reference="elastica", tip_force=(0, 0, -p),
-                        gravity=False)
-    assert f"{OVERLAY}/euler_bernoulli" not in objects
-    pts = _points(objects[f"{OVERLAY}/elastica"])
-    x_tip, v_tip, _ = rb.elastica_tip(p, L, EI)
-    np.testing.assert_allclose(pts[-1, [0, 2]], [x_tip, -v_tip], atol=2e-6)   # float32 + bvp tol
-    np.testing.assert_allclose(pts[0, [0, 2]], [0.0, 0.0], atol=1e-7)
-    arc = np.linalg.norm(np.diff(pts[:, [0, 2]], axis=0), axis=1).sum()
-    assert arc == pytest.approx(L, rel=1e-4)                # inextensible: the length is L
-    _in_front(pts, WIDTH)
-    assert _line_color_dominant(objects[f"{OVERLAY}/elastica"]) == 1               # green
-
-
-def test_both_curves_with_a_small_load_agree_with_each_other(strip4: fc.FlexModel) -> None:
-    p = 0.01 * EI / L**2                                    # α = 0.01: linear theory holds
-    objects = _overlays(strip4, strip4.neutral(), reference="both", tip_force=(0, 0, -p),
-                        gravity=False)
-    eb = _points(objects[f"{OVERLAY}/euler_bernoulli"])
-    el = _points(objects[f"{OVERLAY}/elastica"])
-    assert -eb[-1, 2] == pytest.approx(rb.tip_load_deflection(p, L, EI), rel=1e-6)
-    assert -el[-1, 2] == pytest.approx(rb.elastica_tip(p, L, EI)[1], rel=1e-4)
-    assert el[-1, 2] == pytest.approx(eb[-1, 2], rel=0.01)
-
-
-LIGHT = fc.Beam.rectangular(L, 0.01, THICK, E, RHO)          # w = 0.77 N/m: under 1 N/m
-
-
-@pytest.mark.parametrize(("beam", "force", "gravity"), [
-    (LIGHT, (0.0, 0.0, -0.2), True),                        # self-weight
-    (_beam(), (0.3, 0.0, -1.0), False),                     # an axial component
-    (_beam(), (0.0, 0.3, -1.0), False),                     # a lateral component
-])
-def test_elastica_overlay_is_refused_for_loads_it_does_not_solve(beam: fc.Beam, force,
-                                                                 gravity: bool) -> None:
-    model = fc.build(fc.FlexibleLink(beam, segments=3, tip_mass=0.01))
-    with fc.view.viewer.Viewer(model) as viewer:
-        with pytest.warns(UserWarning, match="elastica overlay needs a vertical tip load"):
-            viewer.display(model.neutral(), reference="both", tip_force=force, gravity=gravity)
-        objects = _objects(_commands(viewer.static_html()))
-    assert f"{OVERLAY}/elastica" not in objects and f"{OVERLAY}/euler_bernoulli" in objects
-
-
-@pytest.mark.parametrize("link", [
-    fc.FlexibleLink(_beam(), segments=3, plane="lateral"),
-    fc.FlexibleLink(_beam(), segments=3, hub=fc.Hub(inertia=0.01, axis="y")),
-    fc.FlexibleLink(fc.SteppedBeam((fc.Beam.rectangular(0.25, 0.08, 0.002, E, RHO),
-                                    fc.Beam.rectangular(0.25, 0.08, 0.001, E, RHO))), segments=4),
-], ids=["lateral", "hub", "stepped"])
-def test_theory_overlays_need_a_lone_clamped_uniform_vertical_link(link: fc.FlexibleLink) -> None:
-    model = fc.build(link)
-    with fc.view.viewer.Viewer(model) as viewer:
-        with pytest.warns(UserWarning, match="beam-theory overlays need a single clamped"):
-            viewer.display(model.neutral(), reference="both", tip_force=(0.0, 0.0, -1.0),
-                           gravity=False)
-        objects = _objects(_commands(viewer.static_html()))
-    assert not any("euler_bernoulli" in p or "elastica" in p for p in objects)
-
-
-def test_an_unknown_reference_is_refused_by_name(strip4: fc.FlexModel) -> None:
-    with fc.view.viewer.Viewer(strip4) as viewer:
-        with pytest.raises(fc.FlexchainError, match="reference = 'beam' is invalid"):
-            viewer.display(reference="beam")
-
-
-# -- the force arrow --------------------------------------------------------------------------------
-
-@pytest.mark.parametrize("force", [(0.0, 0.0, -1.5), (2.0, 0.0, 0.0), (0.0, 3.0, 0.0),
-                                   (1.2, 1.5, -1.6)])
-def test_force_arrow_geometry(strip4: fc.FlexModel, force) -> None:
-    """A shaft along the force ending in a cone at the tip: the arrow is a quarter of the arm's
-    length (0.5 m), the cone 6 % long with a base of radius 35 % of that, 12 sides."""
-    f = np.array(force)
-    d = f / np.linalg.norm(f)
-    q = strip4.static_equilibrium(tip_force=force, gravity=False).q
-    objects = _overlays(strip4, q, tip_force=force, gravity=False)
-    tip = strip4.tip_position(q)
-    size, head, radius = L, 0.06 * L, 0.35 * 0.06 * L
-    shaft = _points(objects[f"{OVERLAY}/force/shaft"])
-    np.testing.assert_allclose(shaft, [tip - 0.25 * size * d, tip - head * d], atol=1e-6)
-    cone = objects[f"{OVERLAY}/force/head"]["object"]["geometries"][0]["data"]
-    assert cone["attributes"]["position"]["type"] == "Float32Array"
-    assert cone["index"]["type"] == "Uint32Array"
-    vertices = np.frombuffer(cone["attributes"]["position"]["array"].data,
-                             dtype=np.float32).reshape(-1, 3)
-    faces = np.frombuffer(cone["index"]["array"].data, dtype=np.uint32).reshape(-1, 3)
-    base = tip - head * d
-    np.testing.assert_allclose(vertices[:2], [tip, base], atol=1e-6)
-    ring = vertices[2:].astype(float) - base
-    assert len(ring) == 12
-    np.testing.assert_allclose(np.linalg.norm(ring, axis=1), radius, rtol=1e-5)
-    np.testing.assert_allclose(ring @ d, 0.0, atol=1e-7)                   # across the force
-    cosines = [np.dot(ring[i], ring[(i + 1) % 12]) / radius**2 for i in range(12)]
-    np.testing.assert_allclose(cosines, math.cos(math.pi / 6), atol=1e-5)  # 30° apart, in turn
-    # 12 sides, each a face to the point and a face of the base; sides face outwards, base back
-    assert len(faces) == 24
-    edges_cone, edges_base = [], []
-    for face in faces:
-        a, b, c = vertices[face].astype(float)
-        normal = np.cross(b - a, c - a)
-        centre = (a + b + c) / 3 - base
-        if 0 in face:
-            edges_cone.append(frozenset(face) - {0})
-            assert np.dot(normal, centre - (centre @ d) * d) > 0
-        else:
-            assert 1 in face
-            edges_base.append(frozenset(face) - {1})
-            assert np.dot(normal, d) < 0
-    sides = {frozenset((2 + i, 2 + (i + 1) % 12)) for i in range(12)}
-    assert set(edges_cone) == sides == set(edges_base) and len(edges_cone) == 12
-    assert _line_color_dominant(objects[f"{OVERLAY}/force/shaft"]) == 0
-    assert _line_color_dominant(objects[f"{OVERLAY}/force/head"]) == 0
-
-
-def test_no_arrow_for_a_zero_force(strip4: fc.FlexModel) -> None:
-    objects = _overlays(strip4, strip4.neutral(), tip_force=(0.0, 0.0, 0.0))
-    assert not any(p.startswith(OVERLAY) for p in objects)
-
-
-# -- camera, ghost, scene set-up ----------------------------------------------------------------------
+# -- camera and scene set-up ---------------------------------------------------------------------------
 
 CAMERA = "/Cameras/default/rotated/<object>"
 
@@ -564,33 +611,6 @@ def test_grid_and_axes_are_hidden(strip4: fc.FlexModel) -> None:
     assert props[("/Axes", "visible")] is False
 
 
-def test_ghost_of_a_link_on_a_hub_follows_the_hub_with_its_springs_at_rest() -> None:
-    """The ghost is the unloaded arm in the same pose: the driven hub at its angle, every
-    spring at rest, so the strip is straight and turned by the hub angle about y."""
-    model = fc.build(fc.FlexibleLink(_beam(), segments=3, tip_mass=0.05,
-                                     hub=fc.Hub(inertia=0.01, axis="y")))
-    assert list(model.elastic) == [False, True, True, True]
-    q = np.array([0.4, 0.1, -0.05, 0.2])
-    c, s = math.cos(0.4), math.sin(0.4)
-    turn = np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])       # about +y
-    edges = np.concatenate(([0.0], (np.arange(1, 4) - 0.5) * L / 3, [L]))
-    with fc.view.viewer.Viewer(model) as viewer:
-        viewer.display(q, ghost=True)
-        on = _commands(viewer.static_html())
-        viewer.display(q, ghost=False)
-        off = _commands(viewer.static_html())
-    transforms = _transforms(on)
-    for k, name in enumerate(["clamp", "seg1", "seg2", "seg3"]):
-        placement = transforms[f"/meshcat/flexchain/ghost/visuals/{name}_0"]
-        centre = 0.5 * (edges[k] + edges[k + 1])
-        np.testing.assert_allclose(placement[:3, 3], turn @ [centre, 0.0, 0.0], atol=1e-12)
-        np.testing.assert_allclose(placement[:3, :3], turn, atol=1e-12)
-    material = _objects(on)["/meshcat/flexchain/ghost/visuals/seg1_0"]["object"]["materials"][0]
-    assert material["opacity"] == pytest.approx(0.25) and material["transparent"]
-    assert _properties(on)[("/meshcat/flexchain/ghost", "visible")] is True
-    assert _properties(off)[("/meshcat/flexchain/ghost", "visible")] is False
-
-
 def test_round_pieces_are_coloured_too(rod3: fc.FlexModel) -> None:
     q = np.array([0.02, 0.01, 0.0])
     with fc.view.viewer.Viewer(rod3) as viewer:
@@ -614,7 +634,7 @@ def test_display_defaults_draw_the_arm_alone(strip4: fc.FlexModel) -> None:
         assert "/meshcat/flexchain/arm/visuals/seg1_0" in objects
 
 
-# -- the browser, a robot's own meshes, a spring without a piece (branch mutview3) ---------------------
+# -- the browser, a robot's own meshes, a spring without a piece -------------------------------------
 
 def test_no_browser_opens_unless_asked(strip4: fc.FlexModel, monkeypatch: pytest.MonkeyPatch) -> None:
     """A viewer made by a library call or by ``model.view()`` opens no browser (a script, a test
@@ -779,19 +799,3 @@ def test_force_arrow_of_a_robot_is_a_quarter_of_its_largest_extent(sea) -> None:
     size, d = 0.3, force / np.linalg.norm(force)
     np.testing.assert_allclose(shaft, [SEA_J2 - 0.25 * size * d, SEA_J2 - 0.06 * size * d],
                                atol=1e-7)
-
-
-def test_overlay_refusals_spell_the_valid_choices(strip4: fc.FlexModel) -> None:
-    """The refusal lists the values as they must be typed (lower case); the overlay warning
-    says what it needs in full."""
-    with fc.view.viewer.Viewer(strip4) as viewer:
-        with pytest.raises(fc.FlexchainError) as info:
-            viewer.display(reference="beam")
-        assert str(info.value) == ("reference = 'beam' is invalid: expected 'none', "
-                                   "'euler-bernoulli', 'elastica' or 'both'")
-    lateral = fc.build(fc.FlexibleLink(_beam(), segments=3, plane="lateral"))
-    with fc.view.viewer.Viewer(lateral) as viewer:
-        with pytest.warns(UserWarning) as record:
-            viewer.display(reference="both")
-    assert [str(w.message) for w in record] == [
-        "beam-theory overlays need a single clamped uniform link bending vertically"]

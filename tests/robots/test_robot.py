@@ -97,7 +97,7 @@ SPLICES = [("ur5", "forearm_link"), ("panda", "panda_link4")]
 
 def _rigid(robots: Path, name: str) -> pin.Model:
     """The rigid robot as its URDF says, mimic joints following (the Panda's second finger):
-    Pinocchio's kinematics with mimic joints are checked in tests/test_mimic.py."""
+    Pinocchio's kinematics with mimic joints are checked in tests/model/test_mimic.py."""
     return pin.buildModelFromUrdf(str(_urdf(robots, name)), mimic=True)
 
 
@@ -432,6 +432,7 @@ def _written(robots: Path, tmp: Path) -> list[Path]:
     return out
 
 
+@pytest.mark.slow
 def test_every_written_file_passes_check_urdf_and_yourdfpy(robots: Path, tmp_path: Path) -> None:
     exe = require_tool("check_urdf", "apt-get install liburdfdom-tools")
     for path in _written(robots, tmp_path):
@@ -774,6 +775,7 @@ def test_continuous_joints_become_unbounded_revolute_ones(robots: Path) -> None:
 
 
 # -- an Arm mounted on a robot ---------------------------------------------------------------------------
+@pytest.mark.slow
 def test_attach_mounts_a_whole_arm(robots: Path, tmp_path: Path) -> None:
     """A two-joint arm (rigid upper link, spatial and axial flexible forearm) on a UR5's tool0:
     every name it writes is prefixed, its driven joints actuated, its elastic joints elastic,
@@ -889,7 +891,7 @@ def test_cli_mounts_spatial_links_and_arms(robots: Path, tmp_path: Path,
     fm = fc.load(out)
     assert fm.nv == 6 + 5 * 4 and int(fm.elastic.sum()) == 5 * 4
     # an arm spec (TOML) attaches as well: its driven joints join the robot's actuated ones
-    spec = Path(__file__).resolve().parents[1] / "examples" / "two_link_arm.toml"
+    spec = Path(__file__).resolve().parents[2] / "examples" / "two_link_arm.toml"
     arm = load_spec(spec)
     assert isinstance(arm, fc.Arm)
     out = tmp_path / "ur5_arm.urdf"
@@ -1211,6 +1213,7 @@ def test_what_is_not_one_tree_is_refused_by_name(body: str, message: str) -> Non
             call()
 
 
+@pytest.mark.slow
 def test_trees_hung_from_one_world_link_mount_and_load(tmp_path: Path) -> None:
     """xacro output often puts a robot and its surroundings under one `world` link with fixed
     joints: accepted, and every frame stays where Pinocchio's plain parse of the file puts it."""
