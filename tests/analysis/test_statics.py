@@ -18,7 +18,7 @@ import pytest
 
 import flexchain as fc
 from flexchain import analytic
-from flexchain.analysis import statics
+from flexchain.analysis import continuation, statics
 import reference_beam as rb
 import reference_planar as rp
 from test_off_defaults import SEG, _hand_planar, _hand_urdf
@@ -799,7 +799,7 @@ def test_iterations_count_every_newton_and_minimiser_iteration(
         monkeypatch: pytest.MonkeyPatch) -> None:
     """The snap-through fallback (too few Newton iterations per increment, a coarse step floor:
     the energy is minimised from the last equilibrium): ``iterations`` is the sum of every Newton
-    iteration (``_Solver.newton``'s own count, read after each call) and every iteration of the
+    iteration (``Continuation.newton``'s own count, read after each call) and every iteration of the
     minimiser (scipy's ``res.nit``), both summed here by spies, the Newton iterations before the
     fallback included."""
     import scipy.optimize
