@@ -77,3 +77,22 @@ def test_the_weight_of_a_rigid_extension_loads_the_link_end_at_its_centre_of_mas
     q = ROD.density * ROD.area * g
     w = -m * g * L**3 / (3 * ei) - m * g * (a / 2) * L**2 / (2 * ei) - q * L**4 / (8 * ei)
     assert s["euler_bernoulli_local"][2] == pytest.approx(w, rel=1e-12)
+
+
+def test_a_lateral_link_bends_in_y_with_the_moment_of_a_load_beyond_its_end() -> None:
+    """plane="lateral": bending about z, EI_z = E t b³/12 of the strip (b its width, along y);
+    a force F_y at a beyond the end adds the moment M_z = a F_y:
+    w_y(L) = F_y L³/(3EI_z) + M_z L²/(2EI_z)."""
+    strip = fc.Beam.rectangular(0.5, 0.004, 0.02, youngs_modulus=70e9, density=2700.0)
+    fm = fc.build(fc.Arm((fc.FlexibleLink(strip, segments=20, plane="lateral", name_prefix="f_"),
+                          fc.RigidLink("ext", EXTENSION, 0.0))))
+    force = 0.02
+    eq = fm.static_equilibrium(tip_force=(0.0, force, 0.0), gravity=False)
+    s = static_summary(fm, eq)
+    L, a = strip.length, EXTENSION
+    ei_z = 70e9 * 0.02 * 0.004**3 / 12
+    w = force * L**3 / (3 * ei_z) + a * force * L**2 / (2 * ei_z)
+    assert s["euler_bernoulli_local"][1] == pytest.approx(w, rel=1e-12)
+    assert s["euler_bernoulli_local"][2] == 0.0
+    w_chain = w - force * L**3 / (12 * 20**2 * ei_z)
+    assert s["link_end_displacement_local"][1] == pytest.approx(w_chain, rel=1e-6)
