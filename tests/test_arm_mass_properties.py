@@ -19,6 +19,7 @@ import pinocchio as pin
 import pytest
 
 import flexchain as fc
+from flexchain.export.source import as_tree
 from flexchain.io.spec import load_spec
 
 ROD = fc.Beam.circular(0.5, 0.01, youngs_modulus=70e9, density=2700.0)
@@ -64,7 +65,10 @@ def test_the_rotor_adds_n_squared_j_to_its_joint() -> None:
     arm = fc.Arm((fc.DrivenJoint("pitch", "y", rotor_inertia=j_rotor, gear_ratio=n),
                   fc.RigidLink("r", L, m, r)))
     _, mass = _mass_matrix(arm)
-    assert mass[0, 0] == pytest.approx(m * (r**2 / 4 + L**2 / 3) + n**2 * j_rotor, rel=1e-12)
+    expected = m * (r**2 / 4 + L**2 / 3) + n**2 * j_rotor
+    assert mass[0, 0] == pytest.approx(expected, rel=1e-12)
+    # the exporters' chain (MJCF armature, their time-step estimate) carries it too
+    assert as_tree(arm).mass_matrix()[0, 0] == pytest.approx(expected, rel=1e-12)
 
 
 def test_a_flexible_link_after_a_rigid_one_is_clamped_at_its_end() -> None:

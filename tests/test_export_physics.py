@@ -55,7 +55,7 @@ def _pendulum(k: float, d: float, mass: float, r: float, reference: float = 0.0,
 
 # -- MuJoCo --------------------------------------------------------------------------------------
 def test_a_mujoco_spring_pulls_towards_its_reference_angle(mujoco: Any) -> None:
-    chain = discretized_with_references(fc.FlexibleLink(ROD, segments=4), (0.1, -0.2, 0.05, 0.3))
+    chain = _with_references(fc.FlexibleLink(ROD, segments=4), (0.1, -0.2, 0.05, 0.3))
     m = mujoco.MjModel.from_xml_string(to_mjcf(chain, gravity=False))
     d = mujoco.MjData(m)
     k = np.array([j.stiffness for j in chain.elastic_joints])
@@ -68,7 +68,7 @@ def test_a_mujoco_spring_pulls_towards_its_reference_angle(mujoco: Any) -> None:
                                    atol=1e-12 * float(np.abs(k * ref).max()))
 
 
-def discretized_with_references(link: fc.FlexibleLink, refs: tuple[float, ...]) -> Chain:
+def _with_references(link: fc.FlexibleLink, refs: tuple[float, ...]) -> Chain:
     chain = fc.discretize(link)
     it = iter(refs)
     joints = tuple(dataclasses.replace(j, reference=next(it)) if j.role == "elastic" else j

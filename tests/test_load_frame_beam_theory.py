@@ -9,7 +9,7 @@ end carries F and the moment of F about it, F·a, so
 and the tool moves by w(L) + a θ(L) (small rotations). The Hencky chain (joints at the cell
 midpoints, k = EI/l) differs from this by the midpoint rule's error on ∫ u² du only:
 w_N(L) = w(L) − F L³/(12 N² EI), exactly in linear theory (the term linear in u is integrated
-exactly); the loads here are small enough that the geometric nonlinearity, O((w/L)²) ≈ 1e-8
+exactly); the loads here are small enough that the geometric nonlinearity, O((w/L)²) < 1e-8
 relative, is below the 1e-6 tolerance.
 """
 
