@@ -296,3 +296,26 @@ def test_the_exporters_mass_matrix_of_a_tilted_robot_is_pinocchios() -> None:
 def test_a_joint_without_an_axis_turns_about_x_in_the_exports() -> None:
     mine, ref = _tree_and_pinocchio_mass(TILTED.replace('<axis xyz="1 0 0"/>', ""))
     np.testing.assert_allclose(mine, ref, rtol=0, atol=1e-12 * np.abs(ref).max())
+
+
+@pytest.mark.parametrize("layout, axial", [("uniform", False), ("hencky", True)])
+def test_gazebo_point_masses_leave_the_mass_matrix_and_the_weight_unchanged(layout: str,
+                                                                            axial: bool) -> None:
+    """A particle at a point common to two bodies has the same inertia on either: moving δ
+    from the donor (with its centre of mass and inertia corrected by the parallel-axis
+    theorem) to a massless link changes neither M(q = 0) nor the centre of mass."""
+    link = fc.FlexibleLink(ROD, segments=3, layout=layout, bending="spatial", axial=axial,
+                           tip_mass=0.02)
+    chain = fc.discretize(link)
+    new, moves = gazebo_chain(chain)
+    assert moves
+    before, after = chain_tree(chain), chain_tree(new)
+    m0 = before.mass_matrix()
+    np.testing.assert_allclose(after.mass_matrix(), m0, rtol=0, atol=1e-12 * np.abs(m0).max())
+
+    def centre(tree: Any) -> np.ndarray:
+        place = tree.world_placements()
+        return sum(b.mass * (place[b.name][1] + place[b.name][0] @ np.asarray(b.com))
+                   for b in tree.chain.bodies) / tree.chain.total_mass
+
+    np.testing.assert_allclose(centre(after), centre(before), rtol=0, atol=1e-15)
