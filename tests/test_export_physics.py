@@ -115,6 +115,26 @@ def test_mass_matrix_of_a_slide_carrying_a_hinge() -> None:
     np.testing.assert_allclose(chain_tree(chain).mass_matrix(), expected, rtol=1e-12, atol=1e-15)
 
 
+def test_only_the_driven_joints_of_an_arm_get_a_motor_in_mujoco(mujoco: Any) -> None:
+    """The elastic joints are passive (springs and dampers only); each driven joint gets one
+    torque motor of gear 1, so a unit control is a unit joint torque."""
+    arm = fc.Arm((fc.DrivenJoint("shoulder", "y"), fc.FlexibleLink(ROD, segments=3, name_prefix="a_"),
+                  fc.DrivenJoint("elbow", "y"), fc.RigidLink("fore", 0.2, 0.3)))
+    m = mujoco.MjModel.from_xml_string(to_mjcf(arm, gravity=False))
+    assert m.nu == 2
+    names = [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, int(m.actuator_trnid[k][0]))
+             for k in range(m.nu)]
+    assert sorted(names) == ["elbow", "shoulder"]
+    d = mujoco.MjData(m)
+    d.ctrl[:] = (0.3, -0.2)
+    mujoco.mj_forward(m, d)
+    torque = {n: float(d.qfrc_actuator[m.jnt_dofadr[mujoco.mj_name2id(
+        m, mujoco.mjtObj.mjOBJ_JOINT, n)]]) for n in names}
+    assert torque[names[0]] == pytest.approx(0.3, rel=1e-15)
+    assert torque[names[1]] == pytest.approx(-0.2, rel=1e-15)
+    assert np.count_nonzero(d.qfrc_actuator) == 2
+
+
 # -- SDFormat ------------------------------------------------------------------------------------
 def _model(text: str) -> etree._Element:
     model = etree.fromstring(text.encode()).find("model")

@@ -96,3 +96,14 @@ def test_a_lateral_link_bends_in_y_with_the_moment_of_a_load_beyond_its_end() ->
     assert s["euler_bernoulli_local"][2] == 0.0
     w_chain = w - force * L**3 / (12 * 20**2 * ei_z)
     assert s["link_end_displacement_local"][1] == pytest.approx(w_chain, rel=1e-6)
+
+
+@pytest.mark.parametrize("hub", [None, fc.Hub(1e-3)])
+def test_a_link_on_its_own_hub_is_alone_and_an_arm_is_not(hub: fc.Hub | None) -> None:
+    """One flexible link, clamped or on its hub, is "alone" (its N bending joints, plus the hub's);
+    the same link in an arm is not."""
+    fm = fc.build(fc.FlexibleLink(ROD, segments=5, hub=hub))
+    s = static_summary(fm, fm.static_equilibrium(tip_force=(0.0, 0.0, -0.01), gravity=False))
+    assert s["link_alone"] is True
+    arm = _arm(5)
+    assert static_summary(arm, arm.static_equilibrium(gravity=False))["link_alone"] is False
