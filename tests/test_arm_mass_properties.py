@@ -37,9 +37,9 @@ def _v(fm: fc.FlexModel, joint: str) -> int:
 
 def test_a_rigid_link_is_a_solid_cylinder_about_its_joint() -> None:
     m, L, r = 1.3, 0.35, 0.03
-    fm, mass = _mass_matrix(fc.Arm((fc.DrivenJoint("pitch", "y"), fc.RigidLink("r", L, m, r))))
+    _, mass = _mass_matrix(fc.Arm((fc.DrivenJoint("pitch", "y"), fc.RigidLink("r", L, m, r))))
     assert mass[0, 0] == pytest.approx(m * (r**2 / 4 + L**2 / 3), rel=1e-12)
-    fm, mass = _mass_matrix(fc.Arm((fc.DrivenJoint("roll", "x"), fc.RigidLink("r", L, m, r))))
+    _, mass = _mass_matrix(fc.Arm((fc.DrivenJoint("roll", "x"), fc.RigidLink("r", L, m, r))))
     assert mass[0, 0] == pytest.approx(m * r**2 / 2, rel=1e-12)
 
 

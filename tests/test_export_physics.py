@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 import pytest
+from conftest import require_module
 from lxml import etree
 from scipy.spatial.transform import Rotation
 
@@ -32,8 +33,6 @@ from flexchain.export.mjcf import default_timestep, to_mjcf
 from flexchain.export.sdf import to_sdf
 from flexchain.export.source import as_tree
 from flexchain.robots.mount import splice
-
-from conftest import require_module
 
 ROD = fc.Beam.circular(0.4, 0.01, youngs_modulus=70e9, density=2700.0)
 
