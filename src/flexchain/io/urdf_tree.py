@@ -138,7 +138,9 @@ def chain_from_urdf(source: str | os.PathLike[str], tip_frame: str | None = None
                 raise URDFError(f"joint {name!r} has type {el.get('type')!r}; the exporters write "
                                 "revolute, prismatic and fixed joints")
             axis_el = el.find("axis")
-            axis = _vec(None if axis_el is None else axis_el.get("xyz", "1 0 0"), f"joint {name!r} axis")
+            # URDF's default axis (no <axis>, or one without xyz) is x, as Pinocchio reads it
+            axis = _vec("1 0 0" if axis_el is None else axis_el.get("xyz", "1 0 0"),
+                        f"joint {name!r} axis")
             role = "elastic" if name in info.stiffness else "actuated"
         joint = Joint(name, str(parent.get("link")), str(child.get("link")), xyz, role,  # type: ignore[arg-type]
                       axis=axis, stiffness=info.stiffness.get(name, 0.0),

@@ -68,7 +68,7 @@ def test_a_mujoco_spring_pulls_towards_its_reference_angle(mujoco: Any) -> None:
 
 
 def _with_references(link: fc.FlexibleLink, refs: tuple[float, ...]) -> Chain:
-    chain = fc.discretize(link)
+    chain = fc.chain.discretize(link)
     it = iter(refs)
     joints = tuple(dataclasses.replace(j, reference=next(it)) if j.role == "elastic" else j
                    for j in chain.joints)
@@ -282,7 +282,7 @@ def test_gazebo_point_masses_are_one_percent_of_the_donor() -> None:
     light = fc.FlexibleLink(fc.Beam.circular(0.04, 0.001, 70e9, 2700.0), segments=2,
                             layout="uniform")
     for link in (heavy, light):
-        chain = fc.discretize(link)
+        chain = fc.chain.discretize(link)
         masses = {b.name: b.mass for b in chain.bodies}
         new, moves = gazebo_chain(chain)
         assert moves
@@ -309,9 +309,6 @@ def test_the_exporters_mass_matrix_of_a_tilted_robot_is_pinocchios() -> None:
     np.testing.assert_allclose(mine, ref, rtol=0, atol=1e-12 * np.abs(ref).max())
 
 
-@pytest.mark.xfail(strict=True, reason="URDF's default joint axis is x (1, 0, 0), as Pinocchio "
-                   "reads it; the exporters' URDF reader gives a joint without <axis> a zero "
-                   "axis, so that joint moves nothing (singular mass matrix, export refused)")
 def test_a_joint_without_an_axis_turns_about_x_in_the_exports() -> None:
     mine, ref = _tree_and_pinocchio_mass(TILTED.replace('<axis xyz="1 0 0"/>', ""))
     np.testing.assert_allclose(mine, ref, rtol=0, atol=1e-12 * np.abs(ref).max())
@@ -325,7 +322,7 @@ def test_gazebo_point_masses_leave_the_mass_matrix_and_the_weight_unchanged(layo
     theorem) to a massless link changes neither M(q = 0) nor the centre of mass."""
     link = fc.FlexibleLink(ROD, segments=3, layout=layout, bending="spatial", axial=axial,
                            tip_mass=0.02)
-    chain = fc.discretize(link)
+    chain = fc.chain.discretize(link)
     new, moves = gazebo_chain(chain)
     assert moves
     before, after = chain_tree(chain), chain_tree(new)
