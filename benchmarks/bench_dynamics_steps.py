@@ -31,7 +31,7 @@ import time
 import numpy as np
 
 import flexchain as fc
-import flexchain.analysis.simulate as fsim
+from flexchain.analysis.implicit import ImplicitDriver
 
 from bench_dynamics import BREAKS, case, reference, rms, same_work
 
@@ -51,18 +51,18 @@ def expected_motion(name, arm, kw):
 def run_adaptive(arm, duration, kw, rtol, breaks, horizon=False, motion=None):
     """The rtol run and the driver's accepted step sizes and their end times."""
     store = {}
-    original = fsim._Implicit.adaptive
+    original = ImplicitDriver.adaptive
 
     def spy(self, *args, **kwargs):
         store["driver"] = self
         return original(self, *args, **kwargs)
 
-    fsim._Implicit.adaptive = spy
+    ImplicitDriver.adaptive = spy
     try:
         traj = arm.simulate(duration, dt=0.01, rtol=rtol, breakpoints=breaks, progress=False,
                             horizon=horizon, motion=motion, **kw)
     finally:
-        fsim._Implicit.adaptive = original
+        ImplicitDriver.adaptive = original
     h = np.array(store["driver"].h_history)
     return traj, h
 
@@ -153,7 +153,7 @@ def main() -> None:
                    help="motion=: the tolerance relative to the motion's expected size from the "
                         "start (expected_motion)")
     a = p.parse_args()
-    ctl = fsim._Implicit
+    ctl = ImplicitDriver
     for item in filter(None, a.set.split(",")):
         key, value = item.split("=")
         if ":" in value:                                   # a tuple, e.g. DEADBAND=0.9:1.1

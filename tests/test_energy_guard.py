@@ -98,16 +98,13 @@ def test_tip_force_work_is_counted(paper_beam: fc.Beam, follower: bool) -> None:
     assert traj.info["energy_gain_max"] <= 1.2e-5
     # The load's work is what lets the step pass: the same recorded step, checked as if no
     # load acted, is refused (all its energy then looks created).
-    model._use_gravity(False)
-    try:
+    with model.gravity_scope(False):
         scheme = GeneralizedAlpha.from_rho(1.0)
         steps = [StepState(traj.q[k], traj.v[k], traj.q[k], traj.q[k]) for k in (0, 1)]
         assert EnergyGuard(model, follower, scheme, 1e-3).accept(*steps, 0.005, None, force)
         blind = EnergyGuard(model, follower, scheme, 1e-3)
         assert not blind.accept(*[s.copy() for s in steps], 0.005, None, None)
         assert blind.last_gain > 0.5
-    finally:
-        model._use_gravity(True)
 
 
 @pytest.mark.parametrize("rho, bound", [(0.6, 9.4e-5), (None, 3.0e-4)])

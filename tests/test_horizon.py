@@ -23,7 +23,7 @@ from scipy.integrate import quad
 from scipy.optimize import minimize
 
 import flexchain as fc
-import flexchain.analysis.simulate as fsim
+import flexchain.analysis.implicit as fimp
 from flexchain.analysis.horizon import HORIZON_CAP, RMS_GROWTH, horizon_weight, tolerance_factor
 
 
@@ -134,13 +134,13 @@ def _run(model: fc.FlexModel, w: float, rtol: float, horizon: bool,
          monkeypatch: pytest.MonkeyPatch) -> tuple[float, np.ndarray, int, int]:
     """RMS error of q over the amplitude, the accepted steps (s), steps and rejections."""
     store = {}
-    original = fsim._Implicit.adaptive
+    original = fimp.ImplicitDriver.adaptive
 
     def spy(self, *args, **kwargs):
         store["driver"] = self
         return original(self, *args, **kwargs)
 
-    monkeypatch.setattr(fsim._Implicit, "adaptive", spy)
+    monkeypatch.setattr(fimp.ImplicitDriver, "adaptive", spy)
     period, amplitude = 2.0 * math.pi / w, 0.01
     traj = model.simulate(10.0 * period, dt=period / 50.0, q0=[amplitude], rtol=rtol,
                           gravity=False, progress=False, horizon=horizon)
@@ -214,7 +214,7 @@ def test_horizon_is_off_by_default() -> None:
     assert off.info["rejected"] == plain.info["rejected"]
     assert on.info["steps"] < plain.info["steps"]
     # the module-level default too (no hidden switch anywhere)
-    assert not hasattr(fsim._Implicit, "HORIZON")
+    assert not hasattr(fimp.ImplicitDriver, "HORIZON")
 
 
 @pytest.mark.parametrize("opts, fragment", [
@@ -299,9 +299,9 @@ def test_a_rough_start_costs_what_the_docs_say(paper_beam: fc.Beam, seed: int) -
 def test_the_averaged_estimate_is_floored() -> None:
     # horizon=True averages log(‖e‖/h³); an estimate below 1 % of the tolerance counts as 1 %
     # of it, so that a step of a motion at rest (estimate 0) adds log(0.01·tol/h³), not −690.
-    from flexchain.analysis.simulate import _log_constant
+    from flexchain.analysis.implicit import log_constant
 
     h, tol = 2e-3, 3e-6
-    assert _log_constant(0.0, h, tol) == pytest.approx(math.log(0.01 * tol / h**3), rel=1e-12)
-    assert _log_constant(0.5 * tol, h, tol) == pytest.approx(math.log(0.5 * tol / h**3),
+    assert log_constant(0.0, h, tol) == pytest.approx(math.log(0.01 * tol / h**3), rel=1e-12)
+    assert log_constant(0.5 * tol, h, tol) == pytest.approx(math.log(0.5 * tol / h**3),
                                                              rel=1e-12)

@@ -31,7 +31,8 @@ import scipy.linalg
 import flexchain as fc
 import reference_beam as rb
 import reference_planar as rp
-from flexchain.analysis.simulate import STEPS_PER_PERIOD, _Implicit
+from flexchain.analysis.implicit import ImplicitDriver
+from flexchain.analysis.simulate import STEPS_PER_PERIOD
 
 G = rp.GRAVITY
 SCIPY = ("radau", "bdf")
@@ -300,7 +301,7 @@ def test_implicit_step_that_never_converges_says_how_far_it_was_cut(integrator: 
     # MAX_CUT_DEPTH times (2⁸ pieces of 10 ms: 39.1 µs), then the run stops at t = 0 with what
     # to try. Error-controlled steps instead shrink below 1e-9 of the duration.
     model = _hub_arm()
-    depth = _Implicit.MAX_CUT_DEPTH
+    depth = ImplicitDriver.MAX_CUT_DEPTH
     with pytest.raises(fc.SimulationError) as info:
         model.simulate(0.05, dt=0.01, q0=[0.0, 0.01], integrator=integrator, gravity=False,
                        max_newton=1, newton_tol=1e-300, progress=False)
@@ -421,6 +422,8 @@ def test_error_controlled_steps_land_on_a_breakpoint_of_the_torque() -> None:
 # Each test below names the mutants it was written against; every kill was checked by putting the
 # mutant into simulate.py by hand (docs/testing.md, "simulate: the open survivors").
 
+import flexchain.analysis.inputs as inputs_mod                                   # noqa: E402
+import flexchain.analysis.recorder as recorder_mod                               # noqa: E402
 import flexchain.analysis.simulate as sim_mod                                    # noqa: E402
 from flexchain.analysis.integrators import StepSolver                            # noqa: E402
 
@@ -508,7 +511,7 @@ def test_held_sample_reports_a_change_only_when_the_inputs_change() -> None:
         return 0.02
 
     for torque in (0.02, steady, lambda t, q, v: 0.02 * t):
-        held = sim_mod._Held(sim_mod._Inputs(model, torque, None), alpha_f)
+        held = inputs_mod.Held(inputs_mod.Inputs(model, torque, None), alpha_f)
         q, v = np.zeros(2), np.zeros(2)
         assert held.sample(0.0, h, q, v) is True
         assert held.sample(0.01, h, q, v) is (torque not in (0.02, steady))
@@ -516,8 +519,8 @@ def test_held_sample_reports_a_change_only_when_the_inputs_change() -> None:
     np.testing.assert_allclose(seen, [h / (1.0 + rho), 0.01 + h / (1.0 + rho),
                                       0.02 + h / (1.0 + rho)], rtol=1e-12)
     tips: list = []
-    held = sim_mod._Held(sim_mod._Inputs(model, None, lambda t, q, v: tips.append(t) or
-                                         (0, 0, 0, 0, 0, 0.1)), alpha_f)
+    held = inputs_mod.Held(inputs_mod.Inputs(model, None, lambda t, q, v: tips.append(t) or
+                                               (0, 0, 0, 0, 0, 0.1)), alpha_f)
     held.sample(0.0, h, np.zeros(2), np.zeros(2))
     assert tips == [pytest.approx(h / (1.0 + rho), rel=1e-12)]
 
@@ -610,9 +613,9 @@ def test_energy_refusal_report_names_the_bound_and_what_to_try(
 
 # -- error-controlled steps: invariants of the counts, whatever the controller -------------------
 def _spy_driver(monkeypatch: pytest.MonkeyPatch) -> dict:
-    """Records the _Implicit driver of the next run and counts its StepSolver.step calls."""
+    """Records the ImplicitDriver of the next run and counts its StepSolver.step calls."""
     store: dict = {"calls": 0}
-    real_adaptive, real_step = _Implicit.adaptive, StepSolver.step
+    real_adaptive, real_step = ImplicitDriver.adaptive, StepSolver.step
 
     def adaptive(self, *args, **kwargs):
         store["driver"] = self
@@ -622,7 +625,7 @@ def _spy_driver(monkeypatch: pytest.MonkeyPatch) -> dict:
         store["calls"] += 1
         return real_step(self, *args, **kwargs)
 
-    monkeypatch.setattr(_Implicit, "adaptive", adaptive)
+    monkeypatch.setattr(ImplicitDriver, "adaptive", adaptive)
     monkeypatch.setattr(StepSolver, "step", step)
     return store
 
@@ -744,7 +747,7 @@ def test_progress_bar_counts_every_step_once(integrator: str, rtol: float | None
         bars.append(_FakeBar(steps))
         return bars[-1]
 
-    monkeypatch.setattr(sim_mod, "_progress_bar", make)
+    monkeypatch.setattr(recorder_mod, "progress_bar", make)
     model = _hub_arm()
     runs = ([(2.0**-4, 2.0**-10, 64)] if integrator == "explicit" else
             [(2.0**-4, 2.0**-7, 8)] + ([(40 * 2.0**-9 * 0.8, 2.0**-9 * 0.8, 40)]
@@ -767,13 +770,13 @@ def test_runaway_allowance_counts_the_torques_work_once(rtol: float | None,
     # τ² T²/(2J) (generalized-α is exact here, the trapezoid of the step's end velocities
     # too: measured 1.1e-16 relative; bound 1e-12). (Mutant _Implicit._work 9: 3× the work.)
     seen: list = []
-    real = sim_mod._Recorder.check
+    real = recorder_mod.Recorder.check
 
     def check(self, t, q, v):
         seen.append((t, self.work))
         return real(self, t, q, v)
 
-    monkeypatch.setattr(sim_mod._Recorder, "check", check)
+    monkeypatch.setattr(recorder_mod.Recorder, "check", check)
     model, inertia = _free_hinge()
     tau, duration = 0.01, 0.05
     model.simulate(duration, dt=0.01, rtol=rtol, torque=np.array([tau]), gravity=False,

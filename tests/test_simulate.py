@@ -237,13 +237,13 @@ def test_simulation_leaves_the_model_as_it_was(paper_beam: fc.Beam) -> None:
 
 def test_integrator_jacobian_matches_finite_differences(paper_beam: fc.Beam) -> None:
     # ∂a/∂q and ∂a/∂v used by "newmark" and by Radau/BDF, springs and dampers included.
-    from flexchain.analysis.simulate import _derivatives
+    from flexchain.analysis.integrators import derivatives
 
     model = _arm(paper_beam, 5, damping_ratio=0.05)
     rng = np.random.default_rng(7)
     q, v = rng.normal(scale=0.2, size=5), rng.normal(size=5)
     w = np.array([0.0, 0.1, -1.0, 0.0, 0.02, 0.0])
-    da_dq, da_dv = _derivatives(model, q, v, None, w, True)      # follower: fixed in the tip
+    da_dq, da_dv = derivatives(model, q, v, None, w, True)      # follower: fixed in the tip
     h = 1e-6
     for k in range(5):
         e = np.zeros(5)

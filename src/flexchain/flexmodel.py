@@ -217,18 +217,14 @@ class FlexModel(ChainModel):
         # a coordinate without inertia is refused here, naming it, not as a step that failed
         m = self.algorithms.crba(self.model, self.data, self.neutral() if q0 is None else q0)
         dynamics.check_inertia(np.triu(m) + np.triu(m, 1).T, self.joint_names)
-        simulating, self._simulating = self._simulating, True
-        try:
-            with self.gravity_scope():
-                return simulate_mod.simulate(self, duration, dt, q0, v0, torque, tip_wrench,
-                                             integrator, gravity=gravity, follower=follower,
-                                             progress=progress, record_every=record_every,
-                                             rtol=rtol, atol=atol, rho_inf=rho_inf,
-                                             newton_tol=newton_tol, max_newton=max_newton,
-                                             breakpoints=breakpoints, energy_tol=energy_tol,
-                                             horizon=horizon, motion=motion)
-        finally:
-            self._simulating = simulating
+        with self.gravity_scope():
+            return simulate_mod.simulate(self, duration, dt, q0, v0, torque, tip_wrench,
+                                         integrator, gravity=gravity, follower=follower,
+                                         progress=progress, record_every=record_every,
+                                         rtol=rtol, atol=atol, rho_inf=rho_inf,
+                                         newton_tol=newton_tol, max_newton=max_newton,
+                                         breakpoints=breakpoints, energy_tol=energy_tol,
+                                         horizon=horizon, motion=motion)
 
     def view(self, q: Any = None, open: bool = False, *, zmq_url: str | None = None,
              ghost: bool = False, reference: str | None = None,

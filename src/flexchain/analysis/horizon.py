@@ -42,7 +42,7 @@ of the weight against a numerical optimization of the step sequence.
 The driver realizes these steps only if it does not follow the phase of the local estimate (which
 oscillates with a resolved vibration, while its phase error does not): with ``horizon=True`` the
 step follows the error constant averaged over the last half first-mode period
-(``simulate._Implicit.SMOOTH_WINDOW``). Measured on the one-joint oscillator of
+(``implicit.ImplicitDriver.SMOOTH_WINDOW``). Measured on the one-joint oscillator of
 tests/test_horizon.py over ten periods: the fixed step of the same work is 1.08–1.09× less
 accurate than the error control (the theory's 1.101). Replayed as prescribed step sequences on
 the dynamics issue's runs (benchmarks/bench_dynamics_allocation.py), this module's optimum is

@@ -211,26 +211,16 @@ class StepSolver:
             fm.model.armature = fm.armature.copy()
         return StepState(q.copy(), v.copy(), qdd, a)
 
-    def _no_gravity(self) -> bool:
-        """Switch the model's gravity off (M x = RNEA(q, 0, x) then); returns whether it was on."""
-        was = bool(self.fm._gravity_on)
-        self.fm._use_gravity(False)
-        return was
-
     def filtered(self, q: np.ndarray, x: np.ndarray, h: float) -> np.ndarray:
         """(M(q) + c_β K + c_γ D)⁻¹ M(q) x for the step size ``h`` (s): ``x`` with the modes the
         step does not resolve filtered out (resolved ones kept to 1 − O((ωh)²)). O(N)."""
         fm = self.fm
         zero = np.zeros(fm.nv)
         self._coefficients(h)
-        was = self._no_gravity()
-        try:
+        with fm.gravity_scope(False):                             # M x = RNEA(q, 0, x)
             mx = np.array(pin.rnea(fm.model, fm.data, q, zero, x))     # M x
             fm.model.armature = fm.armature + self._armature      # rotor + c_β K + c_γ D
             return np.array(fm.algorithms.aba(fm.model, fm.data, q, zero, mx))  # (M + A)⁻¹ M x
-        finally:
-            fm.model.armature = fm.armature.copy()
-            fm._use_gravity(was)
 
     def error_norms(self, q: np.ndarray, e: np.ndarray, sizes: tuple[np.ndarray, ...], h: float,
                     weight: float) -> tuple[float, tuple[float, ...]]:
@@ -251,8 +241,7 @@ class StepSolver:
         model, data = fm.model, fm.data
         zero = np.zeros(fm.nv)
         self._coefficients(h)
-        was = self._no_gravity()
-        try:
+        with fm.gravity_scope(False):                             # M x = RNEA(q, 0, x)
             out = []
             for d in sizes:
                 md = pin.rnea(model, data, q, zero, d)
@@ -261,9 +250,6 @@ class StepSolver:
             model.armature = fm.armature + self._armature         # rotor + c_β K + c_γ D
             ef = fm.algorithms.aba(model, data, q, zero, me)
             err = math.sqrt(max(float(ef @ me), 0.0) / weight)
-        finally:
-            model.armature = fm.armature.copy()
-            fm._use_gravity(was)
         return err, tuple(out)
 
     # -- the step --------------------------------------------------------------------------------

@@ -9,18 +9,17 @@ as methods.
 
 from __future__ import annotations
 
-import os
-from typing import TYPE_CHECKING, Any, Sequence
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pinocchio as pin
 
 from flexchain.model import dynamics
 from flexchain.model import kinematics
-from flexchain.validation import boolean, finite_array, positive, positive_int, vector
+from flexchain.validation import boolean, finite_array, vector
 from flexchain.errors import InputShapeError, URDFError
 from flexchain.description.link import FlexibleLink
-from flexchain.chain.memory import check_fits, check_simulation_fits
+from flexchain.chain.memory import check_fits
 from flexchain.model.kinematics import ancestor_mask
 from flexchain.model.mimic import MimicAlgorithms, build_models, check_mode
 from flexchain.io.urdf_read import UrdfInfo
@@ -103,7 +102,6 @@ class ChainModel:
         self._elastic = _frozen(elastic)
         self.has_reference = bool(np.any(q_ref != 0.0))
         self.has_damping = bool(np.any(damping != 0.0))
-        self._neg_stiffness = _frozen(-stiffness)
 
         tip = tip_frame or info.tip_frame
         if tip is None:
@@ -127,8 +125,7 @@ class ChainModel:
         self.ancestor_mask = ancestor_mask(model)
         model.gravity.linear = np.array([0.0, 0.0, -STANDARD_GRAVITY])
         self._gravity = model.gravity.linear.copy()
-        self._gravity_on = True
-        self._simulating = False   # set only for the duration of simulate()
+        self._gravity_on = True    # what model.gravity holds: switched by gravity_scope only
         # the entry of a result that every input reaches, on a serial chain (see
         # dynamics._refuse_non_finite); None for a branched tree
         serial = all(model.parents[j] == j - 1 for j in range(1, model.njoints))
@@ -237,6 +234,11 @@ class ChainModel:
         """Gravity acceleration used when ``gravity=True``, m/s² (world frame)."""
         return self._gravity.copy()
 
+    @property
+    def gravity_on(self) -> bool:
+        """Whether ``model`` holds gravity now (True outside :meth:`gravity_scope`)."""
+        return self._gravity_on
+
     def neutral(self) -> np.ndarray:
         """The spring reference configuration (straight beam for a generated URDF), rad."""
         return self._q_ref.copy()
@@ -248,23 +250,17 @@ class ChainModel:
     # -- helpers shared by the algorithm modules -------------------------------------------------
     def check_q(self, q: Any, name: str = "q") -> np.ndarray:
         """``q`` as a float vector of shape (nv,), finite, or :class:`InputShapeError`."""
-        if self._simulating:
-            return self.as_vector(q, name, "rad")
         return finite_array(name, q, self._shape, "rad")
 
     def check_v(self, v: Any, name: str = "v", unit: str = "rad/s") -> np.ndarray:
         """``v`` (or ``a``, ``tau``) as a finite float vector of shape (nv,)."""
-        if self._simulating:
-            return self.as_vector(v, name, unit)
         return finite_array(name, v, self._shape, unit)
 
     def as_vector(self, x: Any, name: str, unit: str) -> np.ndarray:
         """``x`` as a float vector of shape (nv,), without the finiteness test.
 
         For the dynamics, which test their result instead (cheaper, see
-        :func:`flexchain.model.dynamics._refuse_non_finite`), and inside :meth:`simulate`, where a
-        state that blew up to NaN must reach the simulator's own check (which raises
-        SimulationError with the partial trajectory attached).
+        :func:`flexchain.model.dynamics._refuse_non_finite`).
         """
         try:
             a = np.asarray(x, dtype=np.float64)
@@ -275,40 +271,13 @@ class ChainModel:
             raise InputShapeError(f"{name} has shape {a.shape}, expected {self._shape} ({unit})")
         return a
 
-    # Gravity. Pinocchio reads gravity from ``model.gravity``, so an algorithm without gravity
-    # must switch it off in the model. No call may leave that changed: the public entry points
-    # either find the model already in the state they need (the fast path a simulation takes),
-    # or switch it inside :meth:`_gravity_scope`, which puts back what was there on the way out,
-    # exceptions included. :meth:`_use_gravity` is the low-level switch for code that holds the
-    # model for a whole computation inside such a scope.
-    def _use_gravity(self, on: bool) -> None:
-        """Switch gravity in ``self.model`` (low level: call it inside :meth:`_gravity_scope`)."""
-        on = boolean("gravity", on)
-        if on is not self._gravity_on:
-            self.model.gravity.linear = self._gravity if on else np.zeros(3)
-            self._gravity_on = on
-
-    def _switch_gravity(self, on: Any) -> tuple[np.ndarray, bool]:
-        """Switch gravity to ``on`` (a bool) and return what to give :meth:`_restore_gravity`.
-
-        The light form of :meth:`_gravity_scope` for a single dynamics call (no generator, no
-        armature copy); the caller restores in a ``finally``.
-        """
-        on = boolean("gravity", on)
-        saved = (self.model.gravity.linear.copy(), self._gravity_on)
-        self.model.gravity.linear = self._gravity if on else _ZERO3
-        self._gravity_on = on
-        return saved
-
-    def _restore_gravity(self, saved: tuple[np.ndarray, bool]) -> None:
-        self.model.gravity.linear = saved[0]
-        self._gravity_on = saved[1]
-
     def gravity_scope(self, on: Any = _KEEP) -> "_ModelState":
         """Context manager: gravity switched to ``on`` (a bool; left as is when omitted).
 
-        On exit, everything an algorithm may change on ``self.model`` (gravity, armature) is
-        put back as it was, exceptions included.
+        The one way to switch gravity in ``self.model`` (Pinocchio reads it from there). On exit,
+        everything an algorithm may change on ``self.model`` (gravity, armature) is put back as
+        it was, exceptions included. Nothing is switched when the model is already in the
+        state asked for (:attr:`gravity_on`).
         """
         return _ModelState(self, None if on is _KEEP else boolean("gravity", on))
 
@@ -472,7 +441,11 @@ class ChainModel:
         return kinetic, potential, self.elastic_energy(q)
 
 class _ModelState:
-    """Snapshot of what algorithms change on a Pinocchio model; restored on exit (internal)."""
+    """Snapshot of what algorithms change on a Pinocchio model; restored on exit (internal).
+
+    ``model.gravity`` always holds what ``_gravity_on`` says outside a scope that switches it,
+    so a scope that switches nothing (``on`` None or the present state) copies only the
+    armature."""
 
     __slots__ = ("_fm", "_on", "_gravity", "_gravity_on", "_armature")
 
@@ -481,19 +454,22 @@ class _ModelState:
 
     def __enter__(self) -> ChainModel:
         fm = self._fm
-        self._gravity = pin.Motion(fm.model.gravity)
-        self._gravity_on = fm._gravity_on
         self._armature = fm.model.armature.copy()
-        if self._on is not None:
-            fm.model.gravity.linear = fm._gravity if self._on else np.zeros(3)
+        self._gravity_on = fm._gravity_on
+        if self._on is None or self._on is fm._gravity_on:
+            self._gravity = None
+        else:
+            self._gravity = pin.Motion(fm.model.gravity)
+            fm.model.gravity.linear = fm._gravity if self._on else _ZERO3
             fm._gravity_on = self._on
         return fm
 
     def __exit__(self, *exc: object) -> None:
         fm = self._fm
-        fm.model.gravity = self._gravity
-        fm._gravity_on = self._gravity_on
         fm.model.armature = self._armature
+        if self._gravity is not None:
+            fm.model.gravity = self._gravity
+            fm._gravity_on = self._gravity_on
 
 
 def _root_link(model: pin.Model) -> str:

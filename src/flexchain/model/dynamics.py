@@ -21,8 +21,9 @@ from flexchain.errors import SingularInertiaError
 if TYPE_CHECKING:  # pragma: no cover
     from flexchain.model.core import ChainModel
 
-__all__ = ["inverse_dynamics", "forward_dynamics", "passive_torque", "EquationsOfMotion",
-           "equations_of_motion", "coordinate_names", "singular_inertia", "check_inertia"]
+__all__ = ["inverse_dynamics", "forward_dynamics", "accelerations", "passive_torque",
+           "EquationsOfMotion", "equations_of_motion", "coordinate_names", "singular_inertia",
+           "check_inertia"]
 
 
 def passive_torque(fm: "ChainModel", q: np.ndarray, v: np.ndarray) -> np.ndarray:
@@ -39,12 +40,9 @@ def inverse_dynamics(fm: "ChainModel", q: Any, v: Any, a: Any, tip_wrench: Any =
 
     See :meth:`flexchain.FlexModel.inverse_dynamics`.
     """
-    if gravity is not fm._gravity_on:          # switch, compute, and put the model back
-        saved = fm._switch_gravity(gravity)
-        try:
-            return inverse_dynamics(fm, q, v, a, tip_wrench, fm._gravity_on, follower)
-        finally:
-            fm._restore_gravity(saved)
+    if gravity is not fm.gravity_on:          # switch, compute, and put the model back
+        with fm.gravity_scope(gravity):
+            return inverse_dynamics(fm, q, v, a, tip_wrench, fm.gravity_on, follower)
     q = fm.as_vector(q, "q", "rad")
     v = fm.as_vector(v, "v", "rad/s")
     a = fm.as_vector(a, "a", "rad/s²")
@@ -57,7 +55,7 @@ def inverse_dynamics(fm: "ChainModel", q: Any, v: Any, a: Any, tip_wrench: Any =
     if fm.has_damping:
         tau += fm.damping * v
     x = tau[fm.rnea_probe] if fm.rnea_probe is not None else tau.dot(tau)
-    if not x - x == 0.0 and not fm._simulating:          # NaN or ±inf
+    if not x - x == 0.0:          # NaN or ±inf
         _refuse_non_finite(("q", q, "rad"), ("v", v, "rad/s"), ("a", a, "rad/s²"))
     return tau
 
@@ -68,33 +66,47 @@ def forward_dynamics(fm: "ChainModel", q: Any, v: Any, tau: Any = None, tip_wren
 
     See :meth:`flexchain.FlexModel.forward_dynamics`.
     """
-    if gravity is not fm._gravity_on:          # switch, compute, and put the model back
-        saved = fm._switch_gravity(gravity)
-        try:
-            return forward_dynamics(fm, q, v, tau, tip_wrench, fm._gravity_on, follower)
-        finally:
-            fm._restore_gravity(saved)
+    if gravity is not fm.gravity_on:          # switch, compute, and put the model back
+        with fm.gravity_scope(gravity):
+            return forward_dynamics(fm, q, v, tau, tip_wrench, fm.gravity_on, follower)
     q = fm.as_vector(q, "q", "rad")
     v = fm.as_vector(v, "v", "rad/s")
-    drive = fm.stiffness * (fm.q_ref - q) if fm.has_reference else fm._neg_stiffness * q
-    if fm.has_damping:
-        drive -= fm.damping * v
     if tau is not None:
         tau = fm.as_vector(tau, "tau", "N·m")
-        drive += tau
-    if tip_wrench is None:
-        acc = fm.algorithms.aba(fm.model, fm.data, q, v, drive)
-    else:
-        acc = fm.algorithms.aba(fm.model, fm.data, q, v, drive, fm.tip_forces(q, fm.check_wrench(tip_wrench),
-                                                                  follower))
+    acc = accelerations(fm, q, v, tau, None if tip_wrench is None else
+                        fm.check_wrench(tip_wrench), follower)
     x = acc[fm.aba_probe] if fm.aba_probe is not None else acc.dot(acc)
-    if not x - x == 0.0 and not fm._simulating:          # NaN or ±inf
+    if not x - x == 0.0:          # NaN or ±inf
         _refuse_non_finite(("q", q, "rad"), ("v", v, "rad/s"),
                            ("tau", np.zeros(1) if tau is None else tau, "N·m"))
         # finite inputs: Pinocchio's ABA divides by zero on a coordinate that moves no mass
         m = fm.algorithms.crba(fm.model, fm.data, q)
         check_inertia(np.triu(m) + np.triu(m, 1).T, fm.joint_names)
     return acc
+
+
+def accelerations(fm: "ChainModel", q: np.ndarray, v: np.ndarray, tau: np.ndarray | None,
+                  wrench: np.ndarray | None, follower: bool) -> np.ndarray:
+    """The forward dynamics without any check, rad/s²: the inner loop of a simulation.
+
+    ``q`` (rad), ``v`` (rad/s), ``tau`` (N·m, or None) are float vectors of shape (nv,) and
+    ``wrench`` (N, N·m, or None) a checked tip wrench; the model's gravity is used as it is
+    (:meth:`~flexchain.model.core.ChainModel.gravity_scope`). A non-finite state gives a
+    non-finite result, which the caller tests (a simulation raises SimulationError with the
+    partial trajectory then).
+    """
+    if fm.has_reference:
+        drive = fm.stiffness * (fm.q_ref - q)
+    else:
+        drive = fm.stiffness * q
+        np.negative(drive, out=drive)
+    if fm.has_damping:
+        drive -= fm.damping * v
+    if tau is not None:
+        drive += tau
+    if wrench is None:
+        return fm.algorithms.aba(fm.model, fm.data, q, v, drive)
+    return fm.algorithms.aba(fm.model, fm.data, q, v, drive, fm.tip_forces(q, wrench, follower))
 
 
 def coordinate_names(model: pin.Model) -> tuple[str, ...]:
@@ -148,7 +160,7 @@ def _refuse_non_finite(*inputs: tuple[str, np.ndarray, str]) -> None:
 
     The dynamics test their result, not every input: a NaN or an infinity in any input reaches
     the result, and the inputs are examined one by one only when it did. On a serial chain one
-    entry is enough (:attr:`FlexModel.rnea_probe`, ``_aba_probe``): RNEA's first torque sums
+    entry is enough (:attr:`FlexModel.rnea_probe`, ``aba_probe``): RNEA's first torque sums
     the forces of every body, and ABA's last acceleration follows from the root acceleration,
     which depends on every body; on a branched tree the whole result is tested (a·a). A
     non-finite result from finite inputs (an overflow) is returned as it is.

@@ -1,0 +1,415 @@
+"""The implicit driver of a simulation: the converged generalized-α step over the run.
+
+Fixed steps cut in halves where the step fails, or error-controlled steps (``rtol``), with the
+held inputs (:mod:`flexchain.analysis.inputs`), the energy check
+(:mod:`flexchain.analysis.energy_guard`) and the step itself
+(:mod:`flexchain.analysis.integrators`).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from flexchain.analysis.energy_guard import ENERGY_TOL, EnergyGuard
+from flexchain.analysis.horizon import tolerance_factor
+from flexchain.analysis.inputs import Held, hermite, stacked
+from flexchain.analysis.integrators import GeneralizedAlpha, StepSolver, StepState
+
+if TYPE_CHECKING:  # pragma: no cover
+    from flexchain.analysis.inputs import Inputs
+    from flexchain.analysis.recorder import Recorder
+    from flexchain.model.core import ChainModel
+
+__all__ = ["ImplicitDriver", "DEFAULT_RHO_INF", "LOCAL_SAFETY", "JUMP_TRIGGER", "log_constant"]
+
+#: Default spectral radius of "implicit": the lightest numerical damping measured to meet every
+#: accuracy target at dt = 10 ms (a step hub torque's hub angle at 1 s within 0.5 %: -0.45 %,
+#: where 0.6 damps the hub link's second mode to -0.62 %; the 1e-4 rad random starts, N = 50 and
+#: 200, within 1 % of the usable energy: at most 0.11 % with the energy check (0-3 energy cuts
+#: per 3 s), 0.98 % without it, where 0.75 and 0.8 need the check: 1.0-2.7 % and 3.2-8.1 %
+#: without). See the README's Integrators paragraph and benchmarks/RESULTS.md, Dynamics.
+DEFAULT_RHO_INF = 0.7
+#: The local error tolerance is this fraction of rtol of the motion's size (with ``horizon``,
+#: times the weight of flexchain.analysis.horizon), so that the tip RMS error of the dynamics
+#: benchmarks' runs (a few first-mode periods) stays within ~3× rtol at rtol 1e-3 (measured 0.5–2.6×; up to 5.6×
+#: at 1e-4: benchmarks/bench_dynamics_steps.py, benchmarks/RESULTS.md).
+LOCAL_SAFETY = 0.015
+#: Error-controlled steps look for a jump of the inputs inside a step (and end the step on it)
+#: when the error that holding the inputs over the step can leave exceeds this fraction of the
+#: local tolerance (the held value's defect against the inputs at both ends of the step).
+JUMP_TRIGGER = 0.01
+
+
+def log_constant(e_norm: float, h: float, tol: float) -> float:
+    """log of the local error constant ‖e‖/h³ (rad/s³), the estimate floored at 1 % of the
+    step's tolerance ``tol``: a step of a motion at rest (estimate 0) must not drive the average
+    of :meth:`ImplicitDriver.adaptive` towards −∞ and hold the steps long once the motion starts."""
+    return math.log(max(e_norm, 0.01 * tol)) - 3.0 * math.log(h)
+
+
+class ImplicitDriver:
+    """Drives the converged generalized-α step: fixed steps with automatic cutting, or
+    error-controlled steps (``rtol``)."""
+
+    #: Deepest step cutting: a step is split into at most 2**MAX_CUT_DEPTH pieces.
+    MAX_CUT_DEPTH = 8
+
+    def __init__(self, fm: "ChainModel", rec: "Recorder", inputs: "Inputs",
+                 scheme: GeneralizedAlpha, follower: bool, tol: float, newton: bool, max_iterations: int,
+                 energy_tol: float = ENERGY_TOL) -> None:
+        self.fm, self.rec, self.inputs = fm, rec, inputs
+        self.solver = StepSolver(fm, scheme, follower, tol, newton, max_iterations)
+        self.held = Held(inputs, scheme.alpha_f)
+        # the state _prepare last started from, and the held inputs it was computed under
+        self._base_state: StepState | None = None
+        self._base_inputs: tuple[np.ndarray | None, np.ndarray | None] = (None, None)
+        self.guard = EnergyGuard(fm, follower, scheme, energy_tol)
+        self.energy_failed = False        # the last refused step converged but gained energy
+
+    def _try(self, s: StepState, h: float) -> StepState | None:
+        """One step from the prepared state ``s``: None if it did not converge or if it gained
+        energy beyond the inputs' work (counted in ``energy_cuts``)."""
+        new = self.solver.step(s, h, self.held.tau, self.held.w)
+        self.energy_failed = False
+        if new is not None and not self.guard.accept(s, new, h, self.held.tau, self.held.w):
+            self.solver.counters.energy_cuts += 1
+            self.solver.counters.steps -= 1
+            self.energy_failed = True
+            return None
+        return new
+
+    def _hint(self) -> str | None:
+        """What to try after a step that kept gaining energy (None: the default hint)."""
+        if not self.energy_failed:
+            return None
+        return ("use a smaller dt, more numerical damping of the unresolved modes (a smaller "
+                f"rho_inf than {self.solver.p.rho_inf:g}, e.g. 0.3), or, if the gain is physical "
+                "(an input the check does not see), a larger energy_tol or energy_tol=None")
+
+    def _failure(self, h: float, depth: int | None = None) -> str:
+        """What made the step at size ``h`` (s) fail, cut ``depth`` times in halves (None:
+        error-controlled steps)."""
+        cut = f"down to h = {h:.3g} s" if depth is None else (
+            f"even cut {2**depth} times (to {h:.3g} s)")
+        if self.energy_failed and self.guard.last_kind == "balance":
+            return (f"every implicit step {cut} converged to a state whose energy since the start "
+                    f"exceeds the inputs' work by {self.guard.last_gain:.3g} of the motion's energy "
+                    "(small gains that added up, for example spurious roots of the step "
+                    f"equations; allowed: {self.guard.balance_limit:.3g} with energy_tol = "
+                    f"{self.guard.tol:.3g})")
+        if self.energy_failed:
+            return (f"every implicit step {cut} converged to a state that gained "
+                    f"{self.guard.last_gain:.3g} of the motion's energy beyond the inputs' work (for "
+                    "example a spurious root of the step equations; allowed: "
+                    f"{self.guard.limit:.3g} with energy_tol = {self.guard.tol:.3g})")
+        return f"the implicit step did not converge {cut}"
+
+    def start(self, q: np.ndarray, v: np.ndarray, h: float) -> StepState:
+        self.held.sample(0.0, h, q, v)
+        return self.solver.initial_state(q, v, h, self.held.tau, self.held.w)
+
+    def _prepare(self, s: StepState, t: float, h: float) -> StepState:
+        """Resample the inputs for [t, t + h]; the start acceleration follows them.
+
+        A retry from the same state ``s`` (after a rejected or cut trial) compares the new
+        sample with the inputs ``s`` was computed under, not with the rejected trial's: else a
+        held input that changed at ``t`` would be seen as unchanged on the retry, and the step
+        would start from the acceleration of the inputs before the change."""
+        if s is self._base_state:
+            self.held.tau, self.held.w = self._base_inputs
+        else:
+            self._base_state, self._base_inputs = s, (self.held.tau, self.held.w)
+        if self.held.sample(t, h, s.q, s.v):
+            qdd = self.solver.accel(s.q, s.v, self.held.tau, self.held.w)
+            # The pseudo-acceleration moves with the change of q̈ₙ, filtered through the
+            # effective mass as at the start (exactly for ρ∞ = 1, the trapezoidal rule): without
+            # it the scheme stores h(½ − α_f)·Δτ of momentum in aₙ at every jump of the input
+            # (see Held), with it a held input's impulse is exact.
+            jump = qdd - s.qdd
+            if self.solver.p.rho_inf < 1.0:
+                jump = self.solver.filtered(s.q, jump, h)
+            s = StepState(s.q, s.v, qdd, s.a + jump, s.energy)
+        return s
+
+    def _jump_error(self, s0: StepState, s1: StepState, t: float,
+                    h: float) -> np.ndarray | None:
+        """The error of q (rad) that holding the inputs over the step [t, t + h] can leave where
+        they jump inside it: h²·M⁻¹·(defect, :meth:`Held.defect`), about h²·M⁻¹Δτ/2 (an
+        impulse error up to |Δτ|·h, whose velocity error h·M⁻¹Δτ the step carries over part of
+        its length). None for constant inputs or where the defect looks like a smooth change.
+        Costs two calls of each input function (three for c > 0.9) and, at a jump, two forward
+        dynamics."""
+        defect = self.held.defect(t, h, s0, s1)
+        if defect is None:
+            return None
+        d_tau, d_w = defect
+        if (d_tau is None or not d_tau.any()) and (d_w is None or not d_w.any()):
+            return None
+        zero_tau = None if d_tau is None else np.zeros_like(d_tau)
+        a_held = self.solver.accel(s1.q, s1.v, d_tau, d_w)
+        a_none = self.solver.accel(s1.q, s1.v, zero_tau, None if d_w is None else 0.0 * d_w)
+        return h * h * (a_held - a_none)
+
+    def _locate_jump(self, s0: StepState, s1: StepState, t: float, h: float) -> float | None:
+        """Where the inputs jump inside the step [t, t + h] (s): bisection on the half with the
+        larger change of the inputs (evaluated along the step's Hermite cubic), to 1e-10·h;
+        returns the end of the last bracket (just past the jump), or None if the inputs do not
+        jump there (less than half their change over the step is left across the last bracket:
+        a smooth change) or if the jump lies within 1e-3·h of either end (the held sample is
+        then on the larger side of it)."""
+        inputs = self.inputs
+
+        def at(x: float) -> np.ndarray:
+            q, v = hermite(s0, s1, h, x - t)
+            return stacked(inputs.torque(x, q, v), inputs.wrench(x, q, v))
+
+        a, b = t + 1e-6 * h, t + h - 1e-6 * h
+        fa, fb = at(a), at(b)
+        total = float(np.linalg.norm(fb - fa))
+        for _ in range(40):
+            if b - a <= 1e-10 * h:
+                break
+            m = 0.5 * (a + b)
+            fm_ = at(m)
+            if np.linalg.norm(fm_ - fa) >= np.linalg.norm(fb - fm_):
+                b, fb = m, fm_
+            else:
+                a, fa = m, fm_
+        # A jump keeps most of the change across the last bracket; a smooth input leaves
+        # ~1e-10 of it there.
+        if not float(np.linalg.norm(fb - fa)) > 0.5 * total > 0.0:
+            return None
+        if not t + 1e-3 * h < b < t + h * (1.0 - 1e-3):
+            return None
+        return b
+
+    def _work(self, s0: StepState, s1: StepState, h: float) -> None:
+        tau = self.held.tau
+        if tau is not None:
+            self.rec.add_work(float(tau @ (0.5 * (s0.v + s1.v))), h)
+
+    def advance(self, s: StepState, t: float, h: float, depth: int = 0) -> StepState:
+        """One step of size h (s), cut in halves (recursively) where the iteration fails."""
+        s = self._prepare(s, t, h)
+        new = self._try(s, h)
+        if new is not None:
+            self._work(s, new, h)
+            return new
+        if depth >= self.MAX_CUT_DEPTH:
+            self.rec.fail(t, self._failure(h, depth), self._hint())
+        self.solver.counters.cuts += 1
+        mid = self.advance(s, t, 0.5 * h, depth + 1)
+        return self.advance(mid, t + 0.5 * h, 0.5 * h, depth + 1)
+
+    def fixed(self, q: np.ndarray, v: np.ndarray, h: float, steps: int) -> dict[str, Any]:
+        rec = self.rec
+        s = self.start(q, v, h)
+        rec.add(0.0, s.q, s.v)
+        check_every = 16
+        for n in range(1, steps + 1):
+            s = self.advance(s, (n - 1) * h, h)
+            t = n * h
+            if n % check_every == 0 or n == steps:
+                rec.check(t, s.q, s.v)
+                rec.tick(check_every if n % check_every == 0 else n % check_every)
+            if n % rec.every == 0 or n == steps:
+                rec.add(t, s.q, s.v)
+        return self.info()
+
+    #: Step-size controller: safety factor, largest growth and shrink per step. A growth cap
+    #: of 1.2 (not 2 or more as for transients) and the safety factor 0.8: the local estimate of
+    #: a resolved vibration oscillates with its phase, and a controller free to follow it grows h
+    #: into rejections (measured: benchmarks/RESULTS.md, Dynamics).
+    SAFETY, GROW, SHRINK = 0.8, 1.2, 0.2
+    #: The step is kept as it is when the controller proposes a growth within this band (as
+    #: RADAU5 keeps h for a proposed 1 ≤ h_new/h ≤ 1.2): small changes gain nothing.
+    DEADBAND = (1.0, 1.1)
+    #: Exponents (k_I·k, k_P·k) of the PI step-size controller; empty: the elementary one.
+    PI: tuple[float, ...] = (0.7, 0.4)
+    #: With ``horizon`` (the RMS error over the run is what counts) the step follows the local
+    #: error constant ‖e‖/h³ averaged over the last SMOOTH_WINDOW first-mode periods (a geometric
+    #: mean, weighted by time: a decaying start transient weighs as its logarithm), not each
+    #: step's: the estimate of a resolved vibration oscillates with its phase, its phase error
+    #: does not, and a step that follows the phase costs Σh³·n²/(Σh)³ ≈ 1.06 in phase error
+    #: (benchmarks/RESULTS.md). h = SMOOTH_SAFETY · (tolerance / average)^(1/3); a step is
+    #: accepted up to SMOOTH_ACCEPT × the tolerance (the average's target is SMOOTH_SAFETY³ ≈
+    #: 0.34 of it), and a rejection restarts the average from the rejected step.
+    SMOOTH_WINDOW, SMOOTH_ACCEPT, SMOOTH_SAFETY = 0.5, 2.0, 0.7
+
+    def adaptive(self, q: np.ndarray, v: np.ndarray, duration: float, out_dt: float,
+                 h0: float, h_max: float, rtol: float, atol: float,
+                 breakpoints: np.ndarray | None = None,
+                 horizon: bool = False, motion: np.ndarray | None = None, *,
+                 period: float) -> dict[str, Any]:
+        """Error-controlled steps.
+
+        The local error of qₙ₊₁ is estimated after Zienkiewicz & Xie as its difference from the
+        third-order linear-acceleration update, (β − 1/6) h² (aₙ₊₁ − aₙ), and measured in the
+        mass-weighted norm filtered through the effective mass (:meth:`StepSolver.error_norms`),
+        so that the stiff end modes the step leaves unresolved (and damps, for ρ∞ < 1) do not
+        drive the step size. A step is accepted when ‖e‖ ≤ (LOCAL_SAFETY·rtol·S + atol)·w
+        (S: the largest mass-weighted size of q − q_ref and q − q₀ met so far, and of
+        ``motion`` if given, rad; w = 1, or
+        with ``horizon`` the weight w(t/T) of :mod:`flexchain.analysis.horizon`, T = ``duration``: 1 at
+        the start, 1.47 at 0.6 T, 2.44 at 0.8 T, 4.33 at 0.9 T, 8 from 0.95 T on); the next step
+        follows Gustafsson's PI controller, within [SHRINK, GROW]× the last, never growing
+        right after a rejection, and unchanged where the proposed growth is within DEADBAND.
+        With ``horizon`` instead: a step is accepted up to SMOOTH_ACCEPT (2) × that tolerance
+        (late in the run up to 16× the start's), and the next step is SMOOTH_SAFETY ×
+        (tolerance / C̄)^(1/3) within [SHRINK, GROW]× the last, C̄ the time-weighted geometric
+        mean of the error constant ‖e‖/h³ (the estimate floored at 1 % of the tolerance) over the
+        last SMOOTH_WINDOW first-mode periods, restarted by a rejection.
+        A step shortened to end on a breakpoint or at ``duration`` does not shrink the next
+        one: the controller resumes from the step it wanted.
+        Steps end exactly on the ``breakpoints`` (s, where the inputs jump), so that a jump
+        falls between two steps, where the held input switches with its exact impulse. A jump
+        inside a trial step that nobody announced (:meth:`Held.defect`, whose missed impulse
+        :meth:`_jump_error` sizes against JUMP_TRIGGER × the tolerance) is located by
+        :meth:`_locate_jump` and becomes a breakpoint: the trial is discarded (counted as
+        rejected and in ``jumps``) and the step retried to end on it, once per step.
+        """
+        rec = self.rec
+
+        def tolerance(size: float, at: float) -> float:
+            """The local tolerance at time ``at`` (s) for the motion's size ``size`` (rad)."""
+            tol = LOCAL_SAFETY * rtol * size + atol
+            return tol * tolerance_factor(at, duration) if horizon else tol
+
+        s = self.start(q, v, h0)
+        q_start, q_ref = s.q.copy(), self.fm.q_ref
+        grid = np.arange(0, int(math.floor(duration / out_dt + 1e-9)) + 1) * out_dt
+        if grid[-1] < duration * (1.0 - 1e-12):
+            grid = np.append(grid, duration)
+        grid = grid[:: rec.every] if rec.every > 1 else grid
+        if grid[-1] != duration:
+            grid = np.append(grid, duration)
+        breaks = [] if breakpoints is None else sorted(
+            float(b) for b in breakpoints if 0.0 < b < duration)
+        rec.add(0.0, s.q, s.v)
+        k = 1
+        t, h = 0.0, min(h0, h_max)
+        fm = self.fm
+        # tr M at the start, kg·m²: turns the mass-weighted norms into RMS joint angles, rad.
+        weight = float(np.trace(fm.algorithms.crba(fm.model, fm.data, s.q)))
+        window: list[tuple[float, float]] = []   # (h, log ‖e‖/h³) of the last steps (horizon)
+        given = () if motion is None else (motion,)
+        scale = max(self.solver.error_norms(s.q, np.zeros(fm.nv), (s.q - q_ref,) + given, h,
+                                            weight)[1])
+        accepted = rejected = jumps = 0
+        split = False                    # the step from t was already ended on a located jump
+        ticks = 0
+        beta = self.solver.p.beta
+        self.h_history: list[float] = []
+        just_rejected = False
+        err_prev: float | None = None
+        while t < duration * (1.0 - 1e-12):
+            wanted = h
+            h = min(h, duration - t)
+            if duration - t - h < 1e-3 * h:      # do not leave a sliver at the end
+                h = duration - t
+            while breaks and breaks[0] <= t * (1.0 + 1e-12):
+                breaks.pop(0)
+            if breaks and breaks[0] < t + h * (1.0 + 1e-3):
+                h = breaks[0] - t                # end this step on the jump
+            shortened = h < wanted
+            s_in = self._prepare(s, t, h)
+            new = self._try(s_in, h)
+            if new is None:
+                self.solver.counters.cuts += 1
+                rejected += 1
+                if h < 1e-9 * duration:
+                    rec.fail(t, self._failure(h), self._hint())
+                h *= 0.25
+                continue
+            e = (beta - 1.0 / 6.0) * h * h * (new.a - s_in.a)
+            e_norm, sizes = self.solver.error_norms(new.q, e, (new.q - q_ref, new.q - q_start),
+                                                    h, weight)
+            size = max(scale, *sizes)
+            tol = tolerance(size, t)
+            jump = None if split else self._jump_error(s_in, new, t, h)
+            if jump is not None and (
+                    self.solver.error_norms(new.q, jump, (), h, weight)[0] > JUMP_TRIGGER * tol):
+                # The held inputs may miss an impulse: if they jump inside the step, end it on
+                # the jump (as on a breakpoint), whose impulse the held inputs then carry exactly.
+                t_jump = self._locate_jump(s_in, new, t, h)
+                if t_jump is not None:
+                    split = True
+                    rejected += 1
+                    jumps += 1
+                    breaks.insert(0, t_jump)
+                    h = wanted
+                    continue
+            err = e_norm / tol
+            if err > (self.SMOOTH_ACCEPT if horizon else 1.0) and h > 1e-9 * duration:
+                rejected += 1
+                just_rejected = True
+                if horizon:                      # the average restarts from what was met
+                    window = [(h, log_constant(e_norm, h, tol))]
+                h *= max(self.SHRINK, self.SAFETY * err ** (-1.0 / 3.0))
+                continue
+            self._work(s_in, new, h)
+            self.h_history.append(h)
+            accepted += 1
+            t_new = t + h
+            while k < grid.size and grid[k] <= t_new * (1.0 + 1e-12):
+                qg, vg = hermite(s_in, new, h, min(grid[k] - t, h))
+                rec.add(float(grid[k]), qg, vg)
+                k += 1
+            t, s, scale, split = t_new, new, size, False
+            if accepted % 16 == 0:
+                rec.check(t, s.q, s.v)
+            step_ticks = int(t / out_dt) - ticks
+            if step_ticks > 0:
+                rec.tick(step_ticks)
+                ticks += step_ticks
+            err = max(err, 1e-12)
+            if horizon:
+                # The step from the error constant ‖e‖/h³ averaged over the last SMOOTH_WINDOW
+                # first-mode periods (geometric mean, weighted by time), not from this step's.
+                window.append((h, log_constant(e_norm, h, tol)))
+                span = sum(x for x, _ in window)
+                while len(window) > 1 and span - window[0][0] >= self.SMOOTH_WINDOW * period:
+                    span -= window.pop(0)[0]
+                log_c = sum(x * c for x, c in window) / span
+                h_next = self.SMOOTH_SAFETY * math.exp((math.log(tolerance(size, t)) - log_c)
+                                                       / 3.0)
+                base = max(h, wanted) if shortened else h
+                h = min(h_max, base * self.GROW, max(base * self.SHRINK, h_next))
+                continue
+            if self.PI and err_prev is not None:
+                # Gustafsson's PI controller (k = 3: the local error is O(h³)); the
+                # proportional term follows the trend of err, so an estimate that oscillates
+                # with the phase of a resolved mode does not make h grow and then be rejected.
+                grow = self.SAFETY * err ** (-self.PI[0] / 3.0) * (err_prev / err) ** (
+                    self.PI[1] / 3.0)
+            else:
+                grow = self.SAFETY * err ** (-1.0 / 3.0)
+            grow = min(self.GROW, max(self.SHRINK, grow))
+            if just_rejected:
+                grow = min(grow, 1.0)
+            if self.DEADBAND[0] <= grow <= self.DEADBAND[1]:
+                grow = 1.0
+            err_prev, just_rejected = err, False
+            h = min(h_max, max(h * grow, wanted) if shortened else h * grow)
+        rec.check(t, s.q, s.v)
+        info = self.info()
+        info.update(steps=accepted, rejected=rejected, jumps=jumps)
+        return info
+
+    def info(self) -> dict[str, Any]:
+        c = self.solver.counters
+        return {"steps": c.steps, "iterations": c.iterations,
+                "newton_iterations": c.newton_iterations, "fallbacks": c.fallbacks,
+                "cuts": c.cuts, "energy_cuts": c.energy_cuts,
+                # not measured when the check is off (energy_tol=None): NaN, not a 0 that
+                # would read as "no gain"
+                "energy_gain_max": (self.guard.worst if math.isfinite(self.guard.limit)
+                                    else math.nan),
+                "energy_balance_max": (self.guard.balance_worst
+                                       if math.isfinite(self.guard.limit) else math.nan),
+                "energy_balance_cuts": self.guard.balance_refusals,
+                "rho_inf": self.solver.p.rho_inf,
+                "iterations_per_step": c.iterations / max(c.steps, 1)}

@@ -1,0 +1,136 @@
+"""What a simulation keeps: every k-th state, the blow-up checks, the progress bar."""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from flexchain.analysis.implicit import DEFAULT_RHO_INF
+from flexchain.analysis.trajectory import Trajectory
+from flexchain.errors import SimulationError
+
+if TYPE_CHECKING:  # pragma: no cover
+    from flexchain.analysis.inputs import Inputs
+    from flexchain.model.core import ChainModel
+
+__all__ = ["Recorder", "progress_bar"]
+
+
+class Recorder:
+    """Keeps every k-th state; checks for blow-ups; drives the progress bar."""
+
+    def __init__(self, fm: "ChainModel", steps: int, every: int, integrator: str, dt: float,
+                 progress: bool | None, duration: float) -> None:
+        self.fm, self.every, self.integrator, self.dt = fm, every, integrator, dt
+        self.times: list[float] = []
+        self.qs: list[np.ndarray] = []
+        self.vs: list[np.ndarray] = []
+        self.elastic = fm.elastic
+        self.q_ref = fm.q_ref
+        self.bar = progress_bar(progress, steps, duration)
+        self.energy_limit = math.inf
+        self.energy0 = 0.0
+        self.gravity = True
+        self.work = 0.0
+
+    def set_energy_scale(self, inputs: "Inputs", q: np.ndarray, v: np.ndarray,
+                         gravity: bool) -> None:
+        """Runaway threshold on the total energy (kinetic + elastic + gravity, so the work of
+        gravity is counted): it may not rise above its start by more than 100 × the largest of
+        the initial kinetic + elastic energy, the energy of every joint bent by 0.1 rad, the
+        gravity energy of the whole mass falling by the arm's reach, and what the tip load can
+        supply, plus 100 × the work the applied torques have done."""
+        fm = self.fm
+        self.gravity = gravity
+        kinetic, potential, elastic = fm.energy(q, v, gravity=gravity)
+        self.energy0 = kinetic + potential + elastic
+        bent = 0.5 * float(np.sum(fm.stiffness)) * 0.1**2
+        reach = 2.0 * max(float(np.abs(fm.centerline(fm.neutral())).max()), 1e-3)
+        if gravity:
+            bent = max(bent, fm.total_mass * float(np.linalg.norm(fm.gravity)) * reach)
+        w = inputs.wrench(0.0, q, v)
+        if w is not None:
+            bent += float(np.linalg.norm(w[:3])) * reach + float(np.linalg.norm(w[3:])) * math.tau
+        self.energy_limit = 100.0 * max(kinetic + elastic, bent)
+
+    def add_work(self, power: float, dt: float) -> None:
+        self.work += abs(power) * dt
+
+    def _runaway(self, q: np.ndarray, v: np.ndarray) -> bool:
+        energy = sum(self.fm.energy(q, v, gravity=self.gravity))
+        return energy - self.energy0 > self.energy_limit + 100.0 * self.work
+
+    def add(self, t: float, q: np.ndarray, v: np.ndarray) -> None:
+        self.times.append(t)
+        self.qs.append(q.copy())
+        self.vs.append(v.copy())
+
+    def check(self, t: float, q: np.ndarray, v: np.ndarray) -> None:
+        if not self._valid(q, v) or self._runaway(q, v):
+            self.fail(t, "the state became non-finite, a joint bent past π or the energy ran "
+                         "away")
+
+    def fail(self, t: float, what: str, hint: str | None = None) -> None:
+        """Raise SimulationError at time t (s) with the trajectory up to the last good sample;
+        ``hint``: what to try (default: by integrator)."""
+        if hint is not None:
+            pass
+        elif self.integrator == "explicit":
+            critical = self.fm.critical_time_step()
+            hint = ("use a smaller dt (the explicit limit here is 2/ω_max = "
+                    f"{critical:.3g} s) or integrator='implicit'")
+        elif self.integrator in ("implicit", "newmark"):
+            hint = ("use a smaller dt, error-controlled steps (rtol=1e-4, no dt), or more "
+                    "numerical damping of the unresolved modes (integrator='implicit' with "
+                    f"rho_inf below the default {DEFAULT_RHO_INF:g}, e.g. rho_inf=0.5)")
+        else:
+            hint = "use a smaller rtol or integrator='implicit'"
+        self.close()
+        self._drop_bad_samples()
+        raise SimulationError(
+            f"the simulation blew up at t = {t:.6g} s with integrator={self.integrator!r} and "
+            f"dt = {self.dt:.3g} s ({what}); {hint}. The trajectory up to the last good sample "
+            "is in .trajectory", t, self.trajectory())
+
+    def _valid(self, q: np.ndarray, v: np.ndarray) -> bool:
+        if not (np.isfinite(q).all() and np.isfinite(v).all()):
+            return False
+        return not self.elastic.any() or float(
+            np.abs(q[self.elastic] - self.q_ref[self.elastic]).max()) <= math.pi
+
+    def _drop_bad_samples(self) -> None:
+        for i, (q, v) in enumerate(zip(self.qs, self.vs)):
+            if not self._valid(q, v) or self._runaway(q, v):
+                del self.times[i:], self.qs[i:], self.vs[i:]
+                return
+
+    def tick(self, n: int = 1) -> None:
+        if self.bar is not None:
+            self.bar.update(n)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+            self.bar = None
+
+    def trajectory(self, info: dict[str, Any] | None = None) -> Trajectory:
+        fm = self.fm
+        q = np.array(self.qs).reshape(-1, fm.nv)
+        v = np.array(self.vs).reshape(-1, fm.nv)
+        tips = np.array([fm.tip_position(x) for x in q]).reshape(-1, 3)
+        return Trajectory(times=np.array(self.times), q=q, v=v, tip_positions=tips,
+                          integrator=self.integrator, dt=self.dt, info=dict(info or {}))
+
+
+def progress_bar(progress: bool | None, steps: int, duration: float) -> Any:
+    """A tqdm bar of ``steps`` steps for a run of ``duration`` s, or None (``progress=False``);
+    ``progress=None`` shows it only once the run has lasted a second."""
+    if progress is False:
+        return None
+    from tqdm.auto import tqdm
+
+    # Automatic (None): the bar appears only if the run lasts more than a second.
+    return tqdm(total=steps, unit="step", desc=f"simulating {duration:g} s", leave=False,
+                delay=0.0 if progress else 1.0, mininterval=0.2)
