@@ -459,7 +459,7 @@ class _ModelState:
         if self._on is None or self._on is fm._gravity_on:
             self._gravity = None
         else:
-            self._gravity = pin.Motion(fm.model.gravity)
+            self._gravity = fm.model.gravity.copy()
             fm.model.gravity.linear = fm._gravity if self._on else _ZERO3
             fm._gravity_on = self._on
         return fm
