@@ -257,6 +257,19 @@ def test_linear_gain_of_the_scheme() -> None:
     assert gains == sorted(gains)
 
 
+def test_tabulated_swing_is_the_computed_one() -> None:
+    # The default schemes' swing is read from a table (no 0.2 s in the first simulation): it
+    # must be what the recurrence gives (to rounding: numpy's sin/cos may differ by an ulp
+    # between machines), for the schemes the integrators use by default.
+    from flexchain.analysis.energy_guard import TABULATED_SWING, computed_swing
+
+    defaults = {GeneralizedAlpha.from_rho(fc.DEFAULT_RHO_INF), GeneralizedAlpha.from_rho(1.0)}
+    assert set(TABULATED_SWING) == defaults
+    for scheme, value in TABULATED_SWING.items():
+        assert linear_swing(scheme) is value
+        assert value == pytest.approx(computed_swing(scheme), rel=1e-12, abs=1e-20)
+
+
 @pytest.mark.parametrize("integrator", ["explicit", "radau", "bdf"])
 @pytest.mark.parametrize("option", [{"energy_tol": 1e-2}, {"energy_tol": None},
                                     {"newton_tol": 1e-8}, {"max_newton": 5}])

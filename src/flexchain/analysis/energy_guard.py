@@ -49,20 +49,40 @@ from typing import TYPE_CHECKING
 import numpy as np
 import pinocchio as pin
 
+from flexchain.analysis.integrators import GeneralizedAlpha
+
 if TYPE_CHECKING:  # pragma: no cover
-    from flexchain.analysis.integrators import GeneralizedAlpha, StepState
+    from flexchain.analysis.integrators import StepState
     from flexchain.model.core import ChainModel
 
-__all__ = ["ENERGY_TOL", "EnergyGuard", "linear_gain", "linear_swing"]
+__all__ = ["ENERGY_TOL", "EnergyGuard", "linear_gain", "linear_swing", "computed_swing",
+           "TABULATED_SWING"]
 
 #: Default largest energy gain of one implicit step beyond the inputs' work, as a fraction of
 #: the motion's energy (see the module docstring for how it was chosen).
 ENERGY_TOL = 1e-3
 
+#: :func:`computed_swing` of the integrators' default schemes (ρ∞ = 0.7 for "implicit", 1 for
+#: "newmark"), 200 steps and 64 phases, as it computes them (tests/test_energy_guard.py checks
+#: it): so that the first simulation of a process does not spend 0.2 s on them.
+TABULATED_SWING: dict[GeneralizedAlpha, tuple[float, float]] = {
+    GeneralizedAlpha.from_rho(0.7): (0.01820951829308737, 0.0011776000001445382),
+    GeneralizedAlpha.from_rho(1.0): (1.573603736356688e-08, 8.259560993638782e-09),
+}
+
+
+def linear_swing(scheme: GeneralizedAlpha, steps: int = 200,
+                 phases: int = 64) -> tuple[float, float]:
+    """The scheme's own energy swing (per step, cumulative; dimensionless): :func:`computed_swing`,
+    read from :data:`TABULATED_SWING` for the default schemes."""
+    if steps == 200 and phases == 64 and scheme in TABULATED_SWING:
+        return TABULATED_SWING[scheme]
+    return computed_swing(scheme, steps, phases)
+
 
 @functools.lru_cache(maxsize=32)
-def linear_swing(scheme: "GeneralizedAlpha", steps: int = 200,
-                 phases: int = 64) -> tuple[float, float]:
+def computed_swing(scheme: GeneralizedAlpha, steps: int = 200,
+                   phases: int = 64) -> tuple[float, float]:
     """The scheme's own physical-energy swing on x'' + ω² x = 0, over ωh from 0.01 to 10⁴
     (481 values) and ``phases`` start phases in [0, π), over ``steps`` steps (dimensionless):
 
@@ -76,7 +96,8 @@ def linear_swing(scheme: "GeneralizedAlpha", steps: int = 200,
     at 0.95; cumulative 7e-6, 4.1e-3, 3.1e-2, 5.1e-2; both 0 (to rounding) at ρ∞ = 1; checked
     against the amplification matrix in tests/test_energy_guard.py. It starts as
     :meth:`~flexchain.analysis.integrators.StepSolver.initial_state` does (a₀ filtered through the
-    effective mass for ρ∞ < 1). About 0.2 s per scheme, once: cached.
+    effective mass for ρ∞ < 1). About 0.2 s per scheme, once: cached (and tabulated for the
+    default schemes, :func:`linear_swing`).
     """
     p = scheme
     wh, phase = np.meshgrid(np.geomspace(0.01, 1e4, 481),
@@ -104,7 +125,7 @@ def linear_swing(scheme: "GeneralizedAlpha", steps: int = 200,
     return float(worst.max()), float(cumulative.max())
 
 
-def linear_gain(scheme: "GeneralizedAlpha") -> float:
+def linear_gain(scheme: GeneralizedAlpha) -> float:
     """Largest rise of the physical energy in one step of the scheme on x'' + ω² x = 0, as a
     fraction of the largest energy reached so far (dimensionless; :func:`linear_swing`)."""
     return linear_swing(scheme)[0]
@@ -129,7 +150,7 @@ class EnergyGuard:
         start above ``tol + linear_swing(scheme)[1]`` (``math.inf``: no check).
     """
 
-    def __init__(self, fm: "ChainModel", follower: bool, scheme: "GeneralizedAlpha",
+    def __init__(self, fm: "ChainModel", follower: bool, scheme: GeneralizedAlpha,
                  tol: float) -> None:
         self.fm, self.follower, self.tol = fm, follower, tol
         if math.isfinite(tol):

@@ -6,6 +6,7 @@ import math
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
+import tqdm.auto
 
 from flexchain.analysis.implicit import DEFAULT_RHO_INF
 from flexchain.analysis.trajectory import Trajectory
@@ -16,6 +17,10 @@ if TYPE_CHECKING:  # pragma: no cover
     from flexchain.model.core import ChainModel
 
 __all__ = ["Recorder", "progress_bar"]
+
+# Imported here, and tqdm's write lock (which its first bar would create, importing
+# multiprocessing) made now: at import, not inside the first simulation.
+tqdm.auto.tqdm.get_lock()
 
 
 class Recorder:
@@ -129,8 +134,6 @@ def progress_bar(progress: bool | None, steps: int, duration: float) -> Any:
     ``progress=None`` shows it only once the run has lasted a second."""
     if progress is False:
         return None
-    from tqdm.auto import tqdm
-
     # Automatic (None): the bar appears only if the run lasts more than a second.
-    return tqdm(total=steps, unit="step", desc=f"simulating {duration:g} s", leave=False,
+    return tqdm.auto.tqdm(total=steps, unit="step", desc=f"simulating {duration:g} s", leave=False,
                 delay=0.0 if progress else 1.0, mininterval=0.2)
