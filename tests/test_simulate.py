@@ -7,6 +7,7 @@ the amplitude can be read off the tip motion.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -204,6 +205,23 @@ def test_trajectory_round_trip(tmp_path, paper_beam: fc.Beam) -> None:
     (tmp_path / "junk.npz").write_bytes(b"not a zip")
     with pytest.raises(fc.FileFormatError):
         fc.Trajectory.load(tmp_path / "junk.npz")
+
+
+def test_step_statistics_are_attributes_and_a_deprecated_mapping(paper_beam: fc.Beam) -> None:
+    # Trajectory.info is a frozen record of what the method recorded (None elsewhere); reading
+    # it as the mapping of earlier versions still works, with a DeprecationWarning.
+    model = _arm(paper_beam, 5)
+    info = model.simulate(0.05, dt=0.01, rtol=1e-3, progress=False).info
+    assert info.steps >= 5 and info.rejected is not None and info.nfev is None
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        info.steps = 0                                   # type: ignore[misc]
+    with pytest.warns(DeprecationWarning, match="info.steps"):
+        assert info["steps"] == info.steps
+    with pytest.warns(DeprecationWarning), pytest.raises(KeyError):
+        info["nfev"]
+    assert "nfev" not in list(info) and info == info.as_dict()
+    explicit = model.simulate(0.001, integrator="explicit", progress=False).info
+    assert explicit.as_dict() == {"steps": explicit.steps}
 
 
 def test_progress_bar(capsys, paper_beam: fc.Beam) -> None:

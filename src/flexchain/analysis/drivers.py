@@ -3,12 +3,13 @@
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 import scipy.integrate
 
 from flexchain.analysis.integrators import derivatives
+from flexchain.analysis.trajectory import StepStatistics
 from flexchain.errors import SimulationError
 from flexchain.model.dynamics import accelerations
 
@@ -21,10 +22,10 @@ __all__ = ["run_explicit", "run_scipy"]
 
 
 def run_explicit(fm: "ChainModel", rec: "Recorder", inputs: "Inputs", q: np.ndarray,
-                 v: np.ndarray, h: float, steps: int, follower: bool) -> dict[str, Any]:
+                 v: np.ndarray, h: float, steps: int, follower: bool) -> StepStatistics:
     """Semi-implicit (symplectic) Euler, v += h·a(q, v); q += h·v, ``steps`` steps of ``h`` s
     from ``q`` (rad), ``v`` (rad/s), updated in place; the model's gravity as it is set. Returns
-    the step count for ``Trajectory.info``."""
+    the step count."""
     rec.add(0.0, q, v)
     check_every = 32
     for n in range(1, steps + 1):
@@ -40,15 +41,15 @@ def run_explicit(fm: "ChainModel", rec: "Recorder", inputs: "Inputs", q: np.ndar
             rec.tick(check_every if n % check_every == 0 else n % check_every)
         if n % rec.every == 0 or n == steps:
             rec.add(n * h, q, v)
-    return {"steps": steps}
+    return StepStatistics(steps=steps)
 
 
 def run_scipy(fm: "ChainModel", rec: "Recorder", inputs: "Inputs", q0: np.ndarray,
               v0: np.ndarray, duration: float, dt: float, integrator: str, follower: bool,
-              rtol: float, atol: float | None) -> dict[str, Any]:
+              rtol: float, atol: float | None) -> StepStatistics:
     """scipy's ``solve_ivp`` (``integrator`` "radau" or "bdf") over ``duration`` s, sampled every
     ``dt`` s, with the analytic Jacobian; the model's gravity as it is set. Returns solve_ivp's
-    counts (``nfev``, ``njev``, ``nlu``) for ``Trajectory.info``."""
+    counts (``nfev``, ``njev``, ``nlu``)."""
     nv = fm.nv
     progress = {"t": 0.0}
 
@@ -83,4 +84,4 @@ def run_scipy(fm: "ChainModel", rec: "Recorder", inputs: "Inputs", q0: np.ndarra
         t_fail = float(sol.t[-1]) if sol.t.size else 0.0
         raise SimulationError(f"solve_ivp ({method}) failed at t = {t_fail:.6g} s: {sol.message}",
                               t_fail, rec.trajectory())
-    return {"nfev": sol.nfev, "njev": sol.njev, "nlu": sol.nlu}
+    return StepStatistics(nfev=sol.nfev, njev=sol.njev, nlu=sol.nlu)

@@ -8,8 +8,9 @@ held inputs (:mod:`flexchain.analysis.inputs`), the energy check
 
 from __future__ import annotations
 
+import dataclasses
 import math
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -17,6 +18,7 @@ from flexchain.analysis.energy_guard import ENERGY_TOL, EnergyGuard
 from flexchain.analysis.horizon import tolerance_factor
 from flexchain.analysis.inputs import Held, hermite, stacked
 from flexchain.analysis.integrators import GeneralizedAlpha, StepSolver, StepState
+from flexchain.analysis.trajectory import StepStatistics
 
 if TYPE_CHECKING:  # pragma: no cover
     from flexchain.analysis.inputs import Inputs
@@ -204,7 +206,7 @@ class ImplicitDriver:
         mid = self.advance(s, t, 0.5 * h, depth + 1)
         return self.advance(mid, t + 0.5 * h, 0.5 * h, depth + 1)
 
-    def fixed(self, q: np.ndarray, v: np.ndarray, h: float, steps: int) -> dict[str, Any]:
+    def fixed(self, q: np.ndarray, v: np.ndarray, h: float, steps: int) -> StepStatistics:
         rec = self.rec
         s = self.start(q, v, h)
         rec.add(0.0, s.q, s.v)
@@ -243,7 +245,7 @@ class ImplicitDriver:
                  h0: float, h_max: float, rtol: float, atol: float,
                  breakpoints: np.ndarray | None = None,
                  horizon: bool = False, motion: np.ndarray | None = None, *,
-                 period: float) -> dict[str, Any]:
+                 period: float) -> StepStatistics:
         """Error-controlled steps.
 
         The local error of qₙ₊₁ is estimated after Zienkiewicz & Xie as its difference from the
@@ -395,21 +397,18 @@ class ImplicitDriver:
             err_prev, just_rejected = err, False
             h = min(h_max, max(h * grow, wanted) if shortened else h * grow)
         rec.check(t, s.q, s.v)
-        info = self.info()
-        info.update(steps=accepted, rejected=rejected, jumps=jumps)
-        return info
+        return dataclasses.replace(self.info(), steps=accepted, rejected=rejected, jumps=jumps)
 
-    def info(self) -> dict[str, Any]:
+    def info(self) -> StepStatistics:
+        """What the steps so far cost and what the energy check saw."""
         c = self.solver.counters
-        return {"steps": c.steps, "iterations": c.iterations,
-                "newton_iterations": c.newton_iterations, "fallbacks": c.fallbacks,
-                "cuts": c.cuts, "energy_cuts": c.energy_cuts,
-                # not measured when the check is off (energy_tol=None): NaN, not a 0 that
-                # would read as "no gain"
-                "energy_gain_max": (self.guard.worst if math.isfinite(self.guard.limit)
-                                    else math.nan),
-                "energy_balance_max": (self.guard.balance_worst
-                                       if math.isfinite(self.guard.limit) else math.nan),
-                "energy_balance_cuts": self.guard.balance_refusals,
-                "rho_inf": self.solver.p.rho_inf,
-                "iterations_per_step": c.iterations / max(c.steps, 1)}
+        checked = math.isfinite(self.guard.limit)
+        return StepStatistics(
+            steps=c.steps, iterations=c.iterations, newton_iterations=c.newton_iterations,
+            fallbacks=c.fallbacks, cuts=c.cuts, energy_cuts=c.energy_cuts,
+            # not measured when the check is off (energy_tol=None): NaN, not a 0 that would
+            # read as "no gain"
+            energy_gain_max=self.guard.worst if checked else math.nan,
+            energy_balance_max=self.guard.balance_worst if checked else math.nan,
+            energy_balance_cuts=self.guard.balance_refusals, rho_inf=self.solver.p.rho_inf,
+            iterations_per_step=c.iterations / max(c.steps, 1))

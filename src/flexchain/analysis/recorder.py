@@ -9,7 +9,7 @@ import numpy as np
 import tqdm.auto
 
 from flexchain.analysis.implicit import DEFAULT_RHO_INF
-from flexchain.analysis.trajectory import Trajectory
+from flexchain.analysis.trajectory import StepStatistics, Trajectory
 from flexchain.errors import SimulationError
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -120,13 +120,14 @@ class Recorder:
             self.bar.close()
             self.bar = None
 
-    def trajectory(self, info: dict[str, Any] | None = None) -> Trajectory:
+    def trajectory(self, info: StepStatistics | None = None) -> Trajectory:
         fm = self.fm
         q = np.array(self.qs).reshape(-1, fm.nv)
         v = np.array(self.vs).reshape(-1, fm.nv)
         tips = np.array([fm.tip_position(x) for x in q]).reshape(-1, 3)
         return Trajectory(times=np.array(self.times), q=q, v=v, tip_positions=tips,
-                          integrator=self.integrator, dt=self.dt, info=dict(info or {}))
+                          integrator=self.integrator, dt=self.dt,
+                          info=StepStatistics() if info is None else info)
 
 
 def progress_bar(progress: bool | None, steps: int, duration: float) -> Any:

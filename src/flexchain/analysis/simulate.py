@@ -134,7 +134,7 @@ def simulate(fm: "ChainModel", duration: float, dt: float | None = None, q0: Any
         against the inputs just inside both ends of the step: two extra calls of each input
         function per trial step, three for ``rho_inf`` < 0.11), locates it by bisection on the
         inputs alone and ends the step on it, at the cost of one extra trial step per jump
-        (``info["jumps"]``); measured on a bang-bang hub slew (N = 10 and 50), the same steps
+        (``info.jumps``); measured on a bang-bang hub slew (N = 10 and 50), the same steps
         and error as with the breakpoints given. A jump whose missed impulse is below 1 % of
         the local tolerance's worth (``JUMP_TRIGGER``), or within 1e-3 of a step of its ends,
         is left inside the step. Breakpoints remain useful for an input that jumps back within
@@ -146,7 +146,7 @@ def simulate(fm: "ChainModel", duration: float, dt: float | None = None, q0: Any
         motion's energy (the largest kinetic + elastic energy so far) beyond the work of the
         inputs, or whose energy balance since the start (E − E₀ − W) exceeds ``energy_tol`` +
         the scheme's own cumulative swing times it, is refused and cut like a step that did
-        not converge (counted in ``info["energy_cuts"]``). Default 1e-3; None switches the
+        not converge (counted in ``info.energy_cuts``). Default 1e-3; None switches the
         check off.
     horizon : bool
         Error-controlled implicit steps only (``rtol`` with ``"implicit"``/``"newmark"``; True
@@ -188,7 +188,7 @@ def simulate(fm: "ChainModel", duration: float, dt: float | None = None, q0: Any
     Returns
     -------
     Trajectory
-        ``info`` holds the steps taken (and rejected, with ``rtol``), the iterations (ABA calls),
+        ``info`` (:class:`~flexchain.analysis.trajectory.StepStatistics`) holds the steps taken (and rejected, with ``rtol``), the iterations (ABA calls),
         Newton iterations, fallbacks to Newton and step cuts of the implicit integrators, the
         cuts the energy check caused (``energy_cuts``) and the largest energy gain of an
         accepted step over the motion's energy (``energy_gain_max``), the largest energy

@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+import dataclasses
 import io
 import os
+import warnings
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -14,7 +17,99 @@ from flexchain.io.atomic import write_bytes_atomic
 from flexchain.summary import summary_repr
 from flexchain.errors import FileFormatError
 
-__all__ = ["Trajectory"]
+__all__ = ["Trajectory", "StepStatistics"]
+
+
+@dataclass(frozen=True, repr=False, eq=False)
+class StepStatistics(Mapping[str, float]):
+    """What the integrator's steps cost and what its checks saw; None where the method does not
+    record it (explicit: ``steps`` only; ``"radau"``/``"bdf"``: ``nfev``, ``njev``, ``nlu``).
+
+    Attributes
+    ----------
+    steps : int or None
+        Steps taken (accepted ones, with error control).
+    rejected, jumps : int or None
+        Error-controlled implicit steps: trial steps refused, and jumps of the inputs found
+        inside a trial step and ended on.
+    iterations, newton_iterations, fallbacks, cuts : int or None
+        Implicit integrators: ABA calls of the fixed-point iteration, Newton iterations (full
+        tangent), steps that fell back to Newton, step cuts.
+    energy_cuts, energy_balance_cuts : int or None
+        Converged steps the energy check refused, and how many of them the bound on the balance
+        since the start refused.
+    energy_gain_max, energy_balance_max : float or None
+        Largest energy gain of an accepted step, and largest energy balance since the start,
+        over the motion's energy (dimensionless; NaN with ``energy_tol=None``).
+    rho_inf : float or None
+        Spectral radius of the generalized-α step.
+    iterations_per_step : float or None
+        ``iterations`` / ``steps``.
+    nfev, njev, nlu : int or None
+        ``solve_ivp``'s right-hand side and Jacobian evaluations, LU decompositions.
+
+    Reading it as a mapping (``traj.info["steps"]``, the keys being the recorded fields) is
+    deprecated: use the attributes (``traj.info.steps``).
+    """
+
+    steps: int | None = None
+    rejected: int | None = None
+    jumps: int | None = None
+    iterations: int | None = None
+    newton_iterations: int | None = None
+    fallbacks: int | None = None
+    cuts: int | None = None
+    energy_cuts: int | None = None
+    energy_gain_max: float | None = None
+    energy_balance_max: float | None = None
+    energy_balance_cuts: int | None = None
+    rho_inf: float | None = None
+    iterations_per_step: float | None = None
+    nfev: int | None = None
+    njev: int | None = None
+    nlu: int | None = None
+
+    @classmethod
+    def from_mapping(cls, values: Mapping[str, Any]) -> "StepStatistics":
+        """From ``{name: value}`` (what earlier versions held in ``Trajectory.info``)."""
+        if isinstance(values, StepStatistics):
+            return values
+        kinds = {f.name: str(f.type).split()[0] for f in dataclasses.fields(cls)}  # int, float
+        unknown = sorted(set(values) - set(kinds))
+        if unknown:
+            raise TypeError(f"unknown step statistics {unknown}; known: {sorted(kinds)}")
+        return cls(**{k: None if v is None else int(v) if kinds[k] == "int" else float(v)
+                      for k, v in values.items()})
+
+    def as_dict(self) -> dict[str, float]:
+        """The recorded fields (not None), ``{name: value}``."""
+        return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)
+                if getattr(self, f.name) is not None}
+
+    def __getitem__(self, key: str) -> float:
+        warnings.warn("reading Trajectory.info as a mapping is deprecated; use its attributes "
+                      f"(info.{key})", DeprecationWarning, stacklevel=2)
+        value = self.as_dict().get(key) if isinstance(key, str) else None
+        if value is None:
+            raise KeyError(key)
+        return value
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self.as_dict())
+
+    def __len__(self) -> int:
+        return len(self.as_dict())
+
+    def __eq__(self, other: object) -> bool:
+        if isinstance(other, StepStatistics):
+            return self.as_dict() == other.as_dict()
+        if isinstance(other, Mapping):
+            return self.as_dict() == {k: other[k] for k in other}
+        return NotImplemented
+
+    def __repr__(self) -> str:
+        fields = ", ".join(f"{k}={v!r}" for k, v in self.as_dict().items())
+        return f"{type(self).__name__}({fields})"
 
 
 @dataclass(frozen=True)
@@ -33,8 +128,9 @@ class Trajectory:
         Integrator that produced it.
     dt : float
         Integration step, s (for error-controlled runs and Radau/BDF: the output interval).
-    info : dict
-        Further facts (steps taken, function evaluations, ...).
+    info : StepStatistics
+        What the steps cost (steps taken, rejected, iterations, function evaluations, ...); a
+        ``dict`` given here is converted.
     """
 
     __repr__ = summary_repr  # a one-line summary, not every array in full
@@ -45,7 +141,10 @@ class Trajectory:
     tip_positions: np.ndarray
     integrator: str = ""
     dt: float = float("nan")
-    info: dict[str, Any] = field(default_factory=dict)
+    info: StepStatistics = field(default_factory=StepStatistics)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "info", StepStatistics.from_mapping(self.info))
 
     def __len__(self) -> int:
         return int(self.times.size)
@@ -61,8 +160,9 @@ class Trajectory:
         np.savez_compressed(buf, times=self.times, q=self.q, v=self.v,
                             tip_positions=self.tip_positions,
                             integrator=np.array(self.integrator), dt=np.array(self.dt),
-                            info_keys=np.array(list(self.info), dtype=str),
-                            info_values=np.array([float(x) for x in self.info.values()]))
+                            info_keys=np.array(list(self.info.as_dict()), dtype=str),
+                            info_values=np.array([float(x) for x in
+                                                  self.info.as_dict().values()]))
         return write_bytes_atomic(path, buf.getvalue())
 
     @classmethod
