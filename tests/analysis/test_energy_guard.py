@@ -98,16 +98,13 @@ def test_tip_force_work_is_counted(paper_beam: fc.Beam, follower: bool) -> None:
     assert traj.info["energy_gain_max"] <= 1.2e-5
     # The load's work is what lets the step pass: the same recorded step, checked as if no
     # load acted, is refused (all its energy then looks created).
-    model._use_gravity(False)
-    try:
+    with model.gravity_scope(False):
         scheme = GeneralizedAlpha.from_rho(1.0)
         steps = [StepState(traj.q[k], traj.v[k], traj.q[k], traj.q[k]) for k in (0, 1)]
         assert EnergyGuard(model, follower, scheme, 1e-3).accept(*steps, 0.005, None, force)
         blind = EnergyGuard(model, follower, scheme, 1e-3)
         assert not blind.accept(*[s.copy() for s in steps], 0.005, None, None)
         assert blind.last_gain > 0.5
-    finally:
-        model._use_gravity(True)
 
 
 @pytest.mark.parametrize("rho, bound", [(0.6, 9.4e-5), (None, 3.0e-4)])
@@ -258,6 +255,19 @@ def test_linear_gain_of_the_scheme() -> None:
     gains = [linear_gain(GeneralizedAlpha.from_rho(r)) for r in (0.3, 0.6, 0.8, 0.9)]
     assert all(0.0 < g < 0.1 for g in gains)
     assert gains == sorted(gains)
+
+
+def test_tabulated_swing_is_the_computed_one() -> None:
+    # The default schemes' swing is read from a table (no 0.2 s in the first simulation): it
+    # must be what the recurrence gives (to rounding: numpy's sin/cos may differ by an ulp
+    # between machines), for the schemes the integrators use by default.
+    from flexchain.analysis.energy_guard import TABULATED_SWING, computed_swing
+
+    defaults = {GeneralizedAlpha.from_rho(fc.DEFAULT_RHO_INF), GeneralizedAlpha.from_rho(1.0)}
+    assert set(TABULATED_SWING) == defaults
+    for scheme, value in TABULATED_SWING.items():
+        assert linear_swing(scheme) is value
+        assert value == pytest.approx(computed_swing(scheme), rel=1e-12, abs=1e-20)
 
 
 @pytest.mark.parametrize("integrator", ["explicit", "radau", "bdf"])

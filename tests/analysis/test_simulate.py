@@ -7,6 +7,7 @@ the amplitude can be read off the tip motion.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -15,9 +16,12 @@ import scipy.integrate
 import scipy.linalg
 
 import flexchain as fc
+import flexchain.analysis.inputs as inputs_mod
+import flexchain.analysis.recorder as recorder_mod
 import flexchain.analysis.simulate as sim_mod
 from flexchain.analysis.integrators import StepSolver
-from flexchain.analysis.simulate import STEPS_PER_PERIOD, _Implicit
+from flexchain.analysis.implicit import ImplicitDriver
+from flexchain.analysis.simulate import STEPS_PER_PERIOD
 import reference_beam as rb
 import reference_planar as rp
 
@@ -242,13 +246,13 @@ def test_simulation_leaves_the_model_as_it_was(paper_beam: fc.Beam) -> None:
 
 def test_integrator_jacobian_matches_finite_differences(paper_beam: fc.Beam) -> None:
     # ∂a/∂q and ∂a/∂v used by "newmark" and by Radau/BDF, springs and dampers included.
-    from flexchain.analysis.simulate import _derivatives
+    from flexchain.analysis.integrators import derivatives
 
     model = _arm(paper_beam, 5, damping_ratio=0.05)
     rng = np.random.default_rng(7)
     q, v = rng.normal(scale=0.2, size=5), rng.normal(size=5)
     w = np.array([0.0, 0.1, -1.0, 0.0, 0.02, 0.0])
-    da_dq, da_dv = _derivatives(model, q, v, None, w, True)      # follower: fixed in the tip
+    da_dq, da_dv = derivatives(model, q, v, None, w, True)      # follower: fixed in the tip
     h = 1e-6
     for k in range(5):
         e = np.zeros(5)
@@ -531,7 +535,7 @@ def test_implicit_step_that_never_converges_says_how_far_it_was_cut(integrator: 
     # MAX_CUT_DEPTH times (2⁸ pieces of 10 ms: 39.1 µs), then the run stops at t = 0 with what
     # to try. Error-controlled steps instead shrink below 1e-9 of the duration.
     model = _hub_arm()
-    depth = _Implicit.MAX_CUT_DEPTH
+    depth = ImplicitDriver.MAX_CUT_DEPTH
     with pytest.raises(fc.errors.SimulationError) as info:
         model.simulate(0.05, dt=0.01, q0=[0.0, 0.01], integrator=integrator, gravity=False,
                        max_newton=1, newton_tol=1e-300, progress=False)
@@ -714,7 +718,7 @@ def test_time_dependent_tip_moment_is_held_at_the_schemes_intermediate_time(rho:
 
 
 def test_held_sample_reports_a_change_only_when_the_inputs_change() -> None:
-    # _Held.sample's contract: True at t = 0 and where the held values changed (then the step's
+    # Held.sample's contract: True at t = 0 and where the held values changed (then the step's
     # start acceleration is recomputed, one forward dynamics more), False otherwise, for
     # constant inputs and for functions; the function is called at t + h/(1 + ρ∞).
     model = _hub_arm()
@@ -727,7 +731,7 @@ def test_held_sample_reports_a_change_only_when_the_inputs_change() -> None:
         return 0.02
 
     for torque in (0.02, steady, lambda t, q, v: 0.02 * t):
-        held = sim_mod._Held(sim_mod._Inputs(model, torque, None), alpha_f)
+        held = inputs_mod.Held(inputs_mod.Inputs(model, torque, None), alpha_f)
         q, v = np.zeros(2), np.zeros(2)
         assert held.sample(0.0, h, q, v) is True
         assert held.sample(0.01, h, q, v) is (torque not in (0.02, steady))
@@ -735,8 +739,8 @@ def test_held_sample_reports_a_change_only_when_the_inputs_change() -> None:
     np.testing.assert_allclose(seen, [h / (1.0 + rho), 0.01 + h / (1.0 + rho),
                                       0.02 + h / (1.0 + rho)], rtol=1e-12)
     tips: list = []
-    held = sim_mod._Held(sim_mod._Inputs(model, None, lambda t, q, v: tips.append(t) or
-                                         (0, 0, 0, 0, 0, 0.1)), alpha_f)
+    held = inputs_mod.Held(inputs_mod.Inputs(model, None, lambda t, q, v: tips.append(t) or
+                                               (0, 0, 0, 0, 0, 0.1)), alpha_f)
     held.sample(0.0, h, np.zeros(2), np.zeros(2))
     assert tips == [pytest.approx(h / (1.0 + rho), rel=1e-12)]
 
@@ -825,9 +829,9 @@ def test_energy_refusal_report_names_the_bound_and_what_to_try(
 
 # -- error-controlled steps: invariants of the counts, whatever the controller -------------------
 def _spy_driver(monkeypatch: pytest.MonkeyPatch) -> dict:
-    """Records the _Implicit driver of the next run and counts its StepSolver.step calls."""
+    """Records the ImplicitDriver of the next run and counts its StepSolver.step calls."""
     store: dict = {"calls": 0}
-    real_adaptive, real_step = _Implicit.adaptive, StepSolver.step
+    real_adaptive, real_step = ImplicitDriver.adaptive, StepSolver.step
 
     def adaptive(self, *args, **kwargs):
         store["driver"] = self
@@ -837,7 +841,7 @@ def _spy_driver(monkeypatch: pytest.MonkeyPatch) -> dict:
         store["calls"] += 1
         return real_step(self, *args, **kwargs)
 
-    monkeypatch.setattr(_Implicit, "adaptive", adaptive)
+    monkeypatch.setattr(ImplicitDriver, "adaptive", adaptive)
     monkeypatch.setattr(StepSolver, "step", step)
     return store
 
@@ -954,7 +958,7 @@ def test_progress_bar_counts_every_step_once(integrator: str, rtol: float | None
         bars.append(_FakeBar(steps))
         return bars[-1]
 
-    monkeypatch.setattr(sim_mod, "_progress_bar", make)
+    monkeypatch.setattr(recorder_mod, "progress_bar", make)
     model = _hub_arm()
     runs = ([(2.0**-4, 2.0**-10, 64)] if integrator == "explicit" else
             [(2.0**-4, 2.0**-7, 8)] + ([(40 * 2.0**-9 * 0.8, 2.0**-9 * 0.8, 40)]
@@ -972,18 +976,18 @@ def test_progress_bar_counts_every_step_once(integrator: str, rtol: float | None
 def test_runaway_allowance_counts_the_torques_work_once(rtol: float | None,
                                                         monkeypatch: pytest.MonkeyPatch) -> None:
     # The blow-up check allows the energy to rise by 100 × the work the applied torques have
-    # done (_Recorder.set_energy_scale); that work is ∫|τ·q̇| dt. On the free hinge under a
+    # done (Recorder.set_energy_scale); that work is ∫|τ·q̇| dt. On the free hinge under a
     # constant torque from rest, θ̇ = τt/J ≥ 0, so the work at the end is τ θ(T) =
     # τ² T²/(2J) (generalized-α is exact here, the trapezoid of the step's end velocities
     # too: measured 1.1e-16 relative; bound 1e-12).
     seen: list = []
-    real = sim_mod._Recorder.check
+    real = recorder_mod.Recorder.check
 
     def check(self, t, q, v):
         seen.append((t, self.work))
         return real(self, t, q, v)
 
-    monkeypatch.setattr(sim_mod._Recorder, "check", check)
+    monkeypatch.setattr(recorder_mod.Recorder, "check", check)
     model, inertia = _free_hinge()
     tau, duration = 0.01, 0.05
     model.simulate(duration, dt=0.01, rtol=rtol, torque=np.array([tau]), gravity=False,
@@ -998,7 +1002,7 @@ def test_runaway_allowance_counts_the_torques_work_once(rtol: float | None,
 def test_explicit_blow_up_stops_at_the_documented_threshold_under_a_load(load: str) -> None:
     # A 0.4 m aluminium square (10 mm, 50 g payload) on one joint, at 1.005 × its explicit limit
     # 2/ω: the swing grows until the check stops the run. The threshold
-    # (_Recorder.set_energy_scale): the energy may rise above the start by 100 × the largest of
+    # (Recorder.set_energy_scale): the energy may rise above the start by 100 × the largest of
     # the start's kinetic + elastic energy, every joint bent by 0.1 rad, the gravity energy of
     # the whole mass falling by the reach 2L (the tip at L from the clamp), plus what the tip
     # force can supply, |F|·2L. The symplectic Euler steps are reproduced here by hand on
@@ -1257,3 +1261,20 @@ def test_energy_refusals_are_counted_once_and_not_as_steps(refused: tuple[int, .
     assert traj.info["steps"] == seen["accepted"]
     assert traj.info["cuts"] >= len(refused)
     assert traj.times[-1] == pytest.approx(0.05, rel=1e-12)
+
+
+def test_step_statistics_are_attributes_and_a_deprecated_mapping(paper_beam: fc.Beam) -> None:
+    # Trajectory.info is a frozen record of what the method recorded (None elsewhere); reading
+    # it as the mapping of earlier versions still works, with a DeprecationWarning.
+    model = _arm(paper_beam, 5)
+    info = model.simulate(0.05, dt=0.01, rtol=1e-3, progress=False).info
+    assert info.steps >= 5 and info.rejected is not None and info.nfev is None
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        info.steps = 0                                   # type: ignore[misc]
+    with pytest.warns(DeprecationWarning, match="info.steps"):
+        assert info["steps"] == info.steps
+    with pytest.warns(DeprecationWarning), pytest.raises(KeyError):
+        info["nfev"]
+    assert "nfev" not in list(info) and info == info.as_dict()
+    explicit = model.simulate(0.001, integrator="explicit", progress=False).info
+    assert explicit.as_dict() == {"steps": explicit.steps}
