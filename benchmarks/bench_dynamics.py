@@ -159,7 +159,7 @@ def same_work(arm, duration, kw, axis, ref, name, work: int):
     else:
         dt = duration / work
     traj = arm.simulate(duration, dt=dt, progress=False, **kw)
-    return traj.info["steps"], rms(traj, ref), traj
+    return traj.info.steps, rms(traj, ref), traj
 
 
 def rms(traj: fc.Trajectory, ref: fc.Trajectory, axis: int | None = None) -> float:
@@ -231,12 +231,12 @@ def cost_ratio(rounds: int = 5) -> None:
     for _ in range(rounds):
         for n, (arm, duration, kw, _axis, _link) in models.items():
             traj, wall = timed(lambda: arm.simulate(duration, dt=0.01, progress=False, **kw))
-            best[n] = min(best[n], wall / traj.info["steps"])
+            best[n] = min(best[n], wall / traj.info.steps)
             unchecked, wall = timed(lambda: arm.simulate(duration, dt=0.01, progress=False,
                                                          energy_tol=None, **kw))
-            bare[n] = min(bare[n], wall / unchecked.info["steps"])
+            bare[n] = min(bare[n], wall / unchecked.info.steps)
             aba[n] = min(aba[n], aba_time(arm))
-            iters[n] = traj.info["iterations_per_step"]
+            iters[n] = traj.info.iterations_per_step
     for n in models:
         print(f"(b) N = {n}: {best[n] * 1e3:.3f} ms per step, {iters[n]:.2f} ABA calls per step, "
               f"raw pin.aba {aba[n] * 1e6:.1f} us, one step = {best[n] / aba[n]:.1f} raw ABA calls; "
@@ -309,10 +309,9 @@ def main() -> None:
                 per_sec = wall / duration
                 base = base or per_sec
                 info = traj.info
-                steps = info.get("steps", 0)
-                rej = f" ({info['rejected']})" if "rejected" in info else ""
-                calls = (info.get("iterations", 0) + info.get("newton_iterations", 0)) / max(
-                    steps, 1)
+                steps = info.steps or 0
+                rej = f" ({info.rejected})" if info.rejected is not None else ""
+                calls = ((info.iterations or 0) + (info.newton_iterations or 0)) / max(steps, 1)
                 extra = ""
                 if name == "d":
                     e = np.array([sum(arm.energy(q, v)) for q, v in zip(traj.q, traj.v)])
@@ -324,7 +323,7 @@ def main() -> None:
                     fixed.append((steps, err))
                 if "rtol" in opts and len(fixed) >= 2:
                     same = equal_error_steps(fixed, err)
-                    work = steps + info["rejected"]
+                    work = steps + info.rejected
                     direct = same_work(arm, duration, kw, axis, ref, name, work)
                     extra += (f"  x rtol {err / opts['rtol']:.2f}; fixed step of the same work "
                               f"({direct[0]} steps): {100 * direct[1]:.4f} %, its error over "

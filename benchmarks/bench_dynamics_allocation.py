@@ -48,7 +48,7 @@ def prescribed(arm: fc.FlexModel, duration: float, kw: dict, ends: np.ndarray) -
     """The default implicit step on the step ends ``ends`` (s, increasing, last = duration)."""
     traj = arm.simulate(duration, dt=0.01, rtol=0.9, breakpoints=ends[:-1], progress=False,
                         **kw)
-    taken = traj.info["steps"] + traj.info["rejected"]
+    taken = traj.info.steps + traj.info.rejected
     if taken != ends.size:
         raise RuntimeError(f"prescribed {ends.size} steps, the run took {taken}")
     return traj
@@ -125,7 +125,7 @@ def main() -> None:
             for rtol in (float(x) for x in a.rtol.split(",")):
                 traj, h = run_adaptive(arm, duration, kw, rtol, BREAKS.get(name), a.horizon,
                                        expected_motion(name, arm, kw) if a.motion else None)
-                work = traj.info["steps"] + traj.info["rejected"]
+                work = traj.info.steps + traj.info.rejected
                 realized = np.cumsum(h)
                 realized[-1] = duration
                 for s in switches:       # a step ended on a switch: exactly there, not 1 ulp off

@@ -38,15 +38,15 @@ def test_spurious_root_at_n300_is_refused(paper_beam: fc.Beam) -> None:
     usable = e[0] - e_sag
     assert usable > 0
     assert e.max() - e[0] > 1.0 * usable
-    assert bare.info["energy_cuts"] == 0
+    assert bare.info.energy_cuts == 0
     # With it (the default): the steps that gained energy are cut and the halves converge to
     # the physical root (measured: 4 energy cuts, a rise of 0.02 % of the usable energy over
     # 3 s at the default 0.7, none at 0.6); bound: the 1 % of the usable energy.
     traj = model.simulate(0.1, dt=0.01, q0=q0, progress=False)
     e = _energy(model, traj)
     assert e.max() - e[0] <= 0.01 * usable
-    assert traj.info["energy_cuts"] >= 1
-    assert traj.info["cuts"] >= traj.info["energy_cuts"]
+    assert traj.info.energy_cuts >= 1
+    assert traj.info.cuts >= traj.info.energy_cuts
     assert traj.times[-1] == pytest.approx(0.1)
     np.testing.assert_allclose(np.diff(traj.times), 0.01, rtol=1e-9)   # output grid kept
 
@@ -71,11 +71,11 @@ def test_release_under_gravity_does_not_trigger_the_check(paper_beam: fc.Beam) -
     model = _arm(paper_beam, 20)
     for rho, dt in ((1.0, 0.005), (None, 0.01)):
         traj = model.simulate(2.0, dt=dt, q0=np.zeros(20), rho_inf=rho, progress=False)
-        assert traj.info["energy_cuts"] == 0 and traj.info["cuts"] == 0
+        assert traj.info.energy_cuts == 0 and traj.info.cuts == 0
         e = _energy(model, traj)
         kinetic = max(model.energy(q, v)[0] for q, v in zip(traj.q, traj.v))
         assert np.abs(e - e[0]).max() <= 0.01 * kinetic
-        assert 0.0 <= traj.info["energy_gain_max"] <= 1e-3
+        assert 0.0 <= traj.info.energy_gain_max <= 1e-3
 
 
 @pytest.mark.parametrize("follower", [False, True])
@@ -87,7 +87,7 @@ def test_tip_force_work_is_counted(paper_beam: fc.Beam, follower: bool) -> None:
     force = np.array([0.0, 0.0, -2.0, 0.0, 0.0, 0.0])
     traj = model.simulate(0.5, dt=0.005, tip_wrench=force, follower=follower, gravity=False,
                           rho_inf=1.0, progress=False)
-    assert traj.info["energy_cuts"] == 0
+    assert traj.info.energy_cuts == 0
     assert np.isfinite(traj.q).all()
     if not follower:
         e = np.array([sum(model.energy(q, v, gravity=False)) for q, v in zip(traj.q, traj.v)])
@@ -95,7 +95,7 @@ def test_tip_force_work_is_counted(paper_beam: fc.Beam, follower: bool) -> None:
         assert np.abs(e - work).max() <= 0.01 * np.abs(work).max()
     # Measured largest gain per step beyond the work: 7.84e-6 (dead), 7.38e-6 (follower),
     # deterministic; bound: the larger + 50 %.
-    assert traj.info["energy_gain_max"] <= 1.2e-5
+    assert traj.info.energy_gain_max <= 1.2e-5
     # The load's work is what lets the step pass: the same recorded step, checked as if no
     # load acted, is refused (all its energy then looks created).
     with model.gravity_scope(False):
@@ -115,12 +115,12 @@ def test_torque_work_is_counted(rho: float | None, bound: float) -> None:
     model = fc.build(link)
     traj = model.simulate(1.0, dt=0.01, torque=lambda t, q, v: 0.05 * (t < 0.5),
                           gravity=False, rho_inf=rho, progress=False)
-    assert traj.info["energy_cuts"] == 0 and traj.info["cuts"] == 0
+    assert traj.info.energy_cuts == 0 and traj.info.cuts == 0
     # Largest gain of an accepted step beyond the torque's work, measured (deterministic):
     # 6.24e-5 at rho_inf = 0.6, 2.02e-4 at the default 0.7 (the scheme's own step-to-step swing
     # of the half-resolved modes grows with rho_inf: linear_gain 0.60 % and 1.8 %, so the
     # allowances are 1.3 % and 3.7 %); bounds: measured + 50 %.
-    assert traj.info["energy_gain_max"] <= bound
+    assert traj.info.energy_gain_max <= bound
     e = np.array([sum(model.energy(q, v, gravity=False)) for q, v in zip(traj.q, traj.v)])
     work = 0.05 * (np.minimum(traj.q[:, 0], traj.q[np.searchsorted(traj.times, 0.5), 0])
                    - traj.q[0, 0])
@@ -144,9 +144,9 @@ def test_rtol_steps_are_checked_too(paper_beam: fc.Beam) -> None:
         usable = e[0] - e_sag
         rises[tol] = (e.max() - e[0]) / usable
         if tol is None:
-            assert traj.info["energy_cuts"] == 0
+            assert traj.info.energy_cuts == 0
         else:
-            assert traj.info["energy_cuts"] >= 1
+            assert traj.info.energy_cuts >= 1
     assert rises[fc.analysis.simulate.ENERGY_TOL] <= 0.01
     assert rises[None] > 0.003                       # measured 0.021: the check did something
     assert rises[None] > rises[fc.analysis.simulate.ENERGY_TOL] + 0.003
@@ -167,7 +167,7 @@ def test_horizon_steps_on_a_rough_start_are_checked(paper_beam: fc.Beam, seed: i
     e = _energy(model, traj)
     usable = e[0] - sum(model.energy(sag.q, np.zeros(300)))
     assert (e.max() - e[0]) / usable <= 0.01
-    assert traj.info["energy_cuts"] >= 1
+    assert traj.info.energy_cuts >= 1
 
 
 @pytest.mark.parametrize("rho", [0.8, 0.9])
@@ -188,10 +188,10 @@ def test_spurious_roots_at_light_damping_are_refused(paper_beam: fc.Beam, rho: f
     usable = e[0] - sum(model.energy(sag.q, np.zeros(300)))
     assert e.max() - e[0] <= 0.01 * usable
     info = traj.info
-    assert info["energy_balance_cuts"] >= 1
-    assert info["energy_cuts"] >= info["energy_balance_cuts"]
+    assert info.energy_balance_cuts >= 1
+    assert info.energy_cuts >= info.energy_balance_cuts
     limit = fc.analysis.simulate.ENERGY_TOL + linear_swing(GeneralizedAlpha.from_rho(rho))[1]
-    assert 0.0 <= info["energy_balance_max"] <= limit
+    assert 0.0 <= info.energy_balance_max <= limit
     np.testing.assert_allclose(np.diff(traj.times), 0.01, rtol=1e-9)
 
 
@@ -263,7 +263,7 @@ def test_tabulated_swing_is_the_computed_one() -> None:
     # between machines), for the schemes the integrators use by default.
     from flexchain.analysis.energy_guard import TABULATED_SWING, computed_swing
 
-    defaults = {GeneralizedAlpha.from_rho(fc.DEFAULT_RHO_INF), GeneralizedAlpha.from_rho(1.0)}
+    defaults = {GeneralizedAlpha.from_rho(fc.analysis.simulate.DEFAULT_RHO_INF), GeneralizedAlpha.from_rho(1.0)}
     assert set(TABULATED_SWING) == defaults
     for scheme, value in TABULATED_SWING.items():
         assert linear_swing(scheme) is value

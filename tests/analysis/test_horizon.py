@@ -145,7 +145,7 @@ def _run(model: fc.FlexModel, w: float, rtol: float, horizon: bool,
     traj = model.simulate(10.0 * period, dt=period / 50.0, q0=[amplitude], rtol=rtol,
                           gravity=False, progress=False, horizon=horizon)
     err = np.sqrt(np.mean((traj.q[:, 0] - amplitude * np.cos(w * traj.times)) ** 2)) / amplitude
-    return err, np.array(store["driver"].h_history), traj.info["steps"], traj.info["rejected"]
+    return err, np.array(store["driver"].h_history), traj.info.steps, traj.info.rejected
 
 
 @pytest.mark.parametrize("rtol", [1e-3, 1e-4])
@@ -210,9 +210,9 @@ def test_horizon_is_off_by_default() -> None:
     on = model.simulate(3.0 * period, horizon=True, **kw)
     np.testing.assert_array_equal(off.q, plain.q)
     np.testing.assert_array_equal(off.v, plain.v)
-    assert off.info["steps"] == plain.info["steps"]
-    assert off.info["rejected"] == plain.info["rejected"]
-    assert on.info["steps"] < plain.info["steps"]
+    assert off.info.steps == plain.info.steps
+    assert off.info.rejected == plain.info.rejected
+    assert on.info.steps < plain.info.steps
     # the module-level default too (no hidden switch anywhere)
     assert not hasattr(fimp.ImplicitDriver, "HORIZON")
 
@@ -277,7 +277,7 @@ def test_final_state_of_a_quasi_static_ramp(rtol: float, default_bound: float) -
     err_weighted = abs(weighted.q[-1, 0] - q_end) / abs(q_end)
     assert err_default <= default_bound * rtol
     assert 1.5 <= err_weighted / err_default <= 2.4
-    assert weighted.info["steps"] < default.info["steps"]    # what it saves: 17-18 % of steps
+    assert weighted.info.steps < default.info.steps    # what it saves: 17-18 % of steps
 
 
 @pytest.mark.parametrize("seed", [0, 1])
@@ -292,7 +292,7 @@ def test_a_rough_start_costs_what_the_docs_say(paper_beam: fc.Beam, seed: int) -
     kw = dict(dt=0.01, rtol=1e-4, q0=q0, progress=False)
     default = model.simulate(1.0, **kw)
     weighted = model.simulate(1.0, horizon=True, **kw)
-    work = [t.info["steps"] + t.info["rejected"] for t in (default, weighted)]
+    work = [t.info.steps + t.info.rejected for t in (default, weighted)]
     assert work[1] <= 1.3 * work[0]
 
 

@@ -61,9 +61,9 @@ def test_release_under_gravity_accuracy_energy_and_cost(paper_beam: fc.Beam, n: 
             assert np.abs(e - e[0]).max() <= 0.01 * kinetic.max()
         if dt == 0.01:
             info = traj.info
-            assert info["iterations_per_step"] <= 6.0              # measured 3.24-3.39
-            assert info["cuts"] == 0
-        assert traj.info["energy_cuts"] == 0                       # the energy check never fires
+            assert info.iterations_per_step <= 6.0              # measured 3.24-3.39
+            assert info.cuts == 0
+        assert traj.info.energy_cuts == 0                       # the energy check never fires
     e_ref = _energy(model, ref)
     k_ref = max(model.energy(q, v)[0] for q, v in zip(ref.q[::50], ref.v[::50]))
     assert np.abs(e_ref - e_ref[0]).max() <= 1e-3 * k_ref
@@ -110,7 +110,7 @@ def test_random_start_does_not_gain_energy(paper_beam: fc.Beam, n: int) -> None:
     # The energy check is not what holds it: the scheme alone (energy_tol=None) stays within the
     # issue's 1 % too (measured 0.000 % and 0.23 %; seeds 1-3 at N = 200: 0.71-0.98 %).
     bare = model.simulate(3.0, dt=0.01, q0=q0, energy_tol=None, progress=False)
-    assert bare.info["energy_cuts"] == 0
+    assert bare.info.energy_cuts == 0
     assert _energy(model, bare).max() - e[0] <= 0.01 * usable
 
 
@@ -183,7 +183,7 @@ def test_nyquist_mode_loses_what_the_spectral_radius_predicts(paper_beam: fc.Bea
     measured = float(np.abs(np.roots([1.0, -c[0], -c[1], -c[2]])).max())
     # The energy check allows the scheme's own step-to-step energy swing (linear_gain): it must
     # not cut these steps, whose gains are the scheme's, not a spurious root's.
-    assert traj.info["energy_cuts"] == 0
+    assert traj.info.energy_cuts == 0
     predicted = _chung_hulbert_radius(rho, math.pi)
     assert predicted < 1.0
     assert 1.0 - measured == pytest.approx(1.0 - predicted, rel=0.10)
@@ -330,7 +330,7 @@ def test_rtol_slew_keeps_its_tolerance_on_the_tip() -> None:
     adaptive = model.simulate(2.0, dt=0.01, rtol=rtol, breakpoints=(0.5, 1.0), **kw)
     err = _tip_rms_3d(adaptive, ref)
     assert err <= 3 * rtol                                  # measured 0.62 × rtol
-    work = adaptive.info["steps"] + adaptive.info["rejected"]          # measured 643
+    work = adaptive.info.steps + adaptive.info.rejected          # measured 643
     # A fixed step on the switching grid (dt = 0.5 s / m) with at least as many steps: on the
     # tip's distance it is MORE accurate than the error control (measured its error 0.886× this
     # one's; 0.87× over the residual vibration, [1, 2] s): the error control does not win here
@@ -338,7 +338,7 @@ def test_rtol_slew_keeps_its_tolerance_on_the_tip() -> None:
     # makes the error control worse on the slew is caught.
     m = math.ceil(work / 4)
     fixed = model.simulate(2.0, dt=0.5 / m, **kw)
-    assert fixed.info["steps"] >= work
+    assert fixed.info.steps >= work
     assert _tip_rms_3d(fixed, ref) >= 0.8 * err
     # Without the switching times the error control finds the jumps inside its trial steps and
     # ends the steps on them: the same steps and error as with breakpoints (measured 0.616 ×
@@ -348,12 +348,12 @@ def test_rtol_slew_keeps_its_tolerance_on_the_tip() -> None:
     # 1e-4); bound 4 × rtol (measured + 14 %).
     blind = model.simulate(2.0, dt=0.01, rtol=rtol, **kw)
     assert _tip_rms_3d(blind, ref) <= 3 * rtol
-    assert blind.info["jumps"] == 2
-    assert blind.info["steps"] == adaptive.info["steps"]
+    assert blind.info.jumps == 2
+    assert blind.info.steps == adaptive.info.steps
     assert _tip_rms_3d(blind, ref) == pytest.approx(err, rel=1e-6)
     tight = model.simulate(2.0, dt=0.01, rtol=rtol / 10, breakpoints=(0.5, 1.0), **kw)
     blind = model.simulate(2.0, dt=0.01, rtol=rtol / 10, **kw)
-    assert blind.info["jumps"] == 2
+    assert blind.info.jumps == 2
     assert _tip_rms_3d(blind, ref) == pytest.approx(_tip_rms_3d(tight, ref), rel=1e-6)
     assert _tip_rms_3d(blind, ref) <= 4 * rtol / 10
 
@@ -377,14 +377,14 @@ def test_rtol_slew_with_its_motion_given_beats_the_fixed_step() -> None:
                           motion=motion, **kw)
     err = _tip_rms_3d(traj, ref)
     assert err <= 3 * rtol                                            # measured 0.80 × rtol
-    work = traj.info["steps"] + traj.info["rejected"]                 # measured 488
+    work = traj.info.steps + traj.info.rejected                 # measured 488
     fixed = model.simulate(2.0, dt=0.5 / math.ceil(work / 4), **kw)
-    assert fixed.info["steps"] >= work
+    assert fixed.info.steps >= work
     assert _tip_rms_3d(fixed, ref) >= 1.03 * err                     # measured 1.064
     # and the same tolerance without motion takes more steps for a larger error against the
     # fixed step (measured 576 steps, fixed / this 0.855)
     alone = model.simulate(2.0, dt=0.01, rtol=rtol, breakpoints=(0.5, 1.0), horizon=True, **kw)
-    assert alone.info["steps"] > traj.info["steps"]
+    assert alone.info.steps > traj.info.steps
 
 
 def test_motion_sets_a_floor_and_is_checked() -> None:
@@ -394,11 +394,11 @@ def test_motion_sets_a_floor_and_is_checked() -> None:
     # a floor: a change of size 0 is below every size met, so nothing changes, to the bit
     plain = model.simulate(0.6, **kw)
     zero = model.simulate(0.6, motion=np.zeros(model.nv), **kw)
-    assert np.array_equal(plain.q, zero.q) and plain.info["steps"] == zero.info["steps"]
+    assert np.array_equal(plain.q, zero.q) and plain.info.steps == zero.info.steps
     # a larger size loosens the start: fewer steps over the first 0.6 s (measured 265 → 151)
     big = np.zeros(model.nv)
     big[0] = math.pi / 2
-    assert model.simulate(0.6, motion=big, **kw).info["steps"] < plain.info["steps"]
+    assert model.simulate(0.6, motion=big, **kw).info.steps < plain.info.steps
     with pytest.raises(fc.errors.InputShapeError, match="motion"):
         model.simulate(0.6, motion=np.zeros(model.nv + 1), **kw)
     with pytest.raises(fc.errors.InputShapeError, match="motion"):
@@ -430,7 +430,7 @@ def test_rtol_without_breakpoints_keeps_the_impulse_of_a_bang_bang_torque(rho: f
     traj = model.simulate(2.0, dt=0.01, rtol=1e-4, torque=torque, gravity=False, rho_inf=rho,
                           progress=False)
     assert _slew_momentum_error(traj, tau0) <= 1e-6
-    assert traj.info["jumps"] == 2
+    assert traj.info.jumps == 2
 
 
 @pytest.mark.parametrize("breakpoints", [True, False])
@@ -451,7 +451,7 @@ def test_rtol_keeps_the_impulse_after_a_quiet_lead_in(breakpoints: bool) -> None
 
     traj = model.simulate(2.5, dt=0.01, rtol=1e-4, torque=torque, gravity=False, progress=False,
                           breakpoints=(lead, lead + 0.5, lead + 1.0) if breakpoints else None)
-    assert traj.info["rejected"] >= 1                     # the retry this test is about
+    assert traj.info.rejected >= 1                     # the retry this test is about
     assert _slew_momentum_error(traj, tau0, lead) <= 1e-6
 
 
@@ -483,7 +483,7 @@ def test_horizon_keeps_the_impulse_of_a_bang_bang_torque() -> None:
     traj = model.simulate(2.0, dt=0.01, rtol=1e-4, torque=torque, gravity=False, horizon=True,
                           progress=False)
     assert _slew_momentum_error(traj, tau0) <= 1e-6
-    assert traj.info["jumps"] == 2
+    assert traj.info.jumps == 2
 
 
 def test_rtol_finds_a_jump_of_the_tip_wrench_and_not_of_smooth_inputs() -> None:
@@ -500,8 +500,8 @@ def test_rtol_finds_a_jump_of_the_tip_wrench_and_not_of_smooth_inputs() -> None:
     ref = model.simulate(1.0, dt=model.critical_time_step() / 4, integrator="explicit", **kw)
     blind = model.simulate(1.0, dt=0.01, rtol=1e-4, **kw)
     given = model.simulate(1.0, dt=0.01, rtol=1e-4, breakpoints=(0.3,), **kw)
-    assert blind.info["jumps"] == 1 and given.info["jumps"] == 0
-    assert blind.info["steps"] == given.info["steps"]
+    assert blind.info.jumps == 1 and given.info.jumps == 0
+    assert blind.info.steps == given.info.steps
     assert _tip_rms_3d(blind, ref) == pytest.approx(_tip_rms_3d(given, ref), rel=1e-6)
     assert _tip_rms_3d(blind, ref) <= 3e-4
     # Smooth inputs (torque and tip force, up to 3.1 × the first mode's frequency): no jump is
@@ -512,7 +512,7 @@ def test_rtol_finds_a_jump_of_the_tip_wrench_and_not_of_smooth_inputs() -> None:
             2.0, dt=0.01, rtol=1e-4, rho_inf=rho, gravity=False, progress=False,
             torque=lambda t, q, v: 0.02 * math.sin(w1 * t) + 0.01 * math.sin(3.1 * w1 * t),
             tip_wrench=lambda t, q, v: (0.0, 0.3 * math.sin(2 * w1 * t), 0.0, 0.0, 0.0, 0.0))
-        assert smooth.info["jumps"] == 0
+        assert smooth.info.jumps == 0
 
 
 def test_rtol_release_under_gravity(paper_beam: fc.Beam) -> None:
@@ -529,18 +529,18 @@ def test_rtol_release_under_gravity(paper_beam: fc.Beam) -> None:
     assert traj.times[-1] == pytest.approx(2.0)
     err = _tip_rms(traj, ref)
     assert err <= 3 * rtol                                              # measured 0.65 × rtol
-    assert traj.info["steps"] > 0 and traj.info["rejected"] >= 0
+    assert traj.info.steps > 0 and traj.info.rejected >= 0
     # A tenth of the tolerance: the global error of a second-order step under local error
     # control falls as rtol^(2/3) (4.6×); measured 2.2× (0.029 % against the explicit run).
     tighter = model.simulate(2.0, dt=0.02, q0=q0, rtol=rtol / 10, progress=False)
     assert _tip_rms(tighter, ref) < err / 2
-    assert tighter.info["steps"] > traj.info["steps"]
+    assert tighter.info.steps > traj.info.steps
     # The local estimate of a resolved vibration oscillates with its phase; the controller
     # (growth capped at 1.2 per step, deadband, safety 0.8) does not chase it into rejections:
     # measured 4 rejected of 887 and 4 of 2297 steps (0.45 %, 0.17 %; the previous controller,
     # growth up to 2 and safety 0.9: 47 of 699 and 28 of 1819, 6.7 % and 1.5 %). Bound 1 %.
     for run in (traj, tighter):
-        assert run.info["rejected"] <= 0.01 * run.info["steps"]
+        assert run.info.rejected <= 0.01 * run.info.steps
 
 
 def test_rtol_output_is_interpolated_consistently(paper_beam: fc.Beam) -> None:

@@ -763,8 +763,8 @@ def test_cut_steps_keep_the_held_torques_impulse(longest: float, pieces: int,
     traj = model.simulate(n * 0.01, dt=0.01, torque=tau, gravity=False, progress=False)
     np.testing.assert_allclose(traj.times, 0.01 * np.arange(n + 1), rtol=0, atol=1e-15)
     np.testing.assert_allclose(_momentum(chain, traj), tau * traj.times, rtol=1e-9, atol=1e-15)
-    assert traj.info["cuts"] == n * (pieces - 1)
-    assert traj.info["steps"] == n * pieces == n + traj.info["cuts"]
+    assert traj.info.cuts == n * (pieces - 1)
+    assert traj.info.steps == n * pieces == n + traj.info.cuts
 
 
 def test_stalled_iteration_falls_back_to_newton_and_says_so(
@@ -777,16 +777,16 @@ def test_stalled_iteration_falls_back_to_newton_and_says_so(
     for integrator in ("implicit", "newmark"):
         info = model.simulate(0.05, dt=0.01, torque=tau, integrator=integrator, gravity=False,
                               progress=False).info
-        assert info["fallbacks"] == 0
+        assert info.fallbacks == 0
         if integrator == "implicit":
-            assert info["newton_iterations"] == 0
+            assert info.newton_iterations == 0
         else:
-            assert info["newton_iterations"] >= info["steps"] == 5
+            assert info.newton_iterations >= info.steps == 5
     monkeypatch.setattr(StepSolver, "_fixed_point", lambda self, *args: None)
     traj = model.simulate(0.05, dt=0.01, torque=tau, gravity=False, progress=False)
     np.testing.assert_allclose(_momentum(chain, traj), tau * traj.times, rtol=1e-9, atol=1e-15)
-    assert traj.info["fallbacks"] == traj.info["steps"] == 5
-    assert traj.info["newton_iterations"] >= 5
+    assert traj.info.fallbacks == traj.info.steps == 5
+    assert traj.info.newton_iterations >= 5
 
 
 # -- a run the energy check stops: what the error says -------------------------------------------
@@ -849,7 +849,7 @@ def _spy_driver(monkeypatch: pytest.MonkeyPatch) -> dict:
 @pytest.mark.parametrize("case", ["hinge", "vibration"])
 def test_rtol_step_counts_add_up(case: str, monkeypatch: pytest.MonkeyPatch) -> None:
     # Every attempt of an error-controlled step solves one step: attempts = steps + rejected; the
-    # accepted steps' lengths (h_history) are info["steps"] in number and sum to the duration.
+    # accepted steps' lengths (h_history) are info.steps in number and sum to the duration.
     # On the free hinge under a constant torque the error estimate (β − 1/6) h² Δa is zero (the
     # acceleration is constant), so nothing is rejected. No count of the controller's is encoded.
     store = _spy_driver(monkeypatch)
@@ -857,14 +857,14 @@ def test_rtol_step_counts_add_up(case: str, monkeypatch: pytest.MonkeyPatch) -> 
         model, _ = _free_hinge()
         traj = model.simulate(0.05, dt=0.01, rtol=1e-4, torque=np.array([0.01]), gravity=False,
                               progress=False)
-        assert traj.info["rejected"] == 0
+        assert traj.info.rejected == 0
     else:
         model, w = _strip()
         traj = model.simulate(2.0 * math.pi / w, dt=0.05, q0=[0.05], rtol=1e-3, gravity=False,
                               progress=False)
     h = np.array(store["driver"].h_history, dtype=float)
-    assert store["calls"] == traj.info["steps"] + traj.info["rejected"]
-    assert h.size == traj.info["steps"] >= 1
+    assert store["calls"] == traj.info.steps + traj.info.rejected
+    assert h.size == traj.info.steps >= 1
     assert h.sum() == pytest.approx(traj.times[-1], rel=1e-12)
 
 
@@ -1097,8 +1097,8 @@ def test_record_every_one_keeps_every_step_and_the_info_names_the_balance_cuts()
                           progress=False)
     np.testing.assert_allclose(traj.times, 0.006 * np.arange(6), rtol=1e-12, atol=1e-15)
     np.testing.assert_allclose(_momentum(chain, traj), tau * traj.times, rtol=1e-9, atol=1e-15)
-    cuts = traj.info["energy_balance_cuts"]
-    assert isinstance(cuts, int) and 0 == cuts <= traj.info["energy_cuts"]
+    cuts = traj.info.energy_balance_cuts
+    assert isinstance(cuts, int) and 0 == cuts <= traj.info.energy_cuts
 
 
 @pytest.mark.parametrize("kwargs, start, valid", [
@@ -1156,7 +1156,7 @@ def test_newmark_takes_the_spectral_radius_it_is_given() -> None:
     model, chain, tau = _hub_arm(), _hub_chain(), 0.02
     traj = model.simulate(0.03, dt=0.01, torque=tau, integrator="newmark", rho_inf=0.5,
                           gravity=False, progress=False)
-    assert traj.info["rho_inf"] == 0.5
+    assert traj.info.rho_inf == 0.5
     np.testing.assert_allclose(_momentum(chain, traj), tau * traj.times, rtol=1e-9, atol=1e-15)
 
 
@@ -1236,8 +1236,8 @@ def test_automatic_progress_bar_waits_one_second(progress: bool | None, delay: f
 def test_energy_refusals_are_counted_once_and_not_as_steps(refused: tuple[int, ...],
                                                            monkeypatch: pytest.MonkeyPatch) -> None:
     # An energy check that refuses the given trial steps (by their order, counted here) of a fixed
-    # step run of the one-joint hub arm and accepts the rest: info["energy_cuts"] is the number it
-    # refused and info["steps"] the number it accepted, both counted by the stand-in itself, not
+    # step run of the one-joint hub arm and accepts the rest: info.energy_cuts is the number it
+    # refused and info.steps the number it accepted, both counted by the stand-in itself, not
     # by the driver; every refusal is a cut, counted once, and not as a step.
     from flexchain.analysis.energy_guard import EnergyGuard
 
@@ -1257,9 +1257,9 @@ def test_energy_refusals_are_counted_once_and_not_as_steps(refused: tuple[int, .
     monkeypatch.setattr(EnergyGuard, "accept", accept)
     traj = _hub_arm().simulate(0.05, dt=0.01, torque=0.02, gravity=False, progress=False)
     assert seen["refused"] == len(refused)
-    assert traj.info["energy_cuts"] == len(refused)
-    assert traj.info["steps"] == seen["accepted"]
-    assert traj.info["cuts"] >= len(refused)
+    assert traj.info.energy_cuts == len(refused)
+    assert traj.info.steps == seen["accepted"]
+    assert traj.info.cuts >= len(refused)
     assert traj.times[-1] == pytest.approx(0.05, rel=1e-12)
 
 

@@ -578,7 +578,7 @@ def test_simulate_motion_flag_is_the_api_keyword(tmp_path, capsys) -> None:
     without = fc.Trajectory.load(tmp_path / "u.npz")
     api = model.simulate(0.3, rtol=1e-3, motion=dq, progress=False)
     np.testing.assert_allclose(with_flag.q, api.q, rtol=0, atol=1e-12)
-    assert with_flag.info["steps"] < without.info["steps"]
+    assert with_flag.info.steps < without.info.steps
     assert main([str(a) for a in [*args, "--motion", "0.1", "-o", tmp_path / "x.npz"]]) != 0
     assert "motion" in capsys.readouterr().err
     assert main([str(a) for a in ["simulate", urdf, "--duration", "0.3", "--motion",

@@ -376,16 +376,16 @@ def test_simulate_energy_tol(arm, tmp_path, capsys) -> None:
         _run(capsys, "simulate", arm, "--duration", 0.05, "--dt", 0.005, "--release", 0, 0,
              -0.8, "--rho-inf", 1, *extra, "--no-progress", "-o", out)
         runs[tol] = fc.Trajectory.load(out)
-    assert runs["default"].info["energy_cuts"] == 0
-    assert 0 < runs["default"].info["energy_gain_max"] <= 1e-3
-    assert runs["1e-9"].info["energy_cuts"] > 0
+    assert runs["default"].info.energy_cuts == 0
+    assert 0 < runs["default"].info.energy_gain_max <= 1e-3
+    assert runs["1e-9"].info.energy_cuts > 0
     # accepted steps gain at most the tolerance plus the scheme's allowance, 2 × linear_gain
     # (1.3e-8 at rho_inf = 1: rounding of the oscillator recurrence at ωh up to 1e4), and less
     # than the default run's largest gain
-    assert runs["1e-9"].info["energy_gain_max"] <= 1e-9 + 3e-8
-    assert runs["1e-9"].info["energy_gain_max"] < runs["default"].info["energy_gain_max"]
-    assert math.isnan(runs["off"].info["energy_gain_max"])
-    assert runs["off"].info["energy_cuts"] == 0
+    assert runs["1e-9"].info.energy_gain_max <= 1e-9 + 3e-8
+    assert runs["1e-9"].info.energy_gain_max < runs["default"].info.energy_gain_max
+    assert math.isnan(runs["off"].info.energy_gain_max)
+    assert runs["off"].info.energy_cuts == 0
     np.testing.assert_array_equal(runs["off"].q, runs["default"].q)   # nothing was cut either
     assert np.abs(runs["1e-9"].q[-1] - runs["default"].q[-1]).max() > 1e-6
 
