@@ -341,8 +341,8 @@ def test_constant_hub_torque_turns_the_arm_as_theory_says(integrator: str) -> No
     rigid = tau * t**2 / (2.0 * J_RIGID)
     assert np.all(np.abs(traj.q[:, 0] - rigid) <= 1.02 * flex)
     assert flex < 0.01 * rigid[-1]                                     # the arm is stiff
-    for key in ("nfev", "njev", "nlu"):
-        assert isinstance(traj.info[key], (int, np.integer)) and traj.info[key] >= 1
+    for count in (traj.info.nfev, traj.info.njev, traj.info.nlu):
+        assert isinstance(count, (int, np.integer)) and count >= 1
 
 
 def test_hub_torque_and_tip_moment_as_functions_of_t_q_v() -> None:
