@@ -15,8 +15,8 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from flexchain.validation import positive, positive_int
 from flexchain.errors import SpecError
+from flexchain.validation import positive, positive_int
 
 __all__ = ["tip_load_deflection", "tip_load_slope", "tip_load_curve", "uniform_load_deflection",
            "uniform_load_slope", "uniform_load_curve", "tip_moment_rotation",

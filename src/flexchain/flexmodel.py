@@ -9,7 +9,8 @@ layers above it as methods.
 from __future__ import annotations
 
 import os
-from typing import TYPE_CHECKING, Any, Sequence
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -39,7 +40,7 @@ __all__ = ["FlexModel", "load", "build"]
 
 
 def load(source: str | os.PathLike[str], *, tip_frame: str | None = None,
-         max_memory: int | None = None, mimic: str = "follow") -> "FlexModel":
+         max_memory: int | None = None, mimic: str = "follow") -> FlexModel:
     """Load a flexchain URDF (a path, or the XML text itself) as a :class:`FlexModel`.
 
     Parameters
@@ -78,7 +79,7 @@ def load(source: str | os.PathLike[str], *, tip_frame: str | None = None,
                      mimic=mode)
 
 
-def build(link: "FlexibleLink | Arm", *, max_memory: int | None = None) -> "FlexModel":
+def build(link: FlexibleLink | Arm, *, max_memory: int | None = None) -> FlexModel:
     """Generate the URDF of ``link`` in memory and load it (same as ``load(urdf_string(link))``).
 
     Parameters
@@ -110,7 +111,7 @@ class FlexModel(ChainModel):
     # -- vibration --------------------------------------------------------------------------------
     @positional_keywords("gravity")
     def modes(self, count: int | None = None, about: Any = None, actuated: str = "locked", *,
-              gravity: bool | None = None) -> "Modes":
+              gravity: bool | None = None) -> Modes:
         """Natural modes: frequencies (Hz), shapes, centreline displacements, modal masses (kg).
 
         Parameters
@@ -161,7 +162,7 @@ class FlexModel(ChainModel):
                  newton_tol: float = 1e-10, max_newton: int = 20,
                  breakpoints: Any = None,
                  energy_tol: float | None = simulate_mod.ENERGY_TOL,
-                 horizon: bool = False, motion: Any = None) -> "Trajectory":
+                 horizon: bool = False, motion: Any = None) -> Trajectory:
         """Simulate the motion for ``duration`` s (see :func:`flexchain.analysis.simulate.simulate`).
 
         Parameters
@@ -235,7 +236,7 @@ class FlexModel(ChainModel):
              ghost: bool = False, reference: str | None = None,
              tip_force: Sequence[float] | None = None, gravity: bool | None = None,
              color_by: str | None = None,
-             package_dirs: Sequence[str] | None = None) -> "Viewer":
+             package_dirs: Sequence[str] | None = None) -> Viewer:
         """Show the arm at ``q`` (rad) in a meshcat browser view; returns the :class:`Viewer`.
 
         ``ghost``, ``reference``, ``tip_force`` (N), ``gravity`` and ``color_by`` are those of
@@ -252,7 +253,7 @@ class FlexModel(ChainModel):
 
     def linearize(self, about: Any = None, inputs: Sequence[str] | None = None,
                   outputs: Sequence[str] | None = None, *, actuated: str | None = None,
-                  gravity: bool | None = None) -> "LinearModel":
+                  gravity: bool | None = None) -> LinearModel:
         """Continuous linear state-space model (A, B, C, D) about an operating point.
 
         See :func:`flexchain.analysis.linearize.linearize`: inputs hub torque (N·m) and/or tip forces
@@ -273,7 +274,7 @@ class FlexModel(ChainModel):
                            max_iterations: int = 2000, max_step_iterations: int = 12,
                            max_rotation_step: float = 0.5, min_load_step: float = 1e-6,
                            energy_tol: float = 1e-2,
-                           allow_unstable: bool = False) -> "StaticResult":
+                           allow_unstable: bool = False) -> StaticResult:
         """Static equilibrium under a tip load and/or gravity (see :func:`flexchain.analysis.statics.solve`).
 
         Parameters

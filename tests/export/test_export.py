@@ -595,13 +595,16 @@ def test_cli_export_of_a_spliced_ur5(mujoco: Any, tmp_path: Path,
     # the meshes and the driven joints' position limits (the summary line says so); MuJoCo's
     # M(q) and passive forces equal flexchain's (Pinocchio's) for the spliced robot. URDF output
     # is refused with a one-line reason (the input already is that URDF).
+    from flexchain.robots.data import robot_data_package_dir, robot_data_path
     from flexchain.robots.mount import splice
-    from test_robot import ROBOTS, TUBE, _share, _urdf
 
-    if ROBOTS is None:
+    try:
+        ur5 = robot_data_path("ur5")
+    except fc.errors.RobotDataNotFoundError:
         pytest.skip("example-robot-data is not installed (pip install example-robot-data)")
-    res = splice(_urdf(ROBOTS, "ur5"), "forearm_link", fc.FlexibleLink(TUBE, segments=4),
-                 package_dirs=[_share(ROBOTS)])
+    tube = fc.Beam.tube(0.4, 0.06, 0.054, youngs_modulus=70e9, density=2700.0)
+    res = splice(ur5, "forearm_link", fc.FlexibleLink(tube, segments=4),
+                 package_dirs=[robot_data_package_dir()])
     path = res.write(tmp_path / "ur5_flex.urdf")
     xml = tmp_path / "ur5.xml"
     assert main(["export", str(path), "--format", "mjcf", "-o", str(xml)]) == 0

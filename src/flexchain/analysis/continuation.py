@@ -9,14 +9,14 @@ points fall back to energy minimisation (see :mod:`flexchain.analysis.statics`).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 import scipy.linalg
 
-from flexchain.errors import StaticSolveError
 from flexchain.analysis.static_load import StaticLoad
+from flexchain.errors import StaticSolveError
 
 __all__ = ["Continuation", "MAX_LOAD_INCREMENTS"]
 

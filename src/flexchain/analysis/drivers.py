@@ -20,7 +20,7 @@ if TYPE_CHECKING:  # pragma: no cover
 __all__ = ["run_explicit", "run_scipy"]
 
 
-def run_explicit(fm: "ChainModel", rec: "Recorder", inputs: "Inputs", q: np.ndarray,
+def run_explicit(fm: ChainModel, rec: Recorder, inputs: Inputs, q: np.ndarray,
                  v: np.ndarray, h: float, steps: int, follower: bool) -> StepStatistics:
     """Semi-implicit (symplectic) Euler, v += h·a(q, v); q += h·v, ``steps`` steps of ``h`` s
     from ``q`` (rad), ``v`` (rad/s), updated in place; the model's gravity as it is set. Returns
@@ -43,7 +43,7 @@ def run_explicit(fm: "ChainModel", rec: "Recorder", inputs: "Inputs", q: np.ndar
     return StepStatistics(steps=steps)
 
 
-def run_scipy(fm: "ChainModel", rec: "Recorder", inputs: "Inputs", q0: np.ndarray,
+def run_scipy(fm: ChainModel, rec: Recorder, inputs: Inputs, q0: np.ndarray,
               v0: np.ndarray, duration: float, dt: float, integrator: str, follower: bool,
               rtol: float, atol: float | None) -> StepStatistics:
     """scipy's ``solve_ivp`` (``integrator`` "radau" or "bdf") over ``duration`` s, sampled every

@@ -150,7 +150,7 @@ class EnergyGuard:
         start above ``tol + linear_swing(scheme)[1]`` (``math.inf``: no check).
     """
 
-    def __init__(self, fm: "ChainModel", follower: bool, scheme: GeneralizedAlpha,
+    def __init__(self, fm: ChainModel, follower: bool, scheme: GeneralizedAlpha,
                  tol: float) -> None:
         self.fm, self.follower, self.tol = fm, follower, tol
         if math.isfinite(tol):
@@ -168,7 +168,7 @@ class EnergyGuard:
         self.last_kind = "step"   # which bound refused it: "step" or "balance"
         self.balance_refusals = 0  # steps refused by the bound on the balance since the start
 
-    def energy(self, s: "StepState") -> tuple[float, float]:
+    def energy(self, s: StepState) -> tuple[float, float]:
         """(total, kinetic + elastic) energy of the state, J; cached on the state."""
         if s.energy is None:
             fm = self.fm
@@ -184,14 +184,14 @@ class EnergyGuard:
             s.energy = (kinetic + potential + elastic, kinetic + elastic)
         return s.energy
 
-    def _wrench_power(self, s: "StepState", w: np.ndarray) -> float:
+    def _wrench_power(self, s: StepState, w: np.ndarray) -> float:
         """Power of the tip wrench ``w`` (N, N·m) at the state, W."""
         fm = self.fm
         pin.forwardKinematics(fm.model, fm.data, s.q, s.v)
         fext = fm.tip_forces(s.q, w, self.follower, kinematics_done=True)[fm.tip_joint]
         return float(fext.vector @ fm.data.v[fm.tip_joint].vector)
 
-    def work(self, s0: "StepState", s1: "StepState", h: float, tau: np.ndarray | None,
+    def work(self, s0: StepState, s1: StepState, h: float, tau: np.ndarray | None,
              w: np.ndarray | None) -> float:
         """Work of the held inputs over the step from ``s0`` to ``s1`` (``h`` s), J."""
         work = 0.0 if tau is None else float(tau @ (s1.q - s0.q))
@@ -199,7 +199,7 @@ class EnergyGuard:
             work += 0.5 * h * (self._wrench_power(s0, w) + self._wrench_power(s1, w))
         return work
 
-    def accept(self, s0: "StepState", s1: "StepState", h: float, tau: np.ndarray | None,
+    def accept(self, s0: StepState, s1: StepState, h: float, tau: np.ndarray | None,
                w: np.ndarray | None) -> bool:
         """Whether the step from ``s0`` to ``s1`` keeps the energy balance; records the scale."""
         if not math.isfinite(self.limit):

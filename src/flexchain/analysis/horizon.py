@@ -64,7 +64,6 @@ from __future__ import annotations
 
 import math
 
-
 #: Largest weight of the local tolerance (steps at most HORIZON_CAP^(1/3) = 2× the first).
 HORIZON_CAP = 8.0
 #: RMS phase error over the run with the tolerance τ₀·w(s/T), over that with the uniform τ₀, on

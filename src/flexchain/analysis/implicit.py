@@ -59,7 +59,7 @@ class ImplicitDriver:
     #: Deepest step cutting: a step is split into at most 2**MAX_CUT_DEPTH pieces.
     MAX_CUT_DEPTH = 8
 
-    def __init__(self, fm: "ChainModel", rec: "Recorder", inputs: "Inputs",
+    def __init__(self, fm: ChainModel, rec: Recorder, inputs: Inputs,
                  scheme: GeneralizedAlpha, follower: bool, tol: float, newton: bool, max_iterations: int,
                  energy_tol: float = ENERGY_TOL) -> None:
         self.fm, self.rec, self.inputs = fm, rec, inputs

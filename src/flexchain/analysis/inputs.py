@@ -3,7 +3,8 @@ an implicit step holds over its length (SI units: N·m, N)."""
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any, Callable
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -22,7 +23,7 @@ Forcing = Callable[[float, np.ndarray, np.ndarray], Any]
 class Inputs:
     """Applied torques and tip wrench as functions of (t, q, v), checked once."""
 
-    def __init__(self, fm: "ChainModel", torque: Any, tip_wrench: Any) -> None:
+    def __init__(self, fm: ChainModel, torque: Any, tip_wrench: Any) -> None:
         self.fm = fm
         self.actuated = np.flatnonzero(~fm.elastic)
         self._torque_fn = torque if callable(torque) else None
@@ -106,8 +107,8 @@ class Held:
         self.tau, self.w = tau, w
         return changed
 
-    def defect(self, t: float, h: float, s0: "StepState",
-               s1: "StepState") -> tuple[np.ndarray | None, np.ndarray | None] | None:
+    def defect(self, t: float, h: float, s0: StepState,
+               s1: StepState) -> tuple[np.ndarray | None, np.ndarray | None] | None:
         """Whether the inputs jump inside the step [t, t + h]: the inputs at a probe time inside
         the step minus their linear interpolant between samples just inside its ends (at the
         step's start and end states), as (torque, wrench) differences; None where that looks
@@ -159,7 +160,7 @@ def _same(a: np.ndarray | None, b: np.ndarray | None) -> bool:
     return bool(np.array_equal(a, b))
 
 
-def hermite(s0: "StepState", s1: "StepState", h: float, t: float) -> tuple[np.ndarray, np.ndarray]:
+def hermite(s0: StepState, s1: StepState, h: float, t: float) -> tuple[np.ndarray, np.ndarray]:
     """q and v at tₙ + t (0 ≤ t ≤ h) from the cubic through qₙ, vₙ, qₙ₊₁, vₙ₊₁: it meets the
     scheme's own values at both ends, and it is exact for the cubic motions a second-order
     step reproduces."""

@@ -68,7 +68,7 @@ class GeneralizedAlpha:
     gamma: float
 
     @classmethod
-    def from_rho(cls, rho_inf: float) -> "GeneralizedAlpha":
+    def from_rho(cls, rho_inf: float) -> GeneralizedAlpha:
         """Parameters of the second-order, optimally dissipative scheme of Chung & Hulbert (1993)."""
         r = float(rho_inf)
         am = (2.0 * r - 1.0) / (r + 1.0)
@@ -90,7 +90,7 @@ class StepState:
     a: np.ndarray
     energy: tuple[float, float] | None = None
 
-    def copy(self) -> "StepState":
+    def copy(self) -> StepState:
         return StepState(self.q.copy(), self.v.copy(), self.qdd.copy(), self.a.copy(),
                          self.energy)
 
@@ -110,7 +110,7 @@ class StepCounters:
     extra: dict[str, int] = field(default_factory=dict)
 
 
-def derivatives(fm: "ChainModel", q: np.ndarray, v: np.ndarray, tau: np.ndarray | None,
+def derivatives(fm: ChainModel, q: np.ndarray, v: np.ndarray, tau: np.ndarray | None,
                 w: np.ndarray | None, follower: bool) -> tuple[np.ndarray, np.ndarray]:
     """∂a/∂q and ∂a/∂v of the forward dynamics with springs and dampers (fixed τ and w).
 
@@ -153,7 +153,7 @@ class StepSolver:
         Most iterations of either kind before giving up on the step.
     """
 
-    def __init__(self, fm: "ChainModel", scheme: GeneralizedAlpha, follower: bool, tol: float,
+    def __init__(self, fm: ChainModel, scheme: GeneralizedAlpha, follower: bool, tol: float,
                  newton: bool = False, max_iterations: int = 20) -> None:
         self.fm, self.p, self.follower, self.tol = fm, scheme, follower, tol
         self.newton_only, self.max_iterations = newton, max_iterations

@@ -9,16 +9,17 @@ m), ``"tip_rx|ry|rz"`` (small tip rotation, rad), ``"hub_angle"`` (rad).
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, Sequence
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pinocchio as pin
 import scipy.linalg
 
-from flexchain.summary import summary_repr
-from flexchain.errors import SpecError
 from flexchain.analysis.modes import operating_point
+from flexchain.errors import SpecError
+from flexchain.summary import summary_repr
 
 if TYPE_CHECKING:  # pragma: no cover
     from flexchain.model.core import ChainModel
@@ -94,7 +95,7 @@ class LinearModel:
             out[i] = self.C @ x + self.D @ u
         return out
 
-    def reduce(self, modes: int) -> "LinearModel":
+    def reduce(self, modes: int) -> LinearModel:
         """Modal truncation to the first ``modes`` undamped modes (rigid-body modes included).
 
         States become (η, η̇) of the mass-normalized modal coordinates; the damping is projected
@@ -124,7 +125,7 @@ def _state_space(m: np.ndarray, k: np.ndarray, d: np.ndarray, bq: np.ndarray, cq
                        outputs=outputs, states=states, q0=q0, M=m, K=k, Dm=d, Bq=bq, Cq=cq)
 
 
-def linearize(fm: "ChainModel", about: Any = None, inputs: Sequence[str] | None = None,
+def linearize(fm: ChainModel, about: Any = None, inputs: Sequence[str] | None = None,
               outputs: Sequence[str] | None = None, actuated: str | None = None,
               gravity: bool | None = None) -> LinearModel:
     """Linear model about an operating point.
@@ -178,7 +179,7 @@ def linearize(fm: "ChainModel", about: Any = None, inputs: Sequence[str] | None 
     return _state_space(m, k, d, bq, cq, tuple(in_names), tuple(out_names), coords, op.q)
 
 
-def _maps(fm: "ChainModel", jac: np.ndarray, names: tuple[str, ...], hub_name: str,
+def _maps(fm: ChainModel, jac: np.ndarray, names: tuple[str, ...], hub_name: str,
           rotational: Any) -> tuple[np.ndarray, list[str]]:
     """Rows mapping joint space to each named tip quantity or hub coordinate (one row per hub).
 
@@ -199,7 +200,7 @@ def _maps(fm: "ChainModel", jac: np.ndarray, names: tuple[str, ...], hub_name: s
     return np.array(rows), labels
 
 
-def _across_axis(fm: "ChainModel") -> str:
+def _across_axis(fm: ChainModel) -> str:
     """World axis of the tip's motion in the first bending mode (z vertical, y lateral)."""
     links = fm.info.links
     if links:

@@ -26,14 +26,14 @@ from flexchain.chain.chain import node_joints
 from flexchain.errors import URDFError
 
 if TYPE_CHECKING:  # pragma: no cover
+    from flexchain.analysis.statics import StaticResult
     from flexchain.description.link import FlexibleLink
     from flexchain.model.core import ChainModel
-    from flexchain.analysis.statics import StaticResult
 
 __all__ = ["static_summary"]
 
 
-def _link_of(fm: "ChainModel") -> "FlexibleLink":
+def _link_of(fm: ChainModel) -> FlexibleLink:
     """The flexible link whose tip is the model's tip frame, else the only (or last) one."""
     if not fm.links:
         raise URDFError("the model records no flexible link (no flexchain metadata)")
@@ -43,7 +43,7 @@ def _link_of(fm: "ChainModel") -> "FlexibleLink":
     return fm.links[-1]
 
 
-def _bends(link: "FlexibleLink") -> tuple[bool, bool]:
+def _bends(link: FlexibleLink) -> tuple[bool, bool]:
     """(bends in y, bends in z) of the link's axes: a spatial link both ways, a planar one in
     its plane."""
     if link.bending != "planar":
@@ -51,7 +51,7 @@ def _bends(link: "FlexibleLink") -> tuple[bool, bool]:
     return {"vertical": (False, True), "lateral": (True, False)}.get(link.plane, (True, True))
 
 
-def static_summary(fm: "ChainModel", eq: "StaticResult") -> dict[str, Any]:
+def static_summary(fm: ChainModel, eq: StaticResult) -> dict[str, Any]:
     """Tip displacement along the load and in the link's frame, beside beam theory (m).
 
     Parameters
@@ -175,7 +175,7 @@ def static_summary(fm: "ChainModel", eq: "StaticResult") -> dict[str, Any]:
     }
 
 
-def link_alone(fm: "ChainModel") -> bool:
+def link_alone(fm: ChainModel) -> bool:
     """True when the model is one flexible link (clamped, or on its own hub) and nothing else.
 
     False for an arm or a link mounted in a robot: every coordinate must belong to the link's

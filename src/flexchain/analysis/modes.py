@@ -17,11 +17,11 @@ import numpy as np
 import pinocchio as pin
 import scipy.linalg
 
-from flexchain.model import kinematics
 from flexchain.analysis import statics
-from flexchain.summary import summary_repr
-from flexchain.model.dynamics import check_inertia
 from flexchain.errors import FlexchainError, SpecError
+from flexchain.model import kinematics
+from flexchain.model.dynamics import check_inertia
+from flexchain.summary import summary_repr
 
 if TYPE_CHECKING:  # pragma: no cover
     from flexchain.model.core import ChainModel
@@ -58,7 +58,7 @@ class OperatingPoint:
     coords: np.ndarray
 
 
-def operating_point(fm: "ChainModel", about: Any = None, gravity: bool | None = None,
+def operating_point(fm: ChainModel, about: Any = None, gravity: bool | None = None,
                     actuated: Actuated = "locked") -> OperatingPoint:
     """Mass and tangent stiffness about ``about``.
 
@@ -183,7 +183,7 @@ def _solve(op: OperatingPoint, count: int | None,
     return w2[:n], vecs[:, :n], critical
 
 
-def modes(fm: "ChainModel", count: int | None = None, about: Any = None,
+def modes(fm: ChainModel, count: int | None = None, about: Any = None,
           actuated: Actuated = "locked", gravity: bool | None = None) -> Modes:
     """The first ``count`` natural modes (all when ``None``) about ``about``.
 
@@ -208,7 +208,7 @@ def modes(fm: "ChainModel", count: int | None = None, about: Any = None,
                  critical_time_step=critical, q=op.q)
 
 
-def natural_frequencies(fm: "ChainModel", count: int | None = None, about: Any = None,
+def natural_frequencies(fm: ChainModel, count: int | None = None, about: Any = None,
                         actuated: Actuated = "locked", gravity: bool | None = None) -> np.ndarray:
     """Natural frequencies in Hz (see :func:`modes`)."""
     op = operating_point(fm, about, gravity, actuated)
@@ -216,7 +216,7 @@ def natural_frequencies(fm: "ChainModel", count: int | None = None, about: Any =
     return np.sqrt(w2) / (2.0 * math.pi)
 
 
-def critical_time_step(fm: "ChainModel", about: Any = None, gravity: bool | None = None) -> float:
+def critical_time_step(fm: ChainModel, about: Any = None, gravity: bool | None = None) -> float:
     """Largest stable step of the explicit integrator about ``about``, s.
 
     2/ω_max for an undamped chain; with damping, min over the modes of 2(√(1 + ζₙ²) − ζₙ)/ωₙ
@@ -227,7 +227,7 @@ def critical_time_step(fm: "ChainModel", about: Any = None, gravity: bool | None
     return _solve(op, None, fm.damping)[2]
 
 
-def _centerline_jacobian(fm: "ChainModel", q: np.ndarray) -> np.ndarray:
+def _centerline_jacobian(fm: ChainModel, q: np.ndarray) -> np.ndarray:
     """∂(centreline points)/∂q: (points, 3, nv), points as in :meth:`FlexModel.centerline`."""
     model, data = fm.model, fm.data
     pin.computeJointJacobians(model, data, q)

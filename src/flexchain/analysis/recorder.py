@@ -26,7 +26,7 @@ tqdm.auto.tqdm.get_lock()
 class Recorder:
     """Keeps every k-th state; checks for blow-ups; drives the progress bar."""
 
-    def __init__(self, fm: "ChainModel", steps: int, every: int, integrator: str, dt: float,
+    def __init__(self, fm: ChainModel, steps: int, every: int, integrator: str, dt: float,
                  progress: bool | None, duration: float) -> None:
         self.fm, self.every, self.integrator, self.dt = fm, every, integrator, dt
         self.times: list[float] = []
@@ -40,7 +40,7 @@ class Recorder:
         self.gravity = True
         self.work = 0.0
 
-    def set_energy_scale(self, inputs: "Inputs", q: np.ndarray, v: np.ndarray,
+    def set_energy_scale(self, inputs: Inputs, q: np.ndarray, v: np.ndarray,
                          gravity: bool) -> None:
         """Runaway threshold on the total energy (kinetic + elastic + gravity, so the work of
         gravity is counted): it may not rise above its start by more than 100 × the largest of

@@ -40,7 +40,6 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from flexchain.validation import boolean, positive, vector
 from flexchain.analysis.drivers import run_explicit, run_scipy
 from flexchain.analysis.energy_guard import ENERGY_TOL
 from flexchain.analysis.implicit import DEFAULT_RHO_INF, ImplicitDriver
@@ -49,6 +48,7 @@ from flexchain.analysis.integrators import GeneralizedAlpha
 from flexchain.analysis.recorder import Recorder
 from flexchain.analysis.trajectory import Trajectory
 from flexchain.errors import SpecError
+from flexchain.validation import boolean, positive, vector
 
 if TYPE_CHECKING:  # pragma: no cover
     from flexchain.model.core import ChainModel
@@ -64,7 +64,7 @@ STEPS_PER_PERIOD = 60
 MAX_SAMPLES = 20_000
 
 
-def simulate(fm: "ChainModel", duration: float, dt: float | None = None, q0: Any = None,
+def simulate(fm: ChainModel, duration: float, dt: float | None = None, q0: Any = None,
              v0: Any = None, torque: Any = None, tip_wrench: Any = None,
              integrator: str = "implicit", gravity: bool = True, follower: bool = False,
              progress: bool | None = None, record_every: int | None = None,
@@ -303,7 +303,7 @@ def _horizon(value: Any, adaptive: bool) -> bool:
     return horizon
 
 
-def _motion(fm: "ChainModel", value: Any, adaptive: bool) -> np.ndarray | None:
+def _motion(fm: ChainModel, value: Any, adaptive: bool) -> np.ndarray | None:
     if value is None:
         return None
     if not adaptive:
@@ -328,7 +328,7 @@ def _breakpoints(value: Any, adaptive: bool) -> np.ndarray | None:
     return np.sort(b)
 
 
-def _check_representable(fm: "ChainModel", q: np.ndarray) -> None:
+def _check_representable(fm: ChainModel, q: np.ndarray) -> None:
     """Refuse an initial state the model cannot represent: an elastic joint bent past π."""
     elastic = fm.elastic
     if not elastic.any():
@@ -342,12 +342,12 @@ def _check_representable(fm: "ChainModel", q: np.ndarray) -> None:
                         "(a joint bent past π is beyond what the chain represents)")
 
 
-def _first_period(fm: "ChainModel") -> float:
+def _first_period(fm: ChainModel) -> float:
     w = fm.modes(1, actuated="locked").omegas if fm.elastic.any() else np.array([0.0])
     return 2.0 * math.pi / w[0] if w.size and w[0] > 0 else 1.0
 
 
-def _default_step(fm: "ChainModel", integrator: str, q: np.ndarray) -> float:
+def _default_step(fm: ChainModel, integrator: str, q: np.ndarray) -> float:
     if integrator == "explicit":
         return 0.5 * fm.critical_time_step()
     return _first_period(fm) / STEPS_PER_PERIOD

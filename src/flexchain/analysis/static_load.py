@@ -13,8 +13,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pinocchio as pin
 
-from flexchain.validation import vector
 from flexchain.model.kinematics import dead_load_derivative
+from flexchain.validation import vector
 
 if TYPE_CHECKING:  # pragma: no cover
     from flexchain.model.core import ChainModel
@@ -28,7 +28,7 @@ class StaticLoad:
     The model's gravity must be set to the full value (or zero) while this is used.
     """
 
-    def __init__(self, fm: "ChainModel", force: np.ndarray, moment: np.ndarray, gravity: bool,
+    def __init__(self, fm: ChainModel, force: np.ndarray, moment: np.ndarray, gravity: bool,
                  follower: bool) -> None:
         self.fm = fm
         self.force, self.moment = force, moment
@@ -92,7 +92,7 @@ class StaticLoad:
         return self.fm.elastic_energy(q) + lam * self.potential(q)
 
 
-def make_load(fm: "ChainModel", tip_force: Any, tip_moment: Any, gravity: bool,
+def make_load(fm: ChainModel, tip_force: Any, tip_moment: Any, gravity: bool,
               follower: bool) -> StaticLoad:
     """The load of a tip force (N), tip moment (N·m) and gravity, checked."""
     return StaticLoad(fm, vector("tip_force", tip_force, 3, "N"),

@@ -49,18 +49,18 @@ of the tangent's symmetric part.
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING, Any, Sequence
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pinocchio as pin
 import scipy.linalg
 
-from flexchain.validation import non_negative, positive, positive_int, vector
-from flexchain.errors import SpecError, StaticSolveError
 from flexchain.analysis.continuation import Continuation
 from flexchain.analysis.static_load import StaticLoad, make_load
-from flexchain.analysis.static_result import (CONSERVATIVE_CHECK, NONCONSERVATIVE_CHECK,
-                                              StaticResult)
+from flexchain.analysis.static_result import CONSERVATIVE_CHECK, NONCONSERVATIVE_CHECK, StaticResult
+from flexchain.errors import SpecError, StaticSolveError
+from flexchain.validation import non_negative, positive, positive_int, vector
 
 if TYPE_CHECKING:  # pragma: no cover
     from flexchain.model.core import ChainModel
@@ -76,7 +76,7 @@ METHODS = ("continuation", "direct")
 FLUTTER_DAMPING_RATIO = 1e-3
 
 
-def residual(fm: "ChainModel", q: Any, tip_force: Sequence[float] = (0.0, 0.0, 0.0),
+def residual(fm: ChainModel, q: Any, tip_force: Sequence[float] = (0.0, 0.0, 0.0),
              tip_moment: Sequence[float] = (0.0, 0.0, 0.0), gravity: bool = True,
              follower: bool = False) -> np.ndarray:
     """Equilibrium residual K (q − q_ref) + g(q) − Jᵀ(q) w at ``q`` (rad), N·m."""
@@ -85,7 +85,7 @@ def residual(fm: "ChainModel", q: Any, tip_force: Sequence[float] = (0.0, 0.0, 0
         return load.residual(fm.check_q(q), 1.0, with_tangent=False)[0].copy()
 
 
-def tangent(fm: "ChainModel", q: Any, tip_force: Sequence[float] = (0.0, 0.0, 0.0),
+def tangent(fm: ChainModel, q: Any, tip_force: Sequence[float] = (0.0, 0.0, 0.0),
             tip_moment: Sequence[float] = (0.0, 0.0, 0.0), gravity: bool = True,
             follower: bool = False) -> np.ndarray:
     """Tangent stiffness ∂r/∂q (N·m/rad) of :func:`residual` at ``q`` (rad)."""
@@ -96,7 +96,7 @@ def tangent(fm: "ChainModel", q: Any, tip_force: Sequence[float] = (0.0, 0.0, 0.
         return t
 
 
-def potential_energy(fm: "ChainModel", q: Any, tip_force: Sequence[float] = (0.0, 0.0, 0.0),
+def potential_energy(fm: ChainModel, q: Any, tip_force: Sequence[float] = (0.0, 0.0, 0.0),
                      gravity: bool = True) -> float:
     """Total potential energy of a dead tip force and gravity at ``q`` (rad), J.
 
@@ -108,7 +108,7 @@ def potential_energy(fm: "ChainModel", q: Any, tip_force: Sequence[float] = (0.0
         return load.energy(fm.check_q(q), 1.0)
 
 
-def solve(fm: "ChainModel", tip_force: Sequence[float] = (0.0, 0.0, 0.0),
+def solve(fm: ChainModel, tip_force: Sequence[float] = (0.0, 0.0, 0.0),
           tip_moment: Sequence[float] = (0.0, 0.0, 0.0), *, gravity: bool = True,
           follower: bool = False, q0: Any = None, method: str = "continuation",
           rtol: float = 1e-10, atol: float = 0.0, max_iterations: int = 2000,
@@ -213,7 +213,7 @@ def solve(fm: "ChainModel", tip_force: Sequence[float] = (0.0, 0.0, 0.0),
         return _result(fm, load, solver, q, method_used, allow_unstable)
 
 
-def _result(fm: "ChainModel", load: StaticLoad, solver: Continuation, q: np.ndarray, method: str,
+def _result(fm: ChainModel, load: StaticLoad, solver: Continuation, q: np.ndarray, method: str,
             allow_unstable: bool) -> StaticResult:
     free = solver.free
     r, t = load.residual(q, 1.0, with_tangent=True)
@@ -254,7 +254,7 @@ def _result(fm: "ChainModel", load: StaticLoad, solver: Continuation, q: np.ndar
                         fallbacks=tuple(solver.fallbacks), tip_rotation_vector=rotvec)
 
 
-def _dynamically_stable(fm: "ChainModel", q: np.ndarray, tf: np.ndarray,
+def _dynamically_stable(fm: ChainModel, q: np.ndarray, tf: np.ndarray,
                         free: np.ndarray) -> tuple[bool, bool, str]:
     """Eigenvalues ω² of T x = ω² M x on the elastic joints: (stable, no divergence, what)."""
     if free.size == 0:
@@ -287,7 +287,7 @@ def _lift(r: np.ndarray, prev: np.ndarray) -> np.ndarray:
     return axis * (th + 2.0 * math.pi * k)
 
 
-def _rotation_vector(fm: "ChainModel", q: np.ndarray) -> np.ndarray:
+def _rotation_vector(fm: ChainModel, q: np.ndarray) -> np.ndarray:
     """Tip rotation vector followed continuously from the clamp along the chain, rad."""
     model, data = fm.model, fm.data
     pin.forwardKinematics(model, data, q)

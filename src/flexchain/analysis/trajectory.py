@@ -13,9 +13,9 @@ from typing import Any
 
 import numpy as np
 
+from flexchain.errors import FileFormatError
 from flexchain.io.atomic import write_bytes_atomic
 from flexchain.summary import summary_repr
-from flexchain.errors import FileFormatError
 
 __all__ = ["Trajectory", "StepStatistics"]
 
@@ -70,7 +70,7 @@ class StepStatistics(Mapping[str, float]):
     nlu: int | None = None
 
     @classmethod
-    def from_mapping(cls, values: Mapping[str, Any]) -> "StepStatistics":
+    def from_mapping(cls, values: Mapping[str, Any]) -> StepStatistics:
         """From ``{name: value}`` (what earlier versions held in ``Trajectory.info``)."""
         if isinstance(values, StepStatistics):
             return values
@@ -166,7 +166,7 @@ class Trajectory:
         return write_bytes_atomic(path, buf.getvalue())
 
     @classmethod
-    def load(cls, path: str | os.PathLike[str]) -> "Trajectory":
+    def load(cls, path: str | os.PathLike[str]) -> Trajectory:
         """Read a trajectory written by :meth:`save`."""
         try:
             with np.load(path, allow_pickle=False) as z:

@@ -15,12 +15,12 @@ from typing import Any, Literal
 import numpy as np
 import scipy.linalg
 
-from flexchain.validation import non_negative
-from flexchain.errors import SpecError
-from flexchain.description.beam import Beam
 from flexchain.description.arm import BASE_LINK
+from flexchain.description.beam import Beam
 from flexchain.description.link import AXES, FlexibleLink
 from flexchain.description.nonuniform import mass_properties, section_at
+from flexchain.errors import SpecError
+from flexchain.validation import non_negative
 
 __all__ = ["Visual", "Body", "Joint", "Chain", "discretize", "append_link", "node_joints",
            "SPATIAL_ORDER", "BASE_LINK"]

@@ -22,8 +22,8 @@ __all__ = ["cmd_generate", "cmd_export", "cmd_attach", "cmd_splice"]
 
 def cmd_generate(a: argparse.Namespace) -> int:
     """``flexchain generate``: write the URDF of a link or an arm (SI units); exit status."""
-    from flexchain.errors import ModelTooLargeError
     from flexchain.chain.memory import check_spec_fits
+    from flexchain.errors import ModelTooLargeError
     from flexchain.io.spec import load_spec
     from flexchain.io.urdf_write import write_urdf
 
@@ -59,9 +59,9 @@ def cmd_generate(a: argparse.Namespace) -> int:
 def cmd_export(a: argparse.Namespace) -> int:
     """``flexchain export``: write MJCF, SDFormat or URDF with the springs; exit status."""
     from flexchain import export
+    from flexchain.io.atomic import write_text_atomic
     from flexchain.io.spec import load_spec
     from flexchain.io.urdf_write import urdf_string
-    from flexchain.io.atomic import write_text_atomic
 
     source: Any = load_spec(a.source) if a.source.endswith(".toml") else Path(a.source)
     tree = export.as_tree(source)

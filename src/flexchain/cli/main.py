@@ -11,17 +11,24 @@ import argparse
 import re
 import sys
 import traceback
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 from flexchain._version import __version__
 from flexchain.analysis.energy_guard import ENERGY_TOL
 from flexchain.analysis.simulate import DEFAULT_RHO_INF
 from flexchain.cli.analyses import cmd_modes, cmd_paper, cmd_simulate, cmd_static, cmd_view
 from flexchain.cli.files import cmd_attach, cmd_export, cmd_generate, cmd_splice
-from flexchain.cli.options import (GAZEBO_HELP, add_beam_options, add_load_options,
-                                   add_mount_options, add_pose_options, output_path,
-                                   parse_energy_tol)
+from flexchain.cli.options import (
+    GAZEBO_HELP,
+    add_beam_options,
+    add_load_options,
+    add_mount_options,
+    add_pose_options,
+    output_path,
+    parse_energy_tol,
+)
 from flexchain.errors import FlexchainError
 
 __all__ = ["main", "build_parser"]

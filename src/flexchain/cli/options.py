@@ -9,8 +9,9 @@ import argparse
 import math
 import sys
 import warnings
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -92,7 +93,6 @@ def load_model(source: str, tip_frame: str | None = None, mimic: str = "follow")
     """A model from a URDF file or a TOML spec file (``tip_frame``: any frame of a URDF)."""
     from flexchain.flexmodel import build, load
     from flexchain.io.spec import load_spec
-
     from flexchain.model.mimic import MimicJointWarning
 
     if source.endswith(".toml"):

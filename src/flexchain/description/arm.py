@@ -19,9 +19,9 @@ from typing import Any, Union
 
 import numpy as np
 
-from flexchain.validation import non_negative, positive
-from flexchain.errors import SpecError
 from flexchain.description.link import FlexibleLink, inertia6
+from flexchain.errors import SpecError
+from flexchain.validation import non_negative, positive
 
 __all__ = ["DrivenJoint", "RigidLink", "Arm", "TOOL_FRAME", "BASE_LINK"]
 
@@ -260,7 +260,7 @@ class Arm:
                          for p in self.parts if not isinstance(p, DrivenJoint))
                      + self.payload_mass)
 
-    def with_prefix(self, prefix: str) -> "Arm":
+    def with_prefix(self, prefix: str) -> Arm:
         """The same arm with ``prefix`` put before every name it writes to a URDF.
 
         Driven joints and rigid links are renamed ``{prefix}{name}``, each flexible link's

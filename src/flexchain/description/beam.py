@@ -6,9 +6,9 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
-from flexchain.validation import in_open_interval, positive
-from flexchain.errors import SpecError
 from flexchain.description.section import Circular, Rectangular, Section, Tube
+from flexchain.errors import SpecError
+from flexchain.validation import in_open_interval, positive
 
 __all__ = ["Beam", "DEFAULT_POISSON_RATIO"]
 
@@ -77,7 +77,7 @@ class Beam:
         density: float,
         shear_modulus: float | None = None,
         poisson_ratio: float | None = None,
-    ) -> "Beam":
+    ) -> Beam:
         """A beam of solid rectangular section.
 
         Parameters
@@ -109,7 +109,7 @@ class Beam:
         density: float,
         shear_modulus: float | None = None,
         poisson_ratio: float | None = None,
-    ) -> "Beam":
+    ) -> Beam:
         """A beam of solid circular section (rod).
 
         Parameters
@@ -134,7 +134,7 @@ class Beam:
         density: float,
         shear_modulus: float | None = None,
         poisson_ratio: float | None = None,
-    ) -> "Beam":
+    ) -> Beam:
         """A beam of hollow circular section.
 
         Parameters
@@ -158,7 +158,7 @@ class Beam:
         density: float,
         shear_modulus: float | None,
         poisson_ratio: float | None,
-    ) -> "Beam":
+    ) -> Beam:
         if shear_modulus is not None and poisson_ratio is not None:
             raise SpecError("poisson_ratio", poisson_ratio,
                             "None when shear_modulus is given (give one of the two)")
@@ -232,7 +232,7 @@ class Beam:
         return out
 
     @classmethod
-    def from_parameters(cls, params: dict[str, Any]) -> "Beam":
+    def from_parameters(cls, params: dict[str, Any]) -> Beam:
         """Inverse of :meth:`parameters` (SI units)."""
         kind = params.get("section")
         sections = {"rectangular": (Rectangular, ("width", "thickness")),

@@ -3,17 +3,16 @@
 from __future__ import annotations
 
 import math
-
 import re
 from dataclasses import dataclass
 from typing import Any, Literal
 
 import numpy as np
 
-from flexchain.validation import non_negative, positive_int
 from flexchain.description.beam import Beam
-from flexchain.errors import FlexchainError, SpecError
 from flexchain.description.nonuniform import AnyBeam, SteppedBeam, TaperedBeam, cell_rigidity
+from flexchain.errors import FlexchainError, SpecError
+from flexchain.validation import non_negative, positive_int
 
 __all__ = ["FlexibleLink", "Hub", "LAYOUTS", "PLANES", "BENDINGS", "Layout", "Plane", "Bending"]
 

@@ -25,10 +25,10 @@ from typing import Any, Union
 
 import numpy as np
 
-from flexchain.validation import positive
 from flexchain.description.beam import Beam
-from flexchain.errors import SpecError
 from flexchain.description.section import Circular, Rectangular, Section, Tube
+from flexchain.errors import SpecError
+from flexchain.validation import positive
 
 __all__ = ["SteppedBeam", "TaperedBeam", "AnyBeam", "section_at", "cell_rigidity",
            "mass_properties", "breakpoints"]

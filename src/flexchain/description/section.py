@@ -13,8 +13,8 @@ from typing import Literal, Union
 
 import numpy as np
 
-from flexchain.validation import positive
 from flexchain.errors import SpecError
+from flexchain.validation import positive
 
 __all__ = ["Rectangular", "Circular", "Tube", "Section", "saint_venant_torsion_constant"]
 

@@ -25,13 +25,13 @@ from typing import TYPE_CHECKING, Any, Protocol
 import numpy as np
 from lxml import etree
 
-from flexchain.io.atomic import write_text_atomic
 from flexchain._version import __version__
 from flexchain.chain.chain import Body, Joint, Visual
-from flexchain.units import STANDARD_GRAVITY
 from flexchain.chain.tree import Tree, rpy_matrix
 from flexchain.errors import ExportError
 from flexchain.export.source import as_tree
+from flexchain.io.atomic import write_text_atomic
+from flexchain.units import STANDARD_GRAVITY
 
 if TYPE_CHECKING:  # pragma: no cover
     import mujoco
@@ -204,7 +204,7 @@ class _Xml:
 
 
 class _Spec:
-    def __init__(self, spec: "mujoco.MjSpec", mujoco: Any) -> None:
+    def __init__(self, spec: mujoco.MjSpec, mujoco: Any) -> None:
         self.spec, self.mj = spec, mujoco
         # MuJoCo 4 made joint stiffness and damping small arrays (polynomial coefficients).
         probe = mujoco.MjSpec().worldbody.add_body().add_joint()
@@ -365,7 +365,7 @@ def _import_mujoco() -> Any:
 
 def mjcf_spec(source: Any, *, timestep: float | None = None, integrator: str = "implicitfast",
               gravity: bool = True, contacts: bool = False, name: str = "flexchain"
-              ) -> "mujoco.MjSpec":
+              ) -> mujoco.MjSpec:
     """The model of :func:`to_mjcf` built as a ``mujoco.MjSpec`` (no XML, so any N).
 
     Same parameters as :func:`to_mjcf`; compile it with ``spec.compile()``. (``spec.to_xml()``
@@ -388,6 +388,6 @@ def mjcf_spec(source: Any, *, timestep: float | None = None, integrator: str = "
     return spec
 
 
-def mjcf_model(source: Any, **options: Any) -> "mujoco.MjModel":
+def mjcf_model(source: Any, **options: Any) -> mujoco.MjModel:
     """A compiled ``mujoco.MjModel`` of ``source`` (through :func:`mjcf_spec`, so any N)."""
     return mjcf_spec(source, **options).compile()

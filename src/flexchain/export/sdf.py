@@ -19,11 +19,11 @@ from typing import Any
 import numpy as np
 from lxml import etree
 
-from flexchain.io.atomic import write_text_atomic
 from flexchain._version import __version__
 from flexchain.chain.tree import LumpedBody, Tree, lump_fixed, pose_text, rpy_matrix, tip_frame_pose
 from flexchain.errors import ExportError
 from flexchain.export.source import as_tree
+from flexchain.io.atomic import write_text_atomic
 
 __all__ = ["to_sdf", "write_sdf", "SDF_VERSION"]
 

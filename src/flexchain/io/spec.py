@@ -60,11 +60,11 @@ import tomllib
 from pathlib import Path
 from typing import Any
 
-from flexchain.description.beam import Beam
-from flexchain.errors import FileFormatError, SpecError
 from flexchain.description.arm import Arm, DrivenJoint, RigidLink
+from flexchain.description.beam import Beam
 from flexchain.description.link import FlexibleLink, Hub
 from flexchain.description.nonuniform import SteppedBeam, TaperedBeam
+from flexchain.errors import FileFormatError, SpecError
 
 __all__ = ["load_spec", "link_from_dict", "arm_from_dict"]
 
@@ -84,7 +84,7 @@ _ARM_KEYS = ("name", "payload_mass", "payload_inertia")
 _HUB_KEYS = ("inertia", "axis", "damping")
 
 
-def load_spec(path: str | os.PathLike[str]) -> "FlexibleLink | Arm":
+def load_spec(path: str | os.PathLike[str]) -> FlexibleLink | Arm:
     """Read a TOML spec file into a :class:`FlexibleLink` or an :class:`~flexchain.description.arm.Arm`
     (see the module docstring)."""
     p = Path(path)

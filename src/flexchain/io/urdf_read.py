@@ -18,9 +18,9 @@ from typing import Any
 import numpy as np
 from lxml import etree
 
-from flexchain.errors import ModelTooLargeError, URDFError
-from flexchain.description.link import FlexibleLink
 from flexchain.chain.memory import data_bytes, max_dofs, memory_budget
+from flexchain.description.link import FlexibleLink
+from flexchain.errors import ModelTooLargeError, URDFError
 from flexchain.io.urdf_metadata import arm_spec, check_metadata, link_spec
 
 __all__ = ["UrdfInfo", "read_urdf", "urdf_text", "count_movable_joints", "check_tree"]

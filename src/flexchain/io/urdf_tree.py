@@ -13,9 +13,9 @@ from typing import Any
 import numpy as np
 
 from flexchain.chain.chain import Body, Chain, Joint, Visual
+from flexchain.chain.tree import rpy_matrix
 from flexchain.errors import SpecError, URDFError
 from flexchain.io.urdf_read import parse_float, parse_xml, read_urdf, urdf_text
-from flexchain.chain.tree import rpy_matrix
 
 __all__ = ["chain_from_urdf", "unexported_features"]
 

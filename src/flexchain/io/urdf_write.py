@@ -10,21 +10,21 @@ from __future__ import annotations
 import functools
 import math
 import os
+from collections.abc import Iterable
 from importlib import resources
 from pathlib import Path
-from typing import Any, Iterable
+from typing import Any
 
 import jinja2
 
-from flexchain.chain.point_mass import gazebo_tree
-from flexchain.chain.tree import chain_tree, tip_frame_pose
-
-from flexchain.io.atomic import write_text_atomic
 from flexchain._version import __version__
-from flexchain.description.arm import Arm
 from flexchain.chain.arm import discretize_arm
 from flexchain.chain.chain import Chain, discretize
+from flexchain.chain.point_mass import gazebo_tree
+from flexchain.chain.tree import chain_tree, tip_frame_pose
+from flexchain.description.arm import Arm
 from flexchain.description.link import FlexibleLink
+from flexchain.io.atomic import write_text_atomic
 
 __all__ = ["urdf_string", "write_urdf", "template_dir"]
 

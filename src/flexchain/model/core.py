@@ -14,17 +14,16 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pinocchio as pin
 
-from flexchain.model import dynamics
-from flexchain.model import kinematics
-from flexchain.validation import boolean, finite_array, vector
-from flexchain.deprecation import positional_keywords
-from flexchain.errors import InputShapeError, URDFError
-from flexchain.description.link import FlexibleLink
 from flexchain.chain.memory import check_fits
+from flexchain.deprecation import positional_keywords
+from flexchain.description.link import FlexibleLink
+from flexchain.errors import InputShapeError, URDFError
+from flexchain.io.urdf_read import UrdfInfo
+from flexchain.model import dynamics, kinematics
 from flexchain.model.kinematics import ancestor_mask
 from flexchain.model.mimic import MimicAlgorithms, build_models, check_mode
-from flexchain.io.urdf_read import UrdfInfo
 from flexchain.units import STANDARD_GRAVITY
+from flexchain.validation import boolean, finite_array, vector
 
 if TYPE_CHECKING:  # pragma: no cover
     from flexchain.description.arm import Arm
@@ -186,7 +185,7 @@ class ChainModel:
         return tuple(n for n, a in zip(self.joint_names, self.actuated) if a)
 
     @property
-    def arm(self) -> "Arm | None":
+    def arm(self) -> Arm | None:
         """The arm spec recorded in the URDF (None for a single link or a hand-written URDF)."""
         return self.info.arm
 
@@ -272,7 +271,7 @@ class ChainModel:
             raise InputShapeError(f"{name} has shape {a.shape}, expected {self._shape} ({unit})")
         return a
 
-    def gravity_scope(self, on: Any = _KEEP) -> "_ModelState":
+    def gravity_scope(self, on: Any = _KEEP) -> _ModelState:
         """Context manager: gravity switched to ``on`` (a bool; left as is when omitted).
 
         The one way to switch gravity in ``self.model`` (Pinocchio reads it from there). On exit,
@@ -361,7 +360,7 @@ class ChainModel:
         """The deformed centreline: clamp origin, every joint, then the tip; shape (n, 3), m."""
         return kinematics.centerline(self, q)
 
-    def link_deformation(self, q: Any, link: Any = 0) -> "LinkDeformation":
+    def link_deformation(self, q: Any, link: Any = 0) -> LinkDeformation:
         """The seed paper's Eᵢ of one flexible link at ``q``: exact 4×4, deflections (m),
         rotations (rad) and the small-angle eq. 4 (see :func:`flexchain.model.deformation.link_deformation`).
 
@@ -423,7 +422,7 @@ class ChainModel:
         return dynamics.forward_dynamics(self, q, v, tau, tip_wrench, gravity, follower)
 
     @positional_keywords("gravity")
-    def equations_of_motion(self, q: Any, v: Any, *, gravity: bool = True) -> "EquationsOfMotion":
+    def equations_of_motion(self, q: Any, v: Any, *, gravity: bool = True) -> EquationsOfMotion:
         """M (CRBA), C (Coriolis), g, K, D, S and the tip Jacobian at ``q`` (rad), ``v`` (rad/s).
 
         The Lagrange-Euler form M q̈ + C q̇ + g + K (q − q_ref) + D q̇ = Sᵀ τ + Jᵀ w (SI units);

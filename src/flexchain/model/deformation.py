@@ -21,8 +21,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pinocchio as pin
 
-from flexchain.errors import SpecError
 from flexchain.description.link import FlexibleLink
+from flexchain.errors import SpecError
 
 if TYPE_CHECKING:  # pragma: no cover
     from flexchain.model.core import ChainModel
@@ -74,7 +74,7 @@ class LinkDeformation:
         return small_angle_transform(self.length, self.deflection, self.angles)
 
 
-def _link_index(fm: "ChainModel", link: Any) -> FlexibleLink:
+def _link_index(fm: ChainModel, link: Any) -> FlexibleLink:
     links = fm.links
     if isinstance(link, FlexibleLink):
         if link not in links:
@@ -93,7 +93,7 @@ def _link_index(fm: "ChainModel", link: Any) -> FlexibleLink:
                     ", ".join(repr(lk.name_prefix) for lk in links))
 
 
-def link_deformation(fm: "ChainModel", q: Any, link: Any = 0) -> LinkDeformation:
+def link_deformation(fm: ChainModel, q: Any, link: Any = 0) -> LinkDeformation:
     """Eᵢ of one flexible link of ``fm`` at joint coordinates ``q`` (rad, m).
 
     Parameters

@@ -15,8 +15,8 @@ import numpy as np
 import pinocchio as pin
 import scipy.linalg
 
-from flexchain.validation import finite_array
 from flexchain.errors import SingularInertiaError
+from flexchain.validation import finite_array
 
 if TYPE_CHECKING:  # pragma: no cover
     from flexchain.model.core import ChainModel
@@ -26,7 +26,7 @@ __all__ = ["inverse_dynamics", "forward_dynamics", "accelerations", "passive_tor
            "check_inertia"]
 
 
-def passive_torque(fm: "ChainModel", q: np.ndarray, v: np.ndarray) -> np.ndarray:
+def passive_torque(fm: ChainModel, q: np.ndarray, v: np.ndarray) -> np.ndarray:
     """K (q − q_ref) + D v for validated ``q`` (rad) and ``v`` (rad/s), N·m (a new array)."""
     tau = fm.stiffness * (q - fm.q_ref) if fm.has_reference else fm.stiffness * q
     if fm.has_damping:
@@ -34,7 +34,7 @@ def passive_torque(fm: "ChainModel", q: np.ndarray, v: np.ndarray) -> np.ndarray
     return tau
 
 
-def inverse_dynamics(fm: "ChainModel", q: Any, v: Any, a: Any, tip_wrench: Any = None,
+def inverse_dynamics(fm: ChainModel, q: Any, v: Any, a: Any, tip_wrench: Any = None,
                      gravity: bool = True, follower: bool = False) -> np.ndarray:
     """Joint torques (N·m) realising accelerations ``a`` (rad/s²) at ``q`` (rad), ``v`` (rad/s).
 
@@ -60,7 +60,7 @@ def inverse_dynamics(fm: "ChainModel", q: Any, v: Any, a: Any, tip_wrench: Any =
     return tau
 
 
-def forward_dynamics(fm: "ChainModel", q: Any, v: Any, tau: Any = None, tip_wrench: Any = None,
+def forward_dynamics(fm: ChainModel, q: Any, v: Any, tau: Any = None, tip_wrench: Any = None,
                      gravity: bool = True, follower: bool = False) -> np.ndarray:
     """Joint accelerations (rad/s²) under applied torques ``tau`` (N·m), springs and dampers.
 
@@ -85,7 +85,7 @@ def forward_dynamics(fm: "ChainModel", q: Any, v: Any, tau: Any = None, tip_wren
     return acc
 
 
-def accelerations(fm: "ChainModel", q: np.ndarray, v: np.ndarray, tau: np.ndarray | None,
+def accelerations(fm: ChainModel, q: np.ndarray, v: np.ndarray, tau: np.ndarray | None,
                   wrench: np.ndarray | None, follower: bool) -> np.ndarray:
     """The forward dynamics without any check, rad/s²: the inner loop of a simulation.
 
@@ -211,7 +211,7 @@ class EquationsOfMotion:
         return r
 
 
-def equations_of_motion(fm: "ChainModel", q: Any, v: Any, gravity: bool = True) -> EquationsOfMotion:
+def equations_of_motion(fm: ChainModel, q: Any, v: Any, gravity: bool = True) -> EquationsOfMotion:
     """Evaluate every term of the equations of motion at ``q`` (rad), ``v`` (rad/s).
 
     See :class:`EquationsOfMotion`. ``gravity=False`` gives g = 0.
@@ -222,7 +222,7 @@ def equations_of_motion(fm: "ChainModel", q: Any, v: Any, gravity: bool = True) 
         return _equations_of_motion(fm, q, v)
 
 
-def _equations_of_motion(fm: "ChainModel", q: np.ndarray, v: np.ndarray) -> EquationsOfMotion:
+def _equations_of_motion(fm: ChainModel, q: np.ndarray, v: np.ndarray) -> EquationsOfMotion:
     model, data = fm.model, fm.data
     m = fm.algorithms.crba(model, data, q)
     m = np.triu(m) + np.triu(m, 1).T

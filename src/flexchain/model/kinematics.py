@@ -13,11 +13,11 @@ if TYPE_CHECKING:  # pragma: no cover
 __all__ = ["forward_kinematics", "tip_pose", "centerline", "centerline_joints"]
 
 
-def _update(fm: "ChainModel", q: Any) -> None:
+def _update(fm: ChainModel, q: Any) -> None:
     pin.framesForwardKinematics(fm.model, fm.data, fm.check_q(q))
 
 
-def forward_kinematics(fm: "ChainModel", q: Any) -> dict[str, pin.SE3]:
+def forward_kinematics(fm: ChainModel, q: Any) -> dict[str, pin.SE3]:
     """World placement (``pinocchio.SE3``, m) of every body frame of ``fm`` at ``q`` (rad).
 
     Same type as :func:`tip_pose`; ``.homogeneous`` gives the 4×4 matrix.
@@ -27,14 +27,14 @@ def forward_kinematics(fm: "ChainModel", q: Any) -> dict[str, pin.SE3]:
     return {name: pin.SE3(data.oMf[model.getFrameId(name)]) for name in fm.frame_names}
 
 
-def tip_pose(fm: "ChainModel", q: Any) -> pin.SE3:
+def tip_pose(fm: ChainModel, q: Any) -> pin.SE3:
     """World placement of the tip frame at ``q`` (rad): rotation and translation (m)."""
     q = fm.check_q(q)
     pin.forwardKinematics(fm.model, fm.data, q)
     return pin.SE3(fm.data.oMi[fm.tip_joint] * fm.tip_placement)
 
 
-def centerline_joints(fm: "ChainModel") -> list[int]:
+def centerline_joints(fm: ChainModel) -> list[int]:
     """Joint ids whose origins make the centreline: every joint except those stacked on the
     same point as their parent through a massless body (the 2nd and 3rd joint of a spatial node,
     an axial-stretch joint), which would only repeat a point. A point mass at the joint's origin
@@ -52,7 +52,7 @@ def centerline_joints(fm: "ChainModel") -> list[int]:
     return out
 
 
-def centerline(fm: "ChainModel", q: Any) -> np.ndarray:
+def centerline(fm: ChainModel, q: Any) -> np.ndarray:
     """Clamp origin, every node's joint origin (in q order) and the tip, as an (n, 3) array in m."""
     q = fm.check_q(q)
     pin.forwardKinematics(fm.model, fm.data, q)
@@ -63,7 +63,7 @@ def centerline(fm: "ChainModel", q: Any) -> np.ndarray:
     return np.array(points)
 
 
-def _root_point(fm: "ChainModel") -> np.ndarray:
+def _root_point(fm: ChainModel) -> np.ndarray:
     """World position of the clamp: the body frame fixed to the root (origin for generated files)."""
     for f in fm.model.frames:
         if f.type == pin.FrameType.BODY and f.parentJoint == 0 and f.name in fm.frame_names:

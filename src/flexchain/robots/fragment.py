@@ -13,14 +13,13 @@ from typing import Any
 import numpy as np
 from lxml import etree
 
-from flexchain.description.arm import Arm
 from flexchain.chain import discretize
 from flexchain.chain.chain import Chain
-from flexchain.errors import SpecError
+from flexchain.description.arm import Arm
 from flexchain.description.link import FlexibleLink
+from flexchain.errors import SpecError
 from flexchain.io.urdf_read import parse_xml
 from flexchain.io.urdf_write import urdf_string
-
 
 __all__ = ["DEFAULT_PREFIX", "prefixed", "as_chain", "chain_root", "root_to_tip", "fragment_xml",
            "chain_masses", "chain_pieces", "host_body", "elastic_names"]

@@ -28,24 +28,44 @@ import dataclasses
 import math
 import os
 import warnings
-from typing import Any, Literal, Sequence
+from collections.abc import Sequence
+from typing import Any, Literal
 
 import numpy as np
 import pinocchio as pin
 from lxml import etree
 
-from flexchain.description.beam import Beam
 from flexchain.chain import discretize
 from flexchain.chain.chain import Body, Chain
-from flexchain.errors import SpecError
+from flexchain.description.beam import Beam
 from flexchain.description.link import FlexibleLink
-from flexchain.robots.fragment import (DEFAULT_PREFIX, as_chain, chain_masses, chain_pieces,
-                                       chain_root, elastic_names, fragment_xml, host_body,
-                                       prefixed, root_to_tip)
+from flexchain.errors import SpecError
+from flexchain.robots.fragment import (
+    DEFAULT_PREFIX,
+    as_chain,
+    chain_masses,
+    chain_pieces,
+    chain_root,
+    elastic_names,
+    fragment_xml,
+    host_body,
+    prefixed,
+    root_to_tip,
+)
 from flexchain.robots.mount_result import Distribution, MassMode, MountResult
-from flexchain.robots.robot_tree import (RobotTree, as_pose, float_attr, insert_fragment,
-                                         joint_origin, mount_joint, mount_name, robot_names,
-                                         set_origin, tree_text, triple_attr)
+from flexchain.robots.robot_tree import (
+    RobotTree,
+    as_pose,
+    float_attr,
+    insert_fragment,
+    joint_origin,
+    mount_joint,
+    mount_name,
+    robot_names,
+    set_origin,
+    tree_text,
+    triple_attr,
+)
 
 __all__ = ["MountResult", "attach", "splice", "link_span", "robot_names", "DEFAULT_PREFIX"]
 

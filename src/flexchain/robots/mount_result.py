@@ -127,7 +127,7 @@ class MountResult:
         """Write :attr:`urdf` to ``path`` atomically and return the path."""
         return write_text_atomic(path, self.urdf)
 
-    def load(self, tip_frame: str | None = None, **options: Any) -> "FlexModel":
+    def load(self, tip_frame: str | None = None, **options: Any) -> FlexModel:
         """The combined :class:`~flexchain.FlexModel` (``tip_frame`` defaults to the link's)."""
         from flexchain.flexmodel import load
 

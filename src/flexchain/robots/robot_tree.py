@@ -8,17 +8,17 @@ from __future__ import annotations
 
 import math
 import os
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
 from lxml import etree
 
 from flexchain.errors import NameClashError, SpecError, URDFError
-from flexchain.io.urdf_read import parse_xml, check_tree, urdf_text
+from flexchain.io.urdf_read import check_tree, parse_xml, urdf_text
 from flexchain.io.urdf_write import format_number
-
 
 __all__ = ["RobotTree", "CONTINUOUS_LIMIT", "robot_names", "float_attr", "joint_origin",
            "triple_attr", "set_origin", "as_pose", "insert_fragment", "mount_name", "mount_joint",

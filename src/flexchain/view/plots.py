@@ -10,8 +10,9 @@ from __future__ import annotations
 import io
 import math
 import os
+from collections.abc import Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Sequence
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -28,10 +29,10 @@ from flexchain.validation import positive_int
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.figure import Figure
 
-    from flexchain.description.beam import Beam
     from flexchain.analysis.modes import Modes
     from flexchain.analysis.statics import StaticResult
     from flexchain.analysis.trajectory import Trajectory
+    from flexchain.description.beam import Beam
 
 __all__ = ["deflection_figure", "convergence_figure", "modes_figure", "tip_figure",
            "save_figure", "convergence_order"]
@@ -47,7 +48,7 @@ def _figure(rows: int = 1, cols: int = 1, size: tuple[float, float] = (7.0, 4.2)
     return fig, axes
 
 
-def save_figure(fig: "Figure", path: str | os.PathLike[str], dpi: int = 120) -> Path:
+def save_figure(fig: Figure, path: str | os.PathLike[str], dpi: int = 120) -> Path:
     """Save ``fig`` as PNG or SVG (by the suffix of ``path``), atomically."""
     p = Path(path)
     fmt = p.suffix.lstrip(".").lower() or "png"
@@ -56,7 +57,7 @@ def save_figure(fig: "Figure", path: str | os.PathLike[str], dpi: int = 120) -> 
     return write_bytes_atomic(p, buf.getvalue())
 
 
-def deflection_figure(model: "ChainModel", result: "StaticResult") -> "Figure":
+def deflection_figure(model: ChainModel, result: StaticResult) -> Figure:
     """The chain's deflected centreline against Euler-Bernoulli and the elastica.
 
     The references are those of a single clamped link bending vertically, for the result's load
@@ -94,8 +95,8 @@ def convergence_order(n: Sequence[int], errors: Sequence[float]) -> float:
     return float(-slope)
 
 
-def convergence_figure(beam: "Beam", segments: Sequence[int] = (5, 10, 20, 40, 80),
-                       modes: int = 3) -> tuple["Figure", dict[str, Any]]:
+def convergence_figure(beam: Beam, segments: Sequence[int] = (5, 10, 20, 40, 80),
+                       modes: int = 3) -> tuple[Figure, dict[str, Any]]:
     """Tip-deflection and frequency errors of the Hencky chain against N, log-log.
 
     Tip deflection under a small tip load (α = PL²/EI = 1e-3) against PL³/3EI; the first
@@ -149,7 +150,7 @@ def _null_locator() -> Any:
     return NullLocator()
 
 
-def modes_figure(model: "ChainModel", modes: "Modes") -> "Figure":
+def modes_figure(model: ChainModel, modes: Modes) -> Figure:
     """Mode shapes: the centreline displacement of each mode across the beam (largest 1)."""
     fig, ax = _figure()
     ax = ax[0, 0]
@@ -167,7 +168,7 @@ def modes_figure(model: "ChainModel", modes: "Modes") -> "Figure":
     return fig
 
 
-def tip_figure(trajectory: "Trajectory", axis: str = "z", reference: float | None = None) -> "Figure":
+def tip_figure(trajectory: Trajectory, axis: str = "z", reference: float | None = None) -> Figure:
     """Tip displacement along world ``axis`` over time (mm), relative to ``reference`` (m,
     default the first sample)."""
     fig, ax = _figure()

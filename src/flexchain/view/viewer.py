@@ -21,22 +21,23 @@ import os
 import time
 import warnings
 import weakref
+from collections.abc import Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Sequence
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pinocchio as pin
 
 from flexchain import analytic
-from flexchain.io.atomic import write_text_atomic
-from flexchain.errors import FlexchainError
 from flexchain.analysis.load_frame import link_alone
-from flexchain.view.meshcat_server import check_zmq_url, fork_safe_window, stop_server
+from flexchain.errors import FlexchainError
+from flexchain.io.atomic import write_text_atomic
 from flexchain.units import STANDARD_GRAVITY
+from flexchain.view.meshcat_server import check_zmq_url, fork_safe_window, stop_server
 
 if TYPE_CHECKING:  # pragma: no cover
-    from flexchain.model.core import ChainModel
     from flexchain.analysis.trajectory import Trajectory
+    from flexchain.model.core import ChainModel
 
 __all__ = ["Viewer", "moment_colors", "COLORMAP", "check_zmq_url"]
 
@@ -88,7 +89,7 @@ class Viewer:
     A viewer always needs a server, even to export static HTML (the server holds the scene).
     """
 
-    def __init__(self, model: "ChainModel", zmq_url: str | None = None, open: bool = False,
+    def __init__(self, model: ChainModel, zmq_url: str | None = None, open: bool = False,
                  package_dirs: Sequence[str | os.PathLike[str]] | None = None) -> None:
         import meshcat
         from pinocchio.visualize import MeshcatVisualizer
@@ -151,7 +152,7 @@ class Viewer:
         except KeyboardInterrupt:
             pass
 
-    def __enter__(self) -> "Viewer":
+    def __enter__(self) -> Viewer:
         return self
 
     def __exit__(self, *exc: Any) -> None:
@@ -345,7 +346,7 @@ class Viewer:
             mg.MeshLambertMaterial(color=0xD62728))
 
     # -- motion ------------------------------------------------------------------------------------
-    def play(self, trajectory: "Trajectory", speed: float = 1.0) -> None:
+    def play(self, trajectory: Trajectory, speed: float = 1.0) -> None:
         """Play a trajectory live in the browser, ``speed`` × real time."""
         if speed <= 0 or not math.isfinite(speed):
             raise FlexchainError(f"speed = {speed!r} is invalid: expected a number > 0")
@@ -357,7 +358,7 @@ class Viewer:
                 time.sleep(lag)
             self._viz.display(q)
 
-    def animate(self, trajectory: "Trajectory", fps: float = 30.0, speed: float = 1.0) -> int:
+    def animate(self, trajectory: Trajectory, fps: float = 30.0, speed: float = 1.0) -> int:
         """Record a trajectory as a meshcat animation (scrubbable in the browser and kept in the
         HTML export); returns the number of frames. ``fps`` in frames per second."""
         from meshcat.animation import Animation
