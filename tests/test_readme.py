@@ -95,3 +95,24 @@ def test_ci_script_installs_missing_tools(tmp_path: Path) -> None:
     assert calls[0][:2] == ["apt-get", "update -qq"]
     assert calls[1][:2] == ["apt-get", "install -y -qq liburdfdom-tools chromium libsdformat-dev ignition-tools"]
     assert calls[-1][:2] == ["python", "-m pytest"]
+
+
+@pytest.mark.slow
+def test_every_python_block_of_the_readme_runs_in_order(tmp_path: Path,
+                                                         monkeypatch: pytest.MonkeyPatch) -> None:
+    """The README's Python blocks, run as written, one after the other in one namespace (in a
+    scratch folder: they write files). ``Viewer.wait`` serves until Ctrl-C by design, so it
+    returns at once here."""
+    from flexchain.view.viewer import Viewer
+
+    text = (REPO / "README.md").read_text(encoding="utf-8")
+    blocks = re.findall(r"```python\n(.+?)```", text, flags=re.S)
+    assert blocks
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr(Viewer, "wait", lambda self: None)
+    namespace: dict[str, object] = {}
+    for k, block in enumerate(blocks):
+        exec(compile(block, f"README.md python block {k}", "exec"), namespace)  # noqa: S102
+    viewer = namespace.get("viewer")
+    if isinstance(viewer, Viewer):
+        viewer.close()
