@@ -240,6 +240,16 @@ TESTS: dict[str, list[str]] = {
 }
 
 
+def _holder(copy: Path, file: str, old: str) -> Path | None:
+    """The file that holds ``old`` exactly once: the one named, or else the only file of src/
+    that does (code moves between modules in a refactor; the bug goes with it)."""
+    named = copy / file
+    if named.is_file() and named.read_text().count(old) == 1:
+        return named
+    holders = [p for p in (copy / "src").rglob("*.py") if p.read_text().count(old) == 1]
+    return holders[0] if len(holders) == 1 else None
+
+
 def main(keys: list[str]) -> int:
     survived = 0
     with tempfile.TemporaryDirectory() as tmp:
@@ -250,11 +260,11 @@ def main(keys: list[str]) -> int:
         for key, file, old, new in MUTANTS:
             if keys and key not in keys:
                 continue
-            path = copy / file
-            text = path.read_text()
-            if text.count(old) != 1:
-                print(f"{key}: the edit no longer applies to {file}")
+            path = _holder(copy, file, old)
+            if path is None:
+                print(f"{key}: the edit no longer applies ({file} or any other file of src/)")
                 continue
+            text = path.read_text()
             path.write_text(text.replace(old, new))
             try:
                 out = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider",
