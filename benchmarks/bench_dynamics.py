@@ -333,7 +333,7 @@ def main() -> None:
                 if label == default + "10ms" and name == "b":
                     per_step[n] = wall / steps
                     extra = (f"  cost/step = {wall / steps / t_aba:.1f} raw ABA calls, "
-                             f"fallbacks {info['fallbacks']}, cuts {info['cuts']}")
+                             f"fallbacks {info.fallbacks}, cuts {info.cuts}")
                 print(f"  {label:<24} {per_sec:10.4g} {per_sec / base:8.2f}x "
                       f"{steps:>6}{rej:<8} {calls:5.2f} {100 * err:9.4f} %"
                       + extra)

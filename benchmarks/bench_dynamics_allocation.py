@@ -135,7 +135,7 @@ def main() -> None:
                 err = {k: rms(prescribed(arm, duration, kw, v), ref) for k, v in seqs.items()}
                 mod = {k: model_rms(v) for k, v in seqs.items()}
                 e_rtol = rms(traj, ref)
-                print(f"({name}) N = {n}, rtol {rtol:g}: {work} steps ({traj.info['rejected']} "
+                print(f"({name}) N = {n}, rtol {rtol:g}: {work} steps ({traj.info.rejected} "
                       f"rejected); rtol run {e_rtol / rtol:.3f} x rtol, replayed "
                       f"{err['realized'] / rtol:.3f}; uniform {err['uniform'] / rtol:.3f}, ideal "
                       f"{err['ideal'] / rtol:.3f}\n"

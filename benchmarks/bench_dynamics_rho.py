@@ -58,11 +58,11 @@ def part_d(rhos: list[float], sizes: list[int], seeds: list[int]) -> None:
                 rise = (e.max() - e[0]) / (e[0] - e_sag)
                 i = traj.info
                 print(f"  N={n:3d} seed {seed} rho {rho:.2f}: rise {100 * rise:7.3f} %  "
-                      f"ecuts {i['energy_cuts']:3d} ({i['energy_balance_cuts']:3d})  "
-                      f"cuts {i['cuts']:3d}  fallbacks {i['fallbacks']:3d}  "
-                      f"newton {i['newton_iterations']:3d}  "
-                      f"balance {i['energy_balance_max']:.2e}  "
-                      f"ABA/step {i['iterations_per_step']:.2f}  "
+                      f"ecuts {i.energy_cuts:3d} ({i.energy_balance_cuts:3d})  "
+                      f"cuts {i.cuts:3d}  fallbacks {i.fallbacks:3d}  "
+                      f"newton {i.newton_iterations:3d}  "
+                      f"balance {i.energy_balance_max:.2e}  "
+                      f"ABA/step {i.iterations_per_step:.2f}  "
                       f"({time.perf_counter() - t0:.1f} s)", flush=True)
 
 
@@ -86,7 +86,7 @@ def part_h(rhos: list[float]) -> None:
             hub_ref = np.interp(traj.times, ref.times, ref.q[:, 0])
             err = np.sqrt(np.mean((traj.q[:, 0] - hub_ref) ** 2)) / np.abs(ref.q[:, 0]).max()
             print(f"  rho {rho:.2f} dt {1e3 * dt:4.1f} ms: at 1 s {100 * at1:+.3f} %   "
-                  f"RMS {100 * err:.3f} %   ecuts {traj.info['energy_cuts']}", flush=True)
+                  f"RMS {100 * err:.3f} %   ecuts {traj.info.energy_cuts}", flush=True)
 
 
 def tip_rms(traj: fc.Trajectory, ref: fc.Trajectory) -> float:
@@ -109,10 +109,10 @@ def part_b(rhos: list[float], sizes: list[int]) -> None:
             for dt in (0.01, 0.005):
                 traj = model.simulate(6.0, dt=dt, q0=q0, rho_inf=rho, progress=False)
                 i = traj.info
-                calls = (i["iterations"] + i["newton_iterations"]) / i["steps"]
+                calls = (i.iterations + i.newton_iterations) / i.steps
                 out.append(f"{1e3 * dt:4.1f} ms: {100 * tip_rms(traj, ref):.3f} % "
-                           f"(ABA/step {calls:.2f}, cuts {i['cuts']}, ecuts {i['energy_cuts']}, "
-                           f"fallbacks {i['fallbacks']})")
+                           f"(ABA/step {calls:.2f}, cuts {i.cuts}, ecuts {i.energy_cuts}, "
+                           f"fallbacks {i.fallbacks})")
             print(f"  N={n:3d} rho {rho:.2f}: " + ";  ".join(out), flush=True)
 
 

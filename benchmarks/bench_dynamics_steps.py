@@ -179,7 +179,7 @@ def main() -> None:
                 wall = time.perf_counter() - t0
                 err = rms(traj, ref)
                 i = traj.info
-                work = i["steps"] + i["rejected"]
+                work = i.steps + i.rejected
                 fsteps, ferr, ftraj = same_work(arm, duration, kw, axis, ref, name, work)
                 err1, ferr1 = rms(traj, ref, axis), rms(ftraj, ref, axis)
                 extra = ""
@@ -188,8 +188,8 @@ def main() -> None:
                     sag = arm.static_equilibrium()
                     usable = e[0] - sum(arm.energy(sag.q, np.zeros(n)))
                     extra = (f", energy rise {100 * (e.max() - e[0]) / usable:+.3f} % of usable,"
-                             f" energy cuts {i['energy_cuts']}")
-                print(f" rtol {rtol:g}: {i['steps']} steps ({i['rejected']} rejected), tip error "
+                             f" energy cuts {i.energy_cuts}")
+                print(f" rtol {rtol:g}: {i.steps} steps ({i.rejected} rejected), tip error "
                       f"{100 * err:.4f} % ({err / rtol:.2f} x rtol); fixed step of the same work "
                       f"({fsteps} steps): {100 * ferr:.4f} %, its error over this one's "
                       f"{ferr / err:.3f}{extra} [{wall:.0f} s]\n"

@@ -35,8 +35,8 @@ def run(n: int, seed: int, rho: float | None, duration: float) -> None:
         print(f"{head}; {error} (up to t = {traj.times[-1]:.3g} s)")
         return
     i = traj.info
-    print(f"{head}; energy cuts {i['energy_cuts']} ({i['energy_balance_cuts']} by the balance), "
-          f"largest step gain {i['energy_gain_max']:.3g}, balance {i['energy_balance_max']:.3g}")
+    print(f"{head}; energy cuts {i.energy_cuts} ({i.energy_balance_cuts} by the balance), "
+          f"largest step gain {i.energy_gain_max:.3g}, balance {i.energy_balance_max:.3g}")
 
 
 def main() -> None:
