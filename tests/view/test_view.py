@@ -22,6 +22,8 @@ import pytest
 from lxml import etree
 
 import flexchain as fc
+from meshcat_scene import (colour_bytes, scene_objects, scene_properties, scene_transforms,
+                           strip_beam)
 from conftest import require_module, require_tool
 
 
@@ -250,30 +252,9 @@ def _points(cmd: dict) -> np.ndarray:
     return np.frombuffer(array.data, dtype=np.float32).reshape(-1, 3).astype(float)
 
 
-def _objects(cmds: list[dict]) -> dict[str, dict]:
-    return {c["path"]: c for c in cmds if c["type"] == "set_object"}
-
-
-def _transforms(cmds: list[dict]) -> dict[str, np.ndarray]:
-    return {c["path"]: np.array(c["matrix"], dtype=float).reshape(4, 4).T
-            for c in cmds if c["type"] == "set_transform"}
-
-
-def _properties(cmds: list[dict]) -> dict[tuple[str, str], object]:
-    return {(c["path"], c["property"]): c["value"] for c in cmds if c["type"] == "set_property"}
-
-
-def _channels(color: int) -> np.ndarray:
-    return np.array([(color >> 16) & 0xFF, (color >> 8) & 0xFF, color & 0xFF])
-
-
-def _beam() -> fc.Beam:
-    return fc.Beam.rectangular(L, WIDTH, THICK, E, RHO)
-
-
 @pytest.fixture(scope="module")
 def strip4() -> fc.FlexModel:
-    return fc.build(fc.FlexibleLink(_beam(), segments=4, tip_mass=0.05))
+    return fc.build(fc.FlexibleLink(strip_beam(), segments=4, tip_mass=0.05))
 
 
 def _color(cmd: dict) -> int:
@@ -349,17 +330,17 @@ def test_pieces_are_coloured_by_their_spring_moment(strip4: fc.FlexModel) -> Non
         plain = _commands(viewer.static_html())
         plain_html = viewer.static_html()
     urdf = _urdf_colors(strip4.info.text)
-    objects = _objects(coloured)
+    objects = scene_objects(coloured)
     for i in range(4):
         cmd = objects[f"/meshcat/flexchain/arm/visuals/seg{i + 1}_0"]
         assert _color(cmd) == _hex_of(_viridis5(abs(moments[i]) / abs(moments).max())), i
         assert cmd["object"]["materials"][0]["opacity"] == 1.0
     for name in ("base", "clamp", "tip"):                   # no spring at their root: URDF colour
-        shown = _channels(_color(objects[f"/meshcat/flexchain/arm/visuals/{name}_0"]))
+        shown = colour_bytes(_color(objects[f"/meshcat/flexchain/arm/visuals/{name}_0"]))
         assert np.abs(shown - urdf[name]).max() <= 1.0, name
-    objects = _objects(plain)
+    objects = scene_objects(plain)
     for name in ("base", "clamp", "seg1", "seg2", "seg3", "seg4", "tip"):
-        shown = _channels(_color(objects[f"/meshcat/flexchain/arm/visuals/{name}_0"]))
+        shown = colour_bytes(_color(objects[f"/meshcat/flexchain/arm/visuals/{name}_0"]))
         assert np.abs(shown - urdf[name]).max() <= 1.0, name
     assert "flexchain-colorbar" not in plain_html
 
@@ -392,7 +373,7 @@ def test_unloaded_pieces_all_take_the_first_colour(strip4: fc.FlexModel) -> None
     with fc.view.viewer.Viewer(strip4) as viewer:
         viewer.display(strip4.neutral(), color_by="moment")
         html = viewer.static_html()
-    objects = _objects(_commands(html))
+    objects = scene_objects(_commands(html))
     for i in range(1, 5):
         assert _color(objects[f"/meshcat/flexchain/arm/visuals/seg{i}_0"]) == 0x440154
     assert _colorbar(html)[0] == ["0", "0", "0"]
@@ -476,9 +457,9 @@ def test_play_shows_each_sample_on_schedule_and_ends_on_the_last(
         viewer.play(traj) if speed is None else viewer.play(traj, speed=speed)
         speed = speed or 1.0
         monkeypatch.undo()
-        played = _transforms(_commands(viewer.static_html()))
+        played = scene_transforms(_commands(viewer.static_html()))
         viewer.display(traj.q[-1])                       # Pinocchio's own drawing of the last q
-        last = _transforms(_commands(viewer.static_html()))
+        last = scene_transforms(_commands(viewer.static_html()))
     # one sleep before each sample after the first, of the sample spacing over the speed
     np.testing.assert_allclose(clock.sleeps, np.full(10, 0.02 / speed), rtol=1e-9)
     for path, matrix in last.items():
@@ -522,7 +503,7 @@ def test_animation_frames_are_the_trajectory_samples(rod3: fc.FlexModel, fps: fl
         expected = []
         for q in traj.q[::step]:
             viewer.display(q)
-            expected.append(_transforms(_commands(viewer.static_html())))
+            expected.append(scene_transforms(_commands(viewer.static_html())))
     assert frames == 10 // step + 1 == len(expected)
     anim = [c for c in cmds if c["type"] == "set_animation"]
     assert len(anim) == 1 and anim[0]["options"]["play"] is False
@@ -558,7 +539,7 @@ def _framing(model: fc.FlexModel, q: np.ndarray, normal, up) -> tuple[np.ndarray
 
 @pytest.mark.parametrize("plane", ["vertical", "lateral"])
 def test_side_camera_frames_the_straight_and_the_bent_arm(plane: str) -> None:
-    model = fc.build(fc.FlexibleLink(_beam(), segments=4, tip_mass=0.05, plane=plane))
+    model = fc.build(fc.FlexibleLink(strip_beam(), segments=4, tip_mass=0.05, plane=plane))
     # the strip is (width/thickness)² = 6400 times stiffer in its own plane
     force = (0.0, 0.0, -3.0) if plane == "vertical" else (0.0, -3.0 * 6400, 0.0)
     q = model.static_equilibrium(tip_force=force, gravity=False).q
@@ -574,12 +555,12 @@ def test_side_camera_frames_the_straight_and_the_bent_arm(plane: str) -> None:
         viewer.set_camera([0.0, 0.0, 0.0], [1.0, 1.0, 1.0])
         viewer.side_camera()                                        # framed for the shown q
         shown = _commands(viewer.static_html())
-    assert "/meshcat/flexchain" not in _transforms(untouched)
-    assert (CAMERA, "position") not in _properties(untouched)
+    assert "/meshcat/flexchain" not in scene_transforms(untouched)
+    assert (CAMERA, "position") not in scene_properties(untouched)
     for framed in (cmds, shown):
-        np.testing.assert_allclose(_transforms(framed)["/meshcat/flexchain"][:3, 3], -centre,
+        np.testing.assert_allclose(scene_transforms(framed)["/meshcat/flexchain"][:3, 3], -centre,
                                    atol=1e-12)
-        np.testing.assert_allclose(_properties(framed)[(CAMERA, "position")], position,
+        np.testing.assert_allclose(scene_properties(framed)[(CAMERA, "position")], position,
                                    atol=1e-12)
 
 
@@ -590,23 +571,23 @@ def test_display_frames_the_first_shape_and_keeps_the_camera_after(strip4: fc.Fl
         viewer.display(q)
         viewer.display(strip4.neutral())                            # the user's view stays
         cmds = _commands(viewer.static_html())
-    np.testing.assert_allclose(_transforms(cmds)["/meshcat/flexchain"][:3, 3], -centre, atol=1e-12)
-    np.testing.assert_allclose(_properties(cmds)[(CAMERA, "position")], position, atol=1e-12)
+    np.testing.assert_allclose(scene_transforms(cmds)["/meshcat/flexchain"][:3, 3], -centre, atol=1e-12)
+    np.testing.assert_allclose(scene_properties(cmds)[(CAMERA, "position")], position, atol=1e-12)
 
 
 def test_set_camera_shifts_the_scene_and_places_the_camera(strip4: fc.FlexModel) -> None:
     with fc.view.viewer.Viewer(strip4) as viewer:
         viewer.set_camera([0.1, 0.2, 0.3], [1.0, -2.0, 0.5])
         cmds = _commands(viewer.static_html())
-    np.testing.assert_allclose(_transforms(cmds)["/meshcat/flexchain"],
+    np.testing.assert_allclose(scene_transforms(cmds)["/meshcat/flexchain"],
                                [[1, 0, 0, -0.1], [0, 1, 0, -0.2], [0, 0, 1, -0.3], [0, 0, 0, 1]],
                                atol=0)
-    assert _properties(cmds)[(CAMERA, "position")] == [1.0, 0.5, 2.0]   # y-up: (x, z, −y)
+    assert scene_properties(cmds)[(CAMERA, "position")] == [1.0, 0.5, 2.0]   # y-up: (x, z, −y)
 
 
 def test_grid_and_axes_are_hidden(strip4: fc.FlexModel) -> None:
     with fc.view.viewer.Viewer(strip4) as viewer:
-        props = _properties(_commands(viewer.static_html()))
+        props = scene_properties(_commands(viewer.static_html()))
     assert props[("/Grid", "visible")] is False
     assert props[("/Axes", "visible")] is False
 
@@ -615,7 +596,7 @@ def test_round_pieces_are_coloured_too(rod3: fc.FlexModel) -> None:
     q = np.array([0.02, 0.01, 0.0])
     with fc.view.viewer.Viewer(rod3) as viewer:
         viewer.display(q, color_by="moment")
-        objects = _objects(_commands(viewer.static_html()))
+        objects = scene_objects(_commands(viewer.static_html()))
     for i, t in enumerate([1.0, 0.5, 0.0]):
         cmd = objects[f"/meshcat/flexchain/arm/visuals/seg{i + 1}_0"]
         assert cmd["object"]["geometries"][0]["type"] == "CylinderGeometry"
@@ -626,9 +607,9 @@ def test_display_defaults_draw_the_arm_alone(strip4: fc.FlexModel) -> None:
     """No ghost, no overlay, no arrow unless asked; reference="none" is the same as None."""
     with fc.view.viewer.Viewer(strip4) as viewer:
         viewer.display(Q4)
-        plain = _objects(_commands(viewer.static_html()))
+        plain = scene_objects(_commands(viewer.static_html()))
         viewer.display(Q4, reference="none")
-        none = _objects(_commands(viewer.static_html()))
+        none = scene_objects(_commands(viewer.static_html()))
     for objects in (plain, none):
         assert not any(p.startswith(("/meshcat/flexchain/ghost", OVERLAY)) for p in objects)
         assert "/meshcat/flexchain/arm/visuals/seg1_0" in objects
@@ -723,11 +704,11 @@ def test_a_robots_mesh_is_found_in_its_package_folder_and_drawn_to_scale(sea) ->
     with fc.view.viewer.Viewer(model, package_dirs=[share]) as viewer:
         viewer.display(q)
         cmds = _commands(viewer.static_html())
-    mesh = _objects(cmds)[MESH_NODE]["object"]["geometries"][0]
+    mesh = scene_objects(cmds)[MESH_NODE]["object"]["geometries"][0]
     assert mesh["type"] == "_meshfile" and mesh["format"] == "stl"
     assert bytes(mesh["data"].data) == STL
     rotation, position = _sea_mesh(q)
-    shown = _transforms(cmds)
+    shown = scene_transforms(cmds)
     np.testing.assert_allclose(shown[MESH_NODE][:3, :3], rotation @ np.diag(SEA_SCALE), atol=1e-12)
     np.testing.assert_allclose(shown[MESH_NODE][:3, 3], position, atol=1e-12)
     np.testing.assert_allclose(shown[BOX_NODE][:3, :3], _about_y(q[0]), atol=1e-12)
@@ -760,7 +741,7 @@ def test_an_animation_keeps_a_meshs_scale(sea) -> None:
     with fc.view.viewer.Viewer(model, package_dirs=[share]) as viewer:
         assert viewer.animate(traj, fps=10) == 3
         cmds = _commands(viewer.static_html())
-    held = _transforms(cmds)[MESH_NODE][:3, :3]
+    held = scene_transforms(cmds)[MESH_NODE][:3, :3]
     anim = [c for c in cmds if c["type"] == "set_animation"][0]
     keys = {t["name"]: t["keys"] for a in anim["animations"] if a["path"] == MESH_NODE
             for t in a["clip"]["tracks"]}
@@ -782,7 +763,7 @@ def test_the_colour_scale_is_the_largest_spring_moment_even_without_a_piece(sea)
     with fc.view.viewer.Viewer(model, package_dirs=[share]) as viewer:
         viewer.display(q, color_by="moment")
         html = viewer.static_html()
-    objects = _objects(_commands(html))
+    objects = scene_objects(_commands(html))
     assert _color(objects[BOX_NODE]) == _hex_of(_viridis5(moments[0] / moments[1]))
     assert _colorbar(html)[0] == ["0", "7.5", "15"]
 
@@ -794,7 +775,7 @@ def test_force_arrow_of_a_robot_is_a_quarter_of_its_largest_extent(sea) -> None:
     force = np.array([2.0, 0.0, 0.0])
     with fc.view.viewer.Viewer(model, package_dirs=[share]) as viewer:
         viewer.display(model.neutral(), tip_force=force)
-        objects = _objects(_commands(viewer.static_html()))
+        objects = scene_objects(_commands(viewer.static_html()))
     shaft = _points(objects[f"{OVERLAY}/force/shaft"])
     size, d = 0.3, force / np.linalg.norm(force)
     np.testing.assert_allclose(shaft, [SEA_J2 - 0.25 * size * d, SEA_J2 - 0.06 * size * d],

@@ -16,6 +16,8 @@ import numpy as np
 import pytest
 
 import flexchain as fc
+from meshcat_scene import (colour_bytes, scene_objects, scene_properties, scene_transforms,
+                           strip_beam)
 import reference_beam as rb
 
 G = 9.80665
@@ -129,30 +131,9 @@ E, RHO, L, WIDTH, THICK = 200e9, 7850.0, 0.5, 0.08, 0.001
 EI = E * WIDTH * THICK**3 / 12                        # 1.333 N·m²
 
 
-def _objects(cmds: list[dict]) -> dict[str, dict]:
-    return {c["path"]: c for c in cmds if c["type"] == "set_object"}
-
-
-def _transforms(cmds: list[dict]) -> dict[str, np.ndarray]:
-    return {c["path"]: np.array(c["matrix"], dtype=float).reshape(4, 4).T
-            for c in cmds if c["type"] == "set_transform"}
-
-
-def _properties(cmds: list[dict]) -> dict[tuple[str, str], object]:
-    return {(c["path"], c["property"]): c["value"] for c in cmds if c["type"] == "set_property"}
-
-
-def _channels(color: int) -> np.ndarray:
-    return np.array([(color >> 16) & 0xFF, (color >> 8) & 0xFF, color & 0xFF])
-
-
-def _beam() -> fc.Beam:
-    return fc.Beam.rectangular(L, WIDTH, THICK, E, RHO)
-
-
 @pytest.fixture(scope="module")
 def strip4() -> fc.FlexModel:
-    return fc.build(fc.FlexibleLink(_beam(), segments=4, tip_mass=0.05))
+    return fc.build(fc.FlexibleLink(strip_beam(), segments=4, tip_mass=0.05))
 
 
 # -- beam-theory overlays ----------------------------------------------------------------------------
@@ -163,12 +144,12 @@ OVERLAY = "/meshcat/flexchain/overlays"
 def _overlays(model: fc.FlexModel, q, **options) -> dict[str, dict]:
     with fc.view.viewer.Viewer(model) as viewer:
         viewer.display(q, **options)
-        return _objects(_commands(viewer.static_html()))
+        return scene_objects(_commands(viewer.static_html()))
 
 
 def _line_color_dominant(cmd: dict) -> int:
     """Index (0 r, 1 g, 2 b) of the line's strongest colour channel; the others under half."""
-    rgb = _channels(int(cmd["object"]["materials"][0]["color"]))
+    rgb = colour_bytes(int(cmd["object"]["materials"][0]["color"]))
     top = int(np.argmax(rgb))
     assert rgb[top] > 150 and np.delete(rgb, top).max() < 0.5 * rgb[top], rgb
     return top
@@ -223,8 +204,8 @@ LIGHT = fc.Beam.rectangular(L, 0.01, THICK, E, RHO)          # w = 0.77 N/m: und
 
 @pytest.mark.parametrize(("beam", "force", "gravity"), [
     (LIGHT, (0.0, 0.0, -0.2), True),                        # self-weight
-    (_beam(), (0.3, 0.0, -1.0), False),                     # an axial component
-    (_beam(), (0.0, 0.3, -1.0), False),                     # a lateral component
+    (strip_beam(), (0.3, 0.0, -1.0), False),                     # an axial component
+    (strip_beam(), (0.0, 0.3, -1.0), False),                     # a lateral component
 ])
 def test_elastica_overlay_is_refused_for_loads_it_does_not_solve(beam: fc.Beam, force,
                                                                  gravity: bool) -> None:
@@ -232,13 +213,13 @@ def test_elastica_overlay_is_refused_for_loads_it_does_not_solve(beam: fc.Beam, 
     with fc.view.viewer.Viewer(model) as viewer:
         with pytest.warns(UserWarning, match="elastica overlay needs a vertical tip load"):
             viewer.display(model.neutral(), reference="both", tip_force=force, gravity=gravity)
-        objects = _objects(_commands(viewer.static_html()))
+        objects = scene_objects(_commands(viewer.static_html()))
     assert f"{OVERLAY}/elastica" not in objects and f"{OVERLAY}/euler_bernoulli" in objects
 
 
 @pytest.mark.parametrize("link", [
-    fc.FlexibleLink(_beam(), segments=3, plane="lateral"),
-    fc.FlexibleLink(_beam(), segments=3, hub=fc.Hub(inertia=0.01, axis="y")),
+    fc.FlexibleLink(strip_beam(), segments=3, plane="lateral"),
+    fc.FlexibleLink(strip_beam(), segments=3, hub=fc.Hub(inertia=0.01, axis="y")),
     fc.FlexibleLink(fc.SteppedBeam((fc.Beam.rectangular(0.25, 0.08, 0.002, E, RHO),
                                     fc.Beam.rectangular(0.25, 0.08, 0.001, E, RHO))), segments=4),
 ], ids=["lateral", "hub", "stepped"])
@@ -248,7 +229,7 @@ def test_theory_overlays_need_a_lone_clamped_uniform_vertical_link(link: fc.Flex
         with pytest.warns(UserWarning, match="beam-theory overlays need a single clamped"):
             viewer.display(model.neutral(), reference="both", tip_force=(0.0, 0.0, -1.0),
                            gravity=False)
-        objects = _objects(_commands(viewer.static_html()))
+        objects = scene_objects(_commands(viewer.static_html()))
     assert not any("euler_bernoulli" in p or "elastica" in p for p in objects)
 
 
@@ -315,7 +296,7 @@ def test_no_arrow_for_a_zero_force(strip4: fc.FlexModel) -> None:
 def test_ghost_of_a_link_on_a_hub_follows_the_hub_with_its_springs_at_rest() -> None:
     """The ghost is the unloaded arm in the same pose: the driven hub at its angle, every
     spring at rest, so the strip is straight and turned by the hub angle about y."""
-    model = fc.build(fc.FlexibleLink(_beam(), segments=3, tip_mass=0.05,
+    model = fc.build(fc.FlexibleLink(strip_beam(), segments=3, tip_mass=0.05,
                                      hub=fc.Hub(inertia=0.01, axis="y")))
     assert list(model.elastic) == [False, True, True, True]
     q = np.array([0.4, 0.1, -0.05, 0.2])
@@ -327,16 +308,16 @@ def test_ghost_of_a_link_on_a_hub_follows_the_hub_with_its_springs_at_rest() -> 
         on = _commands(viewer.static_html())
         viewer.display(q, ghost=False)
         off = _commands(viewer.static_html())
-    transforms = _transforms(on)
+    transforms = scene_transforms(on)
     for k, name in enumerate(["clamp", "seg1", "seg2", "seg3"]):
         placement = transforms[f"/meshcat/flexchain/ghost/visuals/{name}_0"]
         centre = 0.5 * (edges[k] + edges[k + 1])
         np.testing.assert_allclose(placement[:3, 3], turn @ [centre, 0.0, 0.0], atol=1e-12)
         np.testing.assert_allclose(placement[:3, :3], turn, atol=1e-12)
-    material = _objects(on)["/meshcat/flexchain/ghost/visuals/seg1_0"]["object"]["materials"][0]
+    material = scene_objects(on)["/meshcat/flexchain/ghost/visuals/seg1_0"]["object"]["materials"][0]
     assert material["opacity"] == pytest.approx(0.25) and material["transparent"]
-    assert _properties(on)[("/meshcat/flexchain/ghost", "visible")] is True
-    assert _properties(off)[("/meshcat/flexchain/ghost", "visible")] is False
+    assert scene_properties(on)[("/meshcat/flexchain/ghost", "visible")] is True
+    assert scene_properties(off)[("/meshcat/flexchain/ghost", "visible")] is False
 
 
 def test_overlay_refusals_spell_the_valid_choices(strip4: fc.FlexModel) -> None:
@@ -347,7 +328,7 @@ def test_overlay_refusals_spell_the_valid_choices(strip4: fc.FlexModel) -> None:
             viewer.display(reference="beam")
         assert str(info.value) == ("reference = 'beam' is invalid: expected 'none', "
                                    "'euler-bernoulli', 'elastica' or 'both'")
-    lateral = fc.build(fc.FlexibleLink(_beam(), segments=3, plane="lateral"))
+    lateral = fc.build(fc.FlexibleLink(strip_beam(), segments=3, plane="lateral"))
     with fc.view.viewer.Viewer(lateral) as viewer:
         with pytest.warns(UserWarning) as record:
             viewer.display(reference="both")
