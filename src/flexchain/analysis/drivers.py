@@ -79,7 +79,7 @@ def run_scipy(fm: ChainModel, rec: Recorder, inputs: Inputs, q0: np.ndarray,
     tol_abs = rtol * 1e-3 if atol is None else atol
     sol = scipy.integrate.solve_ivp(rhs, (0.0, duration), np.concatenate((q0, v0)), method=method,
                                     t_eval=samples, jac=jac, rtol=rtol, atol=tol_abs)
-    for t, y in zip(sol.t, sol.y.T):
+    for t, y in zip(sol.t, sol.y.T, strict=True):
         rec.add(float(t), y[:nv], y[nv:])
     if sol.status != 0:
         t_fail = float(sol.t[-1]) if sol.t.size else 0.0

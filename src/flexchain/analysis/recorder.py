@@ -106,7 +106,7 @@ class Recorder:
             np.abs(q[self.elastic] - self.q_ref[self.elastic]).max()) <= math.pi
 
     def _drop_bad_samples(self) -> None:
-        for i, (q, v) in enumerate(zip(self.qs, self.vs)):
+        for i, (q, v) in enumerate(zip(self.qs, self.vs, strict=True)):
             if not self._valid(q, v) or self._runaway(q, v):
                 del self.times[i:], self.qs[i:], self.vs[i:]
                 return

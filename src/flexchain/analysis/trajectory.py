@@ -170,7 +170,7 @@ class Trajectory:
         """Read a trajectory written by :meth:`save`."""
         try:
             with np.load(path, allow_pickle=False) as z:
-                info = dict(zip(z["info_keys"].tolist(), z["info_values"].tolist()))
+                info = dict(zip(z["info_keys"].tolist(), z["info_values"].tolist(), strict=True))
                 return cls(times=z["times"], q=z["q"], v=z["v"], tip_positions=z["tip_positions"],
                            integrator=str(z["integrator"]), dt=float(z["dt"]), info=info)
         except (KeyError, ValueError, OSError) as exc:

@@ -28,7 +28,7 @@ def discretize_arm(arm: Arm) -> Chain:
                                                      collision=False),))]
     joints: list[Joint] = []
     at, origin = base, (0.0, 0.0, 0.0)
-    for k, part in enumerate(arm.parts):
+    for part in arm.parts:
         if isinstance(part, DrivenJoint):
             child = f"{part.name}_out"
             bodies.append(Body(child))

@@ -394,7 +394,7 @@ def _planar_matrices(link: FlexibleLink, piece_len: np.ndarray,
     starts = np.concatenate(([0.0], x))
     # Bodies: piece k (k = 0 the clamp piece) starts at x[k-1] (0 for the clamp), then the payload.
     props = [_piece_properties(link, float(a), float(a + ell)) if ell > 0 else (0.0, 0.0, np.zeros(3))
-             for a, ell in zip(starts, piece_len)]
+             for a, ell in zip(starts, piece_len, strict=True)]
     masses = np.array([m for m, _, _ in props])
     com = starts + np.array([c for _, c, _ in props])
     inertia = np.array([i3[axis] for _, _, i3 in props])
@@ -413,7 +413,7 @@ def _planar_matrices(link: FlexibleLink, piece_len: np.ndarray,
         hub_inertia = 0.0
     size = x.size
     mass_matrix = np.zeros((size, size))
-    for m, c, i_b, k in zip(masses, com, inertia, owner):
+    for m, c, i_b, k in zip(masses, com, inertia, owner, strict=True):
         if k == 0:
             continue
         arm = c - x[:k]

@@ -139,7 +139,6 @@ class Tree:
         movable = self.movable
         index = {j.name: k for k, j in enumerate(movable)}
         place = self.world_placements()
-        bodies = self.bodies
         # composite (mass, first moment, inertia about the world origin) of each body's subtree
         mass = {b.name: b.mass for b in self.chain.bodies}
         moment: dict[str, np.ndarray] = {}

@@ -15,7 +15,7 @@ import dataclasses
 import math
 import re
 from dataclasses import dataclass
-from typing import Any, Union
+from typing import Any
 
 import numpy as np
 
@@ -170,7 +170,7 @@ class RigidLink:
                 "radius": self.radius, "com": self.com, "inertia": self.inertia}
 
 
-Part = Union[DrivenJoint, RigidLink, FlexibleLink]
+Part = DrivenJoint | RigidLink | FlexibleLink
 
 
 @dataclass(frozen=True)

@@ -210,9 +210,9 @@ class FlexibleLink:
     def cells(self) -> tuple[np.ndarray, np.ndarray]:
         """Start and end (m) of the beam length each joint stands for: [x_i − l/2, x_i + l/2]
         for the Hencky layout, [x_i, x_i + l] for the uniform one; they tile [0, L]."""
-        l = self.spacing
-        start = self.joint_positions() - (0.5 * l if self.layout == "hencky" else 0.0)
-        return start, start + l
+        ell = self.spacing
+        start = self.joint_positions() - (0.5 * ell if self.layout == "hencky" else 0.0)
+        return start, start + ell
 
     def joint_stiffnesses(self, kind: str = "bend") -> np.ndarray:
         """Stiffness of each node's joint of one kind, shape (N,).
@@ -233,10 +233,10 @@ class FlexibleLink:
             kind = "bend_y" if self.plane == "vertical" else "bend_z"
         if kind not in ("bend_y", "bend_z", "torsion", "axial"):
             raise SpecError("kind", kind, "'bend', 'bend_y', 'bend_z', 'torsion' or 'axial'")
-        l = self.spacing
+        ell = self.spacing
         a, b = self.cells()
-        return np.array([cell_rigidity(self.beam, float(lo), float(hi), kind) / l
-                         for lo, hi in zip(a, b)])
+        return np.array([cell_rigidity(self.beam, float(lo), float(hi), kind) / ell
+                         for lo, hi in zip(a, b, strict=True)])
 
     @property
     def total_mass(self) -> float:
@@ -245,9 +245,9 @@ class FlexibleLink:
 
     def joint_positions(self) -> np.ndarray:
         """Positions x_i of the elastic joints along the undeformed beam, m (shape (N,))."""
-        n, l = self.segments, self.spacing
+        n, ell = self.segments, self.spacing
         i = np.arange(n, dtype=float)
-        return (i + 0.5) * l if self.layout == "hencky" else i * l
+        return (i + 0.5) * ell if self.layout == "hencky" else i * ell
 
     def metadata(self) -> dict[str, Any]:
         """The defining parameters as stored in the URDF's flexchain element (SI units)."""

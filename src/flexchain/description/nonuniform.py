@@ -21,7 +21,7 @@ below round-off at the cell sizes used).
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Union
+from typing import Any
 
 import numpy as np
 
@@ -151,7 +151,7 @@ class TaperedBeam:
                 "shear_modulus": self.shear_modulus}
 
 
-AnyBeam = Union[Beam, SteppedBeam, TaperedBeam]
+AnyBeam = Beam | SteppedBeam | TaperedBeam
 
 
 def _material(beam: AnyBeam, s: float) -> tuple[Section, float, float, float]:
@@ -179,7 +179,7 @@ def _nodes(beam: AnyBeam, a: float, b: float) -> tuple[np.ndarray, np.ndarray]:
     cuts = [c for c in breakpoints(beam) if a < c < b]
     edges = [a, *cuts, b]
     xs, ws = [], []
-    for lo, hi in zip(edges[:-1], edges[1:]):
+    for lo, hi in zip(edges[:-1], edges[1:], strict=True):
         half = 0.5 * (hi - lo)
         xs.append(lo + half * (_GAUSS_X + 1.0))
         ws.append(half * _GAUSS_W)
@@ -201,7 +201,7 @@ def cell_rigidity(beam: AnyBeam, a: float, b: float, kind: str) -> float:
         return float(f(beam.section, beam.youngs_modulus, beam.shear_modulus))
     xs, ws = _nodes(beam, a, b)
     compliance = 0.0
-    for x, w in zip(xs, ws):
+    for x, w in zip(xs, ws, strict=True):
         sec, e, g, _ = _material(beam, float(x))
         compliance += w / f(sec, e, g)
     return float((b - a) / compliance)

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Literal, Union
+from typing import Literal
 
 import numpy as np
 
@@ -246,4 +246,4 @@ class Tube:
         return {"outer_diameter": self.outer_diameter, "inner_diameter": self.inner_diameter}
 
 
-Section = Union[Rectangular, Circular, Tube]
+Section = Rectangular | Circular | Tube

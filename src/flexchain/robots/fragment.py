@@ -132,7 +132,7 @@ def host_body(pieces: list[tuple[str, float, float, np.ndarray]], chain: Chain, 
         return chain.tip_frame, root_to_tip(chain)
     if s <= 0.0:
         return None, np.zeros(3)
-    for name, start, piece, origin in reversed(pieces):
+    for name, start, _, origin in reversed(pieces):
         if s >= start * (1.0 - 1e-12):
             return name, origin
     name, _, _, origin = pieces[0]      # pragma: no cover - the first piece starts at the root

@@ -117,7 +117,7 @@ class MountResult:
             mass = (f"the link's mass kept ({self.distribution}), payload "
                     f"{self.payload_mass:.6g} kg added")
         moved = "".join(f"; {j} now hangs on {p!r}"
-                        for j, p in zip(self.reparented_joints, self.new_parents))
+                        for j, p in zip(self.reparented_joints, self.new_parents, strict=True))
         converted = (f"; continuous joints {', '.join(self.converted_joints)} written as "
                      "unbounded revolute joints" if self.converted_joints else "")
         return (f"{what} (names prefixed {self.prefix!r}); {mass}: total mass "

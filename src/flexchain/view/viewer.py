@@ -267,7 +267,7 @@ class Viewer:
         if not colors:
             return
         rgb = moment_colors(np.array(list(colors.values())), vmax if vmax > 0 else None)
-        for (k, _), c in zip(colors.items(), rgb):
+        for (k, _), c in zip(colors.items(), rgb, strict=True):
             geom = self._visual.geometryObjects[k]
             path = self._viz.getViewerNodeName(geom, pin.GeometryType.VISUAL)
             shape = self._viz.loadPrimitive(geom)
@@ -352,7 +352,7 @@ class Viewer:
             raise FlexchainError(f"speed = {speed!r} is invalid: expected a number > 0")
         start = time.perf_counter()
         t0 = float(trajectory.times[0])
-        for t, q in zip(trajectory.times, trajectory.q):
+        for t, q in zip(trajectory.times, trajectory.q, strict=True):
             lag = (float(t) - t0) / speed - (time.perf_counter() - start)
             if lag > 0:
                 time.sleep(lag)
@@ -380,7 +380,7 @@ class Viewer:
             with anim.at_frame(self._vis, k) as frame:
                 # the placements Pinocchio's display sends (it turns cylinders, which are
                 # along y in meshcat, in the object it loads, not in the transform)
-                for path, placement in zip(paths, vdata.oMg):
+                for path, placement in zip(paths, vdata.oMg, strict=True):
                     frame[path].set_transform(placement.homogeneous)
         self._vis.set_animation(anim, play=False)
         return frames
