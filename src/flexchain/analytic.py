@@ -96,7 +96,7 @@ def chain_tip_load_ratio(segments: int, layout: str) -> float:
     raise SpecError("layout", layout, "'hencky' or 'uniform'")
 
 
-# -- the elastica -----------------------------------------------------------------------------------
+# -- the elastica ----------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class ElasticaSolution:
     """Large-deflection shape of a cantilever in the x-z plane (world axes, SI units).
@@ -371,7 +371,7 @@ def elastica_tip_load(force: float, length: float, EI: float) -> EllipticTipLoad
     return EllipticTipLoad(axial, deflection, theta, strain, strain - force * deflection)
 
 
-# -- Euler-Bernoulli vibration -----------------------------------------------------------------------
+# -- Euler-Bernoulli vibration ---------------------------------------------------------------------
 #: βₙL of the uniform clamped-free beam (first four roots of 1 + cos λ cosh λ = 0).
 CANTILEVER_BETA_L = (1.87510407, 4.69409113, 7.85475744, 10.99554073)
 

@@ -85,7 +85,8 @@ def paper_table() -> list[PaperRow]:
     for n, y_p, big_y_p, th_p in PAPER_TABLE:
         y = w * (n * ell) ** 3 / (3.0 * ei)
         big_y = y - prev
-        rows.append(PaperRow(n, y, big_y, math.degrees(math.atan(big_y / ell)), (y_p, big_y_p, th_p)))
+        rows.append(PaperRow(n, y, big_y, math.degrees(math.atan(big_y / ell)),
+                             (y_p, big_y_p, th_p)))
         prev = y
     return rows
 
@@ -106,6 +107,7 @@ def errata() -> list[Erratum]:
     e_used = PAPER["E_used_N_per_mm2"]
     i_true = PAPER["width_mm"] * PAPER["thickness_mm"] ** 3 / 12.0
     ei_true = e_used * i_true
+    ei_si = ei_true * 1e-6      # N·m²
     out = [
         Erratum("modulus", "Young's modulus in the problem statement",
                 f"{PAPER['E_stated_GPa']:g} GPa", "200 GPa (= 2×10⁵ N/mm², the value the "
@@ -121,10 +123,10 @@ def errata() -> list[Erratum]:
                 "10× too large EI"),
         Erratum("consistent_reading", "which reading gives the 62.5 mm",
                 "62.56 mm from W = 20 N, EI = 13.32×10⁶ N·mm²",
-                f"P = 2 N, EI = {ei_true * 1e-6:.4f} N·m² gives PL³/3EI = "
-                f"{analytic.tip_load_deflection(2.0, 0.5, ei_true * 1e-6) * 1e3:.4f} mm; "
+                f"P = 2 N, EI = {ei_si:.4f} N·m² gives PL³/3EI = "
+                f"{analytic.tip_load_deflection(2.0, 0.5, ei_si) * 1e3:.4f} mm; "
                 f"P = 0.2 kg × g gives "
-                f"{analytic.tip_load_deflection(0.2 * STANDARD_GRAVITY, 0.5, ei_true * 1e-6) * 1e3:.2f} mm",
+                f"{analytic.tip_load_deflection(0.2 * STANDARD_GRAVITY, 0.5, ei_si) * 1e3:.2f} mm",
                 "both errors (W 10× too large, EI 10× too large) cancel"),
         Erratum("method", "the link deflections y_n", "y_n = W(n·l)³/3EI, the tip deflection "
                 "of a shorter cantilever of length n·l",
@@ -259,8 +261,10 @@ def reproduce(segments: int = 50) -> PaperReport:
 def format_report(report: PaperReport) -> str:
     """The report as text (what ``flexchain paper`` prints)."""
     lines = ["The seed paper's worked example: 500 x 80 x 1 mm steel strip, 50 links of 10 mm",
-             "", "Table recomputed with the paper's formulas (W = 20, EI = 13.32e6 N·mm², mm, deg):",
-             f"{'n':>3} {'y_n':>9} {'printed':>9} {'Y_n':>8} {'printed':>9} {'θ_n':>8} {'printed':>9}"]
+             "",
+             "Table recomputed with the paper's formulas (W = 20, EI = 13.32e6 N·mm², mm, deg):",
+             f"{'n':>3} {'y_n':>9} {'printed':>9} {'Y_n':>8} {'printed':>9} {'θ_n':>8} "
+             f"{'printed':>9}"]
     flagged = {e.key.split("_")[0] for e in report.errata if e.key.startswith("row")}
     for r in report.table:
         mark = "  <- erratum" if f"row{r.n}" in flagged else ""
@@ -275,7 +279,8 @@ def format_report(report: PaperReport) -> str:
               f"  (P = 0.2 kg × g instead:     {c['tip_deflection_0.2kg_g'] * 1e3:9.4f} mm)",
               f"  elastica (exact)             {el['tip_deflection'] * 1e3:9.4f} mm, "
               f"tip angle {math.degrees(el['tip_angle']):.4f}°, shortening "
-              f"{el['shortening'] * 1e3:.4f} mm; linear theory is {100 * el['linear_error']:+.2f} % off"]
+              f"{el['shortening'] * 1e3:.4f} mm; linear theory is "
+              f"{100 * el['linear_error']:+.2f} % off"]
     lines += ["", "The deflection curve: the paper's y_n = W(n·l)³/3EI against the beam's "
               "y(x) = Px²(3L − x)/6EI and slope Px(2L − x)/2EI (P = 2 N, EI = 1.3333 N·m²):",
               f"  {'x (mm)':>7} {'paper (mm)':>11} {'beam (mm)':>10} {'slope (deg)':>12}"]
@@ -285,17 +290,22 @@ def format_report(report: PaperReport) -> str:
                      f"{analytic.tip_load_curve(x, force, length, ei) * 1e3:>10.4f} "
                      f"{math.degrees(force * x * (2 * length - x) / (2 * ei)):>12.4f}")
     for layout, res in report.chain.items():
-        lines.append(f"  chain, {layout:<8} N = {len(report.table)}    {res['tip_deflection'] * 1e3:9.4f} mm, "
+        lines.append(f"  chain, {layout:<8} N = {len(report.table)}    "
+                     f"{res['tip_deflection'] * 1e3:9.4f} mm, "
                      f"tip angle {math.degrees(res['tip_angle']):.4f}° "
-                     f"({100 * (res['tip_deflection'] / el['tip_deflection'] - 1):+.3f} % vs elastica)")
+                     f"({100 * (res['tip_deflection'] / el['tip_deflection'] - 1):+.3f} % "
+                     "vs elastica)")
+    literal = report.rotation_literal
     lines += ["", "Rotation composition ⁰R₅₀ = ⁰R₁ ¹R₂ … ⁴⁹R₅₀:",
               f"  paper's absolute angles composed literally: rotation by "
-              f"{math.degrees(math.atan2(report.rotation_literal[1, 0], report.rotation_literal[0, 0])):.4f}° (mod 360)",
+              f"{math.degrees(math.atan2(literal[1, 0], literal[0, 0])):.4f}° (mod 360)",
               f"  forward kinematics of the chain with relative angles: rotation by "
               f"{math.degrees(pin.log3(report.rotation_fk)[1]):.4f}° = θ₅₀, tip down "
               f"{report.fk_tip_deflection_mm:.4f} mm",
-              f"  printed ⁰R₁₀ = {PAPER['R_printed'][0][:2]}, {PAPER['R_printed'][1][:2]} (not orthogonal)",
-              "", "Link transform E (eq. 3) from the chain's static solution, exact vs small-angle (eq. 4):"]
+              f"  printed ⁰R₁₀ = {PAPER['R_printed'][0][:2]}, {PAPER['R_printed'][1][:2]} "
+              "(not orthogonal)",
+              "", "Link transform E (eq. 3) from the chain's static solution, exact vs small-angle "
+              "(eq. 4):"]
     for name, mat in (("exact", report.link_transform_exact),
                       ("small-angle", report.link_transform_small_angle)):
         lines.append(f"  {name}:")

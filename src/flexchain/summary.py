@@ -1,4 +1,5 @@
-"""Short ``repr`` for result dataclasses: shapes and a few numbers, never whole arrays (internal)."""
+"""Short ``repr`` for result dataclasses: shapes and a few numbers, never whole arrays
+(internal)."""
 
 from __future__ import annotations
 

@@ -97,7 +97,8 @@ def vector(name: str, value: Any, size: int, unit: str) -> np.ndarray:
     try:
         a = np.asarray(value, dtype=float)
     except (TypeError, ValueError) as exc:
-        raise InputShapeError(f"{name} must be a vector of {size} numbers ({unit}): {exc}") from None
+        raise InputShapeError(f"{name} must be a vector of {size} numbers ({unit}): "
+                              f"{exc}") from None
     if a.shape != (size,):
         raise InputShapeError(
             f"{name} has shape {a.shape}, expected ({size},) ({unit})"

@@ -2,10 +2,11 @@
 
 Used only when asked for: ``simulate(duration, rtol=…, horizon=True)`` (off by default, since it
 loosens the end of the run: see "What it costs" below). The measure it optimizes is the RMS of
-the error over the whole run, not the error at each step. On a resolved vibration the error a second-order step leaves in the state is a
-phase error, and a phase error made at time s is carried by every later sample: an error made
-early costs more than one made late. This module gives the local tolerance's weight w(s/T) that
-spends a given number of steps best for that RMS, and its normalization.
+the error over the whole run, not the error at each step. On a resolved vibration the error a
+second-order step leaves in the state is a phase error, and a phase error made at time s is
+carried by every later sample: an error made early costs more than one made late. This module
+gives the local tolerance's weight w(s/T) that spends a given number of steps best for that RMS,
+and its normalization.
 
 Derivation (one mode of frequency ω, amplitude A, run of length T, step h(s)):
 

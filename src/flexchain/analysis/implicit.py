@@ -36,8 +36,8 @@ __all__ = ["ImplicitDriver", "DEFAULT_RHO_INF", "LOCAL_SAFETY", "JUMP_TRIGGER", 
 DEFAULT_RHO_INF = 0.7
 #: The local error tolerance is this fraction of rtol of the motion's size (with ``horizon``,
 #: times the weight of flexchain.analysis.horizon), so that the tip RMS error of the dynamics
-#: benchmarks' runs (a few first-mode periods) stays within ~3× rtol at rtol 1e-3 (measured 0.5–2.6×; up to 5.6×
-#: at 1e-4: benchmarks/bench_dynamics_steps.py, benchmarks/RESULTS.md).
+#: benchmarks' runs (a few first-mode periods) stays within ~3× rtol at rtol 1e-3 (measured
+#: 0.5–2.6×; up to 5.6× at 1e-4: benchmarks/bench_dynamics_steps.py, benchmarks/RESULTS.md).
 LOCAL_SAFETY = 0.015
 #: Error-controlled steps look for a jump of the inputs inside a step (and end the step on it)
 #: when the error that holding the inputs over the step can leave exceeds this fraction of the
@@ -60,8 +60,8 @@ class ImplicitDriver:
     MAX_CUT_DEPTH = 8
 
     def __init__(self, fm: ChainModel, rec: Recorder, inputs: Inputs,
-                 scheme: GeneralizedAlpha, follower: bool, tol: float, newton: bool, max_iterations: int,
-                 energy_tol: float = ENERGY_TOL) -> None:
+                 scheme: GeneralizedAlpha, follower: bool, tol: float, newton: bool,
+                 max_iterations: int, energy_tol: float = ENERGY_TOL) -> None:
         self.fm, self.rec, self.inputs = fm, rec, inputs
         self.solver = StepSolver(fm, scheme, follower, tol, newton, max_iterations)
         self.held = Held(inputs, scheme.alpha_f)
@@ -98,13 +98,15 @@ class ImplicitDriver:
             f"even cut {2**depth} times (to {h:.3g} s)")
         if self.energy_failed and self.guard.last_kind == "balance":
             return (f"every implicit step {cut} converged to a state whose energy since the start "
-                    f"exceeds the inputs' work by {self.guard.last_gain:.3g} of the motion's energy "
+                    f"exceeds the inputs' work by {self.guard.last_gain:.3g} of the motion's "
+                    "energy "
                     "(small gains that added up, for example spurious roots of the step "
                     f"equations; allowed: {self.guard.balance_limit:.3g} with energy_tol = "
                     f"{self.guard.tol:.3g})")
         if self.energy_failed:
             return (f"every implicit step {cut} converged to a state that gained "
-                    f"{self.guard.last_gain:.3g} of the motion's energy beyond the inputs' work (for "
+                    f"{self.guard.last_gain:.3g} of the motion's energy beyond the inputs' work "
+                    "(for "
                     "example a spurious root of the step equations; allowed: "
                     f"{self.guard.limit:.3g} with energy_tol = {self.guard.tol:.3g})")
         return f"the implicit step did not converge {cut}"
@@ -254,10 +256,10 @@ class ImplicitDriver:
         so that the stiff end modes the step leaves unresolved (and damps, for ρ∞ < 1) do not
         drive the step size. A step is accepted when ‖e‖ ≤ (LOCAL_SAFETY·rtol·S + atol)·w
         (S: the largest mass-weighted size of q − q_ref and q − q₀ met so far, and of
-        ``motion`` if given, rad; w = 1, or
-        with ``horizon`` the weight w(t/T) of :mod:`flexchain.analysis.horizon`, T = ``duration``: 1 at
-        the start, 1.47 at 0.6 T, 2.44 at 0.8 T, 4.33 at 0.9 T, 8 from 0.95 T on); the next step
-        follows Gustafsson's PI controller, within [SHRINK, GROW]× the last, never growing
+        ``motion`` if given, rad; w = 1, or with ``horizon`` the weight w(t/T) of
+        :mod:`flexchain.analysis.horizon`, T = ``duration``: 1 at the start, 1.47 at 0.6 T,
+        2.44 at 0.8 T, 4.33 at 0.9 T, 8 from 0.95 T on); the next step follows Gustafsson's PI
+        controller, within [SHRINK, GROW]× the last, never growing
         right after a rejection, and unchanged where the proposed growth is within DEADBAND.
         With ``horizon`` instead: a step is accepted up to SMOOTH_ACCEPT (2) × that tolerance
         (late in the run up to 16× the start's), and the next step is SMOOTH_SAFETY ×

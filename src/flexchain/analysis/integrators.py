@@ -1,4 +1,5 @@
-"""The converged implicit step: generalized-α (Chung–Hulbert) in Arnold–Brüls form, O(N) per iteration.
+"""The converged implicit step: generalized-α (Chung–Hulbert) in Arnold–Brüls form, O(N) per
+iteration.
 
 One step from tₙ to tₙ₊₁ = tₙ + h solves the full nonlinear equations of motion at tₙ₊₁,
 
@@ -69,7 +70,8 @@ class GeneralizedAlpha:
 
     @classmethod
     def from_rho(cls, rho_inf: float) -> GeneralizedAlpha:
-        """Parameters of the second-order, optimally dissipative scheme of Chung & Hulbert (1993)."""
+        """Parameters of the second-order, optimally dissipative scheme of Chung & Hulbert
+        (1993)."""
         r = float(rho_inf)
         am = (2.0 * r - 1.0) / (r + 1.0)
         af = r / (r + 1.0)
@@ -206,7 +208,8 @@ class StepSolver:
             if w is None:
                 a = fm.algorithms.aba(fm.model, fm.data, q, v, drive)
             else:
-                a = fm.algorithms.aba(fm.model, fm.data, q, v, drive, fm.tip_forces(q, w, self.follower))
+                a = fm.algorithms.aba(fm.model, fm.data, q, v, drive,
+                                      fm.tip_forces(q, w, self.follower))
         finally:
             fm.model.armature = fm.armature.copy()
         return StepState(q.copy(), v.copy(), qdd, a)
@@ -297,7 +300,8 @@ class StepSolver:
             if w is None:
                 x = fm.algorithms.aba(model, data, s.q, s.v, drive)
             else:
-                x = fm.algorithms.aba(model, data, s.q, s.v, drive, fm.tip_forces(s.q, w, self.follower))
+                x = fm.algorithms.aba(model, data, s.q, s.v, drive,
+                                      fm.tip_forces(s.q, w, self.follower))
         finally:
             model.armature = fm.armature.copy()
         self.counters.iterations += 1
@@ -319,7 +323,8 @@ class StepSolver:
                 if w is None:
                     x_new = fm.algorithms.aba(model, data, q1, v1, drive)
                 else:
-                    x_new = fm.algorithms.aba(model, data, q1, v1, drive, fm.tip_forces(q1, w, self.follower))
+                    x_new = fm.algorithms.aba(model, data, q1, v1, drive,
+                                              fm.tip_forces(q1, w, self.follower))
                 self.counters.iterations += 1
                 change = cb * float(np.abs(x_new - x).max())     # preconditioned residual, rad
                 x = x_new

@@ -82,7 +82,8 @@ class StaticLoad:
     def potential(self, q: np.ndarray) -> float:
         """W(q): gravity potential − f·p_tip at the full load, J (conservative loads only)."""
         fm = self.fm
-        w = float(fm.algorithms.computePotentialEnergy(fm.model, fm.data, q))  # runs forward kinematics
+        # computePotentialEnergy runs forward kinematics
+        w = float(fm.algorithms.computePotentialEnergy(fm.model, fm.data, q))
         if self.has_wrench:
             w -= float(self.force @ self._tip_point())
         return w

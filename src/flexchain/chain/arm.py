@@ -1,4 +1,5 @@
-"""The chain of an :class:`~flexchain.description.arm.Arm`: its links' chains joined by driven joints."""
+"""The chain of an :class:`~flexchain.description.arm.Arm`: its links' chains joined by driven
+joints."""
 
 from __future__ import annotations
 

@@ -1,9 +1,9 @@
 """The discretized chain: rigid bodies and joints, as plain immutable data (SI units).
 
-This is the stage between the spec (:class:`~flexchain.description.link.FlexibleLink`) and the URDF text.
-It is pure NumPy: no Pinocchio, no XML. The URDF template renders a :class:`Chain` one element
-per body and joint, so later chain kinds (driven hubs, multi-link arms, 3-D bending and torsion)
-only need to produce more bodies and joints.
+This is the stage between the spec (:class:`~flexchain.description.link.FlexibleLink`) and the
+URDF text. It is pure NumPy: no Pinocchio, no XML. The URDF template renders a :class:`Chain` one
+element per body and joint, so later chain kinds (driven hubs, multi-link arms, 3-D bending and
+torsion) only need to produce more bodies and joints.
 """
 
 from __future__ import annotations
@@ -165,8 +165,8 @@ def discretize(link: FlexibleLink, name: str = "flexchain") -> Chain:
     Returns
     -------
     Chain
-        Bodies ``{prefix}base`` (world-fixed), optionally ``{prefix}hub_link`` (on the actuated joint
-        ``{prefix}hub``), ``{prefix}clamp`` (the beam piece held rigidly by the clamp; zero
+        Bodies ``{prefix}base`` (world-fixed), optionally ``{prefix}hub_link`` (on the actuated
+        joint ``{prefix}hub``), ``{prefix}clamp`` (the beam piece held rigidly by the clamp; zero
         length in the uniform layout), ``{prefix}seg1..N`` and ``{prefix}tip`` (the payload, at
         the free end); joints ``{prefix}j1..N`` about the bending axis with k = E·I/l, and
         fixed joints to the clamp and the tip. A spatial link has at each node the joints
@@ -280,8 +280,10 @@ def append_link(link: FlexibleLink, bodies: list[Body], joints: list[Joint], roo
     return tip
 
 
-def _piece_properties(link: FlexibleLink, start: float, end: float) -> tuple[float, float, np.ndarray]:
-    """(mass kg, COM m from the piece start, principal inertia kg·m²) of the beam on [start, end]."""
+def _piece_properties(link: FlexibleLink, start: float,
+                      end: float) -> tuple[float, float, np.ndarray]:
+    """(mass kg, COM m from the piece start, principal inertia kg·m²) of the beam on
+    [start, end]."""
     beam, length = link.beam, end - start
     if isinstance(beam, Beam):
         mass = beam.mass_per_length * length
@@ -393,7 +395,8 @@ def _planar_matrices(link: FlexibleLink, piece_len: np.ndarray,
     x = link.joint_positions()
     starts = np.concatenate(([0.0], x))
     # Bodies: piece k (k = 0 the clamp piece) starts at x[k-1] (0 for the clamp), then the payload.
-    props = [_piece_properties(link, float(a), float(a + ell)) if ell > 0 else (0.0, 0.0, np.zeros(3))
+    props = [_piece_properties(link, float(a), float(a + ell)) if ell > 0
+             else (0.0, 0.0, np.zeros(3))
              for a, ell in zip(starts, piece_len, strict=True)]
     masses = np.array([m for m, _, _ in props])
     com = starts + np.array([c for _, c, _ in props])

@@ -1,12 +1,13 @@
 """The kinematic tree every exporter writes: a :class:`~flexchain.chain.chain.Chain` seen as a tree.
 
 The exporters (MJCF, SDFormat) need the same few things from a chain whatever it came from (a
-:class:`~flexchain.description.link.FlexibleLink`, an already discretized :class:`~flexchain.chain.chain.Chain`, or a
-flexchain URDF read back): the bodies with their masses, centres of mass and inertias, the joints
-with their placement, axis, spring stiffness k_i, reference q_ref,i and damping d_i, and which
-joints are driven. :class:`Tree` holds exactly that, in parent-before-child order, with every
-placement as a rotation and a translation (so joints with an ``rpy`` origin, as multi-link arms
-and spatial links have, are carried through unchanged). Pure NumPy; SI units.
+:class:`~flexchain.description.link.FlexibleLink`, an already discretized
+:class:`~flexchain.chain.chain.Chain`, or a flexchain URDF read back): the bodies with their
+masses, centres of mass and inertias, the joints with their placement, axis, spring stiffness
+k_i, reference q_ref,i and damping d_i, and which joints are driven. :class:`Tree` holds exactly
+that, in parent-before-child order, with every placement as a rotation and a translation (so
+joints with an ``rpy`` origin, as multi-link arms and spatial links have, are carried through
+unchanged). Pure NumPy; SI units.
 """
 
 from __future__ import annotations
@@ -22,8 +23,8 @@ import scipy.linalg
 from flexchain.chain.chain import Body, Chain, Joint
 from flexchain.errors import ExportError
 
-__all__ = ["Tree", "chain_tree", "tip_frame_pose", "pose_text", "rpy_matrix", "matrix_rpy", "lump_fixed",
-           "LumpedBody"]
+__all__ = ["Tree", "chain_tree", "tip_frame_pose", "pose_text", "rpy_matrix", "matrix_rpy",
+           "lump_fixed", "LumpedBody"]
 
 Vec3 = tuple[float, float, float]
 
@@ -45,10 +46,10 @@ def matrix_rpy(rot: np.ndarray) -> np.ndarray:
     column of Rz(yaw)ᵀ·R, and roll and pitch are read from that matrix, Ry(pitch)·Rx(roll), so
     the angles give back R to rounding for every rotation, including pitch = ±90° (gimbal lock,
     where only roll ∓ yaw is defined and the yaw comes from rounding noise: any yaw is exact
-    there, as roll absorbs it) and poses within 1e-7 of it. scipy's ``as_euler`` treats the latter as gimbal lock
-    too, warns, and drops the third angle, which misplaces the frame by up to the distance to
-    the lock (2e-8 rad at 1e-8 from it; URDF origins such as ``rpy="0 1.570796327 0"`` are
-    there).
+    there, as roll absorbs it) and poses within 1e-7 of it. scipy's ``as_euler`` treats the
+    latter as gimbal lock too, warns, and drops the third angle, which misplaces the frame by up
+    to the distance to the lock (2e-8 rad at 1e-8 from it; URDF origins such as
+    ``rpy="0 1.570796327 0"`` are there).
     """
     r = np.asarray(rot, dtype=float)
     if np.allclose(r, np.eye(3), rtol=0.0, atol=1e-15):
@@ -223,7 +224,8 @@ class Tree:
             chol = scipy.linalg.cholesky(mass, lower=True)
         except np.linalg.LinAlgError:
             raise ExportError("cannot choose a time step: the joint-space mass matrix at q = 0 is "
-                              "singular (a joint moves no mass or inertia); pass timestep=") from None
+                              "singular (a joint moves no mass or inertia); pass timestep="
+                              ) from None
         # largest eigenvalue of L⁻¹ K L⁻ᵀ (K diagonal): dense up to 60 joints, Lanczos above
         if k.size <= 60:
             inv = scipy.linalg.solve_triangular(chol, np.eye(k.size), lower=True)

@@ -3,10 +3,10 @@
 The seed paper's kinematics T = A₁E₁A₂E₂… is a chain of rigid joint motions Aᵢ and link
 deformations Eᵢ. An :class:`Arm` is that sequence, from the base outwards: each
 :class:`DrivenJoint` is an actuated revolute joint (the Aᵢ), each link is a :class:`RigidLink` or
-a :class:`~flexchain.description.link.FlexibleLink` (whose chain of elastic joints is the Eᵢ). A link that
-follows another link without a joint in between is bolted to its end. The whole arm becomes one
-URDF: driven joints carry the user's names and no spring; elastic joints carry their link's
-``name_prefix`` and a ``<gazebo>`` spring; the ``<flexchain><arm>`` metadata lists the parts.
+a :class:`~flexchain.description.link.FlexibleLink` (whose chain of elastic joints is the Eᵢ).
+A link that follows another link without a joint in between is bolted to its end. The whole arm
+becomes one URDF: driven joints carry the user's names and no spring; elastic joints carry their
+link's ``name_prefix`` and a ``<gazebo>`` spring; the ``<flexchain><arm>`` metadata lists the parts.
 """
 
 from __future__ import annotations

@@ -61,7 +61,8 @@ class Beam:
                 ("youngs_modulus", e, e * sec.I_z, "E·I_z (N·m²)"),
                 ("shear_modulus", g, g * sec.J, "G·J (N·m²)"),
                 ("density", self.density, self.density * sec.area, "ρ·A (kg/m)"),
-                ("length", self.length, self.density * sec.area * self.length, "the mass ρ·A·L (kg)")):
+                ("length", self.length, self.density * sec.area * self.length,
+                 "the mass ρ·A·L (kg)")):
             if not (math.isfinite(product) and product > 0.0):
                 raise SpecError(field, value, f"a value for which {what} is a finite number > 0 "
                                 f"(got {product!r})")

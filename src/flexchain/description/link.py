@@ -72,7 +72,8 @@ class FlexibleLink:
     ----------
     beam : Beam, SteppedBeam or TaperedBeam
         The beam (length m, section, E Pa, ρ kg/m³); a stepped or tapered beam gives each joint
-        the stiffness of the beam length it stands for (see :mod:`flexchain.description.nonuniform`).
+        the stiffness of the beam length it stands for (see
+        :mod:`flexchain.description.nonuniform`).
     segments : int
         Number N of elastic joints (and of full-length rigid segments), >= 1.
     layout : {"hencky", "uniform"}
@@ -145,7 +146,8 @@ class FlexibleLink:
         if not isinstance(self.name_prefix, str) or (
                 self.name_prefix and not _NAME.match(self.name_prefix)):
             raise SpecError("name_prefix", self.name_prefix,
-                            "'' or a name of letters, digits, '_', '-', '.' not starting with a digit")
+                            "'' or a name of letters, digits, '_', '-', '.' not starting with a "
+                            "digit")
         if self.plane not in PLANES:
             raise SpecError("plane", self.plane, "one of " + ", ".join(map(repr, PLANES)))
         if self.hub is not None and not isinstance(self.hub, Hub):
@@ -226,8 +228,9 @@ class FlexibleLink:
         Returns
         -------
         numpy.ndarray
-            k_i = R_i / l with R_i the cell rigidity of :func:`flexchain.description.nonuniform.cell_rigidity`
-            (the compliance average l / ∫ ds/X over the cell; E·I/l for a uniform beam).
+            k_i = R_i / l with R_i the cell rigidity of
+            :func:`flexchain.description.nonuniform.cell_rigidity` (the compliance average
+            l / ∫ ds/X over the cell; E·I/l for a uniform beam).
         """
         if kind == "bend":
             kind = "bend_y" if self.plane == "vertical" else "bend_z"
@@ -301,7 +304,8 @@ def inertia6(field: str, value: Any) -> tuple[float, float, float, float, float,
         m = a
     else:
         raise SpecError(field, value, valid)
-    if not np.isfinite(m).all() or not np.allclose(m, m.T, rtol=0, atol=1e-15 + 1e-12 * abs(m).max()):
+    if not np.isfinite(m).all() or not np.allclose(m, m.T, rtol=0,
+                                                   atol=1e-15 + 1e-12 * abs(m).max()):
         raise SpecError(field, value, valid)
     scale = max(abs(m).max(), 1e-300)
     if np.linalg.eigvalsh(m).min() < -1e-12 * scale:

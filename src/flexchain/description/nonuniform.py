@@ -1,17 +1,17 @@
 """Non-uniform beams: pieces of different sections or materials, and linear tapers (SI units).
 
-A :class:`SteppedBeam` is a sequence of uniform :class:`~flexchain.description.beam.Beam` pieces laid end to
-end (a carbon tube with steel end fittings); a :class:`TaperedBeam` has its section dimensions
-varying linearly from the root to the tip. Both, and the uniform :class:`Beam`, answer the same
-questions through :func:`section_at` and the integrals below, which is all the discretization
-needs:
+A :class:`SteppedBeam` is a sequence of uniform :class:`~flexchain.description.beam.Beam` pieces
+laid end to end (a carbon tube with steel end fittings); a :class:`TaperedBeam` has its section
+dimensions varying linearly from the root to the tip. Both, and the uniform :class:`Beam`, answer
+the same questions through :func:`section_at` and the integrals below, which is all the
+discretization needs:
 
 - a joint's stiffness from the compliance of the beam length it stands for,
   ``k = 1 / ∫ ds / (E I(s))`` over that cell (the exact series sum of the cell's flexibility, so a
   cell that straddles a piece boundary gets the compliance of its two parts added, and a uniform
   beam gets back ``E I / l``);
-- a segment's mass, centre of mass and inertia from ``ρ A(s)``, ``ρ I_y(s)``, ``ρ I_z(s)`` integrated
-  over the segment, piece by piece.
+- a segment's mass, centre of mass and inertia from ``ρ A(s)``, ``ρ I_y(s)``, ``ρ I_z(s)``
+  integrated over the segment, piece by piece.
 
 The integrals use Gauss-Legendre quadrature on every sub-interval between piece boundaries
 (exact for the polynomial integrands of a stepped beam; for a taper's 1/EI(s) the error is far

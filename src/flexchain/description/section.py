@@ -236,7 +236,8 @@ class Tube:
         return self.outer_diameter
 
     def piece_inertia(self, mass: float, length: float) -> np.ndarray:
-        """Principal inertia (Ixx, Iyy, Izz) of a thick-walled tube piece about its centre, kg·m²."""
+        """Principal inertia (Ixx, Iyy, Izz) of a thick-walled tube piece about its centre,
+        kg·m²."""
         r2 = (self.outer_diameter**2 + self.inner_diameter**2) / 4.0
         transverse = mass * (3.0 * r2 + length**2) / 12.0
         return np.array([mass * r2 / 2.0, transverse, transverse])

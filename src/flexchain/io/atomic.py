@@ -64,8 +64,8 @@ def _resolve(path: str | os.PathLike[str], field: str) -> tuple[Path, os.stat_re
     if st is None:
         folder = real.parent
         if not folder.is_dir():
-            raise OutputFolderNotFoundError(f"{field} = {str(given)!r}: the folder {str(folder)!r} does "
-                                  "not exist")
+            raise OutputFolderNotFoundError(f"{field} = {str(given)!r}: the folder "
+                                            f"{str(folder)!r} does not exist")
     return real, st
 
 

@@ -85,8 +85,8 @@ _HUB_KEYS = ("inertia", "axis", "damping")
 
 
 def load_spec(path: str | os.PathLike[str]) -> FlexibleLink | Arm:
-    """Read a TOML spec file into a :class:`FlexibleLink` or an :class:`~flexchain.description.arm.Arm`
-    (see the module docstring)."""
+    """Read a TOML spec file into a :class:`FlexibleLink` or an
+    :class:`~flexchain.description.arm.Arm` (see the module docstring)."""
     p = Path(path)
     if p.is_dir():
         raise FileFormatError(f"spec file {str(p)!r} is a directory, not a TOML file")
@@ -102,7 +102,8 @@ def load_spec(path: str | os.PathLike[str]) -> FlexibleLink | Arm:
 
 
 def arm_from_dict(data: dict[str, Any]) -> Arm:
-    """Build an :class:`~flexchain.description.arm.Arm` from the parsed tables ``arm`` and ``part``."""
+    """Build an :class:`~flexchain.description.arm.Arm` from the parsed tables ``arm`` and
+    ``part``."""
     extra = sorted(set(data) - {"arm", "part"})
     if extra:
         raise SpecError(f"[{extra[0]}]", data[extra[0]], "only [arm] and [[part]] in an arm spec")

@@ -34,7 +34,8 @@ def _origin(el: Any, what: str) -> tuple[tuple[float, float, float], tuple[float
     origin = el.find("origin")
     if origin is None:
         return (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)
-    return _vec(origin.get("xyz"), f"{what} origin xyz"), _vec(origin.get("rpy"), f"{what} origin rpy")
+    return (_vec(origin.get("xyz"), f"{what} origin xyz"),
+            _vec(origin.get("rpy"), f"{what} origin rpy"))
 
 
 def _visual(el: Any, name: str, collision: bool) -> Visual | None:
@@ -65,7 +66,8 @@ def _body(el: Any) -> Body:
     if inertial is not None:
         com, rpy = _origin(inertial, f"inertial of link {name!r}")
         mass_el = inertial.find("mass")
-        mass = parse_float(None if mass_el is None else mass_el.get("value"), f"mass of link {name!r}")
+        mass = parse_float(None if mass_el is None else mass_el.get("value"),
+                           f"mass of link {name!r}")
         i_el = inertial.find("inertia")
         keys = ("ixx", "iyy", "izz", "ixy", "ixz", "iyz")
         values = [parse_float(None if i_el is None else i_el.get(k), f"{k} of link {name!r}", 0.0)

@@ -83,8 +83,8 @@ def urdf_string(item: FlexibleLink | Chain | Arm, robot_name: str = "flexchain",
     Parameters
     ----------
     item : FlexibleLink, Arm or Chain
-        What to write. A link is discretized first (:func:`flexchain.chain.chain.discretize`), an arm
-        by :func:`flexchain.chain.arm.discretize_arm`.
+        What to write. A link is discretized first (:func:`flexchain.chain.chain.discretize`), an
+        arm by :func:`flexchain.chain.arm.discretize_arm`.
     robot_name : str
         The ``<robot name>`` of a link (a chain or an arm carries its own).
     world : bool

@@ -64,7 +64,8 @@ def centerline(fm: ChainModel, q: Any) -> np.ndarray:
 
 
 def _root_point(fm: ChainModel) -> np.ndarray:
-    """World position of the clamp: the body frame fixed to the root (origin for generated files)."""
+    """World position of the clamp: the body frame fixed to the root (origin for generated
+    files)."""
     for f in fm.model.frames:
         if f.type == pin.FrameType.BODY and f.parentJoint == 0 and f.name in fm.frame_names:
             return f.placement.translation.copy()

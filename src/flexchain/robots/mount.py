@@ -6,9 +6,10 @@ and direction, found from the joint that carries the rest of the robot, and hang
 downstream on the deformed end. Both read robot URDFs as they come (xacro output, ``package://``
 and relative mesh paths, mimic joints — kept in the file; :func:`flexchain.load` treats them as
 independent and warns, see :mod:`flexchain.model.mimic` — fixed joints, branching trees), with the
-same hardened parser as :mod:`flexchain.io.urdf_read`, and return a :class:`MountResult`: the combined URDF text, which
-:func:`flexchain.load` turns into a :class:`~flexchain.FlexModel` whose actuated coordinates are
-the robot's own joints, plus an account of every name added and of the mass.
+same hardened parser as :mod:`flexchain.io.urdf_read`, and return a :class:`MountResult`: the
+combined URDF text, which :func:`flexchain.load` turns into a :class:`~flexchain.FlexModel` whose
+actuated coordinates are the robot's own joints, plus an account of every name added and of the
+mass.
 
 Every name flexchain adds (links, joints, materials, the flexible link's root) carries a prefix
 (``"flex_"`` unless the link has its own) and is checked against the robot's names. The robot's

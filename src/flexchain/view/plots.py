@@ -38,11 +38,13 @@ __all__ = ["deflection_figure", "convergence_figure", "modes_figure", "tip_figur
            "save_figure", "convergence_order"]
 
 
-def _figure(rows: int = 1, cols: int = 1, size: tuple[float, float] = (7.0, 4.2)) -> tuple[Any, Any]:
+def _figure(rows: int = 1, cols: int = 1,
+            size: tuple[float, float] = (7.0, 4.2)) -> tuple[Any, Any]:
     try:
         from matplotlib.figure import Figure
     except ImportError as exc:  # pragma: no cover - optional dependency
-        raise ImportError("flexchain.view.plots needs matplotlib: pip install 'flexchain[plot]'") from exc
+        raise ImportError("flexchain.view.plots needs matplotlib: "
+                          "pip install 'flexchain[plot]'") from exc
     fig = Figure(figsize=size, layout="constrained")   # no pyplot: no global state, Agg canvas
     axes = fig.subplots(rows, cols, squeeze=False)
     return fig, axes

@@ -300,7 +300,8 @@ class Viewer:
         x = np.linspace(0.0, length, 101)
         lines = {}
         if which in ("euler-bernoulli", "both"):
-            z = -(analytic.tip_load_curve(x, p, length, ei) + analytic.uniform_load_curve(x, w, length, ei))
+            z = -(analytic.tip_load_curve(x, p, length, ei)
+                  + analytic.uniform_load_curve(x, w, length, ei))
             lines["euler_bernoulli"] = (np.column_stack((x, np.zeros_like(x), z)), 0xD62728)
         if which in ("elastica", "both"):
             if w > 0 or force[0] or force[1]:
@@ -308,7 +309,8 @@ class Viewer:
                               stacklevel=3)
             else:
                 sol = analytic.elastica(length, ei, tip_force=(0.0, -p))
-                lines["elastica"] = (np.column_stack((sol.x, np.zeros_like(sol.x), sol.z)), 0x2CA02C)
+                lines["elastica"] = (np.column_stack((sol.x, np.zeros_like(sol.x), sol.z)),
+                                     0x2CA02C)
         for name, (pts, color) in lines.items():
             pts = pts + np.array([0.0, -0.6 * link.beam.section.extent_y, 0.0])  # in front
             self._vis[f"{OVERLAYS}/{name}"].set_object(
@@ -385,7 +387,7 @@ class Viewer:
         self._vis.set_animation(anim, play=False)
         return frames
 
-    # -- export -------------------------------------------------------------------------------------
+    # -- export ------------------------------------------------------------------------------------
     def static_html(self) -> str:
         """Self-contained HTML of the current scene (and animation), with a colour bar when
         the pieces are coloured by bending moment."""
@@ -400,7 +402,8 @@ class Viewer:
 
 
 def _colorbar_html(vmax: float, label: str) -> str:
-    stops = ", ".join(f"rgb({int(255 * r)},{int(255 * g)},{int(255 * b)}) {100 * i / (len(COLORMAP) - 1):.0f}%"
+    stops = ", ".join(f"rgb({int(255 * r)},{int(255 * g)},{int(255 * b)}) "
+                      f"{100 * i / (len(COLORMAP) - 1):.0f}%"
                       for i, (r, g, b) in enumerate(COLORMAP))
     return (
         '<div id="flexchain-colorbar" style="position:absolute;right:24px;top:24px;'
