@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import TypedDict
 
 import numpy as np
 import pinocchio as pin
@@ -49,8 +50,29 @@ PAPER_TABLE: tuple[tuple[int, float, float, float], ...] = (
     (49, 58.8833, 3.5320, 19.4532), (50, 62.5625, 3.6795, 20.2010),
 )
 
+class _Printed(TypedDict):
+    """The type of :data:`PAPER`: a number per key, the rotation matrix as rows."""
+
+    length_mm: float
+    width_mm: float
+    thickness_mm: float
+    links: int
+    link_mm: float
+    E_stated_GPa: float
+    E_used_N_per_mm2: float
+    payload_kg: float
+    W: float
+    I_mm4: float
+    EI_N_mm2: float
+    y_b_mm: float
+    y_1_mm: float
+    y_total_mm: float
+    ansys_mm: float
+    R_printed: tuple[tuple[float, float, float], ...]
+
+
 #: The paper's other printed numbers (its units: mm, N, N/mm², degrees).
-PAPER = {
+PAPER: _Printed = {
     "length_mm": 500.0, "width_mm": 80.0, "thickness_mm": 1.0, "links": 50, "link_mm": 10.0,
     "E_stated_GPa": 20.0, "E_used_N_per_mm2": 2e5, "payload_kg": 0.200, "W": 20.0,
     "I_mm4": 6.66, "EI_N_mm2": 13.32e6, "y_b_mm": 62.56, "y_1_mm": 0.0005,

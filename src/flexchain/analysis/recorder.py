@@ -8,6 +8,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import tqdm.auto
 
+from flexchain.analysis import modes
 from flexchain.analysis.implicit import DEFAULT_RHO_INF
 from flexchain.analysis.trajectory import StepStatistics, Trajectory
 from flexchain.errors import SimulationError
@@ -83,7 +84,8 @@ class Recorder:
         if hint is not None:
             pass
         elif self.integrator == "explicit":
-            critical = self.fm.critical_time_step()
+            with self.fm.gravity_scope():
+                critical = modes.critical_time_step(self.fm)
             hint = ("use a smaller dt (the explicit limit here is 2/ω_max = "
                     f"{critical:.3g} s) or integrator='implicit'")
         elif self.integrator in ("implicit", "newmark"):

@@ -78,8 +78,10 @@ class StepStatistics(Mapping[str, float]):
         unknown = sorted(set(values) - set(kinds))
         if unknown:
             raise TypeError(f"unknown step statistics {unknown}; known: {sorted(kinds)}")
-        return cls(**{k: None if v is None else int(v) if kinds[k] == "int" else float(v)
-                      for k, v in values.items()})
+        converted: dict[str, Any] = {
+            k: None if v is None else int(v) if kinds[k] == "int" else float(v)
+            for k, v in values.items()}
+        return cls(**converted)
 
     def as_dict(self) -> dict[str, float]:
         """The recorded fields (not None), ``{name: value}``."""
@@ -172,6 +174,7 @@ class Trajectory:
             with np.load(path, allow_pickle=False) as z:
                 info = dict(zip(z["info_keys"].tolist(), z["info_values"].tolist(), strict=True))
                 return cls(times=z["times"], q=z["q"], v=z["v"], tip_positions=z["tip_positions"],
-                           integrator=str(z["integrator"]), dt=float(z["dt"]), info=info)
+                           integrator=str(z["integrator"]), dt=float(z["dt"]),
+                           info=StepStatistics.from_mapping(info))
         except (KeyError, ValueError, OSError) as exc:
             raise FileFormatError(f"{str(path)!r} is not a flexchain trajectory: {exc}") from None

@@ -129,10 +129,10 @@ def gazebo_tree(tree: Tree) -> tuple[Tree, tuple[PointMass, ...]]:
     bodies = tree.bodies
     place = tree.world_placements()
     state: dict[str, _State] = {}
-    for b in tree.chain.bodies:
-        rot, pos = place[b.name]
-        state[b.name] = _State(b.mass, pos + rot @ np.asarray(b.com, dtype=float),
-                               rot @ inertia_matrix(b.inertia) @ rot.T)
+    for body in tree.chain.bodies:
+        rot, pos = place[body.name]
+        state[body.name] = _State(body.mass, pos + rot @ np.asarray(body.com, dtype=float),
+                                  rot @ inertia_matrix(body.inertia) @ rot.T)
     members: dict[str, list[str]] = {}
     for b, o in owner.items():
         members.setdefault(o, []).append(b)

@@ -275,7 +275,7 @@ def _check_scale(link: FlexibleLink) -> None:
 
     Checked here for a uniform beam; a stepped or tapered beam checks its own sections.
     """
-    if not link.uniform_beam:
+    if not isinstance(link.beam, Beam):      # not link.uniform_beam
         return
     k = link.joint_stiffness
     if not (math.isfinite(k) and k > 0.0):

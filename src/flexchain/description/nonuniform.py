@@ -20,6 +20,7 @@ below round-off at the cell sizes used).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -118,7 +119,9 @@ class TaperedBeam:
     shear_modulus: float | None = None
 
     def __post_init__(self) -> None:
-        ref = Beam(self.length, self.root, self.youngs_modulus, self.density, self.shear_modulus)
+        g = self.shear_modulus
+        ref = (Beam(self.length, self.root, self.youngs_modulus, self.density) if g is None
+               else Beam(self.length, self.root, self.youngs_modulus, self.density, g))
         if not isinstance(self.tip, type(self.root)):
             raise SpecError("tip", self.tip, f"a {type(self.root).__name__} section like root")
         object.__setattr__(self, "length", ref.length)
@@ -136,7 +139,8 @@ class TaperedBeam:
         """The section at arc length ``s`` (m): every dimension interpolated linearly."""
         u = min(max(s / self.length, 0.0), 1.0)
         a, b = self.root.parameters(), self.tip.parameters()
-        return type(self.root)(**{k: (1.0 - u) * a[k] + u * b[k] for k in a})
+        make: Callable[..., Section] = type(self.root)    # keyword dimensions, m
+        return make(**{k: (1.0 - u) * a[k] + u * b[k] for k in a})
 
     @property
     def mass(self) -> float:
@@ -237,8 +241,8 @@ def beam_from_parameters(params: dict[str, Any]) -> AnyBeam:
             raise SpecError("section", kind, "one of 'rectangular', 'circular', 'tube'")
         cls = kinds[kind]
         return TaperedBeam(float(params["length"]),
-                           cls(**{k: float(v) for k, v in params["root"].items()}),  # type: ignore[arg-type]
-                           cls(**{k: float(v) for k, v in params["tip"].items()}),  # type: ignore[arg-type]
+                           cls(**{k: float(v) for k, v in params["root"].items()}),
+                           cls(**{k: float(v) for k, v in params["tip"].items()}),
                            float(params["youngs_modulus"]), float(params["density"]),
                            float(params["shear_modulus"]))
     return Beam.from_parameters(params)

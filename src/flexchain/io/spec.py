@@ -57,6 +57,7 @@ from __future__ import annotations
 
 import os
 import tomllib
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -162,7 +163,9 @@ def _uniform_beam(beam_t: dict[str, Any], where: str, allow: tuple[str, ...] = (
     for key in geometry + _MATERIAL:
         if key not in beam_t:
             raise SpecError(f"[{where}].{key}", None, "present (SI units)")
-    make = {"rectangular": Beam.rectangular, "circular": Beam.circular, "tube": Beam.tube}[section]
+    makers: dict[str, Callable[..., Beam]] = {
+        "rectangular": Beam.rectangular, "circular": Beam.circular, "tube": Beam.tube}
+    make = makers[section]
     return make(*(beam_t[k] for k in geometry), beam_t["youngs_modulus"], beam_t["density"],
                 shear_modulus=beam_t.get("shear_modulus"),
                 poisson_ratio=beam_t.get("poisson_ratio"))

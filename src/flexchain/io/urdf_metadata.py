@@ -61,7 +61,7 @@ def _hub_spec(el: etree._Element | None) -> Hub | None:
     if el is None:
         return None
     return Hub(inertia=float(el.get("inertia", "nan")),
-               axis=el.get("axis", ""),  # type: ignore[arg-type]
+               axis=el.get("axis", ""),
                damping=float(el.get("damping", "0")))
 
 
@@ -97,16 +97,16 @@ def link_spec(el: etree._Element) -> FlexibleLink:
         return FlexibleLink(
             beam,
             segments=int(opt.get("segments", "0")),
-            layout=opt.get("layout", ""),  # type: ignore[arg-type]
+            layout=opt.get("layout", ""),
             tip_mass=float(opt.get("tip_mass", "0")),
             tip_inertia=(tuple(float(v) for v in opt["tip_inertia"].split())  # type: ignore[arg-type]
                          if "tip_inertia" in opt else None),
             damping_ratio=float(opt["damping_ratio"]) if "damping_ratio" in opt else None,
             joint_damping=joint_damping,
             name_prefix=opt.get("name_prefix", ""),
-            plane=opt.get("plane", "vertical"),  # type: ignore[arg-type]
+            plane=opt.get("plane", "vertical"),
             hub=_hub_spec(el.find("hub")),
-            bending=opt.get("bending", "planar"),  # type: ignore[arg-type]
+            bending=opt.get("bending", "planar"),
             axial=opt.get("axial", "false") == "true",
         )
     except (SpecError, ValueError, KeyError, TypeError) as exc:

@@ -55,7 +55,7 @@ def _visual(el: Any, name: str, collision: bool) -> Visual | None:
         size = (parse_float(shape.get("radius"), f"sphere radius of link {name!r}"),)
     else:
         return None  # meshes are not carried over
-    return Visual(shape.tag, size, xyz, rpy, material, collision)  # type: ignore[arg-type]
+    return Visual(shape.tag, size, xyz, rpy, material, collision)
 
 
 def _body(el: Any) -> Body:
@@ -77,7 +77,8 @@ def _body(el: Any) -> Body:
             rot = rpy_matrix(rpy)
             mat = rot @ np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]]) @ rot.T
             values = [mat[0, 0], mat[1, 1], mat[2, 2], mat[0, 1], mat[0, 2], mat[1, 2]]
-        inertia = tuple(float(v) for v in values)
+        ixx, iyy, izz, ixy, ixz, iyz = (float(v) for v in values)
+        inertia = (ixx, iyy, izz, ixy, ixz, iyz)
     visuals = [v for v in (_visual(x, name, False) for x in el.findall("visual")) if v]
     # a visual is also a collision when a <collision> has its shape, size and pose (flexchain
     # writes one beside each beam piece's visual, whatever the material's prefix)
@@ -85,7 +86,7 @@ def _body(el: Any) -> Body:
                   (_visual(x, name, True) for x in el.findall("collision")) if c}
     visuals = [Visual(v.shape, v.size, v.origin, v.rpy, v.material, True)
                if (v.shape, v.size, v.origin, v.rpy) in collisions else v for v in visuals]
-    return Body(name, mass, com, inertia, tuple(visuals))  # type: ignore[arg-type]
+    return Body(name, mass, com, inertia, tuple(visuals))
 
 
 def _limits(el: Any, name: str) -> dict[str, float]:

@@ -151,7 +151,7 @@ def triple_attr(el: etree._Element, attr: str) -> tuple[float, float, float]:
         raise URDFError(f"<origin {attr}={el.get(attr)!r}> is not three numbers") from None
     if len(values) != 3 or not all(math.isfinite(v) for v in values):
         raise URDFError(f"<origin {attr}={el.get(attr)!r}> is not three finite numbers")
-    return values  # type: ignore[return-value]
+    return values
 
 
 def set_origin(joint: etree._Element, pose: pin.SE3) -> None:

@@ -39,7 +39,7 @@ def check_zmq_url(zmq_url: str, timeout: float = 3.0) -> None:
     m = _ZMQ_URL.match(zmq_url)
     if m and m.group(3) is not None and not 0 < int(m.group(3)) < 65536:
         raise SpecError("zmq_url", zmq_url, "a port in 1..65535")
-    context = zmq.Context.instance()
+    context: zmq.Context[zmq.Socket[bytes]] = zmq.Context.instance()
     sock = context.socket(zmq.REQ)
     sock.setsockopt(zmq.LINGER, 0)
     sock.setsockopt(zmq.RCVTIMEO, int(timeout * 1000))
@@ -72,7 +72,7 @@ def _window_class() -> type:
     import zmq
     from meshcat.visualizer import ViewerWindow
 
-    class ProcessWindow(ViewerWindow):  # type: ignore[misc]
+    class ProcessWindow(ViewerWindow):
         @property
         def context(self) -> Any:
             return zmq.Context.instance()

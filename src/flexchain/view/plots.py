@@ -19,6 +19,7 @@ import numpy as np
 from flexchain import analytic
 from flexchain.analysis import modes as modes_mod
 from flexchain.analysis import statics
+from flexchain.description.beam import Beam
 from flexchain.io.atomic import write_bytes_atomic
 from flexchain.io.urdf_read import read_urdf
 from flexchain.io.urdf_write import urdf_string
@@ -32,7 +33,6 @@ if TYPE_CHECKING:  # pragma: no cover
     from flexchain.analysis.modes import Modes
     from flexchain.analysis.statics import StaticResult
     from flexchain.analysis.trajectory import Trajectory
-    from flexchain.description.beam import Beam
 
 __all__ = ["deflection_figure", "convergence_figure", "modes_figure", "tip_figure",
            "save_figure", "convergence_order"]
@@ -72,6 +72,7 @@ def deflection_figure(model: ChainModel, result: StaticResult) -> Figure:
     ax.plot(line[:, 0] * 1e3, -line[:, 2] * 1e3, "o-", ms=3, lw=1.2, label="chain (joints and tip)")
     link = model.link
     length, ei = link.beam.length, link.flexural_rigidity
+    assert isinstance(link.beam, Beam)       # flexural_rigidity refuses the other kinds
     p = -float(result.tip_force[2]) + (link.tip_mass * STANDARD_GRAVITY if result.gravity else 0.0)
     w = link.beam.mass_per_length * STANDARD_GRAVITY if result.gravity else 0.0
     x = np.linspace(0.0, length, 201)
@@ -91,7 +92,7 @@ def deflection_figure(model: ChainModel, result: StaticResult) -> Figure:
     return fig
 
 
-def convergence_order(n: Sequence[int], errors: Sequence[float]) -> float:
+def convergence_order(n: Sequence[int], errors: Sequence[float] | np.ndarray) -> float:
     """Least-squares slope of log|error| against log N (the convergence order is −slope)."""
     slope = np.polyfit(np.log(np.asarray(n, dtype=float)), np.log(np.abs(errors)), 1)[0]
     return float(-slope)

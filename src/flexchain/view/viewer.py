@@ -30,6 +30,7 @@ import pinocchio as pin
 
 from flexchain import analytic
 from flexchain.analysis.load_frame import link_alone
+from flexchain.description.beam import Beam
 from flexchain.errors import FlexchainError
 from flexchain.io.atomic import write_text_atomic
 from flexchain.units import STANDARD_GRAVITY
@@ -292,6 +293,7 @@ class Viewer:
                           stacklevel=3)
             return
         link = fm.links[0]
+        assert isinstance(link.beam, Beam)       # link.uniform_beam, checked above
         length, ei = link.beam.length, link.flexural_rigidity
         force = np.zeros(3) if tip_force is None else np.asarray(tip_force, dtype=float)
         with_gravity = (tip_force is None) if gravity is None else gravity
