@@ -107,3 +107,15 @@ def test_a_link_on_its_own_hub_is_alone_and_an_arm_is_not(hub: fc.Hub | None) ->
     assert s["link_alone"] is True
     arm = _arm(5)
     assert static_summary(arm, arm.static_equilibrium(gravity=False))["link_alone"] is False
+
+
+def test_a_stepped_link_has_no_uniform_beam_theory_but_its_own_displacements() -> None:
+    stepped = fc.SteppedBeam((fc.Beam.circular(0.25, 0.01, youngs_modulus=70e9, density=2700.0),
+                              fc.Beam.circular(0.25, 0.008, youngs_modulus=70e9,
+                                               density=2700.0)))
+    fm = fc.build(fc.FlexibleLink(stepped, segments=10))
+    eq = fm.static_equilibrium(tip_force=(0.0, 0.0, -0.01), gravity=False)
+    s = static_summary(fm, eq)
+    assert s["euler_bernoulli_local"] is None and s["euler_bernoulli_deflection"] is None
+    assert s["euler_bernoulli_along_load"] is None
+    assert s["link_end_displacement_local"][2] < 0.0 and s["tip_displacement_along_load"] > 0.0

@@ -23,6 +23,7 @@ import numpy as np
 import pinocchio as pin
 
 from flexchain.chain.chain import node_joints
+from flexchain.description.beam import Beam
 from flexchain.errors import URDFError
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -70,8 +71,8 @@ def static_summary(fm: ChainModel, eq: StaticResult) -> dict[str, Any]:
         axes), ``deflection`` (perpendicular to the link, m), ``shortening`` (along it, m),
         ``euler_bernoulli_local`` (m, link axes), ``euler_bernoulli_deflection`` (m) and
         ``euler_bernoulli_along_load`` (m; these three are None when the tip frame is part-way
-        along the link), and ``link_alone`` (the model is the link and nothing else). A tip
-        frame on another branch of a robot does not load the link.
+        along the link or the beam is stepped or tapered), and ``link_alone`` (the model is the
+        link and nothing else). A tip frame on another branch of a robot does not load the link.
     """
     link = _link_of(fm)
     p = link.name_prefix
@@ -142,18 +143,20 @@ def static_summary(fm: ChainModel, eq: StaticResult) -> dict[str, Any]:
                                [f"{p}clamp"] + [f"{p}seg{i}" for i in range(1, n + 1)])
         beam_weight = piece_mass / length * gravity      # N/m
     f, mo, w = axes.T @ f_end, axes.T @ m_end, axes.T @ beam_weight
-    ei_y, ei_z = link.beam.EI, link.beam.EI_z
     bend_y, bend_z = _bends(link)
     theory = np.zeros(3)
-    if bend_z:
-        theory[2] = (f[2] * length**3 / (3 * ei_y) + w[2] * length**4 / (8 * ei_y)
-                     - mo[1] * length**2 / (2 * ei_y))
-    if bend_y:
-        theory[1] = (f[1] * length**3 / (3 * ei_z) + w[1] * length**4 / (8 * ei_z)
-                     + mo[2] * length**2 / (2 * ei_z))
+    beam = link.beam
+    if isinstance(beam, Beam):
+        ei_y, ei_z = beam.EI, beam.EI_z
+        if bend_z:
+            theory[2] = (f[2] * length**3 / (3 * ei_y) + w[2] * length**4 / (8 * ei_y)
+                         - mo[1] * length**2 / (2 * ei_y))
+        if bend_y:
+            theory[1] = (f[1] * length**3 / (3 * ei_z) + w[1] * length**4 / (8 * ei_z)
+                         + mo[2] * length**2 / (2 * ei_z))
     along = None if direction is None else float(eq.tip_displacement @ direction)
     theory_along = None if direction is None else float((axes @ theory) @ direction)
-    if mid_span:                      # the end-load formulas do not apply
+    if mid_span or not isinstance(beam, Beam):     # the uniform end-load formulas do not apply
         theory_local: list[float] | None = None
         theory_perp: float | None = None
         theory_along = None
