@@ -1,4 +1,5 @@
-"""The README's two set-up commands exist, and CI runs the test command verbatim."""
+"""The README's two set-up commands exist, and CI runs the test command verbatim, then the
+linters."""
 
 from __future__ import annotations
 
@@ -35,14 +36,17 @@ printf '%s\\t%s\\t%s\\t%s\\n' "$(basename "$0")" "$*" "${CI-<unset>}" "${PYTEST_
 name="$(basename "$0")"
 if [ "$name" = python3.11 ] && [ "$1" = -m ] && [ "$2" = venv ]; then
   mkdir -p "$3/bin"
-  for tool in pip python; do cp "$0" "$3/bin/$tool"; done
+  for tool in pip python ruff mypy; do cp "$0" "$3/bin/$tool"; done
 fi
 if [ "$name" = python ] && [ "$2" = pytest ]; then exit "$PYTEST_STATUS"; fi
+if [ "$name" = ruff ]; then exit "$RUFF_STATUS"; fi
+if [ "$name" = mypy ]; then exit "$MYPY_STATUS"; fi
 exit 0
 """
 
 
-def _run_ci(tmp_path: Path, pytest_status: int, tools: bool = True) -> tuple[int, list[list[str]]]:
+def _run_ci(tmp_path: Path, pytest_status: int, tools: bool = True, ruff_status: int = 0,
+            mypy_status: int = 0) -> tuple[int, list[list[str]]]:
     """Run a copy of .ci/run with stubbed programs only on PATH; returns (status, calls)."""
     import shutil
     import subprocess
@@ -59,7 +63,7 @@ def _run_ci(tmp_path: Path, pytest_status: int, tools: bool = True) -> tuple[int
         (stubs / util).symlink_to(shutil.which(util))
     log = tmp_path / "log.tsv"
     env = {"PATH": str(stubs), "LOG": str(log), "PYTEST_STATUS": str(pytest_status),
-           "HOME": str(tmp_path)}
+           "RUFF_STATUS": str(ruff_status), "MYPY_STATUS": str(mypy_status), "HOME": str(tmp_path)}
     out = subprocess.run([shutil.which("bash"), str(copy / ".ci" / "run")], env=env,
                          capture_output=True, text=True, timeout=60, cwd=tmp_path)
     calls = [line.split("\t") for line in log.read_text().splitlines()] if log.exists() else []
@@ -67,17 +71,19 @@ def _run_ci(tmp_path: Path, pytest_status: int, tools: bool = True) -> tuple[int
 
 
 @pytest.mark.slow
-def test_ci_script_runs_the_readme_command_last_with_ci_set(tmp_path: Path) -> None:
+def test_ci_script_runs_the_readme_command_then_the_linters_with_ci_set(tmp_path: Path) -> None:
     status, calls = _run_ci(tmp_path, 0)
     assert status == 0
     # tools present: the `ign sdf` probe, then no apt
-    assert [c[0] for c in calls] == ["ign", "python3.11", "pip", "python"]
+    assert [c[0] for c in calls] == ["ign", "python3.11", "pip", "python", "ruff", "mypy"]
     assert calls[0][1] == "sdf --help"
-    python, pip, pytest_call = calls[1:]
+    python, pip, pytest_call, ruff, mypy = calls[1:]
     assert python[1] == "-m venv .venv" and pip[1] == "install -c constraints.txt .[test]"
-    # the effective last step: pytest with no arguments (no deselection), no PYTEST_ADDOPTS,
-    # under CI=true although the caller did not set it
+    # the README's command ends with pytest with no arguments (no deselection), no
+    # PYTEST_ADDOPTS, under CI=true although the caller did not set it
     assert pytest_call == ["python", "-m pytest", "true", "<unset>"]
+    # then the linters, from the venv, with pyproject.toml's settings (mypy: its `files`)
+    assert ruff[1] == "check src" and mypy[1] == ""
     assert all(call[2] == "true" for call in calls)
 
 
@@ -89,9 +95,18 @@ def test_ci_script_exit_status_is_the_test_run(tmp_path: Path) -> None:
 
 
 @pytest.mark.slow
+@pytest.mark.parametrize(("ruff_status", "mypy_status", "last"), [(1, 0, "ruff"), (0, 2, "mypy")])
+def test_ci_script_fails_on_a_lint_finding(tmp_path: Path, ruff_status: int, mypy_status: int,
+                                           last: str) -> None:
+    status, calls = _run_ci(tmp_path, 0, ruff_status=ruff_status, mypy_status=mypy_status)
+    assert status == max(ruff_status, mypy_status) and calls[-1][0] == last
+
+
+@pytest.mark.slow
 def test_ci_script_installs_missing_tools(tmp_path: Path) -> None:
     status, calls = _run_ci(tmp_path, 0, tools=False)
     assert status == 0
     assert calls[0][:2] == ["apt-get", "update -qq"]
     assert calls[1][:2] == ["apt-get", "install -y -qq liburdfdom-tools chromium libsdformat-dev ignition-tools"]
-    assert calls[-1][:2] == ["python", "-m pytest"]
+    assert [c[:2] for c in calls[-3:]] == [["python", "-m pytest"], ["ruff", "check src"],
+                                          ["mypy", ""]]
