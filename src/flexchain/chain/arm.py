@@ -1,4 +1,5 @@
-"""The chain of an :class:`~flexchain.description.arm.Arm`: its links' chains joined by driven joints."""
+"""The chain of an :class:`~flexchain.description.arm.Arm`: its links' chains joined by driven
+joints."""
 
 from __future__ import annotations
 
@@ -28,7 +29,7 @@ def discretize_arm(arm: Arm) -> Chain:
                                                      collision=False),))]
     joints: list[Joint] = []
     at, origin = base, (0.0, 0.0, 0.0)
-    for k, part in enumerate(arm.parts):
+    for part in arm.parts:
         if isinstance(part, DrivenJoint):
             child = f"{part.name}_out"
             bodies.append(Body(child))

@@ -72,7 +72,8 @@ class FlexibleLink:
     ----------
     beam : Beam, SteppedBeam or TaperedBeam
         The beam (length m, section, E Pa, ρ kg/m³); a stepped or tapered beam gives each joint
-        the stiffness of the beam length it stands for (see :mod:`flexchain.description.nonuniform`).
+        the stiffness of the beam length it stands for (see
+        :mod:`flexchain.description.nonuniform`).
     segments : int
         Number N of elastic joints (and of full-length rigid segments), >= 1.
     layout : {"hencky", "uniform"}
@@ -145,7 +146,8 @@ class FlexibleLink:
         if not isinstance(self.name_prefix, str) or (
                 self.name_prefix and not _NAME.match(self.name_prefix)):
             raise SpecError("name_prefix", self.name_prefix,
-                            "'' or a name of letters, digits, '_', '-', '.' not starting with a digit")
+                            "'' or a name of letters, digits, '_', '-', '.' not starting with a "
+                            "digit")
         if self.plane not in PLANES:
             raise SpecError("plane", self.plane, "one of " + ", ".join(map(repr, PLANES)))
         if self.hub is not None and not isinstance(self.hub, Hub):
@@ -210,9 +212,9 @@ class FlexibleLink:
     def cells(self) -> tuple[np.ndarray, np.ndarray]:
         """Start and end (m) of the beam length each joint stands for: [x_i − l/2, x_i + l/2]
         for the Hencky layout, [x_i, x_i + l] for the uniform one; they tile [0, L]."""
-        l = self.spacing
-        start = self.joint_positions() - (0.5 * l if self.layout == "hencky" else 0.0)
-        return start, start + l
+        ell = self.spacing
+        start = self.joint_positions() - (0.5 * ell if self.layout == "hencky" else 0.0)
+        return start, start + ell
 
     def joint_stiffnesses(self, kind: str = "bend") -> np.ndarray:
         """Stiffness of each node's joint of one kind, shape (N,).
@@ -226,17 +228,18 @@ class FlexibleLink:
         Returns
         -------
         numpy.ndarray
-            k_i = R_i / l with R_i the cell rigidity of :func:`flexchain.description.nonuniform.cell_rigidity`
-            (the compliance average l / ∫ ds/X over the cell; E·I/l for a uniform beam).
+            k_i = R_i / l with R_i the cell rigidity of
+            :func:`flexchain.description.nonuniform.cell_rigidity` (the compliance average
+            l / ∫ ds/X over the cell; E·I/l for a uniform beam).
         """
         if kind == "bend":
             kind = "bend_y" if self.plane == "vertical" else "bend_z"
         if kind not in ("bend_y", "bend_z", "torsion", "axial"):
             raise SpecError("kind", kind, "'bend', 'bend_y', 'bend_z', 'torsion' or 'axial'")
-        l = self.spacing
+        ell = self.spacing
         a, b = self.cells()
-        return np.array([cell_rigidity(self.beam, float(lo), float(hi), kind) / l
-                         for lo, hi in zip(a, b)])
+        return np.array([cell_rigidity(self.beam, float(lo), float(hi), kind) / ell
+                         for lo, hi in zip(a, b, strict=True)])
 
     @property
     def total_mass(self) -> float:
@@ -245,9 +248,9 @@ class FlexibleLink:
 
     def joint_positions(self) -> np.ndarray:
         """Positions x_i of the elastic joints along the undeformed beam, m (shape (N,))."""
-        n, l = self.segments, self.spacing
+        n, ell = self.segments, self.spacing
         i = np.arange(n, dtype=float)
-        return (i + 0.5) * l if self.layout == "hencky" else i * l
+        return (i + 0.5) * ell if self.layout == "hencky" else i * ell
 
     def metadata(self) -> dict[str, Any]:
         """The defining parameters as stored in the URDF's flexchain element (SI units)."""
@@ -272,7 +275,7 @@ def _check_scale(link: FlexibleLink) -> None:
 
     Checked here for a uniform beam; a stepped or tapered beam checks its own sections.
     """
-    if not link.uniform_beam:
+    if not isinstance(link.beam, Beam):      # not link.uniform_beam
         return
     k = link.joint_stiffness
     if not (math.isfinite(k) and k > 0.0):
@@ -301,7 +304,8 @@ def inertia6(field: str, value: Any) -> tuple[float, float, float, float, float,
         m = a
     else:
         raise SpecError(field, value, valid)
-    if not np.isfinite(m).all() or not np.allclose(m, m.T, rtol=0, atol=1e-15 + 1e-12 * abs(m).max()):
+    if not np.isfinite(m).all() or not np.allclose(m, m.T, rtol=0,
+                                                   atol=1e-15 + 1e-12 * abs(m).max()):
         raise SpecError(field, value, valid)
     scale = max(abs(m).max(), 1e-300)
     if np.linalg.eigvalsh(m).min() < -1e-12 * scale:

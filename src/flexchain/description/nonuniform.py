@@ -1,17 +1,17 @@
 """Non-uniform beams: pieces of different sections or materials, and linear tapers (SI units).
 
-A :class:`SteppedBeam` is a sequence of uniform :class:`~flexchain.description.beam.Beam` pieces laid end to
-end (a carbon tube with steel end fittings); a :class:`TaperedBeam` has its section dimensions
-varying linearly from the root to the tip. Both, and the uniform :class:`Beam`, answer the same
-questions through :func:`section_at` and the integrals below, which is all the discretization
-needs:
+A :class:`SteppedBeam` is a sequence of uniform :class:`~flexchain.description.beam.Beam` pieces
+laid end to end (a carbon tube with steel end fittings); a :class:`TaperedBeam` has its section
+dimensions varying linearly from the root to the tip. Both, and the uniform :class:`Beam`, answer
+the same questions through :func:`section_at` and the integrals below, which is all the
+discretization needs:
 
 - a joint's stiffness from the compliance of the beam length it stands for,
   ``k = 1 / ∫ ds / (E I(s))`` over that cell (the exact series sum of the cell's flexibility, so a
   cell that straddles a piece boundary gets the compliance of its two parts added, and a uniform
   beam gets back ``E I / l``);
-- a segment's mass, centre of mass and inertia from ``ρ A(s)``, ``ρ I_y(s)``, ``ρ I_z(s)`` integrated
-  over the segment, piece by piece.
+- a segment's mass, centre of mass and inertia from ``ρ A(s)``, ``ρ I_y(s)``, ``ρ I_z(s)``
+  integrated over the segment, piece by piece.
 
 The integrals use Gauss-Legendre quadrature on every sub-interval between piece boundaries
 (exact for the polynomial integrands of a stepped beam; for a taper's 1/EI(s) the error is far
@@ -20,8 +20,9 @@ below round-off at the cell sizes used).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any, Union
+from typing import Any
 
 import numpy as np
 
@@ -118,7 +119,9 @@ class TaperedBeam:
     shear_modulus: float | None = None
 
     def __post_init__(self) -> None:
-        ref = Beam(self.length, self.root, self.youngs_modulus, self.density, self.shear_modulus)
+        g = self.shear_modulus
+        ref = (Beam(self.length, self.root, self.youngs_modulus, self.density) if g is None
+               else Beam(self.length, self.root, self.youngs_modulus, self.density, g))
         if not isinstance(self.tip, type(self.root)):
             raise SpecError("tip", self.tip, f"a {type(self.root).__name__} section like root")
         object.__setattr__(self, "length", ref.length)
@@ -136,7 +139,8 @@ class TaperedBeam:
         """The section at arc length ``s`` (m): every dimension interpolated linearly."""
         u = min(max(s / self.length, 0.0), 1.0)
         a, b = self.root.parameters(), self.tip.parameters()
-        return type(self.root)(**{k: (1.0 - u) * a[k] + u * b[k] for k in a})
+        make: Callable[..., Section] = type(self.root)    # keyword dimensions, m
+        return make(**{k: (1.0 - u) * a[k] + u * b[k] for k in a})
 
     @property
     def mass(self) -> float:
@@ -151,7 +155,7 @@ class TaperedBeam:
                 "shear_modulus": self.shear_modulus}
 
 
-AnyBeam = Union[Beam, SteppedBeam, TaperedBeam]
+AnyBeam = Beam | SteppedBeam | TaperedBeam
 
 
 def _material(beam: AnyBeam, s: float) -> tuple[Section, float, float, float]:
@@ -179,7 +183,7 @@ def _nodes(beam: AnyBeam, a: float, b: float) -> tuple[np.ndarray, np.ndarray]:
     cuts = [c for c in breakpoints(beam) if a < c < b]
     edges = [a, *cuts, b]
     xs, ws = [], []
-    for lo, hi in zip(edges[:-1], edges[1:]):
+    for lo, hi in zip(edges[:-1], edges[1:], strict=True):
         half = 0.5 * (hi - lo)
         xs.append(lo + half * (_GAUSS_X + 1.0))
         ws.append(half * _GAUSS_W)
@@ -201,7 +205,7 @@ def cell_rigidity(beam: AnyBeam, a: float, b: float, kind: str) -> float:
         return float(f(beam.section, beam.youngs_modulus, beam.shear_modulus))
     xs, ws = _nodes(beam, a, b)
     compliance = 0.0
-    for x, w in zip(xs, ws):
+    for x, w in zip(xs, ws, strict=True):
         sec, e, g, _ = _material(beam, float(x))
         compliance += w / f(sec, e, g)
     return float((b - a) / compliance)
@@ -237,8 +241,8 @@ def beam_from_parameters(params: dict[str, Any]) -> AnyBeam:
             raise SpecError("section", kind, "one of 'rectangular', 'circular', 'tube'")
         cls = kinds[kind]
         return TaperedBeam(float(params["length"]),
-                           cls(**{k: float(v) for k, v in params["root"].items()}),  # type: ignore[arg-type]
-                           cls(**{k: float(v) for k, v in params["tip"].items()}),  # type: ignore[arg-type]
+                           cls(**{k: float(v) for k, v in params["root"].items()}),
+                           cls(**{k: float(v) for k, v in params["tip"].items()}),
                            float(params["youngs_modulus"]), float(params["density"]),
                            float(params["shear_modulus"]))
     return Beam.from_parameters(params)

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Literal, Union
+from typing import Literal
 
 import numpy as np
 
@@ -236,7 +236,8 @@ class Tube:
         return self.outer_diameter
 
     def piece_inertia(self, mass: float, length: float) -> np.ndarray:
-        """Principal inertia (Ixx, Iyy, Izz) of a thick-walled tube piece about its centre, kg·m²."""
+        """Principal inertia (Ixx, Iyy, Izz) of a thick-walled tube piece about its centre,
+        kg·m²."""
         r2 = (self.outer_diameter**2 + self.inner_diameter**2) / 4.0
         transverse = mass * (3.0 * r2 + length**2) / 12.0
         return np.array([mass * r2 / 2.0, transverse, transverse])
@@ -246,4 +247,4 @@ class Tube:
         return {"outer_diameter": self.outer_diameter, "inner_diameter": self.inner_diameter}
 
 
-Section = Union[Rectangular, Circular, Tube]
+Section = Rectangular | Circular | Tube

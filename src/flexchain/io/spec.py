@@ -57,6 +57,7 @@ from __future__ import annotations
 
 import os
 import tomllib
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -85,8 +86,8 @@ _HUB_KEYS = ("inertia", "axis", "damping")
 
 
 def load_spec(path: str | os.PathLike[str]) -> FlexibleLink | Arm:
-    """Read a TOML spec file into a :class:`FlexibleLink` or an :class:`~flexchain.description.arm.Arm`
-    (see the module docstring)."""
+    """Read a TOML spec file into a :class:`FlexibleLink` or an
+    :class:`~flexchain.description.arm.Arm` (see the module docstring)."""
     p = Path(path)
     if p.is_dir():
         raise FileFormatError(f"spec file {str(p)!r} is a directory, not a TOML file")
@@ -102,7 +103,8 @@ def load_spec(path: str | os.PathLike[str]) -> FlexibleLink | Arm:
 
 
 def arm_from_dict(data: dict[str, Any]) -> Arm:
-    """Build an :class:`~flexchain.description.arm.Arm` from the parsed tables ``arm`` and ``part``."""
+    """Build an :class:`~flexchain.description.arm.Arm` from the parsed tables ``arm`` and
+    ``part``."""
     extra = sorted(set(data) - {"arm", "part"})
     if extra:
         raise SpecError(f"[{extra[0]}]", data[extra[0]], "only [arm] and [[part]] in an arm spec")
@@ -161,7 +163,9 @@ def _uniform_beam(beam_t: dict[str, Any], where: str, allow: tuple[str, ...] = (
     for key in geometry + _MATERIAL:
         if key not in beam_t:
             raise SpecError(f"[{where}].{key}", None, "present (SI units)")
-    make = {"rectangular": Beam.rectangular, "circular": Beam.circular, "tube": Beam.tube}[section]
+    makers: dict[str, Callable[..., Beam]] = {
+        "rectangular": Beam.rectangular, "circular": Beam.circular, "tube": Beam.tube}
+    make = makers[section]
     return make(*(beam_t[k] for k in geometry), beam_t["youngs_modulus"], beam_t["density"],
                 shear_modulus=beam_t.get("shear_modulus"),
                 poisson_ratio=beam_t.get("poisson_ratio"))

@@ -34,7 +34,8 @@ def _origin(el: Any, what: str) -> tuple[tuple[float, float, float], tuple[float
     origin = el.find("origin")
     if origin is None:
         return (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)
-    return _vec(origin.get("xyz"), f"{what} origin xyz"), _vec(origin.get("rpy"), f"{what} origin rpy")
+    return (_vec(origin.get("xyz"), f"{what} origin xyz"),
+            _vec(origin.get("rpy"), f"{what} origin rpy"))
 
 
 def _visual(el: Any, name: str, collision: bool) -> Visual | None:
@@ -54,7 +55,7 @@ def _visual(el: Any, name: str, collision: bool) -> Visual | None:
         size = (parse_float(shape.get("radius"), f"sphere radius of link {name!r}"),)
     else:
         return None  # meshes are not carried over
-    return Visual(shape.tag, size, xyz, rpy, material, collision)  # type: ignore[arg-type]
+    return Visual(shape.tag, size, xyz, rpy, material, collision)
 
 
 def _body(el: Any) -> Body:
@@ -65,7 +66,8 @@ def _body(el: Any) -> Body:
     if inertial is not None:
         com, rpy = _origin(inertial, f"inertial of link {name!r}")
         mass_el = inertial.find("mass")
-        mass = parse_float(None if mass_el is None else mass_el.get("value"), f"mass of link {name!r}")
+        mass = parse_float(None if mass_el is None else mass_el.get("value"),
+                           f"mass of link {name!r}")
         i_el = inertial.find("inertia")
         keys = ("ixx", "iyy", "izz", "ixy", "ixz", "iyz")
         values = [parse_float(None if i_el is None else i_el.get(k), f"{k} of link {name!r}", 0.0)
@@ -75,7 +77,8 @@ def _body(el: Any) -> Body:
             rot = rpy_matrix(rpy)
             mat = rot @ np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]]) @ rot.T
             values = [mat[0, 0], mat[1, 1], mat[2, 2], mat[0, 1], mat[0, 2], mat[1, 2]]
-        inertia = tuple(float(v) for v in values)
+        ixx, iyy, izz, ixy, ixz, iyz = (float(v) for v in values)
+        inertia = (ixx, iyy, izz, ixy, ixz, iyz)
     visuals = [v for v in (_visual(x, name, False) for x in el.findall("visual")) if v]
     # a visual is also a collision when a <collision> has its shape, size and pose (flexchain
     # writes one beside each beam piece's visual, whatever the material's prefix)
@@ -83,7 +86,7 @@ def _body(el: Any) -> Body:
                   (_visual(x, name, True) for x in el.findall("collision")) if c}
     visuals = [Visual(v.shape, v.size, v.origin, v.rpy, v.material, True)
                if (v.shape, v.size, v.origin, v.rpy) in collisions else v for v in visuals]
-    return Body(name, mass, com, inertia, tuple(visuals))  # type: ignore[arg-type]
+    return Body(name, mass, com, inertia, tuple(visuals))
 
 
 def _limits(el: Any, name: str) -> dict[str, float]:

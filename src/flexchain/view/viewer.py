@@ -30,6 +30,7 @@ import pinocchio as pin
 
 from flexchain import analytic
 from flexchain.analysis.load_frame import link_alone
+from flexchain.description.beam import Beam
 from flexchain.errors import FlexchainError
 from flexchain.io.atomic import write_text_atomic
 from flexchain.units import STANDARD_GRAVITY
@@ -267,7 +268,7 @@ class Viewer:
         if not colors:
             return
         rgb = moment_colors(np.array(list(colors.values())), vmax if vmax > 0 else None)
-        for (k, _), c in zip(colors.items(), rgb):
+        for (k, _), c in zip(colors.items(), rgb, strict=True):
             geom = self._visual.geometryObjects[k]
             path = self._viz.getViewerNodeName(geom, pin.GeometryType.VISUAL)
             shape = self._viz.loadPrimitive(geom)
@@ -292,6 +293,7 @@ class Viewer:
                           stacklevel=3)
             return
         link = fm.links[0]
+        assert isinstance(link.beam, Beam)       # link.uniform_beam, checked above
         length, ei = link.beam.length, link.flexural_rigidity
         force = np.zeros(3) if tip_force is None else np.asarray(tip_force, dtype=float)
         with_gravity = (tip_force is None) if gravity is None else gravity
@@ -300,7 +302,8 @@ class Viewer:
         x = np.linspace(0.0, length, 101)
         lines = {}
         if which in ("euler-bernoulli", "both"):
-            z = -(analytic.tip_load_curve(x, p, length, ei) + analytic.uniform_load_curve(x, w, length, ei))
+            z = -(analytic.tip_load_curve(x, p, length, ei)
+                  + analytic.uniform_load_curve(x, w, length, ei))
             lines["euler_bernoulli"] = (np.column_stack((x, np.zeros_like(x), z)), 0xD62728)
         if which in ("elastica", "both"):
             if w > 0 or force[0] or force[1]:
@@ -308,7 +311,8 @@ class Viewer:
                               stacklevel=3)
             else:
                 sol = analytic.elastica(length, ei, tip_force=(0.0, -p))
-                lines["elastica"] = (np.column_stack((sol.x, np.zeros_like(sol.x), sol.z)), 0x2CA02C)
+                lines["elastica"] = (np.column_stack((sol.x, np.zeros_like(sol.x), sol.z)),
+                                     0x2CA02C)
         for name, (pts, color) in lines.items():
             pts = pts + np.array([0.0, -0.6 * link.beam.section.extent_y, 0.0])  # in front
             self._vis[f"{OVERLAYS}/{name}"].set_object(
@@ -352,7 +356,7 @@ class Viewer:
             raise FlexchainError(f"speed = {speed!r} is invalid: expected a number > 0")
         start = time.perf_counter()
         t0 = float(trajectory.times[0])
-        for t, q in zip(trajectory.times, trajectory.q):
+        for t, q in zip(trajectory.times, trajectory.q, strict=True):
             lag = (float(t) - t0) / speed - (time.perf_counter() - start)
             if lag > 0:
                 time.sleep(lag)
@@ -380,12 +384,12 @@ class Viewer:
             with anim.at_frame(self._vis, k) as frame:
                 # the placements Pinocchio's display sends (it turns cylinders, which are
                 # along y in meshcat, in the object it loads, not in the transform)
-                for path, placement in zip(paths, vdata.oMg):
+                for path, placement in zip(paths, vdata.oMg, strict=True):
                     frame[path].set_transform(placement.homogeneous)
         self._vis.set_animation(anim, play=False)
         return frames
 
-    # -- export -------------------------------------------------------------------------------------
+    # -- export ------------------------------------------------------------------------------------
     def static_html(self) -> str:
         """Self-contained HTML of the current scene (and animation), with a colour bar when
         the pieces are coloured by bending moment."""
@@ -400,7 +404,8 @@ class Viewer:
 
 
 def _colorbar_html(vmax: float, label: str) -> str:
-    stops = ", ".join(f"rgb({int(255 * r)},{int(255 * g)},{int(255 * b)}) {100 * i / (len(COLORMAP) - 1):.0f}%"
+    stops = ", ".join(f"rgb({int(255 * r)},{int(255 * g)},{int(255 * b)}) "
+                      f"{100 * i / (len(COLORMAP) - 1):.0f}%"
                       for i, (r, g, b) in enumerate(COLORMAP))
     return (
         '<div id="flexchain-colorbar" style="position:absolute;right:24px;top:24px;'
