@@ -6,6 +6,7 @@ import inspect
 import subprocess
 import sys
 import warnings
+from collections.abc import Callable
 
 import numpy as np
 import pytest
@@ -85,10 +86,12 @@ def test_positional_booleans_still_work_for_one_release(paper_beam: fc.Beam) -> 
     model = fc.build(fc.FlexibleLink(paper_beam, segments=4))
     q, v, a = np.full(4, 0.1), np.full(4, 0.2), np.full(4, 0.3)
     w = (0.0, 0.0, -1.0, 0.0, 0.0, 0.0)
-    with pytest.warns(DeprecationWarning, match="passing gravity, follower positionally"):
+    with (pytest.warns(DeprecationWarning, match="tip_wrench is deprecated"),
+          pytest.warns(DeprecationWarning, match="passing tip_wrench, gravity, follower "
+                       "positionally")):
         old = model.inverse_dynamics(q, v, a, w, False, True)
-    np.testing.assert_array_equal(old, model.inverse_dynamics(q, v, a, w, gravity=False,
-                                                              follower=True))
+    np.testing.assert_array_equal(old, model.inverse_dynamics(
+        q, v, a, tip_force=w[:3], tip_moment=w[3:], gravity=False, follower=True))
     with pytest.warns(DeprecationWarning, match="pass gravity=...$"):
         old_e = model.energy(q, v, False)
     assert old_e == model.energy(q, v, gravity=False)
@@ -110,3 +113,89 @@ def test_positional_keywords_refuses_a_value_given_twice() -> None:
     with pytest.raises(TypeError):
         f(1, True, False)
     assert f(2, flag=True) == (2, True)
+
+
+def test_tip_wrench_still_works_for_one_release_and_warns(paper_beam: fc.Beam) -> None:
+    model = fc.build(fc.FlexibleLink(paper_beam, segments=4))
+    q, v, a = np.full(4, 0.1), np.full(4, 0.2), np.full(4, 0.3)
+    w = np.array([0.3, -0.2, -1.0, 0.05, 0.02, -0.01])
+    new = dict(tip_force=w[:3], tip_moment=w[3:])
+    message = r"^tip_wrench is deprecated .*pass tip_force=.*tip_moment="
+    with pytest.warns(DeprecationWarning, match=message) as record:
+        fd = model.forward_dynamics(q, v, tip_wrench=w, follower=True)
+    assert record[0].filename == __file__          # the caller's line, not flexchain's
+    np.testing.assert_array_equal(fd, model.forward_dynamics(q, v, **new, follower=True))
+    with pytest.warns(DeprecationWarning, match=message):
+        tau = model.inverse_dynamics(q, v, a, tip_wrench=w)
+    np.testing.assert_array_equal(tau, model.inverse_dynamics(q, v, a, **new))
+    with (pytest.warns(DeprecationWarning, match=message),
+          pytest.warns(DeprecationWarning, match="passing tip_wrench positionally")):
+        old = model.forward_dynamics(q, v, None, w)
+    np.testing.assert_array_equal(old, model.forward_dynamics(q, v, **new))
+    # simulate: a constant and a function of (t, q, v), the method and the analysis function
+    fn = lambda t, q, v: w * (t > 0.004)                                       # noqa: E731
+    run = dict(dt=0.002, progress=False)
+    with pytest.warns(DeprecationWarning, match=message) as record:
+        old = model.simulate(0.01, tip_wrench=w, **run)
+    assert record[0].filename == __file__
+    np.testing.assert_array_equal(old.q, model.simulate(0.01, **new, **run).q)
+    with pytest.warns(DeprecationWarning, match=message) as record:
+        old = fc.analysis.simulate.simulate(model, 0.01, tip_wrench=fn, **run)
+    assert record[0].filename == __file__
+    np.testing.assert_array_equal(old.q, model.simulate(
+        0.01, tip_force=lambda t, q, v: fn(t, q, v)[:3],
+        tip_moment=lambda t, q, v: fn(t, q, v)[3:], **run).q)
+    with (pytest.warns(DeprecationWarning, match=message),
+          pytest.warns(DeprecationWarning, match="passing tip_wrench, integrator positionally")):
+        old = model.simulate(0.01, 0.002, None, None, None, w, "explicit", progress=False)
+    np.testing.assert_array_equal(old.q, model.simulate(0.01, dt=0.002, **new,
+                                                        integrator="explicit", progress=False).q)
+    # both spellings at once: refused, whichever part is given
+    for part in ({"tip_force": w[:3]}, {"tip_moment": w[3:]}):
+        with pytest.raises(fc.errors.SpecError, match="tip_wrench"):
+            model.forward_dynamics(q, v, tip_wrench=w, **part)
+        with pytest.raises(fc.errors.SpecError, match="tip_wrench"):
+            model.simulate(0.01, tip_wrench=w, **part, **run)
+    with pytest.warns(DeprecationWarning), pytest.raises(fc.errors.InputShapeError,
+                                                         match="tip_wrench"):
+        model.inverse_dynamics(q, v, a, tip_wrench=w[:3])
+
+
+def test_tip_force_and_moment_are_the_wrench_stacked(paper_beam: fc.Beam) -> None:
+    model = fc.build(fc.FlexibleLink(paper_beam, segments=4))
+    q, v = np.full(4, 0.1), np.full(4, 0.2)
+    force, moment = np.array([0.3, -0.2, -1.0]), np.array([0.05, 0.02, -0.01])
+    both = model.forward_dynamics(q, v, tip_force=force, tip_moment=moment)
+    np.testing.assert_array_equal(model.forward_dynamics(q, v, tip_force=force),
+                                  model.forward_dynamics(q, v, tip_force=force,
+                                                         tip_moment=(0, 0, 0)))
+    assert not np.array_equal(both, model.forward_dynamics(q, v, tip_force=force))
+    # simulate: a function for one part, a constant for the other; two functions are called
+    # once each per sample
+    calls: dict[str, list[float]] = {"force": [], "moment": []}
+
+    def part(name: str, value: np.ndarray) -> Callable[..., np.ndarray]:
+        def f(t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+            calls[name].append(t)
+            return value * (t > 0.004) if name == "force" else value
+        return f
+
+    run = dict(dt=0.002, progress=False)
+    traj = model.simulate(0.01, tip_force=part("force", force), tip_moment=moment, **run)
+    np.testing.assert_array_equal(traj.q, model.simulate(
+        0.01, tip_force=part("force", force), tip_moment=part("moment", moment), **run).q)
+    assert len(calls["force"]) == 2 * len(calls["moment"]) > 0
+    with pytest.raises(fc.errors.InputShapeError, match="tip_force has shape"):
+        model.simulate(0.01, tip_force=lambda t, q, v: np.r_[force, moment], **run)
+    with pytest.raises(fc.errors.InputShapeError, match="tip_moment"):
+        model.forward_dynamics(q, v, tip_moment=(0.0, np.nan, 0.0))
+
+
+def test_every_exception_and_warning_is_in_flexchain_errors() -> None:
+    assert fc.analysis.modes.UnstableConfigurationError is fc.errors.UnstableConfigurationError
+    assert fc.model.mimic.MimicJointWarning is fc.errors.MimicJointWarning
+    for name in fc.errors.__all__:
+        assert getattr(fc.errors, name).__module__ == "flexchain.errors"
+    for name in ("UnstableConfigurationError", "MimicJointWarning"):
+        with pytest.warns(DeprecationWarning, match=f"use flexchain.errors.{name}"):
+            assert getattr(fc, name) is getattr(fc.errors, name)

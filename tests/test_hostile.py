@@ -142,13 +142,13 @@ BAD_NUMBERS = [np.nan, np.inf, -np.inf]
     (lambda m, x: m.forward_dynamics(x, np.zeros(5)), "q"),
     (lambda m, x: m.forward_dynamics(np.zeros(5), x), "v"),
     (lambda m, x: m.forward_dynamics(np.zeros(5), np.zeros(5), x), "tau"),
-    (lambda m, x: m.forward_dynamics(np.zeros(5), np.zeros(5), tip_wrench=x[:6] if x.size > 5
-                                     else np.r_[x, 0.0]), "tip_wrench"),
+    (lambda m, x: m.forward_dynamics(np.zeros(5), np.zeros(5), tip_force=x[1:4]),
+     "tip_force[2]"),
     (lambda m, x: m.inverse_dynamics(x, np.zeros(5), np.zeros(5)), "q"),
     (lambda m, x: m.inverse_dynamics(np.zeros(5), x, np.zeros(5)), "v"),
     (lambda m, x: m.inverse_dynamics(np.zeros(5), np.zeros(5), x), "a"),
     (lambda m, x: m.inverse_dynamics(np.zeros(5), np.zeros(5), np.zeros(5),
-                                     tip_wrench=np.r_[x, 0.0]), "tip_wrench"),
+                                     tip_moment=x[2:]), "tip_moment[1]"),
     (lambda m, x: m.forward_kinematics(x), "q"),
     (lambda m, x: m.tip_pose(x), "q"),
     (lambda m, x: m.centerline(x), "q"),
@@ -161,7 +161,7 @@ def test_non_finite_arrays_are_refused(model: fc.FlexModel, call: Callable, fiel
                                        bad: float) -> None:
     x = np.zeros(5)
     x[3] = bad
-    with raises(fc.errors.InputShapeError, f"{field}[3]", "non-finite"):
+    with raises(fc.errors.InputShapeError, field if "[" in field else f"{field}[3]", "non-finite"):
         call(model, x)
 
 
@@ -310,7 +310,7 @@ def test_gravity_must_be_a_real_boolean(model: fc.FlexModel, call: Callable, val
 
 def test_follower_must_be_a_real_boolean(model: fc.FlexModel) -> None:
     with raises(fc.errors.SpecError, "follower"):
-        model.forward_dynamics(np.zeros(5), np.zeros(5), tip_wrench=np.ones(6), follower="no")
+        model.forward_dynamics(np.zeros(5), np.zeros(5), tip_force=np.ones(3), follower="no")
     with raises(fc.errors.SpecError, "follower"):
         model.static_equilibrium(tip_force=(0, 0, -1), follower="yes")
 

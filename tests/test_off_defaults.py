@@ -308,7 +308,8 @@ def test_follower_load_in_a_damped_run_settles_on_the_follower_equilibrium(
                                atol=1e-10)
     gap = np.abs(follower.tip_position - dead.tip_position).max()
     assert gap > 0.01                                   # the two loads differ by a centimetre
-    traj = model.simulate(1.5, dt=None if integrator == "explicit" else 2e-3, tip_wrench=wrench, integrator=integrator, gravity=False,
+    traj = model.simulate(1.5, dt=None if integrator == "explicit" else 2e-3,
+                          tip_force=wrench[:3], integrator=integrator, gravity=False,
                           follower=True, progress=False)
     # Critically damped first mode (ω₁ = 20.6 rad/s): after 1.5 s the transient is e^(−30) small;
     # what is left is the integrator's: measured 6.1e-7 m (implicit), 3.5e-10 m (the others).
@@ -344,14 +345,14 @@ def test_equations_of_motion_terms_against_planar_reference() -> None:
     # the defaults: gravity on, dead load
     a = np.array([1.0, 2.0, -1.0])
     w = np.array([0.0, 0.0, -1.0, 0.0, 0.0, 0.0])
-    np.testing.assert_array_equal(model.inverse_dynamics(q, v, a, tip_wrench=w),
-                                  model.inverse_dynamics(q, v, a, tip_wrench=w, gravity=True,
+    np.testing.assert_array_equal(model.inverse_dynamics(q, v, a, tip_force=w[:3]),
+                                  model.inverse_dynamics(q, v, a, tip_force=w[:3], gravity=True,
                                                          follower=False))
-    np.testing.assert_array_equal(model.forward_dynamics(q, v, tip_wrench=w),
-                                  model.forward_dynamics(q, v, tip_wrench=w, gravity=True,
+    np.testing.assert_array_equal(model.forward_dynamics(q, v, tip_force=w[:3]),
+                                  model.forward_dynamics(q, v, tip_force=w[:3], gravity=True,
                                                          follower=False))
-    assert not np.allclose(model.forward_dynamics(q, v, tip_wrench=w),
-                           model.forward_dynamics(q, v, tip_wrench=w, follower=True))
+    assert not np.allclose(model.forward_dynamics(q, v, tip_force=w[:3]),
+                           model.forward_dynamics(q, v, tip_force=w[:3], follower=True))
 
 
 def test_driven_hub_selection_matrix() -> None:

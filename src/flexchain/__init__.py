@@ -120,7 +120,7 @@ _MOVED: dict[str, tuple[str, str | None]] = {
     # model
     "LinkDeformation": ("flexchain.model.deformation", "LinkDeformation"),
     "link_deformation": ("flexchain.model.deformation", "link_deformation"),
-    "MimicJointWarning": ("flexchain.model.mimic", "MimicJointWarning"),
+    "MimicJointWarning": ("flexchain.errors", "MimicJointWarning"),
     "MimicRelation": ("flexchain.model.mimic", "MimicRelation"),
     "mimic_joints": ("flexchain.model.mimic", "mimic_joints"),
     "mimic_relations": ("flexchain.model.mimic", "mimic_relations"),
@@ -129,7 +129,7 @@ _MOVED: dict[str, tuple[str, str | None]] = {
     "DEFAULT_RHO_INF": ("flexchain.analysis.simulate", "DEFAULT_RHO_INF"),
     "ENERGY_TOL": ("flexchain.analysis.simulate", "ENERGY_TOL"),
     "static_summary": ("flexchain.analysis.load_frame", "static_summary"),
-    "UnstableConfigurationError": ("flexchain.analysis.modes", "UnstableConfigurationError"),
+    "UnstableConfigurationError": ("flexchain.errors", "UnstableConfigurationError"),
     # robots
     "link_span": ("flexchain.robots.mount", "link_span"),
     "MountResult": ("flexchain.robots.mount", "MountResult"),

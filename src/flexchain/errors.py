@@ -3,7 +3,7 @@
 Every error flexchain raises on purpose derives from :class:`FlexchainError`, and also from the
 built-in class a caller would expect (``ValueError`` for bad input, ``RuntimeError`` for a
 computation that failed), so ``except ValueError`` keeps working for code that does not know
-flexchain.
+flexchain. The warnings flexchain issues on purpose are here too (:class:`MimicJointWarning`).
 """
 
 from __future__ import annotations
@@ -27,6 +27,9 @@ __all__ = [
     "OutputFolderNotFoundError",
     "ViewerConnectionError",
     "RobotDataNotFoundError",
+    "UnstableConfigurationError",
+    "ExportError",
+    "MimicJointWarning",
 ]
 
 
@@ -175,3 +178,11 @@ class SimulationError(FlexchainError, RuntimeError):
 
 class ExportError(FlexchainError, ValueError):
     """A model cannot be written in the requested format (the message says why and what to do)."""
+
+
+class UnstableConfigurationError(FlexchainError, ValueError):
+    """The tangent stiffness is not positive: the configuration is not a stable equilibrium."""
+
+
+class MimicJointWarning(UserWarning):
+    """A URDF's mimic joints are loaded as independent joints (``mimic="independent"``)."""

@@ -55,7 +55,7 @@ def load(source: str | os.PathLike[str], *, tip_frame: str | None = None,
     mimic : {"follow", "independent"}
         ``<mimic>`` joints: honoured (default; a mimicking joint has no coordinate of its own
         and follows q = multiplier·q_mimicked + offset), or loaded as independent coordinates
-        (with a :class:`~flexchain.MimicJointWarning`). See :mod:`flexchain.model.mimic`.
+        (with a :class:`~flexchain.errors.MimicJointWarning`). See :mod:`flexchain.model.mimic`.
 
     Returns
     -------
@@ -112,21 +112,39 @@ class FlexModel(ChainModel):
     @positional_keywords("gravity")
     def modes(self, count: int | None = None, about: Any = None, actuated: str = "locked", *,
               gravity: bool | None = None) -> Modes:
-        """Natural modes: frequencies (Hz), shapes, centreline displacements, modal masses (kg).
+        """Natural modes about an operating point: frequencies, shapes, centreline displacements
+        and modal masses (SI units).
 
         Parameters
         ----------
         count : int, optional
-            Number of modes (all when omitted); at most :attr:`nv` (a larger count raises
-            :class:`~flexchain.errors.SpecError`).
+            Number of modes, the lowest first (all when omitted); at most :attr:`nv` (a larger
+            count raises :class:`~flexchain.errors.SpecError`).
         about : None, StaticResult or array_like
-            Linearize about the unloaded reference (``None``, springs only), a static
-            equilibrium (with its gravity and load stiffness) or a configuration (rad, with
-            gravity unless ``gravity=False``).
+            The operating point. ``None``: the spring reference configuration, springs only (no
+            gravity, no load). A :class:`~flexchain.analysis.statics.StaticResult`: its
+            configuration with the gravity and the tip load it was solved for (not a follower
+            load). An array: that configuration, rad, with gravity unless ``gravity=False``.
         actuated : {"locked", "free"}
-            Hold the actuated joints (a driven hub) still, or leave them free.
+            Hold the actuated joints (a driven hub) still, or let them move.
         gravity : bool, optional
-            Override whether the gravity stiffness is included.
+            Override whether the gravity stiffness ∂g/∂q (N·m/rad) is included; default as
+            ``about`` says.
+
+        Returns
+        -------
+        Modes
+            Angular frequencies (rad/s), shapes, centreline displacements (m) and modal masses
+            (kg) of the modes, lowest first.
+
+        Raises
+        ------
+        UnstableConfigurationError
+            The tangent stiffness is not positive: ``about`` is not a stable equilibrium.
+        SingularInertiaError
+            A coordinate that moves carries no inertia.
+        FlexchainError
+            ``about`` is a follower-load equilibrium (its tangent stiffness is not symmetric).
         """
         count, gravity = self._mode_args(count, gravity)
         with self.gravity_scope():
@@ -136,7 +154,7 @@ class FlexModel(ChainModel):
     def natural_frequencies(self, count: int | None = None, about: Any = None,
                             actuated: str = "locked", *,
                             gravity: bool | None = None) -> np.ndarray:
-        """Natural frequencies in Hz, increasing (see :meth:`modes`)."""
+        """Natural frequencies in Hz, increasing; the parameters are those of :meth:`modes`."""
         count, gravity = self._mode_args(count, gravity)
         with self.gravity_scope():
             return modes_mod.natural_frequencies(
@@ -149,66 +167,171 @@ class FlexModel(ChainModel):
 
     @positional_keywords("gravity")
     def critical_time_step(self, about: Any = None, *, gravity: bool | None = None) -> float:
-        """Largest stable step of an explicit integrator, 2/ω_max, s."""
+        """Largest stable step of the explicit integrator about ``about``, s.
+
+        2/ω_max for an undamped chain; with damping, min over the modes of 2(√(1 + ζₙ²) − ζₙ)/ωₙ
+        (stiffness-proportional damping makes the fast modes overdamped, which lowers the limit).
+        The actuated joints are left free, as they are in a simulation; ``about`` and
+        ``gravity`` are those of :meth:`modes`.
+        """
         gravity = None if gravity is None else boolean("gravity", gravity)
         with self.gravity_scope():
             return modes_mod.critical_time_step(self, about, gravity)
 
+    @positional_keywords("tip_wrench", "integrator")
     def simulate(self, duration: float, dt: float | None = None, q0: Any = None, v0: Any = None,
-                 torque: Any = None, tip_wrench: Any = None, integrator: str = "implicit", *,
-                 gravity: bool = True, follower: bool = False, progress: bool | None = None,
-                 record_every: int | None = None, rtol: float | None = None,
-                 atol: float | None = None, rho_inf: float | None = None,
-                 newton_tol: float = 1e-10, max_newton: int = 20,
-                 breakpoints: Any = None,
-                 energy_tol: float | None = simulate_mod.ENERGY_TOL,
-                 horizon: bool = False, motion: Any = None) -> Trajectory:
-        """Simulate the motion for ``duration`` s (see :func:`flexchain.analysis.simulate.simulate`).
+                 torque: Any = None, *, tip_force: Any = None, tip_moment: Any = None,
+                 integrator: str = "implicit", gravity: bool = True, follower: bool = False,
+                 progress: bool | None = None, record_every: int | None = None,
+                 rtol: float | None = None, atol: float | None = None,
+                 rho_inf: float | None = None, newton_tol: float = simulate_mod.NEWTON_TOL,
+                 max_newton: int = simulate_mod.MAX_NEWTON, breakpoints: Any = None,
+                 energy_tol: float | None = simulate_mod.ENERGY_TOL, horizon: bool = False,
+                 motion: Any = None, tip_wrench: Any = None) -> Trajectory:
+        """Simulate the motion for ``duration`` seconds.
+
+        The integrators are described in :mod:`flexchain.analysis.simulate`.
 
         Parameters
         ----------
         duration : float
             Simulated time, s.
         dt : float, optional
-            Step, s (default from the model: see :func:`flexchain.analysis.simulate.simulate`).
+            Step, s, shortened if needed so that a whole number of steps ends at ``duration``.
+            Default: half the critical step 2/ω_max for ``"explicit"``; the first period over 60 for
+            ``"implicit"``/``"newmark"``. With ``rtol`` (error-controlled steps) and for
+            ``"radau"``/``"bdf"`` it is the output interval instead (the steps are chosen by the
+            error control; default for ``"implicit"``/``"newmark"``: the first period over 60).
         q0, v0 : array_like, optional
-            Initial angles (rad) and velocities (rad/s).
+            Initial angles (rad, default the reference shape; every elastic joint within π of its
+            spring reference) and velocities (rad/s, default 0).
         torque : array_like, float or callable, optional
-            Joint or hub torques, N·m, or ``torque(t, q, v)``.
-        tip_wrench : array_like or callable, optional
-            Tip (force N, moment N·m), or ``tip_wrench(t, q, v)``.
+            Applied torques, N·m: a vector of nv joint torques, or the actuated joints' torque(s)
+            (a float for a single driven hub), or a function ``torque(t, q, v)`` returning either.
+            The implicit integrators sample it once per step at the scheme's intermediate time
+            tₙ + (1 − α_f)·h (the midpoint for ``rho_inf = 1``) and hold it over the step.
+        tip_force : array_like or callable, optional
+            Force at the tip point, N: (fx, fy, fz) in world axes (a dead load), or in the tip
+            frame's axes with ``follower``; or a function ``tip_force(t, q, v)`` returning it
+            (sampled and held like ``torque``).
+        tip_moment : array_like or callable, optional
+            Moment at the tip, N·m: (mx, my, mz) in the same axes, or a function
+            ``tip_moment(t, q, v)`` returning it.
         integrator : {"implicit", "newmark", "explicit", "radau", "bdf"}
-            Integration scheme.
+            See :mod:`flexchain.analysis.simulate`.
         gravity : bool
             Include gravity (0, 0, −9.80665) m/s².
         follower : bool
-            The tip wrench turns with the tip.
+            The tip load is fixed in the tip frame and turns with it.
         progress : bool, optional
-            Show a progress bar; default only for runs longer than a second.
+            Show a progress bar (tqdm); default: only for runs longer than a second.
         record_every : int, optional
-            Keep every k-th step.
+            Keep every k-th step or output sample (default: all, or fewer to keep at most 20 000).
         rtol, atol : float, optional
-            Error control: the step of ``"implicit"``/``"newmark"`` is chosen from them when
-            ``rtol`` is given (``dt`` is then the output interval); solve_ivp's tolerances for
-            ``"radau"``/``"bdf"`` (atol in rad, rad/s).
+            Error control. ``"implicit"``/``"newmark"``: given ``rtol``, the steps are chosen so
+            that the local error estimate of q stays below ``LOCAL_SAFETY`` × rtol × (the largest
+            mass-weighted size of q − q_ref and q − q0 met so far) + atol (rad); without it the step
+            is fixed. What that gives (benchmarks/RESULTS.md, the error-control sections): a tip RMS
+            error (3-D distance) over the run of 0.5–2.6× rtol of the peak tip excursion at rtol
+            1e-3 on the benchmark runs (2–6 s, up to ten first-mode periods), more at smaller rtol
+            (1.0–5.6× at 1e-4) and on longer runs of a resolved vibration (a phase error grows with
+            the number of periods). See also ``horizon``. ``"radau"``/``"bdf"``: solve_ivp's
+            tolerances (default rtol 1e-8). atol default: rtol × 1e-3 rad.
         rho_inf : float, optional
-            Spectral radius at infinite frequency of the generalized-α step, in [0, 1].
+            Spectral radius at infinite frequency of the generalized-α step, in [0, 1]
+            (``"implicit"``: default :data:`~flexchain.analysis.simulate.DEFAULT_RHO_INF`;
+            ``"newmark"``: default 1).
         newton_tol, max_newton : float, int
-            Convergence of the implicit step (rad; iterations).
-        breakpoints : sequence of float, optional
-            Times (s) where the inputs jump; see :func:`flexchain.analysis.simulate.simulate`.
+            Convergence of the implicit step: the estimated error of qₙ₊₁ below ``newton_tol`` rad,
+            in at most ``max_newton`` iterations of each kind (else the step is cut). Implicit
+            integrators only: a value other than the default with ``"explicit"``, ``"radau"`` or
+            ``"bdf"`` is refused (SpecError), as is ``energy_tol``'s.
+        breakpoints : array_like, optional
+            Times, s, at which the inputs jump (a bang-bang torque's switching times). With ``rtol``
+            (error-controlled implicit steps only) the steps end exactly on them, so that the held
+            inputs switch between steps with their exact impulse. Without them the error control
+            finds a jump of ``torque``, ``tip_force`` or ``tip_moment`` inside a trial step (the
+            held value against the inputs just inside both ends of the step: two extra calls of each
+            input function per trial step, three for ``rho_inf`` < 0.11), locates it by bisection on
+            the inputs alone and ends the step on it, at the cost of one extra trial step per jump
+            (``info.jumps``); measured on a bang-bang hub slew (N = 10 and 50), the same steps and
+            error as with the breakpoints given. A jump whose missed impulse is below 1 % of the
+            local tolerance's worth (``JUMP_TRIGGER``), or within 1e-3 of a step of its ends, is
+            left inside the step. Breakpoints remain useful for an input that jumps back within one
+            step (an impulse too short for the samples at the step's ends to see).
         energy_tol : float or None
-            Largest energy gain of an implicit step beyond the inputs' work, as a fraction of
-            the motion's energy (None: no check); see :func:`flexchain.analysis.simulate.simulate`.
+            Energy check of the implicit steps (:mod:`flexchain.analysis.energy_guard`): a converged
+            step whose total energy (kinetic + elastic + gravity) rises by more than ``energy_tol``
+            + 2 × the scheme's own step-to-step swing (``linear_gain``) times the motion's energy
+            (the largest kinetic + elastic energy so far) beyond the work of the inputs, or whose
+            energy balance since the start (E − E₀ − W) exceeds ``energy_tol`` + the scheme's own
+            cumulative swing times it, is refused and cut like a step that did not converge (counted
+            in ``info.energy_cuts``). Default 1e-3; None switches the check off.
         horizon : bool
-            With ``rtol`` (implicit integrators only): loosen the local tolerance over the run,
-            × w(t/T) from 1 at the start to 8 from 0.95 T on, for a lower RMS error over one run
-            of sustained vibration at the price of a looser end state (up to ~4×) and a result
-            on [0, T] that depends on T; default False. See :func:`flexchain.analysis.simulate.simulate`.
+            Error-controlled implicit steps only (``rtol`` with ``"implicit"``/``"newmark"``; True
+            otherwise is refused, SpecError): allocate the local tolerance over the run's horizon
+            T = ``duration`` (:mod:`flexchain.analysis.horizon`), tolerance × w(t/T) with w = 1 at
+            the start, 1.03 at 0.2 T, 1.28 at T/2, 1.47 at 0.6 T, 2.44 at 0.8 T, 4.33 at 0.9 T and 8
+            from 0.95 T on (steps up to 2× longer). What it buys: on one run of sustained vibration
+            a phase error made early is carried by every later sample, and this weight gives the
+            least RMS error over [0, T] for the steps taken (theory: 1/1.101 of the uniform step's
+            for the same steps). The step then also follows the local error constant averaged over
+            the last half first-mode period (``ImplicitDriver.SMOOTH_WINDOW`` in
+            :mod:`flexchain.analysis.implicit`), not each step's, so that it does not follow the
+            phase of a resolved vibration, and a step is accepted up to 2× the tolerance
+            (``SMOOTH_ACCEPT``). Measured: on a one-joint oscillator
+            over ten periods the fixed step of the same work is 1.08–1.09× less accurate (the
+            theory's 1.101; the uniform tolerance 0.80–0.85×), for 16–17 % fewer steps than the
+            uniform tolerance at 1.05–1.13× its error. What it costs: the end of the run is computed
+            with a looser tolerance, so the final state and the residual motion after a manoeuvre
+            are less accurate (local tolerance up to 8×, and steps accepted up to 2× that; error up
+            to 8^(2/3) ≈ 4× where the error does not accumulate; measured 2.0× on the final state of
+            a slow ramp); a rough random start at rtol 1e-4 takes 1.2–1.6× the default's steps (the
+            start's decaying transient holds the average up); and the answer on [0, t] depends on T
+            (a run cut into pieces, or continued, differs from one long run). Default False: the
+            uniform tolerance.
         motion : array_like, optional
-            With ``rtol`` (implicit integrators only): a configuration change the run is
-            expected to reach (rad per joint, nv entries); the tolerance is relative to at least
-            its size from the first step. See :func:`flexchain.analysis.simulate.simulate`.
+            Error-controlled implicit steps only (``rtol`` with ``"implicit"``/``"newmark"``;
+            refused otherwise, SpecError): a configuration change the run is expected to reach, rad
+            per joint (nv entries), e.g. a slew's hub angle (``[π/2, 0, …]``) or the static sag
+            minus ``q0``. The local tolerance is relative to the motion's size so far, S (the
+            largest mass-weighted RMS size of q − q_ref and q − q₀, rad); with ``motion`` S is at
+            least this change's size, √(dᵀ M(q₀) d / tr M(q₀)), from the first step, so that the
+            start of a run whose motion is still small is not computed with a tighter tolerance than
+            the rest of it (a change of 0 changes nothing). What it buys, measured on a 90° hub
+            slew (N = 50 and 200, rtol 5e-4 to 2e-3, ``benchmarks/RESULTS.md``): with
+            ``horizon=True`` and ``motion=[π/2, 0, …]`` the fixed step of the same work is
+            1.038–1.072× less accurate than the error control, against 0.97–1.06× with
+            ``horizon=True`` alone; without ``horizon`` it does not help (0.88–0.97×). On a motion
+            smaller than ``atol``'s worth (the release under gravity at rtol 1e-3) it changes
+            little. Default None: the size met so far.
+        tip_wrench : array_like or callable, optional
+            Deprecated: the tip load as one 6-vector (N, N·m) or a function returning one; pass
+            ``tip_force=w[:3], tip_moment=w[3:]`` instead.
+
+        Returns
+        -------
+        Trajectory
+            ``info`` (:class:`~flexchain.analysis.trajectory.StepStatistics`) holds the steps taken
+            (and rejected, with ``rtol``), the iterations (ABA calls), Newton iterations, fallbacks
+            to Newton and step cuts of the implicit integrators, the cuts the energy check caused
+            (``energy_cuts``) and the largest energy gain of an accepted step over the motion's
+            energy (``energy_gain_max``), the largest energy balance since the start over it
+            (``energy_balance_max``; both NaN with ``energy_tol=None``) and how many of the energy
+            cuts the bound on that balance made (``energy_balance_cuts``); with ``rtol``, the jumps
+            of the inputs found inside trial steps and ended on (``jumps``, see ``breakpoints``).
+
+        Raises
+        ------
+        SpecError
+            A bad option, or an initial elastic joint angle more than π from its reference (the
+            model cannot represent it).
+        InputShapeError
+            ``q0``, ``v0``, ``torque``, ``tip_force`` or ``tip_moment`` (or what their functions
+            return) of the wrong shape, or not finite.
+        SimulationError
+            The state became non-finite, a joint bent past π, the energy ran away or an implicit
+            step did not converge even cut small; the partial trajectory is attached.
         """
         gravity, follower = boolean("gravity", gravity), boolean("follower", follower)
         if dt is not None and integrator in simulate_mod.INTEGRATORS:
@@ -223,13 +346,16 @@ class FlexModel(ChainModel):
         m = self.algorithms.crba(self.model, self.data, self.neutral() if q0 is None else q0)
         dynamics.check_inertia(np.triu(m) + np.triu(m, 1).T, self.joint_names)
         with self.gravity_scope():
-            return simulate_mod.simulate(self, duration, dt, q0, v0, torque, tip_wrench,
-                                         integrator, gravity=gravity, follower=follower,
+            return simulate_mod.simulate(self, duration, dt, q0, v0, torque,
+                                         tip_force=tip_force, tip_moment=tip_moment,
+                                         integrator=integrator, gravity=gravity,
+                                         follower=follower,
                                          progress=progress, record_every=record_every,
                                          rtol=rtol, atol=atol, rho_inf=rho_inf,
                                          newton_tol=newton_tol, max_newton=max_newton,
                                          breakpoints=breakpoints, energy_tol=energy_tol,
-                                         horizon=horizon, motion=motion)
+                                         horizon=horizon, motion=motion,
+                                         tip_wrench=tip_wrench)
 
     @positional_keywords("open")
     def view(self, q: Any = None, *, open: bool = False, zmq_url: str | None = None,
@@ -254,11 +380,11 @@ class FlexModel(ChainModel):
     def linearize(self, about: Any = None, inputs: Sequence[str] | None = None,
                   outputs: Sequence[str] | None = None, *, actuated: str | None = None,
                   gravity: bool | None = None) -> LinearModel:
-        """Continuous linear state-space model (A, B, C, D) about an operating point.
+        """Continuous linear state-space model (A, B, C, D) about an operating point (SI units).
 
-        See :func:`flexchain.analysis.linearize.linearize`: inputs hub torque (N·m) and/or tip forces
-        (N) and moments (N·m); outputs tip displacements (m), small rotations (rad), hub angle;
-        ``actuated`` ("free" or "locked") and ``gravity`` as there.
+        The parameters (inputs: hub torque, tip forces and moments; outputs: tip displacements,
+        rotations, hub angle) and the result are documented in
+        :func:`flexchain.analysis.linearize.linearize`, which this calls without its ``fm``.
         """
         gravity = None if gravity is None else boolean("gravity", gravity)
         with self.gravity_scope():
@@ -275,21 +401,10 @@ class FlexModel(ChainModel):
                            max_rotation_step: float = 0.5, min_load_step: float = 1e-6,
                            energy_tol: float = 1e-2,
                            allow_unstable: bool = False) -> StaticResult:
-        """Static equilibrium under a tip load and/or gravity (see :func:`flexchain.analysis.statics.solve`).
+        """Static equilibrium under a tip load (force N, moment N·m) and/or gravity.
 
-        Parameters
-        ----------
-        tip_force : sequence of 3 float
-            Force at the tip point, N (world axes; tip axes if ``follower``).
-        tip_moment : sequence of 3 float
-            Moment at the tip, N·m (world axes; tip axes if ``follower``).
-        gravity : bool
-            Include self-weight and payload weight.
-        follower : bool
-            The load turns with the tip (default: a dead load, fixed in the world).
-        q0, method, rtol, atol, max_iterations, max_step_iterations, max_rotation_step, \
-min_load_step, energy_tol, allow_unstable
-            Initial guess (rad), solver and its tolerances: see :func:`flexchain.analysis.statics.solve`.
+        The parameters, the result and the errors are documented in
+        :func:`flexchain.analysis.statics.solve`, which this calls without its ``fm``.
         """
         gravity, follower = boolean("gravity", gravity), boolean("follower", follower)
         with self.gravity_scope():

@@ -85,7 +85,7 @@ def test_tip_force_work_is_counted(paper_beam: fc.Beam, follower: bool) -> None:
     # (fixed in the world) the work is F·Δp_tip exactly.
     model = _arm(paper_beam, 10)
     force = np.array([0.0, 0.0, -2.0, 0.0, 0.0, 0.0])
-    traj = model.simulate(0.5, dt=0.005, tip_wrench=force, follower=follower, gravity=False,
+    traj = model.simulate(0.5, dt=0.005, tip_force=force[:3], follower=follower, gravity=False,
                           rho_inf=1.0, progress=False)
     assert traj.info.energy_cuts == 0
     assert np.isfinite(traj.q).all()

@@ -486,17 +486,17 @@ def test_horizon_keeps_the_impulse_of_a_bang_bang_torque() -> None:
     assert traj.info.jumps == 2
 
 
-def test_rtol_finds_a_jump_of_the_tip_wrench_and_not_of_smooth_inputs() -> None:
+def test_rtol_finds_a_jump_of_the_tip_force_and_not_of_smooth_inputs() -> None:
     # A tip force switched off at 0.3 s: without breakpoints the error control locates the jump
     # (one extra trial step) and then takes the steps of a run given the breakpoint, so its
     # error against the explicit reference is the same (measured 0.237 × rtol at 1e-3 and
     # 0.919 × at 1e-4, N = 10).
     model = fc.build(_lateral_link(10))
 
-    def wrench(t, q, v):
-        return (0.0, 0.3 if t < 0.3 else 0.0, 0.0, 0.0, 0.0, 0.0)
+    def force(t, q, v):
+        return (0.0, 0.3 if t < 0.3 else 0.0, 0.0)
 
-    kw = dict(tip_wrench=wrench, gravity=False, progress=False)
+    kw = dict(tip_force=force, gravity=False, progress=False)
     ref = model.simulate(1.0, dt=model.critical_time_step() / 4, integrator="explicit", **kw)
     blind = model.simulate(1.0, dt=0.01, rtol=1e-4, **kw)
     given = model.simulate(1.0, dt=0.01, rtol=1e-4, breakpoints=(0.3,), **kw)
@@ -511,7 +511,7 @@ def test_rtol_finds_a_jump_of_the_tip_wrench_and_not_of_smooth_inputs() -> None:
         smooth = model.simulate(
             2.0, dt=0.01, rtol=1e-4, rho_inf=rho, gravity=False, progress=False,
             torque=lambda t, q, v: 0.02 * math.sin(w1 * t) + 0.01 * math.sin(3.1 * w1 * t),
-            tip_wrench=lambda t, q, v: (0.0, 0.3 * math.sin(2 * w1 * t), 0.0, 0.0, 0.0, 0.0))
+            tip_force=lambda t, q, v: (0.0, 0.3 * math.sin(2 * w1 * t), 0.0))
         assert smooth.info.jumps == 0
 
 

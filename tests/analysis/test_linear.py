@@ -25,7 +25,7 @@ def test_equations_of_motion_reproduce_aba(paper_beam: fc.Beam) -> None:
     q, v = rng.normal(scale=0.3, size=8), rng.normal(size=8)
     w = np.array([0.1, -0.2, -1.0, 0.01, 0.02, 0.0])
     eom = model.equations_of_motion(q, v)
-    a = model.forward_dynamics(q, v, tip_wrench=w)
+    a = model.forward_dynamics(q, v, tip_force=w[:3], tip_moment=w[3:])
     scale = np.abs(eom.M @ a).max() + np.abs(eom.K @ q).max()
     assert np.abs(eom.residual(q, v, a, w=w)).max() < 1e-10 * scale
     np.testing.assert_allclose(eom.M, eom.M.T, atol=1e-15)
@@ -82,7 +82,7 @@ def test_step_response_matches_the_nonlinear_simulation(paper_beam: fc.Beam) -> 
     force = -0.02                                                  # N: 0.6 mm, linear regime
     period = 1 / model.natural_frequencies(1)[0]
     traj = model.simulate(3 * period, dt=period / 400, gravity=False, progress=False,
-                          tip_wrench=(0, 0, force, 0, 0, 0))
+                          tip_force=(0, 0, force))
     y_lin = lin.step_response(traj.times, force)[:, 0]
     y_nl = traj.tip_positions[:, 2] - traj.tip_positions[0, 2]
     assert np.abs(y_nl - y_lin).max() < 0.01 * np.abs(y_lin).max()

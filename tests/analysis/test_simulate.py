@@ -198,7 +198,7 @@ def test_forcing_torque_and_wrench_callables() -> None:
     const = model.simulate(0.5, dt=1e-3, torque=torque, gravity=False, progress=False)
     np.testing.assert_allclose(const.q, traj.q, atol=1e-14)
     pushed = model.simulate(0.2, dt=1e-3, gravity=False, progress=False,
-                            tip_wrench=lambda t, q, v: (0.0, 0.01, 0.0, 0.0, 0.0, 0.0))
+                            tip_force=lambda t, q, v: (0.0, 0.01, 0.0))
     assert pushed.tip_positions[-1, 1] > 0
 
 
@@ -254,13 +254,14 @@ def test_integrator_jacobian_matches_finite_differences(paper_beam: fc.Beam) -> 
     w = np.array([0.0, 0.1, -1.0, 0.0, 0.02, 0.0])
     da_dq, da_dv = derivatives(model, q, v, None, w, True)      # follower: fixed in the tip
     h = 1e-6
+    load = dict(tip_force=w[:3], tip_moment=w[3:], follower=True)
     for k in range(5):
         e = np.zeros(5)
         e[k] = h
-        fq = (model.forward_dynamics(q + e, v, tip_wrench=w, follower=True)
-              - model.forward_dynamics(q - e, v, tip_wrench=w, follower=True)) / (2 * h)
-        fv = (model.forward_dynamics(q, v + e, tip_wrench=w, follower=True)
-              - model.forward_dynamics(q, v - e, tip_wrench=w, follower=True)) / (2 * h)
+        fq = (model.forward_dynamics(q + e, v, **load)
+              - model.forward_dynamics(q - e, v, **load)) / (2 * h)
+        fv = (model.forward_dynamics(q, v + e, **load)
+              - model.forward_dynamics(q, v - e, **load)) / (2 * h)
         assert np.abs(da_dq[:, k] - fq).max() < 1e-6 * np.abs(da_dq).max()
         assert np.abs(da_dv[:, k] - fv).max() < 1e-6 * np.abs(da_dv).max()
 
@@ -356,10 +357,10 @@ def test_hub_torque_and_tip_moment_as_functions_of_t_q_v() -> None:
     def torque(t, q, v):
         return a + b * t - c * v[0] - kappa * q[0]
 
-    def wrench(t, q, v):
-        return (0.0, 0.0, 0.0, 0.0, 0.0, d * t - e * v[0] - mu * q[0])
+    def moment(t, q, v):
+        return (0.0, 0.0, d * t - e * v[0] - mu * q[0])
 
-    traj = model.simulate(0.04, dt=0.002, torque=torque, tip_wrench=wrench, integrator="bdf",
+    traj = model.simulate(0.04, dt=0.002, torque=torque, tip_moment=moment, integrator="bdf",
                           rtol=1e-6, gravity=False, progress=False)
     t, theta = traj.times, traj.q[:, 0]
     assert t.size == 21
@@ -446,8 +447,8 @@ def test_solve_ivp_gets_the_method_and_the_jacobian_of_its_right_hand_side(
     model = fc.build(fc.FlexibleLink(fc.Beam.rectangular(0.5, 0.001, 0.08, E_ST, RHO_ST),
                                      segments=2, plane="lateral",
                                      hub=fc.Hub(inertia=J_HUB, axis="z")))
-    wrench = (0.5, 1.0, 0.0, 0.0, 0.0, 0.05)
-    model.simulate(0.002, dt=0.001, torque=1.0, tip_wrench=wrench, follower=True,
+    model.simulate(0.002, dt=0.001, torque=1.0, tip_force=(0.5, 1.0, 0.0),
+                   tip_moment=(0.0, 0.0, 0.05), follower=True,
                    integrator=integrator, rtol=1e-4, gravity=False, progress=False)
     assert seen["method"] == METHOD[integrator]
     assert callable(seen["jac"])
@@ -710,7 +711,7 @@ def test_time_dependent_tip_moment_is_held_at_the_schemes_intermediate_time(rho:
     # held impulses, Σ d (t_k + c h) h = d (tₙ²/2 + (c − ½) h tₙ) (the midpoint rule, exact,
     # for ρ∞ = 1). Measured within 1.6e-12 of the largest (ρ∞ = 1, 0.7, 0.5); bound 1e-10.
     model, chain, d, h = _hub_arm(), _hub_chain(), 0.3, 0.005
-    traj = model.simulate(0.03, dt=h, tip_wrench=lambda t, q, v: (0, 0, 0, 0, 0, d * t),
+    traj = model.simulate(0.03, dt=h, tip_moment=lambda t, q, v: (0, 0, d * t),
                           rho_inf=rho, gravity=False, progress=False)
     t, c = traj.times, 1.0 / (1.0 + rho)
     expected = d * (t**2 / 2.0 + (c - 0.5) * h * t)
@@ -1018,9 +1019,9 @@ def test_explicit_blow_up_stops_at_the_documented_threshold_under_a_load(load: s
     moment = m_g if gravity else force * length / 2.0
     h = 1.005 * 2.0 / math.sqrt(k / j_e)
     q0, steps = 0.05, 40
-    wrench = None if gravity else np.array([0.0, 0.0, -force, 0.0, 0.0, 0.0])
+    tip_force = None if gravity else np.array([0.0, 0.0, -force])
     with pytest.raises(fc.errors.SimulationError) as info:
-        model.simulate(steps * h, dt=h, q0=[q0], tip_wrench=wrench, integrator="explicit",
+        model.simulate(steps * h, dt=h, q0=[q0], tip_force=tip_force, integrator="explicit",
                        gravity=gravity, progress=False)
     traj = info.value.trajectory
     qs, vs = [q0], [0.0]
@@ -1063,7 +1064,7 @@ def test_explicit_steps_sample_the_inputs_at_the_steps_start(case: str) -> None:
     model, k, j_e, _ = _strip_k_j()
     h, steps = 0.5 * model.critical_time_step(), 40
     c, k_p, c_d, d = 2e-3, 0.2, 1e-3, 3e-3
-    torque = wrench = None
+    torque = moment = None
     if case == "torque-of-t":
         def torque(t, q, v):
             return np.array([c * t])
@@ -1071,9 +1072,9 @@ def test_explicit_steps_sample_the_inputs_at_the_steps_start(case: str) -> None:
         def torque(t, q, v):
             return np.array([c - k_p * q[0] - c_d * v[0]])
     else:
-        def wrench(t, q, v):
-            return (0.0, 0.0, 0.0, 0.0, d * t, 0.0)
-    traj = model.simulate(steps * h, dt=h, torque=torque, tip_wrench=wrench,
+        def moment(t, q, v):
+            return (0.0, d * t, 0.0)
+    traj = model.simulate(steps * h, dt=h, torque=torque, tip_moment=moment,
                           integrator="explicit", gravity=False, progress=False)
     q, v, qs = 0.0, 0.0, [0.0]
     for n in range(steps):
@@ -1138,7 +1139,7 @@ def test_the_simulate_function_defaults_to_gravity_and_a_dead_tip_load() -> None
     # 4.1e-11 rad; bound 1e-9 rad.
     model, k, j_e, m_g = _strip_k_j()
     force, l, duration = 0.5, 0.25, 0.3
-    traj = sim_mod.simulate(model, duration, dt=0.05, tip_wrench=(0.0, 0.0, -force, 0, 0, 0),
+    traj = sim_mod.simulate(model, duration, dt=0.05, tip_force=(0.0, 0.0, -force),
                             integrator="radau", rtol=1e-9, progress=False)
 
     def rhs(t, y):
@@ -1193,7 +1194,7 @@ def test_energy_scale_samples_a_tabulated_tip_moment_at_the_start() -> None:
     model, chain, d, h, duration = _hub_arm(), _hub_chain(), 0.3, 0.005, 0.02
     table = scipy.interpolate.interp1d([0.0, duration], [0.0, d * duration])
     traj = model.simulate(duration, dt=h, progress=False, gravity=False,
-                          tip_wrench=lambda t, q, v: (0, 0, 0, 0, 0, float(table(t))))
+                          tip_moment=lambda t, q, v: (0, 0, float(table(t))))
     t, c = traj.times, 1.0 / (1.0 + fc.analysis.simulate.DEFAULT_RHO_INF)
     expected = d * (t**2 / 2.0 + (c - 0.5) * h * t)
     assert np.abs(_momentum(chain, traj) - expected).max() <= 1e-10 * expected.max()

@@ -126,7 +126,7 @@ def test_statics_and_inverse_dynamics_agree(paper_beam: fc.Beam, follower: bool)
     force, moment = np.array([0.4, 0.3, -2.5]), np.array([0.05, -0.1, 0.02])
     eq = model.static_equilibrium(tip_force=force, tip_moment=moment, follower=follower)
     tau = model.inverse_dynamics(eq.q, np.zeros(model.nv), np.zeros(model.nv),
-                                 tip_wrench=np.concatenate((force, moment)), follower=follower)
+                                 tip_force=force, tip_moment=moment, follower=follower)
     scale = np.abs(model.passive_torque(eq.q)).max()
     assert np.abs(tau[model.elastic]).max() < 1e-9 * scale
 

@@ -231,11 +231,12 @@ def test_arm_round_trip_and_aba_inverts_rnea(arm: Arm, seed: int) -> None:
     assert model.total_mass == pytest.approx(arm.total_mass, rel=1e-9)
     rng = np.random.default_rng(seed)
     q, v, a = (rng.normal(scale=0.3, size=model.nv) for _ in range(3))
-    tau = model.inverse_dynamics(q, v, a, tip_wrench=(1.0, -2.0, 0.5, 0.1, 0.0, -0.2))
-    back = model.forward_dynamics(q, v, tau, tip_wrench=(1.0, -2.0, 0.5, 0.1, 0.0, -0.2))
+    load = dict(tip_force=(1.0, -2.0, 0.5), tip_moment=(0.1, 0.0, -0.2))
+    tau = model.inverse_dynamics(q, v, a, **load)
+    back = model.forward_dynamics(q, v, tau, **load)
     # Compared in torque space, where ABA is backward stable whatever the conditioning of M
     # (hypothesis draws 1e-7 kg links next to 1 kg payloads): ‖M(back − a)‖ ~ ε‖M‖‖a‖.
-    again = model.inverse_dynamics(q, v, back, tip_wrench=(1.0, -2.0, 0.5, 0.1, 0.0, -0.2))
+    again = model.inverse_dynamics(q, v, back, **load)
     m_norm = np.abs(pin.crba(model.model, model.data, q)).max()
     np.testing.assert_allclose(again, tau, rtol=0,
                                atol=1e-10 * (m_norm * np.abs(a).max() + np.abs(tau).max()))

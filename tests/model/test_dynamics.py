@@ -46,7 +46,7 @@ def states(draw: st.DrawFn):
 def test_aba_inverts_rnea(s) -> None:
     """ABA(RNEA(a)) = a to 1e-9 of the accelerations in play (a itself and the free motion)."""
     model, q, v, a, wrench, follower, gravity = s
-    kw = dict(tip_wrench=wrench, gravity=gravity, follower=follower)
+    kw = dict(tip_force=wrench[:3], tip_moment=wrench[3:], gravity=gravity, follower=follower)
     tau = model.inverse_dynamics(q, v, a, **kw)
     back = model.forward_dynamics(q, v, tau, **kw)
     scale = 1.0 + np.abs(a).max() + np.abs(model.forward_dynamics(q, v, **kw)).max()
@@ -58,7 +58,7 @@ def test_aba_inverts_rnea(s) -> None:
 def test_rnea_inverts_aba(s) -> None:
     """RNEA(ABA(τ)) = τ to 1e-9 of the torques in play (τ and those of springs, gravity, load)."""
     model, q, v, x, wrench, follower, gravity = s
-    kw = dict(tip_wrench=wrench, gravity=gravity, follower=follower)
+    kw = dict(tip_force=wrench[:3], tip_moment=wrench[3:], gravity=gravity, follower=follower)
     tau = x * np.abs(model.stiffness).max()
     a = model.forward_dynamics(q, v, tau, **kw)
     back = model.inverse_dynamics(q, v, a, **kw)
@@ -78,20 +78,20 @@ def test_springs_and_dampers_are_in_both_directions(paper_beam: fc.Beam) -> None
     np.testing.assert_allclose(model.forward_dynamics(q, v, tau), zero, atol=1e-9)
 
 
-def test_tip_wrench_maps_through_the_frame_jacobian(paper_beam: fc.Beam) -> None:
+def test_tip_load_maps_through_the_frame_jacobian(paper_beam: fc.Beam) -> None:
     model = fc.build(fc.FlexibleLink(paper_beam, segments=7, tip_mass=0.1))
     q = np.random.default_rng(1).normal(scale=0.3, size=7)
     w = np.array([0.3, -0.2, -1.5, 0.05, 0.1, -0.02])
     zero = np.zeros(7)
-    tau = model.inverse_dynamics(q, zero, zero, tip_wrench=w, gravity=False)
+    tau = model.inverse_dynamics(q, zero, zero, tip_force=w[:3], tip_moment=w[3:], gravity=False)
     data = model.model.createData()
     jac = pin.computeFrameJacobian(model.model, data, q, model.tip_frame_id,
                                    pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
     np.testing.assert_allclose(tau - model.stiffness * q, -jac.T @ w, atol=1e-12)
     # A follower wrench is given in tip axes: the same as the dead one rotated into the world.
     rot = model.tip_pose(q).rotation
-    tau_f = model.inverse_dynamics(q, zero, zero, tip_wrench=np.concatenate(
-        (rot.T @ w[:3], rot.T @ w[3:])), gravity=False, follower=True)
+    tau_f = model.inverse_dynamics(q, zero, zero, tip_force=rot.T @ w[:3],
+                                   tip_moment=rot.T @ w[3:], gravity=False, follower=True)
     np.testing.assert_allclose(tau_f, tau, atol=1e-12)
 
 
@@ -142,8 +142,10 @@ def test_bad_shapes_are_named(paper_beam: fc.Beam) -> None:
         model.forward_dynamics(np.zeros(3), np.zeros(4))
     with pytest.raises(fc.errors.InputShapeError, match="tau"):
         model.forward_dynamics(np.zeros(4), np.zeros(4), np.zeros(5))
-    with pytest.raises(fc.errors.InputShapeError, match="tip_wrench"):
-        model.inverse_dynamics(np.zeros(4), np.zeros(4), np.zeros(4), tip_wrench=(0, 0, 1))
+    with pytest.raises(fc.errors.InputShapeError, match="tip_force"):
+        model.inverse_dynamics(np.zeros(4), np.zeros(4), np.zeros(4), tip_force=(0, 1))
+    with pytest.raises(fc.errors.InputShapeError, match="tip_moment"):
+        model.inverse_dynamics(np.zeros(4), np.zeros(4), np.zeros(4), tip_moment=(0, 0, 0, 1))
     with pytest.raises(ValueError):
         model.tip_pose([0, 0])
 

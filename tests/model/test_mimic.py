@@ -204,10 +204,10 @@ def test_aba_and_rnea_invert_each_other_and_match_the_reference(xs: list[float],
     x = np.array(xs).reshape(3, -1)
     q, v, tau = x[0], x[1], 10 * x[2]
     w = np.array(wrench)
-    a = fm.forward_dynamics(q, v, tau, tip_wrench=w)
+    a = fm.forward_dynamics(q, v, tau, tip_force=w[:3], tip_moment=w[3:])
     np.testing.assert_allclose(a, ref.accel(q, v, tau, w), rtol=1e-9,
                                atol=1e-9 * float(np.abs(a).max()))
-    np.testing.assert_allclose(fm.inverse_dynamics(q, v, a, tip_wrench=w), tau,
+    np.testing.assert_allclose(fm.inverse_dynamics(q, v, a, tip_force=w[:3], tip_moment=w[3:]), tau,
                                atol=1e-9 * max(1.0, float(np.abs(tau).max())))
     np.testing.assert_allclose(fm.forward_dynamics(q, v, tau, gravity=False),
                                np.linalg.solve(ref.mass(q), tau - ref.bias(q, v)

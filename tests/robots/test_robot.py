@@ -205,10 +205,11 @@ def test_rnea_and_aba_invert_each_other(robots: Path, name: str, link: str) -> N
         q = fm.neutral() + rng.normal(0.0, 0.05, fm.nv)
         v, a = rng.normal(0.0, 1.0, fm.nv), rng.normal(0.0, 1.0, fm.nv)
         wrench = rng.normal(0.0, 2.0, 6)
-        tau = fm.inverse_dynamics(q, v, a, tip_wrench=wrench)
-        back = fm.forward_dynamics(q, v, tau, tip_wrench=wrench)
+        load = dict(tip_force=wrench[:3], tip_moment=wrench[3:])
+        tau = fm.inverse_dynamics(q, v, a, **load)
+        back = fm.forward_dynamics(q, v, tau, **load)
         # in torque space the round trip is exact to round-off on the largest torque (springs)
-        np.testing.assert_allclose(fm.inverse_dynamics(q, v, back, tip_wrench=wrench), tau,
+        np.testing.assert_allclose(fm.inverse_dynamics(q, v, back, **load), tau,
                                    rtol=0, atol=1e-11 * np.abs(tau).max())
         # in acceleration space to what round-off on the torques (the stiff springs' K q)
         # allows through M⁻¹: ‖δa‖ ≲ ‖M⁻¹‖ · eps · ‖τ‖

@@ -1,4 +1,4 @@
-"""The inputs of a simulation: applied torques and tip wrench, checked once, and the values
+"""The inputs of a simulation: applied torques and the tip load, checked once, and the values
 an implicit step holds over its length (SI units: N·m, N)."""
 
 from __future__ import annotations
@@ -9,28 +9,62 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from flexchain.errors import InputShapeError
+from flexchain.model import loads
 
 if TYPE_CHECKING:  # pragma: no cover
     from flexchain.analysis.integrators import StepState
     from flexchain.model.core import ChainModel
 
-__all__ = ["Forcing", "Inputs", "Held", "stacked", "hermite"]
+__all__ = ["Forcing", "Inputs", "Held", "tip_load", "stacked", "hermite"]
 
 #: An input given as a function of time (s), angles (rad) and velocities (rad/s).
 Forcing = Callable[[float, np.ndarray, np.ndarray], Any]
 
 
-class Inputs:
-    """Applied torques and tip wrench as functions of (t, q, v), checked once."""
+def tip_load(tip_force: Any, tip_moment: Any, tip_wrench: Any = None) -> Any:
+    """The tip load as :class:`Inputs` takes it, from :meth:`flexchain.FlexModel.simulate`'s
+    ``tip_force`` (N) and ``tip_moment`` (N·m), each a 3-vector or a function of (t, q, v)
+    returning one: one wrench (fx, fy, fz, mx, my, mz), a function returning one, or None.
 
-    def __init__(self, fm: ChainModel, torque: Any, tip_wrench: Any) -> None:
+    With a function for either part the result is one function, which calls each given function
+    once per sample. The deprecated ``tip_wrench`` is passed on as it is, after its warning.
+    """
+    if loads.uses_tip_wrench(tip_force, tip_moment, tip_wrench):
+        return tip_wrench
+    if not callable(tip_force) and not callable(tip_moment):
+        return loads.wrench(tip_force, tip_moment)
+    force = None if tip_force is None or callable(tip_force) else loads.force(tip_force)
+    moment = None if tip_moment is None or callable(tip_moment) else loads.moment(tip_moment)
+
+    def wrench(t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        w = np.zeros(6)
+        if callable(tip_force):
+            w[:3] = loads.force(tip_force(t, q, v))
+        elif force is not None:
+            w[:3] = force
+        if callable(tip_moment):
+            w[3:] = loads.moment(tip_moment(t, q, v))
+        elif moment is not None:
+            w[3:] = moment
+        return w
+
+    return wrench
+
+
+class Inputs:
+    """Applied torques and tip wrench as functions of (t, q, v), checked once.
+
+    ``wrench`` is the tip load as :func:`tip_load` gives it.
+    """
+
+    def __init__(self, fm: ChainModel, torque: Any, wrench: Any) -> None:
         self.fm = fm
         self.actuated = np.flatnonzero(~fm.elastic)
         self._torque_fn = torque if callable(torque) else None
         self._torque_const = None if callable(torque) or torque is None else self._torque(torque)
-        self._wrench_fn = tip_wrench if callable(tip_wrench) else None
-        self._wrench_const = (None if callable(tip_wrench) or tip_wrench is None
-                              else fm.check_wrench(tip_wrench))
+        self._wrench_fn = wrench if callable(wrench) else None
+        self._wrench_const = (None if callable(wrench) or wrench is None
+                              else fm.check_wrench(wrench))
 
     def _torque(self, value: Any) -> np.ndarray:
         a = np.asarray(value, dtype=float)

@@ -18,7 +18,7 @@ import pinocchio as pin
 import scipy.linalg
 
 from flexchain.analysis import statics
-from flexchain.errors import FlexchainError, SpecError
+from flexchain.errors import FlexchainError, SpecError, UnstableConfigurationError
 from flexchain.model import kinematics
 from flexchain.model.dynamics import check_inertia
 from flexchain.summary import summary_repr
@@ -30,10 +30,6 @@ __all__ = ["Modes", "OperatingPoint", "operating_point", "modes", "natural_frequ
            "critical_time_step", "UnstableConfigurationError"]
 
 Actuated = Literal["locked", "free"]
-
-
-class UnstableConfigurationError(FlexchainError, ValueError):
-    """The tangent stiffness is not positive: the configuration is not a stable equilibrium."""
 
 
 @dataclass(frozen=True)
@@ -60,20 +56,8 @@ class OperatingPoint:
 
 def operating_point(fm: ChainModel, about: Any = None, gravity: bool | None = None,
                     actuated: Actuated = "locked") -> OperatingPoint:
-    """Mass and tangent stiffness about ``about``.
-
-    Parameters
-    ----------
-    about : None, StaticResult or array_like
-        ``None``: the spring reference configuration, springs only (no gravity, no load).
-        A :class:`~flexchain.analysis.statics.StaticResult`: its configuration with the gravity and tip
-        load it was solved for. An array: that configuration (rad), with gravity unless
-        ``gravity=False``.
-    gravity : bool, optional
-        Override whether the gravity stiffness ∂g/∂q is included.
-    actuated : {"locked", "free"}
-        Hold the actuated joints still, or let them move.
-    """
+    """The mass (kg·m²) and tangent stiffness (N·m/rad) about ``about``; ``about``,
+    ``gravity`` and ``actuated`` are documented in :meth:`flexchain.FlexModel.modes`."""
     if actuated not in ("locked", "free"):
         raise SpecError("actuated", actuated, "'locked' or 'free'")
     force = moment = np.zeros(3)
@@ -118,7 +102,7 @@ class Modes:
         φᵀ M φ for those shapes, kg (ωₙ² × modal mass is the modal stiffness, N/m).
     critical_time_step : float
         Largest stable step of the explicit integrator about the same configuration, s
-        (2/ω_max without damping; see :func:`critical_time_step`).
+        (2/ω_max without damping; see :meth:`flexchain.FlexModel.critical_time_step`).
     q : numpy.ndarray
         The configuration the modes are about, rad.
     """
@@ -185,10 +169,8 @@ def _solve(op: OperatingPoint, count: int | None,
 
 def modes(fm: ChainModel, count: int | None = None, about: Any = None,
           actuated: Actuated = "locked", gravity: bool | None = None) -> Modes:
-    """The first ``count`` natural modes (all when ``None``) about ``about``.
-
-    See :func:`operating_point` for ``about``, ``gravity`` and ``actuated``.
-    """
+    """The first ``count`` natural modes of ``fm``: :meth:`flexchain.FlexModel.modes`, where the
+    parameters and the result are documented (SI units)."""
     if count is not None and (isinstance(count, bool) or not isinstance(count, int) or count < 1):
         raise SpecError("count", count, "None or an integer >= 1")
     op = operating_point(fm, about, gravity, actuated)
@@ -210,19 +192,15 @@ def modes(fm: ChainModel, count: int | None = None, about: Any = None,
 
 def natural_frequencies(fm: ChainModel, count: int | None = None, about: Any = None,
                         actuated: Actuated = "locked", gravity: bool | None = None) -> np.ndarray:
-    """Natural frequencies in Hz (see :func:`modes`)."""
+    """Natural frequencies, Hz: :meth:`flexchain.FlexModel.natural_frequencies`."""
     op = operating_point(fm, about, gravity, actuated)
     w2, _, _ = _solve(op, count)
     return np.sqrt(w2) / (2.0 * math.pi)
 
 
 def critical_time_step(fm: ChainModel, about: Any = None, gravity: bool | None = None) -> float:
-    """Largest stable step of the explicit integrator about ``about``, s.
-
-    2/ω_max for an undamped chain; with damping, min over the modes of 2(√(1 + ζₙ²) − ζₙ)/ωₙ
-    (stiffness-proportional damping makes the fast modes overdamped, which lowers the limit).
-    Actuated joints are left free, as they are in a simulation.
-    """
+    """Largest stable step of the explicit integrator, s:
+    :meth:`flexchain.FlexModel.critical_time_step`, where it is documented."""
     op = operating_point(fm, about, gravity, "free")
     return _solve(op, None, fm.damping)[2]
 

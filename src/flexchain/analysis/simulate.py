@@ -23,7 +23,7 @@ so an explicit step must stay below 2/ω_max (:meth:`FlexModel.critical_time_ste
     undamped fast mode make them slow (seconds per simulated 0.1 s at N = 50): they are
     independent references for short runs of small or damped models, not production solvers.
 
-Inputs (torques, tip wrenches) are sampled by the implicit integrators once per step, at the
+Inputs (torques, tip forces and moments) are sampled by the implicit integrators once per step, at the
 scheme's intermediate time tₙ + (1 − α_f)h (Chung–Hulbert's t_{n+1−α_f}; the midpoint for
 ρ∞ = 1), and held over it (see :class:`flexchain.analysis.inputs.Held`): a step input keeps
 its impulse.
@@ -43,10 +43,11 @@ import numpy as np
 from flexchain.analysis.drivers import run_explicit, run_scipy
 from flexchain.analysis.energy_guard import ENERGY_TOL
 from flexchain.analysis.implicit import DEFAULT_RHO_INF, ImplicitDriver
-from flexchain.analysis.inputs import Inputs
+from flexchain.analysis.inputs import Inputs, tip_load
 from flexchain.analysis.integrators import GeneralizedAlpha
 from flexchain.analysis.recorder import Recorder
 from flexchain.analysis.trajectory import Trajectory
+from flexchain.deprecation import positional_keywords
 from flexchain.errors import SpecError
 from flexchain.validation import boolean, positive, vector
 
@@ -64,148 +65,20 @@ STEPS_PER_PERIOD = 60
 MAX_SAMPLES = 20_000
 
 
+@positional_keywords("tip_wrench", "integrator", "gravity", "follower", "progress",
+                     "record_every", "rtol", "atol", "rho_inf", "newton_tol", "max_newton",
+                     "breakpoints", "energy_tol", "horizon", "motion")
 def simulate(fm: ChainModel, duration: float, dt: float | None = None, q0: Any = None,
-             v0: Any = None, torque: Any = None, tip_wrench: Any = None,
-             integrator: str = "implicit", gravity: bool = True, follower: bool = False,
-             progress: bool | None = None, record_every: int | None = None,
-             rtol: float | None = None, atol: float | None = None,
-             rho_inf: float | None = None, newton_tol: float = NEWTON_TOL,
-             max_newton: int = MAX_NEWTON, breakpoints: Any = None,
-             energy_tol: float | None = ENERGY_TOL, horizon: bool = False,
-             motion: Any = None) -> Trajectory:
-    """Simulate the motion of ``fm`` for ``duration`` seconds.
-
-    Parameters
-    ----------
-    fm : FlexModel
-        The model.
-    duration : float
-        Simulated time, s.
-    dt : float, optional
-        Step, s, shortened if needed so that a whole number of steps ends at ``duration``.
-        Default: half the critical step 2/ω_max for ``"explicit"``; the first period over 60 for
-        ``"implicit"``/``"newmark"``. With ``rtol`` (error-controlled steps) and for
-        ``"radau"``/``"bdf"`` it is the output interval instead (the steps are chosen by the
-        error control; default for ``"implicit"``/``"newmark"``: the first period over 60).
-    q0, v0 : array_like, optional
-        Initial angles (rad, default the reference shape; every elastic joint within π of its
-        spring reference) and velocities (rad/s, default 0).
-    torque : array_like, float or callable, optional
-        Applied torques, N·m: a vector of nv joint torques, or the actuated joints' torque(s)
-        (a float for a single driven hub), or a function ``torque(t, q, v)`` returning either.
-        The implicit integrators sample it once per step at the scheme's intermediate time
-        tₙ + (1 − α_f)·h (the midpoint for ``rho_inf = 1``) and hold it over the step.
-    tip_wrench : array_like or callable, optional
-        (fx, fy, fz, mx, my, mz) at the tip, N and N·m (world axes, or tip axes with
-        ``follower``), or a function ``tip_wrench(t, q, v)``.
-    integrator : {"implicit", "newmark", "explicit", "radau", "bdf"}
-        See the module docstring.
-    gravity : bool
-        Include gravity (0, 0, −9.80665) m/s².
-    follower : bool
-        The tip wrench turns with the tip.
-    progress : bool, optional
-        Show a progress bar (tqdm); default: only for runs longer than a second.
-    record_every : int, optional
-        Keep every k-th step or output sample (default: all, or fewer to keep at most 20 000).
-    rtol, atol : float, optional
-        Error control. ``"implicit"``/``"newmark"``: given ``rtol``, the steps are chosen so that
-        the local error estimate of q stays below ``LOCAL_SAFETY`` × rtol × (the largest
-        mass-weighted size of q − q_ref and q − q0 met so far) + atol (rad); without it the step
-        is fixed. What that gives (benchmarks/RESULTS.md, the error-control sections): a tip RMS
-        error (3-D distance) over the run of 0.5–2.6× rtol of the peak tip excursion at rtol
-        1e-3 on the dynamics issue's runs (2–6 s, up to ten first-mode periods), more at smaller
-        rtol (1.0–5.6× at 1e-4) and on longer runs of a resolved vibration (a phase error grows
-        with the number of periods). See also ``horizon``. ``"radau"``/``"bdf"``: solve_ivp's tolerances (default rtol 1e-8).
-        atol default: rtol × 1e-3 rad.
-    rho_inf : float, optional
-        Spectral radius at infinite frequency of the generalized-α step, in [0, 1]
-        (``"implicit"``: default :data:`DEFAULT_RHO_INF`; ``"newmark"``: default 1).
-    newton_tol, max_newton : float, int
-        Convergence of the implicit step: the estimated error of qₙ₊₁ below ``newton_tol``
-        rad, in at most ``max_newton`` iterations of each kind (else the step is cut).
-        Implicit integrators only: a value other than the default with ``"explicit"``,
-        ``"radau"`` or ``"bdf"`` is refused (SpecError), as is ``energy_tol``'s.
-    breakpoints : array_like, optional
-        Times, s, at which the inputs jump (a bang-bang torque's switching times). With
-        ``rtol`` (error-controlled implicit steps only) the steps end exactly on them, so that
-        the held inputs switch between steps with their exact impulse. Without them the error
-        control finds a jump of ``torque``/``tip_wrench`` inside a trial step (the held value
-        against the inputs just inside both ends of the step: two extra calls of each input
-        function per trial step, three for ``rho_inf`` < 0.11), locates it by bisection on the
-        inputs alone and ends the step on it, at the cost of one extra trial step per jump
-        (``info.jumps``); measured on a bang-bang hub slew (N = 10 and 50), the same steps
-        and error as with the breakpoints given. A jump whose missed impulse is below 1 % of
-        the local tolerance's worth (``JUMP_TRIGGER``), or within 1e-3 of a step of its ends,
-        is left inside the step. Breakpoints remain useful for an input that jumps back within
-        one step (an impulse too short for the samples at the step's ends to see).
-    energy_tol : float or None
-        Energy check of the implicit steps (:mod:`flexchain.analysis.energy_guard`): a converged step
-        whose total energy (kinetic + elastic + gravity) rises by more than
-        ``energy_tol`` + 2 × the scheme's own step-to-step swing (``linear_gain``) times the
-        motion's energy (the largest kinetic + elastic energy so far) beyond the work of the
-        inputs, or whose energy balance since the start (E − E₀ − W) exceeds ``energy_tol`` +
-        the scheme's own cumulative swing times it, is refused and cut like a step that did
-        not converge (counted in ``info.energy_cuts``). Default 1e-3; None switches the
-        check off.
-    horizon : bool
-        Error-controlled implicit steps only (``rtol`` with ``"implicit"``/``"newmark"``; True
-        otherwise is refused, SpecError): allocate the local tolerance over the run's horizon
-        T = ``duration`` (:mod:`flexchain.analysis.horizon`), tolerance × w(t/T) with w = 1 at the start,
-        1.03 at 0.2 T, 1.28 at T/2, 1.47 at 0.6 T, 2.44 at 0.8 T, 4.33 at 0.9 T and 8 from
-        0.95 T on (steps up to 2× longer). What it buys: on one run of sustained vibration a
-        phase error made early is carried by every later sample, and this weight gives the least
-        RMS error over [0, T] for the steps taken (theory: 1/1.101 of the uniform step's for the
-        same steps). The step then also follows the local error constant averaged over the last
-        half first-mode period (``implicit.ImplicitDriver.SMOOTH_WINDOW``), not each step's, so
-        that it does not follow the phase of a resolved vibration, and a step is accepted up to 2× the
-        tolerance (``SMOOTH_ACCEPT``). Measured: on a one-joint oscillator over ten periods the
-        fixed step of the same work is 1.08–1.09× less accurate (the theory's 1.101; the uniform
-        tolerance 0.80–0.85×), for 16–17 % fewer steps than the uniform tolerance at 1.05–1.13×
-        its error. What it costs: the end of the run is computed with a looser tolerance, so the
-        final state and the residual motion after a manoeuvre are less accurate (local tolerance
-        up to 8×, and steps accepted up to 2× that; error up to 8^(2/3) ≈ 4× where the error does
-        not accumulate; measured 2.0× on the final state of a slow ramp); a rough random start
-        at rtol 1e-4 takes 1.2–1.6× the default's steps (the start's decaying transient holds
-        the average up); and the answer on [0, t] depends on T (a run cut into pieces, or
-        continued, differs from one long run). Default False: the uniform tolerance.
-    motion : array_like, optional
-        Error-controlled implicit steps only (``rtol`` with ``"implicit"``/``"newmark"``;
-        refused otherwise, SpecError): a configuration change the run is expected to reach, rad
-        per joint (nv entries), e.g. a slew's hub angle (``[π/2, 0, …]``) or the static sag
-        minus ``q0``. The local tolerance is relative to the motion's size so far, S (the
-        largest mass-weighted RMS size of q − q_ref and q − q₀, rad); with ``motion`` S is at
-        least this change's size, √(dᵀ M(q₀) d / tr M(q₀)), from the first step, so that the
-        start of a run whose motion is still small is not computed with a tighter tolerance
-        than the rest of it (a change of 0 changes nothing). What it buys, measured on the
-        dynamics issue's 90° slew (N = 50 and 200, rtol 5e-4 to 2e-3, ``benchmarks/RESULTS.md``):
-        with ``horizon=True`` and ``motion=[π/2, 0, …]`` the fixed step of the same work is
-        1.038–1.072× less accurate than the error control, against 0.97–1.06× with
-        ``horizon=True`` alone; without ``horizon`` it does not help (0.88–0.97×). On a motion
-        smaller than ``atol``'s worth (the release under gravity at rtol 1e-3) it changes
-        little. Default None: the size met so far.
-
-    Returns
-    -------
-    Trajectory
-        ``info`` (:class:`~flexchain.analysis.trajectory.StepStatistics`) holds the steps taken (and rejected, with ``rtol``), the iterations (ABA calls),
-        Newton iterations, fallbacks to Newton and step cuts of the implicit integrators, the
-        cuts the energy check caused (``energy_cuts``) and the largest energy gain of an
-        accepted step over the motion's energy (``energy_gain_max``), the largest energy
-        balance since the start over it (``energy_balance_max``; both NaN with
-        ``energy_tol=None``) and how many of the energy cuts the bound on that balance made
-        (``energy_balance_cuts``); with ``rtol``, the jumps of the inputs found inside trial
-        steps and ended on (``jumps``, see ``breakpoints``).
-
-    Raises
-    ------
-    SpecError
-        A bad option, or an initial elastic joint angle more than π from its reference (the
-        model cannot represent it).
-    SimulationError
-        The state became non-finite, a joint bent past π, the energy ran away or an implicit
-        step did not converge even cut small; the partial trajectory is attached.
-    """
+             v0: Any = None, torque: Any = None, *, tip_force: Any = None,
+             tip_moment: Any = None, integrator: str = "implicit", gravity: bool = True,
+             follower: bool = False, progress: bool | None = None,
+             record_every: int | None = None, rtol: float | None = None,
+             atol: float | None = None, rho_inf: float | None = None,
+             newton_tol: float = NEWTON_TOL, max_newton: int = MAX_NEWTON,
+             breakpoints: Any = None, energy_tol: float | None = ENERGY_TOL,
+             horizon: bool = False, motion: Any = None, tip_wrench: Any = None) -> Trajectory:
+    """Simulate the motion of ``fm`` for ``duration`` s: :meth:`flexchain.FlexModel.simulate`,
+    where the parameters, the result and the errors are documented (SI units)."""
     if integrator not in INTEGRATORS:
         raise SpecError("integrator", integrator, "one of " + ", ".join(map(repr, INTEGRATORS)))
     duration = positive("duration", duration)
@@ -241,7 +114,7 @@ def simulate(fm: ChainModel, duration: float, dt: float | None = None, q0: Any =
     breaks = _breakpoints(breakpoints, adaptive)
     horizon = _horizon(horizon, adaptive)
     motion = _motion(fm, motion, adaptive)
-    inputs = Inputs(fm, torque, tip_wrench)
+    inputs = Inputs(fm, torque, tip_load(tip_force, tip_moment, tip_wrench))
     if dt is None:
         dt = _default_step(fm, integrator, q)
     dt = positive("dt", dt)

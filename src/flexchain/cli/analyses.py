@@ -170,11 +170,11 @@ def cmd_simulate(a: argparse.Namespace) -> int:
     q0 = parse_pose(model, a.pose)
     if a.release:
         q0 = model.static_equilibrium(tip_force=a.release, gravity=gravity, q0=q0).q
-    wrench = None
-    if any(a.tip_force) or any(a.tip_moment):
-        wrench = np.concatenate((a.tip_force, a.tip_moment))
+    loaded = any(a.tip_force) or any(a.tip_moment)     # no load: no external force at all
     torque = a.hub_torque if a.hub_torque is not None else None
-    traj = model.simulate(a.duration, dt=a.dt, q0=q0, torque=torque, tip_wrench=wrench,
+    traj = model.simulate(a.duration, dt=a.dt, q0=q0, torque=torque,
+                          tip_force=a.tip_force if loaded else None,
+                          tip_moment=a.tip_moment if loaded else None,
                           integrator=a.integrator, gravity=gravity, follower=a.follower,
                           progress=not a.no_progress, rtol=a.rtol, rho_inf=a.rho_inf,
                           horizon=a.horizon, motion=a.motion,

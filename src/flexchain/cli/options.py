@@ -93,7 +93,7 @@ def load_model(source: str, tip_frame: str | None = None, mimic: str = "follow")
     """A model from a URDF file or a TOML spec file (``tip_frame``: any frame of a URDF)."""
     from flexchain.flexmodel import build, load
     from flexchain.io.spec import load_spec
-    from flexchain.model.mimic import MimicJointWarning
+    from flexchain.errors import MimicJointWarning
 
     if source.endswith(".toml"):
         return build(load_spec(source))

@@ -19,7 +19,7 @@ from flexchain.deprecation import positional_keywords
 from flexchain.description.link import FlexibleLink
 from flexchain.errors import InputShapeError, URDFError
 from flexchain.io.urdf_read import UrdfInfo
-from flexchain.model import dynamics, kinematics
+from flexchain.model import dynamics, kinematics, loads
 from flexchain.model.kinematics import ancestor_mask
 from flexchain.model.mimic import MimicAlgorithms, build_models, check_mode
 from flexchain.units import STANDARD_GRAVITY
@@ -281,8 +281,9 @@ class ChainModel:
         """
         return _ModelState(self, None if on is _KEEP else boolean("gravity", on))
 
-    def check_wrench(self, tip_wrench: Any) -> np.ndarray:
-        return vector("tip_wrench", tip_wrench, 6, "N, N·m: fx fy fz mx my mz")
+    def check_wrench(self, wrench: Any) -> np.ndarray:
+        """``wrench`` as a finite 6-vector (fx, fy, fz, mx, my, mz; N, N·m)."""
+        return vector("tip_wrench", wrench, 6, "N, N·m: fx fy fz mx my mz")
 
     def tip_forces(self, q: np.ndarray, wrench: np.ndarray, follower: bool,
                   kinematics_done: bool = False) -> pin.StdVec_Force:
@@ -371,32 +372,38 @@ class ChainModel:
         return link_deformation(self, q, link)
 
     # -- dynamics -------------------------------------------------------------------------------
-    @positional_keywords("gravity", "follower")
-    def inverse_dynamics(self, q: Any, v: Any, a: Any, tip_wrench: Any | None = None, *,
-                         gravity: bool = True, follower: bool = False) -> np.ndarray:
+    @positional_keywords("tip_wrench", "gravity", "follower")
+    def inverse_dynamics(self, q: Any, v: Any, a: Any, *, tip_force: Any = None,
+                         tip_moment: Any = None, gravity: bool = True, follower: bool = False,
+                         tip_wrench: Any = None) -> np.ndarray:
         """Joint torques for a motion: RNEA plus spring and damper torques, N·m.
 
-        τ = M(q) a + C(q, v) v + g(q) + K (q − q_ref) + D v − Jᵀ(q) w. On a passive joint this is
-        the torque that would have to be applied to produce ``a`` (zero when the motion is free).
+        τ = M(q) a + C(q, v) v + g(q) + K (q − q_ref) + D v − Jᵀ(q) w, w the tip load. On a
+        passive joint this is the torque that would have to be applied to produce ``a`` (zero
+        when the motion is free).
 
         Parameters
         ----------
         q, v, a : array_like, shape (nv,)
             Angles (rad), velocities (rad/s) and accelerations (rad/s²).
-        tip_wrench : array_like, shape (6,), optional
-            (fx, fy, fz, mx, my, mz) at the tip point, N and N·m; world axes (dead load) unless
-            ``follower``.
+        tip_force : array_like, shape (3,), optional
+            Force at the tip point, N: world axes (a dead load) unless ``follower``.
+        tip_moment : array_like, shape (3,), optional
+            Moment at the tip, N·m, in the same axes.
         gravity : bool
             Include gravity (0, 0, −9.80665) m/s².
         follower : bool
-            The wrench is fixed in the tip frame and turns with it.
+            The tip load is fixed in the tip frame and turns with it.
+        tip_wrench : array_like, shape (6,), optional
+            Deprecated: ``tip_force=w[:3], tip_moment=w[3:]``.
         """
-        return dynamics.inverse_dynamics(self, q, v, a, tip_wrench, gravity, follower)
+        w = loads.wrench(tip_force, tip_moment, tip_wrench)
+        return dynamics.inverse_dynamics(self, q, v, a, w, gravity, follower)
 
-    @positional_keywords("gravity", "follower")
-    def forward_dynamics(self, q: Any, v: Any, tau: Any | None = None,
-                         tip_wrench: Any | None = None, *, gravity: bool = True,
-                         follower: bool = False) -> np.ndarray:
+    @positional_keywords("tip_wrench", "gravity", "follower")
+    def forward_dynamics(self, q: Any, v: Any, tau: Any | None = None, *,
+                         tip_force: Any = None, tip_moment: Any = None, gravity: bool = True,
+                         follower: bool = False, tip_wrench: Any = None) -> np.ndarray:
         """Joint accelerations (rad/s²) from ABA with the springs and dampers included.
 
         Solves M(q) a = τ − C(q, v) v − g(q) − K (q − q_ref) − D v + Jᵀ(q) w.
@@ -407,7 +414,7 @@ class ChainModel:
             Angles (rad) and velocities (rad/s).
         tau : array_like, shape (nv,), optional
             Applied joint torques, N·m (default zero).
-        tip_wrench, gravity, follower
+        tip_force, tip_moment, gravity, follower, tip_wrench
             As for :meth:`inverse_dynamics`.
 
         Raises
@@ -419,7 +426,8 @@ class ChainModel:
             (coordinates that move together, with no inertia of their own) is not detected
             here (:meth:`simulate`, the modes and :meth:`linearize` refuse it).
         """
-        return dynamics.forward_dynamics(self, q, v, tau, tip_wrench, gravity, follower)
+        w = loads.wrench(tip_force, tip_moment, tip_wrench)
+        return dynamics.forward_dynamics(self, q, v, tau, w, gravity, follower)
 
     @positional_keywords("gravity")
     def equations_of_motion(self, q: Any, v: Any, *, gravity: bool = True) -> EquationsOfMotion:

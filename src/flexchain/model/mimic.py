@@ -45,7 +45,7 @@ import pinocchio as pin
 import scipy.linalg
 from lxml import etree
 
-from flexchain.errors import SpecError, URDFError
+from flexchain.errors import MimicJointWarning, SpecError, URDFError
 from flexchain.io.urdf_read import parse_float, parse_xml
 from flexchain.model.kinematics import ancestor_mask, dead_load_derivative
 
@@ -55,10 +55,6 @@ __all__ = ["MimicJointWarning", "MimicRelation", "MimicAlgorithms", "MIMIC_MODES
 MimicMode = Literal["follow", "independent"]
 #: The values of ``mimic=`` in :func:`flexchain.load`.
 MIMIC_MODES: tuple[str, ...] = ("follow", "independent")
-
-
-class MimicJointWarning(UserWarning):
-    """A URDF's mimic joints are loaded as independent joints (``mimic="independent"``)."""
 
 
 @dataclass(frozen=True)
