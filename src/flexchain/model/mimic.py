@@ -151,7 +151,7 @@ def check_mode(mimic: Any) -> MimicMode:
     if mimic not in MIMIC_MODES:
         raise SpecError("mimic", mimic, "'follow' (the mimicking joint has no coordinate) or "
                                         "'independent' (it has its own)")
-    return mimic  # type: ignore[no-any-return]
+    return mimic
 
 
 def check_springs(relations: tuple[MimicRelation, ...], stiffness: dict[str, float]) -> None:
