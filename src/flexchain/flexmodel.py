@@ -366,9 +366,9 @@ class FlexModel(ChainModel):
         """Show the arm at ``q`` (rad) in a meshcat browser view; returns the :class:`Viewer`.
 
         ``ghost``, ``reference``, ``tip_force`` (N), ``gravity`` and ``color_by`` are those of
-        :meth:`flexchain.view.viewer.Viewer.display`; ``zmq_url`` reuses a running meshcat server and
-        ``package_dirs`` says where a robot's ``package://`` meshes are. The viewer prints its
-        URL; close it (or let it go) to stop a server it started.
+        :meth:`flexchain.view.viewer.Viewer.display`; ``zmq_url`` reuses a running meshcat server
+        and ``package_dirs`` says where a robot's ``package://`` meshes are. The viewer prints
+        its URL; close it (or let it go) to stop a server it started.
         """
         from flexchain.view.viewer import Viewer
 
