@@ -1,4 +1,5 @@
-"""Time simulation of a FlexModel: converged implicit generalized-α, explicit, scipy's stiff solvers.
+"""Time simulation of a FlexModel: converged implicit generalized-α, explicit, scipy's stiff
+solvers.
 
 The springs make the equations stiff: the short end pieces vibrate fast and ω_max grows like N²,
 so an explicit step must stay below 2/ω_max (:meth:`FlexModel.critical_time_step`). Integrators:
@@ -8,9 +9,9 @@ so an explicit step must stay below 2/ω_max (:meth:`FlexModel.critical_time_ste
     every step solved to convergence on the full nonlinear equations with an O(N) iteration
     preconditioned by the effective-mass ABA (springs and dampers through ``model.armature``),
     falling back to Newton with the full tangent and to step cutting when it stalls
-    (:mod:`flexchain.analysis.integrators`). Second order; ``rho_inf = 1`` is the trapezoidal rule (no
-    numerical damping), ``rho_inf < 1`` damps the modes a step does not resolve (ωh ≫ 1) towards
-    ``rho_inf`` per step. Fixed steps (``dt``) or error-controlled steps (``rtol``).
+    (:mod:`flexchain.analysis.integrators`). Second order; ``rho_inf = 1`` is the trapezoidal rule
+    (no numerical damping), ``rho_inf < 1`` damps the modes a step does not resolve (ωh ≫ 1)
+    towards ``rho_inf`` per step. Fixed steps (``dt``) or error-controlled steps (``rtol``).
 ``"newmark"``
     The same step with Newton's method (``pin.computeABADerivatives``: O(N²) per iteration and an
     O(N³) solve) at every iteration, ``rho_inf = 1`` by default: the expensive reference.
@@ -23,8 +24,8 @@ so an explicit step must stay below 2/ω_max (:meth:`FlexModel.critical_time_ste
     undamped fast mode make them slow (seconds per simulated 0.1 s at N = 50): they are
     independent references for short runs of small or damped models, not production solvers.
 
-Inputs (torques, tip forces and moments) are sampled by the implicit integrators once per step, at the
-scheme's intermediate time tₙ + (1 − α_f)h (Chung–Hulbert's t_{n+1−α_f}; the midpoint for
+Inputs (torques, tip forces and moments) are sampled by the implicit integrators once per step,
+at the scheme's intermediate time tₙ + (1 − α_f)h (Chung–Hulbert's t_{n+1−α_f}; the midpoint for
 ρ∞ = 1), and held over it (see :class:`flexchain.analysis.inputs.Held`): a step input keeps
 its impulse.
 
@@ -40,6 +41,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from flexchain.analysis import modes as modes_mod
 from flexchain.analysis.drivers import run_explicit, run_scipy
 from flexchain.analysis.energy_guard import ENERGY_TOL
 from flexchain.analysis.implicit import DEFAULT_RHO_INF, ImplicitDriver
@@ -216,11 +218,16 @@ def _check_representable(fm: ChainModel, q: np.ndarray) -> None:
 
 
 def _first_period(fm: ChainModel) -> float:
-    w = fm.modes(1, actuated="locked").omegas if fm.elastic.any() else np.array([0.0])
+    if fm.elastic.any():
+        with fm.gravity_scope():
+            w = modes_mod.modes(fm, 1, None, "locked", None).omegas
+    else:
+        w = np.array([0.0])
     return 2.0 * math.pi / w[0] if w.size and w[0] > 0 else 1.0
 
 
 def _default_step(fm: ChainModel, integrator: str, q: np.ndarray) -> float:
     if integrator == "explicit":
-        return 0.5 * fm.critical_time_step()
+        with fm.gravity_scope():
+            return 0.5 * modes_mod.critical_time_step(fm, None, None)
     return _first_period(fm) / STEPS_PER_PERIOD

@@ -85,8 +85,8 @@ def residual(fm: ChainModel, q: Any, tip_force: Sequence[float] = (0.0, 0.0, 0.0
         return load.residual(fm.check_q(q), 1.0, with_tangent=False)[0].copy()
 
 
-def tangent(fm: ChainModel, q: Any, tip_force: Sequence[float] = (0.0, 0.0, 0.0),
-            tip_moment: Sequence[float] = (0.0, 0.0, 0.0), gravity: bool = True,
+def tangent(fm: ChainModel, q: Any, tip_force: Sequence[float] | np.ndarray = (0.0, 0.0, 0.0),
+            tip_moment: Sequence[float] | np.ndarray = (0.0, 0.0, 0.0), gravity: bool = True,
             follower: bool = False) -> np.ndarray:
     """Tangent stiffness ∂r/∂q (N·m/rad) of :func:`residual` at ``q`` (rad)."""
     load = make_load(fm, tip_force, tip_moment, gravity, follower)

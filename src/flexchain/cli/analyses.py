@@ -52,7 +52,8 @@ def cmd_static(a: argparse.Namespace) -> int:
     print(f"tip rotation      {vec(eq.tip_rotation_vector)} rad (rotation vector, unwrapped)")
     _print_load_frame(frame)
     if "euler_bernoulli_tip_deflection" in result:
-        print(f"Euler-Bernoulli   {result['euler_bernoulli_tip_deflection'] * 1e3:.4f} mm (linear theory)")
+        eb = result["euler_bernoulli_tip_deflection"]
+        print(f"Euler-Bernoulli   {eb * 1e3:.4f} mm (linear theory)")
     if "elastica_tip_deflection" in result:
         print(f"elastica          {result['elastica_tip_deflection'] * 1e3:.4f} mm (exact)")
     print(f"Newton            {eq.iterations} iterations, {eq.load_steps} load step(s) "
@@ -152,7 +153,8 @@ def cmd_modes(a: argparse.Namespace) -> int:
     ref = result.get("euler_bernoulli_hz", [])
     print("mode  frequency (Hz)  Euler-Bernoulli (Hz)  modal mass (kg)")
     k_ref = 0
-    for k, (f, m) in enumerate(zip(result["frequencies_hz"], result["modal_masses_kg"]), start=1):
+    for k, (f, m) in enumerate(zip(result["frequencies_hz"], result["modal_masses_kg"],
+                                           strict=True), start=1):
         extra = ""
         if f > 0 and k_ref < len(ref):
             extra = f"{ref[k_ref]:>20.6g}"
@@ -181,7 +183,8 @@ def cmd_simulate(a: argparse.Namespace) -> int:
                           **({"energy_tol": a.energy_tol} if "energy_tol" in a else {}))
     path = traj.save(a.output)
     print(f"wrote {path}: {len(traj)} samples over {traj.duration:g} s "
-          f"({a.integrator}, dt = {traj.dt:.4g} s); final tip position {vec(traj.tip_positions[-1])} m")
+          f"({a.integrator}, dt = {traj.dt:.4g} s); final tip position "
+          f"{vec(traj.tip_positions[-1])} m")
     return 0
 
 

@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 
 from flexchain.cli.options import CLIError, link_from_args
+from flexchain.description.arm import Arm
 from flexchain.description.link import FlexibleLink
 from flexchain.io.atomic import check_writable
 
@@ -42,7 +43,7 @@ def cmd_generate(a: argparse.Namespace) -> int:
                            f"available ({exc.limit}){hint}; refusing to write a URDF this "
                            "machine could not load (--force writes it anyway)") from None
     path = write_urdf(link, a.output, gazebo=a.gazebo)
-    if not isinstance(link, FlexibleLink) or not link.uniform_beam:   # an arm, or a non-uniform link
+    if not isinstance(link, FlexibleLink) or not link.uniform_beam:   # an arm, a non-uniform link
         print(f"wrote {path} (mass {link.total_mass:.6g} kg)")
         return 0
     if link.bending != "planar" or link.axial:
@@ -89,7 +90,7 @@ def cmd_export(a: argparse.Namespace) -> int:
     return 0
 
 
-def _mount_link(a: argparse.Namespace) -> FlexibleLink:
+def _mount_link(a: argparse.Namespace) -> FlexibleLink | Arm:
     from flexchain.io.spec import load_spec
 
     return load_spec(a.spec) if a.spec else link_from_args(a)
@@ -115,7 +116,11 @@ def cmd_splice(a: argparse.Namespace) -> int:
         # --length is documented as ignored here, and describe() below states the replacement
         warnings.filterwarnings("ignore", message="splice: the flexible link's length",
                                 category=UserWarning)
-        result = splice(a.robot, a.link, _mount_link(a), through=a.through,
+        link = _mount_link(a)
+        if not isinstance(link, FlexibleLink):
+            raise CLIError(f"--spec {a.spec}: splice replaces a link by one flexible link, and "
+                           f"this spec is an arm (use flexchain attach to mount an arm)")
+        result = splice(a.robot, a.link, link, through=a.through,
                         bending_axis=a.bending_axis, mass=a.mass, distribution=a.distribution,
                         keep_visuals=a.keep_visuals, prefix=a.prefix, package_dirs=a.package_dir)
     path = result.write(a.output)

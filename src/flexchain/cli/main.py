@@ -68,7 +68,7 @@ def build_parser() -> argparse.ArgumentParser:
     def add_parser(name: str, **kwargs: Any) -> argparse.ArgumentParser:
         return _add_parser(name, parents=[common], **kwargs)
 
-    sub.add_parser = add_parser  # type: ignore[method-assign]
+    sub.add_parser = add_parser  # type: ignore[method-assign, assignment]
 
     gen = sub.add_parser("generate", help="write the URDF of a flexible link",
                          description="Write the URDF of a flexible link, from flags or a TOML "
@@ -99,7 +99,8 @@ def build_parser() -> argparse.ArgumentParser:
     mo.add_argument("source", help=src_help)
     mo.add_argument("--count", type=int, default=5, help="number of modes (default 5)")
     mo.add_argument("--about-gravity", action="store_true",
-                    help="linearize about the gravity equilibrium (default: straight, springs only)")
+                    help="linearize about the gravity equilibrium "
+                         "(default: straight, springs only)")
     mo.add_argument("--actuated", choices=("locked", "free"), default="locked",
                     help="hold a driven hub still (default) or leave it free")
     mo.add_argument("--json", action="store_true", help="machine-readable output")
@@ -127,11 +128,13 @@ def build_parser() -> argparse.ArgumentParser:
                          "one value per velocity coordinate (nv: the hub and every segment joint, "
                          "in the model's joint order, e.g. a slew's hub angle then zeros); the "
                          "tolerance is relative to at least its size from the first step")
-    si.add_argument("--energy-tol", type=parse_energy_tol, dest="energy_tol", default=argparse.SUPPRESS,
+    si.add_argument("--energy-tol", type=parse_energy_tol, dest="energy_tol",
+                    default=argparse.SUPPRESS,
                     metavar="TOL|off",
                     help="implicit steps: refuse and cut a step whose total energy rises by "
                          "more than TOL (dimensionless, relative to the motion's energy) beyond "
-                         f"the inputs' work and the scheme's own allowance (default {ENERGY_TOL:g}; "
+                         "the inputs' work and the scheme's own allowance "
+                         f"(default {ENERGY_TOL:g}; "
                          "'off' disables the check; refused with the other integrators)")
     si.add_argument("--rho-inf", type=float, dest="rho_inf",
                     help="spectral radius of the implicit step at infinite frequency, "
@@ -156,7 +159,8 @@ def build_parser() -> argparse.ArgumentParser:
     vi.add_argument("--ghost", action="store_true", help="overlay the undeformed arm")
     vi.add_argument("--reference", choices=("none", "euler-bernoulli", "elastica", "both"),
                     default="none", help="overlay a beam-theory centreline for the same load")
-    vi.add_argument("--html", type=output_path, help="write a self-contained HTML file instead of serving")
+    vi.add_argument("--html", type=output_path,
+                    help="write a self-contained HTML file instead of serving")
     vi.add_argument("--zmq-url", help="use a running meshcat server (tcp://...)")
     vi.add_argument("--package-dir", action="append", metavar="DIR",
                     help="folder holding the packages of package:// meshes (repeatable)")
@@ -164,7 +168,8 @@ def build_parser() -> argparse.ArgumentParser:
     add_pose_options(vi)
     vi.set_defaults(func=cmd_view)
 
-    ex = sub.add_parser("export", help="write the model as MJCF (MuJoCo), SDFormat (Gazebo) or URDF",
+    ex = sub.add_parser("export",
+                        help="write the model as MJCF (MuJoCo), SDFormat (Gazebo) or URDF",
                         description="Export a link, an arm or a spliced robot with its springs: "
                                     "MJCF for MuJoCo, SDFormat for Gazebo, or flexchain's URDF "
                                     "(SI units). What a format cannot carry is named in the "
@@ -179,7 +184,8 @@ def build_parser() -> argparse.ArgumentParser:
                     default="implicitfast", help="MJCF integrator (default implicitfast)")
     ex.add_argument("--no-gravity", action="store_true",
                     help="MJCF without gravity (default 9.80665 m/s^2 along -z)")
-    ex.add_argument("--contacts", action="store_true", help="MJCF geoms collide (default: visual only)")
+    ex.add_argument("--contacts", action="store_true",
+                    help="MJCF geoms collide (default: visual only)")
     ex.add_argument("--world", action=argparse.BooleanOptionalAction, default=None,
                     help="fix the root to a 'world' link (default: yes for sdf, no for urdf)")
     ex.add_argument("--gazebo", action="store_true",

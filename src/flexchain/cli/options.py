@@ -34,7 +34,8 @@ def add_beam_options(p: argparse.ArgumentParser) -> None:
     g.add_argument("--length", type=float, default=0.5, help="beam length, m (default 0.5)")
     g.add_argument("--section", choices=("rectangular", "circular", "tube"),
                    default="rectangular", help="cross-section (default rectangular)")
-    g.add_argument("--width", type=float, default=0.08, help="rectangle width (along y), m (default 0.08)")
+    g.add_argument("--width", type=float, default=0.08,
+                   help="rectangle width (along y), m (default 0.08)")
     g.add_argument("--thickness", type=float, default=0.001,
                    help="rectangle thickness (along z), m (default 0.001)")
     g.add_argument("--diameter", type=float, help="rod diameter, m (circular section)")
@@ -45,9 +46,11 @@ def add_beam_options(p: argparse.ArgumentParser) -> None:
     g.add_argument("--density", type=float, default=7850.0,
                    help="density, kg/m^3 (default 7850, steel)")
     g.add_argument("--poisson-ratio", type=float, help="Poisson's ratio (default 0.3)")
-    g.add_argument("--shear-modulus", type=float, help="shear modulus, Pa (instead of --poisson-ratio)")
+    g.add_argument("--shear-modulus", type=float,
+                   help="shear modulus, Pa (instead of --poisson-ratio)")
     g = p.add_argument_group("discretization and payload")
-    g.add_argument("--segments", type=int, default=50, help="number of elastic joints N (default 50)")
+    g.add_argument("--segments", type=int, default=50,
+                   help="number of elastic joints N (default 50)")
     g.add_argument("--layout", choices=LAYOUTS, default="hencky",
                    help="joint layout (default hencky; uniform is the seed paper's)")
     g.add_argument("--plane", choices=PLANES, default="vertical",
@@ -58,7 +61,8 @@ def add_beam_options(p: argparse.ArgumentParser) -> None:
     g.add_argument("--axial", action="store_true",
                    help="add an axial-stretch prismatic joint (E*A/l, N/m) at every node")
     g.add_argument("--tip-mass", type=float, default=0.0, help="tip payload, kg (default 0)")
-    g.add_argument("--damping-ratio", type=float, help="modal damping ratio of mode 1 (dimensionless)")
+    g.add_argument("--damping-ratio", type=float,
+                   help="modal damping ratio of mode 1 (dimensionless)")
     g.add_argument("--joint-damping", type=float, help="viscous damping per joint, N*m*s/rad")
     g.add_argument("--hub-inertia", type=float, help="add a driven hub of this inertia, kg*m^2")
     g.add_argument("--hub-axis", choices=("z", "y"), default="z", help="hub axis (default z)")
@@ -91,9 +95,9 @@ def _required(value: float | None, flag: str) -> float:
 
 def load_model(source: str, tip_frame: str | None = None, mimic: str = "follow"):  # -> FlexModel
     """A model from a URDF file or a TOML spec file (``tip_frame``: any frame of a URDF)."""
+    from flexchain.errors import MimicJointWarning
     from flexchain.flexmodel import build, load
     from flexchain.io.spec import load_spec
-    from flexchain.errors import MimicJointWarning
 
     if source.endswith(".toml"):
         return build(load_spec(source))
@@ -125,7 +129,7 @@ def parse_pose(model, items: Sequence[str]) -> np.ndarray | None:  # (FlexModel,
     follower is then checked against its limits, those not given too (at 0)."""
     q = model.neutral()
     names = model.joint_names
-    driven = [n for n, a in zip(names, model.actuated) if a]
+    driven = [n for n, a in zip(names, model.actuated, strict=True) if a]
     lower, upper = model.model.lowerPositionLimit, model.model.upperPositionLimit
     seen: set[str] = set()
     for item in items:

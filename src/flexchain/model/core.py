@@ -39,9 +39,9 @@ class ChainModel:
     """A flexible chain: Pinocchio model and data, spring stiffness, damping and metadata.
 
     The core of :class:`flexchain.FlexModel` (build one with :func:`flexchain.load` or
-    :func:`flexchain.build`): kinematics, dynamics and energy. All quantities are SI: positions m, angles rad,
-    forces N, moments N·m, stiffness N·m/rad, damping N·m·s/rad. The world frame has x along the
-    undeformed beam, z up and gravity (0, 0, −9.80665) m/s².
+    :func:`flexchain.build`): kinematics, dynamics and energy. All quantities are SI: positions m,
+    angles rad, forces N, moments N·m, stiffness N·m/rad, damping N·m·s/rad. The world frame has x
+    along the undeformed beam, z up and gravity (0, 0, −9.80665) m/s².
 
     Attributes
     ----------
@@ -56,7 +56,7 @@ class ChainModel:
         self.info = info
         self.memory_estimate = check_fits(len(info.movable_joints), max_memory)
         model, mimics = build_models(info.text, check_mode(mimic), info.stiffness)
-        #: Pinocchio's algorithms, or their mimic-aware stand-ins (see :mod:`flexchain.model.mimic`).
+        #: Pinocchio's algorithms, or their mimic-aware stand-ins (:mod:`flexchain.model.mimic`).
         self.algorithms: Any = pin if mimics is None else mimics
         self.mimic: MimicAlgorithms | None = mimics
         if model.nq != model.nv:  # pragma: no cover - urdf_read refuses such joints first
@@ -182,7 +182,7 @@ class ChainModel:
     @property
     def actuated_joint_names(self) -> tuple[str, ...]:
         """Names of the actuated joints, in the order of q."""
-        return tuple(n for n, a in zip(self.joint_names, self.actuated) if a)
+        return tuple(n for n, a in zip(self.joint_names, self.actuated, strict=True) if a)
 
     @property
     def arm(self) -> Arm | None:
@@ -202,7 +202,7 @@ class ChainModel:
         q = multiplier·q_mimicked + offset (rad or m). Empty with ``mimic="independent"``."""
         model = self.model
         out = {}
-        for b, a in zip(model.mimicking_joints, model.mimicked_joints):
+        for b, a in zip(model.mimicking_joints, model.mimicked_joints, strict=True):
             joint = model.joints[b].extract()
             out[model.names[b]] = (model.names[a], float(joint.scaling), float(joint.offset))
         return out
@@ -363,7 +363,8 @@ class ChainModel:
 
     def link_deformation(self, q: Any, link: Any = 0) -> LinkDeformation:
         """The seed paper's Eᵢ of one flexible link at ``q``: exact 4×4, deflections (m),
-        rotations (rad) and the small-angle eq. 4 (see :func:`flexchain.model.deformation.link_deformation`).
+        rotations (rad) and the small-angle eq. 4
+        (see :func:`flexchain.model.deformation.link_deformation`).
 
         ``link`` is the link's index among :attr:`links`, its name_prefix, or the spec.
         """

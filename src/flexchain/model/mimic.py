@@ -8,19 +8,19 @@ so b has no coordinate of its own and q holds one entry per independent joint. A
 mimics (c mimics b, which mimics a) is collapsed to c mimicking a first, which Pinocchio's parser
 does not do itself.
 
-Pinocchio's (4.1) forward kinematics, Jacobians, RNEA, generalized gravity and static torque
-take mimic joints; its ABA, ABA and RNEA derivatives, static-torque and gravity derivatives and
-energies refuse them ("This algorithm does not support Joint Mimic type"),
-``computeCoriolisMatrix`` returns a wrong matrix for them, and ``crba`` is right only on a fresh
-``Data`` (a second call adds to the first's result); tests/test_mimic.py shows each. :class:`MimicAlgorithms` computes those on the model without the relation
-(one coordinate per joint, q_full = G q + c with the constant coupling matrix G) and projects:
-M = Gᵀ M_full G + armature, forces Gᵀ τ_full, derivatives Gᵀ (∂τ_full) G, Coriolis Gᵀ C_full G
-(exact, as G is constant); the armature and the damping are projected the same way by
-:class:`~flexchain.FlexModel` (A = Gᵀ A_full G: a mimicking rotor adds m²·A_b to its leader's).
-A singular M (a coordinate that moves no mass) is refused with
-:class:`~flexchain.errors.SingularInertiaError`, not a raw LinAlgError. Every FlexModel algorithm calls Pinocchio through
-``FlexModel.algorithms``, which is this object for a model with mimic joints and the ``pinocchio``
-module otherwise.
+Pinocchio's (4.1) forward kinematics, Jacobians, RNEA, generalized gravity and static torque take
+mimic joints; its ABA, ABA and RNEA derivatives, static-torque and gravity derivatives and energies
+refuse them ("This algorithm does not support Joint Mimic type"), ``computeCoriolisMatrix`` returns
+a wrong matrix for them, and ``crba`` is right only on a fresh ``Data`` (a second call adds to the
+first's result); the test suite shows each. :class:`MimicAlgorithms` computes those on the model
+without the relation (one coordinate per joint, q_full = G q + c with the constant coupling matrix
+G) and projects: M = Gᵀ M_full G + armature, forces Gᵀ τ_full, derivatives Gᵀ (∂τ_full) G, Coriolis
+Gᵀ C_full G (exact, as G is constant); the armature and the damping are projected the same way by
+:class:`~flexchain.FlexModel` (A = Gᵀ A_full G: a mimicking rotor adds m²·A_b to its leader's). A
+singular M (a coordinate that moves no mass) is refused with
+:class:`~flexchain.errors.SingularInertiaError`, not a raw LinAlgError. Every FlexModel algorithm
+calls Pinocchio through ``FlexModel.algorithms``, which is this object for a model with mimic
+joints and the ``pinocchio`` module otherwise.
 
 The generalized force u on a mimicked coordinate (an actuator torque from the statics, an
 input of the linear model) is the work-conjugate of that coordinate, u = Gᵀ τ_full summed over
@@ -212,7 +212,7 @@ class MimicAlgorithms:
         self.full, self.full_data = full, full.createData()
         g = np.zeros((full.nv, reduced.nv))
         c = np.zeros(full.nq)
-        mimicked = dict(zip(reduced.mimicking_joints, reduced.mimicked_joints))
+        mimicked = dict(zip(reduced.mimicking_joints, reduced.mimicked_joints, strict=True))
         for jid in range(1, full.njoints):
             row = full.idx_vs[jid]
             if full.nvs[jid] != 1:   # pragma: no cover - urdf_read refuses such joints
