@@ -81,6 +81,19 @@ DEFAULT_TESTS: dict[str, list[str]] = {
     "cli": ["tests/cli/test_cli_inprocess.py", "tests/cli/test_cli_numbers.py",
             "tests/cli/test_cli_bending.py"],
     "view": ["tests/view/test_view.py", "tests/view/test_view_overlays.py"],
+    "mjcf": ["tests/export/test_export.py", "tests/export/test_export_physics.py"],
+    "sdf": ["tests/export/test_export.py", "tests/export/test_export_physics.py",
+            "tests/export/test_gazebo_mass.py"],
+    "tree": ["tests/export/test_export.py", "tests/export/test_export_physics.py",
+             "tests/export/test_gazebo_mass.py"],
+    "point_mass": ["tests/export/test_gazebo_mass.py", "tests/export/test_export_physics.py"],
+    "mount": ["tests/robots/test_robot.py", "tests/robots/test_robot_mass_properties.py",
+              "tests/robots/test_robot_splice_geometry.py"],
+    "arm": ["tests/description/test_arm.py", "tests/description/test_arm_mass_properties.py"],
+    "chain_arm": ["tests/description/test_arm.py", "tests/description/test_arm_mass_properties.py"],
+    "spec": ["tests/io/test_spec_materials.py", "tests/description/test_beam.py",
+             "tests/description/test_arm.py"],
+    "load_frame": ["tests/analysis/test_load_frame_beam_theory.py", "tests/robots/test_robot.py"],
 }
 
 #: Where each module's source lives, under src/flexchain/.
@@ -88,7 +101,9 @@ SOURCES: dict[str, str] = {
     "section": "description/section", "chain": "chain/chain", "urdf_write": "io/urdf_write",
     "urdf_read": "io/urdf_read", "statics": "analysis/statics", "dynamics": "model/dynamics",
     "simulate": "analysis/simulate", "integrators": "analysis/integrators", "cli": "cli/main",
-    "view": "view/viewer",
+    "view": "view/viewer", "mjcf": "export/mjcf", "sdf": "export/sdf", "tree": "chain/tree",
+    "point_mass": "chain/point_mass", "mount": "robots/mount", "arm": "description/arm",
+    "chain_arm": "chain/arm", "spec": "io/spec", "load_frame": "analysis/load_frame",
 }
 
 #: Slow tests left out of a module's run (by default selection only): each adds no kill there,
