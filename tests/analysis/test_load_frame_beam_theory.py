@@ -119,3 +119,33 @@ def test_a_stepped_link_has_no_uniform_beam_theory_but_its_own_displacements() -
     assert s["euler_bernoulli_local"] is None and s["euler_bernoulli_deflection"] is None
     assert s["euler_bernoulli_along_load"] is None
     assert s["link_end_displacement_local"][2] < 0.0 and s["tip_displacement_along_load"] > 0.0
+
+
+STRIP = fc.Beam.rectangular(0.5, 0.03, 0.002, youngs_modulus=200e9, density=7850.0)
+
+
+@pytest.mark.parametrize("plane, bends", [("vertical", (False, True)),
+                                          ("lateral", (True, False))])
+def test_a_planar_links_beam_theory_bends_only_in_its_plane(plane: str,
+                                                             bends: tuple[bool, bool]) -> None:
+    # An oblique tip force (y and z) on a planar link: the chain can bend only in its plane,
+    # so beam theory has the plane's component F L³/3EI and nothing across it.
+    fm = fc.build(fc.FlexibleLink(STRIP, segments=10, plane=plane, name_prefix="p_"))
+    force = np.array([0.0, 0.004, -0.004])
+    s = static_summary(fm, fm.static_equilibrium(tip_force=force, gravity=False))
+    L = STRIP.length
+    expected = [0.0,
+                force[1] * L**3 / (3 * STRIP.EI_z) if bends[0] else 0.0,
+                force[2] * L**3 / (3 * STRIP.EI) if bends[1] else 0.0]
+    assert s["euler_bernoulli_local"] == pytest.approx(expected, rel=1e-12, abs=0.0)
+    assert s["link"] == "p_"
+
+
+def test_a_spatial_links_beam_theory_bends_both_ways() -> None:
+    # the same oblique force on a spatial link: each component against its own rigidity
+    fm = fc.build(fc.FlexibleLink(STRIP, segments=10, bending="spatial"))
+    force = np.array([0.0, 0.004, -0.004])
+    s = static_summary(fm, fm.static_equilibrium(tip_force=force, gravity=False))
+    L = STRIP.length
+    expected = [0.0, force[1] * L**3 / (3 * STRIP.EI_z), force[2] * L**3 / (3 * STRIP.EI)]
+    assert s["euler_bernoulli_local"] == pytest.approx(expected, rel=1e-12, abs=0.0)
