@@ -335,3 +335,53 @@ def test_gazebo_point_masses_leave_the_mass_matrix_and_the_weight_unchanged(layo
                    for b in tree.chain.bodies) / tree.chain.total_mass
 
     np.testing.assert_allclose(centre(after), centre(before), rtol=0, atol=1e-15)
+
+
+# -- the pieces of a strip in MuJoCo: what is drawn, what collides, what each body weighs ---------
+def _strip_models(mujoco: Any, **options: Any) -> dict[str, Any]:
+    """The same 4-segment strip through MjSpec and through the MJCF text."""
+    beam = fc.Beam.rectangular(0.5, 0.03, 0.002, youngs_modulus=200e9, density=7850.0)
+    link = fc.FlexibleLink(beam, segments=4)
+    return {"MjSpec": fc.export.mjcf_model(link, **options),
+            "XML": mujoco.MjModel.from_xml_string(to_mjcf(link, **options))}
+
+
+def _pieces(mujoco: Any, m: Any) -> list[int]:
+    names = [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, g) for g in range(m.ngeom)]
+    return [g for g, n in enumerate(names) if n == "clamp_geom" or n.startswith("seg")]
+
+
+@pytest.mark.parametrize("path", ["MjSpec", "XML"])
+def test_mujoco_draws_each_piece_of_a_strip_as_a_box_of_its_own_size(mujoco: Any,
+                                                                     path: str) -> None:
+    # MuJoCo's box size is the half-extent: the full extents are the piece's length and the
+    # strip's width and thickness, and the pieces (half, N - 1 whole, half) tile L = 0.5 m
+    m = _strip_models(mujoco)[path]
+    pieces = _pieces(mujoco, m)
+    extents = 2.0 * m.geom_size[pieces]
+    assert extents[:, 0].sum() == pytest.approx(0.5, rel=1e-12)
+    np.testing.assert_allclose(extents[:, 1:], [[0.03, 0.002]] * len(pieces), rtol=1e-12)
+
+
+@pytest.mark.parametrize("path", ["MjSpec", "XML"])
+def test_mujoco_bodies_carry_each_pieces_mass_and_box_inertia(mujoco: Any, path: str) -> None:
+    # each piece is a solid box ρ·w·t·l: principal inertias m(w² + t²)/12, m(l² + t²)/12,
+    # m(l² + w²)/12 about its centre, whatever the geoms (visual only) would give
+    m = _strip_models(mujoco)[path]
+    rho, w, t = 7850.0, 0.03, 0.002
+    for g in _pieces(mujoco, m):
+        body, length = m.geom_bodyid[g], 2.0 * m.geom_size[g][0]
+        mass = rho * w * t * length
+        assert m.body_mass[body] == pytest.approx(mass, rel=1e-12)
+        expected = np.sort([mass * (w**2 + t**2) / 12, mass * (length**2 + t**2) / 12,
+                            mass * (length**2 + w**2) / 12])
+        np.testing.assert_allclose(np.sort(m.body_inertia[body]), expected, rtol=1e-9)
+
+
+@pytest.mark.parametrize("path", ["MjSpec", "XML"])
+@pytest.mark.parametrize("contacts", [False, True])
+def test_the_pieces_collide_in_mujoco_only_when_contacts_are_asked_for(
+        mujoco: Any, path: str, contacts: bool) -> None:
+    m = _strip_models(mujoco, contacts=contacts)[path]
+    pieces = _pieces(mujoco, m)
+    assert set(m.geom_contype[pieces]) == set(m.geom_conaffinity[pieces]) == {int(contacts)}
