@@ -266,7 +266,8 @@ class Arm:
         Driven joints and rigid links are renamed ``{prefix}{name}``, each flexible link's
         ``name_prefix`` becomes ``{prefix}{name_prefix}`` and the arm's own
         :attr:`name_prefix` (base, tool, materials) ``{prefix}{name_prefix}``: every link, joint
-        and material name of :meth:`to_chain` then starts with ``prefix``.
+        and material name of its chain (:func:`flexchain.chain.discretize`) then starts with
+        ``prefix``.
         """
         if not isinstance(prefix, str) or (prefix and not _NAME.match(prefix)):
             raise SpecError("prefix", prefix, "'' or a name of letters, digits, '_', '-', '.' "
@@ -303,9 +304,11 @@ def _check_names(parts: tuple[Part, ...], prefix: str = "") -> None:
     prefixes = [p.name_prefix for p in parts if isinstance(p, FlexibleLink)]
     valid = ("distinct names (give each flexible link its own name_prefix, and each joint and "
              "rigid link its own name)")
-    for name in set(own):
-        if own.count(name) > 1:
+    seen: set[str] = set()
+    for name in own:                   # in the order of the parts: the first repeated name
+        if name in seen:
             raise SpecError("parts", name, valid)
+        seen.add(name)
     for k, prefix in enumerate(prefixes):
         if prefixes.count(prefix) > 1:
             raise SpecError("name_prefix", prefix, valid)
