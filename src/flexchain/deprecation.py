@@ -4,13 +4,14 @@ from __future__ import annotations
 
 import functools
 import inspect
+import sys
 import warnings
 from collections.abc import Callable
 from typing import Any, TypeVar
 
 F = TypeVar("F", bound=Callable[..., Any])
 
-__all__ = ["positional_keywords"]
+__all__ = ["positional_keywords", "removed_keywords"]
 
 
 def positional_keywords(*names: str) -> Callable[[F], F]:
@@ -42,6 +43,42 @@ def positional_keywords(*names: str) -> Callable[[F], F]:
                 args = args[:count]
             return func(*args, **kwargs)
 
+        return call  # type: ignore[return-value]
+
+    return decorate
+
+
+def removed_keywords(**reasons: str) -> Callable[[F], F]:
+    """Accept the keyword parameters named in ``reasons``, gone from the public signature, for
+    one more release: given by a caller outside flexchain, each warns (DeprecationWarning,
+    "``name`` is deprecated and has no effect beyond ``reasons[name]``; it will be removed") and
+    still reaches the function, which keeps it as a hidden parameter.
+
+    The decorated function's signature (``inspect.signature``) leaves them out. A call from
+    inside flexchain (a method forwarding them to the function that implements it) does not
+    warn again.
+    """
+    def decorate(func: F) -> F:
+        sig = inspect.signature(func)
+        public = sig.replace(parameters=[p for p in sig.parameters.values()
+                                         if p.name not in reasons])
+
+        @functools.wraps(func)
+        def call(*args: Any, **kwargs: Any) -> Any:
+            given = [name for name in reasons if name in kwargs]
+            if given:
+                frame, level = sys._getframe(1), 2
+                while frame.f_back is not None and frame.f_globals.get("__name__") == __name__:
+                    frame, level = frame.f_back, level + 1
+                caller = str(frame.f_globals.get("__name__", ""))
+                if caller != "flexchain" and not caller.startswith("flexchain."):
+                    for name in given:
+                        warnings.warn(f"{func.__qualname__}: {name} is deprecated and has no "
+                                      f"effect beyond {reasons[name]}; it will be removed in "
+                                      "the next release", DeprecationWarning, stacklevel=level)
+            return func(*args, **kwargs)
+
+        call.__signature__ = public  # type: ignore[attr-defined]
         return call  # type: ignore[return-value]
 
     return decorate

@@ -19,7 +19,7 @@ from flexchain.analysis import modes as modes_mod
 from flexchain.analysis import simulate as simulate_mod
 from flexchain.analysis import statics
 from flexchain.chain.memory import check_simulation_fits, check_spec_fits
-from flexchain.deprecation import positional_keywords
+from flexchain.deprecation import positional_keywords, removed_keywords
 from flexchain.io.urdf_read import read_urdf
 from flexchain.io.urdf_write import urdf_string
 from flexchain.model import dynamics
@@ -393,14 +393,15 @@ class FlexModel(ChainModel):
 
     # -- statics --------------------------------------------------------------------------------
     @positional_keywords("gravity", "follower")
+    @removed_keywords(**statics.DEPRECATED_OPTIONS)
     def static_equilibrium(self, tip_force: Sequence[float] = (0.0, 0.0, 0.0),
                            tip_moment: Sequence[float] = (0.0, 0.0, 0.0), *,
                            gravity: bool = True, follower: bool = False, q0: Any = None,
                            method: str = "continuation", rtol: float = 1e-10, atol: float = 0.0,
-                           max_iterations: int = 2000, max_step_iterations: int = 12,
-                           max_rotation_step: float = 0.5, min_load_step: float = 1e-6,
-                           energy_tol: float = 1e-2,
-                           allow_unstable: bool = False) -> StaticResult:
+                           max_iterations: int = 2000, max_rotation_step: float = 0.5,
+                           allow_unstable: bool = False, max_step_iterations: int | None = None,
+                           min_load_step: float | None = None,
+                           energy_tol: float | None = None) -> StaticResult:
         """Static equilibrium under a tip load (force N, moment N·m) and/or gravity.
 
         The parameters, the result and the errors are documented in

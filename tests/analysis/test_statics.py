@@ -10,6 +10,7 @@ coordinates: along = x, across = −z; a moment about +y turns like a positive j
 
 from __future__ import annotations
 
+import inspect
 import math
 
 import numpy as np
@@ -408,13 +409,58 @@ def test_solve_defaults_to_gravity_on() -> None:
 @pytest.mark.parametrize("kw,start", [
     ({"method": "x"}, "method"),
     ({"rtol": -1.0}, "rtol"),
-    ({"energy_tol": 0.0}, "energy_tol"),
-    ({"max_step_iterations": 0}, "max_step_iterations"),
+    ({"max_rotation_step": 0.0}, "max_rotation_step"),
 ])
 def test_solver_options_out_of_range_are_refused_naming_them(model, kw, start) -> None:
     with pytest.raises(fc.errors.SpecError) as info:
         statics.solve(model, **kw)
     assert str(info.value).startswith(start + " ")
+
+
+def _outcome(solve, *args, **kwargs) -> tuple:
+    """What a solve gave: its counters and q, or the load fraction and iterations it gave up at."""
+    try:
+        r = solve(*args, **kwargs)
+    except fc.errors.StaticSolveError as exc:
+        return ("refused", exc.load_fraction, exc.iterations)
+    return (r.iterations, r.load_steps, r.rejected_steps, r.fallbacks, tuple(r.q))
+
+
+@pytest.mark.parametrize("name,constant,value,case", [
+    ("energy_tol", "ENERGY_TOL", 1e-4, "tip force"),
+    ("max_step_iterations", "MAX_STEP_ITERATIONS", 2, "tip force"),
+    ("min_load_step", "MIN_LOAD_STEP", 1e-2, "fold"),
+])
+def test_deprecated_solver_options_still_work_and_warn(name: str, constant: str, value: float,
+                                                       case: str,
+                                                       monkeypatch: pytest.MonkeyPatch) -> None:
+    """``energy_tol``, ``max_step_iterations`` and ``min_load_step`` are gone from the signatures
+    but still work for one release: given to ``FlexModel.static_equilibrium`` or to
+    ``statics.solve`` they warn and act as the continuation's constant set to that value would
+    (here a change of the counters from the defaults': more Newton iterations under a tip force
+    of α = 5 on 8 segments, or the fold of the one-joint arm under a force and a moment, which
+    has no potential, given up at another load fraction), and a bad value is refused naming
+    it."""
+    if case == "fold":
+        fm = _arm(1.0)
+        load = dict(tip_force=(0.0, 0.0, -1.5), tip_moment=(0.0, -2.2, 0.0), gravity=False)
+    else:
+        beam = fc.Beam.rectangular(1.0, 0.02, 0.001, 200e9, 7850.0)
+        fm = fc.build(fc.FlexibleLink(beam, segments=8))
+        load = dict(tip_force=(0.0, 0.0, -5.0 * beam.EI), gravity=False)
+    assert name not in inspect.signature(fc.FlexModel.static_equilibrium).parameters
+    assert name not in inspect.signature(statics.solve).parameters
+    default = _outcome(fm.static_equilibrium, **load)
+    warning = f"{name} is deprecated and has no effect beyond"
+    with pytest.deprecated_call(match=warning):
+        given = _outcome(fm.static_equilibrium, **load, **{name: value})
+    with pytest.deprecated_call(match=warning):
+        assert _outcome(statics.solve, fm, **load, **{name: value}) == given
+    with pytest.deprecated_call(match=warning), pytest.raises(fc.errors.SpecError) as info:
+        statics.solve(fm, **load, **{name: 0})
+    assert str(info.value).startswith(name + " ")
+    monkeypatch.setattr(continuation, constant, value)
+    assert _outcome(fm.static_equilibrium, **load) == given != default
 
 
 def test_a_tip_moment_of_the_wrong_shape_is_refused_with_its_unit(model) -> None:
@@ -571,7 +617,8 @@ def test_a_fold_of_a_load_without_potential_is_refused() -> None:
     assert info.value.load_fraction == pytest.approx(lam_fold, abs=1e-3)
 
 
-def test_an_exhausted_iteration_budget_is_reported_as_such() -> None:
+def test_an_exhausted_iteration_budget_is_reported_as_such(
+        monkeypatch: pytest.MonkeyPatch) -> None:
     """The arm under its own weight (K = 20 N·m/rad: K q = m g c cos q, q = 0.238 rad) needs more
     than one Newton iteration. With max_iterations = 1 the solver must say the budget ran out
     (not that it met a limit point); with min_load_step = 0.5 the first cut increment is already
@@ -583,8 +630,9 @@ def test_an_exhausted_iteration_budget_is_reported_as_such() -> None:
     assert str(info.value).startswith(
         "static equilibrium did not converge: the iteration budget was used up (after 1 Newton")
     assert info.value.iterations == 1 and info.value.load_fraction == 0.0
+    monkeypatch.setattr(continuation, "MIN_LOAD_STEP", 0.5)
     with pytest.raises(fc.errors.StaticSolveError) as info:
-        statics.solve(fm, max_iterations=1, min_load_step=0.5)
+        statics.solve(fm, max_iterations=1)
     assert str(info.value).startswith(
         "static equilibrium did not converge: no equilibrium near load fraction 1 and the "
         "iteration budget was used up (after 1 Newton")
@@ -592,14 +640,15 @@ def test_an_exhausted_iteration_budget_is_reported_as_such() -> None:
     # One Newton iteration per increment, the same floor, two iterations in all: the fallback's
     # minimiser gets one, its Newton polish none; the minimiser's last point is not an
     # equilibrium (residual 0.15 N·m) and must not be returned as one.
+    monkeypatch.setattr(continuation, "MAX_STEP_ITERATIONS", 1)
     with pytest.raises(fc.errors.StaticSolveError, match="no equilibrium near load fraction 1 and the "
                                                   "iteration budget was used up"):
-        statics.solve(fm, max_iterations=2, max_step_iterations=1, min_load_step=0.5)
+        statics.solve(fm, max_iterations=2)
     # with enough iterations, the same fallback reaches the equilibrium (bisection of
     # K q = m g c cos q; |Δq| ≤ tolerance / K = 4.9e-11 rad, measured 3.3e-12 rad)
     from scipy.optimize import brentq
     want = brentq(lambda q: 20.0 * q - rp.GRAVITY * 0.5 * np.cos(q), 0.0, 1.0, xtol=1e-15)
-    r = statics.solve(fm, max_iterations=4, max_step_iterations=1, min_load_step=0.5)
+    r = statics.solve(fm, max_iterations=4)
     assert r.fallbacks and r.fallbacks[0].startswith("the path could not be followed")
     assert r.residual_norm <= r.tolerance
     assert r.q[0] == pytest.approx(want, abs=r.tolerance / 20.0)
@@ -822,7 +871,8 @@ def test_iterations_count_every_newton_and_minimiser_iteration(
 
     monkeypatch.setattr(continuation.Continuation, "newton", newton)
     monkeypatch.setattr(scipy.optimize, "minimize", minimize)
-    eq = model.static_equilibrium(tip_force=(0.0, 0.0, -p), gravity=False,
-                                  max_step_iterations=2, min_load_step=0.3)
+    monkeypatch.setattr(continuation, "MAX_STEP_ITERATIONS", 2)
+    monkeypatch.setattr(continuation, "MIN_LOAD_STEP", 0.3)
+    eq = model.static_equilibrium(tip_force=(0.0, 0.0, -p), gravity=False)
     assert eq.fallbacks and counts["minimiser"] > 0 and counts["newton"] > 0
     assert eq.iterations == counts["newton"] + counts["minimiser"]

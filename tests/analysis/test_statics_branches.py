@@ -27,7 +27,7 @@ from hypothesis import strategies as st
 
 import flexchain as fc
 from flexchain import analytic
-from flexchain.analysis import statics
+from flexchain.analysis import continuation, statics
 
 L = 0.5
 
@@ -369,7 +369,8 @@ def test_options_are_checked() -> None:
         model.static_equilibrium(allow_unstable="yes")
 
 
-def test_path_that_newton_cannot_follow_falls_back_to_energy_minimisation() -> None:
+def test_path_that_newton_cannot_follow_falls_back_to_energy_minimisation(
+        monkeypatch: pytest.MonkeyPatch) -> None:
     # Too few Newton iterations per increment and a coarse step floor: the solver minimises the
     # energy from the last equilibrium at the next load instead (the snap-through fallback),
     # says so, and still ends at the connected equilibrium.
@@ -377,8 +378,9 @@ def test_path_that_newton_cannot_follow_falls_back_to_energy_minimisation() -> N
     model = fc.build(fc.FlexibleLink(beam, segments=20))
     P = 5.0 * beam.EI / L**2
     ref = model.static_equilibrium(tip_force=(0.0, 0.0, -P), gravity=False)
-    eq = model.static_equilibrium(tip_force=(0.0, 0.0, -P), gravity=False,
-                                  max_step_iterations=2, min_load_step=0.3)
+    monkeypatch.setattr(continuation, "MAX_STEP_ITERATIONS", 2)
+    monkeypatch.setattr(continuation, "MIN_LOAD_STEP", 0.3)
+    eq = model.static_equilibrium(tip_force=(0.0, 0.0, -P), gravity=False)
     assert eq.fallbacks and all("could not be followed" in note for note in eq.fallbacks)
     assert eq.stable
     np.testing.assert_allclose(eq.q, ref.q, atol=1e-9)

@@ -22,7 +22,7 @@ import scipy.optimize
 
 import flexchain as fc
 import reference_planar as rp
-from flexchain.analysis import statics
+from flexchain.analysis import continuation, statics
 
 L = 0.5
 RHO = 7850.0
@@ -172,7 +172,8 @@ def test_divergence_of_a_load_without_potential_raises_and_is_reported() -> None
 
 
 # -- the energy-minimisation fallback ---------------------------------------------------------
-def test_snap_fallback_lands_on_the_reference_equilibrium_and_is_counted() -> None:
+def test_snap_fallback_lands_on_the_reference_equilibrium_and_is_counted(
+        monkeypatch: pytest.MonkeyPatch) -> None:
     # Two Newton iterations per increment and a coarse step floor: increments are cut, and when
     # they fall below the floor the energy is minimised at the next load. The answer must still
     # be the equilibrium of the independent chain (α = 5 across the tip, N = 6), every snap
@@ -181,8 +182,10 @@ def test_snap_fallback_lands_on_the_reference_equilibrium_and_is_counted() -> No
     n = 6
     model = fc.build(fc.FlexibleLink(beam, segments=n))
     P = 5.0 * beam.EI / L**2
-    eq = model.static_equilibrium(tip_force=(0.0, 0.0, -P), gravity=False,
-                                  max_step_iterations=2, min_load_step=0.3)
+    with monkeypatch.context() as patch:
+        patch.setattr(continuation, "MAX_STEP_ITERATIONS", 2)
+        patch.setattr(continuation, "MIN_LOAD_STEP", 0.3)
+        eq = model.static_equilibrium(tip_force=(0.0, 0.0, -P), gravity=False)
     snaps = [f for f in eq.fallbacks if "could not be followed" in f]
     assert snaps and len(snaps) == len(eq.fallbacks)
     assert eq.rejected_steps >= len(snaps) and eq.load_steps >= len(snaps)

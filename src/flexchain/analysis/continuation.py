@@ -18,11 +18,19 @@ import scipy.linalg
 from flexchain.analysis.static_load import StaticLoad
 from flexchain.errors import StaticSolveError
 
-__all__ = ["Continuation", "MAX_LOAD_INCREMENTS"]
+__all__ = ["Continuation", "MAX_LOAD_INCREMENTS", "MAX_STEP_ITERATIONS", "MIN_LOAD_STEP",
+           "ENERGY_TOL"]
 
 #: Load increments :func:`flexchain.analysis.statics.solve`'s continuation tries (accepted and
 #: cut) before it gives up.
 MAX_LOAD_INCREMENTS = 100_000
+#: Newton iterations allowed for one load increment before it is cut.
+MAX_STEP_ITERATIONS = 12
+#: Smallest load increment, as a fraction of the first one (itself at most the full load),
+#: before the continuation gives up (a load without potential) or lets the structure snap.
+MIN_LOAD_STEP = 1e-6
+#: Relative tolerance of the energy check of each increment (conservative loads).
+ENERGY_TOL = 1e-2
 
 
 @dataclass
@@ -310,7 +318,7 @@ class Continuation:
             if dl < floor:
                 if not load.conservative:
                     raise self._fail(
-                        f"the load increment fell below min_load_step at load fraction "
+                        f"the load increment fell below its floor at load fraction "
                         f"{self.lam:.4g} (a limit point of a load without potential?)", qn, norm)
                 cur = self._snap(cur, target)
                 dl = max(h, floor)

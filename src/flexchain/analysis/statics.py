@@ -26,7 +26,8 @@ slowly growing load reaches, so the load is applied by continuation from the unl
 * for a load without potential (no energy to check) every step is checked on the path: along a
   connected path Δq ≈ h (q'₀ + q'₁)/2, and a corrector that misses this by more than half the
   tangent-predicted motion h q' jumped over a limit point and is cut; at the fold the increment
-  then falls below ``min_load_step`` and :class:`StaticSolveError` names the limit point;
+  then falls below a floor (:data:`~flexchain.analysis.continuation.MIN_LOAD_STEP`) and
+  :class:`StaticSolveError` names the limit point;
 * a Newton corrector with a backtracking line search on the potential energy;
 * for a conservative load (dead force and gravity) every step is checked on the energy: along a
   connected path Π(λ) = U(q) + λ W(q) has Π' = W and Π'' = τ₁·q', so the end-corrected trapezoid
@@ -56,16 +57,19 @@ import numpy as np
 import pinocchio as pin
 import scipy.linalg
 
+from flexchain.analysis import continuation
 from flexchain.analysis.continuation import Continuation
 from flexchain.analysis.static_load import StaticLoad, make_load
 from flexchain.analysis.static_result import CONSERVATIVE_CHECK, NONCONSERVATIVE_CHECK, StaticResult
+from flexchain.deprecation import removed_keywords
 from flexchain.errors import SpecError, StaticSolveError
 from flexchain.validation import non_negative, positive, positive_int, vector
 
 if TYPE_CHECKING:  # pragma: no cover
     from flexchain.model.core import ChainModel
 
-__all__ = ["StaticResult", "solve", "residual", "tangent", "potential_energy", "METHODS"]
+__all__ = ["StaticResult", "solve", "residual", "tangent", "potential_energy", "METHODS",
+           "DEPRECATED_OPTIONS"]
 
 #: Solution paths of :func:`solve`.
 METHODS = ("continuation", "direct")
@@ -74,6 +78,20 @@ METHODS = ("continuation", "direct")
 #: undamped growth rate Im ω ≈ Im ω²/(2|ω|) then exceeds what a modal damping ratio ζ removes.
 #: (Equal bending frequencies of a round rod split into such pairs under any small dead moment.)
 FLUTTER_DAMPING_RATIO = 1e-3
+
+#: Options of :func:`solve` (and of ``FlexModel.static_equilibrium``) that still work, with a
+#: DeprecationWarning, for one release, and what they did (measured on the α = P L²/EI = 50 tip
+#: load of a 50-segment strip, the connected branch whatever the value).
+DEPRECATED_OPTIONS = {
+    "energy_tol": "the cost of the solve (1e-4: 5x the Newton iterations of the default 1e-2 "
+                  "for the same equilibrium; 1 or 100: the same steps)",
+    "max_step_iterations": "the cost of the solve (2: 7x the Newton iterations of the default 12 "
+                           "for the same equilibrium; 24 or 100: the same steps)",
+    "min_load_step": "the cost and the precision of a refusal at a limit point (1e-2 instead of "
+                     "the default 1e-6: the fold of a load without potential at load fraction "
+                     "0.714 instead of 0.7246, in 24 Newton iterations instead of 171); "
+                     "equilibria are the same",
+}
 
 
 def residual(fm: ChainModel, q: Any, tip_force: Sequence[float] = (0.0, 0.0, 0.0),
@@ -108,13 +126,14 @@ def potential_energy(fm: ChainModel, q: Any, tip_force: Sequence[float] = (0.0, 
         return load.energy(fm.check_q(q), 1.0)
 
 
+@removed_keywords(**DEPRECATED_OPTIONS)
 def solve(fm: ChainModel, tip_force: Sequence[float] = (0.0, 0.0, 0.0),
           tip_moment: Sequence[float] = (0.0, 0.0, 0.0), *, gravity: bool = True,
           follower: bool = False, q0: Any = None, method: str = "continuation",
           rtol: float = 1e-10, atol: float = 0.0, max_iterations: int = 2000,
-          max_step_iterations: int = 12, max_rotation_step: float = 0.5,
-          min_load_step: float = 1e-6, energy_tol: float = 1e-2,
-          allow_unstable: bool = False) -> StaticResult:
+          max_rotation_step: float = 0.5, allow_unstable: bool = False,
+          max_step_iterations: int | None = None, min_load_step: float | None = None,
+          energy_tol: float | None = None) -> StaticResult:
     """Solve the static equilibrium of ``fm`` under a tip load and/or gravity.
 
     The load is applied by continuation from the unloaded shape with adaptive increments, so the
@@ -147,16 +166,9 @@ def solve(fm: ChainModel, tip_force: Sequence[float] = (0.0, 0.0, 0.0),
         relative to the spring and load torques, so it holds from micro-beams to cranes.
     max_iterations : int
         Newton iterations allowed in total, every load step included.
-    max_step_iterations : int
-        Newton iterations allowed for one load increment before it is cut.
     max_rotation_step : float
         Largest change of a body's rotation (the sum of the joint angles from the clamp to it)
         the tangent predictor may take in one increment, rad.
-    min_load_step : float
-        Smallest load increment before giving up (or letting a conservative structure snap), as a
-        fraction of the first increment (itself at most the full load).
-    energy_tol : float
-        Relative tolerance of the energy check of each increment (conservative loads).
     allow_unstable : bool
         Return a statically unstable equilibrium (with ``stable=False``) instead of raising. Only
         possible for loads without potential (follower loads, tip moments), whose continuation
@@ -181,10 +193,14 @@ def solve(fm: ChainModel, tip_force: Sequence[float] = (0.0, 0.0, 0.0),
     rtol = non_negative("rtol", rtol)
     atol = non_negative("atol", atol)
     max_iterations = positive_int("max_iterations", max_iterations)
-    max_step_iterations = positive_int("max_step_iterations", max_step_iterations)
     max_rotation_step = positive("max_rotation_step", max_rotation_step)
-    min_load_step = positive("min_load_step", min_load_step)
-    energy_tol = positive("energy_tol", energy_tol)
+    # deprecated (DEPRECATED_OPTIONS): the continuation's own constants unless given
+    max_step_iterations = positive_int("max_step_iterations", continuation.MAX_STEP_ITERATIONS
+                                       if max_step_iterations is None else max_step_iterations)
+    min_load_step = positive("min_load_step", continuation.MIN_LOAD_STEP
+                             if min_load_step is None else min_load_step)
+    energy_tol = positive("energy_tol", continuation.ENERGY_TOL
+                          if energy_tol is None else energy_tol)
     guess = fm.neutral() if q0 is None else vector("q0", q0, fm.nq, "rad").copy()
     free = np.flatnonzero(fm.elastic)
     start = guess.copy()
