@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import functools
 import inspect
-import sys
 import warnings
 from collections.abc import Callable
 from typing import Any, TypeVar
@@ -67,10 +66,12 @@ def removed_keywords(**reasons: str) -> Callable[[F], F]:
         def call(*args: Any, **kwargs: Any) -> Any:
             given = [name for name in reasons if name in kwargs]
             if given:
-                frame, level = sys._getframe(1), 2
-                while frame.f_back is not None and frame.f_globals.get("__name__") == __name__:
+                here = inspect.currentframe()
+                frame, level = None if here is None else here.f_back, 2
+                while (frame is not None and frame.f_back is not None
+                       and frame.f_globals.get("__name__") == __name__):
                     frame, level = frame.f_back, level + 1
-                caller = str(frame.f_globals.get("__name__", ""))
+                caller = "" if frame is None else str(frame.f_globals.get("__name__", ""))
                 if caller != "flexchain" and not caller.startswith("flexchain."):
                     for name in given:
                         warnings.warn(f"{func.__qualname__}: {name} is deprecated and has no "
