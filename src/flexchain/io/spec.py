@@ -130,10 +130,7 @@ def arm_from_dict(data: dict[str, Any]) -> Arm:
             parts.append(link_from_dict(part))
         else:
             raise SpecError(f"{where}.type", kind, "'joint', 'rigid' or 'flexible'")
-    kwargs = dict(arm_t)
-    if isinstance(kwargs.get("payload_inertia"), list):
-        kwargs["payload_inertia"] = tuple(kwargs["payload_inertia"])
-    return Arm(tuple(parts), **kwargs)
+    return Arm(tuple(parts), **arm_t)
 
 
 def _table(data: dict[str, Any], name: str, required: bool = True) -> dict[str, Any]:
@@ -148,18 +145,21 @@ def _table(data: dict[str, Any], name: str, required: bool = True) -> dict[str, 
 
 
 def _unknown(table: dict[str, Any], name: str, allowed: tuple[str, ...]) -> None:
+    """Refuse a key of ``table`` not in ``allowed``; ``name`` is the table's TOML name (``beam``)
+    or, for an element of an array of tables, its label (``[[part]] 1``)."""
     extra = sorted(set(table) - set(allowed))
     if extra:
-        raise SpecError(f"[{name}].{extra[0]}", table[extra[0]],
+        where = name if name.startswith("[") else f"[{name}]"
+        raise SpecError(f"{where}.{extra[0]}", table[extra[0]],
                         "one of the keys " + ", ".join(allowed))
 
 
-def _uniform_beam(beam_t: dict[str, Any], where: str, allow: tuple[str, ...] = ()) -> Beam:
+def _uniform_beam(beam_t: dict[str, Any], where: str) -> Beam:
     section = beam_t.pop("section", "rectangular")
     if section not in _BEAM_KEYS:
         raise SpecError(f"[{where}].section", section, "'rectangular', 'circular' or 'tube'")
     geometry = _BEAM_KEYS[section]
-    _unknown(beam_t, where, geometry + _MATERIAL + _MATERIAL_OPTIONAL + allow)
+    _unknown(beam_t, where, geometry + _MATERIAL + _MATERIAL_OPTIONAL)
     for key in geometry + _MATERIAL:
         if key not in beam_t:
             raise SpecError(f"[{where}].{key}", None, "present (SI units)")
@@ -185,7 +185,7 @@ def _beam(beam_t: dict[str, Any], where: str) -> Any:
                                  for k, t in enumerate(pieces)))
     if "tip" in beam_t:
         tip_t = beam_t.pop("tip")
-        root = _uniform_beam(dict(beam_t), where, ("tip",))
+        root = _uniform_beam(dict(beam_t), where)
         if not isinstance(tip_t, dict):
             raise SpecError(f"[{where}.tip]", tip_t, "a TOML table of tip section dimensions")
         dims = _BEAM_KEYS[root.section.kind][1:]
@@ -212,7 +212,4 @@ def link_from_dict(data: dict[str, Any]) -> FlexibleLink:
     if hub_t and "inertia" not in hub_t:
         raise SpecError("[hub].inertia", None, "present in a [hub] table, kg·m²")
     hub = Hub(**hub_t) if hub_t else None
-    kwargs = dict(link_t)
-    if isinstance(kwargs.get("joint_damping"), list):
-        kwargs["joint_damping"] = tuple(kwargs["joint_damping"])
-    return FlexibleLink(beam, hub=hub, **kwargs)
+    return FlexibleLink(beam, hub=hub, **link_t)   # the constructors take lists for vectors
