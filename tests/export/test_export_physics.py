@@ -21,11 +21,11 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 import pytest
-from conftest import require_module
 from lxml import etree
 from scipy.spatial.transform import Rotation
 
 import flexchain as fc
+from conftest import require_module
 from flexchain.chain.chain import Body, Chain, Joint
 from flexchain.chain.point_mass import gazebo_chain
 from flexchain.chain.tree import chain_tree
@@ -385,3 +385,20 @@ def test_the_pieces_collide_in_mujoco_only_when_contacts_are_asked_for(
     m = _strip_models(mujoco, contacts=contacts)[path]
     pieces = _pieces(mujoco, m)
     assert set(m.geom_contype[pieces]) == set(m.geom_conaffinity[pieces]) == {int(contacts)}
+
+
+def test_sdformat_draws_a_rods_pieces_as_cylinders_of_its_radius_and_length() -> None:
+    # Each beam piece is a cylinder of the rod's radius, the pieces (half, N - 1 whole, half)
+    # tile L, and the payload is a sphere of its mass at the rod's density: r = (3m / 4πρ)^(1/3)
+    rod = fc.Beam.circular(0.5, 0.01, youngs_modulus=70e9, density=2700.0)
+    root = etree.fromstring(to_sdf(fc.FlexibleLink(rod, segments=4, tip_mass=0.1)).encode())
+    cylinders = [v.find("geometry/cylinder") for v in root.iter("visual")
+                 if v.find("geometry/cylinder") is not None]
+    assert len(cylinders) == 5
+    assert {float(c.findtext("radius")) for c in cylinders} == {0.005}
+    assert math.fsum(float(c.findtext("length")) for c in cylinders) == pytest.approx(0.5,
+                                                                                     rel=1e-12)
+    spheres = [v.find("geometry/sphere") for v in root.iter("visual")
+               if v.find("geometry/sphere") is not None]
+    assert [float(s.findtext("radius")) for s in spheres] == pytest.approx(
+        [(3 * 0.1 / (4 * math.pi * 2700.0)) ** (1 / 3)], rel=1e-12)
