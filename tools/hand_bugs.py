@@ -34,7 +34,8 @@ MUTANTS = [
     ("hub_y_inertia_axis", "src/flexchain/chain/chain.py",
      '"y": (j / 2, j, j / 2)}', '"y": (j / 2, j / 2, j)}'),
     ("follower_ignored_in_simulation", "src/flexchain/analysis/simulate.py",
-     '        if integrator in ("radau", "bdf"):', '        follower = False\n        if integrator in ("radau", "bdf"):'),
+     '            if integrator in ("radau", "bdf"):',
+     '            follower = False\n            if integrator in ("radau", "bdf"):'),
     ("cli_width_thickness_swapped", "src/flexchain/cli/main.py",
      "Beam.rectangular(a.length, a.width, a.thickness, **common)",
      "Beam.rectangular(a.length, a.thickness, a.width, **common)"),
@@ -273,6 +274,11 @@ def main(keys: list[str]) -> int:
             finally:
                 path.write_text(text)
             failed = re.findall(r"^FAILED (\S+)", out.stdout, re.M)
+            if not failed and re.search(r"^ERROR ", out.stdout, re.M):
+                # the edit broke the module (it no longer imports): no test judged the bug
+                print(f"{key}: the edit breaks the module; re-aim it", flush=True)
+                survived += 1
+                continue
             survived += not failed
             print(f"{key}: " + (", ".join(failed) if failed else "SURVIVED"), flush=True)
     return 1 if survived else 0
