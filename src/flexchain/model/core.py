@@ -250,6 +250,8 @@ class ChainModel:
         For the dynamics, which test their result instead (cheaper, see
         :func:`flexchain.model.dynamics._refuse_non_finite`).
         """
+        if type(x) is np.ndarray and x.dtype == np.float64 and x.shape == self._shape:
+            return x                          # the common case, without a conversion
         try:
             a = np.asarray(x, dtype=np.float64)
         except (TypeError, ValueError) as exc:
@@ -386,7 +388,8 @@ class ChainModel:
         tip_wrench : array_like, shape (6,), optional
             Deprecated: ``tip_force=w[:3], tip_moment=w[3:]``.
         """
-        w = loads.wrench(tip_force, tip_moment, tip_wrench)
+        w = (None if tip_force is None and tip_moment is None and tip_wrench is None
+             else loads.wrench(tip_force, tip_moment, tip_wrench))
         return dynamics.inverse_dynamics(self, q, v, a, w, gravity, follower)
 
     @positional_keywords("tip_wrench", "gravity", "follower")
@@ -415,7 +418,8 @@ class ChainModel:
             (coordinates that move together, with no inertia of their own) is not detected
             here (:meth:`simulate`, the modes and :meth:`linearize` refuse it).
         """
-        w = loads.wrench(tip_force, tip_moment, tip_wrench)
+        w = (None if tip_force is None and tip_moment is None and tip_wrench is None
+             else loads.wrench(tip_force, tip_moment, tip_wrench))
         return dynamics.forward_dynamics(self, q, v, tau, w, gravity, follower)
 
     @positional_keywords("gravity")
