@@ -49,16 +49,6 @@ class ChainModel:
         The rigid-body model (it knows nothing of the springs) and its workspace.
     info : UrdfInfo
         What was read from the URDF besides Pinocchio's model.
-    stiffness, damping : numpy.ndarray, shape (nv,)
-        Joint spring stiffness K (diagonal), N·m/rad (0 on actuated joints), and viscous damping
-        D, N·m·s/rad. Read-only arrays.
-    q_ref : numpy.ndarray, shape (nv,)
-        The springs' reference configuration (the unloaded shape), rad. Read-only.
-    elastic : numpy.ndarray of bool, shape (nv,)
-        The joints that carry a spring (passive); the others are actuated. Read-only.
-    armature : numpy.ndarray, shape (nv,)
-        Reflected rotor inertia n²·J on each coordinate, kg·m² (zero on elastic joints); a
-        mimicking joint's (multiplier m) adds m²·n²·J to the coordinate it follows. Read-only.
     """
 
     def __init__(self, info: UrdfInfo, *, tip_frame: str | None = None,
@@ -105,15 +95,11 @@ class ChainModel:
             damping = np.einsum("ji,j,ji->i", mimics.G, d_full, mimics.G)
             armature = np.einsum("ji,j,ji->i", mimics.G, a_full, mimics.G)
         model.armature = armature
-        # The core arrays are plain attributes (read by every dynamics call) holding read-only
-        # arrays: K (N·m/rad; 0 on actuated joints), D (N·m·s/rad), the springs' reference
-        # (rad), the mask of the elastic joints, and the reflected rotor inertia n²·J (kg·m²;
-        # a mimicking joint's, multiplier m, adds m²·n²·J to the coordinate it follows).
-        self.stiffness: np.ndarray = _frozen(stiffness)
-        self.damping: np.ndarray = _frozen(damping)
-        self.q_ref: np.ndarray = _frozen(q_ref)
-        self.elastic: np.ndarray = _frozen(elastic)
-        self.armature: np.ndarray = _frozen(armature.copy())
+        self._armature = _frozen(armature.copy())
+        self._stiffness = _frozen(stiffness)
+        self._damping = _frozen(damping)
+        self._q_ref = _frozen(q_ref)
+        self._elastic = _frozen(elastic)
         self.has_reference = bool(np.any(q_ref != 0.0))
         self.has_damping = bool(np.any(damping != 0.0))
 
@@ -158,14 +144,40 @@ class ChainModel:
         return int(self.model.nv)
 
     @property
+    def stiffness(self) -> np.ndarray:
+        """Joint spring stiffness K (diagonal), N·m/rad; 0 on actuated joints. Read-only."""
+        return self._stiffness
+
+    @property
+    def damping(self) -> np.ndarray:
+        """Joint viscous damping D (diagonal), N·m·s/rad. Read-only."""
+        return self._damping
+
+    @property
+    def q_ref(self) -> np.ndarray:
+        """Spring reference configuration (the unloaded shape), rad. Read-only."""
+        return self._q_ref
+
+    @property
+    def elastic(self) -> np.ndarray:
+        """Boolean mask of the joints that carry a spring (passive); the others are actuated."""
+        return self._elastic
+
+    @property
     def actuated(self) -> np.ndarray:
         """Boolean mask of the actuated (driven) coordinates: those without a spring."""
-        return ~self.elastic
+        return ~self._elastic
 
     @property
     def selection(self) -> np.ndarray:
         """Selection matrix S (n_actuated × nv): τ_joints = Sᵀ u for actuator torques u (N·m)."""
-        return np.eye(self.nv)[~self.elastic]
+        return np.eye(self.nv)[~self._elastic]
+
+    @property
+    def armature(self) -> np.ndarray:
+        """Reflected rotor inertia n²·J on each coordinate, kg·m² (zero on elastic joints); a
+        mimicking joint's (multiplier m) adds m²·n²·J to the coordinate it follows."""
+        return self._armature
 
     @property
     def actuated_joint_names(self) -> tuple[str, ...]:
@@ -229,10 +241,10 @@ class ChainModel:
 
     def neutral(self) -> np.ndarray:
         """The spring reference configuration (straight beam for a generated URDF), rad."""
-        return self.q_ref.copy()
+        return self._q_ref.copy()
 
     def __repr__(self) -> str:
-        return (f"{type(self).__name__}(nv={self.nv}, elastic={int(self.elastic.sum())}, "
+        return (f"{type(self).__name__}(nv={self.nv}, elastic={int(self._elastic.sum())}, "
                 f"tip_frame={self.tip_frame!r}, mass={self.total_mass:.6g} kg)")
 
     # -- helpers shared by the algorithm modules -------------------------------------------------
@@ -313,8 +325,8 @@ class ChainModel:
 
     def elastic_energy(self, q: Any) -> float:
         """Energy stored in the springs ½ (q − q_ref)ᵀ K (q − q_ref), J."""
-        dq = self.check_q(q) - self.q_ref
-        return 0.5 * float(dq @ (self.stiffness * dq))
+        dq = self.check_q(q) - self._q_ref
+        return 0.5 * float(dq @ (self._stiffness * dq))
 
     # -- kinematics ------------------------------------------------------------------------------
     def forward_kinematics(self, q: Any) -> dict[str, pin.SE3]:
