@@ -63,7 +63,7 @@ __all__ = ["ENERGY_TOL", "EnergyGuard", "linear_gain", "linear_swing", "computed
 ENERGY_TOL = 1e-3
 
 #: :func:`computed_swing` of the integrators' default schemes (ρ∞ = 0.7 for "implicit", 1 for
-#: "newmark"), 200 steps and 64 phases, as it computes them (tests/test_energy_guard.py checks
+#: "newmark"), 200 steps and 64 phases, as it computes them (the test suite checks
 #: it): so that the first simulation of a process does not spend 0.2 s on them.
 TABULATED_SWING: dict[GeneralizedAlpha, tuple[float, float]] = {
     GeneralizedAlpha.from_rho(0.7): (0.01820951829308737, 0.0011776000001445382),
@@ -94,7 +94,7 @@ def computed_swing(scheme: GeneralizedAlpha, steps: int = 200,
     steps; 400 steps give the same 4 digits, 32 phases up to 0.4 % less, 8 phases missed up to
     half of it at ρ∞ = 0): per step 6.0e-3 at ρ∞ = 0.6, 3.6e-2 at 0.8, 4.9e-2 at 0.9, 4.2e-2
     at 0.95; cumulative 7e-6, 4.1e-3, 3.1e-2, 5.1e-2; both 0 (to rounding) at ρ∞ = 1; checked
-    against the amplification matrix in tests/test_energy_guard.py. It starts as
+    against the amplification matrix in tests/analysis/test_energy_guard.py. It starts as
     :meth:`~flexchain.analysis.integrators.StepSolver.initial_state` does (a₀ filtered through the
     effective mass for ρ∞ < 1). About 0.2 s per scheme, once: cached (and tabulated for the
     default schemes, :func:`linear_swing`).

@@ -333,7 +333,8 @@ def to_mjcf(source: Any, *, timestep: float | None = None, integrator: str = "im
         movable = len(tree.movable)
         raise ExportError(f"the MJCF of this chain ({movable} joints) nests elements {depth} deep; "
                           f"MuJoCo's XML parser accepts at most {MJCF_MAX_DEPTH}: build it with "
-                          "flexchain.mjcf_spec(...) (MuJoCo's MjSpec API) or mjcf_model(...)")
+                          "flexchain.export.mjcf_spec(...) (MuJoCo's MjSpec API) or "
+                          "mjcf_model(...)")
     etree.indent(root, space="  ")
     return etree.tostring(root, encoding="unicode") + "\n"
 

@@ -400,8 +400,7 @@ class ChainModel:
         tip_wrench : array_like, shape (6,), optional
             Deprecated: ``tip_force=w[:3], tip_moment=w[3:]``.
         """
-        w = (None if tip_force is None and tip_moment is None and tip_wrench is None
-             else loads.wrench(tip_force, tip_moment, tip_wrench))
+        w = loads.wrench(tip_force, tip_moment, tip_wrench)
         return dynamics.inverse_dynamics(self, q, v, a, w, gravity, follower)
 
     @positional_keywords("tip_wrench", "gravity", "follower")
@@ -430,8 +429,7 @@ class ChainModel:
             (coordinates that move together, with no inertia of their own) is not detected
             here (:meth:`simulate`, the modes and :meth:`linearize` refuse it).
         """
-        w = (None if tip_force is None and tip_moment is None and tip_wrench is None
-             else loads.wrench(tip_force, tip_moment, tip_wrench))
+        w = loads.wrench(tip_force, tip_moment, tip_wrench)
         return dynamics.forward_dynamics(self, q, v, tau, w, gravity, follower)
 
     @positional_keywords("gravity")

@@ -253,7 +253,7 @@ class MimicAlgorithms:
     def crba(self, model: pin.Model, data: pin.Data, q: np.ndarray) -> np.ndarray:
         """Joint-space inertia Gᵀ M_full G + armature (kg·m², m, both triangles), also in
         ``data.M``. Pinocchio 4.1's own CRBA with mimic joints is right on a fresh ``Data``
-        only: a second call adds to what the first left (tests/test_mimic.py)."""
+        only: a second call adds to what the first left (tests/model/test_mimic.py)."""
         m = self._mass(model, self.q_full(q))
         data.M = m
         return m

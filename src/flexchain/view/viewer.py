@@ -118,7 +118,7 @@ class Viewer:
             self._vis[clutter].set_property("visible", False)
         self._ghost: Any = None
         self._colorbar: tuple[float, str] | None = None
-        self.check_q = model.neutral()
+        self._q = model.neutral()
         self._camera_set = False
         print(f"flexchain viewer: {self.url}")
         if open:
@@ -176,7 +176,7 @@ class Viewer:
     def side_camera(self, q: Any = None) -> None:
         """Frame the whole arm, seen along the normal of its bending plane."""
         fm = self.model
-        shown = self.check_q if q is None else fm.check_q(q)
+        shown = self._q if q is None else fm.check_q(q)
         line = np.vstack((fm.centerline(np.where(fm.elastic, fm.q_ref, shown)),
                           fm.centerline(shown)))
         lo, hi = line.min(axis=0), line.max(axis=0)
@@ -216,11 +216,11 @@ class Viewer:
             False: leave the camera alone.
         """
         fm = self.model
-        self.check_q = fm.neutral() if q is None else fm.check_q(q).copy()
+        self._q = fm.neutral() if q is None else fm.check_q(q).copy()
         if color_by not in (None, "moment"):
             raise FlexchainError(f"color_by = {color_by!r} is invalid: expected None or 'moment'")
         self._color(color_by == "moment")
-        self._viz.display(self.check_q)
+        self._viz.display(self._q)
         self._set_ghost(ghost)
         self._vis[OVERLAYS].delete()
         if reference not in (None, "none"):
@@ -228,7 +228,7 @@ class Viewer:
         if tip_force is not None and np.any(tip_force):
             self._arrow(np.asarray(tip_force, dtype=float))
         if camera and not self._camera_set:
-            self.side_camera(self.check_q)
+            self.side_camera(self._q)
             self._camera_set = True
 
     def _set_ghost(self, on: bool) -> None:
@@ -244,7 +244,7 @@ class Viewer:
             self._vis[GHOST].set_property("visible", bool(on))
             if on:   # the unloaded shape in the same pose (springs at rest, driven joints held)
                 fm = self.model
-                self._ghost.display(np.where(fm.elastic, fm.q_ref, self.check_q))
+                self._ghost.display(np.where(fm.elastic, fm.q_ref, self._q))
 
     def _color(self, on: bool) -> None:
         import meshcat.geometry as mg
@@ -252,7 +252,7 @@ class Viewer:
         if not on and self._colorbar is None:
             return                                  # the URDF colours are already shown
         fm = self.model
-        moments = fm.passive_torque(self.check_q)                 # k (q − q_ref), N·m
+        moments = fm.passive_torque(self._q)                 # k (q − q_ref), N·m
         vmax = float(np.abs(moments).max())
         joint_of_body = {}
         for jid in range(1, fm.model.njoints):
@@ -323,7 +323,7 @@ class Viewer:
         import meshcat.geometry as mg
 
         fm = self.model
-        tip = fm.tip_position(self.check_q)
+        tip = fm.tip_position(self._q)
         size = max(float(np.ptp(fm.centerline(fm.neutral()), axis=0).max()), 1e-3)
         direction = force / np.linalg.norm(force)
         length = 0.25 * size
