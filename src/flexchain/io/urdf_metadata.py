@@ -12,6 +12,7 @@ from typing import Any
 
 from lxml import etree
 
+from flexchain.chain import discretize
 from flexchain.description.beam import Beam
 from flexchain.description.link import FlexibleLink, Hub
 from flexchain.description.nonuniform import SteppedBeam, beam_from_parameters
@@ -31,12 +32,9 @@ def check_metadata(specs: tuple[FlexibleLink, ...], arm: Any, stiffness: dict[st
     """
     if not specs and arm is None:
         return
-    from flexchain.chain.arm import discretize_arm
-    from flexchain.chain.chain import discretize
-
     in_arm = set() if arm is None else {lk.name_prefix for lk in arm.flexible_links}
     try:
-        chains = [discretize_arm(arm)] if arm is not None else []
+        chains = [discretize(arm)] if arm is not None else []
         chains += [discretize(s) for s in specs if s.name_prefix not in in_arm]
     except (SpecError, ValueError) as exc:
         raise URDFError(f"invalid flexchain metadata: {exc}") from None

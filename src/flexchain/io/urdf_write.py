@@ -18,8 +18,8 @@ from typing import Any
 import jinja2
 
 from flexchain._version import __version__
-from flexchain.chain.arm import discretize_arm
-from flexchain.chain.chain import Chain, discretize
+from flexchain.chain import discretize
+from flexchain.chain.chain import Chain
 from flexchain.chain.point_mass import gazebo_tree
 from flexchain.chain.tree import chain_tree, tip_frame_pose
 from flexchain.description.arm import Arm
@@ -83,8 +83,8 @@ def urdf_string(item: FlexibleLink | Chain | Arm, robot_name: str = "flexchain",
     Parameters
     ----------
     item : FlexibleLink, Arm or Chain
-        What to write. A link is discretized first (:func:`flexchain.chain.chain.discretize`), an
-        arm by :func:`flexchain.chain.arm.discretize_arm`.
+        What to write. A link or an arm is discretized first
+        (:func:`flexchain.chain.discretize`).
     robot_name : str
         The ``<robot name>`` of a link (a chain or an arm carries its own).
     world : bool
@@ -107,12 +107,7 @@ def urdf_string(item: FlexibleLink | Chain | Arm, robot_name: str = "flexchain",
         ``<flexchain>`` metadata element with the beam parameters (SI units), and a Gazebo
         ``<frame>`` for the tip (SDFormat merges the fixed tip link into its parent).
     """
-    if isinstance(item, FlexibleLink):
-        chain = discretize(item, robot_name)
-    elif isinstance(item, Arm):
-        chain = discretize_arm(item)
-    else:
-        chain = item
+    chain = item if isinstance(item, Chain) else discretize(item, robot_name)
     tree = chain_tree(chain)
     moves: tuple[Any, ...] = ()
     if gazebo:
