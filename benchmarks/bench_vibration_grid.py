@@ -49,11 +49,15 @@ INTEGRATOR = {"integrator": "sdirk"}
 
 def warning_label(w: warnings.WarningMessage) -> str | None:
     """How the table names a warning of a run: "step" (a given dt too long for the first
-    mode), "rough start" (the start's energy in modes the step does not resolve), "input jump"
-    (a plain input function that jumps inside a step); None for any other."""
+    mode), "rough start" (the start's energy in modes the step does not resolve), "damped"
+    (the steps removed energy no damper took), "input jump" (a plain input function that
+    jumps inside a step); None for any other."""
     name = w.category.__name__
     if name == "UnresolvedModeWarning":
-        return "rough start" if "the start puts" in str(w.message) else "step"
+        text = str(w.message)
+        if "the start puts" in text:
+            return "rough start"
+        return "damped" if "beyond the dampers' share" in text else "step"
     return "input jump" if name == "InputSwitchWarning" else None
 
 
@@ -136,7 +140,7 @@ def run_setting(solved: grid.Solved, model: fc.FlexModel, setting: str,
         "resid_amp": 100 * (amp - amp_ref) / amp_ref,
         "energy_ratio": energy / energy_ref,
         "tip": 100 * vm.tip_error_over_peak(tip, tip_ref),
-        "steps": int(traj.info.steps),
+        "steps": int(traj.info.steps), "removed": traj.info.energy_removed,
         "wall": wall,
         "samples": len(t),
         "tip_check": float(np.max(np.abs(tip - traj.tip_positions))),

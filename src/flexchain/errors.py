@@ -194,5 +194,7 @@ class MimicJointWarning(UserWarning):
 
 
 class UnresolvedModeWarning(UserWarning):
-    """A user-chosen time step too long for the first flexible mode the run excites: the
-    implicit scheme damps that mode and shifts its phase, so its vibration is lost."""
+    """A time step too long for a mode the run excites: a user-chosen step for the first
+    flexible mode, a rough start's energy in modes no step resolves, or steps that removed a
+    share of the motion's energy no damper took. The implicit scheme damps those modes and
+    shifts their phase, so their vibration is lost."""

@@ -394,8 +394,10 @@ class FlexModel(ChainModel):
             the first flexible mode; or a start (``q0``, ``v0`` against the static equilibrium
             under gravity, the actuators and constant loads at t = 0) that puts more than 10 %
             of its vibration energy into modes of fewer than 10 steps per period (a kinked or
-            random start), whose vibration the step removes; each names the step that would
-            resolve it.
+            random start), whose vibration the step removes; or steps that removed more than
+            2.5 % of the motion's energy over the run's second half beyond the dampers' share
+            (``info.energy_removed``: a large swing that feeds modes the step damps). Each says
+            what to change.
         InputSwitchWarning
             A plain input function that jumps inside a fixed step.
         """

@@ -812,7 +812,7 @@ def test_energy_refusal_report_names_the_bound_and_what_to_try(
     # default hint.
     from flexchain.analysis.energy_guard import EnergyGuard
 
-    def refuse(self, s0, s1, h, tau, w):
+    def refuse(self, s0, s1, h, tau, w, **_):
         self.last_gain, self.last_kind = 0.5, kind
         return False
 
@@ -1255,13 +1255,13 @@ def test_energy_refusals_are_counted_once_and_not_as_steps(refused: tuple[int, .
     real = EnergyGuard.accept
     seen = {"calls": 0, "accepted": 0, "refused": 0}
 
-    def accept(self, s0, s1, h, tau, w):
+    def accept(self, s0, s1, h, tau, w, **kw):
         seen["calls"] += 1
         if seen["calls"] in refused:
             self.last_gain, self.last_kind = 0.5, "step"
             seen["refused"] += 1
             return False
-        ok = real(self, s0, s1, h, tau, w)
+        ok = real(self, s0, s1, h, tau, w, **kw)
         seen["accepted" if ok else "refused"] += 1
         return ok
 

@@ -127,21 +127,23 @@ class Actuation:
         return kp, kd
 
     def work(self, t0: float, q0: np.ndarray, v0: np.ndarray, t1: float, q1: np.ndarray,
-             v1: np.ndarray) -> float:
-        """Work of the actuators from (t0, q0, v0) to (t1, q1, v1), J, but for their damping
-        −kd·v (which only removes energy): Simpson's rule on the power of the rest of the
-        torque along the step's cubic Hermite path (exact for a saturated, constant torque; a
-        target moving from rest makes the power grow like a power of t, which the trapezoidal
-        rule overestimates by a large fraction on the first steps)."""
+             v1: np.ndarray) -> tuple[float, float]:
+        """Work of the actuators from (t0, q0, v0) to (t1, q1, v1) but for their damping
+        −kd·v, and the energy that damping removes, J: Simpson's rule on the two powers along
+        the step's cubic Hermite path (exact for a saturated, constant torque; a target moving
+        from rest makes the power grow like a power of t, which the trapezoidal rule
+        overestimates by a large fraction on the first steps)."""
         h = t1 - t0
         qm = 0.5 * (q0 + q1) + 0.125 * h * (v0 - v1)          # the Hermite cubic at t0 + h/2
         vm = 1.5 * (q1 - q0) / h - 0.25 * (v0 + v1)
-        total = 0.0
+        work = damped = 0.0
         for t, q, v, weight in ((t0, q0, v0, 1.0), (t0 + 0.5 * h, qm, vm, 4.0),
                                 (t1, q1, v1, 1.0)):
             tau, saturated = self.evaluate(t, q, v)
-            total += weight * float((tau + self.gains(saturated)[1] * v) @ v)
-        return h * total / 6.0
+            kd_v = self.gains(saturated)[1] * v
+            work += weight * float((tau + kd_v) @ v)
+            damped += weight * float(kd_v @ v)
+        return h * work / 6.0, h * damped / 6.0
 
 
 def actuation(fm: ChainModel, actuators: Any) -> Actuation | None:

@@ -167,6 +167,8 @@ class EnergyGuard:
         self.last_gain = 0.0      # the last refused step's gain (or balance) over the scale
         self.last_kind = "step"   # which bound refused it: "step" or "balance"
         self.balance_refusals = 0  # steps refused by the bound on the balance since the start
+        self.removed = 0.0        # energy the steps from late_from removed beyond the dampers', J
+        self.late_from = 0.0      # s: the removal before it is a transient's (see ``removed``)
 
     def energy(self, s: StepState) -> tuple[float, float]:
         """(total, kinetic + elastic) energy of the state, J; cached on the state."""
@@ -212,11 +214,23 @@ class EnergyGuard:
                 work += float(w[:3] @ (p1 - p0) + w[3:] @ (r0 @ d))
         return work
 
+    def damped(self, s0: StepState, s1: StepState, h: float) -> float:
+        """Energy the joint dampers −D·v remove over the step (``h`` s), J: Simpson's rule on
+        vᵀDv along the step's cubic Hermite path."""
+        if not self.fm.has_damping:
+            return 0.0
+        d = self.fm.damping
+        vm = 1.5 * (s1.q - s0.q) / h - 0.25 * (s0.v + s1.v)      # the Hermite cubic's, at h/2
+        return h * float(s0.v @ (d * s0.v) + 4.0 * vm @ (d * vm) + s1.v @ (d * s1.v)) / 6.0
+
     def accept(self, s0: StepState, s1: StepState, h: float, tau: np.ndarray | None,
-               w: np.ndarray | None, extra_work: float = 0.0) -> bool:
+               w: np.ndarray | None, extra_work: float = 0.0, extra_damped: float = 0.0,
+               t: float = 0.0) -> bool:
         """Whether the step from ``s0`` to ``s1`` keeps the energy balance (``extra_work``, J:
-        the work of forces the held inputs do not hold, the PD actuators'); records the
-        scale."""
+        the work of forces the held inputs do not hold, the PD actuators'; ``extra_damped``, J:
+        the energy their damping removes; ``t``, s: the step's start); records the scale and,
+        from ``late_from`` on, the energy the step removed beyond the dampers' share
+        (``removed``)."""
         if not math.isfinite(self.limit):
             return True
         e0, m0 = self.energy(s0)
@@ -237,6 +251,8 @@ class EnergyGuard:
             self.balance_refusals += 1
             return False
         self.scale, self.balance, self.noise = scale, balance, total_noise
+        if t >= self.late_from:
+            self.removed -= gain + self.damped(s0, s1, h) + extra_damped
         self.worst = max(self.worst, ratio)
         self.balance_worst = max(self.balance_worst, b_ratio)
         return True

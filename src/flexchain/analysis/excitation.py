@@ -37,7 +37,7 @@ NEGLIGIBLE_START = 1e-6
 
 def warn_rough_start(fm: ChainModel, m: np.ndarray, q: np.ndarray, v: np.ndarray,
                      a: np.ndarray, h: float, scheme: GeneralizedAlpha | Tableau,
-                     steps: int) -> None:
+                     steps: int) -> bool:
     """Warn when the start puts more than :data:`ROUGH_START_SHARE` of its vibration energy
     into modes of fewer than ``steps`` steps ``h`` (s) per period.
 
@@ -46,16 +46,16 @@ def warn_rough_start(fm: ChainModel, m: np.ndarray, q: np.ndarray, v: np.ndarray
     the (linearized) static equilibrium under the forces at t = 0 (its acceleration ``a``,
     rad/s²: gravity, actuators, constant loads) and of its velocity ``v`` (rad/s): a kink or
     a random start holds most of it in the end segments' modes, a release or a push in the
-    first ones."""
+    first ones. Returns whether it warned."""
     if not fm.elastic.any():
-        return
+        return False
     try:
         w2, phi = scipy.linalg.eigh(np.diag(fm.stiffness), m)
     except (np.linalg.LinAlgError, ValueError):
-        return
+        return False
     flexible = w2 > 1e-12 * max(float(w2.max()), 0.0)
     if not flexible.any():
-        return
+        return False
     w2, phi = w2[flexible], phi[:, flexible]
     energy = 0.5 * ((phi.T @ (m @ a)) ** 2 / w2 + (phi.T @ (m @ v)) ** 2)
     total = float(energy.sum())
@@ -64,12 +64,12 @@ def warn_rough_start(fm: ChainModel, m: np.ndarray, q: np.ndarray, v: np.ndarray
     dq = q - fm.q_ref
     own = 0.5 * float(dq @ (fm.stiffness * dq) + v @ (m @ v))
     if total <= NEGLIGIBLE_START * own:
-        return
+        return False
     omega = np.sqrt(w2)
     unresolved = omega * h * steps > 2.0 * math.pi
     share = float(energy[unresolved].sum()) / total if total > 0.0 else 0.0
     if not share > ROUGH_START_SHARE:
-        return
+        return False
     # the lowest modes that hold all but ROUGH_START_SHARE of it, and the step that resolves them
     k = int(np.searchsorted(np.cumsum(energy) / total, 1.0 - ROUGH_START_SHARE))
     w_k = float(omega[min(k, omega.size - 1)])
@@ -92,3 +92,4 @@ def warn_rough_start(fm: ChainModel, m: np.ndarray, q: np.ndarray, v: np.ndarray
         f"that hold {1.0 - ROUGH_START_SHARE:.0%} of it (up to {f_k:.4g} Hz), or start "
         "nearer an equilibrium (FlexModel.static_equilibrium)"),
         stacklevel=outside_stacklevel())
+    return True

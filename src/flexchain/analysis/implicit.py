@@ -89,10 +89,11 @@ class ImplicitDriver:
         self.energy_failed = False
         extra = {}
         if new is not None and self.act is not None:
-            self.act_work = self.act.work(t, s.q, s.v, t + h, new.q, new.v)
+            self.act_work, extra["extra_damped"] = self.act.work(t, s.q, s.v, t + h, new.q,
+                                                                 new.v)
             extra["extra_work"] = self.act_work
         if new is not None and not self.guard.accept(s, new, h, self.held.tau, self.held.w,
-                                                     **extra):
+                                                     t=t, **extra):
             self.solver.counters.energy_cuts += 1
             self.solver.counters.steps -= 1
             self.energy_failed = True
@@ -254,6 +255,7 @@ class ImplicitDriver:
         extra calls per step) against its held sample."""
         rec = self.rec
         cuts = np.zeros(0) if switches is None else switches
+        self.guard.late_from = 0.5 * steps * h
         s = self.start(q, v, split(0.0, h, cuts)[0])    # sampled as the first step will be
         rec.add(0.0, s.q, s.v)
         check_every = 16
@@ -355,6 +357,7 @@ class ImplicitDriver:
         just_rejected = False
         err_prev: float | None = None
         budget = self.budget
+        self.guard.late_from = 0.5 * duration
         next_check = math.inf if budget is None else budget.next_check
         # the shortest step: below it a rejected or failed step ends the run
         floor = max(1e-9 * duration, 0.0 if budget is None else budget.min_step)
@@ -466,5 +469,8 @@ class ImplicitDriver:
             # read as "no gain"
             energy_gain_max=self.guard.worst if checked else math.nan,
             energy_balance_max=self.guard.balance_worst if checked else math.nan,
-            energy_balance_cuts=self.guard.balance_refusals, rho_inf=self.solver.p.rho_inf,
+            energy_balance_cuts=self.guard.balance_refusals,
+            energy_removed=(self.guard.removed / self.guard.scale if checked
+                            and self.guard.scale > 0.0 else math.nan),
+            rho_inf=self.solver.p.rho_inf,
             iterations_per_step=c.iterations / max(c.steps, 1))

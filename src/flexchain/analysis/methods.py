@@ -48,7 +48,7 @@ if TYPE_CHECKING:  # pragma: no cover
 
 __all__ = ["Method", "Run", "METHODS", "OPTIONS", "lookup", "refusal", "Implicit", "Newmark",
            "Explicit", "Radau", "BDF", "first_period", "NEWTON_TOL", "MAX_NEWTON",
-           "STEPS_PER_PERIOD", "MIN_STEPS_PER_PERIOD", "RIGID_PERIOD"]
+           "STEPS_PER_PERIOD", "MIN_STEPS_PER_PERIOD", "RIGID_PERIOD", "LOSS_WARNING"]
 
 #: Defaults of the implicit step's convergence options (rad; iterations of each kind).
 NEWTON_TOL, MAX_NEWTON = 1e-10, 20
@@ -56,6 +56,11 @@ NEWTON_TOL, MAX_NEWTON = 1e-10, 20
 STEPS_PER_PERIOD = 60
 #: Fewest steps per period of the first flexible mode before a given dt is warned about.
 MIN_STEPS_PER_PERIOD = 10
+#: Share of the motion's energy the implicit steps of a run's second half may remove beyond
+#: the dampers' and the inputs' work before the run warns: steady numerical damping of the
+#: modes the run excites (2.5 % per half run: 5 % of the energy, 2.5 % of the vibration's
+#: amplitude, over a whole run).
+LOSS_WARNING = 0.025
 #: Reference period, s, of a model without an elastic joint (no natural period): its default
 #: step is RIGID_PERIOD / STEPS_PER_PERIOD, for every integrator.
 RIGID_PERIOD = 1.0
@@ -136,6 +141,10 @@ class Method:
         accelerations under the inputs at t = 0 (rad/s²), ``dt`` the step or the output
         interval, s."""
 
+    def check_end(self, info: StepStatistics, duration: float, dt: float) -> None:
+        """Check the finished run (warnings): ``info`` its statistics, ``duration`` s, ``dt``
+        the step or the output interval, s."""
+
     def hint(self, fm: ChainModel) -> str:
         """What to try after the run blew up."""
         return "use a smaller rtol or integrator='implicit'"
@@ -173,6 +182,7 @@ class Implicit(Method):
         if breakpoints is not None and not self.samples:
             raise refusal("breakpoints", breakpoints, self.name)
         self.breakpoints = None if breakpoints is None else _times("breakpoints", breakpoints)
+        self.rough_start = False        # whether the start was warned about (check_start)
 
     def check_step(self, fm: ChainModel, dt: float, duration: float) -> None:
         if not self.samples:
@@ -183,7 +193,25 @@ class Implicit(Method):
         # under rtol the first step is at most the default one (and the error control
         # filters the modes a step leaves unresolved: it does not shrink to resolve them)
         h = dt if not self.samples else min(dt, first_period(fm) / STEPS_PER_PERIOD)
-        warn_rough_start(fm, m, q, v, a, h, self.scheme_for_driver(), MIN_STEPS_PER_PERIOD)
+        self.rough_start = warn_rough_start(fm, m, q, v, a, h, self.scheme_for_driver(),
+                                            MIN_STEPS_PER_PERIOD)
+
+    def check_end(self, info: StepStatistics, duration: float, dt: float) -> None:
+        # a rough start's unresolved vibration is removed on purpose, and said at the start
+        removed = info.energy_removed
+        if self.rough_start or removed is None or not removed > LOSS_WARNING:
+            return
+        if self.rtol is not None:
+            what = f"a smaller rtol than {self.rtol:g} (e.g. {self.rtol / 10:g})"
+        else:
+            what = f"a dt below the {dt:.3g} s used, or error-controlled steps (rtol=1e-3)"
+        lost = 1.0 - math.sqrt(max(0.0, 1.0 - 2.0 * removed))
+        warnings.warn(UnresolvedModeWarning(
+            f"the implicit steps of the run's second half ({duration / 2:g} s) removed "
+            f"{removed:.1%} of the motion's energy beyond the dampers' share and the inputs' "
+            "work: numerical damping of modes the run excites (a large motion feeds its higher "
+            f"modes), so the vibration's amplitude may come out about {lost:.0%} low over the "
+            f"run and its phase late; use {what}"), stacklevel=outside_stacklevel())
 
     def scheme_for_driver(self) -> GeneralizedAlpha | Tableau:
         """The step the driver takes."""

@@ -202,6 +202,7 @@ def simulate(fm: ChainModel, duration: float, dt: float | None = None, q0: Any =
             info = method.run(run)
     finally:
         rec.close()
+    method.check_end(info, duration, dt)
     return rec.trajectory(info)
 
 

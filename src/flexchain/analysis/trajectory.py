@@ -44,6 +44,13 @@ class StepStatistics(Mapping[str, float]):
     energy_gain_max, energy_balance_max : float or None
         Largest energy gain of an accepted step, and largest energy balance since the start,
         over the motion's energy (dimensionless; NaN with ``energy_tol=None``).
+    energy_removed : float or None
+        Energy the implicit steps of the run's second half removed beyond the dampers' (the
+        model's and the actuators') and the inputs' work, over the motion's energy
+        (dimensionless; NaN with ``energy_tol=None``): the scheme's steady numerical damping
+        of the modes the run excites, once the unresolved vibration of the start and of the
+        input jumps is gone. Above :data:`flexchain.analysis.methods.LOSS_WARNING` the run
+        warns.
     rho_inf : float or None
         Spectral radius of the generalized-α step.
     iterations_per_step : float or None
@@ -66,6 +73,7 @@ class StepStatistics(Mapping[str, float]):
     energy_gain_max: float | None = None
     energy_balance_max: float | None = None
     energy_balance_cuts: int | None = None
+    energy_removed: float | None = None
     rho_inf: float | None = None
     iterations_per_step: float | None = None
     nfev: int | None = None
