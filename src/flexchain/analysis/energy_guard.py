@@ -21,7 +21,7 @@ The trapezoidal rule (ρ∞ = 1) conserves the energy of the linear part; genera
 dissipates it over a period but not monotonically from step to step on the modes it half
 resolves (:func:`linear_swing`: up to 0.60 % of the energy per step at ρ∞ = 0.6, 3.6 % at
 0.8, 4.9 % at 0.9), so the allowance per step is ``tol`` + 2 × that swing. What is left, the
-nonlinear terms, was measured at 1.2e-4·S per step at most on the issue's cases at dt = 10 ms
+nonlinear terms, was measured at 1.2e-4·S per step at most on three cases at dt = 10 ms
 (release under gravity, random start, N = 50), the spurious roots at 0.11–0.90·S.
 
 Per step alone, that allowance lets spurious roots through at light numerical damping

@@ -39,7 +39,8 @@ Bending = Literal["planar", "spatial"]
 #: Deformation models: "planar" (one bending joint per node) or "spatial" (both bendings and
 #: torsion at every node, optionally axial stretch).
 BENDINGS: tuple[str, ...] = ("planar", "spatial")
-#: The supported joint layouts (see DESIGN.md §3).
+#: The joint layouts: "hencky" (joints at (i - 1/2)L/N, the ends half a cell long) or
+#: "uniform" (the seed paper's: the first joint at the clamp, N equal segments).
 LAYOUTS: tuple[str, ...] = ("hencky", "uniform")
 #: Bending planes: "vertical" (x-z plane, joints about y, E·I_y), "lateral" (x-y, about z, E·I_z).
 PLANES: tuple[str, ...] = ("vertical", "lateral")

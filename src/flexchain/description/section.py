@@ -1,8 +1,8 @@
 """Beam cross-sections: area, second moments, torsion constant and piece inertia (SI units).
 
 The section lies in the local y-z plane of a beam whose axis is x. For the rectangle, ``width``
-is along y and ``thickness`` along z, so the stiff/weak axes follow the world convention of
-DESIGN.md: vertical bending (in the x-z plane, about y) uses ``I_y = width·thickness³/12``.
+is along y and ``thickness`` along z, so vertical bending (in the x-z plane, about y) uses
+``I_y = width·thickness³/12`` and lateral bending (x-y plane, about z) ``I_z = thickness·width³/12``.
 """
 
 from __future__ import annotations

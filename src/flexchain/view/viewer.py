@@ -87,6 +87,8 @@ class Viewer:
         paths are looked up (Pinocchio's convention): a robot's own meshes are then drawn with
         the flexible link.
 
+    Notes
+    -----
     A viewer always needs a server, even to export static HTML (the server holds the scene).
     """
 
