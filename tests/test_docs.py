@@ -9,9 +9,9 @@ import types
 from pathlib import Path
 
 import pytest
-from markdown_blocks import REPO, blocks, run_python
 
 import flexchain as fc
+from markdown_blocks import REPO, blocks, run_python
 
 DOCS = REPO / "docs"
 PAGES = sorted(p for p in DOCS.rglob("*.md") if blocks(p))
@@ -72,7 +72,8 @@ def test_changelog_covers_every_release_from_0_1_0() -> None:
 #: Words that point at things a reader of the source does not have: the tracker, the work's
 #: history, a design file outside the package. "round-off" and "a round rod" are physics.
 _UNSEEN = re.compile(r"DESIGN\.md|§|\bissues?\b(?! stack-of-tasks/)|\brounds? \d"
-                     r"|\b(?:this|that|last|previous|earlier|next|each|a|the) rounds?\b(?![- ](?:off|rod|column))"
+                     r"|\b(?:this|that|last|previous|earlier|next|each|a|the) rounds?\b"
+                     r"(?![- ](?:off|rod|column))"
                      r"|\bsessions?\b|\bcampaigns?\b", flags=re.I)
 
 

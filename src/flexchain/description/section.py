@@ -2,7 +2,8 @@
 
 The section lies in the local y-z plane of a beam whose axis is x. For the rectangle, ``width``
 is along y and ``thickness`` along z, so vertical bending (in the x-z plane, about y) uses
-``I_y = width·thickness³/12`` and lateral bending (x-y plane, about z) ``I_z = thickness·width³/12``.
+``I_y = width·thickness³/12`` and lateral bending (x-y plane, about z)
+``I_z = thickness·width³/12``.
 """
 
 from __future__ import annotations
