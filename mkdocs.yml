@@ -29,6 +29,8 @@ markdown_extensions:
   - pymdownx.snippets:
       base_path: ["."]
       check_paths: true
+extra_css:
+  - css/extra.css
 extra_javascript:
   - js/mathjax-config.js
   - https://cdn.jsdelivr.net/npm/mathjax@3/es5/tex-mml-chtml.js
@@ -39,6 +41,8 @@ plugins:
         python:
           paths: [src]
           options:
+            extensions:
+              - docs/sphinx_roles.py:SphinxRoles
             docstring_style: numpy
             show_source: false
             show_root_heading: true
