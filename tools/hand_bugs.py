@@ -3,7 +3,7 @@
 Usage: ``nice -n 10 .venv/bin/python tools/hand_bugs.py [KEY ...]``. For each bug it copies
 ``src/`` and ``urdf_templates/`` to a temporary folder, applies the edit there, runs the test
 files named for it with that copy first on PYTHONPATH, and prints which tests failed. A bug
-that no test catches prints SURVIVED. docs/testing.md records the last run.
+that no test catches prints SURVIVED. docs/testing.md describes how the list is used.
 """
 
 from __future__ import annotations

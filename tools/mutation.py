@@ -29,7 +29,7 @@ a sample: mutmut checks mutants in order of their tests' duration, so what it le
 the slowest code). Mutants of the sample with a result from an earlier run keep it (with
 ``FLEXCHAIN_MUTMUT_RERUN=survived``, survivors are tested again).
 ``FLEXCHAIN_MUTMUT_TESTS_REV=<commit>`` replaces the copied ``tests/`` by that commit's (to
-score the suite as it was: the "before" figures of docs/testing.md); test files that did not
+score the suite as it was: the "before" of a before-and-after comparison); test files that did not
 exist then are left out of the selection.
 """
 
