@@ -27,7 +27,7 @@ from flexchain.model import dynamics
 from flexchain.model.core import ChainModel
 from flexchain.model.mimic import check_mode
 from flexchain.threads import single_threaded_blas
-from flexchain.validation import boolean, finite_array, positive_int
+from flexchain.validation import boolean, finite_array, gravity_vector, positive_int
 
 if TYPE_CHECKING:  # pragma: no cover
     from flexchain.analysis.linearize import LinearModel
@@ -45,7 +45,7 @@ __all__ = ["FlexModel", "load", "build"]
 
 def load(source: str | os.PathLike[str], *, tip_frame: str | None = None,
          max_memory: int | None = None, mimic: str = "follow",
-         limits: Limits | None = None) -> FlexModel:
+         limits: Limits | None = None, gravity: Sequence[float] | None = None) -> FlexModel:
     """Load a flexchain URDF (a path, or the XML text itself) as a :class:`FlexModel`.
 
     Parameters
@@ -64,6 +64,9 @@ def load(source: str | os.PathLike[str], *, tip_frame: str | None = None,
     limits : Limits, optional
         Work limits (:class:`flexchain.limits.Limits`); ``max_input_bytes`` caps the URDF's
         size, bytes (default 32 MiB), checked before the file is read.
+    gravity : sequence of 3 float, optional
+        Gravity acceleration (gx, gy, gz) in the base frame, m/s², default (0, 0, −9.80665): a
+        base on a wall or a ceiling, or another g (a URDF holds no gravity).
 
     Returns
     -------
@@ -83,12 +86,13 @@ def load(source: str | os.PathLike[str], *, tip_frame: str | None = None,
     MimicJointWarning
         With ``mimic="independent"``, when the URDF has ``<mimic>`` joints (named in it).
     """
-    mode = check_mode(mimic)
+    mode, g = check_mode(mimic), None if gravity is None else gravity_vector(gravity)
     return FlexModel(read_urdf(source, max_memory, limits=limits), tip_frame=tip_frame,
-                     max_memory=max_memory, mimic=mode)
+                     max_memory=max_memory, mimic=mode, gravity=g)
 
 
-def build(link: FlexibleLink | Arm, *, max_memory: int | None = None) -> FlexModel:
+def build(link: FlexibleLink | Arm, *, max_memory: int | None = None,
+          gravity: Sequence[float] | None = None) -> FlexModel:
     """Generate the URDF of ``link`` in memory and load it (same as ``load(urdf_string(link))``).
 
     Parameters
@@ -97,6 +101,8 @@ def build(link: FlexibleLink | Arm, *, max_memory: int | None = None) -> FlexMod
         The spec (SI units).
     max_memory : int, optional
         Memory budget for Pinocchio's ``Data``, bytes.
+    gravity : sequence of 3 float, optional
+        Gravity (gx, gy, gz) in the base frame, m/s²; default the spec's, else (0, 0, −9.80665).
 
     Raises
     ------
@@ -121,7 +127,8 @@ def build(link: FlexibleLink | Arm, *, max_memory: int | None = None) -> FlexMod
         shown = link if not isinstance(link, str) or len(link) <= 80 else link[:77] + "..."
         raise SpecError("link", shown, valid)
     check_spec_fits(link, max_memory)  # before rendering a URDF that could not be loaded
-    model = load(urdf_string(link), max_memory=max_memory)
+    g = gravity_vector(gravity) if gravity is not None else link.gravity
+    model = load(urdf_string(link), max_memory=max_memory, gravity=g)
     model.actuators = link.actuators           # checked against the model's driven joints
     return model
 
@@ -130,9 +137,9 @@ class FlexModel(ChainModel):
     """A flexible chain with its analyses: statics, modes, linear models, simulation, viewer.
 
     Build one with :func:`load` or :func:`build`. All quantities are SI: positions m, angles rad,
-    forces N, moments N·m, stiffness N·m/rad, damping N·m·s/rad. The world frame has x along the
-    undeformed beam, z up and gravity (0, 0, −9.80665) m/s². Kinematics, dynamics and energy
-    are those of :class:`~flexchain.model.core.ChainModel`.
+    forces N, moments N·m, stiffness N·m/rad, damping N·m·s/rad; the world frame and
+    :attr:`gravity` are :class:`~flexchain.model.core.ChainModel`'s, and its kinematics, dynamics
+    and energy.
     """
 
     # -- vibration --------------------------------------------------------------------------------
@@ -273,7 +280,7 @@ class FlexModel(ChainModel):
             Default ``"sdirk"`` (L-stable, third order); ``"implicit"`` is generalized-α (second
             order, ``rho_inf``). See :mod:`flexchain.analysis.simulate`.
         gravity : bool
-            Include gravity (0, 0, −9.80665) m/s².
+            Include the model's :attr:`gravity`, m/s².
         follower : bool
             The tip load is fixed in the tip frame and turns with it.
         progress : bool, optional

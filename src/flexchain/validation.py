@@ -284,6 +284,18 @@ def vector(name: str, value: Any, size: int, unit: str) -> np.ndarray:
     return finite_array(name, value, (size,), unit)
 
 
+def gravity_vector(value: Any, field: str = "gravity") -> tuple[float, float, float]:
+    """``value`` as a gravity acceleration (gx, gy, gz), m/s², in the base frame: three finite
+    real numbers (all zero for none), or :class:`SpecError` naming ``field``, the value and
+    this range."""
+    try:
+        g = vector(field, value, 3, "m/s²")
+    except InputShapeError as exc:
+        raise SpecError(field, value, "a finite 3-vector (gx, gy, gz) in the base frame, m/s², "
+                        f"e.g. (0, 0, -9.80665) ({exc})") from None
+    return (float(g[0]), float(g[1]), float(g[2]))
+
+
 def file_path(field: str, value: Any) -> Path:
     """``value`` as a :class:`~pathlib.Path`, or :class:`SpecError` naming ``field`` unless it is
     a non-empty ``str`` or ``os.PathLike`` of ``str`` without a NUL character."""

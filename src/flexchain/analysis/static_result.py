@@ -60,8 +60,8 @@ class StaticResult:
         What ``stable`` means for this load (energy minimum, or no divergence/flutter of the
         undamped linearisation for follower loads and tip moments).
     energy : float or None
-        Total potential energy (springs + gravity − f·p_tip), J, relative to the unloaded shape at
-        z = 0; ``None`` for loads without a potential (follower load, tip moment).
+        Total potential energy (springs + gravity − f·p_tip), J; the gravity part −Σ m g·c is
+        zero with every centre of mass c at the base origin; ``None`` for loads without a potential (follower load, tip moment).
     iterations : int
         Newton iterations in total, every load step (and fallback) included.
     residual_norm : float

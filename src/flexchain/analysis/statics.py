@@ -149,8 +149,9 @@ def potential_energy(fm: ChainModel, q: Any, tip_force: Sequence[float] = (0.0, 
                      gravity: bool = True) -> float:
     """Total potential energy of a dead tip force and gravity at ``q`` (rad), J.
 
-    Springs ½ (q − q_ref)ᵀ K (q − q_ref) + gravity potential (zero with the chain at z = 0)
-    − f·p_tip.
+    Springs ½ (q − q_ref)ᵀ K (q − q_ref) + gravity potential −Σ m g·c (g the model's
+    :attr:`~flexchain.model.core.ChainModel.gravity`; zero with every centre c at the base
+    origin) − f·p_tip.
     """
     load = make_load(fm, tip_force, (0.0, 0.0, 0.0), gravity, False)
     with fm.gravity_scope(load.gravity):

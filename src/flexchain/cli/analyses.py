@@ -15,7 +15,14 @@ from typing import Any
 import numpy as np
 
 from flexchain.analysis.load_frame import link_alone
-from flexchain.cli.options import CLIError, limits_from_args, load_model, parse_pose, vec
+from flexchain.cli.options import (
+    CLIError,
+    gravity_from_args,
+    limits_from_args,
+    load_model,
+    parse_pose,
+    vec,
+)
 from flexchain.errors import FlexchainError
 from flexchain.io.atomic import check_writable
 
@@ -25,7 +32,7 @@ __all__ = ["cmd_static", "cmd_modes", "cmd_simulate", "cmd_view", "cmd_paper"]
 def cmd_static(a: argparse.Namespace) -> int:
     """``flexchain static``: the equilibrium (m, rad) beside beam theory; exit status."""
     limits = limits_from_args(a)
-    model = load_model(a.source, a.tip_frame, a.mimic, limits)
+    model = load_model(a.source, a.tip_frame, a.mimic, limits, gravity_from_args(a))
     force = np.array(a.tip_force, dtype=float)
     eq = model.static_equilibrium(tip_force=force, tip_moment=a.tip_moment,
                                   gravity=not a.no_gravity, follower=a.follower,
@@ -69,18 +76,19 @@ def cmd_static(a: argparse.Namespace) -> int:
 
 
 def _beam_theory(model, force: np.ndarray, gravity: bool) -> dict[str, Any]:
-    """Euler-Bernoulli and elastica references for a single clamped link under a vertical load."""
+    """Euler-Bernoulli and elastica references for a single clamped link under a vertical load
+    (none when gravity has a component along x or y)."""
     from flexchain import analytic
-    from flexchain.units import STANDARD_GRAVITY
 
     out: dict[str, Any] = {}
+    g = model.gravity if gravity else np.zeros(3)
     if (len(model.links) != 1 or model.arm is not None or model.link.plane != "vertical"
-            or not model.link.uniform_beam):
+            or not model.link.uniform_beam or g[0] != 0.0 or g[1] != 0.0):
         return out
     link = model.link
     beam, ei, length = link.beam, link.flexural_rigidity, link.beam.length
-    p = -force[2] + (link.tip_mass * STANDARD_GRAVITY if gravity else 0.0)
-    q = beam.mass_per_length * STANDARD_GRAVITY if gravity else 0.0
+    p = -force[2] - link.tip_mass * g[2]
+    q = -beam.mass_per_length * g[2]
     out["euler_bernoulli_tip_deflection"] = (analytic.tip_load_deflection(p, length, ei)
                                              + analytic.uniform_load_deflection(q, length, ei))
     if q == 0.0 and force[0] == 0.0:
@@ -124,7 +132,7 @@ def cmd_modes(a: argparse.Namespace) -> int:
     from flexchain import analytic
 
     limits = limits_from_args(a)
-    model = load_model(a.source, mimic=a.mimic, limits=limits)
+    model = load_model(a.source, mimic=a.mimic, limits=limits, gravity=gravity_from_args(a))
     if not model.elastic.any():
         raise CLIError(f"{a.source}: the model has no elastic joint (every link is rigid), so it "
                        "has no vibration modes; modes needs at least one flexible link")
@@ -173,7 +181,7 @@ def cmd_simulate(a: argparse.Namespace) -> int:
     """``flexchain simulate``: a time simulation written to an .npz trajectory (SI)."""
     check_writable(a.output, "--output")   # before the simulation, not after it
     limits = limits_from_args(a)
-    model = load_model(a.source, mimic=a.mimic, limits=limits)
+    model = load_model(a.source, mimic=a.mimic, limits=limits, gravity=gravity_from_args(a))
     gravity = not a.no_gravity
     q0 = parse_pose(model, a.pose)
     if a.release:
@@ -200,7 +208,7 @@ def cmd_view(a: argparse.Namespace) -> int:
     from flexchain.view.viewer import Viewer
 
     limits = limits_from_args(a)
-    model = load_model(a.source, mimic=a.mimic, limits=limits)
+    model = load_model(a.source, mimic=a.mimic, limits=limits, gravity=gravity_from_args(a))
     q = parse_pose(model, a.pose)
     loads: dict[str, Any] = {}
     if any(a.tip_force) or any(a.tip_moment) or a.equilibrium:

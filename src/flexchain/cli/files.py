@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from flexchain.cli.options import CLIError, limits_from_args, link_from_args
+from flexchain.cli.options import CLIError, gravity_from_args, limits_from_args, link_from_args
 from flexchain.description.arm import Arm
 from flexchain.description.link import FlexibleLink
 from flexchain.io.atomic import check_writable
@@ -69,8 +69,11 @@ def cmd_export(a: argparse.Namespace) -> int:
                    else Path(a.source))
     tree = export.as_tree(source, limits=limits)
     if a.format == "mjcf":
+        given = gravity_from_args(a)
+        gravity: Any = (False if a.no_gravity else given if given is not None
+                        else getattr(source, "gravity", None) or True)
         text = export.to_mjcf(tree, timestep=a.timestep, integrator=a.integrator,
-                              gravity=not a.no_gravity, contacts=a.contacts)
+                              gravity=gravity, contacts=a.contacts)
     elif a.format == "sdf":
         text = export.to_sdf(tree, world=a.world is not False)
     else:

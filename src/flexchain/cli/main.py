@@ -23,6 +23,7 @@ from flexchain.cli.files import cmd_attach, cmd_export, cmd_generate, cmd_splice
 from flexchain.cli.options import (
     GAZEBO_HELP,
     add_beam_options,
+    add_gravity_option,
     add_limit_option,
     add_load_options,
     add_mount_options,
@@ -107,6 +108,7 @@ def build_parser() -> argparse.ArgumentParser:
     mo.add_argument("--actuated", choices=("locked", "free"), default="locked",
                     help="hold a driven hub still (default) or leave it free")
     mo.add_argument("--json", action="store_true", help="machine-readable output")
+    add_gravity_option(mo)
     add_pose_options(mo)
     add_limit_option(mo)
     mo.set_defaults(func=cmd_modes)
@@ -180,7 +182,9 @@ def build_parser() -> argparse.ArgumentParser:
     ex.add_argument("--integrator", choices=("implicitfast", "implicit", "Euler", "RK4"),
                     default="implicitfast", help="MJCF integrator (default implicitfast)")
     ex.add_argument("--no-gravity", action="store_true",
-                    help="MJCF without gravity (default 9.80665 m/s^2 along -z)")
+                    help="MJCF without gravity (default: the spec's, else 9.80665 m/s^2 along "
+                         "-z; URDF and SDFormat models hold no gravity)")
+    add_gravity_option(ex)
     ex.add_argument("--contacts", action="store_true",
                     help="MJCF geoms collide (default: visual only)")
     ex.add_argument("--world", action=argparse.BooleanOptionalAction, default=None,

@@ -96,18 +96,21 @@ def _required(value: float | None, flag: str) -> float:
 
 
 def load_model(source: str, tip_frame: str | None = None, mimic: str = "follow",
-               limits: Limits | None = None):  # -> FlexModel
+               limits: Limits | None = None,
+               gravity: Sequence[float] | None = None):  # -> FlexModel
     """A model from a URDF file or a TOML spec file (``tip_frame``: any frame of a URDF;
-    ``limits`` caps the file's size)."""
+    ``limits`` caps the file's size; ``gravity``, m/s² in the base frame, else the spec's,
+    else (0, 0, −9.80665))."""
     from flexchain.errors import MimicJointWarning
     from flexchain.flexmodel import build, load
     from flexchain.io.spec import load_spec
 
     if source.endswith(".toml"):
-        return build(load_spec(source, limits=limits))
+        return build(load_spec(source, limits=limits), gravity=gravity)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", MimicJointWarning)
-        model = load(Path(source), tip_frame=tip_frame, mimic=mimic, limits=limits)
+        model = load(Path(source), tip_frame=tip_frame, mimic=mimic, limits=limits,
+                     gravity=gravity)
     for w in caught:     # --mimic independent was asked for: a note, not a Python warning
         if issubclass(w.category, MimicJointWarning):
             print(f"flexchain: note: {w.message}", file=sys.stderr)
@@ -264,8 +267,24 @@ def add_load_options(p: argparse.ArgumentParser) -> None:
                    default=(0.0, 0.0, 0.0), help="tip force, N (default 0 0 0)")
     g.add_argument("--tip-moment", type=float, nargs=3, metavar=("MX", "MY", "MZ"),
                    default=(0.0, 0.0, 0.0), help="tip moment, N*m (default 0 0 0)")
-    g.add_argument("--no-gravity", action="store_true", help="leave out gravity (9.80665 m/s^2)")
+    g.add_argument("--no-gravity", action="store_true", help="leave out gravity")
     g.add_argument("--follower", action="store_true", help="the tip load turns with the tip")
+    add_gravity_option(g)
+
+
+def add_gravity_option(p: Any) -> None:
+    """``--gravity GX GY GZ``: the gravity vector in the base frame, m/s²."""
+    p.add_argument("--gravity", type=float, nargs=3, metavar=("GX", "GY", "GZ"),
+                   help="gravity in the base frame, m/s^2 (default: the spec's, else "
+                        "0 0 -9.80665; e.g. 0 0 9.80665 for a base on a ceiling)")
+
+
+def gravity_from_args(a: argparse.Namespace) -> tuple[float, float, float] | None:
+    """The ``--gravity`` vector (m/s²), None when not given; refused beside ``--no-gravity``."""
+    g = getattr(a, "gravity", None)
+    if g is not None and getattr(a, "no_gravity", False):
+        raise CLIError("--gravity and --no-gravity exclude each other: give one")
+    return None if g is None else (float(g[0]), float(g[1]), float(g[2]))
 
 
 def add_mount_options(p: argparse.ArgumentParser) -> None:

@@ -26,6 +26,7 @@ from flexchain.units import STANDARD_GRAVITY
 from flexchain.validation import (
     derived,
     finite_product,
+    gravity_vector,
     inertia_tensor,
     non_negative,
     positive,
@@ -236,6 +237,9 @@ class Arm:
     actuators : sequence of PD
         PD actuators on driven joints that :func:`flexchain.build` puts on the model
         (:attr:`FlexModel.actuators`); not written to the URDF.
+    gravity : sequence of 3 float, optional
+        Gravity (gx, gy, gz) in the base frame, m/s², that :func:`flexchain.build` gives the
+        model (default None: (0, 0, −9.80665)); not written to the URDF, which has no gravity.
     """
 
     parts: tuple[Part, ...]
@@ -244,9 +248,12 @@ class Arm:
     name: str = "flexchain_arm"
     name_prefix: str = ""
     actuators: tuple[PD, ...] = field(default=(), repr=False)
+    gravity: tuple[float, float, float] | None = field(default=None, repr=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "actuators", pd_tuple("actuators", self.actuators))
+        if self.gravity is not None:
+            object.__setattr__(self, "gravity", gravity_vector(self.gravity))
         try:
             parts = tuple(self.parts)
         except TypeError:
@@ -260,6 +267,9 @@ class Arm:
             if isinstance(part, FlexibleLink) and part.hub is not None:
                 raise SpecError(f"parts[{k}].hub", part.hub,
                                 "None (drive a flexible link of an arm with a DrivenJoint)")
+            if isinstance(part, FlexibleLink) and part.gravity is not None:
+                raise SpecError(f"parts[{k}].gravity", part.gravity,
+                                "None (an arm's gravity is the Arm's gravity=)")
             if isinstance(part, DrivenJoint) and (
                     k + 1 == len(parts) or isinstance(parts[k + 1], DrivenJoint)):
                 raise SpecError(f"parts[{k}]", part.name, "a joint followed by a link")

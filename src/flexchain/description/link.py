@@ -26,6 +26,7 @@ from flexchain.validation import (
     choice,
     derived,
     finite_product,
+    gravity_vector,
     inertia_tensor,
     non_negative,
     positive_int,
@@ -143,6 +144,10 @@ class FlexibleLink:
     actuators : sequence of PD
         PD actuators (on the hub, ``{name_prefix}hub``) that :func:`flexchain.build` puts on the
         model (:attr:`FlexModel.actuators`); not written to the URDF.
+    gravity : sequence of 3 float, optional
+        Gravity (gx, gy, gz) in the base frame, m/s², that :func:`flexchain.build` gives the
+        model (default None: (0, 0, −9.80665)); not written to the URDF, which has no gravity.
+        Give an arm's on the :class:`~flexchain.description.arm.Arm`.
     """
 
     beam: AnyBeam
@@ -158,6 +163,7 @@ class FlexibleLink:
     bending: Bending = "planar"
     axial: bool = False
     actuators: tuple[PD, ...] = field(default=(), repr=False)
+    gravity: tuple[float, float, float] | None = field(default=None, repr=False)
 
     def __post_init__(self) -> None:
         if not isinstance(self.beam, (Beam, SteppedBeam, TaperedBeam)):
@@ -165,6 +171,8 @@ class FlexibleLink:
         choice("bending", self.bending, BENDINGS)
         object.__setattr__(self, "axial", boolean("axial", self.axial))
         object.__setattr__(self, "actuators", pd_tuple("actuators", self.actuators))
+        if self.gravity is not None:
+            object.__setattr__(self, "gravity", gravity_vector(self.gravity))
         object.__setattr__(self, "segments", positive_int("segments", self.segments))
         choice("layout", self.layout, LAYOUTS)
         object.__setattr__(self, "tip_mass", non_negative("tip_mass", self.tip_mass))

@@ -38,7 +38,7 @@ from flexchain.export.source import as_tree
 from flexchain.io.atomic import write_text_atomic
 from flexchain.limits import Limits
 from flexchain.units import STANDARD_GRAVITY
-from flexchain.validation import positive
+from flexchain.validation import gravity_vector, positive
 
 if TYPE_CHECKING:  # pragma: no cover
     import mujoco
@@ -336,6 +336,17 @@ def _settings(tree: Tree, timestep: float | None, integrator: str) -> tuple[floa
     return step, f"timestep = {step:.6g} s, given by the caller."
 
 
+def _gravity(source: Any, gravity: Any) -> tuple[float, float, float]:
+    """The exported gravity, m/s²: the source's (True), none (False) or the vector given."""
+    if isinstance(gravity, (bool, np.bool_)):
+        own = getattr(source, "gravity", None) if gravity else (0.0, 0.0, 0.0)
+        return (0.0, 0.0, -STANDARD_GRAVITY) if own is None else gravity_vector(own)
+    try:
+        return gravity_vector(gravity)
+    except SpecError as exc:
+        raise ExportError(f"{exc}, or True / False") from None
+
+
 def _check_integrator(integrator: str) -> None:
     if integrator not in INTEGRATORS:
         raise ExportError(f"integrator = {integrator!r} is invalid: expected one of "
@@ -343,7 +354,7 @@ def _check_integrator(integrator: str) -> None:
 
 
 def to_mjcf(source: Any, *, timestep: float | None = None, integrator: str = "implicitfast",
-            gravity: bool = True, contacts: bool = False, name: str = "flexchain",
+            gravity: Any = True, contacts: bool = False, name: str = "flexchain",
             limits: Limits | None = None, actuators: Any = None) -> str:
     """MJCF text of a link, chain, loaded model or flexchain URDF.
 
@@ -356,8 +367,9 @@ def to_mjcf(source: Any, *, timestep: float | None = None, integrator: str = "im
         (the file says so in a comment).
     integrator : {"implicitfast", "implicit", "Euler", "RK4"}
         MuJoCo's integrator.
-    gravity : bool
-        Gravity (0, 0, −9.80665) m/s², or none.
+    gravity : bool or sequence of 3 float
+        ``<option gravity>``, m/s²: True for the source's (a FlexModel's or a spec's
+        ``gravity``, else (0, 0, −9.80665)), False for none, or a vector (gx, gy, gz).
     contacts : bool
         Let the beam's geoms collide (default: visual only, as in flexchain's physics).
     name : str
@@ -391,7 +403,7 @@ def to_mjcf(source: Any, *, timestep: float | None = None, integrator: str = "im
         f"centre of mass in the body frame, kg*m^2. {why} "))
     etree.SubElement(root, "compiler", angle="radian", inertiafromgeom="false",
                      autolimits="true")
-    g = (0.0, 0.0, -STANDARD_GRAVITY) if gravity else (0.0, 0.0, 0.0)
+    g = _gravity(source, gravity)
     etree.SubElement(root, "option", timestep=_num(step), integrator=integrator,
                      gravity=_nums(g))
     world = etree.SubElement(root, "worldbody")
@@ -436,7 +448,7 @@ def _import_mujoco() -> Any:
 
 
 def mjcf_spec(source: Any, *, timestep: float | None = None, integrator: str = "implicitfast",
-              gravity: bool = True, contacts: bool = False, name: str = "flexchain",
+              gravity: Any = True, contacts: bool = False, name: str = "flexchain",
               limits: Limits | None = None, actuators: Any = None) -> mujoco.MjSpec:
     """The model of :func:`to_mjcf` built as a ``mujoco.MjSpec`` (no XML, so any N).
 
@@ -455,7 +467,7 @@ def mjcf_spec(source: Any, *, timestep: float | None = None, integrator: str = "
     spec.compiler.inertiafromgeom = mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_FALSE
     spec.option.timestep = step
     spec.option.integrator = getattr(mujoco.mjtIntegrator, f"mjINT_{integrator.upper()}")
-    spec.option.gravity = [0.0, 0.0, -STANDARD_GRAVITY if gravity else 0.0]
+    spec.option.gravity = list(_gravity(source, gravity))
     _walk(tree, _Spec(spec, mujoco), spec.worldbody, contacts,
           _check_actuators(tree, source, actuators))
     return spec

@@ -61,6 +61,12 @@ Either kind of spec may add PD actuators on its driven joints (a link's ``hub``,
     kd = 1.0                       # N·m·s/rad
     target = 0.5                   # rad; also velocity (rad/s), feedforward (N·m)
     torque_limit = 5.0             # N·m (default: none)
+
+Either kind may set the gravity that :func:`flexchain.build` gives the model, a top-level key
+before the first table: a finite 3-vector (gx, gy, gz) in the base frame, m/s² (default
+(0, 0, -9.80665); a URDF has no gravity, so the generated URDF does not carry it)::
+
+    gravity = [0.0, 9.80665, 0.0]  # a base on a wall: the beam horizontal, bending sideways
 """
 
 from __future__ import annotations
@@ -80,6 +86,7 @@ from flexchain.description.link import FlexibleLink, Hub
 from flexchain.description.nonuniform import SteppedBeam, TaperedBeam
 from flexchain.errors import FileFormatError, SpecError
 from flexchain.limits import Limits, resolve
+from flexchain.validation import gravity_vector
 
 __all__ = ["load_spec", "link_from_dict", "arm_from_dict"]
 
@@ -154,9 +161,14 @@ def load_spec(path: str | os.PathLike[str], *,
                               "are nested deeper than Python can parse") from None
     try:
         actuators = _actuators(data.pop("actuators", []))
+        gravity = data.pop("gravity", None)
+        if gravity is not None:
+            gravity = gravity_vector(gravity, "gravity (top level)")
         link: FlexibleLink | Arm = (arm_from_dict(data) if "arm" in data or "part" in data
                                     else link_from_dict(data))
-        return dataclasses.replace(link, actuators=actuators) if actuators else link
+        extra: dict[str, Any] = {"actuators": actuators} if actuators else {}
+        extra.update({"gravity": gravity} if gravity is not None else {})
+        return dataclasses.replace(link, **extra) if extra else link
     except SpecError as exc:
         raise _prefixed(exc, name) from None
 

@@ -23,7 +23,7 @@ from flexchain.model import dynamics, kinematics, loads
 from flexchain.model.kinematics import ancestor_mask
 from flexchain.model.mimic import MimicAlgorithms, build_models, check_mode
 from flexchain.units import STANDARD_GRAVITY
-from flexchain.validation import boolean, finite_array, numbers_array, vector
+from flexchain.validation import boolean, finite_array, gravity_vector, numbers_array, vector
 
 if TYPE_CHECKING:  # pragma: no cover
     from flexchain.description.arm import Arm
@@ -40,8 +40,9 @@ class ChainModel:
 
     The core of :class:`flexchain.FlexModel` (build one with :func:`flexchain.load` or
     :func:`flexchain.build`): kinematics, dynamics and energy. All quantities are SI: positions m,
-    angles rad, forces N, moments N·m, stiffness N·m/rad, damping N·m·s/rad. The world frame has x
-    along the undeformed beam, z up and gravity (0, 0, −9.80665) m/s².
+    angles rad, forces N, moments N·m, stiffness N·m/rad, damping N·m·s/rad. The world (base)
+    frame has x along the undeformed beam and z up; gravity is :attr:`gravity`, m/s², by default
+    (0, 0, −9.80665): pass ``gravity=`` for a base on a wall or a ceiling, or another g.
 
     Attributes
     ----------
@@ -52,7 +53,9 @@ class ChainModel:
     """
 
     def __init__(self, info: UrdfInfo, *, tip_frame: str | None = None,
-                 max_memory: int | None = None, mimic: str = "follow") -> None:
+                 max_memory: int | None = None, mimic: str = "follow",
+                 gravity: Any = None) -> None:
+        g = (0.0, 0.0, -STANDARD_GRAVITY) if gravity is None else gravity_vector(gravity)
         self.info = info
         self.memory_estimate = check_fits(len(info.movable_joints), max_memory)
         model, mimics = build_models(info.text, check_mode(mimic), info.stiffness)
@@ -125,7 +128,7 @@ class ChainModel:
         self._fext = pin.StdVec_Force()
         self._fext.extend([pin.Force.Zero() for _ in range(model.njoints)])
         self.ancestor_mask = ancestor_mask(model)
-        model.gravity.linear = np.array([0.0, 0.0, -STANDARD_GRAVITY])
+        model.gravity.linear = np.array(g, dtype=float)
         self._gravity = model.gravity.linear.copy()
         self._gravity_on = True    # what model.gravity holds: switched by gravity_scope only
         # the entry of a result that every input reaches, on a serial chain (see
@@ -233,7 +236,8 @@ class ChainModel:
 
     @property
     def gravity(self) -> np.ndarray:
-        """Gravity acceleration used when ``gravity=True``, m/s² (world frame)."""
+        """Gravity acceleration used when ``gravity=True``, m/s², in the base (world) frame: a
+        copy of the ``gravity=`` the model was built with (default (0, 0, −9.80665))."""
         return self._gravity.copy()
 
     @property
@@ -389,7 +393,7 @@ class ChainModel:
         tip_moment : array_like, shape (3,), optional
             Moment at the tip, N·m, in the same axes.
         gravity : bool
-            Include gravity (0, 0, −9.80665) m/s².
+            Include the model's :attr:`gravity`, m/s².
         follower : bool
             The tip load is fixed in the tip frame and turns with it.
         tip_wrench : array_like, shape (6,), optional

@@ -24,7 +24,6 @@ from flexchain.io.atomic import write_bytes_atomic
 from flexchain.io.urdf_read import read_urdf
 from flexchain.io.urdf_write import urdf_string
 from flexchain.model.core import ChainModel
-from flexchain.units import STANDARD_GRAVITY
 from flexchain.validation import positive_int
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -73,8 +72,9 @@ def deflection_figure(model: ChainModel, result: StaticResult) -> Figure:
     link = model.link
     length, ei = link.beam.length, link.flexural_rigidity
     assert isinstance(link.beam, Beam)       # flexural_rigidity refuses the other kinds
-    p = -float(result.tip_force[2]) + (link.tip_mass * STANDARD_GRAVITY if result.gravity else 0.0)
-    w = link.beam.mass_per_length * STANDARD_GRAVITY if result.gravity else 0.0
+    g = -float(model.gravity[2]) if result.gravity else 0.0   # the model's, down z (m/s²)
+    p = -float(result.tip_force[2]) + link.tip_mass * g
+    w = link.beam.mass_per_length * g
     x = np.linspace(0.0, length, 201)
     eb = analytic.tip_load_curve(x, p, length, ei) + analytic.uniform_load_curve(x, w, length, ei)
     ax.plot(x * 1e3, eb * 1e3, "--", lw=1.5, label="Euler-Bernoulli (linear)")

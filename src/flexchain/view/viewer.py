@@ -33,7 +33,6 @@ from flexchain.analysis.load_frame import link_alone
 from flexchain.description.beam import Beam
 from flexchain.errors import FlexchainError
 from flexchain.io.atomic import write_text_atomic
-from flexchain.units import STANDARD_GRAVITY
 from flexchain.view.meshcat_server import check_zmq_url, fork_safe_window, stop_server
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -297,8 +296,9 @@ class Viewer:
         length, ei = link.beam.length, link.flexural_rigidity
         force = np.zeros(3) if tip_force is None else np.asarray(tip_force, dtype=float)
         with_gravity = (tip_force is None) if gravity is None else gravity
-        p = -force[2] + (link.tip_mass * STANDARD_GRAVITY if with_gravity else 0.0)
-        w = link.beam.mass_per_length * STANDARD_GRAVITY if with_gravity else 0.0
+        g = -float(fm.gravity[2]) if with_gravity else 0.0   # the model's, down z (m/s²)
+        p = -force[2] + link.tip_mass * g
+        w = link.beam.mass_per_length * g
         x = np.linspace(0.0, length, 101)
         lines = {}
         if which in ("euler-bernoulli", "both"):
