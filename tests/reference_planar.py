@@ -114,19 +114,21 @@ class PlanarChain:
         return self.r if self.hub_inertia is None else np.concatenate(([0.0], self.r))
 
     def residual(self, q: np.ndarray, length: float, force: np.ndarray, moment: float,
-                 gravity: float = 0.0, follower: bool = False) -> np.ndarray:
+                 gravity=0.0, follower: bool = False) -> np.ndarray:
         """K(q − r) + ∂V_g/∂q − J_tipᵀ F − s_tip M (force in plane coordinates, N; moment N·m
         about the bending axis, positive in the sense of positive joint angles).
 
         ``gravity``: acceleration towards +across (vertical plane: g pulls along −z, i.e.
-        +across), m/s². ``follower``: ``force`` is given in the tip's own axes.
+        +across), m/s²; or a pair (along, across) for a gravity with a component along the
+        straight beam. ``follower``: ``force`` is given in the tip's own axes.
         """
         q = np.asarray(q, dtype=float)
+        g = np.array([0.0, gravity]) if np.ndim(gravity) == 0 else np.asarray(gravity, float)
         tip, phi = self.tip(q, length)
         res = self.stiffness_vector() * (q - self.reference_vector())
         _, centres, _ = self.points(q)
         for mass, c, o in zip(self.masses, centres, self.owner):
-            res -= mass * gravity * self._jacobian(q, c, int(o))[1]
+            res -= mass * (g @ self._jacobian(q, c, int(o)))
         f = np.asarray(force, dtype=float)
         if follower:
             f = f[0] * _dir(phi) + f[1] * _perp(_dir(phi))
@@ -135,7 +137,7 @@ class PlanarChain:
         res -= self._spin(last) * moment
         return res
 
-    def solve(self, length: float, force=(0.0, 0.0), moment: float = 0.0, gravity: float = 0.0,
+    def solve(self, length: float, force=(0.0, 0.0), moment: float = 0.0, gravity=0.0,
               follower: bool = False, steps: int = 20, locked_hub: bool = True) -> np.ndarray:
         """Static equilibrium by load continuation and scipy's hybrid Powell root finder.
 
@@ -150,7 +152,8 @@ class PlanarChain:
                 full = q.copy()
                 full[free] = z
                 return self.residual(full, length, lam * np.asarray(force, dtype=float),
-                                     lam * moment, lam * gravity, follower)[free]
+                                     lam * moment, lam * np.asarray(gravity, dtype=float),
+                                     follower)[free]
             sol = root(fun, q[free], method="hybr", options={"xtol": 1e-13})
             scale = float(np.abs(self.stiffness_vector()).max())
             if np.abs(fun(sol.x)).max() > 1e-10 * scale:

@@ -61,7 +61,8 @@ class StaticResult:
         undamped linearisation for follower loads and tip moments).
     energy : float or None
         Total potential energy (springs + gravity − f·p_tip), J; the gravity part −Σ m g·c is
-        zero with every centre of mass c at the base origin; ``None`` for loads without a potential (follower load, tip moment).
+        zero with every centre of mass c at the base origin; ``None`` for loads without a
+        potential (follower load, tip moment).
     iterations : int
         Newton iterations in total, every load step (and fallback) included.
     residual_norm : float

@@ -147,7 +147,8 @@ class FlexibleLink:
     gravity : sequence of 3 float, optional
         Gravity (gx, gy, gz) in the base frame, m/s², that :func:`flexchain.build` gives the
         model (default None: (0, 0, −9.80665)); not written to the URDF, which has no gravity.
-        Give an arm's on the :class:`~flexchain.description.arm.Arm`.
+        Give an arm's on the :class:`~flexchain.description.arm.Arm`, a robot's to
+        ``MountResult.load(gravity=...)`` (:func:`flexchain.attach`, :func:`flexchain.splice`).
     """
 
     beam: AnyBeam
