@@ -141,3 +141,17 @@ def test_cli_refuses_a_bad_gravity(capsys, tmp_path: Path) -> None:
         capsys.readouterr().err)
     assert main(["static", str(plain), "--gravity", "0", "0", "1", "--no-gravity"]) == 1
     assert "--gravity and --no-gravity exclude each other" in capsys.readouterr().err
+
+
+def test_cli_says_where_the_gravity_is_not_written(capsys, tmp_path: Path) -> None:
+    spec = _spec(tmp_path, "gravity = [0.0, 0.0, 9.80665]")
+    assert main(["generate", str(spec), "-o", str(tmp_path / "a.urdf")]) == 0
+    out = capsys.readouterr()
+    assert "the spec's gravity (0.0, 0.0, 9.80665) m/s^2 is not in the URDF" in out.err
+    assert "m/s^2" not in out.out                          # the summary line is unchanged
+    assert main(["export", str(spec), "--format", "sdf", "-o", str(tmp_path / "a.sdf")]) == 0
+    assert "not exported: gravity (a URDF or SDFormat model holds none)" in (
+        capsys.readouterr().out)
+    plain = _spec(tmp_path, "")
+    assert main(["export", str(plain), "--format", "sdf", "-o", str(tmp_path / "b.sdf")]) == 0
+    assert "gravity (a URDF" not in capsys.readouterr().out   # the default: nothing left out

@@ -7,6 +7,7 @@ what it wrote (SI units).
 from __future__ import annotations
 
 import argparse
+import sys
 import warnings
 from pathlib import Path
 from typing import Any
@@ -43,6 +44,10 @@ def cmd_generate(a: argparse.Namespace) -> int:
                            f"available ({exc.limit}){hint}; refusing to write a URDF this "
                            "machine could not load (--force writes it anyway)") from None
     path = write_urdf(link, a.output, gazebo=a.gazebo)
+    if link.gravity is not None:     # a stderr note: the printed summary stays as it is
+        print(f"flexchain: note: the spec's gravity {link.gravity} m/s^2 is not in the URDF "
+              "(a URDF holds no gravity): give it with --gravity to static, modes, simulate, "
+              "view and export", file=sys.stderr)
     if not isinstance(link, FlexibleLink) or not link.uniform_beam:   # an arm, a non-uniform link
         print(f"wrote {path} (mass {link.total_mass:.6g} kg)")
         return 0
@@ -88,6 +93,9 @@ def cmd_export(a: argparse.Namespace) -> int:
 
         left_out = unexported_features(a.source if isinstance(source, Path)
                                        else urdf_string(source), a.format, limits=limits)
+    if a.format != "mjcf" and (gravity_from_args(a) is not None
+                               or getattr(source, "gravity", None) is not None):
+        left_out += ("gravity (a URDF or SDFormat model holds none)",)
     path = write_text_atomic(a.output, text)
     note = f"; not exported: {', '.join(left_out)}" if left_out else ""
     print(f"wrote {path} ({a.format}, {len(tree.movable)} joints, "

@@ -66,7 +66,7 @@ Either kind may set the gravity that :func:`flexchain.build` gives the model, a 
 before the first table: a finite 3-vector (gx, gy, gz) in the base frame, m/s² (default
 (0, 0, -9.80665); a URDF has no gravity, so the generated URDF does not carry it)::
 
-    gravity = [0.0, 9.80665, 0.0]  # a base on a wall: the beam horizontal, bending sideways
+    gravity = [0.0, 0.0, 9.80665]  # a base on a ceiling: the beam sags towards +z
 """
 
 from __future__ import annotations
