@@ -7,13 +7,14 @@ what it wrote (SI units).
 from __future__ import annotations
 
 import argparse
+import sys
 import warnings
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from flexchain.cli.options import CLIError, limits_from_args, link_from_args
+from flexchain.cli.options import CLIError, gravity_from_args, limits_from_args, link_from_args
 from flexchain.description.arm import Arm
 from flexchain.description.link import FlexibleLink
 from flexchain.io.atomic import check_writable
@@ -43,6 +44,10 @@ def cmd_generate(a: argparse.Namespace) -> int:
                            f"available ({exc.limit}){hint}; refusing to write a URDF this "
                            "machine could not load (--force writes it anyway)") from None
     path = write_urdf(link, a.output, gazebo=a.gazebo)
+    if link.gravity is not None:     # a stderr note: the printed summary stays as it is
+        print(f"flexchain: note: the spec's gravity {link.gravity} m/s^2 is not in the URDF "
+              "(a URDF holds no gravity): give it with --gravity to static, modes, simulate, "
+              "view and export", file=sys.stderr)
     if not isinstance(link, FlexibleLink) or not link.uniform_beam:   # an arm, a non-uniform link
         print(f"wrote {path} (mass {link.total_mass:.6g} kg)")
         return 0
@@ -69,8 +74,11 @@ def cmd_export(a: argparse.Namespace) -> int:
                    else Path(a.source))
     tree = export.as_tree(source, limits=limits)
     if a.format == "mjcf":
+        given = gravity_from_args(a)
+        gravity: Any = (False if a.no_gravity else given if given is not None
+                        else getattr(source, "gravity", None) or True)
         text = export.to_mjcf(tree, timestep=a.timestep, integrator=a.integrator,
-                              gravity=not a.no_gravity, contacts=a.contacts)
+                              gravity=gravity, contacts=a.contacts)
     elif a.format == "sdf":
         text = export.to_sdf(tree, world=a.world is not False)
     else:
@@ -85,6 +93,9 @@ def cmd_export(a: argparse.Namespace) -> int:
 
         left_out = unexported_features(a.source if isinstance(source, Path)
                                        else urdf_string(source), a.format, limits=limits)
+    if a.format != "mjcf" and (gravity_from_args(a) is not None
+                               or getattr(source, "gravity", None) is not None):
+        left_out += ("gravity (a URDF or SDFormat model holds none)",)
     path = write_text_atomic(a.output, text)
     note = f"; not exported: {', '.join(left_out)}" if left_out else ""
     print(f"wrote {path} ({a.format}, {len(tree.movable)} joints, "
