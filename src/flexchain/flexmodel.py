@@ -397,14 +397,11 @@ class FlexModel(ChainModel):
         Warns
         -----
         UnresolvedModeWarning
-            With the implicit integrators: a given ``dt`` of fewer than 10 steps per period of
-            the first flexible mode; or a start (``q0``, ``v0`` against the static equilibrium
-            under gravity, the actuators and constant loads at t = 0) that puts more than 10 %
-            of its vibration energy into modes of fewer than 10 steps per period (a kinked or
-            random start), whose vibration the step removes; or steps that removed more than
-            2.5 % of the motion's energy over the run's second half beyond the dampers' share
-            (``info.energy_removed``: a large swing that feeds modes the step damps). Each says
-            what to change.
+            Implicit integrators: a given ``dt`` under 10 steps per first flexible period; a
+            start (``q0``, ``v0`` against the static equilibrium under the forces at t = 0)
+            with over 10 % of its vibration energy in modes under 10 steps per period (a kink);
+            steps that removed over 2.5 % of the motion's energy in the run's second half
+            beyond the dampers' (``info.energy_removed``). Each says what to change.
         InputSwitchWarning
             A plain input function that jumps inside a fixed step.
         """
