@@ -27,6 +27,7 @@ LAYERS: list[tuple[str, tuple[str, ...]]] = [
     ("view", ("flexchain.view",)),
     ("facade", ("flexchain.flexmodel",)),
     ("robots", ("flexchain.robots",)),
+    ("control", ("flexchain.identify", "flexchain.control")),
     ("cli", ("flexchain.cli", "flexchain.__main__")),
 ]
 #: References and examples outside the core path, with the layers they may be used from.

@@ -1,0 +1,259 @@
+"""Runs of a link under open-loop profiles and discrete controllers, in flexchain and in MuJoCo
+(SI units), and the measures of the vibration they leave.
+
+A discrete controller (:class:`flexchain.control.lqr.DiscreteController` or anything with its
+``period``, ``sensors``, ``reset()`` and ``update(y) -> u``) is sampled every ``period`` s and its
+hub torque (N·m) held in between (zero-order hold). In flexchain the hold is the torque callback:
+the fixed step divides the period, so that every sample time is a step boundary, and the first
+call in a sample period reads the state at that boundary (the step passes qₙ + c·vₙ at tₙ + c,
+undone here). In MuJoCo the time step is shortened to divide the period and the controller runs
+between ``mj_step`` calls. Open-loop inputs (a :class:`~flexchain.analysis.Schedule` torque, a
+tip force pulse) run the same way in both.
+
+The MuJoCo model is :func:`flexchain.to_mjcf`'s export of the same link (its hub ``motor``, or
+the PD actuators given); a tip force is applied at the tip site through ``mj_applyFT``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from flexchain.errors import FlexchainError, SpecError
+from flexchain.validation import positive
+
+__all__ = ["Run", "Sampler", "run_flexchain", "run_mujoco", "tip_deflection",
+           "residual_vibration", "settling_time", "import_mujoco"]
+
+
+def import_mujoco() -> Any:
+    """The ``mujoco`` module, or FlexchainError saying how to install it."""
+    try:
+        import mujoco
+    except ImportError as exc:  # pragma: no cover - optional dependency
+        raise FlexchainError("running a controller in MuJoCo needs the 'mujoco' package "
+                             "(pip install 'flexchain[test]' or pip install mujoco)") from exc
+    return mujoco
+
+
+@dataclass(frozen=True)
+class Run:
+    """A run's record: ``times`` (s), joint angles ``q`` (rad, columns ``joints``), ``tip``
+    positions (m, world), hub ``torque`` of the controller (N·m; zeros without one)."""
+
+    times: np.ndarray
+    q: np.ndarray
+    tip: np.ndarray
+    torque: np.ndarray
+    joints: tuple[str, ...]
+
+    @property
+    def deflection(self) -> np.ndarray:
+        """Tip displacement across the beam in the hub's rotating frame, m."""
+        return tip_deflection(self.q[:, 0], self.tip)
+
+
+def tip_deflection(hub_angle: np.ndarray, tip: np.ndarray, axis: str = "z") -> np.ndarray:
+    """Tip displacement (m) across the beam in the frame turning with the hub (``hub_angle``,
+    rad, about world ``axis``), from world tip positions ``tip`` (n, 3) m."""
+    th = np.asarray(hub_angle, dtype=float)
+    p = np.asarray(tip, dtype=float)
+    if axis == "z":
+        return -np.sin(th) * p[:, 0] + np.cos(th) * p[:, 1]
+    if axis == "y":
+        return np.sin(th) * p[:, 0] + np.cos(th) * p[:, 2]
+    raise SpecError("axis", axis, "'z' (lateral link) or 'y' (vertical link)")
+
+
+def residual_vibration(times: np.ndarray, signal: np.ndarray, after: float) -> float:
+    """Half the peak-to-peak of ``signal`` for ``times`` >= ``after`` (s): its amplitude."""
+    sel = np.asarray(times) >= after
+    if sel.sum() < 2:
+        raise SpecError("after", after, "a time before the run's last samples, s")
+    x = np.asarray(signal)[sel]
+    return float(0.5 * (x.max() - x.min()))
+
+
+def settling_time(times: np.ndarray, signal: np.ndarray, start: float,
+                  fraction: float = 0.05) -> float:
+    """Time (s, from ``start``) after which |signal| stays below ``fraction`` of its largest
+    |value| after ``start``; ``inf`` if it is still above at the run's end."""
+    t = np.asarray(times)
+    x = np.abs(np.asarray(signal))[t >= start]
+    t = t[t >= start]
+    above = np.flatnonzero(x > fraction * x.max())
+    if above.size == 0:
+        return 0.0
+    if above[-1] == x.size - 1:
+        return math.inf
+    return float(t[above[-1] + 1] - start)
+
+
+class Sampler:
+    """The zero-order hold of a discrete controller over a plant's joint angles.
+
+    ``rows`` (n_sensors, n_joints) maps the joint angles (rad) to the controller's sensors;
+    ``noise`` (one standard deviation per sensor, their units) and ``resolution`` (quantization
+    step per sensor, 0 for none) model the measurement; ``limit`` clips the torque, N·m.
+    """
+
+    def __init__(self, controller: Any, rows: np.ndarray, noise: Sequence[float] | None = None,
+                 resolution: Sequence[float] | None = None, seed: int = 0) -> None:
+        self.controller = controller
+        self.period = positive("controller.period", controller.period)
+        self.rows = np.atleast_2d(np.asarray(rows, dtype=float))
+        ns = self.rows.shape[0]
+        self.noise = np.zeros(ns) if noise is None else np.broadcast_to(
+            np.asarray(noise, dtype=float), (ns,))
+        self.resolution = np.zeros(ns) if resolution is None else np.broadcast_to(
+            np.asarray(resolution, dtype=float), (ns,))
+        self.rng = np.random.default_rng(seed)
+        self.k = -1
+        self.u = 0.0
+        self.log: list[tuple[float, float]] = []
+        controller.reset()
+
+    def measure(self, q: np.ndarray) -> np.ndarray:
+        y = self.rows @ q + self.noise * self.rng.standard_normal(self.rows.shape[0])
+        res = self.resolution
+        return np.where(res > 0, np.round(y / np.where(res > 0, res, 1.0)) * res, y)
+
+    def at(self, t: float, q: np.ndarray) -> float:
+        """The held torque at time ``t`` (s), updating at a new sample time with angles ``q``."""
+        k = int(math.floor(t / self.period + 1e-9))
+        if k > self.k:
+            self.k = k
+            self.u = float(np.asarray(self.controller.update(self.measure(q))).reshape(-1)[0])
+            self.log.append((k * self.period, self.u))
+        return self.u
+
+    def __call__(self, t: float, q: np.ndarray, v: np.ndarray) -> float:
+        k = int(math.floor(t / self.period + 1e-9))
+        if k > self.k:                         # undo the step's predictor q + c·v at t = tₖ + c
+            q = q - (t - k * self.period) * v
+        return self.at(t, q)
+
+
+def _rows(controller: Any, joints: Sequence[str]) -> np.ndarray:
+    """Sensor rows over ``joints`` from the controller's ``sensor_gains`` {sensor: {joint: g}}."""
+    gains = controller.sensor_gains
+    rows = np.zeros((len(gains), len(joints)))
+    for i, (name, per_joint) in enumerate(gains.items()):
+        for joint, g in per_joint.items():
+            if joint not in joints:
+                raise SpecError("sensor", name, f"a sensor on the plant's joints ({joint!r} "
+                                "is not one)")
+            rows[i, list(joints).index(joint)] = g
+    return rows
+
+
+def run_flexchain(model: Any, duration: float, *, controller: Any = None, torque: Any = None,
+                  tip_force: Any = None, actuators: Any = None, dt: float | None = None,
+                  noise: Sequence[float] | None = None,
+                  resolution: Sequence[float] | None = None, seed: int = 0) -> Run:
+    """Run a :class:`~flexchain.FlexModel` for ``duration`` s (no gravity) under an open-loop hub
+    ``torque`` (N·m, a Schedule or f(t, q, v)), a ``tip_force`` (N), PD ``actuators`` and a
+    discrete ``controller`` sampled with a zero-order hold (its torque adds to ``torque``).
+
+    ``dt`` (s) defaults to the model's default step, shortened to divide the controller period.
+    """
+    joints = tuple(model.joint_names)
+    sampler = None
+    if controller is not None:
+        sampler = Sampler(controller, _rows(controller, joints), noise, resolution, seed)
+        per = sampler.period
+        step = per if dt is None else min(positive("dt", dt), per)
+        dt = per / math.ceil(per / step - 1e-9)
+    total: Any = torque
+    if sampler is not None:
+        base = torque
+
+        def total(t: float, q: np.ndarray, v: np.ndarray) -> Any:
+            u = sampler(t, q, v)
+            if base is None:
+                return u
+            return (base(t, q, v) if callable(base) else base) + u
+
+    traj = model.simulate(duration, dt=dt, torque=total, tip_force=tip_force, gravity=False,
+                          progress=False, actuators=actuators)
+    u = np.zeros(len(traj.times))
+    if sampler is not None and sampler.log:
+        ts, us = np.array(sampler.log).T
+        idx = np.clip(np.searchsorted(ts, traj.times - 1e-12, side="right") - 1, 0, None)
+        u = us[idx]
+    return Run(np.asarray(traj.times), np.asarray(traj.q), np.asarray(traj.tip_positions), u,
+               joints)
+
+
+def run_mujoco(source: Any, duration: float, *, controller: Any = None, torque: Any = None,
+               tip_force: Any = None, actuators: Any = (), sample: float = 1e-3,
+               noise: Sequence[float] | None = None,
+               resolution: Sequence[float] | None = None, seed: int = 0,
+               timestep: float | None = None) -> Run:
+    """The same run as :func:`run_flexchain` in MuJoCo, on :func:`flexchain.to_mjcf`'s export of
+    ``source`` (a link or model) without gravity, recorded every ``sample`` s.
+
+    A PD actuator's target (a function of time) is set in ``ctrl`` before each step. The time
+    step (default the export's) is shortened to divide ``sample`` and the controller period.
+    """
+    mujoco = import_mujoco()
+    from flexchain.export.mjcf import to_mjcf
+
+    xml = to_mjcf(source, gravity=False, actuators=actuators, timestep=timestep)
+    m = mujoco.MjModel.from_xml_string(xml)
+    d = mujoco.MjData(m)
+    joints = tuple(m.joint(i).name for i in range(m.njnt))
+    adr = np.array([m.joint(i).qposadr[0] for i in range(m.njnt)])
+    hub_dof = int(m.joint(0).dofadr[0])
+    sample = positive("sample", sample)
+    sampler = None
+    if controller is not None:
+        sampler = Sampler(controller, _rows(controller, joints), noise, resolution, seed)
+        sample = sampler.period / math.ceil(sampler.period / sample - 1e-9)
+    h = m.opt.timestep
+    sub = max(1, math.ceil(sample / h - 1e-9))
+    m.opt.timestep = sample / sub
+    site = m.site(0)
+    body = int(site.bodyid[0])
+    pds = list(actuators or ())
+    n_out = int(round(duration / sample)) + 1
+    times = np.arange(n_out) * sample
+    qs = np.empty((n_out, len(joints)))
+    tips = np.empty((n_out, 3))
+    us = np.zeros(n_out)
+    zero3 = np.zeros(3)
+    for i in range(n_out):
+        mujoco.mj_kinematics(m, d)
+        qs[i] = d.qpos[adr]
+        tips[i] = d.site_xpos[site.id]
+        if i == n_out - 1:
+            break
+        for _ in range(sub):
+            t = d.time
+            q = d.qpos[adr]
+            u = 0.0 if sampler is None else sampler.at(t, q)
+            if torque is not None:
+                u += float(np.asarray(torque(t, q, d.qvel) if callable(torque) else torque))
+            for j, pd in enumerate(pds):
+                target, velocity, ff = pd.setpoint(t)
+                d.ctrl[j] = target
+                m.actuator_biasprm[j, 0] = pd.kd * velocity + ff
+            d.qfrc_applied[:] = 0.0
+            if pds:
+                d.qfrc_applied[hub_dof] = u
+            else:
+                d.ctrl[0] = u
+            if tip_force is not None:
+                f = np.asarray(tip_force(t, q, d.qvel) if callable(tip_force) else tip_force,
+                               dtype=float)
+                if f.any():
+                    mujoco.mj_kinematics(m, d)
+                    mujoco.mj_applyFT(m, d, f, zero3, d.site_xpos[site.id].copy(), body,
+                                      d.qfrc_applied)
+            mujoco.mj_step(m, d)
+        us[i + 1] = u
+    return Run(times, qs, tips, us, joints)
