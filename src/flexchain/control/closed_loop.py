@@ -43,13 +43,16 @@ def import_mujoco() -> Any:
 @dataclass(frozen=True)
 class Run:
     """A run's record: ``times`` (s), joint angles ``q`` (rad, columns ``joints``), ``tip``
-    positions (m, world), hub ``torque`` of the controller (N·m; zeros without one)."""
+    positions (m, world), hub ``torque`` of the controller (N·m; zeros without one) and, from
+    MuJoCo, the ``acceleration`` an accelerometer at the tip site reads (m/s², site axes,
+    gravity-free runs; None from flexchain)."""
 
     times: np.ndarray
     q: np.ndarray
     tip: np.ndarray
     torque: np.ndarray
     joints: tuple[str, ...]
+    acceleration: np.ndarray | None = None
 
     @property
     def deflection(self) -> np.ndarray:
@@ -151,6 +154,18 @@ def _rows(controller: Any, joints: Sequence[str]) -> np.ndarray:
     return rows
 
 
+def _pushes(tip_force: Any, t: float, span: float) -> bool:
+    """Whether ``tip_force`` acts over [t, t + span] s (a Schedule that is zero at t and does not
+    switch inside does not)."""
+    if tip_force is None:
+        return False
+    if not (callable(tip_force) and hasattr(tip_force, "switch_times")):
+        return True
+    sw = np.asarray(tip_force.switch_times)
+    inside = bool(np.any((sw > t) & (sw < t + span)))
+    return inside or bool(np.any(np.asarray(tip_force(t, None, None)) != 0.0))
+
+
 def run_flexchain(model: Any, duration: float, *, controller: Any = None, torque: Any = None,
                   tip_force: Any = None, actuators: Any = None, dt: float | None = None,
                   noise: Sequence[float] | None = None,
@@ -204,6 +219,9 @@ def run_mujoco(source: Any, duration: float, *, controller: Any = None, torque: 
     from flexchain.export.mjcf import to_mjcf
 
     xml = to_mjcf(source, gravity=False, actuators=actuators, timestep=timestep)
+    site_name = xml.split("<site name=\"", 1)[1].split("\"", 1)[0]
+    xml = xml.replace("</mujoco>", f'<sensor><accelerometer site="{site_name}"/></sensor>'
+                      "</mujoco>")
     m = mujoco.MjModel.from_xml_string(xml)
     d = mujoco.MjData(m)
     joints = tuple(m.joint(i).name for i in range(m.njnt))
@@ -225,13 +243,20 @@ def run_mujoco(source: Any, duration: float, *, controller: Any = None, torque: 
     qs = np.empty((n_out, len(joints)))
     tips = np.empty((n_out, 3))
     us = np.zeros(n_out)
+    acc = np.empty((n_out, 3))
     zero3 = np.zeros(3)
+    quiet = sampler is None and torque is None and not pds
     for i in range(n_out):
-        mujoco.mj_kinematics(m, d)
+        mujoco.mj_forward(m, d)
+        acc[i] = d.sensordata[:3]
         qs[i] = d.qpos[adr]
         tips[i] = d.site_xpos[site.id]
         if i == n_out - 1:
             break
+        if quiet and not _pushes(tip_force, d.time, sample):
+            d.qfrc_applied[:] = 0.0
+            mujoco.mj_step(m, d, nstep=sub)        # no input over this sample: step in C
+            continue
         for _ in range(sub):
             t = d.time
             q = d.qpos[adr]
@@ -243,8 +268,8 @@ def run_mujoco(source: Any, duration: float, *, controller: Any = None, torque: 
                 d.ctrl[j] = target
                 m.actuator_biasprm[j, 0] = pd.kd * velocity + ff
             d.qfrc_applied[:] = 0.0
-            if pds:
-                d.qfrc_applied[hub_dof] = u
+            if pds or m.nu == 0:
+                d.qfrc_applied[hub_dof] += u
             else:
                 d.ctrl[0] = u
             if tip_force is not None:
@@ -256,4 +281,4 @@ def run_mujoco(source: Any, duration: float, *, controller: Any = None, torque: 
                                       d.qfrc_applied)
             mujoco.mj_step(m, d)
         us[i + 1] = u
-    return Run(times, qs, tips, us, joints)
+    return Run(times, qs, tips, us, joints, acc)

@@ -1,0 +1,222 @@
+"""Fit a link's Young's modulus, payload and hub inertia to measured natural frequencies (SI).
+
+The model's bending frequencies come from the chain's planar mass and stiffness matrices about
+the straight shape (:func:`flexchain.chain.chain.planar_matrices`, no Pinocchio), so a fit costs
+a few small eigenproblems per iteration. The fit is weighted least squares on the logarithms of
+the parameters (they stay positive), residuals (f_model − f_measured)/σ; the covariance of the
+parameters is (JᵀJ)⁻¹ from the Jacobian J of the weighted residuals at the solution (linearized,
+with the measured σ taken as they are), and a 95 % interval is ±1.96 standard deviations. When
+there are fewer frequencies than parameters, J's condition number exceeds ``CONDITION_WARN`` or
+a parameter's relative standard deviation reaches 1, the data cannot separate the parameters
+and :class:`IdentifiabilityWarning` says so.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import warnings
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg
+import scipy.optimize
+
+from flexchain.chain.chain import planar_matrices
+from flexchain.description.beam import Beam
+from flexchain.description.link import FlexibleLink
+from flexchain.errors import FlexchainError, SpecError
+
+__all__ = ["FrequencyFit", "fit_frequencies", "model_frequencies", "IdentifiabilityWarning",
+           "PARAMETERS", "CONDITION_WARN", "Z95"]
+
+#: Parameters that can be fitted: Young's modulus (Pa), payload (kg), hub inertia (kg·m²).
+PARAMETERS = ("youngs_modulus", "tip_mass", "hub_inertia")
+#: Condition number of the weighted Jacobian (log parameters) above which the data cannot
+#: separate the parameters.
+CONDITION_WARN = 1e6
+#: Two-sided 95 % quantile of the normal distribution.
+Z95 = 1.959963984540054
+
+
+class IdentifiabilityWarning(UserWarning):
+    """The measurements cannot separate the fitted parameters (too few frequencies, or two
+    parameters that move the frequencies alike, so that a parameter's standard deviation
+    reaches its value)."""
+
+
+def _with(link: FlexibleLink, names: Sequence[str], values: np.ndarray) -> FlexibleLink:
+    """``link`` with the named parameters replaced."""
+    out = link
+    for name, value in zip(names, values, strict=True):
+        if name == "youngs_modulus":
+            beam = out.beam
+            assert isinstance(beam, Beam)
+            scale = float(value) / beam.youngs_modulus
+            out = dataclasses.replace(out, beam=dataclasses.replace(
+                beam, youngs_modulus=float(value), shear_modulus=float(beam.shear_modulus) * scale))
+        elif name == "tip_mass":
+            out = dataclasses.replace(out, tip_mass=float(value))
+        else:
+            assert out.hub is not None
+            out = dataclasses.replace(out, hub=dataclasses.replace(out.hub, inertia=float(value)))
+    return out
+
+
+def _value(link: FlexibleLink, name: str) -> float:
+    if name == "youngs_modulus":
+        assert isinstance(link.beam, Beam)
+        return float(link.beam.youngs_modulus)
+    if name == "tip_mass":
+        return float(link.tip_mass)
+    assert link.hub is not None
+    return float(link.hub.inertia)
+
+
+def model_frequencies(link: FlexibleLink, count: int, hub: bool = False) -> np.ndarray:
+    """The first ``count`` bending frequencies (Hz) of ``link`` in its plane, about the straight
+    shape without gravity: hub held (``hub=False``) or free (rigid-body mode left out)."""
+    m, k = planar_matrices(link, hub=hub)
+    w2 = scipy.linalg.eigh(k, m, eigvals_only=True)
+    w2 = w2[w2 > 1e-9 * max(1.0, float(np.max(np.abs(w2))))]
+    if w2.size < count:
+        raise SpecError("count", count, f"at most {w2.size} bending modes")
+    return np.sqrt(w2[:count]) / (2.0 * np.pi)
+
+
+@dataclass(frozen=True)
+class FrequencyFit:
+    """A fit of link parameters to measured frequencies (SI units).
+
+    Attributes
+    ----------
+    link : FlexibleLink
+        The link with the fitted parameters.
+    names : tuple of str
+        The fitted parameters (from :data:`PARAMETERS`).
+    values, std : numpy.ndarray
+        Their values and standard deviations (Pa, kg, kg·m²).
+    covariance : numpy.ndarray
+        Their covariance.
+    modes : tuple of int
+        The measured modes (1 = first bending mode).
+    measured, sigma, fitted : numpy.ndarray
+        Measured frequencies, their standard deviations and the fitted model's, Hz.
+    chi2 : float
+        Σ((fitted − measured)/σ)², to compare with its degrees of freedom len(modes) − len(names).
+    identifiable : bool
+        False when the data cannot separate the parameters (an IdentifiabilityWarning was given).
+    """
+
+    link: FlexibleLink
+    names: tuple[str, ...]
+    values: np.ndarray
+    std: np.ndarray
+    covariance: np.ndarray
+    modes: tuple[int, ...]
+    measured: np.ndarray
+    sigma: np.ndarray
+    fitted: np.ndarray
+    chi2: float
+    identifiable: bool
+
+    def interval(self, name: str, level: float = 0.95) -> tuple[float, float]:
+        """The ``level`` confidence interval of parameter ``name`` (its unit)."""
+        if name not in self.names:
+            raise SpecError("name", name, "one of " + ", ".join(self.names))
+        z = Z95 if level == 0.95 else _quantile(level)
+        i = self.names.index(name)
+        return (float(self.values[i] - z * self.std[i]), float(self.values[i] + z * self.std[i]))
+
+    def correlation(self) -> np.ndarray:
+        """The parameters' correlation matrix."""
+        s = np.sqrt(np.diag(self.covariance))
+        return self.covariance / np.outer(s, s)
+
+
+def _quantile(level: float) -> float:
+    """Two-sided normal quantile of ``level`` (0 < level < 1)."""
+    import scipy.stats
+
+    if not 0.0 < level < 1.0:
+        raise SpecError("level", level, "a probability in (0, 1)")
+    return float(scipy.stats.norm.ppf(0.5 + 0.5 * level))
+
+
+def fit_frequencies(link: FlexibleLink, frequencies: Sequence[float] | np.ndarray,
+                    sigma: Sequence[float] | np.ndarray | float, *,
+                    modes: Sequence[int] | None = None,
+                    parameters: Sequence[str] = ("youngs_modulus", "tip_mass"),
+                    hub: bool = False) -> FrequencyFit:
+    """Fit ``parameters`` of ``link`` to measured bending ``frequencies`` (Hz) with standard
+    deviations ``sigma`` (Hz).
+
+    Parameters
+    ----------
+    link : FlexibleLink
+        The nominal link (its values start the fit); a uniform :class:`~flexchain.Beam` to fit
+        ``youngs_modulus``, a hub to fit ``hub_inertia``.
+    frequencies, sigma : sequence of float
+        Measured frequencies and their standard deviations, Hz (any subset of the modes).
+    modes : sequence of int, optional
+        Which bending mode each frequency is (1 = first); default 1, 2, ...
+    parameters : sequence of str
+        From :data:`PARAMETERS`.
+    hub : bool
+        The hub turns freely during the measurement (else it is held).
+
+    Raises
+    ------
+    SpecError
+        Bad input. FlexchainError: the fit did not converge.
+    """
+    f = np.atleast_1d(np.asarray(frequencies, dtype=float))
+    s = np.broadcast_to(np.asarray(sigma, dtype=float), f.shape).copy()
+    if f.ndim != 1 or f.size == 0 or not np.all(np.isfinite(f)) or np.any(f <= 0):
+        raise SpecError("frequencies", frequencies, "positive frequencies, Hz")
+    if not np.all(np.isfinite(s)) or np.any(s <= 0):
+        raise SpecError("sigma", sigma, "positive standard deviations, Hz")
+    idx = tuple(range(1, f.size + 1)) if modes is None else tuple(int(i) for i in modes)
+    if len(idx) != f.size or min(idx) < 1 or len(set(idx)) != len(idx):
+        raise SpecError("modes", modes, f"{f.size} distinct mode numbers >= 1")
+    names = tuple(parameters)
+    for name in names:
+        if name not in PARAMETERS:
+            raise SpecError("parameters", name, "one of " + ", ".join(PARAMETERS))
+    if "youngs_modulus" in names and not isinstance(link.beam, Beam):
+        raise SpecError("parameters", "youngs_modulus", "a link on a uniform Beam")
+    if "hub_inertia" in names and link.hub is None:
+        raise SpecError("parameters", "hub_inertia", "a link with a hub")
+    p0 = np.array([_value(link, n) for n in names])
+    if "tip_mass" in names and p0[names.index("tip_mass")] <= 0.0:
+        p0[names.index("tip_mass")] = 1e-3 * link.beam.mass if hasattr(link.beam, "mass") else 1e-3
+    count = max(idx)
+    sel = np.array(idx) - 1
+
+    def residuals(logp: np.ndarray) -> np.ndarray:
+        model = model_frequencies(_with(link, names, np.exp(logp)), count, hub)
+        return (model[sel] - f) / s
+
+    method = "lm" if f.size >= len(names) else "trf"    # LM needs as many data as unknowns
+    sol = scipy.optimize.least_squares(residuals, np.log(p0), method=method, xtol=1e-12,
+                                       ftol=1e-12)
+    if not sol.success:
+        raise FlexchainError(f"the frequency fit did not converge: {sol.message}")
+    jac = sol.jac
+    values = np.exp(sol.x)
+    sv = scipy.linalg.svdvals(jac)
+    cov_log = scipy.linalg.pinv(jac.T @ jac)
+    cov = cov_log * np.outer(values, values)
+    std = np.sqrt(np.diag(cov))
+    identifiable = bool(f.size >= len(names) and sv[-1] > sv[0] / CONDITION_WARN
+                        and np.all(np.sqrt(np.diag(cov_log)) < 1.0))
+    if not identifiable:
+        warnings.warn(f"the {f.size} measured frequencies cannot separate the parameters "
+                      f"{', '.join(names)} (Jacobian singular values {np.round(sv, 6).tolist()}); "
+                      "measure more modes or fit fewer parameters", IdentifiabilityWarning,
+                      stacklevel=2)
+    fitted = model_frequencies(_with(link, names, values), count, hub)[sel]
+    return FrequencyFit(link=_with(link, names, values), names=names, values=values, std=std,
+                        covariance=cov, modes=idx, measured=f, sigma=s, fitted=fitted,
+                        chi2=float(np.sum(((fitted - f) / s) ** 2)), identifiable=identifiable)
+
