@@ -187,7 +187,7 @@ def test_every_subcommand_has_help_with_units(capsys: pytest.CaptureFixture[str]
     parser = build_parser()
     subparsers = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
     assert set(subparsers.choices) == {"generate", "static", "modes", "simulate", "view", "attach",
-                                       "splice", "paper", "export"}
+                                       "splice", "paper", "export", "identify", "shape"}
     for name, sub in subparsers.choices.items():
         assert _help(capsys, name).startswith(f"usage: flexchain {name}")
         for action in sub._actions:

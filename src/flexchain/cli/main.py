@@ -1,8 +1,8 @@
 """The ``flexchain`` command line (SI units in every option).
 
 Subcommands: ``generate``, ``static``, ``modes``, ``simulate``, ``view``, ``attach``, ``splice``,
-``export``, ``paper``. Errors print one line on stderr and exit with status 1 (``--verbose``
-shows the traceback); no command leaves a half-written file behind.
+``export``, ``paper``, ``identify``, ``shape``. Errors print one line on stderr and exit with
+status 1 (``--verbose`` shows the traceback); no command leaves a half-written file behind.
 """
 
 from __future__ import annotations
@@ -19,6 +19,7 @@ from flexchain._version import __version__
 from flexchain.analysis.energy_guard import ENERGY_TOL
 from flexchain.analysis.simulate import DEFAULT_INTEGRATOR, DEFAULT_RHO_INF, INTEGRATORS
 from flexchain.cli.analyses import cmd_modes, cmd_paper, cmd_simulate, cmd_static, cmd_view
+from flexchain.cli.control import add_control_commands
 from flexchain.cli.files import cmd_attach, cmd_export, cmd_generate, cmd_splice
 from flexchain.cli.options import (
     GAZEBO_HELP,
@@ -228,6 +229,7 @@ def build_parser() -> argparse.ArgumentParser:
     pa.add_argument("--segments", type=int, default=50, help="chain segments (default 50)")
     pa.add_argument("--json", action="store_true", help="machine-readable output")
     pa.set_defaults(func=cmd_paper)
+    add_control_commands(sub)
     return parser
 
 
