@@ -87,7 +87,7 @@ class Identification:
         return "\n".join(lines)
 
     def figure(self) -> Any:
-        """A matplotlib Figure: measured signal against the fitted modes, and the frequencies."""
+        """A matplotlib Figure: measured signal against the fitted modes, and the residuals."""
         return _draw(new_figure(2, 1, (7.0, 6.0)), self)
 
 
@@ -110,14 +110,15 @@ def _draw(fig: Any, ident: Identification) -> Any:
     ax1.set_xlabel("time (s)")
     ax1.set_ylabel("signal")
     ax1.legend(loc="upper right")
-    k = np.arange(1, len(p.measured) + 1)
-    ax2.errorbar(k, p.measured, yerr=Z95 * p.sigma, fmt="o", label="measured (95 %)")
-    ax2.plot(k, p.fitted, "x", ms=9, label="fitted model")
-    ax2.set_yscale("log")
-    ax2.set_xticks(k, [str(i) for i in p.modes])
-    ax2.set_xlabel("mode")
-    ax2.set_ylabel("frequency (Hz)")
-    ax2.legend(loc="upper left")
+    ax1.set_title("  ".join(f"mode {i}: {f:.4g} Hz (model {fm:.4g}), ζ {z:.3g}" for i, f, fm, z
+                            in zip(p.modes, m.frequencies, p.fitted, m.damping_ratios,
+                                   strict=True)), fontsize=8)
+    ax2.plot(m.times, m.signal - m.fitted, ".", ms=2, color="0.4")
+    ax2.axhline(Z95 * m.noise, color="C3", lw=0.8, label="±95 % of the noise")
+    ax2.axhline(-Z95 * m.noise, color="C3", lw=0.8)
+    ax2.set_xlabel("time (s)")
+    ax2.set_ylabel("measured − fitted")
+    ax2.legend(loc="upper right")
     return fig
 
 
