@@ -97,6 +97,22 @@ def test_lqr_settles_the_tip_five_times_faster(runs: dict, sim: int) -> None:
     assert np.abs(closed.torque).max() <= LIMIT + 1e-12
 
 
+def test_strain_and_a_quantized_encoder_settle_the_tap_in_mujoco(link: fc.FlexibleLink,
+                                                                arm: fc.FlexModel,
+                                                                servo: fc.PD) -> None:
+    """Root strain (noise 1e-6) and a 4096-count hub encoder, at 500 Hz. The filter is told
+    the encoder is worth 1e-2 rad, so that it reads the vibration from the strain and only the
+    slow hub motion from the encoder (trusting the counts makes the quantization ring)."""
+    require_module("mujoco", "mujoco")
+    count = 2 * np.pi / 4096                                   # rad per encoder count
+    ctl = lqr.design_lqr(arm, link, sensors=("root_strain", "hub_angle"), modes=4, pd=servo,
+                         effort=1e-3, floor=5.0, noise=[1e-6, 1e-2], torque_limit=LIMIT)
+    run = closed_loop.run_mujoco(link, RUN, controller=ctl, tip_force=TAP, actuators=[servo],
+                                 noise=[1e-6, 0.0], resolution=[0.0, count])
+    assert closed_loop.settling_time(run.times, run.deflection, 0.01) < RUN / 5
+    assert np.abs(run.torque).max() <= LIMIT + 1e-12
+
+
 def test_python_control_round_trip(arm: fc.FlexModel) -> None:
     require_module("control", "control")
     lin = arm.linearize(inputs=["hub_torque"], outputs=["tip_y", "hub_angle"], gravity=False)

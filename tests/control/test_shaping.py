@@ -72,6 +72,20 @@ def test_a_shaped_schedule_keeps_the_move() -> None:
     assert angle(bb) == pytest.approx(1.0, rel=1e-3)
 
 
+def test_a_shaped_reference_is_the_impulse_sum() -> None:
+    """A reference angle f(t) (rad) for a PD target: Σ Aᵢ f(t − tᵢ), ramp to ramp."""
+    s = shaping.zv(2.0)                                   # ½, ½ at 0 and 0.25 s
+
+    def ramp(t: float) -> float:
+        return min(max(t, 0.0), 1.0)
+
+    shaped = s.shape(ramp)
+    for t in (0.1, 0.5, 1.1, 2.0):
+        assert float(shaped(t)) == pytest.approx(0.5 * ramp(t) + 0.5 * ramp(t - 0.25))
+    pulse = s.shape(fc.analysis.Pulse(1.0, 0.0, 0.1))
+    assert list(pulse.switch_times) == pytest.approx([0.0, 0.1, 0.25, 0.35])
+
+
 # --- the slew ------------------------------------------------------------------------------
 
 MOVE, TIME, RUN = math.pi / 2, 1.0, 1.8      # rad, s, s

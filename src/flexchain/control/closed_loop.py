@@ -174,14 +174,19 @@ def run_flexchain(model: Any, duration: float, *, controller: Any = None, torque
     ``torque`` (N·m, a Schedule or f(t, q, v)), a ``tip_force`` (N), PD ``actuators`` and a
     discrete ``controller`` sampled with a zero-order hold (its torque adds to ``torque``).
 
-    ``dt`` (s) defaults to the model's default step, shortened to divide the controller period.
+    ``dt`` (s) defaults to the first free-hub period over 60 (the simulator's default), shortened
+    to divide the controller period.
     """
     joints = tuple(model.joint_names)
     sampler = None
     if controller is not None:
         sampler = Sampler(controller, _rows(controller, joints), noise, resolution, seed)
         per = sampler.period
-        step = per if dt is None else min(positive("dt", dt), per)
+        if dt is None:                 # the simulator's own default: the first period / 60
+            f = model.natural_frequencies(2, actuated="free")
+            f = f[f > 1e-6]
+            dt = 1.0 / (60.0 * float(f[0])) if f.size else per
+        step = min(positive("dt", dt), per)
         dt = per / math.ceil(per / step - 1e-9)
     total: Any = torque
     if sampler is not None:
