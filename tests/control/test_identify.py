@@ -56,6 +56,20 @@ def test_a_subset_of_modes_will_do(nominal: fc.FlexibleLink, true_link: fc.Flexi
     assert fit.values == pytest.approx([TRUE_E, TRUE_PAYLOAD], rel=1e-7)
 
 
+def test_free_hub_frequencies_give_the_hub_inertia() -> None:
+    """The hub link turning freely: E and the hub inertia from its first two bending modes;
+    the matrix path against Pinocchio's free-hub modes."""
+    beam = fc.Beam.rectangular(0.5, 0.001, 0.08, 200e9, 7850.0)
+    nominal = fc.FlexibleLink(beam, segments=20, plane="lateral", hub=fc.Hub(5e-3, "z"))
+    true = dataclasses.replace(nominal, hub=fc.Hub(6.5e-3, "z"),
+                               beam=dataclasses.replace(beam, youngs_modulus=195e9))
+    f = model_frequencies(true, 2, hub=True)
+    assert np.allclose(f, fc.build(true).natural_frequencies(3, actuated="free")[1:], rtol=1e-9)
+    fit = fit_frequencies(nominal, f, 1e-4 * f, parameters=["youngs_modulus", "hub_inertia"],
+                          hub=True)
+    assert fit.values == pytest.approx([195e9, 6.5e-3], rel=1e-6)
+
+
 def test_one_frequency_cannot_separate_two_parameters(nominal: fc.FlexibleLink) -> None:
     with pytest.warns(IdentifiabilityWarning, match="cannot separate"):
         fit = fit_frequencies(nominal, [1.7], 0.01)
@@ -140,3 +154,14 @@ def test_report_and_figure(fits: list, tmp_path: Path) -> None:
     assert "E" in text and "payload" in text and "GPa" in text and "Rayleigh" in text
     path = save_figure(ident.figure(), tmp_path / "fit.png")
     assert path.stat().st_size > 1000
+
+
+def test_bad_input_names_the_field(nominal: fc.FlexibleLink) -> None:
+    with pytest.raises(fc.errors.SpecError, match="parameters"):
+        fit_frequencies(nominal, [1.7, 16.0], 0.01, parameters=["density"])
+    with pytest.raises(fc.errors.SpecError, match="hub_inertia"):
+        fit_frequencies(nominal, [1.7, 16.0], 0.01, parameters=["hub_inertia"])
+    with pytest.raises(fc.errors.SpecError, match="sigma"):
+        fit_frequencies(nominal, [1.7, 16.0], [0.01, -1.0])
+    with pytest.raises(fc.errors.SpecError, match="times"):
+        fit_modes(np.r_[0.0, 1.0, 3.0, *np.arange(4.0, 30.0)], np.zeros(29))

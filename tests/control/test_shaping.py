@@ -138,3 +138,12 @@ def test_zvd_cancels_the_residual_vibration_of_a_slew(slews: dict, sim: int) -> 
 def test_flexchain_and_mujoco_agree_on_the_unshaped_ringing(slews: dict) -> None:
     a, b = slews["unshaped"]
     assert a == pytest.approx(b, rel=0.02)
+
+
+def test_bad_shaper_input_names_the_field() -> None:
+    with pytest.raises(fc.errors.SpecError, match="frequency"):
+        shaping.zvd(-1.0)
+    with pytest.raises(fc.errors.SpecError, match="damping_ratio"):
+        shaping.zv(2.0, 1.5)
+    with pytest.raises(fc.errors.SpecError, match="kind"):
+        shaping.for_modes([2.0], kind="zvdd")
