@@ -232,6 +232,9 @@ def run_mujoco(source: Any, duration: float, *, controller: Any = None, torque: 
     joints = tuple(m.joint(i).name for i in range(m.njnt))
     adr = np.array([m.joint(i).qposadr[0] for i in range(m.njnt)])
     hub_dof = int(m.joint(0).dofadr[0])
+    if (controller is not None or torque is not None) and m.nu == 0:
+        raise SpecError("source", getattr(source, "name_prefix", source),
+                        "a link with a driven hub (a controller or torque drives the hub)")
     sample = positive("sample", sample)
     sampler = None
     if controller is not None:
