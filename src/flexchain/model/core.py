@@ -114,7 +114,7 @@ class ChainModel:
         if not model.existFrame(tip):
             raise URDFError(f"tip_frame = {tip!r} is not a frame of the model")
         self.tip_frame: str = tip
-        self.tip_frame_id: int = model.getFrameId(tip)
+        self.tip_frame_id: int = kinematics.frame_id(model, tip)   # a link before a joint
         self.tip_joint: int = model.frames[self.tip_frame_id].parentJoint
         self.tip_placement: pin.SE3 = model.frames[self.tip_frame_id].placement
         self._tip_skew = pin.skew(self.tip_placement.translation)

@@ -10,7 +10,38 @@ import pinocchio as pin
 if TYPE_CHECKING:  # pragma: no cover
     from flexchain.model.core import ChainModel
 
-__all__ = ["forward_kinematics", "tip_pose", "centerline", "centerline_joints"]
+__all__ = ["forward_kinematics", "tip_pose", "centerline", "centerline_joints", "frame_id",
+           "FRAME_PREFERENCE"]
+
+#: The frame a name means when several frames share it (a URDF may call a link and a joint
+#: alike, as the Unitree Z1 does with "gripperStator"): the link's body frame first.
+FRAME_PREFERENCE = (pin.FrameType.BODY, pin.FrameType.OP_FRAME, pin.FrameType.JOINT,
+                    pin.FrameType.FIXED_JOINT, pin.FrameType.SENSOR)
+
+
+def frame_id(model: pin.Model, name: str, frame_type: pin.FrameType | None = None) -> int:
+    """Index of the frame called ``name`` in ``model.frames``.
+
+    Parameters
+    ----------
+    model : pinocchio.Model
+        The model.
+    name : str
+        The frame's name (a link's, a joint's or an added frame's).
+    frame_type : pinocchio.FrameType, optional
+        The kind of frame; default: the first kind in :data:`FRAME_PREFERENCE` that has a frame
+        of this name (a link's body frame before a joint's frame of the same name).
+
+    Returns
+    -------
+    int
+        The frame's index; ``model.nframes`` when there is none (Pinocchio's convention).
+    """
+    kinds = FRAME_PREFERENCE if frame_type is None else (frame_type,)
+    for kind in kinds:
+        if model.existFrame(name, kind):
+            return int(model.getFrameId(name, kind))
+    return int(model.nframes)
 
 
 def _update(fm: ChainModel, q: Any) -> None:
@@ -20,11 +51,14 @@ def _update(fm: ChainModel, q: Any) -> None:
 def forward_kinematics(fm: ChainModel, q: Any) -> dict[str, pin.SE3]:
     """World placement (``pinocchio.SE3``, m) of every body frame of ``fm`` at ``q`` (rad).
 
+    The keys are link names: a joint that has the name of a link does not hide the link.
+
     Same type as :func:`tip_pose`; ``.homogeneous`` gives the 4×4 matrix.
     """
     _update(fm, q)
     model, data = fm.model, fm.data
-    return {name: pin.SE3(data.oMf[model.getFrameId(name)]) for name in fm.frame_names}
+    return {name: pin.SE3(data.oMf[model.getFrameId(name, pin.FrameType.BODY)])
+            for name in fm.frame_names}
 
 
 def tip_pose(fm: ChainModel, q: Any) -> pin.SE3:

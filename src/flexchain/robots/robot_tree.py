@@ -46,10 +46,12 @@ class RobotTree:
         if continuous not in ("revolute", "keep"):
             raise SpecError("continuous", continuous, "'revolute' or 'keep'")
         text = urdf_text(source, limits)
-        if "<xacro:" in text:
+        self.root = parse_xml(text)
+        # xacro output keeps the xacro namespace and often commented-out macros: only elements
+        # in that namespace are unprocessed xacro
+        if any(el.prefix == "xacro" for el in self.root.iter() if isinstance(el.tag, str)):
             raise URDFError("the robot file holds xacro macros; run xacro on it first and pass "
                             "the generated URDF")
-        self.root = parse_xml(text)
         where = "the robot URDF" if is_xml_text(source) else f"the robot URDF {str(source)!r}"
         check_tree(self.root, where)
         link_masses(self.root)
