@@ -3,11 +3,42 @@ strip the viewer tests draw (the seed paper's 500 × 80 × 1 mm steel)."""
 
 from __future__ import annotations
 
+import base64
+import gzip
+import json
+import re
+
 import numpy as np
 
 import flexchain as fc
 
 E, RHO, L, WIDTH, THICK = 200e9, 7850.0, 0.5, 0.08, 0.001     # Pa, kg/m³, m
+
+
+def html_commands(html: str) -> list[dict]:
+    """The msgpack drawing commands of a static HTML page, each shared mesh file (the page's
+    gzip-compressed asset table, ``const assets = [[kind, base64], ...]``) put back in place:
+    text as str, bytes as bytes, a typed array as a msgpack Ext of its code."""
+    import umsgpack
+
+    blobs = re.findall(r"data:application/octet-binary;base64,([A-Za-z0-9+/=]+)", html)
+    table = re.search(r"const assets = (\[.*?\]);\n", html)
+    assets = []
+    for kind, data in (json.loads(table.group(1)) if table else []):
+        raw = gzip.decompress(base64.b64decode(data))
+        assets.append(raw.decode() if kind == "text" else raw if kind == "bytes"
+                      else umsgpack.Ext(kind, raw))
+
+    def restore(node: object) -> object:
+        if isinstance(node, dict):
+            if list(node) == ["flexchain_asset"]:
+                return assets[node["flexchain_asset"]]
+            return {k: restore(v) for k, v in node.items()}
+        if isinstance(node, list):
+            return [restore(v) for v in node]
+        return node
+
+    return [restore(umsgpack.unpackb(base64.b64decode(b))) for b in blobs]  # type: ignore[misc]
 
 
 def scene_objects(cmds: list[dict]) -> dict[str, dict]:

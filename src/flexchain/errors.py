@@ -31,6 +31,7 @@ __all__ = [
     "UnstableConfigurationError",
     "ExportError",
     "MimicJointWarning",
+    "MissingMeshWarning",
 ]
 
 
@@ -191,6 +192,10 @@ class UnstableConfigurationError(FlexchainError, ValueError):
 
 class MimicJointWarning(UserWarning):
     """A URDF's mimic joints are loaded as independent joints (``mimic="independent"``)."""
+
+
+class MissingMeshWarning(UserWarning):
+    """A URDF's mesh file is in none of the folders searched: the view leaves it out."""
 
 
 class UnresolvedModeWarning(UserWarning):

@@ -690,9 +690,7 @@ def test_cli_static_on_a_robot_with_a_named_tip(robots: Path, tmp_path: Path,
 def test_viewer_draws_the_robots_meshes_with_the_coloured_link(robots: Path,
                                                                 tmp_path: Path) -> None:
     fm = splice(_urdf(robots, "ur5"), "forearm_link", fc.FlexibleLink(TUBE, segments=5)).load()
-    with pytest.raises(fc.FlexchainError, match="package_dirs"):
-        fc.Viewer(fm)
-    with fc.Viewer(fm, package_dirs=[_share(robots)]) as viewer:
+    with fc.Viewer(fm) as viewer:      # example-robot-data's folder is searched by default
         geoms = viewer._visual.geometryObjects
         meshes = [g.name for g in geoms if g.meshPath.endswith(".dae")]
         assert len(meshes) == 6        # every UR5 link but the replaced forearm
@@ -703,7 +701,7 @@ def test_viewer_draws_the_robots_meshes_with_the_coloured_link(robots: Path,
             np.abs(fm.passive_torque(eq.q)).max())
         html = viewer.save_html(tmp_path / "ur5.html").read_text()
         assert "flexchain-colorbar" in html
-        assert len(html) > 5_000_000      # the meshes are embedded (a bare chain: 0.9 MB)
+        assert len(html) > 2_000_000      # the meshes are embedded (a bare chain: 0.9 MB)
 
 
 def test_summary_with_tip_frames_off_the_link_end(robots: Path) -> None:

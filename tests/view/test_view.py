@@ -10,7 +10,6 @@ samples. A fake clock (no real time) checks the live playback's schedule.
 
 from __future__ import annotations
 
-import base64
 import math
 import re
 import subprocess
@@ -22,7 +21,7 @@ import pytest
 from lxml import etree
 
 import flexchain as fc
-from meshcat_scene import (colour_bytes, scene_objects, scene_properties, scene_transforms,
+from meshcat_scene import (colour_bytes, html_commands, scene_objects, scene_properties, scene_transforms,
                            strip_beam)
 from conftest import require_module, require_tool
 
@@ -33,11 +32,9 @@ def paper_arm(paper_beam: fc.Beam) -> fc.FlexModel:
 
 
 def _commands(html: str) -> list[dict]:
-    """Decode the msgpack drawing commands embedded in meshcat's static HTML."""
-    import umsgpack
-
-    blobs = re.findall(r"data:application/octet-binary;base64,([A-Za-z0-9+/=]+)", html)
-    return [umsgpack.unpackb(base64.b64decode(b)) for b in blobs]
+    """Decode the msgpack drawing commands embedded in meshcat's static HTML (shared mesh
+    files put back in place)."""
+    return html_commands(html)
 
 
 def _screenshot(html: Path, png: Path, tmp_path: Path) -> np.ndarray:
@@ -715,16 +712,19 @@ def test_a_robots_mesh_is_found_in_its_package_folder_and_drawn_to_scale(sea) ->
     np.testing.assert_allclose(shown[BOX_NODE][:3, 3], _about_y(q[0]) @ SEA_BOX, atol=1e-12)
 
 
-def test_a_mesh_not_found_is_a_clear_error(sea, tmp_path) -> None:
+def test_a_mesh_not_found_is_left_out_with_a_warning(sea, tmp_path) -> None:
+    """The rest is drawn: the box, and the link that holds the missing mesh still moves."""
     model, _ = sea
     for dirs in (None, [str(tmp_path)]):
-        with pytest.raises(fc.FlexchainError) as info:
-            fc.view.viewer.Viewer(model, package_dirs=dirs)
-        message = str(info.value)
-        assert message.startswith("could not read the URDF's visual geometry: ")
-        assert "package://pkg/meshes/b.stl" in message
-        assert message.endswith("(a robot's meshes need package_dirs=, the folders holding its "
-                                "packages)")
+        with pytest.warns(fc.errors.MissingMeshWarning) as record:
+            viewer = fc.view.viewer.Viewer(model, package_dirs=dirs)
+        with viewer:
+            viewer.display(np.array([0.4, -0.7]))
+            objects = scene_objects(_commands(viewer.static_html()))
+        message = str(record[0].message)
+        assert "package://pkg/meshes/b.stl" in message and "package_dirs=" in message
+        assert (str(tmp_path) in message) == (dirs is not None)
+        assert BOX_NODE in objects and MESH_NODE not in objects
 
 
 def test_an_animation_keeps_a_meshs_scale(sea) -> None:

@@ -35,6 +35,8 @@ from flexchain.errors import FlexchainError
 from flexchain.io.atomic import write_text_atomic
 from flexchain.units import STANDARD_GRAVITY
 from flexchain.view.meshcat_server import check_zmq_url, fork_safe_window, stop_server
+from flexchain.view.meshes import visual_geometry
+from flexchain.view.shared_html import share_assets
 
 if TYPE_CHECKING:  # pragma: no cover
     from flexchain.analysis.trajectory import Trajectory
@@ -48,6 +50,8 @@ SCENE = "flexchain"
 ROOT = f"{SCENE}/arm"
 GHOST = f"{SCENE}/ghost"
 OVERLAYS = f"{SCENE}/overlays"
+#: Colour and opacity (RGBA, 0..1) of the undeformed arm drawn under the deformed one.
+GHOST_RGBA = (0.6, 0.6, 0.6, 0.25)
 #: Anchor colours (RGB 0..1) of the moment colour map, from low to high |M| (perceptually ordered).
 COLORMAP = ((0.267, 0.005, 0.329), (0.229, 0.322, 0.546), (0.128, 0.567, 0.551),
             (0.369, 0.789, 0.383), (0.993, 0.906, 0.144))
@@ -85,7 +89,8 @@ class Viewer:
     package_dirs : sequence of path, optional
         Folders holding the packages that ``package://`` meshes name, and where relative mesh
         paths are looked up (Pinocchio's convention): a robot's own meshes are then drawn with
-        the flexible link.
+        the flexible link. example-robot-data's folder is added when it is installed. A mesh
+        found nowhere is left out with a :class:`~flexchain.errors.MissingMeshWarning`.
 
     A viewer always needs a server, even to export static HTML (the server holds the scene).
     """
@@ -103,15 +108,12 @@ class Viewer:
         self._proc = getattr(self._vis.window, "server_proc", None)
         self._finalizer = weakref.finalize(self, stop_server, self._proc, os.getpid())
         try:
-            self._visual = pin.buildGeomFromUrdfString(
-                model.model, model.info.text, pin.GeometryType.VISUAL,
-                package_dirs=[str(d) for d in package_dirs or ()])
+            self._visual = visual_geometry(model.model, model.info.text, package_dirs)
         except (RuntimeError, ValueError) as exc:
             self.close()
-            raise FlexchainError(f"could not read the URDF's visual geometry: {exc} (a robot's "
-                                 "meshes need package_dirs=, the folders holding its "
-                                 "packages)") from None
-        self._viz = MeshcatVisualizer(model.model, self._visual, self._visual)
+            raise FlexchainError(f"could not read the URDF's visual geometry: {exc}") from None
+        # visuals only: meshcat would hold a hidden second copy of every mesh as "collisions"
+        self._viz = MeshcatVisualizer(model.model, None, self._visual)
         self._viz.initViewer(viewer=self._vis)
         self._viz.loadViewerModel(rootNodeName=ROOT)
         for clutter in ("/Grid", "/Axes"):              # they hide the side view of the arm
@@ -233,13 +235,16 @@ class Viewer:
 
     def _set_ghost(self, on: bool) -> None:
         from pinocchio.visualize import MeshcatVisualizer
+        from pinocchio.visualize.meshcat_visualizer import hasMeshFileInfo
 
         if on and self._ghost is None:
-            self._ghost = MeshcatVisualizer(self.model.model, self._visual.copy(),
-                                            self._visual.copy())
+            self._ghost = MeshcatVisualizer(self.model.model, None, self._visual.copy())
             self._ghost.initViewer(viewer=self._vis)
-            self._ghost.loadViewerModel(rootNodeName=GHOST,
-                                        visual_color=[0.6, 0.6, 0.6, 0.25])
+            self._ghost.loadViewerModel(rootNodeName=GHOST, visual_color=list(GHOST_RGBA))
+            for geom in self._ghost.visual_model.geometryObjects:
+                if hasMeshFileInfo(geom):    # a mesh file keeps its own colours unless told
+                    path = self._ghost.getViewerNodeName(geom, pin.GeometryType.VISUAL)
+                    self._vis[f"{path}/<object>"].set_property("color", list(GHOST_RGBA))
         if self._ghost is not None:
             self._vis[GHOST].set_property("visible", bool(on))
             if on:   # the unloaded shape in the same pose (springs at rest, driven joints held)
@@ -392,8 +397,11 @@ class Viewer:
     # -- export ------------------------------------------------------------------------------------
     def static_html(self) -> str:
         """Self-contained HTML of the current scene (and animation), with a colour bar when
-        the pieces are coloured by bending moment."""
-        html = self._vis.static_html()
+        the pieces are coloured by bending moment.
+
+        Every mesh file is embedded once, compressed, however many objects draw it (the arm and
+        its ghost): :func:`flexchain.view.shared_html.share_assets`."""
+        html = share_assets(self._vis.static_html())
         if self._colorbar is not None:
             html = html.replace("</body>", _colorbar_html(*self._colorbar) + "</body>", 1)
         return html
