@@ -331,11 +331,19 @@ def _hub_visual(link: FlexibleLink) -> Visual:
 
 
 def _clamp_visual(link: FlexibleLink) -> Visual:
-    sec, length = link.beam.section, link.beam.length
-    depth = max(0.04 * length, 2.0 * sec.extent_z, 0.01)
-    size = (depth, 1.5 * sec.extent_y, max(6.0 * sec.extent_z, 0.5 * sec.extent_y, 0.02))
-    return Visual("box", size, (-depth / 2, 0.0, 0.0),
-                  material=f"{link.name_prefix}flexchain_clamp", collision=False)
+    """The clamp, for the eye: a block (a collar for a round section) around the root section,
+    behind x = 0, with a margin of a quarter of the section's largest extent all round and as
+    deep as a quarter of its width plus height (m)."""
+    sec = section_at(link.beam, 0.0)
+    margin = 0.25 * max(sec.extent_y, sec.extent_z)
+    depth = 0.25 * (sec.extent_y + sec.extent_z)
+    material = f"{link.name_prefix}flexchain_clamp"
+    if sec.kind == "rectangular":
+        return Visual("box", (depth, sec.extent_y + 2 * margin, sec.extent_z + 2 * margin),
+                      (-depth / 2, 0.0, 0.0), material=material, collision=False)
+    return Visual("cylinder", (0.5 * max(sec.extent_y, sec.extent_z) + margin, depth),
+                  (-depth / 2, 0.0, 0.0), (0.0, math.pi / 2, 0.0), material=material,
+                  collision=False)
 
 
 def _damping_factor(link: FlexibleLink, piece_len: np.ndarray) -> float:
