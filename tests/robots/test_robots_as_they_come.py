@@ -32,11 +32,10 @@ from meshcat_scene import html_commands, scene_objects, scene_properties
 
 #: (URDF under robots/, link to splice, link to attach under)
 ROBOTS = {
-    "z1": ("z1_description/urdf/z1.urdf", "link02", "link06"),
-    "talos_arm": ("talos_data/robots/talos_left_arm.urdf", "arm_left_4_link", "arm_left_7_link"),
-    "tiago_pro": ("tiago_pro_description/robots/tiago_pro.urdf", "arm_left_4_link",
-                  "arm_left_7_link"),
-    "kinova": ("kinova_description/robots/kinova.urdf", "j2s6s200_link_3", "j2s6s200_link_6"),
+    "z1": ("z1", "link02", "link06"),
+    "talos_arm": ("talos_left_arm", "arm_left_4_link", "arm_left_7_link"),
+    "tiago_pro": ("tiago_pro", "arm_left_4_link", "arm_left_7_link"),
+    "kinova": ("kinova", "j2s6s200_link_3", "j2s6s200_link_6"),
 }
 #: An aluminium tube, 20 × 18 mm: EI ≈ 190 N·m²; its length becomes each link's span.
 TUBE = fc.Beam.tube(0.3, 0.02, 0.018, youngs_modulus=70e9, density=2700.0)
@@ -255,7 +254,7 @@ def test_a_robot_whose_mesh_package_is_missing_is_mounted_computed_and_viewed() 
     """The SO-100's meshes named in a package that is not there: attach keeps the paths,
     loading, kinematics (its link and joint both called "gripper") and statics do not need
     them, and the view leaves them out with a warning, drawing the flexible link."""
-    text = _path("so_arm_description/urdf/so100.urdf").read_text().replace(
+    text = _path("so100").read_text().replace(
         "package://example-robot-data/", "package://not-installed/")
     res = fc.attach(text, "gripper", fc.FlexibleLink(TUBE, segments=3))
     fm = res.load()

@@ -8,10 +8,10 @@ where the files are, whatever the prefix.
 
 from __future__ import annotations
 
-import importlib.metadata
 from pathlib import Path
 
 from flexchain.errors import RobotDataNotFoundError, SpecError
+from flexchain.io.robot_data import DISTRIBUTION, package_dir, robots_dir
 
 __all__ = ["ROBOT_FILES", "robot_data_path", "robot_data_package_dir"]
 
@@ -20,25 +20,12 @@ ROBOT_FILES: dict[str, str] = {
     "ur5": "ur_description/urdf/ur5_robot.urdf",
     "panda": "panda_description/urdf/panda.urdf",
     "kinova": "kinova_description/robots/kinova.urdf",
+    "z1": "z1_description/urdf/z1.urdf",
+    "talos_left_arm": "talos_data/robots/talos_left_arm.urdf",
+    "tiago_pro": "tiago_pro_description/robots/tiago_pro.urdf",
+    "so100": "so_arm_description/urdf/so100.urdf",
 }
-_DIST = "example-robot-data"
-_MARK = "example-robot-data/robots/"
-
-
-def _robots_dir() -> Path:
-    try:
-        dist = importlib.metadata.distribution(_DIST)
-    except importlib.metadata.PackageNotFoundError:
-        raise RobotDataNotFoundError(f"the package {_DIST} is not installed (pip install "
-                                     f"{_DIST}); it holds the robots' URDFs") from None
-    for f in dist.files or ():
-        text = str(f).replace("\\", "/")
-        if _MARK in text and text.endswith(".urdf"):
-            path = Path(str(dist.locate_file(f)))
-            root = Path(str(path)[: str(path).replace("\\", "/").rindex(_MARK) + len(_MARK)])
-            if root.is_dir():
-                return root
-    raise RobotDataNotFoundError(f"{_DIST} is installed but holds no robots/ folder of URDFs")
+_DIST = DISTRIBUTION
 
 
 def robot_data_path(name: str) -> Path:
@@ -47,8 +34,9 @@ def robot_data_path(name: str) -> Path:
     Parameters
     ----------
     name : str
-        A short name (``"ur5"``, ``"panda"``, ``"kinova"``: :data:`ROBOT_FILES`) or a path
-        relative to the package's ``robots/`` folder (``"ur_description/urdf/ur10_robot.urdf"``).
+        A short name (``"ur5"``, ``"panda"``, ``"kinova"``, ``"z1"``, ...: :data:`ROBOT_FILES`)
+        or a path relative to the package's ``robots/`` folder
+        (``"ur_description/urdf/ur10_robot.urdf"``).
 
     Returns
     -------
@@ -66,7 +54,7 @@ def robot_data_path(name: str) -> Path:
             or Path(name).is_absolute():
         raise SpecError("name", name, f"one of {', '.join(ROBOT_FILES)} or a path inside "
                                       f"{_DIST}'s robots/ folder")
-    path = _robots_dir() / ROBOT_FILES.get(name, name)
+    path = robots_dir() / ROBOT_FILES.get(name, name)
     if not path.is_file():
         raise RobotDataNotFoundError(f"{_DIST} has no robot file {ROBOT_FILES.get(name, name)!r} "
                                      f"under {str(path.parent)!r}; short names: "
@@ -83,4 +71,4 @@ def robot_data_package_dir() -> Path:
     RobotDataNotFoundError
         The package is not installed.
     """
-    return _robots_dir().parents[1]
+    return package_dir()

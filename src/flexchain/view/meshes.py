@@ -20,8 +20,8 @@ import pinocchio as pin
 from lxml import etree
 
 from flexchain.errors import MissingMeshWarning, RobotDataNotFoundError
+from flexchain.io.robot_data import package_dir
 from flexchain.io.urdf_read import parse_xml
-from flexchain.robots.data import robot_data_package_dir
 
 __all__ = ["visual_geometry", "find_mesh", "search_dirs"]
 
@@ -34,7 +34,7 @@ def search_dirs(text: str, package_dirs: Sequence[str | os.PathLike[str]] | None
     dirs = [str(d) for d in package_dirs or ()]
     if _DATA_PACKAGE in text:
         try:
-            dirs.append(str(robot_data_package_dir()))
+            dirs.append(str(package_dir()))
         except RobotDataNotFoundError:
             pass
     return dirs
