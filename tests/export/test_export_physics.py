@@ -78,7 +78,8 @@ def _with_references(link: fc.FlexibleLink, refs: tuple[float, ...]) -> Chain:
 def test_the_drawn_pieces_of_a_rod_tile_it_in_mujoco(mujoco: Any) -> None:
     link = fc.FlexibleLink(ROD, segments=7)
     m = mujoco.MjModel.from_xml_string(to_mjcf(link))
-    cylinders = [g for g in range(m.ngeom) if m.geom_type[g] == mujoco.mjtGeom.mjGEOM_CYLINDER]
+    cylinders = [g for g in range(m.ngeom) if m.geom_type[g] == mujoco.mjtGeom.mjGEOM_CYLINDER
+                 and m.geom(g).name != "base_geom"]      # not the clamp's collar
     assert len(cylinders) == 8                           # the clamp piece and 7 segments
     assert math.fsum(2 * m.geom_size[g][1] for g in cylinders) == pytest.approx(ROD.length,
                                                                                  rel=1e-12)
@@ -393,7 +394,8 @@ def test_sdformat_draws_a_rods_pieces_as_cylinders_of_its_radius_and_length() ->
     rod = fc.Beam.circular(0.5, 0.01, youngs_modulus=70e9, density=2700.0)
     root = etree.fromstring(to_sdf(fc.FlexibleLink(rod, segments=4, tip_mass=0.1)).encode())
     cylinders = [v.find("geometry/cylinder") for v in root.iter("visual")
-                 if v.find("geometry/cylinder") is not None]
+                 if v.find("geometry/cylinder") is not None
+                 and v.get("name") != "base_visual"]          # the clamp's collar
     assert len(cylinders) == 5
     assert {float(c.findtext("radius")) for c in cylinders} == {0.005}
     assert math.fsum(float(c.findtext("length")) for c in cylinders) == pytest.approx(0.5,

@@ -8,15 +8,13 @@ ends at the tip. The self-weight and elastica curves are checked against beam th
 
 from __future__ import annotations
 
-import base64
 import math
-import re
 
 import numpy as np
 import pytest
 
 import flexchain as fc
-from meshcat_scene import (colour_bytes, scene_objects, scene_properties, scene_transforms,
+from meshcat_scene import (colour_bytes, html_commands, scene_objects, scene_properties, scene_transforms,
                            strip_beam)
 import reference_beam as rb
 
@@ -24,10 +22,7 @@ G = 9.80665
 
 
 def _commands(html: str) -> list[dict]:
-    import umsgpack
-
-    blobs = re.findall(r"data:application/octet-binary;base64,([A-Za-z0-9+/=]+)", html)
-    return [umsgpack.unpackb(base64.b64decode(b)) for b in blobs]
+    return html_commands(html)
 
 
 def _points(cmd: dict) -> np.ndarray:
