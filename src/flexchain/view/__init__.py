@@ -12,7 +12,7 @@ __all__ = ["Viewer"]
 
 
 #: Submodules, imported on first access (``flexchain.view.plots``, ...).
-_SUBMODULES = ("plots", "viewer")
+_SUBMODULES = ("plots", "viewer", "meshes", "shared_html")
 
 
 def __getattr__(name: str) -> Any:
