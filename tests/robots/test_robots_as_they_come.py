@@ -5,7 +5,7 @@
   joints, STL meshes.
 - TIAGo Pro: continuous wheel joints (two coordinates each in plain Pinocchio), a prismatic
   torso, two arms whose grippers have revolute mimic joints.
-- Kinova Jaco2: continuous joints along the arm.
+- Kinova Jaco2: continuous joints along the arm; Collada meshes.
 - SO-100: a link and a joint both named ``gripper``, here with its mesh package missing.
 
 On each, a flexible tube is spliced in place of an arm link and attached under the wrist. The
@@ -202,7 +202,7 @@ def _payload(obj: dict) -> bytes | str | None:
     return bytes(data[0].data) if data else None
 
 
-@pytest.mark.parametrize("robot", ["z1", "talos_arm"])
+@pytest.mark.parametrize("robot", ["z1", "talos_arm", "kinova"])
 def test_the_page_holds_each_mesh_once_for_the_arm_and_its_ghost(robot: str) -> None:
     """The static HTML of a robot with its ghost: every mesh file drawn twice (arm and ghost)
     but embedded once, compressed; the page beyond meshcat's own script is at most 1.3 times the
