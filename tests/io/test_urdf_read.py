@@ -467,7 +467,10 @@ def test_two_springs_on_one_joint_and_unsupported_joints_are_refused_by_name() -
                                            r"URDF$"):
         fc.read_urdf(text.replace('<gazebo reference="j1">', '<gazebo reference="p1">'))
     with pytest.raises(fc.errors.URDFError, match=r"^joint 'j2' has type 'continuous'; flexchain models "
-                                           r"support revolute, prismatic and fixed joints$"):
+                                           r"support revolute, prismatic and fixed joints; "
+                                           r"flexchain.attach and flexchain.splice write "
+                                           r"continuous joints as revolute joints without a "
+                                           r"bound$"):
         fc.read_urdf(text.replace('name="j2" type="revolute"', 'name="j2" type="continuous"'))
     with pytest.raises(fc.errors.URDFError, match=r"^the URDF has no flexchain springs: no joint has a "
                                            r"<gazebo reference=\"JOINT\"><springStiffness> "

@@ -302,8 +302,10 @@ def read_urdf(source: str | os.PathLike[str], max_memory: int | None = None, *,
         if parent is not None:
             parents.add(parent.get("link", ""))
         if jtype in _UNSUPPORTED:
+            hint = ("; flexchain.attach and flexchain.splice write continuous joints as "
+                    "revolute joints without a bound" if jtype == "continuous" else "")
             raise URDFError(f"joint {name!r} has type {jtype!r}; flexchain models support "
-                            "revolute, prismatic and fixed joints")
+                            f"revolute, prismatic and fixed joints{hint}")
         if jtype in _MOVABLE:
             movable.append(str(name))
             dyn = joint.find("dynamics")
