@@ -780,3 +780,24 @@ def test_force_arrow_of_a_robot_is_a_quarter_of_its_largest_extent(sea) -> None:
     size, d = 0.3, force / np.linalg.norm(force)
     np.testing.assert_allclose(shaft, [SEA_J2 - 0.25 * size * d, SEA_J2 - 0.06 * size * d],
                                atol=1e-7)
+
+
+def test_side_camera_frames_a_robots_meshes_too(sea) -> None:
+    """The box the side camera frames holds the mesh's corners as well as the centrelines:
+    the STL's triangle (0,0,0), (1,0,0), (0,1,0) scaled by SEA_SCALE spans [0, 2] × [0, 0.5]
+    × 0 in its frame, whose 8 box corners are placed by hand (``_sea_mesh``)."""
+    model, share = sea
+    q = np.array([0.4, -0.7])
+    rotation, position = _sea_mesh(q)
+    box = np.array([[x, y, 0.0] for x in (0.0, 2.0) for y in (0.0, 0.5) for _ in (0, 1)])
+    corners = box @ rotation.T + position
+    rest = np.where(model.elastic, model.q_ref, q)
+    points = np.vstack((model.centerline(rest), model.centerline(q), corners))
+    centre = 0.5 * (points.min(axis=0) + points.max(axis=0))
+    assert np.abs(centre - 0.5 * (np.vstack(points[:-8]).min(axis=0)
+                                  + np.vstack(points[:-8]).max(axis=0))).max() > 0.1
+    with fc.view.viewer.Viewer(model, package_dirs=[share]) as viewer:
+        viewer.display(q)
+        cmds = _commands(viewer.static_html())
+    np.testing.assert_allclose(scene_transforms(cmds)["/meshcat/flexchain"][:3, 3], -centre,
+                               atol=1e-12)

@@ -16,6 +16,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from urllib.parse import unquote, urlparse
 
+import numpy as np
 import pinocchio as pin
 from lxml import etree
 
@@ -23,7 +24,7 @@ from flexchain.errors import MissingMeshWarning, RobotDataNotFoundError
 from flexchain.io.robot_data import package_dir
 from flexchain.io.urdf_read import parse_xml
 
-__all__ = ["visual_geometry", "find_mesh", "search_dirs"]
+__all__ = ["visual_geometry", "find_mesh", "search_dirs", "mesh_corners"]
 
 _DATA_PACKAGE = "package://example-robot-data/"
 
@@ -94,3 +95,24 @@ def visual_geometry(model: pin.Model, text: str,
                       "holding the robot's packages)", MissingMeshWarning, stacklevel=3)
         text = etree.tostring(root, encoding="unicode")
     return pin.buildGeomFromUrdfString(model, text, pin.GeometryType.VISUAL, package_dirs=dirs)
+
+
+def mesh_corners(model: pin.Model, geometry: pin.GeometryModel, q: np.ndarray) -> np.ndarray:
+    """World corners (m) of the bounding boxes of the mesh files ``geometry`` draws at ``q``
+    (rad), 8 per mesh, as an (n, 3) array; primitives (the flexible link's pieces) are left out:
+    the centreline already frames them."""
+    from pinocchio.visualize.meshcat_visualizer import hasMeshFileInfo
+
+    data, gdata = model.createData(), pin.GeometryData(geometry)
+    pin.updateGeometryPlacements(model, data, geometry, gdata, q)
+    corners = []
+    signs = np.array([[i, j, k] for i in (0, 1) for j in (0, 1) for k in (0, 1)], dtype=float)
+    for geom, placement in zip(geometry.geometryObjects, gdata.oMg, strict=True):
+        if not hasMeshFileInfo(geom) or geom.geometry is None:
+            continue
+        geom.geometry.computeLocalAABB()
+        box = geom.geometry.aabb_local
+        lo, hi = np.asarray(box.min_), np.asarray(box.max_)
+        local = lo + signs * (hi - lo)
+        corners.append(local @ placement.rotation.T + placement.translation)
+    return np.vstack(corners) if corners else np.zeros((0, 3))

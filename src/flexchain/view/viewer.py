@@ -35,7 +35,7 @@ from flexchain.errors import FlexchainError
 from flexchain.io.atomic import write_text_atomic
 from flexchain.units import STANDARD_GRAVITY
 from flexchain.view.meshcat_server import check_zmq_url, fork_safe_window, stop_server
-from flexchain.view.meshes import visual_geometry
+from flexchain.view.meshes import mesh_corners, visual_geometry
 from flexchain.view.shared_html import share_assets
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -176,11 +176,13 @@ class Viewer:
         self._vis["/Cameras/default/rotated/<object>"].set_property("position", [dx, dz, -dy])
 
     def side_camera(self, q: Any = None) -> None:
-        """Frame the whole arm, seen along the normal of its bending plane."""
+        """Frame the whole arm, seen along the normal of its bending plane (a robot's meshes
+        included)."""
         fm = self.model
         shown = self._q if q is None else fm.check_q(q)
-        line = np.vstack((fm.centerline(np.where(fm.elastic, fm.q_ref, shown)),
-                          fm.centerline(shown)))
+        rest = np.where(fm.elastic, fm.q_ref, shown)
+        line = np.vstack((fm.centerline(rest), fm.centerline(shown),
+                          mesh_corners(fm.model, self._visual, shown)))
         lo, hi = line.min(axis=0), line.max(axis=0)
         centre = 0.5 * (lo + hi)
         size = float(max(np.ptp(line, axis=0).max(), 1e-3))
