@@ -149,7 +149,7 @@ def test_view_exports_html(tmp_path: Path) -> None:
     out = run("view", str(REPO / "examples" / "paper_arm.toml"), "--equilibrium", "--ghost",
               "--html", str(target))
     assert out.returncode == 0, out.stderr
-    assert target.read_text().count("fetch(") > 10
+    assert target.read_text().count("data:application/octet-binary;base64,") > 10  # commands
 
 
 @pytest.mark.slow
