@@ -10,7 +10,6 @@ samples. A fake clock (no real time) checks the live playback's schedule.
 
 from __future__ import annotations
 
-import base64
 import math
 import re
 import subprocess
@@ -22,7 +21,7 @@ import pytest
 from lxml import etree
 
 import flexchain as fc
-from meshcat_scene import (colour_bytes, scene_objects, scene_properties, scene_transforms,
+from meshcat_scene import (colour_bytes, html_commands, scene_objects, scene_properties, scene_transforms,
                            strip_beam)
 from conftest import require_module, require_tool
 
@@ -33,11 +32,9 @@ def paper_arm(paper_beam: fc.Beam) -> fc.FlexModel:
 
 
 def _commands(html: str) -> list[dict]:
-    """Decode the msgpack drawing commands embedded in meshcat's static HTML."""
-    import umsgpack
-
-    blobs = re.findall(r"data:application/octet-binary;base64,([A-Za-z0-9+/=]+)", html)
-    return [umsgpack.unpackb(base64.b64decode(b)) for b in blobs]
+    """Decode the msgpack drawing commands embedded in meshcat's static HTML (shared mesh
+    files put back in place)."""
+    return html_commands(html)
 
 
 def _screenshot(html: Path, png: Path, tmp_path: Path) -> np.ndarray:
@@ -715,16 +712,19 @@ def test_a_robots_mesh_is_found_in_its_package_folder_and_drawn_to_scale(sea) ->
     np.testing.assert_allclose(shown[BOX_NODE][:3, 3], _about_y(q[0]) @ SEA_BOX, atol=1e-12)
 
 
-def test_a_mesh_not_found_is_a_clear_error(sea, tmp_path) -> None:
+def test_a_mesh_not_found_is_left_out_with_a_warning(sea, tmp_path) -> None:
+    """The rest is drawn: the box, and the link that holds the missing mesh still moves."""
     model, _ = sea
     for dirs in (None, [str(tmp_path)]):
-        with pytest.raises(fc.FlexchainError) as info:
-            fc.view.viewer.Viewer(model, package_dirs=dirs)
-        message = str(info.value)
-        assert message.startswith("could not read the URDF's visual geometry: ")
-        assert "package://pkg/meshes/b.stl" in message
-        assert message.endswith("(a robot's meshes need package_dirs=, the folders holding its "
-                                "packages)")
+        with pytest.warns(fc.errors.MissingMeshWarning) as record:
+            viewer = fc.view.viewer.Viewer(model, package_dirs=dirs)
+        with viewer:
+            viewer.display(np.array([0.4, -0.7]))
+            objects = scene_objects(_commands(viewer.static_html()))
+        message = str(record[0].message)
+        assert "package://pkg/meshes/b.stl" in message and "package_dirs=" in message
+        assert (str(tmp_path) in message) == (dirs is not None)
+        assert BOX_NODE in objects and MESH_NODE not in objects
 
 
 def test_an_animation_keeps_a_meshs_scale(sea) -> None:
@@ -780,3 +780,24 @@ def test_force_arrow_of_a_robot_is_a_quarter_of_its_largest_extent(sea) -> None:
     size, d = 0.3, force / np.linalg.norm(force)
     np.testing.assert_allclose(shaft, [SEA_J2 - 0.25 * size * d, SEA_J2 - 0.06 * size * d],
                                atol=1e-7)
+
+
+def test_side_camera_frames_a_robots_meshes_too(sea) -> None:
+    """The box the side camera frames holds the mesh's corners as well as the centrelines:
+    the STL's triangle (0,0,0), (1,0,0), (0,1,0) scaled by SEA_SCALE spans [0, 2] × [0, 0.5]
+    × 0 in its frame, whose 8 box corners are placed by hand (``_sea_mesh``)."""
+    model, share = sea
+    q = np.array([0.4, -0.7])
+    rotation, position = _sea_mesh(q)
+    box = np.array([[x, y, 0.0] for x in (0.0, 2.0) for y in (0.0, 0.5) for _ in (0, 1)])
+    corners = box @ rotation.T + position
+    rest = np.where(model.elastic, model.q_ref, q)
+    points = np.vstack((model.centerline(rest), model.centerline(q), corners))
+    centre = 0.5 * (points.min(axis=0) + points.max(axis=0))
+    assert np.abs(centre - 0.5 * (np.vstack(points[:-8]).min(axis=0)
+                                  + np.vstack(points[:-8]).max(axis=0))).max() > 0.1
+    with fc.view.viewer.Viewer(model, package_dirs=[share]) as viewer:
+        viewer.display(q)
+        cmds = _commands(viewer.static_html())
+    np.testing.assert_allclose(scene_transforms(cmds)["/meshcat/flexchain"][:3, 3], -centre,
+                               atol=1e-12)
