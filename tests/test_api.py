@@ -64,7 +64,7 @@ def test_subpackages_import_their_modules_on_access() -> None:
 
 
 def test_export_integrators_renamed() -> None:
-    assert fc.export.MJCF_INTEGRATORS == ("Euler", "RK4", "implicit", "implicitfast")
+    assert fc.export.MJCF_INTEGRATORS == ("Euler", "RK4", "implicit", "implicitfast", "discrete")
     with pytest.warns(DeprecationWarning, match="use flexchain.export.MJCF_INTEGRATORS"):
         assert fc.export.INTEGRATORS is fc.export.MJCF_INTEGRATORS
     assert "INTEGRATORS" not in fc.export.__all__

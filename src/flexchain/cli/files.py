@@ -68,9 +68,13 @@ def cmd_export(a: argparse.Namespace) -> int:
     source: Any = (load_spec(a.source, limits=limits) if a.source.endswith(".toml")
                    else Path(a.source))
     tree = export.as_tree(source, limits=limits)
+    step_note = ""
     if a.format == "mjcf":
-        text = export.to_mjcf(tree, timestep=a.timestep, integrator=a.integrator,
-                              gravity=not a.no_gravity, contacts=a.contacts)
+        text = export.to_mjcf(source if isinstance(source, Path) else tree,
+                              timestep=a.timestep, integrator=a.integrator,
+                              gravity=not a.no_gravity, contacts=a.contacts, limits=limits)
+        step_note = "\n" + export.mjcf_step_report(tree, timestep=a.timestep,
+                                                   integrator=a.integrator).summary()
     elif a.format == "sdf":
         text = export.to_sdf(tree, world=a.world is not False)
     else:
@@ -88,7 +92,7 @@ def cmd_export(a: argparse.Namespace) -> int:
     path = write_text_atomic(a.output, text)
     note = f"; not exported: {', '.join(left_out)}" if left_out else ""
     print(f"wrote {path} ({a.format}, {len(tree.movable)} joints, "
-          f"mass {tree.chain.total_mass:.6g} kg{note})")
+          f"mass {tree.chain.total_mass:.6g} kg{note}){step_note}")
     return 0
 
 

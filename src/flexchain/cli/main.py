@@ -176,9 +176,12 @@ def build_parser() -> argparse.ArgumentParser:
                     help="output format")
     ex.add_argument("-o", "--output", type=Path, required=True, help="file to write")
     ex.add_argument("--timestep", type=float,
-                    help="MJCF time step, s (default: half the explicit limit 2/omega_max)")
-    ex.add_argument("--integrator", choices=("implicitfast", "implicit", "Euler", "RK4"),
-                    default="implicitfast", help="MJCF integrator (default implicitfast)")
+                    help="MJCF time step, s, e.g. 0.001 (default: half the explicit limit "
+                         "2/omega_max); the summary says what it costs in the first modes")
+    ex.add_argument("--integrator",
+                    choices=("implicitfast", "implicit", "Euler", "RK4", "discrete"),
+                    help="MJCF integrator (default: implicitfast within half the explicit "
+                         "limit, else discrete: MuJoCo >= 3.13, implicit in the springs)")
     ex.add_argument("--no-gravity", action="store_true",
                     help="MJCF without gravity (default 9.80665 m/s^2 along -z)")
     ex.add_argument("--contacts", action="store_true",

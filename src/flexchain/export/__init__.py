@@ -13,11 +13,20 @@ from flexchain.chain.point_mass import PointMass, gazebo_chain, gazebo_tree
 from flexchain.chain.tree import Tree
 from flexchain.errors import ExportError
 from flexchain.export.mjcf import INTEGRATORS as MJCF_INTEGRATORS
-from flexchain.export.mjcf import MJCF_MAX_DEPTH, mjcf_model, mjcf_spec, to_mjcf, write_mjcf
+from flexchain.export.mjcf import (
+    MJCF_MAX_DEPTH,
+    StepReport,
+    mjcf_model,
+    mjcf_spec,
+    mjcf_step_report,
+    to_mjcf,
+    write_mjcf,
+)
 from flexchain.export.sdf import to_sdf, write_sdf
 from flexchain.export.source import as_tree
 
-__all__ = ["to_mjcf", "write_mjcf", "mjcf_spec", "mjcf_model", "MJCF_MAX_DEPTH",
+__all__ = ["to_mjcf", "write_mjcf", "mjcf_spec", "mjcf_model", "mjcf_step_report", "StepReport",
+           "MJCF_MAX_DEPTH",
            "MJCF_INTEGRATORS", "to_sdf", "write_sdf", "gazebo_chain", "gazebo_tree", "PointMass",
            "ExportError", "Tree", "as_tree"]
 

@@ -34,6 +34,7 @@ from flexchain.chain.chain import Body, Joint, Visual
 from flexchain.chain.tree import Tree, rpy_matrix
 from flexchain.description.actuator import PD
 from flexchain.errors import ExportError, SpecError
+from flexchain.export.mjcf_step import TIMESTEP_SAFETY, StepReport, choose_integrator, step_report
 from flexchain.export.source import as_tree
 from flexchain.io.atomic import write_text_atomic
 from flexchain.limits import Limits
@@ -43,15 +44,13 @@ from flexchain.validation import positive
 if TYPE_CHECKING:  # pragma: no cover
     import mujoco
 
-__all__ = ["to_mjcf", "write_mjcf", "mjcf_spec", "mjcf_model", "default_timestep",
-           "MJCF_MAX_DEPTH", "INTEGRATORS", "TIMESTEP_SAFETY"]
+__all__ = ["to_mjcf", "write_mjcf", "mjcf_spec", "mjcf_model", "mjcf_step_report",
+           "default_timestep", "MJCF_MAX_DEPTH", "INTEGRATORS", "TIMESTEP_SAFETY", "StepReport"]
 
 #: Deepest element nesting MuJoCo's XML parser accepts (tinyxml2's limit is 500, exclusive).
 MJCF_MAX_DEPTH = 499
-#: MuJoCo's integrators.
-INTEGRATORS = ("Euler", "RK4", "implicit", "implicitfast")
-#: Default time step as a fraction of the explicit stability limit 2/ω_max.
-TIMESTEP_SAFETY = 0.5
+#: MuJoCo's integrators (``discrete``: MuJoCo >= 3.13, implicit in the joint springs).
+INTEGRATORS = ("Euler", "RK4", "implicit", "implicitfast", "discrete")
 #: Mass given to a moving body that has inertia but no mass (MuJoCo refuses a massless moving
 #: body), kg; 1e-12 kg changes no printed digit of any result.
 MIN_MASS = 1e-12
@@ -318,22 +317,47 @@ class _Spec:
             act.forcerange = [-limit, limit]
 
 
-def _settings(tree: Tree, timestep: float | None, integrator: str) -> tuple[float, str]:
+def _settings(tree: Tree, timestep: float | None, integrator: str | None
+              ) -> tuple[float, str, StepReport]:
+    """(step s, integrator, report) of an export: ``integrator`` None picks by the step."""
+    if integrator is None:
+        integrator = choose_integrator(tree, timestep)
+    _check_integrator(integrator)
     if timestep is None:
-        step, limit = default_timestep(tree, integrator)
-        damped = " and damping" if integrator == "RK4" else ""
-        why = (f"timestep = {TIMESTEP_SAFETY:g} x the explicit stability limit {limit:.6g} s "
-               f"(2/omega_max, omega_max the highest natural frequency of the chain about its "
-               f"reference pose, from its springs{damped} and mass matrix): MuJoCo integrates "
-               "joint springs explicitly with every integrator (implicit and implicitfast are "
-               "implicit in velocity only, Euler in damping only), so larger steps diverge; the "
-               "margin covers the stiffening of large motions and gravity.")
-        return step, why
+        step = 0.001 if integrator == "discrete" else default_timestep(tree, integrator)[0]
+        return step, integrator, step_report(tree, step, integrator)
     try:
         step = positive("timestep", timestep)
     except SpecError as exc:
         raise ExportError(f"{exc} (s)") from None
-    return step, f"timestep = {step:.6g} s, given by the caller."
+    return step, integrator, step_report(tree, step, integrator)
+
+
+def _why(tree: Tree, timestep: float | None, report: StepReport) -> str:
+    """The comment that says where the step comes from and what it costs."""
+    if timestep is None and report.integrator != "discrete":
+        damped = " and damping" if report.integrator == "RK4" else ""
+        why = (f"timestep = {TIMESTEP_SAFETY:g} x the explicit stability limit "
+               f"{report.explicit_limit:.6g} s (2/omega_max, omega_max the highest natural "
+               f"frequency of the chain about its reference pose, from its springs{damped} and "
+               "mass matrix): MuJoCo integrates joint springs explicitly with Euler, implicit, "
+               "implicitfast and RK4, so larger steps diverge with them (integrator='discrete', "
+               "MuJoCo >= 3.13, is implicit in the springs); the margin covers the stiffening "
+               "of large motions and gravity.")
+    else:
+        why = "timestep given by the caller." if timestep is not None else "timestep 1 ms."
+    return f"{why} {report.summary()}"
+
+
+def mjcf_step_report(source: Any, *, timestep: float | None = None,
+                     integrator: str | None = None, name: str = "flexchain",
+                     limits: Limits | None = None) -> StepReport:
+    """What :func:`to_mjcf`'s step and integrator cost the chain (stability, first modes).
+
+    Same ``source``, ``timestep`` (s) and ``integrator`` as :func:`to_mjcf` (which writes
+    :meth:`StepReport.summary` into the file's comment); see :class:`StepReport`.
+    """
+    return _settings(as_tree(source, name, limits=limits), timestep, integrator)[2]
 
 
 def _check_integrator(integrator: str) -> None:
@@ -342,7 +366,7 @@ def _check_integrator(integrator: str) -> None:
                           + ", ".join(map(repr, INTEGRATORS)))
 
 
-def to_mjcf(source: Any, *, timestep: float | None = None, integrator: str = "implicitfast",
+def to_mjcf(source: Any, *, timestep: float | None = None, integrator: str | None = None,
             gravity: bool = True, contacts: bool = False, name: str = "flexchain",
             limits: Limits | None = None, actuators: Any = None) -> str:
     """MJCF text of a link, chain, loaded model or flexchain URDF.
@@ -353,9 +377,12 @@ def to_mjcf(source: Any, *, timestep: float | None = None, integrator: str = "im
         What to export (a URDF as a path or as text).
     timestep : float, optional
         MuJoCo time step, s. Default: half the explicit stability limit 2/ω_max of the chain
-        (the file says so in a comment).
-    integrator : {"implicitfast", "implicit", "Euler", "RK4"}
-        MuJoCo's integrator.
+        (1 ms with ``integrator="discrete"``). The file's comment says where it comes from and
+        what it costs (:func:`mjcf_step_report`: stability, first frequencies and damping).
+    integrator : {"implicitfast", "implicit", "Euler", "RK4", "discrete"}, optional
+        MuJoCo's integrator. Default: ``implicitfast`` when the step is within half the
+        explicit limit, else ``discrete`` (MuJoCo >= 3.13: implicit in the springs, stable at
+        any step with every segment kept; see :mod:`flexchain.export.mjcf_step`).
     gravity : bool
         Gravity (0, 0, −9.80665) m/s², or none.
     contacts : bool
@@ -381,9 +408,9 @@ def to_mjcf(source: Any, *, timestep: float | None = None, integrator: str = "im
     URDFError
         A URDF source that :func:`flexchain.read_urdf` refuses (larger than the cap, empty, ...).
     """
-    _check_integrator(integrator)
     tree = as_tree(source, name, limits=limits)
-    step, why = _settings(tree, timestep, integrator)
+    step, integrator, report = _settings(tree, timestep, integrator)
+    why = _why(tree, timestep, report)
     root = etree.Element("mujoco", model=tree.chain.name)
     root.append(etree.Comment(
         f" Generated by flexchain {__version__} from the chain {tree.chain.name!r} (SI units). "
@@ -435,7 +462,7 @@ def _import_mujoco() -> Any:
     return mujoco
 
 
-def mjcf_spec(source: Any, *, timestep: float | None = None, integrator: str = "implicitfast",
+def mjcf_spec(source: Any, *, timestep: float | None = None, integrator: str | None = None,
               gravity: bool = True, contacts: bool = False, name: str = "flexchain",
               limits: Limits | None = None, actuators: Any = None) -> mujoco.MjSpec:
     """The model of :func:`to_mjcf` built as a ``mujoco.MjSpec`` (no XML, so any N).
@@ -444,9 +471,13 @@ def mjcf_spec(source: Any, *, timestep: float | None = None, integrator: str = "
     of a chain deeper than :data:`MJCF_MAX_DEPTH` gives a file MuJoCo's parser cannot read.)
     """
     mujoco = _import_mujoco()
-    _check_integrator(integrator)
     tree = as_tree(source, name, limits=limits)
-    step, why = _settings(tree, timestep, integrator)
+    step, integrator, report = _settings(tree, timestep, integrator)
+    why = _why(tree, timestep, report)
+    if not hasattr(mujoco.mjtIntegrator, f"mjINT_{integrator.upper()}"):
+        raise ExportError(f"integrator = {integrator!r} needs MuJoCo >= 3.13 (this is "
+                          f"{mujoco.__version__}): upgrade MuJoCo, or pass a step within the "
+                          f"explicit limit {report.explicit_limit:.6g} s")
     spec = mujoco.MjSpec()
     spec.modelname = tree.chain.name
     spec.comment = why

@@ -1,0 +1,190 @@
+"""MuJoCo's time step for a chain: which integrator keeps it stable, and what that step costs.
+
+MuJoCo's ``Euler``, ``implicit`` and ``implicitfast`` integrate joint springs explicitly (they
+are implicit in velocity, or in damping, only), so a chain is stable only below its explicit
+limit 2/ω_max, which grows like N² (9.96 µs for the paper's link at N = 50). MuJoCo's
+``discrete`` integrator (MuJoCo >= 3.13) takes the velocity step in the metric M + hD + h²K:
+for joint springs and dampers it is the linearly implicit (backward) Euler step, stable at any
+step, so the chain keeps all its segments (the same statics, the same modes) at a 1 ms step.
+Its price is numerical damping and a frequency shift of each mode, known in closed form: a mode
+of continuous eigenvalue λ becomes z = 1/(1 − hλ) per step, i.e. the effective eigenvalue
+ln(z)/h, a damping ratio ≈ ωh/2 and a frequency error ≈ −(ωh)²/3 when ωh ≪ 1 (0.54 % damping and
+−0.004 % frequency for the paper link's first mode at 1 ms).
+
+The alternatives measured (``benchmarks/bench_mujoco.py``): fewer segments with an explicit-spring
+integrator (the same physics at lower N, first-frequency error O(1/N²); the paper link needs
+N <= 7 for 1 ms, 1 % on the first mode at N = 5, and that error is in the statics too) and added
+armature (lowers ω_max only by adding inertia that changes every mode). :func:`step_report`
+states the cost of the choice for the chain's first modes.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg
+
+from flexchain.chain.tree import Tree
+
+__all__ = ["StepReport", "step_report", "choose_integrator", "EXPLICIT_SPRINGS",
+           "TIMESTEP_SAFETY"]
+
+#: MuJoCo's integrators that integrate joint springs explicitly.
+EXPLICIT_SPRINGS = ("Euler", "implicit", "implicitfast", "RK4")
+#: Default time step as a fraction of the explicit stability limit 2/ω_max.
+TIMESTEP_SAFETY = 0.5
+
+
+@dataclass(frozen=True)
+class StepReport:
+    """What a MuJoCo time step and integrator do to a chain's first modes (SI units).
+
+    Attributes
+    ----------
+    timestep : float
+        MuJoCo's step, s.
+    integrator : str
+        MuJoCo's integrator.
+    explicit_limit : float
+        The chain's explicit stability limit 2/ω_max about q = 0, s (inf without springs).
+    stable : bool
+        Every mode of the linearized step decays or keeps its amplitude.
+    frequencies : tuple of float
+        The chain's first natural frequencies |λ|/2π (springs and dampers, about q = 0, no
+        gravity, driven joints free), Hz: flexchain's model at its full N.
+    mujoco_frequencies : tuple of float
+        The same modes' frequencies in MuJoCo's linearized step, Hz (nan for an unstable mode).
+    damping_ratios, mujoco_damping_ratios : tuple of float
+        The modes' damping ratios, the chain's and MuJoCo's step's (numerical damping added).
+    tip_deflection_error : float
+        Relative change of the static tip deflection: 0, the MJCF keeps every segment and a
+        step's fixed point is the static equilibrium whatever the step.
+    """
+
+    timestep: float
+    integrator: str
+    explicit_limit: float
+    stable: bool
+    frequencies: tuple[float, ...]
+    mujoco_frequencies: tuple[float, ...]
+    damping_ratios: tuple[float, ...]
+    mujoco_damping_ratios: tuple[float, ...]
+    tip_deflection_error: float = 0.0
+
+    @property
+    def frequency_errors(self) -> tuple[float, ...]:
+        """Relative frequency error of each mode, MuJoCo's step against flexchain's chain."""
+        return tuple(m / f - 1.0 for m, f in zip(self.mujoco_frequencies, self.frequencies,
+                                                   strict=True))
+
+    def summary(self) -> str:
+        """One paragraph: the step, its stability and its cost on the first modes."""
+        head = (f"timestep = {self.timestep:.6g} s, integrator = {self.integrator} (explicit "
+                f"spring limit 2/omega_max = {self.explicit_limit:.6g} s)")
+        if not self.stable:
+            return (f"{head}: UNSTABLE, MuJoCo's {self.integrator} integrates the joint "
+                    "springs explicitly; use integrator='discrete' (MuJoCo >= 3.13) or a step "
+                    "below the limit.")
+        modes = "; ".join(
+            f"mode {k + 1}: {f:.6g} Hz -> {m:.6g} Hz ({e:+.3%}), damping ratio "
+            f"{z:.3g} -> {mz:.3g}"
+            for k, (f, m, e, z, mz) in enumerate(zip(
+                self.frequencies, self.mujoco_frequencies, self.frequency_errors,
+                self.damping_ratios, self.mujoco_damping_ratios, strict=True)))
+        return (f"{head}: stable; all segments kept, tip deflection error "
+                f"{self.tip_deflection_error:.3g}; against flexchain (linear, about q = 0, no "
+                f"gravity, driven joints free): {modes or 'no flexible mode'}.")
+
+
+def choose_integrator(tree: Tree, timestep: float | None) -> str:
+    """``implicitfast`` when ``timestep`` (s) is None or within TIMESTEP_SAFETY × the chain's
+    explicit limit 2/ω_max, else ``discrete`` (implicit in the springs, stable at any step)."""
+    if timestep is None:
+        return "implicitfast"
+    limit, _ = tree.critical_time_step()
+    return "implicitfast" if timestep <= TIMESTEP_SAFETY * limit else "discrete"
+
+
+#: Largest joint count whose report uses the exact damped step (a 2n × 2n eigenproblem); above
+#: it, each undamped mode with its modal damping ratio φᵀDφ/(2ω) (exact for proportional damping).
+EXACT_UP_TO = 400
+
+
+def _step_matrix(mass: np.ndarray, k: np.ndarray, d: np.ndarray, h: float,
+                 integrator: str) -> tuple[np.ndarray, np.ndarray]:
+    """(continuous A, MuJoCo's linearized step S) of M q̈ + D q̇ + K q = 0, state (q, q̇)."""
+    n = k.size
+    minv_k, minv_d = np.linalg.solve(mass, np.diag(k)), np.linalg.solve(mass, np.diag(d))
+    a = np.block([[np.zeros((n, n)), np.eye(n)], [-minv_k, -minv_d]])
+    if integrator == "discrete":      # backward Euler: (M + hD + h²K) v⁺ = M v − hK q
+        return a, np.linalg.inv(np.eye(2 * n) - h * a)
+    if integrator == "RK4":
+        x = h * a
+        x2 = x @ x
+        return a, np.eye(2 * n) + x + x2 / 2 + x2 @ x / 6 + x2 @ x2 / 24
+    # semi-implicit Euler, damping implicit: (M + hD) v⁺ = (M + hD) v + h(−Kq − Dv), q⁺ = q + h v⁺
+    hat_k = np.linalg.solve(mass + h * np.diag(d), np.diag(k))
+    hat_m = np.linalg.solve(mass + h * np.diag(d), mass)
+    v_row = np.hstack([-h * hat_k, hat_m])
+    return a, np.vstack([np.hstack([np.eye(n), np.zeros((n, n))]) + h * v_row, v_row])
+
+
+def _modal(w: float, zeta: float) -> complex:
+    """A mode's continuous eigenvalue (positive imaginary part) from ω (rad/s) and ζ."""
+    return complex(-zeta * w, w * math.sqrt(max(1.0 - zeta**2, 0.0)))
+
+
+def _oscillating(values: np.ndarray, skip: int, count: int | None) -> np.ndarray:
+    """The eigenvalues of positive imaginary part (one of each pair), lowest |·| first, past
+    the ``skip`` rigid modes' zeros."""
+    values = values[np.argsort(np.abs(values))][2 * skip:]
+    values = values[values.imag > 0]
+    return values if count is None else values[:count]
+
+
+def step_report(tree: Tree, timestep: float, integrator: str, count: int = 3) -> StepReport:
+    """The :class:`StepReport` of ``tree`` at ``timestep`` (s) with MuJoCo's ``integrator``.
+
+    The chain's linear dynamics about q = 0 (no gravity) come from its joint-space mass matrix,
+    springs and dampers (:meth:`Tree.mass_matrix`); MuJoCo's step of it is the linear map of
+    its integrator (backward Euler for ``discrete``; semi-implicit Euler, implicit in the
+    damping, for the others but RK4), whose eigenvalues z give each mode's ln(z)/h. Chains of
+    more than :data:`EXACT_UP_TO` joints use their undamped modes with modal damping.
+    """
+    h = timestep
+    limit, _ = tree.critical_time_step(damped=(integrator == "RK4"))
+    k = tree.stiffness()
+    d = np.array([j.damping for j in tree.movable])
+    if not np.any(k > 0):
+        return StepReport(h, integrator, limit, True, (), (), (), ())
+    rigid = int(np.count_nonzero(k == 0.0))   # diag(k) has rank #springs: as many rigid modes
+    mass = tree.mass_matrix()
+    if k.size <= EXACT_UP_TO:
+        a, step = _step_matrix(mass, k, d, h, integrator)
+        lam = _oscillating(np.linalg.eigvals(a), rigid, count)
+        z_all = np.linalg.eigvals(step)
+        stable = bool(np.abs(z_all).max() <= 1.0 + 1e-9)
+        s = _oscillating(np.log(z_all.astype(complex)) / h, rigid, count)
+    else:
+        w2, phi = scipy.linalg.eigh(np.diag(k), mass)
+        w = np.sqrt(np.clip(w2, 0.0, None))[rigid:]
+        zeta = (np.einsum("ij,i,ij->j", phi, d, phi)[rigid:] / (2.0 * w))
+        lam_all = np.array([_modal(wi, zi) for wi, zi in zip(w, zeta, strict=True)])
+        zs = [np.linalg.eigvals(_step_matrix(np.eye(1), np.array([wi**2]),
+                                             np.array([2 * zi * wi]), h, integrator)[1])
+              for wi, zi in zip(w, zeta, strict=True)]
+        stable = bool(max(np.abs(z).max() for z in zs) <= 1.0 + 1e-9)
+        lam = lam_all[:count]
+        s = np.array([np.log(z[np.argmax(z.imag)].astype(complex)) / h for z in zs[:count]])
+    ok = stable and s.size == lam.size
+
+    def ratio(x: np.ndarray) -> tuple[float, ...]:
+        return tuple(float(v) if abs(v) > 1e-9 else 0.0 for v in -x.real / np.abs(x))
+
+    return StepReport(h, integrator, limit, stable,
+                      tuple(float(v) for v in np.abs(lam) / (2 * math.pi)),
+                      tuple(float(v) for v in np.abs(s) / (2 * math.pi)) if ok
+                      else (math.nan,) * lam.size,
+                      ratio(lam), ratio(s) if ok else (math.nan,) * lam.size)
