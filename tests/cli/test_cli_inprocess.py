@@ -119,8 +119,9 @@ def _check_mjcf(root: etree._Element, length: float, n: int, tip: float, damping
 def test_export_mjcf_writes_the_springs_masses_and_options(tmp_path, capsys) -> None:
     urdf = _generate(tmp_path, capsys)
     out = tmp_path / "a.xml"
-    line = _run(capsys, "export", urdf, "--format", "mjcf", "-o", out)
-    assert line == f"wrote {out} (mjcf, {N} joints, mass {MU * L + TIP:.6g} kg)\n"
+    line, step = _run(capsys, "export", urdf, "--format", "mjcf", "-o", out).splitlines()
+    assert line == f"wrote {out} (mjcf, {N} joints, mass {MU * L + TIP:.6g} kg)"
+    assert step.startswith("timestep = ") and "integrator = implicitfast" in step
     root = _xml(out)
     _check_mjcf(root, L, N, TIP, DAMP)
     opt = root.find("option")
@@ -149,8 +150,8 @@ def test_export_from_a_toml_spec_uses_the_spec(tmp_path, capsys) -> None:
                     f'[link]\nsegments = 2\ntip_mass = 0.0\njoint_damping = 0.02\n')
     for fmt in ("mjcf", "sdf", "urdf"):
         out = tmp_path / f"spec.{fmt}"
-        line = _run(capsys, "export", spec, "--format", fmt, "-o", out)
-        assert line == f"wrote {out} ({fmt}, 2 joints, mass {MU * 0.3:.6g} kg)\n"
+        line = _run(capsys, "export", spec, "--format", fmt, "-o", out).splitlines()[0]
+        assert line == f"wrote {out} ({fmt}, 2 joints, mass {MU * 0.3:.6g} kg)"
     _check_mjcf(_xml(tmp_path / "spec.mjcf"), 0.3, 2, 0.0, 0.02)
     sdf = _xml(tmp_path / "spec.sdf")
     k = [float(j.findtext("axis/dynamics/spring_stiffness")) for j in sdf.iter("joint")
@@ -219,9 +220,13 @@ def test_export_of_a_spliced_robot_names_what_is_left_out(tmp_path, capsys) -> N
          "--width", W, "--thickness", T, "--segments", N, "--keep-visuals", "-o", spliced)
     mass = ROBOT_MASS - ARM_MASS + MU * SPAN
     out = tmp_path / "r.xml"
-    line = _run(capsys, "export", spliced, "--format", "mjcf", "-o", out)
-    assert line == (f"wrote {out} (mjcf, {N + 3} joints, mass {mass:.6g} kg; not exported: "
-                    "1 mesh visuals/collisions, position limits of 3 driven joints (j1, j2, side))\n")
+    line = _run(capsys, "export", spliced, "--format", "mjcf", "-o", out).splitlines()[0]
+    assert line == f"wrote {out} (mjcf, {N + 3} joints, mass {mass:.6g} kg)"
+    # MJCF keeps the STL mesh (beside the URDF) and the driven joints' limits
+    assert [m.get("file") for m in _xml(out).iter("mesh")] == [str(tmp_path / "arm.stl")]
+    assert {j.get("name"): j.get("range") for j in _xml(out).iter("joint")
+            if j.get("limited") == "true"} == {"j1": "-2.0 2.0", "j2": "-2.0 2.0",
+                                               "side": "-2.0 2.0"}
     k = {j.get("name"): float(j.get("stiffness", 0.0)) for j in _xml(out).iter("joint")}
     assert k == pytest.approx({"j1": 0.0, "j2": 0.0, "side": 0.0,
                                **{f"flex_j{i}": EI / (SPAN / N) for i in range(1, N + 1)}},

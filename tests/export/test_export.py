@@ -262,20 +262,23 @@ def test_export_from_urdf_and_model_equal_from_spec(kind: str, tmp_path: Path) -
         assert 'rgba="0.27 0.51 0.71 1.0"' in fc.to_mjcf(src)
         assert "<diffuse>0.27 0.51 0.71 1</diffuse>" in fc.to_sdf(src)
 
-def test_unexported_features_name_mimic_couplings_and_mjcf_limits() -> None:
-    # MJCF joints stay unlimited (as in flexchain's dynamics); SDF carries the <limit>s
+def test_unexported_features_name_mimic_couplings_and_unreadable_meshes() -> None:
+    # MJCF keeps limits and mimic couplings (equality constraints), and STL/OBJ/MSH meshes
     from flexchain.io.urdf_tree import unexported_features
     from flexchain.io.spec import load_spec
 
     text = fc.urdf_string(load_spec(REPO / "examples" / "two_link_arm.toml"))
-    limits = "position limits of 2 driven joints (shoulder, elbow)"
-    assert unexported_features(text, "mjcf") == (limits,)
+    assert unexported_features(text, "mjcf") == ()
     assert unexported_features(text, "sdf") == ()
     text = text.replace('<joint name="elbow" type="revolute">',
                         '<joint name="elbow" type="revolute"><mimic joint="shoulder"/>')
     mimic = "the mimic coupling of 1 joints (elbow: written as independent driven joints)"
-    assert unexported_features(text, "mjcf") == (limits, mimic)
+    assert unexported_features(text, "mjcf") == ()
     assert unexported_features(text, "sdf") == (mimic,)
+    for mesh, left in (("a.stl", ()), ("a.dae", ("1 mesh visuals/collisions in a format "
+                                                 "MuJoCo does not read",))):
+        shaped = text.replace("<geometry>", f'<geometry><mesh filename="{mesh}"/>', 1)
+        assert unexported_features(shaped, "mjcf") == left
     # any other format is refused, not answered as SDF
     for fmt in ("urdf", "MJCF", "", None, 3):
         with pytest.raises(fc.errors.SpecError) as info:
@@ -613,8 +616,9 @@ def test_cli_export_of_a_spliced_ur5(mujoco: Any, tmp_path: Path,
     xml = tmp_path / "ur5.xml"
     assert main(["export", str(path), "--format", "mjcf", "-o", str(xml)]) == 0
     out = capsys.readouterr().out
-    assert "not exported: 12 mesh visuals/collisions" in out
-    assert "position limits of 6 driven joints" in out and "elbow_joint" in out
+    assert ("not exported: 12 mesh visuals/collisions not found or in a format MuJoCo does not "
+            "read") in out                       # without --package-dir
+    assert "position limits" not in out       # kept
     m = mujoco.MjModel.from_xml_path(str(xml))
     fm = res.load()
     assert m.nv == fm.nv == 10 and m.nu == 6 and m.ngeom == 6   # flexchain's base, clamp, 4 segments

@@ -69,12 +69,23 @@ def cmd_export(a: argparse.Namespace) -> int:
                    else Path(a.source))
     tree = export.as_tree(source, limits=limits)
     step_note = ""
+    left_out: tuple[str, ...] = ()
     if a.format == "mjcf":
+        from flexchain.export.mjcf_robot import robot_features
+
+        package_dirs = getattr(a, "package_dir", None)
         text = export.to_mjcf(source if isinstance(source, Path) else tree,
                               timestep=a.timestep, integrator=a.integrator,
-                              gravity=not a.no_gravity, contacts=a.contacts, limits=limits)
+                              gravity=not a.no_gravity, contacts=a.contacts, limits=limits,
+                              package_dirs=package_dirs)
         step_note = "\n" + export.mjcf_step_report(tree, timestep=a.timestep,
                                                    integrator=a.integrator).summary()
+        driven = {j.name for j in tree.movable if j.role == "actuated"}
+        skipped = robot_features(source, driven, limits=limits,
+                                 package_dirs=package_dirs).skipped
+        if skipped:
+            left_out = (f"{len(skipped)} mesh visuals/collisions not found or in a format "
+                        "MuJoCo does not read",)
     elif a.format == "sdf":
         text = export.to_sdf(tree, world=a.world is not False)
     else:
@@ -83,8 +94,7 @@ def cmd_export(a: argparse.Namespace) -> int:
                                      "URDF writer cannot render from a URDF read back (a "
                                      "spliced robot's URDF already is the URDF: use it as is)")
         text = urdf_string(tree.chain, world=bool(a.world), gazebo=a.gazebo)
-    left_out: tuple[str, ...] = ()
-    if a.format != "urdf":
+    if a.format == "sdf":
         from flexchain.io.urdf_tree import unexported_features
 
         left_out = unexported_features(a.source if isinstance(source, Path)

@@ -182,6 +182,9 @@ def build_parser() -> argparse.ArgumentParser:
                     choices=("implicitfast", "implicit", "Euler", "RK4", "discrete"),
                     help="MJCF integrator (default: implicitfast within half the explicit "
                          "limit, else discrete: MuJoCo >= 3.13, implicit in the springs)")
+    ex.add_argument("--package-dir", action="append", metavar="DIR",
+                    help="MJCF: folder holding the packages of a robot's package:// meshes "
+                         "(repeatable); STL/OBJ/MSH meshes found are written")
     ex.add_argument("--no-gravity", action="store_true",
                     help="MJCF without gravity (default 9.80665 m/s^2 along -z)")
     ex.add_argument("--contacts", action="store_true",

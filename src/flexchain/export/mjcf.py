@@ -24,16 +24,20 @@ from __future__ import annotations
 import math
 import os
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Protocol
+from typing import TYPE_CHECKING, Any
 
-import numpy as np
 from lxml import etree
 
 from flexchain._version import __version__
-from flexchain.chain.chain import Body, Joint, Visual
-from flexchain.chain.tree import Tree, rpy_matrix
+from flexchain.chain.chain import Body
+from flexchain.chain.tree import Tree
 from flexchain.description.actuator import PD
 from flexchain.errors import ExportError, SpecError
+from flexchain.export.mjcf_backends import Backend, SpecBackend, XmlBackend
+from flexchain.export.mjcf_backends import num as _num
+from flexchain.export.mjcf_backends import nums as _nums
+from flexchain.export.mjcf_backends import quat as _quat
+from flexchain.export.mjcf_robot import RobotFeatures, add_to_spec, add_to_xml, robot_features
 from flexchain.export.mjcf_step import TIMESTEP_SAFETY, StepReport, choose_integrator, step_report
 from flexchain.export.source import as_tree
 from flexchain.io.atomic import write_text_atomic
@@ -59,36 +63,6 @@ MIN_MASS = 1e-12
 #: it changes flexchain's frequencies and deflections by < 1e-9 relative.
 MIN_INERTIA = 1e-12
 
-_RGBA = {"flexchain_beam": (0.27, 0.51, 0.71, 1.0), "flexchain_clamp": (0.25, 0.25, 0.28, 1.0),
-         "flexchain_payload": (0.93, 0.53, 0.13, 1.0)}
-
-
-def _rgba(material: str) -> tuple[float, float, float, float]:
-    """Colour of a flexchain material, whatever its prefix (``upper_flexchain_beam``); grey else."""
-    return next((c for key, c in _RGBA.items() if material.endswith(key)), (0.6, 0.6, 0.6, 1.0))
-
-
-def _num(x: float) -> str:
-    value = float(x)
-    if not math.isfinite(value):
-        raise ExportError(f"refusing to write a non-finite number ({value}) into MJCF")
-    return repr(value + 0.0)
-
-
-def _nums(values: Any) -> str:
-    return " ".join(_num(v) for v in values)
-
-
-def _quat(rot: np.ndarray) -> tuple[float, float, float, float] | None:
-    """MuJoCo quaternion (w, x, y, z) of a rotation, or None for the identity."""
-    if np.allclose(rot, np.eye(3), rtol=0.0, atol=1e-15):
-        return None
-    from scipy.spatial.transform import Rotation  # imported only when needed (import cost)
-
-    x, y, z, w = Rotation.from_matrix(rot).as_quat()
-    return (float(w), float(x), float(y), float(z))
-
-
 def default_timestep(tree: Tree, integrator: str = "implicitfast") -> tuple[float, float]:
     """(time step s, explicit limit s): TIMESTEP_SAFETY × the chain's explicit limit about q = 0.
 
@@ -102,31 +76,6 @@ def default_timestep(tree: Tree, integrator: str = "implicitfast") -> tuple[floa
     if not math.isfinite(limit):
         return 0.002, limit
     return TIMESTEP_SAFETY * limit, limit
-
-
-class _Backend(Protocol):
-    def body(self, parent: Any, name: str, pos: Any, quat: Any) -> Any: ...
-    def inertial(self, body: Any, mass: float, com: Any, inertia: Any) -> None: ...
-    def joint(self, body: Any, joint: Joint, armature: float) -> None: ...
-    def geom(self, body: Any, name: str, visual: Visual, contacts: bool) -> None: ...
-    def site(self, body: Any, name: str) -> None: ...
-    def motor(self, joint: str) -> None: ...
-    def pd(self, pd: PD) -> None: ...
-
-
-def _geom_size(v: Visual) -> list[float]:
-    if v.shape == "box":
-        return [s / 2 for s in v.size]
-    if v.shape == "cylinder":
-        return [v.size[0], v.size[1] / 2]
-    return [v.size[0]]
-
-
-def _pd_law(pd: PD) -> tuple[float, list[float], float]:
-    """(gain, affine bias [b0, b1, b2], force limit) of MuJoCo's general actuator for ``pd``:
-    force = gain·ctrl + b0 + b1·q + b2·q̇, clamped to ±limit (N·m)."""
-    _, vs, ff = pd.setpoint(0.0)
-    return pd.kp, [pd.kd * vs + ff, -pd.kp, -pd.kd], pd.torque_limit
 
 
 def _check_actuators(tree: Tree, source: Any, actuators: Any) -> dict[str, PD]:
@@ -147,7 +96,7 @@ def _check_actuators(tree: Tree, source: Any, actuators: Any) -> dict[str, PD]:
     return out
 
 
-def _walk(tree: Tree, backend: _Backend, world: Any, contacts: bool,
+def _walk(tree: Tree, backend: Backend, world: Any, contacts: bool,
           pds: dict[str, PD] | None = None) -> None:
     """Emit every body, joint, geom, site and actuator of ``tree`` through ``backend``."""
     bodies = tree.bodies
@@ -190,133 +139,6 @@ def _walk(tree: Tree, backend: _Backend, world: Any, contacts: bool,
             backend.motor(j.name)
 
 
-class _Xml:
-    def __init__(self, root: etree._Element) -> None:
-        self.root = root
-        self.actuator: etree._Element | None = None
-
-    def body(self, parent: etree._Element, name: str, pos: Any, quat: Any) -> etree._Element:
-        el = etree.SubElement(parent, "body", name=name, pos=_nums(pos))
-        if quat is not None:
-            el.set("quat", _nums(quat))
-        return el
-
-    def inertial(self, body: etree._Element, mass: float, com: Any, inertia: Any) -> None:
-        attrs = {"pos": _nums(com), "mass": _num(mass)}
-        if any(inertia[3:]):
-            attrs["fullinertia"] = _nums(inertia)
-        else:
-            attrs["diaginertia"] = _nums(inertia[:3])
-        el = etree.Element("inertial", **attrs)
-        body.insert(0, el)
-
-    def joint(self, body: etree._Element, j: Joint, armature: float) -> None:
-        kind = "slide" if getattr(j, "kind", "revolute") == "prismatic" else "hinge"
-        attrs = {"name": j.name, "type": kind, "axis": _nums(j.axis),
-                 "stiffness": _num(j.stiffness), "springref": _num(j.reference),
-                 "damping": _num(j.damping), "limited": "false"}
-        if armature:
-            attrs["armature"] = _num(armature)
-        etree.SubElement(body, "joint", **attrs)
-
-    def geom(self, body: etree._Element, name: str, v: Visual, contacts: bool) -> None:
-        attrs = {"name": name, "type": v.shape, "size": _nums(_geom_size(v)),
-                 "pos": _nums(v.origin), "rgba": _nums(_rgba(v.material))}
-        quat = _quat(rpy_matrix(v.rpy))
-        if quat is not None:
-            attrs["quat"] = _nums(quat)
-        if not (contacts and v.collision):
-            attrs["contype"], attrs["conaffinity"] = "0", "0"
-        etree.SubElement(body, "geom", **attrs)
-
-    def site(self, body: etree._Element, name: str) -> None:
-        etree.SubElement(body, "site", name=name, pos="0 0 0", size="0.005")
-
-    def motor(self, joint: str) -> None:
-        if self.actuator is None:
-            self.actuator = etree.SubElement(self.root, "actuator")
-        etree.SubElement(self.actuator, "motor", name=joint, joint=joint, gear="1")
-
-    def pd(self, pd: PD) -> None:
-        if self.actuator is None:
-            self.actuator = etree.SubElement(self.root, "actuator")
-        gain, bias, limit = _pd_law(pd)
-        attrs = {"name": pd.joint, "joint": pd.joint, "gear": "1", "gaintype": "fixed",
-                 "gainprm": _num(gain), "biastype": "affine", "biasprm": _nums(bias),
-                 "ctrllimited": "false"}
-        if math.isfinite(limit):
-            attrs["forcelimited"], attrs["forcerange"] = "true", _nums((-limit, limit))
-        etree.SubElement(self.actuator, "general", **attrs)
-
-
-class _Spec:
-    def __init__(self, spec: mujoco.MjSpec, mujoco: Any) -> None:
-        self.spec, self.mj = spec, mujoco
-        # MuJoCo 4 made joint stiffness and damping small arrays (polynomial coefficients).
-        probe = mujoco.MjSpec().worldbody.add_body().add_joint()
-        self.vector_k = np.ndim(probe.stiffness) > 0
-        self.vector_d = np.ndim(probe.damping) > 0
-
-    def body(self, parent: Any, name: str, pos: Any, quat: Any) -> Any:
-        b = parent.add_body(name=name, pos=list(pos))
-        if quat is not None:
-            b.quat = list(quat)
-        return b
-
-    def inertial(self, body: Any, mass: float, com: Any, inertia: Any) -> None:
-        body.explicitinertial = True
-        body.mass = float(mass)
-        body.ipos = list(com)
-        if any(inertia[3:]):
-            body.fullinertia = list(inertia)
-        else:
-            body.inertia = list(inertia[:3])
-
-    def joint(self, body: Any, j: Joint, armature: float) -> None:
-        kind = (self.mj.mjtJoint.mjJNT_SLIDE if getattr(j, "kind", "revolute") == "prismatic"
-                else self.mj.mjtJoint.mjJNT_HINGE)
-        body.add_joint(name=j.name, type=kind, axis=list(j.axis),
-                       stiffness=[float(j.stiffness), 0.0, 0.0] if self.vector_k
-                       else float(j.stiffness),
-                       springref=float(j.reference),
-                       damping=[float(j.damping), 0.0, 0.0] if self.vector_d
-                       else float(j.damping),
-                       armature=float(armature),
-                       limited=self.mj.mjtLimited.mjLIMITED_FALSE)
-
-    def geom(self, body: Any, name: str, v: Visual, contacts: bool) -> None:
-        kind = {"box": self.mj.mjtGeom.mjGEOM_BOX, "cylinder": self.mj.mjtGeom.mjGEOM_CYLINDER,
-                "sphere": self.mj.mjtGeom.mjGEOM_SPHERE}[v.shape]
-        size = (_geom_size(v) + [0.0, 0.0])[:3]
-        g = body.add_geom(name=name, type=kind, size=size, pos=list(v.origin),
-                          rgba=list(_rgba(v.material)))
-        quat = _quat(rpy_matrix(v.rpy))
-        if quat is not None:
-            g.quat = list(quat)
-        if not (contacts and v.collision):
-            g.contype, g.conaffinity = 0, 0
-
-    def site(self, body: Any, name: str) -> None:
-        body.add_site(name=name, pos=[0.0, 0.0, 0.0], size=[0.005, 0.005, 0.005])
-
-    def motor(self, joint: str) -> None:
-        act = self.spec.add_actuator(name=joint, target=joint,
-                                     trntype=self.mj.mjtTrn.mjTRN_JOINT)
-        act.set_to_motor()
-
-    def pd(self, pd: PD) -> None:
-        mj = self.mj
-        act = self.spec.add_actuator(name=pd.joint, target=pd.joint, trntype=mj.mjtTrn.mjTRN_JOINT)
-        gain, bias, limit = _pd_law(pd)
-        act.gaintype, act.biastype = mj.mjtGain.mjGAIN_FIXED, mj.mjtBias.mjBIAS_AFFINE
-        act.gainprm = [gain] + [0.0] * 9
-        act.biasprm = bias + [0.0] * 7
-        act.ctrllimited = mj.mjtLimited.mjLIMITED_FALSE
-        if math.isfinite(limit):
-            act.forcelimited = mj.mjtLimited.mjLIMITED_TRUE
-            act.forcerange = [-limit, limit]
-
-
 def _settings(tree: Tree, timestep: float | None, integrator: str | None
               ) -> tuple[float, str, StepReport]:
     """(step s, integrator, report) of an export: ``integrator`` None picks by the step."""
@@ -331,6 +153,12 @@ def _settings(tree: Tree, timestep: float | None, integrator: str | None
     except SpecError as exc:
         raise ExportError(f"{exc} (s)") from None
     return step, integrator, step_report(tree, step, integrator)
+
+
+def _features(tree: Tree, source: Any, limits: Limits | None,
+              package_dirs: Any) -> RobotFeatures:
+    driven = {j.name for j in tree.movable if j.role == "actuated"}
+    return robot_features(source, driven, limits=limits, package_dirs=package_dirs)
 
 
 def _why(tree: Tree, timestep: float | None, report: StepReport) -> str:
@@ -368,7 +196,8 @@ def _check_integrator(integrator: str) -> None:
 
 def to_mjcf(source: Any, *, timestep: float | None = None, integrator: str | None = None,
             gravity: bool = True, contacts: bool = False, name: str = "flexchain",
-            limits: Limits | None = None, actuators: Any = None) -> str:
+            limits: Limits | None = None, actuators: Any = None,
+            package_dirs: Any = None) -> str:
     """MJCF text of a link, chain, loaded model or flexchain URDF.
 
     Parameters
@@ -394,6 +223,11 @@ def to_mjcf(source: Any, *, timestep: float | None = None, integrator: str | Non
     actuators : sequence of flexchain.PD, optional
         PD actuators to write as ``general`` actuators in place of their joints' motors
         (default: the source's ``actuators``, a :class:`~flexchain.FlexModel`'s; ``()``: none).
+    package_dirs : sequence of path, optional
+        Folders holding the packages of a robot URDF's ``package://`` meshes. A URDF source
+        (a path, its text, a model loaded from one) keeps its meshes, its driven joints'
+        position limits and its mimic joints (as equality constraints): see
+        :mod:`flexchain.export.mjcf_robot`.
 
     Returns
     -------
@@ -410,7 +244,8 @@ def to_mjcf(source: Any, *, timestep: float | None = None, integrator: str | Non
     """
     tree = as_tree(source, name, limits=limits)
     step, integrator, report = _settings(tree, timestep, integrator)
-    why = _why(tree, timestep, report)
+    features = _features(tree, source, limits, package_dirs)
+    why = f"{_why(tree, timestep, report)} {features.note()}".rstrip()
     root = etree.Element("mujoco", model=tree.chain.name)
     root.append(etree.Comment(
         f" Generated by flexchain {__version__} from the chain {tree.chain.name!r} (SI units). "
@@ -422,8 +257,9 @@ def to_mjcf(source: Any, *, timestep: float | None = None, integrator: str | Non
     etree.SubElement(root, "option", timestep=_num(step), integrator=integrator,
                      gravity=_nums(g))
     world = etree.SubElement(root, "worldbody")
-    backend = _Xml(root)
+    backend = XmlBackend(root)
     _walk(tree, backend, world, contacts, _check_actuators(tree, source, actuators))
+    add_to_xml(root, features, contacts, step)
     depth = _depth(root)
     if depth > MJCF_MAX_DEPTH:
         movable = len(tree.movable)
@@ -464,7 +300,8 @@ def _import_mujoco() -> Any:
 
 def mjcf_spec(source: Any, *, timestep: float | None = None, integrator: str | None = None,
               gravity: bool = True, contacts: bool = False, name: str = "flexchain",
-              limits: Limits | None = None, actuators: Any = None) -> mujoco.MjSpec:
+              limits: Limits | None = None, actuators: Any = None,
+              package_dirs: Any = None) -> mujoco.MjSpec:
     """The model of :func:`to_mjcf` built as a ``mujoco.MjSpec`` (no XML, so any N).
 
     Same parameters as :func:`to_mjcf`; compile it with ``spec.compile()``. (``spec.to_xml()``
@@ -473,7 +310,8 @@ def mjcf_spec(source: Any, *, timestep: float | None = None, integrator: str | N
     mujoco = _import_mujoco()
     tree = as_tree(source, name, limits=limits)
     step, integrator, report = _settings(tree, timestep, integrator)
-    why = _why(tree, timestep, report)
+    features = _features(tree, source, limits, package_dirs)
+    why = f"{_why(tree, timestep, report)} {features.note()}".rstrip()
     if not hasattr(mujoco.mjtIntegrator, f"mjINT_{integrator.upper()}"):
         raise ExportError(f"integrator = {integrator!r} needs MuJoCo >= 3.13 (this is "
                           f"{mujoco.__version__}): upgrade MuJoCo, or pass a step within the "
@@ -487,8 +325,9 @@ def mjcf_spec(source: Any, *, timestep: float | None = None, integrator: str | N
     spec.option.timestep = step
     spec.option.integrator = getattr(mujoco.mjtIntegrator, f"mjINT_{integrator.upper()}")
     spec.option.gravity = [0.0, 0.0, -STANDARD_GRAVITY if gravity else 0.0]
-    _walk(tree, _Spec(spec, mujoco), spec.worldbody, contacts,
+    _walk(tree, SpecBackend(spec, mujoco), spec.worldbody, contacts,
           _check_actuators(tree, source, actuators))
+    add_to_spec(spec, mujoco, features, contacts, step)
     return spec
 
 

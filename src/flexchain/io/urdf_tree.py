@@ -200,9 +200,10 @@ def unexported_features(source: str | os.PathLike[str], fmt: str = "mjcf", *,
     The exporters carry over bodies (mass, centre of mass, inertia), joints (origin, axis,
     spring, reference, damping) and box/cylinder/sphere shapes; SDF also each joint's
     ``<limit>`` (position, effort and velocity limits). A robot spliced from a real URDF usually
-    also has mesh shapes and position limits on its driven joints: meshes are not written, nor
-    (in MJCF, whose joints stay unlimited as in flexchain's dynamics) the limits; mimic
-    couplings become independent driven joints in both.
+    also has mesh shapes, position limits on its driven joints and mimic joints: MJCF keeps the
+    limits, the mimic couplings (equality constraints) and the meshes MuJoCo reads (STL, OBJ,
+    MSH; see :mod:`flexchain.export.mjcf_robot`); SDF leaves out the meshes and makes mimic
+    joints independent driven joints.
 
     Parameters
     ----------
@@ -227,18 +228,18 @@ def unexported_features(source: str | os.PathLike[str], fmt: str = "mjcf", *,
     if not isinstance(fmt, str) or fmt not in ("mjcf", "sdf"):
         raise SpecError("fmt", fmt, "'mjcf' or 'sdf'")
     text = urdf_text(source, limits)
-    root, springs = parse_xml(text), read_urdf(text, limits=limits).stiffness
+    read_urdf(text, limits=limits)          # refuses what the exporters would refuse
+    root = parse_xml(text)
     out = []
-    meshes = len(root.findall("link/visual/geometry/mesh")) + len(
-        root.findall("link/collision/geometry/mesh"))
+    meshes = [str(el.get("filename", "")) for kind in ("visual", "collision")
+              for el in root.findall(f"link/{kind}/geometry/mesh")]
+    if fmt == "mjcf":     # MuJoCo reads STL, OBJ and MSH meshes (found through package_dirs)
+        meshes = [m for m in meshes if not m.lower().endswith((".stl", ".obj", ".msh"))]
+        if meshes:
+            out.append(f"{len(meshes)} mesh visuals/collisions in a format MuJoCo does not read")
+        return tuple(out)
     if meshes:
-        out.append(f"{meshes} mesh visuals/collisions")
-    # flexchain's elastic joints carry a nominal +-pi limit for URDF's sake only
-    limited = [str(el.get("name")) for el in root.findall("joint")
-               if el.get("type") in ("revolute", "prismatic") and el.get("name") not in springs
-               and (el.find("limit[@lower]") is not None or el.find("limit[@upper]") is not None)]
-    if limited and fmt == "mjcf":
-        out.append(f"position limits of {len(limited)} driven joints ({', '.join(limited)})")
+        out.append(f"{len(meshes)} mesh visuals/collisions")
     mimic = [str(el.get("name")) for el in root.findall("joint") if el.find("mimic") is not None]
     if mimic:
         out.append(f"the mimic coupling of {len(mimic)} joints ({', '.join(mimic)}: written as "
