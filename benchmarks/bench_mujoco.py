@@ -36,6 +36,26 @@ excursion. Ratios: wall time per simulated second over that of flexchain's fixed
 measured in the same run (the machine is shared: absolute times are noisy).
 
     python benchmarks/bench_mujoco.py [--sizes 10 50 200] [--short-span 0.01]
+
+``--timestep-table`` prints instead what a MuJoCo step of 1 or 2 ms costs the paper link
+(N = 50) and the two-link arm (examples/two_link_arm.toml, N = 20 + 20), whose explicit spring
+limits are 20 µs and 4.6 µs, for the three ways to make the export stable at that step:
+
+* ``discrete``: every segment kept, MuJoCo's discrete integrator (implicit in the springs), what
+  ``fc.to_mjcf(..., timestep=h)`` picks;
+* ``fewer N``: the largest N at which implicitfast is stable with half its explicit limit as
+  margin (the same physics at lower N: the first frequency converges as O(1/N²));
+* ``armature``: every elastic joint of the full chain given the armature (kg·m²) that brings
+  2/ω_max to 2h (inertia added to every mode).
+
+Columns: N; first and second frequency of MuJoCo's linearized step (``mjd_transitionFD`` about
+q = 0, no gravity: measured, not predicted) against flexchain's full-N modes (actuated joints
+free); the damping ratio the step gives the first mode; the static tip sag under gravity
+against flexchain's at full N (the MJCF's static equilibrium is flexchain's statics of the
+exported chain); 10 s straight release under gravity: stable (no non-finite state, no MuJoCo
+warning); MuJoCo's wall time per simulated second.
+
+    python benchmarks/bench_mujoco.py --timestep-table
 """
 
 from __future__ import annotations
@@ -216,12 +236,121 @@ def case_rows(n: int, link: fc.FlexibleLink, arm: fc.FlexModel, models: dict[str
     return rows, peak, ref_line
 
 
+def _with_segments(spec, n: int):
+    """The link or arm ``spec`` with ``n`` segments per flexible link."""
+    import dataclasses
+
+    if isinstance(spec, fc.FlexibleLink):
+        return dataclasses.replace(spec, segments=n)
+    return dataclasses.replace(spec, parts=tuple(
+        dataclasses.replace(p, segments=n) if isinstance(p, fc.FlexibleLink) else p
+        for p in spec.parts))
+
+
+def _mj_modes(m, h: float) -> np.ndarray:
+    """(frequency Hz, damping ratio) of the two lowest oscillating modes of MuJoCo's step."""
+    m.opt.timestep = h
+    d = mujoco.MjData(m)
+    mujoco.mj_forward(m, d)
+    a = np.zeros((2 * m.nv, 2 * m.nv))
+    mujoco.mjd_transitionFD(m, d, 1e-7, True, a, None, None, None)
+    s = np.log(np.linalg.eigvals(a).astype(complex)) / h
+    s = s[s.imag > 1e-3]
+    s = s[np.argsort(np.abs(s))][:2]
+    return np.column_stack([np.abs(s) / (2 * math.pi), -s.real / np.abs(s)])
+
+
+def _mj_release(m, h: float, fm: fc.FlexModel) -> tuple[bool, float, float]:
+    """(stable over 10 s, wall s per simulated s, static tip sag m) of MuJoCo's model ``m``."""
+    m.opt.timestep = h
+    d = mujoco.MjData(m)
+    start = time.perf_counter()
+    mujoco.mj_step(m, d, nstep=int(round(10.0 / h)))
+    wall = (time.perf_counter() - start) / 10.0
+    stable = _bad(d) == 0 and bool(np.isfinite(d.qpos).all())
+    return stable, wall, math.nan
+
+
+def _sag(fm: fc.FlexModel) -> float:
+    """flexchain's static tip sag under gravity, the motors held, m."""
+    eq = fm.static_equilibrium(gravity=True)
+    return float(np.linalg.norm(np.asarray(eq.tip_position)
+                                - np.asarray(fm.static_equilibrium(gravity=False).tip_position)))
+
+
+def timestep_table() -> None:
+    """The cost of a 1 or 2 ms MuJoCo step, three ways (see the module's docstring)."""
+    import dataclasses
+
+    from flexchain.export.mjcf import mjcf_spec
+    from flexchain.export.source import as_tree
+    from flexchain.io.spec import load_spec
+
+    mujoco.set_mju_user_warning(lambda message: None)
+    root = __import__("pathlib").Path(__file__).resolve().parents[1] / "examples"
+    cases = {"paper link": load_spec(root / "paper_arm.toml"),
+             "two-link arm": load_spec(root / "two_link_arm.toml")}
+    print(f"flexchain {fc.__version__}, mujoco {mujoco.__version__}, Python "
+          f"{platform.python_version()}")
+    for case, spec in cases.items():
+        full = fc.build(spec)
+        n_full = (spec.segments if isinstance(spec, fc.FlexibleLink)
+                  else max(p.segments for p in spec.parts if isinstance(p, fc.FlexibleLink)))
+        modes = np.asarray(full.modes(6, actuated="free", gravity=False).frequencies)
+        modes = modes[modes > 1e-6 * modes.max()][:2]
+        sag_full = _sag(full)
+        tree_full = as_tree(spec)
+        print(f"\n{case}: N = {n_full}, explicit limit {tree_full.critical_time_step()[0]:.3g} s,"
+              f" flexchain modes {modes[0]:.5g}, {modes[1]:.5g} Hz, sag {sag_full * 1e3:.3f} mm")
+        print(f"  {'h ms':>5} {'option':<10} {'N':>3} {'f1 err':>8} {'f2 err':>8} "
+              f"{'zeta1':>7} {'sag err':>8} {'10 s':>6} {'wall s/s':>9}")
+        for h in (1e-3, 2e-3):
+            rows = []
+            m = mjcf_spec(spec, timestep=h).compile()
+            rows.append(("discrete", n_full, m, 0.0))
+            n = n_full
+            while n > 1 and as_tree(_with_segments(spec, n)).critical_time_step()[0] < 2 * h:
+                n -= 1
+            small = _with_segments(spec, n)
+            m = mjcf_spec(small, timestep=h, integrator="implicitfast").compile()
+            rows.append(("fewer N", n, m, _sag(fc.build(small)) / sag_full - 1.0))
+            lo, hi = 0.0, 1.0
+            def limit(a: float) -> float:
+                arm = {j.name: (a if j.role == "elastic" else tree_full.armature[j.name])
+                       for j in tree_full.movable}
+                return dataclasses.replace(tree_full, armature=arm).critical_time_step()[0]
+            while limit(hi) < 2 * h:
+                hi *= 10
+            for _ in range(40):
+                mid = 0.5 * (lo + hi)
+                lo, hi = (lo, mid) if limit(mid) >= 2 * h else (mid, hi)
+            m = mjcf_spec(spec, timestep=h, integrator="implicitfast").compile()
+            for j in tree_full.movable:
+                if j.role == "elastic":
+                    m.dof_armature[m.jnt_dofadr[mujoco.mj_name2id(
+                        m, mujoco.mjtObj.mjOBJ_JOINT, j.name)]] = hi
+            rows.append((f"armature", n_full, m, 0.0))
+            for name, n_used, model, sag_err in rows:
+                fz = _mj_modes(model, h)
+                stable, wall, _ = _mj_release(model, h, full)
+                err = fz[:, 0] / modes - 1.0
+                print(f"  {h * 1e3:5g} {name:<10} {n_used:>3} {err[0]:>+8.2%} {err[1]:>+8.2%} "
+                      f"{fz[0, 1]:>7.4f} {sag_err:>+8.2%} {'ok' if stable else 'NaN':>6} "
+                      f"{wall:>9.3g}" + (f"  (armature {hi:.3g} kg m^2 per joint)"
+                                         if name == "armature" else ""), flush=True)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--sizes", type=int, nargs="+", default=[10, 50, 200])
     parser.add_argument("--short-span", type=float, default=0.01,
                         help=f"simulated span of MuJoCo's runs for N > {FULL_SPAN_UP_TO}, s")
+    parser.add_argument("--timestep-table", action="store_true",
+                        help="the cost of a 1 or 2 ms MuJoCo step, three ways, and stop")
     args = parser.parse_args()
+    if args.timestep_table:
+        timestep_table()
+        return
     # the bisection's unstable trials would print (and log to MUJOCO_LOG.TXT) MuJoCo warnings;
     # they are counted in MjData.warning, which mj_run and mj_limit read
     mujoco.set_mju_user_warning(lambda message: None)

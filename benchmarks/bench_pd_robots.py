@@ -64,12 +64,16 @@ def robot(name: str, segments: int = 4) -> fc.FlexModel:
 
 
 def pose(fm: fc.FlexModel) -> np.ndarray:
-    """A bent, non-singular start: each robot joint at ±0.4 rad, alternating (within its
-    limits; these models have one coordinate per joint, q and v indices alike)."""
+    """A bent, non-singular start: each robot joint at ±0.4 rad, alternating, or, when that is
+    not well inside its limits (the MJCF keeps them), a quarter of its range off its middle
+    (a Kinova elbow's 0.33 to 5.95 rad, the Panda's fingers' 0 to 0.04 m; these models have
+    one coordinate per joint, q and v indices alike)."""
     q = fm.neutral()
     lo, hi = fm.model.lowerPositionLimit, fm.model.upperPositionLimit
     for k, i in enumerate(np.flatnonzero(~fm.elastic)):
-        q[i] = float(np.clip(0.4 * (-1) ** k, lo[i], hi[i]))
+        q[i] = 0.4 * (-1) ** k
+        if not lo[i] + 0.2 < q[i] < hi[i] - 0.2:
+            q[i] = 0.5 * (lo[i] + hi[i]) + 0.25 * (hi[i] - lo[i]) * (-1) ** k
     return q
 
 
@@ -118,8 +122,13 @@ def run_mujoco(fm: fc.FlexModel, q: np.ndarray, pds: list[fc.PD], push: bool,
 
     m = mjcf_model(fm, timestep=h, integrator=integrator, actuators=pds)
     d = mujoco.MjData(m)
+    def adr(name: str) -> int:
+        return int(m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, name)])
+
     for i, name in enumerate(fm.joint_names):
-        d.qpos[m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, name)]] = q[i]
+        d.qpos[adr(name)] = q[i]
+    for follower, (leader, mult, offset) in fm.mimic_joints.items():   # the Panda's finger
+        d.qpos[adr(follower)] = mult * d.qpos[adr(leader)] + offset
     for a in pds:
         d.ctrl[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, a.joint)] = a.target
     site = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, fm.tip_frame)

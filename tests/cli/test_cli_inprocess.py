@@ -142,6 +142,18 @@ def test_export_mjcf_writes_the_springs_masses_and_options(tmp_path, capsys) -> 
     assert all(g.get("contype") != "0" for g in pieces)       # MuJoCo's default: they collide
 
 
+def test_export_mjcf_at_a_millisecond_step_says_what_it_costs(tmp_path, capsys) -> None:
+    # 1 ms is far above this chain's explicit spring limit: the discrete integrator, and the
+    # summary gives the first mode's frequency before and after
+    out = tmp_path / "ms.xml"
+    _, step = _run(capsys, "export", _generate(tmp_path, capsys), "--format", "mjcf",
+                   "--timestep", "0.001", "-o", out).splitlines()
+    option = _xml(out).find("option")
+    assert (option.get("timestep"), option.get("integrator")) == ("0.001", "discrete")
+    assert step.startswith("timestep = 0.001 s, integrator = discrete") and "stable" in step
+    assert "mode 1: " in step and " Hz -> " in step
+
+
 def test_export_from_a_toml_spec_uses_the_spec(tmp_path, capsys) -> None:
     # A spec different from the flags' defaults: its numbers must be the ones written.
     spec = tmp_path / "link.toml"

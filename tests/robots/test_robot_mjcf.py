@@ -8,10 +8,10 @@ panda_finger_joint1), compiled by MuJoCo:
 * actuators: a motor on each driven joint with a coordinate in flexchain (the follower has
   none, as in flexchain's model, which has one coordinate for both fingers);
 * mimic: pushed by a force on the leading finger, the follower moves with it. MuJoCo's equality
-  is a critically damped spring of time constant τ = 2 ms: tracking a motion of acceleration a
-  it lags by about a·τ²/(1 − d) (d ≈ 0.9 to 0.95, MuJoCo's default impedance), 1e-4 of the
+  is a critically damped spring of time constant τ = 2h = 0.2 ms: tracking a motion of
+  acceleration a it lags by about a·τ²/(1 − d) (d ≈ 0.99, the export's impedance), 1e-6 of the
   0.2 s travel here: 1e-3 is asked; and the leader's motion is flexchain's (one coordinate,
-  M = GᵀMG), to the same 1e-3.
+  M = GᵀMG), to 1e-3 (flexchain's 1 ms step on a uniformly accelerated slide: round-off).
 """
 
 from __future__ import annotations

@@ -48,7 +48,7 @@ def _holding(fm: fc.FlexModel, kp: float, kd: float) -> tuple[np.ndarray, list[f
     for k, i in enumerate(np.flatnonzero(~fm.elastic)):   # inside the limits MuJoCo enforces
         q[i] = 0.4 * (-1) ** k
         if not lo[i] + 0.2 < q[i] < hi[i] - 0.2:          # a Kinova elbow's 0.33 to 5.95 rad
-            q[i] += 0.5 * (lo[i] + hi[i])
+            q[i] = 0.5 * (lo[i] + hi[i]) + 0.25 * (hi[i] - lo[i]) * (-1) ** k
     q = np.asarray(fm.static_equilibrium(q0=q, gravity=True).q)
     tau = fm.inverse_dynamics(q, np.zeros(fm.nv), np.zeros(fm.nv))
     return q, [fc.PD(fm.joint_names[i], kp=kp, kd=kd, target=float(q[i]),

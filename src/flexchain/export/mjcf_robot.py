@@ -17,9 +17,10 @@ MJCF keeps them:
   stays inside them. The chain's elastic joints stay unlimited.
 * a mimic joint b of a (q_b = m·q_a + c) becomes an equality constraint ``<joint joint1="b"
   joint2="a" polycoef="c m 0 0 0">`` and loses its motor: it follows a, as in
-  :func:`flexchain.load` (``mimic="follow"``). MuJoCo's equalities are stiff springs-dampers
-  (``solref`` time constant 2 ms, or twice the step if larger), so b lags a by a fraction of a
-  per cent under a load.
+  :func:`flexchain.load` (``mimic="follow"``). MuJoCo's equalities are stiff springs-dampers:
+  ``solref`` time constant twice the step (the stiffest MuJoCo integrates), critically damped,
+  impedance ``solimp`` 0.99 to 0.999, so b lags a by about a·τ²/(1 − d) under an acceleration
+  a (τ the time constant, d the impedance).
 """
 
 from __future__ import annotations
@@ -42,8 +43,9 @@ __all__ = ["RobotFeatures", "robot_features", "add_to_xml", "add_to_spec", "MESH
 
 #: Mesh file suffixes MuJoCo reads.
 MESH_FORMATS = (".stl", ".obj", ".msh")
-#: Time constant of the mimic equalities, s (MuJoCo's default is 0.02 s).
-EQUALITY_TIMECONST = 0.002
+#: Impedance of the mimic equalities (MuJoCo's solimp; its default 0.9 0.95 0.001 leaves a
+#: follower loaded by gravity visibly behind).
+EQUALITY_SOLIMP = (0.99, 0.999, 0.001, 0.5, 2.0)
 
 
 @dataclass(frozen=True)
@@ -182,7 +184,8 @@ def _quat(rpy: tuple[float, float, float]) -> list[float] | None:
 
 
 def _timeconst(timestep: float) -> float:
-    return max(EQUALITY_TIMECONST, 2.0 * timestep)
+    """The equalities' time constant, s: twice the step, the stiffest MuJoCo integrates."""
+    return 2.0 * timestep
 
 
 def add_to_xml(root: etree._Element, features: RobotFeatures, contacts: bool,
@@ -229,7 +232,8 @@ def add_to_xml(root: etree._Element, features: RobotFeatures, contacts: bool,
         for b, a, m, c in features.mimics:
             etree.SubElement(equality, "joint", name=f"mimic_{b}", joint1=b, joint2=a,
                              polycoef=" ".join(map(num, (c, m, 0.0, 0.0, 0.0))),
-                             solref=f"{num(_timeconst(timestep))} 1")
+                             solref=f"{num(_timeconst(timestep))} 1",
+                             solimp=" ".join(map(num, EQUALITY_SOLIMP)))
         actuator = root.find("actuator")
         if actuator is not None and len(actuator) == 0:
             root.remove(actuator)
@@ -270,3 +274,4 @@ def add_to_spec(spec: Any, mujoco: Any, features: RobotFeatures, contacts: bool,
                                objtype=mujoco.mjtObj.mjOBJ_JOINT, name1=b, name2=a)
         eq.data = np.array([c, m, 0.0, 0.0, 0.0] + [0.0] * (len(eq.data) - 5))
         eq.solref = [_timeconst(timestep), 1.0]
+        eq.solimp = list(EQUALITY_SOLIMP)
