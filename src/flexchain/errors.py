@@ -31,6 +31,7 @@ __all__ = [
     "UnstableConfigurationError",
     "ExportError",
     "MimicJointWarning",
+    "UnstableStepWarning",
 ]
 
 
@@ -196,3 +197,8 @@ class MimicJointWarning(UserWarning):
 class UnresolvedModeWarning(UserWarning):
     """A user-chosen time step too long for the first flexible mode the run excites: the
     implicit scheme damps that mode and shifts its phase, so its vibration is lost."""
+
+
+class UnstableStepWarning(UserWarning):
+    """An exported MuJoCo model whose time step its integrator cannot keep stable (joint springs
+    integrated explicitly above the chain's limit 2/ω_max); the message gives the limit."""

@@ -136,3 +136,15 @@ def test_first_mode_at_one_millisecond_within_two_percent_and_as_reported(
     # the report's are the damped chain's |λ|: as the undamped modes' to second order in ζ
     zeta = report.damping_ratios[0]
     assert report.frequencies[0] == pytest.approx(flexible[0], rel=max(zeta**2, 1e-7))
+
+
+def test_an_explicit_spring_integrator_above_its_limit_is_warned_and_blows_up(
+        mujoco: Any) -> None:
+    # implicitfast integrates the springs explicitly: 1 ms is 50 x the paper link's 2/omega_max
+    spec = load_spec(EXAMPLES / "paper_arm.toml")
+    with pytest.warns(fc.errors.UnstableStepWarning, match="UNSTABLE.*integrator='discrete'"):
+        m = mjcf_model(spec, timestep=H, integrator="implicitfast")
+    assert not mjcf_step_report(spec, timestep=H, integrator="implicitfast").stable
+    d = mujoco.MjData(m)
+    mujoco.mj_step(m, d, nstep=1000)
+    assert _bad(mujoco, d) > 0            # MuJoCo met a diverging state (and reset it)

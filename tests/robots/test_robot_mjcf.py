@@ -94,3 +94,18 @@ def test_the_mimic_finger_follows_its_leader_as_in_flexchain(
     assert travel > 1e-3
     assert abs(lag) <= 1e-3 * travel
     assert travel == pytest.approx(fc_travel, rel=1e-3)
+
+
+def test_the_mjcf_text_and_the_mjspec_hold_the_same_robot(
+        panda: tuple[Any, fc.FlexModel, Any]) -> None:
+    from flexchain.export.mjcf import to_mjcf
+
+    mujoco, fm, m = panda
+    text = to_mjcf(fm, timestep=1e-4, gravity=False,
+                   package_dirs=[fc.robots.data.robot_data_package_dir()])
+    x = mujoco.MjModel.from_xml_string(text)
+    assert (x.nmesh, x.ngeom, x.neq, x.nu, x.njnt) == (m.nmesh, m.ngeom, m.neq, m.nu, m.njnt)
+    np.testing.assert_array_equal(x.jnt_limited, m.jnt_limited)
+    np.testing.assert_allclose(x.jnt_range, m.jnt_range, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(x.eq_data, m.eq_data, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(x.eq_solref, m.eq_solref, rtol=1e-15)

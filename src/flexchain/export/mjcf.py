@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import math
 import os
+import warnings
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -32,7 +33,7 @@ from flexchain._version import __version__
 from flexchain.chain.chain import Body
 from flexchain.chain.tree import Tree
 from flexchain.description.actuator import PD
-from flexchain.errors import ExportError, SpecError
+from flexchain.errors import ExportError, SpecError, UnstableStepWarning
 from flexchain.export.mjcf_backends import Backend, SpecBackend, XmlBackend
 from flexchain.export.mjcf_backends import num as _num
 from flexchain.export.mjcf_backends import nums as _nums
@@ -142,17 +143,21 @@ def _walk(tree: Tree, backend: Backend, world: Any, contacts: bool,
 def _settings(tree: Tree, timestep: float | None, integrator: str | None
               ) -> tuple[float, str, StepReport]:
     """(step s, integrator, report) of an export: ``integrator`` None picks by the step."""
+    if timestep is not None:
+        try:
+            timestep = positive("timestep", timestep)
+        except SpecError as exc:
+            raise ExportError(f"{exc} (s)") from None
+    if integrator is not None:
+        _check_integrator(integrator)
+    undamped = tree.critical_time_step()[0]        # the costly part: once per export
     if integrator is None:
-        integrator = choose_integrator(tree, timestep)
-    _check_integrator(integrator)
+        integrator = choose_integrator(tree, timestep, undamped)
+    limit = tree.critical_time_step(damped=True)[0] if integrator == "RK4" else undamped
     if timestep is None:
-        step = 0.001 if integrator == "discrete" else default_timestep(tree, integrator)[0]
-        return step, integrator, step_report(tree, step, integrator)
-    try:
-        step = positive("timestep", timestep)
-    except SpecError as exc:
-        raise ExportError(f"{exc} (s)") from None
-    return step, integrator, step_report(tree, step, integrator)
+        timestep = (0.001 if integrator == "discrete" else
+                    TIMESTEP_SAFETY * limit if math.isfinite(limit) else 0.002)
+    return timestep, integrator, step_report(tree, timestep, integrator, limit=limit)
 
 
 def _features(tree: Tree, source: Any, limits: Limits | None,
@@ -241,9 +246,16 @@ def to_mjcf(source: Any, *, timestep: float | None = None, integrator: str | Non
         bad option.
     URDFError
         A URDF source that :func:`flexchain.read_urdf` refuses (larger than the cap, empty, ...).
+
+    Warns
+    -----
+    UnstableStepWarning
+        ``integrator`` integrates the springs explicitly and ``timestep`` is above its limit.
     """
     tree = as_tree(source, name, limits=limits)
     step, integrator, report = _settings(tree, timestep, integrator)
+    if not report.stable:
+        warnings.warn(report.summary(), UnstableStepWarning, stacklevel=2)
     features = _features(tree, source, limits, package_dirs)
     why = f"{_why(tree, timestep, report)} {features.note()}".rstrip()
     root = etree.Element("mujoco", model=tree.chain.name)
@@ -310,6 +322,8 @@ def mjcf_spec(source: Any, *, timestep: float | None = None, integrator: str | N
     mujoco = _import_mujoco()
     tree = as_tree(source, name, limits=limits)
     step, integrator, report = _settings(tree, timestep, integrator)
+    if not report.stable:
+        warnings.warn(report.summary(), UnstableStepWarning, stacklevel=2)
     features = _features(tree, source, limits, package_dirs)
     why = f"{_why(tree, timestep, report)} {features.note()}".rstrip()
     if not hasattr(mujoco.mjtIntegrator, f"mjINT_{integrator.upper()}"):

@@ -272,6 +272,8 @@ def add_to_spec(spec: Any, mujoco: Any, features: RobotFeatures, contacts: bool,
     for b, a, m, c in features.mimics:
         eq = spec.add_equality(name=f"mimic_{b}", type=mujoco.mjtEq.mjEQ_JOINT,
                                objtype=mujoco.mjtObj.mjOBJ_JOINT, name1=b, name2=a)
-        eq.data = np.array([c, m, 0.0, 0.0, 0.0] + [0.0] * (len(eq.data) - 5))
+        data = np.array(eq.data, dtype=float)       # MuJoCo's defaults past the polynomial
+        data[:5] = (c, m, 0.0, 0.0, 0.0)
+        eq.data = data
         eq.solref = [_timeconst(timestep), 1.0]
         eq.solimp = list(EQUALITY_SOLIMP)

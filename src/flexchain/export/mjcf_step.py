@@ -24,7 +24,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg
 
 from flexchain.chain.tree import Tree
 
@@ -98,12 +97,14 @@ class StepReport:
                 f"gravity, driven joints free): {modes or 'no flexible mode'}.")
 
 
-def choose_integrator(tree: Tree, timestep: float | None) -> str:
+def choose_integrator(tree: Tree, timestep: float | None, limit: float | None = None) -> str:
     """``implicitfast`` when ``timestep`` (s) is None or within TIMESTEP_SAFETY × the chain's
-    explicit limit 2/ω_max, else ``discrete`` (implicit in the springs, stable at any step)."""
+    explicit limit 2/ω_max (``limit``, s, when known), else ``discrete`` (implicit in the
+    springs, stable at any step)."""
     if timestep is None:
         return "implicitfast"
-    limit, _ = tree.critical_time_step()
+    if limit is None:
+        limit, _ = tree.critical_time_step()
     return "implicitfast" if timestep <= TIMESTEP_SAFETY * limit else "discrete"
 
 
@@ -144,17 +145,21 @@ def _oscillating(values: np.ndarray, skip: int, count: int | None) -> np.ndarray
     return values if count is None else values[:count]
 
 
-def step_report(tree: Tree, timestep: float, integrator: str, count: int = 3) -> StepReport:
+def step_report(tree: Tree, timestep: float, integrator: str, count: int = 3,
+                limit: float | None = None) -> StepReport:
     """The :class:`StepReport` of ``tree`` at ``timestep`` (s) with MuJoCo's ``integrator``.
 
     The chain's linear dynamics about q = 0 (no gravity) come from its joint-space mass matrix,
     springs and dampers (:meth:`Tree.mass_matrix`); MuJoCo's step of it is the linear map of
     its integrator (backward Euler for ``discrete``; semi-implicit Euler, implicit in the
     damping, for the others but RK4), whose eigenvalues z give each mode's ln(z)/h. Chains of
-    more than :data:`EXACT_UP_TO` joints use their undamped modes with modal damping.
+    more than :data:`EXACT_UP_TO` joints use their lowest undamped modes with modal damping,
+    and are stable with ``discrete`` or below the explicit limit 2/ω_max (``limit``, s: the
+    tree's :meth:`~Tree.critical_time_step`, damped for RK4, computed when not given).
     """
     h = timestep
-    limit, _ = tree.critical_time_step(damped=(integrator == "RK4"))
+    if limit is None:
+        limit, _ = tree.critical_time_step(damped=(integrator == "RK4"))
     k = tree.stiffness()
     d = np.array([j.damping for j in tree.movable])
     if not np.any(k > 0):
@@ -167,17 +172,22 @@ def step_report(tree: Tree, timestep: float, integrator: str, count: int = 3) ->
         z_all = np.linalg.eigvals(step)
         stable = bool(np.abs(z_all).max() <= 1.0 + 1e-9)
         s = _oscillating(np.log(z_all.astype(complex)) / h, rigid, count)
-    else:
-        w2, phi = scipy.linalg.eigh(np.diag(k), mass)
-        w = np.sqrt(np.clip(w2, 0.0, None))[rigid:]
-        zeta = (np.einsum("ij,i,ij->j", phi, d, phi)[rigid:] / (2.0 * w))
-        lam_all = np.array([_modal(wi, zi) for wi, zi in zip(w, zeta, strict=True)])
-        zs = [np.linalg.eigvals(_step_matrix(np.eye(1), np.array([wi**2]),
-                                             np.array([2 * zi * wi]), h, integrator)[1])
-              for wi, zi in zip(w, zeta, strict=True)]
-        stable = bool(max(np.abs(z).max() for z in zs) <= 1.0 + 1e-9)
-        lam = lam_all[:count]
-        s = np.array([np.log(z[np.argmax(z.imag)].astype(complex)) / h for z in zs[:count]])
+    else:     # the lowest modes only (shift-invert Lanczos); stability from 2/ω_max
+        from scipy.sparse.linalg import eigsh
+
+        want = min(rigid + count, k.size - 1)
+        shift = -1e-6 * float(k.max()) / float(np.diag(mass).max())
+        w2, phi = eigsh(np.diag(k), k=want, M=mass, sigma=shift, which="LM")
+        order = np.argsort(w2)[rigid:]
+        w = np.sqrt(np.clip(w2[order], 0.0, None))
+        phi = phi[:, order]
+        zeta = np.einsum("ij,i,ij->j", phi, d, phi) / (2.0 * w)
+        stable = integrator == "discrete" or h <= limit
+        lam = np.array([_modal(wi, zi) for wi, zi in zip(w, zeta, strict=True)])
+        s = np.array([np.log(complex(z[np.argmax(z.imag)])) / h for z in (
+            np.linalg.eigvals(_step_matrix(np.eye(1), np.array([wi**2]), np.array([2 * zi * wi]),
+                                           h, integrator)[1])
+            for wi, zi in zip(w, zeta, strict=True))])
     ok = stable and s.size == lam.size
 
     def ratio(x: np.ndarray) -> tuple[float, ...]:
