@@ -82,6 +82,9 @@ class StepReport:
         """One paragraph: the step, its stability and its cost on the first modes."""
         head = (f"timestep = {self.timestep:.6g} s, integrator = {self.integrator} (explicit "
                 f"spring limit 2/omega_max = {self.explicit_limit:.6g} s)")
+        if math.isnan(self.explicit_limit):
+            return (f"timestep = {self.timestep:.6g} s, integrator = {self.integrator}: "
+                    "stability and modes not known (the mass matrix at q = 0 is singular).")
         if not self.stable:
             return (f"{head}: UNSTABLE, MuJoCo's {self.integrator} integrates the joint "
                     "springs explicitly; use integrator='discrete' (MuJoCo >= 3.13) or a step "
