@@ -64,6 +64,7 @@ import argparse
 import math
 import platform
 import time
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -260,15 +261,15 @@ def _mj_modes(m, h: float) -> np.ndarray:
     return np.column_stack([np.abs(s) / (2 * math.pi), -s.real / np.abs(s)])
 
 
-def _mj_release(m, h: float, fm: fc.FlexModel) -> tuple[bool, float, float]:
-    """(stable over 10 s, wall s per simulated s, static tip sag m) of MuJoCo's model ``m``."""
+def _mj_release(m, h: float) -> tuple[bool, float]:
+    """(stable over 10 s, wall s per simulated s) of MuJoCo's model ``m`` released straight."""
     m.opt.timestep = h
     d = mujoco.MjData(m)
     start = time.perf_counter()
     mujoco.mj_step(m, d, nstep=int(round(10.0 / h)))
     wall = (time.perf_counter() - start) / 10.0
     stable = _bad(d) == 0 and bool(np.isfinite(d.qpos).all())
-    return stable, wall, math.nan
+    return stable, wall
 
 
 def _sag(fm: fc.FlexModel) -> float:
@@ -300,8 +301,9 @@ def timestep_table() -> None:
         modes = modes[modes > 1e-6 * modes.max()][:2]
         sag_full = _sag(full)
         tree_full = as_tree(spec)
-        print(f"\n{case}: N = {n_full}, explicit limit {tree_full.critical_time_step()[0]:.3g} s,"
-              f" flexchain modes {modes[0]:.5g}, {modes[1]:.5g} Hz, sag {sag_full * 1e3:.3f} mm")
+        print(f"\n{case}: N = {n_full}, explicit limit "
+              f"{tree_full.critical_time_step()[0]:.3g} s, flexchain modes {modes[0]:.5g}, "
+              f"{modes[1]:.5g} Hz, sag {sag_full * 1e3:.3f} mm")
         print(f"  {'h ms':>5} {'option':<10} {'N':>3} {'f1 err':>8} {'f2 err':>8} "
               f"{'zeta1':>7} {'sag err':>8} {'10 s':>6} {'wall s/s':>9}")
         for h in (1e-3, 2e-3):
@@ -315,24 +317,27 @@ def timestep_table() -> None:
             m = mjcf_spec(small, timestep=h, integrator="implicitfast").compile()
             rows.append(("fewer N", n, m, _sag(fc.build(small)) / sag_full - 1.0))
             lo, hi = 0.0, 1.0
-            def limit(a: float) -> float:
-                arm = {j.name: (a if j.role == "elastic" else tree_full.armature[j.name])
-                       for j in tree_full.movable}
-                return dataclasses.replace(tree_full, armature=arm).critical_time_step()[0]
+
+            def limit(a: float, tree=tree_full) -> float:
+                arm = {j.name: (a if j.role == "elastic" else tree.armature[j.name])
+                       for j in tree.movable}
+                return dataclasses.replace(tree, armature=arm).critical_time_step()[0]
             while limit(hi) < 2 * h:
                 hi *= 10
             for _ in range(40):
                 mid = 0.5 * (lo + hi)
                 lo, hi = (lo, mid) if limit(mid) >= 2 * h else (mid, hi)
-            m = mjcf_spec(spec, timestep=h, integrator="implicitfast").compile()
+            with warnings.catch_warnings():   # unstable until the armature is added below
+                warnings.simplefilter("ignore", fc.errors.UnstableStepWarning)
+                m = mjcf_spec(spec, timestep=h, integrator="implicitfast").compile()
             for j in tree_full.movable:
                 if j.role == "elastic":
                     m.dof_armature[m.jnt_dofadr[mujoco.mj_name2id(
                         m, mujoco.mjtObj.mjOBJ_JOINT, j.name)]] = hi
-            rows.append((f"armature", n_full, m, 0.0))
+            rows.append(("armature", n_full, m, 0.0))
             for name, n_used, model, sag_err in rows:
                 fz = _mj_modes(model, h)
-                stable, wall, _ = _mj_release(model, h, full)
+                stable, wall = _mj_release(model, h)
                 err = fz[:, 0] / modes - 1.0
                 print(f"  {h * 1e3:5g} {name:<10} {n_used:>3} {err[0]:>+8.2%} {err[1]:>+8.2%} "
                       f"{fz[0, 1]:>7.4f} {sag_err:>+8.2%} {'ok' if stable else 'NaN':>6} "
