@@ -32,6 +32,7 @@ __all__ = [
     "ExportError",
     "MimicJointWarning",
     "MissingMeshWarning",
+    "UnstableStepWarning",
 ]
 
 
@@ -203,3 +204,8 @@ class UnresolvedModeWarning(UserWarning):
     flexible mode, a rough start's energy in modes no step resolves, or steps that removed a
     share of the motion's energy no damper took. The implicit scheme damps those modes and
     shifts their phase, so their vibration is lost."""
+
+
+class UnstableStepWarning(UserWarning):
+    """An exported MuJoCo model whose time step its integrator cannot keep stable (joint springs
+    integrated explicitly above the chain's limit 2/ω_max); the message gives the limit."""
