@@ -331,7 +331,7 @@ def _hub_visual(link: FlexibleLink) -> Visual:
 
 
 def _clamp_visual(link: FlexibleLink) -> Visual:
-    """The clamp, for the eye: a block (a collar for a round section) around the root section,
+    """The clamp, for the eye: a block (a collar for a circular section) around the root section,
     behind x = 0, with a margin of a quarter of the section's largest extent all round and as
     deep as a quarter of its width plus height (m)."""
     sec = section_at(link.beam, 0.0)
