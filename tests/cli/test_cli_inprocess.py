@@ -24,6 +24,7 @@ from lxml import etree
 import reference_beam as rb
 import reference_planar as rp
 from flexchain.cli.main import main
+from flexchain.io.urdf_read import read_urdf
 
 E, RHO, G = 200e9, 7850.0, 9.80665
 W, T, L, N, TIP, DAMP = 0.03, 0.002, 0.4, 3, 0.05, 0.0125
@@ -201,12 +202,13 @@ def test_export_urdf_world_and_gazebo_masses(tmp_path, capsys) -> None:
     assert "world" in {ln.get("name") for ln in root.findall("link")}
     assert [j.find("parent").get("link") for j in root.findall("joint")
             if j.find("child").get("link") == "base"] == ["world"]
-    # --gazebo: a spatial node's two massless bodies each get 1 % of the segment's mass, moved
-    # from it (N = 1: the clamp and the segment each stand for L/2)
-    spatial = _generate(tmp_path, capsys, "--segments", 1, "--bending", "spatial", name="s.urdf")
-    _run(capsys, "export", spatial, "--format", "urdf", "-o", out)
+    # by default a spatial node's two massless bodies each get 1 % of the segment's mass, moved
+    # from it (N = 1: the clamp and the segment each stand for L/2); --no-gazebo: none
+    spatial = _generate(tmp_path, capsys, "--segments", 1, "--bending", "spatial", "--no-gazebo",
+                        name="s.urdf")
+    _run(capsys, "export", spatial, "--format", "urdf", "--no-gazebo", "-o", out)
     assert set(_urdf_masses(_xml(out))) == {"clamp", "seg1", "tip"}
-    _run(capsys, "export", spatial, "--format", "urdf", "--gazebo", "-o", out)
+    _run(capsys, "export", spatial, "--format", "urdf", "-o", out)     # the default
     half = MU * L / 2
     assert _urdf_masses(_xml(out)) == pytest.approx(
         {"clamp": half, "seg1": 0.98 * half, "j1_a": 0.01 * half, "j1_b": 0.01 * half,
@@ -307,7 +309,7 @@ def test_splice_options(tmp_path, capsys) -> None:
     assert rpy == pytest.approx([math.pi / 2, 0.0, 0.0], abs=1e-12)
     # --mass keep: the link's 2 kg spread over the pieces in proportion to length
     _run(capsys, *common, "--mass", "keep")
-    masses = _urdf_masses(_xml(out))
+    masses = read_urdf(out).masses   # the spec's: Gazebo's point mass on the tip given back
     assert "arm" not in masses
     pieces = _pieces(SPAN, N)
     assert [masses[f"flex_seg{i}"] for i in range(N + 1) if i] == pytest.approx(

@@ -232,10 +232,13 @@ def test_deep_chain_needs_mjspec(mujoco: Any, paper_beam: fc.Beam) -> None:
 def test_mjcf_from_urdf_and_model_equal_from_link(paper_beam: fc.Beam, tmp_path: Path) -> None:
     link = fc.FlexibleLink(paper_beam, segments=6, tip_mass=0.1, damping_ratio=0.05,
                            plane="lateral", hub=fc.Hub(1e-3))
-    path = fc.write_urdf(link, tmp_path / "arm.urdf", world=True)
+    # the plain URDF gives the link's files; the default one (Gazebo's point masses, which
+    # to_sdf adds to the link too) the same SDF
+    path = fc.write_urdf(link, tmp_path / "arm.urdf", world=True, gazebo=False)
     assert fc.to_mjcf(path) == fc.to_mjcf(link)
     assert fc.to_mjcf(fc.load(path)) == fc.to_mjcf(link)
     assert fc.to_sdf(path) == fc.to_sdf(link)
+    assert fc.to_sdf(fc.write_urdf(link, tmp_path / "gz.urdf", world=True)) == fc.to_sdf(link)
 
 
 @pytest.mark.parametrize("kind", ["two_link_arm", "spatial_axial"])
@@ -251,11 +254,13 @@ def test_export_from_urdf_and_model_equal_from_spec(kind: str, tmp_path: Path) -
     else:
         src = fc.FlexibleLink(fc.Beam.circular(0.5, 0.01, 70e9, 2700.0), segments=3,
                               bending="spatial", axial=True, tip_mass=0.1, damping_ratio=0.01)
-    path = fc.write_urdf(src, tmp_path / "arm.urdf")
+    path = fc.write_urdf(src, tmp_path / "arm.urdf", gazebo=False)
     for source in (path, fc.load(path)):
         assert fc.to_mjcf(source) == fc.to_mjcf(src)
         assert fc.to_sdf(source) == fc.to_sdf(src)
         assert fc.urdf_string(as_tree(source).chain) == fc.urdf_string(src)
+    # the default URDF (Gazebo's point masses, which to_sdf adds to the spec too): the same SDF
+    assert fc.to_sdf(fc.write_urdf(src, tmp_path / "gz.urdf")) == fc.to_sdf(src)
     if kind == "two_link_arm":
         assert 'armature="0.2"' in fc.to_mjcf(path)       # 100^2 x 2e-5 kg m^2
         # the links' prefixed materials (upper_flexchain_beam) keep flexchain's colours
@@ -407,7 +412,8 @@ def test_converted_urdf_of_a_hub_validates(paper_beam: fc.Beam, tmp_path: Path,
                                            gazebo: bool) -> None:
     # What Gazebo does with the URDF: SDFormat's converter, then its checker. With the hub's
     # link and joint both named "hub" the converted model was refused ("Joint with non-unique
-    # name [hub]"); the massless root is dropped unless gazebo=True moves a point mass there.
+    # name [hub]"); the massless root is dropped unless Gazebo's point mass (the default) is
+    # moved there.
     link = fc.FlexibleLink(paper_beam, segments=3, plane="lateral", hub=fc.Hub(5e-3))
     urdf = fc.write_urdf(link, tmp_path / "hub.urdf", gazebo=gazebo)
     converted = _ign("-p", str(urdf))
@@ -554,8 +560,8 @@ def test_sdf_of_spatial_link_and_arm(kind: str, tmp_path: Path) -> None:
     # joint (a spatial node's intermediate bodies j*_a/j*_b, the arm's motor output links
     # shoulder_out/elbow_out, whose rotor inertia is the joint's) together with everything after
     # it, so only the part before the first such link survives `ign sdf -p` (shown below for
-    # the plain URDF; urdf_string(gazebo=True), which gives those links a mass without
-    # changing the dynamics, keeps every link: tests/export/test_gazebo_mass.py).
+    # the plain URDF, gazebo=False; the default URDF gives those links a mass without
+    # changing the dynamics and keeps every link: tests/export/test_gazebo_mass.py).
     make, _ = SPATIAL_CASES[kind]
     src = make()
     tree = as_tree(src)
@@ -577,7 +583,7 @@ def test_sdf_of_spatial_link_and_arm(kind: str, tmp_path: Path) -> None:
     assert total == pytest.approx(tree.chain.total_mass, rel=1e-12)
     assert tree.chain.tip_frame in b["frames"]
     # the converter's output: everything from the first massless jointed link on is gone
-    urdf_path = fc.write_urdf(src, tmp_path / "arm.urdf", world=True)
+    urdf_path = fc.write_urdf(src, tmp_path / "arm.urdf", world=True, gazebo=False)
     converted = _ign("-p", str(urdf_path))
     assert converted.returncode == 0, converted.stderr
     a = _sdf_model(converted.stdout)

@@ -1,4 +1,5 @@
-"""``urdf_string(gazebo=True)``: massless links get a point mass without changing the dynamics.
+"""Gazebo's point masses (the default URDF, ``gazebo=True``): massless links get a point mass
+without changing the dynamics; ``gazebo=False`` is the plain URDF.
 
 References, none sharing code with :mod:`flexchain.chain.point_mass`: Pinocchio's CRBA, RNEA
 and gravity torques of the plain URDF (whose masses are the spec's, written by code that does
@@ -54,8 +55,8 @@ def test_dynamics_equal_the_plain_urdfs(kind: str) -> None:
     # Pinocchio on both files: M(q) (CRBA), gravity torques and RNEA at random states, and the
     # total mass; measured <= 1.5e-15 relative (rounding of the moved masses' parallel axes).
     src = CASES[kind]()
-    plain = pin.buildModelFromXML(fc.urdf_string(src))
-    gz = pin.buildModelFromXML(fc.urdf_string(src, gazebo=True))
+    plain = pin.buildModelFromXML(fc.urdf_string(src, gazebo=False))
+    gz = pin.buildModelFromXML(fc.urdf_string(src))
     for m in (plain, gz):     # oblique, so that a lateral link feels it too
         m.gravity.linear = np.array([1.5, -2.0, -9.81])
     dp, dg = plain.createData(), gz.createData()
@@ -76,8 +77,8 @@ def test_dynamics_equal_the_plain_urdfs(kind: str) -> None:
 @pytest.mark.parametrize("kind", sorted(CASES))
 def test_sdformat_keeps_every_link_and_agrees_with_write_sdf(kind: str, tmp_path: Path) -> None:
     src = CASES[kind]()
-    plain_path = fc.write_urdf(src, tmp_path / "plain.urdf", world=True)
-    path = fc.write_urdf(src, tmp_path / "gz.urdf", world=True, gazebo=True)
+    plain_path = fc.write_urdf(src, tmp_path / "plain.urdf", world=True, gazebo=False)
+    path = fc.write_urdf(src, tmp_path / "gz.urdf", world=True)
     model = fc.build(src)
     converted = _ign("-p", str(path))
     assert converted.returncode == 0, converted.stderr
@@ -119,7 +120,7 @@ def test_urdf_tools_accept_it_and_mujoco_gives_the_same_frequencies(kind: str,
     assert out.returncode == 0, out.stdout + out.stderr
     assert yourdfpy.URDF.load(str(path)).validate()
     # flexchain reads it back as the plain spec: same masses, same frequencies
-    plain_info = fc.read_urdf(fc.write_urdf(src, tmp_path / "plain.urdf"))
+    plain_info = fc.read_urdf(fc.write_urdf(src, tmp_path / "plain.urdf", gazebo=False))
     info = fc.read_urdf(path)
     assert info.masses.keys() >= {k for k, m in plain_info.masses.items() if m > 0}
     for name, mass in info.masses.items():
@@ -168,6 +169,9 @@ def test_no_common_point_or_no_valid_donor_is_refused() -> None:
         gazebo_chain(pend)
     with pytest.raises(ExportError, match="'base'"):
         fc.urdf_string(pend, gazebo=True)
+    # the default writes such a chain plain, saying what Gazebo will drop
+    with pytest.warns(UserWarning, match="without Gazebo's point masses.*drops that link"):
+        assert fc.urdf_string(pend) == fc.urdf_string(pend, gazebo=False)
     with pytest.raises(ExportError, match="point_masses=False"):
         fc.to_sdf(pend)
     assert "<link name=\"base\"/>" in fc.to_sdf(pend, point_masses=False)   # no <inertial>
@@ -180,7 +184,7 @@ def test_no_common_point_or_no_valid_donor_is_refused() -> None:
 
 def test_nothing_moves_when_no_link_is_massless(paper_beam: fc.Beam) -> None:
     link = fc.FlexibleLink(paper_beam, segments=5, tip_mass=0.2)
-    assert fc.urdf_string(link, gazebo=True) == fc.urdf_string(link)
+    assert fc.urdf_string(link) == fc.urdf_string(link, gazebo=False)
 
 
 def test_cli_gazebo_flag(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
@@ -195,6 +199,12 @@ def test_cli_gazebo_flag(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> 
     gen = tmp_path / "gen.urdf"
     assert main(["generate", str(spec), "--gazebo", "-o", str(gen)]) == 0
     assert gen.read_text() == fc.urdf_string(arm, gazebo=True)
+    # the default is Gazebo's; --no-gazebo the plain file
+    assert main(["generate", str(spec), "-o", str(gen)]) == 0
+    assert gen.read_text() == fc.urdf_string(arm) == fc.urdf_string(arm, gazebo=True)
+    assert main(["generate", str(spec), "--no-gazebo", "-o", str(gen)]) == 0
+    assert gen.read_text() == fc.urdf_string(arm, gazebo=False)
+    assert "gazebo_point_mass" not in gen.read_text()
     assert "wrote" in capsys.readouterr().out
 
 
@@ -222,7 +232,7 @@ def test_dynamics_unchanged_for_any_link(length: float, width: float, rect: bool
         with pytest.raises(ExportError, match="no point common"):
             fc.urdf_string(link, gazebo=True)
         return
-    plain = pin.buildModelFromXML(fc.urdf_string(link))
+    plain = pin.buildModelFromXML(fc.urdf_string(link, gazebo=False))
     gz = pin.buildModelFromXML(fc.urdf_string(link, gazebo=True))
     for m in (plain, gz):
         m.gravity.linear = np.array([1.5, -2.0, -9.81])

@@ -138,7 +138,8 @@ def test_round_trip_is_exact(link: fc.FlexibleLink) -> None:
         expected[f"{p}tip"] = link.tip_mass
     if link.hub is not None and link.hub.inertia > 0:
         expected[f"{p}hub_link"] = 0.0
-    assert set(model.info.masses) == set(expected)
+    # (a massless link given Gazebo's point mass is reported with its spec's 0 kg)
+    assert {n for n, m in model.info.masses.items() if m} == {n for n, m in expected.items() if m}
     for name, mass in expected.items():
         assert model.info.masses[name] == pytest.approx(mass, rel=1e-13, abs=0.0), name
     # Pinocchio read the same damping (no rounding in either direction).
@@ -274,14 +275,20 @@ def _world_joint(root: ET.Element) -> ET.Element | None:
     return root.find("joint[@name='world_fixed']")
 
 
-def test_defaults_write_no_world_and_no_gazebo_masses(tmp_path: Path) -> None:
+def test_defaults_write_no_world_and_gazebo_masses(tmp_path: Path) -> None:
     link = _link(bending="spatial")
     for text in (fc.urdf_string(link),
                  fc.write_urdf(link, tmp_path / "a.urdf").read_text(encoding="utf-8")):
         root = ET.fromstring(text)
         assert root.get("name") == "flexchain"                 # the default robot name
         assert root.find("link[@name='world']") is None and _world_joint(root) is None
-        # spatial bending: the link between a joint's two axes is massless without gazebo=True
+        # spatial bending: the link between a joint's two axes gets Gazebo's point mass
+        assert _masses(root)["j1_a"] > 0.0
+        assert root.find("flexchain/gazebo_point_mass") is not None
+    # gazebo=False: the plain file, that link massless
+    for text in (fc.urdf_string(link, gazebo=False),
+                 fc.write_urdf(link, tmp_path / "b.urdf", gazebo=False).read_text()):
+        root = ET.fromstring(text)
         assert _masses(root)["j1_a"] == 0.0
         assert root.find("flexchain/gazebo_point_mass") is None
 
@@ -337,7 +344,9 @@ def test_a_chain_and_an_arm_are_written_like_a_link() -> None:
     assert joints["shoulder"] == joints["elbow"] == "revolute"
     assert _stiffness(root) == {f"fore_j{i}": pytest.approx(EI / SEG, rel=1e-14)
                                 for i in range(1, N + 1)}
-    assert _masses(root)["upper"] == pytest.approx(1.2, rel=1e-14)
+    assert fc.read_urdf(fc.urdf_string(arm)).masses["upper"] == pytest.approx(1.2, rel=1e-14)
+    assert _masses(ET.fromstring(fc.urdf_string(arm, gazebo=False)))["upper"] == \
+        pytest.approx(1.2, rel=1e-14)
 
 
 def test_version_and_gazebo_tip_frame_are_written() -> None:

@@ -23,7 +23,8 @@ original D. The total mass is unchanged.
   ancestor (a spatial node with ``axial``, whose last joint is prismatic).
 * A massless body welded by a fixed joint to a massive one, with a movable joint below it (an
   arm's link ``tip`` carrying the next motor), is dropped by libsdformat 12 too (measured): it
-  gets δ from the heaviest body of its rigid group, at its own origin.
+  gets δ from the heaviest body of its rigid group, at its own origin; so does a body named in
+  ``carriers``, on which a robot's joints will hang (:func:`flexchain.splice`).
 * δ = max(:data:`MASS_FRACTION` × m_D, :data:`MIN_POINT_MASS`) for each move (a body gives one
   δ per massless link it serves), so Gazebo's solvers see mass ratios ~100, not 1e12.
 * D's remaining inertia must be physically valid (its second moment Σ = ½ tr(I)·1 − I positive
@@ -33,6 +34,7 @@ original D. The total mass is unchanged.
 
 from __future__ import annotations
 
+from collections.abc import Collection
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -105,13 +107,16 @@ def _on_axis(tree: Tree, joint: Joint, point: np.ndarray, place: dict, scale: fl
     return bool(np.linalg.norm(d - (d @ axis) * axis) <= 1e-12 * scale)
 
 
-def gazebo_tree(tree: Tree) -> tuple[Tree, tuple[PointMass, ...]]:
+def gazebo_tree(tree: Tree, carriers: Collection[str] = ()) -> tuple[Tree, tuple[PointMass, ...]]:
     """The tree with a point mass moved onto every massless link (see the module text).
 
     Parameters
     ----------
     tree : Tree
         The chain as a tree (masses kg, positions m, inertias kg·m²).
+    carriers : collection of str
+        Bodies on which movable joints will be hung later (a spliced robot's rest): a massless
+        one welded to a massive body gets a point mass too.
 
     Returns
     -------
@@ -214,7 +219,7 @@ def gazebo_tree(tree: Tree) -> tuple[Tree, tuple[PointMass, ...]]:
     # libsdformat 12 also drops a massless body welded by a fixed joint when joints hang from
     # it (an arm's flexible link's ``tip`` carrying the next motor): give it δ from the
     # heaviest body of the same rigid group, at its own origin (no dynamics change at all)
-    carries_joint: set[str] = set()          # bodies with a movable joint below them
+    carries_joint: set[str] = set(carriers)  # bodies with a movable joint below them
     for j in reversed(tree.chain.joints):
         if j.role != "fixed" or j.child in carries_joint:
             carries_joint.add(j.parent)

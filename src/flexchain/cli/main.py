@@ -79,7 +79,8 @@ def build_parser() -> argparse.ArgumentParser:
     gen.add_argument("-o", "--output", type=output_path, required=True, help="URDF file to write")
     gen.add_argument("--force", action="store_true",
                      help="write the URDF even if this machine could not load the model")
-    gen.add_argument("--gazebo", action="store_true", help=GAZEBO_HELP)
+    gen.add_argument("--gazebo", action=argparse.BooleanOptionalAction, default=None,
+                     help=GAZEBO_HELP)
     add_limit_option(gen)
     gen.set_defaults(func=cmd_generate)
 
@@ -185,7 +186,7 @@ def build_parser() -> argparse.ArgumentParser:
                     help="MJCF geoms collide (default: visual only)")
     ex.add_argument("--world", action=argparse.BooleanOptionalAction, default=None,
                     help="fix the root to a 'world' link (default: yes for sdf, no for urdf)")
-    ex.add_argument("--gazebo", action="store_true",
+    ex.add_argument("--gazebo", action=argparse.BooleanOptionalAction, default=None,
                     help=GAZEBO_HELP + " (URDF; an SDF always has them)")
     add_limit_option(ex)
     ex.set_defaults(func=cmd_export)

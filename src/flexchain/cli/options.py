@@ -282,9 +282,11 @@ def add_mount_options(p: argparse.ArgumentParser) -> None:
     add_beam_options(p)
 
 
-GAZEBO_HELP = ("give massless links a point mass moved from the nearest massive body (1 %% of "
+GAZEBO_HELP = ("massless links get a point mass moved from the nearest massive body (1 %% of "
                 "its mass, at a point on every joint axis between them: M(q), gravity and the "
-                "total mass unchanged), so Gazebo's URDF converter keeps every link")
+                "total mass unchanged), so Gazebo's URDF converter keeps every link (default: "
+                "where it can be done exactly, else a warning; --gazebo: else an error); "
+                "--no-gazebo writes every piece with exactly its beam length's mass")
 
 
 def parse_energy_tol(text: str) -> float | None:

@@ -10,6 +10,7 @@ from __future__ import annotations
 import functools
 import math
 import os
+import warnings
 from collections.abc import Iterable
 from importlib import resources
 from pathlib import Path
@@ -24,10 +25,11 @@ from flexchain.chain.point_mass import gazebo_tree
 from flexchain.chain.tree import chain_tree, tip_frame_pose
 from flexchain.description.arm import Arm
 from flexchain.description.link import FlexibleLink
+from flexchain.errors import ExportError
 from flexchain.io.atomic import write_text_atomic
 from flexchain.validation import xml_name
 
-__all__ = ["urdf_string", "write_urdf", "template_dir"]
+__all__ = ["urdf_string", "write_urdf", "template_dir", "fragment_urdf"]
 
 _TEMPLATE = "chain.urdf.j2"
 
@@ -78,7 +80,7 @@ def _environment(folder: str) -> jinja2.Environment:
 
 
 def urdf_string(item: FlexibleLink | Chain | Arm, robot_name: str = "flexchain", *,
-                world: bool = False, gazebo: bool = False) -> str:
+                world: bool = False, gazebo: bool | None = None) -> str:
     """URDF text of a flexible link (or of an already discretized chain).
 
     Parameters
@@ -91,14 +93,19 @@ def urdf_string(item: FlexibleLink | Chain | Arm, robot_name: str = "flexchain",
     world : bool
         Add a ``world`` link and a fixed joint ``world_fixed`` to the root, which Gazebo needs
         to clamp the model (without it Gazebo leaves the model free-floating).
-    gazebo : bool
+    gazebo : bool or None
         Give every massless link (SDFormat's URDF converter, which Gazebo uses, drops one with
         everything below it) a point mass moved from the nearest massive body to a point fixed
         on both, which leaves M(q), gravity and the total mass unchanged to rounding (see
         :mod:`flexchain.chain.point_mass`); the moves are recorded in the ``<flexchain>``
         element (``<gazebo_point_mass>``), and :func:`flexchain.read_urdf` reports the masses
-        of the plain spec. Off by default: the beam pieces' masses then differ from m·l by
-        the moved 1 %.
+        of the plain spec. The default (None) does so, so that ``ign sdf -p`` and Gazebo keep
+        every link (the donor pieces' masses then differ from ρ·A·l by the moved 1 %, kg),
+        except where no exact move exists (a uniform-layout spatial link with ``axial``): that
+        file is written plain with a UserWarning naming the link Gazebo will drop. ``True``
+        raises :class:`~flexchain.errors.ExportError` there instead; ``False`` writes every
+        piece with exactly the mass of the beam length it stands for, which SDFormat's
+        converter cuts short at the first massless link.
 
     Returns
     -------
@@ -110,10 +117,32 @@ def urdf_string(item: FlexibleLink | Chain | Arm, robot_name: str = "flexchain",
     """
     chain = (item if isinstance(item, Chain)
              else discretize(item, xml_name("robot_name", robot_name)))
+    return _render(chain, world=world, gazebo=gazebo)
+
+
+def fragment_urdf(chain: Chain, carriers: Iterable[str] = ()) -> str:
+    """URDF text of a chain to be inserted into a robot (:func:`flexchain.splice`).
+
+    As :func:`urdf_string` with its defaults, and a massless body of ``carriers`` (the chain's
+    bodies the robot's joints will hang on, such as a tip without payload) also gets a point
+    mass, moved within its rigid group, so that Gazebo keeps the robot below it (masses kg).
+    """
+    return _render(chain, world=False, gazebo=None, carriers=tuple(carriers))
+
+
+def _render(chain: Chain, *, world: bool, gazebo: bool | None,
+            carriers: tuple[str, ...] = ()) -> str:
     tree = chain_tree(chain)
     moves: tuple[Any, ...] = ()
-    if gazebo:
-        tree, moves = gazebo_tree(tree)
+    if gazebo or gazebo is None:
+        try:
+            tree, moves = gazebo_tree(tree, carriers)
+        except ExportError as exc:
+            if gazebo:
+                raise
+            warnings.warn(f"{exc}; writing the URDF without Gazebo's point masses: Gazebo's URDF "
+                          "converter drops that link and everything below it (the SDF export "
+                          "is refused likewise)", UserWarning, stacklevel=3)
         chain = tree.chain
     template = _environment(str(template_dir())).get_template(_TEMPLATE)
     return template.render(chain=chain, version=__version__, gazebo_tip=tip_frame_pose(tree),
@@ -122,7 +151,7 @@ def urdf_string(item: FlexibleLink | Chain | Arm, robot_name: str = "flexchain",
 
 def write_urdf(item: FlexibleLink | Chain | Arm, path: str | os.PathLike[str],
                robot_name: str = "flexchain", *, world: bool = False,
-               gazebo: bool = False) -> Path:
+               gazebo: bool | None = None) -> Path:
     """Write the URDF of ``item`` to ``path`` atomically and return the path.
 
     Parameters
@@ -136,9 +165,9 @@ def write_urdf(item: FlexibleLink | Chain | Arm, path: str | os.PathLike[str],
         The ``<robot name>``.
     world : bool
         Add a ``world`` link fixed to the root (see :func:`urdf_string`).
-    gazebo : bool
-        Give massless links a mass for Gazebo without changing the dynamics (see
-        :func:`urdf_string`).
+    gazebo : bool or None
+        Give massless links a mass for Gazebo without changing the dynamics (default: where
+        it can be done exactly; see :func:`urdf_string`).
 
     Raises
     ------

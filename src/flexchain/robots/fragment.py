@@ -19,7 +19,7 @@ from flexchain.description.arm import Arm
 from flexchain.description.link import FlexibleLink
 from flexchain.errors import SpecError
 from flexchain.io.urdf_read import parse_xml
-from flexchain.io.urdf_write import urdf_string
+from flexchain.io.urdf_write import fragment_urdf
 
 __all__ = ["DEFAULT_PREFIX", "prefixed", "as_chain", "chain_root", "root_to_tip", "fragment_xml",
            "chain_masses", "chain_pieces", "host_body", "elastic_names"]
@@ -94,9 +94,10 @@ def root_to_tip(chain: Chain) -> np.ndarray:
     return offset
 
 
-def fragment_xml(chain: Chain) -> etree._Element:
-    """The chain's URDF, parsed: the elements to insert into a robot."""
-    return parse_xml(urdf_string(chain))
+def fragment_xml(chain: Chain, carriers: tuple[str, ...] = ()) -> etree._Element:
+    """The chain's URDF, parsed: the elements to insert into a robot. Its massless bodies, and
+    those of ``carriers`` (that the robot's joints will hang on), get Gazebo's point masses."""
+    return parse_xml(fragment_urdf(chain, carriers))
 
 
 def chain_masses(chain: Chain) -> tuple[float, float]:

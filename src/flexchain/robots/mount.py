@@ -364,7 +364,7 @@ def splice(robot_urdf: str | os.PathLike[str], link_name: str, flexible_link: Fl
                   "root_link": root_body, "through": str(end.get("name")), "mass": mass}
     if mass == "keep":
         attributes["distribution"] = distribution
-    added = insert_fragment(robot, fragment_xml(chain), mount, attributes)
+    added = insert_fragment(robot, fragment_xml(chain, tuple(hosts)), mount, attributes)
     beam_mass, payload = chain_masses(chain)
     if mass == "keep" and distribution == "tip":
         payload -= link_mass          # the payload proper; the link's mass is stated apart
