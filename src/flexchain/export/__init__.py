@@ -1,4 +1,5 @@
-"""Exporters: the same chain as MuJoCo MJCF (or ``MjSpec``) and as SDFormat, springs included.
+"""Exporters: the same chain as MuJoCo MJCF (or ``MjSpec``), as SDFormat, and in a Drake
+``MultibodyPlant`` (:func:`add_to_plant`), springs included.
 
 Each exporter reads a :class:`~flexchain.chain.tree.Tree` (bodies, joints, axes, k_i, d_i,
 q_ref, inertias), built from a :class:`~flexchain.description.link.FlexibleLink`, a
@@ -12,6 +13,7 @@ from typing import Any
 from flexchain.chain.point_mass import PointMass, gazebo_chain, gazebo_tree
 from flexchain.chain.tree import Tree
 from flexchain.errors import ExportError
+from flexchain.export.drake import add_to_plant
 from flexchain.export.mjcf import INTEGRATORS as MJCF_INTEGRATORS
 from flexchain.export.mjcf import MJCF_MAX_DEPTH, mjcf_model, mjcf_spec, to_mjcf, write_mjcf
 from flexchain.export.sdf import to_sdf, write_sdf
@@ -19,7 +21,7 @@ from flexchain.export.source import as_tree
 
 __all__ = ["to_mjcf", "write_mjcf", "mjcf_spec", "mjcf_model", "MJCF_MAX_DEPTH",
            "MJCF_INTEGRATORS", "to_sdf", "write_sdf", "gazebo_chain", "gazebo_tree", "PointMass",
-           "ExportError", "Tree", "as_tree"]
+           "ExportError", "Tree", "as_tree", "add_to_plant"]
 
 
 def __getattr__(name: str) -> Any:
