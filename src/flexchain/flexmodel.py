@@ -89,7 +89,8 @@ def load(source: str | os.PathLike[str], *, tip_frame: str | None = None,
 
 
 def build(link: FlexibleLink | Arm, *, max_memory: int | None = None) -> FlexModel:
-    """Generate the URDF of ``link`` in memory and load it (same as ``load(urdf_string(link))``).
+    """Generate the URDF of ``link`` in memory and load it (same as
+    ``load(urdf_string(link, gazebo=False))``: every piece with its beam length's mass, kg).
 
     Parameters
     ----------
@@ -121,7 +122,7 @@ def build(link: FlexibleLink | Arm, *, max_memory: int | None = None) -> FlexMod
         shown = link if not isinstance(link, str) or len(link) <= 80 else link[:77] + "..."
         raise SpecError("link", shown, valid)
     check_spec_fits(link, max_memory)  # before rendering a URDF that could not be loaded
-    model = load(urdf_string(link), max_memory=max_memory)
+    model = load(urdf_string(link, gazebo=False), max_memory=max_memory)
     model.actuators = link.actuators           # checked against the model's driven joints
     return model
 

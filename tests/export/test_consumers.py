@@ -132,7 +132,7 @@ def _check_sdf_model(sdf: str, fm: Any) -> None:
     assert len(joints) == len(movable) >= fm.nv
     assert len(links) == len(movable) + 1                # the root and one per joint
     for name, k, d in zip(fm.joint_names, fm.stiffness, fm.damping, strict=True):
-        joint = joints.get(name) or joints[f"{name}_joint"]        # SDF's one namespace
+        joint = joints[name if name in joints else f"{name}_joint"]   # SDF's one namespace
         assert joint.findtext("child") in links
         assert float(joint.findtext("axis/dynamics/damping") or 0.0) == pytest.approx(d, rel=1e-15)
         assert float(joint.findtext("axis/dynamics/spring_stiffness") or 0.0) == \
@@ -247,6 +247,41 @@ def test_drake_statics_modes_and_mass_matrix_are_flexchains(
     w2 = scipy.linalg.eigh(np.diag(k[el]), mass[np.ix_(el, el)], eigvals_only=True)
     hz = np.sqrt(w2[:3]) / (2 * math.pi)
     assert np.allclose(hz, fm.natural_frequencies(3), rtol=REL, atol=0)
+
+
+def test_drake_release_under_gravity_is_flexchains(drake: Any) -> None:
+    # The paper's strip (N = 10, 0.2 kg payload) released straight under gravity for 0.5 s: a
+    # 186 mm swing. Drake's radau3 at target accuracy 1e-3 (error-controlled) and flexchain's
+    # default integrator at 1 ms, each against the truth within its own error: measured 6e-6
+    # and 2e-4 of the peak excursion against a 0.1 ms trapezoidal reference
+    # (benchmarks/bench_drake.py); the bound is the 1 % of the peak.
+    from flexchain.export.drake import add_to_plant
+
+    link = fc.FlexibleLink(fc.Beam.rectangular(0.5, 0.08, 0.001, 200e9, 7850.0), segments=10,
+                           tip_mass=0.2)
+    builder = drake.DiagramBuilder()
+    plant = builder.AddSystem(drake.MultibodyPlant(0.0))
+    instance = add_to_plant(link, plant)
+    plant.mutable_gravity_field().set_gravity_vector([0.0, 0.0, -G])
+    plant.Finalize()
+    logger = drake.LogVectorOutput(plant.get_state_output_port(), builder,
+                                   {drake.TriggerType.kPerStep})
+    sim = drake.Simulator(builder.Build())
+    drake.ResetIntegratorFromFlags(sim, "radau3", 0.05).set_target_accuracy(1e-3)
+    sim.AdvanceTo(0.5)
+    log = logger.FindLog(sim.get_context())
+    ctx = plant.CreateDefaultContext()
+    frame = plant.GetFrameByName("tip", instance)
+    tips = []
+    for x in log.data().T:
+        plant.SetPositions(ctx, x[: plant.num_positions()])
+        tips.append(plant.CalcPointsPositions(ctx, frame, np.zeros(3), plant.world_frame()).ravel())
+    traj = fc.build(link).simulate(0.5, dt=1e-3, gravity=True, progress=False)
+    ours = np.column_stack([np.interp(log.sample_times(), traj.times, traj.tip_positions[:, i])
+                            for i in range(3)])
+    peak = float(np.linalg.norm(traj.tip_positions - traj.tip_positions[0], axis=1).max())
+    assert peak > 0.15
+    assert np.linalg.norm(np.array(tips) - ours, axis=1).max() <= 0.01 * peak
 
 
 def test_add_to_plant_needs_a_plant_not_finalized(drake: Any) -> None:

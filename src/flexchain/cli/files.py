@@ -84,7 +84,8 @@ def cmd_export(a: argparse.Namespace) -> int:
         from flexchain.io.urdf_tree import unexported_features
 
         left_out = unexported_features(a.source if isinstance(source, Path)
-                                       else urdf_string(source), a.format, limits=limits)
+                                       else urdf_string(source, gazebo=False), a.format,
+                                       limits=limits)
     path = write_text_atomic(a.output, text)
     note = f"; not exported: {', '.join(left_out)}" if left_out else ""
     print(f"wrote {path} ({a.format}, {len(tree.movable)} joints, "

@@ -119,7 +119,7 @@ def convergence_figure(beam: Beam, segments: Sequence[int] = (5, 10, 20, 40, 80)
     ref = analytic.beam_frequencies(length, ei, beam.mass_per_length, modes) / (2 * math.pi)
     tip_err, freq_err = [], []
     for n in segments:
-        model = ChainModel(read_urdf(urdf_string(FlexibleLink(beam, segments=n))))
+        model = ChainModel(read_urdf(urdf_string(FlexibleLink(beam, segments=n), gazebo=False)))
         eq = statics.solve(model, tip_force=(0.0, 0.0, -force), gravity=False)
         tip_err.append(-eq.tip_displacement[2] / linear - 1.0)
         count = positive_int("count", modes, model.nv)        # as FlexModel checks it
