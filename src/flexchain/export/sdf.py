@@ -109,10 +109,10 @@ def to_sdf(source: Any, *, world: bool = True, name: str = "flexchain",
         Model name when ``source`` is a link.
     point_masses : bool
         Give every massless link a point mass moved from the nearest massive body, leaving
-        M(q), gravity and the total mass unchanged (:mod:`flexchain.chain.point_mass`, as
-        ``urdf_string(gazebo=True)`` does, so the two agree). SDFormat gives a link without
-        ``<inertial>`` 1 kg, so ``False`` (the links written without one) is only for comparing
-        with SDFormat's conversion of a plain URDF.
+        M(q), gravity and the total mass unchanged (:mod:`flexchain.chain.point_mass`, as the
+        default :func:`~flexchain.urdf_string` does, so the two agree). SDFormat gives a link
+        without ``<inertial>`` 1 kg, so ``False`` (the links written without one) is only for
+        comparing with SDFormat's conversion of a plain URDF.
     limits : Limits, optional
         Work limits; ``max_input_bytes`` caps a URDF source's size, bytes (default 32 MiB).
 
