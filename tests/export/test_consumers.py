@@ -15,7 +15,8 @@ robots made by ``splice`` / ``attach``:
 
 Same model, same equations: the differences are round-off, amplified by the conditioning of
 the stiffness (k_max/k_min up to ~1e4 here) and of the eigenproblem; the bound 1e-6 relative
-leaves six orders of magnitude above the measured ~1e-12 and catches any lost mass, spring or
+leaves four orders of magnitude above the measured <= 1e-10 (benchmarks/bench_drake.py:
+2.5e-11 of the deflection, 9e-11 in the frequencies) and catches any lost mass, spring or
 inertia (a hub's rotor inertia dropped changes M by 10 %).
 """
 
@@ -131,14 +132,17 @@ def _check_sdf_model(sdf: str, fm: Any) -> None:
                if j.get("type") != "fixed"]
     assert len(joints) == len(movable) >= fm.nv
     assert len(links) == len(movable) + 1                # the root and one per joint
-    for name, k, d in zip(fm.joint_names, fm.stiffness, fm.damping, strict=True):
+    for name, k, d, r in zip(fm.joint_names, fm.stiffness, fm.damping, fm.q_ref, strict=True):
         joint = joints[name if name in joints else f"{name}_joint"]   # SDF's one namespace
         assert joint.findtext("child") in links
-        assert float(joint.findtext("axis/dynamics/damping") or 0.0) == pytest.approx(d, rel=1e-15)
-        assert float(joint.findtext("axis/dynamics/spring_stiffness") or 0.0) == \
-            pytest.approx(k, rel=1e-15)
-    for el in model.findall("link"):      # Gazebo gives a link without <inertial> 1 kg
-        assert float(el.findtext("inertial/mass") or "nan") > 0.0, el.get("name")
+        dynamics = joint.find("axis/dynamics")
+        assert float(dynamics.findtext("damping") or 0.0) == pytest.approx(d, rel=1e-15)
+        assert float(dynamics.findtext("spring_stiffness") or 0.0) == pytest.approx(k, rel=1e-15)
+        assert float(dynamics.findtext("spring_reference") or 0.0) == pytest.approx(r, abs=1e-15)
+    # every link has a mass (Gazebo gives one without <inertial> 1 kg), and together the file's
+    masses = [float(el.findtext("inertial/mass") or "nan") for el in model.findall("link")]
+    assert min(masses) > 0.0
+    assert math.fsum(masses) == pytest.approx(math.fsum(fm.info.masses.values()), rel=1e-12)
 
 
 @pytest.mark.parametrize("kind", sorted(CASES))
