@@ -93,7 +93,8 @@ def load(source: str | os.PathLike[str], *, tip_frame: str | None = None,
 
 def build(link: FlexibleLink | Arm, *, max_memory: int | None = None,
           gravity: Sequence[float] | None = None) -> FlexModel:
-    """Generate the URDF of ``link`` in memory and load it (same as ``load(urdf_string(link))``).
+    """Generate the URDF of ``link`` in memory and load it (same as
+    ``load(urdf_string(link, gazebo=False))``: every piece with its beam length's mass, kg).
 
     Parameters
     ----------
@@ -128,7 +129,7 @@ def build(link: FlexibleLink | Arm, *, max_memory: int | None = None,
         raise SpecError("link", shown, valid)
     check_spec_fits(link, max_memory)  # before rendering a URDF that could not be loaded
     g = gravity_vector(gravity) if gravity is not None else link.gravity
-    model = load(urdf_string(link), max_memory=max_memory, gravity=g)
+    model = load(urdf_string(link, gazebo=False), max_memory=max_memory, gravity=g)
     model.actuators = link.actuators           # checked against the model's driven joints
     return model
 

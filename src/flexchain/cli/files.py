@@ -106,7 +106,8 @@ def cmd_export(a: argparse.Namespace) -> int:
         from flexchain.io.urdf_tree import unexported_features
 
         left_out = unexported_features(a.source if isinstance(source, Path)
-                                       else urdf_string(source), a.format, limits=limits)
+                                       else urdf_string(source, gazebo=False), a.format,
+                                       limits=limits)
     if a.format != "mjcf" and (gravity_from_args(a) is not None
                                or getattr(source, "gravity", None) is not None):
         left_out += ("gravity (a URDF or SDFormat model holds none)",)
