@@ -87,6 +87,8 @@ nav:
       - flexchain.analysis: api/analysis.md
       - flexchain.view: api/view.md
       - flexchain.robots: api/robots.md
+      - flexchain.identify: api/identify.md
+      - flexchain.control: api/control.md
       - flexchain.cli: api/cli.md
       - flexchain.analytic: api/analytic.md
       - flexchain.errors: api/errors.md
