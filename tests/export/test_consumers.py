@@ -70,8 +70,11 @@ def _attached_kinova() -> str:
 
 #: What each case is and the static load on it besides gravity: a tip force (N, world frame)
 #: where gravity alone bends it little (a lateral link, a robot whose link stands upright).
+#: The examples' loads: gravity bends each but the lateral strip on its hub (across gravity).
+EXAMPLE_LOADS = {"hub_link": (0.0, 0.5, 0.0)}
 CASES: dict[str, tuple[Callable[[], Any], tuple[float, float, float]]] = {
-    **{f"example_{p.stem}": ((lambda p=p: load_spec(p)), (0.0, 0.0, 0.0))
+    **{f"example_{p.stem}": ((lambda p=p: load_spec(p)),
+                             EXAMPLE_LOADS.get(p.stem, (0.0, 0.0, 0.0)))
        for p in sorted((REPO / "examples").glob("*.toml"))},
     "hub": (lambda: fc.FlexibleLink(_BEAM, segments=6, hub=fc.Hub(5e-3, damping=1e-3),
                                     tip_mass=0.1, damping_ratio=0.02), (0.0, 0.0, 0.0)),
