@@ -199,3 +199,14 @@ def test_every_exception_and_warning_is_in_flexchain_errors() -> None:
     for name in ("UnstableConfigurationError", "MimicJointWarning"):
         with pytest.warns(DeprecationWarning, match=f"use flexchain.errors.{name}"):
             assert getattr(fc, name) is getattr(fc.errors, name)
+
+
+def test_a_missing_optional_package_is_named_with_how_to_install_it() -> None:
+    from flexchain.optional import require
+
+    with pytest.raises(fc.errors.MissingDependencyError) as info:
+        require("flexchain_no_such_package.sub", "the thing asked for", "'flexchain[extra]'")
+    text = str(info.value)
+    assert "the thing asked for needs flexchain_no_such_package" in text
+    assert "pip install 'flexchain[extra]'" in text
+    assert isinstance(info.value, ImportError)           # an ImportError handler still sees it

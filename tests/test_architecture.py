@@ -17,7 +17,7 @@ SRC = Path(__file__).resolve().parents[1] / "src" / "flexchain"
 LAYERS: list[tuple[str, tuple[str, ...]]] = [
     ("base", ("flexchain.errors", "flexchain.validation", "flexchain.summary",
               "flexchain.units", "flexchain._version", "flexchain.deprecation",
-              "flexchain.limits", "flexchain.threads")),
+              "flexchain.limits", "flexchain.threads", "flexchain.optional")),
     ("description", ("flexchain.description",)),
     ("chain", ("flexchain.chain",)),
     ("io", ("flexchain.io",)),

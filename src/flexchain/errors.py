@@ -33,6 +33,7 @@ __all__ = [
     "MimicJointWarning",
     "MissingMeshWarning",
     "UnstableStepWarning",
+    "MissingDependencyError",
 ]
 
 
@@ -63,6 +64,11 @@ class URDFError(FlexchainError, ValueError):
 
 class NameClashError(URDFError):
     """A name flexchain would add to a robot's URDF is already used there."""
+
+
+class MissingDependencyError(FlexchainError, ImportError):
+    """An optional package a function needs is not installed; the message says how to install
+    it."""
 
 
 class RobotDataNotFoundError(FlexchainError, FileNotFoundError):

@@ -19,6 +19,7 @@ import scipy.linalg
 
 from flexchain.analysis.modes import operating_point
 from flexchain.errors import SpecError
+from flexchain.optional import require
 from flexchain.summary import summary_repr
 from flexchain.threads import single_threaded_blas
 
@@ -72,11 +73,7 @@ class LinearModel:
 
     def to_control(self) -> Any:
         """The model as a ``control.StateSpace`` (needs the ``control`` package)."""
-        try:
-            import control
-        except ImportError as exc:  # pragma: no cover - optional dependency
-            raise ImportError("LinearModel.to_control needs the 'control' package "
-                              "(pip install control)") from exc
+        control = require("control", "LinearModel.to_control", "'flexchain[control]'")
         return control.ss(self.A, self.B, self.C, self.D, inputs=list(self.inputs),
                           outputs=list(self.outputs), states=list(self.states))
 

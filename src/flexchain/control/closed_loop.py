@@ -23,21 +23,12 @@ from typing import Any
 
 import numpy as np
 
-from flexchain.errors import FlexchainError, SpecError
+from flexchain.errors import SpecError
+from flexchain.optional import require
 from flexchain.validation import positive
 
 __all__ = ["Run", "Sampler", "run_flexchain", "run_mujoco", "tip_deflection",
-           "residual_vibration", "settling_time", "import_mujoco"]
-
-
-def import_mujoco() -> Any:
-    """The ``mujoco`` module, or FlexchainError saying how to install it."""
-    try:
-        import mujoco
-    except ImportError as exc:  # pragma: no cover - optional dependency
-        raise FlexchainError("running a controller in MuJoCo needs the 'mujoco' package "
-                             "(pip install 'flexchain[test]' or pip install mujoco)") from exc
-    return mujoco
+           "residual_vibration", "settling_time"]
 
 
 @dataclass(frozen=True)
@@ -220,7 +211,7 @@ def run_mujoco(source: Any, duration: float, *, controller: Any = None, torque: 
     A PD actuator's target (a function of time) is set in ``ctrl`` before each step. The time
     step (default the export's) is shortened to divide ``sample`` and the controller period.
     """
-    mujoco = import_mujoco()
+    mujoco = require("mujoco", "run_mujoco", "mujoco")
     from flexchain.export.mjcf import to_mjcf
 
     xml = to_mjcf(source, gravity=False, actuators=actuators, timestep=timestep)

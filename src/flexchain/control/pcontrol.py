@@ -13,33 +13,26 @@ from typing import Any
 import numpy as np
 
 from flexchain.analysis.linearize import LinearModel
-from flexchain.errors import FlexchainError, SpecError
+from flexchain.errors import SpecError
+from flexchain.optional import require
 
-__all__ = ["import_control", "to_control", "from_control", "lqr", "dlqr", "kalman"]
+__all__ = ["to_control", "from_control", "lqr", "dlqr", "kalman"]
 
 
-def import_control() -> Any:
-    """The ``control`` module, or FlexchainError saying how to install it."""
-    try:
-        import control
-    except ImportError as exc:  # pragma: no cover - optional dependency
-        raise FlexchainError("this needs python-control: pip install 'flexchain[control]' "
-                             "(or pip install control)") from exc
-    return control
+def _control() -> Any:
+    return require("control", "flexchain.control.pcontrol", "'flexchain[control]'")
 
 
 def to_control(lin: LinearModel, dt: float | None = None) -> Any:
     """``lin`` as a ``control.StateSpace`` with its signal names; with ``dt`` (s), discretized
     with a zero-order hold."""
-    control = import_control()
-    sys = control.ss(lin.A, lin.B, lin.C, lin.D, inputs=list(lin.inputs),
-                     outputs=list(lin.outputs), states=list(lin.states))
-    return sys if dt is None else control.c2d(sys, dt, method="zoh")
+    sys = lin.to_control()
+    return sys if dt is None else _control().c2d(sys, dt, method="zoh")
 
 
 def from_control(sys: Any) -> LinearModel:
     """A continuous ``control.StateSpace`` as a LinearModel (first-order form only)."""
-    control = import_control()
+    control = _control()
     if not isinstance(sys, control.StateSpace):
         raise SpecError("sys", type(sys).__name__, "a control.StateSpace")
     if sys.dt not in (0, None):
@@ -54,14 +47,14 @@ def from_control(sys: Any) -> LinearModel:
 
 def lqr(lin: LinearModel, q: Any, r: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """python-control's ``lqr`` on ``lin``: (gain K, Riccati solution S, closed-loop poles)."""
-    control = import_control()
+    control = _control()
     k, s, e = control.lqr(to_control(lin), q, r)
     return np.asarray(k), np.asarray(s), np.asarray(e)
 
 
 def dlqr(lin: LinearModel, dt: float, q: Any, r: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """python-control's ``dlqr`` on ``lin`` discretized at ``dt`` s (zero-order hold)."""
-    control = import_control()
+    control = _control()
     k, s, e = control.dlqr(to_control(lin, dt), q, r)
     return np.asarray(k), np.asarray(s), np.asarray(e)
 
@@ -70,6 +63,6 @@ def kalman(lin: LinearModel, g: Any, qn: Any, rn: Any) -> tuple[np.ndarray, np.n
                                                                   np.ndarray]:
     """python-control's ``lqe`` (continuous Kalman filter) on ``lin`` with process-noise input
     matrix ``g`` and noise intensities ``qn``, ``rn``: (gain L, covariance P, observer poles)."""
-    control = import_control()
+    control = _control()
     ell, p, e = control.lqe(lin.A, g, lin.C, qn, rn)
     return np.asarray(ell), np.asarray(p), np.asarray(e)

@@ -34,6 +34,7 @@ from flexchain.description.link import FlexibleLink
 from flexchain.errors import ExportError
 from flexchain.export.source import as_tree
 from flexchain.limits import Limits
+from flexchain.optional import require
 
 __all__ = ["add_to_plant", "drake_urdf", "DRAKE_MIN_MASS"]
 
@@ -124,12 +125,10 @@ def add_to_plant(source: Any, plant: Any, *, name: str = "flexchain",
     URDFError
         ``source`` is not a URDF flexchain can read.
     """
-    try:
-        from pydrake.multibody.parsing import Parser
-        from pydrake.multibody.tree import PrismaticSpring, RevoluteSpring
-    except ImportError as exc:
-        raise ExportError(f"add_to_plant needs Drake, which is not installed ({exc}); "
-                          "pip install \"flexchain[drake]\"") from None
+    parsing = require("pydrake.multibody.parsing", "add_to_plant", "'flexchain[drake]'")
+    elements = require("pydrake.multibody.tree", "add_to_plant", "'flexchain[drake]'")
+    Parser, PrismaticSpring, RevoluteSpring = (  # noqa: N806 - Drake's class names
+        parsing.Parser, elements.PrismaticSpring, elements.RevoluteSpring)
     if plant.is_finalized():
         raise ExportError("plant: add_to_plant needs a MultibodyPlant that is not finalized yet "
                           "(call plant.Finalize() after it)")

@@ -44,6 +44,7 @@ from flexchain.export.mjcf_step import TIMESTEP_SAFETY, StepReport, choose_integ
 from flexchain.export.source import as_tree
 from flexchain.io.atomic import write_text_atomic
 from flexchain.limits import Limits
+from flexchain.optional import require
 from flexchain.units import STANDARD_GRAVITY
 from flexchain.validation import gravity_vector, positive
 
@@ -322,14 +323,6 @@ def write_mjcf(source: Any, path: str | os.PathLike[str], **options: Any) -> Pat
     return write_text_atomic(path, to_mjcf(source, **options))
 
 
-def _import_mujoco() -> Any:
-    try:
-        import mujoco
-    except ImportError:
-        raise ExportError("mjcf_spec and mjcf_model need MuJoCo: pip install mujoco") from None
-    return mujoco
-
-
 def mjcf_spec(source: Any, *, timestep: float | None = None, integrator: str | None = None,
               gravity: Any = True, contacts: bool = False, name: str = "flexchain",
               limits: Limits | None = None, actuators: Any = None,
@@ -339,7 +332,7 @@ def mjcf_spec(source: Any, *, timestep: float | None = None, integrator: str | N
     Same parameters as :func:`to_mjcf`; compile it with ``spec.compile()``. (``spec.to_xml()``
     of a chain deeper than :data:`MJCF_MAX_DEPTH` gives a file MuJoCo's parser cannot read.)
     """
-    mujoco = _import_mujoco()
+    mujoco = require("mujoco", "mjcf_spec and mjcf_model", "mujoco")
     tree = as_tree(source, name, limits=limits)
     step, integrator, report = _settings(tree, timestep, integrator)
     if not report.stable:
