@@ -305,19 +305,31 @@ def test_small_gains_that_add_up_are_refused(paper_beam: fc.Beam) -> None:
         return StepState(z, z, z, z, (total, 1.0))                 # 1 J of motion
 
     guard = EnergyGuard(model, False, scheme, 1e-3)
+
+    def keeps(e0: float, e1: float) -> bool:             # a step the driver then keeps
+        passed = guard.accept(state(e0), state(e1), 0.01, None, None)
+        if passed:
+            guard.commit()
+        return passed
+
     assert guard.limit == pytest.approx(1e-3 + 2 * linear_gain(scheme))
     assert guard.balance_limit == pytest.approx(1e-3 + linear_swing(scheme)[1])
-    assert guard.accept(state(0.0), state(0.02), 0.01, None, None)
-    assert not guard.accept(state(0.02), state(0.04), 0.01, None, None)
+    assert keeps(0.0, 0.02)
+    assert not keeps(0.02, 0.04)
     assert guard.last_kind == "balance" and guard.last_gain == pytest.approx(0.04)
     assert guard.balance_refusals == 1
     assert guard.balance_worst == pytest.approx(0.02)
-    assert guard.accept(state(0.02), state(-0.03), 0.01, None, None)      # a loss of 5 %
-    assert guard.accept(state(-0.03), state(-0.01), 0.01, None, None)
-    assert guard.accept(state(-0.01), state(0.01), 0.01, None, None)
-    assert guard.accept(state(0.01), state(0.03), 0.01, None, None)      # balance 0.03 < 0.032
-    assert not guard.accept(state(0.03), state(0.05), 0.01, None, None)
+    assert keeps(0.02, -0.03)      # a loss of 5 %
+    assert keeps(-0.03, -0.01)
+    assert keeps(-0.01, 0.01)
+    assert keeps(0.01, 0.03)      # balance 0.03 < 0.032
+    assert not keeps(0.03, 0.05)
     assert guard.balance_refusals == 2
+    # A trial step that passes but is not kept (an error-controlled step rejected for its
+    # error) leaves the balance as it was.
+    balance = guard.balance
+    assert guard.accept(state(0.03), state(0.0), 0.01, None, None)
+    assert guard.balance == balance
     # The per-step bound still refuses a single large gain (a spurious root, 0.11 of it).
     fresh = EnergyGuard(model, False, scheme, 1e-3)
     assert not fresh.accept(state(0.0), state(0.11), 0.01, None, None)

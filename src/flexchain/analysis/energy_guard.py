@@ -169,6 +169,9 @@ class EnergyGuard:
         self.balance_refusals = 0  # steps refused by the bound on the balance since the start
         self.removed = 0.0        # energy the steps from late_from removed beyond the dampers', J
         self.late_from = 0.0      # s: the removal before it is a transient's (see ``removed``)
+        #: what the step accept() last passed would record: scale, balance, noise, removed,
+        #: its gain and balance ratios (None: nothing to commit)
+        self.pending: tuple[float, float, float, float, float, float] | None = None
 
     def energy(self, s: StepState) -> tuple[float, float]:
         """(total, kinetic + elastic) energy of the state, J; cached on the state."""
@@ -228,9 +231,9 @@ class EnergyGuard:
                t: float = 0.0) -> bool:
         """Whether the step from ``s0`` to ``s1`` keeps the energy balance (``extra_work``, J:
         the work of forces the held inputs do not hold, the PD actuators'; ``extra_damped``, J:
-        the energy their damping removes; ``t``, s: the step's start); records the scale and,
-        from ``late_from`` on, the energy the step removed beyond the dampers' share
-        (``removed``)."""
+        the energy their damping removes; ``t``, s: the step's start); what it would record
+        (the scale, the balance and, from ``late_from`` on, the energy the step removed beyond
+        the dampers' share, ``removed``) waits for :meth:`commit`."""
         if not math.isfinite(self.limit):
             return True
         e0, m0 = self.energy(s0)
@@ -250,9 +253,17 @@ class EnergyGuard:
             self.last_gain, self.last_kind = b_ratio, "balance"
             self.balance_refusals += 1
             return False
-        self.scale, self.balance, self.noise = scale, balance, total_noise
-        if t >= self.late_from:
-            self.removed -= gain + self.damped(s0, s1, h) + extra_damped
+        removed = (self.removed - gain - self.damped(s0, s1, h) - extra_damped
+                   if t >= self.late_from else self.removed)
+        self.pending = (scale, balance, total_noise, removed, ratio, b_ratio)
+        return True
+
+    def commit(self) -> None:
+        """Record the step :meth:`accept` last passed, once the driver keeps it (an
+        error-controlled step may still be rejected for its error, and tried again shorter)."""
+        if self.pending is None:
+            return
+        self.scale, self.balance, self.noise, self.removed, ratio, b_ratio = self.pending
         self.worst = max(self.worst, ratio)
         self.balance_worst = max(self.balance_worst, b_ratio)
-        return True
+        self.pending = None

@@ -228,6 +228,8 @@ class ImplicitDriver:
         return stacked(self.inputs.torque(t, s.q, s.v), self.inputs.wrench(t, s.q, s.v))
 
     def _work(self, s0: StepState, s1: StepState, h: float) -> None:
+        """Record a kept step: the inputs' work, and the energy check's balance."""
+        self.guard.commit()
         tau = self.held.tau
         if tau is not None:
             self.rec.add_work(float(tau @ (0.5 * (s0.v + s1.v))), h)
