@@ -167,10 +167,11 @@ class SdirkSolver:
 
     def initial_state(self, q: np.ndarray, v: np.ndarray, h: float, tau: np.ndarray | None,
                       w: np.ndarray | None) -> StepState:
-        """The state at t = 0 with q̈₀ from the forward dynamics (no filtering: the step is
+        """The state at t = 0, its q̈₀ left to the first step's preparation, which samples the
+        inputs at t = 0 and computes it from the forward dynamics (no filtering: the step is
         L-stable)."""
-        qdd = self.accel(q, v, tau, w)
-        return StepState(q.copy(), v.copy(), qdd, qdd.copy())
+        zero = np.zeros_like(v)
+        return StepState(q.copy(), v.copy(), zero, zero.copy())
 
     def restart(self, s: StepState, qdd: np.ndarray, h: float) -> StepState:
         """The state ``s`` with the acceleration ``qdd`` of new held inputs."""
