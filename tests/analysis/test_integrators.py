@@ -12,6 +12,9 @@ start; a step hub torque on the README's lateral link.
 from __future__ import annotations
 
 import functools
+import sys
+import warnings
+from pathlib import Path
 from typing import Any
 import math
 
@@ -19,8 +22,11 @@ import numpy as np
 import pytest
 
 import flexchain as fc
+from flexchain.errors import UnresolvedModeWarning
 import reference_beam as rb
 import reference_planar as rp
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "benchmarks"))
 
 
 def _arm(beam: fc.Beam, n: int, **kw) -> fc.FlexModel:
@@ -491,6 +497,34 @@ def test_rtol_release_under_gravity(paper_beam: fc.Beam) -> None:
     # growth up to 2 and safety 0.9: 47 of 699 and 28 of 1819, 6.7 % and 1.5 %). Bound 1 %.
     for run in (traj, tighter):
         assert run.info.rejected <= 0.01 * run.info.steps
+
+
+def test_rtol_converges_on_a_soft_strip_released_straight() -> None:
+    # A smooth start (no warning: its vibration energy lies in the resolved modes) whose large
+    # swing puts a few per cent of it into the higher modes: the error control must follow
+    # them from the first step on. Reference: the independent integrator of
+    # benchmarks/reference_dynamics.py (DOP853 at 1e-10 on its own reading of the URDF). The
+    # deflection's RMS error stays within 3 × rtol at 1e-4 (measured 0.001 %, 0.1 × rtol) and
+    # falls with the tolerance (measured 25× from 1e-3 to 1e-4; the local error control of a
+    # third-order step gives about 10×, bound 5×). When the first step was accepted as it was
+    # (a relaxation step, now kept for rough starts) the error stalled at 0.12 % for either rtol.
+    import reference_dynamics as rd
+    import vibration_metrics as vm
+    link = fc.FlexibleLink(fc.Beam.rectangular(0.3, 0.02, 0.005, 5e6, 1100.0), segments=10)
+    chain = rd.read_chain(fc.urdf_string(link))
+    ref = rd.simulate(chain, np.linspace(0.0, 1.0, 1001), chain.q_ref, gravity=True,
+                      rtol=1e-10, atol=1e-12)
+    model = fc.build(link)
+    errors = []
+    for rtol in (1e-3, 1e-4):
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", UnresolvedModeWarning)
+            traj = model.simulate(1.0, rtol=rtol, progress=False)
+        d = vm.deflection(chain, traj.q)
+        d_ref = vm.deflection(chain, ref.at(traj.times)[0])
+        errors.append(vm.rms(d - d_ref) / vm.rms(d_ref))
+    assert errors[1] <= 3 * 1e-4
+    assert errors[1] < errors[0] / 5
 
 
 def test_rtol_output_is_interpolated_consistently(paper_beam: fc.Beam) -> None:

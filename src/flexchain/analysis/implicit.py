@@ -296,7 +296,7 @@ class ImplicitDriver:
 
     def adaptive(self, q: np.ndarray, v: np.ndarray, duration: float, out_dt: float,
                  h0: float, h_max: float, rtol: float, atol: float,
-                 breakpoints: np.ndarray | None = None) -> StepStatistics:
+                 breakpoints: np.ndarray | None = None, relax: bool = True) -> StepStatistics:
         """Error-controlled steps.
 
         The local error of qₙ₊₁ is estimated by the embedded solution (SDIRK,
@@ -307,9 +307,13 @@ class ImplicitDriver:
         (:class:`flexchain.analysis.error_norm.SplitNorm`). A step is accepted when each part's
         ‖e‖ ≤ (LOCAL_SAFETY·rtol·S + atol)·u (S: that part's largest mass-weighted size of
         q − q_ref and q − q₀ met so far, rad; u = 1, for SDIRK min(1, UNIT_STEPS·h/T), T =
-        ``duration``; the first SDIRK step, at most the default fixed step, is accepted as it
-        is: it removes the unresolved modes of the start); the next step follows Gustafsson's
-        PI controller, within [SHRINK, GROW]× the last, never growing
+        ``duration``). The first SDIRK step of a rough start (``relax``: the start check
+        warned), at most the default fixed step, is accepted as it is: it removes the modes it
+        does not resolve, where an error control on them would shrink the steps to resolve
+        them. A smooth start's first step is error-controlled like the others: the few per
+        cent of its energy that a large motion puts into the higher modes shape its
+        deflection. The next step follows Gustafsson's PI controller, within [SHRINK, GROW]×
+        the last, never growing
         right after a rejection, and unchanged where the proposed growth is within DEADBAND.
         A step shortened to end on a breakpoint or at ``duration`` does not shrink the next
         one: the controller resumes from the step it wanted.
@@ -395,10 +399,10 @@ class ImplicitDriver:
                 (solver.p.beta - 1.0 / 6.0) * h * h * (new.a - s_in.a))
             ef = norm.filtered(new.q, e, cb, cg)
             ratios = norm.sizes(ef) / tols
-            if sdirk and accepted == rejected == 0:
-                # The start's relaxation step, taken as it is: it removes the modes it does not
-                # resolve (a kink's end-segment ringing) where an error control on them would
-                # shrink the steps until they resolved and kept them for the whole run.
+            if sdirk and relax and accepted == rejected == 0:
+                # A rough start's relaxation step, taken as it is: it removes the modes it does
+                # not resolve (a kink's end-segment ringing) where an error control on them
+                # would shrink the steps until they resolved and kept them for the whole run.
                 ratios = np.minimum(ratios, 1.0)
             worst = int(np.argmax(ratios))
             err = float(ratios[worst])

@@ -234,7 +234,8 @@ class Implicit(Method):
         period = first_period(r.fm)
         return driver.adaptive(r.q, r.v, r.duration, r.dt, min(r.dt, period / STEPS_PER_PERIOD),
                                min(r.duration, period / 8.0), self.rtol,
-                               self.rtol * 1e-3 if self.atol is None else self.atol, breaks)
+                               self.rtol * 1e-3 if self.atol is None else self.atol, breaks,
+                               relax=self.rough_start)
 
 
 class Newmark(Implicit):
