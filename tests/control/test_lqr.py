@@ -1,5 +1,5 @@
-"""LQR with a Kalman observer from a root strain gauge, run as a discrete controller on the
-nonlinear model and in MuJoCo; python-control conversion."""
+"""LQR with a Kalman observer from a root strain gauge or a tip accelerometer, run as a discrete
+controller on the nonlinear model and in MuJoCo; python-control conversion."""
 
 from __future__ import annotations
 
@@ -50,28 +50,120 @@ def test_root_strain_gain_is_the_first_cell_curvature(link: fc.FlexibleLink) -> 
     assert gains["root_strain"]["j1"] == pytest.approx(0.5e-3 / (0.5 / 20))
 
 
-def test_the_full_order_loop_is_stable(arm: fc.FlexModel, link: fc.FlexibleLink, servo: fc.PD,
-                                       controller: Any) -> None:
-    """Reduced-order controller on every mode of the linear plant (spillover included)."""
-    m, k, d, b_hub, _, names = lqr.plant(arm, servo)
+def _full_loop_radius(arm: fc.FlexModel, servo: fc.PD, ctl: Any, c: np.ndarray,
+                      d_u: float) -> float:
+    """Spectral radius of the reduced-order controller on every mode of the linear plant
+    (spillover included): plant x⁺ = A x + B u, sensor y = c x + d_u·u held, estimate and
+    held torque as states."""
+    m, k, d, b_hub, _, _ = lqr.plant(arm, servo)
     n = len(m)
     a = np.block([[np.zeros((n, n)), np.eye(n)],
                   [-np.linalg.solve(m, k), -np.linalg.solve(m, d)]])
     b = np.concatenate((np.zeros(n), np.linalg.solve(m, b_hub)))
-    c = np.zeros(2 * n)
-    c[names.index("j1")] = controller.sensor_gains["root_strain"]["j1"]
     aug = np.zeros((2 * n + 1, 2 * n + 1))
     aug[:2 * n, :2 * n], aug[:2 * n, -1] = a, b
-    e = scipy.linalg.expm(aug * controller.period)
+    e = scipy.linalg.expm(aug * ctl.period)
     ad, bd = e[:2 * n, :2 * n], e[:2 * n, -1:]
-    ctl = controller
     nr = ctl.A.shape[0]
-    ux = -ctl.K @ ctl.L @ c[None, :]
-    um = -ctl.K @ (np.eye(nr) - ctl.L @ ctl.C)
-    loop = np.block([[ad + bd @ ux, bd @ um],
-                     [ctl.A @ ctl.L @ c[None, :] + ctl.B @ ux,
-                      ctl.A @ (np.eye(nr) - ctl.L @ ctl.C) + ctl.B @ um]])
-    assert np.abs(np.linalg.eigvals(loop)).max() < 1.0
+    dc = 0.0 if ctl.D is None else float(ctl.D[0, 0])
+    # filtered estimate x̂ₖ = (I − LC) x̂ₖ⁻ + L c xₖ + L (d_u − D) uₖ₋₁, uₖ = −K x̂ₖ
+    fx, fh, fu = ctl.L @ c[None, :], np.eye(nr) - ctl.L @ ctl.C, ctl.L[:, 0] * (d_u - dc)
+    ux, uh, uu = -ctl.K @ fx, -ctl.K @ fh, -ctl.K @ fu[:, None]
+    loop = np.block([[ad + bd @ ux, bd @ uh, bd @ uu],
+                     [ctl.A @ fx + ctl.B @ ux, ctl.A @ fh + ctl.B @ uh,
+                      ctl.A @ fu[:, None] + ctl.B @ uu],
+                     [ux, uh, uu]])
+    return float(np.abs(np.linalg.eigvals(loop)).max())
+
+
+def test_the_full_order_loop_is_stable(arm: fc.FlexModel, link: fc.FlexibleLink, servo: fc.PD,
+                                       controller: Any) -> None:
+    """Reduced-order controller on every mode of the linear plant (spillover included)."""
+    names = lqr.plant(arm, servo)[-1]
+    c = np.zeros(2 * len(names))
+    c[names.index("j1")] = controller.sensor_gains["root_strain"]["j1"]
+    assert _full_loop_radius(arm, servo, controller, c, 0.0) < 1.0
+
+
+# --- a tip accelerometer ----------------------------------------------------------------------
+
+ACC_LIMIT, ACC_NOISE = 2.0, 1e-2          # N·m; m/s², the accelerometer's noise
+
+
+@pytest.fixture(scope="module")
+def accel_controller(arm: fc.FlexModel, link: fc.FlexibleLink, servo: fc.PD) -> Any:
+    """From the tip accelerometer alone. The observer allows for a hub torque disturbance
+    (3 N·m per sample) besides the tip force: with the tip force alone, the force-to-
+    acceleration path has a lightly damped zero next to the slow hub mode, and the filter
+    leaves that mode unestimated (it rings at the servo's own damping)."""
+    return lqr.design_lqr(arm, link, sensors=("tip_acceleration",), modes=4, pd=servo,
+                          effort=1e-2, floor=5.0, noise=ACC_NOISE, torque_noise=3.0,
+                          torque_limit=ACC_LIMIT)
+
+
+def test_the_accelerometer_reads_the_tip_acceleration(arm: fc.FlexModel, servo: fc.PD,
+                                                      accel_controller: Any) -> None:
+    """C·x + D·u of the reduced model against the tip acceleration J q̈ of the nonlinear
+    model's forward dynamics (ABA), at rest in a small modal shape (where D Φ η̇ = 0) and
+    under a hub torque from rest (the torque reaches the kept modes only: compared on them)."""
+    m, k, _, b_hub, _, names = lqr.plant(arm, servo)
+    phi = scipy.linalg.eigh(k, m)[1][:, :4]
+    eta = 1e-6 * np.array([1.0, -2.0, 0.5, 0.3])
+    q = np.zeros(arm.nv)
+    idx = [list(arm.joint_names).index(j) for j in names]
+    q[idx] = phi @ eta
+    hub = list(arm.joint_names).index("hub")
+    tau = np.zeros(arm.nv)
+    tau[hub] = servo.torque(0.0, q[hub], 0.0)
+    qdd = arm.forward_dynamics(q, np.zeros(arm.nv), tau, gravity=False)
+    j_across = arm.equations_of_motion(q, np.zeros(arm.nv), gravity=False).J_tip[1]
+    ctl = accel_controller
+    assert ctl.C[0, :4] @ eta == pytest.approx(j_across @ qdd, rel=1e-4)
+    # D u: the acceleration of the kept modes under a torque u from rest, J Φ Φᵀ e u
+    assert ctl.D[0, 0] == pytest.approx(j_across[idx] @ phi @ phi.T @ b_hub, rel=1e-9)
+
+
+def test_the_full_order_loop_is_stable_from_the_accelerometer(arm: fc.FlexModel, servo: fc.PD,
+                                                              accel_controller: Any) -> None:
+    """The accelerometer on the full linear plant, a = c M⁻¹(e u − D v − K q)."""
+    m, k, d, b_hub, b_tip, _ = lqr.plant(arm, servo)
+    c = b_tip @ np.hstack((-np.linalg.solve(m, k), -np.linalg.solve(m, d)))
+    assert _full_loop_radius(arm, servo, accel_controller, c,
+                             float(b_tip @ np.linalg.solve(m, b_hub))) < 1.0
+
+
+@pytest.fixture(scope="module")
+def accel_runs(arm: fc.FlexModel, link: fc.FlexibleLink, servo: fc.PD,
+               accel_controller: Any) -> dict:
+    require_module("mujoco", "mujoco")
+    kw = {"controller": accel_controller, "tip_force": TAP, "actuators": [servo],
+          "noise": [ACC_NOISE]}
+    return {"flexchain": closed_loop.run_flexchain(arm, RUN, **kw),
+            "mujoco": closed_loop.run_mujoco(link, RUN, **kw)}
+
+
+def test_the_accelerometer_settles_the_tip_five_times_faster(runs: dict,
+                                                             accel_runs: dict) -> None:
+    """In flexchain: the tip accelerometer read from the forward dynamics at each sample."""
+    closed, opened = accel_runs["flexchain"], runs["open"][0]
+    t_cl = closed_loop.settling_time(closed.times, closed.deflection, TAP.switch_times[-1])
+    assert t_cl < RUN / 5
+    d = np.abs(opened.deflection)
+    assert d[opened.times >= 5 * t_cl].max() > 0.05 * d.max()
+    assert np.abs(closed.torque).max() <= ACC_LIMIT + 1e-12
+
+
+def test_the_accelerometer_settles_the_tap_in_mujoco(runs: dict, accel_runs: dict) -> None:
+    """In MuJoCo, from the MJCF accelerometer at the tip site. The loop settles in about
+    0.65 s here against 0.26 s in flexchain (the MuJoCo figure moves with the export's time
+    step: the accelerometer sees the high modes, which the two integrators damp differently):
+    asserted within RUN/2, while the open loop still rings above 5 % of its peak at the end."""
+    closed, opened = accel_runs["mujoco"], runs["open"][1]
+    assert closed_loop.settling_time(closed.times, closed.deflection,
+                                     TAP.switch_times[-1]) < RUN / 2
+    d = np.abs(opened.deflection)
+    assert d[opened.times >= 0.9 * RUN].max() > 0.05 * d.max()
+    assert np.abs(closed.torque).max() <= ACC_LIMIT + 1e-12
 
 
 @pytest.fixture(scope="module")

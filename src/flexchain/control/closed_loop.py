@@ -17,7 +17,7 @@ the PD actuators given); a tip force is applied at the tip site through ``mj_app
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -91,12 +91,17 @@ class Sampler:
     """The zero-order hold of a discrete controller over a plant's joint angles.
 
     ``rows`` (n_sensors, n_joints) maps the joint angles (rad) to the controller's sensors;
+    ``reading(t, q, v, u)``, if given, returns the sensors that are not functions of the angles
+    (the tip accelerometer's, m/s², zero in the other rows) at time ``t`` (s), angles ``q``
+    (rad), velocities ``v`` (rad/s) under the held torque ``u`` (N·m), added to ``rows @ q``;
     ``noise`` (one standard deviation per sensor, their units) and ``resolution`` (quantization
     step per sensor, 0 for none) model the measurement; ``limit`` clips the torque, N·m.
     """
 
     def __init__(self, controller: Any, rows: np.ndarray, noise: Sequence[float] | None = None,
-                 resolution: Sequence[float] | None = None, seed: int = 0) -> None:
+                 resolution: Sequence[float] | None = None, seed: int = 0,
+                 reading: Callable[[float, np.ndarray, np.ndarray, float], np.ndarray]
+                 | None = None) -> None:
         self.controller = controller
         self.period = positive("controller.period", controller.period)
         self.rows = np.atleast_2d(np.asarray(rows, dtype=float))
@@ -105,23 +110,35 @@ class Sampler:
             np.asarray(noise, dtype=float), (ns,))
         self.resolution = np.zeros(ns) if resolution is None else np.broadcast_to(
             np.asarray(resolution, dtype=float), (ns,))
+        self.reading = reading
         self.rng = np.random.default_rng(seed)
         self.k = -1
         self.u = 0.0
         self.log: list[tuple[float, float]] = []
         controller.reset()
 
-    def measure(self, q: np.ndarray) -> np.ndarray:
-        y = self.rows @ q + self.noise * self.rng.standard_normal(self.rows.shape[0])
+    def measure(self, q: np.ndarray, extra: np.ndarray | float = 0.0) -> np.ndarray:
+        y = self.rows @ q + extra + self.noise * self.rng.standard_normal(self.rows.shape[0])
         res = self.resolution
         return np.where(res > 0, np.round(y / np.where(res > 0, res, 1.0)) * res, y)
 
-    def at(self, t: float, q: np.ndarray) -> float:
-        """The held torque at time ``t`` (s), updating at a new sample time with angles ``q``."""
+    def due(self, t: float) -> bool:
+        """Whether time ``t`` (s) starts a new sample period."""
+        return int(math.floor(t / self.period + 1e-9)) > self.k
+
+    def at(self, t: float, q: np.ndarray, v: np.ndarray | None = None,
+           extra: np.ndarray | float | None = None) -> float:
+        """The held torque at time ``t`` (s), updating at a new sample time with angles ``q``
+        (rad), velocities ``v`` (rad/s) and the non-angle readings ``extra`` (default from
+        ``reading``)."""
         k = int(math.floor(t / self.period + 1e-9))
         if k > self.k:
             self.k = k
-            self.u = float(np.asarray(self.controller.update(self.measure(q))).reshape(-1)[0])
+            if extra is None:
+                extra = (0.0 if self.reading is None or v is None
+                         else self.reading(t, q, v, self.u))
+            self.u = float(np.asarray(self.controller.update(self.measure(q, extra)))
+                           .reshape(-1)[0])
             self.log.append((k * self.period, self.u))
         return self.u
 
@@ -129,7 +146,8 @@ class Sampler:
         k = int(math.floor(t / self.period + 1e-9))
         if k > self.k:                         # undo the step's predictor q + c·v at t = tₖ + c
             q = q - (t - k * self.period) * v
-        return self.at(t, q)
+            t = k * self.period
+        return self.at(t, q, v)
 
 
 def _rows(controller: Any, joints: Sequence[str]) -> np.ndarray:
@@ -143,6 +161,48 @@ def _rows(controller: Any, joints: Sequence[str]) -> np.ndarray:
                                 "is not one)")
             rows[i, list(joints).index(joint)] = g
     return rows
+
+
+def _across(source: Any) -> int:
+    """Index of the axis across the beam in its bending plane: 1 (y, lateral), 2 (z)."""
+    links = getattr(getattr(source, "info", None), "links", None)
+    link = links[0] if links else source
+    return 1 if getattr(link, "plane", "vertical") == "lateral" else 2
+
+
+def _tip_reading(model: Any, controller: Any, torque: Any, tip_force: Any,
+                 actuators: Any) -> Callable[[float, np.ndarray, np.ndarray, float], np.ndarray]:
+    """The controller's readings that are not functions of the angles, from the model: the tip
+    accelerometer (m/s², tip frame axes, across the beam), by one forward dynamics (ABA) at the
+    sample state under the held inputs and the classical acceleration of the tip frame."""
+    import pinocchio as pin
+
+    names = list(controller.sensor_gains)
+    row = names.index("tip_acceleration")
+    axis = _across(model)
+    joints = list(model.joint_names)
+    hub = np.flatnonzero(~np.asarray(model.elastic))
+    pds = list(model.actuators if actuators is None else actuators)
+    data = model.model.createData()
+
+    def reading(t: float, q: np.ndarray, v: np.ndarray, u: float) -> np.ndarray:
+        tau = np.zeros(len(joints))
+        base = 0.0 if torque is None else (torque(t, q, v) if callable(torque) else torque)
+        tau[hub] += u + np.asarray(base, dtype=float)
+        for pd in pds:
+            j = joints.index(pd.joint)
+            tau[j] += pd.torque(t, float(q[j]), float(v[j]))
+        f = None if tip_force is None else (tip_force(t, q, v) if callable(tip_force)
+                                            else tip_force)
+        a = model.forward_dynamics(q, v, tau, tip_force=f, gravity=False)
+        pin.forwardKinematics(model.model, data, q, v, a)
+        acc = pin.getFrameClassicalAcceleration(model.model, data, model.tip_frame_id,
+                                                pin.ReferenceFrame.LOCAL).linear
+        out = np.zeros(len(names))
+        out[row] = acc[axis]
+        return out
+
+    return reading
 
 
 def _pushes(tip_force: Any, t: float, span: float) -> bool:
@@ -171,7 +231,10 @@ def run_flexchain(model: Any, duration: float, *, controller: Any = None, torque
     joints = tuple(model.joint_names)
     sampler = None
     if controller is not None:
-        sampler = Sampler(controller, _rows(controller, joints), noise, resolution, seed)
+        reading = (_tip_reading(model, controller, torque, tip_force, actuators)
+                   if "tip_acceleration" in controller.sensor_gains else None)
+        sampler = Sampler(controller, _rows(controller, joints), noise, resolution, seed,
+                          reading)
         per = sampler.period
         if dt is None:                 # the simulator's own default: the first period / 60
             f = model.natural_frequencies(2, actuated="free")
@@ -198,6 +261,16 @@ def run_flexchain(model: Any, duration: float, *, controller: Any = None, torque
         u = us[idx]
     return Run(np.asarray(traj.times), np.asarray(traj.q), np.asarray(traj.tip_positions), u,
                joints)
+
+
+def _drive(d: Any, loads: np.ndarray, hub_dof: int, u: float, applied: bool) -> None:
+    """Set the hub torque ``u`` (N·m) in MuJoCo's data: as an applied force on the hub's dof
+    over the other ``loads`` (with PD actuators or no motor), else as the motor's control."""
+    d.qfrc_applied[:] = loads
+    if applied:
+        d.qfrc_applied[hub_dof] += u
+    else:
+        d.ctrl[0] = u
 
 
 def run_mujoco(source: Any, duration: float, *, controller: Any = None, torque: Any = None,
@@ -231,6 +304,9 @@ def run_mujoco(source: Any, duration: float, *, controller: Any = None, torque: 
     if controller is not None:
         sampler = Sampler(controller, _rows(controller, joints), noise, resolution, seed)
         sample = sampler.period / math.ceil(sampler.period / sample - 1e-9)
+    row = (list(controller.sensor_gains).index("tip_acceleration") if controller is not None
+           and "tip_acceleration" in controller.sensor_gains else None)
+    axis = _across(source)
     h = m.opt.timestep
     sub = max(1, math.ceil(sample / h - 1e-9))
     m.opt.timestep = sample / sub
@@ -245,6 +321,7 @@ def run_mujoco(source: Any, duration: float, *, controller: Any = None, torque: 
     acc = np.empty((n_out, 3))
     zero3 = np.zeros(3)
     quiet = sampler is None and torque is None and not pds
+    applied = bool(pds) or m.nu == 0        # the hub torque as an applied force, else ctrl
     for i in range(n_out):
         mujoco.mj_forward(m, d)
         acc[i] = d.sensordata[:3]
@@ -259,18 +336,11 @@ def run_mujoco(source: Any, duration: float, *, controller: Any = None, torque: 
         for _ in range(sub):
             t = d.time
             q = d.qpos[adr]
-            u = 0.0 if sampler is None else sampler.at(t, q)
-            if torque is not None:
-                u += float(np.asarray(torque(t, q, d.qvel) if callable(torque) else torque))
             for j, pd in enumerate(pds):
                 target, velocity, ff = pd.setpoint(t)
                 d.ctrl[j] = target
                 m.actuator_biasprm[j, 0] = pd.kd * velocity + ff
             d.qfrc_applied[:] = 0.0
-            if pds or m.nu == 0:
-                d.qfrc_applied[hub_dof] += u
-            else:
-                d.ctrl[0] = u
             if tip_force is not None:
                 f = np.asarray(tip_force(t, q, d.qvel) if callable(tip_force) else tip_force,
                                dtype=float)
@@ -278,6 +348,17 @@ def run_mujoco(source: Any, duration: float, *, controller: Any = None, torque: 
                     mujoco.mj_kinematics(m, d)
                     mujoco.mj_applyFT(m, d, f, zero3, d.site_xpos[site.id].copy(), body,
                                       d.qfrc_applied)
+            loads = d.qfrc_applied.copy()
+            base = 0.0 if torque is None else float(
+                np.asarray(torque(t, q, d.qvel) if callable(torque) else torque))
+            extra = None
+            if sampler is not None and row is not None and sampler.due(t):
+                _drive(d, loads, hub_dof, sampler.u + base, applied)
+                mujoco.mj_forward(m, d)            # the accelerometer under the held torque
+                extra = np.zeros(len(controller.sensor_gains))
+                extra[row] = d.sensordata[axis]
+            u = base + (0.0 if sampler is None else sampler.at(t, q, extra=extra))
+            _drive(d, loads, hub_dof, u, applied)
             mujoco.mj_step(m, d)
         us[i + 1] = u
     return Run(times, qs, tips, us, joints, acc)

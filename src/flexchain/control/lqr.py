@@ -11,13 +11,20 @@ with a zero-order hold at ``rate`` (Hz), and
 - the state feedback u = −K x̂ minimizes Σ (xᵀ Q x + R u²) with Q = diag(Ω², 1) (twice the
   modal energy, J) and R = ``effort`` (J/(N·m)²), from the discrete Riccati equation;
 - the observer is the current-estimate Kalman filter for a white tip force of standard
-  deviation ``disturbance`` (N) and white sensor noise ``noise`` (each sensor's unit):
-  x̂ₖ = x̂ₖ⁻ + L(yₖ − C x̂ₖ⁻), x̂ₖ₊₁⁻ = A x̂ₖ + B uₖ;
+  deviation ``disturbance`` (N), an optional white hub torque ``torque_noise`` (N·m) and white
+  sensor noise ``noise`` (each sensor's unit):
+  x̂ₖ = x̂ₖ⁻ + L(yₖ − C x̂ₖ⁻ − D uₖ₋₁), x̂ₖ₊₁⁻ = A x̂ₖ + B uₖ (D: see below);
 - the torque is clipped to ±``torque_limit`` N·m, and the observer is fed the clipped torque.
 
 Sensors, linear in the joint angles: ``"root_strain"`` (surface strain at the first elastic
 joint, c·θ₁/ℓ with c the half depth across the bending plane and ℓ the joint spacing: the
 curvature of the first cell), ``"hub_angle"`` (rad; quantize it in the run for an encoder).
+And ``"tip_acceleration"`` (m/s², an accelerometer at the tip reading across the beam in its
+bending plane), which is not a function of the angles alone: from the second-order form,
+a = c q̈ = c M⁻¹(e u − D q̇ − K q) with c the tip Jacobian's row across the beam, so on the
+reduced model y = C x + D u with C = [−cΦΩ², −cΦ(ΦᵀDΦ)] and D = cΦΦᵀe. The reading at a
+sample is taken before the new torque, with the torque held over the past period:
+yₖ = C xₖ + D uₖ₋₁.
 """
 
 from __future__ import annotations
@@ -39,7 +46,7 @@ from flexchain.validation import positive, positive_int
 __all__ = ["DiscreteController", "design_lqr", "sensor_gains", "SENSORS", "plant"]
 
 #: Sensors a controller can read.
-SENSORS = ("root_strain", "hub_angle")
+SENSORS = ("root_strain", "hub_angle", "tip_acceleration")
 
 
 def _half_depth(link: FlexibleLink) -> float:
@@ -55,7 +62,8 @@ def _half_depth(link: FlexibleLink) -> float:
 
 
 def sensor_gains(link: FlexibleLink, sensors: Sequence[str]) -> dict[str, dict[str, float]]:
-    """{sensor: {joint name: gain}}: each sensor as a sum of joint angles (rad) times gains."""
+    """{sensor: {joint name: gain}}: each sensor as a sum of joint angles (rad) times gains
+    (``"tip_acceleration"``, m/s², reads no angle: an empty map)."""
     out: dict[str, dict[str, float]] = {}
     prefix = link.name_prefix
     for s in sensors:
@@ -66,6 +74,8 @@ def sensor_gains(link: FlexibleLink, sensors: Sequence[str]) -> dict[str, dict[s
             if link.hub is None:
                 raise SpecError("sensors", s, "a sensor of this link: it has no hub")
             out[s] = {f"{prefix}hub": 1.0}
+        elif s == "tip_acceleration":
+            out[s] = {}
         else:
             raise SpecError("sensors", s, "one of " + ", ".join(SENSORS))
     return out
@@ -100,7 +110,7 @@ class DiscreteController:
     period : float
         Sample time, s.
     A, B, C : numpy.ndarray
-        The discrete reduced model x⁺ = A x + B u, y = C x.
+        The discrete reduced model x⁺ = A x + B u, y = C x + D u.
     K : numpy.ndarray
         State-feedback gain (1, n), N·m per state unit.
     L : numpy.ndarray
@@ -113,6 +123,9 @@ class DiscreteController:
         |u| <= torque_limit, N·m.
     frequencies, damping_ratios : numpy.ndarray
         Of the reduced model's modes, open and closed loop (Hz; ``closed_*``).
+    D : numpy.ndarray, optional
+        Feedthrough (n_sensors, 1) of the held torque into the sensors, each sensor's unit per
+        N·m (a tip accelerometer's); default zero.
     """
 
     period: float
@@ -127,21 +140,30 @@ class DiscreteController:
     frequencies: np.ndarray
     closed_frequencies: np.ndarray
     closed_damping: np.ndarray
+    D: np.ndarray | None = None
     x: np.ndarray = field(init=False, repr=False)
+    held: float = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
+        if self.D is None:
+            self.D = np.zeros((self.C.shape[0], 1))
         self.reset()
 
     def reset(self) -> None:
-        """Zero the state estimate."""
+        """Zero the state estimate and the held torque."""
         self.x = np.zeros(self.A.shape[0])
+        self.held = 0.0
 
     def update(self, y: np.ndarray) -> float:
-        """The torque (N·m) for the measurement ``y`` taken now; advances the estimate."""
+        """The torque (N·m) for the measurement ``y`` taken now, under the torque held since
+        the last sample; advances the estimate."""
         yv = np.asarray(y, dtype=float).reshape(-1)
-        xk = self.x + self.L @ (yv - self.C @ self.x)
+        assert self.D is not None
+        innovation = yv - self.C @ self.x - self.D[:, 0] * self.held
+        xk = self.x + self.L @ innovation
         u = float(np.clip(-(self.K @ xk)[0], -self.torque_limit, self.torque_limit))
         self.x = self.A @ xk + self.B[:, 0] * u
+        self.held = u
         return u
 
 
@@ -157,7 +179,7 @@ def design_lqr(model: Any, link: FlexibleLink, *, sensors: Sequence[str] = ("roo
                rate: float = 500.0, modes: int = 2, pd: PD | None = None,
                effort: float = 1e-2, disturbance: float = 1.0,
                noise: Sequence[float] | float = 1e-6, torque_limit: float = 1.0,
-               floor: float = 0.0) -> DiscreteController:
+               floor: float = 0.0, torque_noise: float = 0.0) -> DiscreteController:
     """Design the discrete LQR + Kalman controller of a hub link (see the module docstring).
 
     Parameters
@@ -186,6 +208,11 @@ def design_lqr(model: Any, link: FlexibleLink, *, sensors: Sequence[str] = ("roo
     floor : float
         Frequency, Hz, added in quadrature to every mode's in Q (ωᵢ² + (2π·floor)²): weights
         the slow modes (the hub's) more than their energy would (0: energy alone).
+    torque_noise : float
+        Standard deviation per sample, N·m, of an unmeasured hub torque the observer allows
+        for besides the tip force (input noise: it keeps the observer from cancelling the
+        plant's lightly damped zeros, which a tip accelerometer alone needs to estimate the
+        slow hub mode; 0: the tip force alone).
     """
     rate = positive("rate", rate)
     count = positive_int("modes", modes)
@@ -210,6 +237,12 @@ def design_lqr(model: Any, link: FlexibleLink, *, sensors: Sequence[str] = ("roo
     bc[count:, 0] = phi.T @ b_hub
     bc[count:, 1] = phi.T @ b_tip
     cc = np.hstack((rows @ phi, np.zeros((len(gains), count))))
+    dc = np.zeros((len(gains), 1))
+    if "tip_acceleration" in gains:      # a = c Φ η̈, c the tip row (the tip force's column)
+        i = list(gains).index("tip_acceleration")
+        cphi = b_tip @ phi
+        cc[i] = cphi @ ac[count:]
+        dc[i, 0] = cphi @ bc[count:, 0]
     h = 1.0 / rate
     aug = np.zeros((n + 2, n + 2))
     aug[:n, :n], aug[:n, n:] = ac, bc
@@ -224,7 +257,11 @@ def design_lqr(model: Any, link: FlexibleLink, *, sensors: Sequence[str] = ("roo
     sig = np.broadcast_to(np.asarray(noise, dtype=float), (len(gains),))
     if np.any(sig <= 0) or not np.all(np.isfinite(sig)):
         raise SpecError("noise", noise, "positive sensor noise standard deviations")
-    qn = w * w * np.outer(bd[:, 1], bd[:, 1]) + 1e-12 * np.eye(n)
+    tq = float(torque_noise)
+    if not (math.isfinite(tq) and tq >= 0.0):
+        raise SpecError("torque_noise", torque_noise, "a standard deviation >= 0, N·m")
+    qn = (w * w * np.outer(bd[:, 1], bd[:, 1]) + tq * tq * np.outer(bd[:, 0], bd[:, 0])
+          + 1e-12 * np.eye(n))
     rn = np.diag(sig ** 2)
     pf = scipy.linalg.solve_discrete_are(ad.T, cc.T, qn, rn)
     obs = pf @ cc.T @ np.linalg.inv(cc @ pf @ cc.T + rn)
@@ -233,4 +270,4 @@ def design_lqr(model: Any, link: FlexibleLink, *, sensors: Sequence[str] = ("roo
     return DiscreteController(period=h, A=ad, B=bu, C=cc, K=gain, L=obs,
                               sensors=tuple(gains), sensor_gains=gains, torque_limit=limit,
                               frequencies=np.sqrt(om2) / (2 * math.pi), closed_frequencies=cf,
-                              closed_damping=cz)
+                              closed_damping=cz, D=dc)
