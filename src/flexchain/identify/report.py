@@ -1,4 +1,5 @@
-"""Identify a link from a measured free decay: modes, then parameters, then damping (SI units).
+"""Identify a link from a measured free decay or forced response: modes, then parameters, then
+damping (SI units).
 
 :func:`identify` chains :func:`flexchain.identify.timeseries.fit_modes` (frequencies and damping
 ratios with their standard deviations), :func:`flexchain.identify.frequencies.fit_frequencies`
@@ -12,7 +13,7 @@ interval and the residuals, :meth:`Identification.figure` draws measured against
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -125,7 +126,8 @@ def _draw(fig: Any, ident: Identification) -> Any:
 def identify(link: FlexibleLink, times: Sequence[float] | np.ndarray,
              signal: Sequence[float] | np.ndarray, *, modes: int = 2,
              parameters: Sequence[str] = ("youngs_modulus", "tip_mass"),
-             hub: bool = False) -> Identification:
+             hub: bool = False,
+             input: np.ndarray | Callable[[float], float] | None = None) -> Identification:
     """Identify ``parameters`` and damping of ``link`` from a free decay ``signal`` sampled at
     ``times`` (s, evenly spaced; any sensor that sees the bending modes linearly, in its unit).
 
@@ -141,8 +143,14 @@ def identify(link: FlexibleLink, times: Sequence[float] | np.ndarray,
         From :data:`flexchain.identify.frequencies.PARAMETERS`.
     hub : bool
         The hub turned freely during the measurement (else it was held).
+    input : array_like or callable, optional
+        The known input that drove the response from rest (e.g. a tip force, N, or a hub
+        torque, N·m): its samples at ``times`` or a function of time t (s). Then ``signal`` is
+        that forced response, fitted by output error (see
+        :func:`~flexchain.identify.timeseries.fit_modes`), not a free decay.
     """
-    modal = fit_modes(np.asarray(times), np.asarray(signal), modes)
+    modal = fit_modes(np.asarray(times), np.asarray(signal), modes,
+                      input=input if input is None or callable(input) else np.asarray(input))
     fit = fit_frequencies(link, modal.frequencies, modal.frequency_std, parameters=parameters,
                           hub=hub)
     coef, cov = rayleigh_fit(modal.frequencies, modal.damping_ratios, modal.damping_std)

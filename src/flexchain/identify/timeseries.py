@@ -11,10 +11,12 @@ estimate and its covariance s²(JᵀJ)⁻¹ (s² the residual variance) gives th
 of each mode's natural frequency fₙ = √(σ² + ω²)/2π and damping ratio ζ = σ/(2πfₙ), propagated
 through their Jacobian. The signal can be any sensor that sees the modes linearly (tip or root
 acceleration, root strain, hub angle), from a free decay: start it after the excitation ends.
+Or from the response to a known input (:mod:`flexchain.identify.forced`): ``input=``.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -33,7 +35,7 @@ SIGNIFICANCE = 5.0
 
 @dataclass(frozen=True)
 class ModalFit:
-    """Modes fitted to a free decay, lowest first (SI units).
+    """Modes fitted to a free decay or a forced response, lowest first (SI units).
 
     Attributes
     ----------
@@ -42,7 +44,8 @@ class ModalFit:
     damping_ratios, damping_std : numpy.ndarray
         Damping ratios and their standard deviations.
     amplitudes : numpy.ndarray
-        Each mode's amplitude at t = 0 (the signal's unit).
+        Each mode's amplitude at t = 0 (the signal's unit); of a forced response, its static
+        gain (signal unit per input unit).
     times, signal, fitted : numpy.ndarray
         The samples fitted (s; signal unit) and the fitted model at those times.
     noise : float
@@ -111,9 +114,15 @@ def _jacobian(p: np.ndarray, t: np.ndarray, m: int) -> np.ndarray:
 
 
 def fit_modes(times: np.ndarray, signal: np.ndarray, modes: int = 2, *,
-              extra: int = 2) -> ModalFit:
+              extra: int = 2, input: np.ndarray | Callable[[float], float] | None = None
+              ) -> ModalFit:
     """Fit the ``modes`` lowest modes of a free decay ``signal`` sampled at ``times`` (s, evenly
     spaced); ``extra`` more modes are fitted along (higher modes the sensor sees) and dropped.
+
+    With ``input`` (the known input driving the response, e.g. a hub torque in N·m: its samples
+    at ``times`` or a function of time t, s), the signal is a forced response from rest instead,
+    fitted by output error (:func:`flexchain.identify.forced.fit_forced`); ``amplitudes`` are
+    then each mode's static gain bᵢ/ωᵢ² (signal unit per input unit).
 
     Raises
     ------
@@ -130,6 +139,8 @@ def fit_modes(times: np.ndarray, signal: np.ndarray, modes: int = 2, *,
     if np.any(dt <= 0) or np.ptp(dt) > 1e-6 * dt.mean():
         raise SpecError("times", "uneven", "evenly spaced, increasing sample times, s")
     h = float(dt.mean())
+    if input is not None:
+        return _forced(t, y, input, m_req, extra)
     tt = t - t[0]
     poles = era(y - y.mean(), h, 2 * (m_req + extra) + 2)
     nyquist = np.pi / h
@@ -183,3 +194,27 @@ def fit_modes(times: np.ndarray, signal: np.ndarray, modes: int = 2, *,
                     damping_ratios=np.array(z), damping_std=np.array(std_z),
                     amplitudes=np.array(amp), times=t, signal=y, fitted=_model(p, tt, m),
                     noise=float(np.sqrt(s2)))
+
+
+def _forced(t: np.ndarray, y: np.ndarray, input: np.ndarray | Callable[[float], float],
+            m_req: int, extra: int) -> ModalFit:
+    from flexchain.identify.forced import fit_forced
+
+    fit = fit_forced(t, y, input, m_req, extra)
+    m = fit.omega.size
+    var = np.diag(fit.cov)
+    gains = fit.gains.reshape(m, 2)
+    g_var = var[2 * m + 2:].reshape(m, 2)
+    # significant: (b, e) beyond SIGNIFICANCE standard deviations; a damping ratio at the
+    # fit's bounds is no resonance of the data
+    chi = np.sqrt(((gains ** 2) / np.maximum(g_var, 1e-300)).sum(axis=1))
+    real = np.flatnonzero((chi > SIGNIFICANCE) & (fit.zeta > 2e-5) & (fit.zeta < 0.89))
+    if real.size < m_req:
+        raise FlexchainError(f"the response shows {real.size} significant modes, fewer than "
+                             f"the {m_req} asked (excite a wider band or record longer)")
+    order = real[np.argsort(fit.omega[real])][:m_req]
+    w = fit.omega[order]
+    return ModalFit(frequencies=w / (2 * np.pi), frequency_std=np.sqrt(var[order]) / (2 * np.pi),
+                    damping_ratios=fit.zeta[order], damping_std=np.sqrt(var[m + order]),
+                    amplitudes=gains[order, 0] / w ** 2, times=t, signal=y, fitted=fit.fitted,
+                    noise=fit.noise)
