@@ -85,87 +85,6 @@ def test_the_full_order_loop_is_stable(arm: fc.FlexModel, link: fc.FlexibleLink,
     assert _full_loop_radius(arm, servo, controller, c, 0.0) < 1.0
 
 
-# --- a tip accelerometer ----------------------------------------------------------------------
-
-ACC_LIMIT, ACC_NOISE = 2.0, 1e-2          # N·m; m/s², the accelerometer's noise
-
-
-@pytest.fixture(scope="module")
-def accel_controller(arm: fc.FlexModel, link: fc.FlexibleLink, servo: fc.PD) -> Any:
-    """From the tip accelerometer alone. The observer allows for a hub torque disturbance
-    (3 N·m per sample) besides the tip force: with the tip force alone, the force-to-
-    acceleration path has a lightly damped zero next to the slow hub mode, and the filter
-    leaves that mode unestimated (it rings at the servo's own damping)."""
-    return lqr.design_lqr(arm, link, sensors=("tip_acceleration",), modes=4, pd=servo,
-                          effort=1e-2, floor=5.0, noise=ACC_NOISE, torque_noise=3.0,
-                          torque_limit=ACC_LIMIT)
-
-
-def test_the_accelerometer_reads_the_tip_acceleration(arm: fc.FlexModel, servo: fc.PD,
-                                                      accel_controller: Any) -> None:
-    """C·x + D·u of the reduced model against the tip acceleration J q̈ of the nonlinear
-    model's forward dynamics (ABA), at rest in a small modal shape (where D Φ η̇ = 0) and
-    under a hub torque from rest (the torque reaches the kept modes only: compared on them)."""
-    m, k, _, b_hub, _, names = lqr.plant(arm, servo)
-    phi = scipy.linalg.eigh(k, m)[1][:, :4]
-    eta = 1e-6 * np.array([1.0, -2.0, 0.5, 0.3])
-    q = np.zeros(arm.nv)
-    idx = [list(arm.joint_names).index(j) for j in names]
-    q[idx] = phi @ eta
-    hub = list(arm.joint_names).index("hub")
-    tau = np.zeros(arm.nv)
-    tau[hub] = servo.torque(0.0, q[hub], 0.0)
-    qdd = arm.forward_dynamics(q, np.zeros(arm.nv), tau, gravity=False)
-    j_across = arm.equations_of_motion(q, np.zeros(arm.nv), gravity=False).J_tip[1]
-    ctl = accel_controller
-    assert ctl.C[0, :4] @ eta == pytest.approx(j_across @ qdd, rel=1e-4)
-    # D u: the acceleration of the kept modes under a torque u from rest, J Φ Φᵀ e u
-    assert ctl.D[0, 0] == pytest.approx(j_across[idx] @ phi @ phi.T @ b_hub, rel=1e-9)
-
-
-def test_the_full_order_loop_is_stable_from_the_accelerometer(arm: fc.FlexModel, servo: fc.PD,
-                                                              accel_controller: Any) -> None:
-    """The accelerometer on the full linear plant, a = c M⁻¹(e u − D v − K q)."""
-    m, k, d, b_hub, b_tip, _ = lqr.plant(arm, servo)
-    c = b_tip @ np.hstack((-np.linalg.solve(m, k), -np.linalg.solve(m, d)))
-    assert _full_loop_radius(arm, servo, accel_controller, c,
-                             float(b_tip @ np.linalg.solve(m, b_hub))) < 1.0
-
-
-@pytest.fixture(scope="module")
-def accel_runs(arm: fc.FlexModel, link: fc.FlexibleLink, servo: fc.PD,
-               accel_controller: Any) -> dict:
-    require_module("mujoco", "mujoco")
-    kw = {"controller": accel_controller, "tip_force": TAP, "actuators": [servo],
-          "noise": [ACC_NOISE]}
-    return {"flexchain": closed_loop.run_flexchain(arm, RUN, **kw),
-            "mujoco": closed_loop.run_mujoco(link, RUN, **kw)}
-
-
-def test_the_accelerometer_settles_the_tip_five_times_faster(runs: dict,
-                                                             accel_runs: dict) -> None:
-    """In flexchain: the tip accelerometer read from the forward dynamics at each sample."""
-    closed, opened = accel_runs["flexchain"], runs["open"][0]
-    t_cl = closed_loop.settling_time(closed.times, closed.deflection, TAP.switch_times[-1])
-    assert t_cl < RUN / 5
-    d = np.abs(opened.deflection)
-    assert d[opened.times >= 5 * t_cl].max() > 0.05 * d.max()
-    assert np.abs(closed.torque).max() <= ACC_LIMIT + 1e-12
-
-
-def test_the_accelerometer_settles_the_tap_in_mujoco(runs: dict, accel_runs: dict) -> None:
-    """In MuJoCo, from the MJCF accelerometer at the tip site. The loop settles in about
-    0.65 s here against 0.26 s in flexchain (the MuJoCo figure moves with the export's time
-    step: the accelerometer sees the high modes, which the two integrators damp differently):
-    asserted within RUN/2, while the open loop still rings above 5 % of its peak at the end."""
-    closed, opened = accel_runs["mujoco"], runs["open"][1]
-    assert closed_loop.settling_time(closed.times, closed.deflection,
-                                     TAP.switch_times[-1]) < RUN / 2
-    d = np.abs(opened.deflection)
-    assert d[opened.times >= 0.9 * RUN].max() > 0.05 * d.max()
-    assert np.abs(closed.torque).max() <= ACC_LIMIT + 1e-12
-
-
 @pytest.fixture(scope="module")
 def runs(arm: fc.FlexModel, link: fc.FlexibleLink, servo: fc.PD, controller: Any) -> dict:
     require_module("mujoco", "mujoco")
@@ -203,6 +122,84 @@ def test_strain_and_a_quantized_encoder_settle_the_tap_in_mujoco(link: fc.Flexib
                                  noise=[1e-6, 0.0], resolution=[0.0, count])
     assert closed_loop.settling_time(run.times, run.deflection, 0.01) < RUN / 5
     assert np.abs(run.torque).max() <= LIMIT + 1e-12
+
+
+# --- a tip accelerometer ----------------------------------------------------------------------
+
+ACC_LIMIT, ACC_NOISE = 2.0, 1e-2          # N·m; m/s², the accelerometer's noise
+# The same tap, 1 ms later: its edges fall between the 500 Hz samples. A force that switches on
+# or off exactly at a sample shows there as a spike of ~2000 m/s² (the tip point's own mass,
+# before the high modes respond), which the observer, whose noise model has no direct path
+# from the tip force to the accelerometer, reads as a large state: the runs then depend on
+# which of the two simulators puts the switch on which side of the sample.
+ACC_TAP = Pulse([0.0, 5.0, 0.0], 0.001, 0.01)
+
+
+@pytest.fixture(scope="module")
+def accel_controller(arm: fc.FlexModel, link: fc.FlexibleLink, servo: fc.PD) -> Any:
+    """From the tip accelerometer alone. The observer allows for a hub torque disturbance
+    (10 N·m per sample) besides the tip force: with the tip force alone, the force-to-
+    acceleration path has a lightly damped zero next to the slow hub mode, and the filter
+    leaves that mode unestimated (it rings at the servo's own damping)."""
+    return lqr.design_lqr(arm, link, sensors=("tip_acceleration",), modes=4, pd=servo,
+                          effort=1e-2, floor=5.0, noise=ACC_NOISE, torque_noise=10.0,
+                          torque_limit=ACC_LIMIT)
+
+
+def test_the_accelerometer_reads_the_tip_acceleration(arm: fc.FlexModel, servo: fc.PD,
+                                                      accel_controller: Any) -> None:
+    """C·x + D·u of the reduced model against the tip acceleration J q̈ of the nonlinear
+    model's forward dynamics (ABA), at rest in a small modal shape (where D Φ η̇ = 0); D is
+    the kept modes' acceleration under a torque from rest."""
+    m, k, _, b_hub, _, names = lqr.plant(arm, servo)
+    phi = scipy.linalg.eigh(k, m)[1][:, :4]
+    eta = 1e-6 * np.array([1.0, -2.0, 0.5, 0.3])
+    q = np.zeros(arm.nv)
+    idx = [list(arm.joint_names).index(j) for j in names]
+    q[idx] = phi @ eta
+    hub = list(arm.joint_names).index("hub")
+    tau = np.zeros(arm.nv)
+    tau[hub] = servo.torque(0.0, q[hub], 0.0)
+    qdd = arm.forward_dynamics(q, np.zeros(arm.nv), tau, gravity=False)
+    j_across = arm.equations_of_motion(q, np.zeros(arm.nv), gravity=False).J_tip[1]
+    ctl = accel_controller
+    assert ctl.C[0, :4] @ eta == pytest.approx(j_across @ qdd, rel=1e-4)
+    assert ctl.D[0, 0] == pytest.approx(j_across[idx] @ phi @ phi.T @ b_hub, rel=1e-9)
+
+
+def test_the_full_order_loop_is_stable_from_the_accelerometer(arm: fc.FlexModel, servo: fc.PD,
+                                                              accel_controller: Any) -> None:
+    """The accelerometer on the full linear plant, a = c M⁻¹(e u − D v − K q)."""
+    m, k, d, b_hub, b_tip, _ = lqr.plant(arm, servo)
+    c = b_tip @ np.hstack((-np.linalg.solve(m, k), -np.linalg.solve(m, d)))
+    assert _full_loop_radius(arm, servo, accel_controller, c,
+                             float(b_tip @ np.linalg.solve(m, b_hub))) < 1.0
+
+
+@pytest.fixture(scope="module")
+def accel_runs(arm: fc.FlexModel, link: fc.FlexibleLink, servo: fc.PD,
+               accel_controller: Any) -> dict:
+    require_module("mujoco", "mujoco")
+    out = {}
+    for name, ctl in (("open", None), ("accelerometer", accel_controller)):
+        kw = {"controller": ctl, "tip_force": ACC_TAP, "actuators": [servo],
+              "noise": None if ctl is None else [ACC_NOISE]}
+        out[name] = (closed_loop.run_flexchain(arm, RUN, **kw),
+                     closed_loop.run_mujoco(link, RUN, **kw))
+    return out
+
+
+@pytest.mark.parametrize("sim", [0, 1], ids=["flexchain", "mujoco"])
+def test_the_accelerometer_settles_the_tip_five_times_faster(accel_runs: dict,
+                                                             sim: int) -> None:
+    """The accelerometer read from one forward dynamics per sample in flexchain, from the MJCF
+    accelerometer at the tip site in MuJoCo."""
+    closed, opened = accel_runs["accelerometer"][sim], accel_runs["open"][sim]
+    t_cl = closed_loop.settling_time(closed.times, closed.deflection, ACC_TAP.switch_times[-1])
+    assert t_cl < RUN / 5
+    d = np.abs(opened.deflection)
+    assert d[opened.times >= 5 * t_cl].max() > 0.05 * d.max()
+    assert np.abs(closed.torque).max() <= ACC_LIMIT + 1e-12
 
 
 def test_python_control_round_trip(arm: fc.FlexModel) -> None:
