@@ -113,12 +113,17 @@ def fit_forced(times: np.ndarray, signal: np.ndarray,
     """
     t = np.asarray(times, dtype=float).ravel()
     y = np.asarray(signal, dtype=float).ravel()
+    step = np.diff(t)
+    if (t.size != y.size or t.size < 20 or not np.isfinite(y).all()
+            or np.any(step <= 0) or np.ptp(step) > 1e-6 * step.mean()):
+        raise SpecError("times/signal", f"{t.size}/{y.size} samples", "two finite arrays of one "
+                        "length, at least 20 samples, at evenly spaced increasing times (s)")
     u = (np.array([float(input(ti)) for ti in t]) if callable(input)
          else np.asarray(input, dtype=float).ravel())
     if u.size != t.size or not np.isfinite(u).all() or not np.any(u != 0.0):
         raise SpecError("input", f"{u.size} samples", f"{t.size} finite samples of the known "
                         "input (not all zero), or a function of time")
-    dt = float(np.mean(np.diff(t)))
+    dt = float(step.mean())
     cands = _candidates(y, u, dt)
     # forward selection: add the candidate peak that explains most of what is left (at a
     # trial damping ratio of 2 %), refine every pole, stop when a mode explains no more than
@@ -155,12 +160,12 @@ def fit_forced(times: np.ndarray, signal: np.ndarray,
     # the linear coefficients
     cols = []
     for j in range(2 * m):
-        step = 1e-6 * max(abs(sol.x[j]), 1e-3)
+        eps = 1e-6 * max(abs(sol.x[j]), 1e-3)
         up, dn = sol.x.copy(), sol.x.copy()
-        up[j] += step
-        dn[j] -= step
+        up[j] += eps
+        dn[j] -= eps
         cols.append((_basis(u, dt, up[:m], up[m:]) @ lin - _basis(u, dt, dn[:m], dn[m:]) @ lin)
-                    / (2 * step))
+                    / (2 * eps))
     jac = np.column_stack((*cols, a))
     s2 = float(res @ res) / max(1, y.size - jac.shape[1])
     cov = s2 * scipy.linalg.pinv(jac.T @ jac)
