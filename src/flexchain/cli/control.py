@@ -142,7 +142,8 @@ def cmd_identify(a: argparse.Namespace) -> int:
             "frequency_std": ident.modal.frequency_std.tolist(),
             "damping_ratios": ident.modal.damping_ratios.tolist(),
             "damping_std": ident.modal.damping_std.tolist(),
-            "damping_ratio": ident.link.damping_ratio, "identifiable": p.identifiable}))
+            "damping_ratio": float(ident.modal.damping_ratios[0]),   # the fitted link's
+            "identifiable": p.identifiable}))
     else:
         print(ident.report())
     return 0

@@ -9,6 +9,12 @@ with the measured σ taken as they are), and a 95 % interval is ±1.96 standard 
 there are fewer frequencies than parameters, J's condition number exceeds ``CONDITION_WARN`` or
 a parameter's relative standard deviation reaches 1, the data cannot separate the parameters
 and :class:`IdentifiabilityWarning` says so.
+
+An :class:`~flexchain.Arm` is fitted the same way: ``youngs_modulus`` scales the Young's (and
+shear) modulus of every flexible part's uniform Beam by one factor (its value is the first
+flexible part's modulus), ``tip_mass`` is the arm's ``payload_mass``; the model frequencies are
+those of the loaded Pinocchio model (:func:`flexchain.build`, driven joints locked, about the
+straight shape, no gravity), a model built per evaluation.
 """
 
 from __future__ import annotations
@@ -23,6 +29,7 @@ import scipy.linalg
 import scipy.optimize
 
 from flexchain.chain.chain import planar_matrices
+from flexchain.description.arm import Arm
 from flexchain.description.beam import Beam
 from flexchain.description.link import FlexibleLink
 from flexchain.errors import FlexchainError, SpecError
@@ -52,9 +59,7 @@ def _with(link: FlexibleLink, names: Sequence[str], values: np.ndarray) -> Flexi
         if name == "youngs_modulus":
             beam = out.beam
             assert isinstance(beam, Beam)
-            scale = float(value) / beam.youngs_modulus
-            out = dataclasses.replace(out, beam=dataclasses.replace(
-                beam, youngs_modulus=float(value), shear_modulus=float(beam.shear_modulus) * scale))
+            out = dataclasses.replace(out, beam=_scaled(beam, float(value) / beam.youngs_modulus))
         elif name == "tip_mass":
             out = dataclasses.replace(out, tip_mass=float(value))
         else:
@@ -63,7 +68,39 @@ def _with(link: FlexibleLink, names: Sequence[str], values: np.ndarray) -> Flexi
     return out
 
 
-def _value(link: FlexibleLink, name: str) -> float:
+def _scaled(beam: Beam, scale: float) -> Beam:
+    """``beam`` with its Young's and shear moduli times ``scale``."""
+    return dataclasses.replace(beam, youngs_modulus=float(beam.youngs_modulus) * scale,
+                               shear_modulus=float(beam.shear_modulus) * scale)
+
+
+def _arm_with(arm: Arm, names: Sequence[str], values: np.ndarray) -> Arm:
+    """``arm`` with the named parameters replaced (E: every flexible part's, by one factor)."""
+    out = arm
+    for name, value in zip(names, values, strict=True):
+        if name == "youngs_modulus":
+            scale = float(value) / _value(out, name)
+            out = dataclasses.replace(out, parts=tuple(
+                dataclasses.replace(p, beam=_scaled(p.beam, scale))
+                if isinstance(p, FlexibleLink) and isinstance(p.beam, Beam) else p
+                for p in out.parts))
+        else:
+            out = dataclasses.replace(out, payload_mass=float(value))
+    return out
+
+
+def _replaced(link: FlexibleLink | Arm, names: Sequence[str],
+              values: np.ndarray) -> FlexibleLink | Arm:
+    return _arm_with(link, names, values) if isinstance(link, Arm) else _with(link, names, values)
+
+
+def _value(link: FlexibleLink | Arm, name: str) -> float:
+    if isinstance(link, Arm):
+        if name == "youngs_modulus":
+            beam = link.flexible_links[0].beam
+            assert isinstance(beam, Beam)
+            return float(beam.youngs_modulus)
+        return float(link.payload_mass)
     if name == "youngs_modulus":
         assert isinstance(link.beam, Beam)
         return float(link.beam.youngs_modulus)
@@ -73,9 +110,13 @@ def _value(link: FlexibleLink, name: str) -> float:
     return float(link.hub.inertia)
 
 
-def model_frequencies(link: FlexibleLink, count: int, hub: bool = False) -> np.ndarray:
+def model_frequencies(link: FlexibleLink | Arm, count: int, hub: bool = False) -> np.ndarray:
     """The first ``count`` bending frequencies (Hz) of ``link`` in its plane, about the straight
-    shape without gravity: hub held (``hub=False``) or free (rigid-body mode left out)."""
+    shape without gravity: hub held (``hub=False``) or free (rigid-body mode left out). Of an
+    :class:`~flexchain.Arm`: its first ``count`` natural frequencies (Hz) with the driven
+    joints locked (``hub`` must be False), from the Pinocchio model."""
+    if isinstance(link, Arm):
+        return _arm_frequencies(link, count, hub)
     m, k = planar_matrices(link, hub=hub)
     w2 = scipy.linalg.eigh(k, m, eigvals_only=True)
     w2 = w2[w2 > 1e-9 * max(1.0, float(np.max(np.abs(w2))))]
@@ -84,14 +125,46 @@ def model_frequencies(link: FlexibleLink, count: int, hub: bool = False) -> np.n
     return np.sqrt(w2[:count]) / (2.0 * np.pi)
 
 
+def _arm_frequencies(arm: Arm, count: int, hub: bool) -> np.ndarray:
+    from flexchain.flexmodel import build
+
+    if hub:
+        raise SpecError("hub", hub, "False for an Arm (its driven joints are held)")
+    # the dampings do not move the undamped frequencies: leave them out (no modal solve)
+    bare = dataclasses.replace(arm, parts=tuple(
+        dataclasses.replace(p, damping_ratio=None, joint_damping=None)
+        if isinstance(p, FlexibleLink) else p for p in arm.parts))
+    model = build(bare)
+    dofs = int(np.count_nonzero(model.elastic))
+    if count > dofs:
+        raise SpecError("count", count, f"at most {dofs} modes of the arm")
+    return np.asarray(model.natural_frequencies(count, actuated="locked", gravity=False))
+
+
+def _check_arm(arm: Arm, names: tuple[str, ...], hub: bool) -> None:
+    """The parameters an Arm can be fitted for."""
+    if "hub_inertia" in names:
+        raise SpecError("parameters", "hub_inertia", "youngs_modulus or tip_mass for an Arm "
+                        "(its payload_mass; a driven joint's inertia is its rotor_inertia)")
+    if hub:
+        raise SpecError("hub", hub, "False for an Arm (its driven joints are held)")
+    if "youngs_modulus" in names:
+        if not arm.flexible_links:
+            raise SpecError("parameters", "youngs_modulus", "an Arm with a flexible part")
+        for k, part in enumerate(arm.parts):
+            if isinstance(part, FlexibleLink) and not isinstance(part.beam, Beam):
+                raise SpecError(f"parts[{k}].beam", type(part.beam).__name__,
+                                "a uniform Beam on every flexible part to fit youngs_modulus")
+
+
 @dataclass(frozen=True)
 class FrequencyFit:
     """A fit of link parameters to measured frequencies (SI units).
 
     Attributes
     ----------
-    link : FlexibleLink
-        The link with the fitted parameters.
+    link : FlexibleLink or Arm
+        The link (or arm) with the fitted parameters.
     names : tuple of str
         The fitted parameters (from :data:`PARAMETERS`).
     values, std : numpy.ndarray
@@ -108,7 +181,7 @@ class FrequencyFit:
         False when the data cannot separate the parameters (an IdentifiabilityWarning was given).
     """
 
-    link: FlexibleLink
+    link: FlexibleLink | Arm
     names: tuple[str, ...]
     values: np.ndarray
     std: np.ndarray
@@ -143,7 +216,7 @@ def _quantile(level: float) -> float:
     return float(scipy.stats.norm.ppf(0.5 + 0.5 * level))
 
 
-def fit_frequencies(link: FlexibleLink, frequencies: Sequence[float] | np.ndarray,
+def fit_frequencies(link: FlexibleLink | Arm, frequencies: Sequence[float] | np.ndarray,
                     sigma: Sequence[float] | np.ndarray | float, *,
                     modes: Sequence[int] | None = None,
                     parameters: Sequence[str] = ("youngs_modulus", "tip_mass"),
@@ -153,9 +226,11 @@ def fit_frequencies(link: FlexibleLink, frequencies: Sequence[float] | np.ndarra
 
     Parameters
     ----------
-    link : FlexibleLink
+    link : FlexibleLink or Arm
         The nominal link (its values start the fit); a uniform :class:`~flexchain.Beam` to fit
-        ``youngs_modulus``, a hub to fit ``hub_inertia``.
+        ``youngs_modulus``, a hub to fit ``hub_inertia``. Or an arm: its natural frequencies
+        with the driven joints locked; ``youngs_modulus`` (a uniform Beam on every flexible
+        part, all scaled by one factor) and ``tip_mass`` (its ``payload_mass``, kg).
     frequencies, sigma : sequence of float
         Measured frequencies and their standard deviations, Hz (any subset of the modes).
     modes : sequence of int, optional
@@ -163,7 +238,7 @@ def fit_frequencies(link: FlexibleLink, frequencies: Sequence[float] | np.ndarra
     parameters : sequence of str
         From :data:`PARAMETERS`.
     hub : bool
-        The hub turns freely during the measurement (else it is held).
+        The hub turns freely during the measurement (else it is held); False for an arm.
 
     Raises
     ------
@@ -183,18 +258,23 @@ def fit_frequencies(link: FlexibleLink, frequencies: Sequence[float] | np.ndarra
     for name in names:
         if name not in PARAMETERS:
             raise SpecError("parameters", name, "one of " + ", ".join(PARAMETERS))
-    if "youngs_modulus" in names and not isinstance(link.beam, Beam):
-        raise SpecError("parameters", "youngs_modulus", "a link on a uniform Beam")
-    if "hub_inertia" in names and link.hub is None:
-        raise SpecError("parameters", "hub_inertia", "a link with a hub")
+    if isinstance(link, Arm):
+        _check_arm(link, names, hub)
+        small = 1e-3 * link.total_mass
+    else:
+        if "youngs_modulus" in names and not isinstance(link.beam, Beam):
+            raise SpecError("parameters", "youngs_modulus", "a link on a uniform Beam")
+        if "hub_inertia" in names and link.hub is None:
+            raise SpecError("parameters", "hub_inertia", "a link with a hub")
+        small = 1e-3 * link.beam.mass if hasattr(link.beam, "mass") else 1e-3
     p0 = np.array([_value(link, n) for n in names])
     if "tip_mass" in names and p0[names.index("tip_mass")] <= 0.0:
-        p0[names.index("tip_mass")] = 1e-3 * link.beam.mass if hasattr(link.beam, "mass") else 1e-3
+        p0[names.index("tip_mass")] = small
     count = max(idx)
     sel = np.array(idx) - 1
 
     def residuals(logp: np.ndarray) -> np.ndarray:
-        model = model_frequencies(_with(link, names, np.exp(logp)), count, hub)
+        model = model_frequencies(_replaced(link, names, np.exp(logp)), count, hub)
         return (model[sel] - f) / s
 
     method = "lm" if f.size >= len(names) else "trf"    # LM needs as many data as unknowns
@@ -215,8 +295,9 @@ def fit_frequencies(link: FlexibleLink, frequencies: Sequence[float] | np.ndarra
                       f"{', '.join(names)} (Jacobian singular values {np.round(sv, 6).tolist()}); "
                       "measure more modes or fit fewer parameters", IdentifiabilityWarning,
                       stacklevel=2)
-    fitted = model_frequencies(_with(link, names, values), count, hub)[sel]
-    return FrequencyFit(link=_with(link, names, values), names=names, values=values, std=std,
+    best = _replaced(link, names, values)
+    fitted = model_frequencies(best, count, hub)[sel]
+    return FrequencyFit(link=best, names=names, values=values, std=std,
                         covariance=cov, modes=idx, measured=f, sigma=s, fitted=fitted,
                         chi2=float(np.sum(((fitted - f) / s) ** 2)), identifiable=identifiable)
 

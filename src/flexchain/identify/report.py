@@ -19,6 +19,7 @@ from typing import Any
 
 import numpy as np
 
+from flexchain.description.arm import Arm
 from flexchain.description.link import FlexibleLink
 from flexchain.errors import FlexchainError
 from flexchain.identify.frequencies import Z95, FrequencyFit, fit_frequencies
@@ -50,8 +51,9 @@ class Identification:
 
     Attributes
     ----------
-    link : FlexibleLink
-        The fitted link (parameters and ``damping_ratio``).
+    link : FlexibleLink or Arm
+        The fitted link (parameters and ``damping_ratio``), or arm (parameters, and every
+        flexible part's ``damping_ratio``).
     modal : ModalFit
         Frequencies (Hz) and damping ratios of the measured modes, with standard deviations.
     parameters : FrequencyFit
@@ -60,7 +62,7 @@ class Identification:
         Rayleigh damping (α 1/s, β s) fitted to the damping ratios, and its covariance.
     """
 
-    link: FlexibleLink
+    link: FlexibleLink | Arm
     modal: ModalFit
     parameters: FrequencyFit
     rayleigh: np.ndarray
@@ -81,7 +83,7 @@ class Identification:
                          f"{(fm - f) / sf:9.2f}      {z:.5f} ± {Z95 * sz:.2g}")
         a, b = self.rayleigh
         lines.append(f"Rayleigh damping: alpha = {a:.4g} 1/s, beta = {b:.4g} s; "
-                     f"model damping_ratio = {self.link.damping_ratio:.5f}")
+                     f"model damping_ratio = {_ratio(self.link):.5f}")
         lines.append(f"time-series residual RMS {m.noise:.3g} (signal units); chi² of the "
                      f"frequency fit {p.chi2:.3g} on {len(p.modes) - len(p.names)} dof"
                      + ("" if p.identifiable else "; WARNING: parameters not separable"))
@@ -90,6 +92,20 @@ class Identification:
     def figure(self) -> Any:
         """A matplotlib Figure: measured signal against the fitted modes, and the residuals."""
         return _draw(new_figure(2, 1, (7.0, 6.0)), self)
+
+
+def _ratio(link: FlexibleLink | Arm) -> float:
+    first = link.flexible_links[0] if isinstance(link, Arm) else link
+    return float(first.damping_ratio or 0.0)
+
+
+def _damped(link: FlexibleLink | Arm, ratio: float) -> FlexibleLink | Arm:
+    """``link`` (every flexible part of an arm) with the damping ratio ``ratio``."""
+    if isinstance(link, Arm):
+        return dataclasses.replace(link, parts=tuple(
+            dataclasses.replace(p, damping_ratio=ratio, joint_damping=None)
+            if isinstance(p, FlexibleLink) else p for p in link.parts))
+    return dataclasses.replace(link, damping_ratio=ratio, joint_damping=None)
 
 
 def new_figure(rows: int, cols: int, size: tuple[float, float]) -> Any:
@@ -123,7 +139,7 @@ def _draw(fig: Any, ident: Identification) -> Any:
     return fig
 
 
-def identify(link: FlexibleLink, times: Sequence[float] | np.ndarray,
+def identify(link: FlexibleLink | Arm, times: Sequence[float] | np.ndarray,
              signal: Sequence[float] | np.ndarray, *, modes: int = 2,
              parameters: Sequence[str] = ("youngs_modulus", "tip_mass"),
              hub: bool = False,
@@ -133,8 +149,11 @@ def identify(link: FlexibleLink, times: Sequence[float] | np.ndarray,
 
     Parameters
     ----------
-    link : FlexibleLink
-        The nominal link (geometry and density are taken as known).
+    link : FlexibleLink or Arm
+        The nominal link (geometry and density are taken as known), or arm: its natural
+        modes with the driven joints held, its ``payload_mass`` as ``tip_mass``, every
+        flexible part given the measured first damping ratio (each part's ``damping_ratio``
+        then names the arm's first mode dominated by that part).
     times, signal : array_like
         The free decay (start it after the excitation ends).
     modes : int
@@ -142,7 +161,7 @@ def identify(link: FlexibleLink, times: Sequence[float] | np.ndarray,
     parameters : sequence of str
         From :data:`flexchain.identify.frequencies.PARAMETERS`.
     hub : bool
-        The hub turned freely during the measurement (else it was held).
+        The hub turned freely during the measurement (else it was held); False for an arm.
     input : array_like or callable, optional
         The known input that drove the response from rest (e.g. a tip force, N, or a hub
         torque, N·m): its samples at ``times`` or a function of time t (s). Then ``signal`` is
@@ -154,7 +173,6 @@ def identify(link: FlexibleLink, times: Sequence[float] | np.ndarray,
     fit = fit_frequencies(link, modal.frequencies, modal.frequency_std, parameters=parameters,
                           hub=hub)
     coef, cov = rayleigh_fit(modal.frequencies, modal.damping_ratios, modal.damping_std)
-    fitted = dataclasses.replace(fit.link, damping_ratio=float(modal.damping_ratios[0]),
-                                 joint_damping=None)
+    fitted = _damped(fit.link, float(modal.damping_ratios[0]))
     return Identification(link=fitted, modal=modal, parameters=fit, rayleigh=coef,
                           rayleigh_cov=cov)
