@@ -4,7 +4,8 @@
 and a report; its steps are public too: :func:`~flexchain.identify.timeseries.fit_modes`
 (frequencies and damping ratios by ERA and a damped-sinusoid fit) and
 :func:`~flexchain.identify.frequencies.fit_frequencies` (Young's modulus, payload, hub inertia
-from any subset of measured frequencies, with confidence intervals).
+from any subset of measured frequencies, with confidence intervals). Both take an
+:class:`~flexchain.Arm` too (Young's modulus of its flexible parts, payload).
 """
 
 from flexchain.identify.frequencies import FrequencyFit, IdentifiabilityWarning, fit_frequencies
