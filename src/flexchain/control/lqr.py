@@ -40,13 +40,22 @@ import scipy.linalg
 from flexchain.description.actuator import PD
 from flexchain.description.link import FlexibleLink
 from flexchain.description.section import Circular, Rectangular, Tube
-from flexchain.errors import SpecError
+from flexchain.errors import FlexchainError, SpecError
 from flexchain.validation import positive, positive_int
 
 __all__ = ["DiscreteController", "design_lqr", "sensor_gains", "SENSORS", "plant"]
 
 #: Sensors a controller can read.
 SENSORS = ("root_strain", "hub_angle", "tip_acceleration")
+
+
+def _is_numbers(value: Any) -> bool:
+    """Whether ``value`` is a real number or a flat sequence of them."""
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        return False
+    return arr.ndim <= 1 and not isinstance(value, (str, bytes, bool))
 
 
 def _half_depth(link: FlexibleLink) -> float:
@@ -252,18 +261,36 @@ def design_lqr(model: Any, link: FlexibleLink, *, sensors: Sequence[str] = ("roo
     q = np.diag(np.concatenate((np.maximum(om2, 1e-6 * max(om2.max(), 1.0)) + floor,
                                 np.ones(count))))
     bu = bd[:, :1]
-    p = scipy.linalg.solve_discrete_are(ad, bu, q, np.array([[r]]))
+    if not gains:
+        raise SpecError("sensors", sensors, "one or more of the sensors the observer reads")
+    try:
+        p = scipy.linalg.solve_discrete_are(ad, bu, q, np.array([[r]]))
+    except (np.linalg.LinAlgError, ValueError):
+        raise FlexchainError(f"no LQR gain for these weights (effort = {effort:g}): the "
+                             "regulator's Riccati equation has no stabilizing solution; "
+                             "raise effort or give the hub a servo (pd=)") from None
     gain = np.linalg.solve(r + bu.T @ p @ bu, bu.T @ p @ ad)
-    sig = np.broadcast_to(np.asarray(noise, dtype=float), (len(gains),))
+    noise_in = np.asarray(noise, dtype=float) if _is_numbers(noise) else None
+    if noise_in is None or noise_in.ndim > 1 or (noise_in.ndim == 1
+                                                 and noise_in.size != len(gains)):
+        raise SpecError("noise", noise, f"one standard deviation or {len(gains)} (one per "
+                        "sensor), each sensor's unit")
+    sig = np.broadcast_to(noise_in, (len(gains),))
     if np.any(sig <= 0) or not np.all(np.isfinite(sig)):
         raise SpecError("noise", noise, "positive sensor noise standard deviations")
-    tq = float(torque_noise)
+    tq = float(torque_noise) if _is_numbers(torque_noise) else math.nan
     if not (math.isfinite(tq) and tq >= 0.0):
         raise SpecError("torque_noise", torque_noise, "a standard deviation >= 0, N·m")
     qn = (w * w * np.outer(bd[:, 1], bd[:, 1]) + tq * tq * np.outer(bd[:, 0], bd[:, 0])
           + 1e-12 * np.eye(n))
     rn = np.diag(sig ** 2)
-    pf = scipy.linalg.solve_discrete_are(ad.T, cc.T, qn, rn)
+    try:
+        pf = scipy.linalg.solve_discrete_are(ad.T, cc.T, qn, rn)
+    except (np.linalg.LinAlgError, ValueError):
+        raise FlexchainError(f"no Kalman filter from the sensors {tuple(gains)}: they do not "
+                             "observe every mode of the loop (a strain gauge or an "
+                             "accelerometer cannot see a free hub's rotation); add "
+                             "'hub_angle' to sensors or give the hub a servo (pd=)") from None
     obs = pf @ cc.T @ np.linalg.inv(cc @ pf @ cc.T + rn)
     closed = ad - bu @ gain
     cf, cz = _closed_modes(closed, h)

@@ -186,10 +186,19 @@ def for_modes(frequencies: Sequence[float], damping_ratios: Sequence[float] | fl
     if kind not in KINDS:
         raise SpecError("kind", kind, "one of " + ", ".join(KINDS))
     make = {"zv": zv, "zvd": zvd, "ei": ei}[kind]
-    f = np.atleast_1d(np.asarray(frequencies, dtype=float))
-    z = np.broadcast_to(np.asarray(damping_ratios, dtype=float), f.shape)
-    if f.size == 0:
-        raise SpecError("frequencies", frequencies, "at least one frequency, Hz")
+    try:
+        f = np.atleast_1d(np.asarray(frequencies, dtype=float))
+        z_in = np.asarray(damping_ratios, dtype=float)
+    except (TypeError, ValueError):
+        raise SpecError("frequencies/damping_ratios", (frequencies, damping_ratios),
+                        "real numbers: Hz, dimensionless") from None
+    if f.ndim != 1 or f.size == 0:
+        raise SpecError("frequencies", frequencies, "a flat sequence of one or more frequencies, "
+                        "Hz")
+    if z_in.ndim > 1 or (z_in.ndim == 1 and z_in.size != f.size):
+        raise SpecError("damping_ratios", damping_ratios, f"one damping ratio or {f.size} (one "
+                        "per frequency)")
+    z = np.broadcast_to(z_in, f.shape)
     out = make(float(f[0]), float(z[0]))
     for fi, zi in zip(f[1:], z[1:], strict=True):
         out = out.convolve(make(float(fi), float(zi)))

@@ -246,15 +246,31 @@ def fit_frequencies(link: FlexibleLink | Arm, frequencies: Sequence[float] | np.
         Bad input. FlexchainError: the fit did not converge.
     """
     f = np.atleast_1d(np.asarray(frequencies, dtype=float))
-    s = np.broadcast_to(np.asarray(sigma, dtype=float), f.shape).copy()
     if f.ndim != 1 or f.size == 0 or not np.all(np.isfinite(f)) or np.any(f <= 0):
         raise SpecError("frequencies", frequencies, "positive frequencies, Hz")
+    s_in = np.asarray(sigma, dtype=float)
+    if s_in.ndim > 1 or (s_in.ndim == 1 and s_in.size != f.size):
+        raise SpecError("sigma", sigma, f"one standard deviation, Hz, or {f.size} (one per "
+                        "frequency)")
+    s = np.broadcast_to(s_in, f.shape).copy()
     if not np.all(np.isfinite(s)) or np.any(s <= 0):
         raise SpecError("sigma", sigma, "positive standard deviations, Hz")
-    idx = tuple(range(1, f.size + 1)) if modes is None else tuple(int(i) for i in modes)
+    if modes is None:
+        idx = tuple(range(1, f.size + 1))
+    else:
+        given = list(modes)
+        if not all(isinstance(i, (int, np.integer)) and not isinstance(i, bool) for i in given):
+            raise SpecError("modes", modes, "integer mode numbers >= 1")
+        idx = tuple(int(i) for i in given)
     if len(idx) != f.size or min(idx) < 1 or len(set(idx)) != len(idx):
         raise SpecError("modes", modes, f"{f.size} distinct mode numbers >= 1")
+    if modes is None and np.any(np.diff(f) <= 0):
+        raise SpecError("frequencies", frequencies, "increasing frequencies (modes 1, 2, ... "
+                        "in order), or give their mode numbers with modes=")
     names = tuple(parameters)
+    if not names or len(set(names)) != len(names):
+        raise SpecError("parameters", parameters, "one or more distinct names of "
+                        + ", ".join(PARAMETERS))
     for name in names:
         if name not in PARAMETERS:
             raise SpecError("parameters", name, "one of " + ", ".join(PARAMETERS))

@@ -130,6 +130,8 @@ def fit_modes(times: np.ndarray, signal: np.ndarray, modes: int = 2, *,
         Bad samples. FlexchainError: fewer oscillating modes than asked, or no convergence.
     """
     m_req = positive_int("modes", modes)
+    if isinstance(extra, bool) or not isinstance(extra, (int, np.integer)) or extra < 0:
+        raise SpecError("extra", extra, "an integer >= 0 (modes fitted along and dropped)")
     t = np.asarray(times, dtype=float).ravel()
     y = np.asarray(signal, dtype=float).ravel()
     if t.size != y.size or t.size < 20 or not (np.isfinite(t).all() and np.isfinite(y).all()):
@@ -139,6 +141,8 @@ def fit_modes(times: np.ndarray, signal: np.ndarray, modes: int = 2, *,
     if np.any(dt <= 0) or np.ptp(dt) > 1e-6 * dt.mean():
         raise SpecError("times", "uneven", "evenly spaced, increasing sample times, s")
     h = float(dt.mean())
+    if not np.ptp(y) > 0.0:
+        raise SpecError("signal", "constant", "a signal that varies (a decay or a response)")
     if input is not None:
         return _forced(t, y, input, m_req, extra)
     tt = t - t[0]
@@ -174,7 +178,10 @@ def fit_modes(times: np.ndarray, signal: np.ndarray, modes: int = 2, *,
     wn = np.hypot(sig, om)
     amp_all = np.hypot(p[2 * m:3 * m], p[3 * m:4 * m])
     amp_std = np.sqrt(np.diag(cov)[2 * m:3 * m] + np.diag(cov)[3 * m:4 * m])
-    real = np.flatnonzero((amp_all > SIGNIFICANCE * amp_std) & (sig > 0))  # noise poles out
+    # noise poles out: amplitudes within SIGNIFICANCE standard deviations of zero, or, on a
+    # signal without noise (σ ≈ 0), below the rounding of the largest amplitude
+    floor = np.maximum(SIGNIFICANCE * amp_std, 1e-9 * float(amp_all.max(initial=0.0)))
+    real = np.flatnonzero((amp_all > floor) & (sig > 0))
     if real.size < m_req:
         raise FlexchainError(f"the signal shows {real.size} significant decaying oscillations, "
                              f"fewer than the {m_req} modes asked (record longer or excite more)")
