@@ -93,8 +93,8 @@ def load(source: str | os.PathLike[str], *, tip_frame: str | None = None,
 
 def build(link: FlexibleLink | Arm, *, max_memory: int | None = None,
           gravity: Sequence[float] | None = None) -> FlexModel:
-    """Generate the URDF of ``link`` in memory and load it (same as
-    ``load(urdf_string(link, gazebo=False))``: every piece with its beam length's mass, kg).
+    """Generate the URDF of ``link`` in memory and load it, with the spec's gravity and
+    actuators, which a URDF does not hold (``load(urdf_string(link, gazebo=False))`` otherwise).
 
     Parameters
     ----------
