@@ -36,6 +36,7 @@ import scipy.optimize
 from lxml import etree
 
 import flexchain as fc
+import mujoco_reference
 from conftest import require_module, require_tool
 from flexchain.export.source import as_tree
 from flexchain.io.spec import load_spec
@@ -318,33 +319,18 @@ def test_mujoco_statics_and_modes_are_flexchains(kind: str) -> None:
     m = fc.export.mjcf_model(as_tree(_urdf(src)))
     assert [m.joint(i).name for i in range(m.njnt)] == list(fm.joint_names)
     el = np.asarray(fm.elastic, dtype=bool)
-    d = mujoco.MjData(m)
     sid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, fm.tip_frame)
     assert sid >= 0 and m.opt.gravity[2] == -G
 
     tip_force = np.array(CASES[kind][1])
-
-    def residual(qe: np.ndarray) -> np.ndarray:
-        d.qpos[:], d.qvel[:] = 0.0, 0.0
-        d.qpos[el] = qe
-        mujoco.mj_forward(m, d)
-        applied = np.zeros(m.nv)
-        mujoco.mj_applyFT(m, d, tip_force, np.zeros(3), d.site_xpos[sid].copy(),
-                          int(m.site_bodyid[sid]), applied)
-        return (d.qfrc_passive - d.qfrc_bias + applied)[el]
-
-    sol = scipy.optimize.root(residual, np.zeros(int(el.sum())), method="hybr", tol=1e-14)
-    assert np.abs(residual(sol.x)).max() < 1e-9
+    _, worst, mj_tip = mujoco_reference.equilibrium(mujoco, m, sid, tip_force, free=el)
+    assert worst < 1e-9
     eq = fm.static_equilibrium(tip_force=tip_force, gravity=True)
     sag = np.linalg.norm(eq.tip_position - fm.tip_position(np.zeros(fm.nq)))
     assert sag > 1e-4
-    assert np.linalg.norm(d.site_xpos[sid] - eq.tip_position) <= REL * sag
+    assert np.linalg.norm(mj_tip - eq.tip_position) <= REL * sag
     mujoco.mj_forward(m, d := mujoco.MjData(m))
-    mass = np.zeros((m.nv, m.nv))
-    try:
-        mujoco.mj_fullM(m, d, mass)          # MuJoCo >= 3.3.x / 4
-    except TypeError:
-        mujoco.mj_fullM(m, mass, d.qM)       # older MuJoCo
+    mass = mujoco_reference.full_mass(mujoco, m, d)
     k = m.jnt_stiffness[m.dof_jntid]
     w2 = scipy.linalg.eigh(np.diag(k[el]), mass[np.ix_(el, el)], eigvals_only=True)
     assert np.allclose(np.sqrt(w2[:3]) / (2 * math.pi), fm.natural_frequencies(3), rtol=REL,

@@ -15,16 +15,15 @@ from typing import Any
 import numpy as np
 import pytest
 import scipy.linalg
-import scipy.optimize
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from lxml import etree
 
 import flexchain as fc
+import mujoco_reference
+from conftest import require_module, require_tool
 from flexchain.cli.main import main
 from flexchain.export.source import as_tree
-
-from conftest import require_module, require_tool
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -40,15 +39,6 @@ def paper_link(paper_beam: fc.Beam) -> fc.FlexibleLink:
     return fc.FlexibleLink(paper_beam, segments=50, tip_mass=0.2)
 
 
-def _full_mass(mj: Any, m: Any, d: Any) -> np.ndarray:
-    out = np.zeros((m.nv, m.nv))
-    try:
-        mj.mj_fullM(m, d, out)          # MuJoCo >= 3.3.x / 4
-    except TypeError:
-        mj.mj_fullM(m, out, d.qM)       # older MuJoCo
-    return out
-
-
 def _site(mj: Any, m: Any, name: str = "tip") -> int:
     sid = mj.mj_name2id(m, mj.mjtObj.mjOBJ_SITE, name)
     assert sid >= 0
@@ -59,22 +49,10 @@ def _site(mj: Any, m: Any, name: str = "tip") -> int:
 def test_mujoco_static_tip_deflection_matches(mujoco: Any, paper_link: fc.FlexibleLink) -> None:
     # MuJoCo's own equilibrium: qfrc_passive (its springs) - qfrc_bias + J^T F = 0, root-solved.
     m = mujoco.MjModel.from_xml_string(fc.to_mjcf(paper_link, gravity=False))
-    d = mujoco.MjData(m)
     site = _site(mujoco, m)
     force = np.array([0.0, 0.0, -2.0])
-
-    def residual(q: np.ndarray) -> np.ndarray:
-        d.qpos[:], d.qvel[:] = q, 0.0
-        mujoco.mj_forward(m, d)
-        applied = np.zeros(m.nv)
-        mujoco.mj_applyFT(m, d, force, np.zeros(3), d.site_xpos[site].copy(),
-                          int(m.site_bodyid[site]), applied)
-        return d.qfrc_passive - d.qfrc_bias + applied
-
-    sol = scipy.optimize.root(residual, np.zeros(m.nv), method="hybr", tol=1e-14)
+    sol, _, mj_tip = mujoco_reference.equilibrium(mujoco, m, site, force)
     assert sol.success
-    residual(sol.x)
-    mj_tip = d.site_xpos[site].copy()
     eq = fc.build(paper_link).static_equilibrium(tip_force=force, gravity=False)
     # measured agreement ~1e-13 relative; the bound is 0.05 %
     assert mj_tip[2] == pytest.approx(eq.tip_position[2], rel=5e-4)
@@ -86,7 +64,8 @@ def test_mujoco_frequencies_match(mujoco: Any, paper_link: fc.FlexibleLink) -> N
     m = mujoco.MjModel.from_xml_string(fc.to_mjcf(paper_link))
     d = mujoco.MjData(m)
     mujoco.mj_forward(m, d)
-    w2 = scipy.linalg.eigh(np.diag(m.jnt_stiffness), _full_mass(mujoco, m, d), eigvals_only=True)
+    w2 = scipy.linalg.eigh(np.diag(m.jnt_stiffness), mujoco_reference.full_mass(mujoco, m, d),
+                           eigvals_only=True)
     mj_hz = np.sqrt(w2[:3]) / (2 * math.pi)
     ours = fc.build(paper_link).natural_frequencies(3)
     assert np.allclose(mj_hz, ours, rtol=5e-4, atol=0)
@@ -179,7 +158,7 @@ def test_mujoco_mass_matrix_and_springs_match_pinocchio_anywhere(
     mujoco.mj_forward(m, d)
     eom = arm.equations_of_motion(q, v)
     scale = np.abs(eom.M).max()
-    assert np.allclose(_full_mass(mujoco, m, d), eom.M, rtol=0, atol=1e-9 * scale)
+    assert np.allclose(mujoco_reference.full_mass(mujoco, m, d), eom.M, rtol=0, atol=1e-9 * scale)
     assert np.allclose(-d.qfrc_passive, arm.passive_torque(q, v), rtol=1e-12, atol=1e-15)
     # a massless moving body (the hub's, the tip's) gets MIN_MASS = 1e-12 kg: MuJoCo refuses
     # massless moving bodies; everything else is the link's own mass
@@ -269,8 +248,8 @@ def test_export_from_urdf_and_model_equal_from_spec(kind: str, tmp_path: Path) -
 
 def test_unexported_features_name_mimic_couplings_and_unreadable_meshes() -> None:
     # MJCF keeps limits and mimic couplings (equality constraints), and STL/OBJ/MSH meshes
-    from flexchain.io.urdf_tree import unexported_features
     from flexchain.io.spec import load_spec
+    from flexchain.io.urdf_tree import unexported_features
 
     text = fc.urdf_string(load_spec(REPO / "examples" / "two_link_arm.toml"))
     assert unexported_features(text, "mjcf") == ()
@@ -491,7 +470,7 @@ def test_two_link_arm_exports_with_the_same_dynamics(mujoco: Any) -> None:
     d.qpos[:], d.qvel[:] = q, v
     mujoco.mj_forward(m, d)
     eom = model.equations_of_motion(q, v)
-    assert np.allclose(_full_mass(mujoco, m, d), eom.M, rtol=0, atol=1e-12 * np.abs(eom.M).max())
+    assert np.allclose(mujoco_reference.full_mass(mujoco, m, d), eom.M, rtol=0, atol=1e-12 * np.abs(eom.M).max())
     assert np.allclose(-d.qfrc_passive, model.passive_torque(q, v), rtol=1e-12, atol=1e-15)
     zero = np.zeros(model.nv)
     ref = model.equations_of_motion(zero, zero).M
@@ -522,21 +501,9 @@ def test_mujoco_statics_and_frequencies_of_spatial_link_and_arm(mujoco: Any, kin
     model = fc.build(src)
     el = np.asarray(model.elastic, dtype=bool)
     m = mujoco.MjModel.from_xml_string(fc.to_mjcf(src, gravity=False))
-    d = mujoco.MjData(m)
     site = _site(mujoco, m, as_tree(src).chain.tip_frame)   # 'tip', the arm's 'tool'
-
-    def residual(qe: np.ndarray) -> np.ndarray:
-        d.qpos[:], d.qvel[:] = 0.0, 0.0
-        d.qpos[el] = qe
-        mujoco.mj_forward(m, d)
-        applied = np.zeros(m.nv)
-        mujoco.mj_applyFT(m, d, force, np.zeros(3), d.site_xpos[site].copy(),
-                          int(m.site_bodyid[site]), applied)
-        return (d.qfrc_passive - d.qfrc_bias + applied)[el]
-
-    sol = scipy.optimize.root(residual, np.zeros(int(el.sum())), method="hybr", tol=1e-13)
-    assert np.abs(residual(sol.x)).max() < 1e-9
-    mj_tip = d.site_xpos[site].copy()
+    _, worst, mj_tip = mujoco_reference.equilibrium(mujoco, m, site, force, free=el, tol=1e-13)
+    assert worst < 1e-9
     eq = fc.build(src).static_equilibrium(tip_force=force, gravity=False)
     straight = mujoco.MjData(m)
     mujoco.mj_forward(m, straight)
@@ -547,7 +514,7 @@ def test_mujoco_statics_and_frequencies_of_spatial_link_and_arm(mujoco: Any, kin
     # frequencies from MuJoCo's own mass matrix and stiffness, driven joints locked
     mujoco.mj_forward(m, d := mujoco.MjData(m))
     k = m.jnt_stiffness[m.dof_jntid]
-    mass = _full_mass(mujoco, m, d)
+    mass = mujoco_reference.full_mass(mujoco, m, d)
     w2 = scipy.linalg.eigh(np.diag(k[el]), mass[np.ix_(el, el)], eigvals_only=True)
     mj_hz = np.sqrt(w2[:3]) / (2 * math.pi)
     ours = model.natural_frequencies(3)
@@ -636,7 +603,7 @@ def test_cli_export_of_a_spliced_ur5(mujoco: Any, tmp_path: Path,
         d.qpos[:], d.qvel[:] = q, v
         mujoco.mj_forward(m, d)
         eom = fm.equations_of_motion(q, v)
-        assert np.allclose(_full_mass(mujoco, m, d), eom.M, rtol=0,
+        assert np.allclose(mujoco_reference.full_mass(mujoco, m, d), eom.M, rtol=0,
                            atol=1e-12 * np.abs(eom.M).max())
         assert np.allclose(-d.qfrc_passive, fm.passive_torque(q, v), rtol=1e-12, atol=1e-12)
     import pinocchio as pin

@@ -13,10 +13,10 @@ from typing import Any
 
 import numpy as np
 import pytest
-import scipy.optimize
 from lxml import etree
 
 import flexchain as fc
+import mujoco_reference
 from conftest import require_module
 from flexchain.errors import ExportError
 from flexchain.export import mjcf_spec, to_mjcf
@@ -67,17 +67,10 @@ def test_mujoco_statics_under_a_tilted_gravity_agree(mujoco: Any) -> None:
     d = mujoco.MjData(m)
     site = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, "tip")
     assert site >= 0
-
-    def residual(q: np.ndarray) -> np.ndarray:
-        d.qpos[:], d.qvel[:] = q, 0.0
-        mujoco.mj_forward(m, d)
-        return d.qfrc_passive - d.qfrc_bias
-
     mujoco.mj_forward(m, d)
     straight = d.site_xpos[site].copy()
-    sol = scipy.optimize.root(residual, np.zeros(m.nv), method="hybr", tol=1e-13)
-    assert np.abs(residual(sol.x)).max() < 1e-10
-    mj_tip = d.site_xpos[site].copy()
+    _, worst, mj_tip = mujoco_reference.equilibrium(mujoco, m, site, tol=1e-13)
+    assert worst < 1e-10
     eq = model.static_equilibrium()
     deflection = mj_tip - straight
     assert abs(deflection[1]) > 1e-3 and abs(deflection[2]) > 1e-3     # both ways: mm
