@@ -48,3 +48,14 @@ def equilibrium(mujoco: Any, m: Any, site: int, force: Any = None, free: Any = N
     sol = scipy.optimize.root(residual, np.zeros(int(free.sum())), method="hybr", tol=tol)
     worst = float(np.abs(residual(sol.x)).max())
     return sol, worst, d.site_xpos[site].copy()
+
+
+def held_state(mujoco: Any, m: Any, joint_names: Any, q: Any, pds: Any = ()) -> Any:
+    """MuJoCo data of ``m`` with each named joint at its angle in ``q`` (rad, in
+    ``joint_names``' order) and each PD actuator's control at its target (rad)."""
+    d = mujoco.MjData(m)
+    for name, angle in zip(joint_names, q, strict=True):
+        d.qpos[m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, name)]] = angle
+    for pd in pds:
+        d.ctrl[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, pd.joint)] = pd.target
+    return d

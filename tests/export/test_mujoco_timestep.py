@@ -30,6 +30,7 @@ import numpy as np
 import pytest
 
 import flexchain as fc
+import mujoco_reference
 from conftest import require_module
 from flexchain.export.mjcf import mjcf_model, mjcf_step_report
 from flexchain.io.spec import load_spec
@@ -90,11 +91,7 @@ def test_mujoco_holds_flexchains_gravity_equilibrium(
     name, spec, fm = case
     q, tip0, pds = _holding(fm)
     m = mjcf_model(fm, timestep=H, actuators=pds)
-    d = mujoco.MjData(m)
-    for i, joint in enumerate(fm.joint_names):
-        d.qpos[m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, joint)]] = q[i]
-    for a in pds:
-        d.ctrl[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, a.joint)] = a.target
+    d = mujoco_reference.held_state(mujoco, m, fm.joint_names, q, pds)
     site = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, fm.tip_frame)
     mujoco.mj_forward(m, d)
     straight = mjcf_model(fm, timestep=H)

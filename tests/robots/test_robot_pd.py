@@ -22,6 +22,7 @@ import pinocchio as pin
 import pytest
 
 import flexchain as fc
+import mujoco_reference
 from conftest import require_module
 from flexchain.analysis import Pulse
 from flexchain.export.mjcf import default_timestep, mjcf_model
@@ -83,11 +84,7 @@ def test_a_pd_held_robot_holds_its_pose_and_takes_a_push_as_mujoco(
 
     h = DT / math.ceil(DT / min(1e-4, default_timestep(as_tree(fm))[0]))
     m = mjcf_model(fm, timestep=h, actuators=pds)
-    d = mujoco.MjData(m)
-    for i, name in enumerate(fm.joint_names):
-        d.qpos[m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, name)]] = q[i]
-    for pd in pds:
-        d.ctrl[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, pd.joint)] = pd.target
+    d = mujoco_reference.held_state(mujoco, m, fm.joint_names, q, pds)
     site = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, fm.tip_frame)
     jacp = np.zeros((3, m.nv))
     mujoco.mj_forward(m, d)
