@@ -21,15 +21,15 @@ import scipy.linalg
 import yourdfpy
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from test_export import SPATIAL_CASES, _close, _ign, _sdf_model
 
 import flexchain as fc
-from flexchain.chain.chain import Body, Chain, Joint
-from flexchain.cli.main import main
-from flexchain.chain.point_mass import SDFORMAT_MIN_MASS, gazebo_chain
-from flexchain.errors import ExportError
-
+import mujoco_reference
 from conftest import require_module, require_tool
-from test_export import SPATIAL_CASES, _close, _full_mass, _ign, _sdf_model
+from flexchain.chain.chain import Body, Chain, Joint
+from flexchain.chain.point_mass import SDFORMAT_MIN_MASS, gazebo_chain
+from flexchain.cli.main import main
+from flexchain.errors import ExportError
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -142,7 +142,7 @@ def test_urdf_tools_accept_it_and_mujoco_gives_the_same_frequencies(kind: str,
     m = mujoco.MjModel.from_xml_string(fc.to_mjcf(path))
     d = mujoco.MjData(m)
     mujoco.mj_forward(m, d)
-    full = _full_mass(mujoco, m, d)
+    full = mujoco_reference.full_mass(mujoco, m, d)
     el = np.asarray(loaded.elastic, dtype=bool)
     k = m.jnt_stiffness[m.dof_jntid]
     w2 = scipy.linalg.eigh(np.diag(k[el]), full[np.ix_(el, el)], eigvals_only=True)
