@@ -17,12 +17,16 @@ model at its full N, code the export does not share (Pinocchio, flexchain's stat
   against flexchain's ``modes(actuated="free", gravity=False)``: within 2 % (the scheme's error
   is −(ωh)²/3 ≈ 4e-5 for the link, 0.3 % for the arm, whose damping ratio it also changes); and
   :func:`mjcf_step_report` predicts MuJoCo's frequencies and damping ratios (its closed form
-  against MuJoCo's finite differences: 1e-5).
+  against MuJoCo's finite differences: 1e-5);
+* PD actuators: their gains stiffen and damp their joints in the report as in MuJoCo's step
+  (Euler takes an actuator's damping explicitly), so a stiff PD shortens the default step and
+  a step too long for it is warned about.
 """
 
 from __future__ import annotations
 
 import math
+import warnings
 from pathlib import Path
 from typing import Any
 
@@ -145,3 +149,65 @@ def test_an_explicit_spring_integrator_above_its_limit_is_warned_and_blows_up(
     d = mujoco.MjData(m)
     mujoco.mj_step(m, d, nstep=1000)
     assert _bad(mujoco, d) > 0            # MuJoCo met a diverging state (and reset it)
+
+
+def _transition_eigenvalues(mujoco: Any, m: Any, eps: float = 1e-6) -> np.ndarray:
+    """Eigenvalues of MuJoCo's step linearized about rest at q = 0: central differences of
+    ``mj_step`` itself (``mjd_transitionFD`` returns an identity velocity block for the
+    ``discrete`` integrator with actuators, which ``mj_step`` does not take)."""
+    n = m.nv
+    columns = []
+    for k in range(2 * n):
+        out = []
+        for sign in (1.0, -1.0):
+            d = mujoco.MjData(m)
+            x = np.zeros(2 * n)
+            x[k] = sign * eps
+            d.qpos[:], d.qvel[:] = x[:n], x[n:]
+            mujoco.mj_step(m, d)
+            out.append(np.concatenate([d.qpos, d.qvel]))
+        columns.append((out[0] - out[1]) / (2 * eps))
+    return np.linalg.eigvals(np.array(columns).T)
+
+
+@pytest.mark.parametrize("kp", [0.0, 1e2, 1e8])
+@pytest.mark.parametrize("integrator", ["Euler", "implicitfast", "discrete"])
+def test_a_pd_actuators_gains_enter_the_step_report_as_mujoco_steps_them(
+        mujoco: Any, integrator: str, kp: float) -> None:
+    # a PD on the hub adds kp to its joint's stiffness and kd to its damping; MuJoCo's Euler
+    # takes an actuator's damping explicitly, the others implicitly: the report's modes and
+    # stability are those of MuJoCo's own step. kp = 0: a velocity servo, whose free hub
+    # decays at kd/J = 100 rad/s, above the first flexible mode (15 rad/s)
+    spec = load_spec(EXAMPLES / "hub_link.toml")
+    pd = fc.PD("hub", kp=kp, kd=0.5 + 0.05 * math.sqrt(kp))
+    h = 2e-5
+    report = mjcf_step_report(spec, timestep=h, integrator=integrator, actuators=[pd])
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        m = mjcf_model(spec, timestep=h, integrator=integrator, gravity=False, actuators=[pd])
+    warned = any(issubclass(w.category, fc.errors.UnstableStepWarning) for w in caught)
+    z = _transition_eigenvalues(mujoco, m)
+    assert report.stable == bool(np.abs(z).max() <= 1.0 + 1e-6) == (not warned)
+    if report.stable:
+        s = np.log(z.astype(complex)) / h
+        s = s[s.imag > 1e-3]
+        s = s[np.argsort(np.abs(s))][:3]
+        np.testing.assert_allclose(report.mujoco_frequencies, np.abs(s) / (2 * math.pi),
+                                   rtol=1e-4)
+
+
+def test_a_stiff_pd_shortens_the_default_step_so_mujoco_stays_stable(mujoco: Any) -> None:
+    # 1e8 N·m/rad on a 5e-3 kg·m² hub: about 2.2 kHz, far above the strip's own spring limit
+    spec = load_spec(EXAMPLES / "hub_link.toml")
+    pd = fc.PD("hub", kp=1e8, kd=10.0)
+    free = mjcf_step_report(spec)
+    held = mjcf_step_report(spec, actuators=[pd])
+    assert held.integrator == "implicitfast" and held.stable
+    assert held.timestep < free.timestep
+    assert np.abs(_transition_eigenvalues(
+        mujoco, mjcf_model(spec, gravity=False, actuators=[pd]))).max() <= 1.0 + 1e-6
+    # the step chosen without the gain diverges, and is warned about when the gain is given
+    with pytest.warns(fc.errors.UnstableStepWarning, match="UNSTABLE"):
+        m = mjcf_model(spec, timestep=free.timestep, integrator="implicitfast", gravity=False,
+                       actuators=[pd])
+    assert np.abs(_transition_eigenvalues(mujoco, m)).max() > 1.0

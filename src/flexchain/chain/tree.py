@@ -187,21 +187,23 @@ class Tree:
         """Joint spring stiffness k_i of every movable joint (0 on actuated ones), N·m/rad."""
         return np.array([j.stiffness for j in self.movable])
 
-    def critical_time_step(self, damped: bool = False) -> tuple[float, float]:
+    def critical_time_step(self, damped: bool = False, kp: np.ndarray | None = None,
+                           kd: np.ndarray | None = None) -> tuple[float, float]:
         """(explicit stability limit s, highest natural frequency rad/s) about q = 0.
 
         Undamped: 2/ω_max. ``damped``: min over the modes of 2(√(1 + ζₙ²) − ζₙ)/ωₙ with
         ζₙ = φₙᵀ D φₙ / (2ωₙ) (mass-normalized modes), the limit of an integrator explicit in the
         damping too (stiffness-proportional damping overdamps the fast modes, which lowers it).
-        ``inf`` when nothing is springy.
+        ``kp``, ``kd``: stiffness (N·m/rad) and damping (N·m·s/rad) that actuators add to each
+        movable joint's. ``inf`` when nothing is springy.
         """
-        omega = self.max_frequency()
+        omega = self.max_frequency(kp)
         if omega == 0.0:
             return math.inf, 0.0
-        d = np.array([j.damping for j in self.movable])
-        if not damped or not d.any():
+        d = np.array([j.damping for j in self.movable]) + (0.0 if kd is None else kd)
+        if not damped or not np.any(d):
             return 2.0 / omega, omega
-        k = self.stiffness()
+        k = self.stiffness() + (0.0 if kp is None else kp)
         w2, phi = scipy.linalg.eigh(np.diag(k), self.mass_matrix())
         w = np.sqrt(np.clip(w2, 0.0, None))
         zeta = np.einsum("ij,i,ij->j", phi, d, phi) / (2.0 * np.where(w > 0, w, 1.0))
@@ -209,15 +211,16 @@ class Tree:
         limits = 2.0 * (np.sqrt(1.0 + zeta[live] ** 2) - zeta[live]) / w[live]
         return float(limits.min()), omega
 
-    def max_frequency(self) -> float:
-        """Highest natural angular frequency of the chain about q = 0 (springs only), rad/s.
+    def max_frequency(self, kp: np.ndarray | None = None) -> float:
+        """Highest natural angular frequency of the chain about q = 0 (springs, and ``kp``:
+        the stiffness actuators add to each movable joint, N·m/rad), rad/s.
 
         Raises
         ------
         ExportError
             The mass matrix is singular (a joint moves no mass).
         """
-        mass, k = self.mass_matrix(), self.stiffness()
+        mass, k = self.mass_matrix(), self.stiffness() + (0.0 if kp is None else kp)
         if not np.any(k > 0):
             return 0.0
         try:

@@ -142,9 +142,17 @@ def _walk(tree: Tree, backend: Backend, world: Any, contacts: bool,
             backend.motor(j.name)
 
 
-def _settings(tree: Tree, timestep: float | None, integrator: str | None
-              ) -> tuple[float, str, StepReport]:
-    """(step s, integrator, report) of an export: ``integrator`` None picks by the step."""
+def _gains(tree: Tree, pds: dict[str, PD]) -> tuple[np.ndarray, np.ndarray]:
+    """(kp N·m/rad, kd N·m·s/rad) of the PD actuators on each movable joint, 0 where none."""
+    kp = np.array([pds[j.name].kp if j.name in pds else 0.0 for j in tree.movable])
+    kd = np.array([pds[j.name].kd if j.name in pds else 0.0 for j in tree.movable])
+    return kp, kd
+
+
+def _settings(tree: Tree, timestep: float | None, integrator: str | None,
+              pds: dict[str, PD]) -> tuple[float, str, StepReport]:
+    """(step s, integrator, report) of an export with the PD actuators ``pds`` (their gains
+    stiffen and damp their joints): ``integrator`` None picks by the step."""
     if timestep is not None:
         try:
             timestep = positive("timestep", timestep)
@@ -152,8 +160,9 @@ def _settings(tree: Tree, timestep: float | None, integrator: str | None
             raise ExportError(f"{exc} (s)") from None
     if integrator is not None:
         _check_integrator(integrator)
+    kp, kd = _gains(tree, pds)
     try:
-        undamped = tree.critical_time_step()[0]    # the costly part: once per export
+        undamped = tree.critical_time_step(kp=kp)[0]   # the costly part: once per export
     except ExportError:                            # a joint that moves no mass
         if timestep is None:
             raise
@@ -162,11 +171,14 @@ def _settings(tree: Tree, timestep: float | None, integrator: str | None
                                                 (), ())
     if integrator is None:
         integrator = choose_integrator(tree, timestep, undamped)
-    limit = tree.critical_time_step(damped=True)[0] if integrator == "RK4" else undamped
+    explicit_damping = integrator == "RK4" or (integrator == "Euler" and bool(kd.any()))
+    limit = (tree.critical_time_step(damped=True, kp=kp, kd=kd)[0] if explicit_damping
+             else undamped)
     if timestep is None:
         timestep = (0.001 if integrator == "discrete" else
                     TIMESTEP_SAFETY * limit if math.isfinite(limit) else 0.002)
-    return timestep, integrator, step_report(tree, timestep, integrator, limit=limit)
+    return timestep, integrator, step_report(tree, timestep, integrator, limit=limit, kp=kp,
+                                             kd=kd)
 
 
 def _features(tree: Tree, source: Any, limits: Limits | None,
@@ -181,7 +193,8 @@ def _why(tree: Tree, timestep: float | None, report: StepReport) -> str:
         damped = " and damping" if report.integrator == "RK4" else ""
         why = (f"timestep = {TIMESTEP_SAFETY:g} x the explicit stability limit "
                f"{report.explicit_limit:.6g} s (2/omega_max, omega_max the highest natural "
-               f"frequency of the chain about its reference pose, from its springs{damped} and "
+               "frequency of the chain about its reference pose, from its springs, its "
+               f"actuators' gains{damped} and "
                "mass matrix): MuJoCo integrates joint springs explicitly with Euler, implicit, "
                "implicitfast and RK4, so larger steps diverge with them (integrator='discrete', "
                "MuJoCo >= 3.13, is implicit in the springs); the margin covers the stiffening "
@@ -193,13 +206,15 @@ def _why(tree: Tree, timestep: float | None, report: StepReport) -> str:
 
 def mjcf_step_report(source: Any, *, timestep: float | None = None,
                      integrator: str | None = None, name: str = "flexchain",
-                     limits: Limits | None = None) -> StepReport:
+                     limits: Limits | None = None, actuators: Any = None) -> StepReport:
     """What :func:`to_mjcf`'s step and integrator cost the chain (stability, first modes).
 
-    Same ``source``, ``timestep`` (s) and ``integrator`` as :func:`to_mjcf` (which writes
-    :meth:`StepReport.summary` into the file's comment); see :class:`StepReport`.
+    Same ``source``, ``timestep`` (s), ``integrator`` and ``actuators`` (their gains stiffen
+    and damp their joints) as :func:`to_mjcf` (which writes :meth:`StepReport.summary` into
+    the file's comment); see :class:`StepReport`.
     """
-    return _settings(as_tree(source, name, limits=limits), timestep, integrator)[2]
+    tree = as_tree(source, name, limits=limits)
+    return _settings(tree, timestep, integrator, _check_actuators(tree, source, actuators))[2]
 
 
 def _gravity(source: Any, gravity: Any) -> tuple[float, float, float]:
@@ -231,8 +246,9 @@ def to_mjcf(source: Any, *, timestep: float | None = None, integrator: str | Non
         What to export (a URDF as a path or as text).
     timestep : float, optional
         MuJoCo time step, s. Default: half the explicit stability limit 2/ω_max of the chain
-        (1 ms with ``integrator="discrete"``). The file's comment says where it comes from and
-        what it costs (:func:`mjcf_step_report`: stability, first frequencies and damping).
+        with its PD actuators' gains (1 ms with ``integrator="discrete"``). The file's comment
+        says where it comes from and what it costs (:func:`mjcf_step_report`: stability,
+        first frequencies and damping).
     integrator : {"implicitfast", "implicit", "Euler", "RK4", "discrete"}, optional
         MuJoCo's integrator. Default: ``implicitfast`` when the step is within half the
         explicit limit, else ``discrete`` (MuJoCo >= 3.13: implicit in the springs, stable at
@@ -274,7 +290,8 @@ def to_mjcf(source: Any, *, timestep: float | None = None, integrator: str | Non
         ``integrator`` integrates the springs explicitly and ``timestep`` is above its limit.
     """
     tree = as_tree(source, name, limits=limits)
-    step, integrator, report = _settings(tree, timestep, integrator)
+    pds = _check_actuators(tree, source, actuators)
+    step, integrator, report = _settings(tree, timestep, integrator, pds)
     if not report.stable:
         warnings.warn(report.summary(), UnstableStepWarning, stacklevel=2)
     features = _features(tree, source, limits, package_dirs)
@@ -291,7 +308,7 @@ def to_mjcf(source: Any, *, timestep: float | None = None, integrator: str | Non
                      gravity=_nums(g))
     world = etree.SubElement(root, "worldbody")
     backend = XmlBackend(root)
-    _walk(tree, backend, world, contacts, _check_actuators(tree, source, actuators))
+    _walk(tree, backend, world, contacts, pds)
     add_to_xml(root, features, contacts, step)
     depth = _depth(root)
     if depth > MJCF_MAX_DEPTH:
@@ -334,7 +351,8 @@ def mjcf_spec(source: Any, *, timestep: float | None = None, integrator: str | N
     """
     mujoco = require("mujoco", "mjcf_spec and mjcf_model", "mujoco")
     tree = as_tree(source, name, limits=limits)
-    step, integrator, report = _settings(tree, timestep, integrator)
+    pds = _check_actuators(tree, source, actuators)
+    step, integrator, report = _settings(tree, timestep, integrator, pds)
     if not report.stable:
         warnings.warn(report.summary(), UnstableStepWarning, stacklevel=2)
     features = _features(tree, source, limits, package_dirs)
@@ -352,8 +370,7 @@ def mjcf_spec(source: Any, *, timestep: float | None = None, integrator: str | N
     spec.option.timestep = step
     spec.option.integrator = getattr(mujoco.mjtIntegrator, f"mjINT_{integrator.upper()}")
     spec.option.gravity = list(_gravity(source, gravity))
-    _walk(tree, SpecBackend(spec, mujoco), spec.worldbody, contacts,
-          _check_actuators(tree, source, actuators))
+    _walk(tree, SpecBackend(spec, mujoco), spec.worldbody, contacts, pds)
     add_to_spec(spec, mujoco, features, contacts, step)
     return spec
 

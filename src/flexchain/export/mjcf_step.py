@@ -24,6 +24,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.linalg
 
 from flexchain.chain.tree import Tree
 
@@ -47,12 +48,14 @@ class StepReport:
     integrator : str
         MuJoCo's integrator.
     explicit_limit : float
-        The chain's explicit stability limit 2/ω_max about q = 0, s (inf without springs).
+        The chain's explicit stability limit 2/ω_max about q = 0, the actuators' kp included,
+        s (inf without springs).
     stable : bool
         Every mode of the linearized step decays or keeps its amplitude.
     frequencies : tuple of float
         The chain's first natural frequencies |λ|/2π (springs and dampers, about q = 0, no
-        gravity, driven joints free), Hz: flexchain's model at its full N.
+        gravity, driven joints held by their PD actuators' gains or free), Hz: flexchain's
+        model at its full N.
     mujoco_frequencies : tuple of float
         The same modes' frequencies in MuJoCo's linearized step, Hz (nan for an unstable mode).
     damping_ratios, mujoco_damping_ratios : tuple of float
@@ -97,7 +100,8 @@ class StepReport:
                 self.damping_ratios, self.mujoco_damping_ratios, strict=True)))
         return (f"{head}: stable; all segments kept, tip deflection error "
                 f"{self.tip_deflection_error:.3g}; against flexchain (linear, about q = 0, no "
-                f"gravity, driven joints free): {modes or 'no flexible mode'}.")
+                "gravity, driven joints held by their actuators or free): "
+                f"{modes or 'no flexible mode'}.")
 
 
 def choose_integrator(tree: Tree, timestep: float | None, limit: float | None = None) -> str:
@@ -117,10 +121,15 @@ EXACT_UP_TO = 400
 
 
 def _step_matrix(mass: np.ndarray, k: np.ndarray, d: np.ndarray, h: float,
-                 integrator: str) -> tuple[np.ndarray, np.ndarray]:
-    """(continuous A, MuJoCo's linearized step S) of M q̈ + D q̇ + K q = 0, state (q, q̇)."""
+                 integrator: str, d_explicit: np.ndarray | None = None
+                 ) -> tuple[np.ndarray, np.ndarray]:
+    """(continuous A, MuJoCo's linearized step S) of M q̈ + (D + Dₑ) q̇ + K q = 0, state
+    (q, q̇); Dₑ (``d_explicit``) is damping that Euler takes explicitly (an actuator's)."""
     n = k.size
-    minv_k, minv_d = np.linalg.solve(mass, np.diag(k)), np.linalg.solve(mass, np.diag(d))
+    d_e = np.zeros(n) if d_explicit is None else d_explicit
+    if integrator != "Euler":         # the others treat an actuator's damping like a joint's
+        d, d_e = d + d_e, np.zeros(n)
+    minv_k, minv_d = np.linalg.solve(mass, np.diag(k)), np.linalg.solve(mass, np.diag(d + d_e))
     a = np.block([[np.zeros((n, n)), np.eye(n)], [-minv_k, -minv_d]])
     if integrator == "discrete":      # backward Euler: (M + hD + h²K) v⁺ = M v − hK q
         return a, np.linalg.inv(np.eye(2 * n) - h * a)
@@ -128,9 +137,9 @@ def _step_matrix(mass: np.ndarray, k: np.ndarray, d: np.ndarray, h: float,
         x = h * a
         x2 = x @ x
         return a, np.eye(2 * n) + x + x2 / 2 + x2 @ x / 6 + x2 @ x2 / 24
-    # semi-implicit Euler, damping implicit: (M + hD) v⁺ = (M + hD) v + h(−Kq − Dv), q⁺ = q + h v⁺
+    # semi-implicit Euler, joint damping implicit: (M + hD) v⁺ = M v − h(Kq + Dₑv), q⁺ = q + h v⁺
     hat_k = np.linalg.solve(mass + h * np.diag(d), np.diag(k))
-    hat_m = np.linalg.solve(mass + h * np.diag(d), mass)
+    hat_m = np.linalg.solve(mass + h * np.diag(d), mass - h * np.diag(d_e))
     v_row = np.hstack([-h * hat_k, hat_m])
     return a, np.vstack([np.hstack([np.eye(n), np.zeros((n, n))]) + h * v_row, v_row])
 
@@ -140,41 +149,53 @@ def _modal(w: float, zeta: float) -> complex:
     return complex(-zeta * w, w * math.sqrt(max(1.0 - zeta**2, 0.0)))
 
 
-def _oscillating(values: np.ndarray, skip: int, count: int | None) -> np.ndarray:
-    """The eigenvalues of positive imaginary part (one of each pair), lowest |·| first, past
-    the ``skip`` rigid modes' zeros."""
-    values = values[np.argsort(np.abs(values))][2 * skip:]
-    values = values[values.imag > 0]
+def _oscillating(values: np.ndarray, floor: float, count: int | None) -> np.ndarray:
+    """The eigenvalues of positive imaginary part (one of each pair), lowest |·| first, above
+    ``floor`` rad/s: not the rigid modes' zeros, nor a damped rigid mode's real decay."""
+    values = values[np.argsort(np.abs(values))]
+    values = values[(np.abs(values) > floor) & (values.imag > 1e-9 * np.abs(values))]
     return values if count is None else values[:count]
 
 
 def step_report(tree: Tree, timestep: float, integrator: str, count: int = 3,
-                limit: float | None = None) -> StepReport:
+                limit: float | None = None, kp: np.ndarray | None = None,
+                kd: np.ndarray | None = None) -> StepReport:
     """The :class:`StepReport` of ``tree`` at ``timestep`` (s) with MuJoCo's ``integrator``.
 
     The chain's linear dynamics about q = 0 (no gravity) come from its joint-space mass matrix,
-    springs and dampers (:meth:`Tree.mass_matrix`); MuJoCo's step of it is the linear map of
-    its integrator (backward Euler for ``discrete``; semi-implicit Euler, implicit in the
-    damping, for the others but RK4), whose eigenvalues z give each mode's ln(z)/h. Chains of
-    more than :data:`EXACT_UP_TO` joints use their lowest undamped modes with modal damping,
-    and are stable with ``discrete`` or below the explicit limit 2/ω_max (``limit``, s: the
-    tree's :meth:`~Tree.critical_time_step`, damped for RK4, computed when not given).
+    springs and dampers (:meth:`Tree.mass_matrix`) and its PD actuators' gains ``kp``
+    (N·m/rad) and ``kd`` (N·m·s/rad) on each movable joint (0 where none), which MuJoCo steps
+    like a joint's spring and damper (Euler: the actuator's damping explicitly); MuJoCo's
+    step of it is the linear map of its integrator (backward Euler for ``discrete``;
+    semi-implicit Euler, implicit in the damping, for the others but RK4), whose eigenvalues
+    z give each mode's ln(z)/h. Chains of more than :data:`EXACT_UP_TO` joints use their
+    lowest undamped modes with modal damping, and are stable with ``discrete`` or below the
+    explicit limit 2/ω_max (``limit``, s: the tree's :meth:`~Tree.critical_time_step` with
+    the gains, damped for RK4 and for Euler's actuator damping, computed when not given).
     """
     h = timestep
+    n = len(tree.movable)
+    kp = np.zeros(n) if kp is None else np.asarray(kp, dtype=float)
+    kd = np.zeros(n) if kd is None else np.asarray(kd, dtype=float)
     if limit is None:
-        limit, _ = tree.critical_time_step(damped=(integrator == "RK4"))
-    k = tree.stiffness()
+        limit, _ = tree.critical_time_step(
+            damped=integrator == "RK4" or (integrator == "Euler" and bool(kd.any())), kp=kp, kd=kd)
+    k = tree.stiffness() + kp
     d = np.array([j.damping for j in tree.movable])
     if not np.any(k > 0):
         return StepReport(h, integrator, limit, True, (), (), (), ())
     rigid = int(np.count_nonzero(k == 0.0))   # diag(k) has rank #springs: as many rigid modes
     mass = tree.mass_matrix()
     if k.size <= EXACT_UP_TO:
-        a, step = _step_matrix(mass, k, d, h, integrator)
-        lam = _oscillating(np.linalg.eigvals(a), rigid, count)
+        a, step = _step_matrix(mass, k, d, h, integrator, kd)
+        # the rigid modes' zeros lie far below the slowest undamped flexible mode
+        w2 = scipy.linalg.eigvalsh(np.diag(k), mass)
+        floor = (1e-3 * math.sqrt(max(float(w2[rigid:].min()), 0.0)) if w2.size > rigid
+                 else math.inf)
+        lam = _oscillating(np.linalg.eigvals(a), floor, count)
         z_all = np.linalg.eigvals(step)
         stable = bool(np.abs(z_all).max() <= 1.0 + 1e-9)
-        s = _oscillating(np.log(z_all.astype(complex)) / h, rigid, count)
+        s = _oscillating(np.log(z_all.astype(complex)) / h, floor, count)
     else:     # the lowest modes only (shift-invert Lanczos); stability from 2/ω_max
         from scipy.sparse.linalg import eigsh
 
@@ -184,7 +205,7 @@ def step_report(tree: Tree, timestep: float, integrator: str, count: int = 3,
         order = np.argsort(w2)[rigid:]
         w = np.sqrt(np.clip(w2[order], 0.0, None))
         phi = phi[:, order]
-        zeta = np.einsum("ij,i,ij->j", phi, d, phi) / (2.0 * w)
+        zeta = np.einsum("ij,i,ij->j", phi, d + kd, phi) / (2.0 * w)
         stable = integrator == "discrete" or h <= limit
         lam = np.array([_modal(wi, zi) for wi, zi in zip(w, zeta, strict=True)])
         s = np.array([np.log(complex(z[np.argmax(z.imag)])) / h for z in (
