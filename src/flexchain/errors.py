@@ -33,6 +33,8 @@ __all__ = [
     "MimicJointWarning",
     "MissingMeshWarning",
     "UnstableStepWarning",
+    "AccuracyWarning",
+    "UnresolvedModeWarning",
     "MissingDependencyError",
 ]
 
@@ -205,7 +207,14 @@ class MissingMeshWarning(UserWarning):
     """A URDF's mesh file is in none of the folders searched: the view leaves it out."""
 
 
-class UnresolvedModeWarning(UserWarning):
+class AccuracyWarning(UserWarning):
+    """A simulated motion that may be off by more than its step or tolerance promises: the
+    message says where and what to change, and the trajectory keeps it
+    (:attr:`flexchain.Trajectory.warnings`). ``warnings.simplefilter("error",
+    AccuracyWarning)`` makes every such run raise instead."""
+
+
+class UnresolvedModeWarning(AccuracyWarning):
     """A time step too long for a mode the run excites: a user-chosen step for the first
     flexible mode, a rough start's energy in modes no step resolves, or steps that removed a
     share of the motion's energy no damper took. The implicit scheme damps those modes and

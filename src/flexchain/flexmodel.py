@@ -295,23 +295,16 @@ class FlexModel(ChainModel):
             + atol (rad) separately for the rigid (actuated) and the elastic joints, S each
             part's largest mass-weighted size of q − q_ref and q − q0 met so far, so that a
             deflection is controlled under a large rigid swing; with ``"sdirk"`` the tolerance is
-            also scaled by min(1, 200·h/duration) (error per unit step, so that a long
-            vibration's errors add up to about the run's tolerance; its steps then grow like
-            duration^1.5, against about linearly for ``"implicit"``: 270 steps for 1 s of the
-            paper strip (N = 20, under gravity) at rtol 1e-3, 16 600 for 16 s, against 435 and
-            5 300) and its first step (at most the default fixed step) is taken as it is.
-            Without ``rtol`` the step is fixed. What it gives (benchmarks/vibration_grid.md,
-            N = 30, RMS error of the tip's elastic deflection in the clamp frame over its RMS,
-            against an independent reference),
-            measured error / rtol with ``"sdirk"`` at rtol 1e-3 (1e-4): slew 0.1 (≈ 0), pendulum
-            of 93 first-mode periods 33 (22), hammer 0.2 (≈ 0), rubber strip 26 (270), middle
-            kink 11 (110), random starts 17–92 (160–190), root kink 50 (500), tip kink 170
-            (840): where the start excites modes the steps do not resolve (random starts,
-            kinks, a strip released straight) the error stops at 1–17 % of the deflection at
-            any rtol, and a motion smaller than atol (1e-4 rad random start at rtol 1e-3) is
-            controlled by atol alone; with ``"implicit"`` (generalized-α) on the pendulum 970
-            (2400). ``"radau"``/``"bdf"``: solve_ivp's tolerances (default rtol 1e-8). atol
-            default: rtol × 1e-3 rad.
+            also scaled by min(1, 200·h/duration) (error per unit step: a long vibration's
+            errors add up to about the run's tolerance), the steps are at most the default
+            fixed step (whose first-mode amplitude loss over the run a local error estimate
+            does not see), and a rough start's first step is taken as it is. Without ``rtol``
+            the step is fixed. What it gives: benchmarks/vibration_grid.md (the elastic
+            deflection and the residual vibration against an independent reference, per case
+            and N); from a start that excites modes the steps do not resolve (random starts,
+            kinks) the deflection is scored in the band the run resolves, and may stay a few
+            per cent off at any rtol (the start is warned about). ``"radau"``/``"bdf"``:
+            solve_ivp's tolerances (default rtol 1e-8). atol default: rtol × 1e-3 rad.
         rho_inf : float, optional
             Spectral radius at infinite frequency of the generalized-α step, in [0, 1]
             (``"implicit"``: default :data:`~flexchain.analysis.simulate.DEFAULT_RHO_INF`;
@@ -375,7 +368,12 @@ class FlexModel(ChainModel):
             energy (``energy_gain_max``), the largest energy balance since the start over it
             (``energy_balance_max``; both NaN with ``energy_tol=None``) and how many of the energy
             cuts the bound on that balance made (``energy_balance_cuts``); with ``rtol``, the jumps
-            of the inputs found inside trial steps and ended on (``jumps``, see ``breakpoints``).
+            of the inputs found inside trial steps and ended on (``jumps``, see ``breakpoints``),
+            and the tolerance the steps were controlled to (``rtol``). ``warnings`` keeps the
+            run's accuracy warnings (``trusted`` is False when there is one). A run at the
+            default step that removed over 2.5 % of the motion's energy beyond the dampers'
+            (a soft strip released straight), or held a plain input over a jump inside a
+            step, is redone with error-controlled steps at ``rtol=1e-3``.
 
         Raises
         ------
@@ -397,6 +395,8 @@ class FlexModel(ChainModel):
 
         Warns
         -----
+        AccuracyWarning
+            Also kept in ``warnings``; ``simplefilter("error", AccuracyWarning)`` raises them.
         UnresolvedModeWarning
             Implicit integrators: a given ``dt`` under 10 steps per first flexible period; a
             start (``q0``, ``v0`` against the static equilibrium under the forces at t = 0)

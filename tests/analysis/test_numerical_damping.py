@@ -4,7 +4,8 @@ An L-stable step loses a little of every mode's amplitude per period, more the f
 period holds. With no damper in the model, or with the dampers' dissipation counted, the
 energy that leaves the chain over a run is that numerical damping: ``Trajectory.info``'s
 ``energy_removed`` holds it for the run's second half (once a start's or an input jump's
-unresolved vibration is gone), and above ``LOSS_WARNING`` the run warns with what to change.
+unresolved vibration is gone), and above ``LOSS_WARNING`` the run warns with what to change,
+or, at the default step, is redone with error-controlled steps.
 On one linear mode it is the closed form of the scheme's stability function R(iωh): the
 energy after n steps is |R|²ⁿ of the start's.
 """
@@ -15,10 +16,11 @@ import math
 import warnings
 
 import numpy as np
+import pinocchio as pin
 import pytest
 
 import flexchain as fc
-from flexchain.analysis.methods import LOSS_WARNING
+from flexchain.analysis.methods import LOSS_WARNING, REDO_RTOL
 from flexchain.errors import UnresolvedModeWarning
 
 LOSS = "of the motion's energy beyond the dampers' share"
@@ -97,11 +99,30 @@ def test_the_dampers_dissipation_is_not_counted_as_numerical_damping():
     assert abs(traj.info.energy_removed) < 10 * (1 - decay ** 180) + 1e-6
 
 
-def test_a_soft_strip_swinging_under_gravity_at_the_default_step_is_warned_about():
+def _total_energy(model: fc.FlexModel, q: np.ndarray, v: np.ndarray) -> float:
+    """Kinetic + spring + gravity energy, J, from raw Pinocchio and the joint stiffnesses."""
+    m = pin.crba(model.model, model.data, q)
+    m = np.triu(m) + np.triu(m, 1).T
+    spring = 0.5 * float(np.sum(model.stiffness * (q - model.q_ref) ** 2))
+    return 0.5 * float(v @ m @ v) + spring + float(
+        pin.computePotentialEnergy(model.model, model.data, q))
+
+
+def test_a_soft_strip_released_straight_is_redone_with_error_control_and_keeps_its_energy():
     # 0.3 × 0.02 × 0.005 m rubber, E = 5 MPa, released straight: its large swing feeds the
-    # higher modes, which the default step (taken from the first mode) damps
+    # higher modes, which the default step (taken from the first mode) damps away. At the
+    # default step the run is redone with error-controlled steps; at that step given as dt
+    # it is warned about. No damper: the true motion keeps its energy
     rubber = fc.build(fc.FlexibleLink(fc.Beam.rectangular(0.3, 0.02, 0.005, 5e6, 1100.0),
-                                      segments=30))
-    traj, found = _run(rubber, 4.0)
-    assert len(found) == 1
-    assert traj.info.energy_removed > LOSS_WARNING
+                                      segments=8))
+    traj, found = _run(rubber, 2.0)
+    assert found == [] and traj.info.rtol == REDO_RTOL
+    energy = np.array([_total_energy(rubber, q, v) for q, v in zip(traj.q, traj.v,
+                                                                     strict=True)])
+    swing = energy[0] - min(float(pin.computePotentialEnergy(rubber.model, rubber.data, q))
+                            + 0.5 * float(np.sum(rubber.stiffness * (q - rubber.q_ref) ** 2))
+                            for q in traj.q)   # the largest kinetic energy's worth, J
+    assert np.abs(energy - energy[0]).max() <= 0.01 * swing
+    fixed, found = _run(rubber, 2.0, dt=traj.dt)
+    assert len(found) == 1 and fixed.info.rtol is None
+    assert fixed.info.energy_removed > LOSS_WARNING

@@ -61,6 +61,9 @@ MIN_STEPS_PER_PERIOD = 10
 #: modes the run excites (2.5 % per half run: 5 % of the energy, 2.5 % of the vibration's
 #: amplitude, over a whole run).
 LOSS_WARNING = 0.025
+#: The error tolerance of the second run of a run at the default fixed step whose steps
+#: removed more than LOSS_WARNING of the motion's energy, or held an input over a jump.
+REDO_RTOL = 1e-3
 #: Reference period, s, of a model without an elastic joint (no natural period): its default
 #: step is RIGID_PERIOD / STEPS_PER_PERIOD, for every integrator.
 RIGID_PERIOD = 1.0
@@ -149,6 +152,12 @@ class Method:
         """What to try after the run blew up."""
         return "use a smaller rtol or integrator='implicit'"
 
+    def redo(self, info: StepStatistics, jumped: bool) -> dict[str, Any] | None:
+        """The options of a second run when this one, at its default fixed step, came out
+        wrong (``info`` its statistics; ``jumped``: a plain input function was seen jumping
+        inside a step), else None."""
+        return None
+
     def run(self, r: Run) -> StepStatistics:
         """Integrate, recording into ``r.rec``; the model's gravity as it is set."""
         raise NotImplementedError
@@ -196,11 +205,23 @@ class Implicit(Method):
         self.rough_start = warn_rough_start(fm, m, q, v, a, h, self.scheme_for_driver(),
                                             MIN_STEPS_PER_PERIOD)
 
-    def check_end(self, info: StepStatistics, duration: float, dt: float) -> None:
+    def redo(self, info: StepStatistics, jumped: bool) -> dict[str, Any] | None:
+        # the default step removed the energy of modes the run excites (a large motion feeding
+        # its higher modes: a soft strip released straight, 13 % elastic error), or held an
+        # input over a jump inside a step (a hammer blow missed: 100 %): error control, which
+        # locates the jumps
+        wrong = self._lost(info) or jumped
+        return {"rtol": REDO_RTOL} if self.rtol is None and wrong else None
+
+    def _lost(self, info: StepStatistics) -> bool:
         # a rough start's unresolved vibration is removed on purpose, and said at the start
         removed = info.energy_removed
-        if self.rough_start or removed is None or not removed > LOSS_WARNING:
+        return not self.rough_start and removed is not None and removed > LOSS_WARNING
+
+    def check_end(self, info: StepStatistics, duration: float, dt: float) -> None:
+        if not self._lost(info):
             return
+        removed = float(info.energy_removed)  # type: ignore[arg-type]
         if self.rtol is not None:
             what = f"a smaller rtol than {self.rtol:g} (e.g. {self.rtol / 10:g})"
         else:
@@ -216,6 +237,11 @@ class Implicit(Method):
     def scheme_for_driver(self) -> GeneralizedAlpha | Tableau:
         """The step the driver takes."""
         return self.scheme
+
+    def max_step(self, fm: ChainModel, duration: float, period: float) -> float:
+        """The longest error-controlled step, s: an eighth of the first flexible ``period``
+        (s, actuated joints locked), within the run's ``duration`` (s)."""
+        return min(duration, period / 8.0)
 
     def hint(self, fm: ChainModel) -> str:
         return ("use a smaller dt, error-controlled steps (rtol=1e-4, no dt), or more "
@@ -233,7 +259,7 @@ class Implicit(Method):
             breaks = r.switches if breaks is None else np.union1d(breaks, r.switches)
         period = first_period(r.fm)
         return driver.adaptive(r.q, r.v, r.duration, r.dt, min(r.dt, period / STEPS_PER_PERIOD),
-                               min(r.duration, period / 8.0), self.rtol,
+                               self.max_step(r.fm, r.duration, period), self.rtol,
                                self.rtol * 1e-3 if self.atol is None else self.atol, breaks,
                                relax=self.rough_start)
 
@@ -283,6 +309,13 @@ class SDIRK(Implicit):
 
     def scheme_for_driver(self) -> GeneralizedAlpha | Tableau:
         return self.tableau
+
+    def max_step(self, fm: ChainModel, duration: float, period: float) -> float:
+        """At most the default fixed step as well: the local error estimate does not see the
+        scheme's amplitude loss on the first mode adding up over many periods, which the
+        default step bounds (a link swinging for 93 periods: 3.3 % elastic error at
+        ``rtol=1e-3`` with steps of up to T₁/8, within the default step's 1.9 % with it)."""
+        return min(super().max_step(fm, duration, period), self.default_step(fm, duration)[0])
 
 
 class Explicit(Method):

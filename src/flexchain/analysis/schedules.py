@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from flexchain.errors import SpecError
+from flexchain.errors import AccuracyWarning, SpecError
 
 __all__ = ["Schedule", "Pulse", "InputSwitchWarning", "switch_times", "split", "SwitchWatch",
            "SWITCH_TOL"]
@@ -30,7 +30,7 @@ __all__ = ["Schedule", "Pulse", "InputSwitchWarning", "switch_times", "split", "
 SWITCH_TOL = 0.05
 
 
-class InputSwitchWarning(UserWarning):
+class InputSwitchWarning(AccuracyWarning):
     """An input function changed inside a step, where the step only samples it: the impulse of
     the change is held over the wrong length (or missed)."""
 
@@ -158,6 +158,7 @@ class SwitchWatch:
                   "tip_moment": slice(w + 3, w + 6), "tip_wrench": slice(w, w + 6)}
         self.parts = {n: slices[n] for n in plain}
         self.active = bool(self.parts)
+        self.warned = False             # whether an input was seen jumping inside a step
 
     def check(self, t0: float, x0: np.ndarray, tm: float, xm: np.ndarray, t1: float,
               x1: np.ndarray) -> None:
@@ -173,6 +174,7 @@ class SwitchWatch:
                     and defect > SWITCH_TOL * size):
                 del self.parts[name]
                 self.active = bool(self.parts)
+                self.warned = True
                 used = np.flatnonzero(np.any(np.stack([a, m, b]) != 0.0, axis=0))
                 if a.size > 6 and used.size <= 6:       # a torque: the entries it sets
                     a, m, b = a[used], m[used], b[used]

@@ -53,6 +53,12 @@ class StepStatistics(Mapping[str, float]):
         warns.
     rho_inf : float or None
         Spectral radius of the generalized-α step.
+    rtol : float or None
+        The relative tolerance the steps were error-controlled to (None: fixed steps):
+        ``simulate``'s ``rtol``, or :data:`flexchain.analysis.methods.REDO_RTOL` when a run at
+        the default fixed step removed more than
+        :data:`~flexchain.analysis.methods.LOSS_WARNING` of the motion's energy and was
+        redone with error control.
     iterations_per_step : float or None
         ``iterations`` / ``steps``.
     nfev, njev, nlu : int or None
@@ -75,6 +81,7 @@ class StepStatistics(Mapping[str, float]):
     energy_balance_cuts: int | None = None
     energy_removed: float | None = None
     rho_inf: float | None = None
+    rtol: float | None = None
     iterations_per_step: float | None = None
     nfev: int | None = None
     njev: int | None = None
@@ -144,6 +151,11 @@ class Trajectory:
     info : StepStatistics
         What the steps cost (steps taken, rejected, iterations, function evaluations, ...); a
         ``dict`` given here is converted.
+    warnings : tuple of str
+        The messages of the :class:`~flexchain.errors.AccuracyWarning` the run gave (a step
+        too long for a mode it excites, a rough start, numerical damping, an input that jumped
+        inside a step), each saying what to change; empty for a run that met its step's or
+        tolerance's promise (:attr:`trusted`).
     """
 
     __repr__ = summary_repr  # a one-line summary, not every array in full
@@ -155,9 +167,16 @@ class Trajectory:
     integrator: str = ""
     dt: float = float("nan")
     info: StepStatistics = field(default_factory=StepStatistics)
+    warnings: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "info", StepStatistics.from_mapping(self.info))
+        object.__setattr__(self, "warnings", tuple(str(w) for w in self.warnings))
+
+    @property
+    def trusted(self) -> bool:
+        """Whether the run gave no :class:`~flexchain.errors.AccuracyWarning`."""
+        return not self.warnings
 
     def __len__(self) -> int:
         return int(self.times.size)
@@ -175,7 +194,8 @@ class Trajectory:
                             integrator=np.array(self.integrator), dt=np.array(self.dt),
                             info_keys=np.array(list(self.info.as_dict()), dtype=str),
                             info_values=np.array([float(x) for x in
-                                                  self.info.as_dict().values()]))
+                                                  self.info.as_dict().values()]),
+                            warnings=np.array(self.warnings, dtype=str))
         return write_bytes_atomic(path, buf.getvalue())
 
     @classmethod
@@ -187,6 +207,7 @@ class Trajectory:
                 info = dict(zip(z["info_keys"].tolist(), z["info_values"].tolist(), strict=True))
                 return cls(times=z["times"], q=z["q"], v=z["v"], tip_positions=z["tip_positions"],
                            integrator=str(z["integrator"]), dt=float(z["dt"]),
-                           info=StepStatistics.from_mapping(info))
+                           info=StepStatistics.from_mapping(info),
+                           warnings=tuple(z["warnings"].tolist()) if "warnings" in z else ())
         except (KeyError, ValueError, OSError, EOFError, zipfile.BadZipFile, zlib.error) as exc:
             raise FileFormatError(f"{str(path)!r} is not a flexchain trajectory: {exc}") from None
