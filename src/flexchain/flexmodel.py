@@ -372,8 +372,8 @@ class FlexModel(ChainModel):
             and the tolerance the steps were controlled to (``rtol``). ``warnings`` keeps the
             run's accuracy warnings (``trusted`` is False when there is one). A run at the
             default step that removed over 2.5 % of the motion's energy beyond the dampers'
-            (a soft strip released straight), or held a plain input over a jump inside a
-            step, is redone with error-controlled steps at ``rtol=1e-3``.
+            (a soft strip released straight) is redone with error-controlled steps at
+            ``rtol=1e-3``, unless an input is a function (a callback is called once over time).
 
         Raises
         ------

@@ -138,27 +138,22 @@ def test_a_plain_function_of_the_same_pulse_is_missed_and_warned_about(arm):
     assert np.abs(eta).max() < 1e-12      # the samples never saw the pulse: missed entirely
 
 
-def test_a_plain_pulse_at_the_default_step_is_redone_with_error_control_and_kept(arm):
-    # the same plain hammer with no dt: the default fixed steps see it jump and are redone
-    # error-controlled (rtol 1e-3), whose steps locate the jump: the first mode then follows
-    # the linear solution within the geometric terms the linear reference neglects, (w/L)²
-    # (5e-3 here; twice that allowed), and a few times the run's tolerance, where the fixed
-    # steps had missed it entirely
-    fm, m, w, phi, jac = arm
+def test_a_plain_pulse_at_the_default_step_is_warned_about_and_called_once_over_time(arm):
+    # the same plain hammer with no dt: warned, the trajectory untrusted, and not redone: the
+    # callback (which may hold state) is never called over the same times twice
+    fm = arm[0]
+    times: list[float] = []
 
     def hammer(t, q, v):
+        times.append(t)
         return F if 0.0 <= t < T else np.zeros(3)
 
-    with warnings.catch_warnings():
-        warnings.simplefilter("error", InputSwitchWarning)
+    with pytest.warns(InputSwitchWarning, match="Pulse or Schedule"):
         tr = fm.simulate(0.3, tip_force=hammer, gravity=False, progress=False)
-    assert tr.info.rtol == 1e-3 and tr.trusted
-    p = phi.T @ jac.T @ F
-    amp = 2.0 * abs(p[0]) * math.sin(w[0] * T / 2.0) / w[0] ** 2
-    ref = _modal(tr.times, 0.0, w, p)
-    eta = (tr.q - fm.q_ref) @ m @ phi[:, 0]
-    tip = np.abs(ref @ phi.T @ jac[2]).max()         # the reference's tip deflection, m
-    assert np.abs(eta - ref[:, 0]).max() <= (2.0 * (tip / L) ** 2 + 5.0 * tr.info.rtol) * amp
+    assert not tr.trusted and tr.info.rtol is None
+    # one run: the held sample and the two just inside the ends of each step, no more
+    assert len(times) <= 3 * tr.info.steps
+    assert np.all(np.diff(times) >= -0.5 * tr.dt)       # never back by more than a step
 
 
 @pytest.mark.parametrize("integrator, at", [("implicit", 0.0158824), ("sdirk", 0.015)])

@@ -211,3 +211,24 @@ def test_a_stiff_pd_shortens_the_default_step_so_mujoco_stays_stable(mujoco: Any
         m = mjcf_model(spec, timestep=free.timestep, integrator="implicitfast", gravity=False,
                        actuators=[pd])
     assert np.abs(_transition_eigenvalues(mujoco, m)).max() > 1.0
+
+
+def test_euler_with_pd_damping_gets_the_limit_mujoco_steps_at(mujoco: Any) -> None:
+    # MuJoCo's Euler is implicit in the joints' own damping and explicit in an actuator's:
+    # the limit counts the actuators' kd alone, so the default step (half of it) is half the
+    # step where MuJoCo's own step turns unstable, within 10 %
+    spec = load_spec(EXAMPLES / "two_link_arm.toml")
+    fm = fc.build(spec)
+    driven = [n for n, e in zip(fm.joint_names, fm.elastic, strict=True) if not e]
+    pds = [fc.PD(driven[0], kp=1e3, kd=5.0), fc.PD(driven[1], kp=5e2, kd=2.0)]
+    default = mjcf_step_report(spec, integrator="Euler", actuators=pds)
+    assert default.timestep == pytest.approx(0.5 * default.explicit_limit)
+    for factor, stable in ((1.0, True), (1.8, True), (2.2, False)):
+        h = factor * default.timestep
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", fc.errors.UnstableStepWarning)
+            m = mjcf_model(spec, timestep=h, integrator="Euler", gravity=False, actuators=pds)
+        z = _transition_eigenvalues(mujoco, m)
+        assert bool(np.abs(z).max() <= 1.0 + 1e-6) == stable, factor
+        assert mjcf_step_report(spec, timestep=h, integrator="Euler",
+                                actuators=pds).stable == stable, factor

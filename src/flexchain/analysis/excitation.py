@@ -10,7 +10,6 @@ share, the frequency above which the step resolves nothing and the step that wou
 from __future__ import annotations
 
 import math
-import warnings
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -18,13 +17,12 @@ import scipy.linalg
 
 from flexchain.analysis.integrators import GeneralizedAlpha
 from flexchain.analysis.sdirk import Tableau
-from flexchain.deprecation import outside_stacklevel
 from flexchain.errors import UnresolvedModeWarning
 
 if TYPE_CHECKING:  # pragma: no cover
     from flexchain.model.core import ChainModel
 
-__all__ = ["warn_rough_start", "ROUGH_START_SHARE", "NEGLIGIBLE_START"]
+__all__ = ["rough_start", "ROUGH_START_SHARE", "NEGLIGIBLE_START"]
 
 #: A start that puts more than this share of its vibration energy into modes the step does not
 #: resolve is warned about (measured on the vibration grid at the default step: random and
@@ -35,27 +33,27 @@ ROUGH_START_SHARE = 0.1
 NEGLIGIBLE_START = 1e-6
 
 
-def warn_rough_start(fm: ChainModel, m: np.ndarray, q: np.ndarray, v: np.ndarray,
-                     a: np.ndarray, h: float, scheme: GeneralizedAlpha | Tableau,
-                     steps: int) -> bool:
-    """Warn when the start puts more than :data:`ROUGH_START_SHARE` of its vibration energy
-    into modes of fewer than ``steps`` steps ``h`` (s) per period.
+def rough_start(fm: ChainModel, m: np.ndarray, q: np.ndarray, v: np.ndarray,
+                a: np.ndarray, h: float, scheme: GeneralizedAlpha | Tableau,
+                steps: int) -> UnresolvedModeWarning | None:
+    """The warning for a start that puts more than :data:`ROUGH_START_SHARE` of its vibration
+    energy into modes of fewer than ``steps`` steps ``h`` (s) per period, else None.
 
     The modes are those of the springs with the start's inertia ``m`` (M-orthonormal φᵢ,
     ωᵢ > 0); mode i holds ½ ((φᵢᵀ M a)² / ωᵢ² + (φᵢᵀ M v)²), the energy of its distance from
     the (linearized) static equilibrium under the forces at t = 0 (its acceleration ``a``,
     rad/s²: gravity, actuators, constant loads) and of its velocity ``v`` (rad/s): a kink or
     a random start holds most of it in the end segments' modes, a release or a push in the
-    first ones. Returns whether it warned."""
+    first ones."""
     if not fm.elastic.any():
-        return False
+        return None
     try:
         w2, phi = scipy.linalg.eigh(np.diag(fm.stiffness), m)
     except (np.linalg.LinAlgError, ValueError):
-        return False
+        return None
     flexible = w2 > 1e-12 * max(float(w2.max()), 0.0)
     if not flexible.any():
-        return False
+        return None
     w2, phi = w2[flexible], phi[:, flexible]
     energy = 0.5 * ((phi.T @ (m @ a)) ** 2 / w2 + (phi.T @ (m @ v)) ** 2)
     total = float(energy.sum())
@@ -64,12 +62,12 @@ def warn_rough_start(fm: ChainModel, m: np.ndarray, q: np.ndarray, v: np.ndarray
     dq = q - fm.q_ref
     own = 0.5 * float(dq @ (fm.stiffness * dq) + v @ (m @ v))
     if total <= NEGLIGIBLE_START * own:
-        return False
+        return None
     omega = np.sqrt(w2)
     unresolved = omega * h * steps > 2.0 * math.pi
     share = float(energy[unresolved].sum()) / total if total > 0.0 else 0.0
     if not share > ROUGH_START_SHARE:
-        return False
+        return None
     # the lowest modes that hold all but ROUGH_START_SHARE of it, and the step that resolves them
     k = int(np.searchsorted(np.cumsum(energy) / total, 1.0 - ROUGH_START_SHARE))
     w_k = float(omega[min(k, omega.size - 1)])
@@ -83,13 +81,11 @@ def warn_rough_start(fm: ChainModel, m: np.ndarray, q: np.ndarray, v: np.ndarray
         what = "trapezoidal step (rho_inf = 1) keeps them ringing at the wrong frequencies"
     f_cut, f_k = cut / (2.0 * math.pi), w_k / (2.0 * math.pi)
     dt_k = 1.0 / (f_k * steps)
-    warnings.warn(UnresolvedModeWarning(
+    return UnresolvedModeWarning(
         f"the start puts {share:.0%} of its vibration energy (about the static equilibrium "
         "under gravity, the actuators and the constant loads at t = 0) into modes above "
         f"{f_cut:.4g} Hz, which a step of {h:.3g} s does not resolve (fewer than "
         f"{steps} steps per period): the {what}; pass a fixed "
         f"dt <= {dt_k:.3g} s to resolve the modes "
         f"that hold {1.0 - ROUGH_START_SHARE:.0%} of it (up to {f_k:.4g} Hz), or start "
-        "nearer an equilibrium (FlexModel.static_equilibrium)"),
-        stacklevel=outside_stacklevel())
-    return True
+        "nearer an equilibrium (FlexModel.static_equilibrium)")

@@ -1,15 +1,13 @@
 """The integration methods of a simulation, one class each, and their registry :data:`METHODS`.
 
-A method owns the options it takes (the keyword-only parameters of its ``__init__``: their
-names, their defaults, those of :meth:`flexchain.FlexModel.simulate`, and their checks), its
-default step, the check of a given step, what to try after a blow-up, and its run. An option
-that one method takes and another does not is refused by the other when it is given (a value
-other than its default), naming the methods that take it. :data:`METHODS` is the one list of
-the integrator names: adding a method is one class and one entry there.
-
-What :func:`flexchain.analysis.simulate.simulate` hands every run, :class:`Run`: the model,
-the recorder, the inputs (torques, tip load: one sampler for every method), the start, the
-step or output interval, the switch times and the budget (SI units).
+A method owns the options it takes (the keyword-only parameters of its ``__init__``, their
+defaults and checks), its default step, the checks of a given step, of the start and of the
+end (its accuracy warnings), what to try after a blow-up, and its run. An option that one
+method takes is refused by another when given (not its default), naming those that take it.
+:data:`METHODS` lists the integrators: adding one is one class and one entry there.
+:class:`Run` is what :func:`flexchain.analysis.simulate.simulate` hands every run: the model,
+the recorder, the inputs, the start, the step or output interval, the switch times and the
+budget (SI units).
 """
 
 from __future__ import annotations
@@ -27,7 +25,7 @@ from flexchain.analysis import modes as modes_mod
 from flexchain.analysis.bounds import check_rtol
 from flexchain.analysis.drivers import run_explicit, run_scipy
 from flexchain.analysis.energy_guard import ENERGY_TOL
-from flexchain.analysis.excitation import warn_rough_start
+from flexchain.analysis.excitation import rough_start
 from flexchain.analysis.implicit import DEFAULT_RHO_INF, ImplicitDriver
 from flexchain.analysis.integrators import GeneralizedAlpha
 from flexchain.analysis.sdirk import DEFAULT as DEFAULT_TABLEAU
@@ -61,8 +59,7 @@ MIN_STEPS_PER_PERIOD = 10
 #: modes the run excites (2.5 % per half run: 5 % of the energy, 2.5 % of the vibration's
 #: amplitude, over a whole run).
 LOSS_WARNING = 0.025
-#: The error tolerance of the second run of a run at the default fixed step whose steps
-#: removed more than LOSS_WARNING of the motion's energy, or held an input over a jump.
+#: The tolerance of the redo of a run at the default step that removed over LOSS_WARNING.
 REDO_RTOL = 1e-3
 #: Reference period, s, of a model without an elastic joint (no natural period): its default
 #: step is RIGID_PERIOD / STEPS_PER_PERIOD, for every integrator.
@@ -102,6 +99,13 @@ class Method:
 
     def __init__(self, limits: Limits) -> None:
         self.limits = limits
+        self.said: list[str] = []       # the accuracy warnings given (Trajectory.warnings)
+
+    def say(self, warning: Warning | None) -> None:
+        """Give ``warning`` (if any) to the caller and keep its message."""
+        if warning is not None:
+            self.said.append(str(warning))
+            warnings.warn(warning, stacklevel=outside_stacklevel())
 
     @classmethod
     def configure(cls, options: dict[str, Any], limits: Limits) -> Method:
@@ -152,10 +156,9 @@ class Method:
         """What to try after the run blew up."""
         return "use a smaller rtol or integrator='implicit'"
 
-    def redo(self, info: StepStatistics, jumped: bool) -> dict[str, Any] | None:
+    def redo(self, info: StepStatistics) -> dict[str, Any] | None:
         """The options of a second run when this one, at its default fixed step, came out
-        wrong (``info`` its statistics; ``jumped``: a plain input function was seen jumping
-        inside a step), else None."""
+        wrong (``info`` its statistics), else None."""
         return None
 
     def run(self, r: Run) -> StepStatistics:
@@ -195,23 +198,21 @@ class Implicit(Method):
 
     def check_step(self, fm: ChainModel, dt: float, duration: float) -> None:
         if not self.samples:
-            _warn_unresolved(fm, dt, duration, self.scheme)
+            self.say(_unresolved(fm, dt, duration, self.scheme))
 
     def check_start(self, fm: ChainModel, m: np.ndarray, q: np.ndarray, v: np.ndarray,
                     a: np.ndarray, dt: float) -> None:
         # under rtol the first step is at most the default one (and the error control
         # filters the modes a step leaves unresolved: it does not shrink to resolve them)
         h = dt if not self.samples else min(dt, first_period(fm) / STEPS_PER_PERIOD)
-        self.rough_start = warn_rough_start(fm, m, q, v, a, h, self.scheme_for_driver(),
-                                            MIN_STEPS_PER_PERIOD)
+        said = rough_start(fm, m, q, v, a, h, self.scheme_for_driver(), MIN_STEPS_PER_PERIOD)
+        self.rough_start = said is not None
+        self.say(said)
 
-    def redo(self, info: StepStatistics, jumped: bool) -> dict[str, Any] | None:
+    def redo(self, info: StepStatistics) -> dict[str, Any] | None:
         # the default step removed the energy of modes the run excites (a large motion feeding
-        # its higher modes: a soft strip released straight, 13 % elastic error), or held an
-        # input over a jump inside a step (a hammer blow missed: 100 %): error control, which
-        # locates the jumps
-        wrong = self._lost(info) or jumped
-        return {"rtol": REDO_RTOL} if self.rtol is None and wrong else None
+        # its higher modes: a soft strip released straight, 13 % elastic error): error control
+        return {"rtol": REDO_RTOL} if self.rtol is None and self._lost(info) else None
 
     def _lost(self, info: StepStatistics) -> bool:
         # a rough start's unresolved vibration is removed on purpose, and said at the start
@@ -227,12 +228,12 @@ class Implicit(Method):
         else:
             what = f"a dt below the {dt:.3g} s used, or error-controlled steps (rtol=1e-3)"
         lost = 1.0 - math.sqrt(max(0.0, 1.0 - 2.0 * removed))
-        warnings.warn(UnresolvedModeWarning(
+        self.say(UnresolvedModeWarning(
             f"the implicit steps of the run's second half ({duration / 2:g} s) removed "
             f"{removed:.1%} of the motion's energy beyond the dampers' share and the inputs' "
             "work: numerical damping of modes the run excites (a large motion feeds its higher "
             f"modes), so the vibration's amplitude may come out about {lost:.0%} low over the "
-            f"run and its phase late; use {what}"), stacklevel=outside_stacklevel())
+            f"run and its phase late; use {what}"))
 
     def scheme_for_driver(self) -> GeneralizedAlpha | Tableau:
         """The step the driver takes."""
@@ -302,7 +303,7 @@ class SDIRK(Implicit):
 
     def check_step(self, fm: ChainModel, dt: float, duration: float) -> None:
         if not self.samples:
-            _warn_unresolved(fm, dt, duration, self.tableau)
+            self.say(_unresolved(fm, dt, duration, self.tableau))
 
     def hint(self, fm: ChainModel) -> str:
         return "use a smaller dt or error-controlled steps (rtol=1e-4, no dt)"
@@ -311,10 +312,9 @@ class SDIRK(Implicit):
         return self.tableau
 
     def max_step(self, fm: ChainModel, duration: float, period: float) -> float:
-        """At most the default fixed step as well: the local error estimate does not see the
-        scheme's amplitude loss on the first mode adding up over many periods, which the
-        default step bounds (a link swinging for 93 periods: 3.3 % elastic error at
-        ``rtol=1e-3`` with steps of up to T₁/8, within the default step's 1.9 % with it)."""
+        """At most the default step too, which bounds the first mode's amplitude loss over
+        the run that a local error estimate does not see (a link swinging 93 periods at
+        ``rtol=1e-3``: 3.3 % off with steps of up to T₁/8, 1.9 % with this)."""
         return min(super().max_step(fm, duration, period), self.default_step(fm, duration)[0])
 
 
@@ -363,12 +363,13 @@ class Radau(Method):
     def __init__(self, limits: Limits, *, rtol: float | None = None,
                  atol: float | None = None) -> None:
         super().__init__(limits)
-        self.rtol = _rtol(rtol, limits)
+        given = _rtol(rtol, limits)
+        self.rtol = 1e-8 if given is None else given
         self.atol = None if atol is None else positive("atol", atol)
 
     def run(self, r: Run) -> StepStatistics:
         return run_scipy(r.fm, r.rec, r.inputs, r.q, r.v, r.duration, r.dt, self.name,
-                         r.follower, 1e-8 if self.rtol is None else self.rtol, self.atol,
+                         r.follower, self.rtol, self.atol,
                          r.budget, r.switches, r.actuation)
 
 
@@ -459,31 +460,30 @@ def _times(name: str, value: Any) -> np.ndarray:
     return np.sort(b)
 
 
-def _warn_unresolved(fm: ChainModel, dt: float, duration: float,
-                     scheme: GeneralizedAlpha | Tableau) -> None:
-    """Warn when the given ``dt`` takes fewer than :data:`MIN_STEPS_PER_PERIOD` steps per
+def _unresolved(fm: ChainModel, dt: float, duration: float,
+                scheme: GeneralizedAlpha | Tableau) -> UnresolvedModeWarning | None:
+    """The warning for a given ``dt`` that takes fewer than :data:`MIN_STEPS_PER_PERIOD` steps per
     period of the first flexible mode (actuated joints free, as the run moves them), over a
     run long enough to see it: a step of a tenth of a period or longer damps and detunes that
     mode by several percent per period (generalized-α at ρ∞ = 0.7: 99 % of a slewed strip's
     residual vibration gone at dt = 10 ms)."""
     if not fm.elastic.any():
-        return
+        return None
     try:
         period = first_period(fm, "free")
     except FlexchainError:       # no modes to judge by (the run itself may still be sound)
-        return
+        return None
     if dt * MIN_STEPS_PER_PERIOD <= period or duration < period:
-        return
+        return None
     per = (steps_per_period(scheme, duration / period, STEPS_PER_PERIOD)
            if isinstance(scheme, Tableau) else STEPS_PER_PERIOD)
     what = (f"{scheme.name} step" if isinstance(scheme, Tableau)
             else f"generalized-α step (rho_inf = {scheme.rho_inf:g})")
-    warnings.warn(UnresolvedModeWarning(
+    return UnresolvedModeWarning(
         f"dt = {dt:.3g} s takes {period / dt:.2g} steps per period of the first flexible mode "
         f"({1.0 / period:.4g} Hz, actuated joints free): the {what} damps and "
         f"detunes it, so its vibration is lost; pass dt <= {period / per:.3g} s "
-        f"(the default, {per} steps per period), or rtol="),
-        stacklevel=outside_stacklevel())
+        f"(the default, {per} steps per period), or rtol=")
 
 
 def first_period(fm: ChainModel, actuated: str = "locked") -> float:

@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 
+from flexchain.deprecation import outside_stacklevel
 from flexchain.errors import AccuracyWarning, SpecError
 
 __all__ = ["Schedule", "Pulse", "InputSwitchWarning", "switch_times", "split", "SwitchWatch",
@@ -158,7 +159,10 @@ class SwitchWatch:
                   "tip_moment": slice(w + 3, w + 6), "tip_wrench": slice(w, w + 6)}
         self.parts = {n: slices[n] for n in plain}
         self.active = bool(self.parts)
-        self.warned = False             # whether an input was seen jumping inside a step
+        #: Whether an input is a plain function (called by the run, which may hold state).
+        self.plain = self.active
+        #: The messages of the warnings given (Trajectory.warnings).
+        self.said: list[str] = []
 
     def check(self, t0: float, x0: np.ndarray, tm: float, xm: np.ndarray, t1: float,
               x1: np.ndarray) -> None:
@@ -174,16 +178,16 @@ class SwitchWatch:
                     and defect > SWITCH_TOL * size):
                 del self.parts[name]
                 self.active = bool(self.parts)
-                self.warned = True
                 used = np.flatnonzero(np.any(np.stack([a, m, b]) != 0.0, axis=0))
                 if a.size > 6 and used.size <= 6:       # a torque: the entries it sets
                     a, m, b = a[used], m[used], b[used]
                 shown = ", ".join(np.array2string(x, precision=4) if x.size <= 6 else
                                   f"|{float(np.linalg.norm(x)):.4g}|" for x in (a, m, b))
-                warnings.warn(
+                said = (
                     f"{name} changes inside the step [{t0:.6g}, {t1:.6g}] s (samples "
                     f"{shown} at t = {t0:.6g}, {tm:.6g}, {t1:.6g} s): the step "
                     "holds one sample, so the impulse of a change inside it is misplaced or "
                     "missed; pass it as flexchain.analysis.Pulse or Schedule (steps split at "
-                    "their switch times), or use rtol= with breakpoints= at its switch times",
-                    InputSwitchWarning, stacklevel=2)
+                    "their switch times), or use rtol= with breakpoints= at its switch times")
+                self.said.append(said)
+                warnings.warn(said, InputSwitchWarning, stacklevel=outside_stacklevel())

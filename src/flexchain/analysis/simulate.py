@@ -61,10 +61,14 @@ Pinocchio call (none at all for a constant input), and warn once per input
 (:class:`flexchain.analysis.schedules.InputSwitchWarning`), naming the input, the step and the
 remedy, where these samples and the held one show a jump inside the step
 (:data:`flexchain.analysis.schedules.SWITCH_TOL`); a switch on a step's end is not one, and a
-pulse that falls between all the samples stays invisible. At the default step (no ``dt``) such
-a run, or one whose steps removed more than :data:`flexchain.analysis.methods.LOSS_WARNING` of
-the motion's energy, is redone with error-controlled steps (``rtol`` =
-:data:`flexchain.analysis.methods.REDO_RTOL`), which locate the jumps.
+pulse that falls between all the samples stays invisible.
+
+An implicit run at the default step (no ``dt``) whose steps removed more than
+:data:`flexchain.analysis.methods.LOSS_WARNING` of the motion's energy beyond the dampers' is
+redone with error-controlled steps (``rtol`` = :data:`flexchain.analysis.methods.REDO_RTOL`),
+unless an input is a plain function (a callback is never called over the same times twice: it
+may hold state), and then warned about; a redo beyond ``limits`` gives the first run, warned.
+Each run keeps the accuracy warnings it gave in ``Trajectory.warnings``.
 
 The methods, each with its options, their checks and its default step, and their registry:
 :mod:`flexchain.analysis.methods`; the drivers: :mod:`flexchain.analysis.implicit`
@@ -76,9 +80,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import warnings
-from collections.abc import Callable
-from typing import TYPE_CHECKING, Any, TypeVar
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -97,11 +99,11 @@ from flexchain.analysis.methods import (
     STEPS_PER_PERIOD,
 )
 from flexchain.analysis.recorder import Recorder
-from flexchain.analysis.schedules import SwitchWatch, switch_times
+from flexchain.analysis.schedules import Schedule, SwitchWatch, switch_times
 from flexchain.analysis.trajectory import StepStatistics, Trajectory
 from flexchain.chain.memory import check_simulation_fits
 from flexchain.deprecation import positional_keywords, withdrawn_keywords
-from flexchain.errors import AccuracyWarning, SpecError
+from flexchain.errors import SimulationError, SpecError
 from flexchain.limits import Limits, resolve
 from flexchain.model.dynamics import accelerations
 from flexchain.threads import single_threaded_blas
@@ -154,63 +156,31 @@ def simulate(fm: ChainModel, duration: float, dt: float | None = None, q0: Any =
              **options: Any) -> Trajectory:
     """Simulate the motion of ``fm`` for ``duration`` s: :meth:`flexchain.FlexModel.simulate`,
     where the parameters, the result and the errors are documented (SI units); ``options``
-    are the method's (:data:`flexchain.analysis.methods.OPTIONS`: ``rtol``, ``rho_inf``, ...).
-    The :class:`~flexchain.errors.AccuracyWarning` the run gives are kept in the trajectory's
-    ``warnings`` and passed on once it ends (a filter that turns them into errors raises
-    then)."""
-    def run(**redo: Any) -> tuple[Trajectory, dict[str, Any] | None]:
-        return _simulate(fm, duration, dt, q0, v0, torque,
-                         tip_force=tip_force, tip_moment=tip_moment, integrator=integrator,
-                         gravity=gravity, follower=follower, progress=progress,
-                         record_every=record_every, tip_wrench=tip_wrench, limits=limits,
-                         actuators=actuators, **{**options, **redo})
+    are the method's (:data:`flexchain.analysis.methods.OPTIONS`: ``rtol``, ``rho_inf``, ...)."""
+    def run(may_redo: bool = True, **redo: Any) -> tuple[Trajectory, dict[str, Any] | None]:
+        return _simulate(fm, duration, dt, q0, v0, torque, tip_force=tip_force,
+                         tip_moment=tip_moment, integrator=integrator, gravity=gravity,
+                         follower=follower, progress=progress, record_every=record_every,
+                         tip_wrench=tip_wrench, limits=limits, actuators=actuators,
+                         may_redo=may_redo, **{**options, **redo})
 
-    (traj, redo), seen = _keeping(run)
-    if redo is not None:   # the default step came out wrong: error-controlled steps, whose
-        (traj, _), seen = _keeping(lambda: run(**redo))    # warnings replace its own
-    _pass_on(seen)
-    return dataclasses.replace(traj, warnings=tuple(
-        str(w.message) for w in seen if issubclass(w.category, AccuracyWarning)))
-
-
-_T = TypeVar("_T")
-
-
-def _keeping(run: Callable[[], _T]) -> tuple[_T, list[warnings.WarningMessage]]:
-    """``run()`` and the warnings it gave, every AccuracyWarning among them (even one the
-    caller's filters would show once only); if it raises, they are passed on first."""
-    seen: list[warnings.WarningMessage] = []
-    failed = True
-    try:
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always", AccuracyWarning)
-            try:
-                result = run()
-                failed = False
-            finally:
-                seen.extend(caught)
-    finally:
-        if failed:
-            _pass_on(seen)
-    return result, seen
-
-
-def _pass_on(seen: list[warnings.WarningMessage]) -> None:
-    """Give the recorded warnings to the caller: an AccuracyWarning through the caller's
-    filters (which may turn it into an error), the others shown as they would have been."""
-    for w in seen:
-        if issubclass(w.category, AccuracyWarning):
-            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno, source=w.source)
-        else:
-            warnings.showwarning(w.message, w.category, w.filename, w.lineno, w.file, w.line)
+    traj, redo = run()
+    if redo is None:
+        return traj
+    try:                 # the default step came out wrong: error-controlled steps
+        return run(**redo)[0]
+    except SimulationError:   # beyond the limits: the first (cheap, input-free) run, warned
+        return run(may_redo=False)[0]
 
 
 def _simulate(fm: ChainModel, duration: float, dt: float | None, q0: Any, v0: Any,
               torque: Any, *, tip_force: Any, tip_moment: Any, integrator: str,
               gravity: bool, follower: bool, progress: bool | None,
               record_every: int | None, tip_wrench: Any, limits: Limits | None,
-              actuators: Any, **options: Any) -> tuple[Trajectory, dict[str, Any] | None]:
-    """The run, and the options of a second one when its default step came out wrong."""
+              actuators: Any, may_redo: bool = True,
+              **options: Any) -> tuple[Trajectory, dict[str, Any] | None]:
+    """The run, and the options of a second one when its default step came out wrong
+    (``may_redo``: else it is warned about)."""
     limits = resolve(limits)
     cls = methods.lookup(integrator)
     duration = positive("duration", duration)
@@ -262,13 +232,22 @@ def _simulate(fm: ChainModel, duration: float, dt: float | None, q0: Any, v0: An
     try:
         with fm.gravity_scope(gravity):
             info = method.run(run)
+    except SimulationError as exc:     # a failed run is not to be trusted, whatever it said
+        if isinstance(exc.trajectory, Trajectory):
+            exc.trajectory = dataclasses.replace(exc.trajectory, warnings=(
+                *method.said, *watch.said, f"the run failed: {exc}"))
+        raise
     finally:
         rec.close()
-    redo = None if chosen is None else method.redo(info, watch.warned)
+    # a run that calls the user's code is not redone: a callback may hold state
+    calls = watch.plain or (act is not None and any(not isinstance(f, Schedule)
+                                                    for f in act.functions))
+    redo = None if chosen is None or calls or not may_redo else method.redo(info)
     if redo is None:
         method.check_end(info, duration, dt)
     rtol = getattr(method, "rtol", None)
-    return rec.trajectory(info if rtol is None else dataclasses.replace(info, rtol=rtol)), redo
+    traj = rec.trajectory(info if rtol is None else dataclasses.replace(info, rtol=rtol))
+    return dataclasses.replace(traj, warnings=(*method.said, *watch.said)), redo
 
 
 def _check_representable(fm: ChainModel, q: np.ndarray) -> None:

@@ -20,7 +20,11 @@ from flexchain.io.atomic import write_bytes_atomic
 from flexchain.summary import summary_repr
 from flexchain.validation import file_path
 
-__all__ = ["Trajectory", "StepStatistics"]
+__all__ = ["Trajectory", "StepStatistics", "UNRECORDED"]
+
+#: The warning of a trajectory read from a file of a version that did not record warnings.
+UNRECORDED = ("saved by a flexchain that did not record a run's accuracy warnings: whether "
+              "it can be trusted is not known")
 
 
 @dataclass(frozen=True, repr=False, eq=False)
@@ -200,7 +204,8 @@ class Trajectory:
 
     @classmethod
     def load(cls, path: str | os.PathLike[str]) -> Trajectory:
-        """Read a trajectory written by :meth:`save`."""
+        """Read a trajectory written by :meth:`save`; one an earlier version saved, which did
+        not record its warnings, carries :data:`UNRECORDED` (not trusted)."""
         path = file_path("path", path)
         try:
             with np.load(path, allow_pickle=False) as z:
@@ -208,6 +213,7 @@ class Trajectory:
                 return cls(times=z["times"], q=z["q"], v=z["v"], tip_positions=z["tip_positions"],
                            integrator=str(z["integrator"]), dt=float(z["dt"]),
                            info=StepStatistics.from_mapping(info),
-                           warnings=tuple(z["warnings"].tolist()) if "warnings" in z else ())
+                           warnings=tuple(z["warnings"].tolist()) if "warnings" in z
+                           else (UNRECORDED,))
         except (KeyError, ValueError, OSError, EOFError, zipfile.BadZipFile, zlib.error) as exc:
             raise FileFormatError(f"{str(path)!r} is not a flexchain trajectory: {exc}") from None

@@ -188,19 +188,22 @@ class Tree:
         return np.array([j.stiffness for j in self.movable])
 
     def critical_time_step(self, damped: bool = False, kp: np.ndarray | None = None,
-                           kd: np.ndarray | None = None) -> tuple[float, float]:
+                           kd: np.ndarray | None = None,
+                           joint_damping: bool = True) -> tuple[float, float]:
         """(explicit stability limit s, highest natural frequency rad/s) about q = 0.
 
         Undamped: 2/ω_max. ``damped``: min over the modes of 2(√(1 + ζₙ²) − ζₙ)/ωₙ with
         ζₙ = φₙᵀ D φₙ / (2ωₙ) (mass-normalized modes), the limit of an integrator explicit in the
         damping too (stiffness-proportional damping overdamps the fast modes, which lowers it).
         ``kp``, ``kd``: stiffness (N·m/rad) and damping (N·m·s/rad) that actuators add to each
-        movable joint's. ``inf`` when nothing is springy.
+        movable joint's; ``joint_damping`` False: D is ``kd`` alone (an integrator implicit in
+        the joints' own damping, explicit in the actuators'). ``inf`` when nothing is springy.
         """
         omega = self.max_frequency(kp)
         if omega == 0.0:
             return math.inf, 0.0
-        d = np.array([j.damping for j in self.movable]) + (0.0 if kd is None else kd)
+        own = np.array([j.damping for j in self.movable])
+        d = (own if joint_damping else 0.0 * own) + (0.0 if kd is None else kd)
         if not damped or not np.any(d):
             return 2.0 / omega, omega
         k = self.stiffness() + (0.0 if kp is None else kp)

@@ -171,9 +171,10 @@ def _settings(tree: Tree, timestep: float | None, integrator: str | None,
                                                 (), ())
     if integrator is None:
         integrator = choose_integrator(tree, timestep, undamped)
-    explicit_damping = integrator == "RK4" or (integrator == "Euler" and bool(kd.any()))
-    limit = (tree.critical_time_step(damped=True, kp=kp, kd=kd)[0] if explicit_damping
-             else undamped)
+    # RK4 takes every damping explicitly, Euler an actuator's only
+    euler = integrator == "Euler" and bool(kd.any())
+    limit = (tree.critical_time_step(damped=True, kp=kp, kd=kd, joint_damping=not euler)[0]
+             if integrator == "RK4" or euler else undamped)
     if timestep is None:
         timestep = (0.001 if integrator == "discrete" else
                     TIMESTEP_SAFETY * limit if math.isfinite(limit) else 0.002)

@@ -100,7 +100,7 @@ class StepReport:
                 self.damping_ratios, self.mujoco_damping_ratios, strict=True)))
         return (f"{head}: stable; all segments kept, tip deflection error "
                 f"{self.tip_deflection_error:.3g}; against flexchain (linear, about q = 0, no "
-                "gravity, driven joints held by their actuators or free): "
+                "gravity, driven joints free unless a PD actuator holds them): "
                 f"{modes or 'no flexible mode'}.")
 
 
@@ -178,8 +178,9 @@ def step_report(tree: Tree, timestep: float, integrator: str, count: int = 3,
     kp = np.zeros(n) if kp is None else np.asarray(kp, dtype=float)
     kd = np.zeros(n) if kd is None else np.asarray(kd, dtype=float)
     if limit is None:
-        limit, _ = tree.critical_time_step(
-            damped=integrator == "RK4" or (integrator == "Euler" and bool(kd.any())), kp=kp, kd=kd)
+        euler = integrator == "Euler" and bool(kd.any())   # explicit in the actuators' kd
+        limit, _ = tree.critical_time_step(damped=integrator == "RK4" or euler, kp=kp, kd=kd,
+                                           joint_damping=not euler)
     k = tree.stiffness() + kp
     d = np.array([j.damping for j in tree.movable])
     if not np.any(k > 0):
