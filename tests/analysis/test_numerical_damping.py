@@ -22,6 +22,7 @@ import pytest
 import flexchain as fc
 from flexchain.analysis.methods import LOSS_WARNING, REDO_RTOL
 from flexchain.errors import UnresolvedModeWarning
+from flexchain.limits import Limits
 
 LOSS = "of the motion's energy beyond the dampers' share"
 #: The seed paper's strip: 500 × 80 × 1 mm steel.
@@ -126,3 +127,7 @@ def test_a_soft_strip_released_straight_is_redone_with_error_control_and_keeps_i
     fixed, found = _run(rubber, 2.0, dt=traj.dt)
     assert len(found) == 1 and fixed.info.rtol is None
     assert fixed.info.energy_removed > LOSS_WARNING
+    # a redo the limits refuse (a step budget, an rtol floor) gives that first run, warned
+    for limits in (Limits(max_steps=1000), Limits(min_rtol=1e-2)):
+        first, found = _run(rubber, 2.0, limits=limits)
+        assert len(found) == 1 and first.info.rtol is None and not first.trusted

@@ -68,19 +68,21 @@ def test_a_filter_that_ignores_the_warning_leaves_the_trajectory_untrusted(strip
 
 
 def test_runs_in_threads_keep_their_own_warnings_and_leave_the_filters_alone(strip):
+    # one model per thread (a model holds Pinocchio's data: it is not shared across threads)
     h = _first_period(strip) / 4
     filters, show = list(warnings.filters), warnings.showwarning
 
     def runs(coarse: bool) -> list[bool]:
+        own = fc.build(fc.FlexibleLink(STEEL, segments=8, tip_mass=0.05))
         kw = {"dt": h} if coarse else {}
-        return [strip.simulate(10 * h, gravity=False, progress=False, **kw).trusted
-                for _ in range(8)]
+        return [own.simulate(10 * h, gravity=False, progress=False, **kw).trusted
+                for _ in range(20)]
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", AccuracyWarning)
         with ThreadPoolExecutor(2) as pool:
             clean, coarse = pool.submit(runs, False), pool.submit(runs, True)
-            assert clean.result() == [True] * 8 and coarse.result() == [False] * 8
+            assert clean.result() == [True] * 20 and coarse.result() == [False] * 20
         assert warnings.filters[1:] == filters and warnings.showwarning is show
 
 

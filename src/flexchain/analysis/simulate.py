@@ -169,7 +169,7 @@ def simulate(fm: ChainModel, duration: float, dt: float | None = None, q0: Any =
         return traj
     try:                 # the default step came out wrong: error-controlled steps
         return run(**redo)[0]
-    except SimulationError:   # beyond the limits: the first (cheap, input-free) run, warned
+    except (SimulationError, SpecError):   # beyond the limits: the first run, warned
         return run(may_redo=False)[0]
 
 
