@@ -131,3 +131,20 @@ def test_a_file_from_a_version_that_kept_no_warnings_loads_untrusted(strip, tmp_
     np.savez(tmp_path / "old.npz", **fields)
     old = fc.Trajectory.load(tmp_path / "old.npz")
     assert traj.trusted and not old.trusted and old.warnings == (UNRECORDED,)
+
+
+def test_the_warnings_come_in_the_order_the_run_gave_them(strip):
+    # the step is judged before the run, the input jump seen during it, the energy after it
+    h = _first_period(strip) / 4
+
+    def push(t, q, v):
+        return np.array([0.0, 0.0, -5.0]) if t >= 1.5 * h else np.zeros(3)
+
+    with warnings.catch_warnings(record=True) as seen:
+        warnings.simplefilter("always")
+        traj = strip.simulate(10 * h, dt=h, tip_force=push, gravity=False, progress=False)
+    assert [str(w.message) for w in seen if issubclass(w.category, AccuracyWarning)] == list(
+        traj.warnings)
+    first, during, after = traj.warnings
+    assert first.startswith("dt = ") and "changes inside the step" in during
+    assert "removed" in after and "energy" in after

@@ -150,7 +150,7 @@ class SwitchWatch:
     """
 
     def __init__(self, nv: int, torque: Any, tip_force: Any, tip_moment: Any,
-                 tip_wrench: Any) -> None:
+                 tip_wrench: Any, said: list[str] | None = None) -> None:
         plain = {n: f for n, f in (("torque", torque), ("tip_force", tip_force),
                                    ("tip_moment", tip_moment), ("tip_wrench", tip_wrench))
                  if callable(f) and not isinstance(f, Schedule)}
@@ -161,8 +161,8 @@ class SwitchWatch:
         self.active = bool(self.parts)
         #: Whether an input is a plain function (called by the run, which may hold state).
         self.plain = self.active
-        #: The messages of the warnings given (Trajectory.warnings).
-        self.said: list[str] = []
+        #: The messages of the warnings given, appended to ``said`` if given (the run's).
+        self.said: list[str] = [] if said is None else said
 
     def check(self, t0: float, x0: np.ndarray, tm: float, xm: np.ndarray, t1: float,
               x1: np.ndarray) -> None:

@@ -195,7 +195,7 @@ def _simulate(fm: ChainModel, duration: float, dt: float | None, q0: Any, v0: An
     act = actuation(fm, actuators)      # PD actuators on driven joints, inside the step
     switches = switch_times(duration, torque, tip_force, tip_moment, tip_wrench,
                             *(() if act is None else act.functions))
-    watch = SwitchWatch(fm.nv, torque, tip_force, tip_moment, tip_wrench)
+    watch = SwitchWatch(fm.nv, torque, tip_force, tip_moment, tip_wrench, method.said)
     chosen = None                       # how the default step was chosen (None: dt given)
     if dt is None:
         dt, chosen = method.default_step(fm, duration)
@@ -235,7 +235,7 @@ def _simulate(fm: ChainModel, duration: float, dt: float | None, q0: Any, v0: An
     except SimulationError as exc:     # a failed run is not to be trusted, whatever it said
         if isinstance(exc.trajectory, Trajectory):
             exc.trajectory = dataclasses.replace(exc.trajectory, warnings=(
-                *method.said, *watch.said, f"the run failed: {exc}"))
+                *method.said, f"the run failed: {exc}"))
         raise
     finally:
         rec.close()
@@ -247,7 +247,7 @@ def _simulate(fm: ChainModel, duration: float, dt: float | None, q0: Any, v0: An
         method.check_end(info, duration, dt)
     rtol = getattr(method, "rtol", None)
     traj = rec.trajectory(info if rtol is None else dataclasses.replace(info, rtol=rtol))
-    return dataclasses.replace(traj, warnings=(*method.said, *watch.said)), redo
+    return dataclasses.replace(traj, warnings=tuple(method.said)), redo
 
 
 def _check_representable(fm: ChainModel, q: np.ndarray) -> None:
