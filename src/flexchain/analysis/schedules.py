@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 import warnings
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -150,7 +151,7 @@ class SwitchWatch:
     """
 
     def __init__(self, nv: int, torque: Any, tip_force: Any, tip_moment: Any,
-                 tip_wrench: Any, said: list[str] | None = None) -> None:
+                 tip_wrench: Any, say: Callable[[Warning], None] | None = None) -> None:
         plain = {n: f for n, f in (("torque", torque), ("tip_force", tip_force),
                                    ("tip_moment", tip_moment), ("tip_wrench", tip_wrench))
                  if callable(f) and not isinstance(f, Schedule)}
@@ -161,8 +162,8 @@ class SwitchWatch:
         self.active = bool(self.parts)
         #: Whether an input is a plain function (called by the run, which may hold state).
         self.plain = self.active
-        #: The messages of the warnings given, appended to ``said`` if given (the run's).
-        self.said: list[str] = [] if said is None else said
+        #: How a warning is given: the run's method's ``say`` (which keeps it), else warned.
+        self.say = say if say is not None else _warn
 
     def check(self, t0: float, x0: np.ndarray, tm: float, xm: np.ndarray, t1: float,
               x1: np.ndarray) -> None:
@@ -183,11 +184,13 @@ class SwitchWatch:
                     a, m, b = a[used], m[used], b[used]
                 shown = ", ".join(np.array2string(x, precision=4) if x.size <= 6 else
                                   f"|{float(np.linalg.norm(x)):.4g}|" for x in (a, m, b))
-                said = (
+                self.say(InputSwitchWarning(
                     f"{name} changes inside the step [{t0:.6g}, {t1:.6g}] s (samples "
                     f"{shown} at t = {t0:.6g}, {tm:.6g}, {t1:.6g} s): the step "
                     "holds one sample, so the impulse of a change inside it is misplaced or "
                     "missed; pass it as flexchain.analysis.Pulse or Schedule (steps split at "
-                    "their switch times), or use rtol= with breakpoints= at its switch times")
-                self.said.append(said)
-                warnings.warn(said, InputSwitchWarning, stacklevel=outside_stacklevel())
+                    "their switch times), or use rtol= with breakpoints= at its switch times"))
+
+
+def _warn(warning: Warning) -> None:
+    warnings.warn(warning, stacklevel=outside_stacklevel())

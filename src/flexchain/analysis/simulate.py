@@ -195,7 +195,7 @@ def _simulate(fm: ChainModel, duration: float, dt: float | None, q0: Any, v0: An
     act = actuation(fm, actuators)      # PD actuators on driven joints, inside the step
     switches = switch_times(duration, torque, tip_force, tip_moment, tip_wrench,
                             *(() if act is None else act.functions))
-    watch = SwitchWatch(fm.nv, torque, tip_force, tip_moment, tip_wrench, method.said)
+    watch = SwitchWatch(fm.nv, torque, tip_force, tip_moment, tip_wrench, method.say)
     chosen = None                       # how the default step was chosen (None: dt given)
     if dt is None:
         dt, chosen = method.default_step(fm, duration)

@@ -40,7 +40,13 @@ from flexchain.export.mjcf_backends import num as _num
 from flexchain.export.mjcf_backends import nums as _nums
 from flexchain.export.mjcf_backends import quat as _quat
 from flexchain.export.mjcf_robot import RobotFeatures, add_to_spec, add_to_xml, robot_features
-from flexchain.export.mjcf_step import TIMESTEP_SAFETY, StepReport, choose_integrator, step_report
+from flexchain.export.mjcf_step import (
+    TIMESTEP_SAFETY,
+    StepReport,
+    choose_integrator,
+    explicit_limit,
+    step_report,
+)
 from flexchain.export.source import as_tree
 from flexchain.io.atomic import write_text_atomic
 from flexchain.limits import Limits
@@ -75,10 +81,13 @@ def default_timestep(tree: Tree, integrator: str = "implicitfast") -> tuple[floa
     (2(√(1 + ζₙ²) − ζₙ)/ωₙ over the modes). The safety factor leaves room for the stiffening
     of large motions and gravity. A chain with no springs gets MuJoCo's 2 ms.
     """
-    limit, _ = tree.critical_time_step(damped=(integrator == "RK4"))
-    if not math.isfinite(limit):
-        return 0.002, limit
-    return TIMESTEP_SAFETY * limit, limit
+    limit = explicit_limit(tree, integrator)
+    return _default_step(limit), limit
+
+
+def _default_step(limit: float) -> float:
+    """TIMESTEP_SAFETY × the explicit ``limit`` (s); MuJoCo's 2 ms without one (inf)."""
+    return TIMESTEP_SAFETY * limit if math.isfinite(limit) else 0.002
 
 
 def _check_actuators(tree: Tree, source: Any, actuators: Any) -> dict[str, PD]:
@@ -171,13 +180,9 @@ def _settings(tree: Tree, timestep: float | None, integrator: str | None,
                                                 (), ())
     if integrator is None:
         integrator = choose_integrator(tree, timestep, undamped)
-    # RK4 takes every damping explicitly, Euler an actuator's only
-    euler = integrator == "Euler" and bool(kd.any())
-    limit = (tree.critical_time_step(damped=True, kp=kp, kd=kd, joint_damping=not euler)[0]
-             if integrator == "RK4" or euler else undamped)
+    limit = explicit_limit(tree, integrator, kp, kd, undamped)
     if timestep is None:
-        timestep = (0.001 if integrator == "discrete" else
-                    TIMESTEP_SAFETY * limit if math.isfinite(limit) else 0.002)
+        timestep = 0.001 if integrator == "discrete" else _default_step(limit)
     return timestep, integrator, step_report(tree, timestep, integrator, limit=limit, kp=kp,
                                              kd=kd)
 

@@ -28,7 +28,7 @@ import scipy.linalg
 
 from flexchain.chain.tree import Tree
 
-__all__ = ["StepReport", "step_report", "choose_integrator", "EXPLICIT_SPRINGS",
+__all__ = ["StepReport", "step_report", "explicit_limit", "choose_integrator", "EXPLICIT_SPRINGS",
            "TIMESTEP_SAFETY"]
 
 #: MuJoCo's integrators that integrate joint springs explicitly.
@@ -104,6 +104,19 @@ class StepReport:
                 f"{modes or 'no flexible mode'}.")
 
 
+def explicit_limit(tree: Tree, integrator: str, kp: np.ndarray | None = None,
+                   kd: np.ndarray | None = None, undamped: float | None = None) -> float:
+    """The step, s, above which MuJoCo's ``integrator`` cannot keep ``tree`` stable about
+    q = 0 with the actuators' gains ``kp`` (N·m/rad) and ``kd`` (N·m·s/rad) on each movable
+    joint: 2/ω_max (``undamped``, s, when already known), or with the damping it takes
+    explicitly, every damping for RK4 and an actuator's for Euler
+    (:meth:`Tree.critical_time_step`)."""
+    euler = integrator == "Euler" and kd is not None and bool(np.any(kd))
+    if integrator == "RK4" or euler:
+        return tree.critical_time_step(damped=True, kp=kp, kd=kd, joint_damping=not euler)[0]
+    return tree.critical_time_step(kp=kp)[0] if undamped is None else undamped
+
+
 def choose_integrator(tree: Tree, timestep: float | None, limit: float | None = None) -> str:
     """``implicitfast`` when ``timestep`` (s) is None or within TIMESTEP_SAFETY × the chain's
     explicit limit 2/ω_max (``limit``, s, when known), else ``discrete`` (implicit in the
@@ -170,17 +183,14 @@ def step_report(tree: Tree, timestep: float, integrator: str, count: int = 3,
     semi-implicit Euler, implicit in the damping, for the others but RK4), whose eigenvalues
     z give each mode's ln(z)/h. Chains of more than :data:`EXACT_UP_TO` joints use their
     lowest undamped modes with modal damping, and are stable with ``discrete`` or below the
-    explicit limit 2/ω_max (``limit``, s: the tree's :meth:`~Tree.critical_time_step` with
-    the gains, damped for RK4 and for Euler's actuator damping, computed when not given).
+    explicit limit 2/ω_max (``limit``, s: :func:`explicit_limit`, computed when not given).
     """
     h = timestep
     n = len(tree.movable)
     kp = np.zeros(n) if kp is None else np.asarray(kp, dtype=float)
     kd = np.zeros(n) if kd is None else np.asarray(kd, dtype=float)
     if limit is None:
-        euler = integrator == "Euler" and bool(kd.any())   # explicit in the actuators' kd
-        limit, _ = tree.critical_time_step(damped=integrator == "RK4" or euler, kp=kp, kd=kd,
-                                           joint_damping=not euler)
+        limit = explicit_limit(tree, integrator, kp, kd)
     k = tree.stiffness() + kp
     d = np.array([j.damping for j in tree.movable])
     if not np.any(k > 0):
