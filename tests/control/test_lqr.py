@@ -97,15 +97,20 @@ def runs(arm: fc.FlexModel, link: fc.FlexibleLink, servo: fc.PD, controller: Any
     return out
 
 
-@pytest.mark.parametrize("sim", [0, 1], ids=["flexchain", "mujoco"])
-def test_lqr_settles_the_tip_five_times_faster(runs: dict, sim: int) -> None:
-    closed, opened = runs["lqr"][sim], runs["open"][sim]
-    t_cl = closed_loop.settling_time(closed.times, closed.deflection, TAP.switch_times[-1])
+def _settles_five_times_faster(closed, opened, tap_end: float, limit: float) -> None:
+    """The closed loop settles within RUN/5 after the tap ends (s); the open loop is still above
+    5 % of its peak at 5·t_cl, so it settles more than 5x slower; the torque within ``limit``
+    (N·m)."""
+    t_cl = closed_loop.settling_time(closed.times, closed.deflection, tap_end)
     assert t_cl < RUN / 5
-    # the open loop is still above 5 % of its peak at 5·t_cl: it settles more than 5x slower
     d = np.abs(opened.deflection)
     assert d[opened.times >= 5 * t_cl].max() > 0.05 * d.max()
-    assert np.abs(closed.torque).max() <= LIMIT + 1e-12
+    assert np.abs(closed.torque).max() <= limit + 1e-12
+
+
+@pytest.mark.parametrize("sim", [0, 1], ids=["flexchain", "mujoco"])
+def test_lqr_settles_the_tip_five_times_faster(runs: dict, sim: int) -> None:
+    _settles_five_times_faster(runs["lqr"][sim], runs["open"][sim], TAP.switch_times[-1], LIMIT)
 
 
 def test_strain_and_a_quantized_encoder_settle_the_tap_in_mujoco(link: fc.FlexibleLink,
@@ -194,12 +199,8 @@ def test_the_accelerometer_settles_the_tip_five_times_faster(accel_runs: dict,
                                                              sim: int) -> None:
     """The accelerometer read from one forward dynamics per sample in flexchain, from the MJCF
     accelerometer at the tip site in MuJoCo."""
-    closed, opened = accel_runs["accelerometer"][sim], accel_runs["open"][sim]
-    t_cl = closed_loop.settling_time(closed.times, closed.deflection, ACC_TAP.switch_times[-1])
-    assert t_cl < RUN / 5
-    d = np.abs(opened.deflection)
-    assert d[opened.times >= 5 * t_cl].max() > 0.05 * d.max()
-    assert np.abs(closed.torque).max() <= ACC_LIMIT + 1e-12
+    _settles_five_times_faster(accel_runs["accelerometer"][sim], accel_runs["open"][sim],
+                               ACC_TAP.switch_times[-1], ACC_LIMIT)
 
 
 def test_python_control_round_trip(arm: fc.FlexModel) -> None:
