@@ -232,7 +232,8 @@ class FlexModel(ChainModel):
                  rho_inf: float | None = None, newton_tol: float = simulate_mod.NEWTON_TOL,
                  max_newton: int = simulate_mod.MAX_NEWTON, breakpoints: Any = None,
                  energy_tol: float | None = simulate_mod.ENERGY_TOL, tip_wrench: Any = None,
-                 limits: Limits | None = None, actuators: Any = None) -> Trajectory:
+                 limits: Limits | None = None, actuators: Any = None,
+                 rough_start: str = "raise") -> Trajectory:
         """Simulate the motion for ``duration`` seconds.
 
         The integrators are described in :mod:`flexchain.analysis.simulate`.
@@ -242,34 +243,26 @@ class FlexModel(ChainModel):
         duration : float
             Simulated time, s.
         dt : float, optional
-            Step, s, shortened if needed so that a whole number of steps ends at ``duration``.
-            Default: for ``"sdirk"`` the first flexible period over 60, or over more for a
-            run of many periods so that the first mode loses at most 0.5 % of its amplitude
-            over the run (93 for 93 periods: :func:`flexchain.analysis.sdirk.steps_per_period`);
-            half the critical step 2/ω_max for ``"explicit"``; for ``"implicit"``/``"newmark"``
-            the first flexible period over 60. The period is that with the actuated joints free
-            as the run moves them (a hub link's free-hub mode, not its clamped one). For a
-            model without an elastic joint (rigid links and driven joints only; no natural
-            period) 1/60 s for every integrator (``simulate.RIGID_PERIOD`` / 60), for
-            ``"explicit"`` with dampers at most 2π τ / 60 with τ = 1/λ_max(M⁻¹D) their fastest
-            time constant; a model with no joint at all is not integrated: its (empty) state
-            is recorded on the same time grid. With ``rtol`` (error-controlled steps) and for
-            ``"radau"``/``"bdf"`` it is the output interval instead (the steps are chosen by
-            the error control; default for ``"sdirk"``/``"implicit"``/``"newmark"``: the first
-            period over 60).
+            Step, s, shortened so that a whole number of steps ends at ``duration``; with
+            ``rtol`` and for ``"radau"``/``"bdf"`` the output interval. Default: the first
+            flexible period (actuated joints free, as the run moves them) over 60, for
+            ``"sdirk"`` over more in a run of many periods so that the first mode loses at most
+            0.5 % of its amplitude (:func:`flexchain.analysis.sdirk.steps_per_period`); half the
+            critical step 2/ω_max for ``"explicit"``. Without an elastic joint (no natural
+            period) 1/60 s (``simulate.RIGID_PERIOD`` / 60), for ``"explicit"`` with dampers
+            at most 2π/60 of their fastest time constant 1/λ_max(M⁻¹D); a model with no joint
+            is not integrated (its empty state is recorded on the same time grid).
         q0, v0 : array_like, optional
             Initial angles (rad, default the reference shape; every elastic joint within π of its
             spring reference) and velocities (rad/s, default 0).
         torque : array_like, float or callable, optional
             Applied torques, N·m: a vector of nv joint torques, or the actuated joints' torque(s)
             (a float for a single driven hub), or a function ``torque(t, q, v)`` returning either.
-            The implicit integrators sample it once per step, at the step's midpoint
-            (``"sdirk"``) or at tₙ + (1 − α_f)·h (``"implicit"``), and hold it over the step
-            (when each integrator calls it: :mod:`flexchain.analysis.simulate`): a feedback
-            law in it is explicit, one sample per step held, and stiff gains make the run
-            unstable; close the loop with ``actuators`` instead. Pulses and
-            switches: :class:`flexchain.analysis.Pulse` and :class:`~flexchain.analysis.Schedule`
-            (here and for ``tip_force``, ``tip_moment``), whose switch times the steps fall on.
+            The implicit integrators sample it once per step and hold it (when each calls it:
+            :mod:`flexchain.analysis.simulate`): a feedback law in it is explicit, and stiff
+            gains make the run unstable; close the loop with ``actuators`` instead. Pulses and
+            switches: :class:`flexchain.analysis.Pulse`, :class:`~flexchain.analysis.Schedule`
+            (also for ``tip_force``, ``tip_moment``), whose switch times the steps fall on.
         tip_force : array_like or callable, optional
             Force at the tip point, N: (fx, fy, fz) in world axes (a dead load), or in the tip
             frame's axes with ``follower``; or a function ``tip_force(t, q, v)`` returning it
@@ -299,12 +292,8 @@ class FlexModel(ChainModel):
             errors add up to about the run's tolerance), the steps are at most the default
             fixed step (whose first-mode amplitude loss over the run a local error estimate
             does not see), and a rough start's first step is taken as it is. Without ``rtol``
-            the step is fixed. What it gives: benchmarks/vibration_grid.md (the elastic
-            deflection and the residual vibration against an independent reference, per case
-            and N); from a start that excites modes the steps do not resolve (random starts,
-            kinks) the deflection is scored in the band the run resolves, and may stay a few
-            per cent off at any rtol (the start is warned about). ``"radau"``/``"bdf"``:
-            solve_ivp's tolerances (default rtol 1e-8). atol default: rtol × 1e-3 rad.
+            the step is fixed. What it gives, per case and N: benchmarks/vibration_grid.md.
+            ``"radau"``/``"bdf"``: solve_ivp's (default rtol 1e-8). atol: rtol × 1e-3 rad.
         rho_inf : float, optional
             Spectral radius at infinite frequency of the generalized-α step, in [0, 1]
             (``"implicit"``: default :data:`~flexchain.analysis.simulate.DEFAULT_RHO_INF`;
@@ -347,6 +336,15 @@ class FlexModel(ChainModel):
             no step limit;
             ``"radau"``/``"bdf"`` include them in the Jacobian; ``"explicit"`` samples them at
             each step's start. An elastic joint or an unknown name is refused (SpecError).
+        rough_start : {"raise", "remove"}
+            Implicit integrators, a start that puts over 10 % of its vibration energy (about
+            the static equilibrium under the forces at t = 0) into modes of under 10 steps per
+            period (a joint turned by hand, a random start): their ringing, which the steps
+            remove, also pushes the modes below through the chain's nonlinear terms. Where
+            that push is estimated above 2 % of their motion
+            (:func:`flexchain.analysis.excitation.coupling`), ``"raise"`` refuses the run
+            (SimulationError, with what to change) and ``"remove"`` runs it without the
+            ringing, warned; below it, both run and warn.
         limits : Limits, optional
             The work the run may cost (:class:`flexchain.limits.Limits`; default
             :data:`~flexchain.limits.DEFAULT_LIMITS`). Before the run (SpecError): ``dt`` at
@@ -390,8 +388,11 @@ class FlexModel(ChainModel):
             return) of the wrong shape, or not finite.
         SimulationError
             The state became non-finite, a joint bent past π, the energy ran away, an implicit
-            step did not converge even cut small, or the run crossed ``limits.max_steps`` or
-            ``limits.max_wall_time``; the partial trajectory is attached.
+            step did not converge even cut small, the run crossed ``limits.max_steps`` or
+            ``limits.max_wall_time``, or a plain input function jumped inside a step by more
+            than half the impulse it gave over the run (a hammer blow shorter than the step);
+            the partial trajectory is attached. Before the run (no trajectory): a rough start
+            (``rough_start``).
 
         Warns
         -----
@@ -399,10 +400,9 @@ class FlexModel(ChainModel):
             Also kept in ``warnings``; ``simplefilter("error", AccuracyWarning)`` raises them.
         UnresolvedModeWarning
             Implicit integrators: a given ``dt`` under 10 steps per first flexible period; a
-            start (``q0``, ``v0`` against the static equilibrium under the forces at t = 0)
-            with over 10 % of its vibration energy in modes under 10 steps per period (a kink);
-            steps that removed over 2.5 % of the motion's energy in the run's second half
-            beyond the dampers' (``info.energy_removed``). Each says what to change.
+            rough start that runs (``rough_start``); steps that removed over 2.5 % of the
+            motion's energy in the run's second half beyond the dampers'
+            (``info.energy_removed``). Each says what to change.
         InputSwitchWarning
             A plain input function that jumps inside a fixed step.
         """
@@ -423,7 +423,7 @@ class FlexModel(ChainModel):
                                          breakpoints=breakpoints, energy_tol=energy_tol,
                                          tip_wrench=tip_wrench, limits=limits,
                                          actuators=self.actuators if actuators is None
-                                         else actuators)
+                                         else actuators, rough_start=rough_start)
 
     @property
     def actuators(self) -> tuple[PD, ...]:

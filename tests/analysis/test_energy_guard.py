@@ -71,11 +71,13 @@ def test_the_l_stable_default_gains_no_energy_from_a_rough_start(paper_beam: fc.
 def test_check_that_cannot_be_met_raises_with_what_works(paper_beam: fc.Beam) -> None:
     # A 1e-2 rad random start at N = 100 (end modes at ω_max·h ≈ 8000 for 20 ms): every step,
     # down to 78 µs, gains 0.7 of the motion's energy (measured); silently +80 000 % before the
-    # check. It must raise and say what to try.
+    # check. It must raise and say what to try. (The start is refused unless its ringing's
+    # removal is accepted: accepted here, so that the steps meet the check.)
     model = _arm(paper_beam, 100)
     q0 = 1e-2 * np.random.default_rng(0).standard_normal(100)
     with pytest.raises(fc.errors.SimulationError) as info:
-        model.simulate(0.1, dt=0.02, q0=q0, integrator="implicit", progress=False)
+        model.simulate(0.1, dt=0.02, q0=q0, integrator="implicit", rough_start="remove",
+                       progress=False)
     text = str(info.value)
     assert "gained" in text and "energy_tol" in text
     assert "smaller dt" in text and "rho_inf" in text

@@ -63,7 +63,7 @@ def test_an_option_at_its_default_is_accepted_by_every_method() -> None:
 
 def test_each_method_takes_only_the_options_it_uses() -> None:
     implicit = {"rtol", "atol", "rho_inf", "newton_tol", "max_newton", "breakpoints",
-                "energy_tol"}
+                "energy_tol", "rough_start"}
     taken = {name: set(cls.options()) for name, cls in methods.METHODS.items()}
     assert taken == {"implicit": implicit, "newmark": implicit, "explicit": set(),
                      "radau": {"rtol", "atol"}, "bdf": {"rtol", "atol"},

@@ -31,7 +31,7 @@ import flexchain as fc
 from flexchain.analysis import Pulse, Schedule
 from flexchain.analysis.schedules import InputSwitchWarning
 from flexchain.analysis.simulate import DEFAULT_RHO_INF
-from flexchain.errors import SpecError
+from flexchain.errors import SimulationError, SpecError
 from flexchain.limits import Limits
 
 L = 0.5
@@ -125,22 +125,27 @@ def test_the_first_mode_error_of_sdirk_is_third_order_in_the_step(arm):
     assert 2**2.5 < e10.max() / e5.max() < 2**3.5
 
 
-def test_a_plain_function_of_the_same_pulse_is_missed_and_warned_about(arm):
+def test_a_plain_function_of_the_same_pulse_is_missed_and_the_run_raises(arm):
+    # the samples never see the blow: the response would be zero, so the run ends in an error
+    # that names the input, the step and the remedy, with what it computed
     fm, m, w, phi, jac = arm
 
     def hammer(t, q, v):
         return F if 0.0 <= t < T else np.zeros(3)
 
-    with pytest.warns(InputSwitchWarning, match=r"tip_force changes inside the step \[0, 0\.01\] s"
-                      r".*Pulse or Schedule.*breakpoints="):
-        tr = fm.simulate(0.3, 0.01, tip_force=hammer, gravity=False, progress=False)
+    with pytest.warns(InputSwitchWarning), pytest.raises(
+            SimulationError, match=r"tip_force changes inside the step \[0, 0\.01\] s.*miss an "
+            r"impulse of 0\.5 against the 0 .*Pulse or Schedule.*breakpoints=") as caught:
+        fm.simulate(0.3, 0.01, tip_force=hammer, gravity=False, progress=False)
+    tr = caught.value.trajectory
+    assert tr.times[-1] == pytest.approx(0.3) and not tr.trusted
     eta = (tr.q - fm.q_ref) @ m @ phi[:, 0]
     assert np.abs(eta).max() < 1e-12      # the samples never saw the pulse: missed entirely
 
 
-def test_a_plain_pulse_at_the_default_step_is_warned_about_and_called_once_over_time(arm):
-    # the same plain hammer with no dt: warned, the trajectory untrusted, and not redone: the
-    # callback (which may hold state) is never called over the same times twice
+def test_a_plain_pulse_at_the_default_step_raises_and_is_called_once_over_time(arm):
+    # the same plain hammer with no dt: refused at the end, and not redone: the callback
+    # (which may hold state) is never called over the same times twice
     fm = arm[0]
     times: list[float] = []
 
@@ -148,21 +153,50 @@ def test_a_plain_pulse_at_the_default_step_is_warned_about_and_called_once_over_
         times.append(t)
         return F if 0.0 <= t < T else np.zeros(3)
 
-    with pytest.warns(InputSwitchWarning, match="Pulse or Schedule"):
-        tr = fm.simulate(0.3, tip_force=hammer, gravity=False, progress=False)
+    with pytest.warns(InputSwitchWarning), pytest.raises(SimulationError,
+                                                         match="Pulse or Schedule") as caught:
+        fm.simulate(0.3, tip_force=hammer, gravity=False, progress=False)
+    tr = caught.value.trajectory
     assert not tr.trusted and tr.info.rtol is None
-    # one run: the held sample and the two just inside the ends of each step, no more
-    assert len(times) <= 3 * tr.info.steps
+    # one run: the held sample and the two just inside the ends of each step (the check keeps
+    # sampling after the jump, to weigh it against the impulse of the whole run), and the
+    # start's two samples, no more
+    assert len(times) <= 3 * tr.info.steps + 2
     assert np.all(np.diff(times) >= -0.5 * tr.dt)       # never back by more than a step
 
 
 @pytest.mark.parametrize("integrator, at", [("implicit", 0.0158824), ("sdirk", 0.015)])
-def test_a_plain_pulse_held_over_a_whole_step_is_warned_about(arm, integrator, at):
+def test_a_plain_pulse_held_over_a_whole_step_raises(arm, integrator, at):
     # a 1 ms pulse around the step's sample (generalized-α: t + h/(1 + ρ∞); SDIRK: the midpoint)
+    # is held over the whole 10 ms step: ten times its impulse
     fm = arm[0]
-    with pytest.warns(InputSwitchWarning, match=rf"tip_force .* t = 0\.01, {at}, 0\.02 s"):
+    with pytest.warns(InputSwitchWarning), pytest.raises(
+            SimulationError, match=rf"tip_force .* t = 0\.01, {at}, 0\.02 s"):
         fm.simulate(0.05, 0.01, integrator=integrator, gravity=False, progress=False,
                     tip_force=lambda t, q, v: F if at - 5e-4 <= t < at + 5e-4 else 0 * F)
+
+
+def test_a_switch_of_a_long_input_inside_a_step_is_warned_about_not_refused(arm):
+    # a step-on at 0.105 s held on to the end: the step can shift its impulse by at most
+    # |F|/10·h = 0.05 N·s of the 0.98 N·s the run gives: warned, the run kept
+    fm = arm[0]
+    with pytest.warns(InputSwitchWarning, match="tip_force changes inside the step "
+                      r"\[0\.1, 0\.11\] s"):
+        tr = fm.simulate(0.3, 0.01, gravity=False, progress=False,
+                         tip_force=lambda t, q, v: F / 10 if t >= 0.105 else 0 * F)
+    assert not tr.trusted and tr.times[-1] == pytest.approx(0.3)
+
+
+def test_every_jump_of_a_plain_input_is_weighed_not_only_the_first(arm):
+    # a small step-on at 5 ms (warned: its switch is misplaced by at most a step), then the
+    # hammer blow at 0.1 s, missed between the samples of its step: 0.5 N·s can be missed
+    # against the 0.3 N·s the held samples give, so the run ends in an error
+    fm = arm[0]
+    with pytest.warns(InputSwitchWarning), pytest.raises(SimulationError, match="miss an "
+                                                         r"impulse of 0\.51 against the 0\.3"):
+        fm.simulate(0.3, 0.01, gravity=False, progress=False,
+                    tip_force=lambda t, q, v: (F / 50 if t >= 0.005 else 0 * F)
+                    + (F if 0.1 <= t < 0.1 + T else 0 * F))
 
 
 def test_smooth_and_constant_inputs_are_not_warned_about(arm):

@@ -21,18 +21,18 @@ from typing import TYPE_CHECKING, Any, ClassVar
 import numpy as np
 import scipy.linalg
 
+from flexchain.analysis import excitation
 from flexchain.analysis import modes as modes_mod
 from flexchain.analysis.bounds import check_rtol
 from flexchain.analysis.drivers import run_explicit, run_scipy
 from flexchain.analysis.energy_guard import ENERGY_TOL
-from flexchain.analysis.excitation import rough_start
 from flexchain.analysis.implicit import DEFAULT_RHO_INF, ImplicitDriver
 from flexchain.analysis.integrators import GeneralizedAlpha
 from flexchain.analysis.sdirk import DEFAULT as DEFAULT_TABLEAU
 from flexchain.analysis.sdirk import Tableau, steps_per_period
 from flexchain.deprecation import outside_stacklevel
 from flexchain.errors import FlexchainError, SpecError, UnresolvedModeWarning
-from flexchain.validation import positive
+from flexchain.validation import choice, positive
 
 if TYPE_CHECKING:  # pragma: no cover
     from flexchain.analysis.actuation import Actuation
@@ -142,11 +142,11 @@ class Method:
         """Check a step ``dt`` (s) the caller gave for a run of ``duration`` s (warnings)."""
 
     def check_start(self, fm: ChainModel, m: np.ndarray, q: np.ndarray, v: np.ndarray,
-                    a: np.ndarray, dt: float) -> None:
-        """Check the start against the step (warnings): ``m`` the joint-space inertia
-        (kg·m², kg), ``q`` the angles (rad), ``v`` the velocities (rad/s), ``a`` the
-        accelerations under the inputs at t = 0 (rad/s²), ``dt`` the step or the output
-        interval, s."""
+                    a: np.ndarray, dt: float, duration: float) -> None:
+        """Check the start against the step (warnings, or SimulationError): ``m`` the
+        joint-space inertia (kg·m², kg), ``q`` the angles (rad), ``v`` the velocities (rad/s),
+        ``a`` the accelerations under the inputs at t = 0 (rad/s²), ``dt`` the step or the
+        output interval, s, of a run of ``duration`` s; the model's gravity as the run's."""
 
     def check_end(self, info: StepStatistics, duration: float, dt: float) -> None:
         """Check the finished run (warnings): ``info`` its statistics, ``duration`` s, ``dt``
@@ -179,8 +179,10 @@ class Implicit(Method):
     def __init__(self, limits: Limits, *, rtol: float | None = None,
                  atol: float | None = None, rho_inf: float | None = None,
                  newton_tol: float = NEWTON_TOL, max_newton: int = MAX_NEWTON,
-                 breakpoints: Any = None, energy_tol: float | None = ENERGY_TOL) -> None:
+                 breakpoints: Any = None, energy_tol: float | None = ENERGY_TOL,
+                 rough_start: str = "raise") -> None:
         super().__init__(limits)
+        self.remove = choice("rough_start", rough_start, ("raise", "remove")) == "remove"
         self.scheme = GeneralizedAlpha.from_rho(
             self.rho_default if rho_inf is None else _spectral_radius(rho_inf))
         self.rtol = _rtol(rtol, limits)
@@ -198,14 +200,15 @@ class Implicit(Method):
 
     def check_step(self, fm: ChainModel, dt: float, duration: float) -> None:
         if not self.samples:
-            self.say(_unresolved(fm, dt, duration, self.scheme))
+            self.say(_unresolved(fm, dt, duration, self.scheme_for_driver()))
 
     def check_start(self, fm: ChainModel, m: np.ndarray, q: np.ndarray, v: np.ndarray,
-                    a: np.ndarray, dt: float) -> None:
+                    a: np.ndarray, dt: float, duration: float) -> None:
         # under rtol the first step is at most the default one (and the error control
         # filters the modes a step leaves unresolved: it does not shrink to resolve them)
         h = dt if not self.samples else min(dt, first_period(fm) / STEPS_PER_PERIOD)
-        said = rough_start(fm, m, q, v, a, h, self.scheme_for_driver(), MIN_STEPS_PER_PERIOD)
+        said = excitation.rough_start(fm, m, q, v, a, h, self.scheme_for_driver(),
+                                      MIN_STEPS_PER_PERIOD, duration, self.remove)
         self.rough_start = said is not None
         self.say(said)
 
@@ -284,10 +287,10 @@ class SDIRK(Implicit):
     def __init__(self, limits: Limits, *, rtol: float | None = None,
                  atol: float | None = None, newton_tol: float = NEWTON_TOL,
                  max_newton: int = MAX_NEWTON, breakpoints: Any = None,
-                 energy_tol: float | None = ENERGY_TOL) -> None:
+                 energy_tol: float | None = ENERGY_TOL, rough_start: str = "raise") -> None:
         super().__init__(limits, rtol=rtol, atol=atol, newton_tol=newton_tol,
                          max_newton=max_newton, breakpoints=breakpoints,
-                         energy_tol=energy_tol)
+                         energy_tol=energy_tol, rough_start=rough_start)
         self.tableau = DEFAULT_TABLEAU
 
     def default_step(self, fm: ChainModel, duration: float) -> tuple[float, str]:
@@ -300,10 +303,6 @@ class SDIRK(Implicit):
                if fm.elastic.any() else STEPS_PER_PERIOD)
         return period / per, (f"the default: the first natural period {period:.3g} s "
                               f"(actuated joints free) / {per}")
-
-    def check_step(self, fm: ChainModel, dt: float, duration: float) -> None:
-        if not self.samples:
-            self.say(_unresolved(fm, dt, duration, self.tableau))
 
     def hint(self, fm: ChainModel) -> str:
         return "use a smaller dt or error-controlled steps (rtol=1e-4, no dt)"
@@ -411,7 +410,7 @@ def refusal(name: str, value: Any, integrator: str) -> SpecError:
     (or, for ``breakpoints``, not without ``rtol``)."""
     takers = [repr(n) for n, m in METHODS.items() if name in m.options()]
     default = OPTIONS[name]
-    generic = ("None" if default is None else f"its default ({default:g})") + (
+    generic = ("None" if default is None else f"its default ({default!r})") + (
         ": the {method!r} integrator does not use it (only {takers} do)")
     return SpecError(name, value, REFUSALS.get(name, generic).format(
         method=integrator, takers=_listed(takers, "and"), either=_listed(takers, "or")))

@@ -19,10 +19,10 @@ from typing import Any
 import numpy as np
 
 from flexchain.deprecation import outside_stacklevel
-from flexchain.errors import AccuracyWarning, SpecError
+from flexchain.errors import AccuracyWarning, SimulationError, SpecError
 
 __all__ = ["Schedule", "Pulse", "InputSwitchWarning", "switch_times", "split", "SwitchWatch",
-           "SWITCH_TOL"]
+           "SWITCH_TOL", "MISSED_IMPULSE"]
 
 #: A plain input function is reported as changing inside a step when its sample inside the step
 #: departs from the line between its samples at the step's ends by more than half of
@@ -30,6 +30,12 @@ __all__ = ["Schedule", "Pulse", "InputSwitchWarning", "switch_times", "split", "
 #: and by more than this fraction of the largest of the three samples: a smooth input sampled
 #: at 10 or more points per period stays below it.
 SWITCH_TOL = 0.05
+#: A plain input function that jumped inside fixed steps ends the run with an error when the
+#: impulse those steps can have missed (each change times its step) exceeds this fraction of
+#: the impulse its held samples gave over the run: a switch of a long input shifts its
+#: response by at most a step (warned), a hammer blow shorter than the step is missed or held
+#: over all of it, a sine sampled three times per period (30 Hz at 10 ms) too coarsely.
+MISSED_IMPULSE = 0.5
 
 
 class InputSwitchWarning(AccuracyWarning):
@@ -144,7 +150,9 @@ def split(t: float, h: float, switches: np.ndarray) -> list[float]:
 class SwitchWatch:
     """Warns, once per input, when a plain input function (not a :class:`Schedule`) changes
     inside a fixed step: from three samples of the step, at its start, inside it and at its end
-    (see :data:`SWITCH_TOL`). Inactive (no call, no cost) when no input is a plain function.
+    (see :data:`SWITCH_TOL`); :meth:`finish` raises where that step can have missed most of
+    the input's impulse (:data:`MISSED_IMPULSE`). Inactive (no call, no cost) when no input is
+    a plain function.
 
     ``parts`` maps each input's name to its slice of the stacked inputs (torque, then the tip
     wrench: force, moment).
@@ -158,8 +166,14 @@ class SwitchWatch:
         w = nv if torque is not None else 0     # the wrench's place in the stacked inputs
         slices = {"torque": slice(0, nv), "tip_force": slice(w, w + 3),
                   "tip_moment": slice(w + 3, w + 6), "tip_wrench": slice(w, w + 6)}
-        self.parts = {n: slices[n] for n in plain}
-        self.active = bool(self.parts)
+        self.slices = {n: slices[n] for n in plain}
+        #: Per input: the impulse its held samples gave over the steps, ∫|held| dt (N·m·s,
+        #: N·s), the impulse its jumps' steps can have missed, summed, and the worst such step
+        #: (with its samples, for the message).
+        self.impulse = dict.fromkeys(self.slices, 0.0)
+        self.missed = dict.fromkeys(self.slices, 0.0)
+        self.worst: dict[str, tuple[float, float, float, str, float]] = {}
+        self.active = bool(self.slices)
         #: Whether an input is a plain function (called by the run, which may hold state).
         self.plain = self.active
         #: How a warning is given: the run's method's ``say`` (which keeps it), else warned.
@@ -167,29 +181,55 @@ class SwitchWatch:
 
     def check(self, t0: float, x0: np.ndarray, tm: float, xm: np.ndarray, t1: float,
               x1: np.ndarray) -> None:
-        """Check the samples x0 at t0 (the step's start), xm at tm (inside) and x1 at t1 (its
-        end) of the stacked inputs; warn for each input they show jumping, once."""
-        c = (tm - t0) / (t1 - t0)
-        for name, sl in list(self.parts.items()):
+        """Check the samples x0 at t0 (the step's start), xm at tm (inside, the held one) and
+        x1 at t1 (its end) of the stacked inputs; warn for each input they show jumping, once,
+        and weigh every jump."""
+        c, h = (tm - t0) / (t1 - t0), t1 - t0
+        for name, sl in self.slices.items():
             a, m, b = x0[sl], xm[sl], x1[sl]
+            self.impulse[name] += float(np.linalg.norm(m)) * h
             defect = float(np.linalg.norm(m - ((1.0 - c) * a + c * b)))
             size = max(float(np.linalg.norm(a)), float(np.linalg.norm(m)),
                        float(np.linalg.norm(b)))
-            if (defect > 0.5 * min(c, 1.0 - c) * float(np.linalg.norm(b - a))
+            if not (defect > 0.5 * min(c, 1.0 - c) * float(np.linalg.norm(b - a))
                     and defect > SWITCH_TOL * size):
-                del self.parts[name]
-                self.active = bool(self.parts)
-                used = np.flatnonzero(np.any(np.stack([a, m, b]) != 0.0, axis=0))
-                if a.size > 6 and used.size <= 6:       # a torque: the entries it sets
-                    a, m, b = a[used], m[used], b[used]
-                shown = ", ".join(np.array2string(x, precision=4) if x.size <= 6 else
-                                  f"|{float(np.linalg.norm(x)):.4g}|" for x in (a, m, b))
+                continue
+            # the impulse the held sample can miss: up to the change times the step
+            missed = max(defect, float(np.linalg.norm(b - a))) * h
+            self.missed[name] += missed
+            if name in self.worst and missed <= self.worst[name][0]:
+                continue
+            used = np.flatnonzero(np.any(np.stack([a, m, b]) != 0.0, axis=0))
+            if a.size > 6 and used.size <= 6:       # a torque: the entries it sets
+                a, m, b = a[used], m[used], b[used]
+            shown = ", ".join(np.array2string(x, precision=4) if x.size <= 6 else
+                              f"|{float(np.linalg.norm(x)):.4g}|" for x in (a, m, b))
+            if name not in self.worst:
                 self.say(InputSwitchWarning(
                     f"{name} changes inside the step [{t0:.6g}, {t1:.6g}] s (samples "
                     f"{shown} at t = {t0:.6g}, {tm:.6g}, {t1:.6g} s): the step "
                     "holds one sample, so the impulse of a change inside it is misplaced or "
                     "missed; pass it as flexchain.analysis.Pulse or Schedule (steps split at "
                     "their switch times), or use rtol= with breakpoints= at its switch times"))
+            self.worst[name] = (missed, t0, t1, shown, tm)
+
+    def finish(self, t: float) -> None:
+        """At the run's end (``t``, s): raise :class:`~flexchain.errors.SimulationError` where
+        the impulse the steps with a jump can have missed exceeds :data:`MISSED_IMPULSE` of
+        the impulse the held samples gave over the run: a hammer blow shorter than a step
+        (the run is the response to the wrong impulse), where a switch of a long input only
+        shifts it by a step. A blow on top of a large steady load is only warned about."""
+        for name, (_, t0, t1, shown, tm) in self.worst.items():
+            if self.missed[name] > MISSED_IMPULSE * self.impulse[name]:
+                raise SimulationError(
+                    f"{name} changes inside the step [{t0:.6g}, {t1:.6g}] s (samples {shown} "
+                    f"at t = {t0:.6g}, {tm:.6g}, {t1:.6g} s), and its steps with a jump can miss "
+                    f"an impulse of {self.missed[name]:.3g} against the {self.impulse[name]:.3g} "
+                    "its held samples gave over the run: each step holds one sample, so a pulse "
+                    "shorter than it, or a change faster than it, is missed or held over the "
+                    "whole step; pass it as flexchain.analysis.Pulse or Schedule (steps split at "
+                    "its switch times), a dt shorter than its pulses and changes, or rtol= "
+                    "(with breakpoints= at its switch times)", t, None)
 
 
 def _warn(warning: Warning) -> None:

@@ -211,8 +211,9 @@ def _simulate(fm: ChainModel, duration: float, dt: float | None, q0: Any, v0: An
     if chosen is None:
         method.check_step(fm, dt, duration)
     if fm.nv and fm.elastic.any():
-        method.check_start(fm, m, q, v, _start_acceleration(fm, inputs, act, q, v, gravity,
-                                                         follower), dt)
+        a0 = _start_acceleration(fm, inputs, act, q, v, gravity, follower)
+        with fm.gravity_scope(gravity):
+            method.check_start(fm, m, q, v, a0, dt, duration)
     steps = max(1, int(math.ceil(duration / dt - 1e-9)))
     if steps + switches.size > limits.max_steps:    # each switch time can add a step
         raise SpecError("switch times", f"{switches.size} in the run", "at most "
@@ -232,6 +233,11 @@ def _simulate(fm: ChainModel, duration: float, dt: float | None, q0: Any, v0: An
     try:
         with fm.gravity_scope(gravity):
             info = method.run(run)
+        try:
+            watch.finish(duration)
+        except SimulationError as exc:
+            exc.trajectory = rec.trajectory(info)
+            raise
     except SimulationError as exc:     # a failed run is not to be trusted, whatever it said
         if isinstance(exc.trajectory, Trajectory):
             exc.trajectory = dataclasses.replace(exc.trajectory, warnings=(
