@@ -3,8 +3,9 @@
 For each case of :mod:`dynamics_grid` and N, the link is written to a URDF, loaded with
 ``fc.load`` and simulated through the public API only, in four settings: the default (fixed step
 T1/60), ``rtol=1e-3``, ``rtol=1e-4`` (both with the inputs' jump times as ``breakpoints``) and
-``dt=0.01``. Each run is scored on its own output times against the reference interpolated there
-(:mod:`vibration_metrics` defines the metrics):
+``dt=0.01``; where the default refuses a rough start, also with ``rough_start="remove"`` (at
+the default step and at ``rtol=1e-4``). Each run is scored on its own output times against
+the reference interpolated there (:mod:`vibration_metrics` defines the metrics):
 
 * ``elastic %``: RMS of the deflection error over the RMS of the reference's deflection (about
   the gravity equilibrium where the case has one);
@@ -23,6 +24,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import re
 import sys
 import tempfile
 import time
@@ -44,6 +46,9 @@ import flexchain as fc  # noqa: E402
 #: The integrator benched (``--integrator``) joins each setting's options.
 SETTINGS = {"default": {}, "rtol=1e-3": {"rtol": 1e-3}, "rtol=1e-4": {"rtol": 1e-4},
             "dt=10ms": {"dt": 0.01}}
+#: Run too where the default refused a rough start: the run that accepts the ringing's removal.
+REMOVE = {"remove": {"rough_start": "remove"},
+          "remove, rtol=1e-4": {"rough_start": "remove", "rtol": 1e-4}}
 INTEGRATOR = {"integrator": "sdirk"}
 
 
@@ -59,6 +64,19 @@ def warning_label(w: warnings.WarningMessage) -> str | None:
             return "rough start"
         return "damped" if "beyond the dampers' share" in text else "step"
     return "input jump" if name == "InputSwitchWarning" else None
+
+
+def error_label(exc: Exception) -> str:
+    """How the table names a run's error: "rough start (push p)" (a start refused for the push
+    its ringing gives the modes below, p its estimate), "input pulse" (a plain input whose jump
+    inside a step can miss most of its impulse); else the exception's first 120 characters."""
+    text = str(exc)
+    push = re.search(r"about ([0-9.e+-]+|inf) of those modes' motion", text)
+    if "the start puts" in text and push:
+        return f"rough start (push {float(push.group(1)):.2g})"
+    if "changes inside the step" in text:
+        return "input pulse"
+    return f"{type(exc).__name__}: {text.splitlines()[0][:120]}"
 
 
 def band(solved: grid.Solved, t: np.ndarray, q: np.ndarray, v: np.ndarray, d_eq: np.ndarray,
@@ -97,7 +115,7 @@ def run_setting(solved: grid.Solved, model: fc.FlexModel, setting: str,
     """One simulate call, scored (also in the band below 1/``width`` if given, s); or the
     error it raised. ``aba`` counts the raw pin.aba calls of the run."""
     case, chain, ref = solved.case, solved.chain, solved.ref
-    kw = {**INTEGRATOR, **SETTINGS[setting]}
+    kw = {**INTEGRATOR, **{**SETTINGS, **REMOVE}[setting]}
     if "rtol" in kw and case.breakpoints:
         kw["breakpoints"] = list(case.breakpoints)
     hub = case.hub_torque(chain)
@@ -114,8 +132,7 @@ def run_setting(solved: grid.Solved, model: fc.FlexModel, setting: str,
             traj = model.simulate(case.duration, q0=solved.q0, v0=np.zeros(chain.nv),
                                   gravity=case.gravity, progress=False, **kw)
     except Exception as exc:  # noqa: BLE001 - every failure is a result here
-        return {"error": f"{type(exc).__name__}: {str(exc).splitlines()[0][:120]}",
-                "wall": time.perf_counter() - start}
+        return {"error": error_label(exc), "wall": time.perf_counter() - start}
     finally:
         model.algorithms = pin
     warned = sorted({warning_label(w) for w in seen} - {None})
@@ -199,6 +216,11 @@ def bench(name: str, n: int, lowpass: bool = False) -> dict:
             r = {"error": "scoring failed: " + last, "wall": float("nan")}
         records.append({"case": name, "N": n, "setting": setting, **r})
         print(_row(records[-1]), flush=True)
+    if records[0].get("error", "").startswith("rough start"):
+        for setting in REMOVE:
+            r = run_setting(solved, model, setting, width)
+            records.append({"case": name, "N": n, "setting": setting, **r})
+            print(_row(records[-1]), flush=True)
     return {"cost": cost, "records": records, "width": width}
 
 
