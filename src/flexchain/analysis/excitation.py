@@ -124,7 +124,7 @@ def _down(x: float) -> float:
 
 
 #: The push of the ringing on at most this many resolved modes (the largest) is weighed for
-#: its frequency shift: each costs two more rounds of the mean force.
+#: its frequency shift: each costs one more round of the mean force.
 SHIFTED_MODES = 4
 
 
@@ -136,23 +136,23 @@ def coupling(fm: ChainModel, m: np.ndarray, q: np.ndarray, v: np.ndarray, a: np.
     phase, for a run that removes the ringing at once (L-stable SDIRK).
 
     With the modes ``phi`` (M-orthonormal, ``m`` the inertia, ω² ``w2``) of the start (``q``,
-    ``v``, the acceleration ``a`` as in :func:`rough_start`), mode k rings about the
-    linearized equilibrium q_e with the amplitude A_k of its distance and speed, for about
-    τ_k = 1/(φₖᵀ D φₖ) s (D the joint dampers: its energy's time constant). Its nonlinear
-    (centrifugal, geometric, gravity's) terms give, averaged over the phase (four phases:
-    exact up to the cubic terms), a mean force F̄ = ⟨RNEA + K (q − q_ref)⟩ − its value at q_e,
-    summed over the modes (the cross terms of different frequencies average out), each
-    weighted by the share w_k = min(1, τ_k/T) of the run it rings. On each resolved mode i it
-    is a static shift dᵢ = φᵢᵀF̄/ωᵢ² (weights √w_k: a shift that lasts w T of the run), and its
+    ``v``, the acceleration ``a`` as in :func:`rough_start`), mode k rings about the linearized
+    equilibrium q_e with the amplitude A_k of its distance and speed, for about τ_k = 1/(φₖᵀ D
+    φₖ) s (D the joint dampers: its energy's time constant). Its nonlinear (centrifugal,
+    geometric, gravity's) terms give, averaged over the phase (four phases, exact up to the
+    cubic terms; RNEA is even in v), a mean force F̄ = ⟨RNEA + K (q − q_ref)⟩ − its value at
+    q_e, summed over the modes (the cross terms of different frequencies average out), each
+    weighted by the share w_k = min(1, τ_k/T) of the run it rings. On each resolved mode i it is
+    a static shift dᵢ = φᵢᵀF̄/ωᵢ² (weights √w_k: a shift that lasts w T of the run), and its
     derivative along φᵢ a stiffness change, a frequency shift δωᵢ whose phase error grows to
     δωᵢ·T (weights w_k). A run without the ringing misses both: the RMS error of a shift
     switched on at rest, d (1 − cos ωt), is √(3/2)·d, that of a phase drift A·δω·T/√6, both
     against the mode's RMS A/√2 and summed in quadrature (a phase error of at most √6: fully
-    decorrelated). The frequency shift is weighed on the :data:`SHIFTED_MODES` resolved modes
-    of largest amplitude. External loads and the resolved modes' own speed are left out.
-    Cost: (1 + 4U)(1 + 2R) RNEA calls, U the unresolved modes, R ≤ SHIFTED_MODES. The error
-    of a run that removes the ringing, in the modes of 10 steps per period, measured against
-    DOP853 (paper arm, kinks and random starts, N = 8–100): 0.5–2.0× the estimate.
+    decorrelated). The frequency shift is weighed on the :data:`SHIFTED_MODES` resolved modes of
+    largest amplitude. External loads and the resolved modes' own speed are left out. Cost: (1 +
+    3U)(1 + R) RNEA calls, U the unresolved modes, R ≤ SHIFTED_MODES. The error of a run that
+    removes the ringing, in the modes of 10 steps per period, measured against DOP853 (paper
+    arm, kinks and random starts, N = 8–100): 0.5–2.0× the estimate.
     """
     band = ~unresolved
     eta = -(phi.T @ (m @ a)) / w2          # the distance from the linearized equilibrium
@@ -171,26 +171,27 @@ def coupling(fm: ChainModel, m: np.ndarray, q: np.ndarray, v: np.ndarray, a: np.
     rings = [(phi[:, k] * amp[k], math.sqrt(w2[k]), share[k])
              for k in np.flatnonzero(unresolved) if amp[k] > 0.0]
 
-    def mean_force(qc: np.ndarray, power: float) -> np.ndarray:
+    def mean_force(qc: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """F̄ at qc, weighted by √w_k and by w_k."""
         base = residual(qc, zero, zero)
-        total = np.zeros(fm.nv)
-        for shape, w, lasting in rings:       # the phases 0, π/2, π, 3π/2
-            total += lasting ** power * (
-                0.25 * (residual(qc + shape, zero, -w * w * shape)
-                        + residual(qc - shape, zero, w * w * shape)
-                        + residual(qc, w * shape, zero) + residual(qc, -w * shape, zero))
-                - base)
-        return total
+        lasting, total = np.zeros(fm.nv), np.zeros(fm.nv)
+        for shape, w, ringing in rings:       # the phases 0 and π; π/2 and 3π/2 in one call
+            part = (0.25 * (residual(qc + shape, zero, -w * w * shape)
+                            + residual(qc - shape, zero, w * w * shape))
+                    + 0.5 * residual(qc, w * shape, zero) - base)   # RNEA is even in v
+            lasting += math.sqrt(ringing) * part
+            total += ringing * part
+        return lasting, total
 
-    shift = (phi[:, band].T @ mean_force(q_eq, 0.5)) / w2[band]
+    lasting, total = mean_force(q_eq)
+    shift = (phi[:, band].T @ lasting) / w2[band]
     error = 1.5 * float(shift @ shift)
     eps = 1e-3 * float(np.linalg.norm(amp))
     resolved = np.flatnonzero(band)
     for i in resolved[np.argsort(-amp[resolved])][:SHIFTED_MODES]:
         if not amp[i] > 0.0:
             break
-        stiffer = phi[:, i] @ (mean_force(q_eq + eps * phi[:, i], 1.0)
-                               - mean_force(q_eq - eps * phi[:, i], 1.0)) / (2.0 * eps)
+        stiffer = phi[:, i] @ (mean_force(q_eq + eps * phi[:, i])[1] - total) / eps
         phase = min(abs(stiffer) / (2.0 * math.sqrt(w2[i])) * duration, math.sqrt(6.0))
         error += (phase * amp[i]) ** 2 / 6.0
     size = float(np.linalg.norm(amp[band])) / math.sqrt(2.0)
