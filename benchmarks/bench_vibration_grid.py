@@ -67,13 +67,13 @@ def warning_label(w: warnings.WarningMessage) -> str | None:
 
 
 def error_label(exc: Exception) -> str:
-    """How the table names a run's error: "rough start (push p)" (a start refused for the push
-    its ringing gives the modes below, p its estimate), "input pulse" (a plain input whose jump
+    """How the table names a run's error: "rough start (push p %)" (a start refused for the
+    push its ringing gives the modes below, p its estimate), "input pulse" (a plain input whose jump
     inside a step can miss most of its impulse); else the exception's first 120 characters."""
     text = str(exc)
-    push = re.search(r"about ([0-9.e+-]+|inf) of those modes' motion", text)
+    push = re.search(r"(about [0-9.e+-]+ %|all) of those modes' motion", text)
     if "the start puts" in text and push:
-        return f"rough start (push {float(push.group(1)):.2g})"
+        return f"rough start (push {push.group(1).removeprefix('about ')})"
     if "changes inside the step" in text:
         return "input pulse"
     return f"{type(exc).__name__}: {text.splitlines()[0][:120]}"

@@ -60,8 +60,8 @@ def test_a_kink_at_the_tip_is_refused_saying_what_to_change(arm, integrator, fat
     share = int(re.search(r"puts (\d+)% of its vibration energy", text).group(1))
     assert share >= 90                                 # the kink's energy is in the end modes
     assert fate in text                                # what the step does with them
-    push = float(re.search(r"about ([0-9.e+-]+) of those modes' motion", text).group(1))
-    assert push > 0.02
+    push = float(re.search(r"about ([0-9.e+-]+) % of those modes' motion", text).group(1))
+    assert push > 2.0
     for remedy in ("static_equilibrium", "integrator='radau'", "rough_start='remove'"):
         assert remedy in text
     assert refused.value.trajectory is None and refused.value.time == 0.0
@@ -152,7 +152,7 @@ def test_the_estimated_push_is_the_band_error_of_the_run_without_the_ringing(n, 
         warnings.simplefilter("always")
         run = fm.simulate(1.0, q0=q0, rough_start="remove", progress=False)
     text = next(str(w.message) for w in seen if ROUGH in str(w.message))
-    push = float(re.search(r"about ([0-9.e+-]+) of their motion", text).group(1))
+    push = float(re.search(r"about ([0-9.e+-]+) % of their motion", text).group(1)) / 100.0
 
     model = pin.buildModelFromXML(fc.urdf_string(link))
     data = model.createData()

@@ -99,7 +99,7 @@ def rough_start(fm: ChainModel, m: np.ndarray, q: np.ndarray, v: np.ndarray,
             f"the modes that hold {1.0 - ROUGH_START_SHARE:.0%} of it, up to {f_k:.4g} Hz): "
             f"the {what}")
     push = coupling(fm, m, q, v, a, w2, phi, unresolved, duration)
-    said = "all" if math.isinf(push) else f"about {push:.2g}"
+    said = "all" if math.isinf(push) else f"about {100.0 * push:.2g} %"
     # the estimate is that of a removal (SDIRK); generalized-α's damped, detuned ringing also
     # passes energy into the modes below over the steps it lasts
     leak = "" if isinstance(scheme, Tableau) else (
