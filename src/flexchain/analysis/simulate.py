@@ -61,7 +61,14 @@ Pinocchio call (none at all for a constant input), and warn once per input
 (:class:`flexchain.analysis.schedules.InputSwitchWarning`), naming the input, the step and the
 remedy, where these samples and the held one show a jump inside the step
 (:data:`flexchain.analysis.schedules.SWITCH_TOL`); a switch on a step's end is not one, and a
-pulse that falls between all the samples stays invisible.
+pulse that falls between all the samples stays invisible. Where the steps with a jump can have
+missed more than :data:`flexchain.analysis.schedules.MISSED_IMPULSE` of the impulse the held
+samples gave over the run (a hammer blow), the run ends with a SimulationError.
+
+A start whose vibration energy lies mostly in modes the implicit step does not resolve is
+refused before the run where their ringing's push on the modes below is estimated above
+:data:`flexchain.analysis.excitation.COUPLING_LIMIT` of their motion, unless
+``rough_start="remove"`` (:mod:`flexchain.analysis.excitation`).
 
 An implicit run at the default step (no ``dt``) whose steps removed more than
 :data:`flexchain.analysis.methods.LOSS_WARNING` of the motion's energy beyond the dampers' is
