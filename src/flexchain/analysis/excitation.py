@@ -68,7 +68,9 @@ def rough_start(fm: ChainModel, m: np.ndarray, q: np.ndarray, v: np.ndarray,
     if not flexible.any():
         return None
     w2, phi = w2[flexible], phi[:, flexible]
-    energy = 0.5 * ((phi.T @ (m @ a)) ** 2 / w2 + (phi.T @ (m @ v)) ** 2)
+    eta = -(phi.T @ (m @ a)) / w2          # each mode's distance from the equilibrium
+    speed = phi.T @ (m @ v)
+    energy = 0.5 * (w2 * eta**2 + speed**2)
     total = float(energy.sum())
     # a start at an equilibrium up to the solver's tolerance holds only the energy of that
     # residual: no share to judge against the start's own elastic and kinetic energy
@@ -98,7 +100,7 @@ def rough_start(fm: ChainModel, m: np.ndarray, q: np.ndarray, v: np.ndarray,
             f"steps per period; a fixed dt <= {_down(0.999 / (f_k * steps)):.3g} s resolves "
             f"the modes that hold {1.0 - ROUGH_START_SHARE:.0%} of it, up to {f_k:.4g} Hz): "
             f"the {what}")
-    push = coupling(fm, m, q, v, a, w2, phi, unresolved, duration)
+    push = coupling(fm, q, w2, phi, eta, speed, unresolved, duration)
     said = "all" if math.isinf(push) else f"about {100.0 * push:.2g} %"
     # the estimate is that of a removal (SDIRK); generalized-α's damped, detuned ringing also
     # passes energy into the modes below over the steps it lasts
@@ -128,17 +130,18 @@ def _down(x: float) -> float:
 SHIFTED_MODES = 4
 
 
-def coupling(fm: ChainModel, m: np.ndarray, q: np.ndarray, v: np.ndarray, a: np.ndarray,
-             w2: np.ndarray, phi: np.ndarray, unresolved: np.ndarray,
+def coupling(fm: ChainModel, q: np.ndarray, w2: np.ndarray, phi: np.ndarray,
+             eta: np.ndarray, speed: np.ndarray, unresolved: np.ndarray,
              duration: float) -> float:
     """How far the ringing of the ``unresolved`` modes moves the others, as a fraction of their
     RMS motion over ``duration`` s (T): second-order averaging over each unresolved mode's
     phase, for a run that removes the ringing at once (L-stable SDIRK).
 
-    With the modes ``phi`` (M-orthonormal, ``m`` the inertia, ω² ``w2``) of the start (``q``,
-    ``v``, the acceleration ``a`` as in :func:`rough_start`), mode k rings about the linearized
-    equilibrium q_e with the amplitude A_k of its distance and speed, for about τ_k = 1/(φₖᵀ D
-    φₖ) s (D the joint dampers: its energy's time constant). Its nonlinear (centrifugal,
+    With the modes ``phi`` (M-orthonormal, ω² ``w2``, rad²/s²) of the start ``q`` (rad), each
+    mode's distance ``eta`` from the linearized equilibrium q_e and its speed ``speed`` (modal
+    coordinates, φᵀM(q − q_e) and φᵀMv, as in :func:`rough_start`), mode k rings about q_e
+    with the amplitude A_k of its distance and speed, for about τ_k = 1/(φₖᵀ D φₖ) s (D the
+    joint dampers: its energy's time constant). Its nonlinear (centrifugal,
     geometric, gravity's) terms give, averaged over the phase (four phases, exact up to the
     cubic terms; RNEA is even in v), a mean force F̄ = ⟨RNEA + K (q − q_ref)⟩ − its value at
     q_e, summed over the modes (the cross terms of different frequencies average out), each
@@ -155,8 +158,7 @@ def coupling(fm: ChainModel, m: np.ndarray, q: np.ndarray, v: np.ndarray, a: np.
     arm, kinks and random starts, N = 8–100): 0.5–2.0× the estimate.
     """
     band = ~unresolved
-    eta = -(phi.T @ (m @ a)) / w2          # the distance from the linearized equilibrium
-    amp = np.hypot(eta, (phi.T @ (m @ v)) / np.sqrt(w2))
+    amp = np.hypot(eta, speed / np.sqrt(w2))
     if not band.any() or not (amp[unresolved] > 0.0).any():
         return 0.0
     q_eq = q - phi @ eta
