@@ -154,8 +154,8 @@ class SwitchWatch:
     the input's impulse (:data:`MISSED_IMPULSE`). Inactive (no call, no cost) when no input is
     a plain function.
 
-    ``parts`` maps each input's name to its slice of the stacked inputs (torque, then the tip
-    wrench: force, moment).
+    ``slices`` maps each plain input's name to its slice of the stacked inputs (torque, then
+    the tip wrench: force, moment).
     """
 
     def __init__(self, nv: int, torque: Any, tip_force: Any, tip_moment: Any,
