@@ -7,6 +7,7 @@ status 130 and a one-line message instead of a traceback.
 
 from __future__ import annotations
 
+import signal
 import sys
 from collections.abc import Callable, Sequence
 from typing import NoReturn
@@ -17,10 +18,24 @@ _INTERRUPTED = "flexchain: interrupted (Ctrl-C) while starting: nothing was done
 
 
 def _command_line() -> Callable[[Sequence[str] | None], int] | None:
-    """:func:`flexchain.cli.main.main`, or None when Ctrl-C interrupted its import."""
+    """:func:`flexchain.cli.main.main`, or None when Ctrl-C came during its import.
+
+    While it imports, a Ctrl-C is only noted: raised inside an extension module's import
+    (NumPy's C core importing ``datetime``) a KeyboardInterrupt comes out as an ImportError
+    with a traceback. The import then finishes, and nothing is run."""
+    interrupted: list[int] = []
+    try:
+        previous = signal.signal(signal.SIGINT, lambda number, frame: interrupted.append(number))
+    except ValueError:                  # not the main thread: signals go to the main one
+        previous = None
     try:
         from flexchain.cli.main import main as run
-    except KeyboardInterrupt:
+    except KeyboardInterrupt:           # a Ctrl-C before the handler was set
+        interrupted.append(signal.SIGINT)
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGINT, previous)
+    if interrupted:
         print(_INTERRUPTED, file=sys.stderr)
         return None
     return run
